@@ -1,0 +1,28 @@
+"""The ``ddlc`` command line.  Each command lives in its own module and registers on ``app``."""
+
+from __future__ import annotations
+
+import sys
+
+from rich.console import Console
+
+from ddlc.cli.app import app, sim_app
+from ddlc.errors import DdlcError
+
+# Command modules: importing one registers its commands.
+from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
+
+
+def main() -> None:
+    """Entry point: runs the app; user errors print one clean message, never a traceback."""
+    try:
+        app()
+    except DdlcError as e:
+        Console(stderr=True).print(f"error: {e}", highlight=False, markup=False)
+        sys.exit(e.exit_code)
+    except KeyboardInterrupt:
+        Console(stderr=True).print("interrupted")
+        sys.exit(130)
+
+
+__all__ = ["app", "main", "sim_app"]

@@ -1,0 +1,15 @@
+"""The typer applications every command module registers on (``app`` and ``sim_app``)."""
+
+from __future__ import annotations
+
+import typer
+
+app = typer.Typer(
+    name="ddlc",
+    help="Rules-as-code for robots: check, reason over, compile and rescore DDL lawsets.",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+)
+sim_app = typer.Typer(help="The MuJoCo pusher world: collect data, run agents.", no_args_is_help=True)
+app.add_typer(sim_app, name="sim")

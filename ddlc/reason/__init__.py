@@ -1,0 +1,83 @@
+"""Reasoning over ground theories: the :class:`Reasoner` facade and its engine registry.
+
+``Reasoner(law, engine="native"|"clingo", ...)`` indexes the ground theory once; each
+:meth:`Reasoner.reason` call takes a fresh set of facts (one deontic decision) and returns
+:class:`~ddlc.reason.conclusions.Conclusions`.  Engines live in ``native.py`` and ``asp.py``
+and implement :class:`Engine`.
+"""
+
+from __future__ import annotations
+
+import importlib
+from collections.abc import Iterable
+from typing import Protocol
+
+from ddlc.reason.conclusions import Conclusions, Semantics, Violation
+from ddlc.theory import GLit, Theory
+
+#: engine name -> "module:Class"
+ENGINES: dict[str, str] = {
+    "native": "ddlc.reason.native:NativeEngine",
+    "clingo": "ddlc.reason.asp:ClingoEngine",
+}
+
+
+class Engine(Protocol):
+    """What an engine implements.  ``theory`` is indexed once in ``__init__``."""
+
+    name: str
+
+    def __init__(self, theory: Theory, semantics: Semantics) -> None: ...
+
+    def reason(self, facts: list[GLit]) -> Conclusions:
+        """Conclusions of the theory plus ``facts`` (added to the theory's own facts)."""
+        ...
+
+    def amend(self, theory: Theory) -> None:
+        """Insert the rules, superiority and conflicts of ``theory`` into the live engine."""
+        ...
+
+
+def _engine_class(name: str) -> type:
+    if name not in ENGINES:
+        raise ValueError(f"unknown engine {name!r}; expected one of: {', '.join(ENGINES)}")
+    mod, cls = ENGINES[name].split(":")
+    return getattr(importlib.import_module(mod), cls)
+
+
+def parse_fact(text: str | GLit) -> GLit:
+    """A fact from text (``sign(red)``, ``~raining``, ``>> cube``), canonicalised by the parser."""
+    if isinstance(text, GLit):
+        return text
+    from ddlc.syntax import parse_ground_literal
+
+    return parse_ground_literal(text)
+
+
+class Reasoner:
+    """A live reasoner over one lawset (a ``Lawset`` from :func:`ddlc.load_lawset` or a ``Theory``)."""
+
+    def __init__(
+        self,
+        law: object,
+        engine: str = "native",
+        ambiguity: str = "blocking",
+        team_defeat: bool = True,
+        well_founded: bool = False,
+    ) -> None:
+        self.semantics = Semantics(ambiguity, team_defeat, well_founded)
+        self.theory: Theory = law if isinstance(law, Theory) else law.theory  # type: ignore[attr-defined]
+        self.engine_name = engine
+        self._engine = _engine_class(engine)(self.theory, self.semantics)
+
+    def reason(self, facts: Iterable[str | GLit] = ()) -> Conclusions:
+        return self._engine.reason([parse_fact(f) for f in facts])
+
+    def amend(self, law: object) -> None:
+        """Insert the rules of another lawset (e.g. ``paper-r11.ddl``) into this live reasoner."""
+        extra: Theory = law if isinstance(law, Theory) else law.theory  # type: ignore[attr-defined]
+        self.theory = self.theory.merged(extra)
+        self._engine.amend(extra)
+
+
+__all__ = ["Conclusions", "Engine", "ENGINES", "Reasoner", "Semantics", "Violation", "parse_fact"]

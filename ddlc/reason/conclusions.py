@@ -1,0 +1,236 @@
+"""What a reasoning engine returns: tagged conclusions, the rules behind them, violations.
+
+Both engines produce a :class:`Conclusions`; everything downstream (compiler, planner,
+rescorer, CLI) reads only this value.  Literal keys are the text form used in the CLI:
+``cube``, ``~in_cell(4)``, ``[O]~in_cell(4)``, ``[P]in_cell(4)``.  Plain literals carry the
+tags ``+D -D +d -d``; modal ones ``+d -d``.  A literal with neither ``+d`` nor ``-d`` is
+undecided.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ddlc.theory import GBody, GLit, GRule, Theory
+
+SCHEMA = "ddlc.conclusions/1"
+PLAIN_TAGS = ("+D", "-D", "+d", "-d")
+MODAL_TAGS = ("+d", "-d")
+
+
+@dataclass(frozen=True)
+class Semantics:
+    """The proof-theoretic options of section 2.1 of ddl-semantics.md."""
+
+    ambiguity: str = "blocking"  # "blocking" | "propagation"
+    team_defeat: bool = True
+    well_founded: bool = False
+
+    def __post_init__(self) -> None:
+        if self.ambiguity not in ("blocking", "propagation"):
+            raise ValueError(f"ambiguity must be 'blocking' or 'propagation', not {self.ambiguity!r}")
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "ambiguity": self.ambiguity,
+            "team_defeat": self.team_defeat,
+            "well_founded": self.well_founded,
+        }
+
+
+def key(lit: GLit, modal: str | None = None) -> str:
+    """The text key of a plain (``modal=None``) or modal (``"O"``/``"P"``) literal."""
+    return (f"[{modal}]" if modal else "") + str(lit)
+
+
+@dataclass(frozen=True)
+class Violation:
+    """An obligation in force and violated: ``+d [O]c`` and ``+d ~c``.
+
+    ``status`` is ``compensated`` (the next element of the chain is in force and fulfilled),
+    ``pending`` (the compensation is in force, not yet fulfilled) or ``terminal`` (no
+    compensation: the last element of a chain, or an obligation outside any chain).
+    """
+
+    literal: str
+    rule: str | None
+    index: int
+    compensation: str | None
+    status: str
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "literal": self.literal,
+            "rule": self.rule,
+            "index": self.index,
+            "compensation": self.compensation,
+            "status": self.status,
+        }
+
+
+@dataclass
+class Conclusions:
+    """The conclusions of one reasoning call.
+
+    ``proved`` maps a literal key to the set of tags proved for it; ``rules`` maps
+    ``(tag, key)`` to the label of the rule that established a positive conclusion (absent for
+    facts and for negative tags).
+    """
+
+    engine: str
+    semantics: Semantics
+    theory: Theory
+    proved: dict[str, frozenset[str]]
+    rules: dict[tuple[str, str], str] = field(default_factory=dict)
+    explainer: Callable[[Conclusions, str], Any] | None = None
+    _violations: tuple[Violation, ...] | None = None
+
+    # -- queries -------------------------------------------------------------------------
+    def tags(self, literal: str) -> set[str]:
+        """The proved tags of a literal given in text form (``[O]~in_cell(4)``)."""
+        return set(self.proved.get(normalise_key(literal), ()))
+
+    def holds(self, literal: str, tag: str = "+d") -> bool:
+        return tag in self.proved.get(normalise_key(literal), ())
+
+    def rule_for(self, literal: str, tag: str = "+d") -> str | None:
+        return self.rules.get((tag, normalise_key(literal)))
+
+    def _modal(self, modal: str) -> list[GLit]:
+        prefix = f"[{modal}]"
+        return sorted(
+            GLit.of(k[len(prefix):])
+            for k, tags in self.proved.items()
+            if k.startswith(prefix) and "+d" in tags
+        )
+
+    def obligations(self) -> list[GLit]:
+        """Every q with ``+d [O]q``."""
+        return self._modal("O")
+
+    def permissions(self) -> list[GLit]:
+        """Every q with ``+d [P]q`` (strong permission)."""
+        return self._modal("P")
+
+    def prohibitions(self) -> list[GLit]:
+        """Every literal q that is forbidden, i.e. ``+d [O]~q`` (``[O]~in_cell(4)`` → ``in_cell(4)``)."""
+        return [o.complement() for o in self.obligations()]
+
+    def violations(self) -> tuple[Violation, ...]:
+        if self._violations is None:
+            self._violations = compute_violations(self.theory, self.proved)
+        return self._violations
+
+    def explain(self, literal: str) -> Any:
+        if self.explainer is None:
+            raise RuntimeError(f"engine {self.engine!r} has no explainer")
+        return self.explainer(self, normalise_key(literal))
+
+    # -- output --------------------------------------------------------------------------
+    def lines(self, undecided: bool = False) -> list[str]:
+        """SPINdle-style lines ``+d [O]~in_cell(4)`` for every atom, both polarities, each mode."""
+        out: list[str] = []
+        for k in all_keys(self.theory):
+            tags = self.proved.get(k, frozenset())
+            order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
+            for t in order:
+                if t in tags:
+                    out.append(f"{t} {k}")
+            if undecided and "+d" not in tags and "-d" not in tags:
+                out.append(f"?d {k}")
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        items = []
+        for k in all_keys(self.theory):
+            tags = self.proved.get(k, frozenset())
+            order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
+            for t in order:
+                if t in tags:
+                    items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
+        return {
+            "schema": SCHEMA,
+            "engine": self.engine,
+            "semantics": self.semantics.to_json(),
+            "conclusions": items,
+            "violations": [v.to_json() for v in self.violations()],
+        }
+
+
+def normalise_key(text: str) -> str:
+    """Canonical key for user text: strips spaces, maps ``¬``/``-`` to ``~`` and ``[F]q`` to ``[O]~q``."""
+    t = "".join(text.split())
+    t = t.replace("¬", "~")
+    if t.startswith("-"):
+        t = "~" + t[1:]
+    t = t.replace("[-", "[~")
+    t = t.replace("]-", "]~")
+    if t.startswith("[F]"):
+        rest = t[3:]
+        t = "[O]" + (rest[1:] if rest.startswith("~") else "~" + rest)
+    return t
+
+
+def all_keys(theory: Theory) -> list[str]:
+    """Every key the CLI reports on: each atom and its complement, plain, [O] and [P]."""
+    keys: list[str] = []
+    for atom in theory.atoms():
+        for neg in (False, True):
+            lit = GLit(atom, neg)
+            keys.append(key(lit))
+    for modal in ("O", "P"):
+        for atom in theory.atoms():
+            for neg in (False, True):
+                keys.append(key(GLit(atom, neg), modal))
+    return keys
+
+
+def body_element_holds(b: GBody, proved: dict[str, frozenset[str]]) -> bool:
+    """Whether a ground body element is proved (applicable side) under the given tags."""
+    if b.modal is None:
+        return "+d" in proved.get(key(b.lit), ())
+    tags = proved.get(key(b.lit, b.modal), ())
+    return ("-d" in tags) if b.negated else ("+d" in tags)
+
+
+def compute_violations(theory: Theory, proved: dict[str, frozenset[str]]) -> tuple[Violation, ...]:
+    """Violations, compensations and terminal violations, from the final tags (engine-agnostic)."""
+
+    def pd(k: str) -> bool:
+        return "+d" in proved.get(k, ())
+
+    out: list[Violation] = []
+    for atom in theory.atoms():
+        for neg in (False, True):
+            c = GLit(atom, neg)
+            if not (pd(key(c, "O")) and pd(key(c.complement()))):
+                continue
+            found = False
+            for r in _chain_rules(theory.rules, c):
+                i = r.head.index(c)
+                if not all(body_element_holds(b, proved) for b in r.body):
+                    continue
+                if not all(
+                    pd(key(h, "O")) and pd(key(h.complement())) for h in r.head[:i]
+                ):
+                    continue
+                found = True
+                if i + 1 < len(r.head):
+                    nxt = r.head[i + 1]
+                    if pd(key(nxt, "O")):
+                        status = "compensated" if pd(key(nxt)) else "pending"
+                    else:
+                        status = "terminal"
+                    out.append(Violation(str(c), r.label, i + 1, str(nxt), status))
+                else:
+                    out.append(Violation(str(c), r.label, i + 1, None, "terminal"))
+            if not found:
+                out.append(Violation(str(c), None, 1, None, "terminal"))
+    # one record per (literal, rule, index)
+    return tuple(dict.fromkeys(out))
+
+
+def _chain_rules(rules: Iterable[GRule], c: GLit) -> list[GRule]:
+    return [r for r in rules if r.mode == "O" and r.kind.value == "defeasible" and c in r.head]
