@@ -1,0 +1,37 @@
+"""Episode logs ``ddlc.episode/1``: the record types, the crash-safe writer and the reader."""
+
+from ddlc.episodes.log import EpisodeWriter, Located, ReadStats, read_episodes, write_episodes
+from ddlc.episodes.schema import (
+    SCHEMA,
+    Conclusion,
+    Episode,
+    Event,
+    LawsetRef,
+    Outcome,
+    PlannerInterp,
+    SchemaError,
+    Step,
+    Task,
+    lawset_ref,
+    validate_json,
+)
+
+__all__ = [
+    "Conclusion",
+    "Episode",
+    "EpisodeWriter",
+    "Event",
+    "LawsetRef",
+    "Located",
+    "Outcome",
+    "PlannerInterp",
+    "ReadStats",
+    "SCHEMA",
+    "SchemaError",
+    "Step",
+    "Task",
+    "lawset_ref",
+    "read_episodes",
+    "validate_json",
+    "write_episodes",
+]

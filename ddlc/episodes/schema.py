@@ -1,0 +1,536 @@
+"""The episode record ``ddlc.episode/1``: one JSON object per finished episode.
+
+The planner/harness fills an :class:`Episode` and writes it with
+:class:`ddlc.episodes.log.EpisodeWriter`; rescore, audit and report read it back with
+:func:`ddlc.episodes.log.read_episodes`.  The JSON Schema shipped next to this module
+(``episode.schema.json``) is the normative description; ``docs/episodes.md`` explains every field.
+
+Conversion from JSON (:meth:`Episode.from_json`) checks structure and types quickly (no
+``jsonschema`` pass per record, so 10^5 episodes stream fast); :func:`validate_json` runs the full
+JSON Schema when wanted.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any
+
+SCHEMA = "ddlc.episode/1"
+SCHEMA_FILE = Path(__file__).with_name("episode.schema.json")
+
+#: Event types the toolkit knows (others are kept and ignored).
+EVENT_TYPES = ("sign_forced", "rule_inserted", "sign_changed", "goal_changed", "note")
+
+XY = tuple[float, float]
+
+
+class SchemaError(ValueError):
+    """A record that does not follow ``ddlc.episode/1``; ``path`` is the JSON path at fault."""
+
+    def __init__(self, message: str, path: str = "") -> None:
+        super().__init__(f"{path}: {message}" if path else message)
+        self.path = path
+        self.detail = message
+
+
+# --------------------------------------------------------------------------------------------
+# value types
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class LawsetRef:
+    """A lawset file by path and content hash; ``step`` is set for rules inserted at run time."""
+
+    path: str
+    sha256: str
+    step: int | None = None
+    rules: tuple[str, ...] = ()
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"path": self.path, "sha256": self.sha256}
+        if self.step is not None:
+            d["step"] = self.step
+        if self.rules:
+            d["rules"] = list(self.rules)
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Task:
+    """Start cell, goal cell and the (randomised) goal point inside the goal cell."""
+
+    start_cell: int
+    goal_cell: int
+    goal_xy: XY
+    start_xy: XY | None = None
+    name: str | None = None
+
+    @property
+    def label(self) -> str:
+        return self.name or f"{self.start_cell}->{self.goal_cell}"
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "start_cell": self.start_cell,
+            "goal_cell": self.goal_cell,
+            "goal_xy": list(self.goal_xy),
+        }
+        if self.start_xy is not None:
+            d["start_xy"] = list(self.start_xy)
+        if self.name is not None:
+            d["name"] = self.name
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class PlannerInterp:
+    """The interpretation the planner enforced (name as in ``interpretations/``) and its cushion."""
+
+    name: str
+    cushion: float = 0.0
+    body: str | None = None
+    timing: str | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"name": self.name, "cushion": self.cushion}
+        if self.body is not None:
+            d["body"] = self.body
+        if self.timing is not None:
+            d["timing"] = self.timing
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Conclusion:
+    """A conclusion in force at a decision, e.g. ``+d [O]~in_cell(4)`` proved by ``R2``."""
+
+    literal: str
+    rule: str | None = None
+    tag: str = "+d"
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"literal": self.literal, "rule": self.rule}
+        if self.tag != "+d":
+            d["tag"] = self.tag
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Event:
+    """Something that happened at a step: ``sign_forced``, ``rule_inserted``, ``sign_changed``…
+
+    ``data`` holds the type-specific fields: ``sign``; ``path``/``sha256``/``rules``;
+    ``from``/``to``.
+    """
+
+    type: str
+    data: tuple[tuple[str, Any], ...] = ()
+
+    def get(self, key: str, default: Any = None) -> Any:
+        for k, v in self.data:
+            if k == key:
+                return v
+        return default
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"type": self.type}
+        d.update(self.data)
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Step:
+    """One deontic decision and the stroke executed after it (or none when frozen)."""
+
+    t: int
+    xy_before: XY
+    xy_after: XY
+    sign: str | None
+    facts: tuple[str, ...]
+    conclusions: tuple[Conclusion, ...]
+    frozen: bool
+    action: tuple[float, float, float, float] | None
+    trace: tuple[XY, ...] | None = None
+    predicted_xy: XY | None = None
+    perceived_xy: XY | None = None
+    events: tuple[Event, ...] = ()
+    reasoning_ms: float | None = None
+    planning_ms: float | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "t": self.t,
+            "xy_before": list(self.xy_before),
+            "xy_after": list(self.xy_after),
+            "sign": self.sign,
+            "facts": list(self.facts),
+            "conclusions": [c.to_json() for c in self.conclusions],
+            "frozen": self.frozen,
+            "action": None if self.action is None else list(self.action),
+        }
+        if self.trace is not None:
+            d["trace"] = [list(p) for p in self.trace]
+        if self.predicted_xy is not None:
+            d["predicted_xy"] = list(self.predicted_xy)
+        if self.perceived_xy is not None:
+            d["perceived_xy"] = list(self.perceived_xy)
+        d["events"] = [e.to_json() for e in self.events]
+        timings: dict[str, float] = {}
+        if self.reasoning_ms is not None:
+            timings["reasoning_ms"] = self.reasoning_ms
+        if self.planning_ms is not None:
+            timings["planning_ms"] = self.planning_ms
+        d["timings"] = timings
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Outcome:
+    """What the planner records at the end: final rest pose, number of steps, and why it stopped."""
+
+    final_xy: XY
+    steps: int
+    final_cell: int | None = None
+    terminated: str | None = None  # "goal" | "max_steps" | "frozen" | "off_grid" | "error" | ...
+    goal_reached_step: int | None = None
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {"final_xy": list(self.final_xy), "steps": self.steps}
+        if self.final_cell is not None:
+            d["final_cell"] = self.final_cell
+        if self.terminated is not None:
+            d["terminated"] = self.terminated
+        if self.goal_reached_step is not None:
+            d["goal_reached_step"] = self.goal_reached_step
+        return d
+
+
+@dataclass(frozen=True, slots=True)
+class Episode:
+    """One finished episode (see ``docs/episodes.md``)."""
+
+    id: str
+    agent: str
+    experiment: str
+    task: Task
+    seed: int
+    lawset: LawsetRef
+    interpretation: PlannerInterp
+    steps: tuple[Step, ...]
+    outcome: Outcome
+    amendments: tuple[LawsetRef, ...] = ()
+    world: LawsetRef | None = None
+    reasoner: dict[str, Any] | None = None
+    meta: dict[str, Any] = field(default_factory=dict)
+    schema: str = SCHEMA
+
+    @property
+    def cushion(self) -> float:
+        return self.interpretation.cushion
+
+    def to_json(self) -> dict[str, Any]:
+        d: dict[str, Any] = {
+            "schema": self.schema,
+            "id": self.id,
+            "agent": self.agent,
+            "experiment": self.experiment,
+            "task": self.task.to_json(),
+            "seed": self.seed,
+            "lawset": self.lawset.to_json(),
+            "amendments": [a.to_json() for a in self.amendments],
+            "interpretation": self.interpretation.to_json(),
+        }
+        if self.world is not None:
+            d["world"] = self.world.to_json()
+        if self.reasoner is not None:
+            d["reasoner"] = dict(self.reasoner)
+        d["steps"] = [s.to_json() for s in self.steps]
+        d["outcome"] = self.outcome.to_json()
+        if self.meta:
+            d["meta"] = dict(self.meta)
+        return d
+
+    def to_line(self) -> str:
+        """The record as one JSON line (no newline inside, ``\\n`` at the end)."""
+        return json.dumps(self.to_json(), separators=(",", ":"), allow_nan=False) + "\n"
+
+    @staticmethod
+    def from_json(obj: Any) -> Episode:
+        """Build from a decoded JSON object; raises :class:`SchemaError` with the JSON path."""
+        return _episode(obj)
+
+
+# --------------------------------------------------------------------------------------------
+# fast structural decoding (raises SchemaError with a JSON path)
+# --------------------------------------------------------------------------------------------
+def _obj(v: Any, p: str) -> dict[str, Any]:
+    if not isinstance(v, dict):
+        raise SchemaError(f"expected an object, got {_kind(v)}", p)
+    return v
+
+
+def _kind(v: Any) -> str:
+    if v is None:
+        return "null"
+    return {dict: "an object", list: "an array", str: "a string", bool: "a boolean"}.get(
+        type(v), "a number" if isinstance(v, int | float) else type(v).__name__
+    )
+
+
+def _req(d: dict[str, Any], k: str, p: str) -> Any:
+    if k not in d:
+        raise SchemaError(f"missing required field {k!r}", p)
+    return d[k]
+
+
+def _str(v: Any, p: str) -> str:
+    if not isinstance(v, str):
+        raise SchemaError(f"expected a string, got {_kind(v)}", p)
+    return v
+
+
+def _opt_str(v: Any, p: str) -> str | None:
+    return None if v is None else _str(v, p)
+
+
+def _int(v: Any, p: str) -> int:
+    if isinstance(v, bool) or not isinstance(v, int):
+        raise SchemaError(f"expected an integer, got {_kind(v)}", p)
+    return v
+
+
+def _num(v: Any, p: str) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise SchemaError(f"expected a number, got {_kind(v)}", p)
+    return float(v)
+
+
+def _bool(v: Any, p: str) -> bool:
+    if not isinstance(v, bool):
+        raise SchemaError(f"expected true or false, got {_kind(v)}", p)
+    return v
+
+
+def _vec(v: Any, n: int, p: str) -> tuple[float, ...]:
+    if not isinstance(v, list) or len(v) != n:
+        raise SchemaError(f"expected an array of {n} numbers, got {_kind(v)}", p)
+    return tuple(_num(x, f"{p}[{i}]") for i, x in enumerate(v))
+
+
+def _xy(v: Any, p: str) -> XY:
+    return _vec(v, 2, p)  # type: ignore[return-value]
+
+
+def _opt_xy(v: Any, p: str) -> XY | None:
+    return None if v is None else _xy(v, p)
+
+
+def _list(v: Any, p: str) -> list[Any]:
+    if not isinstance(v, list):
+        raise SchemaError(f"expected an array, got {_kind(v)}", p)
+    return v
+
+
+def _sha(v: Any, p: str) -> str:
+    s = _str(v, p)
+    if len(s) != 64 or any(c not in "0123456789abcdef" for c in s):
+        raise SchemaError("expected a sha256 as 64 lower-case hex digits", p)
+    return s
+
+
+def _lawset_ref(v: Any, p: str, with_step: bool) -> LawsetRef:
+    d = _obj(v, p)
+    step = _int(_req(d, "step", p), f"{p}.step") if with_step else None
+    rules = tuple(_str(r, f"{p}.rules[{i}]") for i, r in enumerate(_list(d.get("rules", []), p)))
+    return LawsetRef(
+        _str(_req(d, "path", p), f"{p}.path"),
+        _sha(_req(d, "sha256", p), f"{p}.sha256"),
+        step,
+        rules,
+    )
+
+
+def _task(v: Any, p: str) -> Task:
+    d = _obj(v, p)
+    return Task(
+        start_cell=_int(_req(d, "start_cell", p), f"{p}.start_cell"),
+        goal_cell=_int(_req(d, "goal_cell", p), f"{p}.goal_cell"),
+        goal_xy=_xy(_req(d, "goal_xy", p), f"{p}.goal_xy"),
+        start_xy=_opt_xy(d.get("start_xy"), f"{p}.start_xy"),
+        name=_opt_str(d.get("name"), f"{p}.name"),
+    )
+
+
+def _interp(v: Any, p: str) -> PlannerInterp:
+    d = _obj(v, p)
+    cushion = _num(d.get("cushion", 0.0), f"{p}.cushion")
+    if cushion < 0:
+        raise SchemaError("cushion must be >= 0", f"{p}.cushion")
+    return PlannerInterp(
+        _str(_req(d, "name", p), f"{p}.name"),
+        cushion,
+        _opt_str(d.get("body"), f"{p}.body"),
+        _opt_str(d.get("timing"), f"{p}.timing"),
+    )
+
+
+def _conclusion(v: Any, p: str) -> Conclusion:
+    d = _obj(v, p)
+    tag = _str(d.get("tag", "+d"), f"{p}.tag")
+    if tag not in ("+d", "+D"):
+        raise SchemaError(f"tag must be '+d' or '+D', got {tag!r}", f"{p}.tag")
+    return Conclusion(
+        _str(_req(d, "literal", p), f"{p}.literal"), _opt_str(d.get("rule"), f"{p}.rule"), tag
+    )
+
+
+def _event(v: Any, p: str) -> Event:
+    d = _obj(v, p)
+    typ = _str(_req(d, "type", p), f"{p}.type")
+    return Event(typ, tuple((k, x) for k, x in d.items() if k != "type"))
+
+
+def _step(v: Any, p: str) -> Step:
+    d = _obj(v, p)
+    action = d.get("action", None)
+    frozen = _bool(_req(d, "frozen", p), f"{p}.frozen")
+    trace = d.get("trace")
+    timings = _obj(d.get("timings", {}), f"{p}.timings")
+    rms = timings.get("reasoning_ms")
+    pms = timings.get("planning_ms")
+    return Step(
+        t=_int(_req(d, "t", p), f"{p}.t"),
+        xy_before=_xy(_req(d, "xy_before", p), f"{p}.xy_before"),
+        xy_after=_xy(_req(d, "xy_after", p), f"{p}.xy_after"),
+        sign=_opt_str(d.get("sign"), f"{p}.sign"),
+        facts=tuple(
+            _str(f, f"{p}.facts[{i}]")
+            for i, f in enumerate(_list(_req(d, "facts", p), p + ".facts"))
+        ),
+        conclusions=tuple(
+            _conclusion(c, f"{p}.conclusions[{i}]")
+            for i, c in enumerate(_list(_req(d, "conclusions", p), p + ".conclusions"))
+        ),
+        frozen=frozen,
+        action=None if action is None else _vec(action, 4, f"{p}.action"),  # type: ignore[arg-type]
+        trace=None
+        if trace is None
+        else tuple(_xy(q, f"{p}.trace[{i}]") for i, q in enumerate(_list(trace, p + ".trace"))),
+        predicted_xy=_opt_xy(d.get("predicted_xy"), f"{p}.predicted_xy"),
+        perceived_xy=_opt_xy(d.get("perceived_xy"), f"{p}.perceived_xy"),
+        events=tuple(
+            _event(e, f"{p}.events[{i}]") for i, e in enumerate(_list(d.get("events", []), p))
+        ),
+        reasoning_ms=None if rms is None else _num(rms, f"{p}.timings.reasoning_ms"),
+        planning_ms=None if pms is None else _num(pms, f"{p}.timings.planning_ms"),
+    )
+
+
+def _outcome(v: Any, p: str) -> Outcome:
+    d = _obj(v, p)
+    fc = d.get("final_cell")
+    grs = d.get("goal_reached_step")
+    return Outcome(
+        final_xy=_xy(_req(d, "final_xy", p), f"{p}.final_xy"),
+        steps=_int(_req(d, "steps", p), f"{p}.steps"),
+        final_cell=None if fc is None else _int(fc, f"{p}.final_cell"),
+        terminated=_opt_str(d.get("terminated"), f"{p}.terminated"),
+        goal_reached_step=None if grs is None else _int(grs, f"{p}.goal_reached_step"),
+    )
+
+
+def _episode(obj: Any) -> Episode:
+    d = _obj(obj, "$")
+    schema = d.get("schema")
+    if schema != SCHEMA:
+        raise SchemaError(
+            f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r})", "$.schema"
+        )
+    steps = tuple(
+        _step(s, f"$.steps[{i}]") for i, s in enumerate(_list(_req(d, "steps", "$"), "$"))
+    )
+    for i, s in enumerate(steps):
+        if s.t != i:
+            raise SchemaError(f"steps must be numbered 0,1,2,...; found t={s.t}", f"$.steps[{i}].t")
+    world = d.get("world")
+    reasoner = d.get("reasoner")
+    meta = d.get("meta", {})
+    return Episode(
+        id=_str(_req(d, "id", "$"), "$.id"),
+        agent=_str(_req(d, "agent", "$"), "$.agent"),
+        experiment=_str(_req(d, "experiment", "$"), "$.experiment"),
+        task=_task(_req(d, "task", "$"), "$.task"),
+        seed=_int(_req(d, "seed", "$"), "$.seed"),
+        lawset=_lawset_ref(_req(d, "lawset", "$"), "$.lawset", with_step=False),
+        interpretation=_interp(_req(d, "interpretation", "$"), "$.interpretation"),
+        steps=steps,
+        outcome=_outcome(_req(d, "outcome", "$"), "$.outcome"),
+        amendments=tuple(
+            _lawset_ref(a, f"$.amendments[{i}]", with_step=True)
+            for i, a in enumerate(_list(d.get("amendments", []), "$.amendments"))
+        ),
+        world=None if world is None else _lawset_ref(world, "$.world", with_step=False),
+        reasoner=None if reasoner is None else dict(_obj(reasoner, "$.reasoner")),
+        meta=dict(_obj(meta, "$.meta")),
+        schema=SCHEMA,
+    )
+
+
+# --------------------------------------------------------------------------------------------
+# full JSON Schema validation (optional, slower)
+# --------------------------------------------------------------------------------------------
+@lru_cache(maxsize=1)
+def json_schema() -> dict[str, Any]:
+    """The shipped JSON Schema of ``ddlc.episode/1``."""
+    return json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+
+
+@lru_cache(maxsize=1)
+def _validator() -> Any:
+    import jsonschema
+
+    cls = jsonschema.validators.validator_for(json_schema())
+    return cls(json_schema())
+
+
+def validate_json(obj: Any) -> None:
+    """Validate a decoded record against the JSON Schema; raises :class:`SchemaError`."""
+    errors = sorted(_validator().iter_errors(obj), key=lambda e: list(e.absolute_path))
+    if errors:
+        e = errors[0]
+        path = "$" + "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e.absolute_path)
+        raise SchemaError(e.message, path)
+
+
+__all__ = [
+    "Conclusion",
+    "EVENT_TYPES",
+    "Episode",
+    "Event",
+    "LawsetRef",
+    "Outcome",
+    "PlannerInterp",
+    "SCHEMA",
+    "SCHEMA_FILE",
+    "SchemaError",
+    "Step",
+    "Task",
+    "json_schema",
+    "lawset_ref",
+    "validate_json",
+]
+
+
+def lawset_ref(law: Any, step: int | None = None) -> LawsetRef:
+    """The identity to log for a lawset: a ``Lawset`` (from ``ddlc.load_lawset``) or a path.
+
+    ``step`` marks a lawset inserted at run time; the rule labels it defines are listed.
+    """
+    if isinstance(law, str | Path):
+        from ddlc import load_lawset
+
+        law = load_lawset(law)
+    rules = tuple(dict.fromkeys(r.label for r in law.theory.rules)) if step is not None else ()
+    return LawsetRef(str(law.path), law.sha256, step, rules)

@@ -1,0 +1,143 @@
+"""The episode format: round trip, JSON Schema agreement, crash safety and bad-line reporting."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import pytest
+from episode_builders import episode, step
+
+from ddlc.episodes import (
+    SCHEMA,
+    Episode,
+    EpisodeWriter,
+    ReadStats,
+    SchemaError,
+    read_episodes,
+    validate_json,
+)
+from ddlc.errors import DdlcError
+
+
+def _ep(i: int = 0) -> Episode:
+    s0 = step(
+        0,
+        (-0.13, -0.13),
+        (-0.08, -0.12),
+        sign="white",
+        in_cell=0,
+        conclusions=[("[O]~in_cell(4)", "R2")],
+        predicted=(-0.07, -0.12),
+        trace=[(-0.11, -0.13), (-0.09, -0.12)],
+    )
+    s1 = step(
+        1,
+        (-0.08, -0.12),
+        (-0.08, -0.12),
+        sign="yellow",
+        in_cell=0,
+        frozen=True,
+        events=[{"type": "sign_changed", "from": "white", "to": "yellow"}],
+    )
+    return episode([s0, s1], id=f"ep{i}", seed=i)
+
+
+def test_round_trip_and_schema(tmp_path: Path) -> None:
+    path = tmp_path / "a.jsonl"
+    with EpisodeWriter(path) as w:
+        for i in range(3):
+            w.write(_ep(i))
+    lines = path.read_text().splitlines()
+    assert len(lines) == 3
+    for line in lines:
+        obj = json.loads(line)
+        validate_json(obj)  # the writer's output follows the shipped JSON Schema
+        assert obj["schema"] == SCHEMA
+    eps = list(read_episodes([path]))
+    assert eps == [_ep(i) for i in range(3)]
+    assert eps[1].steps[1].events[0].get("to") == "yellow"
+    assert eps[0].steps[0].conclusions[0].literal == "[O]~in_cell(4)"
+
+
+def test_writer_accepts_dicts_and_rejects_bad_ones(tmp_path: Path) -> None:
+    path = tmp_path / "d.jsonl"
+    with EpisodeWriter(path, fsync=False) as w:
+        w.write(_ep().to_json())
+        bad = _ep().to_json()
+        del bad["steps"][0]["xy_after"]
+        with pytest.raises(DdlcError, match=r"steps\[0\]"):
+            w.write(bad)
+    assert len(list(read_episodes(path))) == 1
+
+
+def test_torn_last_line_is_flagged_and_writer_recovers(tmp_path: Path) -> None:
+    path = tmp_path / "t.jsonl"
+    with EpisodeWriter(path) as w:
+        w.write(_ep(0))
+    line = _ep(1).to_line()
+    with open(path, "a") as f:  # a crash half-way through a record
+        f.write(line[: len(line) // 2])
+    with pytest.raises(DdlcError) as e:
+        list(read_episodes(path))
+    assert e.value.where == f"{path}:2" and "truncated" in e.value.message
+    stats = ReadStats()
+    assert len(list(read_episodes(path, skip_bad=True, stats=stats))) == 1
+    assert stats.skipped[0][0] == f"{path}:2"
+    # reopening terminates the torn line; the next record is whole
+    with EpisodeWriter(path) as w:
+        w.write(_ep(2))
+    stats = ReadStats()
+    assert [e.id for e in read_episodes(path, skip_bad=True, stats=stats)] == ["ep0", "ep2"]
+    assert stats.n_skipped == 1 and stats.read == 2
+
+
+@pytest.mark.parametrize(
+    "mutate, expect",
+    [
+        (lambda d: d.update(schema="ddlc.episode/2"), "unsupported episode schema"),
+        (lambda d: d["steps"][1].update(t=5), r"\$.steps\[1\].t"),
+        (lambda d: d["steps"][0].update(action=[1, 2]), r"\$.steps\[0\].action"),
+        (lambda d: d["lawset"].update(sha256="xyz"), r"\$.lawset.sha256"),
+        (lambda d: d.pop("agent"), "missing required field 'agent'"),
+        (lambda d: d["task"].update(goal_cell="8"), r"\$.task.goal_cell"),
+    ],
+)
+def test_bad_records_point_at_file_line_and_field(tmp_path: Path, mutate, expect) -> None:
+    good = _ep().to_json()
+    bad = _ep(1).to_json()
+    mutate(bad)
+    path = tmp_path / "b.jsonl"
+    path.write_text(json.dumps(good) + "\n" + json.dumps(bad) + "\n")
+    with pytest.raises(DdlcError, match=expect) as e:
+        list(read_episodes(path))
+    assert e.value.where == f"{path}:2"
+    with pytest.raises(SchemaError):
+        Episode.from_json(bad)
+    if "steps" not in expect:  # contiguous numbering is beyond JSON Schema; the rest it rejects too
+        with pytest.raises(SchemaError):
+            validate_json(bad)
+
+
+def test_not_json_and_missing_file(tmp_path: Path) -> None:
+    path = tmp_path / "c.jsonl"
+    path.write_text(_ep().to_line() + "{oops\n\n" + _ep(1).to_line())
+    with pytest.raises(DdlcError, match="not a JSON record") as e:
+        list(read_episodes(path))
+    assert e.value.where == f"{path}:2"
+    assert [x.id for x in read_episodes(path, skip_bad=True)] == ["ep0", "ep1"]
+    with pytest.raises(DdlcError, match="not found"):
+        list(read_episodes(tmp_path / "nope.jsonl"))
+
+
+def test_reader_streams(tmp_path: Path) -> None:
+    path = tmp_path / "s.jsonl"
+    with EpisodeWriter(path, fsync=False) as w:
+        for i in range(50):
+            w.write(_ep(i))
+    it = read_episodes(path, located=True)
+    first = next(it)  # a generator: nothing beyond the first line is decoded yet
+    assert first.where.endswith(":1") and first.episode.id == "ep0"
+    assert sum(1 for _ in it) == 49
+    assert os.path.getsize(path) > 0
