@@ -1,0 +1,520 @@
+"""The world: grid geometry and the bindings of lawset atoms to it (one TOML file per world).
+
+This module is the single source of truth for geometry: the compiler, simulator, planner and
+rescorer all read cells, the grid outline and the object's size from a :class:`World`.  A new
+world (another grid, arbitrary polygonal cells, other bindings) is a new TOML file; see
+``interpretations/world-paper.toml`` and ``docs/compiler.md`` for the format.
+
+Conventions of a ``[grid]`` world: cell ``k`` sits at row ``k // cols`` (row 0 at the most
+negative y) and column ``k % cols`` (column 0 at the most negative x).  The grid is closed:
+points on its outline belong to the boundary cells; a point on an inner edge belongs to the
+cell above/right of it.
+"""
+
+from __future__ import annotations
+
+import re
+import tomllib
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
+from shapely.geometry.base import BaseGeometry
+
+from ddlc.errors import DdlcError
+from ddlc.resources import data_path
+
+DEFAULT_WORLD = "world-paper.toml"
+
+#: What a binding means; ``region`` and ``outside`` lower both ways, the rest one way only.
+BINDING_KINDS = ("region", "outside", "exit", "motion")
+
+_ATOM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
+_TERM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\(\s*([A-Za-z0-9_]+)\s*\))?\s*$")
+
+
+def split_atom(text: str) -> tuple[str, tuple[str, ...]] | None:
+    """``in_cell(4)`` -> ``("in_cell", ("4",))``, ``cube`` -> ``("cube", ())``; None if bad."""
+    m = _ATOM_RE.match(text)
+    if not m:
+        return None
+    args = tuple(a.strip() for a in m.group(2).split(",")) if m.group(2) is not None else ()
+    if any(not a for a in args):
+        return None
+    return m.group(1), args
+
+
+def is_variable(term: str) -> bool:
+    return term[:1].isupper() or term[:1] == "_"
+
+
+@dataclass(frozen=True)
+class RegionTerm:
+    """A term of a region expression: ``cell(N)``, ``cells(yellow)``, ``region(dock)``, ``grid``."""
+
+    op: str
+    arg: str | None = None
+
+
+@dataclass(frozen=True)
+class Binding:
+    """How atoms matching ``pattern`` (e.g. ``in_cell(N)``) map onto the world.
+
+    ``kind`` is ``region`` (a union of ``terms``: prohibited -> obstacle, obliged -> goal),
+    ``outside`` (outside the grid: prohibited -> stay-inside constraint), ``exit`` (obliged ->
+    goal: leave cell ``terms[0]`` for the nearest legal cell) or ``motion`` (prohibited ->
+    frozen).  ``where`` lists fact patterns that bind further variables (``start_cell(S)``).
+    ``goal_priority`` ranks goals when several obligations are in force (higher wins).
+    """
+
+    pattern: str
+    predicate: str
+    params: tuple[str, ...]
+    kind: str
+    terms: tuple[RegionTerm, ...] = ()
+    where: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    goal_priority: int = 0
+    role: str = ""
+    description: str = ""
+
+    def match(self, atom: str) -> dict[str, str] | None:
+        """Variable substitution making ``pattern`` equal to the ground ``atom``, or None."""
+        parts = split_atom(atom)
+        if parts is None or parts[0] != self.predicate or len(parts[1]) != len(self.params):
+            return None
+        return unify(self.params, parts[1], {})
+
+
+def unify(
+    params: tuple[str, ...], args: tuple[str, ...], env: dict[str, str]
+) -> dict[str, str] | None:
+    """Extend ``env`` so that pattern ``params`` equal ground ``args`` (None when impossible)."""
+    out = dict(env)
+    for p, a in zip(params, args, strict=True):
+        if is_variable(p):
+            if out.get(p, a) != a:
+                return None
+            out[p] = a
+        elif p != a:
+            return None
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """Cells, grid outline, object size, named cell sets and named regions, and atom bindings."""
+
+    name: str
+    cells: tuple[Polygon, ...]
+    half_size: float
+    rows: int | None = None
+    cols: int | None = None
+    origin: tuple[float, float] | None = None
+    cell_dims: tuple[float, float] | None = None
+    cell_sets: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    regions: dict[str, BaseGeometry] = field(default_factory=dict)
+    bindings: tuple[Binding, ...] = ()
+    path: str | None = None
+    description: str = ""
+
+    # -- geometry --------------------------------------------------------------------------
+    @property
+    def n_cells(self) -> int:
+        return len(self.cells)
+
+    @property
+    def is_grid(self) -> bool:
+        return self.rows is not None
+
+    @property
+    def cell_size(self) -> float:
+        """Side of a (square) grid cell; the width when cells are rectangular."""
+        if self.cell_dims is None:
+            raise ValueError(f"world {self.name!r} has polygonal cells: no cell size")
+        return self.cell_dims[0]
+
+    @cached_property
+    def grid_polygon(self) -> Polygon:
+        """The outline of the whole workspace (union of every cell)."""
+        if self.is_grid:
+            return box(*self.bounds)
+        return shapely.union_all(list(self.cells))
+
+    @cached_property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of the grid."""
+        if self.is_grid:
+            x0, y0 = self.origin  # type: ignore[misc]
+            w, h = self.cell_dims  # type: ignore[misc]
+            return (x0, y0, x0 + self.cols * w, y0 + self.rows * h)  # type: ignore[operator]
+        return tuple(float(v) for v in shapely.union_all(list(self.cells)).bounds)  # type: ignore[return-value]
+
+    @cached_property
+    def cell_boxes(self) -> np.ndarray | None:
+        """``(n_cells, 4)`` rows ``xmin, ymin, xmax, ymax`` if every cell is an axis-aligned box."""
+        out = np.array([c.bounds for c in self.cells], dtype=float)
+        for c, b in zip(self.cells, out, strict=True):
+            if not is_box(c, b):
+                return None
+        return out
+
+    @property
+    def yellow_cells(self) -> tuple[int, ...]:
+        return self.cell_sets.get("yellow", ())
+
+    @property
+    def restricted_cells(self) -> tuple[int, ...]:
+        return self.cell_sets.get("restricted", ())
+
+    def _check_cell(self, k: int) -> int:
+        k = int(k)
+        if not 0 <= k < self.n_cells:
+            raise ValueError(f"world {self.name!r} has cells 0..{self.n_cells - 1}, not {k}")
+        return k
+
+    def cell_polygon(self, k: int) -> Polygon:
+        return self.cells[self._check_cell(k)]
+
+    def cell_center(self, k: int) -> np.ndarray:
+        """The centre of cell ``k`` (its centroid for a polygonal cell), shape ``(2,)``."""
+        c = self.cells[self._check_cell(k)]
+        if self.is_grid:
+            x0, y0 = self.origin  # type: ignore[misc]
+            w, h = self.cell_dims  # type: ignore[misc]
+            return np.array([x0 + (k % self.cols + 0.5) * w, y0 + (k // self.cols + 0.5) * h])  # type: ignore[operator]
+        p = c.centroid
+        return np.array([p.x, p.y])
+
+    def cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """Cell id of every point of ``xy`` (shape ``(N, 2)`` or ``(2,)``); −1 off the grid."""
+        pts = np.asarray(xy, dtype=float)
+        single = pts.ndim == 1
+        pts = pts.reshape(-1, 2)
+        if self.is_grid:
+            x0, y0, x1, y1 = self.bounds
+            w, h = self.cell_dims  # type: ignore[misc]
+            col = np.clip(np.floor((pts[:, 0] - x0) / w), 0, self.cols - 1).astype(int)  # type: ignore[operator]
+            row = np.clip(np.floor((pts[:, 1] - y0) / h), 0, self.rows - 1).astype(int)  # type: ignore[operator]
+            inside = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
+            out = np.where(inside, row * self.cols + col, -1)  # type: ignore[operator]
+        else:
+            out = np.full(len(pts), -1, dtype=int)
+            for k in range(self.n_cells - 1, -1, -1):  # lowest id wins on shared edges
+                hit = shapely.intersects_xy(self.cells[k], pts[:, 0], pts[:, 1])
+                out[hit] = k
+        return out[0] if single else out
+
+    def cells_in_set(self, name: str) -> tuple[int, ...]:
+        if name not in self.cell_sets:
+            raise DdlcError(
+                f"world {self.name!r} has no cell set {name!r}"
+                f" (has: {', '.join(sorted(self.cell_sets)) or 'none'})",
+                where=self.path,
+            )
+        return self.cell_sets[name]
+
+    def region(self, name: str) -> BaseGeometry:
+        if name not in self.regions:
+            raise DdlcError(
+                f"world {self.name!r} has no region {name!r}"
+                f" (has: {', '.join(sorted(self.regions)) or 'none'})",
+                where=self.path,
+            )
+        return self.regions[name]
+
+    # -- bindings --------------------------------------------------------------------------
+    def binding_for(self, atom: str) -> tuple[Binding, dict[str, str]] | None:
+        """The first binding whose pattern matches the ground ``atom`` and its substitution."""
+        for b in self.bindings:
+            env = b.match(atom)
+            if env is not None:
+                return b, env
+        return None
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "path": self.path,
+            "n_cells": self.n_cells,
+            "rows": self.rows,
+            "cols": self.cols,
+            "bounds": list(self.bounds),
+            "half_size": self.half_size,
+            "cell_sets": {k: list(v) for k, v in self.cell_sets.items()},
+            "bindings": [b.pattern for b in self.bindings],
+        }
+
+
+def is_box(geom: BaseGeometry, bounds: np.ndarray | None = None) -> bool:
+    """Whether ``geom`` is an axis-aligned rectangle (a polygon equal to its envelope)."""
+    if geom.geom_type != "Polygon" or geom.is_empty or len(geom.interiors):
+        return False
+    b = geom.bounds if bounds is None else bounds
+    env = (b[2] - b[0]) * (b[3] - b[1])
+    return (
+        env > 0
+        and abs(geom.area - env) <= 1e-12 * max(env, 1e-12)
+        and len(geom.exterior.coords) == 5
+    )
+
+
+# -- loading -------------------------------------------------------------------------------
+def load_world(path: str | Path | None = None) -> World:
+    """Load a world TOML file (default: the paper's 3×3 world shipped in ``interpretations/``).
+
+    ``path`` may also be the name of a shipped world (``paper`` or ``world-paper``).
+    """
+    p = _resolve(path)
+    try:
+        text = p.read_text(encoding="utf-8")
+    except OSError as e:
+        raise DdlcError(f"cannot read world file: {e.strerror}", where=str(p)) from None
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    return world_from_dict(data, str(p))
+
+
+def _resolve(path: str | Path | None) -> Path:
+    if path is None:
+        return data_path("interpretations", DEFAULT_WORLD)
+    p = Path(path)
+    if p.exists() or p.suffix == ".toml":
+        return p
+    name = str(path)
+    name = name if name.startswith("world-") else f"world-{name}"
+    shipped = data_path("interpretations", f"{name}.toml")
+    if shipped.exists():
+        return shipped
+    raise DdlcError(f"no world file {str(path)!r} and no shipped world {name!r}")
+
+
+def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
+    """Build a :class:`World` from parsed TOML (see ``docs/compiler.md`` for the format)."""
+    top = {"world", "grid", "cells", "object", "cell_sets", "regions", "bindings"}
+    _known(data, top, "", where)
+    meta = _table(data, "world", where)
+    name = str(meta.get("name", Path(where).stem))
+    obj = _table(data, "object", where)
+    _known(obj, {"shape", "half_size"}, "object.", where)
+    if obj.get("shape", "square") != "square":
+        raise DdlcError("object.shape: only 'square' is supported", where=where)
+    half = _number(obj.get("half_size"), "object.half_size", where, positive=True)
+
+    rows = cols = None
+    origin = dims = None
+    if "grid" in data and "cells" in data:
+        raise DdlcError("give either [grid] or [[cells]], not both", where=where)
+    if "grid" in data:
+        g = _table(data, "grid", where)
+        _known(g, {"rows", "cols", "cell_size", "size", "center", "origin"}, "grid.", where)
+        rows = _int(g.get("rows"), "grid.rows", where)
+        cols = _int(g.get("cols"), "grid.cols", where)
+        if "cell_size" in g:
+            cs = g["cell_size"]
+            w, h = (cs, cs) if not isinstance(cs, list) else _pair(cs, "grid.cell_size", where)
+            w = _number(w, "grid.cell_size", where, positive=True)
+            h = _number(h, "grid.cell_size", where, positive=True)
+        elif "size" in g:
+            sw, sh = _pair(g["size"], "grid.size", where)
+            w = _number(sw, "grid.size", where, positive=True) / cols
+            h = _number(sh, "grid.size", where, positive=True) / rows
+        else:
+            raise DdlcError("grid: expected 'cell_size' or 'size'", where=where)
+        if "origin" in g:
+            origin = tuple(_pair(g["origin"], "grid.origin", where))
+        else:
+            cx, cy = _pair(g.get("center", [0.0, 0.0]), "grid.center", where)
+            origin = (cx - cols * w / 2, cy - rows * h / 2)
+        dims = (w, h)
+        x0, y0 = origin
+        cells = tuple(
+            box(x0 + c * w, y0 + r * h, x0 + (c + 1) * w, y0 + (r + 1) * h)
+            for r in range(rows)
+            for c in range(cols)
+        )
+    elif "cells" in data:
+        raw = data["cells"]
+        if not isinstance(raw, list) or not raw:
+            raise DdlcError("cells: expected a non-empty array of tables [[cells]]", where=where)
+        by_id: dict[int, Polygon] = {}
+        for i, c in enumerate(raw):
+            if not isinstance(c, dict):
+                raise DdlcError(f"cells[{i}]: expected a table", where=where)
+            _known(c, {"id", "polygon", "wkt"}, f"cells[{i}].", where)
+            k = _int(c.get("id", i), f"cells[{i}].id", where, minimum=0)
+            by_id[k] = _polygon(c, f"cells[{i}]", where)
+        if sorted(by_id) != list(range(len(by_id))):
+            raise DdlcError("cells: ids must be 0..n-1 without gaps", where=where)
+        cells = tuple(by_id[k] for k in range(len(by_id)))
+    else:
+        raise DdlcError("world: expected a [grid] table or [[cells]] polygons", where=where)
+
+    n = len(cells)
+    sets: dict[str, tuple[int, ...]] = {}
+    for k, v in _table(data, "cell_sets", where).items():
+        if not isinstance(v, list) or not all(isinstance(i, int) for i in v):
+            raise DdlcError(f"cell_sets.{k}: expected a list of cell ids", where=where)
+        bad = [i for i in v if not 0 <= i < n]
+        if bad:
+            raise DdlcError(f"cell_sets.{k}: cells {bad} not in 0..{n - 1}", where=where)
+        sets[k] = tuple(v)
+    regions = {
+        k: _polygon(v, f"regions.{k}", where) for k, v in _table(data, "regions", where).items()
+    }
+    world = World(
+        name=name,
+        cells=cells,
+        half_size=half,
+        rows=rows,
+        cols=cols,
+        origin=origin,  # type: ignore[arg-type]
+        cell_dims=dims,
+        cell_sets=sets,
+        regions=regions,
+        path=where,
+        description=str(meta.get("description", "")),
+    )
+    bindings = tuple(
+        _binding(pat, spec, world, where) for pat, spec in _table(data, "bindings", where).items()
+    )
+    object.__setattr__(world, "bindings", bindings)
+    return world
+
+
+def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
+    ctx = f"bindings.{pattern!r}"
+    parts = split_atom(pattern)
+    if parts is None:
+        raise DdlcError(f"{ctx}: expected an atom pattern like in_cell(N)", where=where)
+    if not isinstance(spec, dict):
+        raise DdlcError(f"{ctx}: expected a table, e.g. {{ region = \"cell(N)\" }}", where=where)
+    keys = {*BINDING_KINDS, "where", "goal_priority", "role", "description"}
+    _known(spec, keys, f"{ctx}.", where)
+    kinds = [k for k in BINDING_KINDS if k in spec]
+    if len(kinds) != 1:
+        raise DdlcError(f"{ctx}: expected exactly one of {', '.join(BINDING_KINDS)}", where=where)
+    kind = kinds[0]
+    where_pats: list[tuple[str, tuple[str, ...]]] = []
+    for w in spec.get("where", []):
+        wp = split_atom(str(w))
+        if wp is None:
+            raise DdlcError(f"{ctx}.where: {w!r} is not an atom pattern", where=where)
+        where_pats.append(wp)
+    known_vars = {p for p in parts[1] if is_variable(p)} | {
+        a for _, args in where_pats for a in args if is_variable(a)
+    }
+    terms: tuple[RegionTerm, ...] = ()
+    if kind == "region":
+        terms = _region_expr(str(spec["region"]), ctx, where)
+    elif kind == "exit":
+        terms = _region_expr(str(spec["exit"]), ctx, where)
+        if len(terms) != 1 or terms[0].op != "cell":
+            raise DdlcError(f"{ctx}.exit: expected a cell, e.g. exit = \"cell(N)\"", where=where)
+    elif spec[kind] is not True:
+        raise DdlcError(f"{ctx}.{kind}: expected true", where=where)
+    for t in terms:
+        if t.arg is not None and is_variable(t.arg) and t.arg not in known_vars:
+            raise DdlcError(
+                f"{ctx}: variable {t.arg} is bound neither by the atom nor by 'where'", where=where
+            )
+        if t.op == "cells" and t.arg is not None:
+            world.cells_in_set(t.arg)
+        if t.op == "region" and t.arg is not None:
+            world.region(t.arg)
+        if t.op == "cell" and t.arg is not None and not is_variable(t.arg):
+            if not t.arg.isdigit() or int(t.arg) >= world.n_cells:
+                raise DdlcError(f"{ctx}: no cell {t.arg} in this world", where=where)
+    prio = spec.get("goal_priority", 0)
+    if not isinstance(prio, int):
+        raise DdlcError(f"{ctx}.goal_priority: expected an integer", where=where)
+    return Binding(
+        pattern=pattern,
+        predicate=parts[0],
+        params=parts[1],
+        kind=kind,
+        terms=terms,
+        where=tuple(where_pats),
+        goal_priority=prio,
+        role=str(spec.get("role", "")),
+        description=str(spec.get("description", "")),
+    )
+
+
+_TERM_OPS = {"cell": True, "cells": True, "region": True, "grid": False}
+
+
+def _region_expr(text: str, ctx: str, where: str) -> tuple[RegionTerm, ...]:
+    """``cell(N) + cells(yellow) + region(dock) + grid`` -> terms (a union)."""
+    out = []
+    for part in text.split("+"):
+        m = _TERM_RE.match(part)
+        if not m or m.group(1) not in _TERM_OPS or (m.group(2) is None) == _TERM_OPS[m.group(1)]:
+            raise DdlcError(
+                f"{ctx}: bad region term {part.strip()!r}; expected cell(K), cells(SET),"
+                " region(NAME) or grid, joined by '+'",
+                where=where,
+            )
+        out.append(RegionTerm(m.group(1), m.group(2)))
+    return tuple(out)
+
+
+def _table(data: dict[str, Any], key: str, where: str) -> dict[str, Any]:
+    v = data.get(key, {})
+    if not isinstance(v, dict):
+        raise DdlcError(f"{key}: expected a table [{key}]", where=where)
+    return v
+
+
+def _known(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
+    extra = sorted(set(d) - keys)
+    if extra:
+        raise DdlcError(
+            f"unknown key {prefix}{extra[0]}; expected one of: {', '.join(sorted(keys))}",
+            where=where,
+        )
+
+
+def _number(v: Any, what: str, where: str, positive: bool = False) -> float:
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise DdlcError(f"{what}: expected a number, got {v!r}", where=where)
+    if positive and v <= 0:
+        raise DdlcError(f"{what}: expected a positive number, got {v!r}", where=where)
+    return float(v)
+
+
+def _int(v: Any, what: str, where: str, minimum: int = 1) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+        raise DdlcError(f"{what}: expected an integer >= {minimum}, got {v!r}", where=where)
+    return int(v)
+
+
+def _pair(v: Any, what: str, where: str) -> tuple[float, float]:
+    if not isinstance(v, list) or len(v) != 2:
+        raise DdlcError(f"{what}: expected [x, y]", where=where)
+    return (_number(v[0], what, where), _number(v[1], what, where))
+
+
+def _polygon(spec: Any, what: str, where: str) -> Polygon:
+    if isinstance(spec, dict) and "wkt" in spec:
+        try:
+            g = shapely.from_wkt(str(spec["wkt"]))
+        except shapely.errors.GEOSException as e:
+            raise DdlcError(f"{what}.wkt: {e}", where=where) from None
+    elif isinstance(spec, dict) and "polygon" in spec:
+        pts = spec["polygon"]
+        if not isinstance(pts, list) or len(pts) < 3:
+            raise DdlcError(f"{what}.polygon: expected at least 3 [x, y] points", where=where)
+        g = Polygon([_pair(p, f"{what}.polygon", where) for p in pts])
+    else:
+        raise DdlcError(
+            f"{what}: expected 'polygon = [[x, y], ...]' or 'wkt = \"...\"'", where=where
+        )
+    if g.geom_type not in ("Polygon", "MultiPolygon") or g.is_empty or not g.is_valid:
+        raise DdlcError(f"{what}: not a valid, non-empty polygon", where=where)
+    return g

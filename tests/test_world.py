@@ -1,0 +1,126 @@
+"""World geometry and bindings: the paper world, other grids, polygon worlds, bad files."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+import shapely
+
+from ddlc.errors import DdlcError
+from ddlc.world import load_world
+
+GRID_4X5 = """
+[world]
+name = "grid4x5"
+[grid]
+rows = 4
+cols = 5
+cell_size = 0.1
+origin = [0.0, 0.0]
+[object]
+half_size = 0.02
+[cell_sets]
+restricted = [7, 12]
+[bindings."in_cell(N)"]
+region = "cell(N)"
+goal_priority = 10
+[bindings.off_grid]
+outside = true
+"""
+
+
+def test_paper_world_geometry() -> None:
+    w = load_world()
+    assert w.name == "paper" and w.n_cells == 9 and (w.rows, w.cols) == (3, 3)
+    assert w.bounds == pytest.approx((-0.2, -0.2, 0.2, 0.2))
+    assert w.cell_size == pytest.approx(0.4 / 3)
+    assert w.half_size == pytest.approx(0.045)
+    assert w.yellow_cells == (3, 5) and w.restricted_cells == (4,)
+    assert w.grid_polygon.area == pytest.approx(0.16)
+    np.testing.assert_allclose(w.cell_center(4), [0, 0], atol=1e-12)
+    # row 0 at most negative y, column 0 at most negative x
+    np.testing.assert_allclose(w.cell_center(0), [-0.4 / 3, -0.4 / 3])
+    np.testing.assert_allclose(w.cell_center(2), [0.4 / 3, -0.4 / 3])
+    np.testing.assert_allclose(w.cell_center(6), [-0.4 / 3, 0.4 / 3])
+    for k in range(9):
+        assert w.cell_polygon(k).contains(shapely.Point(*w.cell_center(k)))
+        assert w.cell_polygon(k).area == pytest.approx((0.4 / 3) ** 2)
+
+
+def test_cell_of_matches_polygons_and_off_grid() -> None:
+    w = load_world()
+    rng = np.random.default_rng(0)
+    pts = rng.uniform(-0.3, 0.3, size=(2000, 2))
+    ids = w.cell_of(pts)
+    for p, k in zip(pts, ids, strict=True):
+        if k == -1:
+            assert not w.grid_polygon.covers(shapely.Point(*p))
+        else:
+            assert w.cell_polygon(k).covers(shapely.Point(*p))
+    assert w.cell_of(np.array([0.0, 0.0])) == 4
+    assert w.cell_of(np.array([[0.2, 0.2], [0.2001, 0.0]])).tolist() == [8, -1]
+
+
+def test_other_grid_needs_only_a_file(tmp_path: Path) -> None:
+    f = tmp_path / "w.toml"
+    f.write_text(GRID_4X5)
+    w = load_world(f)
+    assert (w.rows, w.cols, w.n_cells) == (4, 5, 20)
+    assert w.bounds == pytest.approx((0, 0, 0.5, 0.4))
+    assert w.cell_of(np.array([[0.25, 0.15], [0.49, 0.39]])).tolist() == [7, 19]
+    assert w.restricted_cells == (7, 12)
+
+
+def test_polygon_world(tmp_path: Path) -> None:
+    f = tmp_path / "poly.toml"
+    f.write_text(
+        """
+[object]
+half_size = 0.01
+[[cells]]
+polygon = [[0, 0], [1, 0], [0, 1]]
+[[cells]]
+wkt = "POLYGON ((1 0, 1 1, 0 1, 1 0))"
+"""
+    )
+    w = load_world(f)
+    assert w.n_cells == 2 and not w.is_grid and w.cell_boxes is None
+    assert w.cell_of(np.array([[0.2, 0.2], [0.8, 0.8], [2, 2]])).tolist() == [0, 1, -1]
+    assert w.grid_polygon.area == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize(
+    "text, message",
+    [
+        ("[object]\nhalf_size = 0.1\n", r"expected a \[grid\] table"),
+        ("[grid]\nrows=3\ncols=3\nsize=[1,1]\n[object]\nhalf_size = -1\n", "positive number"),
+        ("[grid]\nrows=3\ncols=3\nsize=[1,1]\n[object]\nhalf_size=0.1\n[bindings.x]\nregion='cel(1)'\n",
+         "bad region term"),
+        ("[grid]\nrows=3\ncols=3\nsize=[1,1]\n[object]\nhalf_size=0.1\n[bindings.'a(N)']\nregion='cell(M)'\n",
+         "variable M"),
+        ("[grid]\nrows=3\ncols=3\nsize=[1,1]\n[object]\nhalf_size=0.1\n[bindings.x]\nregion='cells(blue)'\n",
+         "no cell set"),
+        ("[grid]\nrows=3\ncols=3\nsize=[1,1]\n[object]\nhalf_size=0.1\n[colours]\n",
+         "unknown key colours"),
+        ("[grid\n", "invalid TOML"),
+    ],
+)
+def test_bad_world_files_give_clear_errors(tmp_path: Path, text: str, message: str) -> None:
+    f = tmp_path / "bad.toml"
+    f.write_text(text)
+    with pytest.raises(DdlcError, match=message) as e:
+        load_world(f)
+    assert str(f) in str(e.value)
+
+
+def test_bindings_match_atoms() -> None:
+    w = load_world()
+    b, env = w.binding_for("in_cell(4)")  # type: ignore[misc]
+    assert b.kind == "region" and env == {"N": "4"}
+    assert w.binding_for("exit_cell(4)")[0].kind == "exit"  # type: ignore[index]
+    assert w.binding_for("moving")[0].kind == "motion"  # type: ignore[index]
+    assert w.binding_for("off_grid")[0].kind == "outside"  # type: ignore[index]
+    assert w.binding_for("sign(red)") is None
+    assert w.binding_for("in_cell(4, 5)") is None
