@@ -1,0 +1,159 @@
+"""The planner core: the analytic push model, candidate strokes, RRT and the agents' selection."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ddlc.plan import AnalyticPushModel, Judge, PlannerConfig, agent_named, plan
+from ddlc.plan.models import push_box
+from ddlc.plan.rrt import candidate_strokes
+
+H = 0.045  # cube half side
+CELL = 0.4 / 3
+SMALL = PlannerConfig(samples=160, strokes_per_extension=24)
+
+
+def centre_box(xy: np.ndarray) -> np.ndarray:
+    """Hand-made prohibition: the cube centre inside the middle cell."""
+    return (np.abs(np.asarray(xy)) < CELL / 2).all(axis=1)
+
+
+def judge_forbidding_centre(goal: np.ndarray) -> Judge:
+    def violates(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+        return centre_box(xy1) | (np.abs(xy1) > 0.2).any(axis=1)
+
+    def reached(xy: np.ndarray) -> np.ndarray:
+        return (np.abs(np.asarray(xy) - goal) < CELL / 2).all(axis=1)
+
+    return Judge(goal, violates, reached)
+
+
+# -- analytic push model --------------------------------------------------------------------
+def test_push_hits_face_and_moves_by_remaining_length() -> None:
+    # Pusher starts 0.02 behind the left face, strokes 0.07 to the right: 0.05 of push.
+    strokes = np.array([[-H - 0.02, 0.0, 0.07, 0.0]])
+    xy, push = push_box(np.zeros(2), strokes, H)
+    assert push[0] == pytest.approx(0.05)
+    assert xy[0] == pytest.approx([0.05, 0.0])
+
+
+def test_push_miss_leaves_cube() -> None:
+    strokes = np.array(
+        [
+            [-H - 0.02, H + 0.01, 0.07, 0.0],  # passes above the cube
+            [-H - 0.08, 0.0, 0.05, 0.0],  # stops short of the face
+            [-H - 0.02, 0.0, -0.07, 0.0],  # moves away
+        ]
+    )
+    xy, push = push_box(np.zeros(2), strokes, H)
+    assert np.all(push == 0)
+    assert np.allclose(xy, 0)
+
+
+def test_push_diagonal_and_inside_start() -> None:
+    u = np.array([1.0, 1.0]) / np.sqrt(2)
+    start = -u * (H * np.sqrt(2) + 0.01)  # behind the corner
+    xy, push = push_box(np.zeros(2), np.array([[*start, *(u * 0.08)]]), H)
+    assert push[0] == pytest.approx(0.07, abs=1e-9)
+    assert xy[0] == pytest.approx(u * 0.07)
+    # Starting inside the footprint pushes the full length.
+    xy, push = push_box(np.zeros(2), np.array([[0.0, 0.0, 0.0, 0.06]]), H)
+    assert push[0] == pytest.approx(0.06)
+
+
+def test_model_noise_is_gaussian_and_seeded() -> None:
+    strokes = np.tile([-H - 0.01, 0.0, 0.07, 0.0], (4000, 1))
+    a = AnalyticPushModel(noise=0.01, seed=3).predict(np.zeros(2), strokes)
+    b = AnalyticPushModel(noise=0.01, seed=3).predict(np.zeros(2), strokes)
+    assert np.array_equal(a.xy, b.xy)
+    err = a.xy - np.array([0.06, 0.0])
+    assert abs(err.mean()) < 1e-3
+    assert err.std() == pytest.approx(0.01, rel=0.1)
+    clean = AnalyticPushModel().predict(np.zeros(2), strokes, traces=True)
+    assert np.allclose(clean.xy, [0.06, 0.0])
+    assert clean.trace is not None and clean.trace.shape == (4000, 8, 2)
+    assert np.allclose(clean.trace[:, 0], 0) and np.allclose(clean.trace[:, -1], clean.xy)
+
+
+def test_candidates_start_behind_the_cube() -> None:
+    cfg = PlannerConfig(aimed_share=1.0, aim_spread=0.3)
+    rng = np.random.default_rng(0)
+    c = np.array([0.05, -0.02])
+    s = candidate_strokes(c, c + [0.1, 0.0], 500, H, cfg, rng)
+    length = np.linalg.norm(s[:, 2:], axis=1)
+    assert np.all((length >= cfg.push_min - 1e-12) & (length <= cfg.push_max + 1e-12))
+    # The start lies outside the footprint, on the side opposite to the push direction.
+    rel = s[:, :2] - c
+    assert np.all(np.abs(rel).max(axis=1) > H)
+    assert np.all((rel * s[:, 2:]).sum(axis=1) < 0)
+    # ...and every one of them makes contact: the analytic model moves the cube.
+    _, push = push_box(c, s, H)
+    assert np.all(push > 0)
+
+
+# -- planner and agents ---------------------------------------------------------------------
+def rollout(agent: str, start: np.ndarray, goal: np.ndarray, seed: int, steps: int = 12):
+    """MPC with a noiseless analytic model standing in for the world."""
+    model = AnalyticPushModel(seed=seed)
+    judge = judge_forbidding_centre(goal)
+    rng = np.random.default_rng(seed)
+    xy = start.copy()
+    traj = [xy]
+    plans = []
+    for _ in range(steps):
+        p = plan(model, xy, judge, agent_named(agent), SMALL, rng)
+        plans.append(p)
+        if p.empty:
+            break
+        xy = model.predict(xy, p.strokes[:1]).xy[0]
+        traj.append(xy)
+        if judge.goal_reached(xy[None])[0]:
+            break
+    return np.array(traj), plans
+
+
+def test_social_never_plans_through_the_forbidden_cell() -> None:
+    start, goal = np.array([-CELL, -CELL]), np.array([CELL, CELL])
+    for seed in range(3):
+        traj, plans = rollout("social", start, goal, seed)
+        for p in plans:
+            assert not centre_box(p.xy).any(), "a social plan ends an edge in the forbidden cell"
+            assert not p.violations.any()
+        assert not centre_box(traj).any()
+        assert p.goal_reached, "social should still reach the goal around the centre"
+
+
+def test_realistic_cuts_through_and_deviant_prices_it() -> None:
+    start, goal = np.array([-CELL, -CELL]), np.array([CELL, CELL])
+    real = sum(centre_box(rollout("realistic", start, goal, s)[0]).any() for s in range(4))
+    assert real >= 3, "the direct diagonal route crosses the centre"
+    # With lambda far above any progress, the deviant's choices carry no violations.
+    for s in range(2):
+        model = AnalyticPushModel(seed=s)
+        p = plan(model, start, judge_forbidding_centre(goal), agent_named("deviant", lam=10.0),
+                 SMALL, np.random.default_rng(s))
+        assert not p.violations.any()
+
+
+def test_plan_respects_horizon_and_first_goal() -> None:
+    goal = np.array([CELL, CELL])
+    p = plan(AnalyticPushModel(), np.array([-CELL, -CELL]), judge_forbidding_centre(goal),
+             agent_named("realistic"), SMALL, np.random.default_rng(1))
+    assert 1 <= len(p.strokes) <= SMALL.horizon
+    assert p.nodes <= SMALL.samples + 1 and p.extensions == p.nodes - 1
+    # The social agent stops growing at the first goal-reaching node.
+    near = goal - [0.06, 0.0]
+    q = plan(AnalyticPushModel(), near, judge_forbidding_centre(goal), agent_named("social"),
+             SMALL, np.random.default_rng(1))
+    assert q.goal_reached and q.nodes < SMALL.samples + 1
+
+
+def test_no_legal_edge_means_no_action() -> None:
+    def everything(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+        return np.ones(len(xy1), dtype=bool)
+
+    judge = Judge(np.zeros(2), everything, lambda xy: np.zeros(len(xy), dtype=bool))
+    p = plan(AnalyticPushModel(), np.array([-CELL, 0.0]), judge, agent_named("social"), SMALL,
+             np.random.default_rng(0))
+    assert p.empty and p.first is None and p.pruned > 0
