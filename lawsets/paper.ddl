@@ -53,8 +53,11 @@ R7b: in_yellow_cell, visited(4), sign(yellow) => sign(red)
 # Isomorphism gap: the paper's Table 1 writes the body as [P]moving.  Read literally, a
 # strong permission of moving is never derived by any rule, so R8 would never fire.  The
 # paper's code meant "moving is not forbidden", i.e. the weak permission ~[O]~moving.
+# R8[N=4] opposes R2 and R10 only if the task goal were the centre cell, which no task of the
+# paper has; the paper gives no superiority there, so none is added (W201 allowed).
 @name reach_goal
 @source "The cube is obliged to reach its goal cell while it may move."
+@allow W201
 R8: goal_cell(N), ~[O]~moving => [O] in_cell(N)
 
 # Isomorphism gap: the paper's Table 1 writes the body as [P]in_cell(4), [P]~in_cell(4).
@@ -63,7 +66,7 @@ R8: goal_cell(N), ~[O]~moving => [O] in_cell(N)
 # here as "neither is obligatory, and the centre is not strongly permitted".
 @name freeze_on_conflict
 @source "When entering and not entering the centre are both permitted, the cube must not move."
-R9: ~[O] in_cell(4), ~[O] ~in_cell(4), ~[P] in_cell(4) => [O] ~moving
+R9: ~[O]in_cell(4), ~[O]~in_cell(4), ~[P]in_cell(4) => [O] ~moving
 
 @name leave_centre
 @source "A cube in the centre cell must leave it for the nearest legal cell (contrary-to-duty)."

@@ -6,11 +6,10 @@ import sys
 
 from rich.console import Console
 
-from ddlc.cli.app import app, sim_app
-from ddlc.errors import DdlcError
-
 # Command modules: importing one registers its commands.
 from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
+from ddlc.cli.app import app, sim_app
+from ddlc.errors import DdlcError
 
 
 def main() -> None:

@@ -1,0 +1,5 @@
+"""``python -m ddlc`` runs the command line."""
+
+from ddlc.cli import main
+
+main()

@@ -1,0 +1,125 @@
+"""Compiler-style diagnostics: ``path:line:col: error[E103]: message`` with an excerpt and caret.
+
+Every stage (syntax, includes, checks, grounding) reports through :class:`Diagnostic`; the CLI
+renders them as text or JSON.  Codes are stable: ``E0xx`` reading and syntax, ``E1xx`` errors of
+the lawset, ``W2xx`` warnings (each can be switched off with ``--allow CODE`` or an ``@allow CODE``
+annotation on the rule).
+"""
+
+from __future__ import annotations
+
+import difflib
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from typing import Any
+
+from ddlc.ast import Span
+
+#: Every code with a one-line summary (shown by ``ddlc check --explain-codes``).
+CODES: dict[str, str] = {
+    "E001": "syntax error",
+    "E002": "file cannot be read (missing, not UTF-8 text, or too large)",
+    "E003": "included file not found",
+    "E004": "include cycle",
+    "E101": "duplicate rule label",
+    "E102": "superiority names an unknown rule",
+    "E103": "cycle in the superiority relation",
+    "E104": "unsafe variable: occurs in the head but in no body literal",
+    "E105": "ungroundable variable: no declared domain for it",
+    "E106": "ill-formed compensation chain",
+    "E107": "fact is not ground",
+    "E108": "unknown domain in a declaration",
+    "E109": "arity differs from the predicate's declaration",
+    "E110": "constant outside the declared domain of its argument",
+    "E111": "unsupported rule form",
+    "E112": "ill-formed name (predicates and constants are lower-case, variables Capitalised)",
+    "E113": "annotation not followed by a rule",
+    "E114": "duplicate declaration",
+    "E115": "variable used with two different domains",
+    "E116": "invalid domain",
+    "W201": "opposing rules with no superiority between them",
+    "W202": "rule can never fire",
+    "W203": "unused declaration",
+    "W204": "superiority between rules that never oppose each other",
+}
+
+
+@dataclass(frozen=True)
+class Diagnostic:
+    severity: str  # "error" | "warning"
+    code: str
+    message: str
+    span: Span | None = None
+    expected: tuple[str, ...] = ()
+    hint: str | None = None
+    notes: tuple[str, ...] = field(default=())
+
+    @property
+    def is_error(self) -> bool:
+        return self.severity == "error"
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "severity": self.severity,
+            "code": self.code,
+            "message": self.message,
+            "path": self.span.path if self.span else None,
+            "line": self.span.line if self.span else None,
+            "column": self.span.col if self.span else None,
+            "end_column": self.span.end_col if self.span else None,
+            "expected": list(self.expected),
+            "hint": self.hint,
+            "notes": list(self.notes),
+        }
+
+
+def error(code: str, message: str, span: Span | None = None, **kw: Any) -> Diagnostic:
+    return Diagnostic("error", code, message, span, **kw)
+
+
+def warning(code: str, message: str, span: Span | None = None, **kw: Any) -> Diagnostic:
+    return Diagnostic("warning", code, message, span, **kw)
+
+
+def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
+    """A "did you mean" hint for a misspelt name, or None."""
+    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    return f"did you mean '{close[0]}'?" if close else None
+
+
+MAX_EXCERPT = 200
+
+
+def render(d: Diagnostic, sources: dict[str, list[str]] | None = None) -> str:
+    """Human text: the header line, the source line with a caret, expected/hint/notes."""
+    where = f"{d.span.path}:{d.span.line}:{d.span.col}: " if d.span and d.span.line else (
+        f"{d.span.path}: " if d.span else ""
+    )
+    out = [f"{where}{d.severity}[{d.code}]: {d.message}"]
+    lines = (sources or {}).get(d.span.path) if d.span else None
+    if d.span and lines and 1 <= d.span.line <= len(lines):
+        text = lines[d.span.line - 1].rstrip("\n")
+        col = max(d.span.col, 1)
+        start = 0
+        if len(text) > MAX_EXCERPT:  # a 10 MB line gets a window around the column
+            start = max(0, col - 1 - MAX_EXCERPT // 2)
+            text = text[start : start + MAX_EXCERPT]
+        text = "".join(ch if ch.isprintable() or ch == "\t" else "\ufffd" for ch in text)
+        width = max(1, min(d.span.end_col - d.span.col, len(text) - (col - 1 - start)))
+        gutter = f"{d.span.line:>4} | "
+        out.append(gutter + text)
+        out.append(" " * (len(gutter) + col - 1 - start) + "^" * width)
+    if d.expected:
+        out.append("  = expected: " + ", ".join(d.expected))
+    if d.hint:
+        out.append(f"  = help: {d.hint}")
+    for n in d.notes:
+        out.append(f"  = note: {n}")
+    return "\n".join(out)
+
+
+def summary(diags: Iterable[Diagnostic]) -> str:
+    ds = list(diags)
+    e = sum(d.is_error for d in ds)
+    w = len(ds) - e
+    return f"{e} error{'s' if e != 1 else ''}, {w} warning{'s' if w != 1 else ''}"

@@ -1,0 +1,325 @@
+"""Grounding: rule schemas over declared finite domains → a ground :class:`~ddlc.theory.Theory`.
+
+A variable takes its domain from the declared signature (``pred``/``input``) of a predicate
+whose argument position it occupies.  Structural errors of the lawset (duplicate labels,
+unknown or cyclic superiority, unsafe or ungroundable variables, ill-formed chains, …) are
+reported here as diagnostics; the rules they affect are left out of the theory.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import defaultdict
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+
+from ddlc import ast
+from ddlc.diagnostics import Diagnostic, did_you_mean, error
+from ddlc.printer import rule as rule_text
+from ddlc.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
+
+#: Grounding refuses to build more ground rules than this from one schema.
+MAX_INSTANCES = 1_000_000
+
+
+@dataclass
+class Declarations:
+    """Domains and predicate signatures collected from every module of a lawset."""
+
+    domains: dict[str, ast.Domain] = field(default_factory=dict)
+    signatures: dict[str, ast.Signature] = field(default_factory=dict)  # "pred/arity" -> sig
+    inputs: dict[str, ast.Signature] = field(default_factory=dict)
+    by_name: dict[str, list[str]] = field(default_factory=lambda: defaultdict(list))
+
+    def members(self, domain: str) -> tuple[ast.Const, ...]:
+        return self.domains[domain].members()
+
+
+def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagnostic]) -> Declarations:
+    decls = Declarations()
+    stmts = list(statements)
+    for s in stmts:
+        if isinstance(s, ast.Domain):
+            if s.name in decls.domains:
+                diags.append(error("E114", f"domain '{s.name}' is declared twice", s.span,
+                                   notes=(f"first declared at {decls.domains[s.name].span}",)))
+                continue
+            if s.values is None and s.lo is not None and s.hi is not None and s.lo > s.hi:
+                diags.append(error("E116", f"domain '{s.name}' is empty: {s.lo} > {s.hi}", s.span))
+                continue
+            if s.values is not None and len(set(s.values)) != len(s.values):
+                diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
+                continue
+            decls.domains[s.name] = s
+    for s in stmts:
+        if not isinstance(s, ast.PredDecl):
+            continue
+        for sig in s.signatures:
+            bad = [d for d in sig.domains if d not in decls.domains]
+            for d in bad:
+                diags.append(error("E108", f"unknown domain '{d}' in the signature of '{sig.pred}'",
+                                   sig.span, hint=did_you_mean(d, decls.domains)))
+            if bad:
+                continue
+            old = decls.signatures.get(sig.key)
+            if old is not None and old.domains != sig.domains:
+                diags.append(error("E114", f"predicate '{sig.key}' is declared twice with different "
+                                   "domains", sig.span, notes=(f"first declared at {old.span}",)))
+                continue
+            decls.signatures[sig.key] = sig
+            decls.by_name[sig.pred].append(sig.key)
+            if s.is_input:
+                decls.inputs[sig.key] = sig
+    return decls
+
+
+def _atom_text(pred: str, args: Iterable[object]) -> str:
+    a = list(args)
+    return pred if not a else f"{pred}({','.join(str(x) for x in a)})"
+
+
+class Grounder:
+    """Grounds the statements of a lawset (all modules, includes resolved) into a Theory."""
+
+    def __init__(self, statements: list[ast.Statement]) -> None:
+        self.statements = statements
+        self.diags: list[Diagnostic] = []
+        self.decls = collect_declarations(statements, self.diags)
+
+    # -- variables --------------------------------------------------------------------------
+    def _check_atom(self, atom: ast.Atom) -> None:
+        """Arity and constant-domain checks of one atom against its declaration."""
+        if atom.signature in self.decls.signatures:
+            sig = self.decls.signatures[atom.signature]
+            for arg, dom in zip(atom.args, sig.domains, strict=True):
+                if isinstance(arg, ast.Const) and arg not in self.decls.members(dom):
+                    self.diags.append(error(
+                        "E110", f"'{arg}' is not in domain '{dom}' of {atom.pred}'s argument",
+                        atom.span, hint=did_you_mean(str(arg), [str(m) for m in self.decls.members(dom)])))
+        elif atom.pred in self.decls.by_name:
+            arities = ", ".join(self.decls.by_name[atom.pred])
+            self.diags.append(error("E109", f"'{atom.pred}' has {len(atom.args)} argument(s) here but "
+                                    f"is declared as {arities}", atom.span))
+
+    def _var_domains(self, atoms: list[ast.Atom], span: ast.Span, what: str) -> dict[str, str] | None:
+        doms: dict[str, str] = {}
+        ok = True
+        for atom in atoms:
+            sig = self.decls.signatures.get(atom.signature)
+            for i, arg in enumerate(atom.args):
+                if not isinstance(arg, ast.Var):
+                    continue
+                if sig is None:
+                    continue
+                d = sig.domains[i]
+                if doms.setdefault(arg.name, d) != d:
+                    self.diags.append(error(
+                        "E115", f"variable {arg.name} ranges over '{doms[arg.name]}' and '{d}'",
+                        atom.span))
+                    ok = False
+        for atom in atoms:
+            for v in atom.variables():
+                if v not in doms:
+                    self.diags.append(error(
+                        "E105", f"cannot ground variable {v} in {what}: '{atom.pred}/{len(atom.args)}' "
+                        "has no declared argument domains", atom.span,
+                        hint=f"declare it, e.g. 'pred {atom.pred}({', '.join('dom' for _ in atom.args)})'"))
+                    ok = False
+                    doms[v] = "?"
+        return doms if ok else None
+
+    def _assignments(self, doms: dict[str, str]) -> Iterable[dict[str, ast.Const]]:
+        names = sorted(doms)
+        pools = [self.decls.members(doms[n]) for n in names]
+        for combo in itertools.product(*pools):
+            yield dict(zip(names, combo, strict=True))
+
+    @staticmethod
+    def _lit(lit: ast.Literal, env: dict[str, ast.Const]) -> GLit:
+        args = [env[a.name].value if isinstance(a, ast.Var) else a.value for a in lit.atom.args]
+        return GLit(_atom_text(lit.atom.pred, args), lit.negated)
+
+    # -- rules -------------------------------------------------------------------------------
+    def _rule_form_ok(self, r: ast.Rule) -> bool:
+        ok = True
+        if len(r.head) > 1:
+            if r.kind != "defeasible" or r.mode not in ("O",):
+                self.diags.append(error(
+                    "E106", f"compensation chain in rule {r.label} needs a defeasible [O] rule "
+                    f"(this one is {r.kind}{' [' + r.mode + ']' if r.mode else ''})", r.span))
+                ok = False
+            if len(set(r.head)) != len(r.head):
+                self.diags.append(error("E106", f"chain of rule {r.label} repeats an element", r.span))
+                ok = False
+        if r.kind == "strict" and r.mode is not None:
+            self.diags.append(error("E111", f"strict rule {r.label} has mode [{r.mode}]; deontic "
+                                    "rules must be defeasible (=>) or defeaters (~>)", r.span))
+            ok = False
+        if r.kind == "defeater" and r.mode == "P":
+            self.diags.append(error("E111", f"defeater {r.label} has mode [P]; permissions already "
+                                    "only block: write a defeasible [P] rule", r.span))
+            ok = False
+        return ok
+
+    def ground_rule(self, r: ast.Rule) -> list[GRule]:
+        for b in r.body:
+            self._check_atom(b.literal.atom)
+        for h in r.head:
+            self._check_atom(h.atom)
+        form_ok = self._rule_form_ok(r)
+        body_vars = {v for b in r.body for v in b.literal.atom.variables()}
+        unsafe = [v for h in r.head for v in h.atom.variables() if v not in body_vars]
+        for v in dict.fromkeys(unsafe):
+            self.diags.append(error("E104", f"variable {v} occurs in the head of {r.label} but in no "
+                                    "body literal", r.span,
+                                    hint=f"add a body literal that binds {v}"))
+        atoms = [b.literal.atom for b in r.body] + [h.atom for h in r.head]
+        doms = self._var_domains(atoms, r.span, f"rule {r.label}")
+        if doms is None or unsafe or not form_ok:
+            return []
+        size = 1
+        for d in doms.values():
+            size *= len(self.decls.members(d))
+        if size > MAX_INSTANCES:
+            self.diags.append(error("E105", f"rule {r.label} would have {size} ground instances "
+                                    f"(limit {MAX_INSTANCES})", r.span))
+            return []
+        mode = "O" if r.mode == "F" else r.mode
+        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
+        annotations = tuple((a.key, a.value or "") for a in r.annotations)
+        kind = Kind(r.kind)
+        out = []
+        for env in self._assignments(doms):
+            body = []
+            for b in r.body:
+                lit = self._lit(b.literal, env)
+                modal = b.modal
+                if modal == "F":
+                    modal, lit = "O", lit.complement()
+                body.append(GBody(lit, modal, b.modal_negated if modal else False))
+            head = tuple(self._lit(h, env) for h in r.head)
+            if r.mode == "F":
+                head = tuple(h.complement() for h in head)
+            rid = r.label if not env else r.label + "[" + ",".join(
+                f"{k}={v}" for k, v in env.items()) + "]"
+            out.append(GRule(rid, r.label, kind, mode, tuple(body), head, src, annotations))
+        return out
+
+    # -- the whole lawset --------------------------------------------------------------------
+    def theory(self) -> Theory:
+        rules: list[GRule] = []
+        labels: dict[str, ast.Rule] = {}
+        facts: list[GLit] = []
+        conflicts: list[tuple[GLit, GLit]] = []
+        sups: list[ast.Superiority] = []
+        for s in self.statements:
+            if isinstance(s, ast.Rule):
+                if s.label in labels:
+                    self.diags.append(error("E101", f"rule label '{s.label}' is used twice",
+                                            s.label_span,
+                                            notes=(f"first used at {labels[s.label].span}",)))
+                    continue
+                labels[s.label] = s
+                rules.extend(self.ground_rule(s))
+            elif isinstance(s, ast.Fact):
+                self._check_atom(s.literal.atom)
+                if s.literal.atom.variables():
+                    self.diags.append(error("E107", f"fact '{s.literal}' has variables "
+                                            f"({', '.join(s.literal.atom.variables())})", s.span,
+                                            hint="facts must be ground; use a rule with an empty "
+                                            "body over a declared domain"))
+                    continue
+                facts.append(self._lit(s.literal, {}))
+            elif isinstance(s, ast.Conflict):
+                conflicts.extend(self._ground_conflict(s))
+            elif isinstance(s, ast.Superiority):
+                sups.append(s)
+        superiority = self._superiority(sups, labels, rules)
+        inputs = []
+        for sig in self.decls.inputs.values():
+            pools = [self.decls.members(d) for d in sig.domains]
+            for combo in itertools.product(*pools):
+                inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
+        return Theory(
+            facts=tuple(dict.fromkeys(facts)),
+            rules=tuple(rules),
+            superiority=superiority,
+            conflicts=tuple(dict.fromkeys(conflicts)),
+            inputs=tuple(dict.fromkeys(inputs)),
+        )
+
+    def _ground_conflict(self, s: ast.Conflict) -> list[tuple[GLit, GLit]]:
+        for lit in s.literals:
+            self._check_atom(lit.atom)
+        doms = self._var_domains([lit.atom for lit in s.literals], s.span, "a conflict")
+        if doms is None:
+            return []
+        out = []
+        for env in self._assignments(doms):
+            lits = [self._lit(lit, env) for lit in s.literals]
+            for a, b in itertools.combinations(lits, 2):
+                if a != b and a != b.complement():
+                    out.append((a, b) if a <= b else (b, a))
+        return out
+
+    def _superiority(self, sups: list[ast.Superiority], labels: dict[str, ast.Rule],
+                     rules: list[GRule]) -> tuple[tuple[str, str], ...]:
+        ids: dict[str, list[str]] = defaultdict(list)
+        for r in rules:
+            ids[r.label].append(r.id)
+        graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
+        for s in sups:
+            ok = True
+            for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
+                if name not in labels:
+                    self.diags.append(error("E102", f"superiority names unknown rule '{name}'", span,
+                                            hint=did_you_mean(name, labels)))
+                    ok = False
+            if ok:
+                graph[s.stronger].append((s.weaker, s))
+        cyclic = self._cycles(graph)
+        pairs = []
+        for s in sups:
+            if s.stronger in labels and s.weaker in labels and id(s) not in cyclic:
+                pairs.extend((a, b) for a in ids[s.stronger] for b in ids[s.weaker])
+        return tuple(dict.fromkeys(pairs))
+
+    def _cycles(self, graph: dict[str, list[tuple[str, ast.Superiority]]]) -> set[int]:
+        """Report each superiority cycle once (iterative DFS); returns ids of statements on cycles."""
+        colour: dict[str, int] = {}
+        on_cycle: set[int] = set()
+        for root in sorted(graph):
+            if colour.get(root):
+                continue
+            stack: list[tuple[str, int]] = [(root, 0)]
+            path: list[str] = []
+            edges: list[ast.Superiority] = []
+            colour[root] = 1
+            path.append(root)
+            while stack:
+                node, i = stack[-1]
+                succ = graph.get(node, [])
+                if i < len(succ):
+                    stack[-1] = (node, i + 1)
+                    nxt, stmt = succ[i]
+                    c = colour.get(nxt, 0)
+                    if c == 0:
+                        colour[nxt] = 1
+                        stack.append((nxt, 0))
+                        path.append(nxt)
+                        edges.append(stmt)
+                    elif c == 1:
+                        k = path.index(nxt)
+                        cyc = edges[k:] + [stmt]
+                        on_cycle.update(id(e) for e in cyc)
+                        names = " > ".join(path[k:] + [nxt])
+                        self.diags.append(error(
+                            "E103", f"superiority is cyclic: {names}", stmt.span,
+                            notes=tuple(f"{e.stronger} > {e.weaker} at {e.span}" for e in cyc[:-1])))
+                else:
+                    colour[node] = 2
+                    stack.pop()
+                    path.pop()
+                    if edges and len(edges) > len(path) - 1:
+                        edges.pop()
+        return on_cycle

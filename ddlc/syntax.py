@@ -1,0 +1,412 @@
+"""Parsing lawset text into the AST (``grammars/ddl.lark``, Lark LALR).
+
+Each line is parsed on its own, so one run reports every syntax error of a file.  Comments
+are split off before parsing and kept in the AST, so formatting loses nothing.  Nothing here
+raises on bad input: every problem becomes a :class:`~ddlc.diagnostics.Diagnostic`.
+"""
+
+from __future__ import annotations
+
+import re
+from functools import lru_cache
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from ddlc import ast
+from ddlc.diagnostics import Diagnostic, error
+from ddlc.errors import DdlcError
+from ddlc.resources import data_path
+from ddlc.theory import GBody, GLit
+
+_READABLE = {
+    "IDENT": "a name",
+    "INT": "an integer",
+    "STRING": 'a string "..."',
+    "STRICT_ARROW": "'->'",
+    "DEFEASIBLE_ARROW": "'=>'",
+    "DEFEATER_ARROW": "'~>'",
+    "OTIMES": "'(x)'",
+    "MODAL": "'[O]', '[P]' or '[F]'",
+    "NEG": "'~'",
+    "SUP": "'>'",
+    "INF": "'<'",
+    "DOT": "'.'",
+    "$END": "end of line",
+}
+
+
+@lru_cache(maxsize=1)
+def parser() -> Lark:
+    """The LALR parser for ``grammars/ddl.lark`` (built once)."""
+    grammar = data_path("grammars", "ddl.lark").read_text(encoding="utf-8")
+    grammar += "\nquery: body_elem\nground_literal: literal\n"
+    return Lark(
+        grammar,
+        parser="lalr",
+        start=["line", "query", "ground_literal"],
+        propagate_positions=True,
+        maybe_placeholders=False,
+    )
+
+
+@lru_cache(maxsize=1)
+def _terminal_names() -> dict[str, str]:
+    names = dict(_READABLE)
+    for t in parser().terminals:
+        if t.name not in names and t.pattern.type == "str":
+            names[t.name] = repr(t.pattern.value)
+    return names
+
+
+def _readable(expected: set[str] | frozenset[str]) -> tuple[str, ...]:
+    names = _terminal_names()
+    return tuple(sorted({names.get(e, e.lower()) for e in expected if not e.startswith("__")}))
+
+
+def split_comment(line: str) -> tuple[str, str | None]:
+    """Split ``code  # comment`` into its code and comment (``#``/``%`` outside strings)."""
+    in_str = False
+    i = 0
+    while i < len(line):
+        ch = line[i]
+        if in_str:
+            if ch == "\\":
+                i += 1
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "#%":
+            return line[:i], line[i:].rstrip()
+        i += 1
+    return line, None
+
+
+_ESCAPE = re.compile(r'\\(["\\])')
+
+
+def unquote(s: str) -> str:
+    return _ESCAPE.sub(r"\1", s[1:-1])
+
+
+def quote(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+class _ToAst(Transformer):
+    """Lark tree → AST nodes, with spans on the right file and line."""
+
+    def __init__(self, path: str, lineno: int, diags: list[Diagnostic]) -> None:
+        super().__init__()
+        self.path = path
+        self.lineno = lineno
+        self.diags = diags
+
+    def _span(self, meta_or_tok: object) -> ast.Span:
+        col = getattr(meta_or_tok, "column", None)
+        end = getattr(meta_or_tok, "end_column", None)
+        if col is None:
+            return ast.Span(self.path, self.lineno, 1, 2)
+        return ast.Span(self.path, self.lineno, col, end or col + 1)
+
+    # terms and literals
+    @v_args(meta=True)
+    def name_term(self, meta, children):
+        (tok,) = children
+        s = str(tok)
+        return ast.Var(s) if s[0].isupper() or s[0] == "_" else ast.Const(s)
+
+    def int_term(self, children):
+        return ast.Const(int(children[0]))
+
+    @v_args(meta=True)
+    def atom(self, meta, children):
+        name, *args = children
+        if not (name[0].islower()):
+            self.diags.append(
+                error("E112", f"predicate '{name}' must start with a lower-case letter",
+                      self._span(name))
+            )
+        return ast.Atom(str(name), tuple(args), self._span(meta))
+
+    @v_args(meta=True)
+    def literal(self, meta, children):
+        neg = len(children) == 2
+        return ast.Literal(children[-1], neg, self._span(meta))
+
+    @v_args(meta=True)
+    def plain_elem(self, meta, children):
+        return ast.BodyElem(children[0], None, False, self._span(meta))
+
+    @v_args(meta=True)
+    def modal_elem(self, meta, children):
+        modal, lit = children
+        return ast.BodyElem(lit, _modal_letter(modal), False, self._span(meta))
+
+    @v_args(meta=True)
+    def neg_modal_elem(self, meta, children):
+        _neg, modal, lit = children
+        return ast.BodyElem(lit, _modal_letter(modal), True, self._span(meta))
+
+    # statements
+    @v_args(meta=True)
+    def fact(self, meta, children):
+        return ast.Fact(children[0], None, self._span(meta))
+
+    def body(self, children):
+        return tuple(children)
+
+    def label(self, children):
+        return children[0]
+
+    def strict(self, _):
+        return "strict"
+
+    def defeasible(self, _):
+        return "defeasible"
+
+    def defeater(self, _):
+        return "defeater"
+
+    def head(self, children):
+        mode = None
+        lits = []
+        for c in children:
+            if isinstance(c, Token) and c.type == "MODAL":
+                mode = _modal_letter(c)
+            elif isinstance(c, ast.Literal):
+                lits.append(c)
+        return mode, tuple(lits)
+
+    @v_args(meta=True)
+    def rule(self, meta, children):
+        label, body, kind, (mode, head) = children
+        return ast.Rule(
+            str(label), kind, body, mode, head, (), None, self._span(meta), self._span(label)
+        )
+
+    @v_args(meta=True)
+    def stronger(self, meta, children):
+        a, _op, b = children
+        return ast.Superiority(str(a), str(b), None, self._span(meta), self._span(a), self._span(b))
+
+    @v_args(meta=True)
+    def weaker(self, meta, children):
+        a, _op, b = children
+        return ast.Superiority(str(b), str(a), None, self._span(meta), self._span(b), self._span(a))
+
+    @v_args(meta=True)
+    def conflict(self, meta, children):
+        return ast.Conflict(tuple(children), None, self._span(meta))
+
+    def range_domain(self, children):
+        return ("range", int(children[0]), int(children[1]))
+
+    def enum_domain(self, children):
+        return ("enum", tuple(children))
+
+    @v_args(meta=True)
+    def domain_decl(self, meta, children):
+        name, spec = children
+        if spec[0] == "range":
+            return ast.Domain(str(name), None, spec[1], spec[2], None, self._span(meta))
+        values = []
+        for t in spec[1]:
+            if isinstance(t, ast.Var):
+                self.diags.append(error("E112", f"domain value '{t.name}' must be an integer or a "
+                                        "lower-case constant", self._span(meta)))
+                continue
+            values.append(t)
+        return ast.Domain(str(name), tuple(values), None, None, None, self._span(meta))
+
+    @v_args(meta=True)
+    def signature(self, meta, children):
+        name, *doms = children
+        return ast.Signature(str(name), tuple(str(d) for d in doms), self._span(meta))
+
+    @v_args(meta=True)
+    def pred_decl(self, meta, children):
+        return ast.PredDecl(tuple(children), False, None, self._span(meta))
+
+    @v_args(meta=True)
+    def input_decl(self, meta, children):
+        return ast.PredDecl(tuple(children), True, None, self._span(meta))
+
+    @v_args(meta=True)
+    def include(self, meta, children):
+        return ast.Include(unquote(str(children[0])), None, self._span(meta))
+
+    def quoted_value(self, children):
+        return (unquote(str(children[0])), True)
+
+    def bare_value(self, children):
+        return (str(children[0]).strip(), False)
+
+    @v_args(meta=True)
+    def annotation(self, meta, children):
+        key = str(children[0])
+        value, quoted = children[1] if len(children) > 1 else (None, False)
+        return ast.Annotation(key, value, quoted, self._span(meta))
+
+    def line(self, children):
+        return children[0] if children and not isinstance(children[0], Token) else None
+
+    def query(self, children):
+        return children[0]
+
+    def ground_literal(self, children):
+        return children[0]
+
+
+def _modal_letter(tok: Token) -> str:
+    return str(tok).strip("[] \t")
+
+
+def _accepts(e: UnexpectedToken) -> set[str]:
+    try:
+        return set(e.interactive_parser.accepts())
+    except Exception:  # noqa: BLE001 - the precise set is a nicety; fall back to lark's
+        return set()
+
+
+def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diagnostic:
+    col = getattr(e, "column", 1) or 1
+    if isinstance(e, UnexpectedCharacters):
+        ch = code[col - 1] if 0 < col <= len(code) else ""
+        shown = repr(ch) if ch.isprintable() else f"U+{ord(ch):04X}" if ch else "end of line"
+        msg = f"unexpected character {shown}"
+        expected = _readable(e.allowed or set())
+        end = col + 1
+    elif isinstance(e, UnexpectedToken):
+        tok = e.token
+        if tok.type == "$END":
+            msg = "unexpected end of line"
+            col = len(code.rstrip()) + 1
+        else:
+            shown = str(tok) if len(str(tok)) <= 40 else str(tok)[:40] + "…"
+            msg = f"unexpected '{shown}'"
+            col = tok.column or col
+        expected = _readable(_accepts(e) or e.expected or set())
+        end = col + max(1, len(str(tok)) if tok.type != "$END" else 1)
+    else:  # UnexpectedEOF
+        msg = "unexpected end of line"
+        col = len(code.rstrip()) + 1
+        expected = _readable(getattr(e, "expected", set()) or set())
+        end = col + 1
+    return error("E001", msg, ast.Span(path, lineno, col, end), expected=expected)
+
+
+def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[Diagnostic]]:
+    """Parse one line of code (comment already removed) into a statement or annotation."""
+    diags: list[Diagnostic] = []
+    try:
+        tree = parser().parse(code, start="line")
+    except (UnexpectedCharacters, UnexpectedToken, UnexpectedEOF) as e:
+        return None, [_syntax_error(e, path, lineno, code)]
+    except RecursionError:  # pragma: no cover - defensive: the grammar is flat
+        return None, [error("E001", "statement too deeply nested", ast.Span(path, lineno, 1, 2))]
+    node = _ToAst(path, lineno, diags).transform(tree)
+    return node, diags
+
+
+def parse_module(text: str, path: str = "<string>") -> tuple[ast.Module, list[Diagnostic]]:
+    """Parse a whole file's text.  Returns the module and every diagnostic found."""
+    statements: list[ast.Statement] = []
+    diags: list[Diagnostic] = []
+    pending: list[ast.Annotation] = []
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    for lineno, raw in enumerate(lines, start=1):
+        raw = raw.rstrip("\r")
+        code, comment = split_comment(raw)
+        if not code.strip():
+            if comment is not None:
+                statements.append(ast.Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
+            elif not statements or not isinstance(statements[-1], ast.Blank):
+                statements.append(ast.Blank(ast.Span(path, lineno, 1, 1)))
+            continue
+        node, ds = parse_line(code, path, lineno)
+        diags.extend(ds)
+        if node is None:
+            continue
+        if isinstance(node, ast.Annotation):
+            pending.append(node)
+            if comment is not None:
+                statements.append(ast.Comment(comment, node.span))
+            continue
+        if isinstance(node, ast.Rule):
+            node = _replace(node, annotations=tuple(pending), comment=comment)
+            pending = []
+        else:
+            for a in pending:
+                diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
+                                   hint="annotations attach to the rule on the next line"))
+            pending = []
+            node = _replace(node, comment=comment)
+        statements.append(node)
+    for a in pending:
+        diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
+                           hint="annotations attach to the rule on the next line"))
+    while statements and isinstance(statements[-1], ast.Blank):
+        statements.pop()
+    while statements and isinstance(statements[0], ast.Blank):
+        statements.pop(0)
+    return ast.Module(path, tuple(statements)), diags
+
+
+def _replace(node, **kw):
+    from dataclasses import replace
+
+    return replace(node, **kw)
+
+
+# -- literals given on the command line, in fact files and by the API ---------------------------
+def _one(text: str, start: str):
+    code, _ = split_comment(text)
+    code = code.strip()
+    if code.startswith(">>"):
+        code = code[2:].strip()
+    if code.endswith("."):
+        code = code[:-1]
+    try:
+        tree = parser().parse(code, start=start)
+    except UnexpectedInput as e:
+        d = _syntax_error(e, "<input>", 1, code)
+        raise DdlcError(f"cannot read literal {text!r}: {d.message}"
+                        + (f" (expected {', '.join(d.expected)})" if d.expected else "")) from None
+    diags: list[Diagnostic] = []
+    node = _ToAst("<input>", 1, diags).transform(tree)
+    if diags:
+        raise DdlcError(f"cannot read literal {text!r}: {diags[0].message}")
+    return node
+
+
+def ground_atom_text(atom: ast.Atom) -> str:
+    """Canonical ground text of an atom without variables: ``in_cell(4)``."""
+    if not atom.args:
+        return atom.pred
+    return f"{atom.pred}({','.join(str(a) for a in atom.args)})"
+
+
+def _ground(lit: ast.Literal, text: str) -> GLit:
+    if lit.atom.variables():
+        raise DdlcError(f"literal {text!r} is not ground (variables: {', '.join(lit.atom.variables())})")
+    return GLit(ground_atom_text(lit.atom), lit.negated)
+
+
+def parse_ground_literal(text: str) -> GLit:
+    """``"sign(red)"`` → ``GLit("sign(red)")``; raises DdlcError with what was expected."""
+    return _ground(_one(text, "ground_literal"), text)
+
+
+def parse_query(text: str) -> GBody:
+    """A query literal ``[O]~in_cell(4)``, ``[F]x``, ``~[P]y`` or ``cube`` as a ground body element
+    (``[F]q`` becomes ``[O]~q``)."""
+    elem: ast.BodyElem = _one(text, "query")
+    lit = _ground(elem.literal, text)
+    modal = elem.modal
+    if modal == "F":
+        modal, lit = "O", lit.complement()
+    return GBody(lit, modal, elem.modal_negated)
