@@ -1,0 +1,37 @@
+"""The MuJoCo pusher world: scene, environment, tasks, state cloning, data collection.
+
+``PusherEnv`` (``env.py``) steps one stroke ``[x_start, y_start, dx, dy]`` at a time; ``tasks.py``
+holds the paper's eight diametric tasks; ``collect.py`` writes random-stroke datasets;
+``scene.py`` builds the MJCF from the World.  Importing this package sets ``MUJOCO_GL=egl`` (on
+Linux, when unset) before MuJoCo is loaded.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ddlc.sim import gl as _gl  # noqa: F401  (must run before mujoco is imported)
+
+_LAZY = {
+    "PusherEnv": "ddlc.sim.env",
+    "SimState": "ddlc.sim.env",
+    "StrokeResult": "ddlc.sim.env",
+    "simulate_strokes": "ddlc.sim.env",
+    "Task": "ddlc.sim.tasks",
+    "all_tasks": "ddlc.sim.tasks",
+    "load_dataset": "ddlc.sim.collect",
+    "collect": "ddlc.sim.collect",
+    "SIGN_COLOURS": "ddlc.sim.scene",
+}
+
+
+def __getattr__(name: str) -> Any:
+    # Lazy, so that ``import ddlc.sim.tasks`` does not load MuJoCo.
+    if name in _LAZY:
+        import importlib
+
+        return getattr(importlib.import_module(_LAZY[name]), name)
+    raise AttributeError(name)
+
+
+__all__ = sorted(_LAZY)

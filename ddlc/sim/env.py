@@ -1,0 +1,389 @@
+"""The pusher environment: one planar stroke per step, gymnasium conventions, cloneable state.
+
+A stroke ``[x_start, y_start, dx, dy]`` (metres) moves the paddle (a kinematic capsule) above the
+start point, lowers it, drives it at constant speed along ``(dx, dy)``, lifts it and waits for the
+cube to come to rest.  If the lowered paddle would overlap the cube at the start point the paddle
+cannot come down: it makes the stroke at hover height and the cube stays put (``info["blocked"]``).
+
+The cube slides on two joints (x, y): rotation is locked by construction, and the table is
+modelled by joint damping (viscous drag) plus friction loss, so the only contact in the scene is
+paddle-cube.  A stroke without rendering costs about a hundred ``mj_step`` calls.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco  # ddlc/sim/__init__.py has already set MUJOCO_GL (ddlc.sim.gl)
+import numpy as np
+
+from ddlc.errors import DdlcError
+from ddlc.sim.render import classify_sign, make_renderer, project
+from ddlc.sim.scene import SIGN_COLOURS, SceneConfig, build_model, load_config, resolve_world
+
+MIN_IMAGE, MAX_IMAGE = 64, 224
+
+
+@dataclass(frozen=True)
+class SimState:
+    """A snapshot of everything that evolves: physics, paddle, sign, step counter, task."""
+
+    qpos: np.ndarray
+    qvel: np.ndarray
+    qacc_warmstart: np.ndarray
+    time: float
+    sign: str
+    steps: int
+    task: Any = None
+
+
+@dataclass(frozen=True)
+class StrokeResult:
+    """What :meth:`PusherEnv.simulate_strokes` returns for N candidate strokes.
+
+    ``cube_xy`` (N,2) final cube centres; ``traces`` N arrays (K_i,2) of the centre during each
+    stroke (``None`` unless asked); ``states`` the :class:`SimState` after each stroke (``None``
+    unless asked); ``blocked`` (N,) strokes whose paddle could not come down.
+    """
+
+    cube_xy: np.ndarray
+    blocked: np.ndarray
+    traces: list[np.ndarray] | None = None
+    states: list[SimState] | None = None
+
+
+@dataclass
+class _Stroke:
+    trace: np.ndarray
+    blocked: bool
+    touched: bool
+    sim_time: float
+    extra: dict[str, Any] = field(default_factory=dict)
+
+
+class PusherEnv:
+    """The MuJoCo pusher world (see the module docstring and ``docs/simulator.md``).
+
+    ``world``: a :class:`ddlc.world.World` (default: the paper's 3x3 world).  ``render``: produce
+    ``obs["image"]`` (RGB uint8, ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW;
+    ``False`` for physics only.  ``max_steps``: ``truncated`` becomes true after that many
+    strokes (``None``: never).  ``trace_every``: keep every n-th physics sub-step in the trace.
+    """
+
+    metadata = {"render_modes": ["rgb_array"]}
+
+    def __init__(
+        self,
+        world: Any = None,
+        render: bool = True,
+        image_size: int = 64,
+        max_steps: int | None = 12,
+        config: SceneConfig | None = None,
+        camera: str = "main",
+        trace_every: int = 1,
+    ) -> None:
+        if not MIN_IMAGE <= int(image_size) <= MAX_IMAGE:
+            raise DdlcError(f"image_size must be {MIN_IMAGE}..{MAX_IMAGE} px, got {image_size}")
+        self.world = resolve_world(world)
+        self.config = config or load_config()
+        self.image_size = int(image_size)
+        self.max_steps = max_steps
+        self.camera = camera
+        self.trace_every = max(1, int(trace_every))
+        self.model = build_model(self.world, self.config, self.image_size)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._sign_gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "sign")
+        self._cube_bid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "cube")
+        self._origin = m.body_pos[self._cube_bid, :2].copy()  # slide joints measure from here
+        # qpos/qvel layout: cube x, y (0:2), paddle x, y, z (2:5)
+        self._p = slice(2, 5)
+        self.half_size = float(self.world.half_size)
+        pd = self.config.paddle
+        self.pusher_radius = float(pd["radius"])
+        self._z_down = float(pd["push_height"]) + self.pusher_radius
+        self._z_up = 2 * self.half_size + float(pd["hover"]) + self.pusher_radius
+        self._home = np.array([*pd["home"], self._z_up], dtype=float)
+        self._step_len = float(pd["speed"]) * m.opt.timestep
+        self._settle_max = int(math.ceil(float(pd["settle_max"]) / m.opt.timestep))
+        self._settle_speed = float(pd["settle_speed"])
+        self._clearance = float(pd["clearance"])
+        self._renderer: Any = None
+        if render:
+            self._renderer = make_renderer(m, self.image_size)
+        self.np_random = np.random.default_rng()
+        self.task: Any = None
+        self.steps = 0
+        self._sign = "white"
+        x0, y0, x1, y1 = self.world.bounds
+        self._reset_physics(np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+
+    # -- gymnasium API ------------------------------------------------------------------------
+    def reset(
+        self, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+        """Start an episode.  ``options``: ``task`` (a :class:`~ddlc.sim.tasks.Task`: cube at
+        ``task.start_xy``), or ``cube_xy``; ``sign`` (default ``"white"``).  Without either the
+        cube starts at a random pose fully inside the grid, drawn from the env's RNG."""
+        if seed is not None:
+            self.np_random = np.random.default_rng(seed)
+        options = dict(options or {})
+        self.task = options.get("task")
+        if self.task is not None:
+            xy = np.asarray(self.task.start_xy, dtype=float)
+        elif options.get("cube_xy") is not None:
+            xy = np.asarray(options["cube_xy"], dtype=float).reshape(2)
+        else:
+            x0, y0, x1, y1 = self.world.bounds
+            h = self.half_size
+            xy = self.np_random.uniform([x0 + h, y0 + h], [x1 - h, y1 - h])
+        self._reset_physics(xy)
+        self.steps = 0
+        self.set_sign(options.get("sign", "white"))
+        trace = self.cube_xy[None, :].copy()
+        return self._obs(), self._info(trace, blocked=False, touched=False)
+
+    def step(self, action: Any) -> tuple[dict[str, np.ndarray], float, bool, bool, dict[str, Any]]:
+        """Execute one stroke; returns ``(obs, reward, terminated, truncated, info)``.
+
+        ``reward`` is minus the cube's distance to the task's goal point (0 without a task);
+        ``terminated`` is true when the cube centre is in the task's goal cell; ``truncated``
+        when ``max_steps`` strokes have been made.
+        """
+        s = self._stroke(action, keep_trace=True)
+        self.steps += 1
+        info = self._info(s.trace, blocked=s.blocked, touched=s.touched)
+        reward, terminated = 0.0, False
+        if self.task is not None:
+            reward = -float(np.linalg.norm(info["cube_xy"] - np.asarray(self.task.goal_xy)))
+            terminated = bool(info["cell"] == int(self.task.goal_cell))
+        truncated = self.max_steps is not None and self.steps >= self.max_steps
+        return self._obs(), reward, terminated, bool(truncated), info
+
+    def render(self) -> np.ndarray:
+        """The camera's RGB frame (``image_size`` square, uint8)."""
+        if self._renderer is None:
+            raise DdlcError("this PusherEnv was made with render=False: no images")
+        self._renderer.update_scene(self.data, camera=self.camera)
+        return self._renderer.render()
+
+    def project(self, points: Any) -> np.ndarray:
+        """Pixel ``(col, row)`` (N,2) of world points (N,3) in this env's frames."""
+        return project(self.model, self.data, points, self.image_size, self.camera)
+
+    def sign_pixels(self) -> np.ndarray:
+        """Pixel ``(col, row)`` (1,2) of the rule sign's centre."""
+        return self.project(self.data.geom_xpos[self._sign_gid][None, :])
+
+    def read_sign(self, image: np.ndarray) -> str:
+        """The sign colour seen in ``image`` (a 3x3 patch around the sign's centre)."""
+        c, r = np.round(self.sign_pixels()[0]).astype(int)
+        patch = image[max(r - 1, 0) : r + 2, max(c - 1, 0) : c + 2]
+        return classify_sign(patch, self.config)
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __enter__(self) -> PusherEnv:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    # -- sign ---------------------------------------------------------------------------------
+    @property
+    def sign(self) -> str:
+        return self._sign
+
+    def set_sign(self, colour: str) -> None:
+        """Show ``colour`` (white, yellow, green, red) on the rule sign."""
+        if colour not in SIGN_COLOURS:
+            raise DdlcError(f"unknown sign colour {colour!r}; expected one of {SIGN_COLOURS}")
+        self._sign = colour
+        self.model.geom_rgba[self._sign_gid, :3] = self.config.sign_rgb(colour)
+
+    # -- state --------------------------------------------------------------------------------
+    @property
+    def cube_xy(self) -> np.ndarray:
+        """Ground-truth cube centre (2,)."""
+        return self._origin + self.data.qpos[:2]
+
+    @property
+    def paddle_pos(self) -> np.ndarray:
+        """Paddle position (x, y, z of the capsule's lower centre) (3,)."""
+        return self.data.qpos[self._p].copy()
+
+    def get_state(self) -> SimState:
+        """A cheap snapshot (a few small array copies) to restore with :meth:`set_state`."""
+        d = self.data
+        return SimState(
+            qpos=d.qpos.copy(),
+            qvel=d.qvel.copy(),
+            qacc_warmstart=d.qacc_warmstart.copy(),
+            time=float(d.time),
+            sign=self._sign,
+            steps=self.steps,
+            task=self.task,
+        )
+
+    def set_state(self, state: SimState) -> None:
+        """Restore a :meth:`get_state` snapshot exactly (physics, paddle, sign, counters)."""
+        d = self.data
+        d.qpos[:] = state.qpos
+        d.qvel[:] = state.qvel
+        d.qacc_warmstart[:] = state.qacc_warmstart
+        d.time = state.time
+        self.steps = state.steps
+        self.task = state.task
+        if state.sign != self._sign:
+            self.set_sign(state.sign)
+        mujoco.mj_forward(self.model, d)
+
+    def simulate_strokes(
+        self,
+        state: SimState | None,
+        strokes: Any,
+        traces: bool = False,
+        states: bool = False,
+    ) -> StrokeResult:
+        """Roll each stroke of ``strokes`` (N,4) from ``state`` (default: the current state),
+        without rendering, and put the env back where it was.  The oracle's physics model."""
+        arr = np.asarray(strokes, dtype=float).reshape(-1, 4)
+        saved = self.get_state()
+        start = saved if state is None else state
+        xy = np.empty((len(arr), 2))
+        blocked = np.zeros(len(arr), dtype=bool)
+        out_traces: list[np.ndarray] | None = [] if traces else None
+        out_states: list[SimState] | None = [] if states else None
+        try:
+            for i, a in enumerate(arr):
+                self.set_state(start)
+                s = self._stroke(a, keep_trace=traces)
+                xy[i] = self.cube_xy
+                blocked[i] = s.blocked
+                if out_traces is not None:
+                    out_traces.append(s.trace)
+                if out_states is not None:
+                    self.steps += 1
+                    out_states.append(self.get_state())
+        finally:
+            self.set_state(saved)
+        return StrokeResult(cube_xy=xy, blocked=blocked, traces=out_traces, states=out_states)
+
+    # -- internals ----------------------------------------------------------------------------
+    def _reset_physics(self, xy: np.ndarray) -> None:
+        d = self.data
+        mujoco.mj_resetData(self.model, d)
+        d.qpos[:2] = np.asarray(xy, dtype=float) - self._origin
+        d.qpos[self._p] = self._home
+        mujoco.mj_forward(self.model, d)
+
+    def _clear_of_cube(self, p: np.ndarray) -> bool:
+        """Whether the lowered paddle at ``p`` (2,) keeps ``clearance`` from the cube."""
+        q = np.abs(p - self.cube_xy) - self.half_size
+        dist = float(np.linalg.norm(np.maximum(q, 0.0))) + min(float(q.max()), 0.0)
+        return dist > self.pusher_radius + self._clearance
+
+    def _stroke(self, action: Any, keep_trace: bool) -> _Stroke:
+        a = np.asarray(action, dtype=float).reshape(-1)
+        if a.shape != (4,) or not np.all(np.isfinite(a)):
+            raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+        m, d = self.model, self.data
+        p0, delta = a[:2], a[2:]
+        length = float(np.hypot(*delta))
+        t0 = float(d.time)
+        trace = [self.cube_xy.copy()] if keep_trace else []
+        qpos, qvel, p = d.qpos, d.qvel, self._p
+        qvel[p] = 0.0
+        qpos[p] = (p0[0], p0[1], self._z_up)  # travel to above the start point
+        mujoco.mj_step(m, d)
+        blocked = not self._clear_of_cube(p0)
+        z = self._z_up if blocked else self._z_down
+        qpos[p] = (p0[0], p0[1], z)  # lower (kinematic: one step)
+        qvel[p] = 0.0
+        mujoco.mj_step(m, d)
+        touched = False
+        n = max(1, math.ceil(length / self._step_len)) if length > 0 else 0
+        if n:
+            v = delta / (n * m.opt.timestep)  # constant velocity along the stroke
+        every = self.trace_every
+        for i in range(n):
+            # Pose at the start of this step, velocity over it: what the contact solver sees.
+            f = i / n
+            qpos[2] = p0[0] + f * delta[0]
+            qpos[3] = p0[1] + f * delta[1]
+            qpos[4] = z
+            qvel[2], qvel[3], qvel[4] = v[0], v[1], 0.0
+            mujoco.mj_step(m, d)
+            if d.ncon:
+                touched = True
+            if keep_trace and ((i + 1) % every == 0 or i + 1 == n):
+                trace.append(self.cube_xy.copy())
+        end = p0 + delta
+        qpos[p] = (end[0], end[1], self._z_up)  # lift
+        qvel[p] = 0.0
+        chunk = 5
+        for _ in range(0, self._settle_max, chunk):
+            mujoco.mj_step(m, d, nstep=chunk)
+            if keep_trace:
+                trace.append(self.cube_xy.copy())
+            if abs(qvel[0]) < self._settle_speed and abs(qvel[1]) < self._settle_speed:
+                break
+        # At rest: drop the residual creep below settle_speed, park the paddle exactly.
+        qvel[:] = 0.0
+        qpos[p] = (end[0], end[1], self._z_up)
+        mujoco.mj_forward(m, d)
+        tr = np.asarray(trace) if keep_trace else self.cube_xy[None, :].copy()
+        return _Stroke(trace=tr, blocked=blocked, touched=touched, sim_time=float(d.time) - t0)
+
+    def _obs(self) -> dict[str, np.ndarray]:
+        obs = {"proprio": self.data.qpos[self._p].astype(np.float32)}
+        if self._renderer is not None:
+            obs["image"] = self.render()
+        return obs
+
+    def _info(self, trace: np.ndarray, blocked: bool, touched: bool) -> dict[str, Any]:
+        xy = self.cube_xy.copy()
+        cell = int(self.world.cell_of(xy[None, :])[0])
+        return {
+            "cube_xy": xy,
+            "cell": cell,
+            "off_grid": cell < 0,
+            "trace": trace,
+            "sign": self._sign,
+            "step": self.steps,
+            "blocked": blocked,
+            "touched": touched,
+            "time": float(self.data.time),
+        }
+
+
+_PHYSICS: dict[int, PusherEnv] = {}
+
+
+def physics_env(world: Any = None) -> PusherEnv:
+    """A cached render-free env for ``world`` (one per world object per process)."""
+    key = id(world)
+    env = _PHYSICS.get(key)
+    if env is None:
+        env = _PHYSICS[key] = PusherEnv(world=world, render=False, max_steps=None)
+    return env
+
+
+def simulate_strokes(
+    state: SimState | None,
+    strokes: Any,
+    traces: bool = False,
+    states: bool = False,
+    env: PusherEnv | None = None,
+) -> StrokeResult:
+    """Where each stroke (N,4) leaves the cube from ``state``: the planner's physics model.
+
+    Uses ``env`` (default: a cached render-free env of the default world; ``state`` must come
+    from an env of the same world) and leaves its state unchanged.
+    """
+    return (env or physics_env()).simulate_strokes(state, strokes, traces=traces, states=states)
