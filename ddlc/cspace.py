@@ -111,8 +111,7 @@ class Region:
             b = self.boxes
             if len(b) == 0:
                 return np.zeros(len(p), dtype=bool)
-            x, y = p[:, :1], p[:, 1:]
-            return ((b[:, 0] < x) & (x < b[:, 2]) & (b[:, 1] < y) & (y < b[:, 3])).any(axis=1)
+            return _inside_boxes(p, b).any(axis=1)
         return shapely.contains_xy(self.geom, p[:, 0], p[:, 1])
 
     def covers(self, xy: np.ndarray) -> np.ndarray:
@@ -143,6 +142,22 @@ class Region:
             out[moving] = shapely.relate_pattern(lines, self.geom, "T********")
         return out
 
+    def segments_enter_leaving(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+        """Like :meth:`segments_enter`, but a segment that starts inside a part and ends
+        outside it does not count for that part (the object escapes a region it is already in).
+        """
+        p0, p1 = as_points(xy0), as_points(xy1)
+        if self.boxes is not None:
+            b = self.boxes
+            hit = segments_enter_boxes(p0, p1, b, per_box=True)
+            if not hit.any():
+                return hit.any(axis=1)
+            in0 = _inside_boxes(p0, b)
+            in1 = _inside_boxes(p1, b)
+            return (hit & ~(in0 & ~in1)).any(axis=1)
+        in0, in1 = self.contains_interior(p0), self.contains_interior(p1)
+        return self.segments_enter(p0, p1) & ~(in0 & ~in1)
+
     def segments_within(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
         """``(N,)``: the closed segment lies inside the closed region (keep-in test)."""
         p0, p1 = as_points(xy0), as_points(xy1)
@@ -170,8 +185,17 @@ class Region:
         return shapely.to_wkt(self.geom, rounding_precision=precision)
 
 
-def segments_enter_boxes(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> np.ndarray:
-    """``(N,)``: segment ``p0[i] -> p1[i]`` meets the open interior of some box (slab test).
+def _inside_boxes(p: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """``(N, M)``: point ``i`` lies strictly inside box ``j``."""
+    x, y = p[:, :1], p[:, 1:]
+    return (b[:, 0] < x) & (x < b[:, 2]) & (b[:, 1] < y) & (y < b[:, 3])
+
+
+def segments_enter_boxes(
+    p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray, per_box: bool = False
+) -> np.ndarray:
+    """``(N,)``: segment ``p0[i] -> p1[i]`` meets the open interior of some box (slab test);
+    ``(N, M)`` per box with ``per_box``.
 
     On each axis the parameters ``t`` with ``lo < p(t) < hi`` form an open interval (all of R
     or nothing when the segment does not move on that axis); the segment enters the box when
@@ -179,7 +203,7 @@ def segments_enter_boxes(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> n
     """
     n = len(p0)
     if len(boxes) == 0 or n == 0:
-        return np.zeros(n, dtype=bool)
+        return np.zeros((n, len(boxes)) if per_box else n, dtype=bool)
     d = p1 - p0
     t_lo = np.zeros((n, len(boxes)))
     t_hi = np.ones((n, len(boxes)))
@@ -197,7 +221,8 @@ def segments_enter_boxes(p0: np.ndarray, p1: np.ndarray, boxes: np.ndarray) -> n
             leave = np.where(still, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
             np.maximum(t_lo, enter, out=t_lo)
             np.minimum(t_hi, leave, out=t_hi)
-    return (t_lo < t_hi).any(axis=1)
+    hit = t_lo < t_hi
+    return hit if per_box else hit.any(axis=1)
 
 
 def _edge_sweep(geom: BaseGeometry, r: float) -> BaseGeometry:
