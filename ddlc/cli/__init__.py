@@ -8,6 +8,8 @@ from rich.console import Console
 
 # Command modules: importing one registers its commands.
 from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
+from ddlc.cli import compile_cmd  # noqa: E402,F401  (compile)
+from ddlc.cli import sim_cmd  # noqa: E402,F401  (sim collect)
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
 
