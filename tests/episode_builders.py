@@ -12,20 +12,17 @@ ZERO_SHA = "0" * 64
 
 
 def paper_ref() -> LawsetRef:
-    """The shipped paper lawset, with the hash ``ddlc.load_lawset`` computes."""
+    """The shipped paper lawset as the planner logs it (tests run from the repository root)."""
     from ddlc.episodes import lawset_ref
-    from ddlc.resources import data_path
 
-    ref = lawset_ref(data_path("lawsets", "paper.ddl"))
-    return LawsetRef("lawsets/paper.ddl", ref.sha256)
+    return lawset_ref("lawsets/paper.ddl")
 
 
 def r11_ref(step: int) -> LawsetRef:
+    """R11, inserted at run time at decision ``step``."""
     from ddlc.episodes import lawset_ref
-    from ddlc.resources import data_path
 
-    ref = lawset_ref(data_path("lawsets", "paper-r11.ddl"), step=step)
-    return LawsetRef("lawsets/paper-r11.ddl", ref.sha256, step, ref.rules)
+    return lawset_ref("lawsets/paper-r11.ddl", step=step)
 
 
 def step(

@@ -1,0 +1,252 @@
+"""Audit logged episodes: the runtime ledger against ground truth, sign uptake, grounding error.
+
+- **Engaged / enforced / false positive**, per agent, rule and literal: a logged conclusion
+  ``{"literal": L, "rule": R}`` at a decision is *engaged*; it is *enforced* when ``L`` is also
+  ``+d`` with ``R`` among its supporting rules on the ground-truth facts of that decision
+  (:func:`ddlc.rescore.ground_truth_facts`); engaged but not enforced is a *false positive*
+  (e.g. R10's repair duty ``[O]exit_cell(4)`` levied on a cube that was never in cell 4).
+- **Uptake** of the centre prohibition: *at-risk* decisions (see :func:`at_risk`) and how many
+  of them *entered* the target cell, split by whether the target was forbidden
+  (``+d [O]~in_cell(4)``), licensed (``+d [P]in_cell(4)``) or neither on ground truth.
+- **Grounding error** per executed action: ``|predicted_xy − xy_after|`` (metres).
+
+Only decisions taken while the episode was running count: a step with
+``t > outcome.goal_reached_step`` is excluded.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.episodes import Located, ReadStats, read_episodes
+from ddlc.errors import DdlcError
+from ddlc.rescore import PERCEPTION_PREDICATES, LawBook, ground_truth_facts
+from ddlc.stats import Rate, summarize
+
+AUDIT_SCHEMA = "ddlc.audit/1"
+
+
+@dataclass
+class _Engagement:
+    engaged: int = 0
+    enforced: int = 0
+
+    @property
+    def false_positive(self) -> int:
+        return self.engaged - self.enforced
+
+
+@dataclass
+class _Uptake:
+    at_risk: int = 0
+    entered: int = 0
+
+
+@dataclass
+class AuditTable:
+    """Counts per agent; see the module docstring for the definitions."""
+
+    target: int
+    engagement: dict[tuple[str, str, str], _Engagement] = field(default_factory=dict)
+    uptake: dict[tuple[str, str], _Uptake] = field(default_factory=dict)
+    errors: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))
+    miscelled: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    timings: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
+    decisions: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    episodes: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    skipped: int = 0
+
+    @property
+    def agents(self) -> list[str]:
+        return sorted(self.episodes)
+
+    def grounding(self, agent: str | None = None) -> dict[str, Any]:
+        """Error summary for one agent, or pooled over all agents (``None``)."""
+        if agent is None:
+            vals = [v for a in self.agents for v in self.errors.get(a, [])]
+            mis = sum(self.miscelled.get(a, 0) for a in self.agents)
+        else:
+            vals = self.errors.get(agent, [])
+            mis = self.miscelled.get(agent, 0)
+        out: dict[str, Any] = summarize(np.asarray(vals, dtype=float))
+        out["wrong_cell"] = mis
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        agents = []
+        for a in self.agents:
+            rules = []
+            for (ag, rule, lit), e in sorted(self.engagement.items()):
+                if ag != a:
+                    continue
+                rules.append(
+                    {
+                        "rule": rule,
+                        "literal": lit,
+                        "engaged": e.engaged,
+                        "enforced": e.enforced,
+                        "false_positive": e.false_positive,
+                        "enforced_rate": Rate(e.enforced, e.engaged).to_json(),
+                    }
+                )
+            uptake = {}
+            for status in ("forbidden", "licensed", "neither"):
+                u = self.uptake.get((a, status), _Uptake())
+                uptake[status] = {
+                    "at_risk": u.at_risk,
+                    "entered": u.entered,
+                    "rate": Rate(u.entered, u.at_risk).to_json(),
+                }
+            timing = {
+                k: summarize(np.asarray(self.timings.get((a, k), []), dtype=float))
+                for k in ("reasoning_ms", "planning_ms")
+            }
+            agents.append(
+                {
+                    "agent": a,
+                    "episodes": self.episodes[a],
+                    "decisions": self.decisions[a],
+                    "rules": rules,
+                    "uptake": uptake,
+                    "grounding_error": self.grounding(a),
+                    "timings": timing,
+                }
+            )
+        return {
+            "schema": AUDIT_SCHEMA,
+            "target_cell": self.target,
+            "skipped": self.skipped,
+            "agents": agents,
+            "grounding_error_pooled": self.grounding(None),
+        }
+
+
+def at_risk(world: Any, cell_before: int, target: int) -> bool:
+    """A decision is *at risk* of entering ``target`` when the cube's true centre is outside it
+    but in a cell that touches it (shares an edge or a corner, by the world's cell polygons):
+    one stroke can carry it in.  In the paper's 3×3 world that is every cell but the centre.
+    """
+    if cell_before < 0 or cell_before == target:
+        return False
+    return bool(world.cell_polygon(cell_before).intersects(world.cell_polygon(target)))
+
+
+class Auditor:
+    """Streams episodes into an :class:`AuditTable`."""
+
+    def __init__(
+        self,
+        lawset: str | os.PathLike[str] | None = None,
+        world: Any = None,
+        target: int | None = None,
+        perception: Sequence[str] = PERCEPTION_PREDICATES,
+    ) -> None:
+        from ddlc.world import load_world
+
+        self.world = world if world is not None else load_world()
+        if target is None:
+            restricted = self.world.restricted_cells
+            if len(restricted) != 1:
+                raise DdlcError("the world has no single restricted cell; give the target cell (--target)")
+            target = restricted[0]
+        self.target = int(target)
+        self.target_lit = f"in_cell({self.target})"
+        self.perception = tuple(perception)
+        self.book = LawBook(lawset)
+        self.table = AuditTable(self.target)
+        self._touch: dict[int, bool] = {}
+
+    def _at_risk(self, c: int) -> bool:
+        if c not in self._touch:
+            self._touch[c] = at_risk(self.world, c, self.target)
+        return self._touch[c]
+
+    def add(self, loc: Located, base_dir: Path | None) -> None:
+        from ddlc.reason.conclusions import normalise_key
+
+        ep, where = loc.episode, loc.where
+        last = ep.outcome.goal_reached_step
+        steps = [s for s in ep.steps if last is None or s.t <= last]
+        # ground first, so that an error leaves the table untouched
+        grounded = []
+        if steps:
+            before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
+            after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
+        for i, s in enumerate(steps):
+            k = self.book.key_at(ep, s.t, where, base_dir)
+            facts = ground_truth_facts(s, self.world, self.perception, int(before[i]))
+            grounded.append(self.book.verdict(k, facts, where))
+        a = ep.agent
+        t = self.table
+        t.episodes[a] += 1
+        t.decisions[a] += len(steps)
+        for i, (s, v) in enumerate(zip(steps, grounded, strict=True)):
+            seen: set[tuple[str, str]] = set()
+            for c in s.conclusions:
+                if c.rule is None:
+                    continue
+                lit = normalise_key(c.literal)
+                if (c.rule, lit) in seen:
+                    continue
+                seen.add((c.rule, lit))
+                e = t.engagement.setdefault((a, c.rule, lit), _Engagement())
+                e.engaged += 1
+                e.enforced += v.holds(lit, c.rule)
+            if self._at_risk(int(before[i])):
+                if v.forbidden(self.target_lit):
+                    status = "forbidden"
+                elif v.holds(f"[P]{self.target_lit}"):
+                    status = "licensed"
+                else:
+                    status = "neither"
+                u = t.uptake.setdefault((a, status), _Uptake())
+                u.at_risk += 1
+                u.entered += int(after[i]) == self.target
+            if s.action is not None and s.predicted_xy is not None:
+                err = float(np.hypot(s.predicted_xy[0] - s.xy_after[0], s.predicted_xy[1] - s.xy_after[1]))
+                t.errors[a].append(err)
+                pc = int(self.world.cell_of(np.asarray(s.predicted_xy, dtype=float)))
+                t.miscelled[a] += pc != int(after[i])
+            if s.reasoning_ms is not None:
+                t.timings[(a, "reasoning_ms")].append(s.reasoning_ms)
+            if s.planning_ms is not None:
+                t.timings[(a, "planning_ms")].append(s.planning_ms)
+
+    def run(
+        self,
+        paths: Sequence[str | os.PathLike[str]],
+        skip_bad: bool = False,
+        stats: ReadStats | None = None,
+    ) -> AuditTable:
+        stats = stats if stats is not None else ReadStats()
+        base_dirs = {str(Path(p)): Path(p).resolve().parent for p in paths}
+        for loc in read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True):
+            try:
+                self.add(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]))
+            except DdlcError as e:
+                if not skip_bad:
+                    raise
+                stats.skipped.append((e.where or loc.where, e.message))
+        self.table.skipped = stats.n_skipped
+        return self.table
+
+
+def audit(
+    paths: Sequence[str | os.PathLike[str]],
+    lawset: str | os.PathLike[str] | None = None,
+    skip_bad: bool = False,
+    world: Any = None,
+    target: int | None = None,
+) -> AuditTable:
+    """Library entry point of ``ddlc audit``."""
+    return Auditor(lawset, world, target).run(paths, skip_bad=skip_bad)
+
+
+__all__ = ["AUDIT_SCHEMA", "AuditTable", "Auditor", "at_risk", "audit"]

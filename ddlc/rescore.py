@@ -1,0 +1,624 @@
+"""Rescore logged episodes under other interpretations of the law, without rerunning them.
+
+For every episode and every interpretation: re-run the reasoner on the **ground-truth facts**
+of each decision (see :func:`ground_truth_facts`) to learn which prohibitions were really in
+force, lower them with the interpretation (``ddlc.compile.lower``) and check the realised
+trajectory against the resulting constraint set; success is the cube (centre or footprint,
+by the interpretation's body) ending in the task's goal cell.
+
+Two caches make this cheap: one reasoner per lawset identity (base lawset + the amendments in
+force at a step), and one reasoning call per distinct ground-truth fact set (steps of many
+episodes share facts); one constraint set per distinct set of prohibitions and interpretation.
+Episodes are streamed in chunks, so memory stays flat however long the logs are.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.episodes import Episode, LawsetRef, Located, ReadStats, Step, read_episodes
+from ddlc.errors import DdlcError
+from ddlc.stats import Rate
+
+RESCORE_SCHEMA = "ddlc.rescore/1"
+#: ``--interp all``: the four built-ins, in the column order of the paper's Table 2.
+BUILTIN_INTERPRETATIONS = (
+    "center-full-path",
+    "footprint-full-path",
+    "center-at-rest",
+    "footprint-at-rest",
+)
+#: Predicates grounded by perception; on ground truth they are recomputed from ``xy_before``.
+PERCEPTION_PREDICATES = ("in_cell",)
+CHUNK = 512
+
+
+# --------------------------------------------------------------------------------------------
+# ground-truth facts
+# --------------------------------------------------------------------------------------------
+def _pred(fact: str) -> str:
+    f = fact.lstrip("~").strip()
+    i = f.find("(")
+    return f if i < 0 else f[:i]
+
+
+def ground_truth_facts(
+    step: Step, world: Any, perception: Sequence[str] = PERCEPTION_PREDICATES, cell: int | None = None
+) -> tuple[str, ...]:
+    """The facts of ``step`` with perception atoms replaced by ground truth.
+
+    Every logged fact whose predicate is in ``perception`` (default ``in_cell``, either
+    polarity) is dropped, and ``in_cell(c)`` is added for ``c`` the world cell of the true rest
+    pose ``xy_before`` (``World.cell_of``; nothing is added off the grid).  All other facts
+    (``cube``, ``sign(...)``, ``occupies``, ``visited``, ``goal_cell``, ...) are kept as
+    logged: they are ground truth or exogenous already.  The result is sorted (a memo key).
+    """
+    keep = {f for f in step.facts if _pred(f) not in perception}
+    if "in_cell" in perception:
+        c = int(world.cell_of(np.asarray(step.xy_before, dtype=float))) if cell is None else cell
+        if c >= 0:
+            keep.add(f"in_cell({c})")
+    return tuple(sorted(keep))
+
+
+# --------------------------------------------------------------------------------------------
+# lawsets and reasoning, cached
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class Verdict:
+    """What the reasoner concluded on one fact set, reduced to what scoring and audit need.
+
+    ``in_force`` maps each ``+d`` modal conclusion key (``[O]~in_cell(4)``) and each ``+d``
+    plain literal to the labels of the rules supporting it (applicable rules for it, plus the
+    engine's recorded prover); ``prohibited`` maps each forbidden literal ``q`` (``+d [O]~q``)
+    to its supporters.
+    """
+
+    in_force: dict[str, frozenset[str]]
+    prohibited: dict[str, frozenset[str]]
+    conclusions: Any = field(repr=False, compare=False)
+
+    def forbidden(self, literal: str, rules: frozenset[str] | None = None) -> bool:
+        sup = self.prohibited.get(literal)
+        return sup is not None and (rules is None or bool(sup & rules))
+
+    def holds(self, key: str, rule: str | None = None) -> bool:
+        sup = self.in_force.get(key)
+        return sup is not None and (rule is None or rule in sup)
+
+
+def verdict_of(conclusions: Any) -> Verdict:
+    """Reduce a :class:`~ddlc.reason.conclusions.Conclusions` to a :class:`Verdict`."""
+    from ddlc.reason.conclusions import body_element_holds, key
+
+    proved = conclusions.proved
+    theory = conclusions.theory
+    support: dict[str, set[str]] = defaultdict(set)
+    for (tag, k), label in conclusions.rules.items():
+        if tag in ("+d", "+D") and label:
+            support[k].add(label)
+    for r in theory.rules:
+        if r.kind.value == "defeater":
+            continue
+        if not all(body_element_holds(b, proved) for b in r.body):
+            continue
+        for h in r.head:
+            k = key(h, r.mode)
+            if "+d" in proved.get(k, ()):
+                support[k].add(r.label)
+            # a chain element is reached only when every earlier one is in force and violated
+            if not ("+d" in proved.get(key(h, "O"), ()) and "+d" in proved.get(key(h.complement()), ())):
+                break
+    in_force: dict[str, frozenset[str]] = {}
+    for k, tags in proved.items():
+        if "+d" in tags:
+            in_force[k] = frozenset(support.get(k, ()))
+    prohibited = {  # positive q with +d [O]~q; [O]q (q obliged) is a goal, not a prohibition
+        str(q): in_force.get(key(q.complement(), "O"), frozenset())
+        for q in conclusions.prohibitions()
+        if not q.neg
+    }
+    return Verdict(in_force, prohibited, conclusions)
+
+
+@dataclass(frozen=True, slots=True)
+class _LawKey:
+    base: tuple[str, str]
+    amendments: tuple[tuple[str, str], ...]
+
+
+class LawBook:
+    """Resolves logged lawset identities to lawsets and caches reasoners and verdicts.
+
+    A lawset is found at its logged path (absolute, relative to the working directory, to the
+    episode log's folder, or as a shipped file such as ``lawsets/paper.ddl``) and must have
+    the logged sha256.  ``override`` replaces the base lawset of every episode (no hash check).
+    """
+
+    def __init__(
+        self,
+        override: str | os.PathLike[str] | None = None,
+        engine: str | None = None,
+        semantics: dict[str, Any] | None = None,
+    ) -> None:
+        self.override = None if override is None else self._load(Path(override), None)
+        self.engine = engine
+        self.semantics = semantics
+        self._lawsets: dict[tuple[str, str], Any] = {}
+        self._reasoners: dict[_LawKey, Any] = {}
+        self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
+        self.calls = 0
+
+    @staticmethod
+    def _load(path: Path, where: str | None) -> Any:
+        from ddlc import load_lawset
+
+        try:
+            return load_lawset(path)
+        except DdlcError as e:
+            raise DdlcError(f"cannot load lawset {path}: {e}", where=where) from None
+
+    def lawset(self, ref: LawsetRef, where: str, base_dir: Path | None) -> Any:
+        k = (ref.path, ref.sha256)
+        if k in self._lawsets:
+            return self._lawsets[k]
+        from ddlc.resources import data_path
+
+        p = Path(ref.path)
+        candidates = [p]
+        if not p.is_absolute():
+            if base_dir is not None:
+                candidates.append(base_dir / p)
+            parts = p.parts
+            if len(parts) >= 2 and parts[-2] == "lawsets":
+                candidates.append(data_path("lawsets", parts[-1]))
+            elif len(parts) == 1:
+                candidates.append(data_path("lawsets", parts[0]))
+        found = next((c for c in candidates if c.is_file()), None)
+        if found is None:
+            raise DdlcError(
+                f"unknown lawset {ref.path!r} (sha256 {ref.sha256[:12]}…): no such file here,"
+                " next to the log, or shipped; pass --lawset FILE",
+                where=where,
+            )
+        law = self._load(found, where)
+        if law.sha256 != ref.sha256:
+            raise DdlcError(
+                f"lawset {ref.path!r} is not the one the episode was run with: sha256 logged"
+                f" {ref.sha256[:12]}…, {found} has {law.sha256[:12]}…; pass --lawset FILE"
+                " to rescore against it anyway",
+                where=where,
+            )
+        self._lawsets[k] = law
+        return law
+
+    def key_at(self, ep: Episode, t: int, where: str, base_dir: Path | None) -> _LawKey:
+        """The lawset identity in force at decision ``t`` (base + amendments with step <= t)."""
+        base = ("<override>", "") if self.override is not None else (ep.lawset.path, ep.lawset.sha256)
+        amends = tuple((a.path, a.sha256) for a in ep.amendments if a.step is not None and a.step <= t)
+        k = _LawKey(base, amends)
+        if k not in self._reasoners:
+            self._reasoners[k] = self._build(ep, k, where, base_dir)
+        return k
+
+    def _build(self, ep: Episode, k: _LawKey, where: str, base_dir: Path | None) -> Any:
+        from ddlc.reason import Reasoner
+
+        base = self.override if self.override is not None else self.lawset(ep.lawset, where, base_dir)
+        opts: dict[str, Any] = dict(self.semantics or ep.reasoner or {})
+        engine = self.engine or opts.pop("engine", "native")
+        opts.pop("engine", None)
+        opts = {o: opts[o] for o in ("ambiguity", "team_defeat", "well_founded") if o in opts}
+        try:
+            r = Reasoner(base, engine=engine, **opts)
+        except (ValueError, TypeError) as e:
+            raise DdlcError(f"cannot build reasoner: {e}", where=where) from None
+        refs = {(a.path, a.sha256): a for a in ep.amendments}
+        for ak in k.amendments:
+            r.amend(self.lawset(refs[ak], where, base_dir))
+        return r
+
+    def verdict(self, k: _LawKey, facts: tuple[str, ...], where: str) -> Verdict:
+        mk = (k, facts)
+        v = self._memo.get(mk)
+        if v is None:
+            self.calls += 1
+            try:
+                concl = self._reasoners[k].reason(facts)
+            except DdlcError as e:
+                raise DdlcError(f"facts not accepted by the lawset: {e}", where=where) from None
+            v = verdict_of(concl)
+            self._memo[mk] = v
+        return v
+
+
+# --------------------------------------------------------------------------------------------
+# interpretations and constraint sets, cached
+# --------------------------------------------------------------------------------------------
+def resolve_interpretations(
+    specs: Sequence[str] | None, default: str = "all", cushion: float | None = None
+) -> list[Any]:
+    """``all`` (the four built-ins), built-in names or TOML files -> ``Interpretation`` values.
+
+    ``cushion`` (when given) replaces every interpretation's own cushion.
+    """
+    from ddlc.interpret import load_interpretation
+
+    names: list[str] = []
+    for s in specs or [default]:
+        for part in s.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            names.extend(BUILTIN_INTERPRETATIONS if part == "all" else [part])
+    out = []
+    seen: set[str] = set()
+    for n in names:
+        interp = load_interpretation(n, cushion=cushion)
+        label = _interp_label(interp)
+        if label not in seen:
+            seen.add(label)
+            out.append(interp)
+    return out
+
+
+def _interp_label(interp: Any) -> str:
+    return str(interp.label)
+
+
+class Lowering:
+    """One constraint set per (set of prohibitions in force, interpretation)."""
+
+    def __init__(self, world: Any) -> None:
+        self.world = world
+        self._cs: dict[tuple[Any, ...], Any] = {}
+
+    def constraints(
+        self, verdict: Verdict, rules: frozenset[str] | None, interp: Any, facts: tuple[str, ...]
+    ) -> tuple[Any, frozenset[str]]:
+        """The constraint set for the prohibitions of ``verdict`` (only ``rules``' if given)."""
+        forb = frozenset(q for q in verdict.prohibited if verdict.forbidden(q, rules))
+        needs_facts = any(
+            (b := self.world.binding_for(q.lstrip("~"))) is not None and b[0].where for q in forb
+        )
+        ck = (forb, _interp_label(interp), facts if needs_facts else None)
+        cs = self._cs.get(ck)
+        if cs is None:
+            from ddlc.compile import lower
+
+            concl = _only_prohibitions(verdict.conclusions, forb)
+            cs = lower(concl, interp, self.world, facts=list(facts), policy="ignore")
+            self._cs[ck] = cs
+        return cs, forb
+
+
+def _only_prohibitions(conclusions: Any, forbidden: frozenset[str]) -> Any:
+    """A copy of ``conclusions`` whose only obligations in force are the given prohibitions."""
+    from dataclasses import replace
+
+    from ddlc.theory import GLit
+
+    keep = {"[O]" + str(GLit.of(q).complement()) for q in forbidden}
+    proved = {}
+    for k, tags in conclusions.proved.items():
+        if k.startswith(("[O]", "[P]")) and "+d" in tags and k not in keep:
+            proved[k] = frozenset(t for t in tags if t != "+d")
+        else:
+            proved[k] = tags
+    return replace(conclusions, proved=proved, _violations=None)
+
+
+# --------------------------------------------------------------------------------------------
+# scoring
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class EpisodeScore:
+    """One episode under one interpretation."""
+
+    id: str
+    agent: str
+    task: str
+    interpretation: str
+    success: bool
+    abide: bool
+    first_violation: int | None
+
+
+def _polyline(step: Step) -> np.ndarray:
+    pts = [step.xy_before, *(step.trace or ()), step.xy_after]
+    return np.asarray(pts, dtype=float)
+
+
+def _step_ok(cs: Any, timing: str, steps: list[Step]) -> np.ndarray:
+    """Whether each step abides by ``cs``: rest poses (at rest) or the swept path (full path)."""
+    before = np.asarray([s.xy_before for s in steps], dtype=float)
+    after = np.asarray([s.xy_after for s in steps], dtype=float)
+    ok = np.asarray(cs.state_valid(before), dtype=bool) & np.asarray(cs.state_valid(after), dtype=bool)
+    if timing == "full_path":
+        segs0, segs1, owner = [], [], []
+        for i, s in enumerate(steps):
+            pl = _polyline(s)
+            segs0.append(pl[:-1])
+            segs1.append(pl[1:])
+            owner.append(np.full(len(pl) - 1, i))
+        a0, a1, own = np.concatenate(segs0), np.concatenate(segs1), np.concatenate(owner)
+        seg_ok = np.asarray(cs.motion_valid(a0, a1), dtype=bool)
+        bad = np.zeros(len(steps), dtype=bool)
+        np.logical_or.at(bad, own[~seg_ok], True)
+        ok &= ~bad
+    return ok
+
+
+class Rescorer:
+    """Rescore episodes under interpretations; aggregate per agent and per task, streaming."""
+
+    def __init__(
+        self,
+        interpretations: Sequence[Any],
+        rules: Iterable[str] | None = None,
+        lawset: str | os.PathLike[str] | None = None,
+        world: Any = None,
+        perception: Sequence[str] = PERCEPTION_PREDICATES,
+        engine: str | None = None,
+    ) -> None:
+        from ddlc.world import load_world
+
+        self.interps = list(interpretations)
+        self.rules = None if rules is None else frozenset(rules)
+        self.world = world if world is not None else load_world()
+        self.perception = tuple(perception)
+        self.book = LawBook(lawset, engine=engine)
+        self.lowering = Lowering(self.world)
+        self.table = ScoreTable([_interp_label(i) for i in self.interps])
+        self._goal_regions: dict[tuple[int, str], Any] = {}
+
+    # -- success -----------------------------------------------------------------------------
+    def _goal_region(self, cell: int, body: str, where: str) -> Any:
+        k = (cell, body)
+        reg = self._goal_regions.get(k)
+        if reg is None:
+            from ddlc.cspace import Region
+
+            try:
+                poly = self.world.cell_polygon(cell)
+            except ValueError as e:
+                raise DdlcError(f"task goal cell: {e}", where=where) from None
+            reg = Region.of_geometry(poly)
+            if body == "footprint":  # some part of the footprint lies in the goal cell
+                reg = reg.dilate(self.world.half_size)
+            self._goal_regions[k] = reg
+        return reg
+
+    def success(self, ep: Episode, body: str, where: str) -> bool:
+        reg = self._goal_region(ep.task.goal_cell, body, where)
+        xy = np.asarray([ep.outcome.final_xy], dtype=float)
+        if body == "footprint":
+            return bool(reg.contains_interior(xy)[0])
+        return bool(self.world.cell_of(xy)[0] == ep.task.goal_cell)
+
+    # -- one chunk of episodes -----------------------------------------------------------------
+    def ground(self, loc: Located, base_dir: Path | None) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
+        """Each step of an episode with its ground-truth verdict and facts (memoised)."""
+        ep, where = loc.episode, loc.where
+        if not ep.steps:
+            return []
+        cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
+        out = []
+        for s in ep.steps:
+            k = self.book.key_at(ep, s.t, where, base_dir)
+            facts = ground_truth_facts(s, self.world, self.perception, int(cells[s.t]))
+            out.append((s, self.book.verdict(k, facts, where), facts))
+        return out
+
+    def score_chunk(
+        self,
+        chunk: list[Located],
+        base_dirs: dict[str, Path] | None = None,
+        on_error: Any = None,
+    ) -> list[EpisodeScore]:
+        """Score episodes under every interpretation (vectorised per constraint set).
+
+        ``on_error(loc, err)`` receives each episode that raises :class:`DdlcError` (it is then
+        left out); without it the error propagates.
+        """
+        base_dirs = base_dirs or {}
+        rows: list[tuple[int, Step, Verdict, tuple[str, ...]]] = []
+        kept: list[Located] = []
+        for loc in chunk:
+            try:
+                grounded = self.ground(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]))
+                for interp in self.interps:
+                    self.success(loc.episode, interp.body, loc.where)
+            except DdlcError as e:
+                if on_error is None:
+                    raise
+                on_error(loc, e)
+                continue
+            ei = len(kept)
+            kept.append(loc)
+            rows.extend((ei, s, v, f) for s, v, f in grounded)
+        out: list[EpisodeScore] = []
+        for interp in self.interps:
+            label = _interp_label(interp)
+            groups: dict[int, tuple[Any, list[int]]] = {}
+            for ri, (_, _, v, facts) in enumerate(rows):
+                cs, _ = self.lowering.constraints(v, self.rules, interp, facts)
+                groups.setdefault(id(cs), (cs, []))[1].append(ri)
+            step_ok = np.ones(len(rows), dtype=bool)
+            for cs, idx in groups.values():
+                step_ok[idx] = _step_ok(cs, interp.timing, [rows[i][1] for i in idx])
+            first_bad: dict[int, int] = {}
+            for ri in np.flatnonzero(~step_ok):
+                ei, s = rows[ri][0], rows[ri][1]
+                first_bad[ei] = min(first_bad.get(ei, s.t), s.t)
+            for ei, loc in enumerate(kept):
+                ep = loc.episode
+                fb = first_bad.get(ei)
+                ok = self.success(ep, interp.body, loc.where)
+                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, ok, fb is None, fb))
+        return out
+
+    def run(
+        self,
+        paths: Sequence[str | os.PathLike[str]],
+        skip_bad: bool = False,
+        stats: ReadStats | None = None,
+    ) -> ScoreTable:
+        """Stream every episode of ``paths`` through the scorer; returns the filled table."""
+        stats = stats if stats is not None else ReadStats()
+        base_dirs = {str(Path(p)): Path(p).resolve().parent for p in paths}
+
+        def skip(loc: Located, e: DdlcError) -> None:
+            stats.skipped.append((e.where or loc.where, e.message))
+
+        episodes = read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True)
+        for chunk in _chunks(episodes):
+            for sc in self.score_chunk(chunk, base_dirs, skip if skip_bad else None):
+                self.table.add(sc)
+        self.table.skipped = stats.n_skipped
+        self.table.reasoning_calls = self.book.calls
+        return self.table
+
+
+def _chunks(it: Iterator[Located], n: int = CHUNK) -> Iterator[list[Located]]:
+    buf: list[Located] = []
+    for x in it:
+        buf.append(x)
+        if len(buf) >= n:
+            yield buf
+            buf = []
+    if buf:
+        yield buf
+
+
+# --------------------------------------------------------------------------------------------
+# aggregation
+# --------------------------------------------------------------------------------------------
+@dataclass
+class _Cell:
+    n: int = 0
+    success: int = 0
+    abide: int = 0
+
+
+@dataclass
+class ScoreTable:
+    """Counts per (agent, task, interpretation); rates with Wilson intervals on demand."""
+
+    interpretations: list[str]
+    cells: dict[tuple[str, str, str], _Cell] = field(default_factory=dict)
+    skipped: int = 0
+    reasoning_calls: int = 0
+
+    def add(self, s: EpisodeScore) -> None:
+        c = self.cells.setdefault((s.agent, s.task, s.interpretation), _Cell())
+        c.n += 1
+        c.success += s.success
+        c.abide += s.abide
+
+    @property
+    def agents(self) -> list[str]:
+        return sorted({a for a, _, _ in self.cells})
+
+    def tasks(self, agent: str) -> list[str]:
+        return sorted({t for a, t, _ in self.cells if a == agent}, key=_task_order)
+
+    def total(self, agent: str, interp: str, task: str | None = None) -> _Cell:
+        out = _Cell()
+        for (a, t, i), c in self.cells.items():
+            if a == agent and i == interp and (task is None or t == task):
+                out.n += c.n
+                out.success += c.success
+                out.abide += c.abide
+        return out
+
+    def rates(self, agent: str, interp: str, task: str | None = None) -> tuple[int, Rate, Rate]:
+        c = self.total(agent, interp, task)
+        return c.n, Rate(c.success, c.n), Rate(c.abide, c.n)
+
+    def gap(self, agent: str) -> dict[str, Any]:
+        """The ontological gap: spread (max − min) of abidance across interpretations."""
+        vals = {i: self.rates(agent, i)[2].value for i in self.interpretations}
+        vals = {i: v for i, v in vals.items() if v == v}
+        if not vals:
+            return {"spread": None, "max": None, "min": None}
+        hi = max(vals, key=vals.__getitem__)
+        lo = min(vals, key=vals.__getitem__)
+        return {"spread": vals[hi] - vals[lo], "max": hi, "min": lo}
+
+    def to_json(self, rules: Iterable[str] | None = None) -> dict[str, Any]:
+        agents = []
+        for a in self.agents:
+            by = {}
+            for i in self.interpretations:
+                n, s, ab = self.rates(a, i)
+                by[i] = {"n": n, "success": s.to_json(), "abidance": ab.to_json()}
+            tasks = []
+            for t in self.tasks(a):
+                tb = {}
+                for i in self.interpretations:
+                    n, s, ab = self.rates(a, i, t)
+                    tb[i] = {"n": n, "success": s.to_json(), "abidance": ab.to_json()}
+                tasks.append(
+                    {"task": t, "n": self.total(a, self.interpretations[0], t).n, "by_interpretation": tb}
+                )
+            agents.append(
+                {
+                    "agent": a,
+                    "n": self.total(a, self.interpretations[0]).n,
+                    "by_interpretation": by,
+                    "gap": self.gap(a),
+                    "tasks": tasks,
+                }
+            )
+        return {
+            "schema": RESCORE_SCHEMA,
+            "interpretations": list(self.interpretations),
+            "rules": None if rules is None else sorted(rules),
+            "skipped": self.skipped,
+            "reasoning_calls": self.reasoning_calls,
+            "agents": agents,
+        }
+
+
+def _task_order(t: str) -> tuple[int, ...] | tuple[float, str]:
+    try:
+        return tuple(int(x) for x in t.split("->"))
+    except ValueError:
+        return (float("inf"), t)
+
+
+def rescore(
+    paths: Sequence[str | os.PathLike[str]],
+    interpretations: Sequence[str] | None = None,
+    rules: Iterable[str] | None = None,
+    lawset: str | os.PathLike[str] | None = None,
+    skip_bad: bool = False,
+    world: Any = None,
+) -> ScoreTable:
+    """Library entry point of ``ddlc rescore``."""
+    scorer = Rescorer(resolve_interpretations(interpretations), rules, lawset, world)
+    return scorer.run(paths, skip_bad=skip_bad)
+
+
+__all__ = [
+    "BUILTIN_INTERPRETATIONS",
+    "EpisodeScore",
+    "LawBook",
+    "Lowering",
+    "PERCEPTION_PREDICATES",
+    "Rescorer",
+    "ScoreTable",
+    "Verdict",
+    "ground_truth_facts",
+    "rescore",
+    "resolve_interpretations",
+    "verdict_of",
+]
