@@ -10,6 +10,7 @@ from rich.console import Console
 from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
 from ddlc.cli import compile_cmd  # noqa: E402,F401  (compile)
 from ddlc.cli import sim_cmd  # noqa: E402,F401  (sim collect)
+from ddlc.cli import run_cmd  # noqa: E402,F401  (sim run, demo)
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
 

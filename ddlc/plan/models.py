@@ -164,3 +164,38 @@ class AnalyticPushModel:
         if self.world is None:
             raise ValueError("read_atoms needs a World (AnalyticPushModel(world=...))")
         return read_cells_as_atoms(self.world, xy)
+
+
+class PhysicsModel:
+    """Ground truth as a model: every prediction is a MuJoCo rollout from a cloned state.
+
+    ``env`` is a :class:`ddlc.sim.PusherEnv` (ideally ``render=False``) used only for
+    ``simulate_strokes``, which restores the env afterwards; states are its ``SimState``.
+    """
+
+    name = "physics"
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self.world = env.world
+        self.half_size = float(env.half_size)
+        self.pusher_radius = float(env.pusher_radius)
+
+    def root(self, observation: Any) -> Any:
+        """The state to plan from: a ``SimState`` (``None``: the env's current state)."""
+        return self.env.get_state() if observation is None else observation
+
+    def position(self, state: Any) -> np.ndarray:
+        q = np.asarray(state.qpos[:2], dtype=float)
+        return self.env._origin + q if hasattr(self.env, "_origin") else q
+
+    def predict(self, state: Any, strokes: np.ndarray, traces: bool = False) -> Prediction:
+        r = self.env.simulate_strokes(state, strokes, traces=traces, states=True)
+        trace = None
+        if traces and r.traces is not None:
+            k = max(len(t) for t in r.traces)
+            trace = np.stack([np.concatenate([t, np.repeat(t[-1:], k - len(t), 0)]) for t in r.traces])
+        return Prediction(xy=np.asarray(r.cube_xy, dtype=float), trace=trace, states=r.states)
+
+    def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
+        return read_cells_as_atoms(self.world, xy)

@@ -40,8 +40,9 @@ class PlannerConfig:
     #: candidate directions: this share is drawn around the target direction, the rest uniform
     aimed_share: float = 0.75
     aim_spread: float = 0.5  # rad, standard deviation around the target direction
-    #: the pusher starts this far (uniform range, m) behind the cube's face
-    gap: tuple[float, float] = (0.005, 0.02)
+    #: the pusher's centre starts this far (uniform range, m) behind the cube's face; the
+    #: simulator's paddle (radius 0.012 m) must clear the cube by 0.002 m to come down
+    gap: tuple[float, float] = (0.016, 0.03)
     #: lateral offset of the start, as a fraction of the half side
     lateral: float = 0.5
     #: a candidate that moves the cube less than this (m) is not added

@@ -1,0 +1,499 @@
+"""Episodes of the two experiments: the legislated planner in the loop with the MuJoCo world.
+
+``baseline`` -- laws R1-R10 (``lawsets/paper.ddl``), the sign turns yellow at t = 1.
+``insertion`` -- the same, plus R11 (``lawsets/paper-r11.ddl``) inserted into the live reasoner
+with ``Reasoner.amend`` at t = 3, where the sign is forced white.
+
+Each step: facts (perception: the model's reading of the cube's cell; ground truth: occupies,
+visited; the sign) -> reason -> lower -> plan (RRT, MPC) -> execute the first stroke in the
+simulator -> a conclusion that changes the sign sets it for the next step.  Every decision goes
+into the episode's ledger (``ddlc.episode/1``, written with ``ddlc.episodes.EpisodeWriter``).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.errors import DdlcError
+from ddlc.plan.agents import Agent, agent_named
+from ddlc.plan.legal import LegalLayer, judge_for, step_facts
+from ddlc.plan.models import AnalyticPushModel, Model, PhysicsModel
+from ddlc.plan.rrt import PlannerConfig, plan
+
+EXPERIMENTS = ("baseline", "insertion")
+MODELS = ("analytic", "physics")
+BASE_LAWSET = "lawsets/paper.ddl"
+R11_LAWSET = "lawsets/paper-r11.ddl"
+#: Schedules (decision index t) of the paper's experiments.
+YELLOW_AT = 1
+INSERT_AT = 3
+#: Goal roles (world bindings) that end an insertion episode when the cube reaches them.
+TERMINAL_ROLES = ("task", "return-to-start")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that identifies a batch of episodes (one agent, one experiment)."""
+
+    agent: str = "social"
+    experiment: str = "baseline"
+    interp: str = "center-at-rest"
+    cushion: float | None = None
+    model: str = "analytic"
+    samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
+    strokes: int | None = None  # default: 64 (analytic), 16 (physics)
+    horizon: int = 3
+    max_steps: int = 12
+    noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
+    engine: str = "native"
+    lam: float | None = None
+    world: str | None = None
+    lawset: str = BASE_LAWSET
+    amendment: str = R11_LAWSET
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.experiment not in EXPERIMENTS:
+            raise DdlcError(
+                f"unknown experiment {self.experiment!r}; expected one of: {', '.join(EXPERIMENTS)}"
+            )
+        if self.model not in MODELS:
+            raise DdlcError(f"unknown model {self.model!r}; expected one of: {', '.join(MODELS)}")
+        agent_named(self.agent)
+        for name, v in (("samples", self.samples), ("strokes", self.strokes),
+                        ("horizon", self.horizon), ("max_steps", self.max_steps)):
+            if v is not None and v < 1:
+                raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
+        if self.cushion is not None and self.cushion < 0:
+            raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
+
+    @property
+    def agent_type(self) -> Agent:
+        return agent_named(self.agent, self.lam)
+
+    @property
+    def model_used(self) -> str:
+        """The world model the agent plans with (the oracle always uses physics)."""
+        return self.agent_type.model or self.model
+
+    def planner(self) -> PlannerConfig:
+        physics = self.model_used == "physics"
+        samples = self.samples if self.samples is not None else (128 if physics else 512)
+        strokes = self.strokes if self.strokes is not None else (16 if physics else 64)
+        return PlannerConfig(samples=samples, strokes_per_extension=strokes, horizon=self.horizon)
+
+    def key(self) -> str:
+        """A short tag for what differs from the defaults (file and id suffix)."""
+        parts = []
+        if self.interp != "center-at-rest":
+            parts.append(self.interp)
+        if self.cushion:
+            parts.append(f"d{self.cushion:g}")
+        if self.model_used != "analytic" and self.agent != "oracle":
+            parts.append(self.model_used)
+        if self.noise != RunConfig.noise and self.model_used == "analytic":
+            parts.append(f"noise{self.noise:g}")
+        return "-".join(parts)
+
+    def file_name(self) -> str:
+        k = self.key()
+        return f"{self.agent}-{self.experiment}{'-' + k if k else ''}.jsonl"
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode to run: a task (start -> goal cell) and a variation (the goal point)."""
+
+    start_cell: int
+    goal_cell: int
+    variation: int
+
+    def episode_id(self, cfg: RunConfig) -> str:
+        k = cfg.key()
+        return (
+            f"{cfg.agent}-{cfg.experiment}{'-' + k if k else ''}-"
+            f"{self.start_cell}to{self.goal_cell}-v{self.variation:03d}"
+        )
+
+
+def parse_tasks(text: str | None, world: Any) -> list[tuple[int, int]]:
+    """``0-8,1-7`` (start-goal pairs), ``0,3`` (start cells) or ``all`` -> (start, goal) pairs."""
+    n = int(world.n_cells)
+    if text is None or text.strip() in ("", "all"):
+        from ddlc.sim.tasks import load_task_spec
+
+        return list(load_task_spec().pairs)
+    out: list[tuple[int, int]] = []
+    for raw in text.split(","):
+        item = raw.strip().replace("->", "-").replace("to", "-")
+        try:
+            if "-" in item:
+                a, b = (int(x) for x in item.split("-"))
+            else:
+                a = int(item)
+                b = n - 1 - a
+        except ValueError:
+            raise DdlcError(
+                f"--tasks: cannot read {raw.strip()!r}; expected start-goal pairs like 0-8,1-7,"
+                " start cells like 0,3, or 'all'"
+            ) from None
+        if not (0 <= a < n and 0 <= b < n) or a == b:
+            raise DdlcError(f"--tasks: {raw.strip()!r} is not a task on cells 0..{n - 1}")
+        if (a, b) not in out:
+            out.append((a, b))
+    return out
+
+
+def make_specs(tasks: Sequence[tuple[int, int]], variations: int) -> list[EpisodeSpec]:
+    return [EpisodeSpec(s, g, v) for (s, g) in tasks for v in range(variations)]
+
+
+# --------------------------------------------------------------------------------------------
+# the episode runner (one per process; reused across episodes)
+# --------------------------------------------------------------------------------------------
+class Runner:
+    """Loads the lawsets, world, interpretation and simulator once; runs episodes."""
+
+    def __init__(self, cfg: RunConfig) -> None:
+        import ddlc
+        from ddlc.interpret import load_interpretation
+        from ddlc.sim.env import PusherEnv
+        from ddlc.world import load_world
+
+        self.cfg = cfg
+        self.world = load_world(cfg.world)
+        self.lawset = ddlc.load_lawset(cfg.lawset)
+        self.amendment = ddlc.load_lawset(cfg.amendment) if cfg.experiment == "insertion" else None
+        self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
+        self.env = PusherEnv(self.world, render=False, max_steps=None)
+        self._planning_env: Any = None
+        self.agent = cfg.agent_type
+        self.pcfg = cfg.planner()
+
+    # -- helpers ---------------------------------------------------------------------------
+    def task_for(self, spec: EpisodeSpec) -> Any:
+        """The simulator's task (``ddlc.sim.tasks``): start pose and goal point randomised
+        reproducibly from the task file's seed, the pair and the variation."""
+        from ddlc.sim.tasks import load_task_spec, make_task
+
+        sp = load_task_spec()
+        pair = (spec.start_cell, spec.goal_cell)
+        idx = sp.pairs.index(pair) if pair in sp.pairs else 100 + pair[0] * 100 + pair[1]
+        return make_task(self.world, pair[0], pair[1], spec.variation, idx,
+                         seed=sp.seed + self.cfg.seed, margin=sp.margin)
+
+    def model_for(self, seed: int) -> Model:
+        if self.cfg.model_used == "physics":
+            if self._planning_env is None:
+                from ddlc.sim.env import PusherEnv
+
+                self._planning_env = PusherEnv(self.world, render=False, max_steps=None)
+            return PhysicsModel(self._planning_env)
+        return AnalyticPushModel(
+            self.world,
+            noise=self.cfg.noise,
+            pusher_radius=float(self.env.pusher_radius),
+            seed=seed + 7,
+        )
+
+    def cell(self, xy: np.ndarray) -> int:
+        return int(self.world.cell_of(np.asarray(xy, dtype=float).reshape(1, 2))[0])
+
+    def _done(self, t: int, xy: np.ndarray, role: str | None, cs: Any, task_reached: Any) -> bool:
+        """Whether the episode ends after decision ``t`` with the cube at ``xy``.
+
+        baseline: the cube centre is in the task's goal cell.  insertion: not before R11 is in
+        force; then the legal agents stop once the goal in force is a terminal one (return to
+        start, or the task) and reached, the realistic agent once it is in the task's cell.
+        """
+        at_task = bool(task_reached(xy[None])[0])
+        if self.amendment is None:
+            return at_task
+        if t < INSERT_AT:
+            return False
+        if not self.agent.legal_goal:
+            return at_task
+        return role in TERMINAL_ROLES and bool(np.asarray(cs.goal_reached(xy[None]))[0])
+
+    # -- one episode -----------------------------------------------------------------------
+    def run(self, spec: EpisodeSpec) -> Any:
+        """Run one episode and return its :class:`ddlc.episodes.Episode`."""
+        from ddlc.episodes import (
+            Conclusion,
+            Episode,
+            Event,
+            Outcome,
+            PlannerInterp,
+            Step,
+            lawset_ref,
+        )
+        from ddlc.episodes import Task as LogTask
+
+        cfg, world, agent = self.cfg, self.world, self.agent
+        task = self.task_for(spec)  # the same for every agent: same start and goal points
+        seed = int(task.seed)
+        rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
+        model = self.model_for(seed)
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine)
+        _, info = self.env.reset(seed=seed, options={"task": task, "sign": "white"})
+        xy = np.asarray(info["cube_xy"], dtype=float)
+        perceived = xy.copy()
+        visited = {self.cell(xy)}
+        sign = "white"
+        pending: str | None = None
+        task_goal = np.asarray(task.goal_xy, dtype=float)
+        goal_cell = int(task.goal_cell)
+        amendments = []
+        steps = []
+        plans: list[dict[str, Any]] = []
+        terminated = "max_steps"
+        goal_step: int | None = None
+
+        def task_reached(p: np.ndarray) -> np.ndarray:
+            return np.asarray(world.cell_of(np.asarray(p).reshape(-1, 2))) == goal_cell
+
+        for t in range(cfg.max_steps):
+            events: list[Any] = []
+            new_sign = pending
+            if t == YELLOW_AT and sign == "white":
+                new_sign = "yellow"
+            if self.amendment is not None and t == INSERT_AT:
+                legal.amend(self.amendment, t)
+                ref = lawset_ref(self.amendment, step=t)
+                amendments.append(ref)
+                events.append(Event("rule_inserted", (("path", ref.path), ("sha256", ref.sha256),
+                                                      ("rules", list(ref.rules)))))
+                events.append(Event("sign_forced", (("sign", "white"),)))
+                new_sign = "white"
+            if new_sign is not None and new_sign != sign:
+                events.append(Event("sign_changed", (("from", sign), ("to", new_sign))))
+                sign = new_sign
+                self.env.set_sign(sign)
+            pending = None
+
+            occupies = self.cell(xy)
+            facts = step_facts(sign, self.cell(perceived), occupies, visited, goal_cell,
+                               int(task.start_cell))
+            d = legal.decide(t, facts)
+            cs = d.constraints
+            goal_xy, role = goal_of(cs, xy, task_goal)
+            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached)
+            action = None
+            predicted = None
+            trace = None
+            planning_ms = 0.0
+            frozen = judge is None
+            xy_after = xy.copy()
+            if judge is not None:
+                root = model.root(self.env.get_state() if model.name == "physics" else xy)
+                p = plan(model, root, judge, agent, self.pcfg, rng, world.bounds, world.half_size)
+                planning_ms = p.seconds * 1e3
+                plans.append({"t": t, **p.to_json()})
+                if p.empty:
+                    frozen = True
+                    events.append(Event("note", (("text", "no legal action in the tree"),)))
+                else:
+                    action = p.first
+                    _, _, _, _, info = self.env.step(action)
+                    xy_after = np.asarray(info["cube_xy"], dtype=float)
+                    trace = np.asarray(info["trace"], dtype=float)
+                    predicted = p.xy[0]
+            steps.append(
+                Step(
+                    t=t,
+                    xy_before=_xy(xy),
+                    xy_after=_xy(xy_after),
+                    sign=sign,
+                    facts=tuple(d.facts),
+                    conclusions=tuple(Conclusion(lit, rule) for lit, rule in d.ledger),
+                    frozen=frozen,
+                    action=None if action is None else tuple(round(float(a), 6) for a in action),
+                    trace=None if trace is None else tuple(_xy(q) for q in trace[:: _stride(trace)]),
+                    predicted_xy=None if predicted is None or agent.model == "physics"
+                    else _xy(predicted),
+                    perceived_xy=_xy(perceived),
+                    events=tuple(events),
+                    reasoning_ms=round(d.reasoning_ms, 4),
+                    planning_ms=round(planning_ms, 3),
+                )
+            )
+            if trace is not None:
+                visited.update(int(c) for c in world.cell_of(trace) if c >= 0)
+            visited.add(self.cell(xy_after))
+            # Perception for the next decision: the model's prediction of this stroke's result
+            # (the probe on the predicted latent); the oracle perceives the truth.
+            if predicted is not None and agent.model != "physics":
+                perceived = np.asarray(predicted, dtype=float)
+            else:
+                perceived = xy_after.copy()
+            xy = xy_after
+            pending = d.sign_next
+            if self.cell(xy) < 0:
+                terminated = "off_grid"
+                break
+            if self._done(t, xy, role, cs, task_reached):
+                terminated = "goal"
+                goal_step = t
+                break
+        meta = {
+            "config": asdict(cfg),
+            "planner": self.pcfg.to_json(),
+            "agent": agent.to_json(),
+            "model": cfg.model_used,
+            "plans": plans,
+            "variation": spec.variation,
+        }
+        return Episode(
+            id=spec.episode_id(cfg),
+            agent=cfg.agent,
+            experiment=cfg.experiment,
+            task=LogTask(int(task.start_cell), goal_cell, _xy(task_goal),
+                         start_xy=_xy(task.start_xy)),
+            seed=seed,
+            lawset=lawset_ref(self.lawset),
+            interpretation=PlannerInterp(
+                self.interp.name, float(self.interp.cushion), self.interp.body, self.interp.timing
+            ),
+            steps=tuple(steps),
+            outcome=Outcome(_xy(xy), len(steps), self.cell(xy), terminated, goal_step),
+            amendments=tuple(amendments),
+            reasoner={"engine": cfg.engine, **legal.reasoner.semantics.to_json()},
+            meta=meta,
+        )
+
+
+#: Aim this far (m) inside a goal region that does not hold the task's goal point.
+GOAL_INSET = 0.03
+
+
+def goal_of(cs: Any, xy: np.ndarray, task_goal: np.ndarray) -> tuple[np.ndarray, str | None]:
+    """The point the obligations in force aim at, and the goal's role (None: no goal)."""
+    g = cs.goal
+    if g is None:
+        return np.asarray(task_goal, dtype=float), None
+    pt = cs.goal_point(np.asarray(xy, dtype=float).reshape(1, 2), task_goal, inset=GOAL_INSET)
+    return np.asarray(pt, dtype=float).reshape(2), str(g.role)
+
+
+def _xy(p: Any) -> tuple[float, float]:
+    a = np.asarray(p, dtype=float).reshape(2)
+    return (round(float(a[0]), 6), round(float(a[1]), 6))
+
+
+def _stride(trace: np.ndarray, keep: int = 24) -> int:
+    return max(1, int(np.ceil(len(trace) / keep)))
+
+
+# --------------------------------------------------------------------------------------------
+# batches: resumable, parallel
+# --------------------------------------------------------------------------------------------
+@dataclass
+class BatchResult:
+    """What a batch did: episodes written, skipped (already in the log) and failed."""
+
+    written: int = 0
+    skipped: int = 0
+    failed: list[tuple[str, str]] = field(default_factory=list)  # (episode id, error)
+    files: list[Path] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def finished_ids(path: Path) -> set[str]:
+    """Ids of the episodes already logged in ``path`` (bad or torn lines are ignored)."""
+    if not path.exists():
+        return set()
+    from ddlc.episodes import read_episodes
+
+    return {ep.id for ep in read_episodes([path], skip_bad=True)}
+
+
+_RUNNERS: dict[RunConfig, Runner] = {}
+
+
+def _run_one(job: tuple[RunConfig, EpisodeSpec]) -> tuple[str, dict[str, Any] | None, str | None]:
+    cfg, spec = job
+    try:
+        runner = _RUNNERS.get(cfg)
+        if runner is None:
+            runner = _RUNNERS[cfg] = Runner(cfg)
+        return cfg.file_name(), runner.run(spec).to_json(), None
+    except DdlcError as e:
+        return cfg.file_name(), None, str(e)
+    except Exception as e:  # noqa: BLE001 -- one bad episode must not lose the batch
+        return cfg.file_name(), None, f"{type(e).__name__}: {e}"
+
+
+def _run_indexed(
+    item: tuple[int, tuple[RunConfig, EpisodeSpec]],
+) -> tuple[int, tuple[str, dict[str, Any] | None, str | None]]:
+    return item[0], _run_one(item[1])
+
+
+def run_jobs(
+    jobs: Iterable[tuple[RunConfig, EpisodeSpec]],
+    out_dir: str | os.PathLike[str],
+    n_jobs: int = 1,
+    on_done: Callable[[str, str | None], None] | None = None,
+    fsync: bool = True,
+) -> BatchResult:
+    """Run every (config, spec) not yet logged under ``out_dir``, in ``n_jobs`` processes.
+
+    Each config writes ``out_dir/<agent>-<experiment>[-key].jsonl``; episodes whose id is
+    already there are skipped (resume).  ``on_done(episode_id, error)`` is called per episode.
+    """
+    from ddlc.episodes import EpisodeWriter
+
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    res = BatchResult()
+    todo: list[tuple[RunConfig, EpisodeSpec]] = []
+    done_by_file: dict[str, set[str]] = {}
+    for cfg, spec in jobs:
+        name = cfg.file_name()
+        if name not in done_by_file:
+            done_by_file[name] = finished_ids(out / name)
+            res.files.append(out / name)
+        if spec.episode_id(cfg) in done_by_file[name]:
+            res.skipped += 1
+        else:
+            todo.append((cfg, spec))
+    writers: dict[str, Any] = {}
+    ids = {id(j): j[1].episode_id(j[0]) for j in todo}
+
+    def handle(job: tuple[RunConfig, EpisodeSpec], name: str, ep: dict[str, Any] | None,
+               err: str | None) -> None:
+        eid = ids[id(job)]
+        if ep is not None:
+            if name not in writers:
+                writers[name] = EpisodeWriter(out / name, fsync=fsync)
+            writers[name].write(ep)
+            res.written += 1
+        else:
+            res.failed.append((eid, err or "unknown error"))
+        if on_done is not None:
+            on_done(eid, err)
+
+    try:
+        if n_jobs <= 1 or len(todo) <= 1:
+            for job in todo:
+                handle(job, *_run_one(job))
+        else:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("spawn")
+            with ctx.Pool(min(n_jobs, len(todo))) as pool:
+                for i, result in pool.imap_unordered(_run_indexed, list(enumerate(todo))):
+                    handle(todo[i], *result)
+    finally:
+        for w in writers.values():
+            w.close()
+    res.seconds = time.perf_counter() - t0
+    return res
