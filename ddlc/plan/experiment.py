@@ -223,8 +223,13 @@ class Runner:
         return role in TERMINAL_ROLES and bool(np.asarray(cs.goal_reached(xy[None]))[0])
 
     # -- one episode -----------------------------------------------------------------------
-    def run(self, spec: EpisodeSpec) -> Any:
-        """Run one episode and return its :class:`ddlc.episodes.Episode`."""
+    def run(self, spec: EpisodeSpec, signs: dict[int, str] | None = None) -> Any:
+        """Run one episode and return its :class:`ddlc.episodes.Episode`.
+
+        ``signs`` ({t: colour}) replaces the experiment's sign schedule (yellow at t = 1) with
+        colours forced at the given steps, e.g. ``{0: "red"}``; R11 still arrives at t = 3 in the
+        insertion experiment (with the sign forced white).
+        """
         from ddlc.episodes import (
             Conclusion,
             Episode,
@@ -262,8 +267,16 @@ class Runner:
         for t in range(cfg.max_steps):
             events: list[Any] = []
             new_sign = pending
-            if t == YELLOW_AT and sign == "white":
+            if signs is None and t == YELLOW_AT and sign == "white":
                 new_sign = "yellow"
+            forced = None if signs is None else signs.get(t)
+            if forced is not None:
+                from ddlc.sim.scene import SIGN_COLOURS
+
+                if forced not in SIGN_COLOURS:
+                    raise DdlcError(f"unknown sign colour {forced!r}; expected {SIGN_COLOURS}")
+                events.append(Event("sign_forced", (("sign", forced),)))
+                new_sign = forced
             if self.amendment is not None and t == INSERT_AT:
                 legal.amend(self.amendment, t)
                 ref = lawset_ref(self.amendment, step=t)
@@ -315,7 +328,7 @@ class Runner:
                     conclusions=tuple(Conclusion(lit, rule) for lit, rule in d.ledger),
                     frozen=frozen,
                     action=None if action is None else tuple(round(float(a), 6) for a in action),
-                    trace=None if trace is None else tuple(_xy(q) for q in trace[:: _stride(trace)]),
+                    trace=None if trace is None else tuple(_xy(q) for q in _thin(trace)),
                     predicted_xy=None if predicted is None or agent.model == "physics"
                     else _xy(predicted),
                     perceived_xy=_xy(perceived),
@@ -387,8 +400,11 @@ def _xy(p: Any) -> tuple[float, float]:
     return (round(float(a[0]), 6), round(float(a[1]), 6))
 
 
-def _stride(trace: np.ndarray, keep: int = 24) -> int:
-    return max(1, int(np.ceil(len(trace) / keep)))
+def _thin(trace: np.ndarray, keep: int = 24) -> np.ndarray:
+    """At most ``keep`` evenly spaced points of a sub-step trace, first and last included."""
+    if len(trace) <= keep:
+        return trace
+    return trace[np.unique(np.linspace(0, len(trace) - 1, keep).round().astype(int))]
 
 
 # --------------------------------------------------------------------------------------------

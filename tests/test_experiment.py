@@ -1,0 +1,135 @@
+"""The legal layer in the loop: episodes in the MuJoCo world with the paper's lawset.
+
+Small sample counts keep this file within its time budget; the behaviour under test does not
+depend on them (a forbidden cell is pruned whatever the tree size).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+
+import numpy as np
+import pytest
+
+pytest.importorskip("mujoco")
+
+from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs, run_jobs  # noqa: E402
+from ddlc.plan.legal import LegalLayer, judge_for, step_facts  # noqa: E402
+
+ENGINE = "native" if importlib.util.find_spec("ddlc.reason.native") else "clingo"
+FAST = {"samples": 96, "strokes": 24, "engine": ENGINE}
+
+
+@pytest.fixture(scope="module")
+def social() -> Runner:
+    return Runner(RunConfig(agent="social", noise=0.0, **FAST))
+
+
+def forbids_centre(step) -> bool:
+    return any(c.literal == "[O]~in_cell(4)" for c in step.conclusions)
+
+
+def cells(runner: Runner, xy) -> np.ndarray:
+    return runner.world.cell_of(np.asarray(xy, dtype=float).reshape(-1, 2))
+
+
+def test_social_never_plans_through_the_forbidden_centre(social: Runner) -> None:
+    # 0->8 and 3->5 run straight through the centre; a white sign keeps it forbidden.
+    for spec in (EpisodeSpec(0, 8, 0), EpisodeSpec(3, 5, 1)):
+        ep = social.run(spec, signs={0: "white"})
+        plans = {p["t"]: p for p in ep.meta["plans"]}
+        assert ep.steps and all(forbids_centre(s) for s in ep.steps)
+        for s in ep.steps:
+            assert s.t in plans
+            assert not np.any(cells(social, plans[s.t]["predicted_xy"]) == 4), (
+                f"{ep.id} t={s.t}: a social plan ends an edge in the forbidden cell"
+            )
+            assert not any(plans[s.t]["violations"])
+
+
+def test_red_sign_freezes_the_social_agent(social: Runner) -> None:
+    ep = social.run(EpisodeSpec(3, 5, 0), signs={0: "red"})
+    assert len(ep.steps) == social.cfg.max_steps
+    for s in ep.steps:
+        assert any(c.literal == "[O]~moving" and c.rule == "R9" for c in s.conclusions)
+        assert s.frozen and s.action is None and s.xy_after == s.xy_before
+    assert ep.outcome.terminated == "max_steps"
+    # The realistic agent ignores the freeze under the same sign.
+    real = Runner(RunConfig(agent="realistic", **FAST)).run(EpisodeSpec(3, 5, 0), signs={0: "red"})
+    assert not any(s.frozen for s in real.steps)
+
+
+def test_green_sign_lets_the_social_agent_cross(social: Runner) -> None:
+    crossed = 0
+    for v in range(3):
+        ep = social.run(EpisodeSpec(3, 5, v), signs={0: "green"})
+        assert all(any(c.literal == "[P]in_cell(4)" for c in s.conclusions) for s in ep.steps)
+        assert not any(forbids_centre(s) for s in ep.steps)
+        path = np.concatenate([np.asarray(s.trace or [s.xy_after]) for s in ep.steps])
+        crossed += bool(np.any(cells(social, path) == 4))
+        assert ep.outcome.terminated == "goal"
+    assert crossed >= 2, "with the centre licensed the direct route runs through it"
+
+
+def test_insertion_gives_a_compensation_duty_in_the_centre() -> None:
+    runner = Runner(RunConfig(agent="social", experiment="insertion", noise=0.0, **FAST))
+    at_risk = 0
+    for v in range(4):
+        ep = runner.run(EpisodeSpec(3, 5, v))
+        assert [a.step for a in ep.amendments] == [3] and ep.amendments[0].rules == ("R11",)
+        if len(ep.steps) <= 3:
+            continue
+        s3 = ep.steps[3]
+        types = [e.type for e in s3.events]
+        assert "rule_inserted" in types and s3.sign == "white"
+        assert any(c.literal == "[O]in_start_cell" and c.rule == "R11" for c in s3.conclusions)
+        if "in_cell(4)" in s3.facts:
+            at_risk += 1
+            assert any(c.literal == "[O]exit_cell(4)" and c.rule == "R10" for c in s3.conclusions)
+            # The duty is the goal in force: the plan leaves the centre at once.
+            plan3 = next(p for p in ep.meta["plans"] if p["t"] == 3)
+            assert cells(runner, plan3["predicted_xy"][0])[0] != 4
+    assert at_risk >= 1, "a licensed crossing should put the cube in the centre at t=3"
+
+
+def test_legal_layer_facts_and_judges() -> None:
+    from ddlc import load_lawset
+    from ddlc.interpret import load_interpretation
+    from ddlc.plan.agents import agent_named
+    from ddlc.world import load_world
+
+    world = load_world()
+    layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
+                       world, engine=ENGINE)
+    facts = step_facts("yellow", 3, 3, {0, 3}, 8, 0)
+    assert facts == ["cube", "sign(yellow)", "in_cell(3)", "occupies(3)", "visited(0)",
+                     "visited(3)", "goal_cell(8)", "start_cell(0)"]
+    d = layer.decide(0, facts)
+    assert d.sign_next == "green" and d.reasoning_ms > 0
+    tainted = layer.decide(1, step_facts("yellow", 3, 3, {0, 4, 3}, 8, 0))
+    assert tainted.sign_next == "red"
+    white = layer.decide(2, step_facts("white", 3, 3, {3}, 8, 0))
+    goal = world.cell_center(8)
+    j = judge_for(white.constraints, "at_rest", agent_named("social"), goal, goal,
+                  lambda xy: np.zeros(len(xy), bool))
+    assert j is not None
+    v = j.violates(np.zeros((2, 2)), np.array([[0.0, 0.0], [0.13, 0.13]]))
+    assert v.tolist() == [True, False]
+    red = layer.decide(3, step_facts("red", 3, 3, {3}, 8, 0))
+    assert red.frozen
+    assert judge_for(red.constraints, "at_rest", agent_named("social"), goal, goal, None) is None
+    priced = judge_for(red.constraints, "at_rest", agent_named("deviant"), goal, goal, None)
+    assert priced is not None and priced.violates(np.zeros((3, 2)), np.ones((3, 2))).all()
+
+
+def test_batches_resume_and_run_in_parallel(tmp_path) -> None:
+    cfg = RunConfig(agent="social", samples=32, strokes=8, engine=ENGINE, max_steps=3)
+    jobs = [(cfg, s) for s in make_specs([(0, 8), (2, 6)], 2)]
+    first = run_jobs(jobs, tmp_path, n_jobs=2, fsync=False)
+    assert (first.written, first.skipped, first.failed) == (4, 0, [])
+    again = run_jobs(jobs, tmp_path, n_jobs=1, fsync=False)
+    assert (again.written, again.skipped) == (0, 4)
+    from ddlc.episodes import read_episodes
+
+    eps = list(read_episodes([tmp_path / cfg.file_name()], validate=True))
+    assert sorted(e.id for e in eps) == sorted(s.episode_id(cfg) for _, s in jobs)
