@@ -1,0 +1,3 @@
+include "missing.ddl"
+include "includes_child.ddl"
+R1: a => b

@@ -1,0 +1,7 @@
+domain cell = 0..8
+domain cell = 0..3
+pred in_cell(cel)
+R_centre: cube => [O] ~in_cell(4)
+R_green: sign(green) => [P] in_cell(4)
+R_gren > R_centre
+@source "dangling annotation"
