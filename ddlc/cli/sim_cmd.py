@@ -31,7 +31,7 @@ def collect_cmd(
 
     cfg = CollectConfig(steps=steps, image_size=image_size, seed=seed, p_aimed=aimed, world=world)
     rep = collect(out, episodes, cfg, workers=workers, progress=not quiet)
-    Console(highlight=False).print(
+    Console(highlight=False, soft_wrap=True).print(
         f"{out}: {rep.written} episode(s) written, {rep.skipped} already there; "
         f"{rep.strokes} strokes in {rep.seconds:.1f} s ({rep.strokes_per_s:.0f} strokes/s)"
     )

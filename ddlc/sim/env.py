@@ -16,12 +16,14 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-import mujoco  # ddlc/sim/__init__.py has already set MUJOCO_GL (ddlc.sim.gl)
 import numpy as np
 
 from ddlc.errors import DdlcError
+from ddlc.sim.gl import import_mujoco
 from ddlc.sim.render import classify_sign, make_renderer, project
 from ddlc.sim.scene import SIGN_COLOURS, SceneConfig, build_model, load_config, resolve_world
+
+mujoco = import_mujoco()  # after ddlc.sim.gl has chosen MUJOCO_GL
 
 MIN_IMAGE, MAX_IMAGE = 64, 224
 

@@ -8,6 +8,9 @@ from __future__ import annotations
 
 import os
 import sys
+from typing import Any
+
+from ddlc.errors import DdlcError
 
 if sys.platform.startswith("linux"):
     os.environ.setdefault("MUJOCO_GL", "egl")
@@ -18,3 +21,16 @@ if sys.platform.startswith("linux"):
 def backend() -> str:
     """The GL back end MuJoCo will use (``MUJOCO_GL``), or ``default``."""
     return os.environ.get("MUJOCO_GL", "default")
+
+
+def import_mujoco() -> Any:
+    """``import mujoco``, turning a bad ``MUJOCO_GL`` or a missing install into a DdlcError."""
+    try:
+        import mujoco
+    except ImportError as e:
+        raise DdlcError(
+            f"the simulator needs MuJoCo ({e}); install the sim extra: pip install 'ddlc[sim]'"
+        ) from None
+    except RuntimeError as e:  # raised for an unusable MUJOCO_GL value
+        raise DdlcError(f"MuJoCo cannot start its GL back end: {e} (try MUJOCO_GL=egl)") from None
+    return mujoco

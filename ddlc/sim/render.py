@@ -14,13 +14,13 @@ from ddlc.sim.scene import SIGN_COLOURS, SceneConfig
 
 def make_renderer(model: Any, size: int) -> Any:
     """A ``mujoco.Renderer`` of ``size`` x ``size`` px, or a clear :class:`DdlcError`."""
-    import mujoco
-
+    mujoco = gl.import_mujoco()
     try:
         return mujoco.Renderer(model, height=size, width=size)
     except Exception as e:  # mujoco raises several types when no GL context can be made
+        why = str(e).rstrip(".")
         raise DdlcError(
-            f"cannot create an OpenGL context for rendering (MUJOCO_GL={gl.backend()}): {e}. "
+            f"cannot create an OpenGL context for rendering (MUJOCO_GL={gl.backend()}): {why}. "
             "Install Mesa EGL (e.g. apt install libegl1 libgl1-mesa-dri), try MUJOCO_GL=osmesa, "
             "or use render=False for physics only."
         ) from None
