@@ -8,6 +8,7 @@ from rich.console import Console
 
 # Command modules: importing one registers its commands.
 from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
+from ddlc.cli import reason_cmd  # noqa: E402,F401  (reason, explain)
 from ddlc.cli import compile_cmd  # noqa: E402,F401  (compile)
 from ddlc.cli import sim_cmd  # noqa: E402,F401  (sim collect)
 from ddlc.cli import run_cmd  # noqa: E402,F401  (sim run, demo)
