@@ -181,7 +181,8 @@ class Region:
         q = shapely.ops.nearest_points(self.geom, shapely.Point(*p))[0]
         return np.array([q.x, q.y])
 
-    def to_wkt(self, precision: int = 6) -> str:
+    def to_wkt(self, precision: int = -1) -> str:
+        """WKT text; ``precision`` decimals (-1: full precision, so JSON round-trips exactly)."""
         return shapely.to_wkt(self.geom, rounding_precision=precision)
 
 
