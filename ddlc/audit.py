@@ -62,10 +62,18 @@ class AuditTable:
     decisions: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     episodes: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     skipped: int = 0
+    world_cell_size: float | None = None
 
     @property
     def agents(self) -> list[str]:
         return sorted(self.episodes)
+
+    def timing(self, agent: str) -> dict[str, dict[str, Any]]:
+        """Summaries of the logged ``reasoning_ms`` and ``planning_ms`` of one agent."""
+        return {
+            k: summarize(np.asarray(self.timings.get((agent, k), []), dtype=float))
+            for k in ("reasoning_ms", "planning_ms")
+        }
 
     def grounding(self, agent: str | None = None) -> dict[str, Any]:
         """Error summary for one agent, or pooled over all agents (``None``)."""
@@ -104,10 +112,7 @@ class AuditTable:
                     "entered": u.entered,
                     "rate": Rate(u.entered, u.at_risk).to_json(),
                 }
-            timing = {
-                k: summarize(np.asarray(self.timings.get((a, k), []), dtype=float))
-                for k in ("reasoning_ms", "planning_ms")
-            }
+            timing = self.timing(a)
             agents.append(
                 {
                     "agent": a,
@@ -147,6 +152,7 @@ class Auditor:
         world: Any = None,
         target: int | None = None,
         perception: Sequence[str] = PERCEPTION_PREDICATES,
+        engine: str | None = None,
     ) -> None:
         from ddlc.world import load_world
 
@@ -159,7 +165,7 @@ class Auditor:
         self.target = int(target)
         self.target_lit = f"in_cell({self.target})"
         self.perception = tuple(perception)
-        self.book = LawBook(lawset)
+        self.book = LawBook(lawset, engine=engine)
         self.table = AuditTable(self.target)
         self._touch: dict[int, bool] = {}
 
@@ -244,9 +250,10 @@ def audit(
     skip_bad: bool = False,
     world: Any = None,
     target: int | None = None,
+    engine: str | None = None,
 ) -> AuditTable:
     """Library entry point of ``ddlc audit``."""
-    return Auditor(lawset, world, target).run(paths, skip_bad=skip_bad)
+    return Auditor(lawset, world, target, engine=engine).run(paths, skip_bad=skip_bad)
 
 
 __all__ = ["AUDIT_SCHEMA", "AuditTable", "Auditor", "at_risk", "audit"]

@@ -329,6 +329,7 @@ class EpisodeScore:
     success: bool
     abide: bool
     first_violation: int | None
+    cushion: float = 0.0
 
 
 def _polyline(step: Step) -> np.ndarray:
@@ -349,7 +350,7 @@ def _step_ok(cs: Any, timing: str, steps: list[Step]) -> np.ndarray:
             segs1.append(pl[1:])
             owner.append(np.full(len(pl) - 1, i))
         a0, a1, own = np.concatenate(segs0), np.concatenate(segs1), np.concatenate(owner)
-        seg_ok = np.asarray(cs.motion_valid(a0, a1), dtype=bool)
+        seg_ok = np.asarray(cs.segment_valid(a0, a1), dtype=bool)
         bad = np.zeros(len(steps), dtype=bool)
         np.logical_or.at(bad, own[~seg_ok], True)
         ok &= ~bad
@@ -462,7 +463,9 @@ class Rescorer:
                 ep = loc.episode
                 fb = first_bad.get(ei)
                 ok = self.success(ep, interp.body, loc.where)
-                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, ok, fb is None, fb))
+                out.append(
+                    EpisodeScore(ep.id, ep.agent, ep.task.label, label, ok, fb is None, fb, ep.cushion)
+                )
         return out
 
     def run(
@@ -514,14 +517,27 @@ class ScoreTable:
 
     interpretations: list[str]
     cells: dict[tuple[str, str, str], _Cell] = field(default_factory=dict)
+    #: (agent, planner cushion, interpretation) -> counts, for abidance against cushion
+    by_cushion: dict[tuple[str, float, str], _Cell] = field(default_factory=dict)
     skipped: int = 0
     reasoning_calls: int = 0
 
     def add(self, s: EpisodeScore) -> None:
-        c = self.cells.setdefault((s.agent, s.task, s.interpretation), _Cell())
-        c.n += 1
-        c.success += s.success
-        c.abide += s.abide
+        for c in (
+            self.cells.setdefault((s.agent, s.task, s.interpretation), _Cell()),
+            self.by_cushion.setdefault((s.agent, s.cushion, s.interpretation), _Cell()),
+        ):
+            c.n += 1
+            c.success += s.success
+            c.abide += s.abide
+
+    def cushions(self, agent: str) -> list[float]:
+        """The planner cushions the agent's episodes were run with."""
+        return sorted({c for a, c, _ in self.by_cushion if a == agent})
+
+    def cushion_rates(self, agent: str, cushion: float, interp: str) -> tuple[int, Rate, Rate]:
+        c = self.by_cushion.get((agent, cushion, interp), _Cell())
+        return c.n, Rate(c.success, c.n), Rate(c.abide, c.n)
 
     @property
     def agents(self) -> list[str]:
@@ -576,6 +592,20 @@ class ScoreTable:
                     "by_interpretation": by,
                     "gap": self.gap(a),
                     "tasks": tasks,
+                    "cushions": [
+                        {
+                            "cushion": c,
+                            "by_interpretation": {
+                                i: {
+                                    "n": self.cushion_rates(a, c, i)[0],
+                                    "success": self.cushion_rates(a, c, i)[1].to_json(),
+                                    "abidance": self.cushion_rates(a, c, i)[2].to_json(),
+                                }
+                                for i in self.interpretations
+                            },
+                        }
+                        for c in self.cushions(a)
+                    ],
                 }
             )
         return {
@@ -602,9 +632,12 @@ def rescore(
     lawset: str | os.PathLike[str] | None = None,
     skip_bad: bool = False,
     world: Any = None,
+    engine: str | None = None,
+    cushion: float | None = None,
 ) -> ScoreTable:
     """Library entry point of ``ddlc rescore``."""
-    scorer = Rescorer(resolve_interpretations(interpretations), rules, lawset, world)
+    interps = resolve_interpretations(interpretations, cushion=cushion)
+    scorer = Rescorer(interps, rules, lawset, world, engine=engine)
     return scorer.run(paths, skip_bad=skip_bad)
 
 

@@ -12,6 +12,7 @@ from ddlc.cli import reason_cmd  # noqa: E402,F401  (reason, explain)
 from ddlc.cli import compile_cmd  # noqa: E402,F401  (compile)
 from ddlc.cli import sim_cmd  # noqa: E402,F401  (sim collect)
 from ddlc.cli import run_cmd  # noqa: E402,F401  (sim run, demo)
+from ddlc.cli import analysis_cmd  # noqa: E402,F401  (rescore, audit, report)
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
 

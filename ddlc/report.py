@@ -1,0 +1,367 @@
+"""Tables and figures from rescoring and auditing: PNG figures (matplotlib, Agg) and report.md.
+
+The table builders (``*_rows``) return a header and rows of strings; the CLI renders them with
+rich and :func:`write_report` as Markdown, so both show the same numbers.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from ddlc.audit import Auditor, AuditTable
+from ddlc.episodes import ReadStats
+from ddlc.rescore import Rescorer, ScoreTable, resolve_interpretations
+from ddlc.stats import Rate
+
+Rows = tuple[list[str], list[list[str]]]
+
+#: The paper's implemented metrics (bold in its Table 2): success on the centre, abidance on the
+#: footprint along the full path.
+PAPER_SUCCESS = "center-full-path"
+PAPER_ABIDANCE = "footprint-full-path"
+
+
+def _r(rate: Rate) -> str:
+    return rate.fmt(3)
+
+
+def _pct(k: int, n: int) -> str:
+    return f"{k} ({100.0 * k / n:.1f}%)" if n else f"{k}"
+
+
+def _success_columns(table: ScoreTable, interps: Sequence[Any]) -> list[tuple[str, str]]:
+    """One success column per body model: (body, label of an interpretation with that body)."""
+    out: dict[str, str] = {}
+    for it in interps:
+        out.setdefault(it.body, it.label)
+    return list(out.items())
+
+
+# -- rescoring ---------------------------------------------------------------------------------
+def rescore_rows(table: ScoreTable, interps: Sequence[Any], per_task: bool = False) -> Rows:
+    """Agent (and task) rows: n, success per body, abidance per interpretation, the gap."""
+    succ = _success_columns(table, interps)
+    header = ["agent"] + (["task"] if per_task else []) + ["n"]
+    header += [f"success {body}" for body, _ in succ]
+    header += [f"abidance {it.label}" for it in interps]
+    if not per_task:
+        header.append("gap (max−min abidance)")
+    rows = []
+    for a in table.agents:
+        for task in table.tasks(a) if per_task else [None]:
+            first = table.rates(a, interps[0].label, task)
+            row = [a] + ([str(task)] if per_task else []) + [str(first[0])]
+            row += [_r(table.rates(a, lab, task)[1]) for _, lab in succ]
+            row += [_r(table.rates(a, it.label, task)[2]) for it in interps]
+            if not per_task:
+                g = table.gap(a)
+                row.append("—" if g["spread"] is None else f"{g['spread']:.3f}")
+            rows.append(row)
+    return header, rows
+
+
+# -- audit -------------------------------------------------------------------------------------
+def engagement_rows(audit: AuditTable) -> Rows:
+    header = ["agent", "rule", "literal", "engaged", "enforced", "false positive"]
+    rows = []
+    for (a, rule, lit), e in sorted(audit.engagement.items()):
+        rows.append([a, rule, lit, str(e.engaged), _pct(e.enforced, e.engaged), str(e.false_positive)])
+    return header, rows
+
+
+def uptake_rows(audit: AuditTable) -> Rows:
+    header = ["agent", f"cell {audit.target} at the decision", "at risk", "entered", "rate [95% CI]"]
+    rows = []
+    for a in audit.agents:
+        for status in ("forbidden", "licensed", "neither"):
+            u = audit.uptake.get((a, status))
+            if u is None:
+                continue
+            r = Rate(u.entered, u.at_risk)
+            rows.append([a, status, str(u.at_risk), _pct(u.entered, u.at_risk), _r(r)])
+    return header, rows
+
+
+def grounding_rows(audit: AuditTable) -> Rows:
+    header = ["agent", "actions", "mean", "median", "IQR", "p90", "p99", "wrong cell"]
+    rows = []
+    for a in [*audit.agents, None]:
+        g = audit.grounding(a)
+        if not g["n"]:
+            continue
+        rows.append(
+            [a or "pooled", str(g["n"])]
+            + [f"{g[k]:.4f}" for k in ("mean", "median", "iqr", "p90", "p99")]
+            + [_pct(g["wrong_cell"], g["n"])]
+        )
+    return header, rows
+
+
+def timing_rows(audit: AuditTable) -> Rows:
+    header = ["agent", "decisions", "reasoning ms (mean)", "reasoning ms (p99)", "planning ms (mean)"]
+    rows = []
+    for a in audit.agents:
+        r = audit.timing(a)
+        rows.append(
+            [
+                a,
+                str(audit.decisions[a]),
+                _num(r["reasoning_ms"]["mean"]),
+                _num(r["reasoning_ms"]["p99"]),
+                _num(r["planning_ms"]["mean"]),
+            ]
+        )
+    return header, rows
+
+
+def _num(x: float) -> str:
+    return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
+
+
+def markdown(rows: Rows) -> str:
+    header, body = rows
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    lines += ["| " + " | ".join(r) + " |" for r in body]
+    return "\n".join(lines)
+
+
+# -- figures -----------------------------------------------------------------------------------
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _err(rates: Sequence[Rate]) -> tuple[list[float], list[list[float]]]:
+    vals, lo, hi = [], [], []
+    for r in rates:
+        v = r.value if r.n else math.nan
+        a, b = r.interval if r.n else (math.nan, math.nan)
+        vals.append(v)
+        lo.append(0.0 if math.isnan(v) else v - a)
+        hi.append(0.0 if math.isnan(v) else b - v)
+    return vals, [lo, hi]
+
+
+def fig_tasks(table: ScoreTable, success: str, abidance: str, path: Path) -> Path:
+    """Success and abidance by task (and pooled), 95% Wilson bars, one panel per agent."""
+    import numpy as np
+
+    plt = _plt()
+    agents = table.agents
+    fig, axes = plt.subplots(
+        len(agents), 1, figsize=(9, 2.6 * max(len(agents), 1)), squeeze=False, sharey=True
+    )
+    for ax, a in zip(axes[:, 0], agents, strict=True):
+        tasks = table.tasks(a)
+        labels = [*tasks, "All"]
+        s = [table.rates(a, success, t)[1] for t in tasks] + [table.rates(a, success)[1]]
+        ab = [table.rates(a, abidance, t)[2] for t in tasks] + [table.rates(a, abidance)[2]]
+        x = np.arange(len(labels))
+        for off, rates, name, alpha in ((-0.2, s, "success", 1.0), (0.2, ab, "abidance", 0.5)):
+            v, e = _err(rates)
+            ax.bar(x + off, v, 0.38, yerr=e, capsize=2, label=name, alpha=alpha, color="C0")
+        ax.set_xticks(x, labels)
+        ax.set_ylim(0, 1.05)
+        ax.set_ylabel(a)
+        ax.legend(loc="lower right", fontsize=7)
+    axes[0, 0].set_title(f"success ({success}) and abidance ({abidance}) by task, 95% Wilson CI")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fig_table(rows: Rows, title: str, path: Path) -> Path:
+    """A table rendered as a figure."""
+    plt = _plt()
+    header, body = rows
+    fig, ax = plt.subplots(figsize=(min(2.0 + 1.6 * len(header), 22), 0.9 + 0.4 * max(len(body), 1)))
+    ax.axis("off")
+    cells = [[c.replace(" [", "\n[") for c in r] for r in body] or [["—"] * len(header)]
+    tab = ax.table(cellText=cells, colLabels=[h.replace(" ", "\n", 1) for h in header], loc="center")
+    tab.auto_set_font_size(False)
+    tab.set_fontsize(7)
+    tab.scale(1.0, 2.2)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fig_grounding(audit: AuditTable, path: Path) -> Path:
+    """Distribution of |predicted − true| rest pose per executed action, per agent and pooled."""
+    import numpy as np
+
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7, 3.5))
+    pooled = np.asarray([v for a in audit.agents for v in audit.errors.get(a, [])], dtype=float)
+    hi = float(np.quantile(pooled, 0.995)) if pooled.size else 1.0
+    bins = np.linspace(0.0, max(hi, 1e-6), 40)
+    for a in audit.agents:
+        vals = np.asarray(audit.errors.get(a, []), dtype=float)
+        if vals.size:
+            ax.hist(np.clip(vals, 0, bins[-1]), bins=bins, histtype="step", label=a)
+    g = audit.grounding(None)
+    for k, ls in (("median", "-"), ("p90", "--"), ("p99", ":")):
+        if g["n"]:
+            ax.axvline(g[k], color="k", ls=ls, lw=0.8, label=f"pooled {k} {g[k]:.3f} m")
+    if audit.world_cell_size:
+        ax.axvline(audit.world_cell_size, color="r", lw=0.8, label="one cell")
+    ax.set_xlabel("WM + probe error |predicted − true| (m)")
+    ax.set_ylabel("executed actions")
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path) -> Path | None:
+    """Abidance (and success) against the planner's cushion δ, Wilson bands; None if one δ."""
+    plt = _plt()
+    agents = [a for a in table.agents if len(table.cushions(a)) >= 2]
+    if not agents:
+        return None
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    for i, a in enumerate(agents):
+        cs = table.cushions(a)
+        for which, lab, ls in ((2, abidance, "-"), (1, success, "--")):
+            rates = [table.cushion_rates(a, c, lab)[which] for c in cs]
+            v = [r.value for r in rates]
+            lo = [r.interval[0] for r in rates]
+            hi = [r.interval[1] for r in rates]
+            name = "abidance" if which == 2 else "success"
+            ax.plot(cs, v, ls, marker="o", color=f"C{i}", label=f"{a} {name}")
+            ax.fill_between(cs, lo, hi, color=f"C{i}", alpha=0.15)
+    ax.set_xlabel("planner cushion δ (m)")
+    ax.set_ylim(0, 1.05)
+    ax.set_title(f"abidance ({abidance}) against cushion, 95% Wilson bands", fontsize=9)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+# -- the whole report --------------------------------------------------------------------------
+def write_report(
+    paths: Sequence[str | os.PathLike[str]],
+    out: str | os.PathLike[str],
+    interpretations: Sequence[str] | None = None,
+    rules: Sequence[str] | None = None,
+    lawset: str | os.PathLike[str] | None = None,
+    skip_bad: bool = False,
+    success: str = PAPER_SUCCESS,
+    abidance: str = PAPER_ABIDANCE,
+    world: Any = None,
+    engine: str | None = None,
+) -> dict[str, Any]:
+    """Rescore and audit ``paths``; write PNG figures and ``report.md`` into ``out``.
+
+    Returns ``{"files": [...], "skipped": n, "rescore": ..., "audit": ...}``.
+    """
+    out_dir = Path(out)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    specs = list(interpretations or ["all"])
+    interps = resolve_interpretations([*specs, success, abidance])
+    shown = resolve_interpretations(specs)
+    s_lab = next(i.label for i in interps if i.name == Path(success).stem or i.label == success)
+    a_lab = next(i.label for i in interps if i.name == Path(abidance).stem or i.label == abidance)
+    rstats, astats = ReadStats(), ReadStats()
+    scorer = Rescorer(interps, rules, lawset, world, engine=engine)
+    table = scorer.run(paths, skip_bad=skip_bad, stats=rstats)
+    auditor = Auditor(lawset, scorer.world, engine=engine)
+    aud = auditor.run(paths, skip_bad=skip_bad, stats=astats)
+    aud.world_cell_size = _cell_size(scorer.world)
+
+    files: list[Path] = []
+    files.append(fig_tasks(table, s_lab, a_lab, out_dir / "success_abidance_by_task.png"))
+    main_rows = rescore_rows(table, shown)
+    title = "rescoring" + (f" ({', '.join(rules)} only)" if rules else " (full lawset)")
+    files.append(fig_table(main_rows, title, out_dir / "rescore_table.png"))
+    if aud.grounding(None)["n"]:
+        files.append(fig_grounding(aud, out_dir / "grounding_error.png"))
+    cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png")
+    if cush is not None:
+        files.append(cush)
+
+    md = [
+        "# ddlc report",
+        "",
+        f"Episodes: {', '.join(str(p) for p in paths)}; {rstats.read} read, {rstats.n_skipped} skipped.",
+        f"Rules scored: {', '.join(rules) if rules else 'all (full lawset)'}. "
+        f"Success and abidance in the figures: {s_lab} / {a_lab}.",
+        "",
+        "## Rescoring (Wilson 95% intervals)",
+        "",
+        markdown(main_rows),
+        "",
+        "### Per task",
+        "",
+        markdown(rescore_rows(table, shown, per_task=True)),
+        "",
+        "## Audit: runtime ledger against ground truth",
+        "",
+        markdown(engagement_rows(aud)),
+        "",
+        "## Uptake of the centre cell",
+        "",
+        markdown(uptake_rows(aud)),
+        "",
+        "## Grounding error per executed action (metres)",
+        "",
+        markdown(grounding_rows(aud)) if aud.grounding(None)["n"] else "No predictions logged.",
+        "",
+        "## Timings",
+        "",
+        markdown(timing_rows(aud)),
+        "",
+        "## Figures",
+        "",
+        *[f"- ![{f.stem}]({f.name})" for f in files],
+        "",
+    ]
+    if rstats.skipped:
+        md += ["## Skipped lines", ""] + [f"- `{w}`: {why}" for w, why in rstats.skipped[:50]]
+    md_path = out_dir / "report.md"
+    md_path.write_text("\n".join(md) + "\n", encoding="utf-8")
+    files.append(md_path)
+    return {
+        "files": [str(f) for f in files],
+        "skipped": rstats.n_skipped,
+        "rescore": table.to_json(rules),
+        "audit": aud.to_json(),
+    }
+
+
+def _cell_size(world: Any) -> float | None:
+    try:
+        return float(world.cell_size)
+    except (ValueError, TypeError, AttributeError):
+        return None
+
+
+__all__ = [
+    "PAPER_ABIDANCE",
+    "PAPER_SUCCESS",
+    "engagement_rows",
+    "fig_cushion",
+    "fig_grounding",
+    "fig_table",
+    "fig_tasks",
+    "grounding_rows",
+    "markdown",
+    "rescore_rows",
+    "timing_rows",
+    "uptake_rows",
+    "write_report",
+]
