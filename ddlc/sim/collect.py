@@ -264,6 +264,8 @@ def _make_env(cfg: CollectConfig) -> Any:
 
 
 def _worker_init(cfg: CollectConfig) -> None:
+    # Several workers share the CPUs: Mesa's software rasteriser should not add threads.
+    os.environ.setdefault("LP_NUM_THREADS", "0")
     _WORKER["env"] = _make_env(cfg)
     _WORKER["cfg"] = cfg
 

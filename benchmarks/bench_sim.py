@@ -1,0 +1,101 @@
+"""Simulator speed: a stroke without rendering, a frame, a step with a frame, candidate strokes
+for the planner, and dataset collection throughput.  Prints a table (targets from issue 6).
+
+    PYTHONPATH=. python benchmarks/bench_sim.py [--quick]
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+import statistics
+import sys
+import tempfile
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+from rich.console import Console  # noqa: E402
+from rich.table import Table  # noqa: E402
+
+from ddlc.sim import gl  # noqa: E402
+from ddlc.sim.collect import CollectConfig, aimed_stroke, collect  # noqa: E402
+from ddlc.sim.env import PusherEnv  # noqa: E402
+
+
+def timed(fn: Callable[[], object], n: int) -> list[float]:
+    """Wall times (ms) of ``n`` calls of ``fn``, after one warm-up call."""
+    fn()
+    out = []
+    for _ in range(n):
+        t = time.perf_counter()
+        fn()
+        out.append((time.perf_counter() - t) * 1e3)
+    return out
+
+
+def row(table: Table, what: str, ms: list[float], target: str, unit: str = "ms") -> None:
+    med = statistics.median(ms)
+    p90 = float(np.quantile(ms, 0.9))
+    table.add_row(what, f"{med:.3f}", f"{p90:.3f}", f"{statistics.fmean(ms):.3f}", unit, target)
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__)
+    ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    args = ap.parse_args()
+    n = 100 if args.quick else 500
+    console = Console()
+
+    env = PusherEnv(render=False, max_steps=None)
+    env.reset(seed=0)
+    state = env.get_state()
+    rng = np.random.default_rng(0)
+    strokes = [aimed_stroke(env, rng, CollectConfig()) for _ in range(64)]
+    it = iter(range(10**9))
+
+    def stroke() -> None:
+        env.set_state(state)
+        env.step(strokes[next(it) % len(strokes)])
+
+    t = Table(title=f"ddlc sim benchmarks (MUJOCO_GL={gl.backend()}, {os.cpu_count()} CPUs)")
+    for c in ("what", "median", "p90", "mean", "unit", "target"):
+        t.add_column(c, justify="left" if c in ("what", "target") else "right")
+    row(t, "stroke, no rendering (aimed, with contact)", timed(stroke, n), "<= 10 ms")
+    sim_ms = 1e3 * (env.data.time - state.time)
+    batch = np.asarray(strokes)
+    per = [x / len(batch) for x in timed(lambda: env.simulate_strokes(state, batch), n // 20)]
+    row(t, "simulate_strokes, per candidate (64 per call)", per, "")
+
+    for size in (64, 224):
+        r = PusherEnv(render=True, image_size=size, max_steps=None)
+        r.reset(seed=0)
+        row(t, f"frame {size}x{size}", timed(r.render, n), "<= 5 ms" if size == 64 else "")
+        if size == 64:
+            rs = r.get_state()
+
+            def step64(r: PusherEnv = r, rs: object = rs) -> None:
+                r.set_state(rs)  # type: ignore[arg-type]
+                r.step(strokes[next(it) % len(strokes)])
+
+            row(t, "step with a 64x64 frame", timed(step64, n), "")
+        r.close()
+
+    episodes = 8 if args.quick else 24
+    for workers in (1, 2):
+        with tempfile.TemporaryDirectory() as d:
+            rep = collect(Path(d), episodes, CollectConfig(steps=12), workers=workers, progress=False)
+        t.add_row(
+            f"collect {episodes} x 12 strokes, 64 px, {workers} worker(s)",
+            f"{rep.strokes_per_s:.0f}", "", "", "strokes/s",
+            f"{rep.seconds:.2f} s incl. start-up",
+        )
+    console.print(t)
+    console.print(f"one stroke = {sim_ms:.0f} ms of simulated time at dt = {env.model.opt.timestep} s")
+
+
+if __name__ == "__main__":
+    main()
