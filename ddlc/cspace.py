@@ -213,7 +213,7 @@ def segments_enter_boxes(
             lo, hi = boxes[:, axis], boxes[:, axis + 2]
             o = p0[:, axis : axis + 1]
             da = d[:, axis : axis + 1]
-            still = da == 0
+            still = np.abs(da) < 1e-300  # also subnormal moves: 1/da would overflow
             inv = 1.0 / np.where(still, 1.0, da)
             ta = (lo - o) * inv
             tb = (hi - o) * inv
