@@ -109,6 +109,8 @@ class ClingoEngine:
                 raise ValueError(f"superiority {s} > {w} names an unknown rule {missing}")
             out.append(f"sup({self._rule_ids[s]},{self._rule_ids[w]}).")
         for x, y in theory.conflicts:
+            if x.atom == y.atom:  # l vs ~l is implicit; l vs l is meaningless
+                continue
             out.append(f"conflict({self._lit(x, new_atoms)},{self._lit(y, new_atoms)}).")
         for f in theory.facts:
             out.append(f"tfact({self._lit(f, new_atoms)}).")
@@ -125,7 +127,7 @@ class ClingoEngine:
             if self.semantics.well_founded:
                 out.append(
                     f"#external wn(T,L) : lit(L), L >= {first_lit}, L <= {last_lit}, "
-                    "T = (dD;d;o;p;s)."
+                    "T = (dD;d;o;p)."
                 )
         return "\n".join(out)
 
@@ -139,8 +141,6 @@ class ClingoEngine:
         parts.append(("team" if sem.team_defeat else "noteam", k))
         if sem.well_founded:
             parts += [("wf", k), ("wf_team" if sem.team_defeat else "wf_noteam", k)]
-            if sem.ambiguity == "propagation":
-                parts.append(("wf_propagation", k))
         if first:
             parts.append(("show", []))
         self._ctl.ground(parts)
@@ -261,14 +261,6 @@ class ClingoEngine:
 
 
 def _unknown_atoms(facts: list[GLit], proved: dict[str, frozenset[str]]) -> None:
-    """Tags of atoms the theory never mentions: only the facts prove anything about them."""
-    given = set(facts)
-    for atom in {f.atom for f in facts}:
-        for neg in (False, True):
-            lit = GLit(atom, neg)
-            if lit in given:
-                proved[key(lit)] = frozenset({"+D", "+d"})
-            else:
-                proved[key(lit)] = frozenset({"-D", "-d"})
-            proved[key(lit, "O")] = frozenset({"-d"})
-            proved[key(lit, "P")] = frozenset({"-d"})
+    """A fact over an atom the theory never mentions is just +D and +d (no rule can use it)."""
+    for f in facts:
+        proved[key(f)] = frozenset({"+D", "+d"})

@@ -45,6 +45,8 @@ pD(k,L) :- rs(k,R,L), act(k), okD(k,E) : body(R,E).
 mD(k,L) :- lit(L), act(k), not fact(k,L), discD(k,R) : rs(k,R,L).
 okD(k,E) :- elem(E,l,L), pD(k,L).
 koD(k,E) :- elem(E,l,L), mD(k,L).
+okD(k,E) :- elem(E,T,_), T != l, ok(k,E).    % a modal element of a strict rule: its modal tag
+koD(k,E) :- elem(E,T,_), T != l, ko(k,E).
 discD(k,R) :- rs(k,R,_), body(R,E), koD(k,E).
 
 % --- body elements: proved (ok) and refuted (ko) ------------------------------------------------
@@ -75,81 +77,104 @@ pd(k,L) :- pD(k,L).
 why(k,dD,L,R) :- rs(k,R,L), act(k), not fact(k,L), okD(k,E) : body(R,E).
 
 #program blocking(k).
-% Ambiguity blocking: an attacker is out when discarded, live when applicable.
-adead(k,S) :- rule(S,_,n), disc(k,S).
-alive(k,S) :- rule(S,_,n), app(k,S).
+% Ambiguity blocking: an attacker (at index J) is out when discarded, live when applicable.
+adeadI(k,S,J) :- discI(k,S,J).
+aliveI(k,S,J) :- appI(k,S,J).
 
 #program propagation(k).
-% Ambiguity propagation: an attacker is out only when its body is unsupported (-S), live when
-% its body is supported (+S).  Support of plain literals (Antoniou et al., TOCL 2001):
-%   +S q: +D q, or some r in R_sd[q] has every body literal +S and every s > r for an opposing
-%         literal is discarded;   -S q: -D q, and every r in R_sd[q] has a body literal -S or
-%         some applicable s > r.   A modal body element is supported when proved, unsupported
-%         when refuted.
-pS(k,L) :- pD(k,L).
-pS(k,L) :- rsd(k,R,L), act(k), okS(k,E) : body(R,E); disc(k,S) : att(k,S,L), sup(S,R).
-mS(k,L) :- mD(k,L), lostS(k,R,L) : rsd(k,R,L).
-lostS(k,R,L) :- rsd(k,R,L), body(R,E), koS(k,E).
-lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
+% Ambiguity propagation: an attacker is out only when its body is unsupported, live when its
+% body is supported.  Support (Antoniou et al., TOCL 2001), in every layer:
+%   +S q: +D q, or some r in R_sd[q] is supported and every attacker s > r is discarded;
+%   -S q: -D q, and every r in R_sd[q] is unsupported or has an applicable attacker s > r.
+% [O] and [P] alike (pSO/mSO, pSP/mSP; +SO q gives +SP q, -SP q needs -SO q).  A rule is
+% supported (at index I) when its plain and positive modal body elements (and, in a chain,
+% [O]c_j and ~c_j for j < I) are +S; a negated modal element ~[O]a counts as proved/refuted.
 okS(k,E) :- elem(E,l,L), pS(k,L).
+okS(k,E) :- elem(E,o,L), pSO(k,L).
+okS(k,E) :- elem(E,p,L), pSP(k,L).
+okS(k,E) :- elem(E,T,_), ok(k,E), T = (no;np).
 koS(k,E) :- elem(E,l,L), mS(k,L).
-okS(k,E) :- elem(E,T,_), T != l, ok(k,E).
-koS(k,E) :- elem(E,T,_), T != l, ko(k,E).
-adead(k,S) :- rule(S,_,n), body(S,E), koS(k,E).
-alive(k,S) :- rule(S,_,n), act(k), okS(k,E) : body(S,E).
+koS(k,E) :- elem(E,o,L), mSO(k,L).
+koS(k,E) :- elem(E,p,L), mSP(k,L).
+koS(k,E) :- elem(E,T,_), ko(k,E), T = (no;np).
+supI(k,R,1)   :- rule(R,_,_), head(R,1,_), act(k), okS(k,E) : body(R,E).
+supI(k,R,I+1) :- supI(k,R,I), head(R,I,C), head(R,I+1,_), pSO(k,C), cmp(k,C,N), pS(k,N).
+usupI(k,R,1)   :- body(R,E), koS(k,E), head(R,1,_).
+usupI(k,R,I+1) :- usupI(k,R,I), head(R,I+1,_).
+usupI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), mSO(k,C).
+usupI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), cmp(k,C,N), mS(k,N).
+adeadI(k,S,J) :- usupI(k,S,J).
+aliveI(k,S,J) :- supI(k,S,J).
+
+pS(k,L) :- pD(k,L).
+pS(k,L) :- rsd(k,R,L), supI(k,R,1), disc(k,S) : att(k,S,L), sup(S,R).
+mS(k,L) :- mD(k,L), lostS(k,R,L) : rsd(k,R,L).
+lostS(k,R,L) :- rsd(k,R,L), usupI(k,R,1).
+lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
+
+pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : atto(k,S,J,Q), sup(S,R).
+mSO(k,Q) :- lit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
+lostSO(k,R,I,Q) :- ro(k,R,I,Q), usupI(k,R,I).
+lostSO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), sup(S,R), appI(k,S,J).
+
+pSP(k,Q) :- pSO(k,Q).
+pSP(k,Q) :- rp(k,R,Q), supI(k,R,1), discI(k,S,J) : attp(k,S,J,Q), sup(S,R).
+mSP(k,Q) :- mSO(k,Q), lostSP(k,R,Q) : rp(k,R,Q).
+lostSP(k,R,Q) :- rp(k,R,Q), usupI(k,R,1).
+lostSP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), sup(S,R), appI(k,S,J).
 
 #program team(k).
 % Factual layer with team defeat.
 pd(k,L) :- rsd(k,R,L), app(k,R), mD(k,M) : opp(k,L,M); beat(k,S,L) : att(k,S,L).
-beat(k,S,L) :- att(k,S,L), adead(k,S).
+beat(k,S,L) :- att(k,S,L), adeadI(k,S,1).
 beat(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), app(k,T).
 md(k,L) :- mD(k,L), disc(k,R) : rsd(k,R,L).
 md(k,L) :- mD(k,L), opp(k,L,M), pD(k,M).
-md(k,L) :- mD(k,L), att(k,S,L), alive(k,S), disc(k,T) : rsd(k,T,L), sup(T,S).
+md(k,L) :- mD(k,L), att(k,S,L), aliveI(k,S,1), disc(k,T) : rsd(k,T,L), sup(T,S).
 why(k,d,L,R) :- rsd(k,R,L), app(k,R), pd(k,L), not pD(k,L).
 
 % Deontic layer with team defeat.
 pO(k,Q) :- ro(k,R,I,Q), appI(k,R,I), beatO(k,S,J,Q) : atto(k,S,J,Q).
-beatO(k,S,J,Q) :- atto(k,S,J,Q), discI(k,S,J).
+beatO(k,S,J,Q) :- atto(k,S,J,Q), adeadI(k,S,J).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
 mO(k,Q) :- lit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
-mO(k,Q) :- atto(k,S,J,Q), appI(k,S,J), discI(k,T,I) : ro(k,T,I,Q), sup(T,S).
+mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : ro(k,T,I,Q), sup(T,S).
 why(k,o,Q,R) :- ro(k,R,I,Q), appI(k,R,I), pO(k,Q).
 
 pP(k,Q) :- pO(k,Q).
 pP(k,Q) :- rp(k,R,Q), app(k,R), beatP(k,S,J,Q) : attp(k,S,J,Q).
-beatP(k,S,J,Q) :- attp(k,S,J,Q), discI(k,S,J).
+beatP(k,S,J,Q) :- attp(k,S,J,Q), adeadI(k,S,J).
 beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), app(k,T).
 beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
 mP(k,Q) :- mO(k,Q), disc(k,R) : rp(k,R,Q).
-mP(k,Q) :- mO(k,Q), attp(k,S,J,Q), appI(k,S,J),
+mP(k,Q) :- mO(k,Q), attp(k,S,J,Q), aliveI(k,S,J),
            disc(k,T) : rp(k,T,Q), sup(T,S); discI(k,T,I) : ro(k,T,I,Q), sup(T,S).
 why(k,p,Q,R) :- rp(k,R,Q), app(k,R), pP(k,Q), not pO(k,Q).
 
 #program noteam(k).
 % Factual layer without team defeat: one applicable rule must beat every live attacker.
 pd(k,L) :- win(k,R,L).
-win(k,R,L) :- rsd(k,R,L), app(k,R), mD(k,M) : opp(k,L,M); adead(k,S) : att(k,S,L), not sup(R,S).
+win(k,R,L) :- rsd(k,R,L), app(k,R), mD(k,M) : opp(k,L,M); adeadI(k,S,1) : att(k,S,L), not sup(R,S).
 md(k,L) :- mD(k,L), opp(k,L,M), pD(k,M).
 md(k,L) :- mD(k,L), lose(k,R,L) : rsd(k,R,L).
 lose(k,R,L) :- rsd(k,R,L), disc(k,R).
-lose(k,R,L) :- rsd(k,R,L), att(k,S,L), alive(k,S), not sup(R,S).
+lose(k,R,L) :- rsd(k,R,L), att(k,S,L), aliveI(k,S,1), not sup(R,S).
 why(k,d,L,R) :- win(k,R,L), not pD(k,L).
 
 % Deontic layer without team defeat.
 pO(k,Q) :- winO(k,R,Q).
-winO(k,R,Q) :- ro(k,R,I,Q), appI(k,R,I), discI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
+winO(k,R,Q) :- ro(k,R,I,Q), appI(k,R,I), adeadI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
 mO(k,Q) :- lit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
 loseO(k,R,I,Q) :- ro(k,R,I,Q), discI(k,R,I).
-loseO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), appI(k,S,J), not sup(R,S).
+loseO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
 why(k,o,Q,R) :- winO(k,R,Q).
 
 pP(k,Q) :- pO(k,Q).
 pP(k,Q) :- winP(k,R,Q).
-winP(k,R,Q) :- rp(k,R,Q), app(k,R), discI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
+winP(k,R,Q) :- rp(k,R,Q), app(k,R), adeadI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
 mP(k,Q) :- mO(k,Q), loseP(k,R,Q) : rp(k,R,Q).
 loseP(k,R,Q) :- rp(k,R,Q), disc(k,R).
-loseP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), appI(k,S,J), not sup(R,S).
+loseP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
 why(k,p,Q,R) :- winP(k,R,Q), not pO(k,Q).
 
 #program wf(k).
@@ -185,28 +210,19 @@ unf(k,p,L)  :- lit(L), act(k), not possP(k,L), not mP(k,L).
 
 #program wf_team(k).
 possd(k,L) :- rsd(k,R,L), epall(k,R), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
-okd(k,S,L) :- att(k,S,L), act(k), not alive(k,S).
+okd(k,S,L) :- att(k,S,L), act(k), not aliveI(k,S,1).
 okd(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), epall(k,T).
 possO(k,Q) :- ro(k,R,I,Q), possI(k,R,I), okO(k,S,J,Q) : atto(k,S,J,Q).
-okO(k,S,J,Q) :- atto(k,S,J,Q), act(k), not appI(k,S,J).
+okO(k,S,J,Q) :- atto(k,S,J,Q), act(k), not aliveI(k,S,J).
 okO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
 possP(k,Q) :- rp(k,R,Q), epall(k,R), okP(k,S,J,Q) : attp(k,S,J,Q).
-okP(k,S,J,Q) :- attp(k,S,J,Q), act(k), not appI(k,S,J).
+okP(k,S,J,Q) :- attp(k,S,J,Q), act(k), not aliveI(k,S,J).
 okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), epall(k,T).
 okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
 
 #program wf_noteam(k).
 possd(k,L) :- rsd(k,R,L), epall(k,R), not pD(k,M) : opp(k,L,M); okd1(k,R,S,L) : att(k,S,L).
-okd1(k,R,S,L) :- rsd(k,R,L), att(k,S,L), act(k), not alive(k,S).
+okd1(k,R,S,L) :- rsd(k,R,L), att(k,S,L), act(k), not aliveI(k,S,1).
 okd1(k,R,S,L) :- rsd(k,R,L), att(k,S,L), sup(R,S).
-possO(k,Q) :- ro(k,R,I,Q), possI(k,R,I), act(k), not appI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
-possP(k,Q) :- rp(k,R,Q), epall(k,R), act(k), not appI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
-
-#program wf_propagation(k).
-% Support loops are unfounded too: -S for literals whose every support loops.
-mS(k,L) :- act(k), wn(s,L).
-possS(k,L) :- possD(k,L).
-possS(k,L) :- rsd(k,R,L), act(k), epS(k,E) : body(R,E); not app(k,S) : att(k,S,L), sup(S,R).
-epS(k,E) :- elem(E,l,L), possS(k,L).
-epS(k,E) :- elem(E,T,_), T != l, ep(k,E).
-unf(k,s,L) :- lit(L), act(k), not possS(k,L), not mS(k,L).
+possO(k,Q) :- ro(k,R,I,Q), possI(k,R,I), act(k), not aliveI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
+possP(k,Q) :- rp(k,R,Q), epall(k,R), act(k), not aliveI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
