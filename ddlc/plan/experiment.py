@@ -169,8 +169,12 @@ class Runner:
 
         self.cfg = cfg
         self.world = load_world(cfg.world)
-        self.lawset = ddlc.load_lawset(cfg.lawset)
-        self.amendment = ddlc.load_lawset(cfg.amendment) if cfg.experiment == "insertion" else None
+        self.lawset = ddlc.load_lawset(_shipped_or_local(cfg.lawset))
+        self.amendment = (
+            ddlc.load_lawset(_shipped_or_local(cfg.amendment))
+            if cfg.experiment == "insertion"
+            else None
+        )
         self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
         self.env = PusherEnv(self.world, render=False, max_steps=None)
         self._planning_env: Any = None
@@ -393,6 +397,18 @@ def goal_of(cs: Any, xy: np.ndarray, task_goal: np.ndarray) -> tuple[np.ndarray,
         return np.asarray(task_goal, dtype=float), None
     pt = cs.goal_point(np.asarray(xy, dtype=float).reshape(1, 2), task_goal, inset=GOAL_INSET)
     return np.asarray(pt, dtype=float).reshape(2), str(g.role)
+
+
+def _shipped_or_local(path: str) -> str:
+    """``lawsets/paper.ddl`` relative to the working directory, else the shipped file."""
+    p = Path(path)
+    if not p.exists() and not p.is_absolute() and len(p.parts) == 2 and p.parts[0] == "lawsets":
+        from ddlc.resources import data_path
+
+        shipped = data_path("lawsets", p.name)
+        if shipped.exists():
+            return str(shipped)
+    return path
 
 
 def _xy(p: Any) -> tuple[float, float]:
