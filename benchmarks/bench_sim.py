@@ -90,11 +90,52 @@ def main() -> None:
             rep = collect(Path(d), episodes, CollectConfig(steps=12), workers=workers, progress=False)
         t.add_row(
             f"collect {episodes} x 12 strokes, 64 px, {workers} worker(s)",
-            f"{rep.strokes_per_s:.0f}", "", "", "strokes/s",
+            f"{rep.strokes_per_s:.0f}",
+            "",
+            "",
+            "strokes/s",
             f"{rep.seconds:.2f} s incl. start-up",
         )
     console.print(t)
     console.print(f"one stroke = {sim_ms:.0f} ms of simulated time at dt = {env.model.opt.timestep} s")
+    fidelity(console, env, 300)
+
+
+def fidelity(console: Console, env: PusherEnv, n: int) -> None:
+    """How far MuJoCo's result is from the planner's analytic push model (ddlc.plan.models)."""
+    from ddlc.plan.models import push_box
+
+    rng = np.random.default_rng(1)
+    env.reset(options={"cube_xy": (0.0, 0.0)})
+    state = env.get_state()
+    strokes = []
+    for _ in range(n):
+        th = rng.uniform(0, 2 * np.pi)
+        u = np.array([np.cos(th), np.sin(th)])
+        side = np.array([-u[1], u[0]]) * rng.uniform(-0.06, 0.06)
+        back = env.half_size / np.abs(u).max() + env.pusher_radius + 0.005 + rng.uniform(0, 0.02)
+        strokes.append(np.r_[-u * back + side, u * rng.uniform(0.05, 0.09)])
+    s = np.asarray(strokes)
+    res = env.simulate_strokes(state, s)
+    model, push = push_box(np.zeros(2), s, env.half_size, env.pusher_radius)
+    err = np.linalg.norm(res.cube_xy - model, axis=1)
+    hit, blocked = (push > 0) & ~res.blocked, res.blocked
+    t = Table(title=f"MuJoCo vs analytic push model, {n} strokes (random direction and offset)")
+    for c in ("strokes", "n", "median err (mm)", "p90 (mm)", "max (mm)"):
+        t.add_column(c, justify="left" if c == "strokes" else "right")
+    rows = (
+        ("hits (start clear of the cube)", hit),
+        ("misses", (push == 0) & ~blocked),
+        ("start on the cube (sim: blocked)", blocked),
+    )
+    for name, mask in rows:
+        if not mask.any():
+            continue
+        e = err[mask] * 1e3
+        t.add_row(
+            name, str(int(mask.sum())), f"{np.median(e):.2f}", f"{np.quantile(e, 0.9):.2f}", f"{e.max():.2f}"
+        )
+    console.print(t)
 
 
 if __name__ == "__main__":

@@ -108,7 +108,9 @@ class PusherEnv:
         self._z_down = float(pd["push_height"]) + self.pusher_radius
         self._z_up = 2 * self.half_size + float(pd["hover"]) + self.pusher_radius
         self._home = np.array([*pd["home"], self._z_up], dtype=float)
-        self._step_len = float(pd["speed"]) * m.opt.timestep
+        self._speed = float(pd["speed"])
+        self._decel = float(pd["decel_distance"])
+        self._profiles: dict[float, np.ndarray] = {}
         self._settle_max = int(math.ceil(float(pd["settle_max"]) / m.opt.timestep))
         self._settle_speed = float(pd["settle_speed"])
         self._clearance = float(pd["clearance"])
@@ -284,6 +286,30 @@ class PusherEnv:
         d.qpos[self._p] = self._home
         mujoco.mj_forward(self.model, d)
 
+    def _profile(self, length: float) -> np.ndarray:
+        """Fraction of the stroke done at each step boundary (0 ... 1): cruise at ``speed``,
+        then brake uniformly over the last ``decel_distance`` so the cube stops with the paddle
+        instead of coasting on."""
+        key = round(length, 9)
+        prof = self._profiles.get(key)
+        if prof is not None:
+            return prof
+        if length <= 0:
+            prof = np.zeros(1)
+        else:
+            v, dt = self._speed, self.model.opt.timestep
+            brake = min(self._decel, length / 2)
+            t_cruise = (length - brake) / v
+            total = t_cruise + 2 * brake / v
+            t = np.arange(1, math.ceil(total / dt) + 1) * dt
+            t[-1] = total
+            tb = np.clip(t - t_cruise, 0.0, None)
+            s = np.minimum(t, t_cruise) * v + v * tb - 0.5 * (v * v / (2 * brake)) * tb**2
+            prof = np.concatenate([[0.0], np.minimum(s / length, 1.0)])
+        if len(self._profiles) < 4096:
+            self._profiles[key] = prof
+        return prof
+
     def _clear_of_cube(self, p: np.ndarray) -> bool:
         """Whether the lowered paddle at ``p`` (2,) keeps ``clearance`` from the cube."""
         q = np.abs(p - self.cube_xy) - self.half_size
@@ -309,17 +335,17 @@ class PusherEnv:
         qvel[p] = 0.0
         mujoco.mj_step(m, d)
         touched = False
-        n = max(1, math.ceil(length / self._step_len)) if length > 0 else 0
-        if n:
-            v = delta / (n * m.opt.timestep)  # constant velocity along the stroke
+        frac = self._profile(length)  # stroke fraction at each step boundary
+        n = len(frac) - 1
+        dt = m.opt.timestep
         every = self.trace_every
         for i in range(n):
             # Pose at the start of this step, velocity over it: what the contact solver sees.
-            f = i / n
+            f, df = frac[i], (frac[i + 1] - frac[i]) / dt
             qpos[2] = p0[0] + f * delta[0]
             qpos[3] = p0[1] + f * delta[1]
             qpos[4] = z
-            qvel[2], qvel[3], qvel[4] = v[0], v[1], 0.0
+            qvel[2], qvel[3], qvel[4] = df * delta[0], df * delta[1], 0.0
             mujoco.mj_step(m, d)
             if d.ncon:
                 touched = True
