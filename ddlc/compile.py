@@ -425,7 +425,9 @@ def _rule_texts(theory: Theory) -> dict[str, tuple[str | None, str | None]]:
 
 
 def _provenance(c: Conclusions, conclusion: str) -> Provenance:
-    rule = c.rule_for(conclusion)
+    # ``conclusion`` is already a canonical key, so the documented ``rules`` map is read
+    # directly (``rule_for`` would re-normalise the text).
+    rule = c.rules.get(("+d", conclusion))
     text = legal = None
     if rule is not None:
         text, legal = _rule_texts(c.theory).get(rule, (None, None))
@@ -505,19 +507,25 @@ def _grid_region(world: World) -> Region:
 
 def _exit_region(world: World, cell: int, obstacles: list[Obstacle]) -> Region | str:
     """Union of the legal cells nearest to ``cell`` (other than it; no overlap with obstacles)."""
-    cells = _cell_regions(world)
-    legal = []
-    for k, r in enumerate(cells):
-        if k == cell:
-            continue
-        if any(_overlap(r, o.region) for o in obstacles):
-            continue
-        legal.append(k)
-    if not legal:
+    boxes = world.cell_boxes
+    raw = [o.region for o in obstacles]
+    if boxes is not None and all(r.boxes is not None for r in raw):
+        ob = np.concatenate([r.boxes for r in raw]) if raw else np.zeros((0, 4))  # type: ignore[misc]
+        lo = np.maximum(boxes[:, None, :2], ob[None, :, :2])
+        hi = np.minimum(boxes[:, None, 2:], ob[None, :, 2:])
+        legal = ~np.all(hi > lo, axis=2).any(axis=1)
+        centres = (boxes[:, :2] + boxes[:, 2:]) / 2
+    else:
+        cells = _cell_regions(world)
+        legal = np.array([not any(_overlap(c, r) for r in raw) for c in cells])
+        centres = np.array([world.cell_center(k) for k in range(world.n_cells)])
+    legal[cell] = False
+    if not legal.any():
         return f"no legal cell to leave cell {cell} for"
-    c0 = world.cell_center(cell)
-    d = np.array([np.hypot(*(world.cell_center(k) - c0)) for k in legal])
-    near = [k for k, dk in zip(legal, d, strict=True) if dk <= d.min() * (1 + 1e-9)]
+    d = np.hypot(*(centres - centres[cell]).T)
+    d[~legal] = np.inf
+    near = np.flatnonzero(d <= d.min() * (1 + 1e-9))
+    cells = _cell_regions(world)
     return cells[near[0]] if len(near) == 1 else Region.union([cells[k] for k in near])
 
 
@@ -528,6 +536,23 @@ def _overlap(a: Region, b: Region) -> bool:
         hi = np.minimum(a.boxes[:, None, 2:], b.boxes[None, :, 2:])
         return bool(np.any(np.all(hi > lo, axis=2)))
     return a.geom.intersection(b.geom).area > 1e-12
+
+
+def _deontic(c: Conclusions) -> tuple[list[GLit], list[GLit]]:
+    """``(c.obligations(), c.permissions())`` in one pass over the documented ``proved`` map
+    (the two query methods scan every key each; lowering must stay well under a millisecond).
+    """
+    obl: list[GLit] = []
+    per: list[GLit] = []
+    for k, tags in c.proved.items():
+        if k[:1] == "[" and "+d" in tags:
+            if k.startswith("[O]"):
+                obl.append(GLit.of(k[3:]))
+            elif k.startswith("[P]"):
+                per.append(GLit.of(k[3:]))
+    obl.sort()
+    per.sort()
+    return obl, per
 
 
 def lower(
@@ -564,7 +589,8 @@ def lower(
     def skip(prov: Provenance, reason: str) -> None:
         unlowered.append(Unlowered(prov.conclusion, reason, prov.rule))
 
-    for lit in conclusions.obligations():
+    obligations, permitted = _deontic(conclusions)
+    for lit in obligations:
         concl = f"[O]{lit}"
         prov = _provenance(conclusions, concl)
         hit = w.binding_for(lit.atom)
@@ -611,7 +637,7 @@ def lower(
                           _goal_target(reg, body_r), prov))
     goals.sort(key=lambda g: (-g.priority, g.literal))
 
-    for lit in conclusions.permissions():
+    for lit in permitted:
         concl = f"[P]{lit}"
         prov = _provenance(conclusions, concl)
         if w.binding_for(lit.atom) is None:

@@ -120,6 +120,9 @@ class World:
     bindings: tuple[Binding, ...] = ()
     path: str | None = None
     description: str = ""
+    _binding_memo: dict[str, tuple[Binding, dict[str, str]] | None] = field(
+        default_factory=dict, repr=False
+    )
 
     # -- geometry --------------------------------------------------------------------------
     @property
@@ -229,11 +232,19 @@ class World:
     # -- bindings --------------------------------------------------------------------------
     def binding_for(self, atom: str) -> tuple[Binding, dict[str, str]] | None:
         """The first binding whose pattern matches the ground ``atom`` and its substitution."""
+        memo = self._binding_memo
+        if atom in memo:
+            hit = memo[atom]
+            return None if hit is None else (hit[0], dict(hit[1]))
+        found = None
         for b in self.bindings:
             env = b.match(atom)
             if env is not None:
-                return b, env
-        return None
+                found = (b, env)
+                break
+        if len(memo) < 100_000:
+            memo[atom] = found
+        return None if found is None else (found[0], dict(found[1]))
 
     def to_json(self) -> dict[str, Any]:
         return {
