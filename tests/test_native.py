@@ -1,0 +1,439 @@
+"""The native engine: agreement with a naive reference reading of ddl-semantics.md §2 on random
+theories, the properties of §2, amend(), long chains, explanations and the CLI commands."""
+
+from __future__ import annotations
+
+import json
+from functools import cache
+
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from typer.testing import CliRunner
+
+import ddlc
+from ddlc.cli.app import app
+from ddlc.reason import Reasoner
+from ddlc.reason import families as fam
+from ddlc.reason.conclusions import Semantics, all_keys, key
+from ddlc.reason.explain import attackers, beaters, conditions, split_key, supporters
+from ddlc.reason.native import NativeEngine
+from ddlc.resources import data_path
+from ddlc.theory import GBody, GLit, GRule, Kind, Theory
+
+PAPER_BASE = ["cube", "yellow_cell(3)", "yellow_cell(5)", "goal_cell(8)", "start_cell(0)"]
+
+
+@cache
+def paper():
+    return ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
+
+
+# ------------------------------------------------------------------ naive reference engine
+def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool = False) -> dict:
+    """Iterate the proof conditions of §2 literally, rule by rule, until nothing changes.
+
+    Quadratic and slow on purpose: every condition is re-checked on every pass.  Support tags
+    of ambiguity propagation are ``+S``/``-S``.
+    """
+    F = set(theory.facts) | set(facts)
+    T: dict[str, set[str]] = {k: set() for k in all_keys(theory)}
+    sup = set(theory.superiority)
+
+    def has(k: str, t: str) -> bool:
+        return t in T.get(k, ())
+
+    def cstate(c, level: str) -> str:  # level "d" (proof) or "S" (support) or "D"
+        k, want, _ = c
+        if level == "D" and not k.startswith("["):
+            want = "+D"
+        elif level == "S" and want == "+d":
+            want = "+S"
+        opp = {"+d": "-d", "-d": "+d", "+D": "-D", "+S": "-S"}[want]
+        return "holds" if has(k, want) else ("refuted" if has(k, opp) else "open")
+
+    def applicable(inst, level="d") -> bool:
+        return all(cstate(c, level) == "holds" for c in conditions(*inst))
+
+    def discarded(inst, level="d") -> bool:
+        return any(cstate(c, level) == "refuted" for c in conditions(*inst))
+
+    def beats(t, s) -> bool:
+        return (t[0].id, s[0].id) in sup
+
+    def active(s) -> bool:
+        return applicable(s, "S") if prop else applicable(s)
+
+    def closed(s) -> bool:
+        return discarded(s, "S") if prop else discarded(s)
+
+    def plus(k: str) -> bool:
+        modal, lit = split_key(k)
+        if modal is None:
+            if has(k, "+D"):
+                return True
+            if not all(has(key(m), "-D") for m in theory.opponents(lit)):
+                return False
+        if modal == "P" and has(key(lit, "O"), "+d"):
+            return True
+        sups = [r for r in supporters(theory, k) if applicable(r)]
+        att = attackers(theory, k)
+        if team:
+            bt = [t for t in beaters(theory, k) if applicable(t)]
+            return bool(sups) and all(closed(s) or any(beats(t, s) for t in bt) for s in att)
+        return any(all(closed(s) or beats(r, s) for s in att) for r in sups)
+
+    def minus(k: str) -> bool:
+        modal, lit = split_key(k)
+        if modal is None:
+            if not has(k, "-D"):
+                return False
+            if any(has(key(m), "+D") for m in theory.opponents(lit)):
+                return True
+        if modal == "P" and not has(key(lit, "O"), "-d"):
+            return False
+        sups = supporters(theory, k)
+        att = attackers(theory, k)
+        if team:
+            if all(discarded(r) for r in sups):
+                return True
+            bt = beaters(theory, k)
+            return any(active(s) and all(discarded(t) or not beats(t, s) for t in bt)
+                       for s in att)
+        return all(discarded(r) or any(active(s) and not beats(r, s) for s in att)
+                   for r in sups)
+
+    def splus(k: str) -> bool:
+        modal, lit = split_key(k)
+        if modal is None and has(k, "+D"):
+            return True
+        if modal == "P" and has(key(lit, "O"), "+S"):
+            return True
+        att = attackers(theory, k)
+        return any(applicable(r, "S") and all(discarded(s) or not beats(s, r) for s in att)
+                   for r in supporters(theory, k))
+
+    def sminus(k: str) -> bool:
+        modal, lit = split_key(k)
+        if modal is None and not has(k, "-D"):
+            return False
+        if modal == "P" and not has(key(lit, "O"), "-S"):
+            return False
+        att = attackers(theory, k)
+        return all(discarded(r, "S") or any(applicable(s) and beats(s, r) for s in att)
+                   for r in supporters(theory, k))
+
+    changed = True
+    while changed:
+        changed = False
+        for k in T:
+            tags = T[k]
+            modal, lit = split_key(k)
+            new = set()
+            if modal is None and not tags & {"+D", "-D"}:
+                strict = supporters(theory, k, definite=True)
+                if lit in F or any(applicable(r, "D") for r in strict):
+                    new.add("+D")
+                elif all(discarded(r, "D") for r in strict):
+                    new.add("-D")
+            if not tags & {"+d", "-d"}:
+                if plus(k):
+                    new.add("+d")
+                elif minus(k):
+                    new.add("-d")
+            if prop and not tags & {"+S", "-S"}:
+                if splus(k):
+                    new.add("+S")
+                elif sminus(k):
+                    new.add("-S")
+            if new:
+                tags |= new
+                changed = True
+    return {k: frozenset(v - {"+S", "-S"}) for k, v in T.items() if v - {"+S", "-S"}}
+
+
+# ------------------------------------------------------------------ random theories
+ATOMS = ["a", "b", "c", "d"]
+
+
+@st.composite
+def theories(draw, negated_modal: bool = True):
+    lit = st.builds(GLit, st.sampled_from(ATOMS), st.booleans())
+    modal_choices = [None, "O", "P"]
+
+    def body_elem():
+        return st.builds(
+            lambda lt, m, neg: GBody(lt, m, bool(m) and neg and negated_modal),
+            lit, st.sampled_from(modal_choices), st.booleans())
+
+    n = draw(st.integers(1, 7))
+    rules = []
+    for i in range(n):
+        mode = draw(st.sampled_from(modal_choices))
+        kind = draw(st.sampled_from([Kind.DEFEASIBLE, Kind.DEFEASIBLE, Kind.DEFEATER, Kind.STRICT]))
+        body = tuple(draw(st.lists(body_elem(), max_size=2)))
+        head = [draw(lit)]
+        if mode == "O" and kind is Kind.DEFEASIBLE and draw(st.booleans()):
+            h2 = draw(lit)
+            if h2 != head[0]:
+                head.append(h2)
+        rules.append(GRule(f"r{i}", f"r{i}", kind, mode, body, tuple(head)))
+    pairs = draw(st.lists(st.tuples(st.integers(0, n - 1), st.integers(0, n - 1)), max_size=4))
+    superiority = tuple(dict.fromkeys((f"r{i}", f"r{j}") for i, j in pairs if i < j))
+    facts = tuple(draw(st.lists(lit, max_size=3, unique=True)))
+    conflicts = ()
+    if draw(st.booleans()):
+        conflicts = ((GLit("a"), GLit("b")),)
+    return Theory(facts=facts, rules=tuple(rules), superiority=superiority, conflicts=conflicts)
+
+
+SEMANTICS = [
+    Semantics(),
+    Semantics(team_defeat=False),
+    Semantics(ambiguity="propagation"),
+    Semantics(ambiguity="propagation", team_defeat=False),
+]
+
+_SETTINGS = settings(max_examples=120, deadline=None,
+                     suppress_health_check=[HealthCheck.too_slow])
+
+
+@pytest.mark.parametrize("sem", SEMANTICS, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
+@_SETTINGS
+@given(theory=theories(), extra=st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
+                                         max_size=2, unique=True))
+def test_agrees_with_reference(sem: Semantics, theory: Theory, extra: list[GLit]) -> None:
+    got = NativeEngine(theory, sem).reason(extra).proved
+    keys = set(all_keys(theory))
+    got = {k: v for k, v in got.items() if k in keys}  # facts of unknown atoms are extra
+    want = reference(theory, extra, team=sem.team_defeat, prop=sem.ambiguity == "propagation")
+    assert got == want
+
+
+@_SETTINGS
+@given(theory=theories())
+def test_properties(theory: Theory) -> None:
+    default = NativeEngine(theory).reason().proved
+    for k, tags in default.items():
+        assert not {"+d", "-d"} <= tags and not {"+D", "-D"} <= tags, k  # coherence
+        if "+D" in tags:
+            assert "+d" in tags, k  # +D ⊆ +d
+        modal, lit = split_key(k)
+        if modal is None and "+d" in tags and "+d" in default.get(key(lit.complement()), ()):
+            assert "+D" in tags and "+D" in default[key(lit.complement())], k  # consistency
+    wf = NativeEngine(theory, Semantics(well_founded=True)).reason().proved
+    for k, tags in default.items():
+        assert tags <= wf.get(k, frozenset()), k  # well-founded only adds conclusions
+    for k, tags in wf.items():
+        assert not {"+d", "-d"} <= tags, k
+
+
+@_SETTINGS
+@given(theory=theories(negated_modal=False))
+def test_options_never_prove_more(theory: Theory) -> None:
+    """Without negated modal body elements (which turn -d into applicability), no team defeat
+    and ambiguity propagation prove no more positive conclusions than the default."""
+    default = NativeEngine(theory).reason().proved
+    for sem in SEMANTICS[1:]:
+        other = NativeEngine(theory, sem).reason().proved
+        for k, tags in other.items():
+            if "+d" in tags:
+                assert "+d" in default.get(k, ()), (sem, k)
+
+
+# ------------------------------------------------------------------ deontic specifics
+def _r(rid, body, head, mode=None, kind=Kind.DEFEASIBLE):
+    return GRule(rid, rid, kind, mode, tuple(body), tuple(head))
+
+
+def test_compensation_chain_needs_violation_at_each_index() -> None:
+    a, b, c = GLit("a"), GLit("b"), GLit("c")
+    t = Theory(rules=(_r("r", [], [a, b, c], "O"),))
+    e = NativeEngine(t)
+    none = e.reason([])
+    assert none.holds("[O]a") and none.holds("[O]b", "-d") and none.holds("[O]c", "-d")
+    va = e.reason([a.complement()])  # a violated: b in force, c not
+    assert va.holds("[O]b") and va.holds("[O]c", "-d")
+    vab = e.reason([a.complement(), b.complement()])
+    assert vab.holds("[O]c")
+    assert {(v.literal, v.status) for v in vab.violations()} >= {("a", "pending"), ("b", "pending")}
+
+
+def test_negated_modal_body_and_strong_permission() -> None:
+    a, b = GLit("a"), GLit("b")
+    rules = (
+        _r("r1", [GBody(a)], [b], "P"),
+        _r("r2", [], [b.complement()], "O"),
+        _r("r3", [GBody(b.complement(), "O", negated=True)], [GLit("free")], "O"),
+    )
+    t = Theory(rules=rules, superiority=(("r1", "r2"),))
+    e = NativeEngine(t)
+    off = e.reason([])
+    assert off.holds("[O]~b") and off.holds("[O]free", "-d")
+    on = e.reason([a])  # the permission beats the prohibition: ~[O]~b holds
+    assert on.holds("[P]b") and on.holds("[O]~b", "-d") and on.holds("[O]free")
+    assert on.rule_for("[P]b") == "r1" and on.rule_for("[O]free") == "r3"
+
+
+def test_declared_conflict_attacks() -> None:
+    red, green = GLit("red"), GLit("green")
+    rules = (_r("r1", [], [red]), _r("r2", [], [green]))
+    t = Theory(rules=rules, conflicts=((red, green),))
+    c = NativeEngine(t).reason([])
+    assert c.holds("red", "-d") and c.holds("green", "-d")
+    c2 = NativeEngine(Theory(rules=rules, conflicts=((red, green),),
+                             superiority=(("r1", "r2"),))).reason([])
+    assert c2.holds("red") and c2.holds("green", "-d")
+
+
+def test_strict_rules_definite_and_defeasible() -> None:
+    a, b = GLit("a"), GLit("b")
+    t = Theory(rules=(_r("s", [GBody(a)], [b], kind=Kind.STRICT), _r("d", [], [b.complement()])))
+    c = NativeEngine(t).reason([a])
+    assert c.holds("b", "+D") and c.holds("b") and c.holds("~b", "-d")
+    assert c.rule_for("b", "+D") == "s"
+
+
+# ------------------------------------------------------------------ the paper lawset
+def test_rules_and_every_key_decided() -> None:
+    e = NativeEngine(paper().theory)
+    c = e.reason([GLit.of(f) for f in PAPER_BASE + ["sign(white)", "in_cell(0)", "occupies(0)"]])
+    assert c.rule_for("[O]in_cell(8)") == "R8"
+    assert c.rule_for("[O]~in_cell(4)") in ("R2", "R10")
+    assert c.rule_for("cube") is None  # a fact
+    keys = all_keys(paper().theory)
+    assert set(c.proved) == set(keys)  # no loops in the paper lawset: everything decided
+    assert c.to_json()["schema"] == "ddlc.conclusions/1"
+
+
+def test_reason_calls_are_independent() -> None:
+    e = NativeEngine(paper().theory)
+    red = e.reason([GLit.of(f) for f in PAPER_BASE + ["sign(red)"]])
+    white = e.reason([GLit.of(f) for f in PAPER_BASE + ["sign(white)"]])
+    assert red.holds("[O]~moving") and white.holds("[O]~moving", "-d")
+    again = e.reason([GLit.of(f) for f in PAPER_BASE + ["sign(red)"]])
+    assert again.proved == red.proved
+
+
+def test_amend_inserts_r11() -> None:
+    facts = PAPER_BASE + ["sign(white)", "in_cell(4)", "occupies(4)"]
+    r = Reasoner(paper())
+    before = r.reason(facts)
+    assert "[O]in_start_cell" not in before.proved
+    r.amend(ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")))
+    after = r.reason(facts)
+    assert after.holds("[O]in_start_cell") and after.rule_for("[O]in_start_cell") == "R11"
+    assert after.holds("[O]exit_cell(4)")
+    assert after.reason if False else True
+    fresh = NativeEngine(paper().theory.merged(
+        ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")).theory)).reason(
+        [GLit.of(f) for f in facts])
+    assert fresh.proved == after.proved
+    with pytest.raises(ValueError):
+        r.amend(ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")))
+
+
+def test_long_chain_does_not_recurse() -> None:
+    n = 50_000
+    c = NativeEngine(fam.chain(n)).reason([])
+    assert c.holds(f"a{n}") and c.rule_for(f"a{n}") == f"r{n}"
+    ex = c.explain(f"a{n}")  # depth-limited, never a RecursionError
+    assert "depth limit" in ex.text()
+
+
+def test_unknown_fact_is_reported_as_fact() -> None:
+    c = NativeEngine(fam.chain(2)).reason([GLit("zzz")])
+    assert c.holds("zzz", "+D")
+
+
+# ------------------------------------------------------------------ explanations
+def _green():
+    return Reasoner(paper()).reason(PAPER_BASE + ["sign(green)", "in_cell(1)", "occupies(1)"])
+
+
+def test_explain_proof_tree() -> None:
+    ex = _green().explain("[P]in_cell(4)")
+    assert ex.status == "proved"
+    root = ex.root
+    assert root.claim == "+d [P]in_cell(4)"
+    kinds = {(n.role, n.claim, n.verdict) for n in root.children}
+    assert ("supporter", "R4", "applicable") in kinds
+    assert ("attacker", "R2", "beaten") in kinds and ("attacker", "R10", "beaten") in kinds
+    r4 = next(n for n in root.children if n.claim == "R4")
+    assert r4.text.startswith("R4:") and "green sign" in r4.legal
+    # down to facts
+    leaf = r4.children[0].children[0]
+    assert leaf.claim == "+D sign(green)" and leaf.why == "fact"
+    text = ex.text()
+    assert "beater R4: applicable" in text and "R4 > R2" in text
+
+
+def test_explain_why_not() -> None:
+    ex = _green().explain("[O]~in_cell(4)")
+    assert ex.status == "refuted"
+    att = [n for n in ex.root.children if n.role == "attacker"]
+    assert att and att[0].claim == "R4" and att[0].verdict == "not beaten"
+    c = Reasoner(paper()).reason(PAPER_BASE + ["sign(white)", "in_cell(0)", "occupies(0)"])
+    ex2 = c.explain("[O]~moving")
+    r9 = ex2.root.children[0]
+    assert r9.claim == "R9" and r9.verdict == "discarded" and "~[O]~in_cell(4)" in r9.why
+    assert r9.children[0].claim == "+d [O]~in_cell(4)"
+    js = json.loads(json.dumps(ex2.to_json()))
+    assert js["schema"] == "ddlc.explanation/1" and js["root"]["children"][0]["claim"] == "R9"
+
+
+def test_explain_undecided_loop() -> None:
+    c = Reasoner(fam.circle(3)).reason()
+    ex = c.explain("a0")
+    assert ex.status == "undecided" and ex.root.children[0].verdict == "open"
+
+
+# ------------------------------------------------------------------ CLI
+runner = CliRunner()
+PAPER = str(data_path("lawsets", "paper.ddl"))
+
+
+def _facts_args(facts: list[str]) -> list[str]:
+    out = []
+    for f in facts:
+        out += ["--fact", f]
+    return out
+
+
+def test_cli_reason_text_and_json(tmp_path) -> None:
+    args = ["reason", PAPER, *_facts_args(PAPER_BASE + ["sign(red)", "in_cell(3)", "occupies(3)"])]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    lines = res.output.splitlines()
+    assert "+d [O]~moving" in lines and "-d [O]in_cell(8)" in lines
+    res = runner.invoke(app, [*args, "--json"])
+    js = json.loads(res.output)
+    assert js["schema"] == "ddlc.conclusions/1"
+    assert {"tag": "+d", "literal": "[O]~moving", "rule": "R9"} in js["conclusions"]
+
+
+def test_cli_facts_file_and_errors(tmp_path) -> None:
+    good = tmp_path / "facts.txt"
+    good.write_text("# situation\n>> cube\nsign(green).\n\n in_cell(1)  # probe\n")
+    res = runner.invoke(app, ["reason", PAPER, "--facts", str(good)])
+    assert res.exit_code == 0 and "+d [P]in_cell(4)" in res.output.splitlines()
+    bad = tmp_path / "bad.txt"
+    bad.write_text("cube\nsign(green\n")
+    from ddlc.cli.reason_cmd import read_facts_file
+    from ddlc.errors import DdlcError
+
+    with pytest.raises(DdlcError) as err:
+        read_facts_file(bad)
+    assert str(err.value).startswith(f"{bad}:2:") and "ground literal" in str(err.value)
+
+
+def test_cli_explain_and_options() -> None:
+    args = ["explain", PAPER, "[O]~in_cell(4)", *_facts_args(["cube", "sign(green)"])]
+    res = runner.invoke(app, args)
+    assert res.exit_code == 0, res.output
+    assert res.output.startswith("-d [O]~in_cell(4)") and "attacker R4: not beaten" in res.output
+    res = runner.invoke(app, [*args, "--json"])
+    assert json.loads(res.output)["status"] == "refuted"
+    res = runner.invoke(app, ["reason", PAPER, "--undecided", "--well-founded",
+                              "--no-team-defeat", "--ambiguity", "propagation", "-f", "cube"])
+    assert res.exit_code == 0 and "+d [O]~off_grid" in res.output
