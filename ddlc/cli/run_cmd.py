@@ -29,7 +29,7 @@ def run(
     ),
     variations: int = typer.Option(50, "--variations", "-n", min=1, help="Variations per task."),
     interp: str = typer.Option(
-        "center-at-rest", "--interp", help="Interpretation the planner enforces (name or TOML)."
+        "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
     model: str = typer.Option("analytic", "--model", help="World model: analytic or physics."),

@@ -44,7 +44,7 @@ class RunConfig:
 
     agent: str = "social"
     experiment: str = "baseline"
-    interp: str = "center-at-rest"
+    interp: str = "footprint-full-path"
     cushion: float | None = None
     model: str = "analytic"
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
@@ -92,7 +92,7 @@ class RunConfig:
     def key(self) -> str:
         """A short tag for what differs from the defaults (file and id suffix)."""
         parts = []
-        if self.interp != "center-at-rest":
+        if self.interp != RunConfig.interp:
             parts.append(self.interp)
         if self.cushion:
             parts.append(f"d{self.cushion:g}")

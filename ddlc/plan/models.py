@@ -151,14 +151,27 @@ class AnalyticPushModel:
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
         c0 = self.position(state)
         xy, push = push_box(c0, strokes, self.half_size, self.pusher_radius)
-        if self.noise > 0 or self.noise_per_metre > 0:
-            sd = self.noise + self.noise_per_metre * push
-            xy = xy + self.rng.normal(size=xy.shape) * sd[:, None]
+        xy = self._noisy(xy, push)
         trace = None
         if traces:
             s = np.linspace(0.0, 1.0, self.trace_points)[None, :, None]
             trace = c0[None, None, :] + s * (xy - c0)[:, None, :]
         return Prediction(xy=xy, trace=trace)
+
+    def predict_from(self, xy0: np.ndarray, strokes: np.ndarray) -> np.ndarray:
+        """Batched over start states too: row i of ``strokes`` pushes a cube at ``xy0[i]``.
+
+        The planner uses this to roll a whole round of extensions in one call.
+        """
+        xy, push = push_box(np.asarray(xy0, dtype=float).reshape(-1, 2), strokes,
+                            self.half_size, self.pusher_radius)
+        return self._noisy(xy, push)
+
+    def _noisy(self, xy: np.ndarray, push: np.ndarray) -> np.ndarray:
+        if self.noise > 0 or self.noise_per_metre > 0:
+            sd = self.noise + self.noise_per_metre * push
+            xy = xy + self.rng.normal(size=xy.shape) * sd[:, None]
+        return xy
 
     def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
         if self.world is None:

@@ -1,10 +1,11 @@
 """RRT over a world model's predictions, rebuilt every step (MPC: only the first stroke runs).
 
-Each of ``samples`` iterations draws a target point (the goal with probability ``goal_bias``,
+Each of ``samples`` extensions draws a target point (the goal with probability ``goal_bias``,
 else uniform over the grid), takes the nearest tree node that is shallower than the horizon
-``H``, generates ``strokes_per_extension`` candidate strokes from behind the cube, rolls them all
-through the model in one batch, flags each candidate edge with ``v`` (the judge's verdict on
-its predicted result), and adds the candidate whose prediction lands closest to the target.
+``H``, generates ``strokes_per_extension`` candidate strokes from behind the cube, rolls them
+through the model, flags each candidate edge with ``v`` (the judge's verdict on its predicted
+result), and adds the candidate whose prediction lands closest to the target.  Extensions run
+in rounds of ``batch`` so that the model and the judge see a few hundred candidates per call.
 The agent decides what ``v`` does (prune, price or ignore) and how the final plan is chosen;
 ``J`` is the terminal distance of the cube to the goal point.
 """
@@ -49,6 +50,8 @@ class PlannerConfig:
     min_progress: float = 1e-3
     #: where targets are sampled: the grid bounds grown by this margin (m)
     sample_margin: float = 0.02
+    #: extensions per round: their candidates go through the model and the judge as one batch
+    batch: int = 8
 
     def to_json(self) -> dict[str, Any]:
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in self.__dict__.items()}
@@ -131,24 +134,49 @@ def candidate_strokes(
 
     Directions: ``aimed_share`` drawn around the direction to ``target``, the rest uniform.
     Each stroke starts ``gap`` behind the face, offset sideways by up to ``lateral`` half sides,
-    and is ``push_min``..``push_max`` long.
+    and is ``push_min``..``push_max`` long.  ``xy``/``target`` of shape (2,) give (n,4);
+    of shape (B,2) they give (B,n,4), one block of candidates per row.
     """
-    xy = np.asarray(xy, dtype=float).reshape(2)
-    to = np.asarray(target, dtype=float).reshape(2) - xy
-    aim = float(np.arctan2(to[1], to[0]))
+    xy = np.asarray(xy, dtype=float)
+    single = xy.ndim == 1
+    xy = xy.reshape(-1, 2)
+    tg = np.asarray(target, dtype=float).reshape(-1, 2)
+    b = len(xy)
+    to = tg - xy
+    aim = np.arctan2(to[:, 1], to[:, 0])[:, None]
     n_aim = int(round(n * cfg.aimed_share))
     theta = np.concatenate(
-        [aim + rng.normal(0.0, cfg.aim_spread, n_aim), rng.uniform(-np.pi, np.pi, n - n_aim)]
+        [aim + rng.normal(0.0, cfg.aim_spread, (b, n_aim)),
+         rng.uniform(-np.pi, np.pi, (b, n - n_aim))],
+        axis=1,
     )
-    u = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    perp = np.stack([-u[:, 1], u[:, 0]], axis=1)
-    gap = rng.uniform(cfg.gap[0], cfg.gap[1], n)
-    side = rng.uniform(-cfg.lateral, cfg.lateral, n) * half_size
+    u = np.stack([np.cos(theta), np.sin(theta)], axis=2)  # (b,n,2)
+    perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
+    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n, 1))
+    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n, 1)) * half_size
     # Behind the face along u: the square's support distance in direction u.
-    support = half_size * (np.abs(u[:, 0]) + np.abs(u[:, 1]))
-    start = xy - u * (support + gap)[:, None] + perp * side[:, None]
-    length = rng.uniform(cfg.push_min, cfg.push_max, n)
-    return np.concatenate([start, u * length[:, None]], axis=1)
+    support = half_size * (np.abs(u[..., :1]) + np.abs(u[..., 1:]))
+    start = xy[:, None, :] - u * (support + gap) + perp * side
+    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n, 1))
+    out = np.concatenate([start, u * length], axis=2)
+    return out[0] if single else out
+
+
+def _predict_blocks(
+    model: Model, states: list[Any], nodes: np.ndarray, xy0: np.ndarray, cand: np.ndarray
+) -> tuple[np.ndarray, list[Any] | None]:
+    """Predictions for every block of candidates (one block per node): xy (B*S,2), states."""
+    b, k = cand.shape[:2]
+    flat = cand.reshape(-1, 4)
+    batch = getattr(model, "predict_from", None)
+    if batch is not None:
+        return batch(np.repeat(xy0, k, axis=0), flat), None
+    xs, sts = [], []
+    for j in range(b):
+        pr = model.predict(states[int(nodes[j])], cand[j])
+        xs.append(pr.xy)
+        sts.extend(pr.state(i) for i in range(len(pr.xy)))
+    return np.concatenate(xs), sts
 
 
 def plan(
@@ -163,7 +191,9 @@ def plan(
 ) -> Plan:
     """Grow one tree from ``state`` and return the agent's plan (only its first stroke runs).
 
-    ``bounds`` = (xmin, ymin, xmax, ymax) of the sampling region (the grid).
+    Extensions run in rounds of ``cfg.batch``: each round draws that many targets, extends
+    the node nearest to each, and rolls all their candidates through the model and the judge in
+    one batch.  ``bounds`` = (xmin, ymin, xmax, ymax) of the sampling region (the grid).
     """
     cfg = cfg or PlannerConfig()
     rng = rng or np.random.default_rng()
@@ -181,41 +211,52 @@ def plan(
     goal = np.asarray(judge.goal, dtype=float).reshape(2)
     lo = np.array(bounds[:2]) - cfg.sample_margin
     hi = np.array(bounds[2:]) + cfg.sample_margin
+    k = cfg.strokes_per_extension
     candidates = pruned = 0
     found: int | None = None
-    for _ in range(cfg.samples):
-        target = goal if rng.random() < cfg.goal_bias else rng.uniform(lo, hi)
+    left = cfg.samples
+    while left > 0 and found is None:
+        b = min(max(1, cfg.batch), left)
+        left -= b
+        use_goal = rng.random(b) < cfg.goal_bias
+        targets = np.where(use_goal[:, None], goal, rng.uniform(lo, hi, (b, 2)))
         open_ = depth[:n] < cfg.horizon
         if not open_.any():
             break
-        d2 = ((xy[:n] - target) ** 2).sum(axis=1)
-        d2[~open_] = np.inf
-        i = int(np.argmin(d2))
-        cand = candidate_strokes(xy[i], target, cfg.strokes_per_extension, half_size, cfg, rng)
-        pred = model.predict(states[i], cand)
-        candidates += len(cand)
-        moved = np.linalg.norm(pred.xy - xy[i], axis=1) >= cfg.min_progress
-        v = np.asarray(judge.violates(np.broadcast_to(xy[i], pred.xy.shape), pred.xy), dtype=bool)
+        d2 = ((xy[None, :n, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        d2[:, ~open_] = np.inf
+        nodes = np.argmin(d2, axis=1)
+        xy0 = xy[nodes]
+        cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
+        pxy, pstates = _predict_blocks(model, states, nodes, xy0, cand)
+        candidates += len(pxy)
+        rep0 = np.repeat(xy0, k, axis=0)
+        moved = np.linalg.norm(pxy - rep0, axis=1) >= cfg.min_progress
+        v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
         ok = moved.copy()
         if agent.prune:
             pruned += int((moved & v).sum())
             ok &= ~v
-        if not ok.any():
-            continue
-        dist = ((pred.xy - target) ** 2).sum(axis=1)
-        dist[~ok] = np.inf
-        j = int(np.argmin(dist))
-        xy[n] = pred.xy[j]
-        parent[n] = i
-        depth[n] = depth[i] + 1
-        vflag[n] = v[j]
-        vsum[n] = vsum[i] + int(v[j])
-        strokes[n] = cand[j]
-        states.append(pred.state(j))
-        n += 1
-        if agent.first_goal and bool(np.asarray(judge.goal_reached(xy[n - 1 : n]))[0]):
-            found = n - 1
-            break
+        dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
+        dist[~ok.reshape(b, k)] = np.inf
+        best = np.argmin(dist, axis=1)
+        for j in range(b):
+            jj = int(best[j])
+            if not np.isfinite(dist[j, jj]):
+                continue
+            r = j * k + jj
+            i = int(nodes[j])
+            xy[n] = pxy[r]
+            parent[n] = i
+            depth[n] = depth[i] + 1
+            vflag[n] = v[r]
+            vsum[n] = vsum[i] + int(v[r])
+            strokes[n] = cand[j, jj]
+            states.append(pxy[r].copy() if pstates is None else pstates[r])
+            n += 1
+            if agent.first_goal and bool(np.asarray(judge.goal_reached(xy[n - 1 : n]))[0]):
+                found = n - 1
+                break
     J = np.linalg.norm(xy[:n] - goal, axis=1)
     score = J + agent.penalty * vsum[:n]
     if found is not None:
@@ -226,10 +267,10 @@ def plan(
     else:
         leaf = 0
     chain: list[int] = []
-    k = leaf
-    while k > 0:
-        chain.append(k)
-        k = int(parent[k])
+    node = leaf
+    while node > 0:
+        chain.append(node)
+        node = int(parent[node])
     chain.reverse()
     idx = np.array(chain, dtype=int)
     reached = bool(np.asarray(judge.goal_reached(xy[leaf : leaf + 1]))[0]) if chain else False
