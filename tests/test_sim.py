@@ -373,3 +373,12 @@ def test_collect_workers_and_cli(tmp_path):
             np.testing.assert_array_equal(v, getattr(b, k))  # workers never change the data
     res = CliRunner().invoke(app, [*args, "--seed", "9"])
     assert res.exit_code == 0 and "0 episode(s) written, 2 already there" in res.output
+
+
+def test_collect_refuses_a_folder_in_use(tmp_path):
+    fcntl = pytest.importorskip("fcntl")
+    with open(tmp_path / ".lock", "a+") as f:
+        fcntl.flock(f.fileno(), fcntl.LOCK_EX)
+        with pytest.raises(DdlcError, match="another 'ddlc sim collect'"):
+            collect(tmp_path, 1, CollectConfig(steps=1), progress=False)
+    assert collect(tmp_path, 1, CollectConfig(steps=1), progress=False).written == 1

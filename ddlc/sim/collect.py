@@ -13,6 +13,7 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from multiprocessing import get_context
 from pathlib import Path
@@ -348,6 +349,35 @@ def collect(
         raise DdlcError(f"workers must be >= 1, got {workers}")
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
+    with _dir_lock(root):
+        return _collect(root, episodes, cfg, workers, progress)
+
+
+@contextmanager
+def _dir_lock(root: Path) -> Iterator[None]:
+    """Hold ``root/.lock`` exclusively: two collectors never write one dataset at once."""
+    f = open(root / ".lock", "a+")
+    try:
+        try:
+            import fcntl
+
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except ImportError:  # not POSIX: no lock
+            pass
+        except OSError:
+            raise DdlcError(f"another 'ddlc sim collect' is writing {root} right now") from None
+        yield
+    finally:
+        f.close()
+
+
+def _collect(
+    root: Path,
+    episodes: int,
+    cfg: CollectConfig,
+    workers: int,
+    progress: bool | Callable[[int, int], None],
+) -> CollectReport:
     done = _resume(root, cfg)
     todo = [i for i in range(episodes) if i not in done]
     skipped = episodes - len(todo)
