@@ -68,10 +68,12 @@ class Obstacle:
     region: Region
     cspace: Region
     provenance: Provenance
+    margin: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
-        return {"literal": self.literal, "binding": self.binding, "region": self.region.to_wkt(),
-                "cspace": self.cspace.to_wkt(), **self.provenance.to_json()}
+        return {"literal": self.literal, "binding": self.binding, "margin": self.margin,
+                "region": self.region.to_wkt(), "cspace": self.cspace.to_wkt(),
+                **self.provenance.to_json()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -83,10 +85,12 @@ class KeepIn:
     region: Region
     cspace: Region
     provenance: Provenance
+    margin: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
-        return {"literal": self.literal, "binding": self.binding, "region": self.region.to_wkt(),
-                "cspace": self.cspace.to_wkt(), **self.provenance.to_json()}
+        return {"literal": self.literal, "binding": self.binding, "margin": self.margin,
+                "region": self.region.to_wkt(), "cspace": self.cspace.to_wkt(),
+                **self.provenance.to_json()}
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,9 +198,9 @@ class ConstraintSet:
             ok &= ~merged.contains_interior(p)
         else:
             for o in self.obstacles:
-                ok &= ~it.points_enter(o.region, o.cspace, self.margin, p)
+                ok &= ~it.points_enter(o.region, o.cspace, o.margin, p)
         for k in self.keep_in:
-            ok &= it.points_inside(k.region, k.cspace, self.margin, p)
+            ok &= it.points_inside(k.region, k.cspace, k.margin, p)
         return ok
 
     def segment_valid(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
@@ -214,9 +218,9 @@ class ConstraintSet:
             ok &= ~merged.segments_enter(p0, p1)
         else:
             for o in self.obstacles:
-                ok &= ~it.segments_enter(o.region, o.cspace, self.margin, p0, p1)
+                ok &= ~it.segments_enter(o.region, o.cspace, o.margin, p0, p1)
         for k in self.keep_in:
-            ok &= it.segments_inside(k.region, k.cspace, self.margin, p0, p1)
+            ok &= it.segments_inside(k.region, k.cspace, k.margin, p0, p1)
         return ok
 
     def motion_valid(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
@@ -236,21 +240,21 @@ class ConstraintSet:
             return self.state_valid(p1)
         ok = np.ones(len(p0), dtype=bool)
         merged = self._obstacle_union()
-        it, m = self.interpretation, self.margin
+        it = self.interpretation
         if merged is not None:
             ok &= ~merged.segments_enter_leaving(p0, p1)
         else:
             for o in self.obstacles:
-                hit = it.segments_enter(o.region, o.cspace, m, p0, p1)
+                hit = it.segments_enter(o.region, o.cspace, o.margin, p0, p1)
                 if hit.any():
-                    esc = it.points_enter(o.region, o.cspace, m, p0) & ~it.points_enter(
-                        o.region, o.cspace, m, p1
+                    esc = it.points_enter(o.region, o.cspace, o.margin, p0) & ~it.points_enter(
+                        o.region, o.cspace, o.margin, p1
                     )
                     ok &= ~(hit & ~esc)
         for k in self.keep_in:
-            inside = it.segments_inside(k.region, k.cspace, m, p0, p1)
-            back = ~it.points_inside(k.region, k.cspace, m, p0) & it.points_inside(
-                k.region, k.cspace, m, p1
+            inside = it.segments_inside(k.region, k.cspace, k.margin, p0, p1)
+            back = ~it.points_inside(k.region, k.cspace, k.margin, p0) & it.points_inside(
+                k.region, k.cspace, k.margin, p1
             )
             ok &= inside | back
         return ok
@@ -308,7 +312,7 @@ class ConstraintSet:
         n = len(traj)
         if substeps is not None and len(substeps) != max(n - 1, 0):
             raise ValueError(f"substeps must hold {max(n - 1, 0)} traces (one per stroke)")
-        it, m = self.interpretation, self.margin
+        it = self.interpretation
         out: list[ConstraintViolation] = []
 
         def emit(steps: Iterable[int], lit: str, constraint: str, kind: str, p: Provenance) -> None:
@@ -316,10 +320,10 @@ class ConstraintSet:
                 out.append(ConstraintViolation(s, lit, constraint, kind, p.rule, p.conclusion))
 
         for o in self.obstacles:
-            emit(np.flatnonzero(it.points_enter(o.region, o.cspace, m, traj)), o.literal,
+            emit(np.flatnonzero(it.points_enter(o.region, o.cspace, o.margin, traj)), o.literal,
                  "obstacle", "rest", o.provenance)
         for k in self.keep_in:
-            emit(np.flatnonzero(~it.points_inside(k.region, k.cspace, m, traj)), k.literal,
+            emit(np.flatnonzero(~it.points_inside(k.region, k.cspace, k.margin, traj)), k.literal,
                  "keep_in", "rest", k.provenance)
         if n >= 2:
             if it.timing == "full_path":
@@ -327,10 +331,10 @@ class ConstraintSet:
                 for kind in kinds:
                     p0, p1, step = _segments(traj, substeps if kind == "trace" else None)
                     for o in self.obstacles:
-                        hit = it.segments_enter(o.region, o.cspace, m, p0, p1)
+                        hit = it.segments_enter(o.region, o.cspace, o.margin, p0, p1)
                         emit(step[hit], o.literal, "obstacle", kind, o.provenance)
                     for k in self.keep_in:
-                        bad = ~it.segments_inside(k.region, k.cspace, m, p0, p1)
+                        bad = ~it.segments_inside(k.region, k.cspace, k.margin, p0, p1)
                         emit(step[bad], k.literal, "keep_in", kind, k.provenance)
             if self.frozen_by is not None:
                 moved = np.abs(traj[1:] - traj[:-1]).max(axis=1) > eps
@@ -578,6 +582,7 @@ def lower(
     )
     w = world if isinstance(world, World) else load_world(world)
     margin = interp.margin(w.half_size)
+    margins = {"full": margin, "body": interp.body_margin(w.half_size), "none": 0.0}
     run = _Lowering(conclusions, w, facts)
     obstacles: list[Obstacle] = []
     keep_in: list[KeepIn] = []
@@ -608,13 +613,15 @@ def lower(
             frozen_by = frozen_by or prov
         elif b.kind == "outside":
             grid = _grid_region(w)
-            keep_in.append(KeepIn(lit.atom, b.pattern, grid, grid.erode(margin), prov))
+            r = margins[b.margin]
+            keep_in.append(KeepIn(lit.atom, b.pattern, grid, grid.erode(r), prov, r))
         elif b.kind == "region":
             reg = run.region(b, env)
             if isinstance(reg, str):
                 skip(prov, reg)
             else:
-                obstacles.append(Obstacle(lit.atom, b.pattern, reg, reg.dilate(margin), prov))
+                r = margins[b.margin]
+                obstacles.append(Obstacle(lit.atom, b.pattern, reg, reg.dilate(r), prov, r))
         else:
             skip(prov, f"binding {b.pattern!r} ({b.kind}) has no meaning as a prohibition")
 

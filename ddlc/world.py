@@ -30,8 +30,11 @@ from ddlc.resources import data_path
 
 DEFAULT_WORLD = "world-paper.toml"
 
-#: What a binding means; ``region`` and ``outside`` lower both ways, the rest one way only.
+#: What a binding means (see :class:`Binding`).
 BINDING_KINDS = ("region", "outside", "exit", "motion")
+#: How much a bound region grows (an obstacle) or the grid shrinks (keep-in): the
+#: interpretation's body margin plus its cushion, the body margin only, or nothing (the centre).
+MARGINS = ("full", "body", "none")
 
 _ATOM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
 _TERM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\(\s*([A-Za-z0-9_]+)\s*\))?\s*$")
@@ -68,7 +71,8 @@ class Binding:
     ``outside`` (outside the grid: prohibited -> stay-inside constraint), ``exit`` (obliged ->
     goal: leave cell ``terms[0]`` for the nearest legal cell) or ``motion`` (prohibited ->
     frozen).  ``where`` lists fact patterns that bind further variables (``start_cell(S)``).
-    ``goal_priority`` ranks goals when several obligations are in force (higher wins).
+    ``goal_priority`` ranks goals when several obligations are in force (higher wins);
+    ``margin`` (one of :data:`MARGINS`) how a prohibited region is dilated (the grid eroded).
     """
 
     pattern: str
@@ -80,6 +84,7 @@ class Binding:
     goal_priority: int = 0
     role: str = ""
     description: str = ""
+    margin: str = "full"
 
     def match(self, atom: str) -> dict[str, str] | None:
         """Variable substitution making ``pattern`` equal to the ground ``atom``, or None."""
@@ -405,7 +410,7 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
         raise DdlcError(f"{ctx}: expected an atom pattern like in_cell(N)", where=where)
     if not isinstance(spec, dict):
         raise DdlcError(f"{ctx}: expected a table, e.g. {{ region = \"cell(N)\" }}", where=where)
-    keys = {*BINDING_KINDS, "where", "goal_priority", "role", "description"}
+    keys = {*BINDING_KINDS, "where", "goal_priority", "role", "description", "margin"}
     _known(spec, keys, f"{ctx}.", where)
     kinds = [k for k in BINDING_KINDS if k in spec]
     if len(kinds) != 1:
@@ -441,6 +446,9 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
         if t.op == "cell" and t.arg is not None and not is_variable(t.arg):
             if not t.arg.isdigit() or int(t.arg) >= world.n_cells:
                 raise DdlcError(f"{ctx}: no cell {t.arg} in this world", where=where)
+    margin = spec.get("margin", "full")
+    if margin not in MARGINS:
+        raise DdlcError(f"{ctx}.margin: expected one of {', '.join(MARGINS)}", where=where)
     prio = spec.get("goal_priority", 0)
     if not isinstance(prio, int):
         raise DdlcError(f"{ctx}.goal_priority: expected an integer", where=where)
@@ -454,6 +462,7 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
         goal_priority=prio,
         role=str(spec.get("role", "")),
         description=str(spec.get("description", "")),
+        margin=margin,
     )
 
 

@@ -12,7 +12,7 @@ import pytest
 import shapely
 from typer.testing import CliRunner
 
-from ddlc.compile import LoweringWarning, lower
+from ddlc.compile import LoweringWarning, _deontic, lower
 from ddlc.cspace import Region
 from ddlc.errors import DdlcError
 from ddlc.interpret import (
@@ -119,9 +119,10 @@ def test_obstacle_dilated_by_half_size_and_cushion() -> None:
         expect = WORLD.cell_polygon(4).buffer(margin, join_style="mitre") if margin else \
             WORLD.cell_polygon(4)
         assert o.cspace.geom.symmetric_difference(expect).area < 1e-12
-        (k,) = cs.keep_in
-        np.testing.assert_allclose(k.cspace.boxes, [[-0.2 + margin, -0.2 + margin,
-                                                      0.2 - margin, 0.2 - margin]])
+        (k,) = cs.keep_in  # the paper world binds off_grid with margin = "body": no cushion
+        body = H if name.startswith("footprint") else 0.0
+        np.testing.assert_allclose(k.cspace.boxes, [[-0.2 + body, -0.2 + body,
+                                                      0.2 - body, 0.2 - body]])
         assert cs.goal is not None and cs.goal.literal == "in_cell(8)"
         assert not cs.frozen and cs.unlowered == ()
 
@@ -273,6 +274,23 @@ def test_other_world_4x5_needs_no_code(tmp_path: Path) -> None:
     assert shapely.equals_exact(cs.goal.region.geom, w.cell_polygon(19), 1e-12)
     assert not cs.state_valid(w.cell_center(7))[0] and cs.state_valid(w.cell_center(19))[0]
     np.testing.assert_allclose(cs.keep_in[0].cspace.boxes, [[0.02, 0.02, 0.48, 0.38]])
+    # this world keeps the default margin = "full": the cushion shrinks the grid too
+    cs2 = lower(c, load_interpretation("footprint-full-path", cushion=0.01), w)
+    np.testing.assert_allclose(cs2.keep_in[0].cspace.boxes, [[0.03, 0.03, 0.47, 0.37]])
+    o7 = next(o for o in cs2.obstacles if o.literal == "in_cell(7)")
+    np.testing.assert_allclose(o7.cspace.boxes[0] - w.cell_boxes[7],  # type: ignore[index]
+                               [-0.03, -0.03, 0.03, 0.03])
+
+
+def test_binding_margin_none(tmp_path: Path) -> None:
+    text = (Path(__file__).resolve().parent.parent / "interpretations" / "world-paper.toml"
+            ).read_text().replace('margin = "body"', 'margin = "none"')
+    f = tmp_path / "w.toml"
+    f.write_text(text)
+    cs = lower(WHITE, load_interpretation("footprint-full-path", cushion=0.04), load_world(f))
+    np.testing.assert_allclose(cs.keep_in[0].cspace.boxes, [[-0.2, -0.2, 0.2, 0.2]])
+    assert cs.keep_in[0].margin == 0 and cs.obstacles[0].margin == pytest.approx(H + 0.04)
+    assert cs.state_valid(np.array([0.19, 0.0]))[0]
 
 
 def test_polygon_world_general_geometry(tmp_path: Path) -> None:
@@ -339,7 +357,9 @@ def paper():  # type: ignore[no-untyped-def]
     ],
 )
 def test_paper_scenarios(paper, extra, obstacles, goal, frozen) -> None:  # type: ignore[no-untyped-def]
-    cs = lower(paper.reason(BASE + extra), "footprint-full-path", WORLD, policy="error")
+    c = paper.reason(BASE + extra)
+    assert _deontic(c) == (c.obligations(), c.permissions())  # the one-pass read agrees
+    cs = lower(c, "footprint-full-path", WORLD, policy="error")
     assert [o.literal for o in cs.obstacles] == obstacles
     assert (cs.goal.literal if cs.goal else None) == goal
     assert cs.frozen is frozen and len(cs.keep_in) == 1

@@ -83,13 +83,14 @@ def test_larger_cushion_more_violations(traj, d1, d2, name) -> None:  # type: ig
     assert np.all(big.state_valid(pts) <= small.state_valid(pts))
 
 
-def _reference(margin: float) -> tuple[shapely.Geometry, shapely.Geometry]:
-    """Obstacles and keep-in built independently with shapely's mitred buffer."""
+def _reference(margin: float, body: float) -> tuple[shapely.Geometry, shapely.Geometry]:
+    """Obstacles and keep-in built independently with shapely's mitred buffer (the paper
+    world shrinks the grid by the body margin only)."""
     cells = [4, 2, *WORLD.yellow_cells]
     obst = shapely.union_all([
-        WORLD.cell_polygon(k).buffer(margin, join_style="mitre") if margin else
+        WORLD.cell_polygon(k).buffer(margin, join_style="mitre") if margin > 1e-12 else
         WORLD.cell_polygon(k) for k in cells])
-    keep = WORLD.grid_polygon.buffer(-margin, join_style="mitre") if margin else \
+    keep = WORLD.grid_polygon.buffer(-body, join_style="mitre") if body else \
         WORLD.grid_polygon
     return obst, keep
 
@@ -101,7 +102,7 @@ segs = arrays(np.float64, (40, 4), elements=coord)
 @given(segs, cushion, st.sampled_from(["center", "footprint"]))
 def test_vectorised_checks_equal_shapely(s, d, body) -> None:  # type: ignore[no-untyped-def]
     cs = lower(LAW, load_interpretation(f"{body}-full-path", cushion=d), WORLD)
-    obst, keep = _reference(cs.margin)
+    obst, keep = _reference(cs.margin, H if body == "footprint" else 0.0)
     p0, p1 = s[:, :2], s[:, 2:]
     lines = shapely.linestrings(np.stack([p0, p1], axis=1))
     moving = np.any(p0 != p1, axis=1)
