@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import shapely
 
 from ddlc.cspace import Region, as_points
 from ddlc.errors import DdlcError
@@ -278,21 +279,44 @@ class ConstraintSet:
     def goal_point(
         self, xy: np.ndarray, task_goal: np.ndarray | None = None, inset: float = 0.0
     ) -> np.ndarray | None:
-        """A point for the planner to aim at: ``task_goal`` if it lies in the goal's target,
-        else the target's point nearest to the object at ``xy`` (target eroded by ``inset``
-        first when that leaves something).  None when no goal is in force.
+        """A point for the planner to aim at, shape ``(2,)``; None when no goal is in force.
+
+        ``task_goal`` when it lies in the goal's target and is a valid rest pose; else the
+        point nearest to the object at ``xy`` of the target's legal part (the target minus the
+        obstacles, inside the keep-in; the whole target when no part is legal), eroded by
+        ``inset`` first when that leaves something.
         """
         g = self.goal
         if g is None:
             return None
-        if task_goal is not None and g.target.covers(np.asarray(task_goal, dtype=float))[0]:
-            return np.asarray(task_goal, dtype=float).reshape(2)
-        target = g.target
+        if task_goal is not None:
+            tg = np.asarray(task_goal, dtype=float).reshape(1, 2)
+            if g.target.covers(tg)[0] and self.state_valid(tg)[0]:
+                return tg[0]
+        target = self._free_target()
         if inset > 0:
-            shrunk = target.erode(inset) if target.is_boxes else _goal_target(target, inset)
-            if not shrunk.is_empty:
+            shrunk = _goal_target(target, inset)
+            if shrunk is not target:
                 target = shrunk
         return target.closest_point(xy)
+
+    def _free_target(self) -> Region:
+        """The goal target's legal part (cached); the target itself if no part is legal."""
+        if "free" in self._merged:
+            return self._merged["free"]
+        g = self.goal
+        assert g is not None
+        free = g.target.geom
+        for k in self.keep_in:
+            free = shapely.intersection(free, k.cspace.geom)
+        if self.obstacles:
+            free = shapely.difference(free, shapely.union_all([o.cspace.geom for o in self.obstacles]))
+        polys = [p for p in shapely.get_parts(free) if p.geom_type == "Polygon" and p.area > 0]
+        out = g.target if not polys else Region.of_geometry(
+            polys[0] if len(polys) == 1 else shapely.MultiPolygon(polys)
+        )
+        self._merged["free"] = out
+        return out
 
     # -- trajectories ----------------------------------------------------------------------
     def violations(

@@ -210,6 +210,20 @@ def test_goal_reached_and_goal_point() -> None:
                                [CS / 2 + H, CS / 2 + H])
 
 
+def test_goal_point_is_a_legal_pose() -> None:
+    c = concl({"~in_cell(4)": "R2", "~off_grid": "R1", "exit_cell(4)": "R10"})
+    cs = lower(c, load_interpretation("footprint-full-path", cushion=0.03), WORLD)
+    p = cs.goal_point(np.array([0.0, -0.02]))
+    assert cs.state_valid(p)[0] and cs.goal_reached(p)[0]
+    np.testing.assert_allclose(p, [0.0, -(CS / 2 + H + 0.03)], atol=1e-12)
+    q = cs.goal_point(np.array([0.0, -0.02]), inset=0.005)
+    assert cs.state_valid(q)[0] and q[1] < p[1] - 0.004
+    # a task goal inside the target but inside the cushion is not returned
+    bad = np.array([0.0, -0.12])
+    assert not cs.state_valid(bad)[0]
+    assert not np.allclose(cs.goal_point(np.zeros(2), task_goal=bad), bad)
+
+
 def test_unlowered_policies() -> None:
     c = concl({"~in_cell(4)": "R2", "~honk": "X1", "honk2": "X2"})
     with warnings.catch_warnings():
