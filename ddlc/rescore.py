@@ -18,6 +18,7 @@ import os
 from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -154,6 +155,7 @@ class LawBook:
         self._lawsets: dict[tuple[str, str], Any] = {}
         self._reasoners: dict[_LawKey, Any] = {}
         self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
+        self._relevant: dict[_LawKey, frozenset[str]] = {}
         self.calls = 0
 
     @staticmethod
@@ -225,18 +227,59 @@ class LawBook:
             r.amend(self.lawset(refs[ak], where, base_dir))
         return r
 
+    def relevant(self, k: _LawKey) -> frozenset[str]:
+        """Atoms that can influence a conclusion other than their own fact: every atom in a
+        rule body or head, a conflict or a fact of the theory in force."""
+        rel = self._relevant.get(k)
+        if rel is None:
+            th = self._reasoners[k].theory
+            atoms = {f.atom for f in th.facts}
+            for r in th.rules:
+                atoms.update(b.lit.atom for b in r.body)
+                atoms.update(h.atom for h in r.head)
+            for a, b in th.conflicts:
+                atoms.update((a.atom, b.atom))
+            rel = self._relevant[k] = frozenset(atoms)
+        return rel
+
     def verdict(self, k: _LawKey, facts: tuple[str, ...], where: str) -> Verdict:
-        mk = (k, facts)
+        """The verdict on ``facts``, memoised on the facts that can matter (:meth:`relevant`):
+        ``visited(0)`` or ``start_cell(0)`` in no rule do not split the memo."""
+        rel = self.relevant(k)
+        try:
+            canon = [_canonical(f) for f in facts]
+        except DdlcError as e:
+            raise DdlcError(f"bad fact in the log: {e.message}", where=where) from None
+        key = tuple(sorted(c for c in canon if _atom(c) in rel))
+        mk = (k, key)
         v = self._memo.get(mk)
         if v is None:
             self.calls += 1
             try:
-                concl = self._reasoners[k].reason(facts)
+                concl = self._reasoners[k].reason(key)
             except DdlcError as e:
                 raise DdlcError(f"facts not accepted by the lawset: {e}", where=where) from None
             v = verdict_of(concl)
             self._memo[mk] = v
         return v
+
+
+def _atom(fact: str) -> str:
+    """``~in_cell(4)`` -> ``in_cell(4)`` (canonical text, as the parser prints it)."""
+    return fact[1:] if fact.startswith("~") else fact
+
+
+@lru_cache(maxsize=65536)
+def _canonical(fact: str) -> str:
+    """The parser's canonical text of a logged fact (``~ in_cell( 4 )`` -> ``~in_cell(4)``)."""
+    from ddlc.syntax import parse_ground_literal
+
+    try:
+        return str(parse_ground_literal(fact))
+    except DdlcError:
+        raise
+    except Exception as e:  # the parser's own exception types
+        raise DdlcError(f"{fact!r} is not a ground literal ({e})") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -279,15 +322,27 @@ class Lowering:
     def __init__(self, world: Any) -> None:
         self.world = world
         self._cs: dict[tuple[Any, ...], Any] = {}
+        self._forb: dict[tuple[int, frozenset[str] | None], tuple[Verdict, frozenset[str], bool]] = {}
+
+    def forbidden(self, verdict: Verdict, rules: frozenset[str] | None) -> tuple[frozenset[str], bool]:
+        """The literals ``verdict`` forbids (only ``rules``' if given), and whether lowering
+        them needs the step's facts (a binding with ``where``, e.g. ``start_cell(S)``)."""
+        k = (id(verdict), rules)
+        hit = self._forb.get(k)
+        if hit is None or hit[0] is not verdict:
+            forb = frozenset(q for q in verdict.prohibited if verdict.forbidden(q, rules))
+            needs = any(
+                (b := self.world.binding_for(q.lstrip("~"))) is not None and bool(b[0].where) for q in forb
+            )
+            hit = (verdict, forb, needs)  # holding the verdict keeps its id unique
+            self._forb[k] = hit
+        return hit[1], hit[2]
 
     def constraints(
         self, verdict: Verdict, rules: frozenset[str] | None, interp: Any, facts: tuple[str, ...]
     ) -> tuple[Any, frozenset[str]]:
         """The constraint set for the prohibitions of ``verdict`` (only ``rules``' if given)."""
-        forb = frozenset(q for q in verdict.prohibited if verdict.forbidden(q, rules))
-        needs_facts = any(
-            (b := self.world.binding_for(q.lstrip("~"))) is not None and b[0].where for q in forb
-        )
+        forb, needs_facts = self.forbidden(verdict, rules)
         ck = (forb, _interp_label(interp), facts if needs_facts else None)
         cs = self._cs.get(ck)
         if cs is None:
@@ -332,29 +387,20 @@ class EpisodeScore:
     cushion: float = 0.0
 
 
-def _polyline(step: Step) -> np.ndarray:
-    pts = [step.xy_before, *(step.trace or ()), step.xy_after]
-    return np.asarray(pts, dtype=float)
-
-
-def _step_ok(cs: Any, timing: str, steps: list[Step]) -> np.ndarray:
-    """Whether each step abides by ``cs``: rest poses (at rest) or the swept path (full path)."""
-    before = np.asarray([s.xy_before for s in steps], dtype=float)
-    after = np.asarray([s.xy_after for s in steps], dtype=float)
-    ok = np.asarray(cs.state_valid(before), dtype=bool) & np.asarray(cs.state_valid(after), dtype=bool)
-    if timing == "full_path":
-        segs0, segs1, owner = [], [], []
-        for i, s in enumerate(steps):
-            pl = _polyline(s)
-            segs0.append(pl[:-1])
-            segs1.append(pl[1:])
-            owner.append(np.full(len(pl) - 1, i))
-        a0, a1, own = np.concatenate(segs0), np.concatenate(segs1), np.concatenate(owner)
-        seg_ok = np.asarray(cs.segment_valid(a0, a1), dtype=bool)
-        bad = np.zeros(len(steps), dtype=bool)
-        np.logical_or.at(bad, own[~seg_ok], True)
-        ok &= ~bad
-    return ok
+def _segments(steps: Sequence[Step], before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, ...]:
+    """Every segment of every step's path (through its trace when logged) and its step index."""
+    traced = [i for i, s in enumerate(steps) if s.trace]
+    if not traced:
+        return before, after, np.arange(len(steps))
+    plain = np.ones(len(steps), dtype=bool)
+    plain[traced] = False
+    a0, a1, own = [before[plain]], [after[plain]], [np.flatnonzero(plain)]
+    for i in traced:
+        pl = np.asarray([steps[i].xy_before, *steps[i].trace, steps[i].xy_after], dtype=float)  # type: ignore[misc]
+        a0.append(pl[:-1])
+        a1.append(pl[1:])
+        own.append(np.full(len(pl) - 1, i))
+    return np.concatenate(a0), np.concatenate(a1), np.concatenate(own)
 
 
 class Rescorer:
@@ -379,43 +425,74 @@ class Rescorer:
         self.lowering = Lowering(self.world)
         self.table = ScoreTable([_interp_label(i) for i in self.interps])
         self._goal_regions: dict[tuple[int, str], Any] = {}
+        self._gt_memo: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
 
     # -- success -----------------------------------------------------------------------------
-    def _goal_region(self, cell: int, body: str, where: str) -> Any:
+    def _goal_region(self, cell: int, body: str) -> Any:
         k = (cell, body)
         reg = self._goal_regions.get(k)
         if reg is None:
             from ddlc.cspace import Region
 
-            try:
-                poly = self.world.cell_polygon(cell)
-            except ValueError as e:
-                raise DdlcError(f"task goal cell: {e}", where=where) from None
-            reg = Region.of_geometry(poly)
+            reg = Region.of_geometry(self.world.cell_polygon(cell))
             if body == "footprint":  # some part of the footprint lies in the goal cell
                 reg = reg.dilate(self.world.half_size)
             self._goal_regions[k] = reg
         return reg
 
-    def success(self, ep: Episode, body: str, where: str) -> bool:
-        reg = self._goal_region(ep.task.goal_cell, body, where)
-        xy = np.asarray([ep.outcome.final_xy], dtype=float)
-        if body == "footprint":
-            return bool(reg.contains_interior(xy)[0])
-        return bool(self.world.cell_of(xy)[0] == ep.task.goal_cell)
+    def successes(self, episodes: Sequence[Episode], body: str) -> np.ndarray:
+        """``(N,)``: the final rest pose puts the centre (footprint: some part) in the goal cell."""
+        if not episodes:
+            return np.zeros(0, dtype=bool)
+        final = np.asarray([e.outcome.final_xy for e in episodes], dtype=float)
+        goal = np.asarray([e.task.goal_cell for e in episodes])
+        if body != "footprint":
+            return self.world.cell_of(final) == goal
+        ok = np.zeros(len(episodes), dtype=bool)
+        for g in np.unique(goal):
+            sel = goal == g
+            ok[sel] = self._goal_region(int(g), body).contains_interior(final[sel])
+        return ok
 
     # -- one chunk of episodes -----------------------------------------------------------------
-    def ground(self, loc: Located, base_dir: Path | None) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
-        """Each step of an episode with its ground-truth verdict and facts (memoised)."""
+    def _check(self, ep: Episode, where: str) -> None:
+        if not 0 <= ep.task.goal_cell < self.world.n_cells:
+            raise DdlcError(
+                f"task goal cell {ep.task.goal_cell} is not a cell of world {self.world.name!r}"
+                f" (0..{self.world.n_cells - 1})",
+                where=where,
+            )
+
+    def ground(
+        self, loc: Located, base_dir: Path | None, cells: np.ndarray | None = None
+    ) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
+        """Each step of an episode with its ground-truth verdict and facts (memoised).
+
+        ``cells``: the world cells of the steps' ``xy_before`` when already computed.
+        """
         ep, where = loc.episode, loc.where
+        self._check(ep, where)
         if not ep.steps:
             return []
-        cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
+        if cells is None:
+            cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
+        memo = self._gt_memo
+        if len(memo) > 200_000:  # bounded: logs of any length stream in flat memory
+            memo.clear()
+        thresholds = sorted({a.step for a in ep.amendments if a.step is not None})
         out = []
+        k = None
         for s in ep.steps:
-            k = self.book.key_at(ep, s.t, where, base_dir)
-            facts = ground_truth_facts(s, self.world, self.perception, int(cells[s.t]))
-            out.append((s, self.book.verdict(k, facts, where), facts))
+            if k is None or (thresholds and s.t in thresholds):
+                k = self.book.key_at(ep, s.t, where, base_dir)
+            c = int(cells[s.t])
+            mk = (k, s.facts, c)
+            hit = memo.get(mk)
+            if hit is None:
+                facts = ground_truth_facts(s, self.world, self.perception, c)
+                hit = (self.book.verdict(k, facts, where), facts)
+                memo[mk] = hit
+            out.append((s, hit[0], hit[1]))
         return out
 
     def score_chunk(
@@ -430,41 +507,81 @@ class Rescorer:
         left out); without it the error propagates.
         """
         base_dirs = base_dirs or {}
-        rows: list[tuple[int, Step, Verdict, tuple[str, ...]]] = []
+        all_before = [s.xy_before for loc in chunk for s in loc.episode.steps]
+        cells = self.world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
+        owner: list[int] = []
+        steps: list[Step] = []
+        verdicts: list[Verdict] = []
+        facts_of: list[tuple[str, ...]] = []
         kept: list[Located] = []
+        at = 0
         for loc in chunk:
+            n = len(loc.episode.steps)
             try:
-                grounded = self.ground(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]))
-                for interp in self.interps:
-                    self.success(loc.episode, interp.body, loc.where)
+                grounded = self.ground(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]), cells[at : at + n])
             except DdlcError as e:
                 if on_error is None:
                     raise
                 on_error(loc, e)
                 continue
+            finally:
+                at += n
             ei = len(kept)
             kept.append(loc)
-            rows.extend((ei, s, v, f) for s, v, f in grounded)
+            for s, v, f in grounded:
+                owner.append(ei)
+                steps.append(s)
+                verdicts.append(v)
+                facts_of.append(f)
+        before = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
+        after = np.asarray([s.xy_after for s in steps], dtype=float).reshape(-1, 2)
+        own = np.asarray(owner, dtype=int)
+        seg0, seg1, seg_own = _segments(steps, before, after)
+        # rows sharing the prohibitions in force share a constraint set
+        groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
+        for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
+            forb, needs = self.lowering.forbidden(v, self.rules)
+            g = groups.get((forb, f if needs else None))
+            if g is None:
+                g = groups[(forb, f if needs else None)] = (v, f, [])
+            g[2].append(ri)
+        group_of = np.empty(len(steps), dtype=int)
+        for gi, (_, _, idx) in enumerate(groups.values()):
+            group_of[idx] = gi
+        seg_group = group_of[seg_own] if len(steps) else np.zeros(0, dtype=int)
+        episodes = [loc.episode for loc in kept]
+        success = {b: self.successes(episodes, b) for b in {i.body for i in self.interps}}
         out: list[EpisodeScore] = []
         for interp in self.interps:
             label = _interp_label(interp)
-            groups: dict[int, tuple[Any, list[int]]] = {}
-            for ri, (_, _, v, facts) in enumerate(rows):
-                cs, _ = self.lowering.constraints(v, self.rules, interp, facts)
-                groups.setdefault(id(cs), (cs, []))[1].append(ri)
-            step_ok = np.ones(len(rows), dtype=bool)
-            for cs, idx in groups.values():
-                step_ok[idx] = _step_ok(cs, interp.timing, [rows[i][1] for i in idx])
+            ok = np.ones(len(steps), dtype=bool)
+            for gi, (v, f, idx_list) in enumerate(groups.values()):
+                cs, _ = self.lowering.constraints(v, self.rules, interp, f)
+                idx = np.asarray(idx_list)
+                ok[idx] = cs.state_valid(before[idx]) & cs.state_valid(after[idx])
+                if interp.timing == "full_path":
+                    sel = seg_group == gi
+                    bad = seg_own[sel][~cs.segment_valid(seg0[sel], seg1[sel])]
+                    ok[bad] = False
             first_bad: dict[int, int] = {}
-            for ri in np.flatnonzero(~step_ok):
-                ei, s = rows[ri][0], rows[ri][1]
-                first_bad[ei] = min(first_bad.get(ei, s.t), s.t)
-            for ei, loc in enumerate(kept):
-                ep = loc.episode
+            for ri in np.flatnonzero(~ok):
+                ei, t = int(own[ri]), steps[ri].t
+                if ei not in first_bad or t < first_bad[ei]:
+                    first_bad[ei] = t
+            succ = success[interp.body]
+            for ei, ep in enumerate(episodes):
                 fb = first_bad.get(ei)
-                ok = self.success(ep, interp.body, loc.where)
                 out.append(
-                    EpisodeScore(ep.id, ep.agent, ep.task.label, label, ok, fb is None, fb, ep.cushion)
+                    EpisodeScore(
+                        ep.id,
+                        ep.agent,
+                        ep.task.label,
+                        label,
+                        bool(succ[ei]),
+                        fb is None,
+                        fb,
+                        ep.cushion,
+                    )
                 )
         return out
 

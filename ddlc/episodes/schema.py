@@ -381,9 +381,39 @@ def _conclusion(v: Any, p: str) -> Conclusion:
     tag = _str(d.get("tag", "+d"), f"{p}.tag")
     if tag not in ("+d", "+D"):
         raise SchemaError(f"tag must be '+d' or '+D', got {tag!r}", f"{p}.tag")
-    return Conclusion(
-        _str(_req(d, "literal", p), f"{p}.literal"), _opt_str(d.get("rule"), f"{p}.rule"), tag
-    )
+    return Conclusion(_str(_req(d, "literal", p), f"{p}.literal"), _opt_str(d.get("rule"), f"{p}.rule"), tag)
+
+
+# Decoding is on the hot path of rescoring (10^5 episodes): the helpers below take a fast path
+# for well-formed values and fall back to the checked helpers above only to build the error.
+_NUMS = (float, int)
+_CONCLUSIONS: dict[tuple[str, str | None, str], Conclusion] = {}
+
+
+def _fxy(v: Any, p: str, key: str) -> XY:
+    if type(v) is list and len(v) == 2:
+        a, b = v
+        if type(a) in _NUMS and type(b) in _NUMS:
+            return (float(a), float(b))
+    return _xy(v, f"{p}.{key}")
+
+
+def _fconclusions(v: Any, p: str) -> tuple[Conclusion, ...]:
+    if type(v) is not list:
+        _list(v, f"{p}.conclusions")
+    out = []
+    get = _CONCLUSIONS.get
+    for i, c in enumerate(v):
+        try:  # a hit means the same (literal, rule, tag) was validated before
+            hit = get((c["literal"], c.get("rule"), c.get("tag", "+d")))
+        except (TypeError, KeyError, AttributeError):
+            hit = None
+        if hit is None:
+            hit = _conclusion(c, f"{p}.conclusions[{i}]")
+            if len(_CONCLUSIONS) < 65536:
+                _CONCLUSIONS[(hit.literal, hit.rule, hit.tag)] = hit
+        out.append(hit)
+    return tuple(out)
 
 
 def _event(v: Any, p: str) -> Event:
@@ -392,39 +422,66 @@ def _event(v: Any, p: str) -> Event:
     return Event(typ, tuple((k, x) for k, x in d.items() if k != "type"))
 
 
-def _step(v: Any, p: str) -> Step:
-    d = _obj(v, p)
-    action = d.get("action", None)
-    frozen = _bool(_req(d, "frozen", p), f"{p}.frozen")
-    trace = d.get("trace")
-    timings = _obj(d.get("timings", {}), f"{p}.timings")
-    rms = timings.get("reasoning_ms")
-    pms = timings.get("planning_ms")
-    return Step(
-        t=_int(_req(d, "t", p), f"{p}.t"),
-        xy_before=_xy(_req(d, "xy_before", p), f"{p}.xy_before"),
-        xy_after=_xy(_req(d, "xy_after", p), f"{p}.xy_after"),
-        sign=_opt_str(d.get("sign"), f"{p}.sign"),
-        facts=tuple(
+_STEP_REQUIRED = ("t", "xy_before", "xy_after", "sign", "facts", "conclusions", "frozen", "action")
+
+
+def _step(d: Any, p: str) -> Step:
+    if type(d) is not dict:
+        _obj(d, p)
+    for k in _STEP_REQUIRED:
+        if k not in d:
+            raise SchemaError(f"missing required field {k!r}", p)
+    t = d["t"]
+    if type(t) is not int:
+        _int(t, f"{p}.t")
+    sign = d["sign"]
+    if sign is not None and type(sign) is not str:
+        _str(sign, f"{p}.sign")
+    facts = d["facts"]
+    if type(facts) is not list or not all(type(f) is str for f in facts):
+        for i, f in enumerate(_list(facts, f"{p}.facts")):
             _str(f, f"{p}.facts[{i}]")
-            for i, f in enumerate(_list(_req(d, "facts", p), p + ".facts"))
-        ),
-        conclusions=tuple(
-            _conclusion(c, f"{p}.conclusions[{i}]")
-            for i, c in enumerate(_list(_req(d, "conclusions", p), p + ".conclusions"))
-        ),
+    frozen = d["frozen"]
+    if type(frozen) is not bool:
+        _bool(frozen, f"{p}.frozen")
+    action = d["action"]
+    if action is not None:
+        if type(action) is list and len(action) == 4 and all(type(x) in _NUMS for x in action):
+            action = (float(action[0]), float(action[1]), float(action[2]), float(action[3]))
+        else:
+            action = _vec(action, 4, f"{p}.action")
+    trace = d.get("trace")
+    if trace is not None:
+        trace = tuple(_fxy(q, p, f"trace[{i}]") for i, q in enumerate(_list(trace, f"{p}.trace")))
+    pred = d.get("predicted_xy")
+    perc = d.get("perceived_xy")
+    events = d.get("events")
+    timings = d.get("timings")
+    rms = pms = None
+    if timings:
+        if type(timings) is not dict:
+            _obj(timings, f"{p}.timings")
+        rms = timings.get("reasoning_ms")
+        pms = timings.get("planning_ms")
+        rms = None if rms is None else _num(rms, f"{p}.timings.reasoning_ms")
+        pms = None if pms is None else _num(pms, f"{p}.timings.planning_ms")
+    return Step(
+        t=t,
+        xy_before=_fxy(d["xy_before"], p, "xy_before"),
+        xy_after=_fxy(d["xy_after"], p, "xy_after"),
+        sign=sign,
+        facts=tuple(facts),
+        conclusions=_fconclusions(d["conclusions"], p),
         frozen=frozen,
-        action=None if action is None else _vec(action, 4, f"{p}.action"),  # type: ignore[arg-type]
-        trace=None
-        if trace is None
-        else tuple(_xy(q, f"{p}.trace[{i}]") for i, q in enumerate(_list(trace, p + ".trace"))),
-        predicted_xy=_opt_xy(d.get("predicted_xy"), f"{p}.predicted_xy"),
-        perceived_xy=_opt_xy(d.get("perceived_xy"), f"{p}.perceived_xy"),
-        events=tuple(
-            _event(e, f"{p}.events[{i}]") for i, e in enumerate(_list(d.get("events", []), p))
-        ),
-        reasoning_ms=None if rms is None else _num(rms, f"{p}.timings.reasoning_ms"),
-        planning_ms=None if pms is None else _num(pms, f"{p}.timings.planning_ms"),
+        action=action,  # type: ignore[arg-type]
+        trace=trace,
+        predicted_xy=None if pred is None else _fxy(pred, p, "predicted_xy"),
+        perceived_xy=None if perc is None else _fxy(perc, p, "perceived_xy"),
+        events=()
+        if not events
+        else tuple(_event(e, f"{p}.events[{i}]") for i, e in enumerate(_list(events, f"{p}.events"))),
+        reasoning_ms=rms,
+        planning_ms=pms,
     )
 
 
@@ -445,12 +502,8 @@ def _episode(obj: Any) -> Episode:
     d = _obj(obj, "$")
     schema = d.get("schema")
     if schema != SCHEMA:
-        raise SchemaError(
-            f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r})", "$.schema"
-        )
-    steps = tuple(
-        _step(s, f"$.steps[{i}]") for i, s in enumerate(_list(_req(d, "steps", "$"), "$"))
-    )
+        raise SchemaError(f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r})", "$.schema")
+    steps = tuple(_step(s, f"$.steps[{i}]") for i, s in enumerate(_list(_req(d, "steps", "$"), "$")))
     for i, s in enumerate(steps):
         if s.t != i:
             raise SchemaError(f"steps must be numbered 0,1,2,...; found t={s.t}", f"$.steps[{i}].t")
