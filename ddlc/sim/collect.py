@@ -13,6 +13,7 @@ import os
 import time
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
 from multiprocessing import get_context
@@ -347,6 +348,10 @@ def collect(
         raise DdlcError(f"image size must be 64..224 px, got {cfg.image_size}")
     if workers < 1:
         raise DdlcError(f"workers must be >= 1, got {workers}")
+    if cfg.world:  # a bad world file fails here, cleanly, not inside a worker
+        from ddlc.world import load_world
+
+        load_world(cfg.world)
     root = Path(out)
     root.mkdir(parents=True, exist_ok=True)
     with _dir_lock(root):
@@ -421,6 +426,12 @@ def _collect(
                             done[e["index"]] = e
                             tick(1)
                         save()
+                except BrokenProcessPool:
+                    save()
+                    raise DdlcError(
+                        f"a collection worker died; {len(done)} episodes are safe in {root}, "
+                        "rerun the same command to resume"
+                    ) from None
                 except BaseException:
                     for fut in pending:
                         fut.cancel()
