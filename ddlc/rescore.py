@@ -15,7 +15,6 @@ Episodes are streamed in chunks, so memory stays flat however long the logs are.
 from __future__ import annotations
 
 import os
-from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -97,30 +96,10 @@ class Verdict:
 
 def verdict_of(conclusions: Any) -> Verdict:
     """Reduce a :class:`~ddlc.reason.conclusions.Conclusions` to a :class:`Verdict`."""
-    from ddlc.reason.conclusions import body_element_holds, key
+    from ddlc.episodes.ledger import supporters
+    from ddlc.reason.conclusions import key
 
-    proved = conclusions.proved
-    theory = conclusions.theory
-    support: dict[str, set[str]] = defaultdict(set)
-    for (tag, k), label in conclusions.rules.items():
-        if tag in ("+d", "+D") and label:
-            support[k].add(label)
-    for r in theory.rules:
-        if r.kind.value == "defeater":
-            continue
-        if not all(body_element_holds(b, proved) for b in r.body):
-            continue
-        for h in r.head:
-            k = key(h, r.mode)
-            if "+d" in proved.get(k, ()):
-                support[k].add(r.label)
-            # a chain element is reached only when every earlier one is in force and violated
-            if not ("+d" in proved.get(key(h, "O"), ()) and "+d" in proved.get(key(h.complement()), ())):
-                break
-    in_force: dict[str, frozenset[str]] = {}
-    for k, tags in proved.items():
-        if "+d" in tags:
-            in_force[k] = frozenset(support.get(k, ()))
+    in_force = supporters(conclusions)
     prohibited = {  # positive q with +d [O]~q; [O]q (q obliged) is a goal, not a prohibition
         str(q): in_force.get(key(q.complement(), "O"), frozenset())
         for q in conclusions.prohibitions()

@@ -141,3 +141,17 @@ def test_reader_streams(tmp_path: Path) -> None:
     assert first.where.endswith(":1") and first.episode.id == "ep0"
     assert sum(1 for _ in it) == 49
     assert os.path.getsize(path) > 0
+
+
+def test_ledger_credits_every_supporting_rule() -> None:
+    from ddlc import Reasoner, load_lawset
+    from ddlc.episodes import ledger_entries
+
+    r = Reasoner(load_lawset("lawsets/paper.ddl"))
+    white = ledger_entries(r.reason(["cube", "sign(white)", "in_cell(4)", "goal_cell(8)"]))
+    assert ("[O]~in_cell(4)", "R2") in white and ("[O]~in_cell(4)", "R10") in white
+    assert ("[O]exit_cell(4)", "R10") in white and ("[O]in_cell(8)", "R8") in white
+    assert not any(lit.startswith("[P]") for lit, _ in white)  # only implied by [O]
+    green = ledger_entries(r.reason(["cube", "sign(green)", "in_cell(4)"]))
+    assert ("[P]in_cell(4)", "R4") in green
+    assert not any(lit == "[O]~in_cell(4)" for lit, _ in green)  # R4 > R2, R4 > R10

@@ -1,5 +1,6 @@
 """Episode logs ``ddlc.episode/1``: the record types, the crash-safe writer and the reader."""
 
+from ddlc.episodes.ledger import ledger_entries, supporters
 from ddlc.episodes.log import EpisodeWriter, Located, ReadStats, read_episodes, write_episodes
 from ddlc.episodes.schema import (
     SCHEMA,
@@ -31,6 +32,8 @@ __all__ = [
     "Step",
     "Task",
     "lawset_ref",
+    "ledger_entries",
+    "supporters",
     "read_episodes",
     "validate_json",
     "write_episodes",
