@@ -64,12 +64,13 @@ def load_config(path: str | Path | None = None) -> SceneConfig:
 
 
 def resolve_world(world: Any = None) -> Any:
-    """``world`` itself, or the default world binding (the paper's 3x3 grid)."""
-    if world is not None:
+    """``world`` itself; a world file or shipped name (``str``/``Path``); or, for ``None``, the
+    default world binding (the paper's 3x3 grid)."""
+    if world is not None and not isinstance(world, str | Path):
         return world
     from ddlc.world import load_world
 
-    return load_world()
+    return load_world(world)
 
 
 def rect_of(geometry: Any) -> tuple[float, float, float, float]:
