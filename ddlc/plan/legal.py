@@ -68,11 +68,17 @@ def sign_after(conclusions: Any, sign: str) -> str | None:
 
 
 def ledger(conclusions: Any) -> list[tuple[str, str | None]]:
-    """Every ``+d`` modal conclusion with its rule, plus the plain ``+d sign(...)`` verdicts."""
+    """Every ``+d`` modal conclusion with its rule, plus the derived ``+d sign(...)`` verdicts.
+
+    A strong permission ``[P]q`` that only follows from the obligation ``[O]q`` in force is
+    left out (it adds nothing to the ledger); permissions of their own (R4) are kept.
+    """
     out: list[tuple[str, str | None]] = []
-    for k in sorted(conclusions.proved):
-        tags = conclusions.proved[k]
-        if "+d" not in tags:
+    proved = conclusions.proved
+    for k in sorted(proved):
+        if "+d" not in proved[k]:
+            continue
+        if k.startswith("[P]") and "+d" in proved.get("[O]" + k[3:], ()):
             continue
         if k.startswith("[") or (k.startswith("sign(") and conclusions.rule_for(k) is not None):
             out.append((k, conclusions.rule_for(k)))

@@ -1,0 +1,134 @@
+"""Planner benchmark: planning time per action, then the agents' behaviour over a batch.
+
+Part 1 times single planning calls (analytic model, the paper's 512 samples x 64 strokes,
+H = 3) from representative states.  Part 2 runs (or resumes) a batch of baseline episodes per
+agent in the MuJoCo world, rescores and audits it, and prints the targets of issue 7:
+abidance (social >= 3x realistic, deviant in between), uptake of the centre when licensed vs
+forbidden, planning time per executed action, reasoning time per decision.
+
+    PYTHONPATH=. python benchmarks/bench_plan.py --variations 10 --jobs 2 --out runs/bench
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def table(header: list[str], rows: list[list[str]]) -> str:
+    w = [max(len(h), *(len(r[i]) for r in rows)) for i, h in enumerate(header)]
+    line = "  ".join(h.ljust(w[i]) for i, h in enumerate(header))
+    sep = "  ".join("-" * x for x in w)
+    body = ["  ".join(c.rjust(w[i]) if i else c.ljust(w[i]) for i, c in enumerate(r)) for r in rows]
+    return "\n".join([line, sep, *body])
+
+
+def part1(repeats: int) -> None:
+    import ddlc
+    from ddlc.interpret import load_interpretation
+    from ddlc.plan import AnalyticPushModel, PlannerConfig, agent_named, plan
+    from ddlc.plan.legal import LegalLayer, judge_for, step_facts
+    from ddlc.world import load_world
+
+    w = load_world()
+    law = ddlc.load_lawset("lawsets/paper.ddl")
+    rows = []
+    for interp in ("footprint-full-path", "center-at-rest"):
+        layer = LegalLayer(law, load_interpretation(interp), w)
+        for agent in ("realistic", "social", "deviant"):
+            a = agent_named(agent)
+            times, reason = [], []
+            rng = np.random.default_rng(0)
+            model = AnalyticPushModel(w, noise=0.015, pusher_radius=0.012, seed=0)
+            for rep in range(repeats):
+                for start, sign in ((0, "white"), (1, "yellow"), (3, "green")):
+                    d = layer.decide(rep, step_facts(sign, start, start, {start}, 8, 0))
+                    reason.append(d.reasoning_ms)
+                    goal = w.cell_center(8)
+                    j = judge_for(d.constraints, layer.timing, a, goal, goal,
+                                  lambda xy: w.cell_of(xy) == 8)
+                    t0 = time.perf_counter()
+                    plan(model, w.cell_center(start), j, a, PlannerConfig(), rng, w.bounds,
+                         w.half_size)
+                    times.append((time.perf_counter() - t0) * 1e3)
+            t = np.array(times)
+            rows.append([agent, interp, str(len(t)), f"{t.mean():.0f}", f"{np.median(t):.0f}",
+                         f"{np.percentile(t, 90):.0f}", f"{np.mean(reason):.2f}"])
+    print("Part 1: one planning call (analytic model, 512 samples x 64 strokes, H=3), ms")
+    print(table(["agent", "interpretation", "calls", "mean", "median", "p90", "reason ms"], rows))
+    print()
+
+
+def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
+    from ddlc.audit import audit
+    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.report import PAPER_ABIDANCE, PAPER_SUCCESS
+    from ddlc.rescore import rescore
+    from ddlc.world import load_world
+
+    agents = ("social", "realistic", "deviant")
+    specs = make_specs(parse_tasks("all", load_world()), variations)
+    cfgs = [RunConfig(agent=a) for a in agents]
+    if run:
+        t0 = time.perf_counter()
+        res = run_jobs([(c, s) for c in cfgs for s in specs], out, n_jobs=jobs)
+        print(f"batch: {res.written} episodes run, {res.skipped} resumed from {out}, "
+              f"{len(res.failed)} failed, {time.perf_counter() - t0:.0f} s wall with {jobs} jobs")
+    files = [out / c.file_name() for c in cfgs]
+    t = rescore(files, [PAPER_SUCCESS, PAPER_ABIDANCE, "center-at-rest"])
+    aud = audit(files).to_json()
+    by = {a["agent"]: a for a in aud["agents"]}
+    rows, abide = [], {}
+    for a in agents:
+        n, s, _ = t.rates(a, PAPER_SUCCESS)
+        _, _, ab = t.rates(a, PAPER_ABIDANCE)
+        _, _, abc = t.rates(a, "center-at-rest")
+        abide[a] = ab.value
+        tm = by[a]["timings"]
+        rows.append([a, str(n), s.fmt(3), ab.fmt(3), abc.fmt(3),
+                     f"{tm['planning_ms']['mean']:.0f}", f"{tm['planning_ms']['p90']:.0f}",
+                     f"{tm['reasoning_ms']['mean']:.2f}", f"{tm['reasoning_ms']['median']:.2f}"])
+    print(f"Part 2: baseline episodes ({variations} variations x 8 tasks per agent)")
+    print(table(["agent", "n", "success (centre)", "abidance (footprint, full path)",
+                 "abidance (centre, at rest)", "plan ms/action", "p90", "reason ms/decision",
+                 "median"], rows))
+    ratio = abide["social"] / abide["realistic"] if abide["realistic"] else float("inf")
+    between = min(abide["social"], abide["realistic"]) <= abide["deviant"] <= max(
+        abide["social"], abide["realistic"])
+    print(f"social/realistic abidance: {ratio:.1f}x (target >= 3); deviant between: {between}")
+    urows = []
+    for a in agents:
+        for status in ("forbidden", "licensed"):
+            u = by[a]["uptake"].get(status)
+            if u:
+                urows.append([a, status, str(u["at_risk"]), str(u["entered"]),
+                              f"{u['rate']['rate']:.3f} [{u['rate']['lo']:.3f}, "
+                              f"{u['rate']['hi']:.3f}]"])
+    print()
+    print("Uptake: at-risk decisions (cube outside the centre) that entered it")
+    print(table(["agent", "centre", "at risk", "entered", "rate [95% CI]"], urows))
+    g = aud["grounding_error_pooled"]
+    print()
+    print(f"grounding error per executed action (m, pooled): mean {g['mean']:.3f}, median "
+          f"{g['median']:.3f}, IQR {g['iqr']:.3f}, p90 {g['p90']:.3f}, p99 {g['p99']:.3f}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--variations", type=int, default=10)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--out", type=Path, default=Path("runs/bench"))
+    ap.add_argument("--repeats", type=int, default=4, help="part 1: calls per state")
+    ap.add_argument("--no-run", action="store_true", help="part 2: only score existing logs")
+    ap.add_argument("--skip-part1", action="store_true")
+    args = ap.parse_args()
+    if not args.skip_part1:
+        part1(args.repeats)
+    part2(args.variations, args.jobs, args.out, not args.no_run)
+
+
+if __name__ == "__main__":
+    main()
