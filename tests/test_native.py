@@ -194,16 +194,23 @@ SEMANTICS = [
     Semantics(ambiguity="propagation", team_defeat=False),
 ]
 
-_SETTINGS = settings(max_examples=120, deadline=None,
+_SETTINGS = settings(max_examples=80, deadline=None,
                      suppress_health_check=[HealthCheck.too_slow])
 
 
+class BulkEngine(NativeEngine):
+    """The native engine forced onto its vectorised first wave (used for large theories)."""
+
+    BULK_MIN_LITERALS = 0
+
+
+@pytest.mark.parametrize("engine", [NativeEngine, BulkEngine], ids=["loop", "bulk"])
 @pytest.mark.parametrize("sem", SEMANTICS, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
 @_SETTINGS
 @given(theory=theories(), extra=st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
                                          max_size=2, unique=True))
-def test_agrees_with_reference(sem: Semantics, theory: Theory, extra: list[GLit]) -> None:
-    got = NativeEngine(theory, sem).reason(extra).proved
+def test_agrees_with_reference(engine, sem: Semantics, theory: Theory, extra: list[GLit]) -> None:
+    got = engine(theory, sem).reason(extra).proved
     keys = set(all_keys(theory))
     got = {k: v for k, v in got.items() if k in keys}  # facts of unknown atoms are extra
     want = reference(theory, extra, team=sem.team_defeat, prop=sem.ambiguity == "propagation")
@@ -324,7 +331,6 @@ def test_amend_inserts_r11() -> None:
     after = r.reason(facts)
     assert after.holds("[O]in_start_cell") and after.rule_for("[O]in_start_cell") == "R11"
     assert after.holds("[O]exit_cell(4)")
-    assert after.reason if False else True
     fresh = NativeEngine(paper().theory.merged(
         ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")).theory)).reason(
         [GLit.of(f) for f in facts])

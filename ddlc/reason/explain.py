@@ -55,24 +55,41 @@ def conditions(r: GRule, i: int = 0) -> list[Cond]:
     return out
 
 
-def _heads(r: GRule, lit: GLit) -> list[int]:
-    return [i for i, h in enumerate(r.head) if h == lit]
+class RuleIndex:
+    """Rules by (mode, head literal), built once per theory so explanations stay cheap."""
+
+    def __init__(self, theory: Theory) -> None:
+        self.theory = theory
+        self.by_head: dict[tuple[str | None, GLit], list[Inst]] = {}
+        for r in theory.rules:
+            for i, h in enumerate(r.head):
+                self.by_head.setdefault((r.mode, h), []).append((r, i))
+
+    def get(self, mode: str | None, lit: GLit) -> list[Inst]:
+        return self.by_head.get((mode, lit), [])
+
+
+_INDEX: dict[int, RuleIndex] = {}
+
+
+def _index(theory: Theory) -> RuleIndex:
+    idx = _INDEX.get(id(theory))
+    if idx is None or idx.theory is not theory:
+        if len(_INDEX) > 8:
+            _INDEX.clear()
+        idx = _INDEX[id(theory)] = RuleIndex(theory)
+    return idx
 
 
 def supporters(theory: Theory, k: str, definite: bool = False) -> list[Inst]:
     """Rule instances that can prove key ``k`` (defeaters never do)."""
     modal, lit = split_key(k)
-    out: list[Inst] = []
-    for r in theory.rules:
-        if r.kind is Kind.DEFEATER:
-            continue
-        if definite:
-            if modal is None and r.mode is None and r.kind is Kind.STRICT and r.head[0] == lit:
-                out.append((r, 0))
-            continue
-        if r.mode == modal:
-            out.extend((r, i) for i in _heads(r, lit))
-    return out
+    insts = _index(theory).get(modal, lit)
+    if definite:
+        if modal is not None:
+            return []
+        return [(r, i) for r, i in insts if r.kind is Kind.STRICT]
+    return [(r, i) for r, i in insts if r.kind is not Kind.DEFEATER]
 
 
 def beaters(theory: Theory, k: str) -> list[Inst]:
@@ -89,20 +106,22 @@ def attackers(theory: Theory, k: str) -> list[Inst]:
     """Instances attacking ``k``: factual rules for an opponent (for plain keys); O-rules and
     P-rules for an opponent (for ``[O]q``); O-rules for an opponent (for ``[P]q``)."""
     modal, lit = split_key(k)
-    opp = theory.opponents(lit)
+    idx = _index(theory)
+    modes = {None: (None,), "O": ("O", "P"), "P": ("O",)}[modal]
     out: list[Inst] = []
-    for r in theory.rules:
-        if modal is None:
-            ok = r.mode is None
-        elif modal == "O":
-            ok = r.mode in ("O", "P")
-        else:
-            ok = r.mode == "O"
-        if not ok:
-            continue
-        for m in opp:
-            out.extend((r, i) for i in _heads(r, m))
-    return out
+    for m in theory.opponents(lit):
+        for mode in modes:
+            out.extend(idx.get(mode, m))
+    return sorted(out, key=lambda inst: (idx_order(theory, inst[0]), inst[1]))
+
+
+def idx_order(theory: Theory, r: GRule) -> int:
+    """Position of a rule in the theory (explanations list rules in source order)."""
+    order = getattr(_index(theory), "order", None)
+    if order is None:
+        order = {id(x): n for n, x in enumerate(theory.rules)}
+        _index(theory).order = order  # type: ignore[attr-defined]
+    return order[id(r)]
 
 
 def superior(theory: Theory) -> set[tuple[str, str]]:

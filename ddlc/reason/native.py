@@ -40,7 +40,9 @@ from __future__ import annotations
 from array import array
 from collections.abc import Iterable
 
-from ddlc.reason.conclusions import Conclusions, Semantics, all_keys
+import numpy as np
+
+from ddlc.reason.conclusions import Conclusions, Semantics
 from ddlc.theory import GBody, GLit, Kind, Theory
 
 # layers (slot = lit * L + layer)
@@ -61,38 +63,36 @@ _PLAIN_TAGS = {
 _MODAL_TAGS = {0: frozenset(), 1: frozenset({"+d"}), 2: frozenset({"-d"})}
 
 
-def _csr(rows: list[list[int]]) -> tuple[array, array]:
-    """Offsets and data of a list of integer lists (compressed sparse rows)."""
-    off = array("i", [0]) * (len(rows) + 1)
-    total = 0
-    for k, row in enumerate(rows):
-        total += len(row)
-        off[k + 1] = total
-    data = array("i")
-    for row in rows:
-        data.extend(row)
-    return off, data
+def _arr(x: np.ndarray) -> array:
+    """A numpy integer vector as ``array('i')`` (fast to index from Python)."""
+    return array("i", np.ascontiguousarray(x, dtype=np.int32).tobytes())
 
 
-def _csr_sparse(pairs: list[tuple[int, int]], n: int) -> tuple[array, array]:
-    """CSR over ``n`` keys from (key, value) pairs, values kept in insertion order per key."""
-    counts = array("i", [0]) * (n + 1)
-    for k, _ in pairs:
-        counts[k + 1] += 1
-    for k in range(n):
-        counts[k + 1] += counts[k]
-    data = array("i", [0]) * len(pairs)
-    fill = array("i", counts)
-    for k, v in pairs:
-        data[fill[k]] = v
-        fill[k] += 1
-    return counts, data
+def _group(keys: np.ndarray, vals: np.ndarray, n: int) -> tuple[array, array]:
+    """CSR (offsets, data) of ``vals`` grouped by ``keys`` in ``0..n-1``, order kept per key."""
+    keys = np.asarray(keys, dtype=np.int64)
+    vals = np.asarray(vals, dtype=np.int64)
+    order = np.argsort(keys, kind="stable")
+    off = np.zeros(n + 1, dtype=np.int64)
+    if len(keys):
+        np.cumsum(np.bincount(keys, minlength=n), out=off[1:])
+    return _arr(off), _arr(vals[order])
+
+
+def _u8(b: bytearray) -> np.ndarray:
+    return np.frombuffer(b, dtype=np.uint8)
+
+
+def _i32(a: array) -> np.ndarray:
+    return np.frombuffer(a, dtype=np.int32)
 
 
 class NativeEngine:
     """Forward-chaining DDL engine over a ground theory (see the module docstring)."""
 
     name = "native"
+    #: theories with at least this many literals take the vectorised (numpy) first wave
+    BULK_MIN_LITERALS = 4096
 
     def __init__(self, theory: Theory, semantics: Semantics | None = None) -> None:
         self.semantics = semantics or Semantics()
@@ -105,11 +105,11 @@ class NativeEngine:
 
     def reason(self, facts: Iterable[GLit] = ()) -> Conclusions:
         """Conclusions of the theory plus ``facts``."""
-        st = self._run(facts)
-        return self._conclusions(st)
+        s, unknown = self._run(facts)
+        return self._conclusions(s, unknown)
 
     # ------------------------------------------------------------------ indexing
-    def _build(self, theory: Theory) -> None:
+    def _build(self, theory: Theory) -> None:  # noqa: C901
         self.theory = theory
         sem = self.semantics
         prop = sem.ambiguity == "propagation"
@@ -117,338 +117,428 @@ class NativeEngine:
         L = 7 if prop else 4
         self._L, self._prop, self._team = L, prop, team
 
-        atoms = theory.atoms()
+        seen: set[str] = set(theory.inputs)
+        seen.update(f.atom for f in theory.facts)
+        for r in theory.rules:
+            for h in r.head:
+                seen.add(h.atom)
+            for b in r.body:
+                seen.add(b.lit.atom)
+        for a, b in theory.conflicts:
+            seen.add(a.atom)
+            seen.add(b.atom)
+        atoms = sorted(seen)  # the order of Theory.atoms() and conclusions.all_keys()
         self._atoms = atoms
-        self._lit_id = lit_id = {}
-        for i, a in enumerate(atoms):
-            lit_id[GLit(a, False)] = 2 * i
-            lit_id[GLit(a, True)] = 2 * i + 1
+        aid = {a: i for i, a in enumerate(atoms)}
+        self._aid = aid
         nl = 2 * len(atoms)
         S = nl * L
         self._nl, self._S = nl, S
 
-        # opponents (complement + declared conflicts), symmetric
+        def lid(lit: GLit) -> int:
+            return 2 * aid[lit.atom] + lit.neg
+
+        # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
         for a, b in theory.conflicts:
-            ia, ib = lit_id[a], lit_id[b]
+            ia, ib = lid(a), lid(b)
             if ia == ib or ia == ib ^ 1:
                 continue
             extra.setdefault(ia, []).append(ib)
             extra.setdefault(ib, []).append(ia)
         for k, v in extra.items():
-            extra[k] = list(dict.fromkeys(x for x in v if x != k ^ 1))
+            extra[k] = list(dict.fromkeys(v))
         self._opp_extra = extra
 
-        def opp(li: int) -> list[int]:
-            e = extra.get(li)
-            return [li ^ 1, *e] if e else [li ^ 1]
-
         def cond(b: GBody, delta: bool) -> int:
-            li = lit_id[b.lit]
+            li = 2 * aid[b.lit.atom] + b.lit.neg
             if b.modal is None:
                 return (li * L + (D if delta else DF)) * 2
-            return (li * L + _LAYER_OF_MODAL[b.modal]) * 2 + (1 if b.negated else 0)
+            return (li * L + (OB if b.modal == "O" else PE)) * 2 + (1 if b.negated else 0)
 
-        # instances
+        # instances, flat: conditions, attacked slots, beaten slots
         inst_rule: list[int] = []
-        inst_conds: list[list[int]] = []
-        dsup: list[int] = []  # Δ slot supported (Δ instances) else -1
-        supslot: list[int] = []  # ∂/O/P slot supported (non-defeaters) else -1
-        beats_slots: list[list[int]] = []  # slots for which this instance is a beater
-        att_slots: list[list[int]] = []  # slots this instance attacks
+        dsup: list[int] = []  # Δ slot a strict instance supports, else -1
+        supslot: list[int] = []  # ∂/O/P slot supported (non-defeaters), else -1
+        cflat: list[int] = []
+        ccount: list[int] = []
+        aflat: list[int] = []  # attacked slots = attack pairs, numbered in order
+        acount: list[int] = []
+        bflat: list[int] = []
+        bcount: list[int] = []
         rule_insts: dict[str, list[int]] = {}
 
-        def add(ri: int, conds: list[int], ds: int, ss: int, bs: list[int], ats: list[int]) -> int:
-            k = len(inst_rule)
+        def add(ri, conds, ds, ss, bs, ats) -> int:
             inst_rule.append(ri)
-            inst_conds.append(conds)
             dsup.append(ds)
             supslot.append(ss)
-            beats_slots.append(bs)
-            att_slots.append(ats)
-            return k
+            cflat.extend(conds)
+            ccount.append(len(conds))
+            aflat.extend(ats)
+            acount.append(len(ats))
+            bflat.extend(bs)
+            bcount.append(len(bs))
+            return len(inst_rule) - 1
 
         for ri, r in enumerate(theory.rules):
             mine = rule_insts.setdefault(r.id, [])
             defeater = r.kind is Kind.DEFEATER
             if r.mode is None:
-                h = lit_id[r.head[0]]
+                h = lid(r.head[0])
+                e = extra.get(h)
+                opps = [h ^ 1, *e] if e else [h ^ 1]
                 if r.kind is Kind.STRICT:
-                    add(ri, [cond(b, True) for b in r.body], h * L + D, -1, [], [])
-                conds = [cond(b, False) for b in r.body]
+                    add(ri, [cond(b, True) for b in r.body], h * L + D, -1, (), ())
                 ss = -1 if defeater else h * L + DF
-                k = add(ri, conds, -1, ss, [] if defeater else [ss], [m * L + DF for m in opp(h)])
-                mine.append(k)
+                mine.append(add(ri, [cond(b, False) for b in r.body], -1, ss,
+                                () if defeater else (ss,), [m * L + DF for m in opps]))
             elif r.mode == "O":
                 base = [cond(b, False) for b in r.body]
                 for i, c in enumerate(r.head):
-                    h = lit_id[c]
+                    h = lid(c)
+                    e = extra.get(h)
+                    opps = [h ^ 1, *e] if e else [h ^ 1]
                     conds = list(base)
                     for cj in r.head[:i]:
-                        j = lit_id[cj]
+                        j = lid(cj)
                         conds.append((j * L + OB) * 2)
                         conds.append(((j ^ 1) * L + DF) * 2)
                     ss = -1 if defeater else h * L + OB
-                    bs = [] if defeater else [h * L + OB, h * L + PE]
-                    ats = [m * L + OB for m in opp(h)] + [m * L + PE for m in opp(h)]
+                    bs = () if defeater else (h * L + OB, h * L + PE)
+                    ats = [m * L + OB for m in opps] + [m * L + PE for m in opps]
                     mine.append(add(ri, conds, -1, ss, bs, ats))
             else:  # "P"
-                conds = [cond(b, False) for b in r.body]
+                base = [cond(b, False) for b in r.body]
                 for c in r.head:
-                    h = lit_id[c]
+                    h = lid(c)
+                    e = extra.get(h)
+                    opps = [h ^ 1, *e] if e else [h ^ 1]
                     ss = -1 if defeater else h * L + PE
-                    bs = [] if defeater else [ss]
-                    ats = [m * L + OB for m in opp(h)]
-                    mine.append(add(ri, conds, -1, ss, bs, ats))
+                    mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
+                                    [m * L + OB for m in opps]))
         ni = len(inst_rule)
         self._ni = ni
         self._inst_rule = array("i", inst_rule)
         self._dsup = array("i", dsup)
         self._supslot = array("i", supslot)
-
-        # attack pairs (slot, attacker instance)
-        pX: list[int] = []
-        pS: list[int] = []
-        pair_of: dict[tuple[int, int], int] = {}
-        att_pairs: list[list[int]] = []
-        slot_pairs: dict[int, list[int]] = {}
-        for s in range(ni):
-            row = []
-            for X in att_slots[s]:
-                p = len(pX)
-                pX.append(X)
-                pS.append(s)
-                pair_of[(X, s)] = p
-                row.append(p)
-                slot_pairs.setdefault(X, []).append(p)
-            att_pairs.append(row)
+        np_ccount = np.array(ccount, dtype=np.int64)
+        np_acount = np.array(acount, dtype=np.int64)
+        att_off = np.zeros(ni + 1, dtype=np.int64)
+        np.cumsum(np_acount, out=att_off[1:])
+        b_off = np.zeros(ni + 1, dtype=np.int64)
+        np.cumsum(np.array(bcount, dtype=np.int64), out=b_off[1:])
+        self._att_off = _arr(att_off)
+        pX = np.array(aflat, dtype=np.int64)
+        pS = np.repeat(np.arange(ni, dtype=np.int64), np_acount)
         npairs = len(pX)
-        self._pX, self._pS = array("i", pX), array("i", pS)
+        self._pX, self._pS = _arr(pX), _arr(pS)
 
-        # superiority over instances
-        sup_inst: list[tuple[int, int]] = []
+        # superiority over instances -> beaters of attack pairs
+        stronger: set[tuple[int, int]] = set()
+        beat_t: list[int] = []
+        beat_p: list[int] = []
+        sig_p: list[int] = []
+        sig_r: list[int] = []
+        pXl = self._pX
         for a, b in theory.superiority:
             for t in rule_insts.get(a, ()):
-                for s in rule_insts.get(b, ()):
-                    sup_inst.append((t, s))
-        stronger: set[tuple[int, int]] = set(sup_inst)
-
-        beat_rows: list[tuple[int, int]] = []  # (beater t, pair p)
-        livebeat = array("i", [0]) * npairs
-        sigma_rows: list[tuple[int, int]] = []  # (pair p=(X,s), supporter r with s > r)
-        for t, s in sup_inst:
-            for X in beats_slots[t]:
-                p = pair_of.get((X, s))
-                if p is not None:
-                    beat_rows.append((t, p))
-                    livebeat[p] += 1
-            if prop:  # attacker t superior to supporter s: (X, t) pair kills (X, s) support
-                ss = supslot[s]
-                if ss >= 0:
-                    p = pair_of.get((ss, t))
-                    if p is not None:
-                        sigma_rows.append((p, s))
-        self._beat_off, self._beat_data = _csr_sparse(beat_rows, ni)
-        self._livebeat0 = livebeat
-        self._att_off, self._att_data = _csr(att_pairs)
+                for s_ in rule_insts.get(b, ()):
+                    stronger.add((t, s_))
+                    lo, hi = att_off[s_], att_off[s_ + 1]
+                    for X in bflat[b_off[t]:b_off[t + 1]]:
+                        for p in range(lo, hi):
+                            if pXl[p] == X:
+                                beat_t.append(t)
+                                beat_p.append(p)
+                    if prop:  # attacker t superior to supporter s_ of the slot t attacks
+                        ss = supslot[s_]
+                        if ss >= 0:
+                            for p in range(att_off[t], att_off[t + 1]):
+                                if pXl[p] == ss:
+                                    sig_p.append(p)
+                                    sig_r.append(s_)
+        self._beat_off, self._beat_data = _group(np.array(beat_t), np.array(beat_p), ni)
+        self._livebeat0 = _arr(np.bincount(np.array(beat_p, dtype=np.int64), minlength=npairs))
         if prop:
-            self._sig_off, self._sig_data = _csr_sparse(sigma_rows, npairs)
+            self._sig_off, self._sig_data = _group(np.array(sig_p), np.array(sig_r), npairs)
+            self._cntS0 = _arr(np.bincount(np.array(sig_r, dtype=np.int64), minlength=ni))
 
         # supporters per slot
-        sup_count = array("i", [0]) * S
-        slot_sups: dict[int, list[int]] = {}
-        for i in range(ni):
-            X = dsup[i]
-            if X >= 0:
-                sup_count[X] += 1
-            X = supslot[i]
-            if X >= 0:
-                sup_count[X] += 1
-                slot_sups.setdefault(X, []).append(i)
+        np_dsup = np.array(dsup, dtype=np.int64)
+        np_sup = np.array(supslot, dtype=np.int64)
+        nlive = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
+        nlive += np.bincount(np_sup[np_sup >= 0], minlength=S)
 
-        # no team defeat: per attack pair, the supporters of X that do not beat s
+        # no team defeat: per attack pair, the supporters of its slot that do not beat it
         if not team:
-            nb_rows: list[tuple[int, int]] = []
-            cnt_sp = array("i", [0]) * ni
-            for X, ps in slot_pairs.items():
-                for r in slot_sups.get(X, ()):
-                    for p in ps:
-                        if (r, pS[p]) not in stronger:
-                            nb_rows.append((p, r))
-                            cnt_sp[r] += 1
-            self._nb_off, self._nb_data = _csr_sparse(nb_rows, npairs)
-            self._cnt_sp0 = cnt_sp
-        if prop:
-            cntS = array("i", [0]) * ni
-            for _p, r in sigma_rows:
-                cntS[r] += 1
-            self._cntS0 = cntS
+            sp_off, sp_data = _group(np_sup[np_sup >= 0], np.nonzero(np_sup >= 0)[0], S)
+            nb_p: list[int] = []
+            nb_r: list[int] = []
+            pSl = self._pS
+            for p in range(npairs):
+                X = pXl[p]
+                s_ = pSl[p]
+                for r in sp_data[sp_off[X]:sp_off[X + 1]]:
+                    if (r, s_) not in stronger:
+                        nb_p.append(p)
+                        nb_r.append(r)
+            self._nb_off, self._nb_data = _group(np.array(nb_p), np.array(nb_r), npairs)
+            self._cnt_sp0 = _arr(np.bincount(np.array(nb_r, dtype=np.int64), minlength=ni))
 
         # conditions -> instances
-        crow: list[tuple[int, int]] = []
-        srow: list[tuple[int, int]] = []
-        cnt = array("i", [0]) * ni
-        scnt = array("i", [0]) * ni
-        for i, conds in enumerate(inst_conds):
-            cnt[i] = len(conds)
-            for c in conds:
-                crow.append((c, i))
-            if prop and dsup[i] < 0:
-                sc = []
-                for c in conds:
-                    if c & 1:  # negated modal: support = -∂ itself
-                        sc.append(c)
-                    else:
-                        slot = c >> 1
-                        lay = slot % L
-                        sc.append(((slot + 3) * 2) if lay in (DF, OB, PE) else c)
-                scnt[i] = len(sc)
-                for c in sc:
-                    srow.append((c, i))
-        self._c_off, self._c_data = _csr_sparse(crow, 2 * S)
-        self._conds_off, self._conds_data = _csr(inst_conds)
+        np_cflat = np.array(cflat, dtype=np.int64)
+        owner = np.repeat(np.arange(ni, dtype=np.int64), np_ccount)
+        self._c_off, self._c_data = _group(np_cflat, owner, 2 * S)
+        c_off = np.zeros(ni + 1, dtype=np.int64)
+        np.cumsum(np_ccount, out=c_off[1:])
+        self._conds_off, self._conds_data = _arr(c_off), _arr(np_cflat)
+        self._cnt0 = _arr(np_ccount)
+        refs = np.bincount(np_cflat, minlength=2 * S)
         if prop:
-            self._s_off, self._s_data = _csr_sparse(srow, 2 * S)
-        self._cnt0 = cnt
-        self._scnt0 = scnt
+            # support conditions (only ∂ instances): plain/modal wanted + -> its ∫ slot
+            keep = np_dsup[owner] < 0
+            sc = np_cflat[keep]
+            slot = sc >> 1
+            lay = slot % L
+            up = ((sc & 1) == 0) & ((lay == DF) | (lay == OB) | (lay == PE))
+            sc = np.where(up, (slot + 3) * 2, sc)
+            self._s_off, self._s_data = _group(sc, owner[keep], 2 * S)
+            scnt = np.bincount(owner[keep], minlength=ni)
+            scnt[np_dsup >= 0] = 0
+            self._scnt0 = _arr(scnt)
+            refs = refs + np.bincount(sc, minlength=2 * S)
+        else:
+            self._scnt0 = array("i", [0]) * ni
+        # an event matters to the loop only if some condition mentions its slot
+        pair_refs = refs.reshape(-1, 2)
+        dep = (pair_refs[:, 0] + pair_refs[:, 1]) > 0
+        self._dep = bytearray(np.repeat(dep, 2).astype(np.uint8).tobytes())
 
-        # slot arrays (start values)
-        opp_n = array("i", [0]) * S
-        gminus = bytearray(S)
-        open0 = array("i", [0]) * S
-        for li in range(nl):
-            b = li * L
-            opp_n[b + DF] = 1 + len(extra.get(li, ()))
-            gminus[b + OB] = 1
-            if prop:
-                gminus[b + SO] = 1
-                for lay in (SD, SO, SP):
-                    sup_count[b + lay] = sup_count[b + lay - 3]
-        if team:
-            for X, ps in slot_pairs.items():
-                open0[X] = len(ps)
-        self._nlive0 = sup_count
-        self._gplus0 = opp_n
-        self._gminus0 = gminus
-        self._open0 = open0
-
-        fact_ids = [lit_id[f] for f in theory.facts]
-        self._theory_facts = fact_ids
-        self._keys = all_keys(theory)
-        # slots read for each key of all_keys: plain keys (Δ, ∂), then [O], then [P]
-        plain = []
-        for a in atoms:
-            for neg in (False, True):
-                li = lit_id[GLit(a, neg)]
-                plain.append(li * L)
-        modal = []
-        for lay in (OB, PE):
-            for a in atoms:
-                for neg in (False, True):
-                    modal.append(lit_id[GLit(a, neg)] * L + lay)
-        self._plain_slots = plain
-        self._modal_slots = modal
+        # slot start values
+        lits = np.arange(nl, dtype=np.int64) * L
+        gplus = np.zeros(S, dtype=np.int64)
+        gplus[lits + DF] = 1
+        for li, ex in extra.items():
+            gplus[li * L + DF] += len(ex)
+        gminus = np.zeros(S, dtype=np.uint8)
+        gminus[lits + OB] = 1
+        if prop:
+            gminus[lits + SO] = 1
+            for lay_ in (SD, SO, SP):
+                nlive[lits + lay_] = nlive[lits + lay_ - 3]
+        open0 = np.bincount(pX, minlength=S) if team else np.zeros(S, dtype=np.int64)
+        self._nlive0 = _arr(nlive)
+        self._gplus0 = _arr(gplus)
+        self._gminus0 = bytearray(gminus.tobytes())
+        self._open0 = _arr(open0)
+        self._dslots = lits
+        # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
+        self._df_slots = (np.concatenate([lits + DF, lits + SD]) if prop else lits + DF).tolist()
+        self._theory_facts = [lid(f) for f in theory.facts]
         self._labels = [theory.rules[ri].label for ri in inst_rule]
+        self._keys: list[str] | None = None
         self._prefix()
 
-    # ------------------------------------------------------------------ propagation
+    # ------------------------------------------------------------------ propagation state
+    _ARRAYS = ("st", "splus", "sminus", "gminus", "supapp", "win", "nlive", "open", "gplus",
+               "by", "cnt", "appl", "disc", "scnt", "supp", "usupp", "closed", "livebeat",
+               "cnt_sp", "dead", "cntS", "deadS")
+
     def _fresh_state(self) -> dict:
+        S, ni = self._S, self._ni
         return {
-            "st": bytearray(self._S),
-            "splus": bytearray(self._S),
-            "sminus": bytearray(self._S),
+            "st": bytearray(S),
+            "splus": bytearray(S),
+            "sminus": bytearray(S),
             "gminus": bytearray(self._gminus0),
-            "supapp": bytearray(self._S),
-            "win": bytearray(self._S),
+            "supapp": bytearray(S),
+            "win": bytearray(S),
             "nlive": array("i", self._nlive0),
             "open": array("i", self._open0),
             "gplus": array("i", self._gplus0),
-            "by": array("i", [-1]) * self._S,
+            "by": array("i", [-1]) * S,
             "cnt": array("i", self._cnt0),
-            "appl": bytearray(self._ni),
-            "disc": bytearray(self._ni),
+            "appl": bytearray(ni),
+            "disc": bytearray(ni),
             "scnt": array("i", self._scnt0),
-            "supp": bytearray(self._ni),
-            "usupp": bytearray(self._ni),
+            "supp": bytearray(ni),
+            "usupp": bytearray(ni),
             "closed": bytearray(len(self._pX)),
             "livebeat": array("i", self._livebeat0),
-            "cnt_sp": array("i", self._cnt_sp0) if not self._team else None,
-            "dead": bytearray(self._ni),
-            "cntS": array("i", self._cntS0) if self._prop else None,
-            "deadS": bytearray(self._ni),
+            "cnt_sp": array("i", self._cnt_sp0) if not self._team else array("i"),
+            "dead": bytearray(ni),
+            "cntS": array("i", self._cntS0) if self._prop else array("i"),
+            "deadS": bytearray(ni),
             "plus": [],
             "stack": [],
         }
 
     def _prefix(self) -> None:
-        """Propagate everything that holds whatever the facts are; reused by every call."""
+        """Propagate everything that holds whatever the facts are; every call starts here."""
         s = self._fresh_state()
         stack = s["stack"]
         EVB = 2 * self._S
-        cnt = s["cnt"]
-        for i in range(self._ni):
-            if cnt[i] == 0:
-                stack.append(EVB + 4 * i)
-                s["appl"][i] = 1
+        empty = np.nonzero(_i32(s["cnt"]) == 0)[0]
+        _u8(s["appl"])[empty] = 1
+        stack.extend((EVB + 4 * empty).tolist())
         if self._prop:
-            scnt = s["scnt"]
-            for i in range(self._ni):
-                if self._dsup[i] < 0 and scnt[i] == 0:
-                    stack.append(EVB + 4 * i + 2)
-                    s["supp"][i] = 1
-        # slots decided from the start: -∂O with no O-rule, and the like
-        for X in range(self._S):
-            lay = X % self._L
-            if lay == D:
-                continue
-            self._try_minus_static(s, X)
+            sup_ok = np.nonzero((_i32(s["scnt"]) == 0) & (np.frombuffer(self._dsup, np.int32) < 0))[0]
+            _u8(s["supp"])[sup_ok] = 1
+            stack.extend((EVB + 4 * sup_ok + 2).tolist())
+        # -∂O (and then -∂P) for literals no O-rule (P-rule) concludes, in bulk
+        st = _u8(s["st"])
+        nlive = _i32(s["nlive"])
+        gminus = _u8(s["gminus"])
+        dep = _u8(self._dep)
+        lits = self._dslots
+        for lo in (OB, SO) if self._prop else (OB,):
+            o = lits + lo
+            om = o[nlive[o] == 0]
+            st[om] = 2
+            gminus[om + 1] = 1
+            p = om + 1
+            pm = p[nlive[p] == 0]
+            st[pm] = 2
+            ev = np.concatenate([2 * om + 1, 2 * pm + 1])
+            stack.extend(ev[dep[ev] == 1].tolist())
+        del st, nlive, gminus, dep
         self._loop(s)
         self._start = s
 
-    def _try_minus_static(self, s: dict, X: int) -> None:
-        if s["st"][X] == 0 and s["gminus"][X] and s["nlive"][X] == 0:
-            s["st"][X] = 2
-            s["stack"].append(2 * X + 1)
-
-    def _run(self, facts: Iterable[GLit]) -> dict:
+    def _copy_start(self) -> dict:
         st0 = self._start
-        s = {
-            k: (v[:] if isinstance(v, (bytearray, array)) else (list(v) if isinstance(v, list) else v))
-            for k, v in st0.items()
-        }
-        lit_id = self._lit_id
+        s = {k: st0[k][:] for k in self._ARRAYS}
+        s["plus"] = list(st0["plus"])
+        s["stack"] = []
+        return s
+
+    def _run(self, facts: Iterable[GLit]) -> tuple[dict, list[GLit]]:
+        s = self._copy_start()
+        aid = self._aid
         isfact = set(self._theory_facts)
-        unknown = []
+        unknown: list[GLit] = []
         for f in facts:
-            li = lit_id.get(f)
-            if li is None:
+            a = aid.get(f.atom)
+            if a is None:
                 unknown.append(f)
             else:
-                isfact.add(li)
-        self._unknown = unknown
-        L = self._L
-        st, splus, gminus, nlive, stack = s["st"], s["splus"], s["gminus"], s["nlive"], s["stack"]
-        plus = s["plus"]
+                isfact.add(2 * a + f.neg)
+        if self._nl >= self.BULK_MIN_LITERALS:
+            self._first_wave_bulk(s, isfact)
+        else:
+            self._first_wave(s, isfact)
+        self._loop(s)
+        if self.semantics.well_founded:
+            while True:
+                new = self._unfounded(s)
+                if not new:
+                    break
+                self._loop(s, new)
+        return s, unknown
+
+    def _first_wave(self, s: dict, isfact: set[int]) -> None:
+        """Decide Δ of every literal from the facts, with its effect on ∂ (small theories)."""
+        L, prop = self._L, self._prop
+        st, splus, sminus, gminus = s["st"], s["splus"], s["sminus"], s["gminus"]
+        supapp, win, nlive, open_, gplus = s["supapp"], s["win"], s["nlive"], s["open"], s["gplus"]
+        stack, dep, extra = s["stack"], self._dep, self._opp_extra
         for li in range(self._nl):
             X = li * L
             if li in isfact:
                 splus[X] = 1
-                if st[X] == 0:
-                    st[X] = 1
-                    plus.append(X)
+                if st[X]:
+                    continue
+                st[X] = 1
+                if dep[2 * X]:
                     stack.append(2 * X)
+                splus[X + DF] = 1
+                sminus[(li ^ 1) * L + DF] = 1
+                for m in extra.get(li, ()):
+                    sminus[m * L + DF] = 1
+                if prop:
+                    splus[X + SD] = 1
             else:
                 gminus[X] = 1
-                if st[X] == 0 and nlive[X] == 0:
-                    st[X] = 2
+                if st[X] or nlive[X]:
+                    continue
+                st[X] = 2
+                if dep[2 * X + 1]:
                     stack.append(2 * X + 1)
-        self._loop(s)
-        if self.semantics.well_founded:
-            while self._unfounded(s):
-                self._loop(s)
-        return s
+                gminus[X + DF] = 1
+                gplus[(li ^ 1) * L + DF] -= 1
+                for m in extra.get(li, ()):
+                    gplus[m * L + DF] -= 1
+                if prop:
+                    gminus[X + SD] = 1
+        plus = s["plus"]
+        slots = self._df_slots
+        for Y in slots:
+            if st[Y]:
+                continue
+            if splus[Y] or (gplus[Y] == 0 and supapp[Y] and open_[Y] == 0):
+                st[Y] = 1
+                plus.append(Y)
+                if dep[2 * Y]:
+                    stack.append(2 * Y)
+            elif gminus[Y] and (sminus[Y] or nlive[Y] == 0 or win[Y]):
+                st[Y] = 2
+                if dep[2 * Y + 1]:
+                    stack.append(2 * Y + 1)
 
-    def _loop(self, s: dict) -> None:  # noqa: C901  (one dispatch loop, kept flat for speed)
+    def _first_wave_bulk(self, s: dict, isfact: set[int]) -> None:
+        """The same first wave as :meth:`_first_wave`, vectorised (large theories)."""
+        L, prop, nl = self._L, self._prop, self._nl
+        st, splus, sminus = _u8(s["st"]), _u8(s["splus"]), _u8(s["sminus"])
+        gminus, supapp, win = _u8(s["gminus"]), _u8(s["supapp"]), _u8(s["win"])
+        nlive, open_, gplus = _i32(s["nlive"]), _i32(s["open"]), _i32(s["gplus"])
+        dep = _u8(self._dep)
+        stack = s["stack"]
+        Dsl = self._dslots
+        fact = np.zeros(nl, dtype=bool)
+        if isfact:
+            fact[np.fromiter(isfact, dtype=np.int64)] = True
+        undec = st[Dsl] == 0
+        splus[Dsl[fact]] = 1
+        gminus[Dsl[~fact]] = 1
+        P = Dsl[fact & undec]
+        M = Dsl[~fact & undec & (nlive[Dsl] == 0)]
+        st[P] = 1
+        st[M] = 2
+        ev = np.concatenate([2 * P, 2 * M + 1])
+        stack.extend(ev[dep[ev] == 1].tolist())
+        lp = P // L
+        lm = M // L
+        splus[P + DF] = 1
+        sminus[(lp ^ 1) * L + DF] = 1
+        gminus[M + DF] = 1
+        gplus[(lm ^ 1) * L + DF] -= 1
+        if self._opp_extra:
+            newp, newm = set(lp.tolist()), set(lm.tolist())
+            for li, ex in self._opp_extra.items():
+                for m in ex:
+                    if li in newp:
+                        sminus[m * L + DF] = 1
+                    if li in newm:
+                        gplus[m * L + DF] -= 1
+        if prop:
+            splus[P + SD] = 1
+            gminus[M + SD] = 1
+        plus = s["plus"]
+        for lay in (DF, SD) if prop else (DF,):
+            c = Dsl + lay
+            c = c[st[c] == 0]
+            ok = (splus[c] == 1) | ((gplus[c] == 0) & (supapp[c] == 1) & (open_[c] == 0))
+            pl = c[ok]
+            st[pl] = 1
+            plus.extend(pl.tolist())
+            c = c[~ok]
+            mi = c[(gminus[c] == 1) & ((sminus[c] == 1) | (nlive[c] == 0) | (win[c] == 1))]
+            st[mi] = 2
+            ev = np.concatenate([2 * pl, 2 * mi + 1])
+            stack.extend(ev[dep[ev] == 1].tolist())
+
+    def _loop(self, s: dict, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
+        """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded)."""
         L, prop, team = self._L, self._prop, self._team
         EVB = 2 * self._S
         st, splus, sminus, gminus = s["st"], s["splus"], s["sminus"], s["gminus"]
@@ -459,29 +549,78 @@ class NativeEngine:
         closed, livebeat = s["closed"], s["livebeat"]
         cnt_sp, dead, cntS, deadS = s["cnt_sp"], s["dead"], s["cntS"], s["deadS"]
         plus, stack = s["plus"], s["stack"]
+        dep = self._dep
         c_off, c_data = self._c_off, self._c_data
-        s_off = self._s_off if prop else None
-        s_data = self._s_data if prop else None
+        s_off = self._s_off if prop else c_off
+        s_data = self._s_data if prop else c_data
         dsup, supslot = self._dsup, self._supslot
         beat_off, beat_data = self._beat_off, self._beat_data
-        att_off, att_data = self._att_off, self._att_data
-        pX, pS = self._pX, self._pS
+        att_off, pX, pS = self._att_off, self._pX, self._pS
         nb_off = self._nb_off if not team else None
         nb_data = self._nb_data if not team else None
         sig_off = self._sig_off if prop else None
         sig_data = self._sig_data if prop else None
         opp_extra = self._opp_extra
+        active = supp if prop else appl
+
+        def derived(X: int, minus: int) -> None:
+            """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
+            ev = 2 * X + minus
+            if dep[ev]:
+                stack.append(ev)
+            lay = X % L
+            if lay == D:
+                li = X // L
+                Y = X + DF
+                if not minus:
+                    splus[Y] = 1
+                    if by[Y] < 0:
+                        by[Y] = by[X]
+                    try_plus(Y)
+                    Z = (li ^ 1) * L + DF
+                    sminus[Z] = 1
+                    try_minus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        sminus[Z] = 1
+                        try_minus(Z)
+                    if prop:
+                        splus[X + SD] = 1
+                        try_plus(X + SD)
+                else:
+                    gminus[Y] = 1
+                    try_minus(Y)
+                    Z = (li ^ 1) * L + DF
+                    gplus[Z] -= 1
+                    try_plus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        gplus[Z] -= 1
+                        try_plus(Z)
+                    if prop:
+                        gminus[X + SD] = 1
+                        try_minus(X + SD)
+            elif lay == OB or lay == SO:
+                Y = X + 1  # ∂P / ∫P of the same literal
+                if not minus:
+                    splus[Y] = 1
+                    if by[Y] < 0:
+                        by[Y] = by[X]
+                    try_plus(Y)
+                else:
+                    gminus[Y] = 1
+                    try_minus(Y)
 
         def try_plus(X: int) -> None:
             if st[X] == 0 and (splus[X] or (gplus[X] == 0 and supapp[X] and open_[X] == 0)):
                 st[X] = 1
                 plus.append(X)
-                stack.append(2 * X)
+                derived(X, 0)
 
         def try_minus(X: int) -> None:
             if st[X] == 0 and gminus[X] and (sminus[X] or nlive[X] == 0 or win[X]):
                 st[X] = 2
-                stack.append(2 * X + 1)
+                derived(X, 1)
 
         def set_sup(X: int, r: int) -> None:
             if not supapp[X]:
@@ -498,7 +637,7 @@ class NativeEngine:
 
         def dec(r: int) -> None:  # no team defeat: one more attacker of r's slot closed
             cnt_sp[r] -= 1
-            if cnt_sp[r] == 0 and appl[r]:
+            if cnt_sp[r] == 0 and appl[r] and not dead[r]:
                 set_sup(supslot[r], r)
 
         def killS(r: int) -> None:
@@ -510,7 +649,7 @@ class NativeEngine:
 
         def decS(r: int) -> None:
             cntS[r] -= 1
-            if cntS[r] == 0 and supp[r]:
+            if cntS[r] == 0 and supp[r] and not deadS[r]:
                 set_sup(supslot[r] + 3, r)
 
         def close(p: int) -> None:
@@ -526,12 +665,15 @@ class NativeEngine:
                 win[X] = 1
                 try_minus(X)
 
+        for X in refute:
+            if st[X] == 0:
+                st[X] = 2
+                derived(X, 1)
+
         while stack:
             ev = stack.pop()
             if ev < EVB:
-                X = ev >> 1
-                minus = ev & 1
-                # body conditions satisfied by ev / refuted by ev (condition ev ^ 1)
+                # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
                 for i in c_data[c_off[ev]:c_off[ev + 1]]:
                     cnt[i] -= 1
                     if cnt[i] == 0 and not disc[i]:
@@ -552,44 +694,6 @@ class NativeEngine:
                         if not usupp[i] and not supp[i]:
                             usupp[i] = 1
                             stack.append(EVB + 4 * i + 3)
-                lay = X % L
-                base = X - lay
-                if lay == D:
-                    li = base // L
-                    opps = [li ^ 1, *opp_extra[li]] if li in opp_extra else [li ^ 1]
-                    Y = base + DF
-                    if not minus:
-                        splus[Y] = 1
-                        if by[Y] < 0:
-                            by[Y] = by[X]
-                        try_plus(Y)
-                        for m in opps:
-                            Z = m * L + DF
-                            sminus[Z] = 1
-                            try_minus(Z)
-                        if prop:
-                            splus[base + SD] = 1
-                            try_plus(base + SD)
-                    else:
-                        gminus[Y] = 1
-                        try_minus(Y)
-                        for m in opps:
-                            Z = m * L + DF
-                            gplus[Z] -= 1
-                            try_plus(Z)
-                        if prop:
-                            gminus[base + SD] = 1
-                            try_minus(base + SD)
-                elif lay == OB or lay == SO:
-                    Y = X + 1  # ∂P / ∫P of the same literal
-                    if not minus:
-                        splus[Y] = 1
-                        if by[Y] < 0:
-                            by[Y] = by[X]
-                        try_plus(Y)
-                    else:
-                        gminus[Y] = 1
-                        try_minus(Y)
                 continue
 
             k = ev - EVB
@@ -602,7 +706,7 @@ class NativeEngine:
                         st[X] = 1
                         by[X] = i
                         plus.append(X)
-                        stack.append(2 * X)
+                        derived(X, 0)
                     continue
                 X = supslot[i]
                 if team:
@@ -611,18 +715,18 @@ class NativeEngine:
                     for p in beat_data[beat_off[i]:beat_off[i + 1]]:
                         close(p)
                     if not prop:
-                        for p in att_data[att_off[i]:att_off[i + 1]]:
+                        for p in range(att_off[i], att_off[i + 1]):
                             if livebeat[p] == 0:
                                 attacker_wins(p)
                 else:
                     if X >= 0 and cnt_sp[i] == 0 and not dead[i]:
                         set_sup(X, i)
                     if not prop:
-                        for p in att_data[att_off[i]:att_off[i + 1]]:
+                        for p in range(att_off[i], att_off[i + 1]):
                             for r in nb_data[nb_off[p]:nb_off[p + 1]]:
                                 kill(r)
                 if prop:
-                    for p in att_data[att_off[i]:att_off[i + 1]]:
+                    for p in range(att_off[i], att_off[i + 1]):
                         for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                             killS(r)
             elif kind == 1:  # discarded
@@ -638,27 +742,27 @@ class NativeEngine:
                         try_minus(X)
                     for p in beat_data[beat_off[i]:beat_off[i + 1]]:
                         livebeat[p] -= 1
-                        if livebeat[p] == 0 and (supp if prop else appl)[pS[p]]:
+                        if livebeat[p] == 0 and active[pS[p]]:
                             attacker_wins(p)
                     if not prop:
-                        for p in att_data[att_off[i]:att_off[i + 1]]:
+                        for p in range(att_off[i], att_off[i + 1]):
                             close(p)
                 else:
                     if X >= 0:
                         kill(i)
                     if not prop:
-                        for p in att_data[att_off[i]:att_off[i + 1]]:
+                        for p in range(att_off[i], att_off[i + 1]):
                             for r in nb_data[nb_off[p]:nb_off[p + 1]]:
                                 dec(r)
                 if prop:
-                    for p in att_data[att_off[i]:att_off[i + 1]]:
+                    for p in range(att_off[i], att_off[i + 1]):
                         for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                             decS(r)
             elif kind == 2:  # supported (ambiguity propagation)
                 X = supslot[i]
                 if X >= 0 and cntS[i] == 0 and not deadS[i]:
                     set_sup(X + 3, i)
-                for p in att_data[att_off[i]:att_off[i + 1]]:
+                for p in range(att_off[i], att_off[i + 1]):
                     if team:
                         if livebeat[p] == 0:
                             attacker_wins(p)
@@ -669,7 +773,7 @@ class NativeEngine:
                 X = supslot[i]
                 if X >= 0:
                     killS(i)
-                for p in att_data[att_off[i]:att_off[i + 1]]:
+                for p in range(att_off[i], att_off[i + 1]):
                     if team:
                         close(p)
                     else:
@@ -677,8 +781,14 @@ class NativeEngine:
                             dec(r)
 
     # ------------------------------------------------------------------ well-founded pass
-    def _unfounded(self, s: dict) -> bool:
-        """Give ``-`` to every undecided slot of an unfounded set; True if any was found."""
+    def _unfounded(self, s: dict) -> list[int]:
+        """The undecided slots of the greatest unfounded set found; they are refuted next.
+
+        A slot is *founded* when some non-discarded rule for it has every body condition
+        proved or founded (negated modal conditions count unless refuted); ∂q is also founded
+        while Δq is, and ∂P q while ∂O q is.  Everything undecided and unfounded gets ``-``
+        (Δ, ∂, ∂O, ∂P; the support layer is left as is).
+        """
         L, S, ni = self._L, self._S, self._ni
         st, disc = s["st"], s["disc"]
         conds_off, conds_data = self._conds_off, self._conds_data
@@ -708,9 +818,7 @@ class NativeEngine:
         while work:
             X = work.pop()
             lay = X % L
-            if lay == D:
-                found(X + 1)
-            elif lay == OB:
+            if lay == D or lay == OB:
                 found(X + 1)
             ev = 2 * X
             for i in c_data[c_off[ev]:c_off[ev + 1]]:
@@ -721,49 +829,49 @@ class NativeEngine:
                     Y = dsup[i] if dsup[i] >= 0 else supslot[i]
                     if Y >= 0:
                         found(Y)
-        stack = s["stack"]
-        any_new = False
-        for X in range(S):
-            if st[X] == 0 and not founded[X] and X % L <= PE:
-                st[X] = 2
-                stack.append(2 * X + 1)
-                any_new = True
-        return any_new
+        stv = _u8(st)
+        slots = np.arange(S, dtype=np.int64)
+        new = slots[(stv == 0) & (_u8(founded) == 0) & (slots % L <= PE)].tolist()
+        del stv
+        return new
 
     # ------------------------------------------------------------------ results
-    def _conclusions(self, s: dict) -> Conclusions:
-        st, by = s["st"], s["by"]
-        keys = self._keys
-        codes = [st[X] * 3 + st[X + 1] for X in self._plain_slots]
-        codes.extend(st[X] for X in self._modal_slots)
-        np_ = len(self._plain_slots)
-        proved = {}
-        for n, (k, c) in enumerate(zip(keys, codes, strict=True)):
-            if c:
-                proved[k] = _PLAIN_TAGS[c] if n < np_ else _MODAL_TAGS[c]
-        for f in self._unknown:
+    def keys(self) -> list[str]:
+        """``conclusions.all_keys(theory)``, computed once."""
+        if self._keys is None:
+            atoms = self._atoms
+            plain = [x for a in atoms for x in (a, "~" + a)]
+            self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
+        return self._keys
+
+    def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
+        st = _u8(s["st"])
+        L = self._L
+        Dsl = self._dslots
+        codes = np.concatenate([
+            st[Dsl] * 3 + st[Dsl + DF],
+            st[Dsl + OB] + 16,
+            st[Dsl + PE] + 16,
+        ]).tolist()
+        del st
+        proved = {k: _TAGS[c] for k, c in zip(self.keys(), codes, strict=True) if c & 15}
+        for f in unknown:
             proved[str(f)] = _PLAIN_TAGS[4]
         rules: dict[tuple[str, str], str] = {}
-        L = self._L
+        by = s["by"]
         labels = self._labels
         atoms = self._atoms
+        prefix = ("+D", ""), ("+d", ""), ("+d", "[O]"), ("+d", "[P]")
         for X in s["plus"]:
-            lay = X % L
-            if lay > PE:
-                continue
             r = by[X]
             if r < 0:
                 continue
+            lay = X % L
+            if lay > PE:
+                continue
             li = X // L
-            lit = ("~" if li & 1 else "") + atoms[li >> 1]
-            if lay == D:
-                rules[("+D", lit)] = labels[r]
-            elif lay == DF:
-                rules[("+d", lit)] = labels[r]
-            elif lay == OB:
-                rules[("+d", "[O]" + lit)] = labels[r]
-            else:
-                rules[("+d", "[P]" + lit)] = labels[r]
+            tag, pre = prefix[lay]
+            rules[(tag, pre + ("~" if li & 1 else "") + atoms[li >> 1])] = labels[r]
         from ddlc.reason.explain import explain
 
         return Conclusions(
@@ -775,5 +883,8 @@ class NativeEngine:
             explainer=explain,
         )
 
+
+_TAGS = dict(_PLAIN_TAGS)
+_TAGS.update({16 + k: v for k, v in _MODAL_TAGS.items()})
 
 __all__ = ["NativeEngine"]
