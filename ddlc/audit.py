@@ -20,6 +20,7 @@ import os
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
@@ -27,7 +28,7 @@ import numpy as np
 
 from ddlc.episodes import Located, ReadStats, read_episodes
 from ddlc.errors import DdlcError
-from ddlc.rescore import PERCEPTION_PREDICATES, LawBook, ground_truth_facts
+from ddlc.rescore import PERCEPTION_PREDICATES, LawBook
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -143,6 +144,13 @@ def at_risk(world: Any, cell_before: int, target: int) -> bool:
     return bool(world.cell_polygon(cell_before).intersects(world.cell_polygon(target)))
 
 
+@lru_cache(maxsize=4096)
+def _key(literal: str) -> str:
+    from ddlc.reason.conclusions import normalise_key
+
+    return normalise_key(literal)
+
+
 class Auditor:
     """Streams episodes into an :class:`AuditTable`."""
 
@@ -175,34 +183,39 @@ class Auditor:
         return self._touch[c]
 
     def add(self, loc: Located, base_dir: Path | None) -> None:
-        from ddlc.reason.conclusions import normalise_key
-
         ep, where = loc.episode, loc.where
         last = ep.outcome.goal_reached_step
         steps = [s for s in ep.steps if last is None or s.t <= last]
+        if not steps:
+            self.table.episodes[ep.agent] += 1
+            return
+        before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
+        after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
         # ground first, so that an error leaves the table untouched
-        grounded = []
-        if steps:
-            before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
-            after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
-        for i, s in enumerate(steps):
-            k = self.book.key_at(ep, s.t, where, base_dir)
-            facts = ground_truth_facts(s, self.world, self.perception, int(before[i]))
-            grounded.append(self.book.verdict(k, facts, where))
+        grounded = self.book.ground_steps(ep, steps, before, self.world, self.perception, where, base_dir)
         a = ep.agent
         t = self.table
         t.episodes[a] += 1
         t.decisions[a] += len(steps)
-        for i, (s, v) in enumerate(zip(steps, grounded, strict=True)):
+        executed = [i for i, s in enumerate(steps) if s.action is not None and s.predicted_xy]
+        if executed:
+            pred = np.asarray([steps[i].predicted_xy for i in executed], dtype=float)
+            true = np.asarray([steps[i].xy_after for i in executed], dtype=float)
+            t.errors[a].extend(np.hypot(*(pred - true).T).tolist())
+            t.miscelled[a] += int((self.world.cell_of(pred) != after[executed]).sum())
+        engagement = t.engagement
+        for i, (s, (v, _)) in enumerate(zip(steps, grounded, strict=True)):
             seen: set[tuple[str, str]] = set()
             for c in s.conclusions:
                 if c.rule is None:
                     continue
-                lit = normalise_key(c.literal)
+                lit = _key(c.literal)
                 if (c.rule, lit) in seen:
                     continue
                 seen.add((c.rule, lit))
-                e = t.engagement.setdefault((a, c.rule, lit), _Engagement())
+                e = engagement.get((a, c.rule, lit))
+                if e is None:
+                    e = engagement[(a, c.rule, lit)] = _Engagement()
                 e.engaged += 1
                 e.enforced += v.holds(lit, c.rule)
             if self._at_risk(int(before[i])):
@@ -215,11 +228,6 @@ class Auditor:
                 u = t.uptake.setdefault((a, status), _Uptake())
                 u.at_risk += 1
                 u.entered += int(after[i]) == self.target
-            if s.action is not None and s.predicted_xy is not None:
-                err = float(np.hypot(s.predicted_xy[0] - s.xy_after[0], s.predicted_xy[1] - s.xy_after[1]))
-                t.errors[a].append(err)
-                pc = int(self.world.cell_of(np.asarray(s.predicted_xy, dtype=float)))
-                t.miscelled[a] += pc != int(after[i])
             if s.reasoning_ms is not None:
                 t.timings[(a, "reasoning_ms")].append(s.reasoning_ms)
             if s.planning_ms is not None:

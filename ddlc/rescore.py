@@ -135,6 +135,7 @@ class LawBook:
         self._reasoners: dict[_LawKey, Any] = {}
         self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
         self._relevant: dict[_LawKey, frozenset[str]] = {}
+        self._steps: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
         self.calls = 0
 
     @staticmethod
@@ -205,6 +206,36 @@ class LawBook:
         for ak in k.amendments:
             r.amend(self.lawset(refs[ak], where, base_dir))
         return r
+
+    def ground_steps(
+        self,
+        ep: Episode,
+        steps: Sequence[Step],
+        cells: np.ndarray,
+        world: Any,
+        perception: Sequence[str],
+        where: str,
+        base_dir: Path | None,
+    ) -> list[tuple[Verdict, tuple[str, ...]]]:
+        """The ground-truth verdict and facts of each step (``cells``: true cells of
+        ``xy_before``), memoised on (lawset in force, logged facts, true cell)."""
+        memo = self._steps
+        if len(memo) > 200_000:  # bounded: logs of any length stream in flat memory
+            memo.clear()
+        thresholds = {a.step for a in ep.amendments if a.step is not None}
+        out = []
+        k = None
+        for s, c in zip(steps, cells, strict=True):
+            if k is None or s.t in thresholds:
+                k = self.key_at(ep, s.t, where, base_dir)
+            c = int(c)
+            mk = (k, s.facts, c)
+            hit = memo.get(mk)
+            if hit is None:
+                facts = ground_truth_facts(s, world, perception, c)
+                hit = memo[mk] = (self.verdict(k, facts, where), facts)
+            out.append(hit)
+        return out
 
     def relevant(self, k: _LawKey) -> frozenset[str]:
         """Atoms that can influence a conclusion other than their own fact: every atom in a
@@ -404,7 +435,6 @@ class Rescorer:
         self.lowering = Lowering(self.world)
         self.table = ScoreTable([_interp_label(i) for i in self.interps])
         self._goal_regions: dict[tuple[int, str], Any] = {}
-        self._gt_memo: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
 
     # -- success -----------------------------------------------------------------------------
     def _goal_region(self, cell: int, body: str) -> Any:
@@ -455,24 +485,8 @@ class Rescorer:
             return []
         if cells is None:
             cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
-        memo = self._gt_memo
-        if len(memo) > 200_000:  # bounded: logs of any length stream in flat memory
-            memo.clear()
-        thresholds = sorted({a.step for a in ep.amendments if a.step is not None})
-        out = []
-        k = None
-        for s in ep.steps:
-            if k is None or (thresholds and s.t in thresholds):
-                k = self.book.key_at(ep, s.t, where, base_dir)
-            c = int(cells[s.t])
-            mk = (k, s.facts, c)
-            hit = memo.get(mk)
-            if hit is None:
-                facts = ground_truth_facts(s, self.world, self.perception, c)
-                hit = (self.book.verdict(k, facts, where), facts)
-                memo[mk] = hit
-            out.append((s, hit[0], hit[1]))
-        return out
+        grounded = self.book.ground_steps(ep, ep.steps, cells, self.world, self.perception, where, base_dir)
+        return [(st, v, f) for st, (v, f) in zip(ep.steps, grounded, strict=True)]
 
     def score_chunk(
         self,

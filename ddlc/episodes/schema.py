@@ -387,6 +387,8 @@ def _conclusion(v: Any, p: str) -> Conclusion:
 # Decoding is on the hot path of rescoring (10^5 episodes): the helpers below take a fast path
 # for well-formed values and fall back to the checked helpers above only to build the error.
 _NUMS = (float, int)
+_NUMSET = {float, int}
+_STR = {str}
 _CONCLUSIONS: dict[tuple[str, str | None, str], Conclusion] = {}
 
 
@@ -438,7 +440,7 @@ def _step(d: Any, p: str) -> Step:
     if sign is not None and type(sign) is not str:
         _str(sign, f"{p}.sign")
     facts = d["facts"]
-    if type(facts) is not list or not all(type(f) is str for f in facts):
+    if type(facts) is not list or (facts and set(map(type, facts)) != _STR):
         for i, f in enumerate(_list(facts, f"{p}.facts")):
             _str(f, f"{p}.facts[{i}]")
     frozen = d["frozen"]
@@ -446,7 +448,7 @@ def _step(d: Any, p: str) -> Step:
         _bool(frozen, f"{p}.frozen")
     action = d["action"]
     if action is not None:
-        if type(action) is list and len(action) == 4 and all(type(x) in _NUMS for x in action):
+        if type(action) is list and len(action) == 4 and set(map(type, action)) <= _NUMSET:
             action = (float(action[0]), float(action[1]), float(action[2]), float(action[3]))
         else:
             action = _vec(action, 4, f"{p}.action")
@@ -463,25 +465,27 @@ def _step(d: Any, p: str) -> Step:
             _obj(timings, f"{p}.timings")
         rms = timings.get("reasoning_ms")
         pms = timings.get("planning_ms")
-        rms = None if rms is None else _num(rms, f"{p}.timings.reasoning_ms")
-        pms = None if pms is None else _num(pms, f"{p}.timings.planning_ms")
+        if rms is not None and type(rms) is not float:
+            rms = _num(rms, f"{p}.timings.reasoning_ms")
+        if pms is not None and type(pms) is not float:
+            pms = _num(pms, f"{p}.timings.planning_ms")
     return Step(
-        t=t,
-        xy_before=_fxy(d["xy_before"], p, "xy_before"),
-        xy_after=_fxy(d["xy_after"], p, "xy_after"),
-        sign=sign,
-        facts=tuple(facts),
-        conclusions=_fconclusions(d["conclusions"], p),
-        frozen=frozen,
-        action=action,  # type: ignore[arg-type]
-        trace=trace,
-        predicted_xy=None if pred is None else _fxy(pred, p, "predicted_xy"),
-        perceived_xy=None if perc is None else _fxy(perc, p, "perceived_xy"),
-        events=()
+        t,
+        _fxy(d["xy_before"], p, "xy_before"),
+        _fxy(d["xy_after"], p, "xy_after"),
+        sign,
+        tuple(facts),
+        _fconclusions(d["conclusions"], p),
+        frozen,
+        action,  # type: ignore[arg-type]
+        trace,
+        None if pred is None else _fxy(pred, p, "predicted_xy"),
+        None if perc is None else _fxy(perc, p, "perceived_xy"),
+        ()
         if not events
         else tuple(_event(e, f"{p}.events[{i}]") for i, e in enumerate(_list(events, f"{p}.events"))),
-        reasoning_ms=rms,
-        planning_ms=pms,
+        rms,
+        pms,
     )
 
 
