@@ -19,6 +19,7 @@ import shapely
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import ddlc  # noqa: E402
+import ddlc.compile as compile_mod  # noqa: E402
 from ddlc.compile import lower  # noqa: E402
 from ddlc.interpret import load_interpretation  # noqa: E402
 from ddlc.reason import Reasoner  # noqa: E402
@@ -90,6 +91,15 @@ def main() -> None:
     for sc, c in concl.items():
         med, best = timed(lambda c=c: lower(c, it, world), args.repeat, number=500)
         rows.append(("lower(conclusions)", f"paper lawset, {sc}", med * 1e6, best * 1e6, "µs"))
+
+    def cold(c: object) -> None:  # the per-world geometry memo emptied before each call
+        compile_mod._MEMO.clear()
+        lower(c, it, world)  # type: ignore[arg-type]
+
+    for sc in ("white", "violation"):
+        med, best = timed(lambda sc=sc: cold(concl[sc]), args.repeat, number=200)
+        rows.append(("lower(conclusions), cold memo", f"paper lawset, {sc}", med * 1e6,
+                     best * 1e6, "µs"))
 
     traj = rng.uniform(-0.2, 0.2, size=(13, 2))
     trace = [rng.uniform(-0.2, 0.2, size=(20, 2)) for _ in range(12)]

@@ -34,7 +34,7 @@ import shapely
 from ddlc.cspace import Region, as_points
 from ddlc.errors import DdlcError
 from ddlc.interpret import Interpretation, load_interpretation
-from ddlc.reason.conclusions import Conclusions
+from ddlc.reason.conclusions import Conclusions, all_keys
 from ddlc.theory import GLit, Theory
 from ddlc.world import Binding, World, load_world, unify
 
@@ -422,7 +422,26 @@ def _goal_target(region: Region, r: float) -> Region:
 
 # -- lowering ------------------------------------------------------------------------------
 _CELL_CACHE: weakref.WeakKeyDictionary[World, list[Region]] = weakref.WeakKeyDictionary()
-_PROV_CACHE: dict[int, tuple[Theory, dict[str, tuple[str | None, str | None]]]] = {}
+#: Per world: regions of fact-free bindings, exit regions and goal targets (all immutable).
+_MEMO: weakref.WeakKeyDictionary[World, dict[tuple[Any, ...], Any]] = weakref.WeakKeyDictionary()
+
+
+def _memo(world: World) -> dict[tuple[Any, ...], Any]:
+    m = _MEMO.get(world)
+    if m is None or len(m) > 10_000:
+        m = _MEMO[world] = {}
+    return m
+
+
+def _target(world: World, region: Region, r: float) -> Region:
+    """:func:`_goal_target`, memoised for the long-lived regions of one world."""
+    m = _memo(world)
+    key = ("target", id(region), r)
+    hit = m.get(key)
+    if hit is None or hit[0] is not region:
+        hit = m[key] = (region, _goal_target(region, r))
+    return hit[1]
+_THEORY_CACHE: dict[int, _TheoryIndex] = {}
 
 
 def _cell_regions(world: World) -> list[Region]:
@@ -437,29 +456,46 @@ def _cell_regions(world: World) -> list[Region]:
     return regs
 
 
-def _rule_texts(theory: Theory) -> dict[str, tuple[str | None, str | None]]:
-    hit = _PROV_CACHE.get(id(theory))
-    if hit is not None and hit[0] is theory:
-        return hit[1]
+@dataclass
+class _TheoryIndex:
+    """What lowering needs of a theory, built once: its modal keys and its rule texts."""
+
+    theory: Theory
+    n_keys: int
+    modal: dict[str, tuple[int, str, GLit]]  # key -> (rank in GLit order, "O"|"P", literal)
+    texts: dict[str, tuple[str | None, str | None]]
+    prov: dict[tuple[str, str | None], Provenance]
+
+
+def _index(theory: Theory) -> _TheoryIndex:
+    hit = _THEORY_CACHE.get(id(theory))
+    if hit is not None and hit.theory is theory:
+        return hit
+    keys = all_keys(theory)
+    lits = sorted((GLit.of(k[3:]), k) for k in keys if k[:1] == "[")
+    modal = {k: (i, k[1], lit) for i, (lit, k) in enumerate(lits)}
     texts: dict[str, tuple[str | None, str | None]] = {}
     for r in theory.rules:
         entry = (r.source.text if r.source else str(r), r.annotation("source"))
         texts.setdefault(r.label, entry)
         texts.setdefault(r.id, entry)
-    if len(_PROV_CACHE) > 64:
-        _PROV_CACHE.clear()
-    _PROV_CACHE[id(theory)] = (theory, texts)
-    return texts
+    idx = _TheoryIndex(theory, len(keys), modal, texts, {})
+    if len(_THEORY_CACHE) > 64:
+        _THEORY_CACHE.clear()
+    _THEORY_CACHE[id(theory)] = idx
+    return idx
 
 
-def _provenance(c: Conclusions, conclusion: str) -> Provenance:
+def _provenance(c: Conclusions, conclusion: str, idx: _TheoryIndex | None = None) -> Provenance:
     # ``conclusion`` is already a canonical key, so the documented ``rules`` map is read
     # directly (``rule_for`` would re-normalise the text).
+    idx = idx or _index(c.theory)
     rule = c.rules.get(("+d", conclusion))
-    text = legal = None
-    if rule is not None:
-        text, legal = _rule_texts(c.theory).get(rule, (None, None))
-    return Provenance(conclusion, rule, text, legal)
+    p = idx.prov.get((conclusion, rule))
+    if p is None:
+        text, legal = idx.texts.get(rule, (None, None)) if rule is not None else (None, None)
+        p = idx.prov[(conclusion, rule)] = Provenance(conclusion, rule, text, legal)
+    return p
 
 
 class _Lowering:
@@ -502,6 +538,17 @@ class _Lowering:
                             nxt.append(u)
             envs = nxt
         return envs
+
+    def cached_region(self, b: Binding, env: dict[str, str]) -> Region | str:
+        """:meth:`region`, memoised per world for bindings that read no facts."""
+        if b.where:
+            return self.region(b, env)
+        m = _memo(self.world)
+        key = ("region", b.pattern, tuple(sorted(env.items())))
+        hit = m.get(key)
+        if hit is None:
+            hit = m[key] = self.region(b, env)
+        return hit
 
     def region(self, b: Binding, env: dict[str, str]) -> Region | str:
         """The region a binding denotes under ``env``, or the reason it cannot be built."""
@@ -566,21 +613,25 @@ def _overlap(a: Region, b: Region) -> bool:
     return a.geom.intersection(b.geom).area > 1e-12
 
 
-def _deontic(c: Conclusions) -> tuple[list[GLit], list[GLit]]:
-    """``(c.obligations(), c.permissions())`` in one pass over the documented ``proved`` map
-    (the two query methods scan every key each; lowering must stay well under a millisecond).
+def _deontic(c: Conclusions, idx: _TheoryIndex | None = None) -> tuple[list[GLit], list[GLit]]:
+    """``(c.obligations(), c.permissions())`` in one pass over the documented ``proved`` map,
+    with the literals of the theory's modal keys parsed once (the two query methods each scan
+    and parse every key; lowering must stay well under a millisecond).
     """
-    obl: list[GLit] = []
-    per: list[GLit] = []
-    for k, tags in c.proved.items():
-        if k[:1] == "[" and "+d" in tags:
-            if k.startswith("[O]"):
-                obl.append(GLit.of(k[3:]))
-            elif k.startswith("[P]"):
-                per.append(GLit.of(k[3:]))
+    idx = idx or _index(c.theory)
+    mm = idx.modal
+    obl: list[tuple[int, GLit]] = []
+    per: list[tuple[int, GLit]] = []
+    for k in [k for k, t in c.proved.items() if "+d" in t and k[:1] == "["]:
+        hit = mm.get(k)
+        if hit is None:  # not a key of all_keys(theory): parse it (never for a sound engine)
+            if k[1:3] not in ("O]", "P]"):
+                continue
+            hit = (len(mm), k[1], GLit.of(k[3:]))
+        (obl if hit[1] == "O" else per).append((hit[0], hit[2]))
     obl.sort()
     per.sort()
-    return obl, per
+    return [lit for _, lit in obl], [lit for _, lit in per]
 
 
 def lower(
@@ -618,10 +669,11 @@ def lower(
     def skip(prov: Provenance, reason: str) -> None:
         unlowered.append(Unlowered(prov.conclusion, reason, prov.rule))
 
-    obligations, permitted = _deontic(conclusions)
+    idx = _index(conclusions.theory)
+    obligations, permitted = _deontic(conclusions, idx)
     for lit in obligations:
         concl = f"[O]{lit}"
-        prov = _provenance(conclusions, concl)
+        prov = _provenance(conclusions, concl, idx)
         hit = w.binding_for(lit.atom)
         if hit is None:
             skip(prov, f"no binding for {lit.atom!r} in world {w.name!r}")
@@ -640,7 +692,7 @@ def lower(
             r = margins[b.margin]
             keep_in.append(KeepIn(lit.atom, b.pattern, grid, grid.erode(r), prov, r))
         elif b.kind == "region":
-            reg = run.region(b, env)
+            reg = run.cached_region(b, env)
             if isinstance(reg, str):
                 skip(prov, reg)
             else:
@@ -658,19 +710,25 @@ def lower(
             if arg is None or not arg.isdigit() or int(arg) >= w.n_cells:
                 skip(prov, f"world {w.name!r} has no cell {arg}")
                 continue
-            reg = _exit_region(w, int(arg), obstacles)
+            memo = _memo(w)
+            key = ("exit", int(arg), b"".join(
+                o.region.boxes.tobytes() if o.region.boxes is not None else o.region.geom.wkb
+                for o in obstacles))
+            reg = memo.get(key)
+            if reg is None:
+                reg = memo[key] = _exit_region(w, int(arg), obstacles)
         else:
-            reg = run.region(b, env)
+            reg = run.cached_region(b, env)
         if isinstance(reg, str):
             skip(prov, reg)
             continue
         goals.append(Goal(str(lit), b.pattern, b.role, b.goal_priority, reg,
-                          _goal_target(reg, body_r), prov))
+                          _target(w, reg, body_r), prov))
     goals.sort(key=lambda g: (-g.priority, g.literal))
 
     for lit in permitted:
         concl = f"[P]{lit}"
-        prov = _provenance(conclusions, concl)
+        prov = _provenance(conclusions, concl, idx)
         if w.binding_for(lit.atom) is None:
             skip(prov, f"no binding for {lit.atom!r} in world {w.name!r}")
         else:
