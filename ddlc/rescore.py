@@ -132,6 +132,7 @@ class LawBook:
         self.engine = engine
         self.semantics = semantics
         self._lawsets: dict[tuple[str, str], Any] = {}
+        self._bad: dict[tuple[str, str], str] = {}
         self._reasoners: dict[_LawKey, Any] = {}
         self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
         self._relevant: dict[_LawKey, frozenset[str]] = {}
@@ -151,6 +152,15 @@ class LawBook:
         k = (ref.path, ref.sha256)
         if k in self._lawsets:
             return self._lawsets[k]
+        if k in self._bad:  # do not search again for each episode of a bad log
+            raise DdlcError(self._bad[k], where=where)
+        try:
+            return self._find(ref, k, where, base_dir)
+        except DdlcError as e:
+            self._bad[k] = e.message
+            raise
+
+    def _find(self, ref: LawsetRef, k: tuple[str, str], where: str, base_dir: Path | None) -> Any:
         from ddlc.resources import data_path
 
         p = Path(ref.path)
@@ -163,23 +173,26 @@ class LawBook:
                 candidates.append(data_path("lawsets", parts[-1]))
             elif len(parts) == 1:
                 candidates.append(data_path("lawsets", parts[0]))
-        found = next((c for c in candidates if c.is_file()), None)
-        if found is None:
+        found = [c for c in dict.fromkeys(candidates) if c.is_file()]
+        if not found:
             raise DdlcError(
                 f"unknown lawset {ref.path!r} (sha256 {ref.sha256[:12]}…): no such file here,"
                 " next to the log, or shipped; pass --lawset FILE",
                 where=where,
             )
-        law = self._load(found, where)
-        if law.sha256 != ref.sha256:
-            raise DdlcError(
-                f"lawset {ref.path!r} is not the one the episode was run with: sha256 logged"
-                f" {ref.sha256[:12]}…, {found} has {law.sha256[:12]}…; pass --lawset FILE"
-                " to rescore against it anyway",
-                where=where,
-            )
-        self._lawsets[k] = law
-        return law
+        first = None
+        for c in found:  # the first candidate with the logged hash wins
+            law = self._load(c, where)
+            if law.sha256 == ref.sha256:
+                self._lawsets[k] = law
+                return law
+            first = first or (c, law.sha256)
+        raise DdlcError(
+            f"lawset {ref.path!r} is not the one the episode was run with: sha256 logged"
+            f" {ref.sha256[:12]}…, {first[0]} has {first[1][:12]}…; pass --lawset FILE"
+            " to rescore against it anyway",
+            where=where,
+        )
 
     def key_at(self, ep: Episode, t: int, where: str, base_dir: Path | None) -> _LawKey:
         """The lawset identity in force at decision ``t`` (base + amendments with step <= t)."""
