@@ -501,6 +501,8 @@ def _known(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
 
 
 def _number(v: Any, what: str, where: str, positive: bool = False) -> float:
+    if v is None:
+        raise DdlcError(f"{what}: missing (expected a number)", where=where)
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise DdlcError(f"{what}: expected a number, got {v!r}", where=where)
     if positive and v <= 0:

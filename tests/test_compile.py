@@ -442,3 +442,12 @@ def test_cli_text_world_and_errors(tmp_path: Path) -> None:
 
         CliRunner().invoke(app, ["compile", str(lawset), "--interp", "nope"],
                            catch_exceptions=False)
+
+
+def test_cli_lists_interpretations() -> None:
+    from ddlc.cli import app
+
+    res = CliRunner().invoke(app, ["interpretations", "--json"])
+    assert res.exit_code == 0, res.output
+    names = {d["name"] for d in json.loads(res.output)}
+    assert set(BUILTINS) | {"oriented-swept-box"} <= names

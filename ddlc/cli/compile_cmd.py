@@ -151,3 +151,23 @@ def _describe(region) -> str:  # type: ignore[no-untyped-def]
             f"x∈[{b[0]:.4f}, {b[2]:.4f}] y∈[{b[1]:.4f}, {b[3]:.4f}]" for b in region.boxes
         )
     return region.to_wkt(4)
+
+
+@app.command("interpretations")
+def interpretations_(
+    as_json: bool = typer.Option(False, "--json", help="Print as JSON."),
+) -> None:
+    """List the interpretations known by name (shipped TOML files, code, entry points)."""
+    from ddlc.interpret import list_interpretations
+
+    items = list_interpretations()
+    if as_json:
+        print(json.dumps([i.to_json() for i in items], indent=2))
+        return
+    t = Table()
+    for col in ("name", "body", "timing", "cushion", "kind", "origin"):
+        t.add_column(col, overflow="fold")
+    for i in items:
+        t.add_row(*(Text(x) for x in (i.name, i.body, i.timing, f"{i.cushion:g}",
+                                      type(i).__name__, i.origin)))
+    Console(highlight=False, soft_wrap=True).print(t)
