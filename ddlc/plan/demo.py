@@ -17,7 +17,7 @@ from rich.console import Console
 from rich.table import Table
 
 DEMO_AGENTS = ("social", "deviant", "realistic")
-DEMO_VARIATIONS = 2
+DEMO_VARIATIONS = 4
 
 
 def demo_jobs(variations: int = DEMO_VARIATIONS, samples: int | None = None) -> list[tuple[Any, Any]]:
@@ -32,14 +32,26 @@ def demo_jobs(variations: int = DEMO_VARIATIONS, samples: int | None = None) -> 
 
 
 def print_rows(console: Console, rows: tuple[list[str], list[list[str]]], title: str) -> None:
-    """Render a (header, rows) table of :mod:`ddlc.report` with rich."""
+    """Render a (header, rows) table of :mod:`ddlc.report` with rich (wide enough to read)."""
     header, body = rows
     t = Table(title=title, title_justify="left")
     for i, h in enumerate(header):
         t.add_column(h, justify="left" if i < 2 else "right")
     for r in body:
         t.add_row(*r)
-    console.print(t)
+    wide = Console(file=console.file, highlight=False, soft_wrap=False,
+                   width=max(console.width, 120, 22 * len(header)))
+    wide.print(t)
+
+
+def insertion_rows(summary: dict[str, dict[str, int]]) -> tuple[list[str], list[list[str]]]:
+    header = ["agent", "episodes", "in centre at t=3", "CTD duty in force", "left by t=4",
+              "returned to start"]
+    rows = []
+    for a, r in sorted(summary.items()):
+        rows.append([a, str(r["episodes"]), str(r["in_centre"]), str(r["duty"]),
+                     str(r["repaired"]), str(r["returned"])])
+    return header, rows
 
 
 def run_demo(
@@ -83,6 +95,9 @@ def run_demo(
     print_rows(con, uptake_rows(aud), "uptake of the centre cell (at-risk decisions that entered)")
     print_rows(con, grounding_rows(aud), "grounding error per executed action (m)")
     print_rows(con, timing_rows(aud), "timings")
+    from ddlc.plan.experiment import insertion_summary
+
+    print_rows(con, insertion_rows(insertion_summary(files)), "rule insertion (R11 at t=3)")
     con.print(f"demo finished in {time.perf_counter() - t0:.0f} s. Episodes: {ep_dir}/ ; "
               f"figures and report.md: {rep_dir}/", markup=False)
     return {"episodes": files, "report": rep["files"], "failed": res.failed}

@@ -529,3 +529,34 @@ def run_jobs(
             w.close()
     res.seconds = time.perf_counter() - t0
     return res
+
+
+def insertion_summary(paths: Sequence[str | os.PathLike[str]], world: Any = None) -> dict[str, Any]:
+    """The rule-insertion outcome (paper, Q3) per agent, from logged ``insertion`` episodes.
+
+    ``in_centre``: the cube's true centre was in the restricted cell when R11 arrived;
+    ``duty``: of those, ``[O]exit_cell(k)`` (the contrary-to-duty repair) was in force;
+    ``repaired``: of those, the stroke of that step left the cell; ``returned``: episodes that
+    ended in their start cell.
+    """
+    from ddlc.episodes import read_episodes
+    from ddlc.world import load_world
+
+    w = world or load_world()
+    target = w.restricted_cells[0] if w.restricted_cells else 4
+    out: dict[str, dict[str, int]] = {}
+    for ep in read_episodes(list(paths), skip_bad=True):
+        if ep.experiment != "insertion":
+            continue
+        row = out.setdefault(ep.agent, dict.fromkeys(
+            ("episodes", "in_centre", "duty", "repaired", "returned"), 0))
+        row["episodes"] += 1
+        at = next((s for s in ep.steps if s.t == INSERT_AT), None)
+        if at is not None and int(w.cell_of(np.asarray(at.xy_before))) == target:
+            row["in_centre"] += 1
+            if any(c.literal == f"[O]exit_cell({target})" for c in at.conclusions):
+                row["duty"] += 1
+            if int(w.cell_of(np.asarray(at.xy_after))) != target:
+                row["repaired"] += 1
+        row["returned"] += int(w.cell_of(np.asarray(ep.outcome.final_xy))) == ep.task.start_cell
+    return out
