@@ -133,3 +133,35 @@ def test_batches_resume_and_run_in_parallel(tmp_path) -> None:
 
     eps = list(read_episodes([tmp_path / cfg.file_name()], validate=True))
     assert sorted(e.id for e in eps) == sorted(s.episode_id(cfg) for _, s in jobs)
+
+
+def test_cli_sim_run_errors_are_clean(tmp_path) -> None:
+    import subprocess
+    import sys
+
+    for args, msg in (
+        (["--agent", "bogus"], "unknown agent 'bogus'"),
+        (["--tasks", "0-9"], "--tasks: '0-9' is not a task"),
+        (["--experiment", "nope"], "unknown experiment 'nope'"),
+    ):
+        r = subprocess.run([sys.executable, "-m", "ddlc", "sim", "run", *args, "--out",
+                            str(tmp_path)], capture_output=True, text=True, timeout=60)
+        assert r.returncode == 1, r.stderr
+        assert msg in r.stderr and "Traceback" not in r.stderr
+
+
+def test_demo_end_to_end_small(tmp_path) -> None:
+    from rich.console import Console
+
+    from ddlc.plan.demo import run_demo
+
+    con = Console(file=open(tmp_path / "out.txt", "w"), width=160)  # noqa: SIM115
+    res = run_demo(tmp_path / "demo", jobs=1, variations=1, samples=24, console=con)
+    con.file.close()
+    text = (tmp_path / "out.txt").read_text()
+    assert not res["failed"] and len(res["episodes"]) == 4
+    assert any(f.endswith("report.md") for f in res["report"])
+    assert any(f.endswith(".png") for f in res["report"])
+    for title in ("rescoring R2 alone", "audit: rules engaged", "uptake", "rule insertion"):
+        assert title in text
+    assert text.strip().splitlines()[-1].startswith("demo finished")

@@ -99,5 +99,5 @@ def run_demo(
 
     print_rows(con, insertion_rows(insertion_summary(files)), "rule insertion (R11 at t=3)")
     con.print(f"demo finished in {time.perf_counter() - t0:.0f} s. Episodes: {ep_dir}/ ; "
-              f"figures and report.md: {rep_dir}/", markup=False)
+              f"figures and report.md: {rep_dir}/", markup=False, soft_wrap=True)
     return {"episodes": files, "report": rep["files"], "failed": res.failed}
