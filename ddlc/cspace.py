@@ -200,28 +200,27 @@ def segments_enter_boxes(
 
     On each axis the parameters ``t`` with ``lo < p(t) < hi`` form an open interval (all of R
     or nothing when the segment does not move on that axis); the segment enters the box when
-    ``max(0, t_enter_x, t_enter_y) < min(1, t_exit_x, t_exit_y)``.
+    ``max(0, t_enter_x, t_enter_y) < min(1, t_exit_x, t_exit_y)``.  A segment that does not
+    move along an axis gets ``±inf`` there, or NaN when it runs along the slab's edge, which
+    makes the comparison false (an edge is not the interior).
     """
     n = len(p0)
     if len(boxes) == 0 or n == 0:
         return np.zeros((n, len(boxes)) if per_box else n, dtype=bool)
-    d = p1 - p0
-    t_lo = np.zeros((n, len(boxes)))
-    t_hi = np.ones((n, len(boxes)))
-    with np.errstate(divide="ignore", invalid="ignore"):
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inv = 1.0 / (p1 - p0)  # ±inf on an axis the segment does not move along
+        t_lo = t_hi = None
         for axis in (0, 1):
-            lo, hi = boxes[:, axis], boxes[:, axis + 2]
             o = p0[:, axis : axis + 1]
-            da = d[:, axis : axis + 1]
-            still = np.abs(da) < 1e-300  # also subnormal moves: 1/da would overflow
-            inv = 1.0 / np.where(still, 1.0, da)
-            ta = (lo - o) * inv
-            tb = (hi - o) * inv
-            inside = (lo < o) & (o < hi)
-            enter = np.where(still, np.where(inside, -np.inf, np.inf), np.minimum(ta, tb))
-            leave = np.where(still, np.where(inside, np.inf, -np.inf), np.maximum(ta, tb))
-            np.maximum(t_lo, enter, out=t_lo)
-            np.minimum(t_hi, leave, out=t_hi)
+            ta = (boxes[:, axis] - o) * inv[:, axis : axis + 1]
+            tb = (boxes[:, axis + 2] - o) * inv[:, axis : axis + 1]
+            # Not moving: ±inf when strictly inside/outside the slab, NaN (0·inf) on its edge;
+            # NaN propagates through minimum/maximum and makes the final comparison False.
+            enter, leave = np.minimum(ta, tb), np.maximum(ta, tb)
+            t_lo = enter if t_lo is None else np.maximum(t_lo, enter)
+            t_hi = leave if t_hi is None else np.minimum(t_hi, leave)
+        t_lo = np.maximum(t_lo, 0.0)
+        t_hi = np.minimum(t_hi, 1.0)
     hit = t_lo < t_hi
     return hit if per_box else hit.any(axis=1)
 

@@ -451,3 +451,28 @@ def test_cli_lists_interpretations() -> None:
     assert res.exit_code == 0, res.output
     names = {d["name"] for d in json.loads(res.output)}
     assert set(BUILTINS) | {"oriented-swept-box"} <= names
+
+
+def test_slab_test_edge_cases() -> None:
+    """Open boxes: edges and corners are not the interior; still segments are points."""
+    box = Region.of_boxes(np.array([[0.0, 0.0, 1.0, 1.0]]))
+    cases = [
+        ((-1, 0), (2, 0), False),      # along the bottom edge
+        ((0, -1), (0, 2), False),      # along the left edge
+        ((-1, 1), (1, -1), False),     # through the corner (0, 0) only
+        ((-1, 2), (2, -1), True),      # cuts the corner region x + y < 1
+        ((0.5, -1), (0.5, 2), True),   # vertical through the interior
+        ((0.5, 0.5), (0.5, 0.5), True),  # still, inside
+        ((0.0, 0.5), (0.0, 0.5), False),  # still, on the edge
+        ((2, 2), (2, 2), False),       # still, outside
+        ((0.5, 0.5), (3, 3), True),    # starts inside
+        ((1, 0.5), (3, 0.5), False),   # starts on the edge, leaves
+        ((-1, 0.5), (0, 0.5), False),  # ends on the edge
+    ]
+    p0 = np.array([c[0] for c in cases], dtype=float)
+    p1 = np.array([c[1] for c in cases], dtype=float)
+    expect = [c[2] for c in cases]
+    assert box.segments_enter(p0, p1).tolist() == expect
+    # the shapely code path (an extra vertex keeps the square off the box fast path)
+    general = Region(_geom=shapely.Polygon([(0, 0), (1, 0), (1, 1), (0, 1), (0, 0.5)]))
+    assert general.segments_enter(p0, p1).tolist() == expect
