@@ -165,3 +165,16 @@ def test_demo_end_to_end_small(tmp_path) -> None:
     for title in ("rescoring R2 alone", "audit: rules engaged", "uptake", "rule insertion"):
         assert title in text
     assert text.strip().splitlines()[-1].startswith("demo finished")
+
+
+def test_oracle_plans_with_ground_truth_physics() -> None:
+    runner = Runner(RunConfig(agent="oracle", samples=24, strokes=8, engine=ENGINE, max_steps=4))
+    assert runner.cfg.model_used == "physics"
+    ep = runner.run(EpisodeSpec(3, 5, 0), signs={0: "white"})
+    plans = {p["t"]: p for p in ep.meta["plans"]}
+    for s in ep.steps:
+        assert s.predicted_xy is None and s.perceived_xy == s.xy_before
+        if s.action is not None:
+            # The physics model's prediction of the executed stroke is what happened.
+            assert np.allclose(plans[s.t]["predicted_xy"][0], s.xy_after, atol=1e-5)
+            assert cells(runner, plans[s.t]["predicted_xy"][0])[0] != 4
