@@ -147,12 +147,16 @@ class OrientedSweptBox(Interpretation):
     def segments_enter(
         self, raw: Region, cspace: Region, margin: float, xy0: np.ndarray, xy1: np.ndarray
     ) -> np.ndarray:
+        if margin <= 0:  # a point body: the plain segment test
+            return super().segments_enter(raw, cspace, margin, xy0, xy1)
         rects = self._rects(margin, xy0, xy1)
         return shapely.relate_pattern(rects, raw.geom, "T********")
 
     def segments_inside(
         self, raw: Region, cspace: Region, margin: float, xy0: np.ndarray, xy1: np.ndarray
     ) -> np.ndarray:
+        if margin <= 0:
+            return super().segments_inside(raw, cspace, margin, xy0, xy1)
         rects = self._rects(margin, xy0, xy1)
         return shapely.covers(raw.geom, rects)
 
