@@ -143,6 +143,7 @@ def test_cli_sim_run_errors_are_clean(tmp_path) -> None:
         (["--agent", "bogus"], "unknown agent 'bogus'"),
         (["--tasks", "0-9"], "--tasks: '0-9' is not a task"),
         (["--experiment", "nope"], "unknown experiment 'nope'"),
+        (["--interp", "nope"], "unknown interpretation 'nope'"),
     ):
         r = subprocess.run([sys.executable, "-m", "ddlc", "sim", "run", *args, "--out",
                             str(tmp_path)], capture_output=True, text=True, timeout=60)

@@ -61,6 +61,7 @@ def run(
                   engine=engine, seed=seed)
         for a in agents
     ]
+    cfgs[0].check()
     pairs = parse_tasks(tasks, load_world(None))
     specs = make_specs(pairs, variations)
     jobs_list = [(c, s) for c in cfgs for s in specs]

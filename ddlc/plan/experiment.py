@@ -74,6 +74,19 @@ class RunConfig:
         if self.cushion is not None and self.cushion < 0:
             raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
 
+    def check(self) -> None:
+        """Fail early, with a clean :class:`DdlcError`, on a bad interpretation, lawset or engine."""
+        import ddlc
+        from ddlc.interpret import load_interpretation
+        from ddlc.reason import ENGINES
+
+        if self.engine not in ENGINES:
+            raise DdlcError(f"unknown engine {self.engine!r}; expected one of: {', '.join(ENGINES)}")
+        load_interpretation(self.interp, cushion=self.cushion)
+        ddlc.load_lawset(_shipped_or_local(self.lawset))
+        if self.experiment == "insertion":
+            ddlc.load_lawset(_shipped_or_local(self.amendment))
+
     @property
     def agent_type(self) -> Agent:
         return agent_named(self.agent, self.lam)
