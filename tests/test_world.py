@@ -124,3 +124,22 @@ def test_bindings_match_atoms() -> None:
     assert w.binding_for("off_grid")[0].kind == "outside"  # type: ignore[index]
     assert w.binding_for("sign(red)") is None
     assert w.binding_for("in_cell(4, 5)") is None
+
+
+def test_shipped_worlds_by_name() -> None:
+    assert load_world("paper").name == "paper"
+    w = load_world("grid4x5")
+    assert w.n_cells == 20 and w.to_json()["bounds"] == pytest.approx([0, 0, 0.5, 0.4])
+    with pytest.raises(DdlcError, match="no shipped world"):
+        load_world("moon")
+
+
+def test_binding_where_and_margin_parse(tmp_path: Path) -> None:
+    w = load_world()
+    b, env = w.binding_for("in_start_cell")  # type: ignore[misc]
+    assert env == {} and b.where == (("start_cell", ("S",)),) and b.goal_priority == 30
+    assert w.binding_for("off_grid")[0].margin == "body"  # type: ignore[index]
+    f = tmp_path / "m.toml"
+    f.write_text(GRID_4X5.replace("outside = true", "outside = true\nmargin = 'half'"))
+    with pytest.raises(DdlcError, match="margin: expected one of full, body, none"):
+        load_world(f)
