@@ -142,3 +142,17 @@ def test_corner_clip_is_caught(cell, corner, depth, reach, d, body) -> None:  # 
     assert box.segments_enter(a, e)[0] and box.segments_enter(e, a)[0]
     assert not cs.segment_valid(a, e)[0]
     assert not cs.motion_valid(a, e)[0]
+
+
+@FAST
+@given(segs, cushion, st.sampled_from(["center", "footprint"]))
+def test_motion_valid_relaxes_segment_valid_only_for_escapes(s, d, body) -> None:  # type: ignore[no-untyped-def]
+    """Planning edges: every exactly valid segment is valid; the extra ones start inside an
+    obstacle (or off the grid) and end at a valid pose."""
+    cs = lower(LAW, load_interpretation(f"{body}-full-path", cushion=d), WORLD)
+    p0, p1 = s[:, :2], s[:, 2:]
+    exact, plan = cs.segment_valid(p0, p1), cs.motion_valid(p0, p1)
+    assert np.all(plan >= exact)
+    extra = plan & ~exact
+    assert np.all(~cs.state_valid(p0[extra]))
+    assert np.all(cs.state_valid(p1[extra]))
