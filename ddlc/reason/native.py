@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from array import array
 from collections.abc import Iterable
+from itertools import compress
 
 import numpy as np
 
@@ -117,26 +118,21 @@ class NativeEngine:
         L = 7 if prop else 4
         self._L, self._prop, self._team = L, prop, team
 
-        seen: set[str] = set(theory.inputs)
-        seen.update(f.atom for f in theory.facts)
-        for r in theory.rules:
-            for h in r.head:
-                seen.add(h.atom)
-            for b in r.body:
-                seen.add(b.lit.atom)
-        for a, b in theory.conflicts:
-            seen.add(a.atom)
-            seen.add(b.atom)
-        atoms = sorted(seen)  # the order of Theory.atoms() and conclusions.all_keys()
-        self._atoms = atoms
-        aid = {a: i for i, a in enumerate(atoms)}
-        self._aid = aid
-        nl = 2 * len(atoms)
-        S = nl * L
-        self._nl, self._S = nl, S
+        # atom ids in first-seen order (keys are matched to slots, so no sorting is needed)
+        atoms: list[str] = []
+        aid: dict[str, int] = {}
 
         def lid(lit: GLit) -> int:
-            return 2 * aid[lit.atom] + lit.neg
+            a = aid.get(lit.atom)
+            if a is None:
+                a = aid[lit.atom] = len(atoms)
+                atoms.append(lit.atom)
+            return 2 * a + lit.neg
+
+        for x in theory.inputs:
+            lid(GLit(x))
+        for f in theory.facts:
+            lid(f)
 
         # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
@@ -151,7 +147,7 @@ class NativeEngine:
         self._opp_extra = extra
 
         def cond(b: GBody, delta: bool) -> int:
-            li = 2 * aid[b.lit.atom] + b.lit.neg
+            li = lid(b.lit)
             if b.modal is None:
                 return (li * L + (D if delta else DF)) * 2
             return (li * L + (OB if b.modal == "O" else PE)) * 2 + (1 if b.negated else 0)
@@ -180,8 +176,36 @@ class NativeEngine:
             bcount.append(len(bs))
             return len(inst_rule) - 1
 
+        sup_ids = {x for pair in theory.superiority for x in pair}
+        DEFEASIBLE = Kind.DEFEASIBLE
         for ri, r in enumerate(theory.rules):
-            mine = rule_insts.setdefault(r.id, [])
+            if r.mode is None and r.kind is DEFEASIBLE and not extra:
+                # the common case, inlined: factual defeasible rule, complement only
+                h = lid(r.head[0])
+                n = 0
+                for b in r.body:
+                    if b.modal is None:
+                        lt = b.lit
+                        a = aid.get(lt.atom)
+                        if a is None:
+                            a = lid(lt) >> 1
+                        cflat.append(((2 * a + lt.neg) * L + DF) * 2)
+                    else:
+                        cflat.append(cond(b, False))
+                    n += 1
+                ss = h * L + DF
+                if r.id in sup_ids:
+                    rule_insts.setdefault(r.id, []).append(len(inst_rule))
+                inst_rule.append(ri)
+                dsup.append(-1)
+                supslot.append(ss)
+                ccount.append(n)
+                aflat.append((h ^ 1) * L + DF)
+                acount.append(1)
+                bflat.append(ss)
+                bcount.append(1)
+                continue
+            mine = rule_insts.setdefault(r.id, []) if r.id in sup_ids else []
             defeater = r.kind is Kind.DEFEATER
             if r.mode is None:
                 h = lid(r.head[0])
@@ -216,6 +240,11 @@ class NativeEngine:
                     ss = -1 if defeater else h * L + PE
                     mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
                                     [m * L + OB for m in opps]))
+        self._atoms = atoms
+        self._aid = aid
+        nl = 2 * len(atoms)
+        S = nl * L
+        self._nl, self._S = nl, S
         ni = len(inst_rule)
         self._ni = ni
         self._inst_rule = array("i", inst_rule)
@@ -710,13 +739,19 @@ class NativeEngine:
                     continue
                 X = supslot[i]
                 if team:
-                    if X >= 0:
-                        set_sup(X, i)
+                    if X >= 0 and not st[X]:  # set_sup + try_plus, inlined
+                        if not supapp[X]:
+                            supapp[X] = 1
+                            by[X] = i
+                        if splus[X] or (gplus[X] == 0 and open_[X] == 0):
+                            st[X] = 1
+                            plus.append(X)
+                            derived(X, 0)
                     for p in beat_data[beat_off[i]:beat_off[i + 1]]:
                         close(p)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            if livebeat[p] == 0:
+                            if livebeat[p] == 0 and not st[pX[p]]:
                                 attacker_wins(p)
                 else:
                     if X >= 0 and cnt_sp[i] == 0 and not dead[i]:
@@ -852,26 +887,28 @@ class NativeEngine:
             st[Dsl] * 3 + st[Dsl + DF],
             st[Dsl + OB] + 16,
             st[Dsl + PE] + 16,
-        ]).tolist()
+        ])
+        decided = ((codes & 15) != 0).tolist()
         del st
-        proved = {k: _TAGS[c] for k, c in zip(self.keys(), codes, strict=True) if c & 15}
+        # all C-level: zip keys with their tag sets, keep the decided ones
+        tagsets = map(_TAGS.__getitem__, codes.tolist())
+        proved = dict(compress(zip(self.keys(), tagsets, strict=True), decided))
         for f in unknown:
             proved[str(f)] = _PLAIN_TAGS[4]
         rules: dict[tuple[str, str], str] = {}
-        by = s["by"]
-        labels = self._labels
-        atoms = self._atoms
-        prefix = ("+D", ""), ("+d", ""), ("+d", "[O]"), ("+d", "[P]")
-        for X in s["plus"]:
-            r = by[X]
-            if r < 0:
-                continue
-            lay = X % L
-            if lay > PE:
-                continue
-            li = X // L
-            tag, pre = prefix[lay]
-            rules[(tag, pre + ("~" if li & 1 else "") + atoms[li >> 1])] = labels[r]
+        if s["plus"]:
+            pl = np.array(s["plus"], dtype=np.int64)
+            byv = _i32(s["by"])[pl]
+            lay = pl % L
+            keep = (byv >= 0) & (lay <= PE)
+            pl, byv, lay = pl[keep], byv[keep], lay[keep]
+            kidx = (pl // L + self._nl * np.maximum(lay - 1, 0)).tolist()
+            definite = (lay == D).tolist()
+            keys, labels = self.keys(), self._labels
+            rules = {
+                ("+D" if dd else "+d", keys[k]): labels[r]
+                for dd, k, r in zip(definite, kidx, byv.tolist(), strict=True)
+            }
         from ddlc.reason.explain import explain
 
         return Conclusions(

@@ -1,0 +1,197 @@
+"""Benchmark of the native engine: paper-lawset decision latency and the scaling families.
+
+    python benchmarks/bench_native.py                 # everything, families up to 10^6 rules
+    python benchmarks/bench_native.py --max-exp 5     # families up to 10^5 rules
+    python benchmarks/bench_native.py --paper-only
+
+Paper lawset: median latency of one deontic decision (``NativeEngine.reason`` on a fresh,
+randomly drawn situation each call: sign colour, probe cell, true cell, goal, visited centre),
+and of the same call through ``Reasoner.reason`` with facts given as text.
+
+Families (ddl-semantics.md §3): each size runs in a fresh subprocess; ``index`` is
+``NativeEngine(theory)`` (compiling the theory and propagating what holds whatever the facts),
+``reason`` is one ``reason()`` call including the ``Conclusions`` value (every key of
+``all_keys``), ``total`` their sum (wall clock), ``CPU s`` the process CPU time of the same
+span (robust on a shared machine); ``peak RSS`` is the subprocess's maximum resident memory
+(Python, numpy, the generated Theory objects and the engine); ``growth`` is total time over the
+previous size's (CPU time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import platform
+import random
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+#: (row name, family, semantics keyword arguments)
+ROWS = [
+    ("chain", "chain", {}),
+    ("chain-strict", "chain-strict", {}),
+    ("circle", "circle", {}),
+    ("circle (well-founded)", "circle", {"well_founded": True}),
+    ("levels", "levels", {}),
+    ("levels- (propagation)", "levels-", {"ambiguity": "propagation"}),
+    ("teams", "teams", {}),
+    ("teams (no team defeat)", "teams", {"team_defeat": False}),
+    ("tree k=3", "tree", {}),
+    ("dag k=3", "dag", {}),
+    ("mix k=9", "mix", {}),
+]
+
+
+def paper_latency(n: int = 3000, seed: int = 0) -> dict:
+    import ddlc
+    from ddlc.reason import Reasoner
+    from ddlc.reason.native import NativeEngine
+    from ddlc.resources import data_path
+    from ddlc.theory import GLit
+
+    law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
+    rng = random.Random(seed)
+
+    def situation() -> list[str]:
+        facts = ["cube", "start_cell(0)", f"goal_cell({rng.randrange(9)})",
+                 f"sign({rng.choice(['white', 'yellow', 'green', 'red'])})",
+                 f"in_cell({rng.randrange(9)})", f"occupies({rng.randrange(9)})"]
+        if rng.random() < 0.3:
+            facts.append("visited(4)")
+        return facts
+
+    situations = [situation() for _ in range(n)]
+    glits = [[GLit.of(f) for f in s] for s in situations]
+    t0 = time.perf_counter()
+    engine = NativeEngine(law.theory)
+    index_s = time.perf_counter() - t0
+    engine.reason(glits[0])  # warm the key list
+    times = []
+    for facts in glits:
+        t = time.perf_counter()
+        engine.reason(facts)
+        times.append(time.perf_counter() - t)
+    reasoner = Reasoner(law)
+    times_text = []
+    for facts in situations:
+        t = time.perf_counter()
+        reasoner.reason(facts)
+        times_text.append(time.perf_counter() - t)
+    return {
+        "rules": len(law.theory.rules),
+        "keys": len(engine.keys()),
+        "index_ms": index_s * 1e3,
+        "median_ms": statistics.median(times) * 1e3,
+        "p90_ms": sorted(times)[int(0.9 * n)] * 1e3,
+        "median_text_ms": statistics.median(times_text) * 1e3,
+        "calls": n,
+    }
+
+
+def one_family(family: str, rules: int, sem: dict) -> dict:
+    """Run in a subprocess: build, index, reason; report times and peak memory."""
+    from ddlc.reason import families
+    from ddlc.reason.conclusions import Semantics
+    from ddlc.reason.native import NativeEngine
+
+    params = families.for_size(family, rules)
+    t0 = time.perf_counter()
+    theory = families.build(family, *params)
+    t1, c1 = time.perf_counter(), time.process_time()
+    engine = NativeEngine(theory, Semantics(**sem))
+    t2 = time.perf_counter()
+    concl = engine.reason([])
+    t3, c3 = time.perf_counter(), time.process_time()
+    return {
+        "cpu_s": c3 - c1,
+        "params": list(params),
+        "rules": len(theory.rules),
+        "build_s": t1 - t0,
+        "index_s": t2 - t1,
+        "reason_s": t3 - t2,
+        "total_s": t3 - t1,
+        "keys": len(concl.proved),
+        "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
+    }
+
+
+def run_family(family: str, rules: int, sem: dict, timeout: float) -> dict | None:
+    cmd = [sys.executable, __file__, "--one", family, str(rules), json.dumps(sem)]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True)
+    except subprocess.TimeoutExpired:
+        return None
+    except subprocess.CalledProcessError as e:
+        print(e.stderr, file=sys.stderr)
+        return None
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+def machine() -> str:
+    cpu = platform.processor() or platform.machine()
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                cpu = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return (f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
+            f"{platform.system()} {platform.release()}")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--max-exp", type=int, default=6, help="largest family size 10^N rules")
+    ap.add_argument("--min-exp", type=int, default=3)
+    ap.add_argument("--paper-only", action="store_true")
+    ap.add_argument("--families", nargs="*", help="row names to run (default: all)")
+    ap.add_argument("--timeout", type=float, default=300.0, help="seconds per family size")
+    ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        fam, rules, sem = args.one
+        print(json.dumps(one_family(fam, int(rules), json.loads(sem))))
+        return
+
+    print(f"machine: {machine()}")
+    p = paper_latency()
+    print("\n## paper lawset (one deontic decision, fresh random facts each call)\n")
+    print(f"ground rules {p['rules']}, keys {p['keys']}, index {p['index_ms']:.2f} ms")
+    print(f"NativeEngine.reason: median {p['median_ms']:.3f} ms, p90 {p['p90_ms']:.3f} ms "
+          f"over {p['calls']} calls (target <= 0.1 ms)")
+    print(f"Reasoner.reason (facts as text, parsed): median {p['median_text_ms']:.3f} ms")
+    if args.paper_only:
+        return
+
+    print("\n## families (index + one reason call, fresh process per size)\n")
+    head = (f"| {'family':24} | {'rules':>9} | {'index s':>8} | {'reason s':>8} | {'total s':>8} "
+            f"| {'CPU s':>7} | {'growth':>6} | {'peak RSS MB':>11} |")
+    print(head)
+    print("|" + "|".join("-" * (len(c)) for c in head.split("|")[1:-1]) + "|")
+    for name, fam, sem in ROWS:
+        if args.families and name not in args.families and fam not in args.families:
+            continue
+        prev = None
+        for e in range(args.min_exp, args.max_exp + 1):
+            r = run_family(fam, 10**e, sem, args.timeout)
+            if r is None:
+                print(f"| {name:24} | {'10^' + str(e):>9} | {'timeout or error':>48} |")
+                break
+            growth = f"{r['cpu_s'] / prev:.1f}x" if prev else ""
+            prev = r["cpu_s"]
+            print(f"| {name:24} | {r['rules']:>9} | {r['index_s']:>8.3f} | {r['reason_s']:>8.3f} "
+                  f"| {r['total_s']:>8.3f} | {r['cpu_s']:>7.3f} | {growth:>6} "
+                  f"| {r['peak_rss_mb']:>11.0f} |", flush=True)
+
+
+if __name__ == "__main__":
+    main()
