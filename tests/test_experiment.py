@@ -115,6 +115,10 @@ def test_legal_layer_facts_and_judges() -> None:
     assert j is not None
     v = j.violates(np.zeros((2, 2)), np.array([[0.0, 0.0], [0.13, 0.13]]))
     assert v.tolist() == [True, False]
+    inside = layer.decide(4, step_facts("white", 4, 4, {0, 4}, 8, 0)).ledger
+    assert {("[O]~in_cell(4)", "R2"), ("[O]~in_cell(4)", "R10"),
+            ("[O]exit_cell(4)", "R10")} <= set(inside)
+    assert not any(lit.startswith("[P]") for lit, _ in inside), "implied permissions left out"
     red = layer.decide(3, step_facts("red", 3, 3, {3}, 8, 0))
     assert red.frozen
     assert judge_for(red.constraints, "at_rest", agent_named("social"), goal, goal, None) is None
