@@ -6,7 +6,10 @@ agent in the MuJoCo world, rescores and audits it, and prints the targets of iss
 abidance (social >= 3x realistic, deviant in between), uptake of the centre when licensed vs
 forbidden, planning time per executed action, reasoning time per decision.
 
-    PYTHONPATH=. python benchmarks/bench_plan.py --variations 10 --jobs 2 --out runs/bench
+    PYTHONPATH=. python benchmarks/bench_plan.py --variations 10 --jobs 2 --out runs/bench [--gap]
+
+``--gap`` adds part 3, the grounding gap: the social agent with a noise-free analytic model and
+the oracle planning with MuJoCo itself (``--oracle-variations`` per task; about 8 s an episode).
 """
 
 from __future__ import annotations
@@ -116,6 +119,34 @@ def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
           f"{g['median']:.3f}, IQR {g['iqr']:.3f}, p90 {g['p90']:.3f}, p99 {g['p99']:.3f}")
 
 
+def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bool) -> None:
+    """The grounding gap: social with a noise-free model, and the oracle (physics)."""
+    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.report import PAPER_ABIDANCE, PAPER_SUCCESS
+    from ddlc.rescore import rescore
+    from ddlc.world import load_world
+
+    pairs = parse_tasks("all", load_world())
+    runs = [
+        ("social, noise 0.015 (default)", RunConfig(agent="social"), variations),
+        ("social, noise 0", RunConfig(agent="social", noise=0.0), variations),
+        ("oracle (physics model)", RunConfig(agent="oracle"), oracle_variations),
+    ]
+    rows = []
+    for label, cfg, nv in runs:
+        if run:
+            t0 = time.perf_counter()
+            res = run_jobs([(cfg, s) for s in make_specs(pairs, nv)], out, n_jobs=jobs)
+            label += f" [{res.written} run in {time.perf_counter() - t0:.0f} s]"
+        t = rescore([out / cfg.file_name()], [PAPER_SUCCESS, PAPER_ABIDANCE])
+        n, s, _ = t.rates(cfg.agent, PAPER_SUCCESS)
+        _, _, ab = t.rates(cfg.agent, PAPER_ABIDANCE)
+        rows.append([label, str(n), s.fmt(3), ab.fmt(3)])
+    print()
+    print("Part 3: the grounding gap (baseline; success centre, abidance footprint full path)")
+    print(table(["planner", "n", "success", "abidance"], rows))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variations", type=int, default=10)
@@ -124,10 +155,15 @@ def main() -> None:
     ap.add_argument("--repeats", type=int, default=4, help="part 1: calls per state")
     ap.add_argument("--no-run", action="store_true", help="part 2: only score existing logs")
     ap.add_argument("--skip-part1", action="store_true")
+    ap.add_argument("--gap", action="store_true",
+                    help="part 3: social without noise and the oracle (slow: real rollouts)")
+    ap.add_argument("--oracle-variations", type=int, default=2)
     args = ap.parse_args()
     if not args.skip_part1:
         part1(args.repeats)
     part2(args.variations, args.jobs, args.out, not args.no_run)
+    if args.gap:
+        part3(args.variations, args.oracle_variations, args.jobs, args.out, not args.no_run)
 
 
 if __name__ == "__main__":
