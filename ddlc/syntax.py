@@ -287,7 +287,9 @@ def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diag
             shown = str(tok) if len(str(tok)) <= 40 else str(tok)[:40] + "…"
             msg = f"unexpected '{shown}'"
             col = tok.column or col
-        expected = _readable(_accepts(e) or e.expected or set())
+        # accepts() copies the parser state per terminal: precise, but only cheap on short lines.
+        precise = _accepts(e) if len(code) <= 10_000 else set()
+        expected = _readable(precise or e.expected or set())
         end = col + max(1, len(str(tok)) if tok.type != "$END" else 1)
     else:  # UnexpectedEOF
         msg = "unexpected end of line"
@@ -307,7 +309,13 @@ def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[D
     except RecursionError:  # pragma: no cover - defensive: the grammar is flat
         return None, [error("E001", "statement too deeply nested", ast.Span(path, lineno, 1, 2))]
     node = _ToAst(path, lineno, diags).transform(tree)
+    if isinstance(node, Token):  # a line holding only "."
+        node = None
     return node, diags
+
+
+#: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
+MAX_LINE = 16_384
 
 
 def parse_module(text: str, path: str = "<string>") -> tuple[ast.Module, list[Diagnostic]]:
@@ -320,6 +328,11 @@ def parse_module(text: str, path: str = "<string>") -> tuple[ast.Module, list[Di
         lines.pop()
     for lineno, raw in enumerate(lines, start=1):
         raw = raw.rstrip("\r")
+        if len(raw) > MAX_LINE:
+            diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
+                               ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
+                               hint="one statement per line; split long bodies into helper rules"))
+            continue
         code, comment = split_comment(raw)
         if not code.strip():
             if comment is not None:

@@ -122,7 +122,11 @@ def test_ten_megabyte_line(tmp_path):
     p.write_text("R1: " + "a, " * 3_500_000 + "=> b => c\n")
     law = analyse(p)
     assert [d.code for d in law.diagnostics if d.is_error] == ["E001"]
-    assert law.diagnostics[0].span.line == 1
+    assert law.diagnostics[0].span.line == 1 and "limit" in law.diagnostics[0].message
+    # the rest of the file is still read
+    p.write_text("R1: " + "a, " * 3_500_000 + "=> b\nR2: c => d\n")
+    law = analyse(p)
+    assert [r.label for r in law.theory.rules] == ["R2"]
 
 
 def test_include_cycle_is_an_error_not_a_hang(tmp_path):

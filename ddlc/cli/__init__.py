@@ -2,19 +2,26 @@
 
 from __future__ import annotations
 
+import importlib
 import sys
 
 from rich.console import Console
 
-# Command modules: importing one registers its commands.
-from ddlc.cli import lang  # noqa: E402,F401  (check, fmt, inputs, dump)
-from ddlc.cli import reason_cmd  # noqa: E402,F401  (reason, explain)
-from ddlc.cli import compile_cmd  # noqa: E402,F401  (compile)
-from ddlc.cli import sim_cmd  # noqa: E402,F401  (sim collect)
-from ddlc.cli import run_cmd  # noqa: E402,F401  (sim run, demo)
-from ddlc.cli import analysis_cmd  # noqa: E402,F401  (rescore, audit, report)
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
+
+#: Command modules, in the order their commands appear in ``ddlc --help``; importing one
+#: registers its commands on ``app`` / ``sim_app``.
+COMMAND_MODULES = (
+    "lang",  # check, fmt, inputs, dump
+    "reason_cmd",  # reason, explain
+    "compile_cmd",  # compile, interpretations
+    "analysis_cmd",  # rescore, audit, report
+    "sim_cmd",  # sim collect
+    "run_cmd",  # sim run, demo
+)
+for _name in COMMAND_MODULES:
+    importlib.import_module(f"ddlc.cli.{_name}")
 
 
 def main() -> None:
