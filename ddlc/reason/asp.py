@@ -19,6 +19,7 @@ from collections.abc import Iterable
 from pathlib import Path
 
 import clingo
+from clingo import ast
 
 from ddlc.reason.conclusions import Conclusions, Semantics, key
 from ddlc.theory import GBody, GLit, GRule, Kind, Theory
@@ -39,6 +40,35 @@ _TAG = {
     "mP": ("-d", "P"),
 }
 _MODAL_INDEX = {None: 0, "O": 1, "P": 2}
+
+
+def _sections(text: str) -> dict[str, str]:
+    """The ``#program name(k).`` sections of the encoding, each with its directive."""
+    out: dict[str, str] = {}
+    name = None
+    for line in text.splitlines(keepends=True):
+        if line.startswith("#program "):
+            name = line[len("#program "):].split("(")[0].strip()
+            out[name] = ""
+        if name is not None:
+            out[name] += line
+    return out
+
+
+#: the encoding's parts, read once (only the parts the options need go into an engine)
+SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
+_AST: dict[str, list[ast.AST]] = {}
+
+
+def _statements(part: str) -> list[ast.AST]:
+    """The parsed statements of one part (parsed once per process, added to every engine)."""
+    stms = _AST.get(part)
+    if stms is None:
+        stms = []
+        ast.parse_string(SECTIONS[part], stms.append)
+        _AST[part] = stms
+    return stms
+
 _SHOW = "".join(f"#show {p}/2.\n" for p in _TAG) + "#show why/4.\n#show unf/3.\n"
 
 
@@ -57,8 +87,11 @@ class ClingoEngine:
         self.semantics = semantics
         self.theory = Theory()
         self._ctl = clingo.Control(["--warn=none"])
-        self._ctl.load(str(ENCODING))
         self._ctl.add("show", [], _SHOW)
+        with ast.ProgramBuilder(self._ctl) as builder:
+            for part in self._parts():
+                for stm in _statements(part):
+                    builder.add(stm)
         self._atom_ids: dict[str, int] = {}
         self._lits: list[GLit] = []
         self._keys: list[list[str]] = [[], [], []]  # plain, [O], [P] key of literal id
@@ -69,6 +102,14 @@ class ClingoEngine:
         self._inputs: set[int] = set()  # literal ids whose in(L) is currently true
         self._cache: dict[clingo.Symbol, tuple] = {}
         self._add(theory, first=True)
+
+    def _parts(self) -> list[str]:
+        """The encoding's parts for this engine's semantics options."""
+        sem = self.semantics
+        parts = ["step", sem.ambiguity, "team" if sem.team_defeat else "noteam"]
+        if sem.well_founded:
+            parts += ["wf", "wf_team" if sem.team_defeat else "wf_noteam"]
+        return parts
 
     # -- building -------------------------------------------------------------------------
     def _lit(self, lit: GLit, new: list[str]) -> int:
@@ -136,11 +177,7 @@ class ClingoEngine:
         part = f"theory{step}"
         self._ctl.add(part, [], self._facts(theory))
         k = [clingo.Number(step)]
-        sem = self.semantics
-        parts = [(part, []), ("step", k), (sem.ambiguity, k)]
-        parts.append(("team" if sem.team_defeat else "noteam", k))
-        if sem.well_founded:
-            parts += [("wf", k), ("wf_team" if sem.team_defeat else "wf_noteam", k)]
+        parts = [(part, [])] + [(p, k) for p in self._parts()]
         if first:
             parts.append(("show", []))
         self._ctl.ground(parts)

@@ -190,6 +190,7 @@ mP(k,L) :- act(k), wn(p,L).
 possD(k,L) :- fact(k,L).
 possD(k,L) :- rs(k,R,L), act(k), epD(k,E) : body(R,E).
 epD(k,E) :- elem(E,l,L), possD(k,L).
+epD(k,E) :- elem(E,T,_), T != l, ep(k,E).
 
 ep(k,E) :- elem(E,l,L),  possd(k,L).
 ep(k,E) :- elem(E,o,L),  possO(k,L).
