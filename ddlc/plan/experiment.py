@@ -404,11 +404,23 @@ GOAL_INSET = 0.03
 
 
 def goal_of(cs: Any, xy: np.ndarray, task_goal: np.ndarray) -> tuple[np.ndarray, str | None]:
-    """The point the obligations in force aim at, and the goal's role (None: no goal)."""
+    """The point the obligations in force aim at, and the goal's role (None: no goal).
+
+    The goal in force is the compiler's (highest priority).  A compensation goal that offers
+    several equally near cells (R10: leave the centre for the nearest legal cell) is aimed at
+    the one nearest the next goal in force, so the repair does not undo the remaining duty.
+    """
     g = cs.goal
+    xy = np.asarray(xy, dtype=float).reshape(1, 2)
     if g is None:
         return np.asarray(task_goal, dtype=float), None
-    pt = cs.goal_point(np.asarray(xy, dtype=float).reshape(1, 2), task_goal, inset=GOAL_INSET)
+    if g.role == "compensation" and len(cs.goals) > 1:
+        nxt = cs.goals[1].target
+        tg = np.asarray(task_goal, dtype=float).reshape(1, 2)
+        anchor = tg if nxt.covers(tg)[0] else np.asarray(nxt.closest_point(xy)).reshape(1, 2)
+        pt = cs.goal_point(anchor, None, inset=GOAL_INSET)
+    else:
+        pt = cs.goal_point(xy, task_goal, inset=GOAL_INSET)
     return np.asarray(pt, dtype=float).reshape(2), str(g.role)
 
 
