@@ -183,3 +183,26 @@ def test_oracle_plans_with_ground_truth_physics() -> None:
             # The physics model's prediction of the executed stroke is what happened.
             assert np.allclose(plans[s.t]["predicted_xy"][0], s.xy_after, atol=1e-5)
             assert cells(runner, plans[s.t]["predicted_xy"][0])[0] != 4
+
+
+def test_compensation_aims_towards_the_next_duty() -> None:
+    from ddlc import load_lawset
+    from ddlc.interpret import load_interpretation
+    from ddlc.plan.experiment import goal_of
+    from ddlc.world import load_world
+
+    world = load_world()
+    layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
+                       world, engine=ENGINE)
+    layer.amend(load_lawset("lawsets/paper-r11.ddl"), 3)
+    # 1 -> 7 task, cube in the centre when R11 arrives: leave the centre, then return to 1.
+    d = layer.decide(3, step_facts("white", 4, 4, {1, 4}, 7, 1))
+    assert [g.role for g in d.constraints.goals][:2] == ["compensation", "return-to-start"]
+    task_goal = world.cell_center(7)
+    pt, role = goal_of(d.constraints, np.array([0.0, 0.01]), task_goal)
+    assert role == "compensation" and world.cell_of(pt.reshape(1, 2))[0] == 1
+    # Without R11 the repair heads for the nearest legal cell, here the task's.
+    plain = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
+                       world, engine=ENGINE).decide(0, step_facts("white", 4, 4, {1, 4}, 7, 1))
+    pt2, _ = goal_of(plain.constraints, np.array([0.0, 0.01]), task_goal)
+    assert world.cell_of(pt2.reshape(1, 2))[0] == 7
