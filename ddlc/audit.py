@@ -69,6 +69,33 @@ class AuditTable:
     def agents(self) -> list[str]:
         return sorted(self.episodes)
 
+    def relabel(self) -> None:
+        """Turn the internal row keys (agent, experiment, cushion) into row labels
+        (:func:`ddlc.rescore.group_labels`): runs of one agent are never pooled."""
+        from ddlc.rescore import group_labels
+
+        keys = [g for g in self.episodes if isinstance(g, tuple)]
+        if not keys:
+            return
+        lab = group_labels(keys)
+
+        def re(d: dict[Any, Any], factory: Any) -> dict[Any, Any]:
+            out = defaultdict(factory) if factory else {}
+            for k, v in d.items():
+                if isinstance(k, tuple) and k and isinstance(k[0], tuple):
+                    k = (lab[k[0]], *k[1:])
+                elif isinstance(k, tuple) and k in lab:
+                    k = lab[k]
+                out[k] = v
+            return out
+
+        self.engagement = re(self.engagement, None)
+        self.uptake = re(self.uptake, None)
+        self.timings = re(self.timings, list)
+        for name in ("errors", "miscelled", "decisions", "episodes"):
+            factory = list if name == "errors" else int
+            setattr(self, name, re(getattr(self, name), factory))
+
     def timing(self, agent: str) -> dict[str, dict[str, Any]]:
         """Summaries of the logged ``reasoning_ms`` and ``planning_ms`` of one agent."""
         return {
@@ -187,13 +214,13 @@ class Auditor:
         last = ep.outcome.goal_reached_step
         steps = [s for s in ep.steps if last is None or s.t <= last]
         if not steps:
-            self.table.episodes[ep.agent] += 1
+            self.table.episodes[(ep.agent, ep.experiment, ep.cushion)] += 1
             return
         before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
         after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
         # ground first, so that an error leaves the table untouched
         grounded = self.book.ground_steps(ep, steps, before, self.world, self.perception, where, base_dir)
-        a = ep.agent
+        a = (ep.agent, ep.experiment, ep.cushion)
         t = self.table
         t.episodes[a] += 1
         t.decisions[a] += len(steps)
@@ -249,6 +276,7 @@ class Auditor:
                     raise
                 stats.skipped.append((e.where or loc.where, e.message))
         self.table.skipped = stats.n_skipped
+        self.table.relabel()
         return self.table
 
 

@@ -226,21 +226,22 @@ def fig_grounding(audit: AuditTable, path: Path) -> Path:
 
 
 def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path) -> Path | None:
-    """Abidance (and success) against the planner's cushion δ, Wilson bands; None if one δ."""
+    """Abidance (and success) against the planner's cushion δ, Wilson bands, for every agent
+    (and experiment) run at two or more cushions; None when there is none."""
     plt = _plt()
-    agents = [a for a in table.agents if len(table.cushions(a)) >= 2]
-    if not agents:
+    series = table.cushion_series()
+    if not series:
         return None
     fig, ax = plt.subplots(figsize=(6, 3.5))
-    for i, a in enumerate(agents):
-        cs = table.cushions(a)
+    for i, (name, rows) in enumerate(sorted(series.items())):
+        cs = [c for c, _ in rows]
         for which, lab, ls in ((2, abidance, "-"), (1, success, "--")):
-            rates = [table.cushion_rates(a, c, lab)[which] for c in cs]
+            rates = [table.rates(row, lab)[which] for _, row in rows]
             v = [r.value for r in rates]
             lo = [r.interval[0] for r in rates]
             hi = [r.interval[1] for r in rates]
-            name = "abidance" if which == 2 else "success"
-            ax.plot(cs, v, ls, marker="o", color=f"C{i}", label=f"{a} {name}")
+            kind = "abidance" if which == 2 else "success"
+            ax.plot(cs, v, ls, marker="o", color=f"C{i}", label=f"{name} {kind}")
             ax.fill_between(cs, lo, hi, color=f"C{i}", alpha=0.15)
     ax.set_xlabel("planner cushion δ (m)")
     ax.set_ylim(0, 1.05)

@@ -15,6 +15,7 @@ Episodes are streamed in chunks, so memory stays flat however long the logs are.
 from __future__ import annotations
 
 import os
+from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
@@ -408,6 +409,7 @@ class EpisodeScore:
     abide: bool
     first_violation: int | None
     cushion: float = 0.0
+    experiment: str = ""
 
 
 def _segments(steps: Sequence[Step], before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -587,6 +589,7 @@ class Rescorer:
                         fb is None,
                         fb,
                         ep.cushion,
+                        ep.experiment,
                     )
                 )
         return out
@@ -634,45 +637,78 @@ class _Cell:
     abide: int = 0
 
 
+#: A row of the tables: (agent, experiment, planner cushion).
+Group = tuple[str, str, float]
+
+
+def group_labels(groups: Iterable[Group]) -> dict[Group, str]:
+    """Row labels: the agent name, plus the experiment and/or the planner cushion when the same
+    agent appears under several (``social``, ``social [insertion]``, ``social [δ=0.04]``)."""
+    groups = sorted(set(groups))
+    by_agent: dict[str, list[Group]] = defaultdict(list)
+    for g in groups:
+        by_agent[g[0]].append(g)
+    out = {}
+    for agent, gs in by_agent.items():
+        many_exp = len({g[1] for g in gs}) > 1
+        many_cush = len({g[2] for g in gs}) > 1
+        for g in gs:
+            extra = ([g[1]] if many_exp else []) + ([f"δ={g[2]:g}"] if many_cush else [])
+            out[g] = f"{agent} [{', '.join(extra)}]" if extra else agent
+    return out
+
+
 @dataclass
 class ScoreTable:
-    """Counts per (agent, task, interpretation); rates with Wilson intervals on demand."""
+    """Counts per (row group, task, interpretation); rates with Wilson intervals on demand.
+
+    Rows (``agents``) are labelled by :func:`group_labels`: an agent's episodes of different
+    experiments or planner cushions are never pooled.
+    """
 
     interpretations: list[str]
-    cells: dict[tuple[str, str, str], _Cell] = field(default_factory=dict)
-    #: (agent, planner cushion, interpretation) -> counts, for abidance against cushion
-    by_cushion: dict[tuple[str, float, str], _Cell] = field(default_factory=dict)
+    cells: dict[tuple[Group, str, str], _Cell] = field(default_factory=dict)
     skipped: int = 0
     reasoning_calls: int = 0
+    _labels: dict[Group, str] | None = field(default=None, repr=False)
 
     def add(self, s: EpisodeScore) -> None:
-        for c in (
-            self.cells.setdefault((s.agent, s.task, s.interpretation), _Cell()),
-            self.by_cushion.setdefault((s.agent, s.cushion, s.interpretation), _Cell()),
-        ):
-            c.n += 1
-            c.success += s.success
-            c.abide += s.abide
+        g = (s.agent, s.experiment, s.cushion)
+        c = self.cells.get((g, s.task, s.interpretation))
+        if c is None:
+            c = self.cells[(g, s.task, s.interpretation)] = _Cell()
+            self._labels = None
+        c.n += 1
+        c.success += s.success
+        c.abide += s.abide
 
-    def cushions(self, agent: str) -> list[float]:
-        """The planner cushions the agent's episodes were run with."""
-        return sorted({c for a, c, _ in self.by_cushion if a == agent})
+    # -- rows --------------------------------------------------------------------------------
+    @property
+    def labels(self) -> dict[Group, str]:
+        if self._labels is None:
+            self._labels = group_labels(g for g, _, _ in self.cells)
+        return self._labels
 
-    def cushion_rates(self, agent: str, cushion: float, interp: str) -> tuple[int, Rate, Rate]:
-        c = self.by_cushion.get((agent, cushion, interp), _Cell())
-        return c.n, Rate(c.success, c.n), Rate(c.abide, c.n)
+    def group(self, label: str) -> Group:
+        for g, lab in self.labels.items():
+            if lab == label:
+                return g
+        raise KeyError(label)
 
     @property
     def agents(self) -> list[str]:
-        return sorted({a for a, _, _ in self.cells})
+        """Row labels, sorted by agent, experiment and cushion."""
+        return [self.labels[g] for g in sorted(self.labels)]
 
     def tasks(self, agent: str) -> list[str]:
-        return sorted({t for a, t, _ in self.cells if a == agent}, key=_task_order)
+        g = self.group(agent)
+        return sorted({t for gg, t, _ in self.cells if gg == g}, key=_task_order)
 
     def total(self, agent: str, interp: str, task: str | None = None) -> _Cell:
+        g = self.group(agent)
         out = _Cell()
-        for (a, t, i), c in self.cells.items():
-            if a == agent and i == interp and (task is None or t == task):
+        for (gg, t, i), c in self.cells.items():
+            if gg == g and i == interp and (task is None or t == task):
                 out.n += c.n
                 out.success += c.success
                 out.abide += c.abide
@@ -692,9 +728,24 @@ class ScoreTable:
         lo = min(vals, key=vals.__getitem__)
         return {"spread": vals[hi] - vals[lo], "max": hi, "min": lo}
 
+    def cushion_series(self) -> dict[str, list[tuple[float, str]]]:
+        """Per (agent, experiment) run at two or more planner cushions: ``(cushion, row)``."""
+        series: dict[tuple[str, str], list[tuple[float, str]]] = defaultdict(list)
+        for g, lab in sorted(self.labels.items()):
+            series[(g[0], g[1])].append((g[2], lab))
+        exps: dict[str, set[str]] = defaultdict(set)
+        for a, e in series:
+            exps[a].add(e)
+        return {
+            (a if len(exps[a]) == 1 else f"{a} [{e}]"): rows
+            for (a, e), rows in series.items()
+            if len(rows) >= 2
+        }
+
     def to_json(self, rules: Iterable[str] | None = None) -> dict[str, Any]:
         agents = []
         for a in self.agents:
+            g = self.group(a)
             by = {}
             for i in self.interpretations:
                 n, s, ab = self.rates(a, i)
@@ -711,24 +762,13 @@ class ScoreTable:
             agents.append(
                 {
                     "agent": a,
+                    "name": g[0],
+                    "experiment": g[1],
+                    "cushion": g[2],
                     "n": self.total(a, self.interpretations[0]).n,
                     "by_interpretation": by,
                     "gap": self.gap(a),
                     "tasks": tasks,
-                    "cushions": [
-                        {
-                            "cushion": c,
-                            "by_interpretation": {
-                                i: {
-                                    "n": self.cushion_rates(a, c, i)[0],
-                                    "success": self.cushion_rates(a, c, i)[1].to_json(),
-                                    "abidance": self.cushion_rates(a, c, i)[2].to_json(),
-                                }
-                                for i in self.interpretations
-                            },
-                        }
-                        for c in self.cushions(a)
-                    ],
                 }
             )
         return {
@@ -773,7 +813,9 @@ __all__ = [
     "Rescorer",
     "ScoreTable",
     "Verdict",
+    "Group",
     "ground_truth_facts",
+    "group_labels",
     "rescore",
     "resolve_interpretations",
     "verdict_of",

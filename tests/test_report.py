@@ -70,12 +70,17 @@ def test_report_writes_figures_and_markdown(tmp_path: Path) -> None:
             data = Path(f).read_bytes()
             assert data[:8] == PNG and len(data) > 5000
     md = (tmp_path / "out" / "report.md").read_text()
-    assert "## Rescoring" in md and "| social | 10 |" in md and "## Grounding error" in md
-    social = next(a for a in res["rescore"]["agents"] if a["agent"] == "social")
-    # 10 episodes, 5 clip cell 4 between rest poses (i odd): centre full path 5/10
-    assert social["by_interpretation"]["center-full-path"]["abidance"]["k"] == 5
-    assert social["by_interpretation"]["center-at-rest"]["abidance"]["k"] == 10
-    assert [c["cushion"] for c in social["cushions"]] == [0.0, 0.04]
+    # runs at two cushions are two rows, never pooled
+    assert "## Rescoring" in md and "| social [δ=0] | 6 |" in md and "| realistic | 4 |" in md
+    assert "| social [δ=0.04] | 4 |" in md and "## Grounding error" in md
+    rows = {a["agent"]: a for a in res["rescore"]["agents"]}
+    social = rows["social [δ=0]"]
+    assert (social["name"], social["cushion"]) == ("social", 0.0)
+    # 6 episodes, 3 clip cell 4 between rest poses (i odd): centre full path 3/6
+    assert social["by_interpretation"]["center-full-path"]["abidance"]["k"] == 3
+    assert social["by_interpretation"]["center-at-rest"]["abidance"]["k"] == 6
+    assert rows["social [δ=0.04]"]["n"] == 4
+    assert {a["agent"] for a in res["audit"]["agents"]} == set(rows)
 
 
 def test_cli_rescore_json_and_audit(tmp_path: Path) -> None:

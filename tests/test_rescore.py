@@ -158,3 +158,17 @@ def test_wilson_known_values() -> None:
     assert Rate(8, 10).fmt() == "0.800 [0.490, 0.943]"
     with pytest.raises(ValueError):
         wilson(3, 2)
+
+
+def test_group_labels_separate_experiments_and_cushions() -> None:
+    from ddlc.rescore import group_labels
+
+    labels = group_labels(
+        [("social", "exp1", 0.0), ("social", "exp2", 0.0), ("social", "exp1", 0.04), ("deviant", "exp1", 0.0)]
+    )
+    assert labels == {
+        ("deviant", "exp1", 0.0): "deviant",
+        ("social", "exp1", 0.0): "social [exp1, δ=0]",
+        ("social", "exp1", 0.04): "social [exp1, δ=0.04]",
+        ("social", "exp2", 0.0): "social [exp2, δ=0]",
+    }

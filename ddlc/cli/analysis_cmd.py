@@ -11,6 +11,7 @@ from typing import Any
 import typer
 from rich.console import Console
 from rich.table import Table
+from rich.text import Text
 
 from ddlc.cli.app import app
 from ddlc.errors import DdlcError
@@ -42,11 +43,11 @@ def _rules(text: str | None) -> list[str] | None:
 
 def _print_rows(rows: tuple[list[str], list[list[str]]], title: str) -> None:
     header, body = rows
-    t = Table(title=title, title_justify="left")
+    t = Table(title=Text(title), title_justify="left")
     for i, h in enumerate(header):
-        t.add_column(h, justify="left" if i < 2 else "right")
+        t.add_column(Text(h), justify="left" if i < 2 else "right")
     for r in body:
-        t.add_row(*r)
+        t.add_row(*(Text(c) for c in r))  # labels such as "social [δ=0.04]" are not markup
     Console(highlight=False, soft_wrap=False, width=max(120, 26 * len(header))).print(t)
 
 
