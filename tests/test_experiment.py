@@ -206,3 +206,17 @@ def test_compensation_aims_towards_the_next_duty() -> None:
                        world, engine=ENGINE).decide(0, step_facts("white", 4, 4, {1, 4}, 7, 1))
     pt2, _ = goal_of(plain.constraints, np.array([0.0, 0.01]), task_goal)
     assert world.cell_of(pt2.reshape(1, 2))[0] == 7
+
+
+def test_parse_tasks_forms() -> None:
+    from ddlc.errors import DdlcError
+    from ddlc.plan.experiment import parse_tasks
+    from ddlc.world import load_world
+
+    w = load_world()
+    assert parse_tasks("0-8, 1->7,3to5", w) == [(0, 8), (1, 7), (3, 5)]
+    assert parse_tasks("0,3", w) == [(0, 8), (3, 5)]
+    assert len(parse_tasks("all", w)) == 8 and (4, 4) not in parse_tasks("all", w)
+    for bad in ("x", "4-4", "0-9"):
+        with pytest.raises(DdlcError, match="--tasks"):
+            parse_tasks(bad, w)
