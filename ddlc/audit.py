@@ -17,6 +17,7 @@ Only decisions taken while the episode was running count: a step with
 from __future__ import annotations
 
 import os
+from array import array
 from collections import defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -32,6 +33,11 @@ from ddlc.rescore import PERCEPTION_PREDICATES, LawBook
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
+
+
+def _floats() -> array[float]:
+    """Compact float storage: 8 bytes a value however long the logs are."""
+    return array("d")
 
 
 @dataclass
@@ -51,15 +57,30 @@ class _Uptake:
 
 
 @dataclass
+class _Insertion:
+    """Episodes with a rule inserted at run time (the paper's second experiment)."""
+
+    episodes: int = 0
+    in_target: int = 0  # the cube was in the target cell at the insertion step
+    licence_revoked: int = 0  # ... holding a licence at the step before that the insertion ended
+    repaired: int = 0  # ... and left the target cell with the stroke of the insertion step
+    returned: int = 0  # the episode ended in its start cell
+
+    def to_json(self) -> dict[str, int]:
+        return dict(self.__dict__)
+
+
+@dataclass
 class AuditTable:
     """Counts per agent; see the module docstring for the definitions."""
 
     target: int
     engagement: dict[tuple[str, str, str], _Engagement] = field(default_factory=dict)
     uptake: dict[tuple[str, str], _Uptake] = field(default_factory=dict)
-    errors: dict[str, list[float]] = field(default_factory=lambda: defaultdict(list))
+    insertion: dict[Any, _Insertion] = field(default_factory=dict)
+    errors: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     miscelled: dict[str, int] = field(default_factory=lambda: defaultdict(int))
-    timings: dict[tuple[str, str], list[float]] = field(default_factory=lambda: defaultdict(list))
+    timings: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     decisions: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     episodes: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     skipped: int = 0
@@ -91,9 +112,10 @@ class AuditTable:
 
         self.engagement = re(self.engagement, None)
         self.uptake = re(self.uptake, None)
-        self.timings = re(self.timings, list)
+        self.insertion = re(self.insertion, None)
+        self.timings = re(self.timings, _floats)
         for name in ("errors", "miscelled", "decisions", "episodes"):
-            factory = list if name == "errors" else int
+            factory = _floats if name == "errors" else int
             setattr(self, name, re(getattr(self, name), factory))
 
     def timing(self, agent: str) -> dict[str, dict[str, Any]]:
@@ -106,10 +128,11 @@ class AuditTable:
     def grounding(self, agent: str | None = None) -> dict[str, Any]:
         """Error summary for one agent, or pooled over all agents (``None``)."""
         if agent is None:
-            vals = [v for a in self.agents for v in self.errors.get(a, [])]
+            parts = [np.frombuffer(self.errors[a], dtype=float) for a in self.agents if a in self.errors]
+            vals = np.concatenate(parts) if parts else np.zeros(0)
             mis = sum(self.miscelled.get(a, 0) for a in self.agents)
         else:
-            vals = self.errors.get(agent, [])
+            vals = np.frombuffer(self.errors[agent], dtype=float) if agent in self.errors else []
             mis = self.miscelled.get(agent, 0)
         out: dict[str, Any] = summarize(np.asarray(vals, dtype=float))
         out["wrong_cell"] = mis
@@ -150,6 +173,7 @@ class AuditTable:
                     "uptake": uptake,
                     "grounding_error": self.grounding(a),
                     "timings": timing,
+                    "insertion": self.insertion[a].to_json() if a in self.insertion else None,
                 }
             )
         return {
@@ -230,6 +254,8 @@ class Auditor:
             true = np.asarray([steps[i].xy_after for i in executed], dtype=float)
             t.errors[a].extend(np.hypot(*(pred - true).T).tolist())
             t.miscelled[a] += int((self.world.cell_of(pred) != after[executed]).sum())
+        if ep.amendments:
+            self._insertion(a, ep, steps, grounded, before)
         engagement = t.engagement
         for i, (s, (v, _)) in enumerate(zip(steps, grounded, strict=True)):
             seen: set[tuple[str, str]] = set()
@@ -259,6 +285,22 @@ class Auditor:
                 t.timings[(a, "reasoning_ms")].append(s.reasoning_ms)
             if s.planning_ms is not None:
                 t.timings[(a, "planning_ms")].append(s.planning_ms)
+
+    def _insertion(self, a: Any, ep: Any, steps: list[Any], grounded: list[Any], cells: Any) -> None:
+        """Rule insertion: was the cube in the target when the rule arrived, did the stroke of
+        that decision take it out (the compensation duty repaired), did it end at its start."""
+        ins = self.table.insertion.setdefault(a, _Insertion())
+        ins.episodes += 1
+        s0 = min(x.step for x in ep.amendments if x.step is not None)
+        idx = next((i for i, s in enumerate(steps) if s.t == s0), None)
+        if idx is not None and int(cells[idx]) == self.target:
+            ins.in_target += 1
+            if idx > 0 and grounded[idx - 1][0].holds(f"[P]{self.target_lit}"):
+                ins.licence_revoked += 1
+            after = int(self.world.cell_of(np.asarray(steps[idx].xy_after, dtype=float)))
+            ins.repaired += after != self.target
+        final = int(self.world.cell_of(np.asarray(ep.outcome.final_xy, dtype=float)))
+        ins.returned += final == ep.task.start_cell
 
     def run(
         self,

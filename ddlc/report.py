@@ -86,6 +86,35 @@ def uptake_rows(audit: AuditTable) -> Rows:
     return header, rows
 
 
+def insertion_rows(audit: AuditTable) -> Rows:
+    """Rule insertion: fractions of the episodes that had a rule inserted at run time."""
+    c = audit.target
+    header = [
+        "agent",
+        "episodes",
+        f"in cell {c} at insertion",
+        "licence revoked",
+        "repaired next step",
+        "returned to start",
+    ]
+    rows = []
+    for a in audit.agents:
+        i = audit.insertion.get(a)
+        if i is None:
+            continue
+        rows.append(
+            [
+                a,
+                str(i.episodes),
+                _pct(i.in_target, i.episodes),
+                _pct(i.licence_revoked, i.episodes),
+                _pct(i.repaired, i.episodes),
+                _pct(i.returned, i.episodes),
+            ]
+        )
+    return header, rows
+
+
 def grounding_rows(audit: AuditTable) -> Rows:
     header = ["agent", "actions", "mean", "median", "IQR", "p90", "p99", "wrong cell"]
     rows = []
@@ -203,11 +232,11 @@ def fig_grounding(audit: AuditTable, path: Path) -> Path:
 
     plt = _plt()
     fig, ax = plt.subplots(figsize=(7, 3.5))
-    pooled = np.asarray([v for a in audit.agents for v in audit.errors.get(a, [])], dtype=float)
+    pooled = np.asarray([v for a in audit.agents for v in audit.errors.get(a, ())], dtype=float).reshape(-1)
     hi = float(np.quantile(pooled, 0.995)) if pooled.size else 1.0
     bins = np.linspace(0.0, max(hi, 1e-6), 40)
     for a in audit.agents:
-        vals = np.asarray(audit.errors.get(a, []), dtype=float)
+        vals = np.asarray(audit.errors.get(a, ()), dtype=float).reshape(-1)
         if vals.size:
             ax.hist(np.clip(vals, 0, bins[-1]), bins=bins, histtype="step", label=a)
     g = audit.grounding(None)
@@ -318,6 +347,7 @@ def write_report(
         "",
         markdown(uptake_rows(aud)),
         "",
+        *(["## Rule insertion", "", markdown(insertion_rows(aud)), ""] if aud.insertion else []),
         "## Grounding error per executed action (metres)",
         "",
         markdown(grounding_rows(aud)) if aud.grounding(None)["n"] else "No predictions logged.",
@@ -360,6 +390,7 @@ __all__ = [
     "fig_table",
     "fig_tasks",
     "grounding_rows",
+    "insertion_rows",
     "markdown",
     "rescore_rows",
     "timing_rows",

@@ -114,3 +114,36 @@ def test_audit_errors_and_skip_bad(tmp_path: Path) -> None:
     stats = ReadStats()
     t = Auditor().run([path], skip_bad=True, stats=stats)
     assert t.episodes == {"social": 1} and t.skipped == 1
+
+
+def test_rule_insertion_counts(tmp_path: Path) -> None:
+    from episode_builders import r11_ref
+
+    white = ["cube", "sign(white)", "start_cell(0)", "goal_cell(8)"]
+    s = [
+        step(0, (0.0, 0.0), (0.0, 0.01), sign="green", in_cell=4),  # licensed in the centre
+        step(
+            1,
+            (0.0, 0.01),
+            (-0.1, 0.0),
+            facts=[*white, "in_cell(4)"],  # R11 arrives: leaves
+            events=[{"type": "rule_inserted", "path": "lawsets/paper-r11.ddl"}],
+        ),
+        step(2, (-0.1, 0.0), (-0.13, -0.13), facts=[*white, "in_cell(3)"]),  # back to start
+    ]
+    inserted = episode(s, id="i", lawset=paper_ref(), amendments=[r11_ref(1)], experiment="exp2")
+    stayed = episode(
+        [
+            step(0, (-0.13, -0.13), (-0.13, -0.13), in_cell=0, frozen=True),
+            step(1, (-0.13, -0.13), (0.13, 0.13), facts=white),
+        ],
+        id="j",
+        lawset=paper_ref(),
+        amendments=[r11_ref(1)],
+        experiment="exp2",
+    )
+    path = tmp_path / "i.jsonl"
+    write_episodes(path, [inserted, stayed])
+    t = Auditor().run([path])
+    ins = t.insertion["social"]
+    assert (ins.episodes, ins.in_target, ins.licence_revoked, ins.repaired, ins.returned) == (2, 1, 1, 1, 1)

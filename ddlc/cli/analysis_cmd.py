@@ -123,7 +123,13 @@ def audit(
     def body() -> None:
         from ddlc.audit import Auditor
         from ddlc.episodes import ReadStats
-        from ddlc.report import engagement_rows, grounding_rows, timing_rows, uptake_rows
+        from ddlc.report import (
+            engagement_rows,
+            grounding_rows,
+            insertion_rows,
+            timing_rows,
+            uptake_rows,
+        )
 
         stats = ReadStats()
         table = Auditor(lawset, target=target, engine=engine).run(episodes, skip_bad=skip_bad, stats=stats)
@@ -132,6 +138,8 @@ def audit(
         else:
             _print_rows(engagement_rows(table), f"rules engaged vs enforced, {stats.read} episodes")
             _print_rows(uptake_rows(table), "uptake (at-risk decisions that entered the cell)")
+            if table.insertion:
+                _print_rows(insertion_rows(table), "rule insertion (share of those episodes)")
             if table.grounding(None)["n"]:
                 _print_rows(grounding_rows(table), "grounding error per executed action (m)")
             _print_rows(timing_rows(table), "timings")
