@@ -198,20 +198,21 @@ _SETTINGS = settings(max_examples=80, deadline=None,
                      suppress_health_check=[HealthCheck.too_slow])
 
 
-class BulkEngine(NativeEngine):
-    """The native engine forced onto its vectorised first wave (used for large theories)."""
-
-    BULK_MIN_LITERALS = 0
-
-
-@pytest.mark.parametrize("engine", [NativeEngine, BulkEngine], ids=["loop", "bulk"])
 @pytest.mark.parametrize("sem", SEMANTICS, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
 @_SETTINGS
 @given(theory=theories(), extra=st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
-                                         max_size=2, unique=True))
-def test_agrees_with_reference(engine, sem: Semantics, theory: Theory, extra: list[GLit]) -> None:
-    got = engine(theory, sem).reason(extra).proved
+                                         max_size=3, unique=True))
+def test_agrees_with_reference(sem: Semantics, theory: Theory, extra: list[GLit]) -> None:
+    engine = NativeEngine(theory, sem)
+    got = engine.reason(extra).proved
+    # call facts (corrections of the baseline) and theory facts (the baseline) agree
+    merged = Theory(facts=tuple(dict.fromkeys(theory.facts + tuple(extra))), rules=theory.rules,
+                    superiority=theory.superiority, conflicts=theory.conflicts)
+    via_theory = NativeEngine(merged, sem).reason([]).proved
     keys = set(all_keys(theory))
+    assert {k: v for k, v in via_theory.items() if k in keys} == {
+        k: v for k, v in got.items() if k in keys}
+    assert engine.reason([]).proved == NativeEngine(theory, sem).reason([]).proved  # no leaks
     got = {k: v for k, v in got.items() if k in keys}  # facts of unknown atoms are extra
     want = reference(theory, extra, team=sem.team_defeat, prop=sem.ambiguity == "propagation")
     assert got == want

@@ -80,6 +80,11 @@ def _group(keys: np.ndarray, vals: np.ndarray, n: int) -> tuple[array, array]:
     return _arr(off), _arr(vals[order])
 
 
+def _np(a: array) -> np.ndarray:
+    """An ``array('i')`` as an int64 numpy vector (a copy)."""
+    return np.frombuffer(a, dtype=np.int32).astype(np.int64) if len(a) else np.zeros(0, np.int64)
+
+
 def _u8(b: bytearray) -> np.ndarray:
     return np.frombuffer(b, dtype=np.uint8)
 
@@ -92,8 +97,6 @@ class NativeEngine:
     """Forward-chaining DDL engine over a ground theory (see the module docstring)."""
 
     name = "native"
-    #: theories with at least this many literals take the vectorised (numpy) first wave
-    BULK_MIN_LITERALS = 4096
 
     def __init__(self, theory: Theory, semantics: Semantics | None = None) -> None:
         self.semantics = semantics or Semantics()
@@ -153,15 +156,15 @@ class NativeEngine:
             return (li * L + (OB if b.modal == "O" else PE)) * 2 + (1 if b.negated else 0)
 
         # instances, flat: conditions, attacked slots, beaten slots
-        inst_rule: list[int] = []
-        dsup: list[int] = []  # Δ slot a strict instance supports, else -1
-        supslot: list[int] = []  # ∂/O/P slot supported (non-defeaters), else -1
-        cflat: list[int] = []
-        ccount: list[int] = []
-        aflat: list[int] = []  # attacked slots = attack pairs, numbered in order
-        acount: list[int] = []
-        bflat: list[int] = []
-        bcount: list[int] = []
+        inst_rule = array("i")
+        dsup = array("i")  # Δ slot a strict instance supports, else -1
+        supslot = array("i")  # ∂/O/P slot supported (non-defeaters), else -1
+        cflat = array("i")
+        ccount = array("i")
+        aflat = array("i")  # attacked slots = attack pairs, numbered in order
+        acount = array("i")
+        bflat = array("i")
+        bcount = array("i")
         rule_insts: dict[str, list[int]] = {}
 
         def add(ri, conds, ds, ss, bs, ats) -> int:
@@ -247,17 +250,17 @@ class NativeEngine:
         self._nl, self._S = nl, S
         ni = len(inst_rule)
         self._ni = ni
-        self._inst_rule = array("i", inst_rule)
-        self._dsup = array("i", dsup)
-        self._supslot = array("i", supslot)
-        np_ccount = np.array(ccount, dtype=np.int64)
-        np_acount = np.array(acount, dtype=np.int64)
+        self._inst_rule = inst_rule
+        self._dsup = dsup
+        self._supslot = supslot
+        np_ccount = _np(ccount)
+        np_acount = _np(acount)
         att_off = np.zeros(ni + 1, dtype=np.int64)
         np.cumsum(np_acount, out=att_off[1:])
         b_off = np.zeros(ni + 1, dtype=np.int64)
-        np.cumsum(np.array(bcount, dtype=np.int64), out=b_off[1:])
+        np.cumsum(_np(bcount), out=b_off[1:])
         self._att_off = _arr(att_off)
-        pX = np.array(aflat, dtype=np.int64)
+        pX = _np(aflat)
         pS = np.repeat(np.arange(ni, dtype=np.int64), np_acount)
         npairs = len(pX)
         self._pX, self._pS = _arr(pX), _arr(pS)
@@ -293,8 +296,8 @@ class NativeEngine:
             self._cntS0 = _arr(np.bincount(np.array(sig_r, dtype=np.int64), minlength=ni))
 
         # supporters per slot
-        np_dsup = np.array(dsup, dtype=np.int64)
-        np_sup = np.array(supslot, dtype=np.int64)
+        np_dsup = _np(dsup)
+        np_sup = _np(supslot)
         nlive = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
         nlive += np.bincount(np_sup[np_sup >= 0], minlength=S)
 
@@ -315,7 +318,7 @@ class NativeEngine:
             self._cnt_sp0 = _arr(np.bincount(np.array(nb_r, dtype=np.int64), minlength=ni))
 
         # conditions -> instances
-        np_cflat = np.array(cflat, dtype=np.int64)
+        np_cflat = _np(cflat)
         owner = np.repeat(np.arange(ni, dtype=np.int64), np_ccount)
         self._c_off, self._c_data = _group(np_cflat, owner, 2 * S)
         c_off = np.zeros(ni + 1, dtype=np.int64)
@@ -362,7 +365,6 @@ class NativeEngine:
         self._open0 = _arr(open0)
         self._dslots = lits
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
-        self._df_slots = (np.concatenate([lits + DF, lits + SD]) if prop else lits + DF).tolist()
         self._theory_facts = [lid(f) for f in theory.facts]
         self._labels = [theory.rules[ri].label for ri in inst_rule]
         self._keys: list[str] | None = None
@@ -433,75 +435,107 @@ class NativeEngine:
         del st, nlive, gminus, dep
         self._loop(s)
         self._start = s
+        self._nplus0 = len(s["plus"])
+        self._make_templates()
+        # the baseline: the first wave with the theory's own facts, not yet propagated
+        base = self._copy_start()
+        self._first_wave_bulk(base, set(self._theory_facts))
+        self._base = base
 
     def _copy_start(self) -> dict:
         st0 = self._start
         s = {k: st0[k][:] for k in self._ARRAYS}
-        s["plus"] = list(st0["plus"])
+        s["plus"] = list(st0["plus"])  # kept whole: conclusions read the part after _nplus0
         s["stack"] = []
         return s
 
     def _run(self, facts: Iterable[GLit]) -> tuple[dict, list[GLit]]:
-        s = self._copy_start()
+        """Start from the baseline (prefix + first wave with the theory's own facts), turn the
+        call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
+        base = self._base
+        s = {k: base[k][:] for k in self._ARRAYS}
         aid = self._aid
-        isfact = set(self._theory_facts)
+        L = self._L
+        st = s["st"]
         unknown: list[GLit] = []
+        new: list[int] = []
         for f in facts:
             a = aid.get(f.atom)
             if a is None:
                 unknown.append(f)
-            else:
-                isfact.add(2 * a + f.neg)
-        if self._nl >= self.BULK_MIN_LITERALS:
-            self._first_wave_bulk(s, isfact)
+                continue
+            li = 2 * a + f.neg
+            if st[li * L] != 1 and li not in new:
+                new.append(li)
+        if not new:
+            s["stack"] = list(base["stack"])
+            s["plus"] = list(base["plus"])
         else:
-            self._first_wave(s, isfact)
+            self._make_facts(s, new)
         self._loop(s)
         if self.semantics.well_founded:
             while True:
-                new = self._unfounded(s)
-                if not new:
+                refute = self._unfounded(s)
+                if not refute:
                     break
-                self._loop(s, new)
+                self._loop(s, refute)
         return s, unknown
 
-    def _first_wave(self, s: dict, isfact: set[int]) -> None:
-        """Decide Δ of every literal from the facts, with its effect on ∂ (small theories)."""
+    def _make_facts(self, s: dict, new: list[int]) -> None:
+        """Correct the baseline's first wave for literals that are facts in this call."""
+        base = self._base
         L, prop = self._L, self._prop
         st, splus, sminus, gminus = s["st"], s["splus"], s["sminus"], s["gminus"]
         supapp, win, nlive, open_, gplus = s["supapp"], s["win"], s["nlive"], s["open"], s["gplus"]
-        stack, dep, extra = s["stack"], self._dep, self._opp_extra
-        for li in range(self._nl):
+        dep, extra = self._dep, self._opp_extra
+        # 1. the ∂ (and ∫) slots whose guards change lose their baseline decision
+        affected: list[int] = []
+        for li in new:
+            affected.append(li * L + DF)
+            if prop:
+                affected.append(li * L + SD)
+            affected.append((li ^ 1) * L + DF)
+            for m in extra.get(li, ()):
+                affected.append(m * L + DF)
+        removed: set[int] = set()
+        fixed = self._start["st"]  # decided by the prefix: final, never undone
+        for Y in affected:
+            if st[Y] and not fixed[Y]:
+                st[Y] = 0
+                removed.add(Y)
+        # 2. undo "not a fact" and apply "fact"
+        events: list[int] = []
+        for li in new:
             X = li * L
-            if li in isfact:
-                splus[X] = 1
-                if st[X]:
-                    continue
-                st[X] = 1
-                if dep[2 * X]:
-                    stack.append(2 * X)
-                splus[X + DF] = 1
-                sminus[(li ^ 1) * L + DF] = 1
-                for m in extra.get(li, ()):
-                    sminus[m * L + DF] = 1
+            opps = [li ^ 1, *extra[li]] if li in extra else [li ^ 1]
+            gminus[X] = 0
+            if st[X] == 2:  # was -Δ: undo its guard effects
+                removed.add(X)
+                gminus[X + DF] = 0
+                for m in opps:
+                    gplus[m * L + DF] += 1
                 if prop:
-                    splus[X + SD] = 1
-            else:
-                gminus[X] = 1
-                if st[X] or nlive[X]:
-                    continue
-                st[X] = 2
-                if dep[2 * X + 1]:
-                    stack.append(2 * X + 1)
-                gminus[X + DF] = 1
-                gplus[(li ^ 1) * L + DF] -= 1
-                for m in extra.get(li, ()):
-                    gplus[m * L + DF] -= 1
-                if prop:
-                    gminus[X + SD] = 1
-        plus = s["plus"]
-        slots = self._df_slots
-        for Y in slots:
+                    gminus[X + SD] = 0
+            splus[X] = 1
+            st[X] = 1
+            if dep[2 * X]:
+                events.append(2 * X)
+            splus[X + DF] = 1
+            for m in opps:
+                sminus[m * L + DF] = 1
+            if prop:
+                splus[X + SD] = 1
+        # 3. the baseline's queue and proved list, without what was undone
+        if removed:
+            s["stack"] = [e for e in base["stack"] if (e >> 1) not in removed]
+            s["plus"] = [x for x in base["plus"] if x not in removed]
+        else:
+            s["stack"] = list(base["stack"])
+            s["plus"] = list(base["plus"])
+        stack, plus = s["stack"], s["plus"]
+        stack.extend(events)
+        # 4. re-decide the affected slots as the first wave does
+        for Y in dict.fromkeys(affected):
             if st[Y]:
                 continue
             if splus[Y] or (gplus[Y] == 0 and supapp[Y] and open_[Y] == 0):
@@ -515,7 +549,7 @@ class NativeEngine:
                     stack.append(2 * Y + 1)
 
     def _first_wave_bulk(self, s: dict, isfact: set[int]) -> None:
-        """The same first wave as :meth:`_first_wave`, vectorised (large theories)."""
+        """Decide Δ of every literal from ``isfact`` and re-check every ∂ (∫) slot (vectorised)."""
         L, prop, nl = self._L, self._prop, self._nl
         st, splus, sminus = _u8(s["st"]), _u8(s["splus"]), _u8(s["sminus"])
         gminus, supapp, win = _u8(s["gminus"]), _u8(s["supapp"]), _u8(s["win"])
@@ -879,36 +913,60 @@ class NativeEngine:
             self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
         return self._keys
 
-    def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
+    def _codes(self, s: dict) -> np.ndarray:
+        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
         st = _u8(s["st"])
-        L = self._L
         Dsl = self._dslots
-        codes = np.concatenate([
-            st[Dsl] * 3 + st[Dsl + DF],
-            st[Dsl + OB] + 16,
-            st[Dsl + PE] + 16,
-        ])
-        decided = ((codes & 15) != 0).tolist()
+        return np.concatenate([st[Dsl] * 3 + st[Dsl + DF], st[Dsl + OB] + 16, st[Dsl + PE] + 16])
+
+    def _rules_of(self, s: dict, plus: list[int]) -> dict[tuple[str, str], str]:
+        if not plus:
+            return {}
+        L = self._L
+        pl = np.array(plus, dtype=np.int64)
+        byv = _i32(s["by"])[pl]
+        lay = pl % L
+        keep = (byv >= 0) & (lay <= PE)
+        pl, byv, lay = pl[keep], byv[keep], lay[keep]
+        kidx = (pl // L + self._nl * np.maximum(lay - 1, 0)).tolist()
+        definite = (lay == D).tolist()
+        keys, labels = self.keys(), self._labels
+        return {
+            ("+D" if dd else "+d", keys[k]): labels[r]
+            for dd, k, r in zip(definite, kidx, byv.tolist(), strict=True)
+        }
+
+    def _make_templates(self) -> None:
+        """The part of every result the prefix already fixes: keys whose tags are final, and
+        the rules behind them.  Each call copies these and fills in only the other keys."""
+        s = self._start
+        codes = self._codes(s)
+        nl = self._nl
+        st = _u8(s["st"])
+        Dsl = self._dslots
+        final = np.concatenate([(st[Dsl] != 0) & (st[Dsl + DF] != 0),
+                                st[Dsl + OB] != 0, st[Dsl + PE] != 0])
         del st
-        # all C-level: zip keys with their tag sets, keep the decided ones
+        keys = self.keys()
+        fixed = np.nonzero(final)[0]
+        tagsets = map(_TAGS.__getitem__, codes[fixed].tolist())
+        self._template = dict(zip([keys[i] for i in fixed.tolist()], tagsets, strict=True))
+        self._open_idx = np.nonzero(~final)[0]
+        self._open_keys = [keys[i] for i in self._open_idx.tolist()]
+        self._rules_template = self._rules_of(s, s["plus"])
+        del nl
+
+    def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
+        codes = self._codes(s)[self._open_idx]
+        decided = ((codes & 15) != 0).tolist()
+        # C-level: copy the fixed part, zip the open keys with their tag sets, keep decided
+        proved = self._template.copy()
         tagsets = map(_TAGS.__getitem__, codes.tolist())
-        proved = dict(compress(zip(self.keys(), tagsets, strict=True), decided))
+        proved.update(compress(zip(self._open_keys, tagsets, strict=True), decided))
         for f in unknown:
             proved[str(f)] = _PLAIN_TAGS[4]
-        rules: dict[tuple[str, str], str] = {}
-        if s["plus"]:
-            pl = np.array(s["plus"], dtype=np.int64)
-            byv = _i32(s["by"])[pl]
-            lay = pl % L
-            keep = (byv >= 0) & (lay <= PE)
-            pl, byv, lay = pl[keep], byv[keep], lay[keep]
-            kidx = (pl // L + self._nl * np.maximum(lay - 1, 0)).tolist()
-            definite = (lay == D).tolist()
-            keys, labels = self.keys(), self._labels
-            rules = {
-                ("+D" if dd else "+d", keys[k]): labels[r]
-                for dd, k, r in zip(definite, kidx, byv.tolist(), strict=True)
-            }
+        rules = self._rules_template.copy()
+        rules.update(self._rules_of(s, s["plus"][self._nplus0:]))
         from ddlc.reason.explain import explain
 
         return Conclusions(
