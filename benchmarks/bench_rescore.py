@@ -126,6 +126,9 @@ def main() -> None:
     ap.add_argument("--episodes", type=int, default=1600)
     ap.add_argument("--steps", type=int, default=12)
     ap.add_argument("--repeat", type=int, default=3)
+    ap.add_argument(
+        "--memory", action="store_true", help="also the peak memory (tracemalloc) at 1x and 4x the log"
+    )
     args = ap.parse_args()
 
     from ddlc.audit import Auditor
@@ -171,6 +174,18 @@ def main() -> None:
         print(f"{'phase':32} {'best of ' + str(args.repeat):>12}  notes")
         for name, best, info in rows:
             print(f"{name:32} {best:>10.3f} s  {info}")
+        if args.memory:
+            import tracemalloc
+
+            big = Path(tmp) / "bench4.jsonl"
+            big.write_bytes(path.read_bytes() * 4)
+            print(f"{'log':32} {'episodes':>12}  peak traced memory of rescore")
+            for p, n in ((path, args.episodes), (big, 4 * args.episodes)):
+                tracemalloc.start()
+                Rescorer(interps).run([p])
+                peak = tracemalloc.get_traced_memory()[1] / 1e6
+                tracemalloc.stop()
+                print(f"{p.name:32} {n:>12}  {peak:.1f} MB")
 
 
 if __name__ == "__main__":
