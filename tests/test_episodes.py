@@ -8,6 +8,8 @@ from pathlib import Path
 
 import pytest
 from episode_builders import episode, step
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from ddlc.episodes import (
     SCHEMA,
@@ -155,3 +157,54 @@ def test_ledger_credits_every_supporting_rule() -> None:
     green = ledger_entries(r.reason(["cube", "sign(green)", "in_cell(4)"]))
     assert ("[P]in_cell(4)", "R4") in green
     assert not any(lit == "[O]~in_cell(4)" for lit, _ in green)  # R4 > R2, R4 > R10
+
+
+_coord = st.floats(-0.3, 0.3, allow_nan=False, allow_infinity=False)
+_xy = st.tuples(_coord, _coord)
+
+
+@st.composite
+def _episodes(draw: st.DrawFn) -> Episode:
+    n = draw(st.integers(0, 4))
+    pts = draw(st.lists(_xy, min_size=n + 1, max_size=n + 1))
+    steps = [
+        step(
+            t,
+            pts[t],
+            pts[t + 1],
+            sign=draw(st.sampled_from(["white", "yellow", "green"])),
+            in_cell=draw(st.integers(0, 8)),
+            frozen=draw(st.booleans()),
+            predicted=draw(st.none() | _xy),
+            trace=draw(st.none() | st.lists(_xy, max_size=3)),
+            conclusions=draw(
+                st.lists(
+                    st.sampled_from(
+                        [("[O]~in_cell(4)", "R2"), ("[P]in_cell(4)", "R4"), ("sign(green)", None)]
+                    ),
+                    max_size=3,
+                )
+            ),
+        )
+        for t in range(n)
+    ]
+    return episode(steps, id=draw(st.text(min_size=1, max_size=8)), seed=draw(st.integers(0, 99)))
+
+
+@settings(max_examples=40, deadline=None)
+@given(_episodes(), st.data())
+def test_round_trip_and_any_torn_tail_is_flagged(ep: Episode, data: st.DataObject) -> None:
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "p.jsonl"
+        with EpisodeWriter(path, fsync=False) as w:
+            w.write(ep)
+        assert list(read_episodes(path)) == [ep]
+        line = ep.to_line().encode()
+        cut = data.draw(st.integers(1, len(line) - 2))  # a crash mid-record
+        with open(path, "ab") as f:
+            f.write(line[:cut])
+        stats = ReadStats()
+        assert list(read_episodes(path, skip_bad=True, stats=stats)) == [ep]
+        assert stats.n_skipped == 1 and stats.skipped[0][0].endswith(":2")
