@@ -946,27 +946,47 @@ class NativeEngine:
         Dsl = self._dslots
         final = np.concatenate([(st[Dsl] != 0) & (st[Dsl + DF] != 0),
                                 st[Dsl + OB] != 0, st[Dsl + PE] != 0])
-        del st
         keys = self.keys()
         fixed = np.nonzero(final)[0]
         tagsets = map(_TAGS.__getitem__, codes[fixed].tolist())
         self._template = dict(zip([keys[i] for i in fixed.tolist()], tagsets, strict=True))
-        self._open_idx = np.nonzero(~final)[0]
-        self._open_keys = [keys[i] for i in self._open_idx.tolist()]
+        open_idx = np.nonzero(~final)[0]
+        self._open_keys = [keys[i] for i in open_idx.tolist()]
+        # slots read for the open keys: plain keys (Δ, ∂) first, then modal keys
+        plain = open_idx[open_idx < nl]
+        modal = open_idx[open_idx >= nl]
+        self._open_plain_d = Dsl[plain]
+        self._open_plain_p = Dsl[plain] + DF
+        self._open_modal = Dsl[modal % nl] + np.where(modal < 2 * nl, OB, PE)
         self._rules_template = self._rules_of(s, s["plus"])
-        del nl
 
     def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
-        codes = self._codes(s)[self._open_idx]
-        decided = ((codes & 15) != 0).tolist()
+        st = _u8(s["st"])
+        a, b, m = self._open_plain_d, self._open_plain_p, self._open_modal
+        codes = np.concatenate([st[a] * 3 + st[b], st[m] + 16]).tolist()
+        del st
         # C-level: copy the fixed part, zip the open keys with their tag sets, keep decided
         proved = self._template.copy()
-        tagsets = map(_TAGS.__getitem__, codes.tolist())
-        proved.update(compress(zip(self._open_keys, tagsets, strict=True), decided))
+        tagsets = map(_TAGS.__getitem__, codes)
+        proved.update(compress(zip(self._open_keys, tagsets, strict=True),
+                               map(_DECIDED.__getitem__, codes)))
         for f in unknown:
             proved[str(f)] = _PLAIN_TAGS[4]
         rules = self._rules_template.copy()
-        rules.update(self._rules_of(s, s["plus"][self._nplus0:]))
+        new = s["plus"][self._nplus0:]
+        if len(new) > 64:
+            rules.update(self._rules_of(s, new))
+        elif new:
+            by, L, nl = s["by"], self._L, self._nl
+            keys, labels = self.keys(), self._labels
+            for X in new:
+                r = by[X]
+                if r >= 0:
+                    lay = X % L
+                    if lay == D:
+                        rules[("+D", keys[X // L])] = labels[r]
+                    elif lay <= PE:
+                        rules[("+d", keys[X // L + nl * (lay - 1)])] = labels[r]
         from ddlc.reason.explain import explain
 
         return Conclusions(
@@ -981,5 +1001,6 @@ class NativeEngine:
 
 _TAGS = dict(_PLAIN_TAGS)
 _TAGS.update({16 + k: v for k, v in _MODAL_TAGS.items()})
+_DECIDED = {c: bool(c & 15) for c in _TAGS}
 
 __all__ = ["NativeEngine"]
