@@ -8,6 +8,7 @@ and implement :class:`Engine`.
 
 from __future__ import annotations
 
+import functools
 import importlib
 from collections.abc import Iterable
 from typing import Protocol
@@ -49,6 +50,12 @@ def parse_fact(text: str | GLit) -> GLit:
     """A fact from text (``sign(red)``, ``~raining``, ``>> cube``), canonicalised by the parser."""
     if isinstance(text, GLit):
         return text
+    return _parse_fact_text(text)
+
+
+@functools.lru_cache(maxsize=4096)
+def _parse_fact_text(text: str) -> GLit:
+    # a planner sends the same few literal texts every step: parse each once
     from ddlc.syntax import parse_ground_literal
 
     return parse_ground_literal(text)
