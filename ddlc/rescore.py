@@ -113,6 +113,7 @@ def verdict_of(conclusions: Any) -> Verdict:
 class _LawKey:
     base: tuple[str, str]
     amendments: tuple[tuple[str, str], ...]
+    semantics: tuple[tuple[str, Any], ...] = ()
 
 
 class LawBook:
@@ -199,19 +200,24 @@ class LawBook:
         """The lawset identity in force at decision ``t`` (base + amendments with step <= t)."""
         base = ("<override>", "") if self.override is not None else (ep.lawset.path, ep.lawset.sha256)
         amends = tuple((a.path, a.sha256) for a in ep.amendments if a.step is not None and a.step <= t)
-        k = _LawKey(base, amends)
+        k = _LawKey(base, amends, self._semantics(ep))
         if k not in self._reasoners:
             self._reasoners[k] = self._build(ep, k, where, base_dir)
         return k
+
+    def _semantics(self, ep: Episode) -> tuple[tuple[str, Any], ...]:
+        """Engine and proof options: the episode's ``reasoner`` (or the book's override)."""
+        opts: dict[str, Any] = dict(self.semantics or ep.reasoner or {})
+        engine = self.engine or opts.get("engine") or "native"
+        keep = [(o, opts[o]) for o in ("ambiguity", "team_defeat", "well_founded") if o in opts]
+        return (("engine", engine), *keep)
 
     def _build(self, ep: Episode, k: _LawKey, where: str, base_dir: Path | None) -> Any:
         from ddlc.reason import Reasoner
 
         base = self.override if self.override is not None else self.lawset(ep.lawset, where, base_dir)
-        opts: dict[str, Any] = dict(self.semantics or ep.reasoner or {})
-        engine = self.engine or opts.pop("engine", "native")
-        opts.pop("engine", None)
-        opts = {o: opts[o] for o in ("ambiguity", "team_defeat", "well_founded") if o in opts}
+        opts = dict(k.semantics)
+        engine = opts.pop("engine")
         try:
             r = Reasoner(base, engine=engine, **opts)
         except (ValueError, TypeError) as e:

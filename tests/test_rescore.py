@@ -172,3 +172,24 @@ def test_group_labels_separate_experiments_and_cushions() -> None:
         ("social", "exp1", 0.04): "social [exp1, δ=0.04]",
         ("social", "exp2", 0.0): "social [exp2, δ=0]",
     }
+
+
+def test_logged_semantics_are_used_and_checked(tmp_path: Path) -> None:
+    from dataclasses import replace
+
+    good = episode([step(0, (-0.13, -0.13), (-0.1, -0.13), in_cell=0)], lawset=paper_ref())
+    eps = [
+        replace(good, id="a", reasoner={"engine": "native", "ambiguity": "propagation"}),
+        replace(good, id="b", reasoner={"engine": "native", "ambiguity": "blocking"}),
+        replace(good, id="c", reasoner={"ambiguity": "sideways"}),
+    ]
+    path = tmp_path / "s.jsonl"
+    write_episodes(path, eps)
+    from ddlc.episodes import ReadStats
+
+    stats = ReadStats()
+    scorer = Rescorer(resolve_interpretations([CFP]))
+    table = scorer.run([path], skip_bad=True, stats=stats)
+    assert table.total("social", CFP).n == 2
+    assert len(scorer.book._reasoners) == 2  # one reasoner per semantics
+    assert stats.skipped[0][0] == f"{path}:3" and "cannot build reasoner" in stats.skipped[0][1]
