@@ -14,6 +14,7 @@ from typing import Any
 
 from ddlc.audit import Auditor, AuditTable
 from ddlc.episodes import ReadStats
+from ddlc.errors import DdlcError
 from ddlc.rescore import Rescorer, ScoreTable, resolve_interpretations
 from ddlc.stats import Rate
 
@@ -309,6 +310,9 @@ def write_report(
     rstats, astats = ReadStats(), ReadStats()
     scorer = Rescorer(interps, rules, lawset, world, engine=engine)
     table = scorer.run(paths, skip_bad=skip_bad, stats=rstats)
+    if not table.agents:
+        skipped = f" ({rstats.n_skipped} bad lines skipped)" if rstats.n_skipped else ""
+        raise DdlcError(f"no episodes to report on in {', '.join(map(str, paths))}{skipped}")
     auditor = Auditor(lawset, scorer.world, engine=engine)
     aud = auditor.run(paths, skip_bad=skip_bad, stats=astats)
     aud.world_cell_size = _cell_size(scorer.world)

@@ -125,6 +125,10 @@ def test_cli_corrupt_input_is_a_clean_error(tmp_path: Path) -> None:
     )
     assert p.returncode == 1 and "Traceback" not in p.stderr
     assert f"{logs}:2" in p.stderr
+    empty = tmp_path / "empty.jsonl"
+    empty.write_text("")
+    r = runner.invoke(app, ["report", str(empty), "--out", str(tmp_path / "e")])
+    assert r.exit_code == 1 and "no episodes to report on" in r.stderr
     r = runner.invoke(app, ["rescore", str(tmp_path / "missing.jsonl")])
     assert r.exit_code == 1 and "not found" in r.stderr
     r = runner.invoke(app, ["rescore", str(logs), "-i", "no-such-interp"])

@@ -51,7 +51,9 @@ def _print_rows(rows: tuple[list[str], list[list[str]]], title: str) -> None:
     Console(highlight=False, soft_wrap=False, width=max(120, 26 * len(header))).print(t)
 
 
-def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None) -> None:
+def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: int = -1) -> None:
+    if read == 0:
+        Console(stderr=True).print("note: no episodes read", markup=False)
     if n:
         err = Console(stderr=True, highlight=False)
         err.print(f"skipped {n} bad line(s) or episode(s)", markup=False)
@@ -100,7 +102,7 @@ def rescore(
             _print_rows(rescore_rows(table, interps), f"rescoring ({what}), {stats.read} episodes")
             if per_task:
                 _print_rows(rescore_rows(table, interps, per_task=True), "per task")
-        _skipped_note(stats.n_skipped, stats.skipped)
+        _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)
 
@@ -143,7 +145,7 @@ def audit(
             if table.grounding(None)["n"]:
                 _print_rows(grounding_rows(table), "grounding error per executed action (m)")
             _print_rows(timing_rows(table), "timings")
-        _skipped_note(stats.n_skipped, stats.skipped)
+        _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)
 
