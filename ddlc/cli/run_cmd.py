@@ -43,6 +43,9 @@ def run(
         0.015, "--noise", min=0.0, help="Analytic model: prediction noise sd (m)."
     ),
     max_steps: int = typer.Option(12, "--max-steps", min=1, help="Decisions per episode."),
+    lam: float | None = typer.Option(
+        None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
+    ),
     engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
     seed: int = typer.Option(0, "--seed", help="Offset added to the task file's seed."),
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Parallel worker processes."),
@@ -58,7 +61,7 @@ def run(
     cfgs = [
         RunConfig(agent=a, experiment=experiment, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, max_steps=max_steps,
-                  engine=engine, seed=seed)
+                  engine=engine, seed=seed, lam=lam)
         for a in agents
     ]
     cfgs[0].check()

@@ -113,6 +113,10 @@ class RunConfig:
             parts.append(self.model_used)
         if self.noise != RunConfig.noise and self.model_used == "analytic":
             parts.append(f"noise{self.noise:g}")
+        if self.lam is not None and self.agent_type.penalty > 0:
+            parts.append(f"lam{self.lam:g}")
+        if self.seed:
+            parts.append(f"seed{self.seed}")
         return "-".join(parts)
 
     def file_name(self) -> str:
