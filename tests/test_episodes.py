@@ -124,11 +124,15 @@ def test_bad_records_point_at_file_line_and_field(tmp_path: Path, mutate, expect
 
 def test_not_json_and_missing_file(tmp_path: Path) -> None:
     path = tmp_path / "c.jsonl"
-    path.write_text(_ep().to_line() + "{oops\n\n" + _ep(1).to_line())
+    nan = _ep(2).to_line().replace("-0.13", "NaN", 1)
+    path.write_text(_ep().to_line() + "{oops\n\n" + _ep(1).to_line() + nan + "[1, 2]\n")
     with pytest.raises(DdlcError, match="not a JSON record") as e:
         list(read_episodes(path))
     assert e.value.where == f"{path}:2"
-    assert [x.id for x in read_episodes(path, skip_bad=True)] == ["ep0", "ep1"]
+    stats = ReadStats()
+    assert [x.id for x in read_episodes(path, skip_bad=True, stats=stats)] == ["ep0", "ep1"]
+    reasons = [why for _, why in stats.skipped]
+    assert "NaN is not a finite number" in reasons[1] and "expected an object" in reasons[2]
     with pytest.raises(DdlcError, match="not found"):
         list(read_episodes(tmp_path / "nope.jsonl"))
 

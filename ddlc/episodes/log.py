@@ -156,10 +156,20 @@ class _BadLine(Exception):
     pass
 
 
+class _NonFinite(Exception):
+    pass
+
+
+def _no_constant(name: str) -> Any:
+    raise _NonFinite(name)
+
+
 def _decode(raw: bytes, validate: bool) -> Episode:
     torn = not raw.endswith(b"\n")
     try:
-        obj = json.loads(raw)
+        obj = json.loads(raw, parse_constant=_no_constant)
+    except _NonFinite as e:
+        raise _BadLine(f"not a JSON record: {e} is not a finite number (JSON has no NaN)") from None
     except (json.JSONDecodeError, UnicodeDecodeError) as e:
         if torn:
             raise _BadLine("truncated last line (the writer stopped mid-record)") from None
