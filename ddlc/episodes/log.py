@@ -46,14 +46,16 @@ class EpisodeWriter:
         """Append one episode (an :class:`Episode` or its JSON dict) as one line, then flush."""
         if self._fd is None:
             raise ValueError("EpisodeWriter is closed")
-        if isinstance(episode, Episode):
-            line = episode.to_line()
-        else:
-            try:
+        try:
+            if isinstance(episode, Episode):
+                line = episode.to_line()
+            else:
                 Episode.from_json(episode)
-            except SchemaError as e:
-                raise DdlcError(f"refusing to log an invalid episode: {e}") from None
-            line = json.dumps(episode, separators=(",", ":"), allow_nan=False) + "\n"
+                line = json.dumps(episode, separators=(",", ":"), allow_nan=False) + "\n"
+        except SchemaError as e:
+            raise DdlcError(f"refusing to log an invalid episode: {e}") from None
+        except ValueError as e:  # NaN or infinity somewhere: JSON cannot hold it
+            raise DdlcError(f"refusing to log an episode with a non-finite number: {e}") from None
         self._write_all(line.encode("utf-8"))
         if self.fsync:
             os.fsync(self._fd)
