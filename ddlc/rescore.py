@@ -600,6 +600,53 @@ class Rescorer:
                 )
         return out
 
+    def explain(self, loc: Located, base_dir: Path | None = None) -> dict[str, Any]:
+        """Why one episode scores as it does: per interpretation and step, the true cells, the
+        prohibitions in force on ground truth (with their rules) and each check's result."""
+        ep = loc.episode
+        grounded = self.ground(loc, base_dir)
+        cells = lambda xy: int(self.world.cell_of(np.asarray(xy, dtype=float)))  # noqa: E731
+        out: dict[str, Any] = {
+            "id": ep.id,
+            "agent": ep.agent,
+            "experiment": ep.experiment,
+            "task": ep.task.label,
+            "where": loc.where,
+            "interpretations": [],
+        }
+        for interp in self.interps:
+            rows = []
+            for s, v, f in grounded:
+                cs, forb = self.lowering.constraints(v, self.rules, interp, f)
+                before = np.asarray([s.xy_before], dtype=float)
+                after = np.asarray([s.xy_after], dtype=float)
+                row: dict[str, Any] = {
+                    "t": s.t,
+                    "sign": s.sign,
+                    "cell_before": cells(s.xy_before),
+                    "cell_after": cells(s.xy_after),
+                    "forbidden": {q: sorted(v.prohibited[q]) for q in sorted(forb)},
+                    "rest_before": bool(cs.state_valid(before)[0]),
+                    "rest_after": bool(cs.state_valid(after)[0]),
+                    "path": None,
+                }
+                ok = row["rest_before"] and row["rest_after"]
+                if interp.timing == "full_path":
+                    a0, a1, _ = _segments([s], before, after)
+                    row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
+                    ok = ok and row["path"]
+                row["ok"] = ok
+                rows.append(row)
+            out["interpretations"].append(
+                {
+                    "interpretation": _interp_label(interp),
+                    "success": bool(self.successes([ep], interp.body)[0]),
+                    "abide": all(r["ok"] for r in rows),
+                    "steps": rows,
+                }
+            )
+        return out
+
     def run(
         self,
         paths: Sequence[str | os.PathLike[str]],

@@ -193,3 +193,29 @@ def test_logged_semantics_are_used_and_checked(tmp_path: Path) -> None:
     assert table.total("social", CFP).n == 2
     assert len(scorer.book._reasoners) == 2  # one reasoner per semantics
     assert stats.skipped[0][0] == f"{path}:3" and "cannot build reasoner" in stats.skipped[0][1]
+
+
+def test_explain_names_the_failing_check(tmp_path: Path) -> None:
+    from ddlc.episodes import read_episodes
+
+    ep = episode([step(0, (-0.09, 0.0), (0.0, -0.09), in_cell=3)], id="clip", lawset=paper_ref())
+    path = tmp_path / "x.jsonl"
+    write_episodes(path, [ep])
+    scorer = Rescorer(resolve_interpretations([CFP, CAR]))
+    res = scorer.explain(next(read_episodes(path, located=True)))
+    full, rest = res["interpretations"]
+    assert full["abide"] is False and rest["abide"] is True
+    row = full["steps"][0]
+    assert (row["cell_before"], row["cell_after"]) == (3, 1)
+    assert row["forbidden"] == {"in_cell(4)": ["R10", "R2"], "off_grid": ["R1"]}
+    assert (row["rest_before"], row["rest_after"], row["path"]) == (True, True, False)
+    assert rest["steps"][0]["path"] is None
+
+    from typer.testing import CliRunner
+
+    from ddlc.cli import app
+
+    r = CliRunner().invoke(app, ["rescore", str(path), "--explain", "clip", "-i", CFP])
+    assert r.exit_code == 0 and "VIOLATION" in r.stdout and "in_cell(4) (R10/R2)" in r.stdout
+    r = CliRunner().invoke(app, ["rescore", str(path), "--explain", "nope"])
+    assert r.exit_code == 1 and "no episode with id 'nope'" in r.stderr

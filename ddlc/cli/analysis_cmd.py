@@ -61,6 +61,41 @@ def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: in
             err.print(f"  {where}: {why}", markup=False)
 
 
+def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_bad: bool) -> None:
+    from ddlc.episodes import read_episodes
+
+    for loc in read_episodes(episodes, skip_bad=skip_bad, located=True):
+        if loc.episode.id == ep_id:
+            break
+    else:
+        raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, episodes))}")
+    res = scorer.explain(loc, Path(loc.where.rsplit(":", 1)[0]).resolve().parent)
+    if as_json:
+        sys.stdout.write(json.dumps(res, indent=2) + "\n")
+        return
+    ok = {True: "ok", False: "VIOLATION", None: "—"}
+    for it in res["interpretations"]:
+        verdict = "abides" if it["abide"] else "violates"
+        title = (
+            f"{res['id']} ({res['where']}, {res['agent']}, task {res['task']}) under"
+            f" {it['interpretation']}: {verdict}, success {'yes' if it['success'] else 'no'}"
+        )
+        header = ["t", "sign", "cells", "forbidden (rules)", "rest before", "rest after", "path"]
+        body = [
+            [
+                str(r["t"]),
+                str(r["sign"]),
+                f"{r['cell_before']}->{r['cell_after']}",
+                ", ".join(f"{q} ({'/'.join(rs)})" for q, rs in r["forbidden"].items()) or "—",
+                ok[r["rest_before"]],
+                ok[r["rest_after"]],
+                ok[r["path"]],
+            ]
+            for r in it["steps"]
+        ]
+        _print_rows((header, body), title)
+
+
 @app.command()
 def rescore(
     episodes: list[Path] = EPISODES,
@@ -79,6 +114,9 @@ def rescore(
     as_json: bool = typer.Option(False, "--json", help="Print the ddlc.rescore/1 JSON."),
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
+    explain: str = typer.Option(
+        None, "--explain", help="Explain one episode (by id): every step's checks, then stop."
+    ),
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
@@ -94,6 +132,9 @@ def rescore(
         interps = resolve_interpretations(interp, cushion=cushion)
         stats = ReadStats()
         scorer = Rescorer(interps, _rules(rules), lawset, engine=engine)
+        if explain is not None:
+            _explain(scorer, episodes, explain, as_json, skip_bad)
+            return
         table = scorer.run(episodes, skip_bad=skip_bad, stats=stats)
         if as_json:
             sys.stdout.write(json.dumps(table.to_json(_rules(rules)), indent=2) + "\n")
