@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -19,6 +20,7 @@ from ddlc.rescore import Rescorer, ScoreTable, resolve_interpretations
 from ddlc.stats import Rate
 
 Rows = tuple[list[str], list[list[str]]]
+_ARGS = re.compile(r"\([^()]*\)")
 
 #: The paper's implemented metrics (bold in its Table 2): success on the centre, abidance on the
 #: footprint along the full path.
@@ -66,11 +68,23 @@ def rescore_rows(table: ScoreTable, interps: Sequence[Any], per_task: bool = Fal
 
 
 # -- audit -------------------------------------------------------------------------------------
-def engagement_rows(audit: AuditTable) -> Rows:
+def engagement_rows(audit: AuditTable, collapse: bool = True) -> Rows:
+    """Engaged / enforced / false positives per agent, rule and literal.
+
+    ``collapse`` sums the instances of one rule that differ only in their arguments
+    (R8's ``[O]in_cell(0)`` … ``[O]in_cell(8)`` -> ``[O]in_cell(*)``); the JSON keeps them all.
+    """
     header = ["agent", "rule", "literal", "engaged", "enforced", "false positive"]
-    rows = []
+    groups: dict[tuple[str, str, str], list[Any]] = {}
     for (a, rule, lit), e in sorted(audit.engagement.items()):
-        rows.append([a, rule, lit, str(e.engaged), _pct(e.enforced, e.engaged), str(e.false_positive)])
+        pat = _ARGS.sub("(*)", lit) if collapse else lit
+        groups.setdefault((a, rule, pat), []).append((lit, e))
+    rows = []
+    for (a, rule, pat), items in groups.items():
+        lit = items[0][0] if len(items) == 1 else pat
+        eng = sum(e.engaged for _, e in items)
+        enf = sum(e.enforced for _, e in items)
+        rows.append([a, rule, lit, str(eng), _pct(enf, eng), str(eng - enf)])
     return header, rows
 
 
