@@ -133,3 +133,21 @@ def test_cli_corrupt_input_is_a_clean_error(tmp_path: Path) -> None:
     assert r.exit_code == 1 and "not found" in r.stderr
     r = runner.invoke(app, ["rescore", str(logs), "-i", "no-such-interp"])
     assert r.exit_code == 1 and "unknown interpretation" in r.stderr
+
+
+def test_engagement_rows_collapse_ground_instances() -> None:
+    from ddlc.audit import AuditTable, _Engagement
+    from ddlc.report import engagement_rows
+
+    t = AuditTable(4)
+    t.engagement = {
+        ("social", "R8", "[O]in_cell(7)"): _Engagement(3, 3),
+        ("social", "R8", "[O]in_cell(8)"): _Engagement(2, 1),
+        ("social", "R10", "[O]exit_cell(4)"): _Engagement(5, 2),
+    }
+    _, rows = engagement_rows(t)
+    assert rows == [
+        ["social", "R10", "[O]exit_cell(4)", "5", "2 (40.0%)", "3"],
+        ["social", "R8", "[O]in_cell(*)", "5", "4 (80.0%)", "1"],
+    ]
+    assert len(engagement_rows(t, collapse=False)[1]) == 3
