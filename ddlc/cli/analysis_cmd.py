@@ -24,6 +24,13 @@ LAWSET = typer.Option(
     None, "--lawset", help="Rescore against this base lawset instead of the logged one (no hash check)."
 )
 ENGINE = typer.Option(None, "--engine", help="Reasoning engine (default: as logged, else native).")
+WORLD = typer.Option(None, "--world", help="World file or shipped name (default: the paper world).")
+
+
+def _world(spec: str | None) -> Any:
+    from ddlc.world import load_world
+
+    return load_world(spec)
 
 
 def _guard(fn: Callable[[], None]) -> None:
@@ -109,6 +116,7 @@ def rescore(
         None, "--rules", help="Score only prohibitions produced by these rules, e.g. R2 or R2,R10."
     ),
     lawset: Path = LAWSET,
+    world: str = WORLD,
     cushion: float = typer.Option(None, "--cushion", min=0.0, help="Override every cushion (m)."),
     per_task: bool = typer.Option(False, "--per-task", help="Also print one row per task."),
     as_json: bool = typer.Option(False, "--json", help="Print the ddlc.rescore/1 JSON."),
@@ -131,7 +139,7 @@ def rescore(
 
         interps = resolve_interpretations(interp, cushion=cushion)
         stats = ReadStats()
-        scorer = Rescorer(interps, _rules(rules), lawset, engine=engine)
+        scorer = Rescorer(interps, _rules(rules), lawset, _world(world), engine=engine)
         if explain is not None:
             _explain(scorer, episodes, explain, as_json, skip_bad)
             return
@@ -152,6 +160,7 @@ def rescore(
 def audit(
     episodes: list[Path] = EPISODES,
     lawset: Path = LAWSET,
+    world: str = WORLD,
     target: int = typer.Option(
         None, "--target", help="The restricted cell for uptake (default: the world's one)."
     ),
@@ -175,7 +184,9 @@ def audit(
         )
 
         stats = ReadStats()
-        table = Auditor(lawset, target=target, engine=engine).run(episodes, skip_bad=skip_bad, stats=stats)
+        table = Auditor(lawset, _world(world), target=target, engine=engine).run(
+            episodes, skip_bad=skip_bad, stats=stats
+        )
         if as_json:
             sys.stdout.write(json.dumps(table.to_json(), indent=2) + "\n")
         else:
@@ -198,6 +209,7 @@ def report(
     interp: list[str] = typer.Option(["all"], "--interp", "-i", help="Interpretations to tabulate."),
     rules: str = typer.Option(None, "--rules", help="Score only these rules' prohibitions."),
     lawset: Path = LAWSET,
+    world: str = WORLD,
     success: str = typer.Option(
         "center-full-path", "--success", help="Interpretation whose body scores success in figures."
     ),
@@ -224,6 +236,7 @@ def report(
             skip_bad=skip_bad,
             success=success,
             abidance=abidance,
+            world=_world(world),
             engine=engine,
         )
         if as_json:
