@@ -444,3 +444,24 @@ def test_cli_explain_and_options() -> None:
     res = runner.invoke(app, ["reason", PAPER, "--undecided", "--well-founded",
                               "--no-team-defeat", "--ambiguity", "propagation", "-f", "cube"])
     assert res.exit_code == 0 and "+d [O]~off_grid" in res.output
+
+
+def test_well_founded_counts_attackers_and_definite_opponents() -> None:
+    # q's only way past the attacker s is t, whose body needs q (through x): every derivation
+    # of q loops, so with well-founded q and x are refuted; without it they stay undecided
+    rules = (_r("r", [], [GLit("q")]), _r("s", [], [GLit("q").complement()]),
+             _r("t", [GBody(GLit("x"))], [GLit("q")]), _r("u", [GBody(GLit("q"))], [GLit("x")]))
+    th = Theory(rules=rules, superiority=(("t", "s"),))
+    plain = NativeEngine(th).reason([])
+    assert "q" not in plain.proved or not plain.proved["q"] & {"+d", "-d"}
+    wf = NativeEngine(th, Semantics(well_founded=True)).reason([])
+    assert wf.holds("q", "-d") and wf.holds("x", "-d")
+    # +d a only via +D a, which loops through [P]b, [O]b at index 2 and +d a; r1 is blocked
+    # outright by +D ~a, so a, [O]b and [P]b are unfounded
+    a, b = GLit("a"), GLit("b")
+    th2 = Theory(rules=(_r("r0", [], [a.complement()], kind=Kind.STRICT), _r("r1", [], [a]),
+                        _r("r2", [], [a.complement(), b], "O"),
+                        _r("r3", [GBody(b, "P")], [a], kind=Kind.STRICT)))
+    w2 = NativeEngine(th2, Semantics(well_founded=True)).reason([])
+    assert w2.tags("a") == {"-D", "-d"} and w2.holds("[O]b", "-d") and w2.holds("[P]b", "-d")
+    assert "a" not in NativeEngine(th2).reason([]).proved

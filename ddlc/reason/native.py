@@ -97,6 +97,8 @@ class NativeEngine:
     """Forward-chaining DDL engine over a ground theory (see the module docstring)."""
 
     name = "native"
+    #: above this many keys no result template is kept (memory over repeated-call speed)
+    TEMPLATE_MAX_KEYS = 200_000
 
     def __init__(self, theory: Theory, semantics: Semantics | None = None) -> None:
         self.semantics = semantics or Semantics()
@@ -441,6 +443,7 @@ class NativeEngine:
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
         self._base = base
+        self._start = {"st": s["st"]}  # only the prefix's decisions are read from here on
 
     def _copy_start(self) -> dict:
         st0 = self._start
@@ -850,27 +853,62 @@ class NativeEngine:
                             dec(r)
 
     # ------------------------------------------------------------------ well-founded pass
-    def _unfounded(self, s: dict) -> list[int]:
-        """The undecided slots of the greatest unfounded set found; they are refuted next.
+    def _unfounded(self, s: dict) -> list[int]:  # noqa: C901
+        """The undecided slots outside the *possible* set; they are refuted next.
 
-        A slot is *founded* when some non-discarded rule for it has every body condition
-        proved or founded (negated modal conditions count unless refuted); ∂q is also founded
-        while Δq is, and ∂P q while ∂O q is.  Everything undecided and unfounded gets ``-``
-        (Δ, ∂, ∂O, ∂P; the support layer is left as is).
+        Possible (founded) is the least fixpoint of the duals of the ``-`` conditions: Δq when
+        q is a fact or a strict rule for it has a possible body; ∂q when Δq is, or when some
+        rule for q has a possible body, no opponent is +Δ, and every live attacker is beaten
+        by a rule for q with a possible body (without team defeat: by that same rule); ∂O/∂P
+        alike per index, and ∂P q when ∂O q is.  A body condition is possible when proved or
+        possible; a negated modal one unless refuted.  Undecided slots of Δ, ∂, ∂O, ∂P that
+        are not possible form the greatest unfounded set; the ∫ layer is left as is.
         """
-        L, S, ni = self._L, self._S, self._ni
-        st, disc = s["st"], s["disc"]
+        L, S, ni, team = self._L, self._S, self._ni, self._team
+        st, disc, sminus, closed, dead = s["st"], s["disc"], s["sminus"], s["closed"], s["dead"]
+        active = s["supp"] if self._prop else s["appl"]
         conds_off, conds_data = self._conds_off, self._conds_data
         c_off, c_data = self._c_off, self._c_data
         dsup, supslot = self._dsup, self._supslot
+        beat_off, beat_data = self._beat_off, self._beat_data
+        pX, pS = self._pX, self._pS
         founded = bytearray(S)
+        supf = bytearray(S)  # some supporter with a possible body (and, no team: unbeaten)
+        need = array("i", [0]) * S  # live attack pairs still without a possible beater
+        needp = bytearray(len(pX))
         fcnt = array("i", [0]) * ni
         work: list[int] = []
+        if team:
+            for p in range(len(pX)):
+                X = pX[p]
+                if st[X] == 0 and active[pS[p]] and not closed[p]:
+                    needp[p] = 1
+                    need[X] += 1
 
         def found(X: int) -> None:
             if st[X] == 0 and not founded[X]:
                 founded[X] = 1
                 work.append(X)
+
+        def check(X: int) -> None:
+            if supf[X] and need[X] == 0 and not sminus[X]:
+                found(X)
+
+        def possible(i: int) -> None:
+            if dsup[i] >= 0:
+                found(dsup[i])
+                return
+            X = supslot[i]
+            if X >= 0 and (team or not dead[i]):
+                supf[X] = 1
+                check(X)
+            if team:
+                for p in beat_data[beat_off[i]:beat_off[i + 1]]:
+                    if needp[p]:
+                        needp[p] = 0
+                        Y = pX[p]
+                        need[Y] -= 1
+                        check(Y)
 
         for i in range(ni):
             if disc[i]:
@@ -881,9 +919,7 @@ class NativeEngine:
                     n += 1
             fcnt[i] = n
             if n == 0:
-                X = dsup[i] if dsup[i] >= 0 else supslot[i]
-                if X >= 0:
-                    found(X)
+                possible(i)
         while work:
             X = work.pop()
             lay = X % L
@@ -895,9 +931,7 @@ class NativeEngine:
                     continue
                 fcnt[i] -= 1
                 if fcnt[i] == 0:
-                    Y = dsup[i] if dsup[i] >= 0 else supslot[i]
-                    if Y >= 0:
-                        found(Y)
+                    possible(i)
         stv = _u8(st)
         slots = np.arange(S, dtype=np.int64)
         new = slots[(stv == 0) & (_u8(founded) == 0) & (slots % L <= PE)].tolist()
@@ -946,6 +980,8 @@ class NativeEngine:
         Dsl = self._dslots
         final = np.concatenate([(st[Dsl] != 0) & (st[Dsl + DF] != 0),
                                 st[Dsl + OB] != 0, st[Dsl + PE] != 0])
+        if len(final) > self.TEMPLATE_MAX_KEYS:
+            final[:] = False  # large theories: a second big dict costs more than it saves
         keys = self.keys()
         fixed = np.nonzero(final)[0]
         tagsets = map(_TAGS.__getitem__, codes[fixed].tolist())
