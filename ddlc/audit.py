@@ -29,7 +29,7 @@ import numpy as np
 
 from ddlc.episodes import Located, ReadStats, read_episodes
 from ddlc.errors import DdlcError
-from ddlc.rescore import PERCEPTION_PREDICATES, LawBook
+from ddlc.rescore import PERCEPTION_PREDICATES, LawBook, log_dir
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -309,10 +309,10 @@ class Auditor:
         stats: ReadStats | None = None,
     ) -> AuditTable:
         stats = stats if stats is not None else ReadStats()
-        base_dirs = {str(Path(p)): Path(p).resolve().parent for p in paths}
+        base_dirs: dict[str, Path] = {}
         for loc in read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True):
             try:
-                self.add(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]))
+                self.add(loc, log_dir(loc.where, base_dirs))
             except DdlcError as e:
                 if not skip_bad:
                     raise

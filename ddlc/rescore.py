@@ -532,7 +532,7 @@ class Rescorer:
         for loc in chunk:
             n = len(loc.episode.steps)
             try:
-                grounded = self.ground(loc, base_dirs.get(loc.where.rsplit(":", 1)[0]), cells[at : at + n])
+                grounded = self.ground(loc, log_dir(loc.where, base_dirs), cells[at : at + n])
             except DdlcError as e:
                 if on_error is None:
                     raise
@@ -655,7 +655,7 @@ class Rescorer:
     ) -> ScoreTable:
         """Stream every episode of ``paths`` through the scorer; returns the filled table."""
         stats = stats if stats is not None else ReadStats()
-        base_dirs = {str(Path(p)): Path(p).resolve().parent for p in paths}
+        base_dirs: dict[str, Path] = {}
 
         def skip(loc: Located, e: DdlcError) -> None:
             stats.skipped.append((e.where or loc.where, e.message))
@@ -667,6 +667,15 @@ class Rescorer:
         self.table.skipped = stats.n_skipped
         self.table.reasoning_calls = self.book.calls
         return self.table
+
+
+def log_dir(where: str, cache: dict[str, Path]) -> Path:
+    """The folder of the log a ``file:line`` location points into (cached per file)."""
+    f = where.rsplit(":", 1)[0]
+    d = cache.get(f)
+    if d is None:
+        d = cache[f] = Path(f).resolve().parent
+    return d
 
 
 def _chunks(it: Iterator[Located], n: int = CHUNK) -> Iterator[list[Located]]:
@@ -869,6 +878,7 @@ __all__ = [
     "Group",
     "ground_truth_facts",
     "group_labels",
+    "log_dir",
     "rescore",
     "resolve_interpretations",
     "verdict_of",

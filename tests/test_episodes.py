@@ -212,3 +212,16 @@ def test_round_trip_and_any_torn_tail_is_flagged(ep: Episode, data: st.DataObjec
         stats = ReadStats()
         assert list(read_episodes(path, skip_bad=True, stats=stats)) == [ep]
         assert stats.n_skipped == 1 and stats.skipped[0][0].endswith(":2")
+
+
+def test_a_folder_stands_for_its_logs(tmp_path: Path) -> None:
+    (tmp_path / "sub").mkdir()
+    with EpisodeWriter(tmp_path / "b.jsonl", fsync=False) as w:
+        w.write(_ep(1))
+    with EpisodeWriter(tmp_path / "sub" / "a.jsonl", fsync=False) as w:
+        w.write(_ep(2))
+    (tmp_path / "notes.txt").write_text("not a log")
+    assert [e.id for e in read_episodes(tmp_path)] == ["ep1", "ep2"]
+    (tmp_path / "empty").mkdir()
+    with pytest.raises(DdlcError, match="no \\*.jsonl"):
+        list(read_episodes(tmp_path / "empty"))

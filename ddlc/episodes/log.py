@@ -128,8 +128,7 @@ def read_episodes(
     if isinstance(paths, str | os.PathLike):
         paths = [paths]
     stats = stats if stats is not None else ReadStats()
-    for p in paths:
-        path = Path(p)
+    for path in expand_paths(paths):
         try:
             f = open(path, "rb")
         except FileNotFoundError:
@@ -152,6 +151,21 @@ def read_episodes(
                     continue
                 stats.read += 1
                 yield Located(ep, where) if located else ep
+
+
+def expand_paths(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
+    """Files as given; a folder stands for every ``*.jsonl`` below it, in sorted order."""
+    out: list[Path] = []
+    for p in paths:
+        path = Path(p)
+        if path.is_dir():
+            found = sorted(path.rglob("*.jsonl"))
+            if not found:
+                raise DdlcError(f"no *.jsonl episode logs in folder {path}")
+            out.extend(found)
+        else:
+            out.append(path)
+    return out
 
 
 class _BadLine(Exception):
@@ -186,9 +200,7 @@ def _decode(raw: bytes, validate: bool) -> Episode:
         raise _BadLine(f"bad episode record at {e.path}: {e.detail}") from None
 
 
-def write_episodes(
-    path: str | os.PathLike[str], episodes: Iterable[Episode], fsync: bool = False
-) -> int:
+def write_episodes(path: str | os.PathLike[str], episodes: Iterable[Episode], fsync: bool = False) -> int:
     """Write many episodes (tests, conversions); returns how many were written."""
     with EpisodeWriter(path, fsync=fsync) as w:
         for ep in episodes:
@@ -196,4 +208,11 @@ def write_episodes(
         return w.count
 
 
-__all__ = ["EpisodeWriter", "Located", "ReadStats", "read_episodes", "write_episodes"]
+__all__ = [
+    "EpisodeWriter",
+    "Located",
+    "ReadStats",
+    "expand_paths",
+    "read_episodes",
+    "write_episodes",
+]
