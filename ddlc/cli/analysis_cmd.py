@@ -16,7 +16,9 @@ from rich.text import Text
 from ddlc.cli.app import app
 from ddlc.errors import DdlcError
 
-EPISODES = typer.Argument(..., help="Episode logs (ddlc.episode/1 JSON-Lines files).")
+EPISODES = typer.Argument(
+    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
+)
 SKIP_BAD = typer.Option(
     False, "--skip-bad", help="Skip bad lines and unusable episodes (counted), instead of failing."
 )
