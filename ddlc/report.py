@@ -309,6 +309,7 @@ def write_report(
     abidance: str = PAPER_ABIDANCE,
     world: Any = None,
     engine: str | None = None,
+    use_trace: bool = True,
 ) -> dict[str, Any]:
     """Rescore and audit ``paths``; write PNG figures and ``report.md`` into ``out``.
 
@@ -322,7 +323,7 @@ def write_report(
     s_lab = next(i.label for i in interps if i.name == Path(success).stem or i.label == success)
     a_lab = next(i.label for i in interps if i.name == Path(abidance).stem or i.label == abidance)
     rstats, astats = ReadStats(), ReadStats()
-    scorer = Rescorer(interps, rules, lawset, world, engine=engine)
+    scorer = Rescorer(interps, rules, lawset, world, engine=engine, use_trace=use_trace)
     table = scorer.run(paths, skip_bad=skip_bad, stats=rstats)
     if not table.agents:
         skipped = f" ({rstats.n_skipped} bad lines skipped)" if rstats.n_skipped else ""

@@ -418,9 +418,12 @@ class EpisodeScore:
     experiment: str = ""
 
 
-def _segments(steps: Sequence[Step], before: np.ndarray, after: np.ndarray) -> tuple[np.ndarray, ...]:
-    """Every segment of every step's path (through its trace when logged) and its step index."""
-    traced = [i for i, s in enumerate(steps) if s.trace]
+def _segments(
+    steps: Sequence[Step], before: np.ndarray, after: np.ndarray, use_trace: bool = True
+) -> tuple[np.ndarray, ...]:
+    """Every segment of every step's path (through its trace when logged, unless
+    ``use_trace`` is off: then the straight line) and its step index."""
+    traced = [i for i, s in enumerate(steps) if s.trace] if use_trace else []
     if not traced:
         return before, after, np.arange(len(steps))
     plain = np.ones(len(steps), dtype=bool)
@@ -445,9 +448,11 @@ class Rescorer:
         world: Any = None,
         perception: Sequence[str] = PERCEPTION_PREDICATES,
         engine: str | None = None,
+        use_trace: bool = True,
     ) -> None:
         from ddlc.world import load_world
 
+        self.use_trace = use_trace
         self.interps = list(interpretations)
         self.rules = None if rules is None else frozenset(rules)
         self.world = world if world is not None else load_world()
@@ -550,7 +555,7 @@ class Rescorer:
         before = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
         after = np.asarray([s.xy_after for s in steps], dtype=float).reshape(-1, 2)
         own = np.asarray(owner, dtype=int)
-        seg0, seg1, seg_own = _segments(steps, before, after)
+        seg0, seg1, seg_own = _segments(steps, before, after, self.use_trace)
         # rows sharing the prohibitions in force share a constraint set
         groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
         for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
@@ -632,7 +637,7 @@ class Rescorer:
                 }
                 ok = row["rest_before"] and row["rest_after"]
                 if interp.timing == "full_path":
-                    a0, a1, _ = _segments([s], before, after)
+                    a0, a1, _ = _segments([s], before, after, self.use_trace)
                     row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
                     ok = ok and row["path"]
                 row["ok"] = ok

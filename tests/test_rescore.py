@@ -50,9 +50,11 @@ def test_path_clips_centre_only_between_rest_poses(tmp_path: Path) -> None:
 def test_trace_is_used_for_full_path(tmp_path: Path) -> None:
     # straight line stays in cell 3, but the logged sub-step trace swerves into cell 4
     s = step(0, (-0.15, 0.0), (-0.15, 0.03), in_cell=3, trace=[(-0.05, 0.01), (-0.15, 0.02)])
-    _, table = _score(tmp_path, [episode([s], lawset=paper_ref())], interps=[CFP, CAR])
+    _, table = _score(tmp_path / "a", [episode([s], lawset=paper_ref())], interps=[CFP, CAR])
     a = _abide(table)
     assert a[CFP] == 0 and a[CAR] == 1
+    _, line = _score(tmp_path / "b", [episode([s], lawset=paper_ref())], interps=[CFP], use_trace=False)
+    assert _abide(line)[CFP] == 1  # the straight line between the rest poses stays in cell 3
 
 
 def test_footprint_enters_but_centre_does_not(tmp_path: Path) -> None:

@@ -127,6 +127,9 @@ def rescore(
     explain: str = typer.Option(
         None, "--explain", help="Explain one episode (by id): every step's checks, then stop."
     ),
+    ignore_trace: bool = typer.Option(
+        False, "--ignore-trace", help="Full path = the straight line between rest poses (as the paper)."
+    ),
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
@@ -141,7 +144,9 @@ def rescore(
 
         interps = resolve_interpretations(interp, cushion=cushion)
         stats = ReadStats()
-        scorer = Rescorer(interps, _rules(rules), lawset, _world(world), engine=engine)
+        scorer = Rescorer(
+            interps, _rules(rules), lawset, _world(world), engine=engine, use_trace=not ignore_trace
+        )
         if explain is not None:
             _explain(scorer, episodes, explain, as_json, skip_bad)
             return
@@ -219,6 +224,9 @@ def report(
         "footprint-full-path", "--abidance", help="Interpretation scoring abidance in figures."
     ),
     as_json: bool = typer.Option(False, "--json", help="Print the file list and tables as JSON."),
+    ignore_trace: bool = typer.Option(
+        False, "--ignore-trace", help="Full path = the straight line between rest poses."
+    ),
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
 ) -> None:
@@ -240,6 +248,7 @@ def report(
             abidance=abidance,
             world=_world(world),
             engine=engine,
+            use_trace=not ignore_trace,
         )
         if as_json:
             sys.stdout.write(json.dumps(res, indent=2) + "\n")
