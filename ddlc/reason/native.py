@@ -72,12 +72,12 @@ def _arr(x: np.ndarray) -> array:
 def _group(keys: np.ndarray, vals: np.ndarray, n: int) -> tuple[array, array]:
     """CSR (offsets, data) of ``vals`` grouped by ``keys`` in ``0..n-1``, order kept per key."""
     keys = np.asarray(keys, dtype=np.int64)
-    vals = np.asarray(vals, dtype=np.int64)
+    vals = np.asarray(vals, dtype=np.int32)
     order = np.argsort(keys, kind="stable")
-    off = np.zeros(n + 1, dtype=np.int64)
+    off = array("i", [0]) * (n + 1)
     if len(keys):
-        np.cumsum(np.bincount(keys, minlength=n), out=off[1:])
-    return _arr(off), _arr(vals[order])
+        np.cumsum(np.bincount(keys, minlength=n), out=_i32(off)[1:], dtype=np.int32)
+    return off, _arr(vals[order])
 
 
 def _np(a: array) -> np.ndarray:
@@ -987,7 +987,8 @@ class NativeEngine:
         tagsets = map(_TAGS.__getitem__, codes[fixed].tolist())
         self._template = dict(zip([keys[i] for i in fixed.tolist()], tagsets, strict=True))
         open_idx = np.nonzero(~final)[0]
-        self._open_keys = [keys[i] for i in open_idx.tolist()]
+        self._open_keys = (keys if len(open_idx) == len(keys)
+                           else [keys[i] for i in open_idx.tolist()])
         # slots read for the open keys: plain keys (Δ, ∂) first, then modal keys
         plain = open_idx[open_idx < nl]
         modal = open_idx[open_idx >= nl]
