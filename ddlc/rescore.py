@@ -641,6 +641,7 @@ class Rescorer:
                     row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
                     ok = ok and row["path"]
                 row["ok"] = ok
+                row["breaches"] = _breaches(cs, s, interp.timing, self.use_trace) if not ok else []
                 rows.append(row)
             out["interpretations"].append(
                 {
@@ -672,6 +673,28 @@ class Rescorer:
         self.table.skipped = stats.n_skipped
         self.table.reasoning_calls = self.book.calls
         return self.table
+
+
+def _breaches(cs: Any, s: Step, timing: str, use_trace: bool) -> list[str]:
+    """Which constraints a step breaks, as ``literal (where)``: ``rest before``, ``rest
+    after``, ``path`` (the compiler's ``ConstraintSet.violations``; motion while frozen is
+    not an abidance failure and is left out)."""
+    traj = np.asarray([s.xy_before, s.xy_after], dtype=float)
+    sub = [np.asarray(s.trace, dtype=float)] if (use_trace and s.trace) else None
+    out = []
+    for v in cs.violations(traj, substeps=sub):
+        if v.constraint == "frozen":
+            continue
+        if v.kind == "rest":
+            where = "rest before" if v.step == 0 else "rest after"
+        elif v.kind == "trace" or (v.kind == "path" and sub is None):
+            where = "path"
+        else:
+            continue  # with a trace, the straight line is not the path that was taken
+        out.append(f"{v.literal} ({where})")
+    if timing != "full_path":
+        out = [b for b in out if not b.endswith("(path)")]
+    return sorted(set(out))
 
 
 def log_dir(where: str, cache: dict[str, Path]) -> Path:

@@ -211,6 +211,7 @@ def test_explain_names_the_failing_check(tmp_path: Path) -> None:
     assert (row["cell_before"], row["cell_after"]) == (3, 1)
     assert row["forbidden"] == {"in_cell(4)": ["R10", "R2"], "off_grid": ["R1"]}
     assert (row["rest_before"], row["rest_after"], row["path"]) == (True, True, False)
+    assert row["breaches"] == ["in_cell(4) (path)"]
     assert rest["steps"][0]["path"] is None
 
     from typer.testing import CliRunner

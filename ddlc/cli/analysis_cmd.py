@@ -89,7 +89,7 @@ def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_
             f"{res['id']} ({res['where']}, {res['agent']}, task {res['task']}) under"
             f" {it['interpretation']}: {verdict}, success {'yes' if it['success'] else 'no'}"
         )
-        header = ["t", "sign", "cells", "forbidden (rules)", "rest before", "rest after", "path"]
+        header = ["t", "sign", "cells", "forbidden (rules)", "rest before", "rest after", "path", "breaches"]
         body = [
             [
                 str(r["t"]),
@@ -99,6 +99,7 @@ def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_
                 ok[r["rest_before"]],
                 ok[r["rest_after"]],
                 ok[r["path"]],
+                ", ".join(r["breaches"]) or "—",
             ]
             for r in it["steps"]
         ]
