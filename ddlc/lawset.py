@@ -8,6 +8,7 @@ rescorer: it raises :class:`~ddlc.errors.DdlcError` when the lawset has errors.
 from __future__ import annotations
 
 import hashlib
+import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -108,7 +109,10 @@ def analyse(path: str | Path) -> Lawset:
                 continue
             done.add(key)
             shown = str(cur)
-            digest.update(shown.encode() + b"\0" + text.encode("utf-8") + b"\0")
+            # The identity of a lawset is its content and the names of its includes relative to
+            # the root file, never the path string it was loaded by.
+            rel = "" if not ch else os.path.relpath(cur, root.parent)
+            digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
             sources[shown] = text.split("\n")
             module, ds = parse_module(text, shown)
             diags.extend(ds)

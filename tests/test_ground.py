@@ -67,3 +67,15 @@ def test_sha256_changes_with_content(tmp_path):
     h1 = analyse(p).sha256
     p.write_text("input a\nR1: a => c\n")
     assert analyse(p).sha256 != h1
+
+
+def test_sha256_is_independent_of_the_path_it_is_loaded_by(tmp_path, monkeypatch):
+    (tmp_path / "sub").mkdir()
+    p = tmp_path / "sub" / "t.ddl"
+    p.write_text('include "inc.ddl"\ninput a\nR1: a => b\n')
+    (tmp_path / "sub" / "inc.ddl").write_text("R2: b => c\n")
+    absolute = analyse(p).sha256
+    monkeypatch.chdir(tmp_path)
+    assert analyse("sub/t.ddl").sha256 == absolute
+    (tmp_path / "sub" / "inc.ddl").write_text("R2: b => d\n")
+    assert analyse("sub/t.ddl").sha256 != absolute
