@@ -740,16 +740,20 @@ class NativeEngine:
             ev = stack.pop()
             if ev < EVB:
                 # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
-                for i in c_data[c_off[ev]:c_off[ev + 1]]:
-                    cnt[i] -= 1
-                    if cnt[i] == 0 and not disc[i]:
-                        appl[i] = 1
-                        stack.append(EVB + 4 * i)
+                a, b = c_off[ev], c_off[ev + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        cnt[i] -= 1
+                        if cnt[i] == 0 and not disc[i]:
+                            appl[i] = 1
+                            stack.append(EVB + 4 * i)
                 e2 = ev ^ 1
-                for i in c_data[c_off[e2]:c_off[e2 + 1]]:
-                    if not disc[i] and not appl[i]:
-                        disc[i] = 1
-                        stack.append(EVB + 4 * i + 1)
+                a, b = c_off[e2], c_off[e2 + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        if not disc[i] and not appl[i]:
+                            disc[i] = 1
+                            stack.append(EVB + 4 * i + 1)
                 if prop:
                     for i in s_data[s_off[ev]:s_off[ev + 1]]:
                         scnt[i] -= 1
@@ -784,8 +788,10 @@ class NativeEngine:
                             st[X] = 1
                             plus.append(X)
                             derived(X, 0)
-                    for p in beat_data[beat_off[i]:beat_off[i + 1]]:
-                        close(p)
+                    a, b = beat_off[i], beat_off[i + 1]
+                    if a != b:
+                        for p in beat_data[a:b]:
+                            close(p)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
                             if livebeat[p] == 0 and not st[pX[p]]:
@@ -812,13 +818,16 @@ class NativeEngine:
                     if X >= 0:
                         nlive[X] -= 1
                         try_minus(X)
-                    for p in beat_data[beat_off[i]:beat_off[i + 1]]:
-                        livebeat[p] -= 1
-                        if livebeat[p] == 0 and active[pS[p]]:
-                            attacker_wins(p)
+                    a, b = beat_off[i], beat_off[i + 1]
+                    if a != b:
+                        for p in beat_data[a:b]:
+                            livebeat[p] -= 1
+                            if livebeat[p] == 0 and active[pS[p]]:
+                                attacker_wins(p)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            close(p)
+                            if not closed[p]:
+                                close(p)
                 else:
                     if X >= 0:
                         kill(i)
