@@ -465,3 +465,14 @@ def test_well_founded_counts_attackers_and_definite_opponents() -> None:
     w2 = NativeEngine(th2, Semantics(well_founded=True)).reason([])
     assert w2.tags("a") == {"-D", "-d"} and w2.holds("[O]b", "-d") and w2.holds("[P]b", "-d")
     assert "a" not in NativeEngine(th2).reason([]).proved
+
+
+def test_explain_without_team_defeat_names_the_single_winner() -> None:
+    def r(i, h):
+        return _r(i, [], [GLit.of(h)])
+
+    t = Theory(rules=(r("r1", "p"), r("r2", "p"), r("s1", "~p"), r("s2", "~p")),
+               superiority=(("r1", "s1"), ("r1", "s2"), ("r2", "s1")))
+    ex = Reasoner(t, team_defeat=False).reason().explain("p")
+    assert ex.status == "proved" and ex.root.children[0].claim == "r1"
+    assert all(n.why == "by r1" for n in ex.root.children if n.role == "attacker")

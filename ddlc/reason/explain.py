@@ -332,6 +332,13 @@ class _Builder:
         sups = [i for i in supporters(self.th, k)
                 if inst_state(self.proved, i) == "applicable"]
         sups.sort(key=lambda i: i[0].label != label)
+        atts = attackers(self.th, k)
+        if not self.sem.team_defeat:
+            # the one rule that beats every attacker that is not out
+            alone = [r for r in sups if all(
+                inst_state(self.proved, s) == "discarded" or not self.attacker_active(s)
+                or self.beats(r, s) for s in atts)]
+            sups = alone + [r for r in sups if r not in alone]
         kids: list[Node] = []
         winner = sups[0] if sups else None
         if winner is not None:
@@ -342,7 +349,7 @@ class _Builder:
             for m in self.th.opponents(lit):
                 if supporters(self.th, key(m), definite=True):
                     kids.append(self.claim(key(m), "-D", depth + 1))
-        for s in attackers(self.th, k):
+        for s in atts:
             kids.append(self.attacker_beaten(k, s, sups, depth))
         why = f"rule {winner[0].id} applies and every attack fails" if winner else "proved"
         return Node("literal", c, why, children=tuple(kids))
@@ -352,7 +359,8 @@ class _Builder:
         if st == "discarded":
             return self.rule_node(s, "attacker", "discarded", self.refuted_text(s),
                                   self.body_children(s, depth, "refuted"))
-        for t in beaters(self.th, k):
+        cands = beaters(self.th, k) if self.sem.team_defeat else sups[:1]
+        for t in cands:
             if self.beats(t, s) and inst_state(self.proved, t) == "applicable":
                 bt = self.rule_node(t, "beater", "applicable", f"{t[0].id} > {s[0].id}",
                                     self.body_children(t, depth))
