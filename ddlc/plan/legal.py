@@ -18,6 +18,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ddlc.episodes.ledger import ledger_entries
 from ddlc.plan.agents import Agent
 from ddlc.plan.rrt import Judge
 
@@ -65,56 +66,6 @@ def sign_after(conclusions: Any, sign: str) -> str | None:
         if colour != sign and conclusions.holds(f"sign({colour})", "+d"):
             return colour
     return None
-
-
-def supporting_rules(conclusions: Any, key: str) -> list[str]:
-    """Labels of every rule applicable for a ``+d`` literal key (``[O]~in_cell(4)``: R2 and R10).
-
-    An ``[O]`` rule supports the element of its chain it is applicable at (each earlier element
-    in force and violated); ``[P]`` rules their head; rules without a mode a plain literal.
-    The label :meth:`Conclusions.rule_for` reports comes first.
-    """
-    from ddlc.reason.conclusions import body_element_holds
-    from ddlc.reason.conclusions import key as lit_key
-    from ddlc.theory import GLit
-
-    proved = conclusions.proved
-    mode = key[1] if key.startswith("[") else None
-    lit = GLit.of(key[3:] if mode else key)
-    first = conclusions.rule_for(key)
-    out: list[str] = [first] if first else []
-    for r in conclusions.theory.rules:
-        if r.mode != mode or r.kind.value == "defeater" or lit not in r.head or r.label in out:
-            continue
-        i = r.head.index(lit)
-        if mode != "O" and i:
-            continue
-        if not all(body_element_holds(b, proved) for b in r.body):
-            continue
-        if not all("+d" in proved.get(lit_key(h, "O"), ()) and
-                   "+d" in proved.get(lit_key(h.complement()), ()) for h in r.head[:i]):
-            continue
-        out.append(r.label)
-    return out
-
-
-def ledger(conclusions: Any) -> list[tuple[str, str | None]]:
-    """Every ``+d`` modal conclusion, once per supporting rule, plus derived ``sign(...)``.
-
-    A strong permission ``[P]q`` that only follows from the obligation ``[O]q`` in force is
-    left out (it adds nothing to the ledger); permissions of their own (R4) are kept.
-    """
-    out: list[tuple[str, str | None]] = []
-    proved = conclusions.proved
-    for k in sorted(proved):
-        if "+d" not in proved[k]:
-            continue
-        if k.startswith("[P]") and "+d" in proved.get("[O]" + k[3:], ()):
-            continue
-        if k.startswith("[") or (k.startswith("sign(") and conclusions.rule_for(k) is not None):
-            rules = supporting_rules(conclusions, k) or [None]
-            out.extend((k, r) for r in rules)
-    return out
 
 
 @dataclass
@@ -182,7 +133,7 @@ class LegalLayer:
             reasoning_ms=(t1 - t0) * 1e3,
             lowering_ms=(t2 - t1) * 1e3,
             sign_next=sign_after(concl, sign),
-            ledger=ledger(concl),
+            ledger=ledger_entries(concl),
         )
 
 
