@@ -15,7 +15,7 @@ from collections import defaultdict
 from typing import TYPE_CHECKING
 
 from ddlc import ast
-from ddlc.diagnostics import Diagnostic, warning
+from ddlc.diagnostics import Diagnostic, did_you_mean, warning
 from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 if TYPE_CHECKING:
@@ -124,10 +124,13 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
     for label, ok in fires.items():
         if not ok and not silenced("W202", label):
             b = blocker[label]
+            known = {a.split("(")[0] for a in theory.inputs} | {lit.atom.split("(")[0] for _, lit in derivable}
+            pred = b.lit.atom.split("(")[0]
             out.append(warning(
                 "W202", f"rule {label} can never fire: nothing establishes '{b}'",
                 rules[label].span if label in rules else None,
-                hint="declare it as an input, add a fact, or add a rule that concludes it"))
+                hint=did_you_mean(pred, known - {pred})
+                or "declare it as an input, add a fact, or add a rule that concludes it"))
 
     # W203: unused declarations
     used_preds: set[str] = set()

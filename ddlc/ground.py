@@ -123,7 +123,8 @@ class Grounder:
                     self.diags.append(error(
                         "E105", f"cannot ground variable {v} in {what}: '{atom.pred}/{len(atom.args)}' "
                         "has no declared argument domains", atom.span,
-                        hint=f"declare it, e.g. 'pred {atom.pred}({', '.join('dom' for _ in atom.args)})'"))
+                        hint=did_you_mean(atom.pred, self.decls.by_name)
+                        or f"declare it, e.g. 'pred {atom.pred}({', '.join('dom' for _ in atom.args)})'"))
                     ok = False
                     doms[v] = "?"
         return doms if ok else None
