@@ -124,7 +124,8 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
     for label, ok in fires.items():
         if not ok and not silenced("W202", label):
             b = blocker[label]
-            known = {a.split("(")[0] for a in theory.inputs} | {lit.atom.split("(")[0] for _, lit in derivable}
+            known = {a.split("(")[0] for a in theory.inputs}
+            known |= {lit.atom.split("(")[0] for _, lit in derivable}
             pred = b.lit.atom.split("(")[0]
             out.append(warning(
                 "W202", f"rule {label} can never fire: nothing establishes '{b}'",
