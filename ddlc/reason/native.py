@@ -103,11 +103,13 @@ class NativeEngine:
     def __init__(self, theory: Theory, semantics: Semantics | None = None) -> None:
         self.semantics = semantics or Semantics()
         self._build(theory)
+        self._prefix()  # outside _build's frame, so its temporaries are freed first
 
     # ------------------------------------------------------------------ public API
     def amend(self, theory: Theory) -> None:
         """Insert the rules, superiority and conflicts of ``theory`` (the index is rebuilt)."""
         self._build(self.theory.merged(theory))
+        self._prefix()
 
     def reason(self, facts: Iterable[GLit] = ()) -> Conclusions:
         """Conclusions of the theory plus ``facts``."""
@@ -246,7 +248,7 @@ class NativeEngine:
                     mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
                                     [m * L + OB for m in opps]))
         self._atoms = atoms
-        self._aid = aid
+        self._aid: dict[str, int] | None = None  # rebuilt on the first call with facts
         nl = 2 * len(atoms)
         S = nl * L
         self._nl, self._S = nl, S
@@ -370,7 +372,6 @@ class NativeEngine:
         self._theory_facts = [lid(f) for f in theory.facts]
         self._labels = [theory.rules[ri].label for ri in inst_rule]
         self._keys: list[str] | None = None
-        self._prefix()
 
     # ------------------------------------------------------------------ propagation state
     _ARRAYS = ("st", "splus", "sminus", "gminus", "supapp", "win", "nlive", "open", "gplus",
@@ -409,6 +410,9 @@ class NativeEngine:
     def _prefix(self) -> None:
         """Propagate everything that holds whatever the facts are; every call starts here."""
         s = self._fresh_state()
+        for name in ("_nlive0", "_gplus0", "_gminus0", "_open0", "_cnt0", "_livebeat0",
+                     "_scnt0", "_cnt_sp0", "_cntS0"):  # start values: copied, not needed again
+            self.__dict__.pop(name, None)
         stack = s["stack"]
         EVB = 2 * self._S
         empty = np.nonzero(_i32(s["cnt"]) == 0)[0]
@@ -458,6 +462,8 @@ class NativeEngine:
         base = self._base
         s = {k: base[k][:] for k in self._ARRAYS}
         aid = self._aid
+        if aid is None:
+            aid = self._aid = {a: i for i, a in enumerate(self._atoms)}
         L = self._L
         st = s["st"]
         unknown: list[GLit] = []
@@ -963,11 +969,14 @@ class NativeEngine:
         return np.concatenate([st[Dsl] * 3 + st[Dsl + DF], st[Dsl + OB] + 16, st[Dsl + PE] + 16])
 
     def _rules_of(self, s: dict, plus: list[int]) -> dict[tuple[str, str], str]:
+        """Labels of the rules behind the positive tags of the slots ``plus``."""
         if not plus:
             return {}
-        L = self._L
         pl = np.array(plus, dtype=np.int64)
-        byv = _i32(s["by"])[pl]
+        return self._rules_from(pl, _i32(s["by"])[pl])
+
+    def _rules_from(self, pl: np.ndarray, byv: np.ndarray) -> dict[tuple[str, str], str]:
+        L = self._L
         lay = pl % L
         keep = (byv >= 0) & (lay <= PE)
         pl, byv, lay = pl[keep], byv[keep], lay[keep]
@@ -1001,32 +1010,35 @@ class NativeEngine:
         # slots read for the open keys: plain keys (Δ, ∂) first, then modal keys
         plain = open_idx[open_idx < nl]
         modal = open_idx[open_idx >= nl]
-        self._open_plain_d = Dsl[plain]
-        self._open_plain_p = Dsl[plain] + DF
-        self._open_modal = Dsl[modal % nl] + np.where(modal < 2 * nl, OB, PE)
+        self._open_plain_d = Dsl[plain].astype(np.int32)
+        self._open_plain_p = (Dsl[plain] + DF).astype(np.int32)
+        self._open_modal = (Dsl[modal % nl] + np.where(modal < 2 * nl, OB, PE)).astype(np.int32)
         self._rules_template = self._rules_of(s, s["plus"])
 
     def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
+        """Turn the final slot states into a :class:`Conclusions` (frees the state on the way)."""
         st = _u8(s["st"])
         a, b, m = self._open_plain_d, self._open_plain_p, self._open_modal
         codes = np.concatenate([st[a] * 3 + st[b], st[m] + 16]).tolist()
         del st
+        pl = np.array(s["plus"][self._nplus0:], dtype=np.int64)
+        byv = _i32(s["by"])[pl]
+        s.clear()  # the propagation state is no longer needed: free it before the big dicts
         # C-level: copy the fixed part, zip the open keys with their tag sets, keep decided
         proved = self._template.copy()
         tagsets = map(_TAGS.__getitem__, codes)
         proved.update(compress(zip(self._open_keys, tagsets, strict=True),
                                map(_DECIDED.__getitem__, codes)))
+        del codes
         for f in unknown:
             proved[str(f)] = _PLAIN_TAGS[4]
         rules = self._rules_template.copy()
-        new = s["plus"][self._nplus0:]
-        if len(new) > 64:
-            rules.update(self._rules_of(s, new))
-        elif new:
-            by, L, nl = s["by"], self._L, self._nl
+        if len(pl) > 64:
+            rules.update(self._rules_from(pl, byv))
+        elif len(pl):
+            L, nl = self._L, self._nl
             keys, labels = self.keys(), self._labels
-            for X in new:
-                r = by[X]
+            for X, r in zip(pl.tolist(), byv.tolist(), strict=True):
                 if r >= 0:
                     lay = X % L
                     if lay == D:
