@@ -253,6 +253,13 @@ def test_rules_name_the_proving_rule() -> None:
     assert c.rule_for("a") is None  # a fact
 
 
+def test_explanations_work_on_clingo_conclusions() -> None:
+    th = Theory(rules=(rule("r1", "a", "p"), rule("r2", "b", "~p")), superiority=(("r2", "r1"),))
+    c = ClingoEngine(th, BLOCK).reason([GLit("a"), GLit("b")])
+    text = c.explain("~p").text()
+    assert "r2" in text
+
+
 def test_unknown_superiority_is_rejected() -> None:
     with pytest.raises(ValueError, match="unknown rule"):
         ClingoEngine(Theory(rules=(rule("r1", "", "a"),), superiority=(("r1", "nope"),)), BLOCK)

@@ -56,10 +56,6 @@ def _diff(a: dict, b: dict) -> dict:
             if a.get(k) != b.get(k)}
 
 
-def _subset(small: dict, big: dict) -> bool:
-    return all(tags <= big.get(k, frozenset()) for k, tags in small.items())
-
-
 @FAST
 @given(sem=st.sampled_from(OPTIONS), case=cases())
 def test_engines_agree_and_keep_properties(sem: Semantics, case) -> None:
@@ -69,13 +65,7 @@ def test_engines_agree_and_keep_properties(sem: Semantics, case) -> None:
         a, n = asp.reason(facts).proved, nat.reason(facts).proved
         check_properties(th, a, "clingo")
         check_properties(th, n, "native")
-        if sem.well_founded:
-            # Known native bug (pinned exactly by the xfail cases below): its unfounded sets
-            # ignore attackers and opponents, so they are only subsets of the greatest
-            # unfounded sets and its well-founded conclusions a subset of clingo's.
-            assert _subset(n, a), f"facts {facts}: (clingo, native) differ on {_diff(a, n)}"
-        else:
-            assert a == n, f"facts {facts}: (clingo, native) differ on {_diff(a, n)}"
+        assert a == n, f"facts {facts}: (clingo, native) differ on {_diff(a, n)}"
 
 
 def _plus(proved: dict[str, frozenset[str]]) -> set[tuple[str, str]]:
@@ -128,15 +118,8 @@ def test_no_team_defeat_is_not_monotone_in_general(engine: type) -> None:
     assert "-d" in solo["p"] and "+d" in solo["q"]
 
 
-NATIVE_WF_BUG = pytest.mark.xfail(
-    strict=True,
-    reason="native bug: its well-founded pass counts a literal as founded when some rule for it "
-    "has a founded body, ignoring attackers and +D opponents (ddl-semantics 2.1: literals whose "
-    "every derivation loops get -d)",
-)
-
-
-@NATIVE_WF_BUG
+# Two shrunk divergences of the random run (fixed in native 41a5198): an unfounded set must
+# take attackers and +D opponents into account, not only whether some rule has a founded body.
 def test_well_founded_loop_through_a_beater_agrees() -> None:
     # q's only way past s is t, whose body needs q: every derivation of q loops
     from test_asp import rule
@@ -151,7 +134,6 @@ def test_well_founded_loop_through_a_beater_agrees() -> None:
     assert a == n, _diff(a, n)
 
 
-@NATIVE_WF_BUG
 def test_well_founded_loop_past_a_definite_opponent_agrees() -> None:
     # +d a only through +D a (r1 is blocked outright by +D ~a), and +D a needs +d [P]b, which
     # needs [O]b in force at index 2 of r2, which needs +d a: a loop, so -D a, -d a, -d [O]b

@@ -181,6 +181,7 @@ class ClingoEngine:
         if first:
             parts.append(("show", []))
         self._ctl.ground(parts)
+        self._ctl.release_external(clingo.Function("seed", k))
         if step > 0:
             self._ctl.release_external(clingo.Function("act", [clingo.Number(step - 1)]))
         self._ctl.assign_external(clingo.Function("act", k), True)
@@ -294,7 +295,9 @@ class ClingoEngine:
                 rules[("+d", pe[lid])] = lab
         if unknown:
             _unknown_atoms(unknown, proved)
-        return Conclusions(self.name, self.semantics, self.theory, proved, rules)
+        from ddlc.reason.explain import explain
+
+        return Conclusions(self.name, self.semantics, self.theory, proved, rules, explainer=explain)
 
 
 def _unknown_atoms(facts: list[GLit], proved: dict[str, frozenset[str]]) -> None:

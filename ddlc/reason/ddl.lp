@@ -20,6 +20,20 @@
 #program step(k).
 #external act(k).
 
+% Grounding aid: seed(k) is an external that is released (false for ever) right after the step
+% is grounded.  It hands the grounder the whole domain of every tag up front, so the recursive
+% component converges in a few rounds instead of one round per derivation level (a chain of
+% n rules otherwise costs O(n^2) and more to ground).  It never changes a conclusion.
+#external seed(k).
+pD(k,L) :- lit(L), seed(k).     mD(k,L) :- lit(L), seed(k).
+pd(k,L) :- lit(L), seed(k).     md(k,L) :- lit(L), seed(k).
+pO(k,L) :- lit(L), seed(k).     mO(k,L) :- lit(L), seed(k).
+pP(k,L) :- lit(L), seed(k).     mP(k,L) :- lit(L), seed(k).
+ok(k,E) :- elem(E,_,_), seed(k).  ko(k,E) :- elem(E,_,_), seed(k).
+app(k,R) :- rule(R,_,_), seed(k).  disc(k,R) :- rule(R,_,_), seed(k).
+okD(k,E) :- elem(E,_,_), seed(k).  koD(k,E) :- elem(E,_,_), seed(k).
+discD(k,R) :- rule(R,_,_), seed(k).
+
 % --- static relations of the whole (amended) theory: facts at grounding time -----------------
 cmp(k,L,L+1) :- lit(L), L \ 2 = 0.
 cmp(k,L,L-1) :- lit(L), L \ 2 = 1.
@@ -42,7 +56,8 @@ fact(k,L) :- act(k), in(L).
 % --- definite layer: +D / -D ------------------------------------------------------------------
 pD(k,L) :- fact(k,L).
 pD(k,L) :- rs(k,R,L), act(k), okD(k,E) : body(R,E).
-mD(k,L) :- lit(L), act(k), not fact(k,L), discD(k,R) : rs(k,R,L).
+mD(k,L) :- nofact(k,L), discD(k,R) : rs(k,R,L).
+nofact(k,L) :- lit(L), act(k), not fact(k,L).
 okD(k,E) :- elem(E,l,L), pD(k,L).
 koD(k,E) :- elem(E,l,L), mD(k,L).
 okD(k,E) :- elem(E,T,_), T != l, ok(k,E).    % a modal element of a strict rule: its modal tag
@@ -89,6 +104,9 @@ aliveI(k,S,J) :- appI(k,S,J).
 % [O] and [P] alike (pSO/mSO, pSP/mSP; +SO q gives +SP q, -SP q needs -SO q).  A rule is
 % supported (at index I) when its plain and positive modal body elements (and, in a chain,
 % [O]c_j and ~c_j for j < I) are +S; a negated modal element ~[O]a counts as proved/refuted.
+pS(k,L) :- lit(L), seed(k).     mS(k,L) :- lit(L), seed(k).
+pSO(k,L) :- lit(L), seed(k).    mSO(k,L) :- lit(L), seed(k).
+pSP(k,L) :- lit(L), seed(k).    mSP(k,L) :- lit(L), seed(k).
 okS(k,E) :- elem(E,l,L), pS(k,L).
 okS(k,E) :- elem(E,o,L), pSO(k,L).
 okS(k,E) :- elem(E,p,L), pSP(k,L).
@@ -107,48 +125,52 @@ adeadI(k,S,J) :- usupI(k,S,J).
 aliveI(k,S,J) :- supI(k,S,J).
 
 pS(k,L) :- pD(k,L).
-pS(k,L) :- rsd(k,R,L), supI(k,R,1), disc(k,S) : att(k,S,L), sup(S,R).
+pS(k,L) :- rsd(k,R,L), supI(k,R,1), disc(k,S) : sup(S,R), att(k,S,L).
 mS(k,L) :- mD(k,L), lostS(k,R,L) : rsd(k,R,L).
 lostS(k,R,L) :- rsd(k,R,L), usupI(k,R,1).
 lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
 
-pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : atto(k,S,J,Q), sup(S,R).
+pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : sup(S,R), atto(k,S,J,Q).
 mSO(k,Q) :- lit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), usupI(k,R,I).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), sup(S,R), appI(k,S,J).
 
 pSP(k,Q) :- pSO(k,Q).
-pSP(k,Q) :- rp(k,R,Q), supI(k,R,1), discI(k,S,J) : attp(k,S,J,Q), sup(S,R).
+pSP(k,Q) :- rp(k,R,Q), supI(k,R,1), discI(k,S,J) : sup(S,R), attp(k,S,J,Q).
 mSP(k,Q) :- mSO(k,Q), lostSP(k,R,Q) : rp(k,R,Q).
 lostSP(k,R,Q) :- rp(k,R,Q), usupI(k,R,1).
 lostSP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), sup(S,R), appI(k,S,J).
 
 #program team(k).
 % Factual layer with team defeat.
-pd(k,L) :- rsd(k,R,L), app(k,R), mD(k,M) : opp(k,L,M); beat(k,S,L) : att(k,S,L).
+% (the supporter is factored out: the attack conjunction is grounded once per literal)
+pd(k,L) :- supd(k,L), mD(k,M) : opp(k,L,M); beat(k,S,L) : att(k,S,L).
+supd(k,L) :- rsd(k,R,L), app(k,R).
 beat(k,S,L) :- att(k,S,L), adeadI(k,S,1).
 beat(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), app(k,T).
 md(k,L) :- mD(k,L), disc(k,R) : rsd(k,R,L).
 md(k,L) :- mD(k,L), opp(k,L,M), pD(k,M).
-md(k,L) :- mD(k,L), att(k,S,L), aliveI(k,S,1), disc(k,T) : rsd(k,T,L), sup(T,S).
+md(k,L) :- mD(k,L), att(k,S,L), aliveI(k,S,1), disc(k,T) : sup(T,S), rsd(k,T,L).
 why(k,d,L,R) :- rsd(k,R,L), app(k,R), pd(k,L), not pD(k,L).
 
 % Deontic layer with team defeat.
-pO(k,Q) :- ro(k,R,I,Q), appI(k,R,I), beatO(k,S,J,Q) : atto(k,S,J,Q).
+pO(k,Q) :- supO(k,Q), beatO(k,S,J,Q) : atto(k,S,J,Q).
+supO(k,Q) :- ro(k,R,I,Q), appI(k,R,I).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), adeadI(k,S,J).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
 mO(k,Q) :- lit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
-mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : ro(k,T,I,Q), sup(T,S).
+mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
 why(k,o,Q,R) :- ro(k,R,I,Q), appI(k,R,I), pO(k,Q).
 
 pP(k,Q) :- pO(k,Q).
-pP(k,Q) :- rp(k,R,Q), app(k,R), beatP(k,S,J,Q) : attp(k,S,J,Q).
+pP(k,Q) :- supP(k,Q), beatP(k,S,J,Q) : attp(k,S,J,Q).
+supP(k,Q) :- rp(k,R,Q), app(k,R).
 beatP(k,S,J,Q) :- attp(k,S,J,Q), adeadI(k,S,J).
 beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), app(k,T).
 beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
 mP(k,Q) :- mO(k,Q), disc(k,R) : rp(k,R,Q).
 mP(k,Q) :- mO(k,Q), attp(k,S,J,Q), aliveI(k,S,J),
-           disc(k,T) : rp(k,T,Q), sup(T,S); discI(k,T,I) : ro(k,T,I,Q), sup(T,S).
+           disc(k,T) : sup(T,S), rp(k,T,Q); discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
 why(k,p,Q,R) :- rp(k,R,Q), app(k,R), pP(k,Q), not pO(k,Q).
 
 #program noteam(k).
@@ -187,6 +209,8 @@ md(k,L) :- act(k), wn(d,L).
 mO(k,L) :- act(k), wn(o,L).
 mP(k,L) :- act(k), wn(p,L).
 
+possD(k,L) :- lit(L), seed(k).  possd(k,L) :- lit(L), seed(k).
+possO(k,L) :- lit(L), seed(k).  possP(k,L) :- lit(L), seed(k).
 possD(k,L) :- fact(k,L).
 possD(k,L) :- rs(k,R,L), act(k), epD(k,E) : body(R,E).
 epD(k,E) :- elem(E,l,L), possD(k,L).
@@ -210,13 +234,16 @@ unf(k,o,L)  :- lit(L), act(k), not possO(k,L), not mO(k,L).
 unf(k,p,L)  :- lit(L), act(k), not possP(k,L), not mP(k,L).
 
 #program wf_team(k).
-possd(k,L) :- rsd(k,R,L), epall(k,R), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
+possd(k,L) :- possup(k,L), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
+possup(k,L) :- rsd(k,R,L), epall(k,R).
 okd(k,S,L) :- att(k,S,L), act(k), not aliveI(k,S,1).
 okd(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), epall(k,T).
-possO(k,Q) :- ro(k,R,I,Q), possI(k,R,I), okO(k,S,J,Q) : atto(k,S,J,Q).
+possO(k,Q) :- possupO(k,Q), okO(k,S,J,Q) : atto(k,S,J,Q).
+possupO(k,Q) :- ro(k,R,I,Q), possI(k,R,I).
 okO(k,S,J,Q) :- atto(k,S,J,Q), act(k), not aliveI(k,S,J).
 okO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
-possP(k,Q) :- rp(k,R,Q), epall(k,R), okP(k,S,J,Q) : attp(k,S,J,Q).
+possP(k,Q) :- possupP(k,Q), okP(k,S,J,Q) : attp(k,S,J,Q).
+possupP(k,Q) :- rp(k,R,Q), epall(k,R).
 okP(k,S,J,Q) :- attp(k,S,J,Q), act(k), not aliveI(k,S,J).
 okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), epall(k,T).
 okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
