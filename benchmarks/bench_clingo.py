@@ -172,9 +172,13 @@ def main() -> None:
     ap.add_argument("--families", nargs="*", help="row names or families to run (default: all)")
     ap.add_argument("--limit", type=float, default=60.0, help="wall-clock seconds per size")
     ap.add_argument("--max-rules", type=int, default=SIZES[-1])
+    ap.add_argument("--max-gb", type=float, default=8.0, help="address-space cap per size")
     ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
+        # a shared machine: a size that needs more than 8 GB fails instead of swapping
+        cap = int(args.max_gb * 2**30)
+        resource.setrlimit(resource.RLIMIT_AS, (cap, cap))
         fam, rules, sem = args.one
         print(json.dumps(one_family(fam, int(rules), json.loads(sem))))
         return
