@@ -205,7 +205,14 @@ def main() -> None:
     for name, fam, sem in ROWS:
         if args.families and name not in args.families and fam not in args.families:
             continue
+        from ddlc.reason import families
+
+        seen: set[tuple[int, ...]] = set()
         for size in [s for s in SIZES if s <= args.max_rules]:
+            params = families.for_size(fam, size)
+            if params in seen:  # teams and tree only come in powers of 4 and 3
+                continue
+            seen.add(params)
             r = run_family(fam, size, sem, args.limit)
             if isinstance(r, str):
                 print(f"| {name:24} | {size:>9} | {r:>51} |", flush=True)
