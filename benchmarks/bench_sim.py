@@ -117,7 +117,7 @@ def fidelity(console: Console, env: PusherEnv, n: int) -> None:
         strokes.append(np.r_[-u * back + side, u * rng.uniform(0.05, 0.09)])
     s = np.asarray(strokes)
     res = env.simulate_strokes(state, s)
-    model, push = push_box(np.zeros(2), s, env.half_size, env.pusher_radius)
+    model, push = push_box(np.zeros(2), s, env.half_size, env.pusher_radius, env.clearance)
     err = np.linalg.norm(res.cube_xy - model, axis=1)
     hit, blocked = (push > 0) & ~res.blocked, res.blocked
     t = Table(title=f"MuJoCo vs analytic push model, {n} strokes (random direction and offset)")

@@ -57,9 +57,13 @@ def test_push_diagonal_and_inside_start() -> None:
     xy, push = push_box(np.zeros(2), np.array([[*start, *(u * 0.08)]]), H)
     assert push[0] == pytest.approx(0.07, abs=1e-9)
     assert xy[0] == pytest.approx(u * 0.07)
-    # Starting inside the footprint pushes the full length.
+    # A stroke that starts on the cube is blocked (the simulator's rule): nothing moves.
     xy, push = push_box(np.zeros(2), np.array([[0.0, 0.0, 0.0, 0.06]]), H)
-    assert push[0] == pytest.approx(0.06)
+    assert push[0] == 0.0 and np.allclose(xy, 0.0)
+    # ... and so is one that starts within pusher radius + clearance of it.
+    start = [-(H + 0.012 + 0.002), 0.0, 0.06, 0.0]
+    assert push_box(np.zeros(2), np.array([start]), H, 0.012, 0.003)[1][0] == 0.0
+    assert push_box(np.zeros(2), np.array([start]), H, 0.012, 0.001)[1][0] > 0.0
 
 
 def test_model_noise_is_gaussian_and_seeded() -> None:

@@ -221,6 +221,7 @@ class Runner:
             self.world,
             noise=self.cfg.noise,
             pusher_radius=float(self.env.pusher_radius),
+            clearance=float(self.env.clearance),
             seed=seed + 7,
         )
 

@@ -78,13 +78,19 @@ def read_cells_as_atoms(world: Any, xy: np.ndarray) -> list[list[str]]:
 
 
 def push_box(
-    centre: np.ndarray, strokes: np.ndarray, half_size: float, pusher_radius: float = 0.0
+    centre: np.ndarray,
+    strokes: np.ndarray,
+    half_size: float,
+    pusher_radius: float = 0.0,
+    clearance: float = 0.0,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Where each stroke pushes an axis-aligned square of ``half_size`` centred at ``centre``.
 
     The pusher point travels ``start + s*u`` for ``s`` in ``[0, L]``; the first ``s*`` at which
     it meets the (radius-dilated) square is found by the slab method.  A hit moves the centre by
-    ``(L - s*) * u``; a miss moves nothing.  Returns ``(new_centres (N,2), push (N,))``.
+    ``(L - s*) * u``; a miss moves nothing.  A stroke whose start point lies within
+    ``pusher_radius + clearance`` of the square is blocked and moves nothing, the simulator's
+    rule (the paddle cannot come down onto the cube).  Returns ``(new_centres (N,2), push (N,))``.
     """
     strokes = np.asarray(strokes, dtype=float).reshape(-1, 4)
     c = np.broadcast_to(np.asarray(centre, dtype=float), (strokes.shape[0], 2))
@@ -106,7 +112,10 @@ def push_box(
         tmax = np.where(still, np.where(inside, np.inf, -np.inf), np.maximum(t1, t2))
     t_enter = tmin.max(axis=1)
     t_exit = tmax.min(axis=1)
-    hit = (t_enter <= t_exit) & (t_exit >= 0) & (t_enter <= length) & (length > 0)
+    q = np.abs(p0 - c) - half_size  # distance from the start point to the square (as the sim)
+    dist = np.linalg.norm(np.maximum(q, 0.0), axis=1) + np.minimum(q.max(axis=1), 0.0)
+    blocked = dist <= pusher_radius + clearance
+    hit = ~blocked & (t_enter <= t_exit) & (t_exit >= 0) & (t_enter <= length) & (length > 0)
     push = np.where(hit, length - np.maximum(t_enter, 0.0), 0.0)
     return c + push[:, None] * u, push
 
@@ -127,6 +136,7 @@ class AnalyticPushModel:
         noise: float = 0.0,
         noise_per_metre: float = 0.0,
         pusher_radius: float = 0.0,
+        clearance: float = 0.0,
         trace_points: int = 8,
         seed: int | None = None,
         rng: np.random.Generator | None = None,
@@ -136,6 +146,7 @@ class AnalyticPushModel:
         self.noise = float(noise)
         self.noise_per_metre = float(noise_per_metre)
         self.pusher_radius = float(pusher_radius)
+        self.clearance = float(clearance)
         self.trace_points = int(trace_points)
         self.rng = rng if rng is not None else np.random.default_rng(seed)
 
@@ -150,7 +161,7 @@ class AnalyticPushModel:
 
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
         c0 = self.position(state)
-        xy, push = push_box(c0, strokes, self.half_size, self.pusher_radius)
+        xy, push = push_box(c0, strokes, self.half_size, self.pusher_radius, self.clearance)
         xy = self._noisy(xy, push)
         trace = None
         if traces:
@@ -164,7 +175,7 @@ class AnalyticPushModel:
         The planner uses this to roll a whole round of extensions in one call.
         """
         xy, push = push_box(np.asarray(xy0, dtype=float).reshape(-1, 2), strokes,
-                            self.half_size, self.pusher_radius)
+                            self.half_size, self.pusher_radius, self.clearance)
         return self._noisy(xy, push)
 
     def _noisy(self, xy: np.ndarray, push: np.ndarray) -> np.ndarray:

@@ -310,6 +310,11 @@ class PusherEnv:
             self._profiles[key] = prof
         return prof
 
+    @property
+    def clearance(self) -> float:
+        """How far (m) beyond its radius the lowered paddle must stay from the cube at a stroke's start."""
+        return self._clearance
+
     def _clear_of_cube(self, p: np.ndarray) -> bool:
         """Whether the lowered paddle at ``p`` (2,) keeps ``clearance`` from the cube."""
         q = np.abs(p - self.cube_xy) - self.half_size
