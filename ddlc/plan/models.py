@@ -210,8 +210,7 @@ class PhysicsModel:
         return self.env.get_state() if observation is None else observation
 
     def position(self, state: Any) -> np.ndarray:
-        q = np.asarray(state.qpos[:2], dtype=float)
-        return self.env._origin + q if hasattr(self.env, "_origin") else q
+        return self.env.cube_xy_of(state)
 
     def predict(self, state: Any, strokes: np.ndarray, traces: bool = False) -> Prediction:
         r = self.env.simulate_strokes(state, strokes, traces=traces, states=True)

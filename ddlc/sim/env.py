@@ -216,6 +216,10 @@ class PusherEnv:
         """Ground-truth cube centre (2,)."""
         return self._origin + self.data.qpos[:2]
 
+    def cube_xy_of(self, state: SimState) -> np.ndarray:
+        """The cube centre (2,) recorded in a saved state (without restoring it)."""
+        return self._origin + np.asarray(state.qpos[:2], dtype=float)
+
     @property
     def paddle_pos(self) -> np.ndarray:
         """Paddle position (x, y, z of the capsule's lower centre) (3,)."""
