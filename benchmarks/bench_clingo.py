@@ -21,15 +21,15 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import random
 import resource
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _common import machine as _machine
+from _common import run_one
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -141,29 +141,13 @@ def one_family(family: str, rules: int, sem: dict) -> dict:
 
 
 def run_family(family: str, rules: int, sem: dict, timeout: float) -> dict | str:
-    cmd = [sys.executable, __file__, "--one", family, str(rules), json.dumps(sem)]
-    try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True)
-    except subprocess.TimeoutExpired:
-        return f"over {timeout:.0f} s"
-    except subprocess.CalledProcessError as e:
-        return "error: " + (e.stderr.strip().splitlines() or ["?"])[-1][:60]
-    return json.loads(out.stdout.strip().splitlines()[-1])
+    return run_one(__file__, family, rules, sem, timeout)
 
 
 def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     import clingo
 
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
-            f"clingo {clingo.__version__}, {platform.system()} {platform.release()}")
+    return _machine(f"clingo {clingo.__version__}")
 
 
 def main() -> None:

@@ -21,15 +21,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
-import platform
 import random
 import resource
 import statistics
-import subprocess
 import sys
 import time
 from pathlib import Path
+
+from _common import machine, run_one
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -124,28 +123,11 @@ def one_family(family: str, rules: int, sem: dict) -> dict:
 
 
 def run_family(family: str, rules: int, sem: dict, timeout: float) -> dict | None:
-    cmd = [sys.executable, __file__, "--one", family, str(rules), json.dumps(sem)]
-    try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True)
-    except subprocess.TimeoutExpired:
+    res = run_one(__file__, family, rules, sem, timeout)
+    if isinstance(res, str):
+        print(f"{family} {rules}: {res}", file=sys.stderr)
         return None
-    except subprocess.CalledProcessError as e:
-        print(e.stderr, file=sys.stderr)
-        return None
-    return json.loads(out.stdout.strip().splitlines()[-1])
-
-
-def machine() -> str:
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return (f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}, "
-            f"{platform.system()} {platform.release()}")
+    return res
 
 
 def main() -> None:

@@ -61,37 +61,28 @@ class Provenance:
 
 
 @dataclass(frozen=True, eq=False)
-class Obstacle:
+class _RegionConstraint:
+    """A bound region and its configuration-space form, with where it came from."""
+
+    literal: str
+    binding: str
+    region: Region
+    cspace: Region
+    provenance: Provenance
+    margin: float = 0.0
+
+    def to_json(self) -> dict[str, Any]:
+        return {"literal": self.literal, "binding": self.binding, "margin": self.margin,
+                "region": self.region.to_wkt(), "cspace": self.cspace.to_wkt(),
+                **self.provenance.to_json()}
+
+
+class Obstacle(_RegionConstraint):
     """A forbidden region: ``region`` as bound, ``cspace`` dilated for the object's centre."""
 
-    literal: str
-    binding: str
-    region: Region
-    cspace: Region
-    provenance: Provenance
-    margin: float = 0.0
 
-    def to_json(self) -> dict[str, Any]:
-        return {"literal": self.literal, "binding": self.binding, "margin": self.margin,
-                "region": self.region.to_wkt(), "cspace": self.cspace.to_wkt(),
-                **self.provenance.to_json()}
-
-
-@dataclass(frozen=True, eq=False)
-class KeepIn:
+class KeepIn(_RegionConstraint):
     """The region the object must stay inside (the grid), ``cspace`` eroded for its centre."""
-
-    literal: str
-    binding: str
-    region: Region
-    cspace: Region
-    provenance: Provenance
-    margin: float = 0.0
-
-    def to_json(self) -> dict[str, Any]:
-        return {"literal": self.literal, "binding": self.binding, "margin": self.margin,
-                "region": self.region.to_wkt(), "cspace": self.cspace.to_wkt(),
-                **self.provenance.to_json()}
 
 
 @dataclass(frozen=True, eq=False)
