@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import os
 import platform
+import random
 import subprocess
 import sys
 from pathlib import Path
@@ -36,3 +37,35 @@ def run_one(script: str, family: str, rules: int, sem: dict, timeout: float) -> 
     except subprocess.CalledProcessError as e:
         return "error: " + (e.stderr.strip().splitlines() or ["?"])[-1][:60]
     return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+#: The benchmark families of ddl-semantics §3 both engines run: (row name, family, semantics).
+ROWS = [
+    ("chain", "chain", {}),
+    ("chain-strict", "chain-strict", {}),
+    ("circle", "circle", {}),
+    ("circle (well-founded)", "circle", {"well_founded": True}),
+    ("levels", "levels", {}),
+    ("levels- (propagation)", "levels-", {"ambiguity": "propagation"}),
+    ("teams", "teams", {}),
+    ("teams (no team defeat)", "teams", {"team_defeat": False}),
+    ("tree k=3", "tree", {}),
+    ("dag k=3", "dag", {}),
+    ("mix k=9", "mix", {}),
+]
+
+
+def paper_situations(n: int, seed: int = 0) -> list[list[str]]:
+    """``n`` random deontic decisions on the paper lawset (sign, probe cell, true cell, goal,
+    visited centre or not): the facts of one decision each."""
+    rng = random.Random(seed)
+
+    def situation() -> list[str]:
+        facts = ["cube", "start_cell(0)", f"goal_cell({rng.randrange(9)})",
+                 f"sign({rng.choice(['white', 'yellow', 'green', 'red'])})",
+                 f"in_cell({rng.randrange(9)})", f"occupies({rng.randrange(9)})"]
+        if rng.random() < 0.3:
+            facts.append("visited(4)")
+        return facts
+
+    return [situation() for _ in range(n)]

@@ -21,33 +21,18 @@ from __future__ import annotations
 
 import argparse
 import json
-import random
 import resource
 import statistics
 import sys
 import time
 from pathlib import Path
 
+from _common import ROWS, paper_situations, run_one
 from _common import machine as _machine
-from _common import run_one
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-#: (row name, family, semantics keyword arguments)
-ROWS = [
-    ("chain", "chain", {}),
-    ("chain-strict", "chain-strict", {}),
-    ("circle", "circle", {}),
-    ("circle (well-founded)", "circle", {"well_founded": True}),
-    ("levels", "levels", {}),
-    ("levels- (propagation)", "levels-", {"ambiguity": "propagation"}),
-    ("teams", "teams", {}),
-    ("teams (no team defeat)", "teams", {"team_defeat": False}),
-    ("tree k=3", "tree", {}),
-    ("dag k=3", "dag", {}),
-    ("mix k=9", "mix", {}),
-]
 SIZES = [1_000, 3_000, 10_000, 30_000, 100_000, 300_000, 1_000_000]
 
 
@@ -61,17 +46,7 @@ def paper_latency(n: int = 2000, seed: int = 0) -> dict:
 
     law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
     r11 = ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl"))
-    rng = random.Random(seed)
-
-    def situation() -> list[str]:
-        facts = ["cube", "start_cell(0)", f"goal_cell({rng.randrange(9)})",
-                 f"sign({rng.choice(['white', 'yellow', 'green', 'red'])})",
-                 f"in_cell({rng.randrange(9)})", f"occupies({rng.randrange(9)})"]
-        if rng.random() < 0.3:
-            facts.append("visited(4)")
-        return facts
-
-    situations = [situation() for _ in range(n)]
+    situations = paper_situations(n, seed)
     glits = [[GLit.of(f) for f in s] for s in situations]
     t0 = time.perf_counter()
     engine = ClingoEngine(law.theory, Semantics())

@@ -21,32 +21,17 @@ from __future__ import annotations
 
 import argparse
 import json
-import random
 import resource
 import statistics
 import sys
 import time
 from pathlib import Path
 
-from _common import machine, run_one
+from _common import ROWS, machine, paper_situations, run_one
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-#: (row name, family, semantics keyword arguments)
-ROWS = [
-    ("chain", "chain", {}),
-    ("chain-strict", "chain-strict", {}),
-    ("circle", "circle", {}),
-    ("circle (well-founded)", "circle", {"well_founded": True}),
-    ("levels", "levels", {}),
-    ("levels- (propagation)", "levels-", {"ambiguity": "propagation"}),
-    ("teams", "teams", {}),
-    ("teams (no team defeat)", "teams", {"team_defeat": False}),
-    ("tree k=3", "tree", {}),
-    ("dag k=3", "dag", {}),
-    ("mix k=9", "mix", {}),
-]
 
 
 def paper_latency(n: int = 3000, seed: int = 0) -> dict:
@@ -57,17 +42,7 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     from ddlc.theory import GLit
 
     law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
-    rng = random.Random(seed)
-
-    def situation() -> list[str]:
-        facts = ["cube", "start_cell(0)", f"goal_cell({rng.randrange(9)})",
-                 f"sign({rng.choice(['white', 'yellow', 'green', 'red'])})",
-                 f"in_cell({rng.randrange(9)})", f"occupies({rng.randrange(9)})"]
-        if rng.random() < 0.3:
-            facts.append("visited(4)")
-        return facts
-
-    situations = [situation() for _ in range(n)]
+    situations = paper_situations(n, seed)
     glits = [[GLit.of(f) for f in s] for s in situations]
     t0 = time.perf_counter()
     engine = NativeEngine(law.theory)
