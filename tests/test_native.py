@@ -426,8 +426,8 @@ def test_cli_facts_file_and_errors(tmp_path) -> None:
     assert res.exit_code == 0 and "+d [P]in_cell(4)" in res.output.splitlines()
     bad = tmp_path / "bad.txt"
     bad.write_text("cube\nsign(green\n")
-    from ddlc.cli.reason_cmd import read_facts_file
     from ddlc.errors import DdlcError
+    from ddlc.facts import read_facts_file
 
     with pytest.raises(DdlcError) as err:
         read_facts_file(bad)

@@ -22,40 +22,6 @@ class Policy(str, Enum):
     error = "error"
 
 
-def read_facts_file(path: Path) -> list[str]:
-    """Facts from a file: a JSON list of strings, or one fact per line (``#`` comments)."""
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise DdlcError(f"cannot read facts file: {e.strerror}", where=str(path)) from None
-    if text.lstrip().startswith("["):
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as e:
-            raise DdlcError(f"invalid JSON: {e.msg}", where=f"{path}:{e.lineno}") from None
-        if not isinstance(data, list) or not all(isinstance(x, str) for x in data):
-            raise DdlcError("expected a JSON list of fact strings", where=str(path))
-        return data
-    out = []
-    for line in text.splitlines():
-        line = line.split("#", 1)[0].strip().rstrip(".")
-        if line:
-            out.append(line[2:].strip() if line.startswith(">>") else line)
-    return out
-
-
-def _parse_facts(texts: list[str], where: str) -> list:
-    from ddlc.reason import parse_fact
-
-    out = []
-    for t in texts:
-        try:
-            out.append(parse_fact(t))
-        except DdlcError as e:
-            raise DdlcError(f"bad fact {t!r}: {e.message}", where=where) from None
-    return out
-
-
 @app.command("compile")
 def compile_(
     lawset: Path = typer.Argument(..., help="Lawset file (.ddl)."),
@@ -78,10 +44,9 @@ def compile_(
 
     if engine not in ENGINES:
         raise DdlcError(f"unknown engine {engine!r}; expected one of: {', '.join(ENGINES)}")
-    texts = list(fact)
-    glits = _parse_facts(texts, "--fact")
-    if facts is not None:
-        glits += _parse_facts(read_facts_file(facts), str(facts))
+    from ddlc.facts import gather_facts
+
+    glits = gather_facts(fact, facts)
     law = ddlc.load_lawset(lawset)
     interpretation = load_interpretation(interp, cushion=cushion)
     w = load_world(world)

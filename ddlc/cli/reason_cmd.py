@@ -24,49 +24,10 @@ class EngineName(str, Enum):
     clingo = "clingo"
 
 
-def read_facts_file(path: Path) -> list[GLit]:
-    """One literal per line, ``>>`` optional, ``#`` comments, trailing ``.`` allowed."""
-    from ddlc.syntax import parse_ground_literal
-
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as e:
-        raise DdlcError(f"cannot read facts file: {e.strerror or e}", where=str(path)) from None
-    out: list[GLit] = []
-    for n, raw in enumerate(text.splitlines(), start=1):
-        line = raw.split("#", 1)[0].split("%", 1)[0].strip()
-        if line.startswith(">>"):
-            line = line[2:].strip()
-        if line.endswith("."):
-            line = line[:-1].rstrip()
-        if not line:
-            continue
-        try:
-            out.append(parse_ground_literal(line))
-        except DdlcError as e:
-            raise DdlcError(
-                f"expected a ground literal such as 'sign(red)' or '~raining', got {line!r}"
-                f" ({e.message})",
-                where=f"{path}:{n}",
-            ) from None
-    return out
-
-
 def _facts(fact: list[str], facts_file: Path | None) -> list[GLit]:
-    from ddlc.syntax import parse_ground_literal
+    from ddlc.facts import gather_facts
 
-    out: list[GLit] = []
-    for f in fact:
-        t = f.strip()
-        if t.startswith(">>"):
-            t = t[2:].strip()
-        try:
-            out.append(parse_ground_literal(t))
-        except DdlcError as e:
-            raise DdlcError(f"--fact {f!r}: {e.message}") from None
-    if facts_file is not None:
-        out.extend(read_facts_file(facts_file))
-    return out
+    return gather_facts(fact, facts_file)
 
 
 def _reason(lawset: Path, facts: list[GLit], engine: EngineName, team_defeat: bool,
