@@ -153,8 +153,7 @@ def load_lawset(path: str | Path) -> Lawset:
     law = analyse(p)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
-        first = errors[0]
         text = "\n".join(render(d, law.sources) for d in errors)
-        raise DdlcError(f"lawset has {len(errors)} error(s):\n{text}",
-                        where=str(first.span) if first.span else str(p))
+        n = len(errors)
+        raise DdlcError(f"lawset {p} has {n} error{'s' if n != 1 else ''}:\n{text}")
     return law
