@@ -3,24 +3,13 @@ conclusions (stated from the spec, not from an engine), on every installed engin
 
 from __future__ import annotations
 
-import importlib.util
-
 import pytest
+from engines import engine_params
 
-from ddlc.reason import ENGINES, Reasoner
+from ddlc.reason import Reasoner
 from ddlc.reason import families as fam
 
-
-def _engines() -> list:
-    out = []
-    for name, target in ENGINES.items():
-        module = target.split(":")[0]
-        missing = importlib.util.find_spec(module) is None
-        out.append(pytest.param(name, marks=pytest.mark.skipif(missing, reason=f"{module} missing")))
-    return out
-
-
-ENGINE = pytest.mark.parametrize("engine", _engines())
+ENGINE = pytest.mark.parametrize("engine", engine_params())
 
 
 def _undecided(c, lit: str) -> bool:

@@ -3,27 +3,20 @@ on every engine that is installed."""
 
 from __future__ import annotations
 
-import importlib.util
 import tomllib
 from functools import cache
 from pathlib import Path
 
 import pytest
+from engines import engine_params
 
 import ddlc
-from ddlc.reason import ENGINES, Reasoner
+from ddlc.reason import Reasoner
 from ddlc.resources import data_path
 
 SCENARIO_DIR = Path(__file__).parent / "scenarios"
 
 
-def _engines() -> list:
-    out = []
-    for name, target in ENGINES.items():
-        module = target.split(":")[0]
-        missing = importlib.util.find_spec(module) is None
-        out.append(pytest.param(name, marks=pytest.mark.skipif(missing, reason=f"{module} missing")))
-    return out
 
 
 def _scenarios() -> list:
@@ -45,7 +38,7 @@ def _split(conclusion: str) -> tuple[str, str]:
     return tag, literal
 
 
-@pytest.mark.parametrize("engine", _engines())
+@pytest.mark.parametrize("engine", engine_params())
 @pytest.mark.parametrize(("spec", "scenario"), _scenarios())
 def test_scenario(engine: str, spec: dict, scenario: dict) -> None:
     reasoner = Reasoner(_lawset(spec["lawset"]), engine=engine)
