@@ -10,7 +10,8 @@ An :class:`Interpretation` fixes the three choices of the ontological gap (paper
 Sources, in lookup order: an ``Interpretation`` object; a TOML file by path; a shipped TOML file
 in ``interpretations/`` by name (``footprint-full-path``); an interpretation written in code,
 registered with :func:`register_interpretation` or through the Python entry-point group
-``ddlc.interpretations``.  Code interpretations subclass :class:`Interpretation` and override
+``ddlc.interpretations``.  All names live in one :class:`~ddlc.registry.Registry`,
+:data:`INTERPRETATIONS`.  Code interpretations subclass :class:`Interpretation` and override
 its geometric hooks; :class:`OrientedSweptBox` is the shipped example.
 
 This module is the one source of truth for interpretations: compiler, planner and rescorer
@@ -26,7 +27,6 @@ import tomllib
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
@@ -35,11 +35,13 @@ import shapely
 
 from ddlc.cspace import Region, as_points
 from ddlc.errors import DdlcError
+from ddlc.registry import Registry
 from ddlc.resources import data_dir
 
 BODIES = ("center", "footprint")
 TIMINGS = ("at_rest", "full_path")
 ENTRY_POINT_GROUP = "ddlc.interpretations"
+#: The shipped TOML interpretations.
 BUILTINS = ("center-at-rest", "center-full-path", "footprint-at-rest", "footprint-full-path")
 
 
@@ -163,24 +165,21 @@ class OrientedSweptBox(Interpretation):
 
 # -- registry --------------------------------------------------------------------------------
 Factory = Callable[[], Interpretation]
-_CODE: dict[str, Factory | Interpretation] = {"oriented-swept-box": OrientedSweptBox}
+
+#: Interpretations by name: the shipped TOML files (origin ``"shipped"``), code interpretations
+#: (:func:`register_interpretation`) and the entry-point group ``ddlc.interpretations``.  An entry
+#: is an :class:`Interpretation` or a zero-argument factory of one.
+INTERPRETATIONS: Registry[Factory | Interpretation] = Registry("interpretation", ENTRY_POINT_GROUP)
 
 
-def register_interpretation(name: str, obj: Factory | Interpretation) -> None:
+def register_interpretation(name: str, obj: Factory | Interpretation, help: str = "") -> None:
     """Register an interpretation written in code (an instance, or a zero-argument factory)."""
-    _CODE[name] = obj
+    INTERPRETATIONS.register(name, obj, help=help, origin="code")
 
 
 def oriented_swept_box() -> Interpretation:
     """Entry-point target for the shipped example (``ddlc.interpret:oriented_swept_box``)."""
     return OrientedSweptBox()
-
-
-def _entry_points() -> dict[str, Any]:
-    try:
-        return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
-    except Exception:  # pragma: no cover - broken metadata must not break the CLI
-        return {}
 
 
 def _instantiate(name: str, obj: Any, origin: str) -> Interpretation:
@@ -197,18 +196,25 @@ def _instantiate(name: str, obj: Any, origin: str) -> Interpretation:
     return interp
 
 
-def _builtin_files() -> dict[str, Path]:
+def _shipped_file(path: Path) -> Factory:
+    return lambda: interpretation_from_file(path, origin="shipped")
+
+
+def _register_shipped() -> None:
     try:
         folder = data_dir("interpretations")
     except FileNotFoundError:  # pragma: no cover
-        return {}
-    return {p.stem: p for p in sorted(folder.glob("*.toml")) if not p.stem.startswith("world-")}
+        return
+    for p in sorted(folder.glob("*.toml")):
+        if not p.stem.startswith("world-"):
+            INTERPRETATIONS.register(p.stem, _shipped_file(p), help=f"shipped {p.name}",
+                                     origin="shipped")
 
 
 def load_interpretation(
     name_or_path: str | Path | Interpretation, cushion: float | None = None
 ) -> Interpretation:
-    """An interpretation by object, TOML path, shipped name or code registry name.
+    """An interpretation by object, TOML path, or registered name (shipped, code, entry point).
 
     ``cushion`` (when given) replaces the interpretation's own cushion.
     """
@@ -222,45 +228,34 @@ def load_interpretation(
     p = Path(text)
     if p.suffix == ".toml" or p.exists():
         return interpretation_from_file(p).with_cushion(cushion)
-    files = _builtin_files()
-    if text in files:
-        return interpretation_from_file(files[text]).with_cushion(cushion)
-    if text in _CODE:
-        return _instantiate(text, _CODE[text], "code").with_cushion(cushion)
-    eps = _entry_points()
-    if text in eps:
-        ep = eps[text]
-        return _instantiate(text, ep.load(), f"entry point {ep.value}").with_cushion(cushion)
-    names = sorted(set(files) | set(_CODE) | set(eps))
-    close = difflib.get_close_matches(text, names, n=1)
-    hint = f"; did you mean {close[0]!r}?" if close else ""
-    raise DdlcError(
-        f"unknown interpretation {text!r}{hint} (known: {', '.join(names)}; or give a .toml path)"
-    )
+    if text not in INTERPRETATIONS:
+        known = INTERPRETATIONS.names()
+        close = difflib.get_close_matches(text, known, n=1)
+        hint = f"; did you mean {close[0]!r}?" if close else ""
+        raise DdlcError(
+            f"unknown interpretation {text!r}{hint} (known: {', '.join(known)}; or give a .toml path)"
+        )
+    e = INTERPRETATIONS.entry(text)
+    return _instantiate(text, e.obj, e.origin).with_cushion(cushion)
 
 
 def list_interpretations() -> list[Interpretation]:
     """Every interpretation known by name: shipped TOML files, code registry, entry points."""
-    out: dict[str, Interpretation] = {}
-    for name, path in _builtin_files().items():
-        out[name] = interpretation_from_file(path)
-    for name, obj in _CODE.items():
-        out.setdefault(name, _instantiate(name, obj, "code"))
-    for name, ep in _entry_points().items():
-        if name in out:
-            continue
+    out: list[Interpretation] = []
+    for e in INTERPRETATIONS:
         try:
-            out[name] = _instantiate(name, ep.load(), f"entry point {ep.value}")
-        except Exception as e:  # a broken plug-in is reported, not fatal
-            warnings.warn(f"interpretation entry point {name!r} failed: {e}", stacklevel=2)
-    return [out[k] for k in sorted(out)]
+            out.append(_instantiate(e.name, e.obj, e.origin))
+        except Exception as err:  # a broken plug-in is reported, not fatal
+            warnings.warn(f"interpretation {e.name!r} ({e.origin}) failed: {err}", stacklevel=2)
+    return out
 
 
 _KEYS = {"name", "body", "timing", "cushion", "description", "impl"}
 
 
-def interpretation_from_file(path: str | Path) -> Interpretation:
-    """Read ``[interpretation]`` from a TOML file (see ``docs/compiler.md``)."""
+def interpretation_from_file(path: str | Path, origin: str | None = None) -> Interpretation:
+    """Read ``[interpretation]`` from a TOML file (see ``docs/compiler.md``); ``origin`` defaults
+    to the file's path."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text(encoding="utf-8"))
@@ -279,7 +274,7 @@ def interpretation_from_file(path: str | Path) -> Interpretation:
         )
     fields: dict[str, Any] = {k: t[k] for k in ("body", "timing", "cushion", "description") if k in t}
     fields["name"] = str(t.get("name", p.stem))
-    fields["origin"] = str(p)
+    fields["origin"] = origin or str(p)
     for k, allowed in (("body", BODIES), ("timing", TIMINGS)):
         if k in fields and fields[k] not in allowed:
             raise DdlcError(
@@ -306,3 +301,8 @@ def _import_class(spec: str, where: str) -> type[Interpretation]:
     if not (isinstance(obj, type) and issubclass(obj, Interpretation)):
         raise DdlcError(f"interpretation.impl: {spec!r} is not an Interpretation class", where=where)
     return obj
+
+
+INTERPRETATIONS.register("oriented-swept-box", OrientedSweptBox, origin="code",
+                         help="footprint swept as a box oriented along each push (code example)")
+_register_shipped()

@@ -17,6 +17,7 @@ from ddlc.cspace import Region
 from ddlc.errors import DdlcError
 from ddlc.interpret import (
     BUILTINS,
+    INTERPRETATIONS,
     Interpretation,
     OrientedSweptBox,
     list_interpretations,
@@ -98,6 +99,9 @@ def test_entry_point_registry(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -
     (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: plug-interp\nVersion: 1.0\n")
     (dist / "entry_points.txt").write_text("[ddlc.interpretations]\nplugged = plug_interp:make\n")
     monkeypatch.syspath_prepend(str(tmp_path))
+    # the registry scans its entry-point group once per process: rescan with the plug-in present
+    monkeypatch.setattr(INTERPRETATIONS, "_entries", dict(INTERPRETATIONS._entries))
+    monkeypatch.setattr(INTERPRETATIONS, "_loaded_entry_points", False)
     i = load_interpretation("plugged")
     assert (i.name, i.body, i.cushion) == ("plugged", "center", 0.03)
     assert i.origin.startswith("entry point")

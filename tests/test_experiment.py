@@ -220,3 +220,43 @@ def test_parse_tasks_forms() -> None:
     for bad in ("x", "4-4", "0-9"):
         with pytest.raises(DdlcError, match="--tasks"):
             parse_tasks(bad, w)
+
+
+def test_third_party_model_by_entry_point_runs_an_episode(tmp_path, monkeypatch) -> None:
+    """A world model is one class registered in ``ddlc.models``; no plan/ code names it."""
+    from ddlc.plan.models import MODELS
+
+    (tmp_path / "plug_model.py").write_text(
+        "import numpy as np\n"
+        "from ddlc.plan.models import Prediction\n"
+        "class Still:\n"
+        "    'predicts that nothing moves'\n"
+        "    name = 'still'\n"
+        "    default_samples = 16\n"
+        "    def __init__(self, ctx):\n"
+        "        self.world = ctx.world\n"
+        "    def root(self, obs):\n"
+        "        return np.asarray(obs['cube_xy'], dtype=float)\n"
+        "    def position(self, state):\n"
+        "        return np.asarray(state, dtype=float).reshape(2)\n"
+        "    def predict(self, state, strokes, traces=False):\n"
+        "        return Prediction(np.repeat(self.position(state)[None], len(strokes), 0))\n"
+    )
+    dist = tmp_path / "plug_model-1.0.dist-info"
+    dist.mkdir()
+    (dist / "METADATA").write_text("Metadata-Version: 2.1\nName: plug-model\nVersion: 1.0\n")
+    (dist / "entry_points.txt").write_text("[ddlc.models]\nstill = plug_model:Still\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    monkeypatch.setattr(MODELS, "_entries", dict(MODELS._entries))
+    monkeypatch.setattr(MODELS, "_loaded_entry_points", False)
+    assert "still" in MODELS.names() and MODELS.entry("still").origin.startswith("entry point")
+    cfg = RunConfig(agent="social", model="still", engine=ENGINE, max_steps=2)
+    assert cfg.planner().samples == 16  # the model's own default
+    runner = Runner(cfg)
+    ep = runner.run(EpisodeSpec(0, 8, 0))
+    assert ep.meta["model"] == "still" and ep.id.startswith("social-baseline-still-")
+    # it never predicts motion, so the planner finds no edge and the robot never moves
+    assert all(s.frozen for s in ep.steps)
+    import sys
+
+    sys.modules.pop("plug_model", None)

@@ -13,7 +13,6 @@ from rich.table import Table
 from rich.text import Text
 
 from ddlc.cli.app import app
-from ddlc.errors import DdlcError
 
 
 class Policy(str, Enum):
@@ -32,7 +31,7 @@ def compile_(
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion δ in metres (overrides)."),
     world: Path | None = typer.Option(None, "--world", help="World TOML file (default: the paper world)."),
     policy: Policy = typer.Option(Policy.warn, "--policy", help="What to do with unlowerable conclusions."),
-    engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
+    engine: str = typer.Option("native", "--engine", help="Reasoning engine (see `ddlc engines`)."),
     as_json: bool = typer.Option(False, "--json", help="Print the ConstraintSet as JSON."),
 ) -> None:
     """Reason over LAWSET with the given facts and print the planning constraints they lower to."""
@@ -42,8 +41,7 @@ def compile_(
     from ddlc.reason import ENGINES, Reasoner
     from ddlc.world import load_world
 
-    if engine not in ENGINES:
-        raise DdlcError(f"unknown engine {engine!r}; expected one of: {', '.join(ENGINES)}")
+    ENGINES.get(engine)
     from ddlc.facts import gather_facts
 
     glits = gather_facts(fact, facts)

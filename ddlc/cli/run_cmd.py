@@ -9,8 +9,21 @@ from rich.console import Console
 
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
+from ddlc.plan.agents import AGENTS
+from ddlc.plan.models import MODELS
+from ddlc.reason import ENGINES
+from ddlc.registry import Registry
 
-AGENT_HELP = "Agent(s), comma-separated: social, deviant, realistic, oracle."
+
+def _known(reg: Registry) -> str:
+    """The registered names for a help text (a broken plug-in must not break ``--help``)."""
+    try:
+        return ", ".join(reg.names())
+    except DdlcError:
+        return ", ".join(sorted(reg._entries))
+
+
+AGENT_HELP = f"Agent(s), comma-separated: {_known(AGENTS)}."
 
 
 def _split(text: str) -> list[str]:
@@ -32,7 +45,7 @@ def run(
         "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
-    model: str = typer.Option("analytic", "--model", help="World model: analytic or physics."),
+    model: str = typer.Option("analytic", "--model", help=f"World model: {_known(MODELS)}."),
     samples: int | None = typer.Option(
         None, "--samples", min=1, help="RRT samples per step (default 512; 128 with physics)."
     ),
@@ -46,7 +59,7 @@ def run(
     lam: float | None = typer.Option(
         None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
     ),
-    engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
+    engine: str = typer.Option("native", "--engine", help=f"Reasoning engine: {_known(ENGINES)}."),
     seed: int = typer.Option(0, "--seed", help="Offset added to the task file's seed."),
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Parallel worker processes."),
     out: Path = typer.Option(Path("runs"), "--out", "-o", help="Output folder for *.jsonl."),
@@ -58,6 +71,8 @@ def run(
     agents = _split(agent)
     if not agents:
         raise DdlcError("--agent: give at least one agent")
+    for a in agents:
+        AGENTS.get(a)
     cfgs = [
         RunConfig(agent=a, experiment=experiment, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, max_steps=max_steps,
@@ -102,6 +117,45 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
         highlight=False,
     )
     return res
+
+
+def _registry_table(reg: Registry, as_json: bool) -> None:
+    import json
+
+    from rich.table import Table
+
+    entries = list(reg)
+    if as_json:
+        print(json.dumps([{"name": e.name, "help": e.help, "origin": e.origin} for e in entries],
+                         indent=2))
+        return
+    t = Table()
+    for col in ("name", "description", "origin"):
+        t.add_column(col, overflow="fold")
+    for e in entries:
+        t.add_row(e.name, e.help, e.origin)
+    Console(highlight=False, soft_wrap=True).print(t)
+
+
+_JSON = typer.Option(False, "--json", help="Print as JSON.")
+
+
+@sim_app.command("models")
+def models_(as_json: bool = _JSON) -> None:
+    """List the world models known by name (built-in and entry points ``ddlc.models``)."""
+    _registry_table(MODELS, as_json)
+
+
+@sim_app.command("agents")
+def agents_(as_json: bool = _JSON) -> None:
+    """List the agent types."""
+    _registry_table(AGENTS, as_json)
+
+
+@app.command("engines")
+def engines_(as_json: bool = _JSON) -> None:
+    """List the reasoning engines."""
+    _registry_table(ENGINES, as_json)
 
 
 @app.command("demo")

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from ddlc.errors import DdlcError
+from ddlc.registry import Registry
 
 #: The deviant's price of one violation, in metres (half a cell of the paper's grid).
 DEFAULT_LAMBDA = 0.067
@@ -43,19 +43,25 @@ class Agent:
         }
 
 
-AGENTS: dict[str, Agent] = {
-    "realistic": Agent("realistic", False, False, 0.0, freeze="ignore", legal_goal=False),
-    "social": Agent("social", True, True, 0.0, freeze="stop", legal_goal=True),
-    "deviant": Agent("deviant", False, False, DEFAULT_LAMBDA, freeze="price", legal_goal=True),
-    "oracle": Agent("oracle", True, True, 0.0, freeze="stop", legal_goal=True, model="physics"),
-}
+#: The agent types by name (values are :class:`Agent` records).
+AGENTS: Registry[Agent] = Registry("agent")
+for _a, _help in (
+    (Agent("realistic", False, False, 0.0, freeze="ignore", legal_goal=False),
+     "ignores the law, heads for the task's goal"),
+    (Agent("social", True, True, 0.0, freeze="stop", legal_goal=True),
+     "prunes violating edges, obeys freezes"),
+    (Agent("deviant", False, False, DEFAULT_LAMBDA, freeze="price", legal_goal=True),
+     "prices each violation at lambda metres"),
+    (Agent("oracle", True, True, 0.0, freeze="stop", legal_goal=True, model="physics"),
+     "social, planning with the physics model"),
+):
+    AGENTS.register(_a.name, _a, help=_help)
 
 
 def agent_named(name: str, lam: float | None = None) -> Agent:
-    """The agent called ``name``; ``lam`` overrides the deviant's lambda."""
-    if name not in AGENTS:
-        raise DdlcError(f"unknown agent {name!r}; expected one of: {', '.join(AGENTS)}")
-    a = AGENTS[name]
+    """The agent called ``name`` (unknown: :class:`DdlcError`); ``lam`` overrides the deviant's
+    lambda."""
+    a = AGENTS.get(name)
     if lam is not None and a.penalty > 0:
         a = Agent(a.name, a.prune, a.first_goal, float(lam), a.freeze, a.legal_goal, a.model)
     return a

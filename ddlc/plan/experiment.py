@@ -24,11 +24,10 @@ import numpy as np
 from ddlc.errors import DdlcError
 from ddlc.plan.agents import Agent, agent_named
 from ddlc.plan.legal import LegalLayer, judge_for, step_facts
-from ddlc.plan.models import AnalyticPushModel, Model, PhysicsModel
+from ddlc.plan.models import MODELS, Model, ModelContext, make_model, planner_defaults
 from ddlc.plan.rrt import PlannerConfig, plan
 
 EXPERIMENTS = ("baseline", "insertion")
-MODELS = ("analytic", "physics")
 BASE_LAWSET = "lawsets/paper.ddl"
 R11_LAWSET = "lawsets/paper-r11.ddl"
 #: Schedules (decision index t) of the paper's experiments.
@@ -64,8 +63,7 @@ class RunConfig:
             raise DdlcError(
                 f"unknown experiment {self.experiment!r}; expected one of: {', '.join(EXPERIMENTS)}"
             )
-        if self.model not in MODELS:
-            raise DdlcError(f"unknown model {self.model!r}; expected one of: {', '.join(MODELS)}")
+        MODELS.get(self.model)
         agent_named(self.agent)
         for name, v in (("samples", self.samples), ("strokes", self.strokes),
                         ("horizon", self.horizon), ("max_steps", self.max_steps)):
@@ -80,8 +78,7 @@ class RunConfig:
         from ddlc.interpret import load_interpretation
         from ddlc.reason import ENGINES
 
-        if self.engine not in ENGINES:
-            raise DdlcError(f"unknown engine {self.engine!r}; expected one of: {', '.join(ENGINES)}")
+        ENGINES.get(self.engine)
         load_interpretation(self.interp, cushion=self.cushion)
         ddlc.load_lawset(_shipped_or_local(self.lawset))
         if self.experiment == "insertion":
@@ -97,9 +94,9 @@ class RunConfig:
         return self.agent_type.model or self.model
 
     def planner(self) -> PlannerConfig:
-        physics = self.model_used == "physics"
-        samples = self.samples if self.samples is not None else (128 if physics else 512)
-        strokes = self.strokes if self.strokes is not None else (16 if physics else 64)
+        d_samples, d_strokes = planner_defaults(self.model_used)
+        samples = self.samples if self.samples is not None else d_samples
+        strokes = self.strokes if self.strokes is not None else d_strokes
         return PlannerConfig(samples=samples, strokes_per_extension=strokes, horizon=self.horizon)
 
     def key(self) -> str:
@@ -109,9 +106,9 @@ class RunConfig:
             parts.append(self.interp)
         if self.cushion:
             parts.append(f"d{self.cushion:g}")
-        if self.model_used != "analytic" and self.agent != "oracle":
+        if self.model_used != RunConfig.model and self.agent_type.model is None:
             parts.append(self.model_used)
-        if self.noise != RunConfig.noise and self.model_used == "analytic":
+        if self.noise != RunConfig.noise and getattr(MODELS.get(self.model_used), "uses_noise", False):
             parts.append(f"noise{self.noise:g}")
         if self.lam is not None and self.agent_type.penalty > 0:
             parts.append(f"lam{self.lam:g}")
@@ -210,20 +207,24 @@ class Runner:
         return make_task(self.world, pair[0], pair[1], spec.variation, idx,
                          seed=sp.seed + self.cfg.seed, margin=sp.margin)
 
-    def model_for(self, seed: int) -> Model:
-        if self.cfg.model_used == "physics":
-            if self._planning_env is None:
-                from ddlc.sim.env import PusherEnv
+    def _make_planning_env(self) -> Any:
+        """One non-rendering simulator for models that roll out physics (reused)."""
+        if self._planning_env is None:
+            from ddlc.sim.env import PusherEnv
 
-                self._planning_env = PusherEnv(self.world, render=False, max_steps=None)
-            return PhysicsModel(self._planning_env)
-        return AnalyticPushModel(
-            self.world,
+            self._planning_env = PusherEnv(self.world, render=False, max_steps=None)
+        return self._planning_env
+
+    def model_for(self, seed: int) -> Model:
+        ctx = ModelContext(
+            world=self.world,
+            seed=seed,
             noise=self.cfg.noise,
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
-            seed=seed + 7,
+            make_env=self._make_planning_env,
         )
+        return make_model(self.cfg.model_used, ctx)
 
     def cell(self, xy: np.ndarray) -> int:
         return int(self.world.cell_of(np.asarray(xy, dtype=float).reshape(1, 2))[0])
@@ -268,6 +269,7 @@ class Runner:
         seed = int(task.seed)
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
+        truth_model = bool(getattr(model, "ground_truth", False))
         legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine)
         _, info = self.env.reset(seed=seed, options={"task": task, "sign": "white"})
         xy = np.asarray(info["cube_xy"], dtype=float)
@@ -327,7 +329,8 @@ class Runner:
             frozen = judge is None
             xy_after = xy.copy()
             if judge is not None:
-                root = model.root(self.env.get_state() if model.name == "physics" else xy)
+                root = model.root({"cube_xy": xy.copy(), "sign": sign,
+                                   "state": self.env.get_state()})
                 p = plan(model, root, judge, agent, self.pcfg, rng, world.bounds, world.half_size)
                 planning_ms = p.seconds * 1e3
                 plans.append({"t": t, **p.to_json()})
@@ -351,8 +354,7 @@ class Runner:
                     frozen=frozen,
                     action=None if action is None else tuple(round(float(a), 6) for a in action),
                     trace=None if trace is None else tuple(_xy(q) for q in _thin(trace)),
-                    predicted_xy=None if predicted is None or agent.model == "physics"
-                    else _xy(predicted),
+                    predicted_xy=None if predicted is None or truth_model else _xy(predicted),
                     perceived_xy=_xy(perceived),
                     events=tuple(events),
                     reasoning_ms=round(d.reasoning_ms, 4),
@@ -364,7 +366,7 @@ class Runner:
             visited.add(self.cell(xy_after))
             # Perception for the next decision: the model's prediction of this stroke's result
             # (the probe on the predicted latent); the oracle perceives the truth.
-            if predicted is not None and agent.model != "physics":
+            if predicted is not None and not truth_model:
                 perceived = np.asarray(predicted, dtype=float)
             else:
                 perceived = xy_after.copy()

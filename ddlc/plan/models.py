@@ -3,10 +3,15 @@
 A model answers one question, batched over candidate strokes: from this state, where does each
 stroke ``[x_start, y_start, dx, dy]`` leave the cube?  :meth:`Model.predict` returns a
 :class:`Prediction` (next cube centres, optional traces along the stroke, and the model states
-the tree keeps extending from); :meth:`Model.read_atoms` is the probe: it reads the facts the
-lawset takes from perception (``in_cell(k)``) off predicted positions, through ``World.cell_of``.
+the tree keeps extending from).  A model may also perceive: :meth:`Model.perceive` turns the
+simulator's observation into a :class:`Percept` (where it believes the cube is, and the sign); the
+loop reads the perceived atoms off that pose with ``World.atoms_at``.  A model without
+``perceive`` perceives what it predicted for the last stroke (the probe on the predicted latent).
 
-Two implementations:
+Models are registered by name in :data:`MODELS` (entry-point group ``ddlc.models``); the loop
+builds one with :func:`make_model` from a :class:`ModelContext`.  A third-party world model is
+one class with a ``from_context(ctx)`` classmethod (or an ``__init__(ctx)``), registered by an
+entry point.  Two built-ins:
 
 * :class:`AnalyticPushModel` -- numpy, vectorised: a stroke whose path passes through the cube's
   footprint pushes it along the stroke by the remaining push length, a miss leaves it, and
@@ -18,11 +23,13 @@ Two implementations:
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-from dataclasses import dataclass
-from typing import Any, Protocol
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any, ClassVar, Protocol
 
 import numpy as np
+
+from ddlc.registry import Registry
 
 #: Object half side (m) when no world is given: the paper's 0.09 m cube.
 DEFAULT_HALF_SIZE = 0.045
@@ -46,8 +53,21 @@ class Prediction:
         return self.xy[i].copy() if self.states is None else self.states[i]
 
 
+@dataclass(frozen=True)
+class Percept:
+    """What a model perceives from one observation: the cube centre (2,) and the sign colour
+    (``None``: the model does not read the sign; the loop then takes the world's)."""
+
+    xy: np.ndarray
+    sign: str | None = None
+
+
 class Model(Protocol):
-    """What the planner needs from a world model."""
+    """What the planner needs from a world model.
+
+    Optional: ``perceive(observation) -> Percept``; ``ground_truth = True`` for a model whose
+    predictions are the simulator's own (the loop then perceives the true pose).
+    """
 
     name: str
 
@@ -63,18 +83,43 @@ class Model(Protocol):
         """Roll each stroke of ``strokes`` (N,4) from ``state``; batched."""
         ...
 
-    def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
-        """Per row of ``xy`` (N,2), the perception facts a probe reads (``in_cell(k)``)."""
-        ...
+
+@dataclass(frozen=True)
+class ModelContext:
+    """What a model factory may use: the world, the executing simulator's pusher geometry, a
+    seed, the analytic noise, a factory of fresh (non-rendering) simulators for models that
+    roll out physics, and free-form ``options`` (e.g. a checkpoint path for a learned model)."""
+
+    world: Any
+    seed: int = 0
+    noise: float = 0.015
+    pusher_radius: float = 0.0
+    clearance: float = 0.0
+    make_env: Callable[[], Any] | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
 
 
-def _cells(world: Any, xy: np.ndarray) -> np.ndarray:
-    return np.asarray(world.cell_of(np.asarray(xy, dtype=float).reshape(-1, 2)), dtype=int)
+#: World models by name; third-party models join through the entry-point group ``ddlc.models``.
+MODELS: Registry[Any] = Registry("model", "ddlc.models")
 
 
-def read_cells_as_atoms(world: Any, xy: np.ndarray) -> list[list[str]]:
-    """``in_cell(k)`` for each predicted position (no atom off the grid)."""
-    return [[f"in_cell({k})"] if k >= 0 else [] for k in _cells(world, xy)]
+def model_class(name: str) -> Any:
+    """The class (or factory) registered as ``name``."""
+    return MODELS.get(name)
+
+
+def make_model(name: str, ctx: ModelContext) -> Model:
+    """Build the model registered as ``name`` for ``ctx``."""
+    cls = MODELS.get(name)
+    make = getattr(cls, "from_context", None)
+    return make(ctx) if make is not None else cls(ctx)
+
+
+def planner_defaults(name: str) -> tuple[int, int]:
+    """A model's default RRT samples per step and strokes per extension (expensive models,
+    such as real rollouts, default to fewer)."""
+    cls = MODELS.get(name)
+    return int(getattr(cls, "default_samples", 512)), int(getattr(cls, "default_strokes", 64))
 
 
 def push_box(
@@ -129,6 +174,9 @@ class AnalyticPushModel:
     """
 
     name = "analytic"
+    default_samples: ClassVar[int] = 512
+    default_strokes: ClassVar[int] = 64
+    uses_noise: ClassVar[bool] = True  # the context's ``noise`` applies (file names show it)
 
     def __init__(
         self,
@@ -149,6 +197,11 @@ class AnalyticPushModel:
         self.clearance = float(clearance)
         self.trace_points = int(trace_points)
         self.rng = rng if rng is not None else np.random.default_rng(seed)
+
+    @classmethod
+    def from_context(cls, ctx: ModelContext) -> AnalyticPushModel:
+        return cls(ctx.world, noise=ctx.noise, pusher_radius=ctx.pusher_radius,
+                   clearance=ctx.clearance, seed=ctx.seed + 7)
 
     def root(self, observation: Any) -> np.ndarray:
         """The state is the cube centre: from an array, or a dict with ``cube_xy``."""
@@ -184,10 +237,6 @@ class AnalyticPushModel:
             xy = xy + self.rng.normal(size=xy.shape) * sd[:, None]
         return xy
 
-    def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
-        if self.world is None:
-            raise ValueError("read_atoms needs a World (AnalyticPushModel(world=...))")
-        return read_cells_as_atoms(self.world, xy)
 
 
 class PhysicsModel:
@@ -198,6 +247,9 @@ class PhysicsModel:
     """
 
     name = "physics"
+    default_samples: ClassVar[int] = 128
+    default_strokes: ClassVar[int] = 16
+    ground_truth: ClassVar[bool] = True
 
     def __init__(self, env: Any) -> None:
         self.env = env
@@ -205,8 +257,19 @@ class PhysicsModel:
         self.half_size = float(env.half_size)
         self.pusher_radius = float(env.pusher_radius)
 
+    @classmethod
+    def from_context(cls, ctx: ModelContext) -> PhysicsModel:
+        if ctx.make_env is None:
+            from ddlc.sim.env import PusherEnv
+
+            return cls(PusherEnv(ctx.world, render=False, max_steps=None))
+        return cls(ctx.make_env())
+
     def root(self, observation: Any) -> Any:
-        """The state to plan from: a ``SimState`` (``None``: the env's current state)."""
+        """The state to plan from: a ``SimState``, or an observation dict carrying one under
+        ``"state"`` (``None``: the env's current state)."""
+        if isinstance(observation, dict):
+            observation = observation.get("state")
         return self.env.get_state() if observation is None else observation
 
     def position(self, state: Any) -> np.ndarray:
@@ -220,5 +283,6 @@ class PhysicsModel:
             trace = np.stack([np.concatenate([t, np.repeat(t[-1:], k - len(t), 0)]) for t in r.traces])
         return Prediction(xy=np.asarray(r.cube_xy, dtype=float), trace=trace, states=r.states)
 
-    def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
-        return read_cells_as_atoms(self.world, xy)
+
+MODELS.register("analytic", AnalyticPushModel, help="vectorised push geometry + Gaussian noise")
+MODELS.register("physics", PhysicsModel, help="MuJoCo rollouts from cloned states (ground truth)")

@@ -14,13 +14,15 @@ from collections.abc import Iterable
 from typing import Protocol
 
 from ddlc.reason.conclusions import Conclusions, Semantics, Violation
+from ddlc.registry import Registry
 from ddlc.theory import GLit, Theory
 
-#: engine name -> "module:Class"
-ENGINES: dict[str, str] = {
-    "native": "ddlc.reason.native:NativeEngine",
-    "clingo": "ddlc.reason.asp:ClingoEngine",
-}
+#: engine name -> an engine class, or its ``"module:Class"`` (imported on first use, so a missing
+#: optional dependency such as clingo only matters when that engine is asked for).
+ENGINES: Registry[type | str] = Registry("engine")
+ENGINES.register("native", "ddlc.reason.native:NativeEngine",
+                 help="native Python engine (vectorised fixpoint)")
+ENGINES.register("clingo", "ddlc.reason.asp:ClingoEngine", help="ASP encoding solved by clingo")
 
 
 class Engine(Protocol):
@@ -39,11 +41,19 @@ class Engine(Protocol):
         ...
 
 
-def _engine_class(name: str) -> type:
-    if name not in ENGINES:
-        raise ValueError(f"unknown engine {name!r}; expected one of: {', '.join(ENGINES)}")
-    mod, cls = ENGINES[name].split(":")
-    return getattr(importlib.import_module(mod), cls)
+def engine_module(name: str) -> str:
+    """The module an engine lives in (to check an optional dependency is installed)."""
+    obj = ENGINES.get(name)
+    return obj.split(":")[0] if isinstance(obj, str) else obj.__module__
+
+
+def engine_class(name: str) -> type:
+    """The engine class registered as ``name``; an unknown name is a :class:`DdlcError`."""
+    obj = ENGINES.get(name)
+    if isinstance(obj, str):
+        mod, cls = obj.split(":")
+        return getattr(importlib.import_module(mod), cls)
+    return obj
 
 
 def parse_fact(text: str | GLit) -> GLit:
@@ -75,7 +85,7 @@ class Reasoner:
         self.semantics = Semantics(ambiguity, team_defeat, well_founded)
         self.theory: Theory = law if isinstance(law, Theory) else law.theory  # type: ignore[attr-defined]
         self.engine_name = engine
-        self._engine = _engine_class(engine)(self.theory, self.semantics)
+        self._engine = engine_class(engine)(self.theory, self.semantics)
 
     def reason(self, facts: Iterable[str | GLit] = ()) -> Conclusions:
         return self._engine.reason([parse_fact(f) for f in facts])
@@ -87,4 +97,5 @@ class Reasoner:
         self._engine.amend(extra)
 
 
-__all__ = ["Conclusions", "Engine", "ENGINES", "Reasoner", "Semantics", "Violation", "parse_fact"]
+__all__ = ["ENGINES", "Conclusions", "Engine", "Reasoner", "Semantics", "Violation", "engine_class",
+           "engine_module", "parse_fact"]
