@@ -269,7 +269,8 @@ def interpretation_from_file(path: str | Path) -> Interpretation:
     except tomllib.TOMLDecodeError as e:
         raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
     t = data.get("interpretation")
-    if not isinstance(t, dict) or set(data) - {"interpretation"}:
+    # [calibration]: the record `ddlc calibrate` writes beside the interpretation (informative)
+    if not isinstance(t, dict) or set(data) - {"interpretation", "calibration"}:
         raise DdlcError("expected exactly one table [interpretation]", where=str(p))
     extra = sorted(set(t) - _KEYS)
     if extra:

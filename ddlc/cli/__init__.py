@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "analysis_cmd",  # rescore, audit, report
     "sim_cmd",  # sim collect
     "run_cmd",  # sim run, demo
+    "sweep_cmd",  # calibrate, sweep, reproduce
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")
