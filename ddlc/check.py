@@ -30,32 +30,81 @@ def allowed_codes(rule: ast.Rule) -> set[str]:
     return out
 
 
-def _heads(r: GRule) -> list[tuple[GLit, int]]:
-    return [(h, i) for i, h in enumerate(r.head)]
+def _modes_attack(a: str | None, b: str | None) -> bool:
+    """Whether heads of rules with modes a and b oppose in the same layer."""
+    if a is None and b is None:
+        return True
+    modes = {a, b}
+    return "O" in modes and modes <= {"O", "P"}
 
 
 def _attacks(r: GRule, s: GRule) -> bool:
     """Whether rules r and s have opposing heads in the same layer (either may attack the other)."""
-    if r.mode is None and s.mode is None:
-        return True
-    modes = {r.mode, s.mode}
-    return "O" in modes and modes <= {"O", "P"}
+    return _modes_attack(r.mode, s.mode)
+
+
+class _Opposition:
+    """Who opposes whom, indexed once: head literal -> labels, label -> heads, literal -> opponents."""
+
+    def __init__(self, theory: Theory) -> None:
+        self.by_head: dict[GLit, dict[str, str | None]] = defaultdict(dict)
+        self.heads: dict[str, set[GLit]] = defaultdict(set)
+        self.mode: dict[str, str | None] = {}
+        for r in theory.rules:
+            self.mode[r.label] = r.mode
+            for h in r.head:
+                self.by_head[h][r.label] = r.mode
+                self.heads[r.label].add(h)
+        self.conflicts: dict[GLit, list[GLit]] = defaultdict(list)
+        for a, b in theory.conflicts:
+            self.conflicts[a].append(b)
+            self.conflicts[b].append(a)
+
+    def opponents(self, lit: GLit) -> list[GLit]:
+        c = lit.complement()
+        extra = self.conflicts.get(lit)
+        return [c, *dict.fromkeys(x for x in extra if x != c)] if extra else [c]
+
+    def oppose(self, a: str, b: str) -> bool:
+        """Whether rules labelled a and b have opposing heads (work: the smaller head set)."""
+        if a == b or a not in self.mode or b not in self.mode:
+            return False
+        if not _modes_attack(self.mode[a], self.mode[b]):
+            return False
+        ha, hb = self.heads[a], self.heads[b]
+        if len(ha) > len(hb):
+            ha, hb = hb, ha
+        return any(o in hb for h in ha for o in self.opponents(h))
+
+    def pairs(self, budget: int) -> tuple[set[tuple[str, str]], bool]:
+        """Unordered opposing label pairs, enumerating at most ``budget`` candidates;
+        the flag says whether the enumeration was complete."""
+        out: set[tuple[str, str]] = set()
+        seen = 0
+        for lit, rs in self.by_head.items():
+            for opp in self.opponents(lit):
+                ss = self.by_head.get(opp)
+                if not ss:
+                    continue
+                for sl, sm in ss.items():
+                    for rl, rm in rs.items():
+                        seen += 1
+                        if seen > budget:
+                            return out, False
+                        if rl != sl and _modes_attack(rm, sm):
+                            out.add((rl, sl) if rl < sl else (sl, rl))
+        return out, True
 
 
 def opposing_pairs(theory: Theory) -> set[tuple[str, str]]:
     """Unordered label pairs of rules whose heads oppose (complement or declared conflict)."""
-    by_head: dict[GLit, list[GRule]] = defaultdict(list)
-    for r in theory.rules:
-        for h, _ in _heads(r):
-            by_head[h].append(r)
-    pairs: set[tuple[str, str]] = set()
-    for lit, rs in by_head.items():
-        for opp in theory.opponents(lit):
-            for s in by_head.get(opp, ()):
-                for r in rs:
-                    if r.label != s.label and _attacks(r, s):
-                        pairs.add((min(r.label, s.label), max(r.label, s.label)))
-    return pairs
+    return _Opposition(theory).pairs(budget=10**18)[0]
+
+
+#: W201 examines at most MAX_PAIRS + 8 per ground rule candidate pairs (then says it stopped).
+MAX_PAIRS = 10_000
+#: At most this many warnings get a did-you-mean hint (each costs a comparison with many names).
+MAX_HINTS = 100
 
 
 def _can_hold(b: GBody, derivable: set[tuple[str | None, GLit]], inputs: set[str]) -> bool:
@@ -69,17 +118,40 @@ def _can_hold(b: GBody, derivable: set[tuple[str | None, GLit]], inputs: set[str
 
 
 def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]:
-    """The warnings of a lawset whose structure grounded (errors are reported elsewhere)."""
+    """The warnings of a lawset whose structure grounded (errors are reported elsewhere).
+
+    Linear in the lawset (opposing rules are found through an index by head literal), except
+    W201, whose output may be quadratic: it examines a bounded number of candidate pairs.
+    """
     allow = set(allow or ())
     rules: dict[str, ast.Rule] = {r.label: r for m in law.modules for r in m.rules()}
     theory = law.theory
     out: list[Diagnostic] = []
+    allowed: dict[str, set[str]] = {}
+    hints = [MAX_HINTS]
 
     def silenced(code: str, *labels: str) -> bool:
-        return code in allow or any(code in allowed_codes(rules[x]) for x in labels if x in rules)
+        if code in allow:
+            return True
+        for x in labels:
+            if x in rules:
+                got = allowed.get(x)
+                if got is None:
+                    got = allowed[x] = allowed_codes(rules[x])
+                if code in got:
+                    return True
+        return False
+
+    def hint(name: str, candidates) -> str | None:
+        if hints[0] <= 0:
+            return None
+        hints[0] -= 1
+        return did_you_mean(name, candidates)
 
     # W201 / W204
-    opposing = opposing_pairs(theory)
+    index = _Opposition(theory)
+    budget = MAX_PAIRS + 8 * len(theory.rules)
+    opposing, complete = index.pairs(budget)
     sup_labels: set[tuple[str, str]] = set()
     label_of = {r.id: r.label for r in theory.rules}
     for a, b in theory.superiority:
@@ -96,11 +168,18 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
             hint=f"add '{a} > {b}' or '{b} > {a}', or '@allow W201' on one of them if the "
             "ambiguity is intended",
             notes=(f"{other.label} is at {other.span}",)))
+    if not complete and "W201" not in allow:
+        out.append(warning(
+            "W201", f"more opposing rules than checked: the search for rules with opposing "
+            f"conclusions and no superiority stopped after {budget:,} candidate pairs",
+            None, hint="the warnings above are a sample; give such rules superiorities"))
     for m in law.modules:
         for s in m.statements:
             if isinstance(s, ast.Superiority) and s.stronger in rules and s.weaker in rules:
                 pair = (min(s.stronger, s.weaker), max(s.stronger, s.weaker))
-                if pair not in opposing and not silenced("W204", s.stronger, s.weaker):
+                if pair in opposing or (not complete and index.oppose(s.stronger, s.weaker)):
+                    continue
+                if not silenced("W204", s.stronger, s.weaker):
                     out.append(warning("W204", f"{s.stronger} and {s.weaker} never oppose each other; "
                                        "this superiority has no effect", s.span))
 
@@ -121,18 +200,19 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
         else:
             fires[r.label] |= False
             blocker.setdefault(r.label, dead)
+    known: set[str] | None = None
     for label, ok in fires.items():
         if not ok and not silenced("W202", label):
             b = blocker[label]
-            known = {a.split("(")[0] for a in theory.inputs}
-            known |= {lit.atom.split("(")[0] for _, lit in derivable}
+            if known is None:
+                known = {a.split("(")[0] for a in theory.inputs}
+                known |= {lit.atom.split("(")[0] for _, lit in derivable}
             pred = b.lit.atom.split("(")[0]
             out.append(warning(
                 "W202", f"rule {label} can never fire: nothing establishes '{b}'",
                 rules[label].span if label in rules else None,
-                hint=did_you_mean(pred, known - {pred})
+                hint=hint(pred, (k for k in known if k != pred))
                 or "declare it as an input, add a fact, or add a rule that concludes it"))
-
     # W203: unused declarations
     used_preds: set[str] = set()
     for m in law.modules:

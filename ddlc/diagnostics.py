@@ -9,6 +9,7 @@ annotation on the rule).
 from __future__ import annotations
 
 import difflib
+import heapq
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from typing import Any
@@ -37,6 +38,7 @@ CODES: dict[str, str] = {
     "E114": "duplicate declaration",
     "E115": "variable used with two different domains",
     "E116": "invalid domain",
+    "E117": "grounding limit exceeded (too many ground instances, or a domain too large)",
     "W201": "opposing rules with no superiority between them",
     "W202": "rule can never fire",
     "W203": "unused declaration",
@@ -81,9 +83,26 @@ def warning(code: str, message: str, span: Span | None = None, **kw: Any) -> Dia
     return Diagnostic("warning", code, message, span, **kw)
 
 
+#: did-you-mean compares a name with at most this many candidates (those closest in length).
+MAX_CANDIDATES = 200
+#: Names longer than this get no did-you-mean hint (the comparison is quadratic in length).
+MAX_NAME = 64
+
+
 def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
-    """A "did you mean" hint for a misspelt name, or None."""
-    close = difflib.get_close_matches(name, list(candidates), n=1, cutoff=0.6)
+    """A "did you mean" hint for a misspelt name, or None.
+
+    Bounded work: one pass over the candidates keeps the :data:`MAX_CANDIDATES` closest in
+    length (ties by name), and only those are compared.
+    """
+    if len(name) > MAX_NAME:
+        return None
+    n = len(name)
+    window = max(2, n // 2)
+    near = [c for c in candidates if abs(len(c) - n) <= window and c != name]
+    if len(near) > MAX_CANDIDATES:
+        near = heapq.nsmallest(MAX_CANDIDATES, near, key=lambda c: (abs(len(c) - n), c))
+    close = difflib.get_close_matches(name, near, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else None
 
 
@@ -115,6 +134,25 @@ def render(d: Diagnostic, sources: dict[str, list[str]] | None = None) -> str:
         out.append(f"  = help: {d.hint}")
     for n in d.notes:
         out.append(f"  = note: {n}")
+    return "\n".join(out)
+
+
+#: Renderings of many diagnostics show this many, then a count of the rest.
+MAX_SHOWN = 100
+
+
+def render_all(diags: Iterable[Diagnostic], sources: dict[str, list[str]] | None = None,
+               limit: int = MAX_SHOWN) -> str:
+    """The first ``limit`` diagnostics rendered, then one line counting the others."""
+    out: list[str] = []
+    rest = 0
+    for d in diags:
+        if len(out) < limit:
+            out.append(render(d, sources))
+        else:
+            rest += 1
+    if rest:
+        out.append(f"... and {rest} more diagnostic{'s' if rest != 1 else ''} not shown")
     return "\n".join(out)
 
 

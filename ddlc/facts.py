@@ -19,22 +19,63 @@ def _literal(text: str, where: str) -> GLit:
     try:
         return parse_ground_literal(text)
     except DdlcError as e:
-        raise DdlcError(f"{_EXPECTED}, got {text!r} ({e.message})", where=where) from None
+        shown = text if len(text) <= 80 else text[:60] + "…"
+        raise DdlcError(f"{_EXPECTED}, got {shown!r} ({e.message})", where=where) from None
+
+
+#: Facts files larger than this are refused.
+MAX_FACTS_BYTES = 16 * 1024 * 1024
+#: JSON facts files nest at most this deep (a facts file is a flat list of strings).
+MAX_JSON_DEPTH = 32
+
+
+def _json_depth_error(text: str) -> tuple[int, int] | None:
+    """(line, depth) where brackets outside strings first nest deeper than MAX_JSON_DEPTH."""
+    depth = 0
+    line = 1
+    in_str = esc = False
+    for ch in text:
+        if ch == "\n":
+            line += 1
+        if in_str:
+            if esc:
+                esc = False
+            elif ch == "\\":
+                esc = True
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "[{":
+            depth += 1
+            if depth > MAX_JSON_DEPTH:
+                return line, depth
+        elif ch in "]}":
+            depth -= 1
+    return None
 
 
 def read_facts_file(path: Path) -> list[GLit]:
-    """The facts in ``path``, in order."""
+    """The facts in ``path`` (a regular file, or stdin for ``-``), in order."""
+    from ddlc.lawset import read_bytes_checked, shown_path
+
+    data = read_bytes_checked(path, MAX_FACTS_BYTES, "facts file")
     try:
-        text = path.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise DdlcError("not UTF-8 text", where=str(path)) from None
-    except OSError as e:
-        raise DdlcError(f"cannot read facts file: {e.strerror or e}", where=str(path)) from None
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        raise DdlcError("not UTF-8 text", where=f"{shown_path(path)}:{line}") from None
     if text.lstrip().startswith("["):
+        deep = _json_depth_error(text)
+        if deep is not None:
+            raise DdlcError(f"JSON nests deeper than {MAX_JSON_DEPTH} levels; expected a flat list "
+                            "of fact strings", where=f"{path}:{deep[0]}")
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
             raise DdlcError(f"invalid JSON: {e.msg}", where=f"{path}:{e.lineno}") from None
+        except RecursionError:  # pragma: no cover - the depth check above comes first
+            raise DdlcError("JSON nests too deeply", where=str(path)) from None
         if not isinstance(data, list) or not all(isinstance(x, str) for x in data):
             raise DdlcError("expected a JSON list of fact strings", where=str(path))
         return [_literal(x, f"{path}: item {i + 1}") for i, x in enumerate(data)]

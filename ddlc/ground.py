@@ -18,8 +18,29 @@ from ddlc.diagnostics import Diagnostic, did_you_mean, error
 from ddlc.printer import rule as rule_text
 from ddlc.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
 
-#: Grounding refuses to build more ground rules than this from one schema.
-MAX_INSTANCES = 1_000_000
+
+@dataclass(frozen=True)
+class Limits:
+    """How far grounding may expand a lawset before it refuses (E117) instead of running long.
+
+    ``per_rule`` bounds the ground instances of one rule, conflict or input schema;
+    ``total`` bounds everything grounding expands from variables (instances of rules with
+    variables, conflict pairs, input atoms, superiority pairs between instances); rules and
+    facts written without variables count nothing: they are as big as the text.  ``domain``
+    bounds the values of one declared domain.
+    """
+
+    per_rule: int = 100_000
+    total: int = 500_000
+    domain: int = 100_000
+
+
+#: The limits :func:`ddlc.lawset.analyse` uses unless told otherwise.
+DEFAULT_LIMITS = Limits()
+#: Kept for callers of the old constant: the default per-rule limit.
+MAX_INSTANCES = DEFAULT_LIMITS.per_rule
+#: At most this many errors of one lawset get a did-you-mean hint.
+MAX_HINTS = 100
 
 
 @dataclass
@@ -30,12 +51,31 @@ class Declarations:
     signatures: dict[str, ast.Signature] = field(default_factory=dict)  # "pred/arity" -> sig
     inputs: dict[str, ast.Signature] = field(default_factory=dict)
     by_name: dict[str, list[str]] = field(default_factory=lambda: defaultdict(list))
+    _members: dict[str, tuple[ast.Const, ...]] = field(default_factory=dict, repr=False)
+    _member_sets: dict[str, frozenset[ast.Const]] = field(default_factory=dict, repr=False)
 
     def members(self, domain: str) -> tuple[ast.Const, ...]:
-        return self.domains[domain].members()
+        got = self._members.get(domain)
+        if got is None:
+            got = self._members[domain] = self.domains[domain].members()
+        return got
+
+    def size(self, domain: str) -> int:
+        d = self.domains[domain]
+        if d.values is not None:
+            return len(d.values)
+        assert d.lo is not None and d.hi is not None
+        return d.hi - d.lo + 1
+
+    def contains(self, domain: str, value: ast.Const) -> bool:
+        got = self._member_sets.get(domain)
+        if got is None:
+            got = self._member_sets[domain] = frozenset(self.members(domain))
+        return value in got
 
 
-def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagnostic]) -> Declarations:
+def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagnostic],
+                         limits: Limits = DEFAULT_LIMITS) -> Declarations:
     decls = Declarations()
     stmts = list(statements)
     for s in stmts:
@@ -50,15 +90,22 @@ def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagno
             if s.values is not None and len(set(s.values)) != len(s.values):
                 diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
                 continue
+            n = len(s.values) if s.values is not None else (s.hi or 0) - (s.lo or 0) + 1
+            if n > limits.domain:
+                diags.append(error("E117", f"domain '{s.name}' has {n:,} values; the limit is "
+                                   f"{limits.domain:,}", s.span))
+                continue
             decls.domains[s.name] = s
+    hints = MAX_HINTS
     for s in stmts:
         if not isinstance(s, ast.PredDecl):
             continue
         for sig in s.signatures:
             bad = [d for d in sig.domains if d not in decls.domains]
             for d in bad:
+                hints -= 1
                 diags.append(error("E108", f"unknown domain '{d}' in the signature of '{sig.pred}'",
-                                   sig.span, hint=did_you_mean(d, decls.domains)))
+                                   sig.span, hint=did_you_mean(d, decls.domains) if hints >= 0 else None))
             if bad:
                 continue
             old = decls.signatures.get(sig.key)
@@ -81,10 +128,43 @@ def _atom_text(pred: str, args: Iterable[object]) -> str:
 class Grounder:
     """Grounds the statements of a lawset (all modules, includes resolved) into a Theory."""
 
-    def __init__(self, statements: list[ast.Statement]) -> None:
+    def __init__(self, statements: list[ast.Statement], limits: Limits = DEFAULT_LIMITS) -> None:
         self.statements = statements
+        self.limits = limits
         self.diags: list[Diagnostic] = []
-        self.decls = collect_declarations(statements, self.diags)
+        self.decls = collect_declarations(statements, self.diags, limits)
+        self.expanded = 0  # instances made from variables so far (bounded by limits.total)
+        self._hints = MAX_HINTS
+
+    def _hint(self, name: str, candidates: Iterable[str]) -> str | None:
+        """did-you-mean for the first MAX_HINTS errors only (each compares with many names)."""
+        if self._hints <= 0:
+            return None
+        self._hints -= 1
+        return did_you_mean(name, candidates)
+
+    def _within_limits(self, doms: dict[str, str], what: str, span: ast.Span, per: int = 1) -> bool:
+        """Whether grounding ``what`` over ``doms`` stays within the limits (else an E117)."""
+        if not doms:
+            return True
+        size = per
+        for d in doms.values():
+            size *= self.decls.size(d)
+        shown = ", ".join(f"{v} over '{d}' ({self.decls.size(d):,} values)" for v, d in doms.items())
+        if size > self.limits.per_rule:
+            self.diags.append(error(
+                "E117", f"{what} would have {size:,} ground instances ({shown}); the limit is "
+                f"{self.limits.per_rule:,} per statement", span,
+                hint="narrow the domains, or raise the limit (Limits(per_rule=...))"))
+            return False
+        if self.expanded + size > self.limits.total:
+            self.diags.append(error(
+                "E117", f"{what} would bring the lawset to {self.expanded + size:,} ground instances "
+                f"({shown}); the limit is {self.limits.total:,} in total", span,
+                hint="narrow the domains, or raise the limit (Limits(total=...))"))
+            return False
+        self.expanded += size
+        return True
 
     # -- variables --------------------------------------------------------------------------
     def _check_atom(self, atom: ast.Atom) -> None:
@@ -92,10 +172,10 @@ class Grounder:
         if atom.signature in self.decls.signatures:
             sig = self.decls.signatures[atom.signature]
             for arg, dom in zip(atom.args, sig.domains, strict=True):
-                if isinstance(arg, ast.Const) and arg not in self.decls.members(dom):
+                if isinstance(arg, ast.Const) and not self.decls.contains(dom, arg):
                     self.diags.append(error(
                         "E110", f"'{arg}' is not in domain '{dom}' of {atom.pred}'s argument",
-                        atom.span, hint=did_you_mean(str(arg), [str(m) for m in self.decls.members(dom)])))
+                        atom.span, hint=self._hint(str(arg), (str(m) for m in self.decls.members(dom)))))
         elif atom.pred in self.decls.by_name:
             arities = ", ".join(self.decls.by_name[atom.pred])
             self.diags.append(error("E109", f"'{atom.pred}' has {len(atom.args)} argument(s) here but "
@@ -123,7 +203,7 @@ class Grounder:
                     self.diags.append(error(
                         "E105", f"cannot ground variable {v} in {what}: '{atom.pred}/{len(atom.args)}' "
                         "has no declared argument domains", atom.span,
-                        hint=did_you_mean(atom.pred, self.decls.by_name)
+                        hint=self._hint(atom.pred, self.decls.by_name)
                         or f"declare it, e.g. 'pred {atom.pred}({', '.join('dom' for _ in atom.args)})'"))
                     ok = False
                     doms[v] = "?"
@@ -178,12 +258,7 @@ class Grounder:
         doms = self._var_domains(atoms, r.span, f"rule {r.label}")
         if doms is None or unsafe or not form_ok:
             return []
-        size = 1
-        for d in doms.values():
-            size *= len(self.decls.members(d))
-        if size > MAX_INSTANCES:
-            self.diags.append(error("E105", f"rule {r.label} would have {size} ground instances "
-                                    f"(limit {MAX_INSTANCES})", r.span))
+        if not self._within_limits(doms, f"rule {r.label}", r.span):
             return []
         mode = "O" if r.mode == "F" else r.mode
         src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
@@ -238,6 +313,9 @@ class Grounder:
         superiority = self._superiority(sups, labels, rules)
         inputs = []
         for sig in self.decls.inputs.values():
+            doms = {f"#{i + 1}": d for i, d in enumerate(sig.domains)}
+            if not self._within_limits(doms, f"input {sig}", sig.span):
+                continue
             pools = [self.decls.members(d) for d in sig.domains]
             for combo in itertools.product(*pools):
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
@@ -254,6 +332,9 @@ class Grounder:
             self._check_atom(lit.atom)
         doms = self._var_domains([lit.atom for lit in s.literals], s.span, "a conflict")
         if doms is None:
+            return []
+        n = len(s.literals)
+        if not self._within_limits(doms, "conflict", s.span, n * (n - 1) // 2):
             return []
         out = []
         for env in self._assignments(doms):
@@ -274,7 +355,7 @@ class Grounder:
             for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
                 if name not in labels:
                     self.diags.append(error("E102", f"superiority names unknown rule '{name}'", span,
-                                            hint=did_you_mean(name, labels)))
+                                            hint=self._hint(name, labels)))
                     ok = False
             if ok:
                 graph[s.stronger].append((s.weaker, s))
@@ -282,6 +363,15 @@ class Grounder:
         pairs = []
         for s in sups:
             if s.stronger in labels and s.weaker in labels and id(s) not in cyclic:
+                na, nb = len(ids[s.stronger]), len(ids[s.weaker])
+                if na * nb > 1:
+                    if na * nb > self.limits.per_rule or self.expanded + na * nb > self.limits.total:
+                        self.diags.append(error(
+                            "E117", f"superiority {s.stronger} > {s.weaker} would relate {na:,} x "
+                            f"{nb:,} ground instances; the limit is {self.limits.per_rule:,} per "
+                            f"statement and {self.limits.total:,} in total", s.span))
+                        continue
+                    self.expanded += na * nb
                 pairs.extend((a, b) for a in ids[s.stronger] for b in ids[s.weaker])
         return tuple(dict.fromkeys(pairs))
 

@@ -9,13 +9,16 @@ from __future__ import annotations
 
 import hashlib
 import os
+import stat
+import sys
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
 from ddlc import ast
-from ddlc.diagnostics import Diagnostic, error, render
+from ddlc.diagnostics import Diagnostic, error, render_all
 from ddlc.errors import DdlcError
-from ddlc.ground import Declarations, Grounder
+from ddlc.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
 from ddlc.syntax import parse_module
 from ddlc.theory import Theory
 
@@ -49,38 +52,88 @@ class Lawset:
         return dict(self.declarations.inputs)
 
     def render_diagnostics(self) -> str:
-        return "\n".join(render(d, self.sources) for d in self.diagnostics)
+        return render_all(self.diagnostics, self.sources)
 
 
-def read_source(path: Path) -> tuple[str | None, Diagnostic | None]:
+def shown_path(path: str | Path, limit: int = 240) -> str:
+    """A path for a message: non-printable characters escaped, long ones shortened."""
+    text = str(path)
+    if not text.isprintable():
+        text = repr(text)[1:-1]
+    return text if len(text) <= limit else text[: limit // 2] + "…" + text[-limit // 2 :]
+
+
+def read_bytes_checked(path: Path, max_bytes: int, what: str = "file") -> bytes:
+    """The bytes of a regular file (or of stdin for ``-``), at most ``max_bytes`` of them.
+
+    FIFOs, devices, sockets and directories are refused before they are opened (reading them
+    could block forever or never end); every problem is a :class:`DdlcError`.
+    """
+    shown = shown_path(path)
+    if str(path) == "-":
+        data = sys.stdin.buffer.read(max_bytes + 1)
+    else:
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            raise DdlcError(f"no such file: {shown}") from None
+        except ValueError as e:  # an embedded NUL byte
+            raise DdlcError(f"cannot read {shown}: {e}") from None
+        except OSError as e:  # too long a name, a loop of links, no permission, ...
+            raise DdlcError(f"cannot read {shown}: {e.strerror or e}") from None
+        if stat.S_ISDIR(st.st_mode):
+            raise DdlcError(f"{shown} is a directory, not a {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise DdlcError(f"{shown} is not a regular file (a FIFO, device or socket); a {what} "
+                            "is read from a regular file or from stdin ('-')")
+        if st.st_size > max_bytes:
+            raise DdlcError(f"{shown} is {st.st_size:,} bytes; the limit is {max_bytes:,}")
+        try:
+            with open(path, "rb") as f:
+                data = f.read(max_bytes + 1)
+        except OSError as e:
+            raise DdlcError(f"cannot read {shown}: {e.strerror or e}") from None
+    if len(data) > max_bytes:
+        raise DdlcError(f"{shown} is more than {max_bytes:,} bytes; the limit is {max_bytes:,}")
+    return data
+
+
+def read_source(path: Path, max_bytes: int = MAX_FILE_BYTES) -> tuple[str | None, Diagnostic | None]:
     """A file's text, or an E002 diagnostic saying why it cannot be read."""
     shown = str(path)
     try:
-        if path.is_dir():
-            return None, error("E002", f"{shown} is a directory, not a lawset file",
-                               ast.Span(shown, 0, 0, 0))
-        size = path.stat().st_size
-        if size > MAX_FILE_BYTES:
-            return None, error("E002", f"{shown} is {size} bytes; the limit is {MAX_FILE_BYTES}",
-                               ast.Span(shown, 0, 0, 0))
-        data = path.read_bytes()
-    except FileNotFoundError:
-        return None, error("E002", f"no such file: {shown}", ast.Span(shown, 0, 0, 0))
-    except OSError as e:
-        return None, error("E002", f"cannot read {shown}: {e.strerror or e}", ast.Span(shown, 0, 0, 0))
+        data = read_bytes_checked(path, max_bytes, "lawset file")
+    except DdlcError as e:
+        return None, error("E002", e.message, ast.Span(shown, 0, 0, 0))
     try:
         return data.decode("utf-8"), None
     except UnicodeDecodeError as e:
         line = data.count(b"\n", 0, e.start) + 1
         col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
-        return None, error("E002", f"{shown} is not UTF-8 text (byte 0x{data[e.start]:02x} at "
+        return None, error("E002", f"{shown_path(path)} is not UTF-8 text (byte 0x{data[e.start]:02x} at "
                            f"offset {e.start})", ast.Span(shown, line, col, col + 1),
                            hint="lawsets are UTF-8 text files")
 
 
-def analyse(path: str | Path) -> Lawset:
-    """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``."""
+def _key(p: Path) -> Path:
+    """The identity of a file for include-cycle detection (its resolved path when it exists)."""
+    try:
+        return p.resolve() if p.exists() else p
+    except (OSError, ValueError, RuntimeError):
+        return p
+
+
+def analyse(path: str | Path, timings: dict[str, float] | None = None,
+            limits: Limits = DEFAULT_LIMITS) -> Lawset:
+    """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
+
+    ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
+    seconds spent in ``parse`` (reading and parsing every file), ``ground`` and ``check``.
+    """
     from ddlc.check import check_lawset
+
+    clock = time.perf_counter
+    t0 = clock()
 
     root = Path(path)
     diags: list[Diagnostic] = []
@@ -94,7 +147,7 @@ def analyse(path: str | Path) -> Lawset:
         work: list[tuple[Path, tuple[Path, ...], ast.Span | None]] = [(p, chain, site)]
         while work:
             cur, ch, at = work.pop()
-            key = cur.resolve() if cur.exists() else cur
+            key = _key(cur)
             if key in ch:
                 names = " -> ".join(str(c) for c in ch + (key,))
                 diags.append(error("E004", f"include cycle: {names}", at))
@@ -103,8 +156,12 @@ def analyse(path: str | Path) -> Lawset:
                 continue
             text, problem = read_source(cur)
             if problem is not None:
-                if at is not None and problem.code == "E002" and not cur.exists():
-                    problem = error("E003", f"included file not found: {cur}", at)
+                if at is not None and problem.span is not None and problem.span.line == 0:
+                    # the include statement is where the problem is: point there (file:line)
+                    if problem.message.startswith("no such"):
+                        problem = error("E003", f"included file not found: {shown_path(cur)}", at)
+                    else:
+                        problem = error("E002", f"cannot include: {problem.message}", at)
                 diags.append(problem)
                 continue
             done.add(key)
@@ -122,14 +179,18 @@ def analyse(path: str | Path) -> Lawset:
                 work.append(((cur.parent / inc.path), ch + (key,), inc.span))
 
     load(root, (), None)
+    t1 = clock()
     statements = [s for m in modules for s in m.statements]
-    grounder = Grounder(statements)
+    grounder = Grounder(statements, limits)
     theory = grounder.theory()
     diags.extend(grounder.diags)
+    t2 = clock()
     law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, digest.hexdigest())
     if not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root) for d in diags):
         law.diagnostics.extend(check_lawset(law))
     law.diagnostics.sort(key=_order)
+    if timings is not None:
+        timings.update(parse=t1 - t0, ground=t2 - t1, check=clock() - t2)
     return law
 
 
@@ -138,7 +199,7 @@ def _order(d: Diagnostic) -> tuple:
     return (s.path if s else "", s.line if s else 0, s.col if s else 0, d.code)
 
 
-def load_lawset(path: str | Path) -> Lawset:
+def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS) -> Lawset:
     """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
 
     A bare name such as ``"paper.ddl"`` that is not a file is looked up among the shipped lawsets.
@@ -150,10 +211,10 @@ def load_lawset(path: str | Path) -> Lawset:
         shipped = data_path("lawsets", str(path))
         if shipped.exists():
             p = shipped
-    law = analyse(p)
+    law = analyse(p, limits=limits)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
-        text = "\n".join(render(d, law.sources) for d in errors)
+        text = render_all(errors, law.sources)
         n = len(errors)
         raise DdlcError(f"lawset {p} has {n} error{'s' if n != 1 else ''}:\n{text}")
     return law

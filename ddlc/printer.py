@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from ddlc import ast
 from ddlc.syntax import quote
+from ddlc.theory import Theory
 
 _ARROWS = {"strict": "->", "defeasible": "=>", "defeater": "~>"}
 
@@ -69,3 +70,17 @@ def module(m: ast.Module) -> str:
     for s in m.statements:
         out.extend(statement(s))
     return "\n".join(out) + "\n" if out else ""
+
+
+def theory(t: Theory) -> str:
+    """A ground :class:`~ddlc.theory.Theory` as lawset text (rule ids become labels, so they
+    must be valid labels, as the generated benchmark families' ``r1``, ``s0_1`` are)."""
+    out = [f">> {f}" for f in t.facts]
+    for r in t.rules:
+        body = ", ".join(str(b) for b in r.body)
+        mode = f"[{r.mode}] " if r.mode else ""
+        head = " (x) ".join(str(h) for h in r.head)
+        out.append(f"{r.id}: {body + ' ' if body else ''}{r.kind.arrow} {mode}{head}")
+    out.extend(f"{a} > {b}" for a, b in t.superiority)
+    out.extend(f"conflict {a}, {b}" for a, b in t.conflicts)
+    return "\n".join(out) + "\n"

@@ -117,8 +117,15 @@ class _ToAst(Transformer):
         s = str(tok)
         return ast.Var(s) if s[0].isupper() or s[0] == "_" else ast.Const(s)
 
+    def _int(self, tok: Token) -> int:
+        value = parse_int(str(tok))
+        if value is None:
+            self.diags.append(int_error(str(tok), self._span(tok)))
+            return 0
+        return value
+
     def int_term(self, children):
-        return ast.Const(int(children[0]))
+        return ast.Const(self._int(children[0]))
 
     @v_args(meta=True)
     def atom(self, meta, children):
@@ -201,7 +208,7 @@ class _ToAst(Transformer):
         return ast.Conflict(tuple(children), None, self._span(meta))
 
     def range_domain(self, children):
-        return ("range", int(children[0]), int(children[1]))
+        return ("range", self._int(children[0]), self._int(children[1]))
 
     def enum_domain(self, children):
         return ("enum", tuple(children))
@@ -259,6 +266,24 @@ class _ToAst(Transformer):
         return children[0]
 
 
+#: Integers have at most this many digits (a clean E001 beyond, never Python's 4300-digit error).
+MAX_INT_DIGITS = 18
+
+
+def parse_int(text: str) -> int | None:
+    """The value of an integer token, or None when it has more than :data:`MAX_INT_DIGITS` digits."""
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        return None
+    return int(text)
+
+
+def int_error(text: str, span: ast.Span) -> Diagnostic:
+    shown = text if len(text) <= 24 else text[:20] + "…"
+    digits = len(text.lstrip("-"))
+    return error("E001", f"integer {shown} has {digits} digits; integers have at most {MAX_INT_DIGITS}",
+                 span)
+
+
 def _modal_letter(tok: Token) -> str:
     return str(tok).strip("[] \t")
 
@@ -310,6 +335,8 @@ def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[D
         return None, [error("E001", "statement too deeply nested", ast.Span(path, lineno, 1, 2))]
     node = _ToAst(path, lineno, diags).transform(tree)
     if isinstance(node, Token):  # a line holding only "."
+        node = None
+    if any(d.code == "E001" for d in diags):  # e.g. an integer out of range: drop the statement
         node = None
     return node, diags
 
@@ -377,6 +404,10 @@ def _replace(node, **kw):
 
 # -- literals given on the command line, in fact files and by the API ---------------------------
 def _one(text: str, start: str):
+    shown = text if len(text) <= 80 else text[:60] + "…"
+    if len(text) > MAX_LINE:
+        raise DdlcError(f"cannot read literal {shown!r}: it is {len(text)} characters long; the "
+                        f"limit is {MAX_LINE}")
     code, _ = split_comment(text)
     code = code.strip()
     if code.startswith(">>"):
@@ -387,12 +418,12 @@ def _one(text: str, start: str):
         tree = parser().parse(code, start=start)
     except UnexpectedInput as e:
         d = _syntax_error(e, "<input>", 1, code)
-        raise DdlcError(f"cannot read literal {text!r}: {d.message}"
+        raise DdlcError(f"cannot read literal {shown!r}: {d.message}"
                         + (f" (expected {', '.join(d.expected)})" if d.expected else "")) from None
     diags: list[Diagnostic] = []
     node = _ToAst("<input>", 1, diags).transform(tree)
     if diags:
-        raise DdlcError(f"cannot read literal {text!r}: {diags[0].message}")
+        raise DdlcError(f"cannot read literal {shown!r}: {diags[0].message}")
     return node
 
 

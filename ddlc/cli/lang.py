@@ -13,7 +13,7 @@ from rich.table import Table
 
 from ddlc import printer
 from ddlc.cli.app import app
-from ddlc.diagnostics import CODES, render, summary
+from ddlc.diagnostics import CODES, render, render_all, summary
 from ddlc.lawset import analyse, read_source
 from ddlc.syntax import parse_module
 
@@ -63,8 +63,8 @@ def check(
             report.append({"path": str(p), "ok": not bad, "rules": len(law.theory.rules),
                            "diagnostics": [d.to_json() for d in diags]})
             continue
-        for d in diags:
-            out.print(render(d, law.sources), markup=False)
+        if diags:
+            out.print(render_all(diags, law.sources), markup=False)
         n_rules = len({r.label for r in law.theory.rules})
         status = "error" if bad else "ok"
         out.print(f"{p}: {status}: {n_rules} rules, {len(law.theory.rules)} ground; {summary(diags)}",
@@ -92,8 +92,7 @@ def fmt(
         module, diags = parse_module(text, str(p))
         syntax = [d for d in diags if d.code == "E001"]
         if syntax:
-            for d in syntax:
-                print(render(d, {str(p): text.split("\n")}), file=sys.stderr)
+            print(render_all(syntax, {str(p): text.split("\n")}), file=sys.stderr)
             print(f"{p}: not formatted (syntax errors)", file=sys.stderr)
             failed = True
             continue
@@ -125,8 +124,7 @@ def inputs(
     law = analyse(lawset)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
-        for d in errors:
-            print(render(d, law.sources), file=sys.stderr)
+        print(render_all(errors, law.sources), file=sys.stderr)
         raise typer.Exit(1)
     readers: dict[str, set[str]] = {}
     for r in law.theory.rules:
@@ -171,8 +169,7 @@ def dump(
         return
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
-        for d in errors:
-            print(render(d, law.sources), file=sys.stderr)
+        print(render_all(errors, law.sources), file=sys.stderr)
         raise typer.Exit(1)
     t = law.theory
     for f in t.facts:
