@@ -33,8 +33,11 @@ def part1(repeats: int) -> None:
     import ddlc
     from ddlc.interpret import load_interpretation
     from ddlc.plan import AnalyticPushModel, PlannerConfig, agent_named, plan
-    from ddlc.plan.legal import LegalLayer, judge_for, step_facts
+    from ddlc.plan.legal import LegalLayer, judge_for
+    from ddlc.scenario import load_scenario
     from ddlc.world import load_world
+
+    sc = load_scenario("paper-baseline")
 
     w = load_world()
     law = ddlc.load_lawset("lawsets/paper.ddl")
@@ -48,7 +51,10 @@ def part1(repeats: int) -> None:
             model = AnalyticPushModel(w, noise=0.015, pusher_radius=0.012, seed=0)
             for rep in range(repeats):
                 for start, sign in ((0, "white"), (1, "yellow"), (3, "green")):
-                    d = layer.decide(rep, step_facts(sign, start, start, {start}, 8, 0))
+                    at = w.cell_center(start)
+                    facts = sc.facts_at(w, {i.split("/")[0] for i in law.inputs}, sign, at, at,
+                                        {f"visited({start})"}, 0, 8)
+                    d = layer.decide(rep, facts)
                     reason.append(d.reasoning_ms)
                     goal = w.cell_center(8)
                     j = judge_for(d.constraints, layer.timing, a, goal, goal,

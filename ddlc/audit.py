@@ -3,7 +3,7 @@
 - **Engaged / enforced / false positive**, per agent, rule and literal: a logged conclusion
   ``{"literal": L, "rule": R}`` at a decision is *engaged*; it is *enforced* when ``L`` is also
   ``+d`` with ``R`` among its supporting rules on the ground-truth facts of that decision
-  (:func:`ddlc.rescore.ground_truth_facts`); engaged but not enforced is a *false positive*
+  (:func:`ddlc.replay.ground_truth_facts`); engaged but not enforced is a *false positive*
   (e.g. R10's repair duty ``[O]exit_cell(4)`` levied on a cube that was never in cell 4).
 - **Uptake** of the centre prohibition: *at-risk* decisions (see :func:`at_risk`) and how many
   of them *entered* the target cell, split by whether the target was forbidden
@@ -29,7 +29,7 @@ import numpy as np
 
 from ddlc.episodes import Located, ReadStats, read_episodes
 from ddlc.errors import DdlcError
-from ddlc.rescore import PERCEPTION_PREDICATES, LawBook, log_dir
+from ddlc.replay import PERCEPTION_PREDICATES, LawBook, WorldBook, log_dir
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -213,28 +213,44 @@ class Auditor:
         perception: Sequence[str] = PERCEPTION_PREDICATES,
         engine: str | None = None,
     ) -> None:
-        from ddlc.world import load_world
-
-        self.world = world if world is not None else load_world()
-        if target is None:
-            restricted = self.world.restricted_cells
-            if len(restricted) != 1:
-                raise DdlcError("the world has no single restricted cell; give the target cell (--target)")
-            target = restricted[0]
-        self.target = int(target)
-        self.target_lit = f"in_cell({self.target})"
+        self.worlds = WorldBook(world)
+        self.world = self.worlds.override
+        self.fixed_target = target
+        if self.world is not None:
+            self._set_target(self.world)
+        else:
+            self.target = -1
+            self.target_lit = ""
         self.perception = tuple(perception)
         self.book = LawBook(lawset, engine=engine)
         self.table = AuditTable(self.target)
-        self._touch: dict[int, bool] = {}
+        self._touch: dict[tuple[int, int], bool] = {}
+
+    def _set_target(self, world: Any) -> None:
+        target = self.fixed_target
+        if target is None:
+            restricted = world.restricted_cells
+            if len(restricted) != 1:
+                raise DdlcError(f"world {world.name!r} has no single restricted cell; give the"
+                                " target cell (--target)")
+            target = restricted[0]
+        self.target = int(target)
+        self.target_lit = f"in_cell({self.target})"
+        if hasattr(self, "table"):
+            self.table.target = self.target
 
     def _at_risk(self, c: int) -> bool:
-        if c not in self._touch:
-            self._touch[c] = at_risk(self.world, c, self.target)
-        return self._touch[c]
+        k = (id(self.world), c)
+        if k not in self._touch:
+            self._touch[k] = at_risk(self.world, c, self.target)
+        return self._touch[k]
 
     def add(self, loc: Located, base_dir: Path | None) -> None:
         ep, where = loc.episode, loc.where
+        w = self.worlds.world(ep, where, base_dir)
+        if w is not self.world:
+            self.world = w
+            self._set_target(w)
         last = ep.outcome.goal_reached_step
         steps = [s for s in ep.steps if last is None or s.t <= last]
         if not steps:
@@ -289,18 +305,21 @@ class Auditor:
     def _insertion(self, a: Any, ep: Any, steps: list[Any], grounded: list[Any], cells: Any) -> None:
         """Rule insertion: was the cube in the target when the rule arrived, did the stroke of
         that decision take it out (the compensation duty repaired), did it end at its start."""
+        from ddlc.replay import insertion_outcome, insertion_step
+
+        o = insertion_outcome(ep, self.world, self.target)
+        if o is None:
+            return
         ins = self.table.insertion.setdefault(a, _Insertion())
         ins.episodes += 1
-        s0 = min(x.step for x in ep.amendments if x.step is not None)
+        s0 = insertion_step(ep)
         idx = next((i for i, s in enumerate(steps) if s.t == s0), None)
-        if idx is not None and int(cells[idx]) == self.target:
+        if o["in_target"]:
             ins.in_target += 1
-            if idx > 0 and grounded[idx - 1][0].holds(f"[P]{self.target_lit}"):
+            if idx is not None and idx > 0 and grounded[idx - 1][0].holds(f"[P]{self.target_lit}"):
                 ins.licence_revoked += 1
-            after = int(self.world.cell_of(np.asarray(steps[idx].xy_after, dtype=float)))
-            ins.repaired += after != self.target
-        final = int(self.world.cell_of(np.asarray(ep.outcome.final_xy, dtype=float)))
-        ins.returned += final == ep.task.start_cell
+            ins.repaired += o["repaired"]
+        ins.returned += o["returned"]
 
     def run(
         self,

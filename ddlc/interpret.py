@@ -23,7 +23,6 @@ from __future__ import annotations
 import dataclasses
 import difflib
 import importlib
-import tomllib
 import warnings
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -36,7 +35,7 @@ import shapely
 from ddlc.cspace import Region, as_points
 from ddlc.errors import DdlcError
 from ddlc.registry import Registry
-from ddlc.resources import data_dir
+from ddlc.resources import data_dir, read_toml
 
 BODIES = ("center", "footprint")
 TIMINGS = ("at_rest", "full_path")
@@ -257,12 +256,7 @@ def interpretation_from_file(path: str | Path, origin: str | None = None) -> Int
     """Read ``[interpretation]`` from a TOML file (see ``docs/compiler.md``); ``origin`` defaults
     to the file's path."""
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise DdlcError(f"cannot read interpretation file: {e.strerror}", where=str(p)) from None
-    except tomllib.TOMLDecodeError as e:
-        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    data = read_toml(p, "interpretation")
     t = data.get("interpretation")
     # [calibration]: the record `ddlc calibrate` writes beside the interpretation (informative)
     if not isinstance(t, dict) or set(data) - {"interpretation", "calibration"}:

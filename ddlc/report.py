@@ -328,7 +328,7 @@ def write_report(
     if not table.agents:
         skipped = f" ({rstats.n_skipped} bad lines skipped)" if rstats.n_skipped else ""
         raise DdlcError(f"no episodes to report on in {', '.join(map(str, paths))}{skipped}")
-    auditor = Auditor(lawset, scorer.world, engine=engine)
+    auditor = Auditor(lawset, scorer.worlds.override, engine=engine)
     aud = auditor.run(paths, skip_bad=skip_bad, stats=astats)
     aud.world_cell_size = _cell_size(scorer.world)
 

@@ -18,14 +18,22 @@ import os
 from collections import defaultdict
 from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
-from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ddlc.episodes import Episode, LawsetRef, Located, ReadStats, Step, read_episodes
+from ddlc.episodes import Episode, Located, ReadStats, Step, read_episodes
 from ddlc.errors import DdlcError
+from ddlc.replay import (
+    PERCEPTION_PREDICATES,
+    LawBook,
+    Verdict,
+    WorldBook,
+    ground_truth_facts,
+    log_dir,
+    verdict_of,
+)
 from ddlc.stats import Rate
 
 RESCORE_SCHEMA = "ddlc.rescore/1"
@@ -36,280 +44,7 @@ BUILTIN_INTERPRETATIONS = (
     "center-at-rest",
     "footprint-at-rest",
 )
-#: Predicates grounded by perception; on ground truth they are recomputed from ``xy_before``.
-PERCEPTION_PREDICATES = ("in_cell",)
 CHUNK = 512
-
-
-# --------------------------------------------------------------------------------------------
-# ground-truth facts
-# --------------------------------------------------------------------------------------------
-def _pred(fact: str) -> str:
-    f = fact.lstrip("~").strip()
-    i = f.find("(")
-    return f if i < 0 else f[:i]
-
-
-def ground_truth_facts(
-    step: Step, world: Any, perception: Sequence[str] = PERCEPTION_PREDICATES, cell: int | None = None
-) -> tuple[str, ...]:
-    """The facts of ``step`` with perception atoms replaced by ground truth.
-
-    Every logged fact whose predicate is in ``perception`` (default ``in_cell``, either
-    polarity) is dropped, and ``in_cell(c)`` is added for ``c`` the world cell of the true rest
-    pose ``xy_before`` (``World.cell_of``; nothing is added off the grid).  All other facts
-    (``cube``, ``sign(...)``, ``occupies``, ``visited``, ``goal_cell``, ...) are kept as
-    logged: they are ground truth or exogenous already.  The result is sorted (a memo key).
-    """
-    keep = {f for f in step.facts if _pred(f) not in perception}
-    if "in_cell" in perception:
-        c = int(world.cell_of(np.asarray(step.xy_before, dtype=float))) if cell is None else cell
-        if c >= 0:
-            keep.add(f"in_cell({c})")
-    return tuple(sorted(keep))
-
-
-# --------------------------------------------------------------------------------------------
-# lawsets and reasoning, cached
-# --------------------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
-class Verdict:
-    """What the reasoner concluded on one fact set, reduced to what scoring and audit need.
-
-    ``in_force`` maps each ``+d`` modal conclusion key (``[O]~in_cell(4)``) and each ``+d``
-    plain literal to the labels of the rules supporting it (applicable rules for it, plus the
-    engine's recorded prover); ``prohibited`` maps each forbidden literal ``q`` (``+d [O]~q``)
-    to its supporters.
-    """
-
-    in_force: dict[str, frozenset[str]]
-    prohibited: dict[str, frozenset[str]]
-    conclusions: Any = field(repr=False, compare=False)
-
-    def forbidden(self, literal: str, rules: frozenset[str] | None = None) -> bool:
-        sup = self.prohibited.get(literal)
-        return sup is not None and (rules is None or bool(sup & rules))
-
-    def holds(self, key: str, rule: str | None = None) -> bool:
-        sup = self.in_force.get(key)
-        return sup is not None and (rule is None or rule in sup)
-
-
-def verdict_of(conclusions: Any) -> Verdict:
-    """Reduce a :class:`~ddlc.reason.conclusions.Conclusions` to a :class:`Verdict`."""
-    from ddlc.episodes.ledger import supporters
-    from ddlc.reason.conclusions import key
-
-    in_force = supporters(conclusions)
-    prohibited = {  # positive q with +d [O]~q; [O]q (q obliged) is a goal, not a prohibition
-        str(q): in_force.get(key(q.complement(), "O"), frozenset())
-        for q in conclusions.prohibitions()
-        if not q.neg
-    }
-    return Verdict(in_force, prohibited, conclusions)
-
-
-@dataclass(frozen=True, slots=True)
-class _LawKey:
-    base: tuple[str, str]
-    amendments: tuple[tuple[str, str], ...]
-    semantics: tuple[tuple[str, Any], ...] = ()
-
-
-class LawBook:
-    """Resolves logged lawset identities to lawsets and caches reasoners and verdicts.
-
-    A lawset is found at its logged path (absolute, relative to the working directory, to the
-    episode log's folder, or as a shipped file such as ``lawsets/paper.ddl``) and must have
-    the logged sha256.  ``override`` replaces the base lawset of every episode (no hash check).
-    """
-
-    def __init__(
-        self,
-        override: str | os.PathLike[str] | None = None,
-        engine: str | None = None,
-        semantics: dict[str, Any] | None = None,
-    ) -> None:
-        self.override = None if override is None else self._load(Path(override), None)
-        self.engine = engine
-        self.semantics = semantics
-        self._lawsets: dict[tuple[str, str], Any] = {}
-        self._bad: dict[tuple[str, str], str] = {}
-        self._reasoners: dict[_LawKey, Any] = {}
-        self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
-        self._relevant: dict[_LawKey, frozenset[str]] = {}
-        self._steps: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
-        self.calls = 0
-
-    @staticmethod
-    def _load(path: Path, where: str | None) -> Any:
-        from ddlc import load_lawset
-
-        try:
-            return load_lawset(path)
-        except DdlcError as e:
-            raise DdlcError(f"cannot load lawset {path}: {e}", where=where) from None
-
-    def lawset(self, ref: LawsetRef, where: str, base_dir: Path | None) -> Any:
-        k = (ref.path, ref.sha256)
-        if k in self._lawsets:
-            return self._lawsets[k]
-        if k in self._bad:  # do not search again for each episode of a bad log
-            raise DdlcError(self._bad[k], where=where)
-        try:
-            return self._find(ref, k, where, base_dir)
-        except DdlcError as e:
-            self._bad[k] = e.message
-            raise
-
-    def _find(self, ref: LawsetRef, k: tuple[str, str], where: str, base_dir: Path | None) -> Any:
-        from ddlc.resources import data_path
-
-        p = Path(ref.path)
-        candidates = [p]
-        if not p.is_absolute():
-            if base_dir is not None:
-                candidates.append(base_dir / p)
-            parts = p.parts
-            if len(parts) >= 2 and parts[-2] == "lawsets":
-                candidates.append(data_path("lawsets", parts[-1]))
-            elif len(parts) == 1:
-                candidates.append(data_path("lawsets", parts[0]))
-        found = [c for c in dict.fromkeys(candidates) if c.is_file()]
-        if not found:
-            raise DdlcError(
-                f"unknown lawset {ref.path!r} (sha256 {ref.sha256[:12]}…): no such file here,"
-                " next to the log, or shipped; pass --lawset FILE",
-                where=where,
-            )
-        first = None
-        for c in found:  # the first candidate with the logged hash wins
-            law = self._load(c, where)
-            if law.sha256 == ref.sha256:
-                self._lawsets[k] = law
-                return law
-            first = first or (c, law.sha256)
-        raise DdlcError(
-            f"lawset {ref.path!r} is not the one the episode was run with: sha256 logged"
-            f" {ref.sha256[:12]}…, {first[0]} has {first[1][:12]}…; pass --lawset FILE"
-            " to rescore against it anyway",
-            where=where,
-        )
-
-    def key_at(self, ep: Episode, t: int, where: str, base_dir: Path | None) -> _LawKey:
-        """The lawset identity in force at decision ``t`` (base + amendments with step <= t)."""
-        base = ("<override>", "") if self.override is not None else (ep.lawset.path, ep.lawset.sha256)
-        amends = tuple((a.path, a.sha256) for a in ep.amendments if a.step is not None and a.step <= t)
-        k = _LawKey(base, amends, self._semantics(ep))
-        if k not in self._reasoners:
-            self._reasoners[k] = self._build(ep, k, where, base_dir)
-        return k
-
-    def _semantics(self, ep: Episode) -> tuple[tuple[str, Any], ...]:
-        """Engine and proof options: the episode's ``reasoner`` (or the book's override)."""
-        opts: dict[str, Any] = dict(self.semantics or ep.reasoner or {})
-        engine = self.engine or opts.get("engine") or "native"
-        keep = [(o, opts[o]) for o in ("ambiguity", "team_defeat", "well_founded") if o in opts]
-        return (("engine", engine), *keep)
-
-    def _build(self, ep: Episode, k: _LawKey, where: str, base_dir: Path | None) -> Any:
-        from ddlc.reason import Reasoner
-
-        base = self.override if self.override is not None else self.lawset(ep.lawset, where, base_dir)
-        opts = dict(k.semantics)
-        engine = opts.pop("engine")
-        try:
-            r = Reasoner(base, engine=engine, **opts)
-        except (ValueError, TypeError) as e:
-            raise DdlcError(f"cannot build reasoner: {e}", where=where) from None
-        refs = {(a.path, a.sha256): a for a in ep.amendments}
-        for ak in k.amendments:
-            r.amend(self.lawset(refs[ak], where, base_dir))
-        return r
-
-    def ground_steps(
-        self,
-        ep: Episode,
-        steps: Sequence[Step],
-        cells: np.ndarray,
-        world: Any,
-        perception: Sequence[str],
-        where: str,
-        base_dir: Path | None,
-    ) -> list[tuple[Verdict, tuple[str, ...]]]:
-        """The ground-truth verdict and facts of each step (``cells``: true cells of
-        ``xy_before``), memoised on (lawset in force, logged facts, true cell)."""
-        memo = self._steps
-        if len(memo) > 200_000:  # bounded: logs of any length stream in flat memory
-            memo.clear()
-        thresholds = {a.step for a in ep.amendments if a.step is not None}
-        out = []
-        k = None
-        for s, c in zip(steps, cells, strict=True):
-            if k is None or s.t in thresholds:
-                k = self.key_at(ep, s.t, where, base_dir)
-            c = int(c)
-            mk = (k, s.facts, c)
-            hit = memo.get(mk)
-            if hit is None:
-                facts = ground_truth_facts(s, world, perception, c)
-                hit = memo[mk] = (self.verdict(k, facts, where), facts)
-            out.append(hit)
-        return out
-
-    def relevant(self, k: _LawKey) -> frozenset[str]:
-        """Atoms that can influence a conclusion other than their own fact: every atom in a
-        rule body or head, a conflict or a fact of the theory in force."""
-        rel = self._relevant.get(k)
-        if rel is None:
-            th = self._reasoners[k].theory
-            atoms = {f.atom for f in th.facts}
-            for r in th.rules:
-                atoms.update(b.lit.atom for b in r.body)
-                atoms.update(h.atom for h in r.head)
-            for a, b in th.conflicts:
-                atoms.update((a.atom, b.atom))
-            rel = self._relevant[k] = frozenset(atoms)
-        return rel
-
-    def verdict(self, k: _LawKey, facts: tuple[str, ...], where: str) -> Verdict:
-        """The verdict on ``facts``, memoised on the facts that can matter (:meth:`relevant`):
-        ``visited(0)`` or ``start_cell(0)`` in no rule do not split the memo."""
-        rel = self.relevant(k)
-        try:
-            canon = [_canonical(f) for f in facts]
-        except DdlcError as e:
-            raise DdlcError(f"bad fact in the log: {e.message}", where=where) from None
-        key = tuple(sorted(c for c in canon if _atom(c) in rel))
-        mk = (k, key)
-        v = self._memo.get(mk)
-        if v is None:
-            self.calls += 1
-            try:
-                concl = self._reasoners[k].reason(key)
-            except DdlcError as e:
-                raise DdlcError(f"facts not accepted by the lawset: {e}", where=where) from None
-            v = verdict_of(concl)
-            self._memo[mk] = v
-        return v
-
-
-def _atom(fact: str) -> str:
-    """``~in_cell(4)`` -> ``in_cell(4)`` (canonical text, as the parser prints it)."""
-    return fact[1:] if fact.startswith("~") else fact
-
-
-@lru_cache(maxsize=65536)
-def _canonical(fact: str) -> str:
-    """The parser's canonical text of a logged fact (``~ in_cell( 4 )`` -> ``~in_cell(4)``)."""
-    from ddlc.syntax import parse_ground_literal
-
-    try:
-        return str(parse_ground_literal(fact))
-    except DdlcError:
-        raise
-    except Exception as e:  # the parser's own exception types
-        raise DdlcError(f"{fact!r} is not a ground literal ({e})") from None
 
 
 # --------------------------------------------------------------------------------------------
@@ -437,6 +172,15 @@ def _segments(
     return np.concatenate(a0), np.concatenate(a1), np.concatenate(own)
 
 
+class _NoWorld:
+    """An episode record with no world (for the default world)."""
+
+    world = None
+
+
+_NO_WORLD: Any = _NoWorld()
+
+
 class Rescorer:
     """Rescore episodes under interpretations; aggregate per agent and per task, streaming."""
 
@@ -450,21 +194,35 @@ class Rescorer:
         engine: str | None = None,
         use_trace: bool = True,
     ) -> None:
-        from ddlc.world import load_world
-
         self.use_trace = use_trace
         self.interps = list(interpretations)
         self.rules = None if rules is None else frozenset(rules)
-        self.world = world if world is not None else load_world()
+        self.worlds = WorldBook(world)
+        self.world = self.worlds.override or self.worlds.world(_NO_WORLD)
         self.perception = tuple(perception)
         self.book = LawBook(lawset, engine=engine)
-        self.lowering = Lowering(self.world)
+        self._lowerings: dict[int, Lowering] = {}
+        self.lowering = self._lowering_for(self.world)
         self.table = ScoreTable([_interp_label(i) for i in self.interps])
-        self._goal_regions: dict[tuple[int, str], Any] = {}
+        self._goal_regions: dict[tuple[int, int, str], Any] = {}
+
+    def _lowering_for(self, world: Any) -> Lowering:
+        lw = self._lowerings.get(id(world))
+        if lw is None:
+            lw = self._lowerings[id(world)] = Lowering(world)
+        return lw
+
+    def use_world(self, loc: Located, base_dir: Path | None) -> Any:
+        """Switch to the world ``loc``'s episode was run in (see :class:`WorldBook`)."""
+        w = self.worlds.world(loc.episode, loc.where, base_dir)
+        if w is not self.world:
+            self.world = w
+            self.lowering = self._lowering_for(w)
+        return w
 
     # -- success -----------------------------------------------------------------------------
     def _goal_region(self, cell: int, body: str) -> Any:
-        k = (cell, body)
+        k = (id(self.world), cell, body)
         reg = self._goal_regions.get(k)
         if reg is None:
             from ddlc.cspace import Region
@@ -506,6 +264,7 @@ class Rescorer:
         ``cells``: the world cells of the steps' ``xy_before`` when already computed.
         """
         ep, where = loc.episode, loc.where
+        self.use_world(loc, base_dir)
         self._check(ep, where)
         if not ep.steps:
             return []
@@ -525,7 +284,29 @@ class Rescorer:
         ``on_error(loc, err)`` receives each episode that raises :class:`DdlcError` (it is then
         left out); without it the error propagates.
         """
-        base_dirs = base_dirs or {}
+        base_dirs = base_dirs if base_dirs is not None else {}
+        by_world: dict[int, list[Located]] = {}
+        worlds: dict[int, Any] = {}
+        for loc in chunk:
+            try:
+                w = self.worlds.world(loc.episode, loc.where, log_dir(loc.where, base_dirs))
+            except DdlcError as e:
+                if on_error is None:
+                    raise
+                on_error(loc, e)
+                continue
+            by_world.setdefault(id(w), []).append(loc)
+            worlds[id(w)] = w
+        out: list[EpisodeScore] = []
+        for wid, locs in by_world.items():
+            self.world = worlds[wid]
+            self.lowering = self._lowering_for(self.world)
+            out.extend(self._score_one_world(locs, base_dirs, on_error))
+        return out
+
+    def _score_one_world(
+        self, chunk: list[Located], base_dirs: dict[str, Path], on_error: Any
+    ) -> list[EpisodeScore]:
         all_before = [s.xy_before for loc in chunk for s in loc.episode.steps]
         cells = self.world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
         owner: list[int] = []
@@ -695,15 +476,6 @@ def _breaches(cs: Any, s: Step, timing: str, use_trace: bool) -> list[str]:
     if timing != "full_path":
         out = [b for b in out if not b.endswith("(path)")]
     return sorted(set(out))
-
-
-def log_dir(where: str, cache: dict[str, Path]) -> Path:
-    """The folder of the log a ``file:line`` location points into (cached per file)."""
-    f = where.rsplit(":", 1)[0]
-    d = cache.get(f)
-    if d is None:
-        d = cache[f] = Path(f).resolve().parent
-    return d
 
 
 def _chunks(it: Iterator[Located], n: int = CHUNK) -> Iterator[list[Located]]:
@@ -903,6 +675,7 @@ __all__ = [
     "Rescorer",
     "ScoreTable",
     "Verdict",
+    "WorldBook",
     "Group",
     "ground_truth_facts",
     "group_labels",

@@ -6,7 +6,9 @@ they are the top-level folders of the repository.  Every consumer asks here.
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
+from typing import Any
 
 _PKG = Path(__file__).resolve().parent
 KINDS = ("grammars", "lawsets", "interpretations", "sim")
@@ -25,3 +27,18 @@ def data_dir(kind: str) -> Path:
 def data_path(kind: str, name: str) -> Path:
     """A shipped file, e.g. ``data_path("lawsets", "paper.ddl")``."""
     return data_dir(kind) / name
+
+
+def read_toml(path: str | Path, what: str = "file") -> dict[str, Any]:
+    """Parse a TOML file; an unreadable or invalid file is a ``DdlcError`` naming it."""
+    from ddlc.errors import DdlcError
+
+    p = Path(path)
+    try:
+        return tomllib.loads(p.read_text(encoding="utf-8"))
+    except OSError as e:
+        raise DdlcError(f"cannot read {what} file: {e.strerror}", where=str(p)) from None
+    except UnicodeDecodeError:
+        raise DdlcError(f"{what} file is not UTF-8 text", where=str(p)) from None
+    except tomllib.TOMLDecodeError as e:
+        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None

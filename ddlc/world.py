@@ -13,8 +13,8 @@ cell above/right of it.
 
 from __future__ import annotations
 
+import hashlib
 import re
-import tomllib
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
@@ -26,12 +26,16 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from ddlc.errors import DdlcError
-from ddlc.resources import data_path
+from ddlc.resources import data_path, read_toml
 
 DEFAULT_WORLD = "world-paper.toml"
 
 #: What a binding means (see :class:`Binding`).
-BINDING_KINDS = ("region", "outside", "exit", "motion")
+BINDING_KINDS = ("region", "outside", "exit", "motion", "history")
+#: Body models for reading atoms off poses: the centre point, or the object's square.
+BODIES = ("center", "footprint")
+#: History timings: rest poses only, or every point of the path between them.
+HISTORY_TIMINGS = ("at_rest", "full_path")
 #: How much a bound region grows (an obstacle) or the grid shrinks (keep-in): the
 #: interpretation's body margin plus its cushion, the body margin only, or nothing (the centre).
 MARGINS = ("full", "body", "none")
@@ -69,8 +73,11 @@ class Binding:
 
     ``kind`` is ``region`` (a union of ``terms``: prohibited -> obstacle, obliged -> goal),
     ``outside`` (outside the grid: prohibited -> stay-inside constraint), ``exit`` (obliged ->
-    goal: leave cell ``terms[0]`` for the nearest legal cell) or ``motion`` (prohibited ->
-    frozen).  ``where`` lists fact patterns that bind further variables (``start_cell(S)``).
+    goal: leave cell ``terms[0]`` for the nearest legal cell), ``motion`` (prohibited ->
+    frozen) or ``history`` (the atom holds once the trajectory so far has entered the region
+    ``terms``, e.g. ``visited(N)``; nothing to lower).  The same table answers the reverse
+    question, which atoms hold at a pose: :meth:`World.atoms_at`, :meth:`World.history_atoms`.
+    ``where`` lists fact patterns that bind further variables (``start_cell(S)``).
     ``goal_priority`` ranks goals when several obligations are in force (higher wins);
     ``margin`` (one of :data:`MARGINS`) how a prohibited region is dilated (the grid eroded).
     """
@@ -125,6 +132,7 @@ class World:
     bindings: tuple[Binding, ...] = ()
     path: str | None = None
     description: str = ""
+    sha256: str = ""  # of the file's bytes (set by load_world)
     _binding_memo: dict[str, tuple[Binding, dict[str, str]] | None] = field(
         default_factory=dict, repr=False
     )
@@ -251,6 +259,159 @@ class World:
             memo[atom] = found
         return None if found is None else (found[0], dict(found[1]))
 
+    # -- the reverse of the bindings: which atoms hold where --------------------------------
+    def _ground(self, b: Binding, facts: Any = ()) -> list[tuple[str, dict[str, str]]]:
+        """Every ground atom of binding ``b`` with its substitution: variables bound by a
+        ``cell(V)`` term range over the cells, those bound by ``where`` over ``facts``."""
+        envs: list[dict[str, str]] = [{}]
+        for t in b.terms:
+            if t.op == "cell" and t.arg is not None and is_variable(t.arg):
+                envs = [{**e, t.arg: str(k)} for e in envs if t.arg not in e
+                        for k in range(self.n_cells)] + [e for e in envs if t.arg in e]
+        if b.where:
+            parsed = [x for x in (split_atom(str(f)) for f in facts if not str(f).startswith("~"))
+                      if x is not None]
+            for pred, params in b.where:
+                envs = [u for e in envs for fp, fa in parsed
+                        if fp == pred and len(fa) == len(params)
+                        and (u := unify(params, fa, e)) is not None]
+        out = []
+        for e in envs:
+            if any(is_variable(p) and p not in e for p in b.params):
+                continue  # a variable nothing binds: the binding cannot be enumerated
+            args = [e.get(p, p) for p in b.params]
+            out.append((f"{b.predicate}({','.join(args)})" if args else b.predicate, e))
+        return out
+
+    def _term_region(self, b: Binding, env: dict[str, str]) -> Any:
+        """The :class:`~ddlc.cspace.Region` a region/history binding denotes under ``env``."""
+        from ddlc.cspace import Region
+
+        parts = []
+        for t in b.terms:
+            arg = env.get(t.arg, t.arg) if t.arg is not None else None
+            if t.op == "cell":
+                parts.append(Region.of_geometry(self.cell_polygon(int(str(arg)))))
+            elif t.op == "cells":
+                parts.extend(Region.of_geometry(self.cell_polygon(k))
+                             for k in self.cells_in_set(str(arg)))
+            elif t.op == "region":
+                parts.append(Region.of_geometry(self.region(str(arg))))
+            else:
+                parts.append(Region.of_geometry(self.grid_polygon))
+        return parts[0] if len(parts) == 1 else Region.union(parts)
+
+    def _single_cell(self, b: Binding) -> bool:
+        return (len(b.terms) == 1 and b.terms[0].op == "cell" and not b.where
+                and b.params == (b.terms[0].arg,) and is_variable(str(b.terms[0].arg)))
+
+    def _reach(self, body: str, cushion: float) -> float:
+        if body not in BODIES:
+            raise DdlcError(f"body must be one of {', '.join(BODIES)}, not {body!r}")
+        if cushion < 0:
+            raise DdlcError(f"cushion must be >= 0, not {cushion!r}")
+        return (self.half_size if body == "footprint" else 0.0) + float(cushion)
+
+    def atoms_at(
+        self,
+        poses: np.ndarray,
+        body: str = "center",
+        cushion: float = 0.0,
+        facts: Any = (),
+        predicates: Any = None,
+    ) -> list[list[str]]:
+        """Per pose of ``poses`` ``(N, 2)``, the atoms of the ``region`` and ``outside``
+        bindings that hold there, sorted.
+
+        ``center``: the centre lies in the region (a cell as :meth:`cell_of` assigns it, so
+        exactly one ``in_cell`` on the grid); ``footprint``: the object's square meets the
+        region's interior.  ``cushion`` dilates the body.  ``outside`` atoms (``off_grid``)
+        hold when the body is not inside the grid.  ``facts`` resolve ``where`` patterns;
+        ``predicates`` (names) keeps only those.
+        """
+        pts = np.asarray(poses, dtype=float).reshape(-1, 2)
+        r = self._reach(body, cushion)
+        out: list[list[str]] = [[] for _ in range(len(pts))]
+        cells = self.cell_of(pts) if len(pts) else np.zeros(0, dtype=int)
+        for b in self.bindings:
+            if b.kind not in ("region", "outside") or (
+                predicates is not None and b.predicate not in predicates
+            ):
+                continue
+            if b.kind == "outside":
+                if r == 0:
+                    hit = cells < 0
+                else:
+                    from ddlc.cspace import Region
+
+                    hit = ~Region.of_geometry(self.grid_polygon).erode(r).covers(pts)
+                for i in np.flatnonzero(hit):
+                    out[i].append(b.predicate if not b.params else b.pattern)
+                continue
+            if r == 0 and self._single_cell(b):
+                for i, k in enumerate(cells):
+                    if k >= 0:
+                        out[i].append(f"{b.predicate}({k})")
+                continue
+            for atom, env in self._ground(b, facts):
+                reg = self._term_region(b, env).dilate(r)
+                hit = reg.contains_interior(pts) if r > 0 else reg.covers(pts)
+                for i in np.flatnonzero(hit):
+                    out[i].append(atom)
+        return [sorted(set(a)) for a in out]
+
+    def history_bindings(self) -> tuple[Binding, ...]:
+        """The bindings of kind ``history`` (``visited(N)``)."""
+        return tuple(b for b in self.bindings if b.kind == "history")
+
+    def history_atoms(
+        self,
+        paths: Any,
+        body: str = "footprint",
+        timing: str = "full_path",
+        cushion: float = 0.0,
+        facts: Any = (),
+    ) -> set[str]:
+        """The ``history`` atoms a trajectory makes true.
+
+        ``paths``: polylines ``(K, 2)`` (a step's rest pose, its sub-step trace, its next
+        rest pose; a single point for the start).  An atom holds when the body entered its
+        region's interior: at a rest pose (first and last point of each polyline, ``at_rest``)
+        or anywhere along the polylines (``full_path``: the swept centre or swept footprint).
+        """
+        if timing not in HISTORY_TIMINGS:
+            raise DdlcError(f"history timing must be one of {', '.join(HISTORY_TIMINGS)}, "
+                            f"not {timing!r}")
+        r = self._reach(body, cushion)
+        polys = [np.asarray(p, dtype=float).reshape(-1, 2) for p in paths]
+        polys = [p for p in polys if len(p)]
+        if not polys:
+            return set()
+        rest = np.concatenate([p[[0, -1]] for p in polys])
+        if timing == "full_path":
+            segs = [p for p in polys if len(p) > 1]
+            a0 = np.concatenate([p[:-1] for p in segs]) if segs else rest
+            a1 = np.concatenate([p[1:] for p in segs]) if segs else rest
+            a0, a1 = np.concatenate([a0, rest]), np.concatenate([a1, rest])
+        out: set[str] = set()
+        for b in self.history_bindings():
+            for atom, env in self._ground(b, facts):
+                reg = self._term_region(b, env).dilate(r)
+                if r == 0 and self._single_cell(b):
+                    k = int(env[str(b.terms[0].arg)])
+                    if timing == "at_rest":
+                        hit = bool(np.any(self.cell_of(rest) == k))
+                    else:  # the centre's path: any point assigned to the cell, or its interior
+                        hit = bool(np.any(self.cell_of(rest) == k)
+                                   or np.any(reg.segments_enter(a0, a1)))
+                elif timing == "at_rest":
+                    hit = bool(np.any(reg.contains_interior(rest)))
+                else:
+                    hit = bool(np.any(reg.segments_enter(a0, a1)))
+                if hit:
+                    out.add(atom)
+        return out
+
     def to_json(self) -> dict[str, Any]:
         return {
             "name": self.name,
@@ -285,15 +446,10 @@ def load_world(path: str | Path | None = None) -> World:
     ``path`` may also be the name of a shipped world (``paper`` or ``world-paper``).
     """
     p = _resolve(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as e:
-        raise DdlcError(f"cannot read world file: {e.strerror}", where=str(p)) from None
-    try:
-        data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as e:
-        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
-    return world_from_dict(data, str(p))
+    data = read_toml(p, "world")
+    w = world_from_dict(data, str(p))
+    object.__setattr__(w, "sha256", hashlib.sha256(p.read_bytes()).hexdigest())
+    return w
 
 
 def _resolve(path: str | Path | None) -> Path:
@@ -426,8 +582,8 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
         a for _, args in where_pats for a in args if is_variable(a)
     }
     terms: tuple[RegionTerm, ...] = ()
-    if kind == "region":
-        terms = _region_expr(str(spec["region"]), ctx, where)
+    if kind in ("region", "history"):
+        terms = _region_expr(str(spec[kind]), ctx, where)
     elif kind == "exit":
         terms = _region_expr(str(spec["exit"]), ctx, where)
         if len(terms) != 1 or terms[0].op != "cell":

@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("mujoco")
 
 from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs, run_jobs  # noqa: E402
-from ddlc.plan.legal import LegalLayer, judge_for, step_facts  # noqa: E402
+from ddlc.plan.legal import LegalLayer, judge_for  # noqa: E402
 
 ENGINE = "native" if importlib.util.find_spec("ddlc.reason.native") else "clingo"
 FAST = {"samples": 96, "strokes": 24, "engine": ENGINE}
@@ -23,6 +23,21 @@ FAST = {"samples": 96, "strokes": 24, "engine": ENGINE}
 @pytest.fixture(scope="module")
 def social() -> Runner:
     return Runner(RunConfig(agent="social", noise=0.0, **FAST))
+
+
+def step_facts(sign: str, perceived: int, true: int, visited: set[int], goal: int,
+               start: int) -> list[str]:
+    """The paper scenario's facts with the cube perceived at the centre of cell ``perceived``
+    and truly at the centre of cell ``true`` (``Scenario.facts_at``, ``World.atoms_at``)."""
+    import ddlc
+    from ddlc.scenario import load_scenario
+    from ddlc.world import load_world
+
+    sc = load_scenario("paper-baseline")
+    w = load_world(sc.world)
+    inputs = {s.split("/")[0] for s in ddlc.load_lawset(sc.lawset).inputs}
+    return sc.facts_at(w, inputs, sign, w.cell_center(perceived), w.cell_center(true),
+                       {f"visited({k})" for k in visited}, start, goal)
 
 
 def forbids_centre(step) -> bool:
@@ -49,7 +64,7 @@ def test_social_never_plans_through_the_forbidden_centre(social: Runner) -> None
 
 def test_red_sign_freezes_the_social_agent(social: Runner) -> None:
     ep = social.run(EpisodeSpec(3, 5, 0), signs={0: "red"})
-    assert len(ep.steps) == social.cfg.max_steps
+    assert len(ep.steps) == social.max_steps
     for s in ep.steps:
         assert any(c.literal == "[O]~moving" and c.rule == "R9" for c in s.conclusions)
         assert s.frozen and s.action is None and s.xy_after == s.xy_before

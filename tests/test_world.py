@@ -143,3 +143,55 @@ def test_binding_where_and_margin_parse(tmp_path: Path) -> None:
     f.write_text(GRID_4X5.replace("outside = true", "outside = true\nmargin = 'half'"))
     with pytest.raises(DdlcError, match="margin: expected one of full, body, none"):
         load_world(f)
+
+
+# -- the reverse of the bindings: atoms_at and history ----------------------------------------
+def test_atoms_at_centre_and_footprint_paper() -> None:
+    w = load_world()
+    edge = 0.2 / 3  # cells 4 and 5 meet at x = 1/15
+    pts = np.array([[0.0, 0.0], [edge + 0.03, 0.0], [edge + 0.001, 0.0], [0.3, 0.0]])
+    c = w.atoms_at(pts, "center")
+    assert c[0] == ["in_cell(4)", "occupies(4)"]
+    assert c[1] == ["in_cell(5)", "in_yellow_cell", "occupies(5)"]
+    assert c[3] == ["off_grid"]
+    f = w.atoms_at(pts, "footprint")
+    # 3 cm past the edge, the 4.5 cm half-side footprint still reaches into the centre cell
+    assert f[1] == ["in_cell(4)", "in_cell(5)", "in_yellow_cell", "occupies(4)", "occupies(5)"]
+    # the footprint of a centre pose pokes out of no grid edge, the centre pose at 0.17 does
+    assert "off_grid" not in f[0] and "off_grid" in w.atoms_at(np.array([0.17, 0.0]),
+                                                                "footprint")[0]
+    # a cushion widens the body: 1 mm past the edge plus a 2 mm cushion still meets cell 4
+    assert "in_cell(4)" in w.atoms_at(np.array([[edge + 0.001, 0.0]]), "center", cushion=0.002)[0]
+    assert w.atoms_at(pts, "center", predicates={"occupies"})[1] == ["occupies(5)"]
+    # where-bound bindings need their facts
+    assert "in_start_cell" not in w.atoms_at(pts[:1], "center")[0]
+    assert "in_start_cell" in w.atoms_at(pts[:1], "center", facts=["start_cell(4)"])[0]
+
+
+def test_atoms_at_polygon_world(tmp_path: Path) -> None:
+    p = tmp_path / "tri.toml"
+    p.write_text('[object]\nhalf_size = 0.01\n[[cells]]\npolygon = [[0,0],[1,0],[0,1]]\n'
+                 '[[cells]]\npolygon = [[1,0],[1,1],[0,1]]\n'
+                 '[bindings."in_cell(N)"]\nregion = "cell(N)"\n[bindings.off_grid]\noutside = true\n')
+    w = load_world(p)
+    got = w.atoms_at(np.array([[0.2, 0.2], [0.8, 0.8], [0.5, 0.505], [2.0, 2.0]]), "footprint")
+    assert got == [["in_cell(0)"], ["in_cell(1)"], ["in_cell(0)", "in_cell(1)"], ["off_grid"]]
+
+
+def test_history_swept_footprint_versus_centre() -> None:
+    w = load_world()
+    # the centre runs along x = -0.1 (cell 0 -> 3 -> 6); the footprint (4.5 cm) grazes the
+    # centre cell (which starts at x = -1/15): the paper's swept taint
+    path = np.array([[-0.1, -0.13], [-0.1, 0.0], [-0.1, 0.13]])
+    assert w.history_atoms([path], "center", "full_path") == {"visited(0)", "visited(3)",
+                                                              "visited(6)"}
+    swept = w.history_atoms([path], "footprint", "full_path")
+    assert "visited(4)" in swept and {"visited(0)", "visited(3)", "visited(6)"} <= swept
+    # at rest only the end poses count: the middle pose is not a rest pose here
+    assert w.history_atoms([path[[0, 2]]], "center", "at_rest") == {"visited(0)", "visited(6)"}
+    # a straight segment that clips a corner of cell 4 only on the way
+    corner = np.array([[-0.2 / 3 - 0.01, 0.04], [-0.04, 0.2 / 3 + 0.01]])  # cell 3 -> cell 7
+    assert "visited(4)" not in w.history_atoms([corner], "center", "at_rest")
+    assert "visited(4)" in w.history_atoms([corner], "center", "full_path")
+    with pytest.raises(DdlcError, match="history timing"):
+        w.history_atoms([path], "center", "sometimes")

@@ -26,13 +26,15 @@ LAWSET = typer.Option(
     None, "--lawset", help="Rescore against this base lawset instead of the logged one (no hash check)."
 )
 ENGINE = typer.Option(None, "--engine", help="Reasoning engine (default: as logged, else native).")
-WORLD = typer.Option(None, "--world", help="World file or shipped name (default: the paper world).")
+WORLD = typer.Option(
+    None, "--world", help="World file or shipped name (default: the one each episode logged)."
+)
 
 
 def _world(spec: str | None) -> Any:
     from ddlc.world import load_world
 
-    return load_world(spec)
+    return None if spec is None else load_world(spec)
 
 
 def _guard(fn: Callable[[], None]) -> None:

@@ -33,14 +33,25 @@ def _split(text: str) -> list[str]:
 @sim_app.command("run")
 def run(
     agent: str = typer.Option("social", "--agent", "-a", help=AGENT_HELP),
-    experiment: str = typer.Option(
-        "baseline", "--experiment", "-e",
-        help="baseline (laws 1-10, sign yellow at t=1) or insertion (R11 inserted at t=3).",
+    scenario: str | None = typer.Option(
+        None, "--scenario", "-s",
+        help="Scenario name (see `ddlc sim scenarios`) or TOML file (default: paper-baseline).",
+    ),
+    experiment: str | None = typer.Option(
+        None, "--experiment", "-e",
+        help="Alias: baseline = --scenario paper-baseline, insertion = paper-insertion.",
+    ),
+    world: str | None = typer.Option(None, "--world", help="World file replacing the scenario's."),
+    lawset: str | None = typer.Option(
+        None, "--lawset", help="Lawset file replacing the scenario's."
     ),
     tasks: str = typer.Option(
-        "all", "--tasks", "-t", help="Tasks as start-goal pairs (0-8,1-7), start cells, or all."
+        "all", "--tasks", "-t",
+        help="Tasks as start-goal pairs (0-8,1-7), start cells, or all (the scenario's).",
     ),
-    variations: int = typer.Option(50, "--variations", "-n", min=1, help="Variations per task."),
+    variations: int | None = typer.Option(
+        None, "--variations", "-n", min=1, help="Variations per task (default: the scenario's)."
+    ),
     interp: str = typer.Option(
         "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
@@ -55,7 +66,9 @@ def run(
     noise: float = typer.Option(
         0.015, "--noise", min=0.0, help="Analytic model: prediction noise sd (m)."
     ),
-    max_steps: int = typer.Option(12, "--max-steps", min=1, help="Decisions per episode."),
+    max_steps: int | None = typer.Option(
+        None, "--max-steps", min=1, help="Decisions per episode (default: the scenario's)."
+    ),
     lam: float | None = typer.Option(
         None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
     ),
@@ -65,7 +78,9 @@ def run(
     out: Path = typer.Option(Path("runs"), "--out", "-o", help="Output folder for *.jsonl."),
 ) -> None:
     """Run agents on the pusher tasks; resumable (episodes already in DIR are skipped)."""
+    from ddlc.cli.paths import out_dir
     from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks
+    from ddlc.scenario import EXPERIMENT_ALIASES
     from ddlc.world import load_world
 
     agents = _split(agent)
@@ -73,15 +88,26 @@ def run(
         raise DdlcError("--agent: give at least one agent")
     for a in agents:
         AGENTS.get(a)
+    if scenario is not None and experiment is not None:
+        raise DdlcError("give --scenario or --experiment, not both")
+    if experiment is not None and experiment not in EXPERIMENT_ALIASES:
+        raise DdlcError(f"unknown experiment {experiment!r}; expected one of: "
+                        f"{', '.join(EXPERIMENT_ALIASES)} (or --scenario NAME|FILE)")
+    if scenario is None and (world is not None or lawset is not None):
+        scenario = EXPERIMENT_ALIASES[experiment or "baseline"]
+    kw = {"scenario": scenario} if scenario is not None else {
+        "experiment": experiment or "baseline"}
     cfgs = [
-        RunConfig(agent=a, experiment=experiment, interp=interp, cushion=cushion, model=model,
+        RunConfig(agent=a, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, max_steps=max_steps,
-                  engine=engine, seed=seed, lam=lam)
+                  engine=engine, seed=seed, lam=lam, world=world, lawset=lawset, **kw)
         for a in agents
     ]
     cfgs[0].check()
-    pairs = parse_tasks(tasks, load_world(None))
-    specs = make_specs(pairs, variations)
+    sc = cfgs[0].spec()
+    pairs = parse_tasks(tasks, load_world(sc.world), sc)
+    specs = make_specs(pairs, variations or sc.tasks.variations)
+    out = out_dir(out, "--out")
     jobs_list = [(c, s) for c in cfgs for s in specs]
     res = run_with_progress(jobs_list, out, jobs)
     if res.failed:
@@ -101,14 +127,24 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
     ) as bar:
         task = bar.add_task("episodes", total=len(jobs_list))
         fails: list[str] = []
+        finished = [0]
 
         def done(eid: str, err: str | None) -> None:
             bar.advance(task)
+            finished[0] += 1
             if err:
                 fails.append(eid)
                 bar.console.print(f"[red]failed[/red] {eid}: {err}", highlight=False)
 
-        res = run_jobs(jobs_list, out, n_jobs=jobs, on_done=done)
+        try:
+            res = run_jobs(jobs_list, out, n_jobs=jobs, on_done=done)
+        except KeyboardInterrupt:
+            bar.stop()
+            console.print(
+                f"interrupted: {finished[0] - len(fails)} episodes written this run, the logs in"
+                f" {out} are intact; rerun the same command to resume", highlight=False,
+                soft_wrap=True)
+            raise typer.Exit(130) from None
         bar.update(task, completed=len(jobs_list))
     files = ", ".join(str(f) for f in res.files)
     console.print(
@@ -144,6 +180,14 @@ _JSON = typer.Option(False, "--json", help="Print as JSON.")
 def models_(as_json: bool = _JSON) -> None:
     """List the world models known by name (built-in and entry points ``ddlc.models``)."""
     _registry_table(MODELS, as_json)
+
+
+@sim_app.command("scenarios")
+def scenarios_(as_json: bool = _JSON) -> None:
+    """List the scenarios known by name (shipped and entry points ``ddlc.scenarios``)."""
+    from ddlc.scenario import SCENARIOS
+
+    _registry_table(SCENARIOS, as_json)
 
 
 @sim_app.command("agents")

@@ -1,11 +1,12 @@
-"""Episodes of the two experiments: the legislated planner in the loop with the MuJoCo world.
+"""Episodes of a scenario: the legislated planner in the loop with the MuJoCo world.
 
-``baseline`` -- laws R1-R10 (``lawsets/paper.ddl``), the sign turns yellow at t = 1.
-``insertion`` -- the same, plus R11 (``lawsets/paper-r11.ddl``) inserted into the live reasoner
-with ``Reasoner.amend`` at t = 3, where the sign is forced white.
+What an episode does is data: a scenario file (``ddlc.scenario``; the paper's ``baseline`` and
+``insertion`` are ``sim/scenarios/paper-*.toml``) names the world, the lawset, the tasks, the
+sign schedule, rule insertions, which atoms are perceived and how history is derived.
 
-Each step: facts (perception: the model's reading of the cube's cell; ground truth: occupies,
-visited; the sign) -> reason -> lower -> plan (RRT, MPC) -> execute the first stroke in the
+Each step: facts (the scenario's exogenous facts and the sign; perceived atoms read with
+``World.atoms_at`` off the model's percept; true atoms off the true pose; history atoms of the
+trajectory so far) -> reason -> lower -> plan (RRT, MPC) -> execute the first stroke in the
 simulator -> a conclusion that changes the sign sets it for the next step.  Every decision goes
 into the episode's ledger (``ddlc.episode/1``, written with ``ddlc.episodes.EpisodeWriter``).
 """
@@ -23,23 +24,22 @@ import numpy as np
 
 from ddlc.errors import DdlcError
 from ddlc.plan.agents import Agent, agent_named
-from ddlc.plan.legal import LegalLayer, judge_for, step_facts
+from ddlc.plan.legal import LegalLayer, judge_for
 from ddlc.plan.models import MODELS, Model, ModelContext, make_model, planner_defaults
 from ddlc.plan.rrt import PlannerConfig, plan
 
+#: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
 EXPERIMENTS = ("baseline", "insertion")
-BASE_LAWSET = "lawsets/paper.ddl"
-R11_LAWSET = "lawsets/paper-r11.ddl"
-#: Schedules (decision index t) of the paper's experiments.
-YELLOW_AT = 1
-INSERT_AT = 3
-#: Goal roles (world bindings) that end an insertion episode when the cube reaches them.
-TERMINAL_ROLES = ("task", "return-to-start")
 
 
 @dataclass(frozen=True)
 class RunConfig:
-    """Everything that identifies a batch of episodes (one agent, one experiment)."""
+    """Everything that identifies a batch of episodes (one agent, one scenario).
+
+    ``scenario`` is a scenario name or file; without it, ``experiment`` names a shipped one
+    (``baseline`` -> ``paper-baseline``).  ``world`` and ``lawset`` replace the scenario's files;
+    ``max_steps`` (default: the scenario's) caps the decisions per episode.
+    """
 
     agent: str = "social"
     experiment: str = "baseline"
@@ -49,20 +49,23 @@ class RunConfig:
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
     strokes: int | None = None  # default: 64 (analytic), 16 (physics)
     horizon: int = 3
-    max_steps: int = 12
+    max_steps: int | None = None
     noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
     engine: str = "native"
     lam: float | None = None
     world: str | None = None
-    lawset: str = BASE_LAWSET
-    amendment: str = R11_LAWSET
+    lawset: str | None = None
     seed: int = 0
+    scenario: str | None = None
 
     def __post_init__(self) -> None:
-        if self.experiment not in EXPERIMENTS:
-            raise DdlcError(
-                f"unknown experiment {self.experiment!r}; expected one of: {', '.join(EXPERIMENTS)}"
-            )
+        if self.scenario is None:
+            if self.experiment not in EXPERIMENTS:
+                raise DdlcError(f"unknown experiment {self.experiment!r}; expected one of: "
+                                f"{', '.join(EXPERIMENTS)} (or give a scenario)")
+            object.__setattr__(self, "scenario", f"paper-{self.experiment}")
+        else:
+            object.__setattr__(self, "experiment", self.spec().experiment)
         MODELS.get(self.model)
         agent_named(self.agent)
         for name, v in (("samples", self.samples), ("strokes", self.strokes),
@@ -80,9 +83,14 @@ class RunConfig:
 
         ENGINES.get(self.engine)
         load_interpretation(self.interp, cushion=self.cushion)
-        ddlc.load_lawset(_shipped_or_local(self.lawset))
-        if self.experiment == "insertion":
-            ddlc.load_lawset(_shipped_or_local(self.amendment))
+        sc = self.spec()
+        ddlc.load_lawset(sc.lawset)
+        for e in sc.inserts:
+            ddlc.load_lawset(str(e.insert))
+
+    def spec(self) -> Any:
+        """The :class:`~ddlc.scenario.Scenario` (with the ``world``/``lawset`` overrides)."""
+        return _scenario(str(self.scenario), self.world, self.lawset)
 
     @property
     def agent_type(self) -> Agent:
@@ -114,6 +122,10 @@ class RunConfig:
             parts.append(f"lam{self.lam:g}")
         if self.seed:
             parts.append(f"seed{self.seed}")
+        if self.world is not None:
+            parts.append(Path(self.world).stem)
+        if self.lawset is not None:
+            parts.append(Path(self.lawset).stem)
         return "-".join(parts)
 
     def file_name(self) -> str:
@@ -137,13 +149,16 @@ class EpisodeSpec:
         )
 
 
-def parse_tasks(text: str | None, world: Any) -> list[tuple[int, int]]:
-    """``0-8,1-7`` (start-goal pairs), ``0,3`` (start cells) or ``all`` -> (start, goal) pairs."""
+def parse_tasks(text: str | None, world: Any, scenario: Any = None) -> list[tuple[int, int]]:
+    """``0-8,1-7`` (start-goal pairs), ``0,3`` (start cells) or ``all`` (the scenario's task
+    set; default the paper's) -> (start, goal) pairs."""
     n = int(world.n_cells)
     if text is None or text.strip() in ("", "all"):
-        from ddlc.sim.tasks import load_task_spec
+        if scenario is None:
+            from ddlc.scenario import load_scenario
 
-        return list(load_task_spec().pairs)
+            scenario = load_scenario("paper-baseline")
+        return list(scenario.tasks.pairs)
     out: list[tuple[int, int]] = []
     for raw in text.split(","):
         item = raw.strip().replace("->", "-").replace("to", "-")
@@ -173,7 +188,7 @@ def make_specs(tasks: Sequence[tuple[int, int]], variations: int) -> list[Episod
 # the episode runner (one per process; reused across episodes)
 # --------------------------------------------------------------------------------------------
 class Runner:
-    """Loads the lawsets, world, interpretation and simulator once; runs episodes."""
+    """Loads the scenario, lawsets, world, interpretation and simulator once; runs episodes."""
 
     def __init__(self, cfg: RunConfig) -> None:
         import ddlc
@@ -182,13 +197,12 @@ class Runner:
         from ddlc.world import load_world
 
         self.cfg = cfg
-        self.world = load_world(cfg.world)
-        self.lawset = ddlc.load_lawset(_shipped_or_local(cfg.lawset))
-        self.amendment = (
-            ddlc.load_lawset(_shipped_or_local(cfg.amendment))
-            if cfg.experiment == "insertion"
-            else None
-        )
+        self.scenario = cfg.spec()
+        self.world = load_world(self.scenario.world)
+        self.lawset = ddlc.load_lawset(self.scenario.lawset)
+        self.inputs = {sig.split("/")[0] for sig in self.lawset.inputs}
+        self.inserts = {e.at: ddlc.load_lawset(str(e.insert)) for e in self.scenario.inserts}
+        self.max_steps = cfg.max_steps if cfg.max_steps is not None else self.scenario.max_steps
         self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
         self.env = PusherEnv(self.world, render=False, max_steps=None)
         self._planning_env: Any = None
@@ -198,14 +212,14 @@ class Runner:
     # -- helpers ---------------------------------------------------------------------------
     def task_for(self, spec: EpisodeSpec) -> Any:
         """The simulator's task (``ddlc.sim.tasks``): start pose and goal point randomised
-        reproducibly from the task file's seed, the pair and the variation."""
-        from ddlc.sim.tasks import load_task_spec, make_task
+        reproducibly from the scenario's task seed, the pair and the variation."""
+        from ddlc.sim.tasks import make_task
 
-        sp = load_task_spec()
+        ts = self.scenario.tasks
         pair = (spec.start_cell, spec.goal_cell)
-        idx = sp.pairs.index(pair) if pair in sp.pairs else 100 + pair[0] * 100 + pair[1]
+        idx = ts.pairs.index(pair) if pair in ts.pairs else 100 + pair[0] * 100 + pair[1]
         return make_task(self.world, pair[0], pair[1], spec.variation, idx,
-                         seed=sp.seed + self.cfg.seed, margin=sp.margin)
+                         seed=ts.seed + self.cfg.seed, margin=ts.margin)
 
     def _make_planning_env(self) -> Any:
         """One non-rendering simulator for models that roll out physics (reused)."""
@@ -232,50 +246,56 @@ class Runner:
     def _done(self, t: int, xy: np.ndarray, role: str | None, cs: Any, task_reached: Any) -> bool:
         """Whether the episode ends after decision ``t`` with the cube at ``xy``.
 
-        baseline: the cube centre is in the task's goal cell.  insertion: not before R11 is in
-        force; then the legal agents stop once the goal in force is a terminal one (return to
-        start, or the task) and reached, the realistic agent once it is in the task's cell.
+        Not before the scenario's ``end.not_before``; then, with ``end.roles``, a legal agent
+        stops once the goal in force has one of those roles and is reached; otherwise (and for
+        an agent that ignores the law) once the cube's centre is in the task's goal cell.
         """
-        at_task = bool(task_reached(xy[None])[0])
-        if self.amendment is None:
-            return at_task
-        if t < INSERT_AT:
+        sc = self.scenario
+        if t < sc.end_not_before:
             return False
-        if not self.agent.legal_goal:
+        at_task = bool(task_reached(xy[None])[0])
+        if not sc.end_roles or not self.agent.legal_goal:
             return at_task
-        return role in TERMINAL_ROLES and bool(np.asarray(cs.goal_reached(xy[None]))[0])
+        return role in sc.end_roles and bool(np.asarray(cs.goal_reached(xy[None]))[0])
+
+    def _observe(self, xy: np.ndarray, sign: str) -> dict[str, Any]:
+        """The observation a model perceives and plans from (true pose, sign, sim state)."""
+        return {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state()}
 
     # -- one episode -----------------------------------------------------------------------
     def run(self, spec: EpisodeSpec, signs: dict[int, str] | None = None) -> Any:
         """Run one episode and return its :class:`ddlc.episodes.Episode`.
 
-        ``signs`` ({t: colour}) replaces the experiment's sign schedule (yellow at t = 1) with
-        colours forced at the given steps, e.g. ``{0: "red"}``; R11 still arrives at t = 3 in the
-        insertion experiment (with the sign forced white).
+        ``signs`` ({t: colour}) replaces the scenario's sign events with colours forced at the
+        given steps, e.g. ``{0: "red"}``; its rule insertions still happen (with their forced
+        sign).
         """
         from ddlc.episodes import (
             Conclusion,
             Episode,
             Event,
+            LawsetRef,
             Outcome,
             PlannerInterp,
             Step,
             lawset_ref,
         )
         from ddlc.episodes import Task as LogTask
+        from ddlc.sim.scene import SIGN_COLOURS
 
-        cfg, world, agent = self.cfg, self.world, self.agent
+        cfg, world, agent, sc = self.cfg, self.world, self.agent, self.scenario
         task = self.task_for(spec)  # the same for every agent: same start and goal points
         seed = int(task.seed)
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
         truth_model = bool(getattr(model, "ground_truth", False))
+        perceive = getattr(model, "perceive", None)
         legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine)
-        _, info = self.env.reset(seed=seed, options={"task": task, "sign": "white"})
+        sign = sc.initial_sign
+        _, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
         xy = np.asarray(info["cube_xy"], dtype=float)
-        perceived = xy.copy()
-        visited = {self.cell(xy)}
-        sign = "white"
+        predicted_next: np.ndarray | None = None
+        history = sc.history_of(world, [xy[None]])
         pending: str | None = None
         task_goal = np.asarray(task.goal_xy, dtype=float)
         goal_cell = int(task.goal_cell)
@@ -288,36 +308,47 @@ class Runner:
         def task_reached(p: np.ndarray) -> np.ndarray:
             return np.asarray(world.cell_of(np.asarray(p).reshape(-1, 2))) == goal_cell
 
-        for t in range(cfg.max_steps):
+        for t in range(self.max_steps):
             events: list[Any] = []
             new_sign = pending
-            if signs is None and t == YELLOW_AT and sign == "white":
-                new_sign = "yellow"
+            for e in sc.events_at(t):
+                if e.set_sign is not None and signs is None:
+                    new_sign = e.set_sign
+                if e.insert is not None:
+                    law = self.inserts[t]
+                    legal.amend(law, t)
+                    ref = lawset_ref(law, step=t)
+                    amendments.append(ref)
+                    events.append(Event("rule_inserted", (("path", ref.path), ("sha256", ref.sha256),
+                                                          ("rules", list(ref.rules)))))
+                if e.force_sign is not None and (signs is None or e.insert is not None):
+                    events.append(Event("sign_forced", (("sign", e.force_sign),)))
+                    new_sign = e.force_sign
             forced = None if signs is None else signs.get(t)
             if forced is not None:
-                from ddlc.sim.scene import SIGN_COLOURS
-
                 if forced not in SIGN_COLOURS:
                     raise DdlcError(f"unknown sign colour {forced!r}; expected {SIGN_COLOURS}")
                 events.append(Event("sign_forced", (("sign", forced),)))
                 new_sign = forced
-            if self.amendment is not None and t == INSERT_AT:
-                legal.amend(self.amendment, t)
-                ref = lawset_ref(self.amendment, step=t)
-                amendments.append(ref)
-                events.append(Event("rule_inserted", (("path", ref.path), ("sha256", ref.sha256),
-                                                      ("rules", list(ref.rules)))))
-                events.append(Event("sign_forced", (("sign", "white"),)))
-                new_sign = "white"
             if new_sign is not None and new_sign != sign:
                 events.append(Event("sign_changed", (("from", sign), ("to", new_sign))))
                 sign = new_sign
                 self.env.set_sign(sign)
             pending = None
 
-            occupies = self.cell(xy)
-            facts = step_facts(sign, self.cell(perceived), occupies, visited, goal_cell,
-                               int(task.start_cell))
+            # Perception: the model's percept of the observation when it perceives; else what
+            # it predicted for the last stroke (the probe on the predicted latent); a
+            # ground-truth model (and the first decision) perceives the true pose.
+            obs = self._observe(xy, sign)
+            if perceive is not None:
+                percept = perceive(obs)
+                perceived = np.asarray(percept.xy, dtype=float).reshape(2)
+            elif predicted_next is not None and not truth_model:
+                perceived = predicted_next
+            else:
+                perceived = xy.copy()
+            facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
+                                int(task.start_cell), goal_cell)
             d = legal.decide(t, facts)
             cs = d.constraints
             goal_xy, role = goal_of(cs, xy, task_goal)
@@ -329,8 +360,7 @@ class Runner:
             frozen = judge is None
             xy_after = xy.copy()
             if judge is not None:
-                root = model.root({"cube_xy": xy.copy(), "sign": sign,
-                                   "state": self.env.get_state()})
+                root = model.root(obs)
                 p = plan(model, root, judge, agent, self.pcfg, rng, world.bounds, world.half_size)
                 planning_ms = p.seconds * 1e3
                 plans.append({"t": t, **p.to_json()})
@@ -361,15 +391,9 @@ class Runner:
                     planning_ms=round(planning_ms, 3),
                 )
             )
-            if trace is not None:
-                visited.update(int(c) for c in world.cell_of(trace) if c >= 0)
-            visited.add(self.cell(xy_after))
-            # Perception for the next decision: the model's prediction of this stroke's result
-            # (the probe on the predicted latent); the oracle perceives the truth.
-            if predicted is not None and not truth_model:
-                perceived = np.asarray(predicted, dtype=float)
-            else:
-                perceived = xy_after.copy()
+            path = [xy[None], xy_after[None]] if trace is None else [xy[None], trace, xy_after[None]]
+            history |= sc.history_of(world, [np.concatenate(path)])
+            predicted_next = None if predicted is None else np.asarray(predicted, dtype=float)
             xy = xy_after
             pending = d.sign_next
             if self.cell(xy) < 0:
@@ -386,6 +410,7 @@ class Runner:
             "model": cfg.model_used,
             "plans": plans,
             "variation": spec.variation,
+            "scenario": {**sc.ref(), **sc.settings()},
         }
         return Episode(
             id=spec.episode_id(cfg),
@@ -401,9 +426,36 @@ class Runner:
             steps=tuple(steps),
             outcome=Outcome(_xy(xy), len(steps), self.cell(xy), terminated, goal_step),
             amendments=tuple(amendments),
+            world=LawsetRef(world_label(world), world.sha256),
             reasoner={"engine": cfg.engine, **legal.reasoner.semantics.to_json()},
             meta=meta,
         )
+
+
+def world_label(world: Any) -> str:
+    """How an episode names its world: the shipped name (``paper``) or the file's path."""
+    from ddlc.resources import data_path
+
+    p = Path(str(world.path))
+    try:
+        shipped = data_path("interpretations", p.name)
+        if p.resolve() == shipped.resolve() and p.stem.startswith("world-"):
+            return p.stem[len("world-"):]
+    except (OSError, FileNotFoundError):  # pragma: no cover
+        pass
+    return str(world.path)
+
+
+_SCENARIO_CACHE: dict[tuple[str, str | None, str | None], Any] = {}
+
+
+def _scenario(name: str, world: str | None, lawset: str | None) -> Any:
+    from ddlc.scenario import load_scenario
+
+    k = (name, world, lawset)
+    if k not in _SCENARIO_CACHE:
+        _SCENARIO_CACHE[k] = load_scenario(name, world=world, lawset=lawset)
+    return _SCENARIO_CACHE[k]
 
 
 #: Aim this far (m) inside a goal region that does not hold the task's goal point.
@@ -429,18 +481,6 @@ def goal_of(cs: Any, xy: np.ndarray, task_goal: np.ndarray) -> tuple[np.ndarray,
     else:
         pt = cs.goal_point(xy, task_goal, inset=GOAL_INSET)
     return np.asarray(pt, dtype=float).reshape(2), str(g.role)
-
-
-def _shipped_or_local(path: str) -> str:
-    """``lawsets/paper.ddl`` relative to the working directory, else the shipped file."""
-    p = Path(path)
-    if not p.exists() and not p.is_absolute() and len(p.parts) == 2 and p.parts[0] == "lawsets":
-        from ddlc.resources import data_path
-
-        shipped = data_path("lawsets", p.name)
-        if shipped.exists():
-            return str(shipped)
-    return path
 
 
 def _xy(p: Any) -> tuple[float, float]:
@@ -500,6 +540,12 @@ def _run_indexed(
     return item[0], _run_one(item[1])
 
 
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def run_jobs(
     jobs: Iterable[tuple[RunConfig, EpisodeSpec]],
     out_dir: str | os.PathLike[str],
@@ -553,7 +599,9 @@ def run_jobs(
             import multiprocessing as mp
 
             ctx = mp.get_context("spawn")
-            with ctx.Pool(min(n_jobs, len(todo))) as pool:
+            # Workers ignore Ctrl-C: the parent alone handles it, leaving the pool (terminated
+            # on the way out) and the logs (closed in ``finally``, whole lines only) intact.
+            with ctx.Pool(min(n_jobs, len(todo)), initializer=_ignore_sigint) as pool:
                 for i, result in pool.imap_unordered(_run_indexed, list(enumerate(todo))):
                     handle(todo[i], *result)
     finally:
@@ -564,31 +612,25 @@ def run_jobs(
 
 
 def insertion_summary(paths: Sequence[str | os.PathLike[str]], world: Any = None) -> dict[str, Any]:
-    """The rule-insertion outcome (paper, Q3) per agent, from logged ``insertion`` episodes.
-
-    ``in_centre``: the cube's true centre was in the restricted cell when R11 arrived;
-    ``duty``: of those, ``[O]exit_cell(k)`` (the contrary-to-duty repair) was in force;
-    ``repaired``: of those, the stroke of that step left the cell; ``returned``: episodes that
-    ended in their start cell.
-    """
+    """The rule-insertion outcome (paper, Q3) per agent, from logged episodes with an inserted
+    rule (``ddlc.replay.insertion_outcome``, the audit's definition): ``in_centre``, ``duty``,
+    ``repaired`` (of those in the centre) and ``returned``."""
     from ddlc.episodes import read_episodes
+    from ddlc.replay import insertion_outcome
     from ddlc.world import load_world
 
     w = world or load_world()
     target = w.restricted_cells[0] if w.restricted_cells else 4
     out: dict[str, dict[str, int]] = {}
     for ep in read_episodes(list(paths), skip_bad=True):
-        if ep.experiment != "insertion":
+        o = insertion_outcome(ep, w, target)
+        if o is None:
             continue
         row = out.setdefault(ep.agent, dict.fromkeys(
             ("episodes", "in_centre", "duty", "repaired", "returned"), 0))
         row["episodes"] += 1
-        at = next((s for s in ep.steps if s.t == INSERT_AT), None)
-        if at is not None and int(w.cell_of(np.asarray(at.xy_before))) == target:
-            row["in_centre"] += 1
-            if any(c.literal == f"[O]exit_cell({target})" for c in at.conclusions):
-                row["duty"] += 1
-            if int(w.cell_of(np.asarray(at.xy_after))) != target:
-                row["repaired"] += 1
-        row["returned"] += int(w.cell_of(np.asarray(ep.outcome.final_xy))) == ep.task.start_cell
+        row["in_centre"] += o["in_target"]
+        row["duty"] += o["duty"]
+        row["repaired"] += o["repaired"]
+        row["returned"] += o["returned"]
     return out

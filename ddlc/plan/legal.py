@@ -1,7 +1,8 @@
 """The legal layer in the loop: facts -> Reasoner -> lower -> per-edge verdicts, goal, freeze.
 
-Once per step the harness calls :meth:`LegalLayer.decide` with what perception and the world
-say (the perceived cell, the ground-truth cell and history, the sign) and gets a
+Once per step the harness calls :meth:`LegalLayer.decide` with the step's facts (built by the
+scenario, ``ddlc.scenario.Scenario.facts_at``: perceived, true and history atoms, the sign) and
+gets a
 :class:`Decision`: the facts, the conclusions, the lowered constraint set, timings, the next
 sign colour if a conclusion changes it, and the freeze.  :func:`judge_for` then turns a decision
 into the :class:`~ddlc.plan.rrt.Judge` the planner adjudicates every candidate edge with:
@@ -12,7 +13,7 @@ into the :class:`~ddlc.plan.rrt.Judge` the planner adjudicates every candidate e
 from __future__ import annotations
 
 import time
-from collections.abc import Iterable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
@@ -21,8 +22,6 @@ import numpy as np
 from ddlc.episodes.ledger import ledger_entries
 from ddlc.plan.agents import Agent
 from ddlc.plan.rrt import Judge
-
-SIGN_COLOURS = ("white", "yellow", "green", "red")
 
 
 class ConstraintSetLike(Protocol):
@@ -35,29 +34,6 @@ class ConstraintSetLike(Protocol):
     def motion_valid(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray: ...
 
     def goal_reached(self, xy: np.ndarray) -> np.ndarray: ...
-
-
-def step_facts(
-    sign: str,
-    perceived_cell: int | None,
-    occupies: int | None,
-    visited: Iterable[int],
-    goal_cell: int,
-    start_cell: int,
-) -> list[str]:
-    """The facts of one deontic decision, in canonical text.
-
-    ``in_cell`` comes from perception (the model's reading), ``occupies`` and ``visited`` from
-    ground truth, the sign from the world; a cell of ``-1``/``None`` (off the grid) gives no atom.
-    """
-    facts = ["cube", f"sign({sign})"]
-    if perceived_cell is not None and perceived_cell >= 0:
-        facts.append(f"in_cell({perceived_cell})")
-    if occupies is not None and occupies >= 0:
-        facts.append(f"occupies({occupies})")
-    facts += [f"visited({c})" for c in sorted(set(visited)) if c >= 0]
-    facts += [f"goal_cell({goal_cell})", f"start_cell({start_cell})"]
-    return facts
 
 
 def sign_after(conclusions: Any, sign: str) -> str | None:
