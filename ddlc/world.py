@@ -13,6 +13,7 @@ cell above/right of it.
 
 from __future__ import annotations
 
+import math
 import re
 import tomllib
 from dataclasses import dataclass, field
@@ -29,6 +30,14 @@ from ddlc.errors import DdlcError
 from ddlc.resources import data_path
 
 DEFAULT_WORLD = "world-paper.toml"
+
+#: Bounds on what a world file may ask for (a hostile file must fail fast, not exhaust memory).
+MAX_CELLS = 10_000  # cells of a world (rows * cols, or [[cells]] entries)
+MAX_VERTICES = 10_000  # vertices of one polygon (cell or region)
+MAX_REGIONS = 1_000  # named regions, and bindings
+MAX_COORD = 1_000.0  # |coordinate| and length, metres
+MIN_LENGTH = 1e-6  # smallest cell side or object half-size, metres
+MAX_FILE_BYTES = 16 * 2**20  # a world file larger than this is refused before parsing
 
 #: What a binding means (see :class:`Binding`).
 BINDING_KINDS = ("region", "outside", "exit", "motion")
@@ -286,13 +295,22 @@ def load_world(path: str | Path | None = None) -> World:
     """
     p = _resolve(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as f:
+            raw = f.read(MAX_FILE_BYTES + 1)
     except OSError as e:
         raise DdlcError(f"cannot read world file: {e.strerror}", where=str(p)) from None
+    if len(raw) > MAX_FILE_BYTES:
+        raise DdlcError(f"world file larger than {MAX_FILE_BYTES // 2**20} MiB", where=str(p))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise DdlcError(f"world file is not UTF-8 (byte {e.start})", where=str(p)) from None
     try:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as e:
         raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    except (ValueError, RecursionError) as e:  # an integer of 5000 digits, arrays nested too deep
+        raise DdlcError(f"invalid TOML: {str(e)[:120] or 'nested too deeply'}", where=str(p)) from None
     return world_from_dict(data, str(p))
 
 
@@ -321,6 +339,8 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
     if obj.get("shape", "square") != "square":
         raise DdlcError("object.shape: only 'square' is supported", where=where)
     half = _number(obj.get("half_size"), "object.half_size", where, positive=True)
+    if half < MIN_LENGTH:
+        raise DdlcError(f"object.half_size: expected at least {MIN_LENGTH} m, got {half!r}", where=where)
 
     rows = cols = None
     origin = dims = None
@@ -329,8 +349,12 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
     if "grid" in data:
         g = _table(data, "grid", where)
         _known(g, {"rows", "cols", "cell_size", "size", "center", "origin"}, "grid.", where)
-        rows = _int(g.get("rows"), "grid.rows", where)
-        cols = _int(g.get("cols"), "grid.cols", where)
+        rows = _int(g.get("rows"), "grid.rows", where, maximum=MAX_CELLS)
+        cols = _int(g.get("cols"), "grid.cols", where, maximum=MAX_CELLS)
+        if rows * cols > MAX_CELLS:
+            raise DdlcError(
+                f"grid: {rows} x {cols} = {rows * cols} cells, at most {MAX_CELLS} allowed", where=where
+            )
         if "cell_size" in g:
             cs = g["cell_size"]
             w, h = (cs, cs) if not isinstance(cs, list) else _pair(cs, "grid.cell_size", where)
@@ -347,6 +371,11 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
         else:
             cx, cy = _pair(g.get("center", [0.0, 0.0]), "grid.center", where)
             origin = (cx - cols * w / 2, cy - rows * h / 2)
+        for what, v in (("grid.cell_size", w), ("grid.cell_size", h)):
+            if v < MIN_LENGTH:
+                raise DdlcError(f"{what}: cells smaller than {MIN_LENGTH} m ({v!r})", where=where)
+        if max(abs(origin[0]) + cols * w, abs(origin[1]) + rows * h) > MAX_COORD:
+            raise DdlcError(f"grid: extends beyond +-{MAX_COORD:g} m", where=where)
         dims = (w, h)
         x0, y0 = origin
         cells = tuple(
@@ -358,12 +387,16 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
         raw = data["cells"]
         if not isinstance(raw, list) or not raw:
             raise DdlcError("cells: expected a non-empty array of tables [[cells]]", where=where)
+        if len(raw) > MAX_CELLS:
+            raise DdlcError(f"cells: {len(raw)} cells, at most {MAX_CELLS} allowed", where=where)
         by_id: dict[int, Polygon] = {}
         for i, c in enumerate(raw):
             if not isinstance(c, dict):
                 raise DdlcError(f"cells[{i}]: expected a table", where=where)
             _known(c, {"id", "polygon", "wkt"}, f"cells[{i}].", where)
-            k = _int(c.get("id", i), f"cells[{i}].id", where, minimum=0)
+            k = _int(c.get("id", i), f"cells[{i}].id", where, minimum=0, maximum=MAX_CELLS - 1)
+            if k in by_id:
+                raise DdlcError(f"cells[{i}].id: cell {k} is given twice", where=where)
             by_id[k] = _polygon(c, f"cells[{i}]", where)
         if sorted(by_id) != list(range(len(by_id))):
             raise DdlcError("cells: ids must be 0..n-1 without gaps", where=where)
@@ -374,15 +407,18 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
     n = len(cells)
     sets: dict[str, tuple[int, ...]] = {}
     for k, v in _table(data, "cell_sets", where).items():
-        if not isinstance(v, list) or not all(isinstance(i, int) for i in v):
+        if not isinstance(v, list) or not all(isinstance(i, int) and not isinstance(i, bool) for i in v):
             raise DdlcError(f"cell_sets.{k}: expected a list of cell ids", where=where)
+        if len(v) > n:
+            raise DdlcError(f"cell_sets.{k}: {len(v)} ids, but the world has {n} cells", where=where)
         bad = [i for i in v if not 0 <= i < n]
         if bad:
             raise DdlcError(f"cell_sets.{k}: cells {bad} not in 0..{n - 1}", where=where)
         sets[k] = tuple(v)
-    regions = {
-        k: _polygon(v, f"regions.{k}", where) for k, v in _table(data, "regions", where).items()
-    }
+    raw_regions = _table(data, "regions", where)
+    if len(raw_regions) > MAX_REGIONS:
+        raise DdlcError(f"regions: {len(raw_regions)} regions, at most {MAX_REGIONS}", where=where)
+    regions = {k: _polygon(v, f"regions.{k}", where) for k, v in raw_regions.items()}
     world = World(
         name=name,
         cells=cells,
@@ -396,9 +432,10 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
         path=where,
         description=str(meta.get("description", "")),
     )
-    bindings = tuple(
-        _binding(pat, spec, world, where) for pat, spec in _table(data, "bindings", where).items()
-    )
+    raw_bindings = _table(data, "bindings", where)
+    if len(raw_bindings) > MAX_REGIONS:
+        raise DdlcError(f"bindings: {len(raw_bindings)} bindings, at most {MAX_REGIONS}", where=where)
+    bindings = tuple(_binding(pat, spec, world, where) for pat, spec in raw_bindings.items())
     object.__setattr__(world, "bindings", bindings)
     return world
 
@@ -504,16 +541,31 @@ def _number(v: Any, what: str, where: str, positive: bool = False) -> float:
     if v is None:
         raise DdlcError(f"{what}: missing (expected a number)", where=where)
     if isinstance(v, bool) or not isinstance(v, int | float):
-        raise DdlcError(f"{what}: expected a number, got {v!r}", where=where)
-    if positive and v <= 0:
-        raise DdlcError(f"{what}: expected a positive number, got {v!r}", where=where)
-    return float(v)
+        raise DdlcError(f"{what}: expected a number, got {_short(v)}", where=where)
+    if isinstance(v, int) and abs(v) > MAX_COORD:
+        raise DdlcError(f"{what}: {_short(v)} is out of range (|x| <= {MAX_COORD:g})", where=where)
+    x = float(v)
+    if not math.isfinite(x) or abs(x) > MAX_COORD:
+        raise DdlcError(f"{what}: expected a finite number within +-{MAX_COORD:g}, got {x!r}", where=where)
+    if positive and x <= 0:
+        raise DdlcError(f"{what}: expected a positive number, got {x!r}", where=where)
+    return x
 
 
-def _int(v: Any, what: str, where: str, minimum: int = 1) -> int:
+def _int(v: Any, what: str, where: str, minimum: int = 1, maximum: int | None = None) -> int:
     if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
-        raise DdlcError(f"{what}: expected an integer >= {minimum}, got {v!r}", where=where)
+        raise DdlcError(f"{what}: expected an integer >= {minimum}, got {_short(v)}", where=where)
+    if maximum is not None and v > maximum:
+        raise DdlcError(f"{what}: {_short(v)} is too large (at most {maximum})", where=where)
     return int(v)
+
+
+def _short(v: Any, limit: int = 40) -> str:
+    """``repr(v)`` cut to ``limit`` characters (a hostile value must not flood the message)."""
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 128:
+        return f"an integer of about {int(v.bit_length() * 0.30103)} digits"
+    r = repr(v)
+    return r if len(r) <= limit else r[: limit - 3] + "..."
 
 
 def _pair(v: Any, what: str, where: str) -> tuple[float, float]:
@@ -524,14 +576,28 @@ def _pair(v: Any, what: str, where: str) -> tuple[float, float]:
 
 def _polygon(spec: Any, what: str, where: str) -> Polygon:
     if isinstance(spec, dict) and "wkt" in spec:
+        text = spec["wkt"]
+        if not isinstance(text, str) or len(text) > 40 * MAX_VERTICES:
+            raise DdlcError(f"{what}.wkt: expected a WKT string of at most {40 * MAX_VERTICES} characters",
+                            where=where)
         try:
-            g = shapely.from_wkt(str(spec["wkt"]))
+            with np.errstate(invalid="ignore"):  # NaN coordinates: reported below
+                g = shapely.from_wkt(text)
         except shapely.errors.GEOSException as e:
             raise DdlcError(f"{what}.wkt: {e}", where=where) from None
+        if g is None:
+            raise DdlcError(f"{what}.wkt: not a valid, non-empty polygon", where=where)
+        xy = shapely.get_coordinates(g)
+        if len(xy) > MAX_VERTICES:
+            raise DdlcError(f"{what}.wkt: {len(xy)} vertices, at most {MAX_VERTICES}", where=where)
+        if not np.isfinite(xy).all() or (len(xy) and np.abs(xy).max() > MAX_COORD):
+            raise DdlcError(f"{what}.wkt: coordinates must be finite, within +-{MAX_COORD:g}", where=where)
     elif isinstance(spec, dict) and "polygon" in spec:
         pts = spec["polygon"]
         if not isinstance(pts, list) or len(pts) < 3:
             raise DdlcError(f"{what}.polygon: expected at least 3 [x, y] points", where=where)
+        if len(pts) > MAX_VERTICES:
+            raise DdlcError(f"{what}.polygon: {len(pts)} points, at most {MAX_VERTICES}", where=where)
         g = Polygon([_pair(p, f"{what}.polygon", where) for p in pts])
     else:
         raise DdlcError(

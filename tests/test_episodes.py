@@ -87,12 +87,16 @@ def test_torn_last_line_is_flagged_and_writer_recovers(tmp_path: Path) -> None:
     stats = ReadStats()
     assert len(list(read_episodes(path, skip_bad=True, stats=stats))) == 1
     assert stats.skipped[0][0] == f"{path}:2"
-    # reopening terminates the torn line; the next record is whole
-    with EpisodeWriter(path) as w:
+    # reopening (a resumed run) cuts the torn record off, keeps a copy and says so
+    told: list[str] = []
+    with EpisodeWriter(path, report=told.append) as w:
         w.write(_ep(2))
+    assert w.repaired is not None and w.repaired.bytes == len(line) // 2
+    assert w.repaired.copy.read_text() == line[: len(line) // 2]
+    assert len(told) == 1 and "torn" in told[0] and str(w.repaired.copy) in told[0]
     stats = ReadStats()
-    assert [e.id for e in read_episodes(path, skip_bad=True, stats=stats)] == ["ep0", "ep2"]
-    assert stats.n_skipped == 1 and stats.read == 2
+    assert [e.id for e in read_episodes(path, stats=stats)] == ["ep0", "ep2"]
+    assert stats.n_skipped == 0 and stats.read == 2
 
 
 @pytest.mark.parametrize(

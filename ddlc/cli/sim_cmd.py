@@ -27,11 +27,20 @@ def collect_cmd(
 ) -> None:
     """Collect strokes (images, paddle pose, actions, cube poses, sign colours) as one .npz per
     episode plus manifest.json.  Interrupted runs resume: finished episodes are not redone."""
+    from ddlc.cli.paths import out_dir
     from ddlc.sim.collect import CollectConfig, collect
 
+    out_dir(out)
     cfg = CollectConfig(steps=steps, image_size=image_size, seed=seed, p_aimed=aimed, world=world)
     rep = collect(out, episodes, cfg, workers=workers, progress=not quiet)
-    Console(highlight=False, soft_wrap=True).print(
+    console = Console(highlight=False, soft_wrap=True)
+    if rep.broken:
+        console.print(
+            f"{out}: {len(rep.broken)} broken episode file(s) found and collected again: "
+            + ", ".join(rep.broken[:5])
+            + (" ..." if len(rep.broken) > 5 else "")
+        )
+    console.print(
         f"{out}: {rep.written} episode(s) written, {rep.skipped} already there; "
         f"{rep.strokes} strokes in {rep.seconds:.1f} s ({rep.strokes_per_s:.0f} strokes/s)"
     )

@@ -301,6 +301,16 @@ def _int(v: Any, p: str) -> int:
     return v
 
 
+def _cell(v: Any, p: str, minimum: int = 0) -> int:
+    """A cell id: an integer in ``minimum..MAX_CELLS-1`` (no world has more cells)."""
+    from ddlc.world import MAX_CELLS
+
+    k = _int(v, p)
+    if not minimum <= k < MAX_CELLS:
+        raise SchemaError(f"expected a cell id in {minimum}..{MAX_CELLS - 1}, got {str(k)[:20]}", p)
+    return k
+
+
 def _num(v: Any, p: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise SchemaError(f"expected a number, got {_kind(v)}", p)
@@ -355,8 +365,8 @@ def _lawset_ref(v: Any, p: str, with_step: bool) -> LawsetRef:
 def _task(v: Any, p: str) -> Task:
     d = _obj(v, p)
     return Task(
-        start_cell=_int(_req(d, "start_cell", p), f"{p}.start_cell"),
-        goal_cell=_int(_req(d, "goal_cell", p), f"{p}.goal_cell"),
+        start_cell=_cell(_req(d, "start_cell", p), f"{p}.start_cell"),
+        goal_cell=_cell(_req(d, "goal_cell", p), f"{p}.goal_cell"),
         goal_xy=_xy(_req(d, "goal_xy", p), f"{p}.goal_xy"),
         start_xy=_opt_xy(d.get("start_xy"), f"{p}.start_xy"),
         name=_opt_str(d.get("name"), f"{p}.name"),
@@ -496,7 +506,7 @@ def _outcome(v: Any, p: str) -> Outcome:
     return Outcome(
         final_xy=_xy(_req(d, "final_xy", p), f"{p}.final_xy"),
         steps=_int(_req(d, "steps", p), f"{p}.steps"),
-        final_cell=None if fc is None else _int(fc, f"{p}.final_cell"),
+        final_cell=None if fc is None else _cell(fc, f"{p}.final_cell", minimum=-1),
         terminated=_opt_str(d.get("terminated"), f"{p}.terminated"),
         goal_reached_step=None if grs is None else _int(grs, f"{p}.goal_reached_step"),
     )

@@ -2,15 +2,26 @@
 
 One compressed ``.npz`` per episode plus ``manifest.json`` (format in ``docs/simulator.md``).
 Episode ``i`` depends only on ``(seed, i)``, so the number of workers and interruptions never
-change the data.  Every file is written to a temporary name and moved into place with
-``os.replace``: a file under its final name is always complete, and a rerun skips it.
+change the data.  Every file (episodes and the manifest) is written to a temporary name,
+``fsync``-ed and moved into place with ``os.replace``; a rerun verifies every episode file (it
+must load, with the right index and settings) and collects again what is broken.  Workers die
+with the collecting process (``PR_SET_PDEATHSIG`` on Linux, and a parent-pid watchdog), so a
+killed ``collect`` leaves nothing behind that writes into the folder.  A failed write (disk
+full) is a :class:`DdlcError`, and the episodes already written stay safe.
 """
 
 from __future__ import annotations
 
+import ctypes
+import errno
 import json
 import os
+import signal
+import sys
+import threading
 import time
+import zipfile
+import zlib
 from collections.abc import Callable, Iterator
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
@@ -204,12 +215,25 @@ def write_episode(out: Path, ep: Episode, cfg: CollectConfig) -> Path:
     final = out / episode_name(ep.index)
     tmp = out / f".{final.stem}.{os.getpid()}.tmp.npz"
     meta = json.dumps({"format": FORMAT, "index": ep.index, "config": cfg.to_json()})
-    with open(tmp, "wb") as f:
-        np.savez_compressed(f, meta=np.array(meta), **ep.arrays())
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, final)
+    try:
+        with open(tmp, "wb") as f:
+            np.savez_compressed(f, meta=np.array(meta), **ep.arrays())
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, final)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise DdlcError(_write_failed(final, e)) from None
     return final
+
+
+def _write_failed(path: Path, e: OSError) -> str:
+    full = e.errno in (errno.ENOSPC, errno.EDQUOT, errno.EFBIG)
+    why = "the disk is full" if full else "write failed"
+    return (
+        f"{path}: {why} ({e.strerror or e}); the episodes already written are safe, "
+        "free space and rerun the same command to resume"
+    )
 
 
 def load_episode(path: str | Path) -> Episode:
@@ -219,17 +243,49 @@ def load_episode(path: str | Path) -> Episode:
         with np.load(p, allow_pickle=False) as z:
             meta = json.loads(str(z["meta"]))
             arrays = {k: z[k] for k in EPISODE_KEYS}
-    except (OSError, ValueError, KeyError, json.JSONDecodeError) as e:
-        raise DdlcError(f"not a ddlc episode file: {e}", where=str(p)) from None
-    if meta.get("format") != FORMAT:
-        raise DdlcError(f"format {meta.get('format')!r}, expected {FORMAT!r}", where=str(p))
-    return Episode(index=int(meta["index"]), **arrays)
+    except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error) as e:
+        raise DdlcError(f"not a ddlc episode file (truncated or corrupt?): {e}", where=str(p)) from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        fmt = meta.get("format") if isinstance(meta, dict) else None
+        raise DdlcError(f"format {fmt!r}, expected {FORMAT!r}", where=str(p))
+    try:
+        ep = Episode(index=int(meta["index"]), **arrays)
+    except (KeyError, TypeError, ValueError) as e:
+        raise DdlcError(f"not a ddlc episode file: bad meta ({e})", where=str(p)) from None
+    T = len(ep.actions)
+    lengths = {k: len(getattr(ep, k)) for k in EPISODE_KEYS}
+    want = {k: T if k in ("actions", "aimed", "blocked", "touched") else T + 1 for k in EPISODE_KEYS}
+    if lengths != want or ep.actions.shape[1:] != (4,):
+        raise DdlcError(f"inconsistent arrays {lengths} for {T} strokes", where=str(p))
+    return ep
 
 
 def _write_json(path: Path, data: dict[str, Any]) -> None:
+    """Write ``path`` atomically and durably: temp file, ``fsync``, ``os.replace``, folder ``fsync``."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(json.dumps(data, indent=1) + "\n", encoding="utf-8")
-    os.replace(tmp, path)
+    try:
+        with open(tmp, "w", encoding="utf-8") as f:
+            f.write(json.dumps(data, indent=1) + "\n")
+            f.flush()
+            os.fsync(f.fileno())
+        os.replace(tmp, path)
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        raise DdlcError(_write_failed(path, e)) from None
+    _fsync_dir(path.parent)
+
+
+def _fsync_dir(folder: Path) -> None:
+    try:
+        fd = os.open(folder, os.O_RDONLY)
+    except OSError:  # not possible everywhere (Windows): the rename is still atomic
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
 
 
 def read_manifest(root: str | Path) -> dict[str, Any]:
@@ -238,9 +294,14 @@ def read_manifest(root: str | Path) -> dict[str, Any]:
         m = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError:
         raise DdlcError(f"no dataset here: {p} does not exist") from None
-    except json.JSONDecodeError as e:
-        raise DdlcError(f"corrupt manifest: {e.msg}", where=f"{p}:{e.lineno}") from None
-    if m.get("format") != FORMAT:
+    except (json.JSONDecodeError, UnicodeDecodeError, RecursionError, ValueError) as e:
+        line = f":{e.lineno}" if isinstance(e, json.JSONDecodeError) else ""
+        msg = e.msg if isinstance(e, json.JSONDecodeError) else str(e)[:120]
+        raise DdlcError(f"corrupt manifest: {msg}", where=f"{p}{line}") from None
+    if not isinstance(m, dict) or not isinstance(m.get("episodes"), list) or m.get("format") != FORMAT:
+        if isinstance(m, dict) and m.get("format") == FORMAT:
+            raise DdlcError("corrupt manifest: no 'episodes' list", where=str(p))
+        m = m if isinstance(m, dict) else {}
         raise DdlcError(f"format {m.get('format')!r}, expected {FORMAT!r}", where=str(p))
     return m
 
@@ -249,7 +310,16 @@ def load_dataset(root: str | Path) -> Dataset:
     """Load every episode the manifest lists (in index order)."""
     root = Path(root)
     m = read_manifest(root)
-    eps = [load_episode(root / e["file"]) for e in sorted(m["episodes"], key=lambda e: e["index"])]
+    eps = []
+    try:
+        for e in sorted(m["episodes"], key=lambda e: int(e["index"])):
+            eps.append(load_episode(root / str(e["file"])))
+    except DdlcError as e:
+        raise DdlcError(
+            f"{e.message}; rerun 'ddlc sim collect' with the same settings to collect it again", e.where
+        ) from None
+    except (KeyError, TypeError, ValueError) as e:
+        raise DdlcError(f"corrupt manifest entry ({e})", where=str(root / MANIFEST)) from None
     return Dataset(root=root, manifest=m, episodes=eps)
 
 
@@ -265,7 +335,35 @@ def _make_env(cfg: CollectConfig) -> Any:
     return PusherEnv(world=world, render=True, image_size=cfg.image_size, max_steps=None)
 
 
-def _worker_init(cfg: CollectConfig) -> None:
+PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """End this process when process ``parent`` ends (even by SIGKILL).
+
+    On Linux the kernel sends SIGKILL (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread
+    also checks every ``poll_s`` that the parent pid is unchanged and exits if it is not."""
+    if sys.platform.startswith("linux"):
+        try:
+            libc = ctypes.CDLL(None, use_errno=True)
+            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
+        except (OSError, AttributeError):
+            pass
+    if os.getppid() != parent:  # the parent died before the line above
+        os._exit(1)
+
+    def watch() -> None:
+        while True:
+            time.sleep(poll_s)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="ddlc-parent-watchdog", daemon=True).start()
+
+
+def _worker_init(cfg: CollectConfig, parent: int | None = None) -> None:
+    if parent is not None:
+        die_with_parent(parent)
     # Several workers share the CPUs: Mesa's software rasteriser should not add threads.
     os.environ.setdefault("LP_NUM_THREADS", "0")
     _WORKER["env"] = _make_env(cfg)
@@ -298,38 +396,53 @@ class CollectReport:
     skipped: int
     strokes: int
     seconds: float
+    broken: tuple[str, ...] = ()  # files found broken on resume and collected again
 
     @property
     def strokes_per_s(self) -> float:
         return self.strokes / self.seconds if self.seconds > 0 else float("nan")
 
 
-def _resume(root: Path, cfg: CollectConfig) -> dict[int, dict[str, Any]]:
-    """Finished episodes already in ``root`` (checked against ``cfg``); stale temp files go."""
+def _verified(f: Path, idx: int) -> dict[str, Any] | None:
+    """The manifest entry of episode file ``f`` if it loads whole as episode ``idx``, else None."""
+    try:
+        ep = load_episode(f)
+    except DdlcError:
+        return None
+    return _entry(ep, f) if ep.index == idx else None
+
+
+def _resume(root: Path, cfg: CollectConfig, broken: list[str] | None = None) -> dict[int, dict[str, Any]]:
+    """Finished episodes already in ``root`` (checked against ``cfg``, every file verified:
+    broken ones are removed and listed in ``broken``, to be collected again); stale temp files go."""
+    broken = broken if broken is not None else []
     for tmp in root.glob(".*.tmp*"):
         tmp.unlink(missing_ok=True)
     done: dict[int, dict[str, Any]] = {}
     if (root / MANIFEST).exists():
         m = read_manifest(root)
-        if m["config"] != cfg.to_json():
-            diff = {k: (m["config"].get(k), v) for k, v in cfg.to_json().items() if m["config"].get(k) != v}
+        old = m.get("config") if isinstance(m.get("config"), dict) else {}
+        if old != cfg.to_json():
+            diff = {k: (old.get(k), v) for k, v in cfg.to_json().items() if old.get(k) != v}
             raise DdlcError(
                 f"{root} holds a dataset collected with other settings {diff} (old, new); "
                 "resume with the same settings or choose another --out",
                 where=str(root / MANIFEST),
             )
-        done = {int(e["index"]): e for e in m["episodes"] if (root / e["file"]).exists()}
-    # Complete files whose manifest entry was not written yet (interrupted in between).
+    # Every episode file, listed in the manifest or not (interrupted in between), is verified.
     for f in sorted(root.glob("episode_*.npz")):
         try:
             idx = int(f.stem.split("_")[1])
         except (IndexError, ValueError):
             continue
-        if idx not in done:
-            try:
-                done[idx] = _entry(load_episode(f), f)
-            except DdlcError:
-                f.unlink()
+        if f.name != episode_name(idx):
+            continue
+        entry = _verified(f, idx)
+        if entry is None:
+            broken.append(f.name)
+            f.unlink()
+        else:
+            done[idx] = entry
     return done
 
 
@@ -353,7 +466,12 @@ def collect(
 
         load_world(cfg.world)
     root = Path(out)
-    root.mkdir(parents=True, exist_ok=True)
+    if root.exists() and not root.is_dir():
+        raise DdlcError(f"{root} is a file, not a dataset folder")
+    try:
+        root.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise DdlcError(f"{root}: cannot create the dataset folder ({e.strerror or e})") from None
     with _dir_lock(root):
         return _collect(root, episodes, cfg, workers, progress)
 
@@ -383,7 +501,8 @@ def _collect(
     workers: int,
     progress: bool | Callable[[int, int], None],
 ) -> CollectReport:
-    done = _resume(root, cfg)
+    broken: list[str] = []
+    done = _resume(root, cfg, broken)
     todo = [i for i in range(episodes) if i not in done]
     skipped = episodes - len(todo)
     manifest = {
@@ -415,7 +534,10 @@ def _collect(
         else:
             ctx = get_context("spawn")  # a fresh GL context per worker, never a forked one
             with ProcessPoolExecutor(
-                min(workers, len(todo)), mp_context=ctx, initializer=_worker_init, initargs=(cfg,)
+                min(workers, len(todo)),
+                mp_context=ctx,
+                initializer=_worker_init,
+                initargs=(cfg, os.getpid()),
             ) as pool:
                 pending = {pool.submit(_worker_run, str(root), i) for i in todo}
                 try:
@@ -435,9 +557,13 @@ def _collect(
                 except BaseException:
                     for fut in pending:
                         fut.cancel()
+                    try:
+                        save()
+                    except DdlcError:
+                        pass
                     raise
     seconds = time.perf_counter() - t0
-    return CollectReport(root, len(todo), skipped, len(todo) * cfg.steps, seconds)
+    return CollectReport(root, len(todo), skipped, len(todo) * cfg.steps, seconds, tuple(broken))
 
 
 class _progress:
