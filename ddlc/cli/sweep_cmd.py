@@ -96,3 +96,75 @@ def calibrate(
     out.write_text(text, encoding="utf-8")
     load_interpretation(out)  # what we wrote must load
     con.print(f"-> {out}")
+
+
+@app.command()
+def sweep(
+    spec: Path = typer.Argument(..., help="Sweep spec (TOML): [sweep], [[grid]] tables, [resources]."),
+    out: Path = typer.Option(..., "--out", "-o", help="Folder of the unit logs (resumed if it exists)."),
+    executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
+    address: str = typer.Option(
+        None, "--address", help="Ray: join this cluster (ray start --head); default: a local Ray."
+    ),
+    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="List the units and what is left; run nothing."),
+) -> None:
+    """Run a grid of `sim run` units; every unit writes its own log; reruns skip finished episodes."""
+    from ddlc.cli.paths import out_dir
+    from ddlc.sweep import load_spec, make_executor
+
+    sp = load_spec(spec)
+    ex = make_executor(executor, jobs, address)
+    out_dir(out)
+    if dry_run:
+        _print_units(sp, out)
+        return
+    res = run_with_bar(sp, out, ex)
+    if res.failed:
+        raise DdlcError(f"{len(res.failed)} episode(s) failed after retries; rerun to retry them")
+
+
+def _print_units(sp, out: Path) -> None:
+    from rich.table import Table
+
+    from ddlc.sweep import finished
+
+    t = Table(title=f"sweep {sp.name}: {len(sp.units)} unit(s), {sp.n_episodes} episodes")
+    for h in ("log", "run key", "episodes", "logged", "resources"):
+        t.add_column(h)
+    for u in sp.units.values():
+        done = len(finished(out / u.file) & set(u.episodes))
+        t.add_row(u.file, u.key or "(defaults)", str(len(u.episodes)), str(done),
+                  ", ".join(f"{k}={v:g}" for k, v in u.resources.items()))
+    Console(highlight=False).print(t)
+
+
+def run_with_bar(sp, out: Path, ex, console: Console | None = None):
+    """Run a sweep with one rich progress bar over all its episodes; prints a summary line."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+    from ddlc.sweep import run_sweep
+
+    con = console or Console(stderr=True, highlight=False)
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=con) as bar:
+        task = bar.add_task(f"{sp.name} ({ex.name})", total=None)
+
+        def start(todo: int, skipped: int) -> None:
+            bar.update(task, total=todo)
+            if skipped:
+                bar.console.print(f"{skipped} episode(s) already logged: skipped", markup=False)
+
+        def progress(ok: int, bad: int) -> None:
+            bar.advance(task, ok + bad)
+
+        def failed(eid: str, err: str) -> None:
+            bar.console.print(f"failed {eid}: {err}", markup=False)
+
+        res = run_sweep(sp, out, ex, on_progress=progress, on_start=start, on_failed=failed)
+    con.print(
+        f"{res.written} episodes written, {res.skipped} already logged, {len(res.failed)} failed, "
+        f"{res.retried} retried, in {res.seconds:.1f} s ({ex.name}) -> {out}/ ({len(res.files)} logs)",
+        markup=False,
+    )
+    return res
