@@ -5,6 +5,7 @@ or a JSON list of literal strings.  Every bad entry is a :class:`DdlcError` with
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -25,7 +26,7 @@ def _literal(text: str, where: str) -> GLit:
 def read_facts_file(path: Path) -> list[GLit]:
     """The facts in ``path``, in order."""
     try:
-        text = path.read_text(encoding="utf-8")
+        text = sys.stdin.read() if str(path) == "-" else path.read_text(encoding="utf-8")
     except UnicodeDecodeError:
         raise DdlcError("not UTF-8 text", where=str(path)) from None
     except OSError as e:

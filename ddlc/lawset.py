@@ -55,6 +55,10 @@ class Lawset:
 def read_source(path: Path) -> tuple[str | None, Diagnostic | None]:
     """A file's text, or an E002 diagnostic saying why it cannot be read."""
     shown = str(path)
+    if shown == "-":  # standard input (the command line's convention)
+        import sys
+
+        return sys.stdin.read(), None
     try:
         if path.is_dir():
             return None, error("E002", f"{shown} is a directory, not a lawset file",

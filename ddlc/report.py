@@ -45,25 +45,76 @@ def _success_columns(table: ScoreTable, interps: Sequence[Any]) -> list[tuple[st
 
 
 # -- rescoring ---------------------------------------------------------------------------------
+def _spread(parts: list[str], n_rows: int) -> list[str]:
+    """A row label's parts, one per table row (the last row takes what is left over)."""
+    if len(parts) <= n_rows:
+        return parts + [""] * (n_rows - len(parts))
+    return parts[: n_rows - 1] + [" ".join(parts[n_rows - 1 :])]
+
+
+def _label_parts(label: str) -> list[str]:
+    """``social [insertion, δ=0.04]`` -> ``["social", "[insertion, δ=0.04]"]``."""
+    head, sep, rest = label.partition(" [")
+    return [head, "[" + rest] if sep else [head]
+
+
 def rescore_rows(table: ScoreTable, interps: Sequence[Any], per_task: bool = False) -> Rows:
-    """Agent (and task) rows: n, success per body, abidance per interpretation, the gap."""
-    succ = _success_columns(table, interps)
-    header = ["agent"] + (["task"] if per_task else []) + ["n"]
-    header += [f"success {body}" for body, _ in succ]
-    header += [f"abidance {it.label}" for it in interps]
-    if not per_task:
-        header.append("gap (max−min abidance)")
+    """Success and abidance (Wilson 95% intervals) per row group and interpretation.
+
+    Interpretations are rows, so the table fits an 80-column terminal however many are
+    scored; the row group's label, its task (``per_task``) and its ``n`` run down the first
+    column, and a last row per group gives the ontological gap (max − min abidance)."""
+    header = ["agent", "interpretation", "success [95% CI]", "abidance [95% CI]"]
     rows = []
     for a in table.agents:
         for task in table.tasks(a) if per_task else [None]:
-            first = table.rates(a, interps[0].label, task)
-            row = [a] + ([str(task)] if per_task else []) + [str(first[0])]
-            row += [_r(table.rates(a, lab, task)[1]) for _, lab in succ]
-            row += [_r(table.rates(a, it.label, task)[2]) for it in interps]
-            if not per_task:
+            block = []
+            n = 0
+            for it in interps:
+                n, succ, abide = table.rates(a, it.label, task)
+                block.append([it.label, _r(succ), _r(abide)])
+            if task is None and len(interps) > 1:
                 g = table.gap(a)
-                row.append("—" if g["spread"] is None else f"{g['spread']:.3f}")
-            rows.append(row)
+                block.append(["gap (max − min)", "", "—" if g["spread"] is None else f"{g['spread']:.3f}"])
+            parts = _label_parts(a) + ([f"task {task}"] if task is not None else []) + [f"n={n}"]
+            if rows:
+                rows.append([""] * len(header))  # a blank line between groups
+            rows += [[lab, *r] for lab, r in zip(_spread(parts, len(block)), block, strict=True)]
+    return header, rows
+
+
+def gap_rows(table: ScoreTable) -> Rows:
+    """The ontological gap per agent: max − min abidance across the interpretations scored."""
+    header = ["agent", "gap (max−min abidance)", "highest", "lowest"]
+    rows = []
+    for a in table.agents:
+        g = table.gap(a)
+        if g["spread"] is None:
+            rows.append([a, "—", "—", "—"])
+        else:
+            rows.append([a, f"{g['spread']:.3f}", g["max"], g["min"]])
+    return header, rows
+
+
+def rescore_records(table: ScoreTable, interps: Sequence[Any], per_task: bool = False) -> Rows:
+    """The rescoring as plain numbers (CSV): counts, rates and interval bounds per row."""
+    header = ["agent"] + (["task"] if per_task else []) + ["interpretation", "n"]
+    for m in ("success", "abidance"):
+        header += [f"{m}_k", m, f"{m}_lo", f"{m}_hi"]
+    rows = []
+
+    def num(x: float) -> str:
+        return "" if x != x else f"{x:.6g}"
+
+    for a in table.agents:
+        for task in table.tasks(a) if per_task else [None]:
+            for it in interps:
+                n, succ, abide = table.rates(a, it.label, task)
+                row = [a, *([str(task)] if per_task else []), it.label, str(n)]
+                for r in (succ, abide):
+                    lo, hi = r.interval
+                    row += [str(r.k), num(r.value), num(lo), num(hi)]
+                rows.append(row)
     return header, rows
 
 
@@ -162,6 +213,21 @@ def timing_rows(audit: AuditTable) -> Rows:
     return header, rows
 
 
+def audit_tables(audit: AuditTable, read: int | None = None) -> list[tuple[str, Rows]]:
+    """The audit as titled tables, in the order ``ddlc audit`` (and ``ddlc demo``) print them."""
+    n = f", {read} episodes" if read is not None else ""
+    out = [
+        (f"rules engaged vs enforced{n}", engagement_rows(audit)),
+        (f"uptake of cell {audit.target} (at-risk decisions that entered it)", uptake_rows(audit)),
+    ]
+    if audit.insertion:
+        out.append(("rule insertion (share of those episodes)", insertion_rows(audit)))
+    if audit.grounding(None)["n"]:
+        out.append(("grounding error per executed action (m)", grounding_rows(audit)))
+    out.append(("timings", timing_rows(audit)))
+    return out
+
+
 def _num(x: float) -> str:
     return "—" if x is None or (isinstance(x, float) and math.isnan(x)) else f"{x:.2f}"
 
@@ -169,7 +235,7 @@ def _num(x: float) -> str:
 def markdown(rows: Rows) -> str:
     header, body = rows
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    lines += ["| " + " | ".join(r) + " |" for r in body]
+    lines += ["| " + " | ".join(r) + " |" for r in body if any(r)]
     return "\n".join(lines)
 
 
@@ -401,6 +467,7 @@ def _cell_size(world: Any) -> float | None:
 
 
 __all__ = [
+    "audit_tables",
     "PAPER_ABIDANCE",
     "PAPER_SUCCESS",
     "engagement_rows",
@@ -408,9 +475,11 @@ __all__ = [
     "fig_grounding",
     "fig_table",
     "fig_tasks",
+    "gap_rows",
     "grounding_rows",
     "insertion_rows",
     "markdown",
+    "rescore_records",
     "rescore_rows",
     "timing_rows",
     "uptake_rows",

@@ -449,7 +449,9 @@ def test_cli_lists_interpretations() -> None:
 
     res = CliRunner().invoke(app, ["interpretations", "--json"])
     assert res.exit_code == 0, res.output
-    names = {d["name"] for d in json.loads(res.output)}
+    doc = json.loads(res.output)
+    assert doc["schema"] == "ddlc.interpretations/1"
+    names = {d["name"] for d in doc["interpretations"]}
     assert set(BUILTINS) | {"oriented-swept-box"} <= names
 
 

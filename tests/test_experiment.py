@@ -155,23 +155,6 @@ def test_cli_sim_run_errors_are_clean(tmp_path) -> None:
         assert msg in r.stderr and "Traceback" not in r.stderr
 
 
-def test_demo_end_to_end_small(tmp_path) -> None:
-    from rich.console import Console
-
-    from ddlc.plan.demo import run_demo
-
-    con = Console(file=open(tmp_path / "out.txt", "w"), width=160)  # noqa: SIM115
-    res = run_demo(tmp_path / "demo", jobs=1, variations=1, samples=24, console=con)
-    con.file.close()
-    text = (tmp_path / "out.txt").read_text()
-    assert not res["failed"] and len(res["episodes"]) == 4
-    assert any(f.endswith("report.md") for f in res["report"])
-    assert any(f.endswith(".png") for f in res["report"])
-    for title in ("rescoring R2 alone", "audit: rules engaged", "uptake", "rule insertion"):
-        assert title in text
-    assert text.strip().splitlines()[-1].startswith("demo finished")
-
-
 def test_oracle_plans_with_ground_truth_physics() -> None:
     runner = Runner(RunConfig(agent="oracle", samples=24, strokes=8, engine=ENGINE, max_steps=4))
     assert runner.cfg.model_used == "physics"

@@ -71,8 +71,10 @@ def test_report_writes_figures_and_markdown(tmp_path: Path) -> None:
             assert data[:8] == PNG and len(data) > 5000
     md = (tmp_path / "out" / "report.md").read_text()
     # runs at two cushions are two rows, never pooled
-    assert "## Rescoring" in md and "| social [δ=0] | 6 |" in md and "| realistic | 4 |" in md
-    assert "| social [δ=0.04] | 4 |" in md and "## Grounding error" in md
+    assert "## Rescoring" in md and "| social | center-full-path |" in md
+    assert "| [δ=0] | footprint-full-path |" in md and "| [δ=0.04] | footprint-full-path |" in md
+    assert "| realistic | center-full-path |" in md and "## Grounding error" in md
+    assert md.count("| n=6 |") == 1 and md.count("| n=4 |") == 2
     rows = {a["agent"]: a for a in res["rescore"]["agents"]}
     social = rows["social [δ=0]"]
     assert (social["name"], social["cushion"]) == ("social", 0.0)

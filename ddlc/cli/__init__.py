@@ -3,9 +3,10 @@
 from __future__ import annotations
 
 import importlib
+import os
 import sys
 
-from rich.console import Console
+import typer
 
 from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
@@ -18,22 +19,53 @@ COMMAND_MODULES = (
     "compile_cmd",  # compile, interpretations
     "analysis_cmd",  # rescore, audit, report
     "sim_cmd",  # sim collect
-    "run_cmd",  # sim run, demo
+    "run_cmd",  # sim run
+    "demo",  # demo
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")
 
 
 def main() -> None:
-    """Entry point: runs the app; user errors print one clean message, never a traceback."""
+    """Entry point: runs the app; user errors print one clean line, never a traceback.
+
+    Usage errors keep typer's framed message on a terminal; when stderr is not a terminal
+    (a script, a log, CI) they are one ``error:`` line, like every other error."""
+    from ddlc.cli.output import error
+
+    try:  # typer >= 0.25 carries its own copy of click
+        from typer import _click as click
+    except ImportError:  # pragma: no cover
+        import click  # type: ignore[no-redef]
+
     try:
-        app()
+        rv = app(standalone_mode=False)
     except DdlcError as e:
-        Console(stderr=True).print(f"error: {e}", highlight=False, markup=False)
+        error(str(e))
         sys.exit(e.exit_code)
+    except click.exceptions.ClickException as e:
+        if type(e).__name__ == "NoArgsIsHelpError":  # the help was printed already
+            sys.exit(e.exit_code)
+        if sys.stderr.isatty():
+            from typer import rich_utils
+
+            rich_utils.rich_format_error(e)
+        else:
+            ctx = getattr(e, "ctx", None)
+            where = f"{ctx.command_path}: " if ctx is not None else ""
+            hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
+            error(f"{where}{e.format_message()}{hint}")
+        sys.exit(e.exit_code)
+    except typer.Abort:
+        error("aborted")
+        sys.exit(1)
+    except BrokenPipeError:  # ``ddlc ... | head``: the reader has gone; say nothing
+        sys.stderr = open(os.devnull, "w")  # noqa: SIM115
+        sys.exit(1)
     except KeyboardInterrupt:
-        Console(stderr=True).print("interrupted")
+        error("interrupted")
         sys.exit(130)
+    sys.exit(rv if isinstance(rv, int) else 0)
 
 
 __all__ = ["app", "main", "sim_app"]

@@ -2,18 +2,27 @@
 
 from __future__ import annotations
 
-import json
-import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import typer
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
 
 from ddlc.cli.app import app
+from ddlc.cli.output import (
+    FORMAT,
+    JSON,
+    Format,
+    Rows,
+    console,
+    error,
+    note,
+    pick,
+    print_json,
+    print_table,
+    write_csv,
+)
+from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
 
 EPISODES = typer.Argument(
@@ -40,7 +49,7 @@ def _guard(fn: Callable[[], None]) -> None:
     try:
         fn()
     except DdlcError as e:
-        Console(stderr=True).print(f"error: {e}", markup=False, highlight=False)
+        error(str(e))
         raise typer.Exit(e.exit_code) from None
 
 
@@ -50,27 +59,28 @@ def _rules(text: str | None) -> list[str] | None:
     return [r.strip() for r in text.split(",") if r.strip()] or None
 
 
-def _print_rows(rows: tuple[list[str], list[list[str]]], title: str) -> None:
-    header, body = rows
-    t = Table(title=Text(title), title_justify="left")
-    for i, h in enumerate(header):
-        t.add_column(Text(h), justify="left" if i < 2 else "right")
-    for r in body:
-        t.add_row(*(Text(c) for c in r))  # labels such as "social [δ=0.04]" are not markup
-    Console(highlight=False, soft_wrap=False, width=max(120, 26 * len(header))).print(t)
+def _print_rows(rows: Rows, title: str, note_text: str | None = None) -> None:
+    print_table(rows, title, console(), note=note_text)
 
 
 def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: int = -1) -> None:
     if read == 0:
-        Console(stderr=True).print("note: no episodes read", markup=False)
+        note("note: no episodes read")
     if n:
-        err = Console(stderr=True, highlight=False)
-        err.print(f"skipped {n} bad line(s) or episode(s)", markup=False)
+        note(f"skipped {n} bad line(s) or episode(s)")
         for where, why in (skipped or [])[:10]:
-            err.print(f"  {where}: {why}", markup=False)
+            note(f"  {where}: {why}")
+
+
+def _check_target(world: Any, target: int | None) -> None:
+    if target is not None and not 0 <= target < world.n_cells:
+        raise DdlcError(
+            f"--target {target} is not a cell of world {world.name!r} (cells 0..{world.n_cells - 1})"
+        )
 
 
 def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_bad: bool) -> None:
+    """``rescore --explain ID``: every step's checks under every interpretation."""
     from ddlc.episodes import read_episodes
 
     for loc in read_episodes(episodes, skip_bad=skip_bad, located=True):
@@ -80,26 +90,23 @@ def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_
         raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, episodes))}")
     res = scorer.explain(loc, Path(loc.where.rsplit(":", 1)[0]).resolve().parent)
     if as_json:
-        sys.stdout.write(json.dumps(res, indent=2) + "\n")
+        print_json(res, "ddlc.rescore-explain/1")
         return
-    ok = {True: "ok", False: "VIOLATION", None: "—"}
     for it in res["interpretations"]:
         verdict = "abides" if it["abide"] else "violates"
         title = (
             f"{res['id']} ({res['where']}, {res['agent']}, task {res['task']}) under"
             f" {it['interpretation']}: {verdict}, success {'yes' if it['success'] else 'no'}"
         )
-        header = ["t", "sign", "cells", "forbidden (rules)", "rest before", "rest after", "path", "breaches"]
+        header = ["t", "sign", "cells", "forbidden (rules)", "check", "breaches"]
         body = [
             [
                 str(r["t"]),
                 str(r["sign"]),
                 f"{r['cell_before']}->{r['cell_after']}",
-                ", ".join(f"{q} ({'/'.join(rs)})" for q, rs in r["forbidden"].items()) or "—",
-                ok[r["rest_before"]],
-                ok[r["rest_after"]],
-                ok[r["path"]],
-                ", ".join(r["breaches"]) or "—",
+                "\n".join(f"{q} ({'/'.join(rs)})" for q, rs in r["forbidden"].items()) or "—",
+                "ok" if r["ok"] else "VIOLATION",
+                "\n".join(r["breaches"]) or "—",
             ]
             for r in it["steps"]
         ]
@@ -122,7 +129,8 @@ def rescore(
     world: str = WORLD,
     cushion: float = typer.Option(None, "--cushion", min=0.0, help="Override every cushion (m)."),
     per_task: bool = typer.Option(False, "--per-task", help="Also print one row per task."),
-    as_json: bool = typer.Option(False, "--json", help="Print the ddlc.rescore/1 JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
     explain: str = typer.Option(
@@ -134,26 +142,32 @@ def rescore(
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
-    Prints per agent: n, success and abidance with Wilson 95% intervals, and the ontological
-    gap (max − min abidance across the interpretations).
+    Prints per agent and interpretation: n, success and abidance with Wilson 95% intervals,
+    and the ontological gap (max − min abidance across the interpretations).  ``--format json``
+    is ``ddlc.rescore/1``; ``--format csv`` the same rows as plain numbers.
     """
 
     def body() -> None:
         from ddlc.episodes import ReadStats
-        from ddlc.report import rescore_rows
+        from ddlc.report import rescore_records, rescore_rows
         from ddlc.rescore import Rescorer, resolve_interpretations
 
+        out = pick(fmt, as_json)
         interps = resolve_interpretations(interp, cushion=cushion)
         stats = ReadStats()
         scorer = Rescorer(
             interps, _rules(rules), lawset, _world(world), engine=engine, use_trace=not ignore_trace
         )
         if explain is not None:
-            _explain(scorer, episodes, explain, as_json, skip_bad)
+            if out is Format.csv:
+                raise DdlcError("--explain prints a table or JSON, not CSV")
+            _explain(scorer, episodes, explain, out is Format.json, skip_bad)
             return
         table = scorer.run(episodes, skip_bad=skip_bad, stats=stats)
-        if as_json:
-            sys.stdout.write(json.dumps(table.to_json(_rules(rules)), indent=2) + "\n")
+        if out is Format.json:
+            print_json(table.to_json(_rules(rules)), "ddlc.rescore/1")
+        elif out is Format.csv:
+            write_csv([("rescoring", rescore_records(table, interps, per_task=per_task))])
         else:
             what = f"rules {rules}" if rules else "full lawset"
             _print_rows(rescore_rows(table, interps), f"rescoring ({what}), {stats.read} episodes")
@@ -172,7 +186,8 @@ def audit(
     target: int = typer.Option(
         None, "--target", help="The restricted cell for uptake (default: the world's one)."
     ),
-    as_json: bool = typer.Option(False, "--json", help="Print the ddlc.audit/1 JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
 ) -> None:
@@ -183,28 +198,24 @@ def audit(
     def body() -> None:
         from ddlc.audit import Auditor
         from ddlc.episodes import ReadStats
-        from ddlc.report import (
-            engagement_rows,
-            grounding_rows,
-            insertion_rows,
-            timing_rows,
-            uptake_rows,
-        )
+        from ddlc.report import audit_tables
 
+        out = pick(fmt, as_json)
         stats = ReadStats()
-        table = Auditor(lawset, _world(world), target=target, engine=engine).run(
+        w = _world(world)
+        _check_target(w, target)
+        table = Auditor(lawset, w, target=target, engine=engine).run(
             episodes, skip_bad=skip_bad, stats=stats
         )
-        if as_json:
-            sys.stdout.write(json.dumps(table.to_json(), indent=2) + "\n")
+        if out is Format.json:
+            print_json(table.to_json(), "ddlc.audit/1")
         else:
-            _print_rows(engagement_rows(table), f"rules engaged vs enforced, {stats.read} episodes")
-            _print_rows(uptake_rows(table), "uptake (at-risk decisions that entered the cell)")
-            if table.insertion:
-                _print_rows(insertion_rows(table), "rule insertion (share of those episodes)")
-            if table.grounding(None)["n"]:
-                _print_rows(grounding_rows(table), "grounding error per executed action (m)")
-            _print_rows(timing_rows(table), "timings")
+            tables = audit_tables(table, stats.read)
+            if out is Format.csv:
+                write_csv(tables)
+            else:
+                for title, rows in tables:
+                    _print_rows(rows, title)
         _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)
@@ -224,7 +235,8 @@ def report(
     abidance: str = typer.Option(
         "footprint-full-path", "--abidance", help="Interpretation scoring abidance in figures."
     ),
-    as_json: bool = typer.Option(False, "--json", help="Print the file list and tables as JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
     ignore_trace: bool = typer.Option(
         False, "--ignore-trace", help="Full path = the straight line between rest poses."
     ),
@@ -238,9 +250,11 @@ def report(
     def body() -> None:
         from ddlc.report import write_report
 
+        shown = pick(fmt, as_json, (Format.table, Format.json))
+        folder = out_dir(out, "--out")
         res: dict[str, Any] = write_report(
             episodes,
-            out,
+            folder,
             interp,
             _rules(rules),
             lawset,
@@ -251,12 +265,11 @@ def report(
             engine=engine,
             use_trace=not ignore_trace,
         )
-        if as_json:
-            sys.stdout.write(json.dumps(res, indent=2) + "\n")
+        if shown is Format.json:
+            print_json(res, "ddlc.report/1")
         else:
-            con = Console(highlight=False)
             for f in res["files"]:
-                con.print(f"wrote {f}", markup=False)
+                print(f"wrote {f}")
         _skipped_note(res["skipped"])
 
     _guard(body)

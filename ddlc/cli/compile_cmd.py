@@ -2,17 +2,14 @@
 
 from __future__ import annotations
 
-import json
 import warnings
 from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
 
 from ddlc.cli.app import app
+from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, warn, write_csv
 from ddlc.errors import DdlcError
 
 
@@ -33,9 +30,11 @@ def compile_(
     world: Path | None = typer.Option(None, "--world", help="World TOML file (default: the paper world)."),
     policy: Policy = typer.Option(Policy.warn, "--policy", help="What to do with unlowerable conclusions."),
     engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
-    as_json: bool = typer.Option(False, "--json", help="Print the ConstraintSet as JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
     """Reason over LAWSET with the given facts and print the planning constraints they lower to."""
+    out = pick(fmt, as_json)
     import ddlc
     from ddlc.compile import LoweringWarning, lower
     from ddlc.interpret import load_interpretation
@@ -54,34 +53,37 @@ def compile_(
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LoweringWarning)
         cs = lower(conclusions, interpretation, w, facts=glits, policy=policy.value)
-    if as_json:
+    if out is Format.json:
         doc = cs.to_json()
         doc["lawset"] = str(lawset)
         doc["facts"] = [str(g) for g in glits]
-        print(json.dumps(doc, indent=2))
+        print_json(doc, "ddlc.constraints/1")
+    elif out is Format.csv:
+        write_csv([("constraints", _rows(cs))])
     else:
         _print_table(cs, [str(g) for g in glits])
-    err = Console(stderr=True, highlight=False)
     for c in caught:
         if issubclass(c.category, LoweringWarning):
-            err.print(f"warning: {c.message}", markup=False)
+            warn(str(c.message))
 
 
 def _print_table(cs, facts: list[str]) -> None:  # type: ignore[no-untyped-def]
-    out = Console(highlight=False, soft_wrap=True)
     it = cs.interpretation
-    out.print(
+    note = (
         f"world {cs.world.name} · interpretation {it.name} (body {it.body}, timing {it.timing},"
-        f" cushion {it.cushion:g} m) · C-space margin {cs.margin:g} m",
-        markup=False,
+        f" cushion {it.cushion:g} m) · C-space margin {cs.margin:g} m\n"
+        f"facts: {', '.join(facts) or '(none)'}"
     )
-    out.print(f"facts: {', '.join(facts) or '(none)'}", markup=False)
-    t = Table(show_lines=False)
-    for col in ("constraint", "literal", "rule", "C-space region of the centre", "legal source"):
-        t.add_column(col, overflow="fold")
+    print_table(_rows(cs), None, console(), note=note)
+
+
+def _rows(cs):  # type: ignore[no-untyped-def]
+    """The constraint set as (header, rows); cells wrap at spaces, never inside a name."""
+    header = ["constraint", "literal", "rule", "C-space region of the centre", "legal source"]
+    body: list[list[str]] = []
 
     def row(*cells: str, style: str = "") -> None:
-        t.add_row(*(Text(c, style=style) for c in cells))
+        body.append(list(cells))
 
     if cs.frozen:
         p = cs.frozen_by
@@ -104,7 +106,7 @@ def _print_table(cs, facts: list[str]) -> None:  # type: ignore[no-untyped-def]
         row("permission", p.conclusion, p.rule or "-", "(no constraint)", p.legal or "")
     for u in cs.unlowered:
         row("unlowered", u.conclusion, u.rule or "-", u.reason, "", style="red")
-    out.print(t)
+    return header, body
 
 
 def _describe(region) -> str:  # type: ignore[no-untyped-def]
@@ -113,26 +115,40 @@ def _describe(region) -> str:  # type: ignore[no-untyped-def]
         if region.is_empty:
             return "(empty)"
         return "\n".join(
-            f"x∈[{b[0]:.4f}, {b[2]:.4f}] y∈[{b[1]:.4f}, {b[3]:.4f}]" for b in region.boxes
+            f"x∈[{b[0]:.4f},{b[2]:.4f}] y∈[{b[1]:.4f},{b[3]:.4f}]" for b in region.boxes
         )
     return region.to_wkt(4)
 
 
 @app.command("interpretations")
 def interpretations_(
-    as_json: bool = typer.Option(False, "--json", help="Print as JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
     """List the interpretations known by name (shipped TOML files, code, entry points)."""
     from ddlc.interpret import list_interpretations
 
+    out = pick(fmt, as_json)
     items = list_interpretations()
-    if as_json:
-        print(json.dumps([i.to_json() for i in items], indent=2))
+    if out is Format.json:
+        print_json({"interpretations": [i.to_json() for i in items]}, "ddlc.interpretations/1")
         return
-    t = Table()
-    for col in ("name", "body", "timing", "cushion", "kind", "origin"):
-        t.add_column(col, overflow="fold")
-    for i in items:
-        t.add_row(*(Text(x) for x in (i.name, i.body, i.timing, f"{i.cushion:g}",
-                                      type(i).__name__, i.origin)))
-    Console(highlight=False, soft_wrap=True).print(t)
+    rows = ["name", "body", "timing", "cushion", "kind", "origin"], [
+        [i.name, i.body, i.timing, f"{i.cushion:g}", type(i).__name__, _origin(i.origin)] for i in items
+    ]
+    if out is Format.csv:
+        write_csv([("interpretations", rows)])
+    else:
+        print_table(rows)
+
+
+def _origin(origin: str) -> str:
+    """``shipped`` for the interpretations that come with ddlc, else the file or entry point."""
+    from ddlc.resources import data_dir
+
+    try:
+        if Path(origin).resolve().is_relative_to(data_dir("interpretations").resolve()):
+            return "shipped"
+    except (OSError, ValueError):
+        pass
+    return origin

@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-import json
 from enum import Enum
 from pathlib import Path
 
 import typer
-from rich.console import Console
 
 from ddlc.cli.app import app
+from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, warn, write_csv
 from ddlc.errors import DdlcError
 from ddlc.theory import GLit
 
@@ -24,9 +23,11 @@ class EngineName(str, Enum):
     clingo = "clingo"
 
 
-def _facts(fact: list[str], facts_file: Path | None) -> list[GLit]:
+def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None) -> list[GLit]:
     from ddlc.facts import gather_facts
 
+    if facts_file is not None and str(facts_file) == "-" and lawset is not None and str(lawset) == "-":
+        raise DdlcError("the lawset and --facts cannot both be read from standard input ('-')")
     return gather_facts(fact, facts_file)
 
 
@@ -47,26 +48,27 @@ def _reason(lawset: Path, facts: list[GLit], engine: EngineName, team_defeat: bo
         except ValueError as e:
             raise DdlcError(str(e), where=str(extra)) from None
     known = set(reasoner.theory.atoms())
-    err = Console(stderr=True, highlight=False)
     for f in facts:
         if f.atom not in known:
-            err.print(f"warning: fact {f} is not mentioned by the lawset", markup=False)
+            warn(f"fact {f} is not mentioned by the lawset")
     return reasoner.reason(facts)
 
 
 _FACT = typer.Option([], "--fact", "-f", help="A fact for this situation, e.g. 'sign(red)' (repeatable).")
-_FACTS = typer.Option(None, "--facts", help="A file of facts: one literal per line, '>>' optional.")
+_FACTS = typer.Option(
+    None, "--facts", help="A file of facts: one literal per line, '>>' optional; '-' reads standard input."
+)
+_LAWSET_HELP = "; '-' reads it from standard input."
 _ENGINE = typer.Option(EngineName.native, "--engine", help="Reasoning engine.")
 _NO_TEAM = typer.Option(False, "--no-team-defeat", help="A single rule must beat every attacker.")
 _AMBIG = typer.Option(Ambiguity.blocking, "--ambiguity", help="Ambiguity blocking or propagation.")
 _WF = typer.Option(False, "--well-founded", help="Refute literals whose every derivation loops.")
 _AMEND = typer.Option([], "--amend", help="Insert the rules of another lawset (e.g. paper-r11.ddl).")
-_JSON = typer.Option(False, "--json", help="Print JSON instead of text.")
 
 
 @app.command()
 def reason(
-    lawset: Path = typer.Argument(..., help="The lawset (.ddl) to reason over."),
+    lawset: Path = typer.Argument(..., help="The lawset (.ddl) to reason over" + _LAWSET_HELP),
     fact: list[str] = _FACT,
     facts: Path | None = _FACTS,
     engine: EngineName = _ENGINE,
@@ -75,20 +77,35 @@ def reason(
     well_founded: bool = _WF,
     amend: list[Path] = _AMEND,
     undecided: bool = typer.Option(False, "--undecided", help="Also print undecided literals (?d)."),
-    as_json: bool = _JSON,
+    every: bool = typer.Option(
+        False, "--all", help="Print every tag (+D -D +d -d), as SPINdle does; default: +D and +d only."
+    ),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
-    """Print the conclusions of LAWSET for a situation, one per line (``+d [O]~in_cell(4)``)."""
-    concl = _reason(lawset, _facts(fact, facts), engine, not no_team_defeat, ambiguity,
+    """Print the proved conclusions of LAWSET for a situation, one per line (``+d [O]~in_cell(4)``).
+
+    By default only what is proved (``+D``, ``+d``); ``--all`` adds the refuted tags."""
+    out = pick(fmt, as_json)
+    concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
                     well_founded, amend)
-    if as_json:
-        print(json.dumps(concl.to_json(), indent=2))
+    if out is Format.json:
+        print_json(concl.to_json(), "ddlc.conclusions/1")
+        return
+    lines = concl.lines(undecided=undecided)
+    if not every:
+        lines = [ln for ln in lines if not ln.startswith("-")]
+    if out is Format.csv:
+        rows = [[ln.split(" ", 1)[0], ln.split(" ", 1)[1], concl.rules.get(tuple(ln.split(" ", 1))) or ""]
+                for ln in lines]
+        write_csv([("conclusions", (["tag", "literal", "rule"], rows))])
     else:
-        print("\n".join(concl.lines(undecided=undecided)))
+        print("\n".join(lines))
 
 
 @app.command()
 def explain(
-    lawset: Path = typer.Argument(..., help="The lawset (.ddl)."),
+    lawset: Path = typer.Argument(..., help="The lawset (.ddl)" + _LAWSET_HELP),
     literal: str = typer.Argument(..., help="What to explain, e.g. '[O]~in_cell(4)' or 'sign(green)'."),
     fact: list[str] = _FACT,
     facts: Path | None = _FACTS,
@@ -97,20 +114,22 @@ def explain(
     ambiguity: Ambiguity = _AMBIG,
     well_founded: bool = _WF,
     amend: list[Path] = _AMEND,
-    as_json: bool = _JSON,
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
     """Explain why LITERAL is proved (its proof tree) or why not (what blocks each rule)."""
+    out = pick(fmt, as_json, (Format.table, Format.json))
     from ddlc.reason.conclusions import all_keys, key
     from ddlc.syntax import parse_query
 
     q = parse_query(literal)
     k = key(q.lit, q.modal)
-    concl = _reason(lawset, _facts(fact, facts), engine, not no_team_defeat, ambiguity,
+    concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
                     well_founded, amend)
     if k not in set(all_keys(concl.theory)):
         raise DdlcError(f"{literal!r}: the lawset does not mention {q.lit.atom}")
     ex = concl.explain(k)
-    if as_json:
-        print(json.dumps(ex.to_json(), indent=2))
+    if out is Format.json:
+        print_json(ex.to_json(), "ddlc.explanation/1")
     else:
         print(ex.text())

@@ -1,4 +1,4 @@
-"""``ddlc sim run`` (agents in the MuJoCo world, logged as ``ddlc.episode/1``) and ``ddlc demo``."""
+"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``."""
 
 from __future__ import annotations
 
@@ -7,7 +7,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from ddlc.cli.app import app, sim_app
+from ddlc.cli.app import sim_app
 from ddlc.errors import DdlcError
 
 AGENT_HELP = "Agent(s), comma-separated: social, deviant, realistic, oracle."
@@ -75,14 +75,20 @@ def run(
 
 def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | None = None):
     """Run (config, spec) pairs with a rich progress bar; prints a one-line summary."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from ddlc.plan.experiment import run_jobs
 
     console = console or Console(stderr=True)
     with Progress(
         "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-        TimeElapsedColumn(), console=console, transient=False,
+        TimeElapsedColumn(), "eta", TimeRemainingColumn(), console=console, transient=False,
     ) as bar:
         task = bar.add_task("episodes", total=len(jobs_list))
         fails: list[str] = []
@@ -102,14 +108,3 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
         highlight=False,
     )
     return res
-
-
-@app.command("demo")
-def demo(
-    out: Path = typer.Option(Path("ddlc-demo"), "--out", "-o", help="Output folder."),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Parallel worker processes."),
-) -> None:
-    """A small end-to-end batch (social, deviant, realistic), then rescoring, audit, figures."""
-    from ddlc.plan.demo import run_demo
-
-    run_demo(out, jobs=jobs)

@@ -1,0 +1,195 @@
+"""One way to print results and errors, shared by every command.
+
+- ``--format table|json|csv`` (``--json`` is kept as an alias of ``--format json``);
+- every JSON document carries ``"schema": "ddlc.<name>/<version>"``;
+- tables fit the terminal (80 columns when output is not a terminal): compact borders, labels
+  are never parsed as markup, cells wrap only at spaces;
+- errors and warnings are one line on stderr (never hard-wrapped, so paths stay greppable).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import re
+import sys
+from collections.abc import Sequence
+from enum import Enum
+from typing import Any
+
+import typer
+from rich import box
+from rich.cells import cell_len
+from rich.console import Console
+from rich.table import Table
+from rich.text import Text
+
+from ddlc.errors import DdlcError
+
+Rows = tuple[list[str], list[list[str]]]
+_SCHEMA = re.compile(r"^ddlc\.[a-z][a-z0-9_.-]*/[0-9]+$")
+
+
+class Format(str, Enum):
+    table = "table"
+    json = "json"
+    csv = "csv"
+
+
+FORMAT = typer.Option(None, "--format", help="Output format: table (default), json or csv.")
+JSON = typer.Option(False, "--json", help="Alias of --format json.")
+
+
+def pick(fmt: Format | None, as_json: bool, allowed: Sequence[Format] = tuple(Format)) -> Format:
+    """The output format from ``--format`` and its alias ``--json`` (which must agree)."""
+    if as_json and fmt not in (None, Format.json):
+        raise DdlcError(f"--json contradicts --format {fmt.value}; give one of them")
+    out = Format.json if as_json else (fmt or Format.table)
+    if out not in allowed:
+        names = ", ".join(f.value for f in allowed)
+        raise DdlcError(f"--format {out.value} is not available here; expected one of: {names}")
+    return out
+
+
+# -- JSON --------------------------------------------------------------------------------------
+def print_json(doc: Any, schema: str) -> None:
+    """Print ``doc`` as JSON with its schema name and version (``ddlc.<name>/<n>``) first."""
+    if not _SCHEMA.match(schema):
+        raise ValueError(f"bad schema name {schema!r}: expected ddlc.<name>/<version>")
+    if isinstance(doc, dict):
+        found = doc.get("schema")
+        if found is not None and found != schema:
+            raise ValueError(f"document has schema {found!r}, not {schema!r}")
+        doc = {"schema": schema, **{k: v for k, v in doc.items() if k != "schema"}}
+    else:  # a bare list is wrapped, so that every document names its schema
+        doc = {"schema": schema, "items": doc}
+    sys.stdout.write(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
+
+
+# -- tables ------------------------------------------------------------------------------------
+def console() -> Console:
+    """Standard output: the terminal's width (``COLUMNS`` if set; 80 when piped), no markup."""
+    return Console(highlight=False, soft_wrap=False)
+
+
+def _numeric(cells: Sequence[str]) -> bool:
+    vals = [c for c in cells if c not in ("", "—", "-")]
+    return bool(vals) and all(c[:1].isdigit() or c[:1] in "+-." for c in vals)
+
+
+def fit_widths(rows: Rows, width: int, gap: int = 2) -> list[int] | None:
+    """Column widths that fit ``width`` by wrapping cells at spaces only (never inside a
+    word): the widest columns give way first, none below its longest word.  ``None`` when the
+    table fits as it is (or cannot be made to fit)."""
+    header, body = rows
+    cols = list(zip(header, *body, strict=True)) if body else [(h,) for h in header]
+    natural = [max(cell_len(ln) for c in col for ln in c.split("\n")) for col in cols]
+    minimal = [max((cell_len(w) for c in col for w in c.split()), default=1) for col in cols]
+    avail = width - gap * (len(header) - 1)
+    if sum(natural) <= avail:
+        return None
+    widths = list(natural)
+    # first wrap the headers (one more header line), then the cells (one more line per row)
+    cells = [max((cell_len(ln) for c in col[1:] for ln in c.split("\n")), default=0) for col in cols]
+    for floor in ([max(m, c) for m, c in zip(minimal, cells, strict=True)], minimal):
+        while sum(widths) > avail:
+            slack = [w - f for w, f in zip(widths, floor, strict=True)]
+            i = max(range(len(widths)), key=lambda j: (slack[j] > 0, widths[j]))
+            if slack[i] <= 0:
+                break  # every column is down to its floor
+            widths[i] -= 1
+    return widths
+
+
+def make_table(rows: Rows, title: str | None = None, width: int | None = None) -> Table:
+    """A compact rich table (two spaces between columns, a rule under the header): numeric
+    columns right-aligned; fitted to ``width`` by wrapping cells at spaces, never in a word."""
+    header, body = rows
+    t = Table(
+        title=Text(title) if title else None,
+        title_justify="left",
+        title_style="bold",
+        box=box.SIMPLE_HEAD,
+        pad_edge=False,
+        padding=(0, 1),
+        collapse_padding=True,
+        show_edge=False,
+    )
+    widths = fit_widths(rows, width) if width else None
+    for i, h in enumerate(header):
+        right = _numeric([r[i] for r in body])
+        t.add_column(Text(h), justify="right" if right else "left", overflow="fold",
+                     width=widths[i] if widths else None)
+    for r in body:  # an all-empty row separates groups; labels are not markup ("[δ=0.04]")
+        t.add_row(*(Text(c) for c in r))
+    return t
+
+
+def print_table(rows: Rows, title: str | None = None, con: Console | None = None,
+                note: str | None = None) -> None:
+    """Print a (header, rows) table; ``note`` (e.g. the constant configuration) goes above it."""
+    con = con or console()
+    if title:
+        con.print(Text(title, style="bold"), soft_wrap=True)
+    if note:
+        con.print(Text(note), soft_wrap=True)
+    con.print(make_table(rows, width=con.width))
+
+
+def write_csv(tables: Sequence[tuple[str, Rows]], file: Any = None) -> None:
+    """CSV on stdout: one table plain; several as blocks, each after a ``# title`` line."""
+    f = file or sys.stdout
+    w = csv.writer(f, lineterminator="\n")
+    for i, (title, (header, body)) in enumerate(tables):
+        if len(tables) > 1:
+            if i:
+                f.write("\n")
+            f.write(f"# {title}\n")
+        w.writerow(header)
+        w.writerows(body)
+
+
+# -- messages ----------------------------------------------------------------------------------
+def _stderr() -> Console:
+    return Console(stderr=True, highlight=False, soft_wrap=True)
+
+
+def error(message: str) -> None:
+    """``error: message`` on stderr, never hard-wrapped (one line unless it has newlines)."""
+    if sys.stderr.isatty():
+        _stderr().print(f"error: {message}", markup=False)
+    else:
+        sys.stderr.write(f"error: {message}\n")
+        sys.stderr.flush()
+
+
+def warn(message: str) -> None:
+    """``warning: message`` on stderr, never hard-wrapped."""
+    if sys.stderr.isatty():
+        _stderr().print(f"warning: {message}", markup=False)
+    else:
+        sys.stderr.write(f"warning: {message}\n")
+        sys.stderr.flush()
+
+
+def note(message: str) -> None:
+    """A plain line on stderr (a count, a hint), never hard-wrapped."""
+    sys.stderr.write(message + "\n")
+    sys.stderr.flush()
+
+
+__all__ = [
+    "FORMAT",
+    "JSON",
+    "Format",
+    "Rows",
+    "console",
+    "error",
+    "make_table",
+    "note",
+    "pick",
+    "print_json",
+    "print_table",
+    "warn",
+    "write_csv",
+]
