@@ -21,6 +21,7 @@ COMMAND_MODULES = (
     "sim_cmd",  # sim collect
     "run_cmd",  # sim run
     "demo",  # demo
+    "sweep_cmd",  # calibrate, sweep, reproduce
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")
