@@ -412,6 +412,8 @@ def test_cli_reason_text_and_json(tmp_path) -> None:
     res = runner.invoke(app, args)
     assert res.exit_code == 0, res.output
     lines = res.output.splitlines()
+    assert "+d [O]~moving" in lines and "-d [O]in_cell(8)" not in lines  # proved only
+    lines = runner.invoke(app, [*args, "--all"]).output.splitlines()
     assert "+d [O]~moving" in lines and "-d [O]in_cell(8)" in lines
     res = runner.invoke(app, [*args, "--json"])
     js = json.loads(res.output)
