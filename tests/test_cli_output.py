@@ -122,6 +122,9 @@ def test_every_json_names_its_schema_and_json_is_an_alias(tmp_path: Path) -> Non
         "ddlc.explanation/1": ["explain", PAPER, "[O]~in_cell(4)", *SITUATION],
         "ddlc.constraints/1": ["compile", PAPER, *SITUATION],
         "ddlc.interpretations/1": ["interpretations"],
+        "ddlc.engines/1": ["engines"],
+        "ddlc.models/1": ["sim", "models"],
+        "ddlc.agents/1": ["sim", "agents"],
         "ddlc.rescore/1": ["rescore", str(logs)],
         "ddlc.audit/1": ["audit", str(logs)],
         "ddlc.report/1": ["report", str(logs), "--out", str(tmp_path / "rep")],
@@ -167,7 +170,7 @@ def test_tables_fit_80_columns_without_breaking_words(tmp_path: Path) -> None:
     logs = _logs(tmp_path, agents=("social", "deviant", "realistic"))
     env = {"COLUMNS": "80"}
     for args in (["rescore", str(logs)], ["rescore", str(logs), "--per-task"], ["audit", str(logs)],
-                 ["interpretations"], ["compile", PAPER, *SITUATION]):
+                 ["interpretations"], ["engines"], ["sim", "models"], ["compile", PAPER, *SITUATION]):
         r = runner.invoke(app, args, env=env)
         assert r.exit_code == 0, (args, r.output)
         body = [ln for ln in r.stdout.splitlines() if not ln.startswith(("world ", "facts:"))]

@@ -10,7 +10,6 @@ import typer
 
 from ddlc.cli.app import app
 from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, warn, write_csv
-from ddlc.errors import DdlcError
 
 
 class Policy(str, Enum):
@@ -29,7 +28,7 @@ def compile_(
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion δ in metres (overrides)."),
     world: Path | None = typer.Option(None, "--world", help="World TOML file (default: the paper world)."),
     policy: Policy = typer.Option(Policy.warn, "--policy", help="What to do with unlowerable conclusions."),
-    engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
+    engine: str = typer.Option("native", "--engine", help="Reasoning engine (see `ddlc engines`)."),
     fmt: Format | None = FORMAT,
     as_json: bool = JSON,
 ) -> None:
@@ -41,8 +40,7 @@ def compile_(
     from ddlc.reason import ENGINES, Reasoner
     from ddlc.world import load_world
 
-    if engine not in ENGINES:
-        raise DdlcError(f"unknown engine {engine!r}; expected one of: {', '.join(ENGINES)}")
+    ENGINES.get(engine)
     from ddlc.facts import gather_facts
 
     glits = gather_facts(fact, facts)
