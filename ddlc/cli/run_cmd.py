@@ -1,4 +1,4 @@
-"""``ddlc sim run`` (agents in the MuJoCo world, logged as ``ddlc.episode/1``) and ``ddlc demo``."""
+"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``."""
 
 from __future__ import annotations
 
@@ -8,6 +8,7 @@ import typer
 from rich.console import Console
 
 from ddlc.cli.app import app, sim_app
+from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError
 from ddlc.plan.agents import AGENTS
 from ddlc.plan.models import MODELS
@@ -90,14 +91,20 @@ def run(
 
 def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | None = None):
     """Run (config, spec) pairs with a rich progress bar; prints a one-line summary."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from ddlc.plan.experiment import run_jobs
 
     console = console or Console(stderr=True)
     with Progress(
         "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-        TimeElapsedColumn(), console=console, transient=False,
+        TimeElapsedColumn(), "eta", TimeRemainingColumn(), console=console, transient=False,
     ) as bar:
         task = bar.add_task("episodes", total=len(jobs_list))
         fails: list[str] = []
@@ -119,51 +126,33 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
     return res
 
 
-def _registry_table(reg: Registry, as_json: bool) -> None:
-    import json
-
-    from rich.table import Table
-
+def _registry_table(reg: Registry, fmt: Format | None, as_json: bool) -> None:
+    out = pick(fmt, as_json)
     entries = list(reg)
-    if as_json:
-        print(json.dumps([{"name": e.name, "help": e.help, "origin": e.origin} for e in entries],
-                         indent=2))
+    if out is Format.json:
+        items = [{"name": e.name, "help": e.help, "origin": e.origin} for e in entries]
+        print_json({"entries": items}, f"ddlc.{reg.kind.replace(' ', '-')}s/1")
         return
-    t = Table()
-    for col in ("name", "description", "origin"):
-        t.add_column(col, overflow="fold")
-    for e in entries:
-        t.add_row(e.name, e.help, e.origin)
-    Console(highlight=False, soft_wrap=True).print(t)
-
-
-_JSON = typer.Option(False, "--json", help="Print as JSON.")
+    rows = ["name", "description", "origin"], [[e.name, e.help, e.origin] for e in entries]
+    if out is Format.csv:
+        write_csv([(reg.kind, rows)])
+    else:
+        print_table(rows)
 
 
 @sim_app.command("models")
-def models_(as_json: bool = _JSON) -> None:
+def models_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the world models known by name (built-in and entry points ``ddlc.models``)."""
-    _registry_table(MODELS, as_json)
+    _registry_table(MODELS, fmt, as_json)
 
 
 @sim_app.command("agents")
-def agents_(as_json: bool = _JSON) -> None:
+def agents_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the agent types."""
-    _registry_table(AGENTS, as_json)
+    _registry_table(AGENTS, fmt, as_json)
 
 
 @app.command("engines")
-def engines_(as_json: bool = _JSON) -> None:
+def engines_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the reasoning engines."""
-    _registry_table(ENGINES, as_json)
-
-
-@app.command("demo")
-def demo(
-    out: Path = typer.Option(Path("ddlc-demo"), "--out", "-o", help="Output folder."),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Parallel worker processes."),
-) -> None:
-    """A small end-to-end batch (social, deviant, realistic), then rescoring, audit, figures."""
-    from ddlc.plan.demo import run_demo
-
-    run_demo(out, jobs=jobs)
+    _registry_table(ENGINES, fmt, as_json)
