@@ -234,6 +234,9 @@ class Auditor:
                 raise DdlcError(f"world {world.name!r} has no single restricted cell; give the"
                                 " target cell (--target)")
             target = restricted[0]
+        if not 0 <= int(target) < world.n_cells:
+            raise DdlcError(f"--target {target} is not a cell of world {world.name!r}"
+                            f" (cells 0..{world.n_cells - 1})")
         self.target = int(target)
         self.target_lit = f"in_cell({self.target})"
         if hasattr(self, "table"):

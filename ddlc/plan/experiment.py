@@ -64,8 +64,8 @@ class RunConfig:
                 raise DdlcError(f"unknown experiment {self.experiment!r}; expected one of: "
                                 f"{', '.join(EXPERIMENTS)} (or give a scenario)")
             object.__setattr__(self, "scenario", f"paper-{self.experiment}")
-        else:
-            object.__setattr__(self, "experiment", self.spec().experiment)
+        else:  # the label the scenario logs (its own files; overrides are checked later)
+            object.__setattr__(self, "experiment", _scenario(self.scenario, None, None).experiment)
         MODELS.get(self.model)
         agent_named(self.agent)
         for name, v in (("samples", self.samples), ("strokes", self.strokes),
