@@ -1,4 +1,8 @@
-"""The abstract syntax of a lawset: immutable dataclasses that keep their source spans.
+"""The abstract syntax of a lawset: dataclasses that keep their source spans.
+
+Nodes are values: hashable, compared by content, never changed after construction (treat them
+as immutable; they are not ``frozen`` because a frozen dataclass costs three times as much to
+build, and the front end builds millions of them for a large lawset).
 
 Spans are excluded from equality, so ``parse(print(ast)) == ast`` compares meaning and
 layout (statements, comments, blank lines), not positions.  Nothing here is ground: rules are
@@ -10,7 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Span:
     """A region of a source file; lines and columns are 1-based, ``end_col`` exclusive."""
 
@@ -30,7 +34,7 @@ def _span() -> Span:
     return field(default=NO_SPAN, compare=False, repr=False)  # type: ignore[return-value]
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Const:
     """A constant term: an integer or a lower-case name."""
 
@@ -40,7 +44,7 @@ class Const:
         return str(self.value)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Var:
     """A variable term (capitalised name), grounded over a declared domain."""
 
@@ -53,7 +57,7 @@ class Var:
 Term = Const | Var
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Atom:
     pred: str
     args: tuple[Term, ...] = ()
@@ -72,7 +76,7 @@ class Atom:
         return f"{self.pred}({', '.join(str(a) for a in self.args)})"
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Literal:
     atom: Atom
     negated: bool = False
@@ -82,7 +86,7 @@ class Literal:
         return ("~" if self.negated else "") + str(self.atom)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class BodyElem:
     """A body element: plain ``l``, modal ``[O]l``/``[P]l``/``[F]l``, or negated modal ``~[O]l``."""
 
@@ -97,7 +101,7 @@ class BodyElem:
         return ("~" if self.modal_negated else "") + f"[{self.modal}]" + str(self.literal)
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Annotation:
     """``@key value`` before a rule; ``quoted`` records whether the value was a string."""
 
@@ -108,14 +112,14 @@ class Annotation:
 
 
 # -- statements ------------------------------------------------------------------------------
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Fact:
     literal: Literal
     comment: str | None = None
     span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Rule:
     """``label: body ARROW [mode] head``; ``kind`` is strict | defeasible | defeater;
     ``mode`` is None | "O" | "P" | "F"; ``head`` has several literals for a ⊗ chain."""
@@ -137,7 +141,7 @@ class Rule:
         return None
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Superiority:
     """``stronger > weaker`` (``weaker < stronger`` parses to the same value)."""
 
@@ -149,7 +153,7 @@ class Superiority:
     weaker_span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Conflict:
     """Literals declared pairwise incompatible (besides ``l`` vs ``~l``)."""
 
@@ -158,7 +162,7 @@ class Conflict:
     span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Domain:
     """``domain name = lo..hi`` (``values`` is None, ``lo``/``hi`` set) or ``= {a, b, 1}``."""
 
@@ -176,7 +180,7 @@ class Domain:
         return tuple(Const(i) for i in range(self.lo, self.hi + 1))
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Signature:
     """``pred(dom1, dom2)``: the domain of each argument position."""
 
@@ -192,7 +196,7 @@ class Signature:
         return self.pred + (f"({', '.join(self.domains)})" if self.domains else "")
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class PredDecl:
     """``pred ...`` (``is_input`` False) or ``input ...`` (atoms supplied by perception)."""
 
@@ -202,14 +206,14 @@ class PredDecl:
     span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Include:
     path: str
     comment: str | None = None
     span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Comment:
     """A line holding only a comment (text includes the ``#``/``%`` marker)."""
 
@@ -217,7 +221,7 @@ class Comment:
     span: Span = _span()
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Blank:
     """One or more empty lines (the printer writes one)."""
 
@@ -227,7 +231,7 @@ class Blank:
 Statement = Fact | Rule | Superiority | Conflict | Domain | PredDecl | Include | Comment | Blank
 
 
-@dataclass(frozen=True, slots=True)
+@dataclass(slots=True, unsafe_hash=True)
 class Module:
     """One parsed file: its statements in order (annotations already attached to rules)."""
 

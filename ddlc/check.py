@@ -215,7 +215,8 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
                 or "declare it as an input, add a fact, or add a rule that concludes it"))
     # W203: unused declarations
     used_preds: set[str] = set()
-    for m in law.modules:
+    declared = {sig.pred for sig in law.declarations.signatures.values()}
+    for m in law.modules if declared and "W203" not in allow else ():
         for s in m.statements:
             lits: list[ast.Literal] = []
             if isinstance(s, ast.Rule):
@@ -224,7 +225,7 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
                 lits = [s.literal]
             elif isinstance(s, ast.Conflict):
                 lits = list(s.literals)
-            used_preds.update(lit.atom.signature for lit in lits)
+            used_preds.update(lit.atom.signature for lit in lits if lit.atom.pred in declared)
     used_domains = {d for sig in law.declarations.signatures.values() for d in sig.domains}
     for name, dom in law.declarations.domains.items():
         if name not in used_domains and "W203" not in allow:

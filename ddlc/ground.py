@@ -120,6 +120,9 @@ def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagno
     return decls
 
 
+_KIND = {k.value: k for k in Kind}
+
+
 def _atom_text(pred: str, args: Iterable[object]) -> str:
     a = list(args)
     return pred if not a else f"{pred}({','.join(str(x) for x in a)})"
@@ -242,7 +245,51 @@ class Grounder:
             ok = False
         return ok
 
+    def _ground_plain(self, r: ast.Rule) -> GRule | None:
+        """The one ground rule of a rule without variables in an ordinary form, built directly
+        (the general path below gives the same rule); None when the general path is needed."""
+        if len(r.head) != 1 or (r.mode is not None and r.kind != "defeasible"
+                                and (r.kind == "strict" or r.mode == "P")):
+            return None
+        Var = ast.Var  # noqa: N806
+        for b in r.body:
+            for a in b.literal.atom.args:
+                if type(a) is Var:
+                    return None
+        h = r.head[0]
+        for a in h.atom.args:
+            if type(a) is Var:
+                return None
+        if self.decls.by_name:
+            for b in r.body:
+                self._check_atom(b.literal.atom)
+            self._check_atom(h.atom)
+        body = []
+        for b in r.body:
+            atom = b.literal.atom
+            text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
+            modal = b.modal
+            if modal is None:
+                body.append(GBody(GLit(text, b.literal.negated)))
+            elif modal == "F":
+                body.append(GBody(GLit(text, not b.literal.negated), "O", b.modal_negated))
+            else:
+                body.append(GBody(GLit(text, b.literal.negated), modal, b.modal_negated))
+        atom = h.atom
+        text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
+        mode = r.mode
+        neg = h.negated
+        if mode == "F":
+            mode, neg = "O", not neg
+        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
+        annotations = tuple((a.key, a.value or "") for a in r.annotations) if r.annotations else ()
+        return GRule(r.label, r.label, _KIND[r.kind], mode, tuple(body), (GLit(text, neg),), src,
+                     annotations)
+
     def ground_rule(self, r: ast.Rule) -> list[GRule]:
+        plain = self._ground_plain(r)
+        if plain is not None:
+            return [plain]
         for b in r.body:
             self._check_atom(b.literal.atom)
         for h in r.head:
@@ -347,8 +394,11 @@ class Grounder:
     def _superiority(self, sups: list[ast.Superiority], labels: dict[str, ast.Rule],
                      rules: list[GRule]) -> tuple[tuple[str, str], ...]:
         ids: dict[str, list[str]] = defaultdict(list)
-        for r in rules:
-            ids[r.label].append(r.id)
+        named = {x for s in sups for x in (s.stronger, s.weaker)}
+        if named:
+            for r in rules:
+                if r.label in named:
+                    ids[r.label].append(r.id)
         graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
         for s in sups:
             ok = True

@@ -7,6 +7,7 @@ rescorer: it raises :class:`~ddlc.errors.DdlcError` when the lawset has errors.
 
 from __future__ import annotations
 
+import gc
 import hashlib
 import os
 import stat
@@ -130,12 +131,23 @@ def analyse(path: str | Path, timings: dict[str, float] | None = None,
     ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
     seconds spent in ``parse`` (reading and parsing every file), ``ground`` and ``check``.
     """
+    # The front end builds millions of small acyclic objects: the cyclic collector would
+    # rescan them over and over (a third of the time at 10^5 rules) and free nothing.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _analyse(Path(path), timings, limits)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> Lawset:
     from ddlc.check import check_lawset
 
     clock = time.perf_counter
     t0 = clock()
 
-    root = Path(path)
     diags: list[Diagnostic] = []
     modules: list[ast.Module] = []
     sources: dict[str, list[str]] = {}

@@ -341,12 +341,121 @@ def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[D
     return node, diags
 
 
+# -- the fast path ------------------------------------------------------------------------------
+# Most lines of a large lawset are plain rules, facts and superiorities.  For those, a few
+# compiled regular expressions build the AST directly (no token stream, no parse tree), with the
+# same nodes and the same spans as the Lark grammar; anything they do not recognise in full (a
+# declaration, an annotation, a chain, unusual white space, a reserved word, a syntax error)
+# goes to the Lark parser, which stays the grammar of record.  tests/test_fastpath.py checks with
+# hypothesis that both give the same AST, spans included, on generated and mutated lines.
+_WS = r"[ \t]*"
+_ID = r"[A-Za-z_][A-Za-z0-9_]*"
+_PRED = r"[a-z][A-Za-z0-9_]*"
+_TERM = rf"(?:[A-Za-z_][A-Za-z0-9_]*|-?[0-9]{{1,{MAX_INT_DIGITS}}})"
+_ARGS = rf"\({_WS}{_TERM}(?:{_WS},{_WS}{_TERM})*{_WS}\)"
+_NEG = r"[~¬-]"
+_MOD = r"\[[OPF]\]"
+_LIT = rf"(?:{_NEG}{_WS})?{_PRED}(?:{_ARGS})?"
+_ELEM = rf"(?:(?:{_NEG}{_WS})?{_MOD}{_WS})?{_LIT}"
+_END = rf"{_WS}\.?{_WS}"
+_FAST_RULE = re.compile(
+    rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
+    rf"(?:({_MOD}){_WS})?({_LIT}){_END}")
+_FAST_FACT = re.compile(rf"{_WS}>>{_WS}({_LIT}){_END}")
+_FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
+_FAST_ELEM = re.compile(
+    rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
+_FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
+_RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
+_KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
+          "~>": "defeater", "⇝": "defeater"}
+_Span = ast.Span
+
+
+def _fast_elem(m: re.Match, path: str, lineno: int) -> ast.BodyElem:
+    """A body element (or, with no modal, a literal) from a match of ``_FAST_ELEM``."""
+    neg1, modal, neg2, pred = m.group(1, 2, 3, 4)
+    end = m.end() + 1
+    a0 = m.start(4)
+    argtext = m.group(5)
+    if argtext is None:
+        args: tuple[ast.Term, ...] = ()
+    else:
+        terms = []
+        for t in _FAST_TERM.finditer(argtext):
+            v = t.group()
+            c = v[0]
+            if c.isdigit() or c == "-":
+                terms.append(ast.Const(int(v)))
+            elif c.isupper() or c == "_":
+                terms.append(ast.Var(v))
+            else:
+                terms.append(ast.Const(v))
+        args = tuple(terms)
+    aspan = _Span(path, lineno, a0 + 1, end)
+    atom = ast.Atom(pred, args, aspan)
+    if modal is None:  # neg1 is the literal's own negation
+        if neg1 is None:
+            lit = ast.Literal(atom, False, aspan)
+        else:
+            lit = ast.Literal(atom, True, _Span(path, lineno, m.start() + 1, end))
+        return ast.BodyElem(lit, None, False, lit.span)
+    if neg2 is None:
+        lit = ast.Literal(atom, False, aspan)
+    else:
+        lit = ast.Literal(atom, True, _Span(path, lineno, m.start(3) + 1, end))
+    return ast.BodyElem(lit, modal[1], neg1 is not None, _Span(path, lineno, m.start() + 1, end))
+
+
+def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
+    """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
+    first = code.lstrip(" \t")[:2]
+    if first == ">>":
+        m = _FAST_FACT.fullmatch(code)
+        if m is None or _RESERVED.search(code):
+            return None
+        e = _FAST_ELEM.match(code, m.start(1), m.end(1))
+        lit = _fast_elem(e, path, lineno).literal
+        return ast.Fact(lit, None, _Span(path, lineno, code.index(">>") + 1, lit.span.end_col))
+    m = _FAST_RULE.fullmatch(code)
+    if m is not None:
+        if _RESERVED.search(code):
+            return None
+        body = tuple(_fast_elem(e, path, lineno)
+                     for e in _FAST_ELEM.finditer(code, m.start(2), m.end(2)))
+        h = _FAST_ELEM.match(code, m.start(5), m.end(5))
+        head = _fast_elem(h, path, lineno).literal
+        mode = m.group(4)
+        label = m.group(1)
+        return ast.Rule(label, _KINDS[m.group(3)], body, mode[1] if mode else None, (head,), (),
+                        None, _Span(path, lineno, m.start(1) + 1, head.span.end_col),
+                        _Span(path, lineno, m.start(1) + 1, m.end(1) + 1))
+    m = _FAST_SUP.fullmatch(code)
+    if m is not None:
+        if _RESERVED.search(code):
+            return None
+        a = _Span(path, lineno, m.start(1) + 1, m.end(1) + 1)
+        b = _Span(path, lineno, m.start(3) + 1, m.end(3) + 1)
+        span = _Span(path, lineno, a.col, b.end_col)
+        if m.group(2) == ">":
+            return ast.Superiority(m.group(1), m.group(3), None, span, a, b)
+        return ast.Superiority(m.group(3), m.group(1), None, span, b, a)
+    return None
+
+
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
 MAX_LINE = 16_384
 
 
-def parse_module(text: str, path: str = "<string>") -> tuple[ast.Module, list[Diagnostic]]:
-    """Parse a whole file's text.  Returns the module and every diagnostic found."""
+_COMMENT_OR_QUOTE = re.compile(r'[#%"]')
+
+
+def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[ast.Module, list[Diagnostic]]:
+    """Parse a whole file's text.  Returns the module and every diagnostic found.
+
+    ``fast=False`` parses every line with the Lark grammar (the fast path is an optimisation
+    that gives the same result).
+    """
     statements: list[ast.Statement] = []
     diags: list[Diagnostic] = []
     pending: list[ast.Annotation] = []
@@ -360,31 +469,35 @@ def parse_module(text: str, path: str = "<string>") -> tuple[ast.Module, list[Di
                                ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
                                hint="one statement per line; split long bodies into helper rules"))
             continue
-        code, comment = split_comment(raw)
+        code, comment = split_comment(raw) if _COMMENT_OR_QUOTE.search(raw) else (raw, None)
         if not code.strip():
             if comment is not None:
                 statements.append(ast.Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
             elif not statements or not isinstance(statements[-1], ast.Blank):
                 statements.append(ast.Blank(ast.Span(path, lineno, 1, 1)))
             continue
-        node, ds = parse_line(code, path, lineno)
-        diags.extend(ds)
+        node = parse_line_fast(code, path, lineno) if fast else None
         if node is None:
-            continue
+            node, ds = parse_line(code, path, lineno)
+            diags.extend(ds)
+            if node is None:
+                continue
         if isinstance(node, ast.Annotation):
             pending.append(node)
             if comment is not None:
                 statements.append(ast.Comment(comment, node.span))
             continue
         if isinstance(node, ast.Rule):
-            node = _replace(node, annotations=tuple(pending), comment=comment)
-            pending = []
+            if pending or comment is not None:
+                node = _replace(node, annotations=tuple(pending), comment=comment)
+                pending = []
         else:
             for a in pending:
                 diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
                                    hint="annotations attach to the rule on the next line"))
             pending = []
-            node = _replace(node, comment=comment)
+            if comment is not None:
+                node = _replace(node, comment=comment)
         statements.append(node)
     for a in pending:
         diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
