@@ -133,7 +133,8 @@ class EpisodeErrors:
         return np.concatenate(parts) if parts else np.zeros(0)
 
 
-def _model_of(ep: Any) -> str:
+def model_label(ep: Any) -> str:
+    """The world model an episode planned with, e.g. ``analytic (noise 0.015)``."""
     m = ep.meta.get("model") if isinstance(ep.meta, dict) else None
     cfg = ep.meta.get("config") if isinstance(ep.meta, dict) else None
     label = str(m or "unknown")
@@ -177,7 +178,7 @@ def episode_errors(
         out.ids.append(ep.id)
         out.scores.append(np.asarray(s, dtype=float))
         out.agents.add(ep.agent)
-        out.models.add(_model_of(ep))
+        out.models.add(model_label(ep))
     return out
 
 

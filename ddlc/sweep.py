@@ -312,6 +312,7 @@ class SweepResult:
     seconds: float = 0.0
     episode_seconds: list[float] = field(default_factory=list)  # each episode's own time
     task_seconds: list[float] = field(default_factory=list)  # submit -> result, per task
+    unit_seconds: dict[str, float] = field(default_factory=dict)  # log -> sum of episode times
 
 
 def plan_tasks(spec: SweepSpec, out: Path) -> tuple[list[Task], int]:
@@ -556,6 +557,8 @@ def run_sweep(
                     good = [ep for _, ep, err, _ in results if err is None and ep is not None]
                     bad = [(eid, err) for eid, ep, err, _ in results if err is not None]
                     res.episode_seconds += [s for _, _, err, s in results if err is None]
+                    f = task.unit.file
+                    res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + sum(s for *_, s in results)
                     if bad and task.attempts <= spec.retries:
                         # keep the good ones; rerun the failed episodes as part of this batch
                         res.retried += 1

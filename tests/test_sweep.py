@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
@@ -192,3 +193,41 @@ def test_failures_are_retried_then_reported_and_rerun(tmp_path):
     sp2 = load_spec(spec)
     res2 = run_sweep(sp2, tmp_path / "o", LocalExecutor(2), fsync=False)
     assert res2.skipped == 4 and res2.written == 4 and not res2.failed
+
+
+@pytest.mark.sim
+def test_reproduce_smoke_end_to_end(tmp_path):
+    """`ddlc reproduce --scale smoke` (CI): sweep, rescore, audit, report, reproduction.md."""
+    pytest.importorskip("mujoco")
+    from typer.testing import CliRunner
+
+    from ddlc.cli import app
+    from ddlc.reproduce import spec_path
+
+    out = tmp_path / "repro"
+    r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--jobs", "2"])
+    assert r.exit_code == 0, r.output
+    sp = load_spec(spec_path("smoke"))
+    logs = _logs(out / "episodes")
+    assert sorted(logs) == sorted(sp.units)
+    assert all(len(logs[f]) == len(u.episodes) == 16 for f, u in sp.units.items())
+    md = (out / "reproduction.md").read_text()
+    for result in ("Q1 social success", "Q1 social abidance", "Q1 social / realistic abidance",
+                   "Q2 oracle abidance", "Q4 social abidance with cushion", "Q4 cushion lift",
+                   "Q5 sign uptake, centre forbidden", "Q5 sign uptake, centre licensed",
+                   "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
+                   "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
+                   "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
+                   "Table 3 R10"):
+        assert f"| {result}" in md, result
+    rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
+    assert len(rows) >= 39
+    assert all(len(re.findall(r"(?<!\\)\|", line)) == 8 for line in rows)  # 7 cells each
+    # ours agrees with a direct rescoring of the same log
+    scores = json.loads((out / "rescore.json").read_text())
+    soc = scores["social-baseline"]["by_interpretation"]["footprint-full-path"]["abidance"]
+    assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith("| Q1 social abidance"))
+    assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
+    # a rerun resumes: nothing left to run
+    r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out)])
+    assert r.exit_code == 0 and "160 already logged" in r.output

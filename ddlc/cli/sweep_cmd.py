@@ -168,3 +168,32 @@ def run_with_bar(sp, out: Path, ex, console: Console | None = None):
         markup=False,
     )
     return res
+
+
+@app.command()
+def reproduce(
+    scale: str = typer.Option("smoke", "--scale", help="smoke (minutes, CI) or paper (400 per arm, hours)."),
+    out: Path = typer.Option(
+        Path("reproduction"), "--out", "-o", help="Output folder (resumed if it exists)."
+    ),
+    executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
+    address: str = typer.Option(None, "--address", help="Ray: join this cluster; default: a local Ray."),
+    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+) -> None:
+    """The paper's protocol as a sweep, then rescore, audit, report and reproduction.md."""
+    from ddlc.cli.paths import out_dir
+    from ddlc.reproduce import reproduce as run_repro
+    from ddlc.reproduce import spec_path
+    from ddlc.sweep import make_executor
+
+    spec_path(scale)
+    ex = make_executor(executor, jobs, address)
+    out_dir(out)
+    con = Console(highlight=False, soft_wrap=True)
+    res = run_repro(scale, out, ex, run=lambda sp, d, e: run_with_bar(sp, d, e))
+    n_out = sum(1 for r in res["rows"] if r.outside)
+    con.print(
+        f"{len(res['rows'])} results ({n_out} with the paper's value outside our 95% interval) -> "
+        f"{res['reproduction']}; figures and report.md in {out / 'report'}; in {res['seconds']:.0f} s",
+        markup=False,
+    )
