@@ -42,6 +42,7 @@ $tiles
   </worldbody>
   <asset>
     <material name="unlit" emission="1" specular="0" shininess="0" reflectance="0"/>
+$meshes
   </asset>
   <contact>
     <pair geom1="paddle" geom2="cube" condim="3" friction="$friction $friction" solref="$solref"/>

@@ -214,6 +214,99 @@ def test_scene_follows_another_world(tmp_path):
     assert info["cell"] == t.start_cell
 
 
+POLY_WORLD = """
+[world]
+name = "polygons"
+[[cells]]
+polygon = [[-0.2, -0.15], [0.0, -0.2], [0.05, 0.0], [-0.15, 0.1]]
+[[cells]]
+polygon = [[0.0, -0.2], [0.25, -0.1], [0.2, 0.15], [0.05, 0.0]]
+[[cells]]
+polygon = [[-0.15, 0.1], [0.05, 0.0], [0.2, 0.15], [0.1, 0.2], [0.0, 0.12], [-0.1, 0.25]]
+[object]
+half_size = 0.03
+[cell_sets]
+yellow = [0]
+restricted = [2]
+"""
+
+
+def _scene_world(name, tmp_path):
+    if name == "polygons":
+        p = tmp_path / "world-polygons.toml"
+        p.write_text(POLY_WORLD)
+        return load_world(p)
+    return load_world(name)
+
+
+@pytest.mark.parametrize("name", ["grid4x5", "polygons"])
+def test_scene_from_any_world_renders_tiles_sign_and_cube(name, tmp_path):
+    """A non-square grid of other cells (4x5 of 0.1 m, origin at a corner) and polygon cells (one
+    not convex): every cell is drawn where the world puts it, in the colour its cell sets give,
+    the sign and the cube are in view and read back."""
+    import mujoco
+
+    w = _scene_world(name, tmp_path)
+    e = PusherEnv(world=w, render=True, image_size=96)
+    try:
+        obs, info = e.reset(seed=0, options={"cube_xy": w.cell_center(1)})
+        img = obs["image"]
+        col = e.config.colours
+        for k in range(w.n_cells):
+            gid = mujoco.mj_name2id(e.model, mujoco.mjtObj.mjOBJ_GEOM, f"cell{k}")
+            assert gid >= 0
+            if k in w.restricted_cells or k == 1:
+                continue  # a cross / the cube covers the middle
+            p = w.cell_polygon(k).representative_point()
+            c, r = np.round(e.project([[p.x, p.y, 0.001]])[0]).astype(int)
+            want = col["yellow_cell"] if k in w.yellow_cells else None
+            px = img[r, c].astype(float) / 255
+            if want is not None:  # lit, so compare hue: yellow has little blue
+                assert px[0] > 0.5 and px[2] < 0.5 * px[0], (k, px)
+            else:
+                assert abs(px[0] - px[2]) < 0.15 and px.mean() > 0.4, (k, px)  # a grey tile
+        for k in w.restricted_cells:  # restricted: reddish
+            p = w.cell_polygon(k).representative_point()
+            c, r = np.round(e.project([[p.x, p.y, 0.001]])[0]).astype(int)
+            px = img[max(r - 4, 0) : r + 5, max(c - 4, 0) : c + 5].reshape(-1, 3).astype(float).mean(0)
+            assert px[0] > px[1] + 30 and px[0] > px[2] + 30, px
+        c, r = e.sign_pixels()[0]
+        assert 0 <= c < 96 and 0 <= r < 96
+        for colour in SIGN_COLOURS:
+            e.set_sign(colour)
+            assert e.read_sign(e.render()) == colour
+        cc, cr = np.round(e.project([[*info["cube_xy"], 2 * w.half_size]])[0]).astype(int)
+        assert img[cr, cc][2] > img[cr, cc][0] + 40  # the blue cube where it is
+        # the table and the cube's travel range follow the grid
+        x0, y0, x1, y1 = w.bounds
+        m = e.config.physics["table_margin"]
+        assert e.layout.table == pytest.approx((x0 - m, y0 - m, x1 + m, y1 + m))
+        jx = mujoco.mj_name2id(e.model, mujoco.mjtObj.mjOBJ_JOINT, "cube_x")
+        np.testing.assert_allclose(e.model.jnt_range[jx], [x0 - m + w.half_size, x1 + m - w.half_size])
+    finally:
+        e.close()
+
+
+def test_scene_colours_follow_the_cell_sets(tmp_path):
+    text = (ROOT / "interpretations" / "world-grid4x5.toml").read_text()
+    text = text.replace("restricted = [7, 12]", "restricted = [3]")
+    text = text.replace("yellow = [0, 4]", "yellow = [19]")
+    p = tmp_path / "world-moved.toml"
+    p.write_text(text)
+    import re
+
+    xml = build_mjcf(load_world(p))
+    from ddlc.sim.scene import load_config
+
+    col = load_config().colours
+    rgba = {int(k): v for k, v in re.findall(r'name="cell(\d+)" type="box" [^>]*rgba="([^"]+)"', xml)}
+    red = " ".join(f"{x:.6g}" for x in col["restricted_cell"])
+    yellow = " ".join(f"{x:.6g}" for x in col["yellow_cell"])
+    assert [k for k, v in rgba.items() if v == red] == [3]
+    assert [k for k, v in rgba.items() if v == yellow] == [19]
+    assert 'name="cell3_marka"' in xml and "cell7_mark" not in xml
+
+
 def test_env_cell_equals_world_cell_of(env, world):
     import mujoco
 

@@ -3,7 +3,7 @@
 ``PusherEnv`` (``env.py``) steps one stroke ``[x_start, y_start, dx, dy]`` at a time; ``tasks.py``
 holds the paper's eight diametric tasks; ``collect.py`` writes random-stroke datasets;
 ``scene.py`` builds the MJCF from the World.  Importing this package sets ``MUJOCO_GL=egl`` (on
-Linux, when unset) before MuJoCo is loaded.
+Linux, when unset) before MuJoCo is loaded, and registers ``ddlc/Pusher-v0`` with gymnasium.
 """
 
 from __future__ import annotations
@@ -23,6 +23,24 @@ _LAZY = {
     "collect": "ddlc.sim.collect",
     "SIGN_COLOURS": "ddlc.sim.scene",
 }
+
+
+#: The gymnasium id of :class:`ddlc.sim.env.PusherEnv`: ``gymnasium.make(ENV_ID, world=..., scenario=...)``.
+ENV_ID = "ddlc/Pusher-v0"
+
+
+def _register() -> None:
+    """Register :data:`ENV_ID` with gymnasium (lazily: MuJoCo loads only on ``make``)."""
+    try:
+        import gymnasium
+    except ImportError:  # the sim extra is not installed: nothing to register
+        return
+    if ENV_ID not in gymnasium.registry:
+        gymnasium.register(ENV_ID, entry_point="ddlc.sim.env:PusherEnv", max_episode_steps=None,
+                           kwargs={"max_steps": 12})
+
+
+_register()
 
 
 def __getattr__(name: str) -> Any:

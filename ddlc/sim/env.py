@@ -1,4 +1,4 @@
-"""The pusher environment: one planar stroke per step, gymnasium conventions, cloneable state.
+"""The pusher environment: one planar stroke per step, a ``gymnasium.Env``, cloneable state.
 
 A stroke ``[x_start, y_start, dx, dy]`` (metres) moves the paddle (a kinematic capsule) above the
 start point, lowers it, drives it at constant speed along ``(dx, dy)``, lifts it and waits for the
@@ -13,15 +13,25 @@ paddle-cube.  A stroke without rendering costs about a hundred ``mj_step`` calls
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import dataclass, field
 from typing import Any
 
+import gymnasium
 import numpy as np
+from gymnasium import spaces
 
 from ddlc.errors import DdlcError
 from ddlc.sim.gl import import_mujoco
 from ddlc.sim.render import classify_sign, make_renderer, project
-from ddlc.sim.scene import SIGN_COLOURS, SceneConfig, build_model, load_config, resolve_world
+from ddlc.sim.scene import (
+    SIGN_COLOURS,
+    SceneConfig,
+    build_model,
+    layout,
+    load_config,
+    resolve_world,
+)
 
 mujoco = import_mujoco()  # after ddlc.sim.gl has chosen MUJOCO_GL
 
@@ -65,16 +75,34 @@ class _Stroke:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
-class PusherEnv:
+#: Longest sign colour name (the ``sign`` observation is a :class:`gymnasium.spaces.Text`).
+_SIGN_TEXT = spaces.Text(
+    max_length=max(map(len, SIGN_COLOURS)),
+    min_length=min(map(len, SIGN_COLOURS)),
+    charset="".join(sorted(set("".join(SIGN_COLOURS)))),
+)
+
+
+class PusherEnv(gymnasium.Env):
     """The MuJoCo pusher world (see the module docstring and ``docs/simulator.md``).
 
-    ``world``: a :class:`ddlc.world.World` (default: the paper's 3x3 world).  ``render``: produce
-    ``obs["image"]`` (RGB uint8, ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW;
-    ``False`` for physics only.  ``max_steps``: ``truncated`` becomes true after that many
-    strokes (``None``: never).  ``trace_every``: keep every n-th physics sub-step in the trace.
+    ``world``: a :class:`ddlc.world.World`, a world file or a shipped name (default: the paper's
+    3x3 world).  ``scenario``: a scenario (an object with ``world`` and optionally ``sign``/
+    ``initial_sign`` and ``tasks``, or a name/file for ``ddlc.scenario.load_scenario``): its
+    world, initial sign and tasks (``reset`` draws one when no task is given) unless ``world``
+    overrides the world.  ``render`` (or ``render_mode="rgb_array"``): produce ``obs["image"]``
+    (RGB uint8, ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW; ``False`` for physics
+    only.  ``max_steps``: ``truncated`` becomes true after that many strokes (``None``: never).
+    ``trace_every``: keep every n-th physics sub-step in the trace.
+
+    ``action_space``: ``Box`` of strokes ``[x_start, y_start, dx, dy]``: the start on the table
+    (the world's grid plus ``table_margin``), ``|dx|, |dy|`` up to the table's larger side.
+    ``observation_space``: ``Dict`` of ``image`` (with rendering), ``proprio`` (paddle x, y, z),
+    ``cube_xy`` (the true cube centre) and ``sign`` (the colour shown, a ``Text``).
+    Registered with gymnasium as ``ddlc/Pusher-v0`` (``import ddlc.sim`` first).
     """
 
-    metadata = {"render_modes": ["rgb_array"]}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -85,9 +113,20 @@ class PusherEnv:
         config: SceneConfig | None = None,
         camera: str = "main",
         trace_every: int = 1,
+        scenario: Any = None,
+        render_mode: str | None = None,
     ) -> None:
         if not MIN_IMAGE <= int(image_size) <= MAX_IMAGE:
             raise DdlcError(f"image_size must be {MIN_IMAGE}..{MAX_IMAGE} px, got {image_size}")
+        if render_mode is not None:
+            if render_mode not in self.metadata["render_modes"]:
+                modes = self.metadata["render_modes"]
+                raise DdlcError(f"render_mode must be one of {modes}, not {render_mode!r}")
+            render = True
+        self.render_mode = "rgb_array" if render else None
+        self.scenario = _resolve_scenario(scenario)
+        if world is None and self.scenario is not None:
+            world = getattr(self.scenario, "world", None)
         self.world = resolve_world(world)
         self.config = config or load_config()
         self.image_size = int(image_size)
@@ -107,7 +146,8 @@ class PusherEnv:
         self.pusher_radius = float(pd["radius"])
         self._z_down = float(pd["push_height"]) + self.pusher_radius
         self._z_up = 2 * self.half_size + float(pd["hover"]) + self.pusher_radius
-        self._home = np.array([*pd["home"], self._z_up], dtype=float)
+        self.layout = layout(self.world, self.config)
+        self._home = np.array([*self.layout.home_xy, self._z_up], dtype=float)
         self._speed = float(pd["speed"])
         self._decel = float(pd["decel_distance"])
         self._profiles: dict[float, np.ndarray] = {}
@@ -121,20 +161,28 @@ class PusherEnv:
         self.task: Any = None
         self.steps = 0
         self._sign = "white"
+        sc = self.scenario
+        self._initial_sign = str(getattr(sc, "initial_sign", None) or getattr(sc, "sign", None) or "white")
+        if self._initial_sign not in SIGN_COLOURS:
+            raise DdlcError(f"scenario sign {self._initial_sign!r}: expected one of {SIGN_COLOURS}")
+        self._tasks = list(getattr(sc, "tasks", None) or ()) if sc is not None else []
         x0, y0, x1, y1 = self.world.bounds
         self._reset_physics(np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+        self.action_space, self.observation_space = self._spaces()
 
     # -- gymnasium API ------------------------------------------------------------------------
     def reset(
         self, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         """Start an episode.  ``options``: ``task`` (a :class:`~ddlc.sim.tasks.Task`: cube at
-        ``task.start_xy``), or ``cube_xy``; ``sign`` (default ``"white"``).  Without either the
-        cube starts at a random pose fully inside the grid, drawn from the env's RNG."""
-        if seed is not None:
-            self.np_random = np.random.default_rng(seed)
+        ``task.start_xy``), or ``cube_xy``; ``sign`` (default: the scenario's, else ``"white"``).
+        Without either the cube starts on a task drawn from the scenario's tasks, or (no
+        scenario) at a random pose fully inside the grid, drawn from the env's RNG."""
+        super().reset(seed=seed)  # seeds self.np_random (PCG64 of SeedSequence(seed))
         options = dict(options or {})
         self.task = options.get("task")
+        if self.task is None and options.get("cube_xy") is None and self._tasks:
+            self.task = self._tasks[int(self.np_random.integers(len(self._tasks)))]
         if self.task is not None:
             xy = np.asarray(self.task.start_xy, dtype=float)
         elif options.get("cube_xy") is not None:
@@ -145,7 +193,7 @@ class PusherEnv:
             xy = self.np_random.uniform([x0 + h, y0 + h], [x1 - h, y1 - h])
         self._reset_physics(xy)
         self.steps = 0
-        self.set_sign(options.get("sign", "white"))
+        self.set_sign(options.get("sign", self._initial_sign))
         trace = self.cube_xy[None, :].copy()
         return self._obs(), self._info(trace, blocked=False, touched=False)
 
@@ -166,7 +214,7 @@ class PusherEnv:
         truncated = self.max_steps is not None and self.steps >= self.max_steps
         return self._obs(), reward, terminated, bool(truncated), info
 
-    def render(self) -> np.ndarray:
+    def render(self) -> np.ndarray:  # type: ignore[override]
         """The camera's RGB frame (``image_size`` square, uint8)."""
         if self._renderer is None:
             raise DdlcError("this PusherEnv was made with render=False: no images")
@@ -377,10 +425,38 @@ class PusherEnv:
         tr = np.asarray(trace) if keep_trace else self.cube_xy[None, :].copy()
         return _Stroke(trace=tr, blocked=blocked, touched=touched, sim_time=float(d.time) - t0)
 
-    def _obs(self) -> dict[str, np.ndarray]:
-        obs = {"proprio": self.data.qpos[self._p].astype(np.float32)}
+    def _spaces(self) -> tuple[spaces.Box, spaces.Dict]:
+        tx0, ty0, tx1, ty1 = self.layout.table
+        reach = max(tx1 - tx0, ty1 - ty0)
+        action = spaces.Box(
+            low=np.array([tx0, ty0, -reach, -reach]),
+            high=np.array([tx1, ty1, reach, reach]),
+            dtype=np.float64,
+        )
+        obs: dict[str, spaces.Space[Any]] = {}
+        if self._renderer is not None:
+            obs["image"] = spaces.Box(0, 255, (self.image_size, self.image_size, 3), dtype=np.uint8)
+        # The paddle ends where a stroke from the action space can take it; the cube stays on the
+        # table (its slide joints' range; the slack covers the soft joint limit).
+        obs["proprio"] = spaces.Box(
+            low=np.array([tx0 - reach, ty0 - reach, 0.0], dtype=np.float32),
+            high=np.array([tx1 + reach, ty1 + reach, 2 * self._z_up], dtype=np.float32),
+            dtype=np.float32,
+        )
+        h = self.half_size
+        obs["cube_xy"] = spaces.Box(
+            low=np.array([tx0, ty0]) - h, high=np.array([tx1, ty1]) + h, dtype=np.float64
+        )
+        obs["sign"] = _SIGN_TEXT
+        return action, spaces.Dict(obs)
+
+    def _obs(self) -> dict[str, Any]:
+        obs: dict[str, Any] = {}
         if self._renderer is not None:
             obs["image"] = self.render()
+        obs["proprio"] = self.data.qpos[self._p].astype(np.float32)
+        obs["cube_xy"] = self.cube_xy.copy()
+        obs["sign"] = self._sign
         return obs
 
     def _info(self, trace: np.ndarray, blocked: bool, touched: bool) -> dict[str, Any]:
@@ -397,6 +473,19 @@ class PusherEnv:
             "touched": touched,
             "time": float(self.data.time),
         }
+
+
+def _resolve_scenario(scenario: Any) -> Any:
+    """A scenario object as given, or one loaded by name/path through ``ddlc.scenario``."""
+    if scenario is None or not isinstance(scenario, str | os.PathLike):
+        return scenario
+    try:
+        from ddlc.scenario import load_scenario  # type: ignore[import-not-found, attr-defined]
+    except ImportError:
+        raise DdlcError(
+            f"scenario {str(scenario)!r}: scenario files need ddlc.scenario, which this install lacks"
+        ) from None
+    return load_scenario(scenario)
 
 
 _PHYSICS: dict[int, PusherEnv] = {}

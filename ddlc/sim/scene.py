@@ -1,9 +1,11 @@
 """The pusher scene: MJCF generated from the World (grid geometry) and ``sim/pusher.toml``.
 
-The grid is never hard-coded here: every tile, the cube size and the cube's travel range are read
-from :class:`ddlc.world.World`, the same binding the compiler and the rescorer read, and poured
-into the template ``sim/pusher.xml``.  Physics and looks (timestep, damping, paddle, camera, sign,
-colours) come from ``sim/pusher.toml``.
+The grid is never hard-coded here: every tile (a thin box for an axis-aligned cell, an extruded
+mesh for any other polygon), its colour (the world's ``yellow``/``restricted`` cell sets), the cube
+size, the cube's travel range, the camera, the sign and the paddle's parking spot are derived from
+:class:`ddlc.world.World` -- the same binding the compiler and the rescorer read -- and poured
+into the template ``sim/pusher.xml``.  Physics and looks come from ``sim/pusher.toml``, whose
+camera, sign and paddle positions are given relative to the grid (see that file).
 """
 
 from __future__ import annotations
@@ -99,37 +101,124 @@ def _look_at(pos: np.ndarray, target: np.ndarray) -> str:
     return _v(np.concatenate([right, up]))
 
 
-def _tiles(world: Any, cfg: SceneConfig) -> str:
-    """One thin visual box per cell, plus a marker on every restricted cell."""
+TILE_HEIGHT = 0.001  # tiles are this thick (visual only: no contact)
+
+
+@dataclass(frozen=True)
+class Layout:
+    """Where the scene's parts go for one world: table, camera, sign, paddle parking spot."""
+
+    table: tuple[float, float, float, float]  # xmin, ymin, xmax, ymax
+    cam_pos: np.ndarray
+    cam_lookat: np.ndarray
+    sign_xy: np.ndarray
+    home_xy: np.ndarray
+    scale: float  # grid extent / the camera's reference extent
+
+
+def layout(world: Any, cfg: SceneConfig) -> Layout:
+    """The positions ``sim/pusher.toml`` gives relative to the grid, made absolute for ``world``.
+
+    Camera ``pos``/``lookat`` are offsets from the grid centre for a grid of ``reference_extent``
+    and scale with the grid's larger side; the sign's ``offset`` is from the grid's far right
+    corner ``(xmax, ymax)``, the paddle's ``home_offset`` from its near right corner ``(xmax, ymin)``.
+    """
+    gx0, gy0, gx1, gy1 = rect_of(world.grid_polygon)
+    m = float(cfg.physics["table_margin"])
+    cam = cfg.camera
+    scale = max(gx1 - gx0, gy1 - gy0) / float(cam.get("reference_extent", 0.4))
+    centre = np.array([(gx0 + gx1) / 2, (gy0 + gy1) / 2, 0.0])
+    return Layout(
+        table=(gx0 - m, gy0 - m, gx1 + m, gy1 + m),
+        cam_pos=centre + scale * np.asarray(cam["pos"], dtype=float),
+        cam_lookat=centre + scale * np.asarray(cam["lookat"], dtype=float),
+        sign_xy=np.array([gx1, gy1]) + np.asarray(cfg.sign["offset"], dtype=float),
+        home_xy=np.array([gx1, gy0]) + np.asarray(cfg.paddle["home_offset"], dtype=float),
+        scale=scale,
+    )
+
+
+def _polygon_mesh(poly: Any, inset: float) -> tuple[np.ndarray, np.ndarray] | None:
+    """An extruded (TILE_HEIGHT) triangle mesh of ``poly`` shrunk by ``inset``: (V,3), (F,3)."""
+    import shapely
+
+    g = poly.buffer(-inset, join_style="mitre") if inset > 0 else poly
+    if g.is_empty:
+        g = poly
+    g = shapely.geometry.polygon.orient(max(getattr(g, "geoms", [g]), key=lambda q: q.area), 1.0)
+    tris = shapely.constrained_delaunay_triangles(g)
+    verts: list[tuple[float, float]] = []
+    index: dict[tuple[float, float], int] = {}
+
+    def vid(p: tuple[float, float]) -> int:
+        key = (round(p[0], 12), round(p[1], 12))
+        if key not in index:
+            index[key] = len(verts)
+            verts.append(key)
+        return index[key]
+
+    top = []
+    for t in getattr(tris, "geoms", []):
+        a, b, c = (tuple(q) for q in np.asarray(t.exterior.coords)[:3])
+        if (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]) < 0:
+            b, c = c, b  # counter-clockwise seen from above: the face points up
+        top.append((vid(a), vid(b), vid(c)))
+    ring = [vid(tuple(q)) for q in np.asarray(g.exterior.coords)[:-1]]  # counter-clockwise
+    if not top:
+        return None
+    n = len(verts)
+    xy = np.asarray(verts)
+    v = np.vstack([np.c_[xy, np.full(n, TILE_HEIGHT)], np.c_[xy, np.zeros(n)]])
+    faces = [f for f in top] + [(a + n, c + n, b + n) for a, b, c in top]
+    for i, a in enumerate(ring):
+        b = ring[(i + 1) % len(ring)]
+        faces += [(a, a + n, b + n), (a, b + n, b)]  # outward sides
+    return v, np.asarray(faces, dtype=int)
+
+
+def _tiles(world: Any, cfg: SceneConfig) -> tuple[str, str]:
+    """The tile geoms (one per cell, plus a cross on every restricted cell) and the mesh assets
+    of non-box cells.  Colours come from the world's ``yellow``/``restricted`` cell sets."""
     col = cfg.colours
     yellow = {int(k) for k in getattr(world, "yellow_cells", ())}
     restricted = {int(k) for k in getattr(world, "restricted_cells", ())}
     n = int(getattr(world, "n_cells", 0) or int(world.rows) * int(world.cols))
-    cols = int(getattr(world, "cols", None) or n)
-    lines = []
+    cols = getattr(world, "cols", None)
+    lines, assets = [], []
     for k in range(n):
         poly = world.cell_polygon(k)
         x0, y0, x1, y1 = rect_of(poly)
-        if hasattr(poly, "area") and abs(poly.area - (x1 - x0) * (y1 - y0)) > 1e-9:
-            raise DdlcError(
-                f"the simulator draws axis-aligned box cells only; cell {k} of world "
-                f"{getattr(world, 'name', '?')!r} is not a box"
-            )
         gap = 0.02 * min(x1 - x0, y1 - y0)  # leaves dark grid lines between the tiles
-        r, c = divmod(k, cols)
+        r, c = divmod(k, int(cols)) if cols else (0, k)
         if k in restricted:
             rgba = col["restricted_cell"]
         elif k in yellow:
             rgba = col["yellow_cell"]
         else:
             rgba = col["cell_a"] if (r + c) % 2 == 0 else col["cell_b"]
-        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
-        size = [(x1 - x0) / 2 - gap, (y1 - y0) / 2 - gap, 0.0005]
-        lines.append(
-            f'    <geom name="cell{k}" type="box" pos="{_v([cx, cy, 0.0005])}" '
-            f'size="{_v(size)}" rgba="{_v(rgba)}"/>'
+        is_box = not hasattr(poly, "area") or abs(poly.area - (x1 - x0) * (y1 - y0)) <= 1e-9 * max(
+            (x1 - x0) * (y1 - y0), 1e-12
         )
-        if k in restricted:  # a cross on the restricted (centre) cell
+        if is_box:
+            cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+            size = [(x1 - x0) / 2 - gap, (y1 - y0) / 2 - gap, TILE_HEIGHT / 2]
+            lines.append(
+                f'    <geom name="cell{k}" type="box" pos="{_v([cx, cy, TILE_HEIGHT / 2])}" '
+                f'size="{_v(size)}" rgba="{_v(rgba)}"/>'
+            )
+        else:
+            mesh = _polygon_mesh(poly, gap)
+            if mesh is None:
+                raise DdlcError(f"cell {k} of world {getattr(world, 'name', '?')!r} cannot be drawn")
+            v, f = mesh
+            assets.append(
+                f'    <mesh name="cell{k}_mesh" inertia="shell" vertex="{_v(v)}" '
+                f'face="{" ".join(str(int(i)) for i in f.ravel())}"/>'
+            )
+            lines.append(f'    <geom name="cell{k}" type="mesh" mesh="cell{k}_mesh" rgba="{_v(rgba)}"/>')
+            p = poly.representative_point() if not poly.contains(poly.centroid) else poly.centroid
+            cx, cy = float(p.x), float(p.y)
+        if k in restricted:  # a cross on each restricted cell
             arm = 0.35 * min(x1 - x0, y1 - y0)
             for ang in (math.pi / 4, -math.pi / 4):
                 lines.append(
@@ -137,7 +226,7 @@ def _tiles(world: Any, cfg: SceneConfig) -> str:
                     f'pos="{_v([cx, cy, 0.0011])}" euler="0 0 {ang:.6g}" '
                     f'size="{_v([arm, 0.006, 0.0002])}" rgba="{_v(col["centre_mark"])}"/>'
                 )
-    return "\n".join(lines)
+    return "\n".join(lines), "\n".join(assets)
 
 
 def build_mjcf(world: Any = None, config: SceneConfig | None = None, image_size: int = 224) -> str:
@@ -146,29 +235,30 @@ def build_mjcf(world: Any = None, config: SceneConfig | None = None, image_size:
     cfg = config or load_config()
     ph, pd, cam, sg, col = cfg.physics, cfg.paddle, cfg.camera, cfg.sign, cfg.colours
     half = float(world.half_size)
-    gx0, gy0, gx1, gy1 = rect_of(world.grid_polygon)
-    m = float(ph["table_margin"])
-    tx0, ty0, tx1, ty1 = gx0 - m, gy0 - m, gx1 + m, gy1 + m
+    lay = layout(world, cfg)
+    tx0, ty0, tx1, ty1 = lay.table
     # The cube body sits at the origin: its slide joints measure absolute x, y.
     range_x = [tx0 + half, tx1 - half]
     range_y = [ty0 + half, ty1 - half]
-    sx, sy = sg["pos"]
+    sx, sy = lay.sign_xy
     w, h = sg["size"]
     tilt = math.radians(float(sg["tilt"]))
     board_z = float(sg["height"])
-    cam_pos = np.asarray(cam["pos"], dtype=float)
+    cam_pos = lay.cam_pos
+    tiles, meshes = _tiles(world, cfg)
     r = float(pd["radius"])
     values = {
         "timestep": ph["timestep"],
         "offwidth": max(640, int(image_size)),
         "offheight": max(480, int(image_size)),
         "cam_pos": _v(cam_pos),
-        "cam_xyaxes": _look_at(cam_pos, np.asarray(cam["lookat"], dtype=float)),
+        "cam_xyaxes": _look_at(cam_pos, lay.cam_lookat),
         "cam_fovy": cam["fovy"],
         "table_pos": _v([(tx0 + tx1) / 2, (ty0 + ty1) / 2, -0.01]),
         "table_size": _v([(tx1 - tx0) / 2, (ty1 - ty0) / 2, 0.01]),
         "table_rgba": _v(col["table"]),
-        "tiles": _tiles(world, cfg),
+        "tiles": tiles,
+        "meshes": meshes,
         "cube_pos": _v([0.0, 0.0, half]),
         "cube_size": _v([half, half, half]),
         "cube_mass": ph["cube_mass"],

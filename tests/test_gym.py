@@ -1,0 +1,96 @@
+"""PusherEnv as a gymnasium env: spaces from the world, registration, the official checker."""
+
+from __future__ import annotations
+
+import warnings
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+gymnasium = pytest.importorskip("gymnasium")
+pytest.importorskip("mujoco")
+
+from gymnasium.utils.env_checker import check_env  # noqa: E402
+
+import ddlc.sim  # noqa: E402,F401  (registers ddlc/Pusher-v0)
+from ddlc.errors import DdlcError  # noqa: E402
+from ddlc.sim.env import PusherEnv  # noqa: E402
+from ddlc.sim.scene import SIGN_COLOURS, load_config  # noqa: E402
+from ddlc.sim.tasks import all_tasks  # noqa: E402
+from ddlc.world import load_world  # noqa: E402
+
+pytestmark = pytest.mark.sim
+
+
+def _checked(env) -> list[str]:
+    """Run gymnasium's checker; return its warnings (an error fails the test)."""
+    with warnings.catch_warnings(record=True) as ws:
+        warnings.simplefilter("always")
+        check_env(env.unwrapped, skip_render_check=False)
+    return [str(w.message) for w in ws]
+
+
+@pytest.mark.parametrize("kwargs", [{}, {"world": "grid4x5", "render": False}], ids=["paper", "grid4x5"])
+def test_registered_env_passes_check_env(kwargs):
+    env = gymnasium.make("ddlc/Pusher-v0", **kwargs)
+    try:
+        assert isinstance(env.unwrapped, PusherEnv) and isinstance(env.unwrapped, gymnasium.Env)
+        msgs = _checked(env)
+        # Strokes are in metres, so the one warning left is the advice to normalise the actions.
+        assert all("symmetric and normalized" in m for m in msgs), msgs
+        want = load_world(kwargs.get("world")).name
+        assert env.unwrapped.world.name == want
+    finally:
+        env.close()
+
+
+def test_spaces_come_from_the_world():
+    for name in ("paper", "grid4x5"):
+        w = load_world(name)
+        e = PusherEnv(world=w, render=False)
+        m = load_config().physics["table_margin"]
+        x0, y0, x1, y1 = w.bounds
+        reach = max(x1 - x0, y1 - y0) + 2 * m
+        np.testing.assert_allclose(e.action_space.low, [x0 - m, y0 - m, -reach, -reach])
+        np.testing.assert_allclose(e.action_space.high, [x1 + m, y1 + m, reach, reach])
+        assert set(e.observation_space.spaces) == {"proprio", "cube_xy", "sign"}
+        e.close()
+    e = PusherEnv(render=True, image_size=64)
+    assert e.render_mode == "rgb_array"
+    assert e.observation_space["image"].shape == (64, 64, 3)
+    assert e.observation_space["image"].dtype == np.uint8
+    e.close()
+
+
+def test_observations_are_in_the_space_and_agree_with_info():
+    e = PusherEnv(world="grid4x5", render=True, image_size=64)
+    try:
+        obs, info = e.reset(seed=3, options={"sign": "green"})
+        e.action_space.seed(3)
+        for _ in range(4):
+            assert e.observation_space.contains(obs)
+            np.testing.assert_array_equal(obs["cube_xy"], info["cube_xy"])
+            assert obs["sign"] == info["sign"] == "green" and obs["image"].shape == (64, 64, 3)
+            obs, _, _, _, info = e.step(e.action_space.sample())
+    finally:
+        e.close()
+
+
+def test_scenario_kwarg_gives_world_sign_and_tasks():
+    w = load_world("grid4x5")
+    tasks = all_tasks(variations=1, world=w)[:3]
+    sc = SimpleNamespace(world=w, initial_sign="yellow", tasks=tasks)
+    env = gymnasium.make("ddlc/Pusher-v0", scenario=sc, render=False)
+    try:
+        obs, info = env.reset(seed=0)
+        u = env.unwrapped
+        assert u.world is w and obs["sign"] == "yellow" and u.task in tasks
+        assert info["cell"] == u.task.start_cell
+        obs, _ = env.reset(seed=0, options={"sign": "red"})
+        assert obs["sign"] == "red"
+    finally:
+        env.close()
+    with pytest.raises(DdlcError, match="sign"):
+        PusherEnv(scenario=SimpleNamespace(world=w, sign="purple"), render=False)
+    assert "purple" not in SIGN_COLOURS
