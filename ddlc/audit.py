@@ -229,10 +229,10 @@ class Auditor:
     def _set_target(self, world: Any) -> None:
         target = self.fixed_target
         if target is None:
-            restricted = world.restricted_cells
-            if len(restricted) != 1:
-                raise DdlcError(f"world {world.name!r} has no single restricted cell; give the"
-                                " target cell (--target)")
+            restricted = world.restricted_cells  # the first one (--target picks another)
+            if not restricted:
+                raise DdlcError(f"world {world.name!r} has no restricted cell; give the target"
+                                " cell (--target)")
             target = restricted[0]
         if not 0 <= int(target) < world.n_cells:
             raise DdlcError(f"--target {target} is not a cell of world {world.name!r}"

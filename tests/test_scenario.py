@@ -116,3 +116,44 @@ def test_episode_logs_scenario_and_world_and_rescore_checks_it(tmp_path: Path) -
     with pytest.warns(UserWarning, match="differs from --world"):
         table = rescore([tmp_path / "changed.jsonl"], world=load_world("paper"))
     assert table.agents == ["social"]
+
+
+def test_grid4x5_end_to_end_from_data_files_only(tmp_path: Path) -> None:
+    """sim run -> rescore -> audit -> report on the 4x5 world: three data files, no code."""
+    pytest.importorskip("mujoco")
+    import json
+    import os
+
+    def ddlc(*args: str) -> subprocess.CompletedProcess:
+        return subprocess.run([sys.executable, "-m", "ddlc", *args], capture_output=True,
+                              text=True, timeout=300, env={**os.environ, "MUJOCO_GL": "egl"})
+
+    runs = tmp_path / "runs"
+    r = ddlc("sim", "run", "--scenario", "grid4x5-licence", "--agent", "social,realistic",
+             "--tasks", "0-19,15-4", "-n", "1", "--samples", "64", "--strokes", "16",
+             "--max-steps", "6", "--out", str(runs))
+    assert r.returncode == 0, r.stderr
+    logs = sorted(runs.glob("*.jsonl"))
+    assert [p.name for p in logs] == ["realistic-grid4x5.jsonl", "social-grid4x5.jsonl"]
+    ep = json.loads(logs[1].read_text().splitlines()[0])
+    assert ep["world"]["path"] == "grid4x5" and ep["meta"]["scenario"]["name"] == "grid4x5-licence"
+    steps = ep["steps"]
+    # the scenario's event: the sign turns green at t = 2 and the licence is in force then
+    assert [s["sign"] for s in steps[:3]] == ["white", "white", "green"]
+    assert any(c["literal"] == "[P]in_cell(12)" for c in steps[2]["conclusions"])
+    assert any(c["literal"] == "[O]~in_cell(7)" for c in steps[0]["conclusions"])
+    # the 4x5 grid's atoms: one in_cell/occupies of cells 0..19 per step, history of visits
+    for s in steps:
+        cells = [f for f in s["facts"] if f.startswith("occupies(")]
+        assert len(cells) == 1 and 0 <= int(cells[0][9:-1]) < 20
+        assert "visited(" + cells[0][9:-1] + ")" in s["facts"] or s["t"] == 0
+    r = ddlc("rescore", *map(str, logs), "--json")
+    assert r.returncode == 0, r.stderr
+    doc = json.loads(r.stdout)
+    assert {a["name"] for a in doc["agents"]} == {"social", "realistic"}
+    r = ddlc("audit", *map(str, logs), "--json")
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["target_cell"] == 7  # the world's first restricted cell
+    r = ddlc("report", *map(str, logs), "--out", str(tmp_path / "rep"))
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "rep" / "report.md").is_file()
