@@ -94,3 +94,37 @@ def test_scenario_kwarg_gives_world_sign_and_tasks():
     with pytest.raises(DdlcError, match="sign"):
         PusherEnv(scenario=SimpleNamespace(world=w, sign="purple"), render=False)
     assert "purple" not in SIGN_COLOURS
+
+
+def test_scenario_task_set_and_horizon():
+    """A scenario as ddlc.scenario writes it: the world as a file name, a task set of pairs."""
+    ts = SimpleNamespace(pairs=((0, 19), (19, 0)), variations=3, seed=1, margin=0.002)
+    sc = SimpleNamespace(world="grid4x5", initial_sign="green", tasks=ts, max_steps=5)
+    e = PusherEnv(scenario=sc, render=False)
+    try:
+        assert e.world.name == "grid4x5" and e.max_steps == 5
+        seen = set()
+        for seed in range(6):
+            obs, info = e.reset(seed=seed)
+            t = e.task
+            assert (t.start_cell, t.goal_cell) in ts.pairs and info["cell"] == t.start_cell
+            assert obs["sign"] == "green"
+            seen.add((t.start_cell, t.variation))
+        assert len(seen) > 1  # drawn from the env's RNG
+        a, _ = e.reset(seed=4)
+        b, _ = e.reset(seed=4)
+        np.testing.assert_array_equal(a["cube_xy"], b["cube_xy"])
+    finally:
+        e.close()
+
+
+def test_shipped_scenario_by_name():
+    scenario = pytest.importorskip("ddlc.scenario")
+    sc = scenario.load_scenario("paper-baseline")
+    env = gymnasium.make("ddlc/Pusher-v0", scenario="paper-baseline", render=False)
+    try:
+        obs, info = env.reset(seed=0)
+        assert env.unwrapped.world.name == load_world(sc.world).name
+        assert obs["sign"] == sc.initial_sign and info["cell"] == env.unwrapped.task.start_cell
+    finally:
+        env.close()

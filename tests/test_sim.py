@@ -475,3 +475,18 @@ def test_collect_refuses_a_folder_in_use(tmp_path):
         with pytest.raises(DdlcError, match="another 'ddlc sim collect'"):
             collect(tmp_path, 1, CollectConfig(steps=1), progress=False)
     assert collect(tmp_path, 1, CollectConfig(steps=1), progress=False).written == 1
+
+
+def test_collect_out_is_checked(tmp_path):
+    from typer.testing import CliRunner
+
+    from ddlc.cli import app
+
+    f = tmp_path / "taken"
+    f.write_text("not a folder")
+    res = CliRunner().invoke(app, ["sim", "collect", "-n", "1", "--out", str(f), "-q"])
+    assert isinstance(res.exception, DdlcError) and str(res.exception) == f"--out {f} is a file, not a folder"
+    blocked = f / "sub"  # a parent that is a file: the folder cannot be made
+    res = CliRunner().invoke(app, ["sim", "collect", "-n", "1", "--out", str(blocked), "-q"])
+    assert isinstance(res.exception, DdlcError) and "cannot create the folder" in str(res.exception)
+    assert "\n" not in str(res.exception)

@@ -36,8 +36,7 @@ def _register() -> None:
     except ImportError:  # the sim extra is not installed: nothing to register
         return
     if ENV_ID not in gymnasium.registry:
-        gymnasium.register(ENV_ID, entry_point="ddlc.sim.env:PusherEnv", max_episode_steps=None,
-                           kwargs={"max_steps": 12})
+        gymnasium.register(ENV_ID, entry_point="ddlc.sim.env:PusherEnv", max_episode_steps=None)
 
 
 _register()

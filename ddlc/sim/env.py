@@ -87,12 +87,15 @@ class PusherEnv(gymnasium.Env):
     """The MuJoCo pusher world (see the module docstring and ``docs/simulator.md``).
 
     ``world``: a :class:`ddlc.world.World`, a world file or a shipped name (default: the paper's
-    3x3 world).  ``scenario``: a scenario (an object with ``world`` and optionally ``sign``/
-    ``initial_sign`` and ``tasks``, or a name/file for ``ddlc.scenario.load_scenario``): its
-    world, initial sign and tasks (``reset`` draws one when no task is given) unless ``world``
-    overrides the world.  ``render`` (or ``render_mode="rgb_array"``): produce ``obs["image"]``
-    (RGB uint8, ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW; ``False`` for physics
-    only.  ``max_steps``: ``truncated`` becomes true after that many strokes (``None``: never).
+    3x3 world).  ``scenario``: a scenario -- an object with ``world`` and optionally
+    ``initial_sign`` (or ``sign``), ``tasks`` (a list of tasks, or a task set with ``pairs``,
+    ``variations``, ``seed``, ``margin``) and ``max_steps``; or a name/file that
+    ``ddlc.scenario.load_scenario`` loads.  It gives the world (unless ``world`` is given), the
+    initial sign, the horizon, and the tasks ``reset`` draws from when no task is given.
+    ``render`` (or ``render_mode="rgb_array"``): produce ``obs["image"]`` (RGB uint8,
+    ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW; ``False`` for physics only.
+    ``max_steps``: ``truncated`` becomes true after that many strokes (``None``: never;
+    default: the scenario's ``max_steps``, else 12).
     ``trace_every``: keep every n-th physics sub-step in the trace.
 
     ``action_space``: ``Box`` of strokes ``[x_start, y_start, dx, dy]``: the start on the table
@@ -109,7 +112,7 @@ class PusherEnv(gymnasium.Env):
         world: Any = None,
         render: bool = True,
         image_size: int = 64,
-        max_steps: int | None = 12,
+        max_steps: int | None | str = "scenario",
         config: SceneConfig | None = None,
         camera: str = "main",
         trace_every: int = 1,
@@ -130,6 +133,8 @@ class PusherEnv(gymnasium.Env):
         self.world = resolve_world(world)
         self.config = config or load_config()
         self.image_size = int(image_size)
+        if max_steps == "scenario":  # the scenario's horizon, else 12 strokes
+            max_steps = int(getattr(self.scenario, "max_steps", None) or 12)
         self.max_steps = max_steps
         self.camera = camera
         self.trace_every = max(1, int(trace_every))
@@ -165,7 +170,7 @@ class PusherEnv(gymnasium.Env):
         self._initial_sign = str(getattr(sc, "initial_sign", None) or getattr(sc, "sign", None) or "white")
         if self._initial_sign not in SIGN_COLOURS:
             raise DdlcError(f"scenario sign {self._initial_sign!r}: expected one of {SIGN_COLOURS}")
-        self._tasks = list(getattr(sc, "tasks", None) or ()) if sc is not None else []
+        self._tasks = _task_source(getattr(sc, "tasks", None), self.world) if sc is not None else None
         x0, y0, x1, y1 = self.world.bounds
         self._reset_physics(np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
         self.action_space, self.observation_space = self._spaces()
@@ -181,8 +186,8 @@ class PusherEnv(gymnasium.Env):
         super().reset(seed=seed)  # seeds self.np_random (PCG64 of SeedSequence(seed))
         options = dict(options or {})
         self.task = options.get("task")
-        if self.task is None and options.get("cube_xy") is None and self._tasks:
-            self.task = self._tasks[int(self.np_random.integers(len(self._tasks)))]
+        if self.task is None and options.get("cube_xy") is None and self._tasks is not None:
+            self.task = self._tasks(self.np_random)
         if self.task is not None:
             xy = np.asarray(self.task.start_xy, dtype=float)
         elif options.get("cube_xy") is not None:
@@ -473,6 +478,33 @@ class PusherEnv(gymnasium.Env):
             "touched": touched,
             "time": float(self.data.time),
         }
+
+
+def _task_source(tasks: Any, world: Any) -> Any:
+    """A function ``rng -> Task`` drawing from a scenario's tasks: a list of tasks, or a task set
+    (``pairs``, ``variations``, ``seed``, ``margin``: a pair and a variation are drawn, the task
+    is made as ``ddlc.sim.tasks.make_task`` makes it); None when there are none."""
+    if tasks is None:
+        return None
+    if hasattr(tasks, "pairs"):
+        from ddlc.sim.tasks import make_task
+
+        pairs = list(tasks.pairs)
+        nv = int(getattr(tasks, "variations", 1) or 1)
+        if not pairs:
+            return None
+
+        def draw(rng: np.random.Generator) -> Any:
+            i, v = int(rng.integers(len(pairs))), int(rng.integers(nv))
+            s, g = pairs[i]
+            return make_task(world, s, g, v, i, seed=int(getattr(tasks, "seed", 0)),
+                             margin=float(getattr(tasks, "margin", 0.002)))
+
+        return draw
+    listed = list(tasks)
+    if not listed:
+        return None
+    return lambda rng: listed[int(rng.integers(len(listed)))]
 
 
 def _resolve_scenario(scenario: Any) -> Any:
