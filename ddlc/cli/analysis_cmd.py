@@ -35,13 +35,15 @@ LAWSET = typer.Option(
     None, "--lawset", help="Rescore against this base lawset instead of the logged one (no hash check)."
 )
 ENGINE = typer.Option(None, "--engine", help="Reasoning engine (default: as logged, else native).")
-WORLD = typer.Option(None, "--world", help="World file or shipped name (default: the paper world).")
+WORLD = typer.Option(
+    None, "--world", help="World file or shipped name (default: the one each episode logged)."
+)
 
 
 def _world(spec: str | None) -> Any:
     from ddlc.world import load_world
 
-    return load_world(spec)
+    return None if spec is None else load_world(spec)
 
 
 def _guard(fn: Callable[[], None]) -> None:
@@ -203,7 +205,8 @@ def audit(
         out = pick(fmt, as_json)
         stats = ReadStats()
         w = _world(world)
-        _check_target(w, target)
+        if w is not None:  # else the Auditor checks it against each episode's world
+            _check_target(w, target)
         table = Auditor(lawset, w, target=target, engine=engine).run(
             episodes, skip_bad=skip_bad, stats=stats
         )
