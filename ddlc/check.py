@@ -101,7 +101,7 @@ def opposing_pairs(theory: Theory) -> set[tuple[str, str]]:
     return _Opposition(theory).pairs(budget=10**18)[0]
 
 
-#: W201 examines at most MAX_PAIRS + 8 per ground rule candidate pairs (then says it stopped).
+#: W201 examines at most MAX_PAIRS + 4 per ground rule candidate pairs (then says it stopped).
 MAX_PAIRS = 10_000
 #: At most this many warnings get a did-you-mean hint (each costs a comparison with many names).
 MAX_HINTS = 100
@@ -150,7 +150,7 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
 
     # W201 / W204
     index = _Opposition(theory)
-    budget = MAX_PAIRS + 8 * len(theory.rules)
+    budget = MAX_PAIRS + 4 * len(theory.rules)
     opposing, complete = index.pairs(budget)
     sup_labels: set[tuple[str, str]] = set()
     label_of = {r.id: r.label for r in theory.rules}
