@@ -6,7 +6,9 @@ they are the top-level folders of the repository.  Every consumer asks here.
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
+from typing import Any
 
 _PKG = Path(__file__).resolve().parent
 KINDS = ("grammars", "lawsets", "interpretations", "sim")
@@ -25,3 +27,28 @@ def data_dir(kind: str) -> Path:
 def data_path(kind: str, name: str) -> Path:
     """A shipped file, e.g. ``data_path("lawsets", "paper.ddl")``."""
     return data_dir(kind) / name
+
+
+def read_toml(path: str | Path, what: str = "file", max_bytes: int = 16 * 2**20) -> dict[str, Any]:
+    """Parse a TOML file; an unreadable, oversized, non-UTF-8 or invalid file is a
+    ``DdlcError`` naming it (the one TOML reader of world, scenario, interpretation files)."""
+    from ddlc.errors import DdlcError
+
+    p = Path(path)
+    try:
+        with open(p, "rb") as f:
+            raw = f.read(max_bytes + 1)
+    except OSError as e:
+        raise DdlcError(f"cannot read {what} file: {e.strerror}", where=str(p)) from None
+    if len(raw) > max_bytes:
+        raise DdlcError(f"{what} file larger than {max_bytes // 2**20} MiB", where=str(p))
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as e:
+        raise DdlcError(f"{what} file is not UTF-8 (byte {e.start})", where=str(p)) from None
+    try:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as e:
+        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    except (ValueError, RecursionError) as e:  # an integer of 5000 digits, arrays nested too deep
+        raise DdlcError(f"invalid TOML: {str(e)[:120] or 'nested too deeply'}", where=str(p)) from None
