@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "analysis_cmd",  # rescore, audit, report
     "sim_cmd",  # sim collect
     "run_cmd",  # sim run, demo
+    "wm_cmd",  # wm train, wm eval
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")

@@ -165,12 +165,20 @@ def candidate_strokes(
 def _predict_blocks(
     model: Model, states: list[Any], nodes: np.ndarray, xy0: np.ndarray, cand: np.ndarray
 ) -> tuple[np.ndarray, list[Any] | None]:
-    """Predictions for every block of candidates (one block per node): xy (B*S,2), states."""
+    """Predictions for every block of candidates (one block per node): xy (B*S,2), states.
+
+    Batched when the model offers ``predict_from`` (centres as states) or ``predict_states``
+    (N array states, one stroke each); else one ``predict`` call per block.
+    """
     b, k = cand.shape[:2]
     flat = cand.reshape(-1, 4)
     batch = getattr(model, "predict_from", None)
     if batch is not None:
         return batch(np.repeat(xy0, k, axis=0), flat), None
+    rows = getattr(model, "predict_states", None)
+    if rows is not None:  # array states (a learned latent): the whole round in one call
+        pr = rows(np.repeat(np.stack([states[int(i)] for i in nodes]), k, axis=0), flat)
+        return pr.xy, list(pr.states)
     xs, sts = [], []
     for j in range(b):
         pr = model.predict(states[int(nodes[j])], cand[j])
