@@ -1,4 +1,4 @@
-"""``ddlc sim run`` (agents in the MuJoCo world, logged as ``ddlc.episode/1``) and ``ddlc demo``."""
+"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``."""
 
 from __future__ import annotations
 
@@ -8,9 +8,23 @@ import typer
 from rich.console import Console
 
 from ddlc.cli.app import app, sim_app
+from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError
+from ddlc.plan.agents import AGENTS
+from ddlc.plan.models import MODELS
+from ddlc.reason import ENGINES
+from ddlc.registry import Registry
 
-AGENT_HELP = "Agent(s), comma-separated: social, deviant, realistic, oracle."
+
+def _known(reg: Registry) -> str:
+    """The registered names for a help text (a broken plug-in must not break ``--help``)."""
+    try:
+        return ", ".join(reg.names())
+    except DdlcError:
+        return ", ".join(sorted(reg._entries))
+
+
+AGENT_HELP = f"Agent(s), comma-separated: {_known(AGENTS)}."
 
 
 def _split(text: str) -> list[str]:
@@ -32,7 +46,7 @@ def run(
         "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
-    model: str = typer.Option("analytic", "--model", help="World model: analytic or physics."),
+    model: str = typer.Option("analytic", "--model", help=f"World model: {_known(MODELS)}."),
     samples: int | None = typer.Option(
         None, "--samples", min=1, help="RRT samples per step (default 512; 128 with physics)."
     ),
@@ -46,7 +60,7 @@ def run(
     lam: float | None = typer.Option(
         None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
     ),
-    engine: str = typer.Option("native", "--engine", help="Reasoning engine: native or clingo."),
+    engine: str = typer.Option("native", "--engine", help=f"Reasoning engine: {_known(ENGINES)}."),
     seed: int = typer.Option(0, "--seed", help="Offset added to the task file's seed."),
     jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Parallel worker processes."),
     out: Path = typer.Option(Path("runs"), "--out", "-o", help="Output folder for *.jsonl."),
@@ -58,6 +72,8 @@ def run(
     agents = _split(agent)
     if not agents:
         raise DdlcError("--agent: give at least one agent")
+    for a in agents:
+        AGENTS.get(a)
     cfgs = [
         RunConfig(agent=a, experiment=experiment, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, max_steps=max_steps,
@@ -75,14 +91,20 @@ def run(
 
 def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | None = None):
     """Run (config, spec) pairs with a rich progress bar; prints a one-line summary."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
 
     from ddlc.plan.experiment import run_jobs
 
     console = console or Console(stderr=True)
     with Progress(
         "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
-        TimeElapsedColumn(), console=console, transient=False,
+        TimeElapsedColumn(), "eta", TimeRemainingColumn(), console=console, transient=False,
     ) as bar:
         task = bar.add_task("episodes", total=len(jobs_list))
         fails: list[str] = []
@@ -104,12 +126,33 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
     return res
 
 
-@app.command("demo")
-def demo(
-    out: Path = typer.Option(Path("ddlc-demo"), "--out", "-o", help="Output folder."),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Parallel worker processes."),
-) -> None:
-    """A small end-to-end batch (social, deviant, realistic), then rescoring, audit, figures."""
-    from ddlc.plan.demo import run_demo
+def _registry_table(reg: Registry, fmt: Format | None, as_json: bool) -> None:
+    out = pick(fmt, as_json)
+    entries = list(reg)
+    if out is Format.json:
+        items = [{"name": e.name, "help": e.help, "origin": e.origin} for e in entries]
+        print_json({"entries": items}, f"ddlc.{reg.kind.replace(' ', '-')}s/1")
+        return
+    rows = ["name", "description", "origin"], [[e.name, e.help, e.origin] for e in entries]
+    if out is Format.csv:
+        write_csv([(reg.kind, rows)])
+    else:
+        print_table(rows)
 
-    run_demo(out, jobs=jobs)
+
+@sim_app.command("models")
+def models_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
+    """List the world models known by name (built-in and entry points ``ddlc.models``)."""
+    _registry_table(MODELS, fmt, as_json)
+
+
+@sim_app.command("agents")
+def agents_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
+    """List the agent types."""
+    _registry_table(AGENTS, fmt, as_json)
+
+
+@app.command("engines")
+def engines_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
+    """List the reasoning engines."""
+    _registry_table(ENGINES, fmt, as_json)

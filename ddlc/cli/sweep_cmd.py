@@ -1,0 +1,170 @@
+"""``ddlc calibrate`` (a conformal cushion), ``ddlc sweep`` (grids of runs) and ``ddlc reproduce``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import typer
+from rich.console import Console
+
+from ddlc.cli.app import app
+from ddlc.cli.paths import out_file
+from ddlc.errors import DdlcError
+
+EPISODES = typer.Argument(
+    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
+)
+
+
+@app.command()
+def calibrate(
+    episodes: list[Path] = EPISODES,
+    coverage: float = typer.Option(0.9, "--coverage", help="Target coverage 1 - alpha, in (0, 1)."),
+    out: Path = typer.Option(None, "--out", "-o", help="Write the calibrated interpretation TOML here."),
+    base: str = typer.Option(
+        "footprint-full-path", "--interp", help="Interpretation to calibrate (its body and timing)."
+    ),
+    body: str = typer.Option(None, "--body", help="Body of the written interpretation: center or footprint."),
+    score: str = typer.Option(
+        None, "--score", help="rest (predicted vs true rest pose) or path (also along the stroke); "
+        "default: path for full_path interpretations, else rest.",
+    ),
+    holdout: float = typer.Option(
+        0.5, "--holdout", help="Share of the episodes held out to measure coverage."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of the calibration/held-out split."),
+    agent: str = typer.Option(None, "--agent", help="Use only these agents' episodes (comma-separated)."),
+    check: Path = typer.Option(
+        None, "--check", help="Instead: measure the coverage of this calibrated TOML on EPISODES (fresh)."
+    ),
+    name: str = typer.Option(None, "--name", help="Name of the written interpretation."),
+    skip_bad: bool = typer.Option(False, "--skip-bad", help="Skip bad lines (counted) instead of failing."),
+) -> None:
+    """Split-conformal cushion: the smallest δ that covers the logged prediction errors.
+
+    δ is the ⌈(n+1)(1-α)⌉-th smallest L∞ error of n calibration actions; the held-out split's
+    coverage is measured and recorded in the TOML's [calibration] table.
+    """
+    from ddlc.calibrate import SCORES, check_coverage, episode_errors, interpretation_toml, read_calibration
+    from ddlc.calibrate import calibrate as run_cal
+    from ddlc.interpret import BODIES, load_interpretation
+
+    con = Console(highlight=False, soft_wrap=True)
+    agents = [a.strip() for a in agent.split(",") if a.strip()] if agent else None
+    if check is not None:
+        rec = read_calibration(check)
+        errs = episode_errors(episodes, str(rec.get("score", "rest")), agents, skip_bad)
+        target = float(rec["coverage_target"])
+        res = check_coverage(errs, float(rec["delta"]), target, int(rec["n_calibration"]))
+        lo, hi = res["ci95"]
+        b_lo, b_hi = res["bound"]
+        con.print(
+            f"{check}: δ = {float(rec['delta']):.4f} m covers {res['covered']}/{res['n']} fresh actions "
+            f"({len(errs.scores)} episodes): {res['coverage']:.3f} [95% CI {lo:.3f}, {hi:.3f}]; "
+            f"conformal bound on the expected coverage [{b_lo:.3f}, {b_hi:.3f}]: "
+            + ("consistent" if res["consistent"] else "NOT consistent")
+        )
+        if not res["consistent"]:
+            raise typer.Exit(1)
+        return
+    interp = load_interpretation(base)
+    if body is not None and body not in BODIES:
+        raise DdlcError(f"--body: expected one of {', '.join(BODIES)}, got {body!r}")
+    sc = score or ("path" if interp.timing == "full_path" else "rest")
+    if sc not in SCORES:
+        raise DdlcError(f"--score: expected one of {', '.join(SCORES)}, got {sc!r}")
+    if out is not None:
+        out_file(out)
+    errs = episode_errors(episodes, sc, agents, skip_bad)
+    cal = run_cal(errs, coverage, holdout, seed)
+    msg = (
+        f"δ = {cal.delta:.4f} m: the {cal.rank}-th of {cal.n_calibration} calibration errors "
+        f"({sc}, L∞; {cal.n_episodes} episodes, {', '.join(cal.models)}); "
+        f"expected coverage in [{cal.bound[0]:.3f}, {cal.bound[1]:.3f}]"
+    )
+    if cal.holdout_coverage is not None and cal.holdout_interval is not None:
+        lo, hi = cal.holdout_interval
+        msg += (
+            f"; held out: {cal.holdout_coverage:.3f} [95% CI {lo:.3f}, {hi:.3f}]"
+            f" of {cal.n_holdout} actions"
+        )
+    con.print(msg)
+    text = interpretation_toml(interp, cal, name=name, body=body)
+    if out is None:
+        con.print(text, markup=False)
+        return
+    out.write_text(text, encoding="utf-8")
+    load_interpretation(out)  # what we wrote must load
+    con.print(f"-> {out}")
+
+
+@app.command()
+def sweep(
+    spec: Path = typer.Argument(..., help="Sweep spec (TOML): [sweep], [[grid]] tables, [resources]."),
+    out: Path = typer.Option(..., "--out", "-o", help="Folder of the unit logs (resumed if it exists)."),
+    executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
+    address: str = typer.Option(
+        None, "--address", help="Ray: join this cluster (ray start --head); default: a local Ray."
+    ),
+    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    dry_run: bool = typer.Option(False, "--dry-run", help="List the units and what is left; run nothing."),
+) -> None:
+    """Run a grid of `sim run` units; every unit writes its own log; reruns skip finished episodes."""
+    from ddlc.cli.paths import out_dir
+    from ddlc.sweep import load_spec, make_executor
+
+    sp = load_spec(spec)
+    ex = make_executor(executor, jobs, address)
+    out_dir(out)
+    if dry_run:
+        _print_units(sp, out)
+        return
+    res = run_with_bar(sp, out, ex)
+    if res.failed:
+        raise DdlcError(f"{len(res.failed)} episode(s) failed after retries; rerun to retry them")
+
+
+def _print_units(sp, out: Path) -> None:
+    from rich.table import Table
+
+    from ddlc.sweep import finished
+
+    t = Table(title=f"sweep {sp.name}: {len(sp.units)} unit(s), {sp.n_episodes} episodes")
+    for h in ("log", "run key", "episodes", "logged", "resources"):
+        t.add_column(h)
+    for u in sp.units.values():
+        done = len(finished(out / u.file) & set(u.episodes))
+        t.add_row(u.file, u.key or "(defaults)", str(len(u.episodes)), str(done),
+                  ", ".join(f"{k}={v:g}" for k, v in u.resources.items()))
+    Console(highlight=False).print(t)
+
+
+def run_with_bar(sp, out: Path, ex, console: Console | None = None):
+    """Run a sweep with one rich progress bar over all its episodes; prints a summary line."""
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
+    from ddlc.sweep import run_sweep
+
+    con = console or Console(stderr=True, highlight=False)
+    with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
+                  TimeElapsedColumn(), TimeRemainingColumn(), console=con) as bar:
+        task = bar.add_task(f"{sp.name} ({ex.name})", total=None)
+
+        def start(todo: int, skipped: int) -> None:
+            bar.update(task, total=todo)
+            if skipped:
+                bar.console.print(f"{skipped} episode(s) already logged: skipped", markup=False)
+
+        def progress(ok: int, bad: int) -> None:
+            bar.advance(task, ok + bad)
+
+        def failed(eid: str, err: str) -> None:
+            bar.console.print(f"failed {eid}: {err}", markup=False)
+
+        res = run_sweep(sp, out, ex, on_progress=progress, on_start=start, on_failed=failed)
+    con.print(
+        f"{res.written} episodes written, {res.skipped} already logged, {len(res.failed)} failed, "
+        f"{res.retried} retried, in {res.seconds:.1f} s ({ex.name}) -> {out}/ ({len(res.files)} logs)",
+        markup=False,
+    )
+    return res
