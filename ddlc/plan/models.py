@@ -29,6 +29,7 @@ from typing import Any, ClassVar, Protocol
 
 import numpy as np
 
+from ddlc.errors import DdlcError
 from ddlc.registry import Registry
 
 #: Object half side (m) when no world is given: the paper's 0.09 m cube.
@@ -165,12 +166,23 @@ def push_box(
     return c + push[:, None] * u, push
 
 
+#: Shapes of the analytic model's prediction noise (``--noise-model``).
+NOISE_MODELS = ("gauss", "t", "mixture")
+NOISE_T_DF = 2.0
+NOISE_MIX_P = 0.1
+NOISE_MIX_RATIO = 6.0
+
+
 class AnalyticPushModel:
     """A fast, vectorised push model with configurable Gaussian noise (the grounding gap).
 
     ``noise`` is the standard deviation (m) of isotropic noise added to every predicted
-    position; ``noise_per_metre`` adds noise proportional to the push length.  ``rng`` (or
-    ``seed``) makes predictions reproducible.
+    position; ``noise_per_metre`` adds noise proportional to the push length.  ``noise_model``
+    shapes it (:data:`NOISE_MODELS`): ``gauss``; ``t``, a bivariate Student-t with
+    ``NOISE_T_DF`` = 2 degrees of freedom and scale ``noise`` (heavy-tailed: radial p99/median
+    about 9.8, as the paper's measured 0.190/0.019; Gaussian gives 2.6); ``mixture``, Gaussian
+    with probability 0.9 and ``NOISE_MIX_RATIO`` = 6 times wider otherwise (p99/median about
+    10, p90/median 2.3).  ``rng`` (or ``seed``) makes predictions reproducible.
     """
 
     name = "analytic"
@@ -188,7 +200,11 @@ class AnalyticPushModel:
         trace_points: int = 8,
         seed: int | None = None,
         rng: np.random.Generator | None = None,
+        noise_model: str = "gauss",
     ) -> None:
+        if noise_model not in NOISE_MODELS:
+            raise DdlcError(f"unknown noise model {noise_model!r}; expected one of {', '.join(NOISE_MODELS)}")
+        self.noise_model = noise_model
         self.world = world
         self.half_size = float(world.half_size) if world is not None else DEFAULT_HALF_SIZE
         self.noise = float(noise)
@@ -201,7 +217,8 @@ class AnalyticPushModel:
     @classmethod
     def from_context(cls, ctx: ModelContext) -> AnalyticPushModel:
         return cls(ctx.world, noise=ctx.noise, pusher_radius=ctx.pusher_radius,
-                   clearance=ctx.clearance, seed=ctx.seed + 7)
+                   clearance=ctx.clearance, seed=ctx.seed + 7,
+                   noise_model=str(ctx.options.get("noise_model") or "gauss"))
 
     def root(self, observation: Any) -> np.ndarray:
         """The state is the cube centre: from an array, or a dict with ``cube_xy``."""
@@ -234,7 +251,12 @@ class AnalyticPushModel:
     def _noisy(self, xy: np.ndarray, push: np.ndarray) -> np.ndarray:
         if self.noise > 0 or self.noise_per_metre > 0:
             sd = self.noise + self.noise_per_metre * push
-            xy = xy + self.rng.normal(size=xy.shape) * sd[:, None]
+            z = self.rng.normal(size=xy.shape)
+            if self.noise_model == "t":  # bivariate t: one chi-square scale for both axes
+                z = z / np.sqrt(self.rng.chisquare(NOISE_T_DF, len(z)) / NOISE_T_DF)[:, None]
+            elif self.noise_model == "mixture":
+                z = z * np.where(self.rng.random(len(z)) < NOISE_MIX_P, NOISE_MIX_RATIO, 1.0)[:, None]
+            xy = xy + z * sd[:, None]
         return xy
 
 
@@ -286,3 +308,20 @@ class PhysicsModel:
 
 MODELS.register("analytic", AnalyticPushModel, help="vectorised push geometry + Gaussian noise")
 MODELS.register("physics", PhysicsModel, help="MuJoCo rollouts from cloned states (ground truth)")
+
+
+def _learned(kind: str) -> Callable[[ModelContext], Model]:
+    """A lazy factory for ``ddlc.wm``'s models (torch is imported only when one is built);
+    ``ctx.options["wm"]``: a checkpoint file or a shipped name (default ``sup``)."""
+
+    def build(ctx: ModelContext) -> Model:
+        from ddlc.wm.model import make_model as make_wm
+
+        return make_wm(kind, ctx.options.get("wm"), ctx.world)
+
+    build.needs_frames = True  # type: ignore[attr-defined]  # it perceives rendered frames
+    return build
+
+
+MODELS.register("wm", _learned("wm"), help="learned world model: latent transition + probes (ddlc.wm)")
+MODELS.register("wm-state", _learned("wm-state"), help="ablation: xy probe once, then a learned state MLP")
