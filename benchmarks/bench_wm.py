@@ -114,8 +114,7 @@ def planning(n: int) -> None:
     from ddlc.wm.model import LatentWorldModel, StateWorldModel
 
     env = PusherEnv(render=True, image_size=64, max_steps=None)
-    agent = AGENTS.get("realistic") if hasattr(AGENTS, "get") else AGENTS["realistic"]
-    agent = agent() if callable(agent) and not hasattr(agent, "prune") else agent
+    agent = AGENTS.get("realistic")
     print(f"\n## One RRT plan at the paper's settings (512 samples x 64 strokes, H = 3; {_load()})")
     print("| model | plans | median s | p90 s | candidates per plan |")
     print("|---|---|---|---|---|")

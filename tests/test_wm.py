@@ -248,7 +248,7 @@ def test_rrt_plans_in_latent_space_one_call_per_round(sup):
         obs, _ = env.reset(seed=task.seed, options={"task": task})
         cfg = PlannerConfig(samples=64, strokes_per_extension=16, batch=8)
         judge = Judge.lawless(np.asarray(task.goal_xy), task.goal_cell, env.world)
-        p = plan(sup, sup.root(obs), judge, AGENTS["realistic"], cfg, np.random.default_rng(0),
+        p = plan(sup, sup.root(obs), judge, AGENTS.get("realistic"), cfg, np.random.default_rng(0),
                  env.world.bounds, env.world.half_size)
     finally:
         del sup.predict_states

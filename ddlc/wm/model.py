@@ -14,7 +14,6 @@ current rendered frame (``observation["image"]``), never the planner's own predi
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -22,20 +21,9 @@ import numpy as np
 import torch
 
 from ddlc.errors import DdlcError
-from ddlc.plan.models import Prediction, read_cells_as_atoms
+from ddlc.plan.models import Percept, Prediction
 from ddlc.sim.scene import SIGN_COLOURS
 from ddlc.wm.checkpoint import WMNets, load_checkpoint, resolve_checkpoint
-
-try:  # the perception seam (ddlc.plan.models); this fallback has the same fields
-    from ddlc.plan.models import Percept  # type: ignore[attr-defined]
-except ImportError:  # pragma: no cover - until the harness's seam lands
-
-    @dataclass(frozen=True)
-    class Percept:  # type: ignore[no-redef]
-        """What perception reads off one observation: the cube centre and the sign colour."""
-
-        xy: np.ndarray
-        sign: str | None = None
 
 
 def _image_of(observation: Any) -> np.ndarray:
@@ -102,9 +90,6 @@ class _Base:
         xy = self.nets.xy(z).double().numpy()[0]
         sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
         return Percept(xy=xy, sign=sign)
-
-    def read_atoms(self, xy: np.ndarray) -> list[list[str]]:
-        return read_cells_as_atoms(self.world, xy)
 
 
 class LatentWorldModel(_Base):
