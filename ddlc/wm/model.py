@@ -25,6 +25,20 @@ from ddlc.plan.models import Percept, Prediction
 from ddlc.sim.scene import SIGN_COLOURS
 from ddlc.wm.checkpoint import WMNets, load_checkpoint, resolve_checkpoint
 
+_LOADED: dict[tuple[str, int, str, bool], tuple[dict[str, Any], WMNets]] = {}
+
+
+def _load_cached(path: Path, world: Any, check: bool) -> tuple[dict[str, Any], WMNets]:
+    """Checkpoints are read (and fingerprinted) once per process: the loop builds a model per
+    episode.  Keyed by the file's path, mtime and the world."""
+    import json
+
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns if Path(path).exists() else 0,
+           json.dumps(world.to_json(), sort_keys=True, default=str), check)
+    if key not in _LOADED:
+        _LOADED[key] = load_checkpoint(path, world, check=check)
+    return _LOADED[key]
+
 
 def _image_of(observation: Any) -> np.ndarray:
     if isinstance(observation, dict):
@@ -53,7 +67,7 @@ class _Base:
         self.world = resolve_world(world)
         if nets is None:
             self.path = resolve_checkpoint(checkpoint)
-            header, nets = load_checkpoint(self.path, self.world, check=check)
+            header, nets = _load_cached(self.path, self.world, check)
         else:
             self.path = Path(checkpoint) if checkpoint else None
         self.header = header or {}
