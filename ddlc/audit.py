@@ -79,6 +79,8 @@ class AuditTable:
     uptake: dict[tuple[str, str], _Uptake] = field(default_factory=dict)
     insertion: dict[Any, _Insertion] = field(default_factory=dict)
     errors: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
+    #: |perceived_xy - xy_before| per decision: what perception (a probe on the frame) got wrong
+    perceived: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     miscelled: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     timings: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     decisions: dict[str, int] = field(default_factory=lambda: defaultdict(int))
@@ -114,8 +116,8 @@ class AuditTable:
         self.uptake = re(self.uptake, None)
         self.insertion = re(self.insertion, None)
         self.timings = re(self.timings, _floats)
-        for name in ("errors", "miscelled", "decisions", "episodes"):
-            factory = _floats if name == "errors" else int
+        for name in ("errors", "perceived", "miscelled", "decisions", "episodes"):
+            factory = _floats if name in ("errors", "perceived") else int
             setattr(self, name, re(getattr(self, name), factory))
 
     def timing(self, agent: str) -> dict[str, dict[str, Any]]:
@@ -137,6 +139,12 @@ class AuditTable:
         out: dict[str, Any] = summarize(np.asarray(vals, dtype=float))
         out["wrong_cell"] = mis
         return out
+
+    def perception_error(self, agent: str | None = None) -> dict[str, Any]:
+        """|perceived - true| centre per decision, for one agent or pooled (``None``)."""
+        keys = self.agents if agent is None else [agent]
+        parts = [np.frombuffer(self.perceived[a], dtype=float) for a in keys if a in self.perceived]
+        return summarize(np.concatenate(parts) if parts else np.zeros(0))
 
     def to_json(self) -> dict[str, Any]:
         agents = []
@@ -172,6 +180,7 @@ class AuditTable:
                     "rules": rules,
                     "uptake": uptake,
                     "grounding_error": self.grounding(a),
+                    "perception_error": self.perception_error(a),
                     "timings": timing,
                     "insertion": self.insertion[a].to_json() if a in self.insertion else None,
                 }
@@ -182,6 +191,7 @@ class AuditTable:
             "skipped": self.skipped,
             "agents": agents,
             "grounding_error_pooled": self.grounding(None),
+            "perception_error_pooled": self.perception_error(None),
         }
 
 
@@ -273,6 +283,10 @@ class Auditor:
             true = np.asarray([steps[i].xy_after for i in executed], dtype=float)
             t.errors[a].extend(np.hypot(*(pred - true).T).tolist())
             t.miscelled[a] += int((self.world.cell_of(pred) != after[executed]).sum())
+        seen_xy = [(s.perceived_xy, s.xy_before) for s in steps if s.perceived_xy is not None]
+        if seen_xy:
+            p, q = np.asarray(seen_xy, dtype=float).transpose(1, 0, 2)
+            t.perceived[a].extend(np.hypot(*(p - q).T).tolist())
         if ep.amendments:
             self._insertion(a, ep, steps, grounded, before)
         engagement = t.engagement

@@ -196,6 +196,21 @@ def grounding_rows(audit: AuditTable) -> Rows:
     return header, rows
 
 
+def perception_rows(audit: AuditTable) -> Rows:
+    """|perceived - true| centre per decision beside the prediction error per executed action."""
+    header = ["agent", "decisions", "perception mean", "median", "p90", "p99", "prediction mean",
+              "median", "p90", "p99"]
+    rows = []
+    for a in [*audit.agents, None]:
+        p, g = audit.perception_error(a), audit.grounding(a)
+        if not p["n"]:
+            continue
+        rows.append([a or "pooled", str(p["n"])]
+                    + [f"{p[k]:.4f}" for k in ("mean", "median", "p90", "p99")]
+                    + ([f"{g[k]:.4f}" for k in ("mean", "median", "p90", "p99")] if g["n"] else ["—"] * 4))
+    return header, rows
+
+
 def timing_rows(audit: AuditTable) -> Rows:
     header = ["agent", "decisions", "reasoning ms (mean)", "reasoning ms (p99)", "planning ms (mean)"]
     rows = []
@@ -224,6 +239,8 @@ def audit_tables(audit: AuditTable, read: int | None = None) -> list[tuple[str, 
         out.append(("rule insertion (share of those episodes)", insertion_rows(audit)))
     if audit.grounding(None)["n"]:
         out.append(("grounding error per executed action (m)", grounding_rows(audit)))
+    if audit.perception_error(None)["n"]:
+        out.append(("perception vs prediction error (m)", perception_rows(audit)))
     out.append(("timings", timing_rows(audit)))
     return out
 

@@ -259,3 +259,38 @@ def test_rrt_plans_in_latent_space_one_call_per_round(sup):
     assert np.linalg.norm(info["cube_xy"] - p.xy[0]) < 0.015
     assert np.linalg.norm(info["cube_xy"] - task.start_xy) > 0.02
     env.close()
+
+
+def test_sim_run_on_the_learned_model_perceives_frames_and_audits(tmp_path):
+    """`ddlc sim run --model wm`: perception is the probe on the current frame (not the last
+    prediction), both readings are logged, and the audit reports them separately."""
+    from ddlc.audit import audit
+    from ddlc.episodes import read_episodes
+    from ddlc.plan.experiment import RunConfig
+
+    r = _ddlc("sim", "run", "--agent", "social", "--model", "wm", "--wm", "sup", "--tasks", "0-8",
+              "--variations", "1", "--samples", "64", "--strokes", "16", "--out", str(tmp_path))
+    assert r.exit_code == 0, r.output
+    files = sorted(tmp_path.glob("*.jsonl"))
+    assert [f.name for f in files] == [RunConfig(agent="social", model="wm", wm="sup").file_name()]
+    eps = list(read_episodes(files[0]))
+    steps = [s for e in eps for s in e.steps]
+    assert eps[0].meta["model"] == "wm" and len(steps) >= 2
+    for prev, cur in zip(steps, steps[1:], strict=False):
+        assert np.linalg.norm(np.subtract(cur.perceived_xy, cur.xy_before)) < 0.02
+        if prev.predicted_xy is not None:
+            assert tuple(cur.perceived_xy) != tuple(prev.predicted_xy)  # a reading, not a copy
+    table = audit(files)
+    j = table.to_json()
+    assert j["perception_error_pooled"]["n"] == len(steps)
+    assert j["grounding_error_pooled"]["n"] == sum(s.action is not None for s in steps)
+
+
+def test_run_config_options_for_learned_and_noisy_models():
+    from ddlc.plan.experiment import RunConfig
+
+    assert RunConfig(model="wm", wm="ae").key() == "wm-ae"
+    assert RunConfig(model="analytic", noise_model="t").key() == "t"
+    assert RunConfig(model="wm", noise_model="t").key() == "wm"  # no noise in a learned model
+    with pytest.raises(DdlcError, match="unknown --noise-model"):
+        RunConfig(noise_model="cauchy")

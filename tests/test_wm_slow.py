@@ -47,7 +47,7 @@ def test_closed_loop_realistic_agent_on_the_learned_model():
         for st in ep.steps:
             if st.action is not None:
                 errors.append(np.linalg.norm(np.subtract(st.predicted_xy, st.xy_after)))
-                # perception reads the frame: it is near the truth, not the prediction itself
-                assert st.perceived_xy is not None
+            # perception reads the current frame: near the true pose before the stroke
+            assert np.linalg.norm(np.subtract(st.perceived_xy, st.xy_before)) < 0.03
     assert ok >= 7
     assert np.median(errors) < 0.01

@@ -67,6 +67,12 @@ def run(
     noise: float = typer.Option(
         0.015, "--noise", min=0.0, help="Analytic model: prediction noise sd (m)."
     ),
+    noise_model: str = typer.Option(
+        "gauss", "--noise-model", help="Analytic model: noise shape gauss, t or mixture (heavier tails)."
+    ),
+    wm: str | None = typer.Option(
+        None, "--wm", help="--model wm/wm-state: checkpoint file or shipped name (sup, ae; default sup)."
+    ),
     max_steps: int | None = typer.Option(
         None, "--max-steps", min=1, help="Decisions per episode (default: the scenario's)."
     ),
@@ -100,8 +106,8 @@ def run(
         "experiment": experiment or "baseline"}
     cfgs = [
         RunConfig(agent=a, interp=interp, cushion=cushion, model=model,
-                  samples=samples, strokes=strokes, noise=noise, max_steps=max_steps,
-                  engine=engine, seed=seed, lam=lam, world=world, lawset=lawset, **kw)
+                  samples=samples, strokes=strokes, noise=noise, noise_model=noise_model, wm=wm,
+                  max_steps=max_steps, engine=engine, seed=seed, lam=lam, world=world, lawset=lawset, **kw)
         for a in agents
     ]
     cfgs[0].check()

@@ -25,7 +25,7 @@ import numpy as np
 from ddlc.errors import DdlcError
 from ddlc.plan.agents import Agent, agent_named
 from ddlc.plan.legal import LegalLayer, judge_for
-from ddlc.plan.models import MODELS, Model, ModelContext, make_model, planner_defaults
+from ddlc.plan.models import MODELS, NOISE_MODELS, Model, ModelContext, make_model, planner_defaults
 from ddlc.plan.rrt import PlannerConfig, plan
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
@@ -51,6 +51,8 @@ class RunConfig:
     horizon: int = 3
     max_steps: int | None = None
     noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
+    noise_model: str = "gauss"  # analytic model: gauss | t | mixture (ddlc.plan.models)
+    wm: str | None = None  # learned models: checkpoint file or shipped name (default: sup)
     engine: str = "native"
     lam: float | None = None
     world: str | None = None
@@ -74,6 +76,9 @@ class RunConfig:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
         if self.cushion is not None and self.cushion < 0:
             raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
+        if self.noise_model not in NOISE_MODELS:
+            raise DdlcError(f"unknown --noise-model {self.noise_model!r}; expected one of: "
+                            f"{', '.join(NOISE_MODELS)}")
 
     def check(self) -> None:
         """Fail early, with a clean :class:`DdlcError`, on a bad interpretation, lawset or engine."""
@@ -116,8 +121,13 @@ class RunConfig:
             parts.append(f"d{self.cushion:g}")
         if self.model_used != RunConfig.model and self.agent_type.model is None:
             parts.append(self.model_used)
-        if self.noise != RunConfig.noise and getattr(MODELS.get(self.model_used), "uses_noise", False):
+        used = MODELS.get(self.model_used)
+        if self.noise != RunConfig.noise and getattr(used, "uses_noise", False):
             parts.append(f"noise{self.noise:g}")
+        if self.noise_model != RunConfig.noise_model and getattr(used, "uses_noise", False):
+            parts.append(self.noise_model)
+        if self.wm is not None and getattr(used, "needs_frames", False):
+            parts.append(Path(self.wm).stem)
         if self.lam is not None and self.agent_type.penalty > 0:
             parts.append(f"lam{self.lam:g}")
         if self.seed:
@@ -204,7 +214,9 @@ class Runner:
         self.inserts = {e.at: ddlc.load_lawset(str(e.insert)) for e in self.scenario.inserts}
         self.max_steps = cfg.max_steps if cfg.max_steps is not None else self.scenario.max_steps
         self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
-        self.env = PusherEnv(self.world, render=False, max_steps=None)
+        # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
+        self.frames = bool(getattr(MODELS.get(cfg.model_used), "needs_frames", False))
+        self.env = PusherEnv(self.world, render=self.frames, max_steps=None)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -237,6 +249,7 @@ class Runner:
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
+            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm},
         )
         return make_model(self.cfg.model_used, ctx)
 
@@ -259,8 +272,12 @@ class Runner:
         return role in sc.end_roles and bool(np.asarray(cs.goal_reached(xy[None]))[0])
 
     def _observe(self, xy: np.ndarray, sign: str) -> dict[str, Any]:
-        """The observation a model perceives and plans from (true pose, sign, sim state)."""
-        return {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state()}
+        """The observation a model perceives and plans from (true pose, sign, sim state, and
+        the rendered frame for a model that perceives frames)."""
+        obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state()}
+        if self.frames:
+            obs["image"] = self.env.render()
+        return obs
 
     # -- one episode -----------------------------------------------------------------------
     def run(self, spec: EpisodeSpec, signs: dict[int, str] | None = None) -> Any:

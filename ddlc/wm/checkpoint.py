@@ -77,10 +77,12 @@ def _sha(obj: Any) -> str:
 
 
 def _world_key(world: Any) -> dict[str, Any]:
-    d = dict(world.to_json())
-    d.pop("path", None)
-    d["cells"] = [list(np.round(np.asarray(c.exterior.coords), 9).ravel()) for c in world.cells]
-    return d
+    """What of the world the scene is built from: cell polygons, grid bounds, cube size (not
+    its name, path or bindings)."""
+    return {"cells": [np.round(np.asarray(c.exterior.coords), 9).ravel().tolist() for c in world.cells],
+            "bounds": np.round(np.asarray(world.bounds, dtype=float), 9).tolist(),
+            "half_size": round(float(world.half_size), 9),
+            "cell_sets": {k: list(v) for k, v in sorted(world.cell_sets.items())}}
 
 
 def reference_frame(world: Any = None, image_size: int = 64) -> np.ndarray:

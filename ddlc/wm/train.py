@@ -60,7 +60,7 @@ class TrainArgs:
     probe_weight: float = 1.0  # weight of the xy probe's loss in the rollout loss
 
     def encoder_steps(self) -> int:
-        return self.steps or {"sup": 1500, "ae": 2000}[self.objective]
+        return self.steps or {"sup": 1500, "ae": 1500}[self.objective]
 
     def total(self, stage: str) -> int:
         return {"encoder": self.encoder_steps(), "probes": self.probe_steps,
