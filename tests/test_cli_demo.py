@@ -16,7 +16,7 @@ def test_demo_end_to_end_small(tmp_path: Path) -> None:
         con = Console(file=f, width=80)
         res = run_demo(tmp_path / "demo", jobs=1, variations=1, samples=24, console=con)
     text = (tmp_path / "out.txt").read_text()
-    assert not res["failed"] and len(res["episodes"]) == 4
+    assert not res["failed"] and len(res["episodes"]) == 5
     assert any(f.endswith("report.md") for f in res["report"])
     assert any(f.endswith(".png") for f in res["report"])
     for title in ("rescoring R2 alone", "audit: rules engaged", "uptake", "rule insertion"):

@@ -1,7 +1,8 @@
 """``ddlc demo``: a small end-to-end batch, then rescoring, the audit tables and figures.
 
 Three agents (social, deviant, realistic) run the baseline experiment on every task with a
-couple of variations, the social agent also runs the rule-insertion experiment; the logs are
+couple of variations, the social agent also runs the rule-insertion experiment and, on one
+variation per task, the baseline on the learned world model (``--model wm``); the logs are
 then rescored under the four built-in interpretations, audited against ground truth, and
 written up as figures and ``report.md`` by :func:`ddlc.report.write_report`.  It is sized to
 finish in a few minutes on two cores.
@@ -29,10 +30,14 @@ def demo_jobs(variations: int = DEMO_VARIATIONS, samples: int | None = None) -> 
     from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks
     from ddlc.world import load_world
 
-    specs = make_specs(parse_tasks("all", load_world()), variations)
+    pairs = parse_tasks("all", load_world())
+    specs = make_specs(pairs, variations)
     cfgs = [RunConfig(agent=a, samples=samples) for a in DEMO_AGENTS]
     cfgs.append(RunConfig(agent="social", experiment="insertion", samples=samples))
-    return [(c, s) for c in cfgs for s in specs]
+    # The learned-model arm: social on the shipped `sup` world model, one variation per task
+    # (it plans in latent space and perceives through the probes; ~1 s per action here).
+    learned = RunConfig(agent="social", model="wm", samples=samples)
+    return [(c, s) for c in cfgs for s in specs] + [(learned, s) for s in make_specs(pairs, 1)]
 
 
 def run_demo(
@@ -57,7 +62,7 @@ def run_demo(
     ep_dir, rep_dir = out / "episodes", out / "report"
     jl = demo_jobs(variations, samples)
     con.print(f"ddlc demo: {len(jl)} episodes ({', '.join(DEMO_AGENTS)} on the baseline; social "
-              f"on rule insertion), {jobs} worker(s) -> {ep_dir}", markup=False, soft_wrap=True)
+              f"on rule insertion and on the learned model), {jobs} worker(s) -> {ep_dir}", markup=False, soft_wrap=True)
     res = run_with_progress(jl, ep_dir, jobs, console=con)
     files = [str(f) for f in res.files if f.exists()]
     baseline = [f for f in files if "-baseline" in Path(f).name]
