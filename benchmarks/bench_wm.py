@@ -135,49 +135,43 @@ def planning(n: int) -> None:
 
 def executed_errors(per_task: int, agent: str) -> None:
     """Error per executed action from the planner loop (``ddlc sim run --model wm``)."""
+    from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner
     from ddlc.wm.evaluate import PAPER, quantiles
-
-    try:
-        from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner
-    except ImportError as e:  # pragma: no cover
-        print(f"\n(skipped the executed-action errors: {e})")
-        return
     print(f"\n## Error per executed action, {agent} agent, baseline, {per_task} variation(s) x 8 tasks "
           f"({_load()})")
-    print("| model | actions | mean mm | median mm | IQR mm | p90 mm | p99 mm | p99/median | success |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| model | actions | mean mm | median mm | IQR mm | p90 mm | p99 mm | p99/median | success "
+          "| perception mean mm | s per action |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     from ddlc.sim.tasks import load_task_spec
 
     pairs = load_task_spec().pairs
     for obj in ("sup", "ae"):
-        try:
-            cfg = RunConfig(agent=agent, experiment="baseline", model="wm", options={"wm": obj})  # type: ignore[call-arg]
-        except TypeError:
-            print(f"| wm {obj} | (the planner loop has no learned-model option yet) |")
-            continue
-        runner = Runner(cfg)
-        errs, ok, n = [], 0, 0
+        runner = Runner(RunConfig(agent=agent, experiment="baseline", model="wm", wm=obj))
+        errs, seen, plan_s, ok, n = [], [], [], 0, 0
         for s, g in pairs:
             for v in range(per_task):
                 ep = runner.run(EpisodeSpec(s, g, v))
                 n += 1
                 ok += int(ep.outcome.cell == g)
                 for st in ep.steps:
+                    seen.append(float(np.linalg.norm(np.subtract(st.perceived_xy, st.xy_before))))
                     if st.action is not None and st.predicted_xy is not None:
                         errs.append(float(np.linalg.norm(np.subtract(st.predicted_xy, st.xy_after))))
+                        plan_s.append(st.planning_ms / 1e3)
         q = quantiles(np.asarray(errs))
         cells = " | ".join(f"{q[k] * 1e3:.1f}" for k in KEYS)
         print(f"| wm {obj} | {q['n']} | " + cells
-              + f" | {q['p99'] / q['median']:.1f} | {ok}/{n} |", flush=True)
+              + f" | {q['p99'] / q['median']:.1f} | {ok}/{n} | {np.mean(seen) * 1e3:.1f} "
+              f"| {np.median(plan_s):.2f} |", flush=True)
     print("| paper (WM + probe) | | " + " | ".join(f"{PAPER[k] * 1e3:.0f}" for k in KEYS)
-          + f" | {PAPER['p99'] / PAPER['median']:.1f} | |")
+          + f" | {PAPER['p99'] / PAPER['median']:.1f} | | | 12.5 (GPU) |")
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--train", action="store_true", help="re-run collection and both trainings (minutes)")
-    ap.add_argument("--episodes-per-task", type=int, default=4, help="variations per task for section 4")
+    ap.add_argument("--episodes-per-task", type=int, default=6, help="variations per task for section 4")
     ap.add_argument("--agent", default="social")
     ap.add_argument("--skip-loop", action="store_true", help="skip section 4")
     a = ap.parse_args()

@@ -59,6 +59,12 @@ class TrainArgs:
     features: int = 32
     probe_weight: float = 1.0  # weight of the xy probe's loss in the rollout loss
 
+    def __post_init__(self) -> None:
+        if self.objective not in OBJECTIVES:
+            raise DdlcError(f"unknown objective {self.objective!r}; expected one of {list(OBJECTIVES)}")
+        if self.rollout < 1:
+            raise DdlcError("rollout must be at least 1 step")
+
     def encoder_steps(self) -> int:
         return self.steps or {"sup": 1500, "ae": 1500}[self.objective]
 
@@ -118,8 +124,12 @@ def _cosine(opt: torch.optim.Optimizer, total: int, start: int) -> torch.optim.l
     """Cosine decay of the learning rate over ``total`` steps, advanced to ``start``."""
     sched = torch.optim.lr_scheduler.LambdaLR(
         opt, lambda s: 0.5 * (1 + float(np.cos(np.pi * min(s, total) / max(total, 1)))))
-    for _ in range(start):
-        sched.step()
+    import warnings
+
+    with warnings.catch_warnings():  # advancing a resumed schedule before any optimiser step
+        warnings.simplefilter("ignore", UserWarning)
+        for _ in range(start):
+            sched.step()
     return sched
 
 
