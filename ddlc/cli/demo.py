@@ -62,7 +62,8 @@ def run_demo(
     ep_dir, rep_dir = out / "episodes", out / "report"
     jl = demo_jobs(variations, samples)
     con.print(f"ddlc demo: {len(jl)} episodes ({', '.join(DEMO_AGENTS)} on the baseline; social "
-              f"on rule insertion and on the learned model), {jobs} worker(s) -> {ep_dir}", markup=False, soft_wrap=True)
+              f"on rule insertion and on the learned model), {jobs} worker(s) -> {ep_dir}",
+              markup=False, soft_wrap=True)
     res = run_with_progress(jl, ep_dir, jobs, console=con)
     files = [str(f) for f in res.files if f.exists()]
     baseline = [f for f in files if "-baseline" in Path(f).name]
