@@ -83,8 +83,8 @@ def inference(reps: int) -> None:
     obs, _ = env.reset(seed=0)
     rng = np.random.default_rng(0)
     print(f"\n## Inference (1 torch thread; {_load()})")
-    print("| model | what | median ms | p90 ms |")
-    print("|---|---|---|---|")
+    print("| model | what | median ms | p90 ms | p10 ms (the compute, when the core is free) |")
+    print("|---|---|---|---|---|")
     for cls in (LatentWorldModel, StateWorldModel):
         m = cls("sup")
         root = m.root(obs)
@@ -95,14 +95,16 @@ def inference(reps: int) -> None:
             t0 = time.perf_counter()
             m.predict_states(states, strokes)
             ts.append((time.perf_counter() - t0) * 1e3)
-        print(f"| {m.name} | transition + probe, 512 candidates | {_q(ts)[0]:.2f} | {_q(ts)[1]:.2f} |")
+        print(f"| {m.name} | transition + probe, 512 candidates | {_q(ts)[0]:.2f} | {_q(ts)[1]:.2f} "
+              f"| {np.quantile(ts, 0.1):.2f} |")
     m = LatentWorldModel("sup")
     ts = []
     for _ in range(reps):
         t0 = time.perf_counter()
         m.perceive(obs)
         ts.append((time.perf_counter() - t0) * 1e3)
-    print(f"| wm | perceive one 64 px frame (encode + probes) | {_q(ts)[0]:.2f} | {_q(ts)[1]:.2f} |")
+    print(f"| wm | perceive one 64 px frame (encode + probes) | {_q(ts)[0]:.2f} | {_q(ts)[1]:.2f} "
+          f"| {np.quantile(ts, 0.1):.2f} |")
     env.close()
 
 
@@ -152,7 +154,7 @@ def executed_errors(per_task: int, agent: str) -> None:
             for v in range(per_task):
                 ep = runner.run(EpisodeSpec(s, g, v))
                 n += 1
-                ok += int(ep.outcome.cell == g)
+                ok += int(ep.outcome.final_cell == g)
                 for st in ep.steps:
                     seen.append(float(np.linalg.norm(np.subtract(st.perceived_xy, st.xy_before))))
                     if st.action is not None and st.predicted_xy is not None:
@@ -174,11 +176,13 @@ def main() -> None:
     ap.add_argument("--episodes-per-task", type=int, default=6, help="variations per task for section 4")
     ap.add_argument("--agent", default="social")
     ap.add_argument("--skip-loop", action="store_true", help="skip section 4")
+    ap.add_argument("--loop-only", action="store_true", help="only section 4")
     a = ap.parse_args()
     print(f"# bench_wm: {machine()}")
-    training(a.train)
-    inference(50 if a.quick else 300)
-    planning(4 if a.quick else 16)
+    if not a.loop_only:
+        training(a.train)
+        inference(50 if a.quick else 300)
+        planning(4 if a.quick else 16)
     if not a.skip_loop:
         executed_errors(1 if a.quick else a.episodes_per_task, a.agent)
 

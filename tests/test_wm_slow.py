@@ -43,7 +43,7 @@ def test_closed_loop_realistic_agent_on_the_learned_model():
     errors = []
     for s, g in load_task_spec().pairs:
         ep = runner.run(EpisodeSpec(s, g, 0))
-        ok += int(ep.outcome.cell == g)
+        ok += int(ep.outcome.final_cell == g)
         for st in ep.steps:
             if st.action is not None:
                 errors.append(np.linalg.norm(np.subtract(st.predicted_xy, st.xy_after)))
