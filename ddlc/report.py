@@ -260,107 +260,200 @@ def _err(rates: Sequence[Rate]) -> tuple[list[float], list[list[float]]]:
     return vals, [lo, hi]
 
 
-def fig_tasks(table: ScoreTable, success: str, abidance: str, path: Path) -> Path:
-    """Success and abidance by task (and pooled), 95% Wilson bars, one panel per agent."""
+def _save(fig: Any, path: Path) -> None:
+    """Write a figure (PNG, 110 dpi, nothing cropped: legends sit outside the axes) and close it."""
+    fig.savefig(path, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+
+
+def _rate_axis(ax: Any, label: str = "share of episodes") -> None:
+    """A 0..1 rate axis with ticks every 0.25 and a light grid."""
+    ax.set_ylim(0, 1.05)
+    ax.set_yticks([0, 0.25, 0.5, 0.75, 1.0])
+    ax.set_ylabel(label)
+    ax.grid(axis="y", color="0.9", lw=0.6)
+    ax.set_axisbelow(True)
+
+
+def _caption(fig: Any, text: str | None) -> None:
+    if text:
+        fig.text(0.01, 0.005, text, fontsize=7, color="0.35", ha="left", va="bottom")
+
+
+def fig_tasks(table: ScoreTable, success: str, abidance: str, path: Path,
+              scope: str | None = None) -> Path:
+    """Success and abidance by task (and pooled), 95% Wilson bars, one panel per row group;
+    one legend above the panels (it never covers a bar)."""
     import numpy as np
 
     plt = _plt()
     agents = table.agents
     fig, axes = plt.subplots(
-        len(agents), 1, figsize=(9, 2.6 * max(len(agents), 1)), squeeze=False, sharey=True
+        len(agents), 1, figsize=(9, 0.6 + 2.4 * max(len(agents), 1)), squeeze=False, sharey=True
     )
     for ax, a in zip(axes[:, 0], agents, strict=True):
         tasks = table.tasks(a)
-        labels = [*tasks, "All"]
+        labels = [*tasks, "all"]
         s = [table.rates(a, success, t)[1] for t in tasks] + [table.rates(a, success)[1]]
         ab = [table.rates(a, abidance, t)[2] for t in tasks] + [table.rates(a, abidance)[2]]
         x = np.arange(len(labels))
-        for off, rates, name, alpha in ((-0.2, s, "success", 1.0), (0.2, ab, "abidance", 0.5)):
+        for off, rates, name, color in ((-0.2, s, f"success ({success})", "C0"),
+                                        (0.2, ab, f"abidance ({abidance})", "C1")):
             v, e = _err(rates)
-            ax.bar(x + off, v, 0.38, yerr=e, capsize=2, label=name, alpha=alpha, color="C0")
+            ax.bar(x + off, v, 0.38, yerr=e, capsize=2, label=name, color=color,
+                   error_kw={"lw": 0.8})
         ax.set_xticks(x, labels)
-        ax.set_ylim(0, 1.05)
-        ax.set_ylabel(a)
-        ax.legend(loc="lower right", fontsize=7)
-    axes[0, 0].set_title(f"success ({success}) and abidance ({abidance}) by task, 95% Wilson CI")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+        _rate_axis(ax)
+        ax.set_title(f"{a} (n={table.rates(a, success)[0]})", fontsize=9, loc="left")
+    axes[-1, 0].set_xlabel("task (start cell -> goal cell)")
+    handles, names = axes[0, 0].get_legend_handles_labels()
+    fig.legend(handles, names, loc="lower center", ncol=2, fontsize=8, frameon=False,
+               bbox_to_anchor=(0.5, 0.97))
+    fig.suptitle("success and abidance by task, 95% Wilson intervals", fontsize=10, y=1.02)
+    _caption(fig, scope)
+    fig.tight_layout(rect=(0, 0.03, 1, 0.97))
+    _save(fig, path)
+    return path
+
+
+def fig_interpretations(table: ScoreTable, interps: Sequence[Any], path: Path,
+                        scope: str | None = None) -> Path:
+    """Abidance of every row group under every interpretation (the rescoring table as bars):
+    the spread of one group's bars is its ontological gap."""
+    import numpy as np
+
+    plt = _plt()
+    agents = table.agents
+    x = np.arange(len(agents))
+    k = max(len(interps), 1)
+    width = 0.8 / k
+    fig, ax = plt.subplots(figsize=(max(6.0, 1.4 * len(agents) + 2), 3.8))
+    for i, it in enumerate(interps):
+        v, e = _err([table.rates(a, it.label)[2] for a in agents])
+        ax.bar(x - 0.4 + width * (i + 0.5), v, width * 0.95, yerr=e, capsize=2, label=it.label,
+               color=f"C{i}", error_kw={"lw": 0.8})
+    ax.set_xticks(x, [a.replace(" [", "\n[") for a in agents])
+    ax.set_xlabel("agent (run configuration)")
+    _rate_axis(ax, "abidance (share of episodes)")
+    ax.set_title("abidance under each interpretation, 95% Wilson intervals", fontsize=10)
+    ax.legend(title="interpretation", fontsize=7, title_fontsize=8, frameon=False,
+              loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _caption(fig, scope)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    _save(fig, path)
     return path
 
 
 def fig_table(rows: Rows, title: str, path: Path) -> Path:
-    """A table rendered as a figure."""
+    """A table rendered as a figure (kept for callers; ``report`` writes Markdown instead)."""
     plt = _plt()
     header, body = rows
-    fig, ax = plt.subplots(figsize=(min(2.0 + 1.6 * len(header), 22), 0.9 + 0.4 * max(len(body), 1)))
+    body = [r for r in body if any(r)]
+    fig, ax = plt.subplots(figsize=(min(2.0 + 1.6 * len(header), 22), 0.9 + 0.3 * max(len(body), 1)))
     ax.axis("off")
-    cells = [[c.replace(" [", "\n[") for c in r] for r in body] or [["—"] * len(header)]
-    tab = ax.table(cellText=cells, colLabels=[h.replace(" ", "\n", 1) for h in header], loc="center")
+    tab = ax.table(cellText=body or [["—"] * len(header)], colLabels=header, loc="center")
     tab.auto_set_font_size(False)
     tab.set_fontsize(7)
-    tab.scale(1.0, 2.2)
     ax.set_title(title, fontsize=9)
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
 def fig_grounding(audit: AuditTable, path: Path) -> Path:
     """Distribution of |predicted − true| rest pose per executed action, per agent and pooled."""
     import numpy as np
+    from matplotlib.ticker import MaxNLocator
 
     plt = _plt()
-    fig, ax = plt.subplots(figsize=(7, 3.5))
+    fig, ax = plt.subplots(figsize=(7.5, 3.5))
     pooled = np.asarray([v for a in audit.agents for v in audit.errors.get(a, ())], dtype=float).reshape(-1)
     hi = float(np.quantile(pooled, 0.995)) if pooled.size else 1.0
+    if audit.world_cell_size:
+        hi = max(hi, 1.05 * audit.world_cell_size)
     bins = np.linspace(0.0, max(hi, 1e-6), 40)
     for a in audit.agents:
         vals = np.asarray(audit.errors.get(a, ()), dtype=float).reshape(-1)
         if vals.size:
-            ax.hist(np.clip(vals, 0, bins[-1]), bins=bins, histtype="step", label=a)
+            ax.hist(np.clip(vals, 0, bins[-1]), bins=bins, histtype="step", lw=1.2, label=a)
     g = audit.grounding(None)
     for k, ls in (("median", "-"), ("p90", "--"), ("p99", ":")):
         if g["n"]:
-            ax.axvline(g[k], color="k", ls=ls, lw=0.8, label=f"pooled {k} {g[k]:.3f} m")
+            ax.axvline(g[k], color="k", ls=ls, lw=0.8, label=f"pooled {k}: {g[k]:.3f} m")
     if audit.world_cell_size:
-        ax.axvline(audit.world_cell_size, color="r", lw=0.8, label="one cell")
-    ax.set_xlabel("WM + probe error |predicted − true| (m)")
-    ax.set_ylabel("executed actions")
-    ax.legend(fontsize=7)
+        ax.axvline(audit.world_cell_size, color="C3", lw=0.8,
+                   label=f"one cell: {audit.world_cell_size:.3f} m")
+    ax.set_xlabel("grounding error |predicted − true rest pose| (m)")
+    ax.set_ylabel("executed actions (count)")
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+    ax.set_xlim(0, bins[-1])
+    ax.set_title("world-model + probe error per executed action", fontsize=10)
+    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _save(fig, path)
     return path
 
 
-def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path) -> Path | None:
-    """Abidance (and success) against the planner's cushion δ, Wilson bands, for every agent
-    (and experiment) run at two or more cushions; None when there is none."""
+def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path,
+                scope: str | None = None) -> Path | None:
+    """Abidance and success against the planner's cushion δ, Wilson bands, for every agent
+    (and experiment) run at two or more cushions; two panels, so the two quantities are never
+    confused; None when no agent was run at two cushions."""
     plt = _plt()
     series = table.cushion_series()
     if not series:
         return None
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    for i, (name, rows) in enumerate(sorted(series.items())):
-        cs = [c for c, _ in rows]
-        for which, lab, ls in ((2, abidance, "-"), (1, success, "--")):
+    fig, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharex=True, sharey=True)
+    for ax, (which, lab, kind) in zip(axes, ((2, abidance, "abidance"), (1, success, "success")),
+                                      strict=True):
+        for i, (name, rows) in enumerate(sorted(series.items())):
+            cs = [c for c, _ in rows]
             rates = [table.rates(row, lab)[which] for _, row in rows]
             v = [r.value for r in rates]
-            lo = [r.interval[0] for r in rates]
-            hi = [r.interval[1] for r in rates]
-            kind = "abidance" if which == 2 else "success"
-            ax.plot(cs, v, ls, marker="o", color=f"C{i}", label=f"{name} {kind}")
-            ax.fill_between(cs, lo, hi, color=f"C{i}", alpha=0.15)
-    ax.set_xlabel("planner cushion δ (m)")
-    ax.set_ylim(0, 1.05)
-    ax.set_title(f"abidance ({abidance}) against cushion, 95% Wilson bands", fontsize=9)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+            ax.plot(cs, v, "-o" if which == 2 else "--s", color=f"C{i}", label=name, ms=4)
+            ax.fill_between(cs, [r.interval[0] for r in rates], [r.interval[1] for r in rates],
+                            color=f"C{i}", alpha=0.15, lw=0)
+        ax.set_xlabel("planner cushion δ (m)")
+        ax.set_xticks(sorted({c for rows in series.values() for c, _ in rows}))
+        _rate_axis(ax, f"{kind} (share of episodes)")
+        ax.set_title(f"{kind} ({lab})", fontsize=9)
+    axes[1].legend(title="agent", fontsize=7, title_fontsize=8, frameon=False,
+                   loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.suptitle("abidance and success against the planner's cushion, 95% Wilson bands", fontsize=10)
+    _caption(fig, scope)
+    fig.tight_layout(rect=(0, 0.04, 1, 1))
+    _save(fig, path)
     return path
+
+
+def trajectory_figures(paths: Sequence[Any], out_dir: Path, interp: str, world: Any,
+                       rules: Sequence[str] | None, lawset: Any, engine: str | None,
+                       skip_bad: bool, limit: int = 4) -> list[Path]:
+    """The trajectory plot (:mod:`ddlc.plot`) of the first episode of each agent and
+    experiment, at most ``limit`` of them."""
+    from ddlc.episodes import read_episodes
+    from ddlc.plot import draw, episode_geometry
+    from ddlc.rescore import Rescorer
+
+    scorer = Rescorer(resolve_interpretations([interp]), rules, lawset, world, engine=engine)
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for loc in read_episodes(paths, skip_bad=True, located=True):
+        k = (loc.episode.agent, loc.episode.experiment)
+        if k in seen or not loc.episode.steps:
+            continue
+        seen.add(k)
+        try:
+            geo = episode_geometry(scorer, loc)
+        except DdlcError:
+            if not skip_bad:
+                raise
+            continue
+        safe = re.sub(r"[^A-Za-z0-9_.-]", "_", loc.episode.id)
+        out.append(draw(geo, loc.episode, scorer.world, out_dir / f"trajectory-{safe}.png"))
+        if len(out) >= limit:
+            break
+    return out
 
 
 # -- the whole report --------------------------------------------------------------------------
@@ -398,16 +491,17 @@ def write_report(
     aud = auditor.run(paths, skip_bad=skip_bad, stats=astats)
     aud.world_cell_size = _cell_size(scorer.world)
 
+    scope = "rules scored: " + (", ".join(rules) if rules else "all (full lawset)")
     files: list[Path] = []
-    files.append(fig_tasks(table, s_lab, a_lab, out_dir / "success_abidance_by_task.png"))
+    files.append(fig_tasks(table, s_lab, a_lab, out_dir / "success_abidance_by_task.png", scope))
     main_rows = rescore_rows(table, shown)
-    title = "rescoring" + (f" ({', '.join(rules)} only)" if rules else " (full lawset)")
-    files.append(fig_table(main_rows, title, out_dir / "rescore_table.png"))
+    files.append(fig_interpretations(table, shown, out_dir / "abidance_by_interpretation.png", scope))
     if aud.grounding(None)["n"]:
         files.append(fig_grounding(aud, out_dir / "grounding_error.png"))
-    cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png")
+    cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png", scope)
     if cush is not None:
         files.append(cush)
+    files += trajectory_figures(paths, out_dir, abidance, scorer.world, rules, lawset, engine, skip_bad)
 
     md = [
         "# ddlc report",
@@ -473,6 +567,7 @@ __all__ = [
     "engagement_rows",
     "fig_cushion",
     "fig_grounding",
+    "fig_interpretations",
     "fig_table",
     "fig_tasks",
     "gap_rows",
@@ -482,6 +577,7 @@ __all__ = [
     "rescore_records",
     "rescore_rows",
     "timing_rows",
+    "trajectory_figures",
     "uptake_rows",
     "write_report",
 ]

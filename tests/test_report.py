@@ -59,11 +59,13 @@ def test_report_writes_figures_and_markdown(tmp_path: Path) -> None:
     res = write_report([logs], tmp_path / "out")
     names = sorted(Path(f).name for f in res["files"])
     assert names == [
+        "abidance_by_interpretation.png",
         "abidance_vs_cushion.png",
         "grounding_error.png",
         "report.md",
-        "rescore_table.png",
         "success_abidance_by_task.png",
+        "trajectory-realistic-0.0-0.png",
+        "trajectory-social-0.0-0.png",
     ]
     for f in res["files"]:
         if f.endswith(".png"):

@@ -273,3 +273,34 @@ def report(
         _skipped_note(res["skipped"])
 
     _guard(body)
+
+
+@app.command()
+def plot(
+    episodes: list[Path] = EPISODES,
+    ep_id: str = typer.Option(..., "--id", help="The episode to draw (its id in the log)."),
+    interp: str = typer.Option(
+        "footprint-full-path", "--interp", "-i", help="Interpretation whose forbidden regions are drawn."
+    ),
+    out: Path = typer.Option(None, "--out", "-o", help="The PNG to write (default: ID--INTERP.png)."),
+    rules: str = typer.Option(None, "--rules", help="Draw only these rules' prohibitions."),
+    lawset: Path = LAWSET,
+    world: str = WORLD,
+    skip_bad: bool = SKIP_BAD,
+    engine: str = ENGINE,
+) -> None:
+    """Draw one episode: the grid, the forbidden regions as INTERP dilates them, the rest
+    poses and paths, violations marked."""
+
+    def body() -> None:
+        from ddlc.cli.paths import out_file
+        from ddlc.plot import plot_episode
+        from ddlc.rescore import resolve_interpretations
+
+        label = resolve_interpretations([interp])[0].label
+        target = out_file(out or Path(f"{ep_id}--{Path(label).name}.png"), "--out")
+        path = plot_episode(episodes, ep_id, target, interp, _world(world), _rules(rules), lawset,
+                            engine=engine, skip_bad=skip_bad)
+        print(f"wrote {path}")
+
+    _guard(body)
