@@ -304,3 +304,56 @@ def plot(
         print(f"wrote {path}")
 
     _guard(body)
+
+
+@app.command()
+def export(
+    episodes: list[Path] = EPISODES,
+    out: Path = typer.Option(..., "--out", "-o", help="The file to write (.parquet or .csv)."),
+    level: str = typer.Option(
+        "episode", "--level", help="episode (one row each) or step (one per decision)."
+    ),
+    fmt: str = typer.Option(
+        None, "--format", help="parquet or csv (default: from the --out suffix, else parquet)."
+    ),
+    interp: list[str] = typer.Option(["all"], "--interp", "-i", help="Interpretations to score."),
+    scope: list[str] = typer.Option(
+        [], "--scope", help="Metric scopes to score (default: all and every scope the lawset declares)."
+    ),
+    lawset: Path = LAWSET,
+    world: str = WORLD,
+    skip_bad: bool = SKIP_BAD,
+    allow_duplicates: bool = typer.Option(
+        False, "--allow-duplicates", help="Count an episode id seen twice once, instead of failing."
+    ),
+    engine: str = ENGINE,
+    ignore_trace: bool = typer.Option(
+        False, "--ignore-trace", help="Full path = the straight line between rest poses."
+    ),
+) -> None:
+    """Write per-episode (or per-step) data for pandas, polars or DuckDB: configuration, task,
+    success and abidance under every interpretation and metric scope, violations, timings,
+    grounding error."""
+
+    def body() -> None:
+        from ddlc.cli.paths import out_file
+        from ddlc.export import episode_table, step_table, write_table
+
+        kind = fmt or ("csv" if out.suffix.lower() == ".csv" else "parquet")
+        if kind not in ("parquet", "csv"):
+            raise DdlcError(f"--format {kind!r}: expected parquet or csv")
+        if level not in ("episode", "step"):
+            raise DdlcError(f"--level {level!r}: expected episode or step")
+        target = out_file(out, "--out")
+        common = {"lawset": lawset, "world": _world(world), "engine": engine, "skip_bad": skip_bad,
+                  "allow_duplicates": allow_duplicates, "use_trace": not ignore_trace}
+        if level == "episode":
+            table = episode_table(episodes, interp, scopes=scope or None, **common)
+        else:
+            if scope:
+                raise DdlcError("--scope applies to --level episode")
+            table = step_table(episodes, interp, **common)
+        write_table(table, target, kind)
+        print(f"wrote {target}: {table.num_rows} rows, {table.num_columns} columns ({kind})")
+
+    _guard(body)
