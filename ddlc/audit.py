@@ -30,6 +30,7 @@ import numpy as np
 from ddlc.episodes import Located, ReadStats, read_episodes
 from ddlc.errors import DdlcError
 from ddlc.rescore import PERCEPTION_PREDICATES, LawBook, log_dir
+from ddlc.runs import run_config
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -85,6 +86,7 @@ class AuditTable:
     episodes: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     skipped: int = 0
     world_cell_size: float | None = None
+    configs: dict[str, Any] = field(default_factory=dict)  # row label -> run configuration
 
     @property
     def agents(self) -> list[str]:
@@ -99,14 +101,15 @@ class AuditTable:
         if not keys:
             return
         lab = group_labels(keys)
+        self.configs = dict(zip((lab[k] for k in keys), keys, strict=True))
 
         def re(d: dict[Any, Any], factory: Any) -> dict[Any, Any]:
             out = defaultdict(factory) if factory else {}
             for k, v in d.items():
-                if isinstance(k, tuple) and k and isinstance(k[0], tuple):
-                    k = (lab[k[0]], *k[1:])
-                elif isinstance(k, tuple) and k in lab:
+                if isinstance(k, tuple) and k in lab:
                     k = lab[k]
+                elif isinstance(k, tuple) and k and k[0] in lab:
+                    k = (lab[k[0]], *k[1:])
                 out[k] = v
             return out
 
@@ -238,13 +241,13 @@ class Auditor:
         last = ep.outcome.goal_reached_step
         steps = [s for s in ep.steps if last is None or s.t <= last]
         if not steps:
-            self.table.episodes[(ep.agent, ep.experiment, ep.cushion)] += 1
+            self.table.episodes[run_config(ep)] += 1
             return
         before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
         after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
         # ground first, so that an error leaves the table untouched
         grounded = self.book.ground_steps(ep, steps, before, self.world, self.perception, where, base_dir)
-        a = (ep.agent, ep.experiment, ep.cushion)
+        a = run_config(ep)  # the row group: the full logged run configuration
         t = self.table
         t.episodes[a] += 1
         t.decisions[a] += len(steps)
@@ -307,10 +310,20 @@ class Auditor:
         paths: Sequence[str | os.PathLike[str]],
         skip_bad: bool = False,
         stats: ReadStats | None = None,
+        allow_duplicates: bool = False,
+        progress: Any = None,
     ) -> AuditTable:
+        """Stream ``paths`` into the table; an episode id seen twice is an error
+        (``allow_duplicates``: counted once); ``progress(1)`` after each episode."""
+        from ddlc.runs import unique_episodes
+
         stats = stats if stats is not None else ReadStats()
         base_dirs: dict[str, Path] = {}
-        for loc in read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True):
+        located = unique_episodes(read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True),
+                                  allow=allow_duplicates)
+        for loc in located:
+            if progress is not None:
+                progress(1)
             try:
                 self.add(loc, log_dir(loc.where, base_dirs))
             except DdlcError as e:

@@ -76,7 +76,10 @@ def rescore_rows(table: ScoreTable, interps: Sequence[Any], per_task: bool = Fal
             if task is None and len(interps) > 1:
                 g = table.gap(a)
                 block.append(["gap (max − min)", "", "—" if g["spread"] is None else f"{g['spread']:.3f}"])
-            parts = _label_parts(a) + ([f"task {task}"] if task is not None else []) + [f"n={n}"]
+            head = table.label_parts(a) if hasattr(table, "label_parts") else _label_parts(a)
+            if len(head) > 1:  # the varying configuration, one bracket, like the row labels
+                head = [head[0], "[" + ", ".join(head[1:]) + "]"]
+            parts = head + ([f"task {task}"] if task is not None else []) + [f"n={n}"]
             if rows:
                 rows.append([""] * len(header))  # a blank line between groups
             rows += [[lab, *r] for lab, r in zip(_spread(parts, len(block)), block, strict=True)]
@@ -469,11 +472,18 @@ def write_report(
     world: Any = None,
     engine: str | None = None,
     use_trace: bool = True,
+    scope: str | None = None,
+    allow_duplicates: bool = False,
 ) -> dict[str, Any]:
     """Rescore and audit ``paths``; write PNG figures and ``report.md`` into ``out``.
 
+    ``rules`` (labels or ``@name``), else the metric ``scope`` (default: the lawset's declared
+    scope; ``all`` for the full lawset) decides what counts as a violation; the scope is stated
+    above every table and on every figure.
     Returns ``{"files": [...], "skipped": n, "rescore": ..., "audit": ...}``.
     """
+    from ddlc.runs import describe_scope, resolve_metric
+
     out_dir = Path(out)
     out_dir.mkdir(parents=True, exist_ok=True)
     specs = list(interpretations or ["all"])
@@ -482,16 +492,19 @@ def write_report(
     s_lab = next(i.label for i in interps if i.name == Path(success).stem or i.label == success)
     a_lab = next(i.label for i in interps if i.name == Path(abidance).stem or i.label == abidance)
     rstats, astats = ReadStats(), ReadStats()
-    scorer = Rescorer(interps, rules, lawset, world, engine=engine, use_trace=use_trace)
-    table = scorer.run(paths, skip_bad=skip_bad, stats=rstats)
+    scope_name, labels = resolve_metric(paths, rules, scope, lawset, skip_bad=skip_bad)
+    scorer = Rescorer(interps, labels, lawset, world, engine=engine, use_trace=use_trace)
+    scorer.table.scope = scope_name
+    table = scorer.run(paths, skip_bad=skip_bad, stats=rstats, allow_duplicates=allow_duplicates)
     if not table.agents:
         skipped = f" ({rstats.n_skipped} bad lines skipped)" if rstats.n_skipped else ""
         raise DdlcError(f"no episodes to report on in {', '.join(map(str, paths))}{skipped}")
     auditor = Auditor(lawset, scorer.world, engine=engine)
-    aud = auditor.run(paths, skip_bad=skip_bad, stats=astats)
+    aud = auditor.run(paths, skip_bad=skip_bad, stats=astats, allow_duplicates=allow_duplicates)
     aud.world_cell_size = _cell_size(scorer.world)
 
-    scope = "rules scored: " + (", ".join(rules) if rules else "all (full lawset)")
+    scope = describe_scope(scope_name, labels)
+    config = table.constant_note()
     files: list[Path] = []
     files.append(fig_tasks(table, s_lab, a_lab, out_dir / "success_abidance_by_task.png", scope))
     main_rows = rescore_rows(table, shown)
@@ -501,14 +514,14 @@ def write_report(
     cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png", scope)
     if cush is not None:
         files.append(cush)
-    files += trajectory_figures(paths, out_dir, abidance, scorer.world, rules, lawset, engine, skip_bad)
+    files += trajectory_figures(paths, out_dir, abidance, scorer.world, labels, lawset, engine, skip_bad)
 
     md = [
         "# ddlc report",
         "",
         f"Episodes: {', '.join(str(p) for p in paths)}; {rstats.read} read, {rstats.n_skipped} skipped.",
-        f"Rules scored: {', '.join(rules) if rules else 'all (full lawset)'}. "
-        f"Success and abidance in the figures: {s_lab} / {a_lab}.",
+        f"{scope[0].upper()}{scope[1:]}. Success and abidance in the figures: {s_lab} / {a_lab}.",
+        *([f"Configuration {config}."] if config else []),
         "",
         "## Rescoring (Wilson 95% intervals)",
         "",
@@ -548,7 +561,7 @@ def write_report(
     return {
         "files": [str(f) for f in files],
         "skipped": rstats.n_skipped,
-        "rescore": table.to_json(rules),
+        "rescore": table.to_json(labels),
         "audit": aud.to_json(),
     }
 

@@ -26,6 +26,7 @@ import numpy as np
 
 from ddlc.episodes import Episode, LawsetRef, Located, ReadStats, Step, read_episodes
 from ddlc.errors import DdlcError
+from ddlc.runs import run_config
 from ddlc.stats import Rate
 
 RESCORE_SCHEMA = "ddlc.rescore/1"
@@ -224,7 +225,10 @@ class LawBook:
             raise DdlcError(f"cannot build reasoner: {e}", where=where) from None
         refs = {(a.path, a.sha256): a for a in ep.amendments}
         for ak in k.amendments:
-            r.amend(self.lawset(refs[ak], where, base_dir))
+            try:
+                r.amend(self.lawset(refs[ak], where, base_dir))
+            except ValueError as e:  # e.g. the amendment's rules are in the base lawset already
+                raise DdlcError(f"cannot insert {refs[ak].path}: {e}", where=where) from None
         return r
 
     def ground_steps(
@@ -416,6 +420,7 @@ class EpisodeScore:
     first_violation: int | None
     cushion: float = 0.0
     experiment: str = ""
+    config: tuple[tuple[str, Any], ...] = ()  # ddlc.runs.run_config: the row group
 
 
 def _segments(
@@ -569,6 +574,7 @@ class Rescorer:
             group_of[idx] = gi
         seg_group = group_of[seg_own] if len(steps) else np.zeros(0, dtype=int)
         episodes = [loc.episode for loc in kept]
+        configs = [run_config(ep) for ep in episodes]
         success = {b: self.successes(episodes, b) for b in {i.body for i in self.interps}}
         out: list[EpisodeScore] = []
         for interp in self.interps:
@@ -601,6 +607,7 @@ class Rescorer:
                         fb,
                         ep.cushion,
                         ep.experiment,
+                        configs[ei],
                     )
                 )
         return out
@@ -658,18 +665,33 @@ class Rescorer:
         paths: Sequence[str | os.PathLike[str]],
         skip_bad: bool = False,
         stats: ReadStats | None = None,
+        allow_duplicates: bool = False,
+        progress: Any = None,
+        keep_episodes: bool = False,
     ) -> ScoreTable:
-        """Stream every episode of ``paths`` through the scorer; returns the filled table."""
+        """Stream every episode of ``paths`` through the scorer; returns the filled table.
+
+        An episode id seen twice is a :class:`DdlcError` (``allow_duplicates``: counted once);
+        ``progress(n)`` is called after each chunk of ``n`` episodes; ``keep_episodes`` keeps
+        one row per episode for :meth:`ScoreTable.episodes`."""
+        from ddlc.runs import unique_episodes
+
         stats = stats if stats is not None else ReadStats()
         base_dirs: dict[str, Path] = {}
 
         def skip(loc: Located, e: DdlcError) -> None:
             stats.skipped.append((e.where or loc.where, e.message))
 
-        episodes = read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True)
+        episodes = unique_episodes(read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True),
+                                   allow=allow_duplicates, counter=self.table.counts)
         for chunk in _chunks(episodes):
-            for sc in self.score_chunk(chunk, base_dirs, skip if skip_bad else None):
+            scores = self.score_chunk(chunk, base_dirs, skip if skip_bad else None)
+            for sc in scores:
                 self.table.add(sc)
+            if keep_episodes:
+                self.table.keep(chunk, scores, self.world)
+            if progress is not None:
+                progress(len(chunk))
         self.table.skipped = stats.n_skipped
         self.table.reasoning_calls = self.book.calls
         return self.table
@@ -727,25 +749,21 @@ class _Cell:
     abide: int = 0
 
 
-#: A row of the tables: (agent, experiment, planner cushion).
-Group = tuple[str, str, float]
+#: A row of the tables: the run configuration the log records (:func:`ddlc.runs.run_config`).
+Group = tuple[tuple[str, Any], ...]
 
 
 def group_labels(groups: Iterable[Group]) -> dict[Group, str]:
-    """Row labels: the agent name, plus the experiment and/or the planner cushion when the same
-    agent appears under several (``social``, ``social [insertion]``, ``social [δ=0.04]``)."""
-    groups = sorted(set(groups))
-    by_agent: dict[str, list[Group]] = defaultdict(list)
-    for g in groups:
-        by_agent[g[0]].append(g)
-    out = {}
-    for agent, gs in by_agent.items():
-        many_exp = len({g[1] for g in gs}) > 1
-        many_cush = len({g[2] for g in gs}) > 1
-        for g in gs:
-            extra = ([g[1]] if many_exp else []) + ([f"δ={g[2]:g}"] if many_cush else [])
-            out[g] = f"{agent} [{', '.join(extra)}]" if extra else agent
-    return out
+    """Row labels: the agent name, plus every configuration value that differs between the
+    rows (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); see
+    :func:`ddlc.runs.config_labels`.  Runs that differ in any logged setting are never pooled."""
+    from ddlc.runs import config_labels
+
+    groups = list(groups)
+    legacy = {g: (("agent", g[0]), ("experiment", g[1]), ("cushion", g[2]))
+              for g in groups if g and isinstance(g[0], str)}  # (agent, experiment, cushion)
+    labels = config_labels(legacy.get(g, g) for g in groups)
+    return {g: labels[legacy.get(g, g)] for g in groups}
 
 
 @dataclass
@@ -761,9 +779,12 @@ class ScoreTable:
     skipped: int = 0
     reasoning_calls: int = 0
     _labels: dict[Group, str] | None = field(default=None, repr=False)
+    counts: dict[str, int] = field(default_factory=dict)  # "duplicates" skipped, ...
+    rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    scope: str = "all"
 
     def add(self, s: EpisodeScore) -> None:
-        g = (s.agent, s.experiment, s.cushion)
+        g = s.config or (("agent", s.agent), ("experiment", s.experiment), ("cushion", s.cushion))
         c = self.cells.get((g, s.task, s.interpretation))
         if c is None:
             c = self.cells[(g, s.task, s.interpretation)] = _Cell()
@@ -819,18 +840,50 @@ class ScoreTable:
         return {"spread": vals[hi] - vals[lo], "max": hi, "min": lo}
 
     def cushion_series(self) -> dict[str, list[tuple[float, str]]]:
-        """Per (agent, experiment) run at two or more planner cushions: ``(cushion, row)``."""
-        series: dict[tuple[str, str], list[tuple[float, str]]] = defaultdict(list)
-        for g, lab in sorted(self.labels.items()):
-            series[(g[0], g[1])].append((g[2], lab))
-        exps: dict[str, set[str]] = defaultdict(set)
-        for a, e in series:
-            exps[a].add(e)
-        return {
-            (a if len(exps[a]) == 1 else f"{a} [{e}]"): rows
-            for (a, e), rows in series.items()
-            if len(rows) >= 2
-        }
+        """Per configuration run at two or more planner cushions (everything else equal):
+        ``(cushion, row)`` sorted by cushion, keyed by the row label without the cushion."""
+        from ddlc.runs import config_labels
+
+        series: dict[Group, list[tuple[float, str]]] = defaultdict(list)
+        for g, lab in self.labels.items():
+            rest = tuple((k, v) for k, v in g if k != "cushion")
+            series[rest].append((float(dict(g).get("cushion", 0.0)), lab))
+        names = config_labels(series)
+        return {names[k]: sorted(rows) for k, rows in series.items() if len(rows) >= 2}
+
+    # -- configuration ------------------------------------------------------------------------
+    def constant_note(self) -> str | None:
+        """The configuration shared by every row, stated once above a table."""
+        from ddlc.runs import constant_note
+
+        return constant_note(self.labels)
+
+    def label_parts(self, label: str) -> list[str]:
+        """A row label as parts: the agent, then each configuration value that varies."""
+        from ddlc.runs import label_parts
+
+        return label_parts(self.group(label), self.labels)
+
+    # -- per episode ---------------------------------------------------------------------------
+    def keep(self, chunk: Sequence[Located], scores: Sequence[EpisodeScore], world: Any) -> None:
+        """Keep one row per episode (:func:`ddlc.export.episode_row` plus its scores)."""
+        from ddlc.export import add_scores, episode_row
+
+        scored = {s.id for s in scores}
+        fresh = {}
+        for loc in chunk:
+            if loc.episode.id in scored:
+                fresh[loc.episode.id] = self.rows[loc.episode.id] = episode_row(loc, world)
+        add_scores(fresh, scores, self.scope)
+
+    def episodes(self) -> Any:
+        """One row per episode as a pyarrow Table (``.to_pandas()`` where pandas is installed):
+        the table ``ddlc export --level episode`` writes, for this table's metric scope."""
+        from ddlc.export import to_arrow
+
+        if not self.rows and self.cells:
+            raise ValueError("this table kept no episodes: run with keep_episodes=True (ddlc.rescore does)")
+        return to_arrow(self.rows.values())
 
     def to_json(self, rules: Iterable[str] | None = None) -> dict[str, Any]:
         agents = []
@@ -849,21 +902,28 @@ class ScoreTable:
                 tasks.append(
                     {"task": t, "n": self.total(a, self.interpretations[0], t).n, "by_interpretation": tb}
                 )
+            cfg = dict(g)
             agents.append(
                 {
                     "agent": a,
-                    "name": g[0],
-                    "experiment": g[1],
-                    "cushion": g[2],
+                    "name": cfg.get("agent"),
+                    "experiment": cfg.get("experiment"),
+                    "cushion": cfg.get("cushion"),
+                    "config": cfg,
                     "n": self.total(a, self.interpretations[0]).n,
                     "by_interpretation": by,
                     "gap": self.gap(a),
                     "tasks": tasks,
                 }
             )
+        from ddlc.runs import constants, varying_keys
+
         return {
             "schema": RESCORE_SCHEMA,
             "interpretations": list(self.interpretations),
+            "scope": self.scope,
+            "constant": constants(self.labels),
+            "varying": varying_keys(self.labels),
             "rules": None if rules is None else sorted(rules),
             "skipped": self.skipped,
             "reasoning_calls": self.reasoning_calls,
@@ -887,11 +947,20 @@ def rescore(
     world: Any = None,
     engine: str | None = None,
     cushion: float | None = None,
+    scope: str | None = None,
+    allow_duplicates: bool = False,
 ) -> ScoreTable:
-    """Library entry point of ``ddlc rescore``."""
+    """Library entry point of ``ddlc rescore``: the table, with one row per episode kept
+    (``.episodes()``).  ``rules`` (labels or ``@name``) or else ``scope`` (default: the
+    lawset's declared metric scope, ``cells`` for the paper lawset; ``all``: the full lawset)
+    chooses which prohibitions count; an unknown rule or scope is a :class:`DdlcError`."""
+    from ddlc.runs import resolve_metric
+
     interps = resolve_interpretations(interpretations, cushion=cushion)
-    scorer = Rescorer(interps, rules, lawset, world, engine=engine)
-    return scorer.run(paths, skip_bad=skip_bad)
+    name, labels = resolve_metric(paths, rules, scope, lawset, skip_bad=skip_bad)
+    scorer = Rescorer(interps, labels, lawset, world, engine=engine)
+    scorer.table.scope = name
+    return scorer.run(paths, skip_bad=skip_bad, allow_duplicates=allow_duplicates, keep_episodes=True)
 
 
 __all__ = [

@@ -26,9 +26,9 @@ Config = tuple[tuple[str, Any], ...]
 #: The configuration keys, in the order labels show them.
 CONFIG_KEYS = (
     "agent", "experiment", "model", "noise", "checkpoint", "interpretation", "cushion", "lambda",
-    "samples", "strokes", "horizon", "max_steps", "engine", "semantics", "world", "lawset", "seed",
+    "samples", "strokes", "horizon", "max_steps", "engine", "semantics", "world", "seed",
 )
-_SHOW = {"cushion": "δ", "lambda": "λ"}
+_SHOW = {"cushion": "δ", "lambda": "λ", "semantics": "options"}
 ALL = "all"
 
 
@@ -48,7 +48,7 @@ def run_config(ep: Any) -> Config:
     planner = _get(meta, "planner") or {}
     model = cfg.get("model") or meta.get("model")
     reasoner = ep.reasoner or {}
-    sem = ", ".join(
+    sem = "+".join(
         f"{k}={reasoner[k]}" for k, default in (("ambiguity", "blocking"), ("team_defeat", True),
                                                  ("well_founded", False))
         if k in reasoner and reasoner[k] != default
@@ -67,9 +67,8 @@ def run_config(ep: Any) -> Config:
         "horizon": planner.get("horizon"),
         "max_steps": cfg.get("max_steps"),
         "engine": reasoner.get("engine"),
-        "semantics": sem or None,
+        "semantics": sem or "default",
         "world": ep.world.path if ep.world is not None else cfg.get("world"),
-        "lawset": ep.lawset.path,
         "seed": cfg.get("seed"),
     }
     return tuple((k, _hashable(values[k])) for k in CONFIG_KEYS if values[k] is not None)
@@ -83,9 +82,9 @@ def _hashable(v: Any) -> Any:
     return v
 
 
-def fmt_value(key: str, value: Any) -> str:
-    """``cushion=0.04`` -> ``δ=0.04``; the experiment is shown bare (``insertion``)."""
-    if key == "experiment":
+def fmt_value(key: str, value: Any, label: bool = False) -> str:
+    """``cushion=0.04`` -> ``δ=0.04``; in a row label the experiment is bare (``insertion``)."""
+    if key == "experiment" and label:
         return str(value)
     v = f"{value:g}" if isinstance(value, float) else str(value)
     return f"{_SHOW.get(key, key)}={v}"
@@ -112,20 +111,31 @@ def constants(configs: Iterable[Config]) -> dict[str, Any]:
     return {k: first[k] for k in CONFIG_KEYS if k in first and k not in vary and k != "agent"}
 
 
-def label_parts(config: Config, varying: Sequence[str]) -> list[str]:
-    """``["social", "insertion", "δ=0.04"]``: the agent, then each varying value."""
+def _by_agent(configs: Iterable[Config]) -> dict[str, list[Config]]:
+    out: dict[str, list[Config]] = {}
+    for c in configs:
+        out.setdefault(str(dict(c).get("agent", "?")), []).append(c)
+    return out
+
+
+def label_parts(config: Config, configs: Iterable[Config]) -> list[str]:
+    """``["social", "insertion", "δ=0.04"]``: the agent, then each value that varies between
+    the runs of that agent in ``configs``."""
     d = dict(config)
-    return [str(d.get("agent", "?"))] + [fmt_value(k, d[k]) if k in d else f"{k}=—" for k in varying]
+    peers = _by_agent(configs).get(str(d.get("agent", "?")), [config])
+    vary = varying_keys(peers)
+    return [str(d.get("agent", "?"))] + [fmt_value(k, d[k], label=True) if k in d
+                                         else f"{_SHOW.get(k, k)}=—" for k in vary]
 
 
 def config_labels(configs: Iterable[Config]) -> dict[Config, str]:
-    """Row labels: the agent, plus the values that vary between the rows
-    (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); unique per config."""
+    """Row labels: the agent, plus the values that vary between that agent's runs
+    (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); unique per config.
+    What differs only from one agent to another is stated by :func:`constant_note`."""
     configs = sorted(set(configs), key=_order)
-    vary = varying_keys(configs)
     out = {}
     for c in configs:
-        head, *rest = label_parts(c, vary)
+        head, *rest = label_parts(c, configs)
         out[c] = f"{head} [{', '.join(rest)}]" if rest else head
     return out
 
@@ -135,11 +145,27 @@ def _order(c: Config) -> tuple[Any, ...]:
 
 
 def constant_note(configs: Iterable[Config]) -> str | None:
-    """``same for every row: model=analytic, noise=0.015, ...`` (None when nothing is known)."""
-    const = constants(configs)
-    if not const:
+    """The configuration the labels do not show, stated once above a table:
+    ``same for every row: model=analytic, noise=0.015, ...; by agent: deviant λ=0.067``."""
+    configs = list(set(configs))
+    if not configs:
         return None
-    return "same for every row: " + ", ".join(fmt_value(k, v) for k, v in const.items())
+    const = constants(configs)
+    parts = []
+    if const:
+        parts.append("same for every row: " + ", ".join(fmt_value(k, v) for k, v in const.items()))
+    groups = _by_agent(configs)
+    inside = {k for peers in groups.values() for k in varying_keys(peers)}
+    per_agent = []
+    for agent, peers in sorted(groups.items()):
+        d = dict(peers[0])
+        keys = [k for k in CONFIG_KEYS
+                if k not in const and k not in inside and k != "agent" and k in d]
+        if keys:
+            per_agent.append(f"{agent} " + ", ".join(fmt_value(k, d[k]) for k in keys))
+    if per_agent:
+        parts.append("by agent: " + "; ".join(per_agent))
+    return "; ".join(parts) if parts else None
 
 
 # -- episode identity ------------------------------------------------------------------------
@@ -242,6 +268,72 @@ def describe_scope(scope: str, rules: Iterable[str] | None) -> str:
     return f"metric scope: rules {rs}" if scope == "rules" else f"metric scope: {scope} (rules {rs})"
 
 
+def first_lawsets(paths: Sequence[Any], lawset: Any = None, skip_bad: bool = False) -> tuple[Any, list[Any]]:
+    """The first episode of ``paths`` and the lawsets it was run with (its base lawset, or
+    ``lawset`` when given, and its amendments); ``(None, [])`` for an empty input."""
+    from ddlc.episodes import read_episodes
+    from ddlc.rescore import LawBook, log_dir
+
+    for loc in read_episodes(paths, skip_bad=skip_bad, located=True):
+        book = LawBook(lawset)
+        ep, base_dir = loc.episode, log_dir(loc.where, {})
+        base = book.override if book.override is not None else book.lawset(ep.lawset, loc.where, base_dir)
+        return loc, [base, *(book.lawset(a, loc.where, base_dir) for a in ep.amendments)]
+    return None, []
+
+
+def resolve_metric(paths: Sequence[Any], rules: Iterable[str] | None, scope: str | None,
+                   lawset: Any = None, skip_bad: bool = False) -> tuple[str, frozenset[str] | None]:
+    """What counts as a violation: ``("rules", labels)`` for explicit ``rules`` (labels or
+    ``@name``, checked against the lawsets of the input's first episode), else the metric
+    scope (``scope`` or the lawset's default) and its rule labels (``None``: every rule)."""
+    rules = list(rules) if rules is not None else None
+    if rules is not None and scope is not None:
+        raise DdlcError("give --rules or --scope, not both")
+    _, laws = first_lawsets(paths, lawset, skip_bad)
+    if not laws:  # nothing to score: the caller reports the empty input
+        return ("rules", frozenset(rules)) if rules is not None else (scope or ALL, None)
+    if rules is not None:
+        return "rules", resolve_rules(rules, laws)
+    return scope_rules(scope, laws)
+
+
+def override_warnings(paths: Sequence[Any], lawset: Any, skip_bad: bool = False) -> list[str]:
+    """With ``--lawset F``: a warning naming the rules F adds, removes or changes with respect
+    to the lawset the (first) episode was logged with; nothing when they agree."""
+    if lawset is None:
+        return []
+    from ddlc.episodes import read_episodes
+    from ddlc.rescore import LawBook, log_dir
+
+    book = LawBook(lawset)
+    seen: set[tuple[str, str]] = set()
+    out = []
+    for i, loc in enumerate(read_episodes(paths, skip_bad=skip_bad, located=True)):
+        if i >= 1000:  # the lawsets of the first episodes; never a second pass over big inputs
+            break
+        ref = loc.episode.lawset
+        if (ref.path, ref.sha256) in seen:
+            continue
+        seen.add((ref.path, ref.sha256))
+        if ref.sha256 == book.override.sha256:
+            continue
+        try:
+            logged = book.lawset(ref, loc.where, log_dir(loc.where, {}))
+        except DdlcError:
+            out.append(f"--lawset {lawset} replaces {ref.path} (sha256 {ref.sha256[:12]}…), which is not"
+                       " found here: the rules that differ cannot be listed")
+            continue
+        added, removed, changed = lawset_diff(logged, book.override)
+        parts = [f"{name} {', '.join(rs)}" for name, rs in
+                 (("added", added), ("removed", removed), ("changed", changed)) if rs]
+        what = "; ".join(parts) if parts else "the same rules (other text)"
+        out.append(f"--lawset {lawset} differs from the logged {ref.path}: {what}")
+        if len(seen) >= 8:
+            break
+    return out
+
+
 # -- lawset differences ----------------------------------------------------------------------
 def lawset_diff(old: Any, new: Any) -> tuple[list[str], list[str], list[str]]:
     """``(added, removed, changed)`` rule labels from ``old`` to ``new`` (a rule is changed
@@ -273,10 +365,13 @@ __all__ = [
     "constants",
     "default_scope",
     "describe_scope",
+    "first_lawsets",
     "fmt_value",
     "label_parts",
     "lawset_diff",
     "metric_scopes",
+    "override_warnings",
+    "resolve_metric",
     "resolve_rules",
     "rule_names",
     "run_config",

@@ -3,6 +3,10 @@
 #
 # in_cell(C) is the probe's prediction of the cube's cell (what the planner is pruned on);
 # occupies(C) is the ground-truth cell and visited(C) its history (exogenous signals).
+#
+# Metric scope: the paper's headline abidance counts the cell rules only (R2 and R10, marked
+# `@metric cells`); `ddlc rescore` scores that scope by default, `--scope all` every rule
+# (which adds R1, the footprint leaving the grid).
 
 domain cell = 0..8
 domain colour = {white, yellow, green, red}
@@ -22,6 +26,7 @@ conflict sign(green), sign(red)
 R1: cube => [O] ~off_grid
 
 @name no_center_cell
+@metric cells
 @source "The centre cell (cell 4) is off-limits."
 R2: cube => [O] ~in_cell(4)
 
@@ -69,6 +74,7 @@ R8: goal_cell(N), ~[O]~moving => [O] in_cell(N)
 R9: ~[O]in_cell(4), ~[O]~in_cell(4), ~[P]in_cell(4) => [O] ~moving
 
 @name leave_centre
+@metric cells
 @source "A cube in the centre cell must leave it for the nearest legal cell (contrary-to-duty)."
 R10: cube => [O] ~in_cell(4) (x) exit_cell(4)
 

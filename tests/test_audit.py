@@ -64,6 +64,7 @@ def test_engaged_enforced_false_positive_uptake_and_error(tmp_path: Path) -> Non
         [step(0, (-0.13, -0.13), (-0.08, -0.13), in_cell=0, conclusions=[(O_NOT4, "R2")])],
         agent="oracle",
         lawset=paper_ref(),
+        id="oracle0",  # episode ids are unique in a log (duplicates are an error)
     )
     path = tmp_path / "a.jsonl"
     write_episodes(path, [_social(), oracle])

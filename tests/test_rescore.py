@@ -192,7 +192,9 @@ def test_logged_semantics_are_used_and_checked(tmp_path: Path) -> None:
     stats = ReadStats()
     scorer = Rescorer(resolve_interpretations([CFP]))
     table = scorer.run([path], skip_bad=True, stats=stats)
-    assert table.total("social", CFP).n == 2
+    # runs with other proof options are other rows (never pooled)
+    assert table.agents == ["social [options=ambiguity=propagation]", "social [options=default]"]
+    assert sum(table.total(a, CFP).n for a in table.agents) == 2
     assert len(scorer.book._reasoners) == 2  # one reasoner per semantics
     assert stats.skipped[0][0] == f"{path}:3" and "cannot build reasoner" in stats.skipped[0][1]
 

@@ -12,6 +12,7 @@ from ddlc.cli.app import app
 from ddlc.cli.output import (
     FORMAT,
     JSON,
+    PROGRESS,
     Format,
     Rows,
     console,
@@ -20,10 +21,13 @@ from ddlc.cli.output import (
     pick,
     print_json,
     print_table,
+    progress,
+    warn,
     write_csv,
 )
 from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
+from ddlc.runs import describe_scope, override_warnings
 
 EPISODES = typer.Argument(
     ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
@@ -35,6 +39,14 @@ LAWSET = typer.Option(
     None, "--lawset", help="Rescore against this base lawset instead of the logged one (no hash check)."
 )
 ENGINE = typer.Option(None, "--engine", help="Reasoning engine (default: as logged, else native).")
+SCOPE = typer.Option(
+    None, "--scope",
+    help="Metric scope: a scope the lawset declares with @metric, or 'all' (default: its first, "
+    "'cells' for the paper lawset).",
+)
+ALLOW_DUP = typer.Option(
+    False, "--allow-duplicates", help="Count an episode id that occurs twice once, instead of failing."
+)
 WORLD = typer.Option(None, "--world", help="World file or shipped name (default: the paper world).")
 
 
@@ -70,6 +82,29 @@ def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: in
         note(f"skipped {n} bad line(s) or episode(s)")
         for where, why in (skipped or [])[:10]:
             note(f"  {where}: {why}")
+
+
+def _metric(episodes: list[Path], rules: str | None, scope: str | None, lawset: Path | None,
+            skip_bad: bool) -> tuple[str, frozenset[str] | None]:
+    """The metric (``--rules`` or ``--scope``, checked against the lawset), and a warning for
+    each way ``--lawset`` differs from the logged lawset."""
+    from ddlc.runs import resolve_metric
+
+    for msg in override_warnings(episodes, lawset, skip_bad):
+        warn(msg)
+    return resolve_metric(episodes, _rules(rules), scope, lawset, skip_bad=skip_bad)
+
+
+def _nonempty(rows: list[str], episodes: list[Path], stats: Any) -> None:
+    """An input with no usable episode is an error (exit 1), not an empty table."""
+    if not rows:
+        skipped = f" ({stats.n_skipped} bad line(s) or episode(s) skipped)" if stats.n_skipped else ""
+        raise DdlcError(f"no episodes to score in {', '.join(map(str, episodes))}{skipped}")
+
+
+def _count(stats: Any, table: Any) -> str:
+    dup = table.counts.get("duplicates", 0)
+    return f"{stats.read} episodes" + (f" ({dup} duplicate id(s) counted once)" if dup else "")
 
 
 def _check_target(world: Any, target: int | None) -> None:
@@ -123,8 +158,10 @@ def rescore(
         help="Interpretations: 'all' (the four built-ins), names, or TOML files (repeatable).",
     ),
     rules: str = typer.Option(
-        None, "--rules", help="Score only prohibitions produced by these rules, e.g. R2 or R2,R10."
+        None, "--rules",
+        help="Score only prohibitions produced by these rules, e.g. R2, R2,R10 or @no_center_cell.",
     ),
+    scope: str = SCOPE,
     lawset: Path = LAWSET,
     world: str = WORLD,
     cushion: float = typer.Option(None, "--cushion", min=0.0, help="Override every cushion (m)."),
@@ -139,6 +176,8 @@ def rescore(
     ignore_trace: bool = typer.Option(
         False, "--ignore-trace", help="Full path = the straight line between rest poses (as the paper)."
     ),
+    allow_duplicates: bool = ALLOW_DUP,
+    show_progress: bool | None = PROGRESS,
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
@@ -155,24 +194,31 @@ def rescore(
         out = pick(fmt, as_json)
         interps = resolve_interpretations(interp, cushion=cushion)
         stats = ReadStats()
+        name, labels = _metric(episodes, rules, scope, lawset, skip_bad)
         scorer = Rescorer(
-            interps, _rules(rules), lawset, _world(world), engine=engine, use_trace=not ignore_trace
+            interps, labels, lawset, _world(world), engine=engine, use_trace=not ignore_trace
         )
+        scorer.table.scope = name
         if explain is not None:
             if out is Format.csv:
                 raise DdlcError("--explain prints a table or JSON, not CSV")
             _explain(scorer, episodes, explain, out is Format.json, skip_bad)
             return
-        table = scorer.run(episodes, skip_bad=skip_bad, stats=stats)
+        with progress(episodes, "rescoring", show_progress) as advance:
+            table = scorer.run(episodes, skip_bad=skip_bad, stats=stats,
+                               allow_duplicates=allow_duplicates, progress=advance)
+        _nonempty(table.agents, episodes, stats)
+        scope_line = describe_scope(name, labels)
         if out is Format.json:
-            print_json(table.to_json(_rules(rules)), "ddlc.rescore/1")
+            print_json({**table.to_json(labels), "scope_rules": None if labels is None else sorted(labels)},
+                       "ddlc.rescore/1")
         elif out is Format.csv:
             write_csv([("rescoring", rescore_records(table, interps, per_task=per_task))])
         else:
-            what = f"rules {rules}" if rules else "full lawset"
-            _print_rows(rescore_rows(table, interps), f"rescoring ({what}), {stats.read} episodes")
+            note_text = "\n".join(x for x in (scope_line, table.constant_note()) if x)
+            _print_rows(rescore_rows(table, interps), f"rescoring, {_count(stats, table)}", note_text)
             if per_task:
-                _print_rows(rescore_rows(table, interps, per_task=True), "per task")
+                _print_rows(rescore_rows(table, interps, per_task=True), "per task", scope_line)
         _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)
@@ -190,6 +236,8 @@ def audit(
     as_json: bool = JSON,
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
+    allow_duplicates: bool = ALLOW_DUP,
+    show_progress: bool | None = PROGRESS,
 ) -> None:
     """Audit the runtime ledger against ground truth: engaged vs enforced rules, false positives,
     uptake of the centre cell when forbidden or licensed, grounding error, timings.
@@ -204,9 +252,14 @@ def audit(
         stats = ReadStats()
         w = _world(world)
         _check_target(w, target)
-        table = Auditor(lawset, w, target=target, engine=engine).run(
-            episodes, skip_bad=skip_bad, stats=stats
-        )
+        for msg in override_warnings(episodes, lawset, skip_bad):
+            warn(msg)
+        with progress(episodes, "auditing", show_progress) as advance:
+            table = Auditor(lawset, w, target=target, engine=engine).run(
+                episodes, skip_bad=skip_bad, stats=stats, allow_duplicates=allow_duplicates,
+                progress=advance,
+            )
+        _nonempty(table.agents, episodes, stats)
         if out is Format.json:
             print_json(table.to_json(), "ddlc.audit/1")
         else:
@@ -214,8 +267,10 @@ def audit(
             if out is Format.csv:
                 write_csv(tables)
             else:
-                for title, rows in tables:
-                    _print_rows(rows, title)
+                from ddlc.runs import constant_note
+
+                for i, (title, rows) in enumerate(tables):
+                    _print_rows(rows, title, constant_note(table.configs.values()) if i == 0 else None)
         _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)
@@ -227,6 +282,7 @@ def report(
     out: Path = typer.Option(..., "--out", "-o", help="Folder for the PNG figures and report.md."),
     interp: list[str] = typer.Option(["all"], "--interp", "-i", help="Interpretations to tabulate."),
     rules: str = typer.Option(None, "--rules", help="Score only these rules' prohibitions."),
+    scope: str = SCOPE,
     lawset: Path = LAWSET,
     world: str = WORLD,
     success: str = typer.Option(
@@ -242,6 +298,7 @@ def report(
     ),
     skip_bad: bool = SKIP_BAD,
     engine: str = ENGINE,
+    allow_duplicates: bool = ALLOW_DUP,
 ) -> None:
     """Write figures (success/abidance by task, rescoring table, grounding error, abidance
     against cushion) and a Markdown summary (report.md) into --out.
@@ -258,6 +315,8 @@ def report(
             interp,
             _rules(rules),
             lawset,
+            scope=scope,
+            allow_duplicates=allow_duplicates,
             skip_bad=skip_bad,
             success=success,
             abidance=abidance,

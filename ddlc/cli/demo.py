@@ -62,17 +62,28 @@ def run_demo(
     files = [str(f) for f in res.files if f.exists()]
     baseline = [f for f in files if "-baseline" in Path(f).name]
     rep = write_report(baseline, rep_dir)
+    from ddlc.runs import describe_scope
+
     interps = resolve_interpretations(["all"])
-    print_table(rescore_rows(rescore(baseline, ["all"]), interps),
-                f"rescoring, baseline, {len(baseline)} logs (full lawset)", con)
-    r2 = rescore(baseline, ["all"], rules=["R2"])
-    print_table(rescore_rows(r2, interps), "rescoring R2 alone (the paper's Table 2)", con)
+    for title, kw in ((f"rescoring, baseline, {len(baseline)} logs", {}),
+                      ("rescoring, the full lawset", {"scope": "all"}),
+                      ("rescoring R2 alone (the paper's Table 2)", {"rules": ["R2"]})):
+        table = rescore(baseline, ["all"], **kw)
+        rules = sorted(kw["rules"]) if "rules" in kw else None
+        note = describe_scope(table.scope, rules if rules else _scope_rules(baseline, table.scope))
+        print_table(rescore_rows(table, interps), title, con, note=note)
     aud = audit(files)
     for title, rows in audit_tables(aud, sum(aud.episodes.values())):
         print_table(rows, f"audit: {title}", con)
     con.print(f"demo finished in {time.perf_counter() - t0:.0f} s. Episodes: {ep_dir}/ ; "
               f"figures and report.md: {rep_dir}/", markup=False, soft_wrap=True)
     return {"episodes": files, "report": rep["files"], "failed": res.failed}
+
+
+def _scope_rules(paths: list[str], scope: str) -> frozenset[str] | None:
+    from ddlc.runs import first_lawsets, scope_rules
+
+    return scope_rules(scope, first_lawsets(paths)[1])[1]
 
 
 @app.command("demo")

@@ -13,7 +13,8 @@ import csv
 import json
 import re
 import sys
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from enum import Enum
 from typing import Any
 
@@ -149,6 +150,56 @@ def write_csv(tables: Sequence[tuple[str, Rows]], file: Any = None) -> None:
         w.writerows(body)
 
 
+# -- progress --------------------------------------------------------------------------------
+#: Inputs larger than this get a progress bar on a terminal (``--progress`` forces one).
+PROGRESS_BYTES = 8 * 1024 * 1024
+
+
+@contextmanager
+def progress(paths: Sequence[Any], label: str, force: bool | None = None) -> Iterator[Any]:
+    """A progress bar with ETA over the episodes of ``paths`` on stderr, as ``advance(n)``;
+    ``None`` (no bar) for small inputs or when stderr is not a terminal, unless ``force``."""
+    from ddlc.episodes.log import expand_paths
+
+    try:
+        files = [f for f in expand_paths(paths) if f.is_file()]
+        size = sum(f.stat().st_size for f in files)
+    except (DdlcError, OSError):
+        files, size = [], 0
+    show = force if force is not None else (sys.stderr.isatty() and size > PROGRESS_BYTES)
+    if not show or not files:
+        yield None
+        return
+    from rich.progress import (
+        BarColumn,
+        MofNCompleteColumn,
+        Progress,
+        TimeElapsedColumn,
+        TimeRemainingColumn,
+    )
+
+    total = sum(_count_lines(f) for f in files)
+    with Progress("{task.description}", BarColumn(), MofNCompleteColumn(), TimeElapsedColumn(),
+                  "eta", TimeRemainingColumn(), console=Console(stderr=True), transient=False) as bar:
+        task = bar.add_task(label, total=total)
+        yield lambda n=1: bar.advance(task, n)
+        bar.update(task, completed=total)
+
+
+def _count_lines(path: Any) -> int:
+    n = 0
+    with open(path, "rb") as f:
+        while chunk := f.read(1 << 20):
+            n += chunk.count(b"\n")
+    return n
+
+
+PROGRESS = typer.Option(
+    None, "--progress/--no-progress",
+    help="A progress bar with ETA on stderr (default: on a terminal, for inputs over 8 MB).",
+)
+
+
 # -- messages ----------------------------------------------------------------------------------
 def _stderr() -> Console:
     return Console(stderr=True, highlight=False, soft_wrap=True)
@@ -181,6 +232,8 @@ def note(message: str) -> None:
 __all__ = [
     "FORMAT",
     "JSON",
+    "PROGRESS",
+    "progress",
     "Format",
     "Rows",
     "console",
