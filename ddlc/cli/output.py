@@ -132,8 +132,9 @@ def print_table(rows: Rows, title: str | None = None, con: Console | None = None
     con = con or console()
     if title:
         con.print(Text(title, style="bold"), soft_wrap=True)
-    if note:
-        con.print(Text(note), soft_wrap=True)
+    if note:  # prose: wrapped at spaces to the terminal's width
+        for line in note.split("\n"):
+            con.print(Text(line), overflow="fold")
     con.print(make_table(rows, width=con.width))
 
 
