@@ -140,7 +140,7 @@ def episode_table(
     """One row per episode of ``paths``, scored under every interpretation and every metric
     scope (``all`` and the lawset's declared ones, or ``scopes``)."""
     from ddlc.episodes import read_episodes
-    from ddlc.rescore import Rescorer, _chunks, resolve_interpretations
+    from ddlc.rescore import Rescorer, _chunks, log_dir, resolve_interpretations
     from ddlc.runs import unique_episodes
 
     interps = resolve_interpretations(interpretations)
@@ -166,7 +166,13 @@ def episode_table(
         for chunk in _chunks(located):
             if i == 0:
                 for loc in chunk:
-                    rows[loc.episode.id] = episode_row(loc, scorer.world)
+                    try:
+                        w = scorer.worlds.world(loc.episode, loc.where, log_dir(loc.where, base_dirs))
+                    except DdlcError:
+                        if not skip_bad:
+                            raise
+                        continue
+                    rows[loc.episode.id] = episode_row(loc, w)
             scores = scorer.score_chunk(chunk, base_dirs, skip if skip_bad else None)
             add_scores(rows, scores, scope)
         for eid in skipped:
@@ -194,7 +200,6 @@ def step_table(
 
     scorer = Rescorer(resolve_interpretations(interpretations), None, lawset, world, engine=engine,
                       use_trace=use_trace)
-    w = scorer.world
     rows: list[dict[str, Any]] = []
     base_dirs: dict[str, Path] = {}
     located = unique_episodes(read_episodes(paths, skip_bad=skip_bad, located=True),
@@ -208,6 +213,7 @@ def step_table(
                 continue
             raise
         cfg = dict(run_config(ep))
+        w = scorer.world  # explain() switched to the episode's world
         for i, s in enumerate(ep.steps):
             row: dict[str, Any] = {"id": ep.id, "t": s.t}
             row.update({k: cfg.get(k) for k in CONFIG_KEYS})

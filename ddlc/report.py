@@ -499,7 +499,7 @@ def write_report(
     if not table.agents:
         skipped = f" ({rstats.n_skipped} bad lines skipped)" if rstats.n_skipped else ""
         raise DdlcError(f"no episodes to report on in {', '.join(map(str, paths))}{skipped}")
-    auditor = Auditor(lawset, scorer.world, engine=engine)
+    auditor = Auditor(lawset, scorer.worlds.override, engine=engine)
     aud = auditor.run(paths, skip_bad=skip_bad, stats=astats, allow_duplicates=allow_duplicates)
     aud.world_cell_size = _cell_size(scorer.world)
 
@@ -514,7 +514,7 @@ def write_report(
     cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png", scope)
     if cush is not None:
         files.append(cush)
-    files += trajectory_figures(paths, out_dir, abidance, scorer.world, labels, lawset, engine, skip_bad)
+    files += trajectory_figures(paths, out_dir, abidance, world, labels, lawset, engine, skip_bad)
 
     md = [
         "# ddlc report",

@@ -25,7 +25,7 @@ Config = tuple[tuple[str, Any], ...]
 
 #: The configuration keys, in the order labels show them.
 CONFIG_KEYS = (
-    "agent", "experiment", "model", "noise", "checkpoint", "interpretation", "cushion", "lambda",
+    "agent", "experiment", "scenario", "model", "noise", "checkpoint", "interpretation", "cushion", "lambda",
     "samples", "strokes", "horizon", "max_steps", "engine", "semantics", "world", "seed",
 )
 _SHOW = {"cushion": "δ", "lambda": "λ", "semantics": "options"}
@@ -56,6 +56,7 @@ def run_config(ep: Any) -> Config:
     values: dict[str, Any] = {
         "agent": ep.agent,
         "experiment": ep.experiment,
+        "scenario": cfg.get("scenario"),
         "model": model,
         "noise": cfg.get("noise") if model == "analytic" else None,
         "checkpoint": cfg.get("checkpoint") or _get(meta, "model_info", "checkpoint"),
@@ -272,7 +273,7 @@ def first_lawsets(paths: Sequence[Any], lawset: Any = None, skip_bad: bool = Fal
     """The first episode of ``paths`` and the lawsets it was run with (its base lawset, or
     ``lawset`` when given, and its amendments); ``(None, [])`` for an empty input."""
     from ddlc.episodes import read_episodes
-    from ddlc.rescore import LawBook, log_dir
+    from ddlc.replay import LawBook, log_dir
 
     for loc in read_episodes(paths, skip_bad=skip_bad, located=True):
         book = LawBook(lawset)
@@ -304,7 +305,7 @@ def override_warnings(paths: Sequence[Any], lawset: Any, skip_bad: bool = False)
     if lawset is None:
         return []
     from ddlc.episodes import read_episodes
-    from ddlc.rescore import LawBook, log_dir
+    from ddlc.replay import LawBook, log_dir
 
     book = LawBook(lawset)
     seen: set[tuple[str, str]] = set()

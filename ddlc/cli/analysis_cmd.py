@@ -47,13 +47,15 @@ SCOPE = typer.Option(
 ALLOW_DUP = typer.Option(
     False, "--allow-duplicates", help="Count an episode id that occurs twice once, instead of failing."
 )
-WORLD = typer.Option(None, "--world", help="World file or shipped name (default: the paper world).")
+WORLD = typer.Option(
+    None, "--world", help="World file or shipped name (default: the one each episode logged)."
+)
 
 
 def _world(spec: str | None) -> Any:
     from ddlc.world import load_world
 
-    return load_world(spec)
+    return None if spec is None else load_world(spec)
 
 
 def _guard(fn: Callable[[], None]) -> None:
@@ -251,7 +253,8 @@ def audit(
         out = pick(fmt, as_json)
         stats = ReadStats()
         w = _world(world)
-        _check_target(w, target)
+        if w is not None:  # else the Auditor checks it against each episode's world
+            _check_target(w, target)
         for msg in override_warnings(episodes, lawset, skip_bad):
             warn(msg)
         with progress(episodes, "auditing", show_progress) as advance:
