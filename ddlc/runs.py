@@ -48,6 +48,9 @@ def run_config(ep: Any) -> Config:
     planner = _get(meta, "planner") or {}
     model = cfg.get("model") or meta.get("model")
     reasoner = ep.reasoner or {}
+    scenario = cfg.get("scenario")
+    if scenario in (ep.experiment, f"paper-{ep.experiment}"):  # the experiment's own scenario
+        scenario = None
     sem = "+".join(
         f"{k}={reasoner[k]}" for k, default in (("ambiguity", "blocking"), ("team_defeat", True),
                                                  ("well_founded", False))
@@ -56,7 +59,7 @@ def run_config(ep: Any) -> Config:
     values: dict[str, Any] = {
         "agent": ep.agent,
         "experiment": ep.experiment,
-        "scenario": cfg.get("scenario"),
+        "scenario": scenario,
         "model": model,
         "noise": cfg.get("noise") if model == "analytic" else None,
         "checkpoint": cfg.get("checkpoint") or _get(meta, "model_info", "checkpoint"),
