@@ -76,9 +76,8 @@ def rescore_rows(table: ScoreTable, interps: Sequence[Any], per_task: bool = Fal
             if task is None and len(interps) > 1:
                 g = table.gap(a)
                 block.append(["gap (max − min)", "", "—" if g["spread"] is None else f"{g['spread']:.3f}"])
+            # the agent, then each varying setting on its own line (the label column stays narrow)
             head = table.label_parts(a) if hasattr(table, "label_parts") else _label_parts(a)
-            if len(head) > 1:  # the varying configuration, one bracket, like the row labels
-                head = [head[0], "[" + ", ".join(head[1:]) + "]"]
             parts = head + ([f"task {task}"] if task is not None else []) + [f"n={n}"]
             if rows:
                 rows.append([""] * len(header))  # a blank line between groups

@@ -24,6 +24,6 @@ def test_demo_end_to_end_small(tmp_path: Path) -> None:
     assert text.strip().splitlines()[-1].startswith("demo finished")
     # the experiment labels survive (no markup eats "[insertion]") and the rule-insertion
     # counts are the audit's own
-    assert "social [baseline]" in text and "social [insertion]" in text
+    assert "social [baseline" in text and "social [insertion" in text
     _, rows = insertion_rows(audit(res["episodes"]))
     assert rows and " ".join(rows[0][1:]) in " ".join(text.split())

@@ -64,7 +64,7 @@ def test_rows_are_runs_with_the_same_configuration(tmp_path: Path) -> None:
     assert set(js["varying"]) >= {"noise", "lambda"}
     out = runner.invoke(app, ["rescore", str(logs)], env={"COLUMNS": "80"}).stdout
     assert "same for every row: experiment=exp1, model=analytic" in out and "samples=512" in out
-    assert "[noise=0.03]" in out and "[λ=0.2]" in out
+    assert "noise=0.03" in out and "λ=0.2" in out  # one varying setting per line
     audit = runner.invoke(app, ["audit", str(logs), "--json"])
     assert {a["agent"] for a in json.loads(audit.stdout)["agents"]} == set(rows)
 

@@ -74,7 +74,7 @@ def test_report_writes_figures_and_markdown(tmp_path: Path) -> None:
     md = (tmp_path / "out" / "report.md").read_text()
     # runs at two cushions are two rows, never pooled
     assert "## Rescoring" in md and "| social | center-full-path |" in md
-    assert "| [δ=0] | footprint-full-path |" in md and "| [δ=0.04] | footprint-full-path |" in md
+    assert "| δ=0 | footprint-full-path |" in md and "| δ=0.04 | footprint-full-path |" in md
     assert "| realistic | center-full-path |" in md and "## Grounding error" in md
     assert md.count("| n=6 |") == 1 and md.count("| n=4 |") == 2
     rows = {a["agent"]: a for a in res["rescore"]["agents"]}
