@@ -5,6 +5,12 @@ modal and negated modal bodies, acyclic superiority, conflicts, facts); each is 
 with three fact sets on one live engine per engine, under one of the eight option
 combinations drawn with it.  Hypothesis runs derandomized, so CI sees the same 2,080 distinct
 theories (about 260 per option) every time.
+
+To keep this cheap, the theories come in batches of 16 over disjoint atoms
+(:class:`strategies.Batch`): one engine of each kind (one clingo grounding) reasons over the
+16 at once.  Conclusions are local to the atoms a rule graph connects, so the batch's
+conclusions are the union of its parts'; :func:`test_a_batch_is_the_union_of_its_parts`
+checks that on the native engine and the naive reference of test_native.py.
 """
 
 from __future__ import annotations
@@ -14,19 +20,21 @@ from itertools import product
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
-from strategies import Profile, cases
+from strategies import Batch, Profile, batches
+from test_native import reference
 
 from ddlc.reason.asp import ClingoEngine
-from ddlc.reason.conclusions import Semantics, key
+from ddlc.reason.conclusions import Semantics, all_keys, key
 from ddlc.reason.native import NativeEngine
 from ddlc.theory import GLit, Theory
 
 OPTIONS = [Semantics(a, t, w) for a, t, w in product(("blocking", "propagation"), (True, False),
                                                      (False, True))]
 N_THEORIES = 2080
+BATCH = 16  # theories per engine (see the module docstring)
 
 FAST = settings(
-    max_examples=N_THEORIES,
+    max_examples=N_THEORIES // BATCH,
     deadline=None,
     derandomize=True,
     database=None,
@@ -56,33 +64,67 @@ def _diff(a: dict, b: dict) -> dict:
             if a.get(k) != b.get(k)}
 
 
+def _diff_by_part(batch: Batch, a: dict, b: dict) -> str:
+    """The first differing part of a batch: its theory and the differing keys."""
+    d = _diff(a, b)
+    k = min(batch.part_of(x) for x in d)
+    th = batch.parts[k][0]
+    mine = {x: v for x, v in d.items() if batch.part_of(x) == k}
+    return (f"part {k} (prefix {Batch.tag(k)}): rules {[str(r) for r in th.rules]}, "
+            f"superiority {th.superiority}, conflicts {th.conflicts}, facts {th.facts}: {mine}")
+
+
 @FAST
-@given(sem=st.sampled_from(OPTIONS), case=cases())
-def test_engines_agree_and_keep_properties(sem: Semantics, case) -> None:
-    th, decisions = case
+@given(sem=st.sampled_from(OPTIONS), batch=batches(size=BATCH))
+def test_engines_agree_and_keep_properties(sem: Semantics, batch: Batch) -> None:
+    th = batch.theory
     asp, nat = ClingoEngine(th, sem), NativeEngine(th, sem)
-    for facts in decisions:
+    for i, facts in enumerate(batch.decisions):
         a, n = asp.reason(facts).proved, nat.reason(facts).proved
         check_properties(th, a, "clingo")
         check_properties(th, n, "native")
-        assert a == n, f"facts {facts}: (clingo, native) differ on {_diff(a, n)}"
+        assert a == n, f"decision {i}: (clingo, native) differ on {_diff_by_part(batch, a, n)}"
+
+
+@settings(FAST, max_examples=12)
+@given(sem=st.sampled_from(OPTIONS), batch=batches(size=8))
+def test_a_batch_is_the_union_of_its_parts(sem: Semantics, batch: Batch) -> None:
+    # what makes batching sound: each part reasoned alone gives the batch's conclusions on
+    # that part's (renamed) atoms, on the native engine and on the naive reference
+    whole = NativeEngine(batch.theory, sem)
+    alone = [NativeEngine(th, sem) for th, _ in batch.parts]
+    for i, facts in enumerate(batch.decisions):
+        got = whole.reason(facts).proved
+        want: dict[str, frozenset[str]] = {}
+        for k, (_, ds) in enumerate(batch.parts):
+            tag = Batch.tag(k)
+            for x, tags in alone[k].reason(ds[i]).proved.items():
+                pre, _, lit = x.rpartition("]")
+                neg = lit.startswith("~")
+                want[(pre + "]" if pre else "") + ("~" if neg else "") + tag + lit.lstrip("~")] = tags
+        assert got == want, _diff(got, want)
+        if not sem.well_founded:
+            ref = reference(batch.theory, facts, team=sem.team_defeat,
+                            prop=sem.ambiguity == "propagation")
+            keys = set(all_keys(batch.theory))
+            assert {k: v for k, v in got.items() if k in keys} == {k: v for k, v in ref.items() if v}
 
 
 def _plus(proved: dict[str, frozenset[str]]) -> set[tuple[str, str]]:
     return {(k, t) for k, tags in proved.items() for t in tags if t.startswith("+")}
 
 
-MONO = settings(FAST, max_examples=120)
+MONO = settings(FAST, max_examples=120 // 8)  # 120 theories, in batches of 8
 
 
 @pytest.mark.parametrize("engine", [NativeEngine, ClingoEngine], ids=["native", "clingo"])
 @MONO
-@given(case=cases(Profile(flat=True)))
-def test_no_team_defeat_never_proves_more(engine: type, case) -> None:
+@given(batch=batches(Profile(flat=True), size=8))
+def test_no_team_defeat_never_proves_more(engine: type, batch: Batch) -> None:
     # On flat theories (bodies over inputs only).  In general it fails: without team defeat a
     # literal can lose (-d p) and so discard an attacker of another literal (p => ~q), which
     # then becomes provable; see test_no_team_defeat_is_not_monotone_in_general.
-    th, decisions = case
+    th, decisions = batch.theory, batch.decisions
     for wf in (False, True):
         team, solo = engine(th, Semantics(well_founded=wf)), engine(
             th, Semantics(team_defeat=False, well_founded=wf))
@@ -92,10 +134,10 @@ def test_no_team_defeat_never_proves_more(engine: type, case) -> None:
 
 @pytest.mark.parametrize("engine", [NativeEngine, ClingoEngine], ids=["native", "clingo"])
 @MONO
-@given(case=cases(Profile(negated_modal=False)))
-def test_propagation_never_proves_more(engine: type, case) -> None:
+@given(batch=batches(Profile(negated_modal=False), size=8))
+def test_propagation_never_proves_more(engine: type, batch: Batch) -> None:
     # Without negated modal bodies: ~[O]a is proved by -d [O]a, and propagation proves more -.
-    th, decisions = case
+    th, decisions = batch.theory, batch.decisions
     for team in (True, False):
         blocking = engine(th, Semantics(team_defeat=team))
         prop = engine(th, Semantics("propagation", team_defeat=team))
