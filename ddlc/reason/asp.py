@@ -15,11 +15,11 @@ its ``act`` external), never re-adding the theory's old facts.
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from pathlib import Path
 
 import clingo
-from clingo import ast
 
 from ddlc.reason.conclusions import Conclusions, Semantics, key
 from ddlc.theory import GBody, GLit, GRule, Kind, Theory
@@ -57,17 +57,16 @@ def _sections(text: str) -> dict[str, str]:
 
 #: the encoding's parts, read once (only the parts the options need go into an engine)
 SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
-_AST: dict[str, list[ast.AST]] = {}
+_K = re.compile(r"\bk\b")
 
 
-def _statements(part: str) -> list[ast.AST]:
-    """The parsed statements of one part (parsed once per process, added to every engine)."""
-    stms = _AST.get(part)
-    if stms is None:
-        stms = []
-        ast.parse_string(SECTIONS[part], stms.append)
-        _AST[part] = stms
-    return stms
+def _instance(part: str, step: int) -> str:
+    """The text of one part with its parameter ``k`` replaced by ``step`` (no ``#program``
+    line).  Grounding a part with a program parameter is far slower than grounding the same
+    rules with a constant in its place (gringo: 16 s against 0.6 s on chain-strict(4000)), so
+    every step adds its own instance of the parts as a plain program."""
+    body = SECTIONS[part].split("\n", 1)[1]
+    return _K.sub(str(step), body)
 
 _SHOW = "".join(f"#show {p}/2.\n" for p in _TAG) + "#show why/4.\n#show unf/3.\n"
 
@@ -88,10 +87,6 @@ class ClingoEngine:
         self.theory = Theory()
         self._ctl = clingo.Control(["--warn=none"])
         self._ctl.add("show", [], _SHOW)
-        with ast.ProgramBuilder(self._ctl) as builder:
-            for part in self._parts():
-                for stm in _statements(part):
-                    builder.add(stm)
         self._atom_ids: dict[str, int] = {}
         self._lits: list[GLit] = []
         self._keys: list[list[str]] = [[], [], []]  # plain, [O], [P] key of literal id
@@ -177,11 +172,12 @@ class ClingoEngine:
         part = f"theory{step}"
         self._ctl.add(part, [], self._facts(theory))
         k = [clingo.Number(step)]
-        parts = [(part, [])] + [(p, k) for p in self._parts()]
+        meta = f"meta{step}"
+        self._ctl.add(meta, [], "".join(_instance(p, step) for p in self._parts()))
+        parts = [(part, []), (meta, [])]
         if first:
             parts.append(("show", []))
         self._ctl.ground(parts)
-        self._ctl.release_external(clingo.Function("seed", k))
         if step > 0:
             self._ctl.release_external(clingo.Function("act", [clingo.Number(step - 1)]))
         self._ctl.assign_external(clingo.Function("act", k), True)

@@ -20,19 +20,9 @@
 #program step(k).
 #external act(k).
 
-% Grounding aid: seed(k) is an external that is released (false for ever) right after the step
-% is grounded.  It hands the grounder the whole domain of every tag up front, so the recursive
-% component converges in a few rounds instead of one round per derivation level (a chain of
-% n rules otherwise costs O(n^2) and more to ground).  It never changes a conclusion.
-#external seed(k).
-pD(k,L) :- lit(L), seed(k).     mD(k,L) :- lit(L), seed(k).
-pd(k,L) :- lit(L), seed(k).     md(k,L) :- lit(L), seed(k).
-pO(k,L) :- lit(L), seed(k).     mO(k,L) :- lit(L), seed(k).
-pP(k,L) :- lit(L), seed(k).     mP(k,L) :- lit(L), seed(k).
-ok(k,E) :- elem(E,_,_), seed(k).  ko(k,E) :- elem(E,_,_), seed(k).
-app(k,R) :- rule(R,_,_), seed(k).  disc(k,R) :- rule(R,_,_), seed(k).
-okD(k,E) :- elem(E,_,_), seed(k).  koD(k,E) :- elem(E,_,_), seed(k).
-discD(k,R) :- rule(R,_,_), seed(k).
+% Grounding: ddlc/reason/asp.py adds every part with k replaced by the step number (a plain
+% program, not a parameterised one: gringo grounds the recursive components of a parameterised
+% part far more slowly, superlinearly on chain-strict and mix).
 
 % --- static relations of the whole (amended) theory: facts at grounding time -----------------
 cmp(k,L,L+1) :- lit(L), L \ 2 = 0.
@@ -104,9 +94,6 @@ aliveI(k,S,J) :- appI(k,S,J).
 % [O] and [P] alike (pSO/mSO, pSP/mSP; +SO q gives +SP q, -SP q needs -SO q).  A rule is
 % supported (at index I) when its plain and positive modal body elements (and, in a chain,
 % [O]c_j and ~c_j for j < I) are +S; a negated modal element ~[O]a counts as proved/refuted.
-pS(k,L) :- lit(L), seed(k).     mS(k,L) :- lit(L), seed(k).
-pSO(k,L) :- lit(L), seed(k).    mSO(k,L) :- lit(L), seed(k).
-pSP(k,L) :- lit(L), seed(k).    mSP(k,L) :- lit(L), seed(k).
 okS(k,E) :- elem(E,l,L), pS(k,L).
 okS(k,E) :- elem(E,o,L), pSO(k,L).
 okS(k,E) :- elem(E,p,L), pSP(k,L).
@@ -209,8 +196,6 @@ md(k,L) :- act(k), wn(d,L).
 mO(k,L) :- act(k), wn(o,L).
 mP(k,L) :- act(k), wn(p,L).
 
-possD(k,L) :- lit(L), seed(k).  possd(k,L) :- lit(L), seed(k).
-possO(k,L) :- lit(L), seed(k).  possP(k,L) :- lit(L), seed(k).
 possD(k,L) :- fact(k,L).
 possD(k,L) :- rs(k,R,L), act(k), epD(k,E) : body(R,E).
 epD(k,E) :- elem(E,l,L), possD(k,L).
