@@ -1,0 +1,225 @@
+"""Benchmark from text: each family written as DDL text, then load, index and reason timed apart.
+
+    python benchmarks/bench_scale.py                          # native, every family, 10^3..10^6 rules
+    python benchmarks/bench_scale.py --engines native clingo --max-exp 5
+    python benchmarks/bench_scale.py --families chain mix --engines clingo paper-asp \\
+        --asp-encoding /tmp/ddl_asp                           # the paper's ASP encoding beside clingo
+
+For every family of ddl-semantics.md §3 (the rows of ``_common.ROWS``) and size, the parent
+process writes the theory as a ``.ddl`` file (``ddlc.printer.theory``; not timed), then each
+engine runs in a fresh subprocess with a wall-clock limit:
+
+* ``load``: ``ddlc.lawset.analyse`` on the file (read, parse, ground, check; split into
+  ``parse``/``ground``/``check`` columns), failing on any error as ``load_lawset`` does;
+* ``index``: ``NativeEngine(theory)`` or ``ClingoEngine(theory)`` (for clingo: writing the
+  facts and grounding the meta-program);
+* ``reason``: one ``reason([])`` call, including the ``Conclusions`` value;
+* ``CPU s``: the process CPU time of all three; ``peak MB``: the subprocess's maximum RSS.
+
+``paper-asp`` is the ASP encoding the paper's stack used (Governatori's Defeasible-Deontic-Logic
+repository, ``Basic/defeasible-ab.asp``; pass a checkout with ``--asp-encoding``, it is not part
+of ddlc).  The parent writes the same theory as that encoding's facts (``atom/1``, ``fact/1``,
+``strictRule/2``, ``defeasibleRule/2``, ``defeater/2``, ``body/2``, ``superior/2``); ``load`` is
+clingo parsing the encoding and the facts, ``index`` grounding (which, with facts known, also
+computes the whole extension), ``reason`` one solve.  It has no well-founded, no-team-defeat
+row of its own, so only default-semantics rows (and ``levels-`` under its propagation file
+``defeasible-ap.asp``) run it.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+from _common import ROWS, machine
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT))
+
+ENGINES = ("native", "clingo", "paper-asp")
+
+
+# ------------------------------------------------------------------ writing the inputs
+def write_inputs(family: str, rules: int, where: Path, asp: bool) -> tuple[Path, Path | None, int]:
+    """The family as DDL text (and as the paper encoding's facts); returns paths and rule count."""
+    from ddlc import printer
+    from ddlc.reason import families
+
+    theory = families.build(family, *families.for_size(family, rules))
+    ddl = where / f"{family}-{rules}.ddl"
+    ddl.write_text(printer.theory(theory), encoding="utf-8")
+    facts = None
+    if asp:
+        facts = where / f"{family}-{rules}.lp"
+        facts.write_text(asp_facts(theory), encoding="utf-8")
+    return ddl, facts, len(theory.rules)
+
+
+def asp_facts(theory) -> str:
+    """A ground theory without modes as facts of the paper's ASP encoding."""
+    from ddlc.theory import Kind
+
+    def lit(x) -> str:
+        return f"non({x.atom})" if x.neg else x.atom
+
+    kind = {Kind.STRICT: "strictRule", Kind.DEFEASIBLE: "defeasibleRule",
+            Kind.DEFEATER: "defeater"}
+    out = [f"atom({a})." for a in theory.atoms()]
+    out += [f"fact({lit(f)})." for f in theory.facts]
+    for r in theory.rules:
+        if r.mode is not None or len(r.head) != 1:
+            raise ValueError("the paper encoding's basic part takes rules without modes")
+        rid = r.id.lower()
+        out.append(f"{kind[r.kind]}({rid},{lit(r.head[0])}).")
+        out += [f"body({rid},{lit(b.lit)})." for b in r.body]
+    out += [f"superior({a.lower()},{b.lower()})." for a, b in theory.superiority]
+    return "\n".join(out) + "\n"
+
+
+# ------------------------------------------------------------------ one measurement (child)
+def _peak_mb() -> float:
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+
+
+def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
+    if engine == "paper-asp":
+        return _one_paper_asp(path, sem, asp_dir)
+    from ddlc.lawset import analyse
+    from ddlc.reason.asp import ClingoEngine
+    from ddlc.reason.conclusions import Semantics
+    from ddlc.reason.native import NativeEngine
+
+    cls = NativeEngine if engine == "native" else ClingoEngine
+    c0 = time.process_time()  # imports done: every timed span is the work itself
+    t0 = time.perf_counter()
+    split: dict[str, float] = {}
+    law = analyse(path, timings=split)
+    errors = [d for d in law.diagnostics if d.is_error]
+    if errors:
+        raise SystemExit(f"{path}: {len(errors)} errors, first: {errors[0].message}")
+    t1 = time.perf_counter()
+    load_mb = _peak_mb()
+    eng = cls(law.theory, Semantics(**sem))
+    t2 = time.perf_counter()
+    concl = eng.reason([])
+    t3 = time.perf_counter()
+    return {"rules": len(law.theory.rules), "load_s": t1 - t0, **{k + "_s": v for k, v in split.items()},
+            "index_s": t2 - t1, "reason_s": t3 - t2, "total_s": t3 - t0,
+            "cpu_s": time.process_time() - c0, "keys": len(concl.proved),
+            "load_peak_mb": load_mb, "peak_mb": _peak_mb()}
+
+
+def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
+    import clingo
+
+    if not asp_dir:
+        raise SystemExit("paper-asp needs --asp-encoding DIR")
+    part = "defeasible-ap.asp" if sem.get("ambiguity") == "propagation" else "defeasible-ab.asp"
+    c0 = time.process_time()
+    t0 = time.perf_counter()
+    ctl = clingo.Control(["--warn=none"])
+    ctl.load(str(Path(asp_dir) / "Basic" / part))
+    ctl.load(path)
+    t1 = time.perf_counter()
+    ctl.ground([("base", [])])
+    t2 = time.perf_counter()
+    n = [0]
+
+    def on_model(m) -> None:
+        n[0] = len(m.symbols(atoms=True))
+
+    ctl.solve(on_model=on_model)
+    t3 = time.perf_counter()
+    return {"rules": None, "load_s": t1 - t0, "index_s": t2 - t1, "reason_s": t3 - t2,
+            "total_s": t3 - t0, "cpu_s": time.process_time() - c0, "keys": n[0],
+            "load_peak_mb": None, "peak_mb": _peak_mb()}
+
+
+def run_child(engine: str, path: Path, sem: dict, asp_dir: str | None, timeout: float) -> dict | str:
+    cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem),
+           asp_dir or ""]
+    try:
+        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True)
+    except subprocess.TimeoutExpired:
+        return f"over {timeout:.0f} s"
+    except subprocess.CalledProcessError as e:
+        return "error: " + (e.stderr.strip().splitlines() or ["?"])[-1][:70]
+    return json.loads(out.stdout.strip().splitlines()[-1])
+
+
+# ------------------------------------------------------------------ the table (parent)
+def _row(name: str, n: int, engine: str, r: dict) -> str:
+    def f(k: str, w: int, d: int = 3) -> str:
+        v = r.get(k)
+        return f"{v:>{w}.{d}f}" if v is not None else " " * (w - 1) + "-"
+
+    return (f"| {name:22} | {n:>8} | {engine:9} | {f('load_s', 7)} | {f('parse_s', 6, 2)} "
+            f"| {f('ground_s', 6, 2)} | {f('check_s', 6, 2)} | {f('index_s', 7)} "
+            f"| {f('reason_s', 8)} | {f('total_s', 7)} | {f('cpu_s', 7)} | {r['peak_mb']:>7.0f} |")
+
+
+def _paper_runs(fam: str, sem: dict) -> bool:
+    return not sem or sem == {"ambiguity": "propagation"}
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawTextHelpFormatter)
+    ap.add_argument("--engines", nargs="*", default=["native"], choices=ENGINES)
+    ap.add_argument("--families", nargs="*", help="row names or families to run (default: all)")
+    ap.add_argument("--min-exp", type=int, default=3)
+    ap.add_argument("--max-exp", type=int, default=6, help="largest size 10^N rules")
+    ap.add_argument("--sizes", nargs="*", type=int, help="explicit rule counts (over the exps)")
+    ap.add_argument("--timeout", type=float, default=300.0, help="seconds per engine and size")
+    ap.add_argument("--asp-encoding", help="checkout of the paper's ASP encoding (paper-asp)")
+    ap.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
+    args = ap.parse_args()
+    if args.one:
+        engine, path, sem, asp_dir = args.one
+        print(json.dumps(one(engine, path, json.loads(sem), asp_dir or None)))
+        return
+
+    import clingo
+
+    print(f"machine: {machine(f'clingo {clingo.__version__}')}")
+    sizes = args.sizes or [10**e for e in range(args.min_exp, args.max_exp + 1)]
+    head = (f"| {'family':22} | {'rules':>8} | {'engine':9} | {'load s':>7} | {'parse':>6} "
+            f"| {'ground':>6} | {'check':>6} | {'index s':>7} | {'reason s':>8} | {'total s':>7} "
+            f"| {'CPU s':>7} | {'peak MB':>7} |")
+    print(head)
+    print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|", flush=True)
+    failed: set[tuple[str, str]] = set()  # (row, engine) that timed out: larger sizes skipped
+    with tempfile.TemporaryDirectory(prefix="bench_scale_") as tmp:
+        for name, fam, sem in ROWS:
+            if args.families and name not in args.families and fam not in args.families:
+                continue
+            seen: set[int] = set()
+            for size in sizes:
+                engines = [e for e in args.engines if (name, e) not in failed
+                           and (e != "paper-asp" or _paper_runs(fam, sem))]
+                if not engines:
+                    break
+                ddl, facts, n = write_inputs(fam, size, Path(tmp), "paper-asp" in engines)
+                if n in seen:  # teams and tree only reach some sizes
+                    continue
+                seen.add(n)
+                for e in engines:
+                    path = facts if e == "paper-asp" else ddl
+                    r = run_child(e, path, sem, args.asp_encoding, args.timeout)
+                    if isinstance(r, str):
+                        failed.add((name, e))
+                        print(f"| {name:22} | {n:>8} | {e:9} | {r:>84} |", flush=True)
+                        continue
+                    print(_row(name, n, e, r), flush=True)
+                ddl.unlink()
+                if facts:
+                    facts.unlink()
+
+
+if __name__ == "__main__":
+    main()
