@@ -9,7 +9,7 @@ undecided.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -76,14 +76,15 @@ class Conclusions:
 
     ``proved`` maps a literal key to the set of tags proved for it; ``rules`` maps
     ``(tag, key)`` to the label of the rule that established a positive conclusion (absent for
-    facts and for negative tags).
+    facts and for negative tags).  Both are read-only mappings: a plain dict, or (native
+    engine) a view over the engine's arrays that builds text keys only when iterated.
     """
 
     engine: str
     semantics: Semantics
     theory: Theory
-    proved: dict[str, frozenset[str]]
-    rules: dict[tuple[str, str], str] = field(default_factory=dict)
+    proved: Mapping[str, frozenset[str]]
+    rules: Mapping[tuple[str, str], str] = field(default_factory=dict)
     explainer: Callable[[Conclusions, str], Any] | None = None
     _violations: tuple[Violation, ...] | None = None
 

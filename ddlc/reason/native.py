@@ -38,8 +38,9 @@ attack permissions).  Beaters of ∂P q are P-rules and O-rules for q.
 from __future__ import annotations
 
 from array import array
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Mapping
 from itertools import compress
+from typing import Any
 
 import numpy as np
 
@@ -97,8 +98,6 @@ class NativeEngine:
     """Forward-chaining DDL engine over a ground theory (see the module docstring)."""
 
     name = "native"
-    #: above this many keys no result template is kept (memory over repeated-call speed)
-    TEMPLATE_MAX_KEYS = 200_000
 
     def __init__(self, theory: Theory, semantics: Semantics | None = None) -> None:
         self.semantics = semantics or Semantics()
@@ -403,7 +402,6 @@ class NativeEngine:
             "dead": bytearray(ni),
             "cntS": array("i", self._cntS0) if self._prop else array("i"),
             "deadS": bytearray(ni),
-            "plus": [],
             "stack": [],
         }
 
@@ -441,8 +439,6 @@ class NativeEngine:
         del st, nlive, gminus, dep
         self._loop(s)
         self._start = s
-        self._nplus0 = len(s["plus"])
-        self._make_templates()
         # the baseline: the first wave with the theory's own facts, not yet propagated
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
@@ -452,7 +448,6 @@ class NativeEngine:
     def _copy_start(self) -> dict:
         st0 = self._start
         s = {k: st0[k][:] for k in self._ARRAYS}
-        s["plus"] = list(st0["plus"])  # kept whole: conclusions read the part after _nplus0
         s["stack"] = []
         return s
 
@@ -478,7 +473,6 @@ class NativeEngine:
                 new.append(li)
         if not new:
             s["stack"] = list(base["stack"])
-            s["plus"] = list(base["plus"])
         else:
             self._make_facts(s, new)
         self._loop(s)
@@ -537,11 +531,9 @@ class NativeEngine:
         # 3. the baseline's queue and proved list, without what was undone
         if removed:
             s["stack"] = [e for e in base["stack"] if (e >> 1) not in removed]
-            s["plus"] = [x for x in base["plus"] if x not in removed]
         else:
             s["stack"] = list(base["stack"])
-            s["plus"] = list(base["plus"])
-        stack, plus = s["stack"], s["plus"]
+        stack = s["stack"]
         stack.extend(events)
         # 4. re-decide the affected slots as the first wave does
         for Y in dict.fromkeys(affected):
@@ -549,7 +541,6 @@ class NativeEngine:
                 continue
             if splus[Y] or (gplus[Y] == 0 and supapp[Y] and open_[Y] == 0):
                 st[Y] = 1
-                plus.append(Y)
                 if dep[2 * Y]:
                     stack.append(2 * Y)
             elif gminus[Y] and (sminus[Y] or nlive[Y] == 0 or win[Y]):
@@ -595,14 +586,12 @@ class NativeEngine:
         if prop:
             splus[P + SD] = 1
             gminus[M + SD] = 1
-        plus = s["plus"]
         for lay in (DF, SD) if prop else (DF,):
             c = Dsl + lay
             c = c[st[c] == 0]
             ok = (splus[c] == 1) | ((gplus[c] == 0) & (supapp[c] == 1) & (open_[c] == 0))
             pl = c[ok]
             st[pl] = 1
-            plus.extend(pl.tolist())
             c = c[~ok]
             mi = c[(gminus[c] == 1) & ((sminus[c] == 1) | (nlive[c] == 0) | (win[c] == 1))]
             st[mi] = 2
@@ -620,7 +609,7 @@ class NativeEngine:
         scnt, supp, usupp = s["scnt"], s["supp"], s["usupp"]
         closed, livebeat = s["closed"], s["livebeat"]
         cnt_sp, dead, cntS, deadS = s["cnt_sp"], s["dead"], s["cntS"], s["deadS"]
-        plus, stack = s["plus"], s["stack"]
+        stack = s["stack"]
         dep = self._dep
         c_off, c_data = self._c_off, self._c_data
         s_off = self._s_off if prop else c_off
@@ -686,7 +675,6 @@ class NativeEngine:
         def try_plus(X: int) -> None:
             if st[X] == 0 and (splus[X] or (gplus[X] == 0 and supapp[X] and open_[X] == 0)):
                 st[X] = 1
-                plus.append(X)
                 derived(X, 0)
 
         def try_minus(X: int) -> None:
@@ -697,7 +685,8 @@ class NativeEngine:
         def set_sup(X: int, r: int) -> None:
             if not supapp[X]:
                 supapp[X] = 1
-                by[X] = r
+                if not st[X]:  # the rule behind a decided slot stays the one that decided it
+                    by[X] = r
             try_plus(X)
 
         def kill(r: int) -> None:  # no team defeat: supporter r defeated
@@ -781,7 +770,6 @@ class NativeEngine:
                     if st[X] == 0:
                         st[X] = 1
                         by[X] = i
-                        plus.append(X)
                         derived(X, 0)
                     continue
                 X = supslot[i]
@@ -792,7 +780,6 @@ class NativeEngine:
                             by[X] = i
                         if splus[X] or (gplus[X] == 0 and open_[X] == 0):
                             st[X] = 1
-                            plus.append(X)
                             derived(X, 0)
                     a, b = beat_off[i], beat_off[i + 1]
                     if a != b:
@@ -962,103 +949,209 @@ class NativeEngine:
             self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
         return self._keys
 
-    def _codes(self, s: dict) -> np.ndarray:
+    def _codes(self, st: np.ndarray) -> np.ndarray:
         """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
-        st = _u8(s["st"])
         Dsl = self._dslots
         return np.concatenate([st[Dsl] * 3 + st[Dsl + DF], st[Dsl + OB] + 16, st[Dsl + PE] + 16])
 
-    def _rules_of(self, s: dict, plus: list[int]) -> dict[tuple[str, str], str]:
-        """Labels of the rules behind the positive tags of the slots ``plus``."""
-        if not plus:
-            return {}
-        pl = np.array(plus, dtype=np.int64)
-        return self._rules_from(pl, _i32(s["by"])[pl])
-
-    def _rules_from(self, pl: np.ndarray, byv: np.ndarray) -> dict[tuple[str, str], str]:
-        L = self._L
-        lay = pl % L
-        keep = (byv >= 0) & (lay <= PE)
-        pl, byv, lay = pl[keep], byv[keep], lay[keep]
-        kidx = (pl // L + self._nl * np.maximum(lay - 1, 0)).tolist()
-        definite = (lay == D).tolist()
-        keys, labels = self.keys(), self._labels
-        return {
-            ("+D" if dd else "+d", keys[k]): labels[r]
-            for dd, k, r in zip(definite, kidx, byv.tolist(), strict=True)
-        }
-
-    def _make_templates(self) -> None:
-        """The part of every result the prefix already fixes: keys whose tags are final, and
-        the rules behind them.  Each call copies these and fills in only the other keys."""
-        s = self._start
-        codes = self._codes(s)
-        nl = self._nl
-        st = _u8(s["st"])
-        Dsl = self._dslots
-        final = np.concatenate([(st[Dsl] != 0) & (st[Dsl + DF] != 0),
-                                st[Dsl + OB] != 0, st[Dsl + PE] != 0])
-        if len(final) > self.TEMPLATE_MAX_KEYS:
-            final[:] = False  # large theories: a second big dict costs more than it saves
-        keys = self.keys()
-        fixed = np.nonzero(final)[0]
-        tagsets = map(_TAGS.__getitem__, codes[fixed].tolist())
-        self._template = dict(zip([keys[i] for i in fixed.tolist()], tagsets, strict=True))
-        open_idx = np.nonzero(~final)[0]
-        self._open_keys = (keys if len(open_idx) == len(keys)
-                           else [keys[i] for i in open_idx.tolist()])
-        # slots read for the open keys: plain keys (Δ, ∂) first, then modal keys
-        plain = open_idx[open_idx < nl]
-        modal = open_idx[open_idx >= nl]
-        self._open_plain_d = Dsl[plain].astype(np.int32)
-        self._open_plain_p = (Dsl[plain] + DF).astype(np.int32)
-        self._open_modal = (Dsl[modal % nl] + np.where(modal < 2 * nl, OB, PE)).astype(np.int32)
-        self._rules_template = self._rules_of(s, s["plus"])
+    def _key_of(self, text: str) -> tuple[int, int, bool] | None:
+        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
+        modal = text[:1] == "["
+        layer = DF
+        if modal:
+            head = text[:3]
+            if head == "[O]":
+                layer = OB
+            elif head == "[P]":
+                layer = PE
+            else:
+                return None
+            text = text[3:]
+        neg = text[:1] == "~"
+        aid = self._aid
+        if aid is None:
+            aid = self._aid = {a: i for i, a in enumerate(self._atoms)}
+        a = aid.get(text[1:] if neg else text)
+        return None if a is None else (2 * a + neg, layer, modal)
 
     def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
-        """Turn the final slot states into a :class:`Conclusions` (frees the state on the way)."""
-        st = _u8(s["st"])
-        a, b, m = self._open_plain_d, self._open_plain_p, self._open_modal
-        codes = np.concatenate([st[a] * 3 + st[b], st[m] + 16]).tolist()
-        del st
-        pl = np.array(s["plus"][self._nplus0:], dtype=np.int64)
-        byv = _i32(s["by"])[pl]
-        s.clear()  # the propagation state is no longer needed: free it before the big dicts
-        # C-level: copy the fixed part, zip the open keys with their tag sets, keep decided
-        proved = self._template.copy()
-        tagsets = map(_TAGS.__getitem__, codes)
-        proved.update(compress(zip(self._open_keys, tagsets, strict=True),
-                               map(_DECIDED.__getitem__, codes)))
-        del codes
-        for f in unknown:
-            proved[str(f)] = _PLAIN_TAGS[4]
-        rules = self._rules_template.copy()
-        if len(pl) > 64:
-            rules.update(self._rules_from(pl, byv))
-        elif len(pl):
-            L, nl = self._L, self._nl
-            keys, labels = self.keys(), self._labels
-            for X, r in zip(pl.tolist(), byv.tolist(), strict=True):
-                if r >= 0:
-                    lay = X % L
-                    if lay == D:
-                        rules[("+D", keys[X // L])] = labels[r]
-                    elif lay <= PE:
-                        rules[("+d", keys[X // L + nl * (lay - 1)])] = labels[r]
+        """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
+        result = _Final(self, s["st"], s["by"])
+        s.clear()
+        extra = {str(f): _PLAIN_TAGS[4] for f in unknown}
         from ddlc.reason.explain import explain
 
         return Conclusions(
             engine=self.name,
             semantics=self.semantics,
             theory=self.theory,
-            proved=proved,
-            rules=rules,
+            proved=LazyProved(result, extra),
+            rules=LazyRules(result),
             explainer=explain,
         )
+
+
+class _Final:
+    """The final slot states of one call and the engine that reads them (shared by the two
+    lazy mappings of one :class:`Conclusions`)."""
+
+    __slots__ = ("engine", "st", "by")
+
+    def __init__(self, engine: NativeEngine, st: bytearray, by: array) -> None:
+        self.engine, self.st, self.by = engine, st, by
+
+
+class LazyProved(Mapping):
+    """``Conclusions.proved`` of the native engine: key -> tag set, read from the slot array.
+
+    A lookup (``proved.get(k)``, ``tags()``, ``holds()``) costs one parse of the key; only
+    iteration (``items()``, ``==``, JSON output) builds the text keys of every decided literal,
+    once.  The mapping is read-only and holds the same entries as the dict it replaces: every
+    key with at least one tag, plus facts over atoms the theory never mentions.
+    """
+
+    __slots__ = ("_r", "_extra", "_dict")
+
+    def __init__(self, result: _Final, extra: dict[str, frozenset[str]]) -> None:
+        self._r, self._extra = result, extra
+        self._dict: dict[str, frozenset[str]] | None = None
+
+    def _code(self, k: str) -> int:
+        e = self._r.engine
+        loc = e._key_of(k)
+        if loc is None:
+            return -1
+        li, layer, modal = loc
+        st, base = self._r.st, li * e._L
+        return 16 + st[base + layer] if modal else st[base] * 3 + st[base + DF]
+
+    def __getitem__(self, k: str) -> frozenset[str]:
+        code = self._code(k)
+        if code < 0:
+            return self._extra[k]
+        if not code & 15:
+            raise KeyError(k)
+        return _TAGS[code]
+
+    def get(self, k: str, default: Any = None) -> Any:
+        code = self._code(k)
+        if code < 0:
+            return self._extra.get(k, default)
+        return _TAGS[code] if code & 15 else default
+
+    def __contains__(self, k: object) -> bool:
+        return isinstance(k, str) and self.get(k) is not None
+
+    def materialise(self) -> dict[str, frozenset[str]]:
+        """The plain dict (built on first use, then kept)."""
+        if self._dict is None:
+            e = self._r.engine
+            codes = e._codes(_u8(self._r.st)).tolist()
+            d = dict(compress(zip(e.keys(), map(_TAGS.__getitem__, codes), strict=True),
+                              map(_DECIDED.__getitem__, codes)))
+            d.update(self._extra)
+            self._dict = d
+        return self._dict
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self.materialise())
+
+    def __len__(self) -> int:
+        return len(self.materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, LazyProved):
+            other = other.materialise()
+        return self.materialise() == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"LazyProved({self.materialise()!r})"
+
+    def __reduce__(self) -> tuple:
+        return (dict, (self.materialise(),))  # pickles (and deep-copies) as the plain dict
+
+
+class LazyRules(Mapping):
+    """``Conclusions.rules`` of the native engine: ``(tag, key)`` -> label of the rule behind a
+    positive conclusion, read from the prover array; iteration builds the dict once."""
+
+    __slots__ = ("_r", "_dict")
+
+    def __init__(self, result: _Final) -> None:
+        self._r = result
+        self._dict: dict[tuple[str, str], str] | None = None
+
+    def _label(self, tk: tuple[str, str]) -> str | None:
+        tag, k = tk
+        e = self._r.engine
+        loc = e._key_of(k)
+        if loc is None:
+            return None
+        li, layer, modal = loc
+        if tag == "+D" and not modal:
+            layer = D
+        elif tag != "+d":
+            return None
+        X = li * e._L + layer
+        if self._r.st[X] != 1:
+            return None
+        r = self._r.by[X]
+        return e._labels[r] if r >= 0 else None
+
+    def __getitem__(self, tk: tuple[str, str]) -> str:
+        lab = self._label(tk)
+        if lab is None:
+            raise KeyError(tk)
+        return lab
+
+    def get(self, tk: tuple[str, str], default: Any = None) -> Any:
+        lab = self._label(tk)
+        return default if lab is None else lab
+
+    def __contains__(self, tk: object) -> bool:
+        return isinstance(tk, tuple) and len(tk) == 2 and self._label(tk) is not None
+
+    def materialise(self) -> dict[tuple[str, str], str]:
+        if self._dict is None:
+            e = self._r.engine
+            L, nl = e._L, e._nl
+            st = _u8(self._r.st)
+            byv = _i32(self._r.by)
+            pl = np.nonzero((st == 1) & (byv >= 0))[0]
+            lay = pl % L
+            pl = pl[lay <= PE]
+            lay = lay[lay <= PE]
+            kidx = (pl // L + nl * np.maximum(lay - 1, 0)).tolist()
+            definite = (lay == D).tolist()
+            keys, labels = e.keys(), e._labels
+            self._dict = {("+D" if dd else "+d", keys[k]): labels[r]
+                          for dd, k, r in zip(definite, kidx, byv[pl].tolist(), strict=True)}
+        return self._dict
+
+    def __iter__(self) -> Iterator[tuple[str, str]]:
+        return iter(self.materialise())
+
+    def __len__(self) -> int:
+        return len(self.materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, LazyRules):
+            other = other.materialise()
+        return self.materialise() == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"LazyRules({self.materialise()!r})"
+
+    def __reduce__(self) -> tuple:
+        return (dict, (self.materialise(),))
 
 
 _TAGS = dict(_PLAIN_TAGS)
 _TAGS.update({16 + k: v for k, v in _MODAL_TAGS.items()})
 _DECIDED = {c: bool(c & 15) for c in _TAGS}
 
-__all__ = ["NativeEngine"]
+__all__ = ["LazyProved", "LazyRules", "NativeEngine"]
