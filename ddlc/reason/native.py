@@ -39,6 +39,7 @@ from __future__ import annotations
 
 from array import array
 from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
 from itertools import compress
 from typing import Any
 
@@ -92,6 +93,54 @@ def _u8(b: bytearray) -> np.ndarray:
 
 def _i32(a: array) -> np.ndarray:
     return np.frombuffer(a, dtype=np.int32)
+
+
+@dataclass(slots=True)
+class State:
+    """The propagation state of one call (copied from the baseline, then run to a fixpoint).
+
+    Per slot: ``status`` (0 undecided, 1 ``+``, 2 ``-``); the shortcuts (``+Δq`` for ``∂q``,
+    ``+∂O q`` for ``∂P q``; an opponent ``+Δ`` for ``-∂``); ``minus_guard`` (``-Δq`` for ``-∂q``,
+    ``-∂O q`` for ``-∂P q``); ``plus_guards_open`` (opponents not yet ``-Δ``);
+    ``supporter_applicable``; ``live_supporters`` (not yet discarded); ``open_attacks`` (attack
+    pairs not yet closed); ``attacker_won`` (an applicable attacker whose beaters are all
+    discarded); ``proved_by`` (the rule instance behind a ``+``).  Per rule instance:
+    ``unmet`` body conditions, ``applicable``, ``discarded``, and under ambiguity propagation
+    ``unmet_support``, ``supported``, ``unsupported``; without team defeat
+    ``open_attacks_of_rule`` and ``defeated`` (and their support-layer twins).  Per attack pair:
+    ``attack_closed`` and ``live_beaters``.  ``stack``: the worklist of events.
+    """
+
+    status: bytearray
+    plus_shortcut: bytearray
+    minus_shortcut: bytearray
+    minus_guard: bytearray
+    supporter_applicable: bytearray
+    attacker_won: bytearray
+    live_supporters: array
+    open_attacks: array
+    plus_guards_open: array
+    proved_by: array
+    unmet: array
+    applicable: bytearray
+    discarded: bytearray
+    unmet_support: array
+    supported: bytearray
+    unsupported: bytearray
+    attack_closed: bytearray
+    live_beaters: array
+    open_attacks_of_rule: array
+    defeated: bytearray
+    open_support_attacks: array
+    support_defeated: bytearray
+    stack: list[int]
+
+    def copy(self) -> State:
+        """An independent copy (every array copied)."""
+        return State(*(getattr(self, f)[:] for f in _STATE_FIELDS))
+
+
+_STATE_FIELDS = State.__slots__
 
 
 class NativeEngine:
@@ -168,7 +217,7 @@ class NativeEngine:
         acount = array("i")
         bflat = array("i")
         bcount = array("i")
-        rule_insts: dict[str, list[int]] = {}
+        rule_insts: State[str, list[int]] = {}
 
         def add(ri, conds, ds, ss, bs, ats) -> int:
             inst_rule.append(ri)
@@ -301,8 +350,8 @@ class NativeEngine:
         # supporters per slot
         np_dsup = _np(dsup)
         np_sup = _np(supslot)
-        nlive = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
-        nlive += np.bincount(np_sup[np_sup >= 0], minlength=S)
+        live_supporters = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
+        live_supporters += np.bincount(np_sup[np_sup >= 0], minlength=S)
 
         # no team defeat: per attack pair, the supporters of its slot that do not beat it
         if not team:
@@ -338,9 +387,9 @@ class NativeEngine:
             up = ((sc & 1) == 0) & ((lay == DF) | (lay == OB) | (lay == PE))
             sc = np.where(up, (slot + 3) * 2, sc)
             self._s_off, self._s_data = _group(sc, owner[keep], 2 * S)
-            scnt = np.bincount(owner[keep], minlength=ni)
-            scnt[np_dsup >= 0] = 0
-            self._scnt0 = _arr(scnt)
+            unmet_support = np.bincount(owner[keep], minlength=ni)
+            unmet_support[np_dsup >= 0] = 0
+            self._scnt0 = _arr(unmet_support)
             refs = refs + np.bincount(sc, minlength=2 * S)
         else:
             self._scnt0 = array("i", [0]) * ni
@@ -351,20 +400,20 @@ class NativeEngine:
 
         # slot start values
         lits = np.arange(nl, dtype=np.int64) * L
-        gplus = np.zeros(S, dtype=np.int64)
-        gplus[lits + DF] = 1
+        plus_guards_open = np.zeros(S, dtype=np.int64)
+        plus_guards_open[lits + DF] = 1
         for li, ex in extra.items():
-            gplus[li * L + DF] += len(ex)
-        gminus = np.zeros(S, dtype=np.uint8)
-        gminus[lits + OB] = 1
+            plus_guards_open[li * L + DF] += len(ex)
+        minus_guard = np.zeros(S, dtype=np.uint8)
+        minus_guard[lits + OB] = 1
         if prop:
-            gminus[lits + SO] = 1
+            minus_guard[lits + SO] = 1
             for lay_ in (SD, SO, SP):
-                nlive[lits + lay_] = nlive[lits + lay_ - 3]
+                live_supporters[lits + lay_] = live_supporters[lits + lay_ - 3]
         open0 = np.bincount(pX, minlength=S) if team else np.zeros(S, dtype=np.int64)
-        self._nlive0 = _arr(nlive)
-        self._gplus0 = _arr(gplus)
-        self._gminus0 = bytearray(gminus.tobytes())
+        self._nlive0 = _arr(live_supporters)
+        self._gplus0 = _arr(plus_guards_open)
+        self._gminus0 = bytearray(minus_guard.tobytes())
         self._open0 = _arr(open0)
         self._dslots = lits
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
@@ -373,37 +422,33 @@ class NativeEngine:
         self._keys: list[str] | None = None
 
     # ------------------------------------------------------------------ propagation state
-    _ARRAYS = ("st", "splus", "sminus", "gminus", "supapp", "win", "nlive", "open", "gplus",
-               "by", "cnt", "appl", "disc", "scnt", "supp", "usupp", "closed", "livebeat",
-               "cnt_sp", "dead", "cntS", "deadS")
-
-    def _fresh_state(self) -> dict:
+    def _fresh_state(self) -> State:
         S, ni = self._S, self._ni
-        return {
-            "st": bytearray(S),
-            "splus": bytearray(S),
-            "sminus": bytearray(S),
-            "gminus": bytearray(self._gminus0),
-            "supapp": bytearray(S),
-            "win": bytearray(S),
-            "nlive": array("i", self._nlive0),
-            "open": array("i", self._open0),
-            "gplus": array("i", self._gplus0),
-            "by": array("i", [-1]) * S,
-            "cnt": array("i", self._cnt0),
-            "appl": bytearray(ni),
-            "disc": bytearray(ni),
-            "scnt": array("i", self._scnt0),
-            "supp": bytearray(ni),
-            "usupp": bytearray(ni),
-            "closed": bytearray(len(self._pX)),
-            "livebeat": array("i", self._livebeat0),
-            "cnt_sp": array("i", self._cnt_sp0) if not self._team else array("i"),
-            "dead": bytearray(ni),
-            "cntS": array("i", self._cntS0) if self._prop else array("i"),
-            "deadS": bytearray(ni),
-            "stack": [],
-        }
+        return State(
+            status=bytearray(S),
+            plus_shortcut=bytearray(S),
+            minus_shortcut=bytearray(S),
+            minus_guard=bytearray(self._gminus0),
+            supporter_applicable=bytearray(S),
+            attacker_won=bytearray(S),
+            live_supporters=array("i", self._nlive0),
+            open_attacks=array("i", self._open0),
+            plus_guards_open=array("i", self._gplus0),
+            proved_by=array("i", [-1]) * S,
+            unmet=array("i", self._cnt0),
+            applicable=bytearray(ni),
+            discarded=bytearray(ni),
+            unmet_support=array("i", self._scnt0),
+            supported=bytearray(ni),
+            unsupported=bytearray(ni),
+            attack_closed=bytearray(len(self._pX)),
+            live_beaters=array("i", self._livebeat0),
+            open_attacks_of_rule=array("i", self._cnt_sp0) if not self._team else array("i"),
+            defeated=bytearray(ni),
+            open_support_attacks=array("i", self._cntS0) if self._prop else array("i"),
+            support_defeated=bytearray(ni),
+            stack=[],
+        )
 
     def _prefix(self) -> None:
         """Propagate everything that holds whatever the facts are; every call starts here."""
@@ -411,56 +456,56 @@ class NativeEngine:
         for name in ("_nlive0", "_gplus0", "_gminus0", "_open0", "_cnt0", "_livebeat0",
                      "_scnt0", "_cnt_sp0", "_cntS0"):  # start values: copied, not needed again
             self.__dict__.pop(name, None)
-        stack = s["stack"]
+        stack = s.stack
         EVB = 2 * self._S
-        empty = np.nonzero(_i32(s["cnt"]) == 0)[0]
-        _u8(s["appl"])[empty] = 1
+        empty = np.nonzero(_i32(s.unmet) == 0)[0]
+        _u8(s.applicable)[empty] = 1
         stack.extend((EVB + 4 * empty).tolist())
         if self._prop:
-            sup_ok = np.nonzero((_i32(s["scnt"]) == 0) & (np.frombuffer(self._dsup, np.int32) < 0))[0]
-            _u8(s["supp"])[sup_ok] = 1
+            sup_ok = np.nonzero((_i32(s.unmet_support) == 0) & (np.frombuffer(self._dsup, np.int32) < 0))[0]
+            _u8(s.supported)[sup_ok] = 1
             stack.extend((EVB + 4 * sup_ok + 2).tolist())
         # -∂O (and then -∂P) for literals no O-rule (P-rule) concludes, in bulk
-        st = _u8(s["st"])
-        nlive = _i32(s["nlive"])
-        gminus = _u8(s["gminus"])
+        status = _u8(s.status)
+        live_supporters = _i32(s.live_supporters)
+        minus_guard = _u8(s.minus_guard)
         dep = _u8(self._dep)
         lits = self._dslots
         for lo in (OB, SO) if self._prop else (OB,):
             o = lits + lo
-            om = o[nlive[o] == 0]
-            st[om] = 2
-            gminus[om + 1] = 1
+            om = o[live_supporters[o] == 0]
+            status[om] = 2
+            minus_guard[om + 1] = 1
             p = om + 1
-            pm = p[nlive[p] == 0]
-            st[pm] = 2
+            pm = p[live_supporters[p] == 0]
+            status[pm] = 2
             ev = np.concatenate([2 * om + 1, 2 * pm + 1])
             stack.extend(ev[dep[ev] == 1].tolist())
-        del st, nlive, gminus, dep
+        del status, live_supporters, minus_guard, dep
         self._loop(s)
         self._start = s
         # the baseline: the first wave with the theory's own facts, not yet propagated
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
         self._base = base
-        self._start = {"st": s["st"]}  # only the prefix's decisions are read from here on
+        self._prefix_status = s.status  # decided by the prefix: final in every call
+        del self._start
 
-    def _copy_start(self) -> dict:
-        st0 = self._start
-        s = {k: st0[k][:] for k in self._ARRAYS}
-        s["stack"] = []
+    def _copy_start(self) -> State:
+        s = self._start.copy()
+        s.stack = []
         return s
 
-    def _run(self, facts: Iterable[GLit]) -> tuple[dict, list[GLit]]:
+    def _run(self, facts: Iterable[GLit]) -> tuple[State, list[GLit]]:
         """Start from the baseline (prefix + first wave with the theory's own facts), turn the
         call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
         base = self._base
-        s = {k: base[k][:] for k in self._ARRAYS}
+        s = base.copy()
         aid = self._aid
         if aid is None:
             aid = self._aid = {a: i for i, a in enumerate(self._atoms)}
         L = self._L
-        st = s["st"]
+        status = s.status
         unknown: list[GLit] = []
         new: list[int] = []
         for f in facts:
@@ -469,10 +514,10 @@ class NativeEngine:
                 unknown.append(f)
                 continue
             li = 2 * a + f.neg
-            if st[li * L] != 1 and li not in new:
+            if status[li * L] != 1 and li not in new:
                 new.append(li)
         if not new:
-            s["stack"] = list(base["stack"])
+            s.stack = list(base.stack)
         else:
             self._make_facts(s, new)
         self._loop(s)
@@ -484,12 +529,19 @@ class NativeEngine:
                 self._loop(s, refute)
         return s, unknown
 
-    def _make_facts(self, s: dict, new: list[int]) -> None:
+    def _make_facts(self, s: State, new: list[int]) -> None:
         """Correct the baseline's first wave for literals that are facts in this call."""
         base = self._base
         L, prop = self._L, self._prop
-        st, splus, sminus, gminus = s["st"], s["splus"], s["sminus"], s["gminus"]
-        supapp, win, nlive, open_, gplus = s["supapp"], s["win"], s["nlive"], s["open"], s["gplus"]
+        status = s.status
+        plus_shortcut = s.plus_shortcut
+        minus_shortcut = s.minus_shortcut
+        minus_guard = s.minus_guard
+        supporter_applicable = s.supporter_applicable
+        attacker_won = s.attacker_won
+        live_supporters = s.live_supporters
+        open_attacks = s.open_attacks
+        plus_guards_open = s.plus_guards_open
         dep, extra = self._dep, self._opp_extra
         # 1. the ∂ (and ∫) slots whose guards change lose their baseline decision
         affected: list[int] = []
@@ -501,115 +553,132 @@ class NativeEngine:
             for m in extra.get(li, ()):
                 affected.append(m * L + DF)
         removed: set[int] = set()
-        fixed = self._start["st"]  # decided by the prefix: final, never undone
+        fixed = self._prefix_status  # decided by the prefix: final, never undone
         for Y in affected:
-            if st[Y] and not fixed[Y]:
-                st[Y] = 0
+            if status[Y] and not fixed[Y]:
+                status[Y] = 0
                 removed.add(Y)
         # 2. undo "not a fact" and apply "fact"
         events: list[int] = []
         for li in new:
             X = li * L
             opps = [li ^ 1, *extra[li]] if li in extra else [li ^ 1]
-            gminus[X] = 0
-            if st[X] == 2:  # was -Δ: undo its guard effects
+            minus_guard[X] = 0
+            if status[X] == 2:  # was -Δ: undo its guard effects
                 removed.add(X)
-                gminus[X + DF] = 0
+                minus_guard[X + DF] = 0
                 for m in opps:
-                    gplus[m * L + DF] += 1
+                    plus_guards_open[m * L + DF] += 1
                 if prop:
-                    gminus[X + SD] = 0
-            splus[X] = 1
-            st[X] = 1
+                    minus_guard[X + SD] = 0
+            plus_shortcut[X] = 1
+            status[X] = 1
             if dep[2 * X]:
                 events.append(2 * X)
-            splus[X + DF] = 1
+            plus_shortcut[X + DF] = 1
             for m in opps:
-                sminus[m * L + DF] = 1
+                minus_shortcut[m * L + DF] = 1
             if prop:
-                splus[X + SD] = 1
+                plus_shortcut[X + SD] = 1
         # 3. the baseline's queue and proved list, without what was undone
         if removed:
-            s["stack"] = [e for e in base["stack"] if (e >> 1) not in removed]
+            s.stack = [e for e in base.stack if (e >> 1) not in removed]
         else:
-            s["stack"] = list(base["stack"])
-        stack = s["stack"]
+            s.stack = list(base.stack)
+        stack = s.stack
         stack.extend(events)
         # 4. re-decide the affected slots as the first wave does
         for Y in dict.fromkeys(affected):
-            if st[Y]:
+            if status[Y]:
                 continue
-            if splus[Y] or (gplus[Y] == 0 and supapp[Y] and open_[Y] == 0):
-                st[Y] = 1
+            if plus_shortcut[Y] or (plus_guards_open[Y] == 0 and supporter_applicable[Y]
+                                    and open_attacks[Y] == 0):
+                status[Y] = 1
                 if dep[2 * Y]:
                     stack.append(2 * Y)
-            elif gminus[Y] and (sminus[Y] or nlive[Y] == 0 or win[Y]):
-                st[Y] = 2
+            elif minus_guard[Y] and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
+                status[Y] = 2
                 if dep[2 * Y + 1]:
                     stack.append(2 * Y + 1)
 
-    def _first_wave_bulk(self, s: dict, isfact: set[int]) -> None:
+    def _first_wave_bulk(self, s: State, isfact: set[int]) -> None:
         """Decide Δ of every literal from ``isfact`` and re-check every ∂ (∫) slot (vectorised)."""
         L, prop, nl = self._L, self._prop, self._nl
-        st, splus, sminus = _u8(s["st"]), _u8(s["splus"]), _u8(s["sminus"])
-        gminus, supapp, win = _u8(s["gminus"]), _u8(s["supapp"]), _u8(s["win"])
-        nlive, open_, gplus = _i32(s["nlive"]), _i32(s["open"]), _i32(s["gplus"])
+        status, plus_shortcut, minus_shortcut = _u8(s.status), _u8(s.plus_shortcut), _u8(s.minus_shortcut)
+        minus_guard = _u8(s.minus_guard)
+        supporter_applicable = _u8(s.supporter_applicable)
+        attacker_won = _u8(s.attacker_won)
+        live_supporters = _i32(s.live_supporters)
+        open_attacks = _i32(s.open_attacks)
+        plus_guards_open = _i32(s.plus_guards_open)
         dep = _u8(self._dep)
-        stack = s["stack"]
+        stack = s.stack
         Dsl = self._dslots
         fact = np.zeros(nl, dtype=bool)
         if isfact:
             fact[np.fromiter(isfact, dtype=np.int64)] = True
-        undec = st[Dsl] == 0
-        splus[Dsl[fact]] = 1
-        gminus[Dsl[~fact]] = 1
+        undec = status[Dsl] == 0
+        plus_shortcut[Dsl[fact]] = 1
+        minus_guard[Dsl[~fact]] = 1
         P = Dsl[fact & undec]
-        M = Dsl[~fact & undec & (nlive[Dsl] == 0)]
-        st[P] = 1
-        st[M] = 2
+        M = Dsl[~fact & undec & (live_supporters[Dsl] == 0)]
+        status[P] = 1
+        status[M] = 2
         ev = np.concatenate([2 * P, 2 * M + 1])
         stack.extend(ev[dep[ev] == 1].tolist())
         lp = P // L
         lm = M // L
-        splus[P + DF] = 1
-        sminus[(lp ^ 1) * L + DF] = 1
-        gminus[M + DF] = 1
-        gplus[(lm ^ 1) * L + DF] -= 1
+        plus_shortcut[P + DF] = 1
+        minus_shortcut[(lp ^ 1) * L + DF] = 1
+        minus_guard[M + DF] = 1
+        plus_guards_open[(lm ^ 1) * L + DF] -= 1
         if self._opp_extra:
             newp, newm = set(lp.tolist()), set(lm.tolist())
             for li, ex in self._opp_extra.items():
                 for m in ex:
                     if li in newp:
-                        sminus[m * L + DF] = 1
+                        minus_shortcut[m * L + DF] = 1
                     if li in newm:
-                        gplus[m * L + DF] -= 1
+                        plus_guards_open[m * L + DF] -= 1
         if prop:
-            splus[P + SD] = 1
-            gminus[M + SD] = 1
+            plus_shortcut[P + SD] = 1
+            minus_guard[M + SD] = 1
         for lay in (DF, SD) if prop else (DF,):
             c = Dsl + lay
-            c = c[st[c] == 0]
-            ok = (splus[c] == 1) | ((gplus[c] == 0) & (supapp[c] == 1) & (open_[c] == 0))
+            c = c[status[c] == 0]
+            ok = (plus_shortcut[c] == 1) | ((plus_guards_open[c] == 0)
+                                            & (supporter_applicable[c] == 1) & (open_attacks[c] == 0))
             pl = c[ok]
-            st[pl] = 1
+            status[pl] = 1
             c = c[~ok]
-            mi = c[(gminus[c] == 1) & ((sminus[c] == 1) | (nlive[c] == 0) | (win[c] == 1))]
-            st[mi] = 2
+            mi = c[(minus_guard[c] == 1) & ((minus_shortcut[c] == 1) | (live_supporters[c] == 0)
+                                            | (attacker_won[c] == 1))]
+            status[mi] = 2
             ev = np.concatenate([2 * pl, 2 * mi + 1])
             stack.extend(ev[dep[ev] == 1].tolist())
 
-    def _loop(self, s: dict, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
+    def _loop(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
         """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded)."""
         L, prop, team = self._L, self._prop, self._team
         EVB = 2 * self._S
-        st, splus, sminus, gminus = s["st"], s["splus"], s["sminus"], s["gminus"]
-        supapp, win, nlive, open_, gplus, by = (
-            s["supapp"], s["win"], s["nlive"], s["open"], s["gplus"], s["by"])
-        cnt, appl, disc = s["cnt"], s["appl"], s["disc"]
-        scnt, supp, usupp = s["scnt"], s["supp"], s["usupp"]
-        closed, livebeat = s["closed"], s["livebeat"]
-        cnt_sp, dead, cntS, deadS = s["cnt_sp"], s["dead"], s["cntS"], s["deadS"]
-        stack = s["stack"]
+        status = s.status
+        plus_shortcut = s.plus_shortcut
+        minus_shortcut = s.minus_shortcut
+        minus_guard = s.minus_guard
+        supporter_applicable = s.supporter_applicable
+        attacker_won = s.attacker_won
+        live_supporters = s.live_supporters
+        open_attacks = s.open_attacks
+        plus_guards_open = s.plus_guards_open
+        proved_by = s.proved_by
+        unmet, applicable, discarded = s.unmet, s.applicable, s.discarded
+        unmet_support, supported, unsupported = s.unmet_support, s.supported, s.unsupported
+        attack_closed, live_beaters = s.attack_closed, s.live_beaters
+        open_attacks_of_rule = s.open_attacks_of_rule
+        defeated = s.defeated
+        open_support_attacks = s.open_support_attacks
+        support_defeated = s.support_defeated
+        stack = s.stack
         dep = self._dep
         c_off, c_data = self._c_off, self._c_data
         s_off = self._s_off if prop else c_off
@@ -622,7 +691,7 @@ class NativeEngine:
         sig_off = self._sig_off if prop else None
         sig_data = self._sig_data if prop else None
         opp_extra = self._opp_extra
-        active = supp if prop else appl
+        active = supported if prop else applicable
 
         def derived(X: int, minus: int) -> None:
             """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
@@ -634,101 +703,103 @@ class NativeEngine:
                 li = X // L
                 Y = X + DF
                 if not minus:
-                    splus[Y] = 1
-                    if by[Y] < 0:
-                        by[Y] = by[X]
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
                     try_plus(Y)
                     Z = (li ^ 1) * L + DF
-                    sminus[Z] = 1
+                    minus_shortcut[Z] = 1
                     try_minus(Z)
                     for m in opp_extra.get(li, ()):
                         Z = m * L + DF
-                        sminus[Z] = 1
+                        minus_shortcut[Z] = 1
                         try_minus(Z)
                     if prop:
-                        splus[X + SD] = 1
+                        plus_shortcut[X + SD] = 1
                         try_plus(X + SD)
                 else:
-                    gminus[Y] = 1
+                    minus_guard[Y] = 1
                     try_minus(Y)
                     Z = (li ^ 1) * L + DF
-                    gplus[Z] -= 1
+                    plus_guards_open[Z] -= 1
                     try_plus(Z)
                     for m in opp_extra.get(li, ()):
                         Z = m * L + DF
-                        gplus[Z] -= 1
+                        plus_guards_open[Z] -= 1
                         try_plus(Z)
                     if prop:
-                        gminus[X + SD] = 1
+                        minus_guard[X + SD] = 1
                         try_minus(X + SD)
             elif lay == OB or lay == SO:
                 Y = X + 1  # ∂P / ∫P of the same literal
                 if not minus:
-                    splus[Y] = 1
-                    if by[Y] < 0:
-                        by[Y] = by[X]
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
                     try_plus(Y)
                 else:
-                    gminus[Y] = 1
+                    minus_guard[Y] = 1
                     try_minus(Y)
 
         def try_plus(X: int) -> None:
-            if st[X] == 0 and (splus[X] or (gplus[X] == 0 and supapp[X] and open_[X] == 0)):
-                st[X] = 1
+            if status[X] == 0 and (plus_shortcut[X] or (
+                    plus_guards_open[X] == 0 and supporter_applicable[X] and open_attacks[X] == 0)):
+                status[X] = 1
                 derived(X, 0)
 
         def try_minus(X: int) -> None:
-            if st[X] == 0 and gminus[X] and (sminus[X] or nlive[X] == 0 or win[X]):
-                st[X] = 2
+            if status[X] == 0 and minus_guard[X] and (
+                    minus_shortcut[X] or live_supporters[X] == 0 or attacker_won[X]):
+                status[X] = 2
                 derived(X, 1)
 
         def set_sup(X: int, r: int) -> None:
-            if not supapp[X]:
-                supapp[X] = 1
-                if not st[X]:  # the rule behind a decided slot stays the one that decided it
-                    by[X] = r
+            if not supporter_applicable[X]:
+                supporter_applicable[X] = 1
+                if not status[X]:  # the rule behind a decided slot stays the one that decided it
+                    proved_by[X] = r
             try_plus(X)
 
         def kill(r: int) -> None:  # no team defeat: supporter r defeated
-            if not dead[r]:
-                dead[r] = 1
+            if not defeated[r]:
+                defeated[r] = 1
                 X = supslot[r]
-                nlive[X] -= 1
+                live_supporters[X] -= 1
                 try_minus(X)
 
         def dec(r: int) -> None:  # no team defeat: one more attacker of r's slot closed
-            cnt_sp[r] -= 1
-            if cnt_sp[r] == 0 and appl[r] and not dead[r]:
+            open_attacks_of_rule[r] -= 1
+            if open_attacks_of_rule[r] == 0 and applicable[r] and not defeated[r]:
                 set_sup(supslot[r], r)
 
         def killS(r: int) -> None:
-            if not deadS[r]:
-                deadS[r] = 1
+            if not support_defeated[r]:
+                support_defeated[r] = 1
                 X = supslot[r] + 3
-                nlive[X] -= 1
+                live_supporters[X] -= 1
                 try_minus(X)
 
         def decS(r: int) -> None:
-            cntS[r] -= 1
-            if cntS[r] == 0 and supp[r] and not deadS[r]:
+            open_support_attacks[r] -= 1
+            if open_support_attacks[r] == 0 and supported[r] and not support_defeated[r]:
                 set_sup(supslot[r] + 3, r)
 
         def close(p: int) -> None:
-            if not closed[p]:
-                closed[p] = 1
+            if not attack_closed[p]:
+                attack_closed[p] = 1
                 X = pX[p]
-                open_[X] -= 1
+                open_attacks[X] -= 1
                 try_plus(X)
 
         def attacker_wins(p: int) -> None:
             X = pX[p]
-            if not win[X]:
-                win[X] = 1
+            if not attacker_won[X]:
+                attacker_won[X] = 1
                 try_minus(X)
 
         for X in refute:
-            if st[X] == 0:
-                st[X] = 2
+            if status[X] == 0:
+                status[X] = 2
                 derived(X, 1)
 
         while stack:
@@ -738,26 +809,26 @@ class NativeEngine:
                 a, b = c_off[ev], c_off[ev + 1]
                 if a != b:
                     for i in c_data[a:b]:
-                        cnt[i] -= 1
-                        if cnt[i] == 0 and not disc[i]:
-                            appl[i] = 1
+                        unmet[i] -= 1
+                        if unmet[i] == 0 and not discarded[i]:
+                            applicable[i] = 1
                             stack.append(EVB + 4 * i)
                 e2 = ev ^ 1
                 a, b = c_off[e2], c_off[e2 + 1]
                 if a != b:
                     for i in c_data[a:b]:
-                        if not disc[i] and not appl[i]:
-                            disc[i] = 1
+                        if not discarded[i] and not applicable[i]:
+                            discarded[i] = 1
                             stack.append(EVB + 4 * i + 1)
                 if prop:
                     for i in s_data[s_off[ev]:s_off[ev + 1]]:
-                        scnt[i] -= 1
-                        if scnt[i] == 0 and not usupp[i]:
-                            supp[i] = 1
+                        unmet_support[i] -= 1
+                        if unmet_support[i] == 0 and not unsupported[i]:
+                            supported[i] = 1
                             stack.append(EVB + 4 * i + 2)
                     for i in s_data[s_off[e2]:s_off[e2 + 1]]:
-                        if not usupp[i] and not supp[i]:
-                            usupp[i] = 1
+                        if not unsupported[i] and not supported[i]:
+                            unsupported[i] = 1
                             stack.append(EVB + 4 * i + 3)
                 continue
 
@@ -767,19 +838,19 @@ class NativeEngine:
             if kind == 0:  # applicable
                 X = dsup[i]
                 if X >= 0:
-                    if st[X] == 0:
-                        st[X] = 1
-                        by[X] = i
+                    if status[X] == 0:
+                        status[X] = 1
+                        proved_by[X] = i
                         derived(X, 0)
                     continue
                 X = supslot[i]
                 if team:
-                    if X >= 0 and not st[X]:  # set_sup + try_plus, inlined
-                        if not supapp[X]:
-                            supapp[X] = 1
-                            by[X] = i
-                        if splus[X] or (gplus[X] == 0 and open_[X] == 0):
-                            st[X] = 1
+                    if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
+                        if not supporter_applicable[X]:
+                            supporter_applicable[X] = 1
+                            proved_by[X] = i
+                        if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
+                            status[X] = 1
                             derived(X, 0)
                     a, b = beat_off[i], beat_off[i + 1]
                     if a != b:
@@ -787,10 +858,10 @@ class NativeEngine:
                             close(p)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            if livebeat[p] == 0 and not st[pX[p]]:
+                            if live_beaters[p] == 0 and not status[pX[p]]:
                                 attacker_wins(p)
                 else:
-                    if X >= 0 and cnt_sp[i] == 0 and not dead[i]:
+                    if X >= 0 and open_attacks_of_rule[i] == 0 and not defeated[i]:
                         set_sup(X, i)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
@@ -803,23 +874,23 @@ class NativeEngine:
             elif kind == 1:  # discarded
                 X = dsup[i]
                 if X >= 0:
-                    nlive[X] -= 1
+                    live_supporters[X] -= 1
                     try_minus(X)
                     continue
                 X = supslot[i]
                 if team:
                     if X >= 0:
-                        nlive[X] -= 1
+                        live_supporters[X] -= 1
                         try_minus(X)
                     a, b = beat_off[i], beat_off[i + 1]
                     if a != b:
                         for p in beat_data[a:b]:
-                            livebeat[p] -= 1
-                            if livebeat[p] == 0 and active[pS[p]]:
+                            live_beaters[p] -= 1
+                            if live_beaters[p] == 0 and active[pS[p]]:
                                 attacker_wins(p)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            if not closed[p]:
+                            if not attack_closed[p]:
                                 close(p)
                 else:
                     if X >= 0:
@@ -834,11 +905,11 @@ class NativeEngine:
                             decS(r)
             elif kind == 2:  # supported (ambiguity propagation)
                 X = supslot[i]
-                if X >= 0 and cntS[i] == 0 and not deadS[i]:
+                if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
                     set_sup(X + 3, i)
                 for p in range(att_off[i], att_off[i + 1]):
                     if team:
-                        if livebeat[p] == 0:
+                        if live_beaters[p] == 0:
                             attacker_wins(p)
                     else:
                         for r in nb_data[nb_off[p]:nb_off[p + 1]]:
@@ -855,7 +926,7 @@ class NativeEngine:
                             dec(r)
 
     # ------------------------------------------------------------------ well-founded pass
-    def _unfounded(self, s: dict) -> list[int]:  # noqa: C901
+    def _unfounded(self, s: State) -> list[int]:  # noqa: C901
         """The undecided slots outside the *possible* set; they are refuted next.
 
         Possible (founded) is the least fixpoint of the duals of the ``-`` conditions: Δq when
@@ -867,8 +938,12 @@ class NativeEngine:
         are not possible form the greatest unfounded set; the ∫ layer is left as is.
         """
         L, S, ni, team = self._L, self._S, self._ni, self._team
-        st, disc, sminus, closed, dead = s["st"], s["disc"], s["sminus"], s["closed"], s["dead"]
-        active = s["supp"] if self._prop else s["appl"]
+        status = s.status
+        discarded = s.discarded
+        minus_shortcut = s.minus_shortcut
+        attack_closed = s.attack_closed
+        defeated = s.defeated
+        active = s.supported if self._prop else s.applicable
         conds_off, conds_data = self._conds_off, self._conds_data
         c_off, c_data = self._c_off, self._c_data
         dsup, supslot = self._dsup, self._supslot
@@ -883,17 +958,17 @@ class NativeEngine:
         if team:
             for p in range(len(pX)):
                 X = pX[p]
-                if st[X] == 0 and active[pS[p]] and not closed[p]:
+                if status[X] == 0 and active[pS[p]] and not attack_closed[p]:
                     needp[p] = 1
                     need[X] += 1
 
         def found(X: int) -> None:
-            if st[X] == 0 and not founded[X]:
+            if status[X] == 0 and not founded[X]:
                 founded[X] = 1
                 work.append(X)
 
         def check(X: int) -> None:
-            if supf[X] and need[X] == 0 and not sminus[X]:
+            if supf[X] and need[X] == 0 and not minus_shortcut[X]:
                 found(X)
 
         def possible(i: int) -> None:
@@ -901,7 +976,7 @@ class NativeEngine:
                 found(dsup[i])
                 return
             X = supslot[i]
-            if X >= 0 and (team or not dead[i]):
+            if X >= 0 and (team or not defeated[i]):
                 supf[X] = 1
                 check(X)
             if team:
@@ -913,11 +988,11 @@ class NativeEngine:
                         check(Y)
 
         for i in range(ni):
-            if disc[i]:
+            if discarded[i]:
                 continue
             n = 0
             for c in conds_data[conds_off[i]:conds_off[i + 1]]:
-                if not (c & 1) and st[c >> 1] == 0:
+                if not (c & 1) and status[c >> 1] == 0:
                     n += 1
             fcnt[i] = n
             if n == 0:
@@ -929,12 +1004,12 @@ class NativeEngine:
                 found(X + 1)
             ev = 2 * X
             for i in c_data[c_off[ev]:c_off[ev + 1]]:
-                if disc[i]:
+                if discarded[i]:
                     continue
                 fcnt[i] -= 1
                 if fcnt[i] == 0:
                     possible(i)
-        stv = _u8(st)
+        stv = _u8(status)
         slots = np.arange(S, dtype=np.int64)
         new = slots[(stv == 0) & (_u8(founded) == 0) & (slots % L <= PE)].tolist()
         del stv
@@ -949,10 +1024,11 @@ class NativeEngine:
             self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
         return self._keys
 
-    def _codes(self, st: np.ndarray) -> np.ndarray:
+    def _codes(self, status: np.ndarray) -> np.ndarray:
         """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
         Dsl = self._dslots
-        return np.concatenate([st[Dsl] * 3 + st[Dsl + DF], st[Dsl + OB] + 16, st[Dsl + PE] + 16])
+        return np.concatenate([status[Dsl] * 3 + status[Dsl + DF], status[Dsl + OB] + 16,
+                               status[Dsl + PE] + 16])
 
     def _key_of(self, text: str) -> tuple[int, int, bool] | None:
         """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
@@ -974,10 +1050,10 @@ class NativeEngine:
         a = aid.get(text[1:] if neg else text)
         return None if a is None else (2 * a + neg, layer, modal)
 
-    def _conclusions(self, s: dict, unknown: list[GLit]) -> Conclusions:
+    def _conclusions(self, s: State, unknown: list[GLit]) -> Conclusions:
         """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
-        result = _Final(self, s["st"], s["by"])
-        s.clear()
+        result = _Final(self, s.status, s.proved_by)
+        del s
         extra = {str(f): _PLAIN_TAGS[4] for f in unknown}
         from ddlc.reason.explain import explain
 
@@ -995,10 +1071,10 @@ class _Final:
     """The final slot states of one call and the engine that reads them (shared by the two
     lazy mappings of one :class:`Conclusions`)."""
 
-    __slots__ = ("engine", "st", "by")
+    __slots__ = ("engine", "status", "proved_by")
 
-    def __init__(self, engine: NativeEngine, st: bytearray, by: array) -> None:
-        self.engine, self.st, self.by = engine, st, by
+    def __init__(self, engine: NativeEngine, status: bytearray, proved_by: array) -> None:
+        self.engine, self.status, self.proved_by = engine, status, proved_by
 
 
 class LazyProved(Mapping):
@@ -1022,8 +1098,8 @@ class LazyProved(Mapping):
         if loc is None:
             return -1
         li, layer, modal = loc
-        st, base = self._r.st, li * e._L
-        return 16 + st[base + layer] if modal else st[base] * 3 + st[base + DF]
+        status, base = self._r.status, li * e._L
+        return 16 + status[base + layer] if modal else status[base] * 3 + status[base + DF]
 
     def __getitem__(self, k: str) -> frozenset[str]:
         code = self._code(k)
@@ -1046,7 +1122,7 @@ class LazyProved(Mapping):
         """The plain dict (built on first use, then kept)."""
         if self._dict is None:
             e = self._r.engine
-            codes = e._codes(_u8(self._r.st)).tolist()
+            codes = e._codes(_u8(self._r.status)).tolist()
             d = dict(compress(zip(e.keys(), map(_TAGS.__getitem__, codes), strict=True),
                               map(_DECIDED.__getitem__, codes)))
             d.update(self._extra)
@@ -1095,9 +1171,9 @@ class LazyRules(Mapping):
         elif tag != "+d":
             return None
         X = li * e._L + layer
-        if self._r.st[X] != 1:
+        if self._r.status[X] != 1:
             return None
-        r = self._r.by[X]
+        r = self._r.proved_by[X]
         return e._labels[r] if r >= 0 else None
 
     def __getitem__(self, tk: tuple[str, str]) -> str:
@@ -1117,9 +1193,9 @@ class LazyRules(Mapping):
         if self._dict is None:
             e = self._r.engine
             L, nl = e._L, e._nl
-            st = _u8(self._r.st)
-            byv = _i32(self._r.by)
-            pl = np.nonzero((st == 1) & (byv >= 0))[0]
+            status = _u8(self._r.status)
+            byv = _i32(self._r.proved_by)
+            pl = np.nonzero((status == 1) & (byv >= 0))[0]
             lay = pl % L
             pl = pl[lay <= PE]
             lay = lay[lay <= PE]
@@ -1154,4 +1230,4 @@ _TAGS = dict(_PLAIN_TAGS)
 _TAGS.update({16 + k: v for k, v in _MODAL_TAGS.items()})
 _DECIDED = {c: bool(c & 15) for c in _TAGS}
 
-__all__ = ["LazyProved", "LazyRules", "NativeEngine"]
+__all__ = ["LazyProved", "LazyRules", "NativeEngine", "State"]
