@@ -14,7 +14,10 @@ engine runs in a fresh subprocess with a wall-clock limit:
 * ``index``: ``NativeEngine(theory)`` or ``ClingoEngine(theory)`` (for clingo: writing the
   facts and grounding the meta-program);
 * ``reason``: one ``reason([])`` call, including the ``Conclusions`` value;
-* ``CPU s``: the process CPU time of all three; ``peak MB``: the subprocess's maximum RSS.
+* ``load``, ``index``, ``reason``, ``CPU s``: process CPU seconds of each step and of all
+  three (steadier than wall clock on a shared machine); ``parse``/``ground``/``check``: the
+  wall-clock split of ``load``; ``wall s``: wall clock of all three; ``peak MB``: the
+  subprocess's maximum RSS.
 
 ``paper-asp`` is the ASP encoding the paper's stack used (Governatori's Defeasible-Deontic-Logic
 repository, ``Basic/defeasible-ab.asp``; pass a checkout with ``--asp-encoding``, it is not part
@@ -103,16 +106,16 @@ def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
         raise SystemExit(f"{path}: {len(errors)} errors, first: {errors[0].message}")
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     load_mb = _peak_mb()
     eng = cls(law.theory, Semantics(**sem))
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     concl = eng.reason([])
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
     return {"rules": len(law.theory.rules), "load_s": t1 - t0, **{k + "_s": v for k, v in split.items()},
             "index_s": t2 - t1, "reason_s": t3 - t2, "total_s": t3 - t0,
-            "cpu_s": time.process_time() - c0, "keys": len(concl.proved),
-            "load_peak_mb": load_mb, "peak_mb": _peak_mb()}
+            "load_cpu": c1 - c0, "index_cpu": c2 - c1, "reason_cpu": c3 - c2, "cpu_s": c3 - c0,
+            "keys": len(concl.proved), "load_peak_mb": load_mb, "peak_mb": _peak_mb()}
 
 
 def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
@@ -126,18 +129,19 @@ def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
     ctl = clingo.Control(["--warn=none"])
     ctl.load(str(Path(asp_dir) / "Basic" / part))
     ctl.load(path)
-    t1 = time.perf_counter()
+    t1, c1 = time.perf_counter(), time.process_time()
     ctl.ground([("base", [])])
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     n = [0]
 
     def on_model(m) -> None:
         n[0] = len(m.symbols(atoms=True))
 
     ctl.solve(on_model=on_model)
-    t3 = time.perf_counter()
+    t3, c3 = time.perf_counter(), time.process_time()
     return {"rules": None, "load_s": t1 - t0, "index_s": t2 - t1, "reason_s": t3 - t2,
-            "total_s": t3 - t0, "cpu_s": time.process_time() - c0, "keys": n[0],
+            "total_s": t3 - t0, "load_cpu": c1 - c0, "index_cpu": c2 - c1, "reason_cpu": c3 - c2,
+            "cpu_s": c3 - c0, "keys": n[0],
             "load_peak_mb": None, "peak_mb": _peak_mb()}
 
 
@@ -159,9 +163,9 @@ def _row(name: str, n: int, engine: str, r: dict) -> str:
         v = r.get(k)
         return f"{v:>{w}.{d}f}" if v is not None else " " * (w - 1) + "-"
 
-    return (f"| {name:22} | {n:>8} | {engine:9} | {f('load_s', 7)} | {f('parse_s', 6, 2)} "
-            f"| {f('ground_s', 6, 2)} | {f('check_s', 6, 2)} | {f('index_s', 7)} "
-            f"| {f('reason_s', 8)} | {f('total_s', 7)} | {f('cpu_s', 7)} | {r['peak_mb']:>7.0f} |")
+    return (f"| {name:22} | {n:>8} | {engine:9} | {f('load_cpu', 7)} | {f('parse_s', 6, 2)} "
+            f"| {f('ground_s', 6, 2)} | {f('check_s', 6, 2)} | {f('index_cpu', 7)} "
+            f"| {f('reason_cpu', 8)} | {f('cpu_s', 7)} | {f('total_s', 7)} | {r['peak_mb']:>7.0f} |")
 
 
 def _paper_runs(fam: str, sem: dict) -> bool:
@@ -188,9 +192,9 @@ def main() -> None:
 
     print(f"machine: {machine(f'clingo {clingo.__version__}')}")
     sizes = args.sizes or [10**e for e in range(args.min_exp, args.max_exp + 1)]
-    head = (f"| {'family':22} | {'rules':>8} | {'engine':9} | {'load s':>7} | {'parse':>6} "
-            f"| {'ground':>6} | {'check':>6} | {'index s':>7} | {'reason s':>8} | {'total s':>7} "
-            f"| {'CPU s':>7} | {'peak MB':>7} |")
+    head = (f"| {'family':22} | {'rules':>8} | {'engine':9} | {'load':>7} | {'parse':>6} "
+            f"| {'ground':>6} | {'check':>6} | {'index':>7} | {'reason':>8} | {'CPU s':>7} "
+            f"| {'wall s':>7} | {'peak MB':>7} |")
     print(head)
     print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|", flush=True)
     failed: set[tuple[str, str]] = set()  # (row, engine) that timed out: larger sizes skipped
