@@ -6,11 +6,14 @@ section 2 live in :file:`ddl.lp` as program parts chosen by the semantics option
 program is stratified (every tag is a least fixpoint of monotone conditions), so each solve
 is pure propagation and yields one model.
 
-Multi-shot use: ``__init__`` grounds the theory and the meta-program once, with one
-``#external in(L)`` per literal over the theory's atoms.  :meth:`ClingoEngine.reason` only
-flips externals and solves.  :meth:`ClingoEngine.amend` adds the new rules as a fresh part
-and grounds the meta-program for the next step ``k`` (retiring step ``k-1`` by releasing
-its ``act`` external), never re-adding the theory's old facts.
+Multi-shot use: ``__init__`` grounds the theory and the meta-program once, with an
+``#external in(L)`` for every *open* literal: those of the lawset's declared inputs, and
+every literal a call has used as a fact so far.  Everything else is known at grounding time,
+so gringo evaluates most of the program while grounding (as a single-shot encoding with its
+facts would).  :meth:`ClingoEngine.reason` flips externals and solves; a call whose facts
+name a literal that is not open yet opens it and grounds afresh once.
+:meth:`ClingoEngine.amend` adds the new rules' facts and grounds afresh (a fresh control, so
+no retired step lingers in the solver).
 """
 
 from __future__ import annotations
@@ -93,9 +96,10 @@ class ClingoEngine:
         self._rules: list[GRule] = []
         self._rule_ids: dict[str, int] = {}
         self._elems: dict[tuple[str, int], int] = {}
-        self._step = -1
+        self._texts: list[str] = []  # the facts of the theory and of every amendment
         self._inputs: set[int] = set()  # literal ids whose in(L) is currently true
         self._cache: dict[clingo.Symbol, tuple] = {}
+        self._open: set[int] = set()  # literal ids with an in(L) external
         self._add(theory, first=True)
 
     def _parts(self) -> list[str]:
@@ -159,7 +163,6 @@ class ClingoEngine:
         last_lit = 2 * len(self._atom_ids) - 1
         if last_lit >= first_lit:
             out.append(f"lit({first_lit}..{last_lit}).")
-            out.append(f"#external in(L) : lit(L), L >= {first_lit}, L <= {last_lit}.")
             if self.semantics.well_founded:
                 out.append(
                     f"#external wn(T,L) : lit(L), L >= {first_lit}, L <= {last_lit}, "
@@ -168,25 +171,34 @@ class ClingoEngine:
         return "\n".join(out)
 
     def _add(self, theory: Theory, first: bool = False) -> None:
-        step = self._step + 1
-        part = f"theory{step}"
-        self._ctl.add(part, [], self._facts(theory))
-        k = [clingo.Number(step)]
-        meta = f"meta{step}"
-        self._ctl.add(meta, [], "".join(_instance(p, step) for p in self._parts()))
-        parts = [(part, []), (meta, [])]
-        if first:
-            parts.append(("show", []))
-        self._ctl.ground(parts)
-        if step > 0:
-            self._ctl.release_external(clingo.Function("act", [clingo.Number(step - 1)]))
-        self._ctl.assign_external(clingo.Function("act", k), True)
-        self._step = step
-        self._cache.clear()
+        self._texts.append(self._facts(theory))
+        for atom in theory.inputs:  # declared inputs: open from the start, both polarities
+            a = self._atom_ids[atom]
+            self._open.update((2 * a, 2 * a + 1))
         self.theory = theory if first else self.theory.merged(theory)
+        self._ground()
+
+    def _ground(self) -> None:
+        """A fresh control: every theory part, the open inputs as externals, the meta-program.
+
+        Only the literals in ``self._open`` get an ``#external in(L)``: everything else is a
+        fact or not at grounding time, so gringo evaluates most of the (stratified) program
+        while grounding, as a single-shot encoding does, instead of grounding every rule
+        symbolically.  ``reason`` opens more literals (and grounds again) when a call's facts
+        need them; the declared inputs of a lawset are open from the start."""
+        ctl = clingo.Control(["--warn=none"])
+        ctl.add("show", [], _SHOW)
+        ctl.add("theory", [], "\n".join(self._texts))
+        opened = "".join(f"open({lid}).\n" for lid in sorted(self._open))
+        ctl.add("inputs", [], opened + "#external in(L) : open(L).\n")
+        ctl.add("meta", [], "".join(_instance(p, 0) for p in self._parts()))
+        ctl.ground([("theory", []), ("inputs", []), ("meta", []), ("show", [])])
+        self._ctl = ctl
+        self._inputs = set()
+        self._cache.clear()
 
     def amend(self, theory: Theory) -> None:
-        """Insert ``theory``'s rules, superiority, conflicts and facts into the live engine."""
+        """Insert ``theory``'s rules, superiority, conflicts and facts (grounds afresh)."""
         self._add(theory)
 
     # -- solving --------------------------------------------------------------------------
@@ -235,6 +247,9 @@ class ClingoEngine:
                 unknown.append(f)
             else:
                 ids.add(2 * a + (1 if f.neg else 0))
+        if not ids <= self._open:
+            self._open |= ids
+            self._ground()
         self._set_inputs(ids)
         rows = self._solve()
         if self.semantics.well_founded:

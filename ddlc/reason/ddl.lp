@@ -1,15 +1,15 @@
 % ddl.lp -- a meta-encoding of Defeasible Deontic Logic (ddl-semantics.md, section 2).
 %
-% The theory arrives as facts (written by ddlc/reason/asp.py, one part per amendment):
+% The theory arrives as facts (written by ddlc/reason/asp.py, one text per amendment):
 %   lit(L)            every literal; literal 2a is atom a, 2a+1 its complement
 %   rule(R,K,M)       K in {s,d,f} (strict, defeasible, defeater), M in {n,o,p} (no mode, O, P)
 %   head(R,I,L)       the I-th element of R's head (I > 1 only in a compensation chain)
 %   body(R,E)         R has body element E;  elem(E,T,L) with T in {l,o,p,no,np}:
 %                     l = plain L, o = [O]L, p = [P]L, no = ~[O]L, np = ~[P]L
 %   sup(S,W)          S > W;   conflict(L,M)   declared conflict;   tfact(L)   theory fact
-%   #external in(L)   an input fact of one decision;   #external wn(T,L)   (well-founded loop)
+%   #external in(L)   an input fact of one decision (only open literals: asp.py);   #external wn(T,L)   (well-founded loop)
 %
-% The proof conditions are parts parameterised by the amendment step k.  Every tag is computed
+% The proof conditions are parts parameterised by k (asp.py always grounds k = 0).  Every tag is computed
 % as the least fixpoint of monotone conditions: the -tags are proofs of non-provability built
 % positively (a rule is discarded when a body element is refuted, never "not applicable"), so
 % the program is stratified, has exactly one answer set, and a literal in a loop gets neither
@@ -18,7 +18,7 @@
 % Tags: pD/mD  +D/-D,  pd/md  +d/-d,  pO/mO  +d/-d [O],  pP/mP  +d/-d [P],  pS/mS  +/- support.
 
 #program step(k).
-#external act(k).
+act(k).
 
 % Grounding: ddlc/reason/asp.py adds every part with k replaced by the step number (a plain
 % program, not a parameterised one: gringo grounds the recursive components of a parameterised
