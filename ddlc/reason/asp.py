@@ -100,6 +100,7 @@ class ClingoEngine:
         self._inputs: set[int] = set()  # literal ids whose in(L) is currently true
         self._cache: dict[clingo.Symbol, tuple] = {}
         self._open: set[int] = set()  # literal ids with an in(L) external
+        self._dlit: set[int] = set()  # literals with [O]/[P] tags computed by the encoding
         self._add(theory, first=True)
 
     def _parts(self) -> list[str]:
@@ -134,7 +135,11 @@ class ClingoEngine:
             self._rule_ids[r.id] = rid
             out.append(f"rule({rid},{_KIND[r.kind]},{_MODE[r.mode]}).")
             for i, h in enumerate(r.head, 1):
-                out.append(f"head({rid},{i},{self._lit(h, new_atoms)}).")
+                lid = self._lit(h, new_atoms)
+                out.append(f"head({rid},{i},{lid}).")
+                if r.mode is not None and lid not in self._dlit:
+                    self._dlit.add(lid)
+                    out.append(f"dlit({lid}).")
             for b in r.body:
                 el = (_elem_type(b), self._lit(b.lit, new_atoms))
                 e = self._elems.get(el)
@@ -142,6 +147,9 @@ class ClingoEngine:
                     e = len(self._elems)
                     self._elems[el] = e
                     out.append(f"elem({e},{el[0]},{el[1]}).")
+                    if el[0] != "l" and el[1] not in self._dlit:
+                        self._dlit.add(el[1])
+                        out.append(f"dlit({el[1]}).")
                 out.append(f"body({rid},{e}).")
         for s, w in theory.superiority:
             if s not in self._rule_ids or w not in self._rule_ids:
@@ -284,7 +292,14 @@ class ClingoEngine:
             elif row[0] != "unf":
                 tag, m, lid = row
                 tags[m].setdefault(lid, set()).add(tag)
+        minus = frozenset({"-d"})
+        dlit = self._dlit
         proved: dict[str, frozenset[str]] = {}
+        for m in (1, 2):  # no O- or P-rule for it and in no modal body: -d [O] and -d [P]
+            keys = self._keys[m]
+            for lid in range(len(keys)):
+                if lid not in dlit:
+                    proved[keys[lid]] = minus
         for m in range(3):
             keys = self._keys[m]
             for lid, ts in tags[m].items():

@@ -2,6 +2,9 @@
 %
 % The theory arrives as facts (written by ddlc/reason/asp.py, one text per amendment):
 %   lit(L)            every literal; literal 2a is atom a, 2a+1 its complement
+%   dlit(L)           a literal whose [O]/[P] tags are computed here: a head of an O- or
+%                     P-rule, or in a modal body element; every other literal is -d [O]
+%                     and -d [P] (no rule for it), which asp.py adds without grounding
 %   rule(R,K,M)       K in {s,d,f} (strict, defeasible, defeater), M in {n,o,p} (no mode, O, P)
 %   head(R,I,L)       the I-th element of R's head (I > 1 only in a compensation chain)
 %   body(R,E)         R has body element E;  elem(E,T,L) with T in {l,o,p,no,np}:
@@ -118,7 +121,7 @@ lostS(k,R,L) :- rsd(k,R,L), usupI(k,R,1).
 lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
 
 pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : sup(S,R), atto(k,S,J,Q).
-mSO(k,Q) :- lit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
+mSO(k,Q) :- dlit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), usupI(k,R,I).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), sup(S,R), appI(k,S,J).
 
@@ -145,7 +148,7 @@ pO(k,Q) :- supO(k,Q), beatO(k,S,J,Q) : atto(k,S,J,Q).
 supO(k,Q) :- ro(k,R,I,Q), appI(k,R,I).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), adeadI(k,S,J).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
-mO(k,Q) :- lit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
+mO(k,Q) :- dlit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
 mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
 why(k,o,Q,R) :- ro(k,R,I,Q), appI(k,R,I), pO(k,Q).
 
@@ -173,7 +176,7 @@ why(k,d,L,R) :- win(k,R,L), not pD(k,L).
 % Deontic layer without team defeat.
 pO(k,Q) :- winO(k,R,Q).
 winO(k,R,Q) :- ro(k,R,I,Q), appI(k,R,I), adeadI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
-mO(k,Q) :- lit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
+mO(k,Q) :- dlit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
 loseO(k,R,I,Q) :- ro(k,R,I,Q), discI(k,R,I).
 loseO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
 why(k,o,Q,R) :- winO(k,R,Q).
@@ -215,8 +218,8 @@ possP(k,Q) :- possO(k,Q).
 
 unf(k,dD,L) :- lit(L), act(k), not possD(k,L), not mD(k,L).
 unf(k,d,L)  :- lit(L), act(k), not possd(k,L), not md(k,L).
-unf(k,o,L)  :- lit(L), act(k), not possO(k,L), not mO(k,L).
-unf(k,p,L)  :- lit(L), act(k), not possP(k,L), not mP(k,L).
+unf(k,o,L)  :- dlit(L), act(k), not possO(k,L), not mO(k,L).
+unf(k,p,L)  :- dlit(L), act(k), not possP(k,L), not mP(k,L).
 
 #program wf_team(k).
 possd(k,L) :- possup(k,L), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
