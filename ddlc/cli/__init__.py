@@ -22,6 +22,7 @@ COMMAND_MODULES = (
     "run_cmd",  # sim run
     "demo",  # demo
     "sweep_cmd",  # calibrate, sweep, reproduce
+    "wm_cmd",  # wm train, wm eval
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")
