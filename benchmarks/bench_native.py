@@ -81,11 +81,13 @@ def one_family(family: str, rules: int, sem: dict) -> dict:
     theory = families.build(family, *params)
     t1, c1 = time.perf_counter(), time.process_time()
     engine = NativeEngine(theory, Semantics(**sem))
-    t2 = time.perf_counter()
+    t2, c2 = time.perf_counter(), time.process_time()
     concl = engine.reason([])
     t3, c3 = time.perf_counter(), time.process_time()
     return {
         "cpu_s": c3 - c1,
+        "index_cpu_s": c2 - c1,
+        "reason_cpu_s": c3 - c2,
         "params": list(params),
         "rules": len(theory.rules),
         "build_s": t1 - t0,
@@ -124,7 +126,7 @@ def main() -> None:
     print("\n## paper lawset (one deontic decision, fresh random facts each call)\n")
     print(f"ground rules {p['rules']}, keys {p['keys']}, index {p['index_ms']:.2f} ms")
     print(f"NativeEngine.reason: median {p['median_ms']:.3f} ms, p90 {p['p90_ms']:.3f} ms "
-          f"over {p['calls']} calls (target <= 0.1 ms)")
+          f"over {p['calls']} calls (target <= 0.05 ms)")
     print(f"Reasoner.reason (facts as text, parsed): median {p['median_text_ms']:.3f} ms")
     if args.paper_only:
         return
