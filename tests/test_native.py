@@ -336,6 +336,10 @@ def test_amend_inserts_r11() -> None:
         ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")).theory)).reason(
         [GLit.of(f) for f in facts])
     assert fresh.proved == after.proved
+    # a result taken before the amendment still reads the theory it was computed on
+    again = Reasoner(paper()).reason(facts)
+    assert dict(before.proved) == dict(again.proved) and dict(before.rules) == dict(again.rules)
+    assert before.tags("[O]~in_cell(4)") == again.tags("[O]~in_cell(4)")
     with pytest.raises(ValueError):
         r.amend(ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl")))
 
@@ -478,3 +482,18 @@ def test_explain_without_team_defeat_names_the_single_winner() -> None:
     ex = Reasoner(t, team_defeat=False).reason().explain("p")
     assert ex.status == "proved" and ex.root.children[0].claim == "r1"
     assert all(n.why == "by r1" for n in ex.root.children if n.role == "attacker")
+
+
+def test_lazy_result_reads_like_the_dict_it_replaces() -> None:
+    # lookups read the slot arrays; iteration, ==, len, pickling give the plain dict
+    import pickle
+
+    c = Reasoner(paper()).reason(PAPER_BASE + ["sign(green)", "in_cell(1)", "occupies(1)"])
+    plain = dict(c.proved.items())
+    assert c.proved == plain and plain == c.proved and len(c.proved) == len(plain)
+    for k, tags in plain.items():
+        assert c.proved[k] == tags and c.proved.get(k) == tags and k in c.proved
+    assert c.proved.get("[O]nowhere") is None and "nowhere" not in c.proved
+    rules = dict(c.rules.items())
+    assert all(c.rules.get(k) == v for k, v in rules.items()) and ("+d", "nowhere") not in c.rules
+    assert pickle.loads(pickle.dumps(c.proved)) == plain

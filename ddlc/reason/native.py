@@ -296,7 +296,6 @@ class NativeEngine:
                     mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
                                     [m * L + OB for m in opps]))
         self._atoms = atoms
-        self._aid: dict[str, int] | None = None  # rebuilt on the first call with facts
         nl = 2 * len(atoms)
         S = nl * L
         self._nl, self._S = nl, S
@@ -419,7 +418,8 @@ class NativeEngine:
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
         self._theory_facts = [lid(f) for f in theory.facts]
         self._labels = [theory.rules[ri].label for ri in inst_rule]
-        self._keys: list[str] | None = None
+        # what results read, fixed for this build (an amend builds a new one)
+        self._keyspace = _Keys(atoms, L, nl, self._dslots, self._labels)
 
     # ------------------------------------------------------------------ propagation state
     def _fresh_state(self) -> State:
@@ -501,9 +501,7 @@ class NativeEngine:
         call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
         base = self._base
         s = base.copy()
-        aid = self._aid
-        if aid is None:
-            aid = self._aid = {a: i for i, a in enumerate(self._atoms)}
+        aid = self._keyspace.aid()
         L = self._L
         status = s.status
         unknown: list[GLit] = []
@@ -1018,41 +1016,11 @@ class NativeEngine:
     # ------------------------------------------------------------------ results
     def keys(self) -> list[str]:
         """``conclusions.all_keys(theory)``, computed once."""
-        if self._keys is None:
-            atoms = self._atoms
-            plain = [x for a in atoms for x in (a, "~" + a)]
-            self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
-        return self._keys
-
-    def _codes(self, status: np.ndarray) -> np.ndarray:
-        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
-        Dsl = self._dslots
-        return np.concatenate([status[Dsl] * 3 + status[Dsl + DF], status[Dsl + OB] + 16,
-                               status[Dsl + PE] + 16])
-
-    def _key_of(self, text: str) -> tuple[int, int, bool] | None:
-        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
-        modal = text[:1] == "["
-        layer = DF
-        if modal:
-            head = text[:3]
-            if head == "[O]":
-                layer = OB
-            elif head == "[P]":
-                layer = PE
-            else:
-                return None
-            text = text[3:]
-        neg = text[:1] == "~"
-        aid = self._aid
-        if aid is None:
-            aid = self._aid = {a: i for i, a in enumerate(self._atoms)}
-        a = aid.get(text[1:] if neg else text)
-        return None if a is None else (2 * a + neg, layer, modal)
+        return self._keyspace.keys()
 
     def _conclusions(self, s: State, unknown: list[GLit]) -> Conclusions:
         """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
-        result = _Final(self, s.status, s.proved_by)
+        result = _Final(self._keyspace, s.status, s.proved_by)
         del s
         extra = {str(f): _PLAIN_TAGS[4] for f in unknown}
         from ddlc.reason.explain import explain
@@ -1067,14 +1035,64 @@ class NativeEngine:
         )
 
 
+class _Keys:
+    """How one build of the engine names its slots: atoms, layers, rule labels (read by the
+    results of every call on that build; an ``amend`` makes a new one, so older results stay
+    right)."""
+
+    __slots__ = ("atoms", "L", "nl", "dslots", "labels", "_aid", "_keys")
+
+    def __init__(self, atoms: list[str], L: int, nl: int, dslots: np.ndarray,
+                 labels: list[str]) -> None:
+        self.atoms, self.L, self.nl, self.dslots, self.labels = atoms, L, nl, dslots, labels
+        self._aid: dict[str, int] | None = None
+        self._keys: list[str] | None = None
+
+    def aid(self) -> dict[str, int]:
+        """Atom text -> atom id (built on first use)."""
+        if self._aid is None:
+            self._aid = {a: i for i, a in enumerate(self.atoms)}
+        return self._aid
+
+    def keys(self) -> list[str]:
+        """``conclusions.all_keys(theory)``, computed once."""
+        if self._keys is None:
+            plain = [x for a in self.atoms for x in (a, "~" + a)]
+            self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
+        return self._keys
+
+    def codes(self, status: np.ndarray) -> np.ndarray:
+        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
+        Dsl = self.dslots
+        return np.concatenate([status[Dsl] * 3 + status[Dsl + DF], status[Dsl + OB] + 16,
+                               status[Dsl + PE] + 16])
+
+    def key_of(self, text: str) -> tuple[int, int, bool] | None:
+        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
+        modal = text[:1] == "["
+        layer = DF
+        if modal:
+            head = text[:3]
+            if head == "[O]":
+                layer = OB
+            elif head == "[P]":
+                layer = PE
+            else:
+                return None
+            text = text[3:]
+        neg = text[:1] == "~"
+        a = self.aid().get(text[1:] if neg else text)
+        return None if a is None else (2 * a + neg, layer, modal)
+
+
 class _Final:
-    """The final slot states of one call and the engine that reads them (shared by the two
-    lazy mappings of one :class:`Conclusions`)."""
+    """The final slot states of one call and the key space that names them (shared by the
+    two lazy mappings of one :class:`Conclusions`)."""
 
     __slots__ = ("engine", "status", "proved_by")
 
-    def __init__(self, engine: NativeEngine, status: bytearray, proved_by: array) -> None:
-        self.engine, self.status, self.proved_by = engine, status, proved_by
+    def __init__(self, keyspace: _Keys, status: bytearray, proved_by: array) -> None:
+        self.engine, self.status, self.proved_by = keyspace, status, proved_by
 
 
 class LazyProved(Mapping):
@@ -1094,11 +1112,11 @@ class LazyProved(Mapping):
 
     def _code(self, k: str) -> int:
         e = self._r.engine
-        loc = e._key_of(k)
+        loc = e.key_of(k)
         if loc is None:
             return -1
         li, layer, modal = loc
-        status, base = self._r.status, li * e._L
+        status, base = self._r.status, li * e.L
         return 16 + status[base + layer] if modal else status[base] * 3 + status[base + DF]
 
     def __getitem__(self, k: str) -> frozenset[str]:
@@ -1122,7 +1140,7 @@ class LazyProved(Mapping):
         """The plain dict (built on first use, then kept)."""
         if self._dict is None:
             e = self._r.engine
-            codes = e._codes(_u8(self._r.status)).tolist()
+            codes = e.codes(_u8(self._r.status)).tolist()
             d = dict(compress(zip(e.keys(), map(_TAGS.__getitem__, codes), strict=True),
                               map(_DECIDED.__getitem__, codes)))
             d.update(self._extra)
@@ -1162,7 +1180,7 @@ class LazyRules(Mapping):
     def _label(self, tk: tuple[str, str]) -> str | None:
         tag, k = tk
         e = self._r.engine
-        loc = e._key_of(k)
+        loc = e.key_of(k)
         if loc is None:
             return None
         li, layer, modal = loc
@@ -1170,11 +1188,11 @@ class LazyRules(Mapping):
             layer = D
         elif tag != "+d":
             return None
-        X = li * e._L + layer
+        X = li * e.L + layer
         if self._r.status[X] != 1:
             return None
         r = self._r.proved_by[X]
-        return e._labels[r] if r >= 0 else None
+        return e.labels[r] if r >= 0 else None
 
     def __getitem__(self, tk: tuple[str, str]) -> str:
         lab = self._label(tk)
@@ -1192,7 +1210,7 @@ class LazyRules(Mapping):
     def materialise(self) -> dict[tuple[str, str], str]:
         if self._dict is None:
             e = self._r.engine
-            L, nl = e._L, e._nl
+            L, nl = e.L, e.nl
             status = _u8(self._r.status)
             byv = _i32(self._r.proved_by)
             pl = np.nonzero((status == 1) & (byv >= 0))[0]
@@ -1201,7 +1219,7 @@ class LazyRules(Mapping):
             lay = lay[lay <= PE]
             kidx = (pl // L + nl * np.maximum(lay - 1, 0)).tolist()
             definite = (lay == D).tolist()
-            keys, labels = e.keys(), e._labels
+            keys, labels = e.keys(), e.labels
             self._dict = {("+D" if dd else "+d", keys[k]): labels[r]
                           for dd, k, r in zip(definite, kidx, byv[pl].tolist(), strict=True)}
         return self._dict
