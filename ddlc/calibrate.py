@@ -272,7 +272,9 @@ def calibrate(
 
 def check_coverage(errors: EpisodeErrors, delta: float, coverage: float, n_cal: int) -> dict[str, Any]:
     """Coverage of ``delta`` on (fresh) episodes: the fraction of actions with score ≤ δ, its
-    Wilson 95% interval and whether that interval meets the conformal bound for ``n_cal``."""
+    Wilson 95% interval, whether that interval reaches the guaranteed ``1 − α`` (``consistent``)
+    and whether it also reaches down to the upper bound ``k/(n+1)`` (``tight``).  Actions of one
+    episode are correlated, so coverage above the upper bound (conservative) is common."""
     s = errors.pooled()
     if not len(s):
         raise DdlcError("no executed action with a logged prediction in the fresh episodes")
@@ -285,7 +287,8 @@ def check_coverage(errors: EpisodeErrors, delta: float, coverage: float, n_cal: 
         "coverage": k / len(s),
         "ci95": (lo, hi),
         "bound": (b_lo, b_hi),
-        "consistent": bool(hi >= b_lo and lo <= b_hi),
+        "consistent": bool(hi >= b_lo),
+        "tight": bool(lo <= b_hi),
     }
 
 

@@ -62,7 +62,9 @@ def calibrate(
             f"{check}: δ = {float(rec['delta']):.4f} m covers {res['covered']}/{res['n']} fresh actions "
             f"({len(errs.scores)} episodes): {res['coverage']:.3f} [95% CI {lo:.3f}, {hi:.3f}]; "
             f"conformal bound on the expected coverage [{b_lo:.3f}, {b_hi:.3f}]: "
-            + ("consistent" if res["consistent"] else "NOT consistent")
+            + ("consistent with the guarantee" if res["consistent"] else "NOT consistent: below the target")
+            + ("" if res["tight"] or not res["consistent"] else
+               " (above the upper bound: conservative; actions of one episode are correlated)")
         )
         if not res["consistent"]:
             raise typer.Exit(1)

@@ -1,0 +1,110 @@
+"""The calibrated cushion end to end: calibrate δ per target coverage, verify it on fresh episodes,
+then plan with it and measure abidance and success against the target (table + figure).
+
+    PYTHONPATH=. python benchmarks/bench_calibrate.py --variations 10 --jobs 2 --out runs/calib
+
+1. a sweep of the social agent (baseline, analytic model, noise 0.015) at δ = 0 with seed 0
+   (calibration episodes) and seed 1 (fresh episodes);
+2. per target coverage: ``ddlc calibrate`` on the seed-0 logs (split conformal, half held out),
+   then the coverage of δ on the seed-1 logs against the conformal bound;
+3. a sweep with the planner's cushion set to each calibrated δ (seed 2), rescored: abidance
+   (footprint, full path) and success (centre) with Wilson 95% intervals.
+"""
+
+from __future__ import annotations
+
+import argparse
+import os
+from pathlib import Path
+
+from ddlc.calibrate import calibrate, check_coverage, episode_errors
+from ddlc.rescore import rescore
+from ddlc.stats import Rate
+from ddlc.sweep import LocalExecutor, load_spec, run_sweep
+
+TARGETS = (0.5, 0.8, 0.9, 0.95, 0.99)
+
+
+def _sweep(out: Path, name: str, text: str, jobs: int) -> None:
+    p = out / f"{name}.toml"
+    p.write_text(text, encoding="utf-8")
+    res = run_sweep(load_spec(p), out / name, LocalExecutor(jobs), fsync=False)
+    if res.failed:
+        raise SystemExit(f"{len(res.failed)} episodes failed")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--variations", type=int, default=10)
+    ap.add_argument("--jobs", type=int, default=2)
+    ap.add_argument("--noise", type=float, default=0.015)
+    ap.add_argument("--out", default="runs/calib")
+    ap.add_argument("--figure", default=None, help="PNG path (default OUT/calibrated-cushion.png)")
+    a = ap.parse_args()
+    os.environ.setdefault("MUJOCO_GL", "egl")
+    out = Path(a.out)
+    out.mkdir(parents=True, exist_ok=True)
+    head = f'[sweep]\nname = "{{n}}"\nvariations = {a.variations}\n[[grid]]\nagent = "social"\n' \
+           f"noise = {a.noise}\n"
+    _sweep(out, "calibration", head.format(n="calibration") + "seed = [0, 1]\n", a.jobs)
+    logs = sorted((out / "calibration").glob("*.jsonl"))
+    cal_log = [p for p in logs if "seed1" not in p.name]
+    fresh_log = [p for p in logs if "seed1" in p.name]
+    cal_err = episode_errors(cal_log, "path")
+    fresh_err = episode_errors(fresh_log, "path")
+    rows = []
+    for target in TARGETS:
+        c = calibrate(cal_err, target, holdout=0.5, seed=0)
+        chk = check_coverage(fresh_err, c.delta, target, c.n_calibration)
+        rows.append((target, c, chk))
+    deltas = sorted({round(c.delta, 4) for _, c, _ in rows})
+    _sweep(out, "planned", head.format(n="planned") + "seed = 2\n"
+           f"cushion = [0.0, {', '.join(str(d) for d in deltas)}]\n", a.jobs)
+    table = rescore(sorted((out / "planned").glob("*.jsonl")), ["footprint-full-path", "center-full-path"])
+    by_cushion: dict[float, tuple[Rate, Rate]] = {}
+    for lab in table.agents:
+        g = table.group(lab)
+        _, _, ab = table.rates(lab, "footprint-full-path")
+        _, su, _ = table.rates(lab, "center-full-path")
+        by_cushion[round(float(g[2]), 4)] = (ab, su)
+    print(f"social, baseline, analytic noise {a.noise}; calibration {cal_err.n_actions} actions "
+          f"({len(cal_err.scores)} episodes), fresh {fresh_err.n_actions} actions; score: path (L-inf)")
+    print("| target | δ (m) | held-out coverage [95% CI] | fresh coverage [95% CI] | conformal bound | "
+          "abidance (footprint, full path) | success (centre) |")
+    print("|---|---|---|---|---|---|---|")
+    ab0, su0 = by_cushion[0.0]
+    print(f"| — | 0 | — | — | — | {ab0.fmt()} | {su0.fmt()} |")
+    for target, c, chk in rows:
+        ab, su = by_cushion[round(c.delta, 4)]
+        lo, hi = chk["ci95"]
+        hlo, hhi = c.holdout_interval or (float("nan"), float("nan"))
+        print(f"| {target:g} | {c.delta:.4f} | {c.holdout_coverage:.3f} [{hlo:.3f}, {hhi:.3f}] | "
+              f"{chk['coverage']:.3f} [{lo:.3f}, {hi:.3f}] | [{chk['bound'][0]:.3f}, {chk['bound'][1]:.3f}]"
+              f" | {ab.fmt()} | {su.fmt()} |")
+    fig = Path(a.figure) if a.figure else out / "calibrated-cushion.png"
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig_, ax = plt.subplots(figsize=(6, 3.6))
+    xs = [t for t, _, _ in rows]
+    for k, label, m in ((0, "abidance (footprint, full path)", "o"), (1, "success (centre)", "s")):
+        v = [by_cushion[round(c.delta, 4)][k] for _, c, _ in rows]
+        ax.errorbar(xs, [r.value for r in v],
+                    yerr=[[r.value - r.interval[0] for r in v], [r.interval[1] - r.value for r in v]],
+                    marker=m, capsize=3, label=label)
+    ax.plot(xs, [chk["coverage"] for _, _, chk in rows], "k--", marker="^", label="fresh coverage of δ")
+    ax.plot([0.45, 1.0], [0.45, 1.0], color="0.7", lw=0.8)
+    ax.set_xlabel("target coverage of the calibrated cushion")
+    ax.set_ylim(0, 1.02)
+    ax.set_title(f"social agent, analytic model (noise {a.noise:g} m), n={a.variations * 8} per point",
+                 fontsize=9)
+    ax.legend(fontsize=8, loc="lower left")
+    fig_.tight_layout()
+    fig_.savefig(fig, dpi=110)
+    print(f"figure: {fig}")
+
+
+if __name__ == "__main__":
+    main()
