@@ -1,7 +1,8 @@
 """Sweeps: a grid of ``sim run`` units, run on a local process pool or on Ray, resumable.
 
 A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its list-valued
-axes (agent, scenario/experiment, model, interp, cushion, noise, lambda, seed) and its scalar
+axes (agent, scenario or experiment, world, lawset, model, interp, cushion, noise, lambda, seed)
+and its scalar
 settings (tasks, variations, samples, strokes, max_steps, horizon, engine).  Every point of the
 product is a *unit*: one run configuration, whose key (the planner's ``RunConfig`` key, the one
 ``ddlc rescore`` groups by) names its log ``DIR/<agent>-<experiment>[-key].jsonl``.  Units of
@@ -35,8 +36,10 @@ EXECUTORS = ("local", "ray")
 #: Axis keys of a grid (a list is an axis, a scalar a fixed value); spec name -> adapter name.
 AXES = {
     "agent": "agent",
-    "scenario": "experiment",
+    "scenario": "scenario",
     "experiment": "experiment",
+    "world": "world",
+    "lawset": "lawset",
     "model": "model",
     "interp": "interp",
     "cushion": "cushion",
@@ -66,12 +69,14 @@ def unit_key(cfg: Any) -> tuple[str, str]:
     return cfg.file_name(), cfg.key()
 
 
-def episode_specs(cfg: Any, tasks: str | None, variations: int) -> list[tuple[str, Any]]:
-    """(episode id, episode spec) for every task x variation of a unit."""
+def episode_specs(cfg: Any, tasks: str | None, variations: int | None) -> list[tuple[str, Any]]:
+    """(episode id, episode spec) for every task x variation of a unit (``all`` tasks and no
+    ``variations``: the scenario's task set)."""
     from ddlc.plan.experiment import make_specs, parse_tasks
     from ddlc.world import load_world
 
-    specs = make_specs(parse_tasks(tasks, load_world(cfg.world)), variations)
+    sc = cfg.spec()
+    specs = make_specs(parse_tasks(tasks, load_world(sc.world), sc), variations or sc.tasks.variations)
     return [(s.episode_id(cfg), s) for s in specs]
 
 
@@ -245,8 +250,8 @@ def _expand(p: Path, gi: int, g: Any, sw: dict[str, Any]) -> Iterator[dict[str, 
             raise _err(p, f"{where}.tasks", "empty axis: give at least one task")
         tasks = ",".join(str(t) for t in tasks)
     fixed["tasks"] = str(tasks)
-    var = fixed.get("variations", sw.get("variations", 50))
-    if isinstance(var, bool) or not isinstance(var, int) or var < 1:
+    var = fixed.get("variations", sw.get("variations"))
+    if var is not None and (isinstance(var, bool) or not isinstance(var, int) or var < 1):
         raise _err(p, f"{where}.variations", f"expected an integer >= 1, got {var!r}")
     fixed["variations"] = var
     fixed.pop("name", None)

@@ -53,7 +53,7 @@ cushion = [0.0, 0.04]
 seed = [0, 1]
 [[grid]]
 agent = "social"
-experiment = "insertion"
+scenario = "paper-insertion"
 [[grid]]
 agent = "social"
 cushion = 0.04
@@ -90,6 +90,9 @@ num_cpus = 2
         ("[sweep]\nname = 'x'", "grid", "at least one [[grid]]"),
         ('[[grid]]\nagent = "social"\nsamples = [1, 2]', "grid[0].samples", "a setting"),
         ('[[grid]]\nagent = "social"\nexperiment = "party"', "grid[0]", "unknown experiment"),
+        ('[[grid]]\nagent = "social"\nscenario = ["paper-baseline", "party"]', "grid[0]", "party"),
+        ('[[grid]]\nagent = "social"\nscenario = "paper-baseline"\nexperiment = "baseline"',
+         "grid[0].scenario", "not both"),
         ('[[grid]]\nagent = "social"\ntasks = "0-4-9"', "grid[0].tasks", "--tasks"),
         ('[[grid]]\nagent = "social"\nvariations = 0', "grid[0].variations", "integer >= 1"),
         ('[[grid]]\nagent = "social"\n[resources]\ngpu = 1', "resources.gpu", "unknown key"),
