@@ -198,16 +198,14 @@ def grounding_rows(audit: AuditTable) -> Rows:
 
 def perception_rows(audit: AuditTable) -> Rows:
     """|perceived - true| centre per decision beside the prediction error per executed action."""
-    header = ["agent", "decisions", "perception mean", "median", "p90", "p99", "prediction mean",
-              "median", "p90", "p99"]
+    header = ["agent", "decisions", "perceived mean", "p90", "predicted mean", "p90"]
     rows = []
     for a in [*audit.agents, None]:
         p, g = audit.perception_error(a), audit.grounding(a)
         if not p["n"]:
             continue
-        rows.append([a or "pooled", str(p["n"])]
-                    + [f"{p[k]:.4f}" for k in ("mean", "median", "p90", "p99")]
-                    + ([f"{g[k]:.4f}" for k in ("mean", "median", "p90", "p99")] if g["n"] else ["—"] * 4))
+        rows.append([a or "pooled", str(p["n"]), f"{p['mean']:.4f}", f"{p['p90']:.4f}"]
+                    + ([f"{g['mean']:.4f}", f"{g['p90']:.4f}"] if g["n"] else ["—", "—"]))
     return header, rows
 
 

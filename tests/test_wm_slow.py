@@ -29,8 +29,8 @@ def test_train_small_model_from_scratch(tmp_path):
     assert m["sign_accuracy"] >= SLOW_BOUNDS["sign"]
 
 
-#: Measured with this recipe (docs/world-model.md), times 2-3.
-SLOW_BOUNDS = {"encoded": 0.015, "step1": 0.018, "cell": 0.85, "sign": 0.9}
+#: Measured with this recipe (08:06, held out: encoded 3.1 mm, 1-step 6.5 mm, cell 0.95, sign 1.0), x 2-3.
+SLOW_BOUNDS = {"encoded": 0.009, "step1": 0.018, "cell": 0.85, "sign": 0.95}
 
 
 def test_closed_loop_realistic_agent_on_the_learned_model():
