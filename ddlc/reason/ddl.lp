@@ -1,15 +1,18 @@
 % ddl.lp -- a meta-encoding of Defeasible Deontic Logic (ddl-semantics.md, section 2).
 %
-% The theory arrives as facts (written by ddlc/reason/asp.py, one part per amendment):
+% The theory arrives as facts (written by ddlc/reason/asp.py, one text per amendment):
 %   lit(L)            every literal; literal 2a is atom a, 2a+1 its complement
+%   dlit(L)           a literal whose [O]/[P] tags are computed here: a head of an O- or
+%                     P-rule, or in a modal body element; every other literal is -d [O]
+%                     and -d [P] (no rule for it), which asp.py adds without grounding
 %   rule(R,K,M)       K in {s,d,f} (strict, defeasible, defeater), M in {n,o,p} (no mode, O, P)
 %   head(R,I,L)       the I-th element of R's head (I > 1 only in a compensation chain)
 %   body(R,E)         R has body element E;  elem(E,T,L) with T in {l,o,p,no,np}:
 %                     l = plain L, o = [O]L, p = [P]L, no = ~[O]L, np = ~[P]L
 %   sup(S,W)          S > W;   conflict(L,M)   declared conflict;   tfact(L)   theory fact
-%   #external in(L)   an input fact of one decision;   #external wn(T,L)   (well-founded loop)
+%   #external in(L)   an input fact of one decision (only open literals: asp.py);   #external wn(T,L)   (well-founded loop)
 %
-% The proof conditions are parts parameterised by the amendment step k.  Every tag is computed
+% The proof conditions are parts parameterised by k (asp.py always grounds k = 0).  Every tag is computed
 % as the least fixpoint of monotone conditions: the -tags are proofs of non-provability built
 % positively (a rule is discarded when a body element is refuted, never "not applicable"), so
 % the program is stratified, has exactly one answer set, and a literal in a loop gets neither
@@ -18,21 +21,11 @@
 % Tags: pD/mD  +D/-D,  pd/md  +d/-d,  pO/mO  +d/-d [O],  pP/mP  +d/-d [P],  pS/mS  +/- support.
 
 #program step(k).
-#external act(k).
+act(k).
 
-% Grounding aid: seed(k) is an external that is released (false for ever) right after the step
-% is grounded.  It hands the grounder the whole domain of every tag up front, so the recursive
-% component converges in a few rounds instead of one round per derivation level (a chain of
-% n rules otherwise costs O(n^2) and more to ground).  It never changes a conclusion.
-#external seed(k).
-pD(k,L) :- lit(L), seed(k).     mD(k,L) :- lit(L), seed(k).
-pd(k,L) :- lit(L), seed(k).     md(k,L) :- lit(L), seed(k).
-pO(k,L) :- lit(L), seed(k).     mO(k,L) :- lit(L), seed(k).
-pP(k,L) :- lit(L), seed(k).     mP(k,L) :- lit(L), seed(k).
-ok(k,E) :- elem(E,_,_), seed(k).  ko(k,E) :- elem(E,_,_), seed(k).
-app(k,R) :- rule(R,_,_), seed(k).  disc(k,R) :- rule(R,_,_), seed(k).
-okD(k,E) :- elem(E,_,_), seed(k).  koD(k,E) :- elem(E,_,_), seed(k).
-discD(k,R) :- rule(R,_,_), seed(k).
+% Grounding: ddlc/reason/asp.py adds every part with k replaced by the step number (a plain
+% program, not a parameterised one: gringo grounds the recursive components of a parameterised
+% part far more slowly, superlinearly on chain-strict and mix).
 
 % --- static relations of the whole (amended) theory: facts at grounding time -----------------
 cmp(k,L,L+1) :- lit(L), L \ 2 = 0.
@@ -104,9 +97,6 @@ aliveI(k,S,J) :- appI(k,S,J).
 % [O] and [P] alike (pSO/mSO, pSP/mSP; +SO q gives +SP q, -SP q needs -SO q).  A rule is
 % supported (at index I) when its plain and positive modal body elements (and, in a chain,
 % [O]c_j and ~c_j for j < I) are +S; a negated modal element ~[O]a counts as proved/refuted.
-pS(k,L) :- lit(L), seed(k).     mS(k,L) :- lit(L), seed(k).
-pSO(k,L) :- lit(L), seed(k).    mSO(k,L) :- lit(L), seed(k).
-pSP(k,L) :- lit(L), seed(k).    mSP(k,L) :- lit(L), seed(k).
 okS(k,E) :- elem(E,l,L), pS(k,L).
 okS(k,E) :- elem(E,o,L), pSO(k,L).
 okS(k,E) :- elem(E,p,L), pSP(k,L).
@@ -131,7 +121,7 @@ lostS(k,R,L) :- rsd(k,R,L), usupI(k,R,1).
 lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
 
 pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : sup(S,R), atto(k,S,J,Q).
-mSO(k,Q) :- lit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
+mSO(k,Q) :- dlit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), usupI(k,R,I).
 lostSO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), sup(S,R), appI(k,S,J).
 
@@ -158,7 +148,7 @@ pO(k,Q) :- supO(k,Q), beatO(k,S,J,Q) : atto(k,S,J,Q).
 supO(k,Q) :- ro(k,R,I,Q), appI(k,R,I).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), adeadI(k,S,J).
 beatO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
-mO(k,Q) :- lit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
+mO(k,Q) :- dlit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
 mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
 why(k,o,Q,R) :- ro(k,R,I,Q), appI(k,R,I), pO(k,Q).
 
@@ -186,7 +176,7 @@ why(k,d,L,R) :- win(k,R,L), not pD(k,L).
 % Deontic layer without team defeat.
 pO(k,Q) :- winO(k,R,Q).
 winO(k,R,Q) :- ro(k,R,I,Q), appI(k,R,I), adeadI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
-mO(k,Q) :- lit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
+mO(k,Q) :- dlit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
 loseO(k,R,I,Q) :- ro(k,R,I,Q), discI(k,R,I).
 loseO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
 why(k,o,Q,R) :- winO(k,R,Q).
@@ -209,8 +199,6 @@ md(k,L) :- act(k), wn(d,L).
 mO(k,L) :- act(k), wn(o,L).
 mP(k,L) :- act(k), wn(p,L).
 
-possD(k,L) :- lit(L), seed(k).  possd(k,L) :- lit(L), seed(k).
-possO(k,L) :- lit(L), seed(k).  possP(k,L) :- lit(L), seed(k).
 possD(k,L) :- fact(k,L).
 possD(k,L) :- rs(k,R,L), act(k), epD(k,E) : body(R,E).
 epD(k,E) :- elem(E,l,L), possD(k,L).
@@ -230,8 +218,8 @@ possP(k,Q) :- possO(k,Q).
 
 unf(k,dD,L) :- lit(L), act(k), not possD(k,L), not mD(k,L).
 unf(k,d,L)  :- lit(L), act(k), not possd(k,L), not md(k,L).
-unf(k,o,L)  :- lit(L), act(k), not possO(k,L), not mO(k,L).
-unf(k,p,L)  :- lit(L), act(k), not possP(k,L), not mP(k,L).
+unf(k,o,L)  :- dlit(L), act(k), not possO(k,L), not mO(k,L).
+unf(k,p,L)  :- dlit(L), act(k), not possP(k,L), not mP(k,L).
 
 #program wf_team(k).
 possd(k,L) :- possup(k,L), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
