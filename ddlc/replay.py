@@ -302,7 +302,10 @@ class LawBook:
             raise DdlcError(f"cannot build reasoner: {e}", where=where) from None
         refs = {(a.path, a.sha256): a for a in ep.amendments}
         for ak in k.amendments:
-            r.amend(self.lawset(refs[ak], where, base_dir))
+            try:
+                r.amend(self.lawset(refs[ak], where, base_dir))
+            except ValueError as e:  # e.g. the amendment's rules are in the base lawset already
+                raise DdlcError(f"cannot insert {refs[ak].path}: {e}", where=where) from None
         return r
 
     def ground_steps(

@@ -6,20 +6,23 @@ section 2 live in :file:`ddl.lp` as program parts chosen by the semantics option
 program is stratified (every tag is a least fixpoint of monotone conditions), so each solve
 is pure propagation and yields one model.
 
-Multi-shot use: ``__init__`` grounds the theory and the meta-program once, with one
-``#external in(L)`` per literal over the theory's atoms.  :meth:`ClingoEngine.reason` only
-flips externals and solves.  :meth:`ClingoEngine.amend` adds the new rules as a fresh part
-and grounds the meta-program for the next step ``k`` (retiring step ``k-1`` by releasing
-its ``act`` external), never re-adding the theory's old facts.
+Multi-shot use: ``__init__`` grounds the theory and the meta-program once, with an
+``#external in(L)`` for every *open* literal: those of the lawset's declared inputs, and
+every literal a call has used as a fact so far.  Everything else is known at grounding time,
+so gringo evaluates most of the program while grounding (as a single-shot encoding with its
+facts would).  :meth:`ClingoEngine.reason` flips externals and solves; a call whose facts
+name a literal that is not open yet opens it and grounds afresh once.
+:meth:`ClingoEngine.amend` adds the new rules' facts and grounds afresh (a fresh control, so
+no retired step lingers in the solver).
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Iterable
 from pathlib import Path
 
 import clingo
-from clingo import ast
 
 from ddlc.reason.conclusions import Conclusions, Semantics, key
 from ddlc.theory import GBody, GLit, GRule, Kind, Theory
@@ -57,17 +60,16 @@ def _sections(text: str) -> dict[str, str]:
 
 #: the encoding's parts, read once (only the parts the options need go into an engine)
 SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
-_AST: dict[str, list[ast.AST]] = {}
+_K = re.compile(r"\bk\b")
 
 
-def _statements(part: str) -> list[ast.AST]:
-    """The parsed statements of one part (parsed once per process, added to every engine)."""
-    stms = _AST.get(part)
-    if stms is None:
-        stms = []
-        ast.parse_string(SECTIONS[part], stms.append)
-        _AST[part] = stms
-    return stms
+def _instance(part: str, step: int) -> str:
+    """The text of one part with its parameter ``k`` replaced by ``step`` (no ``#program``
+    line).  Grounding a part with a program parameter is far slower than grounding the same
+    rules with a constant in its place (gringo: 16 s against 0.6 s on chain-strict(4000)), so
+    every step adds its own instance of the parts as a plain program."""
+    body = SECTIONS[part].split("\n", 1)[1]
+    return _K.sub(str(step), body)
 
 _SHOW = "".join(f"#show {p}/2.\n" for p in _TAG) + "#show why/4.\n#show unf/3.\n"
 
@@ -88,19 +90,17 @@ class ClingoEngine:
         self.theory = Theory()
         self._ctl = clingo.Control(["--warn=none"])
         self._ctl.add("show", [], _SHOW)
-        with ast.ProgramBuilder(self._ctl) as builder:
-            for part in self._parts():
-                for stm in _statements(part):
-                    builder.add(stm)
         self._atom_ids: dict[str, int] = {}
         self._lits: list[GLit] = []
         self._keys: list[list[str]] = [[], [], []]  # plain, [O], [P] key of literal id
         self._rules: list[GRule] = []
         self._rule_ids: dict[str, int] = {}
         self._elems: dict[tuple[str, int], int] = {}
-        self._step = -1
+        self._texts: list[str] = []  # the facts of the theory and of every amendment
         self._inputs: set[int] = set()  # literal ids whose in(L) is currently true
         self._cache: dict[clingo.Symbol, tuple] = {}
+        self._open: set[int] = set()  # literal ids with an in(L) external
+        self._dlit: set[int] = set()  # literals with [O]/[P] tags computed by the encoding
         self._add(theory, first=True)
 
     def _parts(self) -> list[str]:
@@ -135,7 +135,11 @@ class ClingoEngine:
             self._rule_ids[r.id] = rid
             out.append(f"rule({rid},{_KIND[r.kind]},{_MODE[r.mode]}).")
             for i, h in enumerate(r.head, 1):
-                out.append(f"head({rid},{i},{self._lit(h, new_atoms)}).")
+                lid = self._lit(h, new_atoms)
+                out.append(f"head({rid},{i},{lid}).")
+                if r.mode is not None and lid not in self._dlit:
+                    self._dlit.add(lid)
+                    out.append(f"dlit({lid}).")
             for b in r.body:
                 el = (_elem_type(b), self._lit(b.lit, new_atoms))
                 e = self._elems.get(el)
@@ -143,6 +147,9 @@ class ClingoEngine:
                     e = len(self._elems)
                     self._elems[el] = e
                     out.append(f"elem({e},{el[0]},{el[1]}).")
+                    if el[0] != "l" and el[1] not in self._dlit:
+                        self._dlit.add(el[1])
+                        out.append(f"dlit({el[1]}).")
                 out.append(f"body({rid},{e}).")
         for s, w in theory.superiority:
             if s not in self._rule_ids or w not in self._rule_ids:
@@ -164,7 +171,6 @@ class ClingoEngine:
         last_lit = 2 * len(self._atom_ids) - 1
         if last_lit >= first_lit:
             out.append(f"lit({first_lit}..{last_lit}).")
-            out.append(f"#external in(L) : lit(L), L >= {first_lit}, L <= {last_lit}.")
             if self.semantics.well_founded:
                 out.append(
                     f"#external wn(T,L) : lit(L), L >= {first_lit}, L <= {last_lit}, "
@@ -173,24 +179,34 @@ class ClingoEngine:
         return "\n".join(out)
 
     def _add(self, theory: Theory, first: bool = False) -> None:
-        step = self._step + 1
-        part = f"theory{step}"
-        self._ctl.add(part, [], self._facts(theory))
-        k = [clingo.Number(step)]
-        parts = [(part, [])] + [(p, k) for p in self._parts()]
-        if first:
-            parts.append(("show", []))
-        self._ctl.ground(parts)
-        self._ctl.release_external(clingo.Function("seed", k))
-        if step > 0:
-            self._ctl.release_external(clingo.Function("act", [clingo.Number(step - 1)]))
-        self._ctl.assign_external(clingo.Function("act", k), True)
-        self._step = step
-        self._cache.clear()
+        self._texts.append(self._facts(theory))
+        for atom in theory.inputs:  # declared inputs: open from the start, both polarities
+            a = self._atom_ids[atom]
+            self._open.update((2 * a, 2 * a + 1))
         self.theory = theory if first else self.theory.merged(theory)
+        self._ground()
+
+    def _ground(self) -> None:
+        """A fresh control: every theory part, the open inputs as externals, the meta-program.
+
+        Only the literals in ``self._open`` get an ``#external in(L)``: everything else is a
+        fact or not at grounding time, so gringo evaluates most of the (stratified) program
+        while grounding, as a single-shot encoding does, instead of grounding every rule
+        symbolically.  ``reason`` opens more literals (and grounds again) when a call's facts
+        need them; the declared inputs of a lawset are open from the start."""
+        ctl = clingo.Control(["--warn=none"])
+        ctl.add("show", [], _SHOW)
+        ctl.add("theory", [], "\n".join(self._texts))
+        opened = "".join(f"open({lid}).\n" for lid in sorted(self._open))
+        ctl.add("inputs", [], opened + "#external in(L) : open(L).\n")
+        ctl.add("meta", [], "".join(_instance(p, 0) for p in self._parts()))
+        ctl.ground([("theory", []), ("inputs", []), ("meta", []), ("show", [])])
+        self._ctl = ctl
+        self._inputs = set()
+        self._cache.clear()
 
     def amend(self, theory: Theory) -> None:
-        """Insert ``theory``'s rules, superiority, conflicts and facts into the live engine."""
+        """Insert ``theory``'s rules, superiority, conflicts and facts (grounds afresh)."""
         self._add(theory)
 
     # -- solving --------------------------------------------------------------------------
@@ -239,6 +255,9 @@ class ClingoEngine:
                 unknown.append(f)
             else:
                 ids.add(2 * a + (1 if f.neg else 0))
+        if not ids <= self._open:
+            self._open |= ids
+            self._ground()
         self._set_inputs(ids)
         rows = self._solve()
         if self.semantics.well_founded:
@@ -273,7 +292,14 @@ class ClingoEngine:
             elif row[0] != "unf":
                 tag, m, lid = row
                 tags[m].setdefault(lid, set()).add(tag)
+        minus = frozenset({"-d"})
+        dlit = self._dlit
         proved: dict[str, frozenset[str]] = {}
+        for m in (1, 2):  # no O- or P-rule for it and in no modal body: -d [O] and -d [P]
+            keys = self._keys[m]
+            for lid in range(len(keys)):
+                if lid not in dlit:
+                    proved[keys[lid]] = minus
         for m in range(3):
             keys = self._keys[m]
             for lid, ts in tags[m].items():
