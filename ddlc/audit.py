@@ -30,7 +30,7 @@ import numpy as np
 from ddlc.episodes import Located, ReadStats, read_episodes
 from ddlc.errors import DdlcError
 from ddlc.replay import PERCEPTION_PREDICATES, LawBook, WorldBook, log_dir
-from ddlc.runs import run_config
+from ddlc.runs import group_labels, run_config
 from ddlc.stats import Rate, summarize
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -96,8 +96,7 @@ class AuditTable:
 
     def relabel(self) -> None:
         """Turn the internal row keys (agent, experiment, cushion) into row labels
-        (:func:`ddlc.rescore.group_labels`): runs of one agent are never pooled."""
-        from ddlc.rescore import group_labels
+        (:func:`ddlc.runs.group_labels`): runs of one agent are never pooled."""
 
         keys = [g for g in self.episodes if isinstance(g, tuple)]
         if not keys:

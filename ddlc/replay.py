@@ -167,8 +167,8 @@ class Verdict:
 
 def verdict_of(conclusions: Any) -> Verdict:
     """Reduce a :class:`~ddlc.reason.conclusions.Conclusions` to a :class:`Verdict`."""
-    from ddlc.episodes.ledger import supporters
     from ddlc.reason.conclusions import key
+    from ddlc.reason.ledger import supporters
 
     in_force = supporters(conclusions)
     prohibited = {  # positive q with +d [O]~q; [O]q (q obliged) is a goal, not a prohibition

@@ -34,7 +34,7 @@ from ddlc.replay import (
     log_dir,
     verdict_of,
 )
-from ddlc.runs import run_config
+from ddlc.runs import Group, group_labels, run_config
 from ddlc.stats import Rate
 
 RESCORE_SCHEMA = "ddlc.rescore/1"
@@ -517,23 +517,6 @@ class _Cell:
     n: int = 0
     success: int = 0
     abide: int = 0
-
-
-#: A row of the tables: the run configuration the log records (:func:`ddlc.runs.run_config`).
-Group = tuple[tuple[str, Any], ...]
-
-
-def group_labels(groups: Iterable[Group]) -> dict[Group, str]:
-    """Row labels: the agent name, plus every configuration value that differs between the
-    rows (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); see
-    :func:`ddlc.runs.config_labels`.  Runs that differ in any logged setting are never pooled."""
-    from ddlc.runs import config_labels
-
-    groups = list(groups)
-    legacy = {g: (("agent", g[0]), ("experiment", g[1]), ("cushion", g[2]))
-              for g in groups if g and isinstance(g[0], str)}  # (agent, experiment, cushion)
-    labels = config_labels(legacy.get(g, g) for g in groups)
-    return {g: labels[legacy.get(g, g)] for g in groups}
 
 
 @dataclass

@@ -1,6 +1,5 @@
 """Episode logs ``ddlc.episode/1``: the record types, the crash-safe writer and the reader."""
 
-from ddlc.episodes.ledger import ledger_entries, supporters
 from ddlc.episodes.log import EpisodeWriter, Located, ReadStats, read_episodes, write_episodes
 from ddlc.episodes.schema import (
     SCHEMA,
@@ -16,6 +15,7 @@ from ddlc.episodes.schema import (
     lawset_ref,
     validate_json,
 )
+from ddlc.reason.ledger import ledger_entries, supporters
 
 __all__ = [
     "Conclusion",

@@ -19,9 +19,9 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from ddlc.episodes.ledger import ledger_entries
 from ddlc.plan.agents import Agent
 from ddlc.plan.rrt import Judge
+from ddlc.reason.ledger import ledger_entries
 
 
 class ConstraintSetLike(Protocol):
