@@ -46,7 +46,7 @@ def run_config(ep: Any) -> Config:
     meta = ep.meta or {}
     cfg = _get(meta, "config") or {}
     planner = _get(meta, "planner") or {}
-    model = cfg.get("model") or meta.get("model")
+    model = meta.get("model") or cfg.get("model")  # the model used (the oracle always plans on physics)
     reasoner = ep.reasoner or {}
     scenario = cfg.get("scenario")
     if scenario in (ep.experiment, f"paper-{ep.experiment}"):  # the experiment's own scenario

@@ -174,3 +174,15 @@ def test_progress_bar_with_eta(tmp_path: Path) -> None:
         assert "3/3" in r.stderr and "eta" in r.stderr
         quiet = runner.invoke(app, [cmd, str(logs)])
         assert "eta" not in quiet.stderr  # small input, not a terminal: no bar
+
+
+def test_the_row_label_names_the_model_used_not_the_one_asked_for() -> None:
+    """The oracle plans on physics whatever --model says; its row must not claim the asked model."""
+    from types import SimpleNamespace
+
+    from ddlc.runs import run_config
+
+    interp = SimpleNamespace(name="footprint-full-path", cushion=0.0)
+    ep = SimpleNamespace(meta={"model": "physics", "config": {"model": "wm"}}, reasoner={},
+                         experiment="baseline", agent="oracle", seed=0, interpretation=interp, world=None)
+    assert dict(run_config(ep))["model"] == "physics"
