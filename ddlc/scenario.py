@@ -25,7 +25,7 @@ from ddlc.errors import DdlcError
 from ddlc.registry import Registry
 from ddlc.resources import data_dir, data_path, read_toml
 from ddlc.sim.scene import SIGN_COLOURS
-from ddlc.world import BODIES, HISTORY_TIMINGS
+from ddlc.world import BODIES, HISTORY_TIMINGS, check_known_keys
 
 #: Scenarios by name: shipped ``sim/scenarios/*.toml`` and entry points ``ddlc.scenarios``.
 SCENARIOS: Registry[Any] = Registry("scenario", "ddlc.scenarios")
@@ -202,13 +202,13 @@ def load_scenario(
     where = str(p)
     raw = p.read_bytes()
     data = read_toml(p, "scenario")
-    _known(data, _TOP, "", where)
+    check_known_keys(data, _TOP, "", where)
     for k in _KEYS:
         if k in data and not isinstance(data[k], dict):
             raise DdlcError(f"{k}: expected a table [{k}]", where=where)
     meta = data.get("scenario", {})
     for k, keys in _KEYS.items():
-        _known(data.get(k, {}), keys, f"{k}.", where)
+        check_known_keys(data.get(k, {}), keys, f"{k}.", where)
     base = p.resolve().parent
     world_file = _file(world or meta.get("world", "paper"), "scenario.world", base, where,
                        kind="world", given=world is not None)
@@ -230,7 +230,7 @@ def load_scenario(
         ctx = f"events[{i}]"
         if not isinstance(e, dict):
             raise DdlcError(f"{ctx}: expected a table", where=where)
-        _known(e, _EVENT_KEYS, f"{ctx}.", where)
+        check_known_keys(e, _EVENT_KEYS, f"{ctx}.", where)
         at = _int(_req(e, "at", f"{ctx}.at", where), f"{ctx}.at", where, 0)
         if at >= max_steps:
             raise DdlcError(f"{ctx}.at: step {at} is past the horizon (max_steps = {max_steps})",
@@ -377,13 +377,6 @@ def _req(d: dict[str, Any], k: str, key: str, where: str) -> Any:
     return d[k]
 
 
-def _known(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
-    extra = sorted(set(d) - keys)
-    if extra:
-        raise DdlcError(
-            f"unknown key {prefix}{extra[0]}; expected one of: {', '.join(sorted(keys))}",
-            where=where,
-        )
 
 
 def _int(v: Any, key: str, where: str, minimum: int) -> int:

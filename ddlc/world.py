@@ -478,11 +478,11 @@ def _resolve(path: str | Path | None) -> Path:
 def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
     """Build a :class:`World` from parsed TOML (see ``docs/compiler.md`` for the format)."""
     top = {"world", "grid", "cells", "object", "cell_sets", "regions", "bindings"}
-    _known(data, top, "", where)
+    check_known_keys(data, top, "", where)
     meta = _table(data, "world", where)
     name = str(meta.get("name", Path(where).stem))
     obj = _table(data, "object", where)
-    _known(obj, {"shape", "half_size"}, "object.", where)
+    check_known_keys(obj, {"shape", "half_size"}, "object.", where)
     if obj.get("shape", "square") != "square":
         raise DdlcError("object.shape: only 'square' is supported", where=where)
     half = _number(obj.get("half_size"), "object.half_size", where, positive=True)
@@ -495,7 +495,7 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
         raise DdlcError("give either [grid] or [[cells]], not both", where=where)
     if "grid" in data:
         g = _table(data, "grid", where)
-        _known(g, {"rows", "cols", "cell_size", "size", "center", "origin"}, "grid.", where)
+        check_known_keys(g, {"rows", "cols", "cell_size", "size", "center", "origin"}, "grid.", where)
         rows = _int(g.get("rows"), "grid.rows", where, maximum=MAX_CELLS)
         cols = _int(g.get("cols"), "grid.cols", where, maximum=MAX_CELLS)
         if rows * cols > MAX_CELLS:
@@ -540,7 +540,7 @@ def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
         for i, c in enumerate(raw):
             if not isinstance(c, dict):
                 raise DdlcError(f"cells[{i}]: expected a table", where=where)
-            _known(c, {"id", "polygon", "wkt"}, f"cells[{i}].", where)
+            check_known_keys(c, {"id", "polygon", "wkt"}, f"cells[{i}].", where)
             k = _int(c.get("id", i), f"cells[{i}].id", where, minimum=0, maximum=MAX_CELLS - 1)
             if k in by_id:
                 raise DdlcError(f"cells[{i}].id: cell {k} is given twice", where=where)
@@ -595,7 +595,7 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
     if not isinstance(spec, dict):
         raise DdlcError(f"{ctx}: expected a table, e.g. {{ region = \"cell(N)\" }}", where=where)
     keys = {*BINDING_KINDS, "where", "goal_priority", "role", "description", "margin"}
-    _known(spec, keys, f"{ctx}.", where)
+    check_known_keys(spec, keys, f"{ctx}.", where)
     kinds = [k for k in BINDING_KINDS if k in spec]
     if len(kinds) != 1:
         raise DdlcError(f"{ctx}: expected exactly one of {', '.join(BINDING_KINDS)}", where=where)
@@ -675,7 +675,8 @@ def _table(data: dict[str, Any], key: str, where: str) -> dict[str, Any]:
     return v
 
 
-def _known(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
+def check_known_keys(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
+    """A user error naming the first key of ``d`` outside ``keys`` (``prefix`` is its table)."""
     extra = sorted(set(d) - keys)
     if extra:
         raise DdlcError(
