@@ -37,6 +37,7 @@ attack permissions).  Beaters of ∂P q are P-rules and O-rules for q.
 
 from __future__ import annotations
 
+from abc import abstractmethod
 from array import array
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
@@ -1095,7 +1096,38 @@ class _Final:
         self.engine, self.status, self.proved_by = keyspace, status, proved_by
 
 
-class LazyProved(Mapping):
+class _LazyMapping(Mapping):
+    """A read-only mapping answered from the engine's arrays; whole-mapping operations
+    (iteration, ``len``, ``==``, ``repr``, pickling) go through the plain dict that
+    :meth:`materialise` builds once."""
+
+    __slots__ = ()
+
+    @abstractmethod
+    def materialise(self) -> dict[Any, Any]:
+        """The plain dict, built on first use and then kept."""
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.materialise())
+
+    def __len__(self) -> int:
+        return len(self.materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, _LazyMapping):
+            other = other.materialise()
+        return self.materialise() == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.materialise()!r})"
+
+    def __reduce__(self) -> tuple:
+        return (dict, (self.materialise(),))  # pickles (and deep-copies) as the plain dict
+
+
+class LazyProved(_LazyMapping):
     """``Conclusions.proved`` of the native engine: key -> tag set, read from the slot array.
 
     A lookup (``proved.get(k)``, ``tags()``, ``holds()``) costs one parse of the key; only
@@ -1147,27 +1179,9 @@ class LazyProved(Mapping):
             self._dict = d
         return self._dict
 
-    def __iter__(self) -> Iterator[str]:
-        return iter(self.materialise())
-
-    def __len__(self) -> int:
-        return len(self.materialise())
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, LazyProved):
-            other = other.materialise()
-        return self.materialise() == other
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        return f"LazyProved({self.materialise()!r})"
-
-    def __reduce__(self) -> tuple:
-        return (dict, (self.materialise(),))  # pickles (and deep-copies) as the plain dict
 
 
-class LazyRules(Mapping):
+class LazyRules(_LazyMapping):
     """``Conclusions.rules`` of the native engine: ``(tag, key)`` -> label of the rule behind a
     positive conclusion, read from the prover array; iteration builds the dict once."""
 
@@ -1224,24 +1238,6 @@ class LazyRules(Mapping):
                           for dd, k, r in zip(definite, kidx, byv[pl].tolist(), strict=True)}
         return self._dict
 
-    def __iter__(self) -> Iterator[tuple[str, str]]:
-        return iter(self.materialise())
-
-    def __len__(self) -> int:
-        return len(self.materialise())
-
-    def __eq__(self, other: object) -> bool:
-        if isinstance(other, LazyRules):
-            other = other.materialise()
-        return self.materialise() == other
-
-    __hash__ = None  # type: ignore[assignment]
-
-    def __repr__(self) -> str:
-        return f"LazyRules({self.materialise()!r})"
-
-    def __reduce__(self) -> tuple:
-        return (dict, (self.materialise(),))
 
 
 _TAGS = dict(_PLAIN_TAGS)
