@@ -1,12 +1,12 @@
 """Sweeps: a grid of ``sim run`` units, run on a local process pool or on Ray, resumable.
 
-A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its list-valued
-axes (agent, scenario or experiment, world, lawset, model, interp, cushion, noise, lambda, seed)
-and its scalar
-settings (tasks, variations, samples, strokes, max_steps, horizon, engine).  Every point of the
-product is a *unit*: one run configuration, whose key (the planner's ``RunConfig`` key, the one
-``ddlc rescore`` groups by) names its log ``DIR/<agent>-<experiment>[-key].jsonl``.  Units of
-different grids with the same key share the log (their episodes are united, never duplicated).
+A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its
+list-valued axes (agent, scenario or experiment, world, lawset, model, wm checkpoint, interp,
+cushion, noise, lambda, seed) and its scalar settings (tasks, variations, samples, strokes,
+max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
+whose key (the planner's ``RunConfig`` key, the one ``ddlc rescore`` groups by) names its log
+``DIR/<agent>-<experiment>[-key].jsonl``.  Units of different grids with the same key share the
+log (their episodes are united, never duplicated).
 
 Execution: the episodes not yet in a unit's log are cut into batches of ``batch`` episodes of one
 unit; one task per batch.  The driver alone writes the logs (workers need no shared disk), in
@@ -41,6 +41,7 @@ AXES = {
     "world": "world",
     "lawset": "lawset",
     "model": "model",
+    "wm": "wm",
     "interp": "interp",
     "cushion": "cushion",
     "noise": "noise",
@@ -147,9 +148,10 @@ def _err(path: Path, key: str, msg: str) -> DdlcError:
     return DdlcError(f"{key}: {msg}", where=str(path))
 
 
-def _resolve_file(value: Any, base: Path) -> Any:
-    """An interpretation or world given as a relative ``*.toml`` path: relative to the spec."""
-    if isinstance(value, str) and value.endswith(".toml") and not Path(value).is_absolute():
+def _resolve_file(value: Any, base: Path, suffix: str = ".toml") -> Any:
+    """An interpretation (``*.toml``) or checkpoint (``*.pt``) given as a relative path that
+    exists next to the spec: resolved relative to the spec (otherwise left as given)."""
+    if isinstance(value, str) and value.endswith(suffix) and not Path(value).is_absolute():
         cand = base / value
         if cand.exists():
             return str(cand.resolve())
@@ -237,7 +239,8 @@ def _expand(p: Path, gi: int, g: Any, sw: dict[str, Any]) -> Iterator[dict[str, 
         vals = v if isinstance(v, list) else [v]
         if not vals:
             raise _err(p, f"{where}.{k}", "empty axis: give at least one value")
-        vals = [_resolve_file(x, p.parent) if k == "interp" else x for x in vals]
+        if k in ("interp", "wm"):
+            vals = [_resolve_file(x, p.parent, ".toml" if k == "interp" else ".pt") for x in vals]
         axes.append((AXES[k], vals))
     fixed: dict[str, Any] = {}
     for k in sorted(SETTINGS & set(g)):
