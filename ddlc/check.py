@@ -43,103 +43,156 @@ def _attacks(r: GRule, s: GRule) -> bool:
     return _modes_attack(r.mode, s.mode)
 
 
+def _entries(e: GRule | dict[str, str | None]):
+    """The (label, mode) pairs of one entry of :class:`_Opposition`'s head index."""
+    return ((e.label, e.mode),) if e.__class__ is GRule else e.items()  # type: ignore[union-attr]
+
+
 class _Opposition:
-    """Who opposes whom, indexed once: head literal -> labels, label -> heads, literal -> opponents."""
+    """Who opposes whom, indexed once by head literal.
+
+    ``pos``/``neg`` map the atom of a head literal ``a``/``~a`` to the one rule heading it, or,
+    when rules of several labels head it, to a dict label -> mode.  Nothing is built per rule
+    beyond one dict entry per distinct head literal (a lawset of 10^6 rules is checked without
+    a set or dict per rule).
+    """
 
     def __init__(self, theory: Theory) -> None:
-        self.by_head: dict[GLit, dict[str, str | None]] = defaultdict(dict)
-        self.heads: dict[str, set[GLit]] = defaultdict(set)
-        self.mode: dict[str, str | None] = {}
+        self.theory = theory
+        pos: dict[str, GRule | dict[str, str | None]] = {}
+        neg: dict[str, GRule | dict[str, str | None]] = {}
         for r in theory.rules:
-            self.mode[r.label] = r.mode
             for h in r.head:
-                self.by_head[h][r.label] = r.mode
-                self.heads[r.label].add(h)
+                d = neg if h.neg else pos
+                e = d.get(h.atom)
+                if e is None:
+                    d[h.atom] = r
+                elif e.__class__ is GRule:
+                    if e.label != r.label:  # type: ignore[union-attr]
+                        d[h.atom] = {e.label: e.mode, r.label: r.mode}  # type: ignore[union-attr]
+                else:
+                    e[r.label] = r.mode  # type: ignore[index]
+        self.pos, self.neg = pos, neg
         self.conflicts: dict[GLit, list[GLit]] = defaultdict(list)
         for a, b in theory.conflicts:
             self.conflicts[a].append(b)
             self.conflicts[b].append(a)
+        self._heads: dict[str, set[GLit]] | None = None
+        self._mode: dict[str, str | None] = {}
+        #: set by :meth:`pairs` once it has enumerated every candidate
+        self.complete = False
 
     def opponents(self, lit: GLit) -> list[GLit]:
         c = lit.complement()
         extra = self.conflicts.get(lit)
         return [c, *dict.fromkeys(x for x in extra if x != c)] if extra else [c]
 
+    def _literal_pairs(self):
+        """Each unordered pair of opposing head literals once, as two index entries."""
+        pos, neg = self.pos, self.neg
+        for atom, e in pos.items():
+            f = neg.get(atom)
+            if f is not None:
+                yield e, f
+        for a, b in self.theory.conflicts:
+            e = (neg if a.neg else pos).get(a.atom)
+            f = (neg if b.neg else pos).get(b.atom)
+            if e is not None and f is not None:
+                yield e, f
+
+    def pairs(self, budget: int):
+        """Unordered opposing label pairs ``(a, b)``, ``a < b`` (a pair may come more than once,
+        through several literals), enumerating at most ``budget`` candidates; :attr:`complete`
+        says afterwards whether the enumeration got through every candidate."""
+        self.complete = False
+        seen = 0
+        for e, f in self._literal_pairs():
+            for rl, rm in _entries(e):
+                for sl, sm in _entries(f):
+                    seen += 1
+                    if seen > budget:
+                        return
+                    if rl != sl and _modes_attack(rm, sm):
+                        yield (rl, sl) if rl < sl else (sl, rl)
+        self.complete = True
+
+    def oppose_among(self, labels: set[str]) -> None:
+        """Index the heads of the rules labelled ``labels`` for :meth:`oppose` (one pass)."""
+        heads: dict[str, set[GLit]] = defaultdict(set)
+        for r in self.theory.rules:
+            if r.label in labels:
+                self._mode[r.label] = r.mode
+                heads[r.label].update(r.head)
+        self._heads = heads
+
     def oppose(self, a: str, b: str) -> bool:
-        """Whether rules labelled a and b have opposing heads (work: the smaller head set)."""
-        if a == b or a not in self.mode or b not in self.mode:
+        """Whether rules labelled a and b have opposing heads (both among those given to
+        :meth:`oppose_among`; work: the smaller head set)."""
+        assert self._heads is not None, "call oppose_among first"
+        if a == b or a not in self._mode or b not in self._mode:
             return False
-        if not _modes_attack(self.mode[a], self.mode[b]):
+        if not _modes_attack(self._mode[a], self._mode[b]):
             return False
-        ha, hb = self.heads[a], self.heads[b]
+        ha, hb = self._heads[a], self._heads[b]
         if len(ha) > len(hb):
             ha, hb = hb, ha
         return any(o in hb for h in ha for o in self.opponents(h))
 
-    def pairs(self, budget: int) -> tuple[set[tuple[str, str]], bool]:
-        """Unordered opposing label pairs, enumerating at most ``budget`` candidates;
-        the flag says whether the enumeration was complete."""
-        out: set[tuple[str, str]] = set()
-        seen = 0
-        for lit, rs in self.by_head.items():
-            for opp in self.opponents(lit):
-                ss = self.by_head.get(opp)
-                if not ss:
-                    continue
-                for sl, sm in ss.items():
-                    for rl, rm in rs.items():
-                        seen += 1
-                        if seen > budget:
-                            return out, False
-                        if rl != sl and _modes_attack(rm, sm):
-                            out.add((rl, sl) if rl < sl else (sl, rl))
-        return out, True
-
 
 def opposing_pairs(theory: Theory) -> set[tuple[str, str]]:
     """Unordered label pairs of rules whose heads oppose (complement or declared conflict)."""
-    return _Opposition(theory).pairs(budget=10**18)[0]
+    return set(_Opposition(theory).pairs(budget=10**18))
 
 
 #: W201 examines at most MAX_PAIRS + 4 per ground rule candidate pairs (then says it stopped).
 MAX_PAIRS = 10_000
+#: W201 lists at most this many pairs of rules (then says that there are more).
+MAX_W201 = 1_000
 #: At most this many warnings get a did-you-mean hint (each costs a comparison with many names).
 MAX_HINTS = 100
 
 
-def _can_hold(b: GBody, derivable: set[tuple[str | None, GLit]], inputs: set[str]) -> bool:
+def _can_hold(b: GBody, derivable: dict[str | None, set[GLit]], inputs: set[str]) -> bool:
     if b.modal is not None and b.negated:
         return True  # a weak permission / non-obligation can always hold
     if b.modal is None:
-        return b.lit.atom in inputs or (None, b.lit) in derivable
+        return b.lit.atom in inputs or b.lit in derivable[None]
     if b.modal == "O":
-        return ("O", b.lit) in derivable
-    return ("P", b.lit) in derivable or ("O", b.lit) in derivable
+        return b.lit in derivable["O"]
+    return b.lit in derivable["P"] or b.lit in derivable["O"]
 
 
 def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]:
     """The warnings of a lawset whose structure grounded (errors are reported elsewhere).
 
     Linear in the lawset (opposing rules are found through an index by head literal), except
-    W201, whose output may be quadratic: it examines a bounded number of candidate pairs.
+    W201, whose output may be quadratic: it examines a bounded number of candidate pairs and
+    lists a bounded number of them.
     """
     allow = set(allow or ())
-    rules: dict[str, ast.Rule] = {r.label: r for m in law.modules for r in m.rules()}
     theory = law.theory
     out: list[Diagnostic] = []
     allowed: dict[str, set[str]] = {}
     hints = [MAX_HINTS]
+    by_label: list[dict[str, ast.Rule]] = []
+
+    def rules() -> dict[str, ast.Rule]:
+        """The AST rule of each label (built when a warning first needs it)."""
+        if not by_label:
+            by_label.append({r.label: r for m in law.modules for r in m.statements
+                             if isinstance(r, ast.Rule)})
+        return by_label[0]
 
     def silenced(code: str, *labels: str) -> bool:
         if code in allow:
             return True
         for x in labels:
-            if x in rules:
-                got = allowed.get(x)
-                if got is None:
-                    got = allowed[x] = allowed_codes(rules[x])
-                if code in got:
-                    return True
+            got = allowed.get(x)
+            if got is None:
+                r = rules().get(x)
+                got = allowed[x] = allowed_codes(r) if r is not None else set()
+            if code in got:
+                return True
         return False
 
     def hint(name: str, candidates) -> str | None:
@@ -150,67 +203,83 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
 
     # W201 / W204
     index = _Opposition(theory)
-    budget = MAX_PAIRS + 4 * len(theory.rules)
-    opposing, complete = index.pairs(budget)
-    sup_labels: set[tuple[str, str]] = set()
-    label_of = {r.id: r.label for r in theory.rules}
-    for a, b in theory.superiority:
-        la, lb = label_of[a], label_of[b]
-        sup_labels.add((min(la, lb), max(la, lb)))
-    for a, b in sorted(opposing):
-        if (a, b) in sup_labels or silenced("W201", a, b):
-            continue
-        later = max(rules[a], rules[b], key=lambda r: (r.span.path, r.span.line))
-        other = rules[b] if later is rules[a] else rules[a]
-        out.append(warning(
-            "W201", f"rules {a} and {b} have opposing conclusions and no superiority between them",
-            later.label_span,
-            hint=f"add '{a} > {b}' or '{b} > {a}', or '@allow W201' on one of them if the "
-            "ambiguity is intended",
-            notes=(f"{other.label} is at {other.span}",)))
-    if not complete and "W201" not in allow:
-        out.append(warning(
-            "W201", f"more opposing rules than checked: the search for rules with opposing "
-            f"conclusions and no superiority stopped after {budget:,} candidate pairs",
-            None, hint="the warnings above are a sample; give such rules superiorities"))
-    for m in law.modules:
-        for s in m.statements:
-            if isinstance(s, ast.Superiority) and s.stronger in rules and s.weaker in rules:
-                pair = (min(s.stronger, s.weaker), max(s.stronger, s.weaker))
-                if pair in opposing or (not complete and index.oppose(s.stronger, s.weaker)):
+    if "W201" not in allow:
+        budget = MAX_PAIRS + 4 * len(theory.rules)
+        sup_labels: set[tuple[str, str]] = set()
+        if theory.superiority:
+            ids = {x for pair in theory.superiority for x in pair}
+            label_of = {r.id: r.label for r in theory.rules if r.id in ids}
+            for a, b in theory.superiority:
+                la, lb = label_of[a], label_of[b]
+                sup_labels.add((la, lb) if la < lb else (lb, la))
+        listed: set[tuple[str, str]] = set()
+        more = False
+        for pair in index.pairs(budget):
+            if pair in listed or pair in sup_labels or silenced("W201", *pair):
+                continue
+            if len(listed) >= MAX_W201:
+                more = True
+                break
+            listed.add(pair)
+        for a, b in sorted(listed):
+            ra, rb = rules()[a], rules()[b]
+            later = max(ra, rb, key=lambda r: (r.span.path, r.span.line))
+            other = rb if later is ra else ra
+            out.append(warning(
+                "W201", f"rules {a} and {b} have opposing conclusions and no superiority between them",
+                later.label_span,
+                hint=f"add '{a} > {b}' or '{b} > {a}', or '@allow W201' on one of them if the "
+                "ambiguity is intended",
+                notes=(f"{other.label} is at {other.span}",)))
+        if more:
+            out.append(warning(
+                "W201", f"more opposing rules than listed: the search for rules with opposing "
+                f"conclusions and no superiority stopped after {MAX_W201:,} of them",
+                None, hint="the warnings above are a sample; give such rules superiorities"))
+        elif not index.complete:
+            out.append(warning(
+                "W201", f"more opposing rules than checked: the search for rules with opposing "
+                f"conclusions and no superiority stopped after {budget:,} candidate pairs",
+                None, hint="the warnings above are a sample; give such rules superiorities"))
+    sups = [s for m in law.modules for s in m.statements if isinstance(s, ast.Superiority)]
+    if sups and "W204" not in allow:
+        known_labels = rules()
+        index.oppose_among({x for s in sups for x in (s.stronger, s.weaker)})
+        for s in sups:
+            if s.stronger in known_labels and s.weaker in known_labels:
+                if index.oppose(s.stronger, s.weaker):
                     continue
                 if not silenced("W204", s.stronger, s.weaker):
                     out.append(warning("W204", f"{s.stronger} and {s.weaker} never oppose each other; "
                                        "this superiority has no effect", s.span))
 
     # W202: rules that can never fire
-    derivable: set[tuple[str | None, GLit]] = {(None, f) for f in theory.facts}
+    derivable: dict[str | None, set[GLit]] = {None: set(theory.facts), "O": set(), "P": set()}
     for r in theory.rules:
-        for h in r.head:
-            if r.kind is Kind.DEFEATER:
-                continue
-            derivable.add((r.mode, h))
+        if r.kind is not Kind.DEFEATER:
+            derivable[r.mode].update(r.head)
     inputs = set(theory.inputs)
-    fires: dict[str, bool] = defaultdict(bool)
+    fires: set[str] = set()
     blocker: dict[str, GBody] = {}
     for r in theory.rules:
-        dead = next((b for b in r.body if not _can_hold(b, derivable, inputs)), None)
-        if dead is None:
-            fires[r.label] = True
+        for b in r.body:
+            if not _can_hold(b, derivable, inputs):
+                if r.label not in blocker:
+                    blocker[r.label] = b
+                break
         else:
-            fires[r.label] |= False
-            blocker.setdefault(r.label, dead)
+            fires.add(r.label)
     known: set[str] | None = None
-    for label, ok in fires.items():
-        if not ok and not silenced("W202", label):
-            b = blocker[label]
+    for label, b in blocker.items():
+        if label not in fires and not silenced("W202", label):
             if known is None:
                 known = {a.split("(")[0] for a in theory.inputs}
-                known |= {lit.atom.split("(")[0] for _, lit in derivable}
+                known |= {lit.atom.split("(")[0] for lits in derivable.values() for lit in lits}
             pred = b.lit.atom.split("(")[0]
+            r = rules().get(label)
             out.append(warning(
                 "W202", f"rule {label} can never fire: nothing establishes '{b}'",
-                rules[label].span if label in rules else None,
+                r.span if r is not None else None,
                 hint=hint(pred, (k for k in known if k != pred))
                 or "declare it as an input, add a fact, or add a rule that concludes it"))
     # W203: unused declarations

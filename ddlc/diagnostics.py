@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import difflib
 import heapq
-from collections.abc import Iterable
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -109,7 +109,7 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
 MAX_EXCERPT = 200
 
 
-def render(d: Diagnostic, sources: dict[str, list[str]] | None = None) -> str:
+def render(d: Diagnostic, sources: Mapping[str, Sequence[str]] | None = None) -> str:
     """Human text: the header line, the source line with a caret, expected/hint/notes."""
     where = f"{d.span.path}:{d.span.line}:{d.span.col}: " if d.span and d.span.line else (
         f"{d.span.path}: " if d.span else ""
@@ -141,7 +141,7 @@ def render(d: Diagnostic, sources: dict[str, list[str]] | None = None) -> str:
 MAX_SHOWN = 100
 
 
-def render_all(diags: Iterable[Diagnostic], sources: dict[str, list[str]] | None = None,
+def render_all(diags: Iterable[Diagnostic], sources: Mapping[str, Sequence[str]] | None = None,
                limit: int = MAX_SHOWN) -> str:
     """The first ``limit`` diagnostics rendered, then one line counting the others."""
     out: list[str] = []

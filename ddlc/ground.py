@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 
 from ddlc import ast
 from ddlc.diagnostics import Diagnostic, did_you_mean, error
-from ddlc.printer import rule as rule_text
-from ddlc.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
+from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 
 @dataclass(frozen=True)
@@ -138,6 +137,25 @@ class Grounder:
         self.decls = collect_declarations(statements, self.diags, limits)
         self.expanded = 0  # instances made from variables so far (bounded by limits.total)
         self._hints = MAX_HINTS
+        # One GLit per ground literal and one GBody per plain body literal, shared by every rule
+        # that mentions it (they are values): a large lawset keeps one object, not one per use.
+        # Keyed by the atom's text, [0] positive, [1] negated; dropped once the theory is built.
+        self._glits: tuple[dict[str, GLit], dict[str, GLit]] = ({}, {})
+        self._gbodies: tuple[dict[str, GBody], dict[str, GBody]] = ({}, {})
+
+    def _glit(self, text: str, neg: bool) -> GLit:
+        cache = self._glits[neg]
+        g = cache.get(text)
+        if g is None:
+            g = cache[text] = GLit(text, neg)
+        return g
+
+    def _gbody(self, text: str, neg: bool) -> GBody:
+        cache = self._gbodies[neg]
+        g = cache.get(text)
+        if g is None:
+            g = cache[text] = GBody(self._glit(text, neg))
+        return g
 
     def _hint(self, name: str, candidates: Iterable[str]) -> str | None:
         """did-you-mean for the first MAX_HINTS errors only (each compares with many names)."""
@@ -218,10 +236,9 @@ class Grounder:
         for combo in itertools.product(*pools):
             yield dict(zip(names, combo, strict=True))
 
-    @staticmethod
-    def _lit(lit: ast.Literal, env: dict[str, ast.Const]) -> GLit:
+    def _lit(self, lit: ast.Literal, env: dict[str, ast.Const]) -> GLit:
         args = [env[a.name].value if isinstance(a, ast.Var) else a.value for a in lit.atom.args]
-        return GLit(_atom_text(lit.atom.pred, args), lit.negated)
+        return self._glit(_atom_text(lit.atom.pred, args), lit.negated)
 
     # -- rules -------------------------------------------------------------------------------
     def _rule_form_ok(self, r: ast.Rule) -> bool:
@@ -270,20 +287,20 @@ class Grounder:
             text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
             modal = b.modal
             if modal is None:
-                body.append(GBody(GLit(text, b.literal.negated)))
+                body.append(self._gbody(text, b.literal.negated))
             elif modal == "F":
-                body.append(GBody(GLit(text, not b.literal.negated), "O", b.modal_negated))
+                body.append(GBody(self._glit(text, not b.literal.negated), "O", b.modal_negated))
             else:
-                body.append(GBody(GLit(text, b.literal.negated), modal, b.modal_negated))
+                body.append(GBody(self._glit(text, b.literal.negated), modal, b.modal_negated))
         atom = h.atom
         text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
         mode = r.mode
         neg = h.negated
         if mode == "F":
             mode, neg = "O", not neg
-        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
         annotations = tuple((a.key, a.value or "") for a in r.annotations) if r.annotations else ()
-        return GRule(r.label, r.label, _KIND[r.kind], mode, tuple(body), (GLit(text, neg),), src,
+        # the source is the AST rule itself: GRule.source prints it when first asked
+        return GRule(r.label, r.label, _KIND[r.kind], mode, tuple(body), (self._glit(text, neg),), r,
                      annotations)
 
     def ground_rule(self, r: ast.Rule) -> list[GRule]:
@@ -308,7 +325,7 @@ class Grounder:
         if not self._within_limits(doms, f"rule {r.label}", r.span):
             return []
         mode = "O" if r.mode == "F" else r.mode
-        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
+        src = r  # GRule.source turns it into a SourceRef when first asked
         annotations = tuple((a.key, a.value or "") for a in r.annotations)
         kind = Kind(r.kind)
         out = []
@@ -318,11 +335,12 @@ class Grounder:
                 lit = self._lit(b.literal, env)
                 modal = b.modal
                 if modal == "F":
-                    modal, lit = "O", lit.complement()
-                body.append(GBody(lit, modal, b.modal_negated if modal else False))
+                    modal, lit = "O", self._glit(lit.atom, not lit.neg)
+                body.append(GBody(lit, modal, b.modal_negated) if modal
+                            else self._gbody(lit.atom, lit.neg))
             head = tuple(self._lit(h, env) for h in r.head)
             if r.mode == "F":
-                head = tuple(h.complement() for h in head)
+                head = tuple(self._glit(h.atom, not h.neg) for h in head)
             rid = r.label if not env else r.label + "[" + ",".join(
                 f"{k}={v}" for k, v in env.items()) + "]"
             out.append(GRule(rid, r.label, kind, mode, tuple(body), head, src, annotations))
@@ -366,6 +384,7 @@ class Grounder:
             pools = [self.decls.members(d) for d in sig.domains]
             for combo in itertools.product(*pools):
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
+        self._glits, self._gbodies = ({}, {}), ({}, {})  # the theory holds what it needs
         return Theory(
             facts=tuple(dict.fromkeys(facts)),
             rules=tuple(rules),

@@ -13,6 +13,7 @@ import os
 import stat
 import sys
 import time
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -27,6 +28,41 @@ from ddlc.theory import Theory
 MAX_FILE_BYTES = 64 * 1024 * 1024
 
 
+class SourceLines(Sequence[str]):
+    """The lines of a source file, split from its text when first read (only a diagnostic's
+    excerpt reads them: a large lawset keeps its text once, not a string per line too)."""
+
+    __slots__ = ("_text", "_lines")
+
+    def __init__(self, text: str) -> None:
+        self._text = text
+        self._lines: list[str] | None = None
+
+    def _split(self) -> list[str]:
+        if self._lines is None:
+            self._lines = self._text.split("\n")
+        return self._lines
+
+    def __len__(self) -> int:
+        return len(self._split())
+
+    def __getitem__(self, i):  # type: ignore[override]
+        return self._split()[i]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._split())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SourceLines):
+            return self._text == other._text
+        if isinstance(other, list):
+            return self._split() == other
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return f"SourceLines({len(self)} lines)"
+
+
 @dataclass
 class Lawset:
     """A parsed, grounded and checked lawset (the root file and everything it includes)."""
@@ -36,7 +72,7 @@ class Lawset:
     theory: Theory
     declarations: Declarations
     diagnostics: list[Diagnostic]
-    sources: dict[str, list[str]] = field(default_factory=dict)
+    sources: dict[str, Sequence[str]] = field(default_factory=dict)
     sha256: str = ""
 
     @property
@@ -150,7 +186,7 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
 
     diags: list[Diagnostic] = []
     modules: list[ast.Module] = []
-    sources: dict[str, list[str]] = {}
+    sources: dict[str, Sequence[str]] = {}
     digest = hashlib.sha256()
     done: set[Path] = set()
 
@@ -182,7 +218,7 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
             # the root file, never the path string it was loaded by.
             rel = "" if not ch else os.path.relpath(cur, root.parent)
             digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
-            sources[shown] = text.split("\n")
+            sources[shown] = SourceLines(text)
             module, ds = parse_module(text, shown)
             diags.extend(ds)
             modules.append(module)

@@ -8,6 +8,7 @@ raises on bad input: every problem becomes a :class:`~ddlc.diagnostics.Diagnosti
 from __future__ import annotations
 
 import re
+import sys
 from functools import lru_cache
 
 from lark import Lark, Token, Transformer, v_args
@@ -370,11 +371,13 @@ _RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
 _KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
           "~>": "defeater", "⇝": "defeater"}
 _Span = ast.Span
+_intern = sys.intern
 
 
 def _fast_elem(m: re.Match, path: str, lineno: int) -> ast.BodyElem:
     """A body element (or, with no modal, a literal) from a match of ``_FAST_ELEM``."""
     neg1, modal, neg2, pred = m.group(1, 2, 3, 4)
+    pred = _intern(pred)  # a predicate recurs on many lines: one string for all of them
     end = m.end() + 1
     a0 = m.start(4)
     argtext = m.group(5)
