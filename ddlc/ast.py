@@ -34,6 +34,23 @@ def _span() -> Span:
     return field(default=NO_SPAN, compare=False, repr=False)  # type: ignore[return-value]
 
 
+def _derived_span(cls: type, name: str, derive) -> None:
+    """Let field ``name`` of ``cls`` be given as None and be derived from the node when read.
+
+    The parser's fast path stores None where a span follows from the node's other fields (a
+    rule's label span from its span and label; a superiority's span from its two names): one
+    object fewer per statement in a large lawset.  Reading the field always gives a Span.
+    """
+    slot = cls.__dict__[name]  # the slot's member descriptor, kept as the storage
+    get, put = slot.__get__, slot.__set__
+
+    def read(self) -> Span:
+        v = get(self, cls)
+        return derive(self) if v is None else v
+
+    setattr(cls, name, property(read, put, doc=f"the span of the {name.replace('_span', '')}"))
+
+
 @dataclass(slots=True, unsafe_hash=True)
 class Const:
     """A constant term: an integer or a lower-case name."""
@@ -151,6 +168,15 @@ class Superiority:
     span: Span = _span()
     stronger_span: Span = _span()
     weaker_span: Span = _span()
+
+
+_derived_span(Superiority, "span", lambda s: Span(
+    s.stronger_span.path, s.stronger_span.line, min(s.stronger_span.col, s.weaker_span.col),
+    max(s.stronger_span.end_col, s.weaker_span.end_col)))
+
+
+_derived_span(Rule, "label_span",
+              lambda r: Span(r.span.path, r.span.line, r.span.col, r.span.col + len(r.label)))
 
 
 @dataclass(slots=True, unsafe_hash=True)

@@ -359,10 +359,12 @@ _MOD = r"\[[OPF]\]"
 _LIT = rf"(?:{_NEG}{_WS})?{_PRED}(?:{_ARGS})?"
 _ELEM = rf"(?:(?:{_NEG}{_WS})?{_MOD}{_WS})?{_LIT}"
 _END = rf"{_WS}\.?{_WS}"
+# a literal with its parts captured: (literal (negation) (predicate) (arguments))
+_CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
 _FAST_RULE = re.compile(
     rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
-    rf"(?:({_MOD}){_WS})?({_LIT}){_END}")
-_FAST_FACT = re.compile(rf"{_WS}>>{_WS}({_LIT}){_END}")
+    rf"(?:({_MOD}){_WS})?{_CLIT}{_END}")
+_FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
 _FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
 _FAST_ELEM = re.compile(
     rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
@@ -374,83 +376,91 @@ _Span = ast.Span
 _intern = sys.intern
 
 
+_Atom, _Literal, _BodyElem, _Const, _Var = ast.Atom, ast.Literal, ast.BodyElem, ast.Const, ast.Var
+
+
+def _fast_args(argtext: str) -> tuple[ast.Term, ...]:
+    terms: list[ast.Term] = []
+    for t in _FAST_TERM.finditer(argtext):
+        v = t.group()
+        c = v[0]
+        if c.isdigit() or c == "-":
+            terms.append(_Const(int(v)))
+        elif c.isupper() or c == "_":
+            terms.append(_Var(v))
+        else:
+            terms.append(_Const(v))
+    return tuple(terms)
+
+
 def _fast_elem(m: re.Match, path: str, lineno: int) -> ast.BodyElem:
-    """A body element (or, with no modal, a literal) from a match of ``_FAST_ELEM``."""
-    neg1, modal, neg2, pred = m.group(1, 2, 3, 4)
-    pred = _intern(pred)  # a predicate recurs on many lines: one string for all of them
+    """A body element from a match of ``_FAST_ELEM``."""
+    neg1, modal, neg2, pred, argtext = m.groups()
     end = m.end() + 1
-    a0 = m.start(4)
-    argtext = m.group(5)
-    if argtext is None:
-        args: tuple[ast.Term, ...] = ()
-    else:
-        terms = []
-        for t in _FAST_TERM.finditer(argtext):
-            v = t.group()
-            c = v[0]
-            if c.isdigit() or c == "-":
-                terms.append(ast.Const(int(v)))
-            elif c.isupper() or c == "_":
-                terms.append(ast.Var(v))
-            else:
-                terms.append(ast.Const(v))
-        args = tuple(terms)
-    aspan = _Span(path, lineno, a0 + 1, end)
-    atom = ast.Atom(pred, args, aspan)
+    aspan = _Span(path, lineno, m.start(4) + 1, end)
+    # a predicate recurs on many lines: one string for all of them
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
     if modal is None:  # neg1 is the literal's own negation
         if neg1 is None:
-            lit = ast.Literal(atom, False, aspan)
-        else:
-            lit = ast.Literal(atom, True, _Span(path, lineno, m.start() + 1, end))
-        return ast.BodyElem(lit, None, False, lit.span)
+            return _BodyElem(_Literal(atom, False, aspan), None, False, aspan)
+        span = _Span(path, lineno, m.start() + 1, end)
+        return _BodyElem(_Literal(atom, True, span), None, False, span)
     if neg2 is None:
-        lit = ast.Literal(atom, False, aspan)
+        lit = _Literal(atom, False, aspan)
     else:
-        lit = ast.Literal(atom, True, _Span(path, lineno, m.start(3) + 1, end))
-    return ast.BodyElem(lit, modal[1], neg1 is not None, _Span(path, lineno, m.start() + 1, end))
+        lit = _Literal(atom, True, _Span(path, lineno, m.start(3) + 1, end))
+    return _BodyElem(lit, modal[1], neg1 is not None, _Span(path, lineno, m.start() + 1, end))
+
+
+def _fast_lit(m: re.Match, g: int, path: str, lineno: int) -> ast.Literal:
+    """The literal (a head, a fact) captured by ``_CLIT`` as groups ``g`` .. ``g + 3``."""
+    neg, pred, argtext = m.group(g + 1, g + 2, g + 3)
+    end = m.end(g) + 1
+    aspan = _Span(path, lineno, m.start(g + 2) + 1, end)
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
+    if neg is None:
+        return _Literal(atom, False, aspan)
+    return _Literal(atom, True, _Span(path, lineno, m.start(g) + 1, end))
 
 
 def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
     """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
-    first = code.lstrip(" \t")[:2]
-    if first == ">>":
+    m = _FAST_RULE.fullmatch(code)
+    if m is not None:  # (a rule starts with a label: never a fact or a superiority)
+        if _RESERVED.search(code):
+            return None
+        b0, b1 = m.span(2)
+        body = (tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
+                if b1 > b0 else ())
+        head = _fast_lit(m, 5, path, lineno)
+        label, arrow, mode = m.group(1, 3, 4)
+        # label_span None: derived from the span and the label when read (ast._derived_span)
+        return _Rule(label, _KINDS[arrow], body, mode[1] if mode else None, (head,), (), None,
+                     _Span(path, lineno, m.start(1) + 1, head.span.end_col), None)
+    if ">>" in code and code.lstrip(" \t")[:2] == ">>":
         m = _FAST_FACT.fullmatch(code)
         if m is None or _RESERVED.search(code):
             return None
-        e = _FAST_ELEM.match(code, m.start(1), m.end(1))
-        lit = _fast_elem(e, path, lineno).literal
+        lit = _fast_lit(m, 1, path, lineno)
         return ast.Fact(lit, None, _Span(path, lineno, code.index(">>") + 1, lit.span.end_col))
-    m = _FAST_RULE.fullmatch(code)
-    if m is not None:
-        if _RESERVED.search(code):
-            return None
-        body = tuple(_fast_elem(e, path, lineno)
-                     for e in _FAST_ELEM.finditer(code, m.start(2), m.end(2)))
-        h = _FAST_ELEM.match(code, m.start(5), m.end(5))
-        head = _fast_elem(h, path, lineno).literal
-        mode = m.group(4)
-        label = m.group(1)
-        return ast.Rule(label, _KINDS[m.group(3)], body, mode[1] if mode else None, (head,), (),
-                        None, _Span(path, lineno, m.start(1) + 1, head.span.end_col),
-                        _Span(path, lineno, m.start(1) + 1, m.end(1) + 1))
     m = _FAST_SUP.fullmatch(code)
     if m is not None:
         if _RESERVED.search(code):
             return None
         a = _Span(path, lineno, m.start(1) + 1, m.end(1) + 1)
         b = _Span(path, lineno, m.start(3) + 1, m.end(3) + 1)
-        span = _Span(path, lineno, a.col, b.end_col)
+        # span None: derived from the two names' spans when read (ast._derived_span)
         if m.group(2) == ">":
-            return ast.Superiority(m.group(1), m.group(3), None, span, a, b)
-        return ast.Superiority(m.group(3), m.group(1), None, span, b, a)
+            return ast.Superiority(m.group(1), m.group(3), None, None, a, b)
+        return ast.Superiority(m.group(3), m.group(1), None, None, b, a)
     return None
+
+
+_Rule = ast.Rule
 
 
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
 MAX_LINE = 16_384
-
-
-_COMMENT_OR_QUOTE = re.compile(r'[#%"]')
 
 
 def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[ast.Module, list[Diagnostic]]:
@@ -465,6 +475,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
     lines = text.split("\n")
     if lines and lines[-1] == "":
         lines.pop()
+    Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     for lineno, raw in enumerate(lines, start=1):
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
@@ -472,12 +483,15 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
                                ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
                                hint="one statement per line; split long bodies into helper rules"))
             continue
-        code, comment = split_comment(raw) if _COMMENT_OR_QUOTE.search(raw) else (raw, None)
-        if not code.strip():
+        if "#" in raw or "%" in raw or '"' in raw:
+            code, comment = split_comment(raw)
+        else:
+            code, comment = raw, None
+        if not code or code.isspace():
             if comment is not None:
-                statements.append(ast.Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
-            elif not statements or not isinstance(statements[-1], ast.Blank):
-                statements.append(ast.Blank(ast.Span(path, lineno, 1, 1)))
+                statements.append(Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
+            elif not statements or statements[-1].__class__ is not Blank:
+                statements.append(Blank(ast.Span(path, lineno, 1, 1)))
             continue
         node = parse_line_fast(code, path, lineno) if fast else None
         if node is None:
@@ -485,15 +499,17 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
             diags.extend(ds)
             if node is None:
                 continue
-        if isinstance(node, ast.Annotation):
+        if comment is None and not pending and node.__class__ is not Annotation:
+            statements.append(node)  # the common line: a statement of its own
+            continue
+        if node.__class__ is Annotation:
             pending.append(node)
             if comment is not None:
-                statements.append(ast.Comment(comment, node.span))
+                statements.append(Comment(comment, node.span))
             continue
-        if isinstance(node, ast.Rule):
-            if pending or comment is not None:
-                node = _replace(node, annotations=tuple(pending), comment=comment)
-                pending = []
+        if node.__class__ is Rule:
+            node = _replace(node, annotations=tuple(pending), comment=comment)
+            pending = []
         else:
             for a in pending:
                 diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
