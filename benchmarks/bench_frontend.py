@@ -3,12 +3,15 @@
 For each (family, size) the family's theory from ``ddlc.reason.families`` is printed as lawset
 text (``ddlc.printer.theory``) and written to a temporary file; a fresh process (its own peak
 memory) then loads it.  The table gives parse (read + parse every file), ground and check
-seconds, the whole load, microseconds per ground rule and the peak resident memory of that
-process.  ``--compare DIR`` loads the same files with the ddlc of another checkout too (e.g. the
-commit before a change), interleaved, so both rows see the same machine load.
+seconds (wall clock), the whole load (wall and process CPU), microseconds per ground rule and
+the peak resident memory of that process.  With ``--reason`` the process then indexes the theory
+and reasons once with the native engine (``NativeEngine(theory)``, ``reason([])``): the
+``e2e`` columns are load + index + reason, wall and CPU, and the peak includes the engine.
+``--compare DIR`` loads the same files with the ddlc of another checkout too (e.g. the commit
+before a change), interleaved, so both rows see the same machine load.
 
     python benchmarks/bench_frontend.py                        # chain, teams, tree at 1e3..1e5
-    python benchmarks/bench_frontend.py --sizes 1000000 --families chain
+    python benchmarks/bench_frontend.py --sizes 1000000 --families chain --reason
     python benchmarks/bench_frontend.py --compare /path/to/old/checkout --sizes 10000 100000
 """
 
@@ -29,12 +32,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import machine  # noqa: E402
 
 
-def one(path: Path) -> dict:
-    """Load ``path`` in this process; the timings and peak memory as a dict."""
+def one(path: Path, reason: bool = False) -> dict:
+    """Load ``path`` in this process (then index and reason, with ``reason``); the timings and
+    peak memory as a dict."""
     from ddlc.lawset import analyse
+    from ddlc.reason.conclusions import Semantics
+    from ddlc.reason.native import NativeEngine
 
     base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
     timings: dict[str, float] = {}
+    c0 = time.process_time()
     t0 = time.perf_counter()
     try:
         law = analyse(path, timings)
@@ -43,11 +50,18 @@ def one(path: Path) -> dict:
         t0 = time.perf_counter()
         law = analyse(path)
     total = time.perf_counter() - t0
+    load_cpu = time.process_time() - c0
     errors = [d for d in law.diagnostics if d.is_error]
     assert not errors, errors[:3]
-    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
-    return {"rules": len(law.theory.rules), **timings, "load": total, "peak_mb": peak / 1024,
-            "base_mb": base / 1024}
+    load_peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    out = {"rules": len(law.theory.rules), **timings, "load": total, "load_cpu": load_cpu,
+           "load_peak_mb": load_peak / 1024, "base_mb": base / 1024}
+    if reason:
+        engine = NativeEngine(law.theory, Semantics())
+        engine.reason([])
+        out.update(e2e=time.perf_counter() - t0, e2e_cpu=time.process_time() - c0)
+    out["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    return out
 
 
 def main() -> None:
@@ -56,18 +70,23 @@ def main() -> None:
     ap.add_argument("--sizes", nargs="+", type=int, default=[1_000, 10_000, 100_000])
     ap.add_argument("--compare", metavar="DIR", help="also load with the ddlc of this checkout")
     ap.add_argument("--timeout", type=float, default=600)
+    ap.add_argument("--reason", action="store_true",
+                    help="then index and reason once with the native engine (end to end)")
     ap.add_argument("--one", metavar="FILE", help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.one:
-        print(json.dumps(one(Path(a.one))))
-        return
+        print(json.dumps(one(Path(a.one), a.reason)), flush=True)
+        os._exit(0)  # not timed, but freeing millions of objects one by one takes a while
     from ddlc import printer
     from ddlc.reason import families
 
     variants = [("this", None)] + ([("compare", a.compare)] if a.compare else [])
     print(f"# {machine()}")
-    print("| front end | family | rules | KB | parse s | ground s | check s | load s | µs/rule | peak MB |")
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    e2e = " e2e s | e2e CPU s |" if a.reason else ""
+    print("| front end | family | rules | KB | parse s | ground s | check s | load s | load CPU s | "
+          f"µs/rule |{e2e} peak MB |")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|" + ("---:|---:|" if a.reason else "")
+          + "---:|")
     with tempfile.TemporaryDirectory() as d:
         for fam in a.families:
             for n in a.sizes:
@@ -79,7 +98,7 @@ def main() -> None:
                     env = dict(os.environ)
                     if src:
                         env["PYTHONPATH"] = src
-                    cmd = [sys.executable, __file__, "--one", str(path)]
+                    cmd = [sys.executable, __file__, "--one", str(path)] + (["--reason"] if a.reason else [])
                     try:
                         out = subprocess.run(cmd, capture_output=True, text=True, timeout=a.timeout,
                                              check=True, env=env)
@@ -91,9 +110,11 @@ def main() -> None:
                         print(f"| {name} | {fam} | {n} | {kb:.0f} | error: {err} |", flush=True)
                         continue
                     r = json.loads(out.stdout.strip().splitlines()[-1])
+                    cpu = r.get("load_cpu", float("nan"))
+                    ends = f" {r['e2e']:.2f} | {r['e2e_cpu']:.2f} |" if a.reason else ""
                     print(f"| {name} | {fam} | {r['rules']} | {kb:.0f} | {r['parse']:.2f} | "
-                          f"{r['ground']:.2f} | {r['check']:.2f} | {r['load']:.2f} | "
-                          f"{1e6 * r['load'] / r['rules']:.1f} | {r['peak_mb']:.0f} |", flush=True)
+                          f"{r['ground']:.2f} | {r['check']:.2f} | {r['load']:.2f} | {cpu:.2f} | "
+                          f"{1e6 * r['load'] / r['rules']:.1f} |{ends} {r['peak_mb']:.0f} |", flush=True)
                 path.unlink()
 
 
