@@ -152,14 +152,18 @@ MAX_W201 = 1_000
 MAX_HINTS = 100
 
 
-def _can_hold(b: GBody, derivable: dict[str | None, set[GLit]], inputs: set[str]) -> bool:
+def _can_hold(b: GBody, derivable: dict[str | None, tuple[set[str], set[str]]],
+              inputs: set[str]) -> bool:
+    """Whether body element ``b`` can hold; ``derivable[mode][neg]`` holds the atoms of the
+    literals some fact or non-defeater rule of that mode concludes."""
     if b.modal is not None and b.negated:
         return True  # a weak permission / non-obligation can always hold
+    lit = b.lit
     if b.modal is None:
-        return b.lit.atom in inputs or b.lit in derivable[None]
+        return lit.atom in derivable[None][lit.neg] or lit.atom in inputs
     if b.modal == "O":
-        return b.lit in derivable["O"]
-    return b.lit in derivable["P"] or b.lit in derivable["O"]
+        return lit.atom in derivable["O"][lit.neg]
+    return lit.atom in derivable["P"][lit.neg] or lit.atom in derivable["O"][lit.neg]
 
 
 def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]:
@@ -241,7 +245,8 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
                 "W201", f"more opposing rules than checked: the search for rules with opposing "
                 f"conclusions and no superiority stopped after {budget:,} candidate pairs",
                 None, hint="the warnings above are a sample; give such rules superiorities"))
-    sups = [s for m in law.modules for s in m.statements if isinstance(s, ast.Superiority)]
+    Sup = ast.Superiority  # noqa: N806
+    sups = [s for m in law.modules for s in m.statements if s.__class__ is Sup]
     if sups and "W204" not in allow:
         known_labels = rules()
         index.oppose_among({x for s in sups for x in (s.stronger, s.weaker)})
@@ -254,19 +259,31 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
                                        "this superiority has no effect", s.span))
 
     # W202: rules that can never fire
-    derivable: dict[str | None, set[GLit]] = {None: set(theory.facts), "O": set(), "P": set()}
+    derivable: dict[str | None, tuple[set[str], set[str]]] = {
+        None: (set(), set()), "O": (set(), set()), "P": (set(), set())}
+    for f in theory.facts:
+        derivable[None][f.neg].add(f.atom)
+    DEFEATER = Kind.DEFEATER  # noqa: N806
     for r in theory.rules:
-        if r.kind is not Kind.DEFEATER:
-            derivable[r.mode].update(r.head)
+        if r.kind is not DEFEATER:
+            sets = derivable[r.mode]
+            for h in r.head:
+                sets[h.neg].add(h.atom)
     inputs = set(theory.inputs)
+    plain = derivable[None]
     fires: set[str] = set()
     blocker: dict[str, GBody] = {}
     for r in theory.rules:
         for b in r.body:
-            if not _can_hold(b, derivable, inputs):
-                if r.label not in blocker:
-                    blocker[r.label] = b
-                break
+            if b.modal is None:  # the common element, inline
+                lit = b.lit
+                if lit.atom in plain[lit.neg] or lit.atom in inputs:
+                    continue
+            elif _can_hold(b, derivable, inputs):
+                continue
+            if r.label not in blocker:
+                blocker[r.label] = b
+            break
         else:
             fires.add(r.label)
     known: set[str] | None = None
@@ -274,7 +291,8 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
         if label not in fires and not silenced("W202", label):
             if known is None:
                 known = {a.split("(")[0] for a in theory.inputs}
-                known |= {lit.atom.split("(")[0] for lits in derivable.values() for lit in lits}
+                known |= {a.split("(")[0] for pair in derivable.values() for atoms in pair
+                          for a in atoms}
             pred = b.lit.atom.split("(")[0]
             r = rules().get(label)
             out.append(warning(

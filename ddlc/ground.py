@@ -265,48 +265,63 @@ class Grounder:
     def _ground_plain(self, r: ast.Rule) -> GRule | None:
         """The one ground rule of a rule without variables in an ordinary form, built directly
         (the general path below gives the same rule); None when the general path is needed."""
-        if len(r.head) != 1 or (r.mode is not None and r.kind != "defeasible"
-                                and (r.kind == "strict" or r.mode == "P")):
+        head = r.head
+        mode = r.mode
+        kind = r.kind
+        if len(head) != 1 or (mode is not None and kind != "defeasible"
+                              and (kind == "strict" or mode == "P")):
             return None
         Var = ast.Var  # noqa: N806
+        plain = self._gbodies
+        body = []
         for b in r.body:
-            for a in b.literal.atom.args:
-                if type(a) is Var:
+            lit = b.literal
+            atom = lit.atom
+            args = atom.args
+            if args:
+                for a in args:
+                    if a.__class__ is Var:
+                        return None
+                text = _atom_text(atom.pred, [a.value for a in args])
+            else:
+                text = atom.pred
+            modal = b.modal
+            if modal is None:
+                g = plain[lit.negated].get(text)
+                body.append(g if g is not None else self._gbody(text, lit.negated))
+            elif modal == "F":
+                body.append(GBody(self._glit(text, not lit.negated), "O", b.modal_negated))
+            else:
+                body.append(GBody(self._glit(text, lit.negated), modal, b.modal_negated))
+        h = head[0]
+        atom = h.atom
+        args = atom.args
+        if args:
+            for a in args:
+                if a.__class__ is Var:
                     return None
-        h = r.head[0]
-        for a in h.atom.args:
-            if type(a) is Var:
-                return None
+            text = _atom_text(atom.pred, [a.value for a in args])
+        else:
+            text = atom.pred
         if self.decls.by_name:
             for b in r.body:
                 self._check_atom(b.literal.atom)
-            self._check_atom(h.atom)
-        body = []
-        for b in r.body:
-            atom = b.literal.atom
-            text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
-            modal = b.modal
-            if modal is None:
-                body.append(self._gbody(text, b.literal.negated))
-            elif modal == "F":
-                body.append(GBody(self._glit(text, not b.literal.negated), "O", b.modal_negated))
-            else:
-                body.append(GBody(self._glit(text, b.literal.negated), modal, b.modal_negated))
-        atom = h.atom
-        text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
-        mode = r.mode
+            self._check_atom(atom)
         neg = h.negated
         if mode == "F":
             mode, neg = "O", not neg
         annotations = tuple((a.key, a.value or "") for a in r.annotations) if r.annotations else ()
         # the source is the AST rule itself: GRule.source prints it when first asked
-        return GRule(r.label, r.label, _KIND[r.kind], mode, tuple(body), (self._glit(text, neg),), r,
+        return GRule(r.label, r.label, _KIND[kind], mode, tuple(body), (self._glit(text, neg),), r,
                      annotations)
 
     def ground_rule(self, r: ast.Rule) -> list[GRule]:
         plain = self._ground_plain(r)
         if plain is not None:
             return [plain]
+        return self._ground_general(r)
+
+    def _ground_general(self, r: ast.Rule) -> list[GRule]:
         for b in r.body:
             self._check_atom(b.literal.atom)
         for h in r.head:
@@ -353,16 +368,29 @@ class Grounder:
         facts: list[GLit] = []
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority] = []
+        Rule, Fact = ast.Rule, ast.Fact  # noqa: N806
+        checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
         for s in self.statements:
-            if isinstance(s, ast.Rule):
+            cls = s.__class__
+            if cls is Rule:
                 if s.label in labels:
                     self.diags.append(error("E101", f"rule label '{s.label}' is used twice",
                                             s.label_span,
                                             notes=(f"first used at {labels[s.label].span}",)))
                     continue
                 labels[s.label] = s
-                rules.extend(self.ground_rule(s))
-            elif isinstance(s, ast.Fact):
+                g = self._ground_plain(s)
+                if g is not None:
+                    rules.append(g)
+                else:
+                    rules.extend(self._ground_general(s))
+            elif cls is Fact:
+                atom = s.literal.atom
+                if not atom.args:  # the common fact: no arguments, nothing to check
+                    if checking:
+                        self._check_atom(atom)
+                    facts.append(self._glit(atom.pred, s.literal.negated))
+                    continue
                 self._check_atom(s.literal.atom)
                 if s.literal.atom.variables():
                     self.diags.append(error("E107", f"fact '{s.literal}' has variables "
