@@ -4,6 +4,8 @@
     python benchmarks/bench_scale.py --engines native clingo --max-exp 5
     python benchmarks/bench_scale.py --families chain mix --engines clingo paper-asp \\
         --asp-encoding /tmp/ddl_asp                           # the paper's ASP encoding beside clingo
+    python benchmarks/bench_scale.py --engines native paper-asp spindle --sizes 10000 100000 \\
+        --asp-encoding /tmp/ddl_asp --spindle /tmp/spindle/build   # the issue-13 side by side
 
 For every family of ddl-semantics.md §3 (the rows of ``_common.ROWS``) and size, the parent
 process writes the theory as a ``.ddl`` file (``ddlc.printer.theory``; not timed), then each
@@ -17,7 +19,10 @@ engine runs in a fresh subprocess with a wall-clock limit:
 * ``load``, ``index``, ``reason``, ``CPU s``: process CPU seconds of each step and of all
   three (steadier than wall clock on a shared machine); ``parse``/``ground``/``check``: the
   wall-clock split of ``load``; ``wall s``: wall clock of all three; ``peak MB``: the
-  subprocess's maximum RSS.
+  subprocess's maximum RSS;
+* ``proc CPU``, ``proc wall``: the whole child process measured from outside (``wait4``):
+  interpreter or JVM start, imports and the three steps; what "end to end from text" costs a
+  user who runs the engine on a file.
 
 ``paper-asp`` is the ASP encoding the paper's stack used (Governatori's Defeasible-Deontic-Logic
 repository, ``Basic/defeasible-ab.asp``; pass a checkout with ``--asp-encoding``, it is not part
@@ -27,6 +32,18 @@ clingo parsing the encoding and the facts, ``index`` grounding (which, with fact
 computes the whole extension), ``reason`` one solve.  It has no well-founded, no-team-defeat
 row of its own, so only default-semantics rows (and ``levels-`` under its propagation file
 ``defeasible-ap.asp``) run it.
+
+``spindle`` is SPINdle 2.2.x (H.-P. Lam, NICTA), built from its public source by
+``benchmarks/peers/build_spindle.sh SRC BUILD`` and passed as ``--spindle BUILD``.  The parent
+writes the same theory as DFL (``benchmarks/peers/dfl.py``); a fresh JVM runs
+``benchmarks/peers/SpindleRun.java``: ``load`` parsing the DFL file, ``index`` SPINdle's
+regular-form transformation and defeater removal, ``reason`` ``getConclusions`` (process CPU
+of the JVM, all threads).  SPINdle has no option without team defeat, so that row does not
+run it.  ``benchmarks/peers/agree.py`` checks that the two agree on every comparable row.
+
+Engines alternate per family and size (their order rotates with ``--repeat``), so every
+ratio compares runs minutes apart at most.  A last table gives each peer's end-to-end time
+(``proc CPU`` and ``proc wall``) over native's, for the rows both ran.
 """
 
 from __future__ import annotations
@@ -41,27 +58,33 @@ import time
 from pathlib import Path
 
 from _common import ROWS, machine
+from peers import dfl, spindle
+from peers.proc import measure
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-ENGINES = ("native", "clingo", "paper-asp")
+ENGINES = ("native", "clingo", "paper-asp", "spindle")
 
 
 # ------------------------------------------------------------------ writing the inputs
-def write_inputs(family: str, rules: int, where: Path, asp: bool) -> tuple[Path, Path | None, int]:
-    """The family as DDL text (and as the paper encoding's facts); returns paths and rule count."""
+def write_inputs(family: str, rules: int, where: Path, asp: bool,
+                 dfl_text: bool = False) -> tuple[dict[str, Path], int]:
+    """The family as DDL text (and as the paper encoding's facts, as DFL); paths by engine."""
     from ddlc import printer
     from ddlc.reason import families
 
     theory = families.build(family, *families.for_size(family, rules))
     ddl = where / f"{family}-{rules}.ddl"
     ddl.write_text(printer.theory(theory), encoding="utf-8")
-    facts = None
+    paths = {"native": ddl, "clingo": ddl}
     if asp:
-        facts = where / f"{family}-{rules}.lp"
-        facts.write_text(asp_facts(theory), encoding="utf-8")
-    return ddl, facts, len(theory.rules)
+        paths["paper-asp"] = where / f"{family}-{rules}.lp"
+        paths["paper-asp"].write_text(asp_facts(theory), encoding="utf-8")
+    if dfl_text:
+        paths["spindle"] = where / f"{family}-{rules}.dfl"
+        paths["spindle"].write_text(dfl.theory(theory), encoding="utf-8")
+    return paths, len(theory.rules)
 
 
 def asp_facts(theory) -> str:
@@ -94,11 +117,12 @@ def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
     if engine == "paper-asp":
         return _one_paper_asp(path, sem, asp_dir)
     from ddlc.lawset import analyse
-    from ddlc.reason.asp import ClingoEngine
     from ddlc.reason.conclusions import Semantics
-    from ddlc.reason.native import NativeEngine
 
-    cls = NativeEngine if engine == "native" else ClingoEngine
+    if engine == "native":  # import only the engine measured: its start-up is part of proc CPU
+        from ddlc.reason.native import NativeEngine as cls
+    else:
+        from ddlc.reason.asp import ClingoEngine as cls
     c0 = time.process_time()  # imports done: every timed span is the work itself
     t0 = time.perf_counter()
     split: dict[str, float] = {}
@@ -145,16 +169,20 @@ def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
             "load_peak_mb": None, "peak_mb": _peak_mb()}
 
 
-def run_child(engine: str, path: Path, sem: dict, asp_dir: str | None, timeout: float) -> dict | str:
+def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> dict | str:
+    """One engine on one file in a fresh process; its JSON plus the outside measurements."""
+    if engine == "spindle":
+        return spindle.run(args.spindle, path, sem, args.timeout)
     cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem),
-           asp_dir or ""]
-    try:
-        out = subprocess.run(cmd, capture_output=True, text=True, timeout=timeout, check=True)
-    except subprocess.TimeoutExpired:
-        return f"over {timeout:.0f} s"
-    except subprocess.CalledProcessError as e:
-        return "error: " + (e.stderr.strip().splitlines() or ["?"])[-1][:70]
-    return json.loads(out.stdout.strip().splitlines()[-1])
+           args.asp_encoding or ""]
+    p = measure(cmd, args.timeout)
+    if p.timed_out:
+        return f"over {args.timeout:.0f} s"
+    if p.returncode != 0:
+        return "error: " + (p.stderr.strip().splitlines() or ["?"])[-1][:70]
+    r = json.loads(p.stdout.strip().splitlines()[-1])
+    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s, peak_mb=p.peak_mb)
+    return r
 
 
 # ------------------------------------------------------------------ the table (parent)
@@ -165,11 +193,51 @@ def _row(name: str, n: int, engine: str, r: dict) -> str:
 
     return (f"| {name:22} | {n:>8} | {engine:9} | {f('load_cpu', 7)} | {f('parse_s', 6, 2)} "
             f"| {f('ground_s', 6, 2)} | {f('check_s', 6, 2)} | {f('index_cpu', 7)} "
-            f"| {f('reason_cpu', 8)} | {f('cpu_s', 7)} | {f('total_s', 7)} | {r['peak_mb']:>7.0f} |")
+            f"| {f('reason_cpu', 8)} | {f('cpu_s', 7)} | {f('total_s', 7)} | {f('proc_cpu', 8)} "
+            f"| {f('proc_wall', 9)} | {r['peak_mb']:>7.0f} |")
 
 
 def _paper_runs(fam: str, sem: dict) -> bool:
     return not sem or sem == {"ambiguity": "propagation"}
+
+
+def _runs(engine: str, fam: str, sem: dict) -> bool:
+    if engine == "paper-asp":
+        return _paper_runs(fam, sem)
+    if engine == "spindle":
+        return dfl.options(sem) is not None
+    return True
+
+
+def _median(runs: list[dict]) -> dict:
+    """The run with the median end-to-end wall clock (the lower middle one for an even count)."""
+    return sorted(runs, key=lambda r: r["proc_wall"])[(len(runs) - 1) // 2]
+
+
+def _ratios(results: dict[tuple[str, int], dict[str, dict]], engines: list[str]) -> None:
+    peers = [e for e in engines if e != "native"]
+    if "native" not in engines or not peers:
+        return
+    print("\nEnd to end from text, each peer over native (proc CPU, proc wall; > 1: native faster):\n")
+    head = f"| {'family':22} | {'rules':>8} | " + " | ".join(
+        f"{e + ' CPU':>15} | {e + ' wall':>16}" for e in peers) + " |"
+    print(head)
+    print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|")
+    for (name, n), by in results.items():
+        nat = by.get("native")
+        if nat is None:
+            continue
+        cells = []
+        for e in peers:
+            r = by.get(e)
+            if r is None:
+                cells.append(f"{'-':>15} | {'-':>16}")
+            elif isinstance(r, str):
+                cells.append(f"{r[:15]:>15} | {'-':>16}")
+            else:
+                cells.append(f"{r['proc_cpu'] / nat['proc_cpu']:>14.2f}x | "
+                             f"{r['proc_wall'] / nat['proc_wall']:>15.2f}x")
+        print(f"| {name:22} | {n:>8} | " + " | ".join(cells) + " |")
 
 
 def main() -> None:
@@ -181,6 +249,9 @@ def main() -> None:
     ap.add_argument("--sizes", nargs="*", type=int, help="explicit rule counts (over the exps)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per engine and size")
     ap.add_argument("--asp-encoding", help="checkout of the paper's ASP encoding (paper-asp)")
+    ap.add_argument("--spindle", help="SPINdle build folder of benchmarks/peers/build_spindle.sh")
+    ap.add_argument("--repeat", type=int, default=1,
+                    help="runs per engine, family and size (order rotated; median row kept)")
     ap.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
@@ -190,40 +261,61 @@ def main() -> None:
 
     import clingo
 
-    print(f"machine: {machine(f'clingo {clingo.__version__}')}")
+    if "spindle" in args.engines:
+        if not args.spindle:
+            ap.error("--engines spindle needs --spindle BUILD (benchmarks/peers/build_spindle.sh)")
+        spindle.classpath(args.spindle)  # fails early if it is not built
+    if "paper-asp" in args.engines and not args.asp_encoding:
+        ap.error("--engines paper-asp needs --asp-encoding DIR")
+    java = ""
+    if "spindle" in args.engines:
+        v = subprocess.run(["java", "-version"], capture_output=True, text=True).stderr
+        java = ", " + v.splitlines()[0].replace('"', "") + ", SPINdle 2.2.2"
+    print(f"machine: {machine(f'clingo {clingo.__version__}{java}')}")
     sizes = args.sizes or [10**e for e in range(args.min_exp, args.max_exp + 1)]
     head = (f"| {'family':22} | {'rules':>8} | {'engine':9} | {'load':>7} | {'parse':>6} "
             f"| {'ground':>6} | {'check':>6} | {'index':>7} | {'reason':>8} | {'CPU s':>7} "
-            f"| {'wall s':>7} | {'peak MB':>7} |")
+            f"| {'wall s':>7} | {'proc CPU':>8} | {'proc wall':>9} | {'peak MB':>7} |")
     print(head)
     print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|", flush=True)
     failed: set[tuple[str, str]] = set()  # (row, engine) that timed out: larger sizes skipped
+    results: dict[tuple[str, int], dict[str, dict | str]] = {}
     with tempfile.TemporaryDirectory(prefix="bench_scale_") as tmp:
         for name, fam, sem in ROWS:
             if args.families and name not in args.families and fam not in args.families:
                 continue
             seen: set[int] = set()
             for size in sizes:
-                engines = [e for e in args.engines if (name, e) not in failed
-                           and (e != "paper-asp" or _paper_runs(fam, sem))]
+                engines = [e for e in args.engines if (name, e) not in failed and _runs(e, fam, sem)]
                 if not engines:
                     break
-                ddl, facts, n = write_inputs(fam, size, Path(tmp), "paper-asp" in engines)
+                paths, n = write_inputs(fam, size, Path(tmp), "paper-asp" in engines,
+                                        "spindle" in engines)
                 if n in seen:  # teams and tree only reach some sizes
                     continue
                 seen.add(n)
+                runs: dict[str, list[dict | str]] = {e: [] for e in engines}
+                for k in range(args.repeat):
+                    shift = k % len(engines)
+                    for e in engines[shift:] + engines[:shift]:
+                        if (name, e) in failed:
+                            continue
+                        r = run_child(e, paths[e], sem, args)
+                        if isinstance(r, str):
+                            failed.add((name, e))
+                        runs[e].append(r)
                 for e in engines:
-                    path = facts if e == "paper-asp" else ddl
-                    r = run_child(e, path, sem, args.asp_encoding, args.timeout)
-                    if isinstance(r, str):
-                        failed.add((name, e))
-                        print(f"| {name:22} | {n:>8} | {e:9} | {r:>84} |", flush=True)
-                        continue
-                    print(_row(name, n, e, r), flush=True)
-                ddl.unlink()
-                if facts:
-                    facts.unlink()
-
+                    bad = [r for r in runs[e] if isinstance(r, str)]
+                    if bad:
+                        results.setdefault((name, n), {})[e] = bad[0]
+                        print(f"| {name:22} | {n:>8} | {e:9} | {bad[0]:>106} |", flush=True)
+                    elif runs[e]:
+                        r = _median(runs[e])  # type: ignore[arg-type]
+                        results.setdefault((name, n), {})[e] = r
+                        print(_row(name, n, e, r), flush=True)
+                for p in set(paths.values()):
+                    p.unlink()
+    _ratios(results, args.engines)
 
 if __name__ == "__main__":
     main()
