@@ -23,12 +23,12 @@ class Proc:
     stderr: str
 
 
-def measure(cmd: list[str], timeout: float) -> Proc:
+def measure(cmd: list[str], timeout: float, cwd: str | None = None) -> Proc:
     """Run ``cmd`` to the end (killed after ``timeout`` s); its own rusage via ``wait4``."""
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         killed = threading.Event()
         t0 = time.perf_counter()
-        p = subprocess.Popen(cmd, stdout=out, stderr=err)
+        p = subprocess.Popen(cmd, stdout=out, stderr=err, cwd=cwd)
 
         def kill() -> None:
             killed.set()

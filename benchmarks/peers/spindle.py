@@ -32,7 +32,7 @@ def classpath(build: str | Path) -> str:
 def command(build: str | Path, path: str | Path, opts: dict[str, str],
             conclusions: str | Path | None = None, java: str = "java") -> list[str]:
     return [java, *JVM_ARGS, "-cp", classpath(build), "SpindleRun", str(path),
-            str(conclusions) if conclusions else "-", *(f"{k}={v}" for k, v in opts.items())]
+            str(Path(conclusions).resolve()) if conclusions else "-", *(f"{k}={v}" for k, v in opts.items())]
 
 
 def run(build: str | Path, path: str | Path, sem: dict, timeout: float,
@@ -42,7 +42,9 @@ def run(build: str | Path, path: str | Path, sem: dict, timeout: float,
     opts = dfl.options(sem)
     if opts is None:
         return "error: no SPINdle option for these semantics"
-    p = measure(command(build, path, opts, conclusions), timeout)
+    # SPINdle creates a log/ folder in its working directory: run it beside the theory file
+    p = measure(command(build, Path(path).resolve(), opts, conclusions), timeout,
+                cwd=str(Path(path).resolve().parent))
     if p.timed_out:
         return f"over {timeout:.0f} s"
     lines = [ln for ln in p.stdout.splitlines() if ln.startswith(MARK)]
