@@ -233,7 +233,7 @@ def _ratios(results: dict[tuple[str, int], dict[str, dict]], engines: list[str])
             if r is None:
                 cells.append(f"{'-':>15} | {'-':>16}")
             elif isinstance(r, str):
-                cells.append(f"{r[:15]:>15} | {'-':>16}")
+                cells.append(f"{'error' if r.startswith('error') else r:>15} | {'-':>16}")
             else:
                 cells.append(f"{r['proc_cpu'] / nat['proc_cpu']:>14.2f}x | "
                              f"{r['proc_wall'] / nat['proc_wall']:>15.2f}x")
