@@ -218,6 +218,30 @@ def test_agrees_with_reference(sem: Semantics, theory: Theory, extra: list[GLit]
     assert got == want
 
 
+ALL_SEMANTICS = [Semantics(a, t, w) for a in ("blocking", "propagation") for t in (True, False)
+                 for w in (False, True)]
+
+
+@_SETTINGS
+@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
+       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
+       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
+                               max_size=4), min_size=1, max_size=4))
+def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: list[str],
+                                        calls: list[list[GLit]]) -> None:
+    """Declared inputs let the engine propagate the other literals once, ahead of every call;
+    a call naming an undeclared literal takes the general baseline.  Tags and the rules named
+    are those of the same theory without declared inputs, call after call."""
+    inputs = [a for a in inputs if a in theory.atoms()]  # an input is an atom of the theory
+    declared = NativeEngine(Theory(theory.facts, theory.rules, theory.superiority,
+                                   theory.conflicts, tuple(inputs)), sem)
+    plain = NativeEngine(theory, sem)
+    for facts in calls:
+        got, want = declared.reason(facts), plain.reason(facts)
+        assert dict(got.proved) == dict(want.proved), facts
+        assert dict(got.rules) == dict(want.rules), facts
+
+
 @_SETTINGS
 @given(theory=theories())
 def test_properties(theory: Theory) -> None:

@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.reason.conclusions import Conclusions, Semantics
+from ddlc.reason.explain import explain
 from ddlc.theory import GBody, GLit, Kind, Theory
 
 # layers (slot = lit * L + layer)
@@ -137,11 +138,15 @@ class State:
     stack: list[int]
 
     def copy(self) -> State:
-        """An independent copy (every array copied)."""
-        return State(*(getattr(self, f)[:] for f in _STATE_FIELDS))
-
-
-_STATE_FIELDS = State.__slots__
+        """An independent copy (every array copied; written out, as it runs in every call)."""
+        return State(
+            self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
+            self.supporter_applicable[:], self.attacker_won[:], self.live_supporters[:],
+            self.open_attacks[:], self.plus_guards_open[:], self.proved_by[:], self.unmet[:],
+            self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
+            self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
+            self.open_attacks_of_rule[:], self.defeated[:], self.open_support_attacks[:],
+            self.support_defeated[:], self.stack[:])
 
 
 class NativeEngine:
@@ -392,7 +397,7 @@ class NativeEngine:
             self._scnt0 = _arr(unmet_support)
             refs = refs + np.bincount(sc, minlength=2 * S)
         else:
-            self._scnt0 = array("i", [0]) * ni
+            self._scnt0 = array("i")
         # an event matters to the loop only if some condition mentions its slot
         pair_refs = refs.reshape(-1, 2)
         dep = (pair_refs[:, 0] + pair_refs[:, 1]) > 0
@@ -421,10 +426,11 @@ class NativeEngine:
         self._labels = [theory.rules[ri].label for ri in inst_rule]
         # what results read, fixed for this build (an amend builds a new one)
         self._keyspace = _Keys(atoms, L, nl, self._dslots, self._labels)
+        self._aid = self._keyspace.aid()
 
     # ------------------------------------------------------------------ propagation state
     def _fresh_state(self) -> State:
-        S, ni = self._S, self._ni
+        S, ni, prop, team = self._S, self._ni, self._prop, self._team
         return State(
             status=bytearray(S),
             plus_shortcut=bytearray(S),
@@ -439,15 +445,16 @@ class NativeEngine:
             unmet=array("i", self._cnt0),
             applicable=bytearray(ni),
             discarded=bytearray(ni),
-            unmet_support=array("i", self._scnt0),
-            supported=bytearray(ni),
-            unsupported=bytearray(ni),
+            # the arrays of the other options stay empty (never read under these options)
+            unmet_support=array("i", self._scnt0) if prop else array("i"),
+            supported=bytearray(ni if prop else 0),
+            unsupported=bytearray(ni if prop else 0),
             attack_closed=bytearray(len(self._pX)),
             live_beaters=array("i", self._livebeat0),
-            open_attacks_of_rule=array("i", self._cnt_sp0) if not self._team else array("i"),
-            defeated=bytearray(ni),
-            open_support_attacks=array("i", self._cntS0) if self._prop else array("i"),
-            support_defeated=bytearray(ni),
+            open_attacks_of_rule=array("i", self._cnt_sp0) if not team else array("i"),
+            defeated=bytearray(0 if team else ni),
+            open_support_attacks=array("i", self._cntS0) if prop else array("i"),
+            support_defeated=bytearray(ni if prop else 0),
             stack=[],
         )
 
@@ -485,12 +492,41 @@ class NativeEngine:
         del status, live_supporters, minus_guard, dep
         self._loop(s)
         self._start = s
-        # the baseline: the first wave with the theory's own facts, not yet propagated
+        facts = set(self._theory_facts)
+        nl = self._nl
+        self._closed = bytearray(nl)  # literals a call cannot make facts (none by default)
+        if self.theory.inputs:
+            # A lawset that declares its inputs: the other literals are facts only as the
+            # theory says (a call naming one takes the general baseline below instead), so
+            # their first wave is propagated here, once, instead of in every call.
+            aid = {a: i for i, a in enumerate(self._atoms)}
+            closed = np.ones(nl, dtype=bool)
+            for x in self.theory.inputs:
+                a = aid[x]
+                closed[2 * a:2 * a + 2] = False
+            if closed.any() and not closed.all():
+                pre = self._copy_start()
+                self._first_wave_bulk(pre, facts, only=closed)
+                self._loop(pre)
+                base = pre.copy()
+                base.stack = []
+                self._first_wave_bulk(base, facts)
+                self._base, self._fixed, self._patches = base, pre.status, {}
+                if facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
+                    closed[np.fromiter(facts, dtype=np.int64)] = False
+                self._closed = bytearray(closed.astype(np.uint8).tobytes())
+                self._base_all: tuple[State, bytearray, dict[int, tuple]] | None = None
+                return
+        self._base, self._fixed, self._patches = self._general_base()
+        del self._start
+
+    def _general_base(self) -> tuple[State, bytearray, dict[int, tuple]]:
+        """The baseline for any facts: the prefix plus the first wave with the theory's own
+        facts, not yet propagated; the slots the prefix decided (final in every call); and
+        an empty cache of :meth:`_patch` results."""
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
-        self._base = base
-        self._prefix_status = s.status  # decided by the prefix: final in every call
-        del self._start
+        return base, self._start.status, {}
 
     def _copy_start(self) -> State:
         s = self._start.copy()
@@ -500,25 +536,38 @@ class NativeEngine:
     def _run(self, facts: Iterable[GLit]) -> tuple[State, list[GLit]]:
         """Start from the baseline (prefix + first wave with the theory's own facts), turn the
         call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
-        base = self._base
-        s = base.copy()
-        aid = self._keyspace.aid()
+        base, fixed, patches = self._base, self._fixed, self._patches
+        aid = self._aid
         L = self._L
-        status = s.status
+        status = base.status
+        closed = self._closed
         unknown: list[GLit] = []
         new: list[int] = []
+        ids: list[int] = []
+        general = False
         for f in facts:
             a = aid.get(f.atom)
             if a is None:
                 unknown.append(f)
                 continue
             li = 2 * a + f.neg
+            if closed[li]:
+                general = True
+            ids.append(li)
             if status[li * L] != 1 and li not in new:
                 new.append(li)
+        if general:
+            # a fact the lawset's inputs do not declare: start from the general baseline
+            if self._base_all is None:
+                self._base_all = self._general_base()
+            base, fixed, patches = self._base_all
+            status = base.status
+            new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
+        s = base.copy()
         if not new:
             s.stack = list(base.stack)
         else:
-            self._make_facts(s, new)
+            self._make_facts(s, new, base, fixed, patches)
         self._loop(s)
         if self.semantics.well_founded:
             while True:
@@ -528,80 +577,86 @@ class NativeEngine:
                 self._loop(s, refute)
         return s, unknown
 
-    def _make_facts(self, s: State, new: list[int]) -> None:
-        """Correct the baseline's first wave for literals that are facts in this call."""
-        base = self._base
-        L, prop = self._L, self._prop
+    def _make_facts(self, s: State, new: list[int], base: State, fixed: bytearray,
+                    patches: dict[int, tuple]) -> None:
+        """Correct the baseline's first wave for literals that are facts in this call
+        (``fixed``: the slots decided before the first wave, final in every call; ``patches``:
+        what making a literal a fact changes in ``base``, per literal, built on first use)."""
         status = s.status
         plus_shortcut = s.plus_shortcut
         minus_shortcut = s.minus_shortcut
         minus_guard = s.minus_guard
-        supporter_applicable = s.supporter_applicable
-        attacker_won = s.attacker_won
-        live_supporters = s.live_supporters
-        open_attacks = s.open_attacks
         plus_guards_open = s.plus_guards_open
-        dep, extra = self._dep, self._opp_extra
-        # 1. the ∂ (and ∫) slots whose guards change lose their baseline decision
+        # 1-2. the ∂ (∫) slots whose guards change lose their baseline decision; undo "not a
+        # fact" and apply "fact"
         affected: list[int] = []
-        for li in new:
-            affected.append(li * L + DF)
-            if prop:
-                affected.append(li * L + SD)
-            affected.append((li ^ 1) * L + DF)
-            for m in extra.get(li, ()):
-                affected.append(m * L + DF)
-        removed: set[int] = set()
-        fixed = self._prefix_status  # decided by the prefix: final, never undone
-        for Y in affected:
-            if status[Y] and not fixed[Y]:
-                status[Y] = 0
-                removed.add(Y)
-        # 2. undo "not a fact" and apply "fact"
         events: list[int] = []
+        removed: frozenset[int] = frozenset()
         for li in new:
-            X = li * L
-            opps = [li ^ 1, *extra[li]] if li in extra else [li ^ 1]
-            minus_guard[X] = 0
-            if status[X] == 2:  # was -Δ: undo its guard effects
-                removed.add(X)
-                minus_guard[X + DF] = 0
-                for m in opps:
-                    plus_guards_open[m * L + DF] += 1
-                if prop:
-                    minus_guard[X + SD] = 0
-            plus_shortcut[X] = 1
+            pt = patches.get(li)
+            if pt is None:
+                pt = patches[li] = self._patch(base, fixed, li)
+            reset, rem, unguard, reopen, shortcut, X, ev, opps, aff = pt
+            for Y in reset:
+                status[Y] = 0
+            for Y in unguard:
+                minus_guard[Y] = 0
+            for Y in reopen:
+                plus_guards_open[Y] += 1
+            for Y in shortcut:
+                plus_shortcut[Y] = 1
             status[X] = 1
-            if dep[2 * X]:
-                events.append(2 * X)
-            plus_shortcut[X + DF] = 1
-            for m in opps:
-                minus_shortcut[m * L + DF] = 1
-            if prop:
-                plus_shortcut[X + SD] = 1
-        # 3. the baseline's queue and proved list, without what was undone
+            for Y in opps:
+                minus_shortcut[Y] = 1
+            if ev >= 0:
+                events.append(ev)
+            affected += aff
+            if rem:
+                removed = removed | rem
+        # 3. the baseline's queue without what was undone
         if removed:
-            s.stack = [e for e in base.stack if (e >> 1) not in removed]
+            stack = s.stack = [e for e in base.stack if (e >> 1) not in removed]
         else:
-            s.stack = list(base.stack)
-        stack = s.stack
+            stack = s.stack = list(base.stack)
         stack.extend(events)
-        # 4. re-decide the affected slots as the first wave does
-        for Y in dict.fromkeys(affected):
+        # 4. re-decide the affected slots as the first wave does.  Here that reduces to the
+        # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
+        # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed
+        # twice is decided at its first visit or stays undecided at both.
+        dep = self._dep
+        for Y in affected:
             if status[Y]:
                 continue
-            if plus_shortcut[Y] or (plus_guards_open[Y] == 0 and supporter_applicable[Y]
-                                    and open_attacks[Y] == 0):
+            if plus_shortcut[Y]:
                 status[Y] = 1
                 if dep[2 * Y]:
                     stack.append(2 * Y)
-            elif minus_guard[Y] and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
+            elif minus_guard[Y]:
                 status[Y] = 2
                 if dep[2 * Y + 1]:
                     stack.append(2 * Y + 1)
 
-    def _first_wave_bulk(self, s: State, isfact: set[int]) -> None:
-        """Decide Δ of every literal from ``isfact`` and re-check every ∂ (∫) slot (vectorised)."""
+    def _patch(self, base: State, fixed: bytearray, li: int) -> tuple:
+        """What making literal ``li`` a fact changes in ``base`` (see :meth:`_make_facts`):
+        the ∂ (∫) slots to re-decide, the baseline events to drop, the guards and shortcuts to
+        set, its Δ slot and event, and the ∂ slots it opposes."""
+        L, prop = self._L, self._prop
+        X = li * L
+        opps = tuple(m * L + DF for m in (li ^ 1, *self._opp_extra.get(li, ())))
+        aff = (X + DF, X + SD, *opps) if prop else (X + DF, *opps)
+        status = base.status
+        reset = tuple(Y for Y in dict.fromkeys(aff) if status[Y] and not fixed[Y])
+        was_minus = status[X] == 2  # was -Δ: undo its guard effects
+        rem = frozenset(reset + ((X,) if was_minus else ()))
+        unguard = ((X, X + DF, X + SD) if prop else (X, X + DF)) if was_minus else (X,)
+        reopen = opps if was_minus else ()
+        shortcut = (X, X + DF, X + SD) if prop else (X, X + DF)
+        ev = 2 * X if self._dep[2 * X] else -1
+        return reset, rem, unguard, reopen, shortcut, X, ev, opps, aff
+
+    def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None) -> None:
+        """Decide Δ of every literal (of the literals in the mask ``only``) from ``isfact`` and
+        re-check every ∂ (∫) slot (vectorised)."""
         L, prop, nl = self._L, self._prop, self._nl
         status, plus_shortcut, minus_shortcut = _u8(s.status), _u8(s.plus_shortcut), _u8(s.minus_shortcut)
         minus_guard = _u8(s.minus_guard)
@@ -617,10 +672,14 @@ class NativeEngine:
         if isfact:
             fact[np.fromiter(isfact, dtype=np.int64)] = True
         undec = status[Dsl] == 0
+        nonfact = ~fact
+        if only is not None:
+            fact &= only
+            nonfact &= only
         plus_shortcut[Dsl[fact]] = 1
-        minus_guard[Dsl[~fact]] = 1
+        minus_guard[Dsl[nonfact]] = 1
         P = Dsl[fact & undec]
-        M = Dsl[~fact & undec & (live_supporters[Dsl] == 0)]
+        M = Dsl[nonfact & undec & (live_supporters[Dsl] == 0)]
         status[P] = 1
         status[M] = 2
         ev = np.concatenate([2 * P, 2 * M + 1])
@@ -784,11 +843,15 @@ class NativeEngine:
                 set_sup(supslot[r] + 3, r)
 
         def close(p: int) -> None:
-            if not attack_closed[p]:
+            # the counters of a decided slot are never read again: skip them
+            X = pX[p]
+            if not status[X] and not attack_closed[p]:
                 attack_closed[p] = 1
-                X = pX[p]
                 open_attacks[X] -= 1
-                try_plus(X)
+                if open_attacks[X] == 0 and (plus_shortcut[X] or (
+                        plus_guards_open[X] == 0 and supporter_applicable[X])):
+                    status[X] = 1
+                    derived(X, 0)
 
         def attacker_wins(p: int) -> None:
             X = pX[p]
@@ -878,19 +941,30 @@ class NativeEngine:
                     continue
                 X = supslot[i]
                 if team:
-                    if X >= 0:
+                    if X >= 0 and not status[X]:  # try_minus(X), inlined
                         live_supporters[X] -= 1
-                        try_minus(X)
+                        if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
+                                               or attacker_won[X]):
+                            status[X] = 2
+                            derived(X, 1)
                     a, b = beat_off[i], beat_off[i + 1]
                     if a != b:
                         for p in beat_data[a:b]:
+                            if status[pX[p]]:
+                                continue
                             live_beaters[p] -= 1
                             if live_beaters[p] == 0 and active[pS[p]]:
                                 attacker_wins(p)
                     if not prop:
-                        for p in range(att_off[i], att_off[i + 1]):
-                            if not attack_closed[p]:
-                                close(p)
+                        for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                            X = pX[p]
+                            if not status[X] and not attack_closed[p]:
+                                attack_closed[p] = 1
+                                open_attacks[X] -= 1
+                                if open_attacks[X] == 0 and (plus_shortcut[X] or (
+                                        plus_guards_open[X] == 0 and supporter_applicable[X])):
+                                    status[X] = 1
+                                    derived(X, 0)
                 else:
                     if X >= 0:
                         kill(i)
@@ -1023,17 +1097,9 @@ class NativeEngine:
         """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
         result = _Final(self._keyspace, s.status, s.proved_by)
         del s
-        extra = {str(f): _PLAIN_TAGS[4] for f in unknown}
-        from ddlc.reason.explain import explain
-
-        return Conclusions(
-            engine=self.name,
-            semantics=self.semantics,
-            theory=self.theory,
-            proved=LazyProved(result, extra),
-            rules=LazyRules(result),
-            explainer=explain,
-        )
+        extra = {str(f): _PLAIN_TAGS[4] for f in unknown} if unknown else {}
+        return Conclusions(self.name, self.semantics, self.theory, LazyProved(result, extra),
+                           LazyRules(result), explain)
 
 
 class _Keys:
