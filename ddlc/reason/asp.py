@@ -1,83 +1,167 @@
 """The clingo engine: DDL as an ASP meta-program, grounded once, solved per decision.
 
-The theory becomes facts (``rule/3``, ``head/3``, ``body/2``, ``elem/3``, ``sup/2``,
-``conflict/2``, ``tfact/1``) over integer ids; the proof conditions of ddl-semantics.md
-section 2 live in :file:`ddl.lp` as program parts chosen by the semantics options.  The
-program is stratified (every tag is a least fixpoint of monotone conditions), so each solve
-is pure propagation and yields one model.
+The theory becomes facts over integer ids; the proof conditions of docs/semantics.md live in
+:file:`ddl.lp` as program parts chosen by the semantics options.  The program is stratified
+(every tag is a least fixpoint of monotone conditions), so each solve is pure propagation and
+yields one model.
 
-Multi-shot use: ``__init__`` grounds the theory and the meta-program once, with an
-``#external in(L)`` for every *open* literal: those of the lawset's declared inputs, and
-every literal a call has used as a fact so far.  Everything else is known at grounding time,
-so gringo evaluates most of the program while grounding (as a single-shot encoding with its
-facts would).  :meth:`ClingoEngine.reason` flips externals and solves; a call whose facts
-name a literal that is not open yet opens it and grounds afresh once.
-:meth:`ClingoEngine.amend` adds the new rules' facts and grounds afresh (a fresh control, so
-no retired step lingers in the solver).
+What does not depend on the facts of a decision is computed here, in Python, once per
+grounding, and handed to the encoding as facts: the rule classes (``rsd``, ``rs``, ``rf``,
+``ro``, ``rp``), the opposition and attack relations (``oppD``, ``att``, ``atto``, ``attp``),
+superiority joined with them (``bt``, ``ba``), and which literals can be proved at all.  A
+literal that no rule concludes, that is no fact and no input, gets its ``-`` tags here
+without being grounded (``-D`` when no strict rule concludes it either), and the encoding
+only sees it where a body reads it.  The rule behind a ``+`` tag (``Conclusions.rules``) is
+read from the final tags on demand (:class:`_Rules`), not grounded.
+
+Multi-shot use: the control has an ``#external in(L)`` for every *open* literal: those of the
+lawset's declared inputs, and every literal a call has used as a fact so far.  Everything
+else is known at grounding time, so gringo evaluates most of the program while grounding (as
+a single-shot encoding with its facts would).  :meth:`ClingoEngine.reason` flips externals and
+solves; a call whose facts name a literal that is not open yet opens it and grounds afresh
+once.  :meth:`ClingoEngine.amend` merges the new rules and grounds afresh (a fresh control).
 """
 
 from __future__ import annotations
 
 import re
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
+from typing import Any
 
 import clingo
 
-from ddlc.reason.conclusions import Conclusions, Semantics, key
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.reason.conclusions import Conclusions, Semantics
+from ddlc.reason.explain import explain
+from ddlc.theory import GBody, GLit, Kind, Theory
 
 ENCODING = Path(__file__).with_name("ddl.lp")
 
-_KIND = {Kind.STRICT: "s", Kind.DEFEASIBLE: "d", Kind.DEFEATER: "f"}
-_MODE = {None: "n", "O": "o", "P": "p"}
-#: shown predicate -> (tag, modal)
-_TAG = {
-    "pD": ("+D", None),
-    "mD": ("-D", None),
-    "pd": ("+d", None),
-    "md": ("-d", None),
-    "pO": ("+d", "O"),
-    "mO": ("-d", "O"),
-    "pP": ("+d", "P"),
-    "mP": ("-d", "P"),
-}
-_MODAL_INDEX = {None: 0, "O": 1, "P": 2}
+# tag bits of one literal: plain +D -D +d -d, modal +d -d
+_PD, _MD, _Pd, _Md = 1, 2, 4, 8
+#: shown predicate -> (0 plain / 1 [O] / 2 [P], tag bit)
+_TAG = {"pD": (0, _PD), "mD": (0, _MD), "pd": (0, _Pd), "md": (0, _Md),
+        "pO": (1, _Pd), "mO": (1, _Md), "pP": (2, _Pd), "mP": (2, _Md)}
+_TAGSET = [frozenset(t for bit, t in ((_PD, "+D"), (_MD, "-D"), (_Pd, "+d"), (_Md, "-d"))
+                     if code & bit) for code in range(16)]
+_WIN = {"win": 0, "winO": 1, "winP": 2}
 
 
 def _sections(text: str) -> dict[str, str]:
-    """The ``#program name(k).`` sections of the encoding, each with its directive."""
+    """The ``#program name.`` sections of the encoding, each without its directive."""
     out: dict[str, str] = {}
     name = None
     for line in text.splitlines(keepends=True):
         if line.startswith("#program "):
-            name = line[len("#program "):].split("(")[0].strip()
+            name = line[len("#program "):].strip().rstrip(".").strip()
             out[name] = ""
-        if name is not None:
+        elif name is not None:
             out[name] += line
     return out
 
 
 #: the encoding's parts, read once (only the parts the options need go into an engine)
 SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
-_K = re.compile(r"\bk\b")
+
+#: what an attacker's state reads as under each option (see the header of ddl.lp)
+_ATTACKER = {
+    "blocking": {"live": "app", "dead": "disc", "liveI": "appI", "deadI": "discI"},
+    "propagation": {"live": "supp", "dead": "usupp", "liveI": "supI", "deadI": "usupI"},
+}
+_ATTACKER_RE = re.compile(r"\b(live|dead|liveI|deadI)\(")
+#: body conjunctions: (plain element, ([O]a, [P]a, ~[O]a, ~[P]a) elements)
+_BODIES = {
+    "ok": ("pd", ("pO", "pP", "mO", "mP")),
+    "okD": ("pD", ("pO", "pP", "mO", "mP")),
+    "okS": ("pS", ("pSO", "pSP", "mO", "mP")),
+    "ep": ("possd", ("possO", "possP", "not pO", "not pP")),
+    "epD": ("possD", ("possO", "possP", "not pO", "not pP")),
+}
+_BODY_RE = re.compile(r"\bbody_(ok|okD|okS|ep|epD)\((\w+)\)")
 
 
-def _instance(part: str, step: int) -> str:
-    """The text of one part with its parameter ``k`` replaced by ``step`` (no ``#program``
-    line).  Grounding a part with a program parameter is far slower than grounding the same
-    rules with a constant in its place (gringo: 16 s against 0.6 s on chain-strict(4000)), so
-    every step adds its own instance of the parts as a plain program."""
-    body = SECTIONS[part].split("\n", 1)[1]
-    return _K.sub(str(step), body)
+def program(semantics: Semantics, strict: bool = True, modal: bool = True,
+            defeater: bool = True) -> str:
+    """The meta-program for ``semantics``, specialised to a theory with or without strict
+    rules, rules or body elements with a mode, and defeaters (see the header of ddl.lp)."""
+    parts = ["step"]
+    if semantics.ambiguity == "propagation":
+        parts.append("propagation")
+    parts.append("team" if semantics.team_defeat else "noteam")
+    if semantics.well_founded:
+        parts += ["wf", "wf_team" if semantics.team_defeat else "wf_noteam"]
+    suffixes = [s for s, on in (("strict", strict), ("nostrict", not strict), ("modal", modal),
+                                ("defeater", defeater)) if on]
+    if strict and modal:
+        suffixes.append("strict_modal")
+    names = _ATTACKER[semantics.ambiguity]
 
-_SHOW = "".join(f"#show {p}/2.\n" for p in _TAG) + "#show why/4.\n#show unf/3.\n"
+    def body(m: re.Match) -> str:
+        plain, mod = _BODIES[m.group(1)]
+        r = m.group(2)
+        out = [f"{plain}(L) : bl({r},L)"]
+        if modal:
+            out += [f"{t}(L) : {b}({r},L)" for t, b in zip(mod, ("bo", "bp", "bno", "bnp"),
+                                                            strict=True)]
+        return "; ".join(out)
+
+    text = "".join(SECTIONS.get(f"{p}_{x}", "") if x else SECTIONS[p]
+                   for p in parts for x in ("", *suffixes))
+    text = _ATTACKER_RE.sub(lambda m: names[m.group(1)] + "(", text)
+    return _BODY_RE.sub(body, text)
 
 
-def _elem_type(b: GBody) -> str:
-    if b.modal is None:
-        return "l"
-    return ("n" if b.negated else "") + b.modal.lower()
+def _show(semantics: Semantics) -> str:
+    out = ["#show pD/1.", "#show mD(L) : mD(L), dp(L).", "#show pd/1.", "#show md/1.",
+           "#show pO/1.", "#show mO/1.", "#show pP/1.", "#show mP/1."]
+    if not semantics.team_defeat:
+        out += ["#show win/2.", "#show winO/2.", "#show winP/2."]
+    if semantics.well_founded:
+        out.append("#show unf/2.")
+    return "\n".join(out) + "\n"
+
+
+_BODY = {(None, False): "bl", ("O", False): "bo", ("P", False): "bp", ("O", True): "bno",
+         ("P", True): "bnp"}
+
+
+class _Index:
+    """What one grounding knows about its theory, and what its results read (an amendment or
+    a newly opened literal makes a new one, so older results stay right)."""
+
+    __slots__ = ("theory", "atoms", "atom_ids", "static", "dlit", "rs_of", "rsd_of", "ro_of",
+                 "rp_of", "tfacts", "_keys")
+
+    def __init__(self, theory: Theory, atoms: list[str], atom_ids: dict[str, int]) -> None:
+        self.theory = theory
+        self.atoms, self.atom_ids = atoms, atom_ids
+        self.static = bytearray(2 * len(atoms))  # plain tag bits nothing grounds (-D, -d)
+        self.dlit: set[int] = set()
+        self.rs_of: dict[int, list[int]] = {}
+        self.rsd_of: dict[int, list[int]] = {}
+        self.ro_of: dict[int, list[tuple[int, int]]] = {}
+        self.rp_of: dict[int, list[int]] = {}
+        self.tfacts: set[int] = set()
+        self._keys: list[list[str]] | None = None
+
+    def keys(self) -> list[list[str]]:
+        """Plain, [O] and [P] key of every literal id (built on first use)."""
+        if self._keys is None:
+            plain = [x for a in self.atoms for x in (a, "~" + a)]
+            self._keys = [plain, ["[O]" + k for k in plain], ["[P]" + k for k in plain]]
+        return self._keys
+
+    def lit_of(self, k: str) -> tuple[int, int] | None:
+        """``(modal index, literal id)`` of a key, or None for an atom the theory lacks."""
+        m = 0
+        if k[:1] == "[":
+            m = {"[O]": 1, "[P]": 2}.get(k[:3], -1)
+            if m < 0:
+                return None
+            k = k[3:]
+        neg = k[:1] == "~"
+        a = self.atom_ids.get(k[1:] if neg else k)
+        return None if a is None else (m, 2 * a + neg)
 
 
 class ClingoEngine:
@@ -88,119 +172,178 @@ class ClingoEngine:
     def __init__(self, theory: Theory, semantics: Semantics) -> None:
         self.semantics = semantics
         self.theory = Theory()
-        self._ctl = clingo.Control(["--warn=none"])
-        self._ctl.add("show", [], _SHOW)
+        self._atoms: list[str] = []
         self._atom_ids: dict[str, int] = {}
-        self._lits: list[GLit] = []
-        self._keys: list[list[str]] = [[], [], []]  # plain, [O], [P] key of literal id
-        self._rules: list[GRule] = []
-        self._rule_ids: dict[str, int] = {}
-        self._elems: dict[tuple[str, int], int] = {}
-        self._texts: list[str] = []  # the facts of the theory and of every amendment
+        self._open: set[int] = set()  # literal ids with an in(L) external
         self._inputs: set[int] = set()  # literal ids whose in(L) is currently true
         self._cache: dict[clingo.Symbol, tuple] = {}
-        self._open: set[int] = set()  # literal ids with an in(L) external
-        self._dlit: set[int] = set()  # literals with [O]/[P] tags computed by the encoding
         self._add(theory, first=True)
 
-    def _parts(self) -> list[str]:
-        """The encoding's parts for this engine's semantics options."""
-        sem = self.semantics
-        parts = ["step", sem.ambiguity, "team" if sem.team_defeat else "noteam"]
-        if sem.well_founded:
-            parts += ["wf", "wf_team" if sem.team_defeat else "wf_noteam"]
-        return parts
-
     # -- building -------------------------------------------------------------------------
-    def _lit(self, lit: GLit, new: list[str]) -> int:
-        a = self._atom_ids.get(lit.atom)
-        if a is None:
-            a = len(self._atom_ids)
-            self._atom_ids[lit.atom] = a
-            new.append(lit.atom)
-        return 2 * a + (1 if lit.neg else 0)
-
-    def _facts(self, theory: Theory) -> str:
-        """The ASP facts of ``theory``'s rules, superiority, conflicts and facts (new ids only)."""
-        first_lit = 2 * len(self._atom_ids)
-        new_atoms: list[str] = []
-        out: list[str] = []
-        for a in theory.atoms():
-            self._lit(GLit(a), new_atoms)
-        for r in theory.rules:
-            if r.id in self._rule_ids:
-                raise ValueError(f"amendment redefines rule {r.id}")
-            rid = len(self._rules)
-            self._rules.append(r)
-            self._rule_ids[r.id] = rid
-            out.append(f"rule({rid},{_KIND[r.kind]},{_MODE[r.mode]}).")
-            for i, h in enumerate(r.head, 1):
-                lid = self._lit(h, new_atoms)
-                out.append(f"head({rid},{i},{lid}).")
-                if r.mode is not None and lid not in self._dlit:
-                    self._dlit.add(lid)
-                    out.append(f"dlit({lid}).")
-            for b in r.body:
-                el = (_elem_type(b), self._lit(b.lit, new_atoms))
-                e = self._elems.get(el)
-                if e is None:
-                    e = len(self._elems)
-                    self._elems[el] = e
-                    out.append(f"elem({e},{el[0]},{el[1]}).")
-                    if el[0] != "l" and el[1] not in self._dlit:
-                        self._dlit.add(el[1])
-                        out.append(f"dlit({el[1]}).")
-                out.append(f"body({rid},{e}).")
-        for s, w in theory.superiority:
-            if s not in self._rule_ids or w not in self._rule_ids:
-                missing = s if s not in self._rule_ids else w
-                raise ValueError(f"superiority {s} > {w} names an unknown rule {missing}")
-            out.append(f"sup({self._rule_ids[s]},{self._rule_ids[w]}).")
-        for x, y in theory.conflicts:
-            if x.atom == y.atom:  # l vs ~l is implicit; l vs l is meaningless
-                continue
-            out.append(f"conflict({self._lit(x, new_atoms)},{self._lit(y, new_atoms)}).")
-        for f in theory.facts:
-            out.append(f"tfact({self._lit(f, new_atoms)}).")
-        for atom in new_atoms:
-            for neg in (False, True):
-                lit = GLit(atom, neg)
-                self._lits.append(lit)
-                for m, modal in enumerate((None, "O", "P")):
-                    self._keys[m].append(key(lit, modal))
-        last_lit = 2 * len(self._atom_ids) - 1
-        if last_lit >= first_lit:
-            out.append(f"lit({first_lit}..{last_lit}).")
-            if self.semantics.well_founded:
-                out.append(
-                    f"#external wn(T,L) : lit(L), L >= {first_lit}, L <= {last_lit}, "
-                    "T = (dD;d;o;p)."
-                )
-        return "\n".join(out)
-
     def _add(self, theory: Theory, first: bool = False) -> None:
-        self._texts.append(self._facts(theory))
+        merged = theory if first else self.theory.merged(theory)
+        ids = {r.id for r in merged.rules}
+        for s, w in theory.superiority:
+            if s not in ids or w not in ids:
+                missing = s if s not in ids else w
+                raise ValueError(f"superiority {s} > {w} names an unknown rule {missing}")
+        for a in theory.atoms():
+            if a not in self._atom_ids:
+                self._atom_ids[a] = len(self._atoms)
+                self._atoms.append(a)
         for atom in theory.inputs:  # declared inputs: open from the start, both polarities
             a = self._atom_ids[atom]
             self._open.update((2 * a, 2 * a + 1))
-        self.theory = theory if first else self.theory.merged(theory)
+        self.theory = merged
         self._ground()
 
+    def _facts(self) -> tuple[str, _Index, dict[str, bool]]:  # noqa: C901  (flat for speed)
+        """The theory as facts of ddl.lp (see its header), the index its results read, and the
+        theory's features the program is specialised to (:func:`program`)."""
+        th, aid = self.theory, self._atom_ids
+        ix = _Index(th, list(self._atoms), dict(aid))
+        prop = self.semantics.ambiguity == "propagation"
+        out: list[str] = []
+        add = out.append
+        rs_of, rsd_of, ro_of, rp_of, dlit = ix.rs_of, ix.rsd_of, ix.ro_of, ix.rp_of, ix.dlit
+        heads: dict[int, list[int]] = {}  # rules without a mode, defeaters included, per head
+        oheads: dict[int, list[tuple[int, int]]] = {}  # O-rules (and defeaters): (rule, index)
+        pheads: dict[int, list[int]] = {}  # P-rules (and defeaters)
+        plain_body: set[int] = set()  # literals read as ∂ (plain bodies, chains)
+        head_of: list[int] = []  # head of a rule without a mode (else -1)
+        is_rsd = bytearray(len(th.rules))
+        has_defeater = False
+        STRICT, DEFEATER = Kind.STRICT, Kind.DEFEATER
+        for rid, r in enumerate(th.rules):
+            kind, mode = r.kind, r.mode
+            if mode is None:
+                h0 = r.head[0]
+                h = 2 * aid[h0.atom] + h0.neg
+                head_of.append(h)
+                heads.setdefault(h, []).append(rid)
+                if kind is DEFEATER:
+                    add(f"rf({rid},{h}).")
+                    has_defeater = True
+                else:
+                    is_rsd[rid] = 1
+                    add(f"rsd({rid},{h}).")
+                    rsd_of.setdefault(h, []).append(rid)
+                    if kind is STRICT:
+                        add(f"rs({rid},{h}).")
+                        rs_of.setdefault(h, []).append(rid)
+            else:
+                head_of.append(-1)
+                defeater = kind is DEFEATER
+                prev = -1
+                for i, c in enumerate(r.head, 1):
+                    h = 2 * aid[c.atom] + c.neg
+                    dlit.add(h)
+                    add(f"mh({rid},{i},{h}).")
+                    if prev >= 0:
+                        add(f"chain({rid},{i - 1},{prev},{prev ^ 1}).")
+                        plain_body.add(prev ^ 1)  # read as ∂ (violated) by the next index
+                    prev = h
+                    if mode == "O":
+                        oheads.setdefault(h, []).append((rid, i))
+                        if not defeater:
+                            add(f"ro({rid},{i},{h}).")
+                            ro_of.setdefault(h, []).append((rid, i))
+                    else:
+                        pheads.setdefault(h, []).append(rid)
+                        if not defeater:
+                            add(f"rp({rid},{h}).")
+                            rp_of.setdefault(h, []).append(rid)
+            for b in r.body:
+                lt = b.lit
+                li = 2 * aid[lt.atom] + lt.neg
+                if b.modal is None:
+                    add(f"bl({rid},{li}).")
+                    plain_body.add(li)
+                else:
+                    add(f"{_BODY[(b.modal, b.negated)]}({rid},{li}).")
+                    dlit.add(li)
+        extra: dict[int, list[int]] = {}
+        for x, y in th.conflicts:
+            if x.atom == y.atom:  # l vs ~l is implicit; l vs l is meaningless
+                continue
+            ix_, iy = 2 * aid[x.atom] + x.neg, 2 * aid[y.atom] + y.neg
+            extra.setdefault(ix_, []).append(iy)
+            extra.setdefault(iy, []).append(ix_)
+
+        def opponents(li: int) -> list[int]:
+            e = extra.get(li)
+            return [li ^ 1, *dict.fromkeys(e)] if e else [li ^ 1]
+
+        tfacts = ix.tfacts
+        for f in th.facts:
+            li = 2 * aid[f.atom] + f.neg
+            tfacts.add(li)
+            add(f"tfact({li}).")
+        dposs = tfacts | self._open | rs_of.keys()  # literals that can be +D
+        for li in dposs:
+            add(f"dp({li}).")
+        for li in self._open:
+            add(f"open({li}).")
+        for li in dlit:
+            add(f"dlit({li}).")
+        # +d of a literal with rules: its attackers and the opponents that can be +D
+        for li in rsd_of:
+            attacked = False
+            for m in opponents(li):
+                if m in dposs:
+                    add(f"oppD({li},{m}).")
+                    attacked = True
+                for s in heads.get(m, ()):
+                    add(f"att({s},{li}).")
+                    attacked = True
+            if attacked:
+                add(f"atk({li}).")
+        # [O] and [P]: their attackers (O-rules at their index, P-rules attack [O] only)
+        for q in ro_of:
+            for m in opponents(q):
+                for s, j in oheads.get(m, ()):
+                    add(f"atto({s},{j},{q}).")
+                for s in pheads.get(m, ()):
+                    add(f"atto({s},1,{q}).")
+        for q in rp_of:
+            for m in opponents(q):
+                for s, j in oheads.get(m, ()):
+                    add(f"attp({s},{j},{q}).")
+        # superiority, and joined with the attack relation of rules without a mode
+        rid_of = {r.id: n for n, r in enumerate(th.rules)}
+        for a, b in th.superiority:
+            s, w = rid_of[a], rid_of[b]
+            add(f"sup({s},{w}).")
+            hs, hw = head_of[s], head_of[w]
+            if hs >= 0 and hw >= 0 and hw in opponents(hs):
+                if is_rsd[s]:
+                    add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                if prop and is_rsd[w]:
+                    add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw
+        # literals that cannot be +D: -D without grounding; given as a fact where read
+        static = ix.static
+        for li in range(2 * len(ix.atoms)):
+            if li not in dposs:
+                static[li] = _MD if li in rsd_of else _MD | _Md
+        for li in plain_body | rsd_of.keys():
+            if li not in dposs:
+                add(f"mD({li}).")
+        features = {"strict": bool(rs_of), "modal": bool(dlit), "defeater": has_defeater}
+        return "\n".join(out), ix, features
+
     def _ground(self) -> None:
-        """A fresh control: every theory part, the open inputs as externals, the meta-program.
+        """A fresh control: the theory's facts, the open inputs as externals, the meta-program.
 
         Only the literals in ``self._open`` get an ``#external in(L)``: everything else is a
         fact or not at grounding time, so gringo evaluates most of the (stratified) program
         while grounding, as a single-shot encoding does, instead of grounding every rule
         symbolically.  ``reason`` opens more literals (and grounds again) when a call's facts
         need them; the declared inputs of a lawset are open from the start."""
+        facts, self._index, features = self._facts()
         ctl = clingo.Control(["--warn=none"])
-        ctl.add("show", [], _SHOW)
-        ctl.add("theory", [], "\n".join(self._texts))
-        opened = "".join(f"open({lid}).\n" for lid in sorted(self._open))
-        ctl.add("inputs", [], opened + "#external in(L) : open(L).\n")
-        ctl.add("meta", [], "".join(_instance(p, 0) for p in self._parts()))
-        ctl.ground([("theory", []), ("inputs", []), ("meta", []), ("show", [])])
+        ctl.add("base", [], facts + "\n#external in(L) : open(L).\n"
+                + program(self.semantics, **features) + _show(self.semantics))
+        ctl.ground([("base", [])])
         self._ctl = ctl
         self._inputs = set()
         self._cache.clear()
@@ -218,15 +361,15 @@ class ClingoEngine:
             ctl.assign_external(clingo.Function("in", [clingo.Number(lid)]), True)
         self._inputs = ids
 
-    def _decode(self, sym: clingo.Symbol) -> tuple:
-        args = sym.arguments
-        name = sym.name
-        if name == "why":
-            return ("why", args[1].name, args[2].number, args[3].number)
+    @staticmethod
+    def _decode(sym: clingo.Symbol) -> tuple:
+        name, args = sym.name, sym.arguments
+        if name in _WIN:  # win(R,L): the winning rule under no team defeat
+            return ("w", _WIN[name], args[1].number, args[0].number)
         if name == "unf":
-            return ("unf", args[1].name, args[2].number)
-        tag, modal = _TAG[name]
-        return (tag, _MODAL_INDEX[modal], args[1].number)
+            return ("u", args[0].name, args[1].number)
+        m, bit = _TAG[name]
+        return ("t", m, args[0].number, bit)
 
     def _solve(self) -> list[tuple]:
         out: list[clingo.Symbol] = []
@@ -262,13 +405,13 @@ class ClingoEngine:
         rows = self._solve()
         if self.semantics.well_founded:
             rows = self._well_founded(rows)
-        return self._conclusions(rows, unknown)
+        return self._conclusions(rows, ids, unknown)
 
     def _well_founded(self, rows: list[tuple]) -> list[tuple]:
         """Assert greatest unfounded sets as ``wn`` until none is new, then retract them."""
         asserted: list[clingo.Symbol] = []
         while True:
-            unf = [r for r in rows if r[0] == "unf"]
+            unf = [r for r in rows if r[0] == "u"]
             if not unf:
                 break
             for _, t, lid in unf:
@@ -280,53 +423,146 @@ class ClingoEngine:
             self._ctl.assign_external(sym, False)
         return rows
 
-    def _conclusions(self, rows: list[tuple], unknown: list[GLit]) -> Conclusions:
-        tags: list[dict[int, set[str]]] = [{}, {}, {}]
-        why: dict[tuple[str, int], int] = {}
+    def _conclusions(self, rows: list[tuple], facts: set[int], unknown: list[GLit]) -> Conclusions:
+        ix = self._index
+        codes: list[dict[int, int]] = [{}, {}, {}]
+        wins: list[dict[int, int]] = [{}, {}, {}]
         for row in rows:
-            if row[0] == "why":
-                _, t, lid, rid = row
-                old = why.get((t, lid))
-                if old is None or rid < old:
-                    why[(t, lid)] = rid
-            elif row[0] != "unf":
-                tag, m, lid = row
-                tags[m].setdefault(lid, set()).add(tag)
-        minus = frozenset({"-d"})
-        dlit = self._dlit
+            if row[0] == "t":
+                _, m, lid, bit = row
+                c = codes[m]
+                c[lid] = c.get(lid, 0) | bit
+            elif row[0] == "w":
+                _, m, lid, rid = row
+                w = wins[m]
+                if rid < w.get(lid, rid + 1):
+                    w[lid] = rid
+        plain, ob, pe = ix.keys()
+        static, dlit = ix.static, ix.dlit
+        tagset = _TAGSET
         proved: dict[str, frozenset[str]] = {}
-        for m in (1, 2):  # no O- or P-rule for it and in no modal body: -d [O] and -d [P]
-            keys = self._keys[m]
-            for lid in range(len(keys)):
+        dyn = codes[0]
+        for lid, key_ in enumerate(plain):
+            c = static[lid] | dyn.get(lid, 0)
+            if c:
+                proved[key_] = tagset[c]
+        minus = tagset[_Md]
+        for m, keys in ((1, ob), (2, pe)):  # no O- or P-rule and in no modal body: -d
+            c = codes[m]
+            for lid, key_ in enumerate(keys):
                 if lid not in dlit:
-                    proved[keys[lid]] = minus
-        for m in range(3):
-            keys = self._keys[m]
-            for lid, ts in tags[m].items():
-                proved[keys[lid]] = frozenset(ts)
-        rules: dict[tuple[str, str], str] = {}
-        label = self._rules
-        plain, ob, pe = self._keys
-        for (t, lid), rid in why.items():
-            lab = label[rid].label
-            if t == "dD":
-                rules[("+D", plain[lid])] = lab
-                rules.setdefault(("+d", plain[lid]), lab)
-            elif t == "d":
-                rules[("+d", plain[lid])] = lab
-            elif t == "o":
-                rules[("+d", ob[lid])] = lab
-                rules.setdefault(("+d", pe[lid]), lab)
+                    proved[key_] = minus
+                elif lid in c:
+                    proved[key_] = tagset[c[lid]]
+        for f in unknown:  # an atom the theory never mentions is just +D and +d
+            proved[str(f)] = tagset[_PD | _Pd]
+        rules = _Rules(ix, proved, ix.tfacts | facts,
+                       None if self.semantics.team_defeat else wins)
+        return Conclusions(self.name, self.semantics, self.theory, proved, rules,
+                           explainer=explain)
+
+
+def _holds(b: GBody, proved: dict[str, frozenset[str]], definite: bool) -> bool:
+    """Whether a body element is proved (for +D when ``definite``: a plain element by +D)."""
+    if b.modal is None:
+        return ("+D" if definite else "+d") in proved.get(str(b.lit), ())
+    tags = proved.get(f"[{b.modal}]{b.lit}", ())
+    return ("-d" in tags) if b.negated else ("+d" in tags)
+
+
+class _Rules(Mapping):
+    """``Conclusions.rules`` of the clingo engine: ``(tag, key)`` -> the label of the
+    lowest-numbered rule that is applicable for a ``+`` tag (for ``+D`` by ``+D`` bodies, and
+    not for a fact; without team defeat the lowest-numbered winning rule, from ``win*``),
+    read from the final tags on demand; iteration builds the dict once."""
+
+    __slots__ = ("_ix", "_proved", "_facts", "_wins", "_dict")
+
+    def __init__(self, ix: _Index, proved: dict[str, frozenset[str]], facts: set[int],
+                 wins: list[dict[int, int]] | None) -> None:
+        self._ix, self._proved, self._facts, self._wins = ix, proved, facts, wins
+        self._dict: dict[tuple[str, str], str] | None = None
+
+    def _app(self, rid: int, definite: bool = False, index: int = 1) -> bool:
+        r = self._ix.theory.rules[rid]
+        proved = self._proved
+        if not all(_holds(b, proved, definite) for b in r.body):
+            return False
+        for c in r.head[:index - 1]:  # earlier elements of a chain: in force and violated
+            if "+d" not in proved.get(f"[O]{c}", ()) or "+d" not in proved.get(
+                    str(c.complement()), ()):
+                return False
+        return True
+
+    def _label(self, tag: str, k: str) -> str | None:
+        ix = self._ix
+        loc = ix.lit_of(k)
+        tags = self._proved.get(k, ())
+        if loc is None or tag not in tags or tag not in ("+D", "+d"):
+            return None
+        m, lid = loc
+        rid = None
+        if m == 0 and "+D" in tags:  # +D, and +d by +D: a strict rule, none for a fact
+            if lid not in self._facts:
+                rid = next((r for r in ix.rs_of.get(lid, ()) if self._app(r, True)), None)
+        elif m == 0:
+            if self._wins is not None:
+                rid = self._wins[0].get(lid)
             else:
-                rules[("+d", pe[lid])] = lab
-        if unknown:
-            _unknown_atoms(unknown, proved)
-        from ddlc.reason.explain import explain
+                rid = next((r for r in ix.rsd_of.get(lid, ()) if self._app(r)), None)
+        elif m == 2 and "+d" in self._proved.get("[O]" + k[3:], ()):
+            return self._label("+d", "[O]" + k[3:])
+        elif self._wins is not None:
+            rid = self._wins[m].get(lid)
+        elif m == 1:
+            rid = next((r for r, i in ix.ro_of.get(lid, ()) if self._app(r, index=i)), None)
+        else:
+            rid = next((r for r in ix.rp_of.get(lid, ()) if self._app(r)), None)
+        return None if rid is None else ix.theory.rules[rid].label
 
-        return Conclusions(self.name, self.semantics, self.theory, proved, rules, explainer=explain)
+    def __getitem__(self, tk: tuple[str, str]) -> str:
+        lab = self.get(tk)
+        if lab is None:
+            raise KeyError(tk)
+        return lab
 
+    def get(self, tk: Any, default: Any = None) -> Any:
+        if not (isinstance(tk, tuple) and len(tk) == 2):
+            return default
+        lab = self._label(*tk)
+        return default if lab is None else lab
 
-def _unknown_atoms(facts: list[GLit], proved: dict[str, frozenset[str]]) -> None:
-    """A fact over an atom the theory never mentions is just +D and +d (no rule can use it)."""
-    for f in facts:
-        proved[key(f)] = frozenset({"+D", "+d"})
+    def __contains__(self, tk: object) -> bool:
+        return self.get(tk) is not None
+
+    def materialise(self) -> dict[tuple[str, str], str]:
+        """The plain dict (built on first use, then kept)."""
+        if self._dict is None:
+            d: dict[tuple[str, str], str] = {}
+            for k, tags in self._proved.items():
+                for t in ("+D", "+d"):
+                    if t in tags:
+                        lab = self._label(t, k)
+                        if lab is not None:
+                            d[(t, k)] = lab
+            self._dict = d
+        return self._dict
+
+    def __iter__(self) -> Iterator[tuple[str, str]]:
+        return iter(self.materialise())
+
+    def __len__(self) -> int:
+        return len(self.materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, _Rules):
+            other = other.materialise()
+        return self.materialise() == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"_Rules({self.materialise()!r})"
+
+    def __reduce__(self) -> tuple:
+        return (dict, (self.materialise(),))

@@ -1,95 +1,89 @@
-% ddl.lp -- a meta-encoding of Defeasible Deontic Logic (ddl-semantics.md, section 2).
+% ddl.lp -- a meta-encoding of Defeasible Deontic Logic (docs/semantics.md).
 %
-% The theory arrives as facts (written by ddlc/reason/asp.py, one text per amendment):
-%   lit(L)            every literal; literal 2a is atom a, 2a+1 its complement
-%   dlit(L)           a literal whose [O]/[P] tags are computed here: a head of an O- or
-%                     P-rule, or in a modal body element; every other literal is -d [O]
-%                     and -d [P] (no rule for it), which asp.py adds without grounding
-%   rule(R,K,M)       K in {s,d,f} (strict, defeasible, defeater), M in {n,o,p} (no mode, O, P)
-%   head(R,I,L)       the I-th element of R's head (I > 1 only in a compensation chain)
-%   body(R,E)         R has body element E;  elem(E,T,L) with T in {l,o,p,no,np}:
-%                     l = plain L, o = [O]L, p = [P]L, no = ~[O]L, np = ~[P]L
-%   sup(S,W)          S > W;   conflict(L,M)   declared conflict;   tfact(L)   theory fact
-%   #external in(L)   an input fact of one decision (only open literals: asp.py);   #external wn(T,L)   (well-founded loop)
+% The theory arrives as facts written by ddlc/reason/asp.py, which also computes in Python
+% what is static: the rule classes, opposition, attack and superiority relations, and which
+% literals can be proved at all.  Literal 2a is atom a, 2a+1 its complement.
+%   rsd(R,L)  R is a strict or defeasible rule without a mode for L;  rs(R,L) the strict ones;
+%   rf(R,L)   a defeater without a mode for L
+%   mh(R,I,L) the I-th head element of a rule with a mode (I > 1 only in an [O] chain), its
+%             defeaters included;  ro(R,I,L) / rp(R,L)  the [O] / [P] rules among them that
+%             are not defeaters;  chain(R,I,C,N)  R has an element after C = head I, N = ~C
+%   bl/bo/bp/bno/bnp(R,L)  R has the body element L / [O]L / [P]L / ~[O]L / ~[P]L
+%   att(S,L)  S (no mode) concludes an opponent of L, and L has a rule in rsd
+%   oppD(L,M) M opposes L and M can be +D;  atk(L)  L has an att or an oppD
+%   bt(T,S,L) T in rsd for L, S in att for L, T > S;  ba(S,R,L)  (propagation) S > R likewise
+%   sup(S,W)  S > W;  atto(S,J,L) / attp(S,J,L)  the attackers of [O]L / [P]L (at index J)
+%   dp(L)     L can be +D (a theory fact, an open input, or a strict rule for it)
+%   dlit(L)   a literal whose [O]/[P] tags are computed here (a modal head or a modal body)
+%   tfact(L)  a theory fact;  open(L)  an input with #external in(L)
+%   mD(L)     given as a fact where it holds whatever happens (L cannot be +D) and L is read:
+%             it heads a rule in rsd or is in a plain body.  asp.py adds the tags of every
+%             literal nothing here computes (-D, -d, -d [O], -d [P]) without grounding them.
 %
-% The proof conditions are parts parameterised by k (asp.py always grounds k = 0).  Every tag is computed
-% as the least fixpoint of monotone conditions: the -tags are proofs of non-provability built
-% positively (a rule is discarded when a body element is refuted, never "not applicable"), so
-% the program is stratified, has exactly one answer set, and a literal in a loop gets neither
-% tag.  The only default negation is on facts and, in the well-founded part, on the closure.
+% Every tag is the least fixpoint of monotone conditions: the -tags are proofs of
+% non-provability built positively (a rule is discarded when a body element is refuted, never
+% "not applicable"), so the program is stratified, has exactly one answer set, and a literal
+% in a loop gets neither tag.  The only default negation is on facts and static relations,
+% and in the well-founded part on the closure.
+%
+% The program is specialised by asp.py (docs in its module docstring): a part `x` comes with
+% `x_strict` / `x_nostrict` / `x_modal` / `x_defeater` where the theory has (or lacks) strict
+% rules, rules or bodies with a mode, defeaters.  It replaces live(S)/dead(S) (an attacker
+% without a mode is alive / out) and liveI(S,J)/deadI(S,J) (a modal attacker at index J) by the
+% option's predicates: applicable / discarded under ambiguity blocking, supported /
+% unsupported under propagation; and body_ok(R) (body proved), body_okD(R) (proved for +D),
+% body_okS(R) (supported), body_ep(R) / body_epD(R) (possible) by the conjunction over the
+% body predicates the theory has (bl, and bo/bp/bno/bnp where some body has a mode).
 %
 % Tags: pD/mD  +D/-D,  pd/md  +d/-d,  pO/mO  +d/-d [O],  pP/mP  +d/-d [P],  pS/mS  +/- support.
+% The rule behind a + tag is found by asp.py from the final tags (win* under no team defeat).
 
-#program step(k).
-act(k).
+#program step.
+% --- facts ------------------------------------------------------------------------------------
+fact(L) :- tfact(L).
+fact(L) :- in(L).
+pD(L) :- fact(L).
+pd(L) :- pD(L).
 
-% Grounding: ddlc/reason/asp.py adds every part with k replaced by the step number (a plain
-% program, not a parameterised one: gringo grounds the recursive components of a parameterised
-% part far more slowly, superlinearly on chain-strict and mix).
+% --- rules: applicable and discarded --------------------------------------------------------------
+app(R) :- rsd(R,_), body_ok(R).
+disc(R) :- bl(R,L), md(L).
 
-% --- static relations of the whole (amended) theory: facts at grounding time -----------------
-cmp(k,L,L+1) :- lit(L), L \ 2 = 0.
-cmp(k,L,L-1) :- lit(L), L \ 2 = 1.
-opp(k,L,M) :- cmp(k,L,M).
-opp(k,L,M) :- conflict(L,M).
-opp(k,L,M) :- conflict(M,L).
-rs(k,R,L)  :- rule(R,s,n), head(R,1,L).                        % R_s[L]
-rsd(k,R,L) :- rule(R,K,n), head(R,1,L), K != f.                % R_sd[L]
-att(k,S,L) :- rule(S,_,n), head(S,1,M), opp(k,L,M).            % R[m], m opposing L
-ro(k,R,I,L) :- rule(R,K,o), head(R,I,L), K != f.               % O-rules for L at index I
-rp(k,R,L)   :- rule(R,K,p), head(R,1,L), K != f.               % P-rules for L
-atto(k,S,J,L) :- rule(S,_,o), head(S,J,M), opp(k,L,M).         % attackers of [O]L
-atto(k,S,1,L) :- rule(S,_,p), head(S,1,M), opp(k,L,M).
-attp(k,S,J,L) :- rule(S,_,o), head(S,J,M), opp(k,L,M).         % attackers of [P]L
+#program step_nostrict.
+mD(L) :- dp(L), not fact(L).
 
-% --- facts ----------------------------------------------------------------------------------
-fact(k,L) :- act(k), tfact(L).
-fact(k,L) :- act(k), in(L).
+#program step_strict.
+% --- definite layer: +D / -D (a modal element of a strict rule counts by its modal tag) ---------
+pD(L) :- rs(R,L), appD(R).
+appD(R) :- rs(R,_), body_okD(R).
+mD(L) :- dp(L), not fact(L), discD(R) : rs(R,L).
+discD(R) :- rs(R,_), bl(R,L), mD(L).
 
-% --- definite layer: +D / -D ------------------------------------------------------------------
-pD(k,L) :- fact(k,L).
-pD(k,L) :- rs(k,R,L), act(k), okD(k,E) : body(R,E).
-mD(k,L) :- nofact(k,L), discD(k,R) : rs(k,R,L).
-nofact(k,L) :- lit(L), act(k), not fact(k,L).
-okD(k,E) :- elem(E,l,L), pD(k,L).
-koD(k,E) :- elem(E,l,L), mD(k,L).
-okD(k,E) :- elem(E,T,_), T != l, ok(k,E).    % a modal element of a strict rule: its modal tag
-koD(k,E) :- elem(E,T,_), T != l, ko(k,E).
-discD(k,R) :- rs(k,R,_), body(R,E), koD(k,E).
+#program step_strict_modal.
+discD(R) :- rs(R,_), bo(R,L), mO(L).
+discD(R) :- rs(R,_), bp(R,L), mP(L).
+discD(R) :- rs(R,_), bno(R,L), pO(L).
+discD(R) :- rs(R,_), bnp(R,L), pP(L).
 
-% --- body elements: proved (ok) and refuted (ko) ------------------------------------------------
-ok(k,E) :- elem(E,l,L),  pd(k,L).
-ok(k,E) :- elem(E,o,L),  pO(k,L).
-ok(k,E) :- elem(E,p,L),  pP(k,L).
-ok(k,E) :- elem(E,no,L), mO(k,L).
-ok(k,E) :- elem(E,np,L), mP(k,L).
-ko(k,E) :- elem(E,l,L),  md(k,L).
-ko(k,E) :- elem(E,o,L),  mO(k,L).
-ko(k,E) :- elem(E,p,L),  mP(k,L).
-ko(k,E) :- elem(E,no,L), pO(k,L).
-ko(k,E) :- elem(E,np,L), pP(k,L).
-app(k,R)  :- rule(R,_,_), act(k), ok(k,E) : body(R,E).         % applicable
-disc(k,R) :- body(R,E), ko(k,E).                               % discarded
+#program step_defeater.
+app(R) :- rf(R,_), body_ok(R).
 
-% --- applicable / discarded at index I of a compensation chain ---------------------------------
-% Applicable at I: body applicable and every earlier element in force and violated.
-appI(k,R,1)   :- app(k,R), head(R,1,_).
-appI(k,R,I+1) :- appI(k,R,I), head(R,I,C), head(R,I+1,_), pO(k,C), cmp(k,C,N), pd(k,N).
-discI(k,R,1)   :- disc(k,R), head(R,1,_).
-discI(k,R,I+1) :- discI(k,R,I), head(R,I+1,_).
-discI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), mO(k,C).
-discI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), cmp(k,C,N), md(k,N).
+#program step_modal.
+app(R) :- mh(R,1,_), body_ok(R).
+disc(R) :- bo(R,L), mO(L).
+disc(R) :- bp(R,L), mP(L).
+disc(R) :- bno(R,L), pO(L).
+disc(R) :- bnp(R,L), pP(L).
+% Applicable at index I of a chain: body applicable and every earlier element in force and
+% violated; discarded at I: body discarded or an earlier element not in force or not violated.
+appI(R,1) :- mh(R,1,_), app(R).
+appI(R,I+1) :- appI(R,I), chain(R,I,C,N), pO(C), pd(N).
+discI(R,1) :- mh(R,1,_), disc(R).
+discI(R,I+1) :- discI(R,I), chain(R,I,_,_).
+discI(R,I+1) :- chain(R,I,C,_), mO(C).
+discI(R,I+1) :- chain(R,I,_,N), md(N).
 
-% --- +d from +D, and the rule behind +D ------------------------------------------------------------
-pd(k,L) :- pD(k,L).
-why(k,dD,L,R) :- rs(k,R,L), act(k), not fact(k,L), okD(k,E) : body(R,E).
-
-#program blocking(k).
-% Ambiguity blocking: an attacker (at index J) is out when discarded, live when applicable.
-adeadI(k,S,J) :- discI(k,S,J).
-aliveI(k,S,J) :- appI(k,S,J).
-
-#program propagation(k).
+#program propagation.
 % Ambiguity propagation: an attacker is out only when its body is unsupported, live when its
 % body is supported.  Support (Antoniou et al., TOCL 2001), in every layer:
 %   +S q: +D q, or some r in R_sd[q] is supported and every attacker s > r is discarded;
@@ -97,148 +91,153 @@ aliveI(k,S,J) :- appI(k,S,J).
 % [O] and [P] alike (pSO/mSO, pSP/mSP; +SO q gives +SP q, -SP q needs -SO q).  A rule is
 % supported (at index I) when its plain and positive modal body elements (and, in a chain,
 % [O]c_j and ~c_j for j < I) are +S; a negated modal element ~[O]a counts as proved/refuted.
-okS(k,E) :- elem(E,l,L), pS(k,L).
-okS(k,E) :- elem(E,o,L), pSO(k,L).
-okS(k,E) :- elem(E,p,L), pSP(k,L).
-okS(k,E) :- elem(E,T,_), ok(k,E), T = (no;np).
-koS(k,E) :- elem(E,l,L), mS(k,L).
-koS(k,E) :- elem(E,o,L), mSO(k,L).
-koS(k,E) :- elem(E,p,L), mSP(k,L).
-koS(k,E) :- elem(E,T,_), ko(k,E), T = (no;np).
-supI(k,R,1)   :- rule(R,_,_), head(R,1,_), act(k), okS(k,E) : body(R,E).
-supI(k,R,I+1) :- supI(k,R,I), head(R,I,C), head(R,I+1,_), pSO(k,C), cmp(k,C,N), pS(k,N).
-usupI(k,R,1)   :- body(R,E), koS(k,E), head(R,1,_).
-usupI(k,R,I+1) :- usupI(k,R,I), head(R,I+1,_).
-usupI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), mSO(k,C).
-usupI(k,R,I+1) :- head(R,I,C), head(R,I+1,_), cmp(k,C,N), mS(k,N).
-adeadI(k,S,J) :- usupI(k,S,J).
-aliveI(k,S,J) :- supI(k,S,J).
+supp(R) :- rsd(R,_), body_okS(R).
+usupp(R) :- bl(R,L), mS(L).
+pS(L) :- pD(L).
+pS(L) :- rsd(R,L), supp(R), disc(S) : ba(S,R,L).
+mS(L) :- mD(L), lostS(R,L) : rsd(R,L).
+lostS(R,L) :- rsd(R,L), usupp(R).
+lostS(R,L) :- ba(S,R,L), app(S).
 
-pS(k,L) :- pD(k,L).
-pS(k,L) :- rsd(k,R,L), supI(k,R,1), disc(k,S) : sup(S,R), att(k,S,L).
-mS(k,L) :- mD(k,L), lostS(k,R,L) : rsd(k,R,L).
-lostS(k,R,L) :- rsd(k,R,L), usupI(k,R,1).
-lostS(k,R,L) :- rsd(k,R,L), att(k,S,L), sup(S,R), app(k,S).
+#program propagation_defeater.
+supp(R) :- rf(R,_), body_okS(R).
 
-pSO(k,Q) :- ro(k,R,I,Q), supI(k,R,I), discI(k,S,J) : sup(S,R), atto(k,S,J,Q).
-mSO(k,Q) :- dlit(Q), act(k), lostSO(k,R,I,Q) : ro(k,R,I,Q).
-lostSO(k,R,I,Q) :- ro(k,R,I,Q), usupI(k,R,I).
-lostSO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), sup(S,R), appI(k,S,J).
+#program propagation_modal.
+supp(R) :- mh(R,1,_), body_okS(R).
+usupp(R) :- bo(R,L), mSO(L).
+usupp(R) :- bp(R,L), mSP(L).
+usupp(R) :- bno(R,L), pO(L).
+usupp(R) :- bnp(R,L), pP(L).
+supI(R,1)   :- mh(R,1,_), supp(R).
+supI(R,I+1) :- supI(R,I), chain(R,I,C,N), pSO(C), pS(N).
+usupI(R,1)   :- mh(R,1,_), usupp(R).
+usupI(R,I+1) :- usupI(R,I), chain(R,I,_,_).
+usupI(R,I+1) :- chain(R,I,C,_), mSO(C).
+usupI(R,I+1) :- chain(R,I,_,N), mS(N).
 
-pSP(k,Q) :- pSO(k,Q).
-pSP(k,Q) :- rp(k,R,Q), supI(k,R,1), discI(k,S,J) : sup(S,R), attp(k,S,J,Q).
-mSP(k,Q) :- mSO(k,Q), lostSP(k,R,Q) : rp(k,R,Q).
-lostSP(k,R,Q) :- rp(k,R,Q), usupI(k,R,1).
-lostSP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), sup(S,R), appI(k,S,J).
+pSO(Q) :- ro(R,I,Q), supI(R,I), discI(S,J) : sup(S,R), atto(S,J,Q).
+mSO(Q) :- dlit(Q), lostSO(R,I,Q) : ro(R,I,Q).
+lostSO(R,I,Q) :- ro(R,I,Q), usupI(R,I).
+lostSO(R,I,Q) :- ro(R,I,Q), atto(S,J,Q), sup(S,R), appI(S,J).
 
-#program team(k).
-% Factual layer with team defeat.
-% (the supporter is factored out: the attack conjunction is grounded once per literal)
-pd(k,L) :- supd(k,L), mD(k,M) : opp(k,L,M); beat(k,S,L) : att(k,S,L).
-supd(k,L) :- rsd(k,R,L), app(k,R).
-beat(k,S,L) :- att(k,S,L), adeadI(k,S,1).
-beat(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), app(k,T).
-md(k,L) :- mD(k,L), disc(k,R) : rsd(k,R,L).
-md(k,L) :- mD(k,L), opp(k,L,M), pD(k,M).
-md(k,L) :- mD(k,L), att(k,S,L), aliveI(k,S,1), disc(k,T) : sup(T,S), rsd(k,T,L).
-why(k,d,L,R) :- rsd(k,R,L), app(k,R), pd(k,L), not pD(k,L).
+pSP(Q) :- pSO(Q).
+pSP(Q) :- rp(R,Q), supp(R), discI(S,J) : sup(S,R), attp(S,J,Q).
+mSP(Q) :- mSO(Q), lostSP(R,Q) : rp(R,Q).
+lostSP(R,Q) :- rp(R,Q), usupp(R).
+lostSP(R,Q) :- rp(R,Q), attp(S,J,Q), sup(S,R), appI(S,J).
 
+#program team.
+% Factual layer with team defeat.  A literal without attackers and without an opponent that
+% can be +D needs only an applicable rule; otherwise the attack conjunction is grounded once
+% per literal (the supporter is factored out).
+pd(L) :- rsd(R,L), app(R), not atk(L).
+pd(L) :- atk(L), supd(L), mD(M) : oppD(L,M); beat(S,L) : att(S,L).
+supd(L) :- atk(L), rsd(R,L), app(R).
+beat(S,L) :- att(S,L), dead(S).
+beat(S,L) :- bt(T,S,L), app(T).
+md(L) :- mD(L), disc(R) : rsd(R,L).
+md(L) :- mD(L), oppD(L,M), pD(M).
+md(L) :- mD(L), att(S,L), live(S), disc(T) : bt(T,S,L).
+
+#program team_modal.
 % Deontic layer with team defeat.
-pO(k,Q) :- supO(k,Q), beatO(k,S,J,Q) : atto(k,S,J,Q).
-supO(k,Q) :- ro(k,R,I,Q), appI(k,R,I).
-beatO(k,S,J,Q) :- atto(k,S,J,Q), adeadI(k,S,J).
-beatO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
-mO(k,Q) :- dlit(Q), act(k), discI(k,R,I) : ro(k,R,I,Q).
-mO(k,Q) :- atto(k,S,J,Q), aliveI(k,S,J), discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
-why(k,o,Q,R) :- ro(k,R,I,Q), appI(k,R,I), pO(k,Q).
+pO(Q) :- supO(Q), beatO(S,J,Q) : atto(S,J,Q).
+supO(Q) :- ro(R,I,Q), appI(R,I).
+beatO(S,J,Q) :- atto(S,J,Q), deadI(S,J).
+beatO(S,J,Q) :- atto(S,J,Q), sup(T,S), ro(T,I,Q), appI(T,I).
+mO(Q) :- dlit(Q), discI(R,I) : ro(R,I,Q).
+mO(Q) :- atto(S,J,Q), liveI(S,J), discI(T,I) : sup(T,S), ro(T,I,Q).
 
-pP(k,Q) :- pO(k,Q).
-pP(k,Q) :- supP(k,Q), beatP(k,S,J,Q) : attp(k,S,J,Q).
-supP(k,Q) :- rp(k,R,Q), app(k,R).
-beatP(k,S,J,Q) :- attp(k,S,J,Q), adeadI(k,S,J).
-beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), app(k,T).
-beatP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), appI(k,T,I).
-mP(k,Q) :- mO(k,Q), disc(k,R) : rp(k,R,Q).
-mP(k,Q) :- mO(k,Q), attp(k,S,J,Q), aliveI(k,S,J),
-           disc(k,T) : sup(T,S), rp(k,T,Q); discI(k,T,I) : sup(T,S), ro(k,T,I,Q).
-why(k,p,Q,R) :- rp(k,R,Q), app(k,R), pP(k,Q), not pO(k,Q).
+pP(Q) :- pO(Q).
+pP(Q) :- supP(Q), beatP(S,J,Q) : attp(S,J,Q).
+supP(Q) :- rp(R,Q), app(R).
+beatP(S,J,Q) :- attp(S,J,Q), deadI(S,J).
+beatP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), app(T).
+beatP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), appI(T,I).
+mP(Q) :- mO(Q), disc(R) : rp(R,Q).
+mP(Q) :- mO(Q), attp(S,J,Q), liveI(S,J),
+         disc(T) : sup(T,S), rp(T,Q); discI(T,I) : sup(T,S), ro(T,I,Q).
 
-#program noteam(k).
+#program noteam.
 % Factual layer without team defeat: one applicable rule must beat every live attacker.
-pd(k,L) :- win(k,R,L).
-win(k,R,L) :- rsd(k,R,L), app(k,R), mD(k,M) : opp(k,L,M); adeadI(k,S,1) : att(k,S,L), not sup(R,S).
-md(k,L) :- mD(k,L), opp(k,L,M), pD(k,M).
-md(k,L) :- mD(k,L), lose(k,R,L) : rsd(k,R,L).
-lose(k,R,L) :- rsd(k,R,L), disc(k,R).
-lose(k,R,L) :- rsd(k,R,L), att(k,S,L), aliveI(k,S,1), not sup(R,S).
-why(k,d,L,R) :- win(k,R,L), not pD(k,L).
+pd(L) :- win(R,L).
+win(R,L) :- rsd(R,L), app(R), mD(M) : oppD(L,M); dead(S) : att(S,L), not sup(R,S).
+md(L) :- mD(L), oppD(L,M), pD(M).
+md(L) :- mD(L), lose(R,L) : rsd(R,L).
+lose(R,L) :- rsd(R,L), disc(R).
+lose(R,L) :- rsd(R,L), att(S,L), live(S), not sup(R,S).
 
+#program noteam_modal.
 % Deontic layer without team defeat.
-pO(k,Q) :- winO(k,R,Q).
-winO(k,R,Q) :- ro(k,R,I,Q), appI(k,R,I), adeadI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
-mO(k,Q) :- dlit(Q), act(k), loseO(k,R,I,Q) : ro(k,R,I,Q).
-loseO(k,R,I,Q) :- ro(k,R,I,Q), discI(k,R,I).
-loseO(k,R,I,Q) :- ro(k,R,I,Q), atto(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
-why(k,o,Q,R) :- winO(k,R,Q).
+pO(Q) :- winO(R,Q).
+winO(R,Q) :- ro(R,I,Q), appI(R,I), deadI(S,J) : atto(S,J,Q), not sup(R,S).
+mO(Q) :- dlit(Q), loseO(R,I,Q) : ro(R,I,Q).
+loseO(R,I,Q) :- ro(R,I,Q), discI(R,I).
+loseO(R,I,Q) :- ro(R,I,Q), atto(S,J,Q), liveI(S,J), not sup(R,S).
 
-pP(k,Q) :- pO(k,Q).
-pP(k,Q) :- winP(k,R,Q).
-winP(k,R,Q) :- rp(k,R,Q), app(k,R), adeadI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
-mP(k,Q) :- mO(k,Q), loseP(k,R,Q) : rp(k,R,Q).
-loseP(k,R,Q) :- rp(k,R,Q), disc(k,R).
-loseP(k,R,Q) :- rp(k,R,Q), attp(k,S,J,Q), aliveI(k,S,J), not sup(R,S).
-why(k,p,Q,R) :- winP(k,R,Q), not pO(k,Q).
+pP(Q) :- pO(Q).
+pP(Q) :- winP(R,Q).
+winP(R,Q) :- rp(R,Q), app(R), deadI(S,J) : attp(S,J,Q), not sup(R,S).
+mP(Q) :- mO(Q), loseP(R,Q) : rp(R,Q).
+loseP(R,Q) :- rp(R,Q), disc(R).
+loseP(R,Q) :- rp(R,Q), attp(S,J,Q), liveI(S,J), not sup(R,S).
 
-#program wf(k).
+#program wf.
 % Well-founded option.  poss* is the least fixpoint of the duals of the -conditions, reading a
 % -tag as "not possible" and a +tag from the closure above; what is not possible is the
 % greatest unfounded set.  The engine asserts those as wn(T,L) and solves again until no new
-% literal is unfounded (the alternating fixpoint of well-founded defeasible logic).
-mD(k,L) :- act(k), wn(dD,L).
-md(k,L) :- act(k), wn(d,L).
-mO(k,L) :- act(k), wn(o,L).
-mP(k,L) :- act(k), wn(p,L).
+% literal is unfounded (the alternating fixpoint of well-founded defeasible logic).  Only
+% literals that can be proved at all are candidates (the others have their - tags already).
+#external wn(dD,L) : dp(L).
+#external wn(d,L) : dp(L).
+#external wn(d,L) : rsd(_,L).
+mD(L) :- wn(dD,L).
+md(L) :- wn(d,L).
+possD(L) :- fact(L).
+epall(R) :- rsd(R,_), body_ep(R).
+possd(L) :- possD(L).
+unf(dD,L) :- dp(L), not possD(L), not mD(L).
+unf(d,L)  :- dp(L), not possd(L), not md(L).
+unf(d,L)  :- rsd(_,L), not possd(L), not md(L).
 
-possD(k,L) :- fact(k,L).
-possD(k,L) :- rs(k,R,L), act(k), epD(k,E) : body(R,E).
-epD(k,E) :- elem(E,l,L), possD(k,L).
-epD(k,E) :- elem(E,T,_), T != l, ep(k,E).
+#program wf_strict.
+possD(L) :- rs(R,L), epD(R).
+epD(R) :- rs(R,_), body_epD(R).
 
-ep(k,E) :- elem(E,l,L),  possd(k,L).
-ep(k,E) :- elem(E,o,L),  possO(k,L).
-ep(k,E) :- elem(E,p,L),  possP(k,L).
-ep(k,E) :- elem(E,no,L), act(k), not pO(k,L).
-ep(k,E) :- elem(E,np,L), act(k), not pP(k,L).
-epall(k,R) :- rule(R,_,_), act(k), ep(k,E) : body(R,E).
-possI(k,R,1)   :- epall(k,R), head(R,1,_).
-possI(k,R,I+1) :- possI(k,R,I), head(R,I,C), head(R,I+1,_), possO(k,C), cmp(k,C,N), possd(k,N).
+#program wf_modal.
+#external wn(o,L) : dlit(L).
+#external wn(p,L) : dlit(L).
+mO(L) :- wn(o,L).
+mP(L) :- wn(p,L).
+epall(R) :- mh(R,1,_), body_ep(R).
+possI(R,1)   :- mh(R,1,_), epall(R).
+possI(R,I+1) :- possI(R,I), chain(R,I,C,N), possO(C), possd(N).
+possP(Q) :- possO(Q).
+unf(o,L)  :- dlit(L), not possO(L), not mO(L).
+unf(p,L)  :- dlit(L), not possP(L), not mP(L).
 
-possd(k,L) :- possD(k,L).
-possP(k,Q) :- possO(k,Q).
+#program wf_team.
+possd(L) :- possup(L), not pD(M) : oppD(L,M); okd(S,L) : att(S,L).
+possup(L) :- rsd(R,L), epall(R).
+okd(S,L) :- att(S,L), not live(S).
+okd(S,L) :- bt(T,S,L), epall(T).
 
-unf(k,dD,L) :- lit(L), act(k), not possD(k,L), not mD(k,L).
-unf(k,d,L)  :- lit(L), act(k), not possd(k,L), not md(k,L).
-unf(k,o,L)  :- dlit(L), act(k), not possO(k,L), not mO(k,L).
-unf(k,p,L)  :- dlit(L), act(k), not possP(k,L), not mP(k,L).
+#program wf_team_modal.
+possO(Q) :- possupO(Q), okO(S,J,Q) : atto(S,J,Q).
+possupO(Q) :- ro(R,I,Q), possI(R,I).
+okO(S,J,Q) :- atto(S,J,Q), not liveI(S,J).
+okO(S,J,Q) :- atto(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
+possP(Q) :- possupP(Q), okP(S,J,Q) : attp(S,J,Q).
+possupP(Q) :- rp(R,Q), epall(R).
+okP(S,J,Q) :- attp(S,J,Q), not liveI(S,J).
+okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
+okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
-#program wf_team(k).
-possd(k,L) :- possup(k,L), not pD(k,M) : opp(k,L,M); okd(k,S,L) : att(k,S,L).
-possup(k,L) :- rsd(k,R,L), epall(k,R).
-okd(k,S,L) :- att(k,S,L), act(k), not aliveI(k,S,1).
-okd(k,S,L) :- att(k,S,L), sup(T,S), rsd(k,T,L), epall(k,T).
-possO(k,Q) :- possupO(k,Q), okO(k,S,J,Q) : atto(k,S,J,Q).
-possupO(k,Q) :- ro(k,R,I,Q), possI(k,R,I).
-okO(k,S,J,Q) :- atto(k,S,J,Q), act(k), not aliveI(k,S,J).
-okO(k,S,J,Q) :- atto(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
-possP(k,Q) :- possupP(k,Q), okP(k,S,J,Q) : attp(k,S,J,Q).
-possupP(k,Q) :- rp(k,R,Q), epall(k,R).
-okP(k,S,J,Q) :- attp(k,S,J,Q), act(k), not aliveI(k,S,J).
-okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), rp(k,T,Q), epall(k,T).
-okP(k,S,J,Q) :- attp(k,S,J,Q), sup(T,S), ro(k,T,I,Q), possI(k,T,I).
+#program wf_noteam.
+possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); okd1(R,S,L) : att(S,L).
+okd1(R,S,L) :- rsd(R,L), att(S,L), not live(S).
+okd1(R,S,L) :- rsd(R,L), att(S,L), sup(R,S).
 
-#program wf_noteam(k).
-possd(k,L) :- rsd(k,R,L), epall(k,R), not pD(k,M) : opp(k,L,M); okd1(k,R,S,L) : att(k,S,L).
-okd1(k,R,S,L) :- rsd(k,R,L), att(k,S,L), act(k), not aliveI(k,S,1).
-okd1(k,R,S,L) :- rsd(k,R,L), att(k,S,L), sup(R,S).
-possO(k,Q) :- ro(k,R,I,Q), possI(k,R,I), act(k), not aliveI(k,S,J) : atto(k,S,J,Q), not sup(R,S).
-possP(k,Q) :- rp(k,R,Q), epall(k,R), act(k), not aliveI(k,S,J) : attp(k,S,J,Q), not sup(R,S).
+#program wf_noteam_modal.
+possO(Q) :- ro(R,I,Q), possI(R,I), not liveI(S,J) : atto(S,J,Q), not sup(R,S).
+possP(Q) :- rp(R,Q), epall(R), not liveI(S,J) : attp(S,J,Q), not sup(R,S).
