@@ -253,6 +253,27 @@ def test_rules_name_the_proving_rule() -> None:
     assert c.rule_for("a") is None  # a fact
 
 
+@pytest.mark.parametrize("sem", [BLOCK, NOTEAM, PROP, WF])
+def test_rules_are_read_from_the_final_tags(sem: Semantics) -> None:
+    """The rule behind a + tag: the lowest-numbered applicable one (without team defeat, the
+    lowest-numbered winner), at its chain index; [P] from [O]; none for a fact."""
+    th = Theory(rules=(rule("r1", "", "a (x) b", mode="O"), rule("r2", "", "~a"),
+                       rule("r3", "c", "x"), rule("r4", "", "x"), rule("r5", "", "x"),
+                       rule("s1", "c", "d", "->"), rule("r6", "[O]b", "y"),
+                       rule("r7", "", "~x", "~>")),
+                superiority=(("r4", "r7"), ("r5", "r7")), facts=(GLit("c"),))
+    c = ClingoEngine(th, sem).reason([GLit("e")])
+    assert c.rule_for("[O]a") == "r1" and c.rule_for("[O]b") == "r1"
+    assert c.rule_for("[P]b") == "r1" and c.rule_for("~a") == "r2"
+    assert c.rule_for("x") == ("r3" if sem.team_defeat else "r4")  # no team: must beat r7
+    assert c.rule_for("d", "+D") == "s1" and c.rule_for("d") == "s1" and c.rule_for("y") == "r6"
+    assert c.rule_for("c") is None and c.rule_for("c", "+D") is None and c.rule_for("e") is None
+    assert c.rule_for("~x") is None and c.rule_for("x", "-d") is None
+    assert dict(c.rules) == {k: c.rules[k] for k in c.rules}
+    assert set(c.rules) == {(t, k) for k, tags in c.proved.items() for t in ("+D", "+d")
+                            if t in tags and k not in ("c", "e")}
+
+
 def test_explanations_work_on_clingo_conclusions() -> None:
     th = Theory(rules=(rule("r1", "a", "p"), rule("r2", "b", "~p")), superiority=(("r2", "r1"),))
     c = ClingoEngine(th, BLOCK).reason([GLit("a"), GLit("b")])

@@ -24,6 +24,7 @@ once.  :meth:`ClingoEngine.amend` merges the new rules and grounds afresh (a fre
 
 from __future__ import annotations
 
+import gc
 import re
 from collections.abc import Iterable, Iterator, Mapping
 from pathlib import Path
@@ -209,7 +210,6 @@ class ClingoEngine:
         heads: dict[int, list[int]] = {}  # rules without a mode, defeaters included, per head
         oheads: dict[int, list[tuple[int, int]]] = {}  # O-rules (and defeaters): (rule, index)
         pheads: dict[int, list[int]] = {}  # P-rules (and defeaters)
-        plain_body: set[int] = set()  # literals read as ∂ (plain bodies, chains)
         head_of: list[int] = []  # head of a rule without a mode (else -1)
         is_rsd = bytearray(len(th.rules))
         has_defeater = False
@@ -241,7 +241,6 @@ class ClingoEngine:
                     add(f"mh({rid},{i},{h}).")
                     if prev >= 0:
                         add(f"chain({rid},{i - 1},{prev},{prev ^ 1}).")
-                        plain_body.add(prev ^ 1)  # read as ∂ (violated) by the next index
                     prev = h
                     if mode == "O":
                         oheads.setdefault(h, []).append((rid, i))
@@ -258,7 +257,6 @@ class ClingoEngine:
                 li = 2 * aid[lt.atom] + lt.neg
                 if b.modal is None:
                     add(f"bl({rid},{li}).")
-                    plain_body.add(li)
                 else:
                     add(f"{_BODY[(b.modal, b.negated)]}({rid},{li}).")
                     dlit.add(li)
@@ -286,18 +284,32 @@ class ClingoEngine:
             add(f"open({li}).")
         for li in dlit:
             add(f"dlit({li}).")
-        # +d of a literal with rules: its attackers and the opponents that can be +D
-        for li in rsd_of:
+        # superiority, and joined with the attack relation of rules without a mode
+        rid_of = {r.id: n for n, r in enumerate(th.rules)}
+        beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
+        for a, b in th.superiority:
+            s, w = rid_of[a], rid_of[b]
+            add(f"sup({s},{w}).")
+            hs, hw = head_of[s], head_of[w]
+            if hs >= 0 and hw >= 0 and hw in opponents(hs):
+                if is_rsd[s]:
+                    add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                    beaten.add((w, hs))
+                if prop and is_rsd[w]:
+                    add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw
+        # +d of a literal with rules: its attackers (att0 where no rule for it is superior)
+        # and the opponents that can be +D; atk1 / atk: attacked, with one / more supporters
+        for li, sups in rsd_of.items():
             attacked = False
             for m in opponents(li):
                 if m in dposs:
                     add(f"oppD({li},{m}).")
                     attacked = True
                 for s in heads.get(m, ()):
-                    add(f"att({s},{li}).")
+                    add(f"att({s},{li})." if (s, li) in beaten else f"att0({s},{li}).")
                     attacked = True
             if attacked:
-                add(f"atk({li}).")
+                add(f"atk1({li})." if len(sups) == 1 else f"atk({li}).")
         # [O] and [P]: their attackers (O-rules at their index, P-rules attack [O] only)
         for q in ro_of:
             for m in opponents(q):
@@ -309,25 +321,11 @@ class ClingoEngine:
             for m in opponents(q):
                 for s, j in oheads.get(m, ()):
                     add(f"attp({s},{j},{q}).")
-        # superiority, and joined with the attack relation of rules without a mode
-        rid_of = {r.id: n for n, r in enumerate(th.rules)}
-        for a, b in th.superiority:
-            s, w = rid_of[a], rid_of[b]
-            add(f"sup({s},{w}).")
-            hs, hw = head_of[s], head_of[w]
-            if hs >= 0 and hw >= 0 and hw in opponents(hs):
-                if is_rsd[s]:
-                    add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
-                if prop and is_rsd[w]:
-                    add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw
-        # literals that cannot be +D: -D without grounding; given as a fact where read
+        # literals that cannot be +D: -D without grounding (ddl.lp derives it where read)
         static = ix.static
         for li in range(2 * len(ix.atoms)):
             if li not in dposs:
                 static[li] = _MD if li in rsd_of else _MD | _Md
-        for li in plain_body | rsd_of.keys():
-            if li not in dposs:
-                add(f"mD({li}).")
         features = {"strict": bool(rs_of), "modal": bool(dlit), "defeater": has_defeater}
         return "\n".join(out), ix, features
 
@@ -339,7 +337,13 @@ class ClingoEngine:
         while grounding, as a single-shot encoding does, instead of grounding every rule
         symbolically.  ``reason`` opens more literals (and grounds again) when a call's facts
         need them; the declared inputs of a lawset are open from the start."""
-        facts, self._index, features = self._facts()
+        gc_was_on = gc.isenabled()
+        gc.disable()  # tens of thousands of fact strings, no cycles: keep the collector out
+        try:
+            facts, self._index, features = self._facts()
+        finally:
+            if gc_was_on:
+                gc.enable()
         ctl = clingo.Control(["--warn=none"])
         ctl.add("base", [], facts + "\n#external in(L) : open(L).\n"
                 + program(self.semantics, **features) + _show(self.semantics))
@@ -405,7 +409,13 @@ class ClingoEngine:
         rows = self._solve()
         if self.semantics.well_founded:
             rows = self._well_founded(rows)
-        return self._conclusions(rows, ids, unknown)
+        gc_was_on = gc.isenabled()
+        gc.disable()  # one dict entry per key, no cycles
+        try:
+            return self._conclusions(rows, ids, unknown)
+        finally:
+            if gc_was_on:
+                gc.enable()
 
     def _well_founded(self, rows: list[tuple]) -> list[tuple]:
         """Assert greatest unfounded sets as ``wn`` until none is new, then retract them."""

@@ -9,16 +9,17 @@
 %             defeaters included;  ro(R,I,L) / rp(R,L)  the [O] / [P] rules among them that
 %             are not defeaters;  chain(R,I,C,N)  R has an element after C = head I, N = ~C
 %   bl/bo/bp/bno/bnp(R,L)  R has the body element L / [O]L / [P]L / ~[O]L / ~[P]L
-%   att(S,L)  S (no mode) concludes an opponent of L, and L has a rule in rsd
-%   oppD(L,M) M opposes L and M can be +D;  atk(L)  L has an att or an oppD
-%   bt(T,S,L) T in rsd for L, S in att for L, T > S;  ba(S,R,L)  (propagation) S > R likewise
+%   att(S,L)  S (no mode) concludes an opponent of L, L has a rule in rsd, and one of those
+%             is superior to S: bt(T,S,L), T > S;  att0(S,L)  likewise where none is
+%   oppD(L,M) M opposes L and M can be +D;  atk1(L) / atk(L)  L has an att, att0 or oppD,
+%             and one / more rules in rsd;  ba(S,R,L)  (propagation) S attacks L, S > R in rsd
 %   sup(S,W)  S > W;  atto(S,J,L) / attp(S,J,L)  the attackers of [O]L / [P]L (at index J)
 %   dp(L)     L can be +D (a theory fact, an open input, or a strict rule for it)
 %   dlit(L)   a literal whose [O]/[P] tags are computed here (a modal head or a modal body)
 %   tfact(L)  a theory fact;  open(L)  an input with #external in(L)
-%   mD(L)     given as a fact where it holds whatever happens (L cannot be +D) and L is read:
-%             it heads a rule in rsd or is in a plain body.  asp.py adds the tags of every
-%             literal nothing here computes (-D, -d, -d [O], -d [P]) without grounding them.
+%   asp.py adds the tags of every literal nothing here computes (-D where no strict rule,
+%   fact or input can prove it, -d where no rule either, -d [O] and -d [P] where no rule
+%   with a mode concludes it and no body reads it) without grounding them.
 %
 % Every tag is the least fixpoint of monotone conditions: the -tags are proofs of
 % non-provability built positively (a rule is discarded when a body element is refuted, never
@@ -44,6 +45,9 @@ fact(L) :- tfact(L).
 fact(L) :- in(L).
 pD(L) :- fact(L).
 pd(L) :- pD(L).
+% -D of a literal nothing can make +D, where something reads it
+mD(L) :- rsd(_,L), not dp(L).
+mD(L) :- bl(_,L), not dp(L).
 
 % --- rules: applicable and discarded --------------------------------------------------------------
 app(R) :- rsd(R,_), body_ok(R).
@@ -69,6 +73,7 @@ discD(R) :- rs(R,_), bnp(R,L), pP(L).
 app(R) :- rf(R,_), body_ok(R).
 
 #program step_modal.
+mD(N) :- chain(_,_,_,N), not dp(N).
 app(R) :- mh(R,1,_), body_ok(R).
 disc(R) :- bo(R,L), mO(L).
 disc(R) :- bp(R,L), mP(L).
@@ -129,14 +134,17 @@ lostSP(R,Q) :- rp(R,Q), attp(S,J,Q), sup(S,R), appI(S,J).
 #program team.
 % Factual layer with team defeat.  A literal without attackers and without an opponent that
 % can be +D needs only an applicable rule; otherwise the attack conjunction is grounded once
-% per literal (the supporter is factored out).
-pd(L) :- rsd(R,L), app(R), not atk(L).
-pd(L) :- atk(L), supd(L), mD(M) : oppD(L,M); beat(S,L) : att(S,L).
+% per literal (with several supporters, they are factored out: supd).  An attacker no rule
+% for the literal is superior to is beaten only by being out (att0).
+pd(L) :- rsd(R,L), app(R), not atk(L), not atk1(L).
+pd(L) :- atk1(L), rsd(R,L), app(R), mD(M) : oppD(L,M); dead(S) : att0(S,L); beat(S,L) : att(S,L).
+pd(L) :- atk(L), supd(L), mD(M) : oppD(L,M); dead(S) : att0(S,L); beat(S,L) : att(S,L).
 supd(L) :- atk(L), rsd(R,L), app(R).
 beat(S,L) :- att(S,L), dead(S).
 beat(S,L) :- bt(T,S,L), app(T).
 md(L) :- mD(L), disc(R) : rsd(R,L).
 md(L) :- mD(L), oppD(L,M), pD(M).
+md(L) :- mD(L), att0(S,L), live(S).
 md(L) :- mD(L), att(S,L), live(S), disc(T) : bt(T,S,L).
 
 #program team_modal.
@@ -161,10 +169,12 @@ mP(Q) :- mO(Q), attp(S,J,Q), liveI(S,J),
 #program noteam.
 % Factual layer without team defeat: one applicable rule must beat every live attacker.
 pd(L) :- win(R,L).
-win(R,L) :- rsd(R,L), app(R), mD(M) : oppD(L,M); dead(S) : att(S,L), not sup(R,S).
+win(R,L) :- rsd(R,L), app(R), mD(M) : oppD(L,M); dead(S) : att0(S,L);
+            dead(S) : att(S,L), not sup(R,S).
 md(L) :- mD(L), oppD(L,M), pD(M).
 md(L) :- mD(L), lose(R,L) : rsd(R,L).
 lose(R,L) :- rsd(R,L), disc(R).
+lose(R,L) :- rsd(R,L), att0(S,L), live(S).
 lose(R,L) :- rsd(R,L), att(S,L), live(S), not sup(R,S).
 
 #program noteam_modal.
@@ -217,7 +227,7 @@ unf(o,L)  :- dlit(L), not possO(L), not mO(L).
 unf(p,L)  :- dlit(L), not possP(L), not mP(L).
 
 #program wf_team.
-possd(L) :- possup(L), not pD(M) : oppD(L,M); okd(S,L) : att(S,L).
+possd(L) :- possup(L), not pD(M) : oppD(L,M); not live(S) : att0(S,L); okd(S,L) : att(S,L).
 possup(L) :- rsd(R,L), epall(R).
 okd(S,L) :- att(S,L), not live(S).
 okd(S,L) :- bt(T,S,L), epall(T).
@@ -234,7 +244,8 @@ okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
 #program wf_noteam.
-possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); okd1(R,S,L) : att(S,L).
+possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); not live(S) : att0(S,L);
+            okd1(R,S,L) : att(S,L).
 okd1(R,S,L) :- rsd(R,L), att(S,L), not live(S).
 okd1(R,S,L) :- rsd(R,L), att(S,L), sup(R,S).
 
