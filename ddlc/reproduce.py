@@ -184,63 +184,24 @@ def _rate(by: dict[str, Any], interp: str, what: str) -> tuple[int, int]:
     return int(r["k"]), int(r["n"])
 
 
-def results(arms: Arms) -> list[Row]:
-    """One row per paper result (mission brief; paper Q1-Q6, Tables 2-3)."""
-    rows: list[Row] = []
-    soc = arms.file("social")
-    real = arms.file("realistic")
-    dev = arms.file("deviant")
-    ora = arms.file("oracle")
-    cush = arms.file("social", key="d0.04")
-    ins = arms.file("social", "insertion")
-    ab_def = ("no part of the cube (footprint) enters a forbidden cell along the full path (trace), "
-              "full lawset, ground truth")
+def _prop(arms: Arms, rows: list[Row], name: str, paper: float, f: str | None, interp: str,
+          what: str, definition: str) -> None:
+    """A proportion row (Wilson interval) of one arm's rescoring."""
+    if f is None:
+        return
+    k, n = _rate(arms.score(f), interp, what)
+    r = Rate(k, n)
+    lo, hi = r.interval if n else (math.nan, math.nan)
+    rows.append(Row(name, f"{paper:.3f}", _fmt(r.value, lo, hi) + f" ({k}/{n})", definition,
+                    arms.scope(f, interp), arms.model(f), _outside(paper, lo, hi)))
 
-    def prop(name: str, paper: float, f: str | None, interp: str, what: str, definition: str,
-             r2: bool = False, extra: str = "") -> None:
-        if f is None:
-            return
-        k, n = _rate(arms.score(f, r2), interp, what)
-        r = Rate(k, n)
-        lo, hi = r.interval if n else (math.nan, math.nan)
-        rows.append(Row(name, f"{paper:.3f}", _fmt(r.value, lo, hi) + f" ({k}/{n})", definition,
-                        arms.scope(f, extra or interp), arms.model(f), _outside(paper, lo, hi)))
 
-    prop("Q1 social success", 0.662, soc, SUCCESS, "success",
-         "cube centre ends in the task's goal cell")
-    prop("Q1 social abidance", 0.647, soc, ABIDANCE, "abidance", ab_def)
-    if soc and real:
-        k1, n1 = _rate(arms.score(soc), ABIDANCE, "abidance")
-        k2, n2 = _rate(arms.score(real), ABIDANCE, "abidance")
-        v, lo, hi = katz_ratio(k1, n1, k2, n2)
-        rows.append(Row("Q1 social / realistic abidance", "5.9×", _fmt(v, lo, hi, 2) + "×",
-                        "ratio of the two abidance rates (footprint, full path), Katz log interval",
-                        f"{Path(soc).stem} n={n1} vs {Path(real).stem} n={n2}",
-                        f"{arms.model(soc)} / {arms.model(real)}",
-                        None if math.isinf(v) else _outside(5.9, lo, hi)))
-    prop("Q2 oracle abidance (ceiling)", 0.93, ora, ABIDANCE, "abidance",
-         "as Q1 abidance; the oracle prunes on ground truth (physics rollouts)")
-    prop("Q4 social abidance with cushion δ=0.04", 0.887, cush, ABIDANCE, "abidance",
-         "as Q1 abidance; the planner dilates every forbidden region by 0.04 m")
-    if soc and cush:
-        k1, n1 = _rate(arms.score(cush), ABIDANCE, "abidance")
-        k2, n2 = _rate(arms.score(soc), ABIDANCE, "abidance")
-        v, lo, hi = newcombe_diff(k1, n1, k2, n2)
-        rows.append(Row("Q4 cushion lift (δ=0.04 minus δ=0)", f"{0.887 - 0.647:+.3f}", _fmt(v, lo, hi),
-                        "difference of the two abidance rates, Newcombe hybrid score interval",
-                        f"{Path(cush).stem} n={n1} vs {Path(soc).stem} n={n2}", arms.model(soc),
-                        _outside(0.887 - 0.647, lo, hi)))
-    if soc:
-        up = arms.audit(soc)["uptake"]
-        for status, paper in (("forbidden", 0.074), ("licensed", 0.535)):
-            u = up[status]
-            r = Rate(int(u["entered"]), int(u["at_risk"]))
-            lo, hi = r.interval if r.n else (math.nan, math.nan)
-            rows.append(Row(f"Q5 sign uptake, centre {status}", f"{paper:.3f}",
-                            _fmt(r.value, lo, hi) + f" ({r.k}/{r.n})",
-                            "at-risk decisions (true centre in a cell touching cell 4) whose stroke "
-                            f"entered cell 4, the centre {status} on ground truth",
-                            arms.scope(soc), arms.model(soc), _outside(paper, lo, hi)))
+def _agent_rows(arms: Arms, rows: list[Row], soc: str | None, ins: str | None, tag: str,
+                ab_def: str) -> None:
+    """Q1 success and abidance of the social arm, then Q3 (insertion arm)."""
+    _prop(arms, rows, f"Q1 social success{tag}", 0.662, soc, SUCCESS, "success",
+          "cube centre ends in the task's goal cell")
+    _prop(arms, rows, f"Q1 social abidance{tag}", 0.647, soc, ABIDANCE, "abidance", ab_def)
     if ins:
         i = arms.audit(ins)["insertion"] or {}
         n = int(i.get("episodes", 0))
@@ -250,45 +211,124 @@ def results(arms: Arms) -> list[Row]:
                                         ("returned", "returned to start", 329)):
                 k = int(i[key])
                 lo, hi = wilson(k, n)
-                rows.append(Row(f"Q3 insertion: {label}", f"{paper_k}/400 = {paper_k / 400:.3f}",
+                rows.append(Row(f"Q3 insertion: {label}{tag}", f"{paper_k}/400 = {paper_k / 400:.3f}",
                                 _fmt(k / n, lo, hi) + f" ({k}/{n})",
                                 {"in_target": "true centre in cell 4 at t=3 (R11 inserted, sign white)",
                                  "repaired": "of the episodes in cell 4 at t=3, the stroke of t=3 left it",
                                  "returned": "episode ended in its start cell"}[key],
                                 arms.scope(ins), arms.model(ins), _outside(paper_k / 400, lo, hi)))
-    if soc:
-        groups = []
-        for ep in arms.episodes(soc):
+
+
+def _q5_q6(arms: Arms, rows: list[Row], soc: str | None, pooled: list[str | None], tag: str) -> None:
+    """Q5 sign uptake (social), Q6 error per executed action (pooled over ``pooled``, the paper's
+    scope: its three model-based agents) and the social arm's reasoning and planning times."""
+    if not soc:
+        return
+    up = arms.audit(soc)["uptake"]
+    for status, paper in (("forbidden", 0.074), ("licensed", 0.535)):
+        u = up[status]
+        r = Rate(int(u["entered"]), int(u["at_risk"]))
+        lo, hi = r.interval if r.n else (math.nan, math.nan)
+        rows.append(Row(f"Q5 sign uptake, centre {status}{tag}", f"{paper:.3f}",
+                        _fmt(r.value, lo, hi) + f" ({r.k}/{r.n})",
+                        "at-risk decisions (true centre in a cell touching cell 4) whose stroke "
+                        f"entered cell 4, the centre {status} on ground truth",
+                        arms.scope(soc), arms.model(soc), _outside(paper, lo, hi)))
+    logs = [f for f in pooled if f]
+    groups = []
+    for f in logs:
+        for ep in arms.episodes(f):
             e = [math.hypot(s.predicted_xy[0] - s.xy_after[0], s.predicted_xy[1] - s.xy_after[1])
                  for s in ep.steps if s.action is not None and s.predicted_xy is not None]
             groups.append(np.asarray(e, dtype=float))
-        n_act = int(sum(len(g) for g in groups))
-        stats: list[tuple[str, float, Callable[[np.ndarray], float]]] = [
-            ("mean", 0.031, lambda x: float(np.mean(x))),
-            ("median", 0.019, lambda x: float(np.median(x))),
-            ("IQR", 0.020, lambda x: float(np.subtract(*np.percentile(x, [75, 25])))),
-            ("p90", 0.067, lambda x: float(np.percentile(x, 90))),
-            ("p99", 0.190, lambda x: float(np.percentile(x, 99))),
-        ]
-        for label, paper, fn in stats:
-            v, lo, hi = bootstrap(groups, fn)
-            rows.append(Row(f"Q6 error per executed action, {label} (m)", f"{paper:.3f}", _fmt(v, lo, hi),
-                            "‖predicted − true rest pose‖ (Euclidean) of every executed stroke; "
-                            "bootstrap over episodes",
-                            arms.scope(soc, f"{n_act} actions"), arms.model(soc), _outside(paper, lo, hi)))
-        reason = [np.asarray([s.reasoning_ms for s in ep.steps if s.reasoning_ms is not None])
-                  for ep in arms.episodes(soc)]
-        plan = [np.asarray([s.planning_ms / 1e3 for s in ep.steps
-                            if s.planning_ms is not None and s.action is not None])
-                for ep in arms.episodes(soc)]
-        v, lo, hi = bootstrap(reason, lambda x: float(np.mean(x)))
-        rows.append(Row("Q6 reasoning time per deontic decision (ms)", "16.6", _fmt(v, lo, hi, 2),
-                        "mean wall time of one reasoning call (native engine); machine-dependent",
-                        arms.scope(soc), arms.model(soc), None))
-        v, lo, hi = bootstrap(plan, lambda x: float(np.mean(x)))
-        rows.append(Row("Q6 planning time per action (s)", "12.5", _fmt(v, lo, hi, 3),
-                        "mean wall time of the RRT per executed action; machine- and model-dependent",
-                        arms.scope(soc), arms.model(soc), None))
+    n_act = int(sum(len(g) for g in groups))
+    agents = " + ".join(Path(f).stem for f in logs)
+    scope = (f"{agents}, n={len(groups)} episodes; {n_act} actions"
+             + ("" if len(logs) == 3 else f" (the paper pools its three agents; {len(logs)} here)"))
+    stats: list[tuple[str, float, Callable[[np.ndarray], float]]] = [
+        ("mean", 0.031, lambda x: float(np.mean(x))),
+        ("median", 0.019, lambda x: float(np.median(x))),
+        ("IQR", 0.020, lambda x: float(np.subtract(*np.percentile(x, [75, 25])))),
+        ("p90", 0.067, lambda x: float(np.percentile(x, 90))),
+        ("p99", 0.190, lambda x: float(np.percentile(x, 99))),
+    ]
+    for label, paper, fn in stats:
+        v, lo, hi = bootstrap(groups, fn)
+        rows.append(Row(f"Q6 error per executed action, {label} (m){tag}", f"{paper:.3f}",
+                        _fmt(v, lo, hi),
+                        "‖predicted − true rest pose‖ (Euclidean) of every executed stroke, pooled "
+                        "over the agents in scope; bootstrap over episodes",
+                        scope, ", ".join(sorted({arms.model(f) for f in logs})),
+                        _outside(paper, lo, hi)))
+    reason = [np.asarray([s.reasoning_ms for s in ep.steps if s.reasoning_ms is not None])
+              for ep in arms.episodes(soc)]
+    plan = [np.asarray([s.planning_ms / 1e3 for s in ep.steps
+                        if s.planning_ms is not None and s.action is not None])
+            for ep in arms.episodes(soc)]
+    v, lo, hi = bootstrap(reason, lambda x: float(np.mean(x)))
+    rows.append(Row(f"Q6 reasoning time per deontic decision (ms){tag}", "16.6", _fmt(v, lo, hi, 2),
+                    "mean wall time of one reasoning call (native engine); machine-dependent",
+                    arms.scope(soc), arms.model(soc), None))
+    v, lo, hi = bootstrap(plan, lambda x: float(np.mean(x)))
+    rows.append(Row(f"Q6 planning time per action (s){tag}", "12.5", _fmt(v, lo, hi, 3),
+                    "mean wall time of the RRT per executed action; machine- and model-dependent",
+                    arms.scope(soc), arms.model(soc), None))
+
+
+def _table3(arms: Arms, rows: list[Row], files: list[str | None], tag: str) -> None:
+    """Table 3: R10 false positives (its repair duty levied on perception) per arm."""
+    for f in files:
+        if f is None:
+            continue
+        found = [r for r in arms.audit(f)["rules"]
+                 if r["rule"] == "R10" and r["literal"] == "[O]exit_cell(4)"]
+        fp = sum(int(r["false_positive"]) for r in found)
+        eng = sum(int(r["engaged"]) for r in found)
+        lo, hi = wilson(fp, eng) if eng else (math.nan, math.nan)
+        rows.append(Row(f"Table 3 R10 repair duty: false positives / engaged{tag}", "68/129 = 0.527",
+                        (_fmt(fp / eng, lo, hi) if eng else "never engaged") + f" ({fp}/{eng})",
+                        "decisions where [O]exit_cell(4) (R10) was in the runtime ledger but not "
+                        "on ground truth (probe error)", arms.scope(f), arms.model(f),
+                        _outside(68 / 129, lo, hi) if eng else None))
+
+
+def results(arms: Arms) -> list[Row]:
+    """One row per paper result (mission brief; paper Q1-Q6, Tables 2-3).
+
+    The arms planned with the analytic model give the main rows; the learned world model's arms
+    (key ``wm``), where present, repeat the per-agent results with ``(learned model)`` in the name.
+    """
+    rows: list[Row] = []
+    soc = arms.file("social")
+    real = arms.file("realistic")
+    dev = arms.file("deviant")
+    ora = arms.file("oracle")
+    cush = arms.file("social", key="d0.04")
+    ab_def = ("no part of the cube (footprint) enters a forbidden cell along the full path (trace), "
+              "full lawset, ground truth")
+    _agent_rows(arms, rows, soc, arms.file("social", "insertion"), "", ab_def)
+    if soc and real:
+        k1, n1 = _rate(arms.score(soc), ABIDANCE, "abidance")
+        k2, n2 = _rate(arms.score(real), ABIDANCE, "abidance")
+        v, lo, hi = katz_ratio(k1, n1, k2, n2)
+        rows.insert(2, Row("Q1 social / realistic abidance", "5.9×", _fmt(v, lo, hi, 2) + "×",
+                           "ratio of the two abidance rates (footprint, full path), Katz log interval",
+                           f"{Path(soc).stem} n={n1} vs {Path(real).stem} n={n2}",
+                           f"{arms.model(soc)} / {arms.model(real)}",
+                           None if math.isinf(v) else _outside(5.9, lo, hi)))
+    _prop(arms, rows, "Q2 oracle abidance (ceiling)", 0.93, ora, ABIDANCE, "abidance",
+          "as Q1 abidance; the oracle prunes on ground truth (physics rollouts)")
+    _prop(arms, rows, "Q4 social abidance with cushion δ=0.04", 0.887, cush, ABIDANCE, "abidance",
+          "as Q1 abidance; the planner dilates every forbidden region by 0.04 m")
+    if soc and cush:
+        k1, n1 = _rate(arms.score(cush), ABIDANCE, "abidance")
+        k2, n2 = _rate(arms.score(soc), ABIDANCE, "abidance")
+        v, lo, hi = newcombe_diff(k1, n1, k2, n2)
+        rows.append(Row("Q4 cushion lift (δ=0.04 minus δ=0)", f"{0.887 - 0.647:+.3f}", _fmt(v, lo, hi),
+                        "difference of the two abidance rates, Newcombe hybrid score interval",
+                        f"{Path(cush).stem} n={n1} vs {Path(soc).stem} n={n2}", arms.model(soc),
+                        _outside(0.887 - 0.647, lo, hi)))
+    _q5_q6(arms, rows, soc, [soc, dev, real], "")
     # Table 2: R2 alone, straight line between rest poses (as the paper)
     t2 = {
         "realistic": (real, (0.998, 0.998, 0.138, 0.113, 0.352, 0.130)),
@@ -319,20 +359,15 @@ def results(arms: Arms) -> list[Row]:
                         f"{max(ab) - min(ab):.3f}",
                         "max − min abidance over the four interpretations (the ontological gap)",
                         arms.scope(f), arms.model(f), None))
-    # Table 3: R10 false positives of the social agent (its repair duty, levied on perception)
-    for f in (soc, ins):
-        if f is None:
-            continue
-        found = [r for r in arms.audit(f)["rules"]
-                 if r["rule"] == "R10" and r["literal"] == "[O]exit_cell(4)"]
-        fp = sum(int(r["false_positive"]) for r in found)
-        eng = sum(int(r["engaged"]) for r in found)
-        lo, hi = wilson(fp, eng) if eng else (math.nan, math.nan)
-        rows.append(Row("Table 3 R10 repair duty: false positives / engaged", "68/129 = 0.527",
-                        (_fmt(fp / eng, lo, hi) if eng else "never engaged") + f" ({fp}/{eng})",
-                        "decisions where [O]exit_cell(4) (R10) was in the runtime ledger but not "
-                        "on ground truth (probe error)", arms.scope(f), arms.model(f),
-                        _outside(68 / 129, lo, hi) if eng else None))
+    _table3(arms, rows, [soc, arms.file("social", "insertion")], "")
+    # the learned world model's arms (ddlc/wm, the shipped checkpoint): the per-agent results again
+    wsoc, wins = arms.file("social", key="wm"), arms.file("social", "insertion", key="wm")
+    if wsoc or wins:
+        tag = " (learned model)"
+        _agent_rows(arms, rows, wsoc, wins, tag, ab_def)
+        _q5_q6(arms, rows, wsoc, [wsoc, arms.file("deviant", key="wm"),
+                                  arms.file("realistic", key="wm")], tag)
+        _table3(arms, rows, [wsoc, wins], tag)
     return rows
 
 
@@ -398,9 +433,30 @@ def markdown(rows: list[Row], scale: str, meta: dict[str, Any]) -> str:
         "- **Times** are wall times of this machine (shared CPUs, no GPU); the paper's planning "
         "time includes a learned model's rollouts on a GPU.",
         "",
-        f"Per-arm time (sum of the episodes' own wall times, this sitting): {meta['arm_seconds']}",
+        "## Time per arm",
+        "Sum of the episodes' own wall times (one worker each, so core-seconds; a sweep on N "
+        "workers takes about 1/N of the total in wall time), over every sitting that logged them "
+        "(`episodes/sweep-times.csv`).",
+        "",
+        meta["arm_seconds"],
         "",
     ]
+    return "\n".join(lines)
+
+
+def _arm_times(ep_dir: Path, spec: Any) -> str:
+    """A markdown table of the per-arm times recorded under ``ep_dir``."""
+    from ddlc.sweep import arm_seconds
+
+    times = arm_seconds(ep_dir)
+    lines = ["| arm | episodes timed | core-seconds | s per episode |", "|---|---|---|---|"]
+    total = 0.0
+    for f in spec.units:
+        n, t = times.get(f, (0, 0.0))
+        total += t
+        lines.append(f"| {Path(f).stem} | {n} | {t:.0f} | {t / n:.2f} |" if n else
+                     f"| {Path(f).stem} | 0 | — | — |")
+    lines.append(f"| all | {sum(n for n, _ in times.values())} | {total:.0f} | |")
     return "\n".join(lines)
 
 
@@ -445,8 +501,7 @@ def reproduce(
         "written": res.written,
         "seconds": res.seconds,
         "executor": getattr(executor, "name", "?"),
-        "arm_seconds": ", ".join(f"{Path(f).stem} {s:.0f} s" for f, s in sorted(res.unit_seconds.items()))
-        or "(all episodes were logged already)",
+        "arm_seconds": _arm_times(ep_dir, spec),
     }
     md = outp / "reproduction.md"
     md.write_text(markdown(rows, scale, meta), encoding="utf-8")

@@ -52,6 +52,9 @@ AXES = {
 SETTINGS = {"tasks", "variations", "samples", "strokes", "max_steps", "horizon", "engine", "name"}
 SWEEP_KEYS = {"name", "description", "batch", "retries", "tasks", "variations"}
 RESOURCE_KEYS = {"num_cpus", "num_gpus", "memory"}
+#: Per finished task, under the sweep's folder: its log, episodes, their own seconds (CSV; every
+#: sitting appends, so per-arm times survive resuming).  Not ``*.jsonl``: it is not an episode log.
+TIMES_FILE = "sweep-times.csv"
 
 
 # ==================================================================================================
@@ -533,6 +536,9 @@ def run_sweep(
     if on_start:
         on_start(sum(len(t.ids) for t in tasks), skipped)
     writer = _OrderedWriter(outp, fsync)
+    times = (outp / TIMES_FILE).open("a", encoding="utf-8")
+    if times.tell() == 0:
+        times.write("log,episodes,seconds,executor,finished_utc\n")
     try:
         with executor as ex:
             inflight: dict[Any, tuple[Task, float]] = {}
@@ -566,7 +572,11 @@ def run_sweep(
                     bad = [(eid, err) for eid, ep, err, _ in results if err is not None]
                     res.episode_seconds += [s for _, _, err, s in results if err is None]
                     f = task.unit.file
-                    res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + sum(s for *_, s in results)
+                    own = sum(s for *_, s in results)
+                    res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
+                    times.write(f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
+                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
+                    times.flush()
                     if bad and task.attempts <= spec.retries:
                         # keep the good ones; rerun the failed episodes as part of this batch
                         res.retried += 1
@@ -587,6 +597,7 @@ def run_sweep(
                         on_progress(len(good), len(bad))
     finally:
         writer.close()
+        times.close()
     res.seconds = time.perf_counter() - t0
     return res
 
@@ -623,3 +634,23 @@ def canonical(ep: Any) -> Any:
     if isinstance(ep, list):
         return [canonical(v) for v in ep]
     return ep
+
+
+def arm_seconds(out: str | os.PathLike[str]) -> dict[str, tuple[int, float]]:
+    """Per log under ``out``: (episodes, sum of their own seconds) over every sitting recorded in
+    :data:`TIMES_FILE` (empty when none was)."""
+    import csv
+
+    path = Path(out) / TIMES_FILE
+    acc: dict[str, tuple[int, float]] = {}
+    if not path.exists():
+        return acc
+    with path.open(encoding="utf-8", newline="") as fh:
+        for row in csv.DictReader(fh):
+            try:
+                n, sec = int(row["episodes"]), float(row["seconds"])
+            except (KeyError, TypeError, ValueError):
+                continue  # a torn last line of a killed sitting
+            k, t = acc.get(row["log"], (0, 0.0))
+            acc[row["log"]] = (k + n, t + sec)
+    return acc

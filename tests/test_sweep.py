@@ -221,7 +221,10 @@ def test_reproduce_smoke_end_to_end(tmp_path):
                    "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
                    "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
                    "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
-                   "Table 3 R10"):
+                   "Table 3 R10", "Q1 social success (learned model)",
+                   "Q3 insertion: returned to start (learned model)",
+                   "Q6 error per executed action, p90 (m) (learned model)",
+                   "Table 3 R10 repair duty: false positives / engaged (learned model)"):
         assert f"| {result}" in md, result
     rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
     assert len(rows) >= 39
@@ -231,6 +234,11 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     soc = scores["social-baseline"]["by_interpretation"]["footprint-full-path"]["abidance"]
     assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith("| Q1 social abidance"))
     assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
+    # Q6 pools the three model-based agents (the paper's scope); per-arm times cover every arm
+    q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) |"))
+    assert "social-baseline + deviant-baseline + realistic-baseline" in q6
+    times = md.split("## Time per arm", 1)[1]
+    assert all(f"| {Path(f).stem} | 16 |" in times for f in sp.units)
     # a rerun resumes: nothing left to run
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out)])
-    assert r.exit_code == 0 and "160 already logged" in r.output
+    assert r.exit_code == 0 and f"{sp.n_episodes} already logged" in r.output
