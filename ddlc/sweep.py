@@ -432,9 +432,20 @@ class LocalExecutor:
             out.append((f, None if e else f.result(), e))
         return out
 
-    def __exit__(self, *exc: Any) -> None:
-        if self.pool is not None:
+    def __exit__(self, exc_type: Any, *exc: Any) -> None:
+        if self.pool is None:
+            return
+        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+            # Ctrl-C (or SIGTERM, see ddlc.cli.main): stop now, not after the batches in flight
+            procs = list((getattr(self.pool, "_processes", None) or {}).values())
+            self.pool.shutdown(wait=False, cancel_futures=True)
+            for proc in procs:
+                proc.terminate()
+            for proc in procs:
+                proc.join(5)
+        else:
             self.pool.shutdown(wait=True, cancel_futures=True)
+        self.pool = None
 
 
 def ray_available() -> str | None:

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from ddlc.errors import DdlcError
-from ddlc.sweep import LocalExecutor, canonical, load_spec, ray_available, run_sweep
+from ddlc.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
 
 TWO_UNITS = """
 [sweep]
@@ -176,6 +176,94 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         ids = [e["id"] for e in logs[f]]
         assert sorted(ids) == sorted(u.episodes)  # none lost, none twice
         assert len(ids) == len(set(ids))
+
+
+def _children(pid: int) -> list[int]:
+    """PIDs of the pool workers (spawned children) of ``pid``, from /proc."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and b"spawn_main" in cmd:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+#: A fast unit, then long episodes (the physics oracle with a big tree) that are in flight when
+#: the signal comes: a sweep that waited for its batches would take many seconds to stop.
+FAST_THEN_SLOW = """
+[sweep]
+name = "fs"
+batch = 1
+tasks = "0-8,3-5"
+variations = 2
+[[grid]]
+agent = "social"
+samples = 48
+strokes = 24
+[[grid]]
+agent = "oracle"
+samples = 512
+strokes = 64
+"""
+
+
+@pytest.mark.sim
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
+    """Ctrl-C (or `kill`) stops the sweep at once -- not after the batches in flight: exit 130
+    with a one-line message, no worker left running, the logged episodes intact and resumable."""
+    pytest.importorskip("mujoco")
+    spec = _spec(tmp_path, FAST_THEN_SLOW)
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    proc = subprocess.Popen(cmd, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    fast = out / "social-baseline.jsonl"
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            if fast.exists() and len(fast.read_text().splitlines()) == 4:
+                break
+            time.sleep(0.05)
+        time.sleep(1.0)  # the oracle's episodes are now running
+        workers = _children(proc.pid)
+        t0 = time.time()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+        stopped = time.time() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
+    assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the batches in flight"
+    assert workers
+    deadline = time.time() + 5
+    while [w for w in workers if _alive(w)] and time.time() < deadline:
+        time.sleep(0.05)
+    assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
+    logs = _logs(out)  # every line parses
+    assert len(logs["social-baseline.jsonl"]) == 4
+    sp = load_spec(spec)
+    todo, skipped = plan_tasks(sp, out)
+    assert skipped == sum(len(v) for v in logs.values())
+    assert sum(len(t.ids) for t in todo) + skipped == sp.n_episodes
 
 
 @pytest.mark.sim

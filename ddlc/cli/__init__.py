@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import importlib
 import os
+import signal
 import sys
 
 import typer
@@ -40,6 +41,10 @@ def main() -> None:
     except ImportError:  # pragma: no cover
         import click  # type: ignore[no-redef]
 
+    def _terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # `kill PID` stops a command like Ctrl-C: workers too, logs kept
+
+    signal.signal(signal.SIGTERM, _terminate)
     try:
         rv = app(standalone_mode=False)
     except DdlcError as e:

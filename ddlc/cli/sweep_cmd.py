@@ -142,12 +142,23 @@ def _print_units(sp, out: Path) -> None:
 
 
 def run_with_bar(sp, out: Path, ex, console: Console | None = None):
-    """Run a sweep with one rich progress bar over all its episodes; prints a summary line."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
-
+    """Run a sweep with one rich progress bar over all its episodes; prints a summary line.
+    Ctrl-C (or SIGTERM) stops it at once, keeps every logged episode and exits 130."""
     from ddlc.sweep import run_sweep
 
     con = console or Console(stderr=True, highlight=False)
+    done = [0]
+    try:
+        return _run_with_bar(sp, out, ex, con, run_sweep, done)
+    except KeyboardInterrupt:
+        con.print(f"interrupted: {done[0]} episode(s) written this sitting; the logs in {out}/ are "
+                  "intact; rerun the same command to resume", markup=False, soft_wrap=True)
+        raise typer.Exit(130) from None
+
+
+def _run_with_bar(sp, out: Path, ex, con: Console, run_sweep, done: list[int]):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=con) as bar:
         task = bar.add_task(f"{sp.name} ({ex.name})", total=None)
@@ -158,6 +169,7 @@ def run_with_bar(sp, out: Path, ex, console: Console | None = None):
                 bar.console.print(f"{skipped} episode(s) already logged: skipped", markup=False)
 
         def progress(ok: int, bad: int) -> None:
+            done[0] += ok
             bar.advance(task, ok + bad)
 
         def failed(eid: str, err: str) -> None:
