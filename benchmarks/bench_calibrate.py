@@ -2,9 +2,13 @@
 then plan with it and measure abidance and success against the target (table + figure).
 
     PYTHONPATH=. python benchmarks/bench_calibrate.py --variations 10 --jobs 2 --out runs/calib
+    PYTHONPATH=. python benchmarks/bench_calibrate.py --model wm --variations 5 --jobs 2 \
+        --calibration-logs runs/paper/episodes/social-baseline-wm.jsonl --out runs/calib-wm
 
-1. a sweep of the social agent (baseline, analytic model, noise 0.015) at δ = 0 with seed 0
-   (calibration episodes) and seed 1 (fresh episodes);
+1. a sweep of the social agent (baseline, analytic model with noise 0.015, or ``--model wm``: the
+   learned world model's shipped checkpoint) at δ = 0 with seed 0 (calibration episodes; or
+   ``--calibration-logs``: logs of that configuration already run, e.g. a reproduction's arm)
+   and seed 1 (fresh episodes);
 2. per target coverage: ``ddlc calibrate`` on the seed-0 logs (split conformal, half held out),
    then the coverage of δ on the seed-1 logs against the conformal bound;
 3. a sweep with the planner's cushion set to each calibrated δ (seed 2), rescored: abidance
@@ -38,6 +42,9 @@ def main() -> None:
     ap.add_argument("--variations", type=int, default=10)
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--noise", type=float, default=0.015)
+    ap.add_argument("--model", default="analytic", help="the planner's world model (analytic, wm)")
+    ap.add_argument("--calibration-logs", nargs="*", default=None,
+                    help="seed-0 logs of the same configuration to calibrate on (skips that sweep)")
     ap.add_argument("--out", default="runs/calib")
     ap.add_argument("--figure", default=None, help="PNG path (default OUT/calibrated-cushion.png)")
     a = ap.parse_args()
@@ -45,11 +52,15 @@ def main() -> None:
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     head = f'[sweep]\nname = "{{n}}"\nvariations = {a.variations}\n[[grid]]\nagent = "social"\n' \
-           f"noise = {a.noise}\n"
-    _sweep(out, "calibration", head.format(n="calibration") + "seed = [0, 1]\n", a.jobs)
+           + (f"noise = {a.noise}\n" if a.model == "analytic" else f'model = "{a.model}"\n')
+    seeds = "seed = 1\n" if a.calibration_logs else "seed = [0, 1]\n"
+    _sweep(out, "calibration", head.format(n="calibration") + seeds, a.jobs)
     logs = sorted((out / "calibration").glob("*.jsonl"))
-    cal_log = [p for p in logs if "seed1" not in p.name]
+    cal_log = [Path(p) for p in a.calibration_logs] if a.calibration_logs else \
+        [p for p in logs if "seed1" not in p.name]
     fresh_log = [p for p in logs if "seed1" in p.name]
+    model = f"analytic model (noise {a.noise:g} m)" if a.model == "analytic" else \
+        f"{a.model} model (learned, shipped checkpoint)"
     cal_err = episode_errors(cal_log, "path")
     fresh_err = episode_errors(fresh_log, "path")
     rows = []
@@ -67,7 +78,7 @@ def main() -> None:
         _, _, ab = table.rates(lab, "footprint-full-path")
         _, su, _ = table.rates(lab, "center-full-path")
         by_cushion[round(float(g[2]), 4)] = (ab, su)
-    print(f"social, baseline, analytic noise {a.noise}; calibration {cal_err.n_actions} actions "
+    print(f"social, baseline, {model}; calibration {cal_err.n_actions} actions "
           f"({len(cal_err.scores)} episodes), fresh {fresh_err.n_actions} actions; score: path (L-inf)")
     print("| target | δ (m) | held-out coverage [95% CI] | fresh coverage [95% CI] | conformal bound | "
           "abidance (footprint, full path) | success (centre) |")
@@ -87,7 +98,7 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig_, ax = plt.subplots(figsize=(6, 3.6))
+    fig_, ax = plt.subplots(figsize=(8, 3.6))
     xs = [t for t, _, _ in rows]
     for k, label, m in ((0, "abidance (footprint, full path)", "o"), (1, "success (centre)", "s")):
         v = [by_cushion[round(c.delta, 4)][k] for _, c, _ in rows]
@@ -98,9 +109,9 @@ def main() -> None:
     ax.plot([0.45, 1.0], [0.45, 1.0], color="0.7", lw=0.8)
     ax.set_xlabel("target coverage of the calibrated cushion")
     ax.set_ylim(0, 1.02)
-    ax.set_title(f"social agent, analytic model (noise {a.noise:g} m), n={a.variations * 8} per point",
-                 fontsize=9)
-    ax.legend(fontsize=8, loc="lower left")
+    ax.set_title(f"social agent, {model}, n={a.variations * 8} per point", fontsize=9)
+    ax.set_ylabel("rate (episodes; coverage: actions)")
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
     fig_.tight_layout()
     fig_.savefig(fig, dpi=110)
     print(f"figure: {fig}")
