@@ -2,11 +2,11 @@
 
     PYTHONPATH=. python benchmarks/bench_sweep.py --variations 3 --workers 2 --out runs/bench-sweep
 
-Runs the social agent on the baseline at the paper's planner settings (analytic model, 512
+Runs the social agent (``--agent``) on the baseline at the paper's planner settings (analytic model, 512
 samples x 64 strokes), one episode per task: a whole sweep on the local pool with 1 and with
 ``--workers`` workers (wall time, speedup); then tasks submitted one at a time to the local pool
 and to a local Ray with 1 CPU: the round trip minus the episode's own time (measured in the
-worker) is the executor's overhead per task. Prints two tables.
+worker) is the executor's overhead per task (``--batch`` episodes each). Prints two tables.
 """
 
 from __future__ import annotations
@@ -24,11 +24,11 @@ from ddlc.sweep import LocalExecutor, RayExecutor, load_spec, ray_available, run
 SPEC = """
 [sweep]
 name = "bench"
-batch = 1
+batch = {batch}
 tasks = "all"
 variations = {variations}
 [[grid]]
-agent = "social"
+agent = "{agent}"
 """
 
 
@@ -61,13 +61,15 @@ def main() -> None:
     ap.add_argument("--serial", type=int, default=12, help="tasks timed one at a time")
     ap.add_argument("--out", default="runs/bench-sweep")
     ap.add_argument("--no-ray", action="store_true")
+    ap.add_argument("--batch", type=int, default=1, help="episodes per task (paper.toml: 4)")
+    ap.add_argument("--agent", default="social", help="e.g. oracle: physics rollouts, ~3 s episodes")
     a = ap.parse_args()
     os.environ.setdefault("MUJOCO_GL", "egl")
     out = Path(a.out)
     shutil.rmtree(out, ignore_errors=True)
     with tempfile.TemporaryDirectory() as tmp:
         sp_path = Path(tmp) / "bench.toml"
-        sp_path.write_text(SPEC.format(variations=a.variations))
+        sp_path.write_text(SPEC.format(variations=a.variations, batch=a.batch, agent=a.agent))
         spec = load_spec(sp_path)
         print("| run | workers | episodes | wall s (incl. pool start) | speedup vs 1 | episode s (mean) |")
         print("|---|---|---|---|---|---|")
@@ -78,8 +80,8 @@ def main() -> None:
             print(f"| local pool | {n} | {res.written} | {res.seconds:.1f} | {base / res.seconds:.2f}x | "
                   f"{statistics.mean(res.episode_seconds):.2f} |")
         print()
-        print("| executor | tasks timed | overhead per task (median) | episode's own time (median) "
-              "| overhead % |")
+        print(f"| executor | tasks timed ({a.batch} episode(s) of {a.agent} each) | overhead per task "
+              "(median) | task's own time (median) | overhead % |")
         print("|---|---|---|---|---|")
         exs = [("local pool (1 worker)", LocalExecutor(1))]
         if not a.no_ray and ray_available() is None:
