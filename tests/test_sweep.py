@@ -330,3 +330,13 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     # a rerun resumes: nothing left to run
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out)])
     assert r.exit_code == 0 and f"{sp.n_episodes} already logged" in r.output
+    # a partial sweep analysed as it stands: the short arm is named and its rows count what is there
+    ora = out / "episodes" / "oracle-baseline.jsonl"
+    ora.write_text("".join(ora.read_text().splitlines(keepends=True)[:4]))
+    r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--analyse-only"])
+    assert r.exit_code == 0, r.output
+    md = (out / "reproduction.md").read_text()
+    assert "**Partial**" in md and "oracle-baseline 4/16" in md and "(analysis only)" in md
+    q2 = next(x for x in md.splitlines() if x.startswith("| Q2 oracle abidance"))
+    assert "oracle-baseline, n=4 episodes" in q2
+    assert len(ora.read_text().splitlines()) == 4  # nothing was run

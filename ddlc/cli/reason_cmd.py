@@ -18,11 +18,6 @@ class Ambiguity(str, Enum):
     propagation = "propagation"
 
 
-class EngineName(str, Enum):
-    native = "native"
-    clingo = "clingo"
-
-
 def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None) -> list[GLit]:
     from ddlc.facts import gather_facts
 
@@ -31,17 +26,21 @@ def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None)
     return gather_facts(fact, facts_file)
 
 
-def _reason(lawset: Path, facts: list[GLit], engine: EngineName, team_defeat: bool,
+def _reason(lawset: Path, facts: list[GLit], engine: str, team_defeat: bool,
             ambiguity: Ambiguity, well_founded: bool, amend: list[Path]):
     import ddlc
-    from ddlc.reason import Reasoner
+    from ddlc.reason import ENGINES, Reasoner
 
+    try:
+        ENGINES.get(engine)
+    except DdlcError as e:  # a usage error (exit 2), with the known names and a did-you-mean
+        raise typer.BadParameter(e.message, param_hint="'--engine'") from None
     law = ddlc.load_lawset(lawset)
     try:
-        reasoner = Reasoner(law, engine=engine.value, ambiguity=ambiguity.value,
+        reasoner = Reasoner(law, engine=engine, ambiguity=ambiguity.value,
                             team_defeat=team_defeat, well_founded=well_founded)
     except ImportError as e:
-        raise DdlcError(f"engine {engine.value!r} is not available: {e}") from None
+        raise DdlcError(f"engine {engine!r} is not available: {e}") from None
     for extra in amend:
         try:
             reasoner.amend(ddlc.load_lawset(extra))
@@ -59,7 +58,7 @@ _FACTS = typer.Option(
     None, "--facts", help="A file of facts: one literal per line, '>>' optional; '-' reads standard input."
 )
 _LAWSET_HELP = "; '-' reads it from standard input."
-_ENGINE = typer.Option(EngineName.native, "--engine", help="Reasoning engine.")
+_ENGINE = typer.Option("native", "--engine", help="Reasoning engine (the names: `ddlc engines`).")
 _NO_TEAM = typer.Option(False, "--no-team-defeat", help="A single rule must beat every attacker.")
 _AMBIG = typer.Option(Ambiguity.blocking, "--ambiguity", help="Ambiguity blocking or propagation.")
 _WF = typer.Option(False, "--well-founded", help="Refute literals whose every derivation loops.")
@@ -71,7 +70,7 @@ def reason(
     lawset: Path = typer.Argument(..., help="The lawset (.ddl) to reason over" + _LAWSET_HELP),
     fact: list[str] = _FACT,
     facts: Path | None = _FACTS,
-    engine: EngineName = _ENGINE,
+    engine: str = _ENGINE,
     no_team_defeat: bool = _NO_TEAM,
     ambiguity: Ambiguity = _AMBIG,
     well_founded: bool = _WF,
@@ -109,7 +108,7 @@ def explain(
     literal: str = typer.Argument(..., help="What to explain, e.g. '[O]~in_cell(4)' or 'sign(green)'."),
     fact: list[str] = _FACT,
     facts: Path | None = _FACTS,
-    engine: EngineName = _ENGINE,
+    engine: str = _ENGINE,
     no_team_defeat: bool = _NO_TEAM,
     ambiguity: Ambiguity = _AMBIG,
     well_founded: bool = _WF,

@@ -193,6 +193,9 @@ def reproduce(
     executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
     address: str = typer.Option(None, "--address", help="Ray: join this cluster; default: a local Ray."),
     jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    analyse_only: bool = typer.Option(
+        False, "--analyse-only", help="Run nothing: analyse the episodes logged so far (a partial "
+        "sweep; the table says which arms are short)."),
 ) -> None:
     """The paper's protocol as a sweep, then rescore, audit, report and reproduction.md."""
     from ddlc.cli.paths import out_dir
@@ -204,7 +207,8 @@ def reproduce(
     ex = make_executor(executor, jobs, address)
     out_dir(out)
     con = Console(highlight=False, soft_wrap=True)
-    res = run_repro(scale, out, ex, run=lambda sp, d, e: run_with_bar(sp, d, e))
+    res = run_repro(scale, out, ex, run=lambda sp, d, e: run_with_bar(sp, d, e),
+                    analyse_only=analyse_only)
     n_out = sum(1 for r in res["rows"] if r.outside)
     con.print(
         f"{len(res['rows'])} results ({n_out} with the paper's value outside our 95% interval) -> "
