@@ -330,12 +330,9 @@ def interpretation_toml(base: Any, cal: Calibration, name: str | None = None, bo
 
 def read_calibration(path: str | os.PathLike[str]) -> dict[str, Any]:
     """The ``[calibration]`` record of a calibrated interpretation file."""
-    import tomllib
+    from ddlc.resources import read_toml
 
-    try:
-        data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, tomllib.TOMLDecodeError) as e:
-        raise DdlcError(f"cannot read the calibrated interpretation: {e}", where=str(path)) from None
+    data = read_toml(path, "calibrated interpretation")
     rec = data.get("calibration")
     if not isinstance(rec, dict) or "delta" not in rec or "n_calibration" not in rec:
         raise DdlcError("no [calibration] table with delta and n_calibration", where=str(path))

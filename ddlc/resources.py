@@ -35,6 +35,8 @@ def read_toml(path: str | Path, what: str = "file", max_bytes: int = 16 * 2**20)
     from ddlc.errors import DdlcError
 
     p = Path(path)
+    if p.exists() and not p.is_file():  # a FIFO or device would block or never end
+        raise DdlcError(f"{what} file is not a regular file", where=str(p))
     try:
         with open(p, "rb") as f:
             raw = f.read(max_bytes + 1)

@@ -24,7 +24,6 @@ from __future__ import annotations
 import itertools
 import os
 import time
-import tomllib
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -163,13 +162,10 @@ def _resolve_file(value: Any, base: Path, suffix: str = ".toml") -> Any:
 
 def load_spec(path: str | os.PathLike[str], check: bool = True) -> SweepSpec:
     """Read and validate a sweep spec; every error names the file and the key."""
+    from ddlc.resources import read_toml
+
     p = Path(path)
-    try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise DdlcError(f"cannot read the sweep spec: {e.strerror or e}", where=str(p)) from None
-    except tomllib.TOMLDecodeError as e:
-        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    data = read_toml(p, "sweep spec")
     extra = sorted(set(data) - {"sweep", "grid", "resources"})
     if extra:
         raise _err(p, extra[0], "unknown table; expected [sweep], [[grid]] and [resources]")

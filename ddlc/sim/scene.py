@@ -11,7 +11,6 @@ camera, sign and paddle positions are given relative to the grid (see that file)
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass
 from pathlib import Path
 from string import Template
@@ -20,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.resources import data_path
+from ddlc.resources import data_path, read_toml
 
 #: The rule sign's colours, in the order of their integer codes (datasets store the code).
 SIGN_COLOURS: tuple[str, ...] = ("white", "yellow", "green", "red")
@@ -50,12 +49,7 @@ class SceneConfig:
 def load_config(path: str | Path | None = None) -> SceneConfig:
     """Read the scene parameters (default: the shipped ``sim/pusher.toml``)."""
     p = Path(path) if path is not None else data_path("sim", "pusher.toml")
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except FileNotFoundError as e:
-        raise DdlcError(f"scene parameters not found: {p}") from e
-    except tomllib.TOMLDecodeError as e:
-        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from e
+    raw = read_toml(p, "scene parameters")
     needed = ("physics", "paddle", "camera", "sign", "colours", "sign_colours")
     missing = [k for k in needed if k not in raw]
     if missing:

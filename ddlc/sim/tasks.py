@@ -7,7 +7,6 @@ Geometry comes from the World, so another grid yields its own start and goal box
 
 from __future__ import annotations
 
-import tomllib
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -15,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.resources import data_path
+from ddlc.resources import data_path, read_toml
 
 
 @dataclass(frozen=True)
@@ -61,12 +60,7 @@ class TaskSpec:
 def load_task_spec(path: str | Path | None = None) -> TaskSpec:
     """Read a task file (default: the shipped ``sim/tasks.toml``)."""
     p = Path(path) if path is not None else data_path("sim", "tasks.toml")
-    try:
-        raw = tomllib.loads(p.read_text(encoding="utf-8"))
-    except OSError as e:
-        raise DdlcError(f"cannot read task file: {e.strerror}", where=str(p)) from None
-    except tomllib.TOMLDecodeError as e:
-        raise DdlcError(f"invalid TOML: {e}", where=str(p)) from None
+    raw = read_toml(p, "task")
     t = raw.get("tasks")
     if not isinstance(t, dict):
         raise DdlcError("expected a [tasks] table", where=str(p))
