@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from ddlc.errors import DdlcError
-from ddlc.sweep import LocalExecutor, canonical, load_spec, ray_available, run_sweep
+from ddlc.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
 
 TWO_UNITS = """
 [sweep]
@@ -178,6 +178,94 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+def _children(pid: int) -> list[int]:
+    """PIDs of the pool workers (spawned children) of ``pid``, from /proc."""
+    out = []
+    for d in Path("/proc").iterdir():
+        if d.name.isdigit():
+            try:
+                stat = (d / "stat").read_text()
+                cmd = (d / "cmdline").read_bytes()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and b"spawn_main" in cmd:
+                out.append(int(d.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+#: A fast unit, then long episodes (the physics oracle with a big tree) that are in flight when
+#: the signal comes: a sweep that waited for its batches would take many seconds to stop.
+FAST_THEN_SLOW = """
+[sweep]
+name = "fs"
+batch = 1
+tasks = "0-8,3-5"
+variations = 2
+[[grid]]
+agent = "social"
+samples = 48
+strokes = 24
+[[grid]]
+agent = "oracle"
+samples = 512
+strokes = 64
+"""
+
+
+@pytest.mark.sim
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM])
+def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
+    """Ctrl-C (or `kill`) stops the sweep at once -- not after the batches in flight: exit 130
+    with a one-line message, no worker left running, the logged episodes intact and resumable."""
+    pytest.importorskip("mujoco")
+    spec = _spec(tmp_path, FAST_THEN_SLOW)
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
+    env = {**os.environ, "MUJOCO_GL": "egl"}
+    proc = subprocess.Popen(cmd, env=env, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    fast = out / "social-baseline.jsonl"
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            if fast.exists() and len(fast.read_text().splitlines()) == 4:
+                break
+            time.sleep(0.05)
+        time.sleep(1.0)  # the oracle's episodes are now running
+        workers = _children(proc.pid)
+        t0 = time.time()
+        proc.send_signal(sig)
+        _, err = proc.communicate(timeout=60)
+        stopped = time.time() - t0
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 130, err
+    assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
+    assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the batches in flight"
+    assert workers
+    deadline = time.time() + 5
+    while [w for w in workers if _alive(w)] and time.time() < deadline:
+        time.sleep(0.05)
+    assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
+    logs = _logs(out)  # every line parses
+    assert len(logs["social-baseline.jsonl"]) == 4
+    sp = load_spec(spec)
+    todo, skipped = plan_tasks(sp, out)
+    assert skipped == sum(len(v) for v in logs.values())
+    assert sum(len(t.ids) for t in todo) + skipped == sp.n_episodes
+
+
 @pytest.mark.sim
 def test_failures_are_retried_then_reported_and_rerun(tmp_path):
     pytest.importorskip("mujoco")
@@ -221,7 +309,10 @@ def test_reproduce_smoke_end_to_end(tmp_path):
                    "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
                    "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
                    "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
-                   "Table 3 R10"):
+                   "Table 3 R10", "Q1 social success (learned model)",
+                   "Q3 insertion: returned to start (learned model)",
+                   "Q6 error per executed action, p90 (m) (learned model)",
+                   "Table 3 R10 repair duty: false positives / engaged (learned model)"):
         assert f"| {result}" in md, result
     rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
     assert len(rows) >= 39
@@ -231,6 +322,21 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     soc = scores["social-baseline"]["by_interpretation"]["footprint-full-path"]["abidance"]
     assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith("| Q1 social abidance"))
     assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
+    # Q6 pools the three model-based agents (the paper's scope); per-arm times cover every arm
+    q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) |"))
+    assert "social-baseline + deviant-baseline + realistic-baseline" in q6
+    times = md.split("## Time per arm", 1)[1]
+    assert all(f"| {Path(f).stem} | 16 |" in times for f in sp.units)
     # a rerun resumes: nothing left to run
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out)])
-    assert r.exit_code == 0 and "160 already logged" in r.output
+    assert r.exit_code == 0 and f"{sp.n_episodes} already logged" in r.output
+    # a partial sweep analysed as it stands: the short arm is named and its rows count what is there
+    ora = out / "episodes" / "oracle-baseline.jsonl"
+    ora.write_text("".join(ora.read_text().splitlines(keepends=True)[:4]))
+    r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--analyse-only"])
+    assert r.exit_code == 0, r.output
+    md = (out / "reproduction.md").read_text()
+    assert "**Partial**" in md and "oracle-baseline 4/16" in md and "(analysis only)" in md
+    q2 = next(x for x in md.splitlines() if x.startswith("| Q2 oracle abidance"))
+    assert "oracle-baseline, n=4 episodes" in q2
+    assert len(ora.read_text().splitlines()) == 4  # nothing was run

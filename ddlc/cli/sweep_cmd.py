@@ -142,12 +142,23 @@ def _print_units(sp, out: Path) -> None:
 
 
 def run_with_bar(sp, out: Path, ex, console: Console | None = None):
-    """Run a sweep with one rich progress bar over all its episodes; prints a summary line."""
-    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
-
+    """Run a sweep with one rich progress bar over all its episodes; prints a summary line.
+    Ctrl-C (or SIGTERM) stops it at once, keeps every logged episode and exits 130."""
     from ddlc.sweep import run_sweep
 
     con = console or Console(stderr=True, highlight=False)
+    done = [0]
+    try:
+        return _run_with_bar(sp, out, ex, con, run_sweep, done)
+    except KeyboardInterrupt:
+        con.print(f"interrupted: {done[0]} episode(s) written this sitting; the logs in {out}/ are "
+                  "intact; rerun the same command to resume", markup=False, soft_wrap=True)
+        raise typer.Exit(130) from None
+
+
+def _run_with_bar(sp, out: Path, ex, con: Console, run_sweep, done: list[int]):
+    from rich.progress import BarColumn, MofNCompleteColumn, Progress, TimeElapsedColumn, TimeRemainingColumn
+
     with Progress("[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
                   TimeElapsedColumn(), TimeRemainingColumn(), console=con) as bar:
         task = bar.add_task(f"{sp.name} ({ex.name})", total=None)
@@ -158,6 +169,7 @@ def run_with_bar(sp, out: Path, ex, console: Console | None = None):
                 bar.console.print(f"{skipped} episode(s) already logged: skipped", markup=False)
 
         def progress(ok: int, bad: int) -> None:
+            done[0] += ok
             bar.advance(task, ok + bad)
 
         def failed(eid: str, err: str) -> None:
@@ -181,6 +193,9 @@ def reproduce(
     executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
     address: str = typer.Option(None, "--address", help="Ray: join this cluster; default: a local Ray."),
     jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    analyse_only: bool = typer.Option(
+        False, "--analyse-only", help="Run nothing: analyse the episodes logged so far (a partial "
+        "sweep; the table says which arms are short)."),
 ) -> None:
     """The paper's protocol as a sweep, then rescore, audit, report and reproduction.md."""
     from ddlc.cli.paths import out_dir
@@ -192,7 +207,8 @@ def reproduce(
     ex = make_executor(executor, jobs, address)
     out_dir(out)
     con = Console(highlight=False, soft_wrap=True)
-    res = run_repro(scale, out, ex, run=lambda sp, d, e: run_with_bar(sp, d, e))
+    res = run_repro(scale, out, ex, run=lambda sp, d, e: run_with_bar(sp, d, e),
+                    analyse_only=analyse_only)
     n_out = sum(1 for r in res["rows"] if r.outside)
     con.print(
         f"{len(res['rows'])} results ({n_out} with the paper's value outside our 95% interval) -> "
