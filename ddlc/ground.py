@@ -76,29 +76,34 @@ class Declarations:
 def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagnostic],
                          limits: Limits = DEFAULT_LIMITS) -> Declarations:
     decls = Declarations()
-    stmts = list(statements)
-    for s in stmts:
-        if isinstance(s, ast.Domain):
-            if s.name in decls.domains:
-                diags.append(error("E114", f"domain '{s.name}' is declared twice", s.span,
-                                   notes=(f"first declared at {decls.domains[s.name].span}",)))
-                continue
-            if s.values is None and s.lo is not None and s.hi is not None and s.lo > s.hi:
-                diags.append(error("E116", f"domain '{s.name}' is empty: {s.lo} > {s.hi}", s.span))
-                continue
-            if s.values is not None and len(set(s.values)) != len(s.values):
-                diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
-                continue
-            n = len(s.values) if s.values is not None else (s.hi or 0) - (s.lo or 0) + 1
-            if n > limits.domain:
-                diags.append(error("E117", f"domain '{s.name}' has {n:,} values; the limit is "
-                                   f"{limits.domain:,}", s.span))
-                continue
-            decls.domains[s.name] = s
-    hints = MAX_HINTS
-    for s in stmts:
-        if not isinstance(s, ast.PredDecl):
+    Domain, PredDecl = ast.Domain, ast.PredDecl  # noqa: N806
+    domains: list[ast.Domain] = []
+    preds: list[ast.PredDecl] = []
+    for s in statements:  # one pass over a lawset's statements, most of them rules
+        cls = s.__class__
+        if cls is Domain:
+            domains.append(s)  # type: ignore[arg-type]
+        elif cls is PredDecl:
+            preds.append(s)  # type: ignore[arg-type]
+    for s in domains:
+        if s.name in decls.domains:
+            diags.append(error("E114", f"domain '{s.name}' is declared twice", s.span,
+                               notes=(f"first declared at {decls.domains[s.name].span}",)))
             continue
+        if s.values is None and s.lo is not None and s.hi is not None and s.lo > s.hi:
+            diags.append(error("E116", f"domain '{s.name}' is empty: {s.lo} > {s.hi}", s.span))
+            continue
+        if s.values is not None and len(set(s.values)) != len(s.values):
+            diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
+            continue
+        n = len(s.values) if s.values is not None else (s.hi or 0) - (s.lo or 0) + 1
+        if n > limits.domain:
+            diags.append(error("E117", f"domain '{s.name}' has {n:,} values; the limit is "
+                               f"{limits.domain:,}", s.span))
+            continue
+        decls.domains[s.name] = s
+    hints = MAX_HINTS
+    for s in preds:
         for sig in s.signatures:
             bad = [d for d in sig.domains if d not in decls.domains]
             for d in bad:
@@ -137,25 +142,22 @@ class Grounder:
         self.decls = collect_declarations(statements, self.diags, limits)
         self.expanded = 0  # instances made from variables so far (bounded by limits.total)
         self._hints = MAX_HINTS
-        # One GLit per ground literal and one GBody per plain body literal, shared by every rule
-        # that mentions it (they are values): a large lawset keeps one object, not one per use.
-        # Keyed by the atom's text, [0] positive, [1] negated; dropped once the theory is built.
-        self._glits: tuple[dict[str, GLit], dict[str, GLit]] = ({}, {})
-        self._gbodies: tuple[dict[str, GBody], dict[str, GBody]] = ({}, {})
-
-    def _glit(self, text: str, neg: bool) -> GLit:
-        cache = self._glits[neg]
-        g = cache.get(text)
-        if g is None:
-            g = cache[text] = GLit(text, neg)
-        return g
+        # One GLit per ground literal, shared by every rule and fact that mentions it (they are
+        # values): a large lawset keeps one object, not one per use.  Each is kept as the plain
+        # body element over it (a GBody holds its GLit), keyed by the atom's text, [0] positive,
+        # [1] negated; dropped once the theory is built.
+        self._plain: tuple[dict[str, GBody], dict[str, GBody]] = ({}, {})
 
     def _gbody(self, text: str, neg: bool) -> GBody:
-        cache = self._gbodies[neg]
+        """The plain body element ``text`` / ``~text`` (and through it the literal)."""
+        cache = self._plain[neg]
         g = cache.get(text)
         if g is None:
-            g = cache[text] = GBody(self._glit(text, neg))
+            g = cache[text] = GBody(GLit(text, neg))
         return g
+
+    def _glit(self, text: str, neg: bool) -> GLit:
+        return self._gbody(text, neg).lit
 
     def _hint(self, name: str, candidates: Iterable[str]) -> str | None:
         """did-you-mean for the first MAX_HINTS errors only (each compares with many names)."""
@@ -272,7 +274,7 @@ class Grounder:
                               and (kind == "strict" or mode == "P")):
             return None
         Var = ast.Var  # noqa: N806
-        plain = self._gbodies
+        plain = self._plain
         body = []
         for b in r.body:
             lit = b.literal
@@ -312,8 +314,9 @@ class Grounder:
             mode, neg = "O", not neg
         annotations = tuple((a.key, a.value or "") for a in r.annotations) if r.annotations else ()
         # the source is the AST rule itself: GRule.source prints it when first asked
-        return GRule(r.label, r.label, _KIND[kind], mode, tuple(body), (self._glit(text, neg),), r,
-                     annotations)
+        g = plain[neg].get(text)
+        return GRule(r.label, r.label, _KIND[kind], mode, tuple(body),
+                     ((g if g is not None else self._gbody(text, neg)).lit,), r, annotations)
 
     def ground_rule(self, r: ast.Rule) -> list[GRule]:
         plain = self._ground_plain(r)
@@ -412,7 +415,7 @@ class Grounder:
             pools = [self.decls.members(d) for d in sig.domains]
             for combo in itertools.product(*pools):
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
-        self._glits, self._gbodies = ({}, {}), ({}, {})  # the theory holds what it needs
+        self._plain = ({}, {})  # the theory holds what it needs
         return Theory(
             facts=tuple(dict.fromkeys(facts)),
             rules=tuple(rules),

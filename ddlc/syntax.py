@@ -368,6 +368,8 @@ _FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
 _FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
 _FAST_ELEM = re.compile(
     rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
+#: a body of plain predicates without arguments, in the printer's layout ("a, b, c")
+_SIMPLE_BODY = re.compile(rf"{_PRED}(?:, {_PRED})*")
 _FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
 _RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
 _KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
@@ -430,8 +432,20 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         if _RESERVED.search(code):
             return None
         b0, b1 = m.span(2)
-        body = (tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
-                if b1 > b0 else ())
+        if b1 == b0:
+            body: tuple[ast.BodyElem, ...] = ()
+        elif _SIMPLE_BODY.fullmatch(code, b0, b1):  # "a, b, c": split, no match per element
+            elems = []
+            col = b0 + 1
+            for pred in code[b0:b1].split(", "):
+                end = col + len(pred)
+                span = _Span(path, lineno, col, end)
+                elems.append(_BodyElem(_Literal(_Atom(_intern(pred), (), span), False, span), None,
+                                       False, span))
+                col = end + 2
+            body = tuple(elems)
+        else:
+            body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
         head = _fast_lit(m, 5, path, lineno)
         label, arrow, mode = m.group(1, 3, 4)
         # label_span None: derived from the span and the label when read (ast._derived_span)

@@ -129,7 +129,8 @@ def test_fast_path_agrees_with_lark_on_mutated_lines(code):
 
 def test_fast_path_takes_the_common_lines():
     taken = ["r1: a, ~b(X, 1), [O]c, ~[P]d(-3) => [O] e(X).", ">> ~ p(a)", "r1>r2", " a < b .",
-             "r2: -> x", "r: ~ [O] q => p", "t: => ¬ q(Y, 12)"]
+             "r2: -> x", "r: ~ [O] q => p", "t: => ¬ q(Y, 12)", "r9: a, b1, in_cell => c",
+             "r9: a,b, c => c", "r9: a, ~b, c(1) => c", "  x >  y"]
     assert all(agree(c) for c in taken)
     left = ["r: a => b (x) c", "domain d = 0..3", "pred p(d)", "r: pred => a", "r: p (a) => b",
             "r: a => b(" + "1" * 19 + ")", "r: A => b", "r: a =>", "@source x", "r: a\u00a0=> b"]
