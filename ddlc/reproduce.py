@@ -405,8 +405,8 @@ def markdown(rows: list[Row], scale: str, meta: dict[str, Any]) -> str:
     ]
     if meta.get("short"):
         lines += [
-            f"**Partial**: these arms have fewer episodes than the spec plans (logged/planned): "
-            f"{meta['short']}. Their rows' n says how many were analysed.",
+            f"**Partial**: these arms have fewer episodes than the spec plans, and are analysed on "
+            f"a balanced subset (the same variations of every task): {meta['short']}.",
             "",
         ]
     if scale == "smoke":
@@ -451,16 +451,45 @@ def markdown(rows: list[Row], scale: str, meta: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def _short_arms(ep_dir: Path, spec: Any) -> str:
-    """The arms with fewer logged episodes than the spec plans, e.g. ``oracle-baseline 200/400``."""
+def _balance_short_arms(arms: Arms, spec: Any, ep_dir: Path, out: Path) -> str:
+    """Arms with fewer logged episodes than planned are analysed on a balanced subset: the first
+    K variations of *every* task, K as large as the log allows (a filtered copy under
+    ``out/balanced/``), so that a partial arm is not weighted towards the tasks run first.
+    Returns the description for the table's header ('' when no arm is short)."""
+    import json as _json
+
     from ddlc.sweep import finished
 
-    short = []
+    notes = []
     for f, u in spec.units.items():
-        k = len(finished(ep_dir / f) & set(u.episodes))
-        if k < len(u.episodes):
-            short.append(f"{Path(f).stem} {k}/{len(u.episodes)}")
-    return ", ".join(short)
+        done = finished(ep_dir / f) & set(u.episodes)
+        if len(done) >= len(u.episodes) or f not in arms.files:
+            continue
+        by_task: dict[tuple[int, int], set[int]] = {}
+        for eid, es in u.episodes.items():
+            by_task.setdefault((es.start_cell, es.goal_cell), set())
+            if eid in done:
+                by_task[(es.start_cell, es.goal_cell)].add(es.variation)
+        k = min(next(v for v in range(len(vs) + 1) if v not in vs) for vs in by_task.values())
+        keep = {eid for eid, es in u.episodes.items() if es.variation < k}
+        dst = out / "balanced" / f
+        dst.parent.mkdir(parents=True, exist_ok=True)
+        with open(ep_dir / f, encoding="utf-8") as src, open(dst, "w", encoding="utf-8") as fh:
+            for line in src:
+                try:
+                    eid = _json.loads(line).get("id")
+                except ValueError:
+                    continue  # a torn last line
+                if eid in keep:
+                    fh.write(line if line.endswith("\n") else line + "\n")
+        if k:
+            arms.files[f] = str(dst)
+        else:
+            del arms.files[f]
+        notes.append(f"{Path(f).stem}: {len(done)}/{len(u.episodes)} logged; analysed "
+                     + (f"the first {k} variations of each of its {len(by_task)} tasks "
+                        f"({len(keep)} episodes)" if k else "nothing (a task has no episode yet)"))
+    return "; ".join(notes)
 
 
 def _arm_times(ep_dir: Path, spec: Any) -> str:
@@ -507,6 +536,7 @@ def reproduce(
     if res.failed:
         raise DdlcError(f"{len(res.failed)} episode(s) failed; rerun `ddlc reproduce` to retry them")
     arms = Arms(spec.units, ep_dir)
+    short = _balance_short_arms(arms, spec, ep_dir, outp)
     files = list(arms.files.values())
     baseline = [arms.files[f] for f, u in spec.units.items()
                 if f in arms.files and u.cfg.experiment == "baseline"]
@@ -531,7 +561,7 @@ def reproduce(
         "executor": getattr(executor, "name", "?"),
         "analyse_only": analyse_only,
         "arm_seconds": _arm_times(ep_dir, spec),
-        "short": _short_arms(ep_dir, spec),
+        "short": short,
     }
     md = outp / "reproduction.md"
     md.write_text(markdown(rows, scale, meta), encoding="utf-8")

@@ -8,12 +8,14 @@ whose key (the planner's ``RunConfig`` key, the one ``ddlc rescore`` groups by) 
 ``DIR/<agent>-<experiment>[-key].jsonl``.  Units of different grids with the same key share the
 log (their episodes are united, never duplicated).
 
-Execution: the episodes not yet in a unit's log are cut into batches of ``batch`` episodes of one
-unit; one task per batch.  The driver alone writes the logs (workers need no shared disk), in
-batch order per log, so the same spec gives the same file on every executor; an episode is a
-pure function of its configuration and seeds, so ``local`` and ``ray`` give identical episodes
-(wall-time fields aside).  A failed task (an exception, a dead worker) is retried ``retries``
-times; a killed sweep loses at most the batches in flight and resumes where it stopped.
+Execution: the episodes not yet in a unit's log, in variation-major order (v000 of every task,
+then v001, ...), are cut into batches of ``batch`` episodes of one unit; one task per batch, the
+units' batches interleaved round-robin, so that a sweep stopped at any point has balanced arms.
+The driver alone writes the logs (workers need no shared disk), in batch order per log, so the
+same spec gives the same file on every executor; an episode is a pure function of its
+configuration and seeds, so ``local`` and ``ray`` give identical episodes (wall-time fields
+aside).  A failed task (an exception, a dead worker) is retried ``retries`` times; a killed
+sweep loses at most the batches in flight and resumes where it stopped.
 
 The one place that knows the planner's API is the *adapter* section below
 (:func:`unit_config`, :func:`episode_specs`, :func:`run_batch`).
@@ -80,7 +82,10 @@ def episode_specs(cfg: Any, tasks: str | None, variations: int | None) -> list[t
 
     sc = cfg.spec()
     specs = make_specs(parse_tasks(tasks, load_world(sc.world), sc), variations or sc.tasks.variations)
-    return [(s.episode_id(cfg), s) for s in specs]
+    # variation-major: v000 of every task, then v001, ...; a sweep stopped part-way has every
+    # task equally represented (task-major, a stopped arm would hold only its first tasks)
+    order = sorted(range(len(specs)), key=lambda i: (specs[i].variation, i))
+    return [(specs[i].episode_id(cfg), specs[i]) for i in order]
 
 
 def finished(path: Path) -> set[str]:
@@ -324,14 +329,17 @@ class SweepResult:
 
 def plan_tasks(spec: SweepSpec, out: Path) -> tuple[list[Task], int]:
     """The batches still to run under ``out`` and the number of episodes already logged."""
-    tasks: list[Task] = []
+    per_unit: list[list[Task]] = []
     skipped = 0
     for u in spec.units.values():
         done = finished(out / u.file)
         todo = [i for i in u.episodes if i not in done]
         skipped += len(u.episodes) - len(todo)
-        for j in range(0, len(todo), spec.batch):
-            tasks.append(Task(u, j // spec.batch, todo[j:j + spec.batch]))
+        per_unit.append([Task(u, j // spec.batch, todo[j:j + spec.batch])
+                         for j in range(0, len(todo), spec.batch)])
+    # round-robin over the units: every arm grows together, so a sweep stopped at any point
+    # has comparable, balanced arms (each unit's own batches stay in order)
+    tasks = [t for group in itertools.zip_longest(*per_unit) for t in group if t is not None]
     return tasks, skipped
 
 

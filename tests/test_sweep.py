@@ -178,6 +178,21 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+def test_a_stopped_sweep_has_balanced_arms(tmp_path):
+    """Episodes run variation-major (v000 of every task first) and the units' batches
+    interleave: any prefix of the run covers every task and every arm about equally."""
+    sp = load_spec(_spec(tmp_path, TWO_UNITS.replace("variations = 2", "variations = 3")),
+                   check=False)
+    tasks, skipped = plan_tasks(sp, tmp_path / "none")
+    assert skipped == 0 and len(tasks) == 6  # 2 units x 6 episodes / batch 2
+    assert [t.unit.file for t in tasks[:4]] == ["social-baseline.jsonl", "deviant-baseline.jsonl"] * 2
+    first = [eid for t in tasks[:2] for eid in t.ids]
+    assert sorted(first) == sorted(f"{a}-baseline-{k}-v000" for a in ("social", "deviant")
+                                   for k in ("0to8", "3to5"))
+    for u in sp.units.values():  # the log order is variation-major too
+        assert [e.rsplit("-v", 1)[1] for e in u.episodes] == ["000", "000", "001", "001", "002", "002"]
+
+
 def _children(pid: int) -> list[int]:
     """PIDs of the pool workers (spawned children) of ``pid``, from /proc."""
     out = []
@@ -332,11 +347,12 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     assert r.exit_code == 0 and f"{sp.n_episodes} already logged" in r.output
     # a partial sweep analysed as it stands: the short arm is named and its rows count what is there
     ora = out / "episodes" / "oracle-baseline.jsonl"
-    ora.write_text("".join(ora.read_text().splitlines(keepends=True)[:4]))
+    ora.write_text("".join(ora.read_text().splitlines(keepends=True)[:10]))  # v000 x 8, v001 x 2
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--analyse-only"])
     assert r.exit_code == 0, r.output
     md = (out / "reproduction.md").read_text()
-    assert "**Partial**" in md and "oracle-baseline 4/16" in md and "(analysis only)" in md
+    assert "**Partial**" in md and "(analysis only)" in md
+    assert "oracle-baseline: 10/16 logged; analysed the first 1 variations of each of its 8 tasks" in md
     q2 = next(x for x in md.splitlines() if x.startswith("| Q2 oracle abidance"))
-    assert "oracle-baseline, n=4 episodes" in q2
-    assert len(ora.read_text().splitlines()) == 4  # nothing was run
+    assert "oracle-baseline, n=8 episodes" in q2  # balanced: v000 of every task, not 10
+    assert len(ora.read_text().splitlines()) == 10  # nothing was run
