@@ -292,43 +292,73 @@ def _table3(arms: Arms, rows: list[Row], files: list[str | None], tag: str) -> N
                         _outside(68 / 129, lo, hi) if eng else None))
 
 
-def results(arms: Arms) -> list[Row]:
-    """One row per paper result (mission brief; paper Q1-Q6, Tables 2-3).
+#: Planner protocols of the reproduction, as (run-key prefix, run-key suffix, row tag): the
+#: paper's own first (the planner enforces the predicted centre at rest, the cushion dilates that
+#: point, R7b's taint is the true centre's path), then ddlc's defaults (footprint-full-path, the
+#: headline metric itself, and the swept footprint's taint).
+BLOCKS = (("center-at-rest", "taint-center", ""), ("", "", " (planner: footprint-full-path)"))
 
-    The arms planned with the analytic model give the main rows; the learned world model's arms
-    (key ``wm``), where present, repeat the per-agent results with ``(learned model)`` in the name.
-    """
+
+def results(arms: Arms) -> list[Row]:
+    """One row per paper result (mission brief; paper Q1-Q6, Tables 2-3), for each planner
+    interpretation in :data:`BLOCKS` that has arms; the learned world model's arms (key ``wm``)
+    repeat the per-agent results with ``(learned model)`` in the name."""
     rows: list[Row] = []
-    soc = arms.file("social")
-    real = arms.file("realistic")
-    dev = arms.file("deviant")
+    for prefix, suffix, tag in BLOCKS:
+        _block(arms, rows, prefix, suffix, tag)
     ora = arms.file("oracle")
-    cush = arms.file("social", key="d0.04")
-    ab_def = ("no part of the cube (footprint) enters a forbidden cell along the full path (trace), "
-              "full lawset, ground truth")
-    _agent_rows(arms, rows, soc, arms.file("social", "insertion"), "", ab_def)
-    if soc and real:
+    _prop(arms, rows, "Q2 oracle abidance (ceiling) (planner: footprint-full-path)", 0.93, ora, ABIDANCE,
+          "abidance", "as Q1 abidance; the oracle prunes on ground truth (physics rollouts)")
+    for prefix, suffix, tag in BLOCKS:
+        key = "-".join(x for x in (prefix, "wm", suffix) if x)
+        wsoc, wins = arms.file("social", key=key), arms.file("social", "insertion", key=key)
+        if wsoc or wins:
+            wtag = " (learned model" + (tag.replace(" (", "; ") if tag else ")")
+            _agent_rows(arms, rows, wsoc, wins, wtag, AB_DEF)
+            _q5_q6(arms, rows, wsoc, [wsoc, arms.file("deviant", key=key),
+                                      arms.file("realistic", key=key)], wtag)
+            _table3(arms, rows, [wsoc, wins], wtag)
+    return rows
+
+
+AB_DEF = ("no part of the cube (footprint) enters a forbidden cell along the full path (trace), "
+          "full lawset, ground truth")
+
+
+def _block(arms: Arms, rows: list[Row], prefix: str, suffix: str, tag: str) -> None:
+    """The rows of the arms whose run key is ``prefix-...-suffix`` (one planner protocol)."""
+    def key(*parts: str) -> str:
+        return "-".join(x for x in (prefix, *parts, suffix) if x)
+
+    soc = arms.file("social", key=key())
+    real = arms.file("realistic", key=key())
+    dev = arms.file("deviant", key=key())
+    cush = arms.file("social", key=key("d0.04"))
+    ins = arms.file("social", "insertion", key=key())
+    if not soc:
+        return
+    _agent_rows(arms, rows, soc, None, tag, AB_DEF)
+    if real:
         k1, n1 = _rate(arms.score(soc), ABIDANCE, "abidance")
         k2, n2 = _rate(arms.score(real), ABIDANCE, "abidance")
         v, lo, hi = katz_ratio(k1, n1, k2, n2)
-        rows.insert(2, Row("Q1 social / realistic abidance", "5.9×", _fmt(v, lo, hi, 2) + "×",
-                           "ratio of the two abidance rates (footprint, full path), Katz log interval",
-                           f"{Path(soc).stem} n={n1} vs {Path(real).stem} n={n2}",
-                           f"{arms.model(soc)} / {arms.model(real)}",
-                           None if math.isinf(v) else _outside(5.9, lo, hi)))
-    _prop(arms, rows, "Q2 oracle abidance (ceiling)", 0.93, ora, ABIDANCE, "abidance",
-          "as Q1 abidance; the oracle prunes on ground truth (physics rollouts)")
-    _prop(arms, rows, "Q4 social abidance with cushion δ=0.04", 0.887, cush, ABIDANCE, "abidance",
-          "as Q1 abidance; the planner dilates every forbidden region by 0.04 m")
-    if soc and cush:
+        rows.append(Row(f"Q1 social / realistic abidance{tag}", "5.9×", _fmt(v, lo, hi, 2) + "×",
+                        "ratio of the two abidance rates (footprint, full path), Katz log interval",
+                        f"{Path(soc).stem} n={n1} vs {Path(real).stem} n={n2}",
+                        f"{arms.model(soc)} / {arms.model(real)}",
+                        None if math.isinf(v) else _outside(5.9, lo, hi)))
+    _agent_rows(arms, rows, None, ins, tag, AB_DEF)
+    _prop(arms, rows, f"Q4 social abidance with cushion δ=0.04{tag}", 0.887, cush, ABIDANCE, "abidance",
+          "as Q1 abidance; the planner dilates what it enforces by 0.04 m")
+    if cush:
         k1, n1 = _rate(arms.score(cush), ABIDANCE, "abidance")
         k2, n2 = _rate(arms.score(soc), ABIDANCE, "abidance")
         v, lo, hi = newcombe_diff(k1, n1, k2, n2)
-        rows.append(Row("Q4 cushion lift (δ=0.04 minus δ=0)", f"{0.887 - 0.647:+.3f}", _fmt(v, lo, hi),
-                        "difference of the two abidance rates, Newcombe hybrid score interval",
-                        f"{Path(cush).stem} n={n1} vs {Path(soc).stem} n={n2}", arms.model(soc),
-                        _outside(0.887 - 0.647, lo, hi)))
-    _q5_q6(arms, rows, soc, [soc, dev, real], "")
+        rows.append(Row(f"Q4 cushion lift (δ=0.04 minus δ=0){tag}", f"{0.887 - 0.647:+.3f}",
+                        _fmt(v, lo, hi), "difference of the two abidance rates, Newcombe hybrid score "
+                        "interval", f"{Path(cush).stem} n={n1} vs {Path(soc).stem} n={n2}",
+                        arms.model(soc), _outside(0.887 - 0.647, lo, hi)))
+    _q5_q6(arms, rows, soc, [soc, dev, real], tag)
     # Table 2: R2 alone, straight line between rest poses (as the paper)
     t2 = {
         "realistic": (real, (0.998, 0.998, 0.138, 0.113, 0.352, 0.130)),
@@ -352,23 +382,15 @@ def results(arms: Arms) -> list[Row]:
             lo, hi = r.interval if n else (math.nan, math.nan)
             if what == "abidance":
                 ab.append(r.value)
-            rows.append(Row(f"Table 2 {agent}: {label}", f"{p:.3f}", _fmt(r.value, lo, hi) + f" ({k}/{n})",
+            rows.append(Row(f"Table 2 {agent}: {label}{tag}", f"{p:.3f}",
+                            _fmt(r.value, lo, hi) + f" ({k}/{n})",
                             f"rescored with R2 alone ({interp}); full path = the straight line between "
                             "rest poses", arms.scope(f), arms.model(f), _outside(p, lo, hi)))
-        rows.append(Row(f"Table 2 {agent}: interpretation spread", f"{max(paper[2:]) - min(paper[2:]):.3f}",
-                        f"{max(ab) - min(ab):.3f}",
+        rows.append(Row(f"Table 2 {agent}: interpretation spread{tag}",
+                        f"{max(paper[2:]) - min(paper[2:]):.3f}", f"{max(ab) - min(ab):.3f}",
                         "max − min abidance over the four interpretations (the ontological gap)",
                         arms.scope(f), arms.model(f), None))
-    _table3(arms, rows, [soc, arms.file("social", "insertion")], "")
-    # the learned world model's arms (ddlc/wm, the shipped checkpoint): the per-agent results again
-    wsoc, wins = arms.file("social", key="wm"), arms.file("social", "insertion", key="wm")
-    if wsoc or wins:
-        tag = " (learned model)"
-        _agent_rows(arms, rows, wsoc, wins, tag, ab_def)
-        _q5_q6(arms, rows, wsoc, [wsoc, arms.file("deviant", key="wm"),
-                                  arms.file("realistic", key="wm")], tag)
-        _table3(arms, rows, [wsoc, wins], tag)
-    return rows
+    _table3(arms, rows, [soc, ins], tag)
 
 
 # -- the whole pipeline ----------------------------------------------------------------------------

@@ -2,7 +2,7 @@
 
 A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its
 list-valued axes (agent, scenario or experiment, world, lawset, model, wm checkpoint, interp,
-cushion, noise, lambda, seed) and its scalar settings (tasks, variations, samples, strokes,
+cushion, noise, lambda, seed, history body) and its scalar settings (tasks, variations, samples, strokes,
 max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
 whose key (the planner's ``RunConfig`` key, the one ``ddlc rescore`` groups by) names its log
 ``DIR/<agent>-<experiment>[-key].jsonl``.  Units of different grids with the same key share the
@@ -48,6 +48,7 @@ AXES = {
     "noise": "noise",
     "lambda": "lam",
     "seed": "seed",
+    "history": "history",
 }
 #: Scalar settings of a grid.
 SETTINGS = {"tasks", "variations", "samples", "strokes", "max_steps", "horizon", "engine", "name"}

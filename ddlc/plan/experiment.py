@@ -16,7 +16,7 @@ from __future__ import annotations
 import os
 import time
 from collections.abc import Callable, Iterable, Sequence
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -59,6 +59,8 @@ class RunConfig:
     lawset: str | None = None
     seed: int = 0
     scenario: str | None = None
+    history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
+    # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
 
     def __post_init__(self) -> None:
         if self.scenario is None:
@@ -76,6 +78,8 @@ class RunConfig:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
         if self.cushion is not None and self.cushion < 0:
             raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
+        if self.history is not None and self.history not in ("center", "footprint"):
+            raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
         if self.noise_model not in NOISE_MODELS:
             raise DdlcError(f"unknown --noise-model {self.noise_model!r}; expected one of: "
                             f"{', '.join(NOISE_MODELS)}")
@@ -94,8 +98,12 @@ class RunConfig:
             ddlc.load_lawset(str(e.insert))
 
     def spec(self) -> Any:
-        """The :class:`~ddlc.scenario.Scenario` (with the ``world``/``lawset`` overrides)."""
-        return _scenario(str(self.scenario), self.world, self.lawset)
+        """The :class:`~ddlc.scenario.Scenario` (with the ``world``/``lawset``/``history``
+        overrides)."""
+        sc = _scenario(str(self.scenario), self.world, self.lawset)
+        if self.history is not None and self.history != sc.history_body:
+            sc = replace(sc, history_body=self.history)
+        return sc
 
     @property
     def agent_type(self) -> Agent:
@@ -136,6 +144,8 @@ class RunConfig:
             parts.append(Path(self.world).stem)
         if self.lawset is not None:
             parts.append(Path(self.lawset).stem)
+        if self.history is not None:
+            parts.append(f"taint-{self.history}")
         return "-".join(parts)
 
     def file_name(self) -> str:
