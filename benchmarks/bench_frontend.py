@@ -1,14 +1,16 @@
 """Front-end timing: ``analyse`` (what ``load_lawset`` runs) of generated families as DDL text.
 
 For each (family, size) the family's theory from ``ddlc.reason.families`` is printed as lawset
-text (``ddlc.printer.theory``) and written to a temporary file; a fresh process (its own peak
-memory) then loads it.  The table gives parse (read + parse every file), ground and check
-seconds (wall clock), the whole load (wall and process CPU), microseconds per ground rule and
-the peak resident memory of that process.  With ``--reason`` the process then indexes the theory
-and reasons once with the native engine (``NativeEngine(theory)``, ``reason([])``): the
-``e2e`` columns are load + index + reason, wall and CPU, and the peak includes the engine.
-``--compare DIR`` loads the same files with the ddlc of another checkout too (e.g. the commit
-before a change), interleaved, so both rows see the same machine load.
+text (``ddlc.printer.theory``) and written to a temporary file by a child process; a fresh
+process (its own peak memory) then loads it.  The table gives parse (read + parse every file),
+ground and check seconds (wall clock), the whole load (wall and process CPU), microseconds per
+ground rule and the peak resident memory of that process.  (The parent never holds a theory:
+Linux counts a parent's resident size at the spawn in its child's peak RSS.)  With ``--reason``
+the process then indexes the theory and reasons once with the native engine
+(``NativeEngine(theory)``, ``reason([])``): the ``e2e`` columns are load + index + reason, wall
+and CPU, and the peak includes the engine.  ``--compare DIR`` loads the same files with the ddlc
+of another checkout too (e.g. the commit before a change), interleaved, so both rows see the
+same machine load.
 
     python benchmarks/bench_frontend.py                        # chain, teams, tree at 1e3..1e5
     python benchmarks/bench_frontend.py --sizes 1000000 --families chain --reason
@@ -73,12 +75,19 @@ def main() -> None:
     ap.add_argument("--reason", action="store_true",
                     help="then index and reason once with the native engine (end to end)")
     ap.add_argument("--one", metavar="FILE", help=argparse.SUPPRESS)
+    ap.add_argument("--write", nargs=3, metavar=("FAMILY", "N", "FILE"), help=argparse.SUPPRESS)
     a = ap.parse_args()
     if a.one:
         print(json.dumps(one(Path(a.one), a.reason)), flush=True)
         os._exit(0)  # not timed, but freeing millions of objects one by one takes a while
-    from ddlc import printer
-    from ddlc.reason import families
+    if a.write:
+        from ddlc import printer
+        from ddlc.reason import families
+
+        fam, n, out = a.write
+        Path(out).write_text(printer.theory(families.build(fam, *families.for_size(fam, int(n)))),
+                             encoding="utf-8")
+        os._exit(0)
 
     variants = [("this", None)] + ([("compare", a.compare)] if a.compare else [])
     print(f"# {machine()}")
@@ -91,8 +100,10 @@ def main() -> None:
         for fam in a.families:
             for n in a.sizes:
                 path = Path(d) / f"{fam}-{n}.ddl"
-                path.write_text(printer.theory(families.build(fam, *families.for_size(fam, n))),
-                                encoding="utf-8")
+                # written by a child: a child's peak RSS (ru_maxrss) starts from its parent's
+                # resident size when it is spawned, so this parent never holds a theory
+                subprocess.run([sys.executable, __file__, "--write", fam, str(n), str(path)],
+                               check=True)
                 kb = path.stat().st_size / 1024
                 for name, src in variants:
                     env = dict(os.environ)
