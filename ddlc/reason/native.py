@@ -715,8 +715,187 @@ class NativeEngine:
             ev = np.concatenate([2 * pl, 2 * mi + 1])
             stack.extend(ev[dep[ev] == 1].tolist())
 
-    def _loop(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
+    def _loop(self, s: State, refute: list[int] = ()) -> None:
         """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded)."""
+        if self._team and not self._prop:
+            self._loop_default(s, refute)
+        else:
+            self._loop_any(s, refute)
+
+    def _loop_default(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901
+        """:meth:`_loop_any` for the default options (team defeat, ambiguity blocking), with
+        their branches resolved: the same events in the same order, so the same results."""
+        L = self._L
+        EVB = 2 * self._S
+        status = s.status
+        plus_shortcut = s.plus_shortcut
+        minus_shortcut = s.minus_shortcut
+        minus_guard = s.minus_guard
+        supporter_applicable = s.supporter_applicable
+        attacker_won = s.attacker_won
+        live_supporters = s.live_supporters
+        open_attacks = s.open_attacks
+        plus_guards_open = s.plus_guards_open
+        proved_by = s.proved_by
+        unmet, applicable, discarded = s.unmet, s.applicable, s.discarded
+        attack_closed, live_beaters = s.attack_closed, s.live_beaters
+        stack = s.stack
+        push = stack.append
+        dep = self._dep
+        c_off, c_data = self._c_off, self._c_data
+        dsup, supslot = self._dsup, self._supslot
+        beat_off, beat_data = self._beat_off, self._beat_data
+        att_off, pX, pS = self._att_off, self._pX, self._pS
+        opp_extra = self._opp_extra
+
+        def derived(X: int, minus: int) -> None:
+            """Effects of a new tag on the slots guarded by it (Δ -> ∂, O -> P)."""
+            ev = 2 * X + minus
+            if dep[ev]:
+                push(ev)
+            lay = X % L
+            if lay == D:
+                li = X // L
+                Y = X + DF
+                if not minus:
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
+                    try_plus(Y)
+                    Z = (li ^ 1) * L + DF
+                    minus_shortcut[Z] = 1
+                    try_minus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        minus_shortcut[Z] = 1
+                        try_minus(Z)
+                else:
+                    minus_guard[Y] = 1
+                    try_minus(Y)
+                    Z = (li ^ 1) * L + DF
+                    plus_guards_open[Z] -= 1
+                    try_plus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        plus_guards_open[Z] -= 1
+                        try_plus(Z)
+            elif lay == OB:
+                Y = X + 1  # ∂P of the same literal
+                if not minus:
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
+                    try_plus(Y)
+                else:
+                    minus_guard[Y] = 1
+                    try_minus(Y)
+
+        def try_plus(X: int) -> None:
+            if status[X] == 0 and (plus_shortcut[X] or (
+                    plus_guards_open[X] == 0 and supporter_applicable[X] and open_attacks[X] == 0)):
+                status[X] = 1
+                derived(X, 0)
+
+        def try_minus(X: int) -> None:
+            if status[X] == 0 and minus_guard[X] and (
+                    minus_shortcut[X] or live_supporters[X] == 0 or attacker_won[X]):
+                status[X] = 2
+                derived(X, 1)
+
+        for X in refute:
+            if status[X] == 0:
+                status[X] = 2
+                derived(X, 1)
+
+        pop = stack.pop
+        while stack:
+            ev = pop()
+            if ev < EVB:
+                # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
+                a, b = c_off[ev], c_off[ev + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        unmet[i] -= 1
+                        if unmet[i] == 0 and not discarded[i]:
+                            applicable[i] = 1
+                            push(EVB + 4 * i)
+                e2 = ev ^ 1
+                a, b = c_off[e2], c_off[e2 + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        if not discarded[i] and not applicable[i]:
+                            discarded[i] = 1
+                            push(EVB + 4 * i + 1)
+                continue
+            k = ev - EVB
+            i = k >> 2
+            if not k & 1:  # applicable
+                X = dsup[i]
+                if X >= 0:
+                    if status[X] == 0:
+                        status[X] = 1
+                        proved_by[X] = i
+                        derived(X, 0)
+                    continue
+                X = supslot[i]
+                if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
+                    if not supporter_applicable[X]:
+                        supporter_applicable[X] = 1
+                        proved_by[X] = i
+                    if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
+                        status[X] = 1
+                        derived(X, 0)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:  # close(p), inlined
+                        Y = pX[p]
+                        if not status[Y] and not attack_closed[p]:
+                            attack_closed[p] = 1
+                            open_attacks[Y] -= 1
+                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                                status[Y] = 1
+                                derived(Y, 0)
+                for p in range(att_off[i], att_off[i + 1]):
+                    Y = pX[p]
+                    if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
+                        attacker_won[Y] = 1  # attacker_wins(p), inlined
+                        try_minus(Y)
+            else:  # discarded
+                X = dsup[i]
+                if X >= 0:
+                    live_supporters[X] -= 1
+                    try_minus(X)
+                    continue
+                X = supslot[i]
+                if X >= 0 and not status[X]:  # try_minus(X), inlined
+                    live_supporters[X] -= 1
+                    if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
+                                           or attacker_won[X]):
+                        status[X] = 2
+                        derived(X, 1)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:
+                        Y = pX[p]
+                        if status[Y]:
+                            continue
+                        live_beaters[p] -= 1
+                        if live_beaters[p] == 0 and applicable[pS[p]] and not attacker_won[Y]:
+                            attacker_won[Y] = 1  # attacker_wins(p), inlined
+                            try_minus(Y)
+                for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                    Y = pX[p]
+                    if not status[Y] and not attack_closed[p]:
+                        attack_closed[p] = 1
+                        open_attacks[Y] -= 1
+                        if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                            status[Y] = 1
+                            derived(Y, 0)
+
+    def _loop_any(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
+        """Run the worklist to its fixpoint under any options (see :meth:`_loop`)."""
         L, prop, team = self._L, self._prop, self._team
         EVB = 2 * self._S
         status = s.status
