@@ -138,7 +138,8 @@ class State:
     stack: list[int]
 
     def copy(self) -> State:
-        """An independent copy (every array copied; written out, as it runs in every call)."""
+        """An independent copy with an empty stack (every array copied; written out, as it
+        runs in every call)."""
         return State(
             self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
             self.supporter_applicable[:], self.attacker_won[:], self.live_supporters[:],
@@ -146,7 +147,7 @@ class State:
             self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
             self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
             self.open_attacks_of_rule[:], self.defeated[:], self.open_support_attacks[:],
-            self.support_defeated[:], self.stack[:])
+            self.support_defeated[:], [])
 
 
 class NativeEngine:
@@ -508,25 +509,38 @@ class NativeEngine:
                 pre = self._copy_start()
                 self._first_wave_bulk(pre, facts, only=closed)
                 self._loop(pre)
+                dep = self._live_dep(pre)
                 base = pre.copy()
-                base.stack = []
-                self._first_wave_bulk(base, facts)
-                self._base, self._fixed, self._patches = base, pre.status, {}
+                self._first_wave_bulk(base, facts, dep=dep)
+                self._baseline = _Baseline(base, pre.status, dep)
                 if facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[np.fromiter(facts, dtype=np.int64)] = False
                 self._closed = bytearray(closed.astype(np.uint8).tobytes())
-                self._base_all: tuple[State, bytearray, dict[int, tuple]] | None = None
+                self._baseline_all: _Baseline | None = None
                 return
-        self._base, self._fixed, self._patches = self._general_base()
+        self._baseline = self._general_baseline()
         del self._start
 
-    def _general_base(self) -> tuple[State, bytearray, dict[int, tuple]]:
+    def _general_baseline(self) -> _Baseline:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
-        facts, not yet propagated; the slots the prefix decided (final in every call); and
-        an empty cache of :meth:`_patch` results."""
+        facts, not yet propagated, and the slots the prefix decided (final in every call)."""
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
-        return base, self._start.status, {}
+        return _Baseline(base, self._start.status, self._dep)
+
+    def _live_dep(self, s: State) -> bytearray:
+        """The slot events that can still change something from state ``s`` on: those of a
+        body condition of a rule instance that ``s`` has not decided (applicable or
+        discarded are final).  Dropping the others changes no state, and keeps the order of
+        the rest.  (Ambiguity propagation also reads support conditions: no refinement.)"""
+        if self._prop:
+            return self._dep
+        c_off = np.frombuffer(self._c_off, dtype=np.int32)
+        owner = np.frombuffer(self._c_data, dtype=np.int32)
+        decided = (_u8(s.applicable) | _u8(s.discarded)).astype(bool)
+        ev = np.repeat(np.arange(len(c_off) - 1, dtype=np.int64), np.diff(c_off))
+        live = np.bincount(ev[~decided[owner]], minlength=2 * self._S).reshape(-1, 2).sum(1) > 0
+        return bytearray(np.repeat(live, 2).astype(np.uint8).tobytes())
 
     def _copy_start(self) -> State:
         s = self._start.copy()
@@ -536,7 +550,8 @@ class NativeEngine:
     def _run(self, facts: Iterable[GLit]) -> tuple[State, list[GLit]]:
         """Start from the baseline (prefix + first wave with the theory's own facts), turn the
         call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
-        base, fixed, patches = self._base, self._fixed, self._patches
+        bl = self._baseline
+        base = bl.state
         aid = self._aid
         L = self._L
         status = base.status
@@ -558,30 +573,30 @@ class NativeEngine:
                 new.append(li)
         if general:
             # a fact the lawset's inputs do not declare: start from the general baseline
-            if self._base_all is None:
-                self._base_all = self._general_base()
-            base, fixed, patches = self._base_all
+            if self._baseline_all is None:
+                self._baseline_all = self._general_baseline()
+            bl = self._baseline_all
+            base = bl.state
             status = base.status
             new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
         s = base.copy()
         if not new:
             s.stack = list(base.stack)
         else:
-            self._make_facts(s, new, base, fixed, patches)
-        self._loop(s)
+            self._make_facts(s, new, bl)
+        dep = bl.dep
+        self._loop(s, (), dep)
         if self.semantics.well_founded:
             while True:
                 refute = self._unfounded(s)
                 if not refute:
                     break
-                self._loop(s, refute)
+                self._loop(s, refute, dep)
         return s, unknown
 
-    def _make_facts(self, s: State, new: list[int], base: State, fixed: bytearray,
-                    patches: dict[int, tuple]) -> None:
-        """Correct the baseline's first wave for literals that are facts in this call
-        (``fixed``: the slots decided before the first wave, final in every call; ``patches``:
-        what making a literal a fact changes in ``base``, per literal, built on first use)."""
+    def _make_facts(self, s: State, new: list[int], bl: _Baseline) -> None:
+        """Correct the baseline's first wave for literals that are facts in this call."""
+        base, patches = bl.state, bl.patches
         status = s.status
         plus_shortcut = s.plus_shortcut
         minus_shortcut = s.minus_shortcut
@@ -595,7 +610,7 @@ class NativeEngine:
         for li in new:
             pt = patches.get(li)
             if pt is None:
-                pt = patches[li] = self._patch(base, fixed, li)
+                pt = patches[li] = self._patch(bl, li)
             reset, rem, unguard, reopen, shortcut, X, ev, opps, aff = pt
             for Y in reset:
                 status[Y] = 0
@@ -623,7 +638,7 @@ class NativeEngine:
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed
         # twice is decided at its first visit or stays undecided at both.
-        dep = self._dep
+        dep = bl.dep
         for Y in affected:
             if status[Y]:
                 continue
@@ -636,7 +651,7 @@ class NativeEngine:
                 if dep[2 * Y + 1]:
                     stack.append(2 * Y + 1)
 
-    def _patch(self, base: State, fixed: bytearray, li: int) -> tuple:
+    def _patch(self, bl: _Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`_make_facts`):
         the ∂ (∫) slots to re-decide, the baseline events to drop, the guards and shortcuts to
         set, its Δ slot and event, and the ∂ slots it opposes."""
@@ -644,19 +659,20 @@ class NativeEngine:
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self._opp_extra.get(li, ())))
         aff = (X + DF, X + SD, *opps) if prop else (X + DF, *opps)
-        status = base.status
+        status, fixed = bl.state.status, bl.fixed
         reset = tuple(Y for Y in dict.fromkeys(aff) if status[Y] and not fixed[Y])
         was_minus = status[X] == 2  # was -Δ: undo its guard effects
         rem = frozenset(reset + ((X,) if was_minus else ()))
         unguard = ((X, X + DF, X + SD) if prop else (X, X + DF)) if was_minus else (X,)
         reopen = opps if was_minus else ()
         shortcut = (X, X + DF, X + SD) if prop else (X, X + DF)
-        ev = 2 * X if self._dep[2 * X] else -1
+        ev = 2 * X if bl.dep[2 * X] else -1
         return reset, rem, unguard, reopen, shortcut, X, ev, opps, aff
 
-    def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None) -> None:
+    def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None,
+                         dep: bytearray | None = None) -> None:
         """Decide Δ of every literal (of the literals in the mask ``only``) from ``isfact`` and
-        re-check every ∂ (∫) slot (vectorised)."""
+        re-check every ∂ (∫) slot (vectorised); queue the events ``dep`` keeps."""
         L, prop, nl = self._L, self._prop, self._nl
         status, plus_shortcut, minus_shortcut = _u8(s.status), _u8(s.plus_shortcut), _u8(s.minus_shortcut)
         minus_guard = _u8(s.minus_guard)
@@ -665,7 +681,7 @@ class NativeEngine:
         live_supporters = _i32(s.live_supporters)
         open_attacks = _i32(s.open_attacks)
         plus_guards_open = _i32(s.plus_guards_open)
-        dep = _u8(self._dep)
+        dep = _u8(self._dep if dep is None else dep)
         stack = s.stack
         Dsl = self._dslots
         fact = np.zeros(nl, dtype=bool)
@@ -715,14 +731,18 @@ class NativeEngine:
             ev = np.concatenate([2 * pl, 2 * mi + 1])
             stack.extend(ev[dep[ev] == 1].tolist())
 
-    def _loop(self, s: State, refute: list[int] = ()) -> None:
-        """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded)."""
+    def _loop(self, s: State, refute: list[int] = (), dep: bytearray | None = None) -> None:
+        """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded);
+        ``dep``: the slot events that can still change something (default: every event some
+        body condition mentions)."""
+        if dep is None:
+            dep = self._dep
         if self._team and not self._prop:
-            self._loop_default(s, refute)
+            self._loop_default(s, refute, dep)
         else:
-            self._loop_any(s, refute)
+            self._loop_any(s, refute, dep)
 
-    def _loop_default(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901
+    def _loop_default(self, s: State, refute: list[int], dep: bytearray) -> None:  # noqa: C901
         """:meth:`_loop_any` for the default options (team defeat, ambiguity blocking), with
         their branches resolved: the same events in the same order, so the same results."""
         L = self._L
@@ -741,7 +761,6 @@ class NativeEngine:
         attack_closed, live_beaters = s.attack_closed, s.live_beaters
         stack = s.stack
         push = stack.append
-        dep = self._dep
         c_off, c_data = self._c_off, self._c_data
         dsup, supslot = self._dsup, self._supslot
         beat_off, beat_data = self._beat_off, self._beat_data
@@ -894,7 +913,7 @@ class NativeEngine:
                             status[Y] = 1
                             derived(Y, 0)
 
-    def _loop_any(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
+    def _loop_any(self, s: State, refute: list[int], dep: bytearray) -> None:  # noqa: C901
         """Run the worklist to its fixpoint under any options (see :meth:`_loop`)."""
         L, prop, team = self._L, self._prop, self._team
         EVB = 2 * self._S
@@ -916,7 +935,6 @@ class NativeEngine:
         open_support_attacks = s.open_support_attacks
         support_defeated = s.support_defeated
         stack = s.stack
-        dep = self._dep
         c_off, c_data = self._c_off, self._c_data
         s_off = self._s_off if prop else c_off
         s_data = self._s_data if prop else c_data
@@ -1279,6 +1297,19 @@ class NativeEngine:
         extra = {str(f): _PLAIN_TAGS[4] for f in unknown} if unknown else {}
         return Conclusions(self.name, self.semantics, self.theory, LazyProved(result, extra),
                            LazyRules(result), explain)
+
+
+class _Baseline:
+    """Where every call starts: the state (prefix + first wave, not yet propagated), the
+    slots decided before the first wave (final in every call), the slot events that matter
+    from there on, and what making a literal a fact changes (per literal, built on first use,
+    see :meth:`NativeEngine._patch`)."""
+
+    __slots__ = ("state", "fixed", "dep", "patches")
+
+    def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
+        self.state, self.fixed, self.dep = state, fixed, dep
+        self.patches: dict[int, tuple] = {}
 
 
 class _Keys:
