@@ -606,18 +606,22 @@ class NativeEngine:
         # fact" and apply "fact"
         affected: list[int] = []
         events: list[int] = []
-        removed: frozenset[int] = frozenset()
+        removed: set[int] = set()
         for li in new:
             pt = patches.get(li)
             if pt is None:
                 pt = patches[li] = self._patch(bl, li)
-            reset, rem, unguard, reopen, shortcut, X, ev, opps, aff = pt
-            for Y in reset:
-                status[Y] = 0
+            reset, unguard, reopen, shortcut, X, ev, opps, aff = pt
+            if reset:  # decided by the first wave: undone (and its event dropped)
+                for Y in reset:
+                    status[Y] = 0
+                removed.update(reset)
             for Y in unguard:
                 minus_guard[Y] = 0
-            for Y in reopen:
-                plus_guards_open[Y] += 1
+            if reopen:  # was -Δ: its event dropped, the opponents' +guards reopened
+                for Y in reopen:
+                    plus_guards_open[Y] += 1
+                removed.add(X)
             for Y in shortcut:
                 plus_shortcut[Y] = 1
             status[X] = 1
@@ -626,8 +630,6 @@ class NativeEngine:
             if ev >= 0:
                 events.append(ev)
             affected += aff
-            if rem:
-                removed = removed | rem
         # 3. the baseline's queue without what was undone
         if removed:
             stack = s.stack = [e for e in base.stack if (e >> 1) not in removed]
@@ -653,8 +655,9 @@ class NativeEngine:
 
     def _patch(self, bl: _Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`_make_facts`):
-        the ∂ (∫) slots to re-decide, the baseline events to drop, the guards and shortcuts to
-        set, its Δ slot and event, and the ∂ slots it opposes."""
+        the ∂ (∫) slots the first wave decided, to re-decide; the guards to clear; the
+        opponents' +guards to reopen (when it was -Δ); the shortcuts to set; its Δ slot and
+        event; the ∂ slots it opposes; and every ∂ (∫) slot it affects."""
         L, prop = self._L, self._prop
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self._opp_extra.get(li, ())))
@@ -662,12 +665,11 @@ class NativeEngine:
         status, fixed = bl.state.status, bl.fixed
         reset = tuple(Y for Y in dict.fromkeys(aff) if status[Y] and not fixed[Y])
         was_minus = status[X] == 2  # was -Δ: undo its guard effects
-        rem = frozenset(reset + ((X,) if was_minus else ()))
         unguard = ((X, X + DF, X + SD) if prop else (X, X + DF)) if was_minus else (X,)
         reopen = opps if was_minus else ()
         shortcut = (X, X + DF, X + SD) if prop else (X, X + DF)
         ev = 2 * X if bl.dep[2 * X] else -1
-        return reset, rem, unguard, reopen, shortcut, X, ev, opps, aff
+        return reset, unguard, reopen, shortcut, X, ev, opps, aff
 
     def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None,
                          dep: bytearray | None = None) -> None:
