@@ -427,7 +427,7 @@ class NativeEngine:
         self._labels = [theory.rules[ri].label for ri in inst_rule]
         # what results read, fixed for this build (an amend builds a new one)
         self._keyspace = _Keys(atoms, L, nl, self._dslots, self._labels)
-        self._aid = self._keyspace.aid()
+        self._aid: dict[str, int] | None = None  # the keyspace's, once a call needs it
 
     # ------------------------------------------------------------------ propagation state
     def _fresh_state(self) -> State:
@@ -500,7 +500,7 @@ class NativeEngine:
             # A lawset that declares its inputs: the other literals are facts only as the
             # theory says (a call naming one takes the general baseline below instead), so
             # their first wave is propagated here, once, instead of in every call.
-            aid = {a: i for i, a in enumerate(self._atoms)}
+            aid = self._aid = self._keyspace.aid()
             closed = np.ones(nl, dtype=bool)
             for x in self.theory.inputs:
                 a = aid[x]
@@ -553,6 +553,8 @@ class NativeEngine:
         bl = self._baseline
         base = bl.state
         aid = self._aid
+        if aid is None:
+            aid = self._aid = self._keyspace.aid()
         L = self._L
         status = base.status
         closed = self._closed
