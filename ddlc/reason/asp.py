@@ -287,9 +287,11 @@ class ClingoEngine:
         # superiority, and joined with the attack relation of rules without a mode
         rid_of = {r.id: n for n, r in enumerate(th.rules)}
         beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
+        plain_sup = self.semantics.team_defeat and not dlit  # sup/2 read by neither layer
         for a, b in th.superiority:
             s, w = rid_of[a], rid_of[b]
-            add(f"sup({s},{w}).")
+            if not plain_sup:
+                add(f"sup({s},{w}).")
             hs, hw = head_of[s], head_of[w]
             if hs >= 0 and hw >= 0 and hw in opponents(hs):
                 if is_rsd[s]:

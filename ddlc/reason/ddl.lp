@@ -13,7 +13,8 @@
 %             is superior to S: bt(T,S,L), T > S;  att0(S,L)  likewise where none is
 %   oppD(L,M) M opposes L and M can be +D;  atk1(L) / atk(L)  L has an att, att0 or oppD,
 %             and one / more rules in rsd;  ba(S,R,L)  (propagation) S attacks L, S > R in rsd
-%   sup(S,W)  S > W;  atto(S,J,L) / attp(S,J,L)  the attackers of [O]L / [P]L (at index J)
+%   sup(S,W)  S > W (where read: rules with a mode, or no team defeat)
+%   atto(S,J,L) / attp(S,J,L)  the attackers of [O]L / [P]L (at index J)
 %   dp(L)     L can be +D (a theory fact, an open input, or a strict rule for it)
 %   dlit(L)   a literal whose [O]/[P] tags are computed here (a modal head or a modal body)
 %   tfact(L)  a theory fact;  open(L)  an input with #external in(L)
