@@ -287,7 +287,8 @@ class ClingoEngine:
         # superiority, and joined with the attack relation of rules without a mode
         rid_of = {r.id: n for n, r in enumerate(th.rules)}
         beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
-        plain_sup = self.semantics.team_defeat and not dlit  # sup/2 read by neither layer
+        team = self.semantics.team_defeat
+        plain_sup = team and not dlit  # sup/2 read by neither layer
         for a, b in th.superiority:
             s, w = rid_of[a], rid_of[b]
             if not plain_sup:
@@ -295,7 +296,8 @@ class ClingoEngine:
             hs, hw = head_of[s], head_of[w]
             if hs >= 0 and hw >= 0 and hw in opponents(hs):
                 if is_rsd[s]:
-                    add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                    if team:  # without team defeat, sup/2 says which rule beats which
+                        add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
                     beaten.add((w, hs))
                 if prop and is_rsd[w]:
                     add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw

@@ -10,7 +10,8 @@
 %             are not defeaters;  chain(R,I,C,N)  R has an element after C = head I, N = ~C
 %   bl/bo/bp/bno/bnp(R,L)  R has the body element L / [O]L / [P]L / ~[O]L / ~[P]L
 %   att(S,L)  S (no mode) concludes an opponent of L, L has a rule in rsd, and one of those
-%             is superior to S: bt(T,S,L), T > S;  att0(S,L)  likewise where none is
+%             is superior to S: bt(T,S,L), T > S (given under team defeat);  att0(S,L)
+%             likewise where none is
 %   oppD(L,M) M opposes L and M can be +D;  atk1(L) / atk(L)  L has an att, att0 or oppD,
 %             and one / more rules in rsd;  ba(S,R,L)  (propagation) S attacks L, S > R in rsd
 %   sup(S,W)  S > W (where read: rules with a mode, or no team defeat)
