@@ -148,7 +148,7 @@ class _Index:
     def keys(self) -> list[list[str]]:
         """Plain, [O] and [P] key of every literal id (built on first use)."""
         if self._keys is None:
-            plain = [x for a in self.atoms for x in (a, "~" + a)]
+            plain = [x for a in self.atoms[:len(self.static) // 2] for x in (a, "~" + a)]
             self._keys = [plain, ["[O]" + k for k in plain], ["[P]" + k for k in plain]]
         return self._keys
 
@@ -202,7 +202,7 @@ class ClingoEngine:
         """The theory as facts of ddl.lp (see its header), the index its results read, and the
         theory's features the program is specialised to (:func:`program`)."""
         th, aid = self.theory, self._atom_ids
-        ix = _Index(th, list(self._atoms), dict(aid))
+        ix = _Index(th, self._atoms, aid)  # shared: atoms are only ever appended
         prop = self.semantics.ambiguity == "propagation"
         out: list[str] = []
         add = out.append
