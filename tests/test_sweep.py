@@ -324,10 +324,11 @@ def test_reproduce_smoke_end_to_end(tmp_path):
                    "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
                    "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
                    "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
-                   "Table 3 R10", "Q1 social success (learned model)",
-                   "Q3 insertion: returned to start (learned model)",
-                   "Q6 error per executed action, p90 (m) (learned model)",
-                   "Table 3 R10 repair duty: false positives / engaged (learned model)"):
+                   "Table 3 R10", "Q1 social success (learned model",
+                   "Q3 insertion: returned to start (learned model",
+                   "Q6 error per executed action, p90 (m) (learned model",
+                   "Table 3 R10 repair duty: false positives / engaged (learned model",
+                   "Q1 social success (planner: footprint-full-path)"):
         assert f"| {result}" in md, result
     rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
     assert len(rows) >= 80

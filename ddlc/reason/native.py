@@ -1176,6 +1176,17 @@ class _LazyMapping(Mapping):
     def __iter__(self) -> Iterator[Any]:
         return iter(self.materialise())
 
+    # whole-mapping views straight from the dict: Mapping's own would look every key up again
+    # (a parse per key: 2 M lookups in a paper-scale reproduction's analysis)
+    def items(self) -> Any:
+        return self.materialise().items()
+
+    def keys(self) -> Any:
+        return self.materialise().keys()
+
+    def values(self) -> Any:
+        return self.materialise().values()
+
     def __len__(self) -> int:
         return len(self.materialise())
 
