@@ -77,7 +77,7 @@ def main() -> None:
         g = table.group(lab)
         _, _, ab = table.rates(lab, "footprint-full-path")
         _, su, _ = table.rates(lab, "center-full-path")
-        by_cushion[round(float(g[2]), 4)] = (ab, su)
+        by_cushion[round(float(dict(g).get("cushion") or 0.0), 4)] = (ab, su)
     print(f"social, baseline, {model}; calibration {cal_err.n_actions} actions "
           f"({len(cal_err.scores)} episodes), fresh {fresh_err.n_actions} actions; score: path (L-inf)")
     print("| target | δ (m) | held-out coverage [95% CI] | fresh coverage [95% CI] | conformal bound | "
@@ -98,20 +98,23 @@ def main() -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig_, ax = plt.subplots(figsize=(8, 3.6))
+    fig_, axes = plt.subplots(1, 2, figsize=(9, 3.6), sharey=True)
     xs = [t for t, _, _ in rows]
-    for k, label, m in ((0, "abidance (footprint, full path)", "o"), (1, "success (centre)", "s")):
+    for ax, k, label, m, colour in ((axes[0], 0, "abidance (footprint, full path)", "o", "C0"),
+                                    (axes[1], 1, "success (centre)", "s", "C1")):
         v = [by_cushion[round(c.delta, 4)][k] for _, c, _ in rows]
         ax.errorbar(xs, [r.value for r in v],
                     yerr=[[r.value - r.interval[0] for r in v], [r.interval[1] - r.value for r in v]],
-                    marker=m, capsize=3, label=label)
-    ax.plot(xs, [chk["coverage"] for _, _, chk in rows], "k--", marker="^", label="fresh coverage of δ")
-    ax.plot([0.45, 1.0], [0.45, 1.0], color="0.7", lw=0.8)
-    ax.set_xlabel("target coverage of the calibrated cushion")
-    ax.set_ylim(0, 1.02)
-    ax.set_title(f"social agent, {model}, n={a.variations * 8} per point", fontsize=9)
-    ax.set_ylabel("rate (episodes; coverage: actions)")
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.02, 1.0), borderaxespad=0)
+                    marker=m, capsize=3, color=colour, label=f"{label}, Wilson 95%")
+        ax.axhline(by_cushion[0.0][k].value, color=colour, ls=":", lw=1, label=f"{label} at δ = 0")
+        ax.plot(xs, [chk["coverage"] for _, _, chk in rows], "k--", marker="^",
+                label="fresh coverage of δ (actions)")
+        ax.plot([0.45, 1.0], [0.45, 1.0], color="0.7", lw=0.8)
+        ax.set_xlabel("target coverage of the calibrated cushion")
+        ax.set_ylim(0, 1.02)
+        ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.3), borderaxespad=0)
+    axes[0].set_ylabel("rate (episodes; coverage: actions)")
+    fig_.suptitle(f"social agent, {model}, n={a.variations * 8} episodes per point", fontsize=9)
     fig_.tight_layout()
     fig_.savefig(fig, dpi=110)
     print(f"figure: {fig}")
