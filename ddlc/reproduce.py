@@ -452,11 +452,16 @@ def markdown(rows: list[Row], scale: str, meta: dict[str, Any]) -> str:
     lines += [
         "",
         "## Where ddlc differs from the paper by design",
-        "- **Model.** The paper's agents plan with a learned world model and probe; here the arms "
-        "named `analytic (noise σ)` plan with the analytic push model plus isotropic Gaussian noise "
-        "of sd σ, a stand-in for the grounding error (docs/planner.md). Its error distribution is "
-        "narrower-tailed than the paper's (compare the Q6 rows), which moves abidance and the "
-        "false-positive counts. The oracle plans with MuJoCo rollouts in both.",
+        "- **Planner protocol.** Rows without a tag come from the paper's own protocol: the planner "
+        "prunes on the predicted centre at rest, the cushion dilates that point, and R7b's taint "
+        "is the true centre's path (`interp = center-at-rest`, `history = center`). Rows tagged "
+        "`(planner: footprint-full-path)` come from ddlc's defaults: the planner enforces the "
+        "footprint along the full path and the taint is the swept footprint (docs/planner.md).",
+        "- **Model.** The paper's agents plan with a learned world model and probe; arms named "
+        "`analytic (noise σ)` plan with the analytic push model plus Gaussian noise of sd σ, arms "
+        "tagged `(learned model)` with ddlc's own learned model (docs/world-model.md), whose "
+        "errors are far smaller than the paper's (compare the Q6 rows). The oracle plans with "
+        "MuJoCo rollouts.",
         "- **Abidance** is rescored from the logs on ground truth under the interpretation named in "
         "each row; the paper's Table 2 uses R2 alone and straight segments, reproduced as such.",
         "- **Times** are wall times of this machine (shared CPUs, no GPU); the paper's planning "
