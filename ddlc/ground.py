@@ -15,8 +15,7 @@ from dataclasses import dataclass, field
 
 from ddlc import ast
 from ddlc.diagnostics import Diagnostic, did_you_mean, error
-from ddlc.printer import rule as rule_text
-from ddlc.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
+from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 
 @dataclass(frozen=True)
@@ -77,29 +76,34 @@ class Declarations:
 def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagnostic],
                          limits: Limits = DEFAULT_LIMITS) -> Declarations:
     decls = Declarations()
-    stmts = list(statements)
-    for s in stmts:
-        if isinstance(s, ast.Domain):
-            if s.name in decls.domains:
-                diags.append(error("E114", f"domain '{s.name}' is declared twice", s.span,
-                                   notes=(f"first declared at {decls.domains[s.name].span}",)))
-                continue
-            if s.values is None and s.lo is not None and s.hi is not None and s.lo > s.hi:
-                diags.append(error("E116", f"domain '{s.name}' is empty: {s.lo} > {s.hi}", s.span))
-                continue
-            if s.values is not None and len(set(s.values)) != len(s.values):
-                diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
-                continue
-            n = len(s.values) if s.values is not None else (s.hi or 0) - (s.lo or 0) + 1
-            if n > limits.domain:
-                diags.append(error("E117", f"domain '{s.name}' has {n:,} values; the limit is "
-                                   f"{limits.domain:,}", s.span))
-                continue
-            decls.domains[s.name] = s
-    hints = MAX_HINTS
-    for s in stmts:
-        if not isinstance(s, ast.PredDecl):
+    Domain, PredDecl = ast.Domain, ast.PredDecl  # noqa: N806
+    domains: list[ast.Domain] = []
+    preds: list[ast.PredDecl] = []
+    for s in statements:  # one pass over a lawset's statements, most of them rules
+        cls = s.__class__
+        if cls is Domain:
+            domains.append(s)  # type: ignore[arg-type]
+        elif cls is PredDecl:
+            preds.append(s)  # type: ignore[arg-type]
+    for s in domains:
+        if s.name in decls.domains:
+            diags.append(error("E114", f"domain '{s.name}' is declared twice", s.span,
+                               notes=(f"first declared at {decls.domains[s.name].span}",)))
             continue
+        if s.values is None and s.lo is not None and s.hi is not None and s.lo > s.hi:
+            diags.append(error("E116", f"domain '{s.name}' is empty: {s.lo} > {s.hi}", s.span))
+            continue
+        if s.values is not None and len(set(s.values)) != len(s.values):
+            diags.append(error("E116", f"domain '{s.name}' lists a value twice", s.span))
+            continue
+        n = len(s.values) if s.values is not None else (s.hi or 0) - (s.lo or 0) + 1
+        if n > limits.domain:
+            diags.append(error("E117", f"domain '{s.name}' has {n:,} values; the limit is "
+                               f"{limits.domain:,}", s.span))
+            continue
+        decls.domains[s.name] = s
+    hints = MAX_HINTS
+    for s in preds:
         for sig in s.signatures:
             bad = [d for d in sig.domains if d not in decls.domains]
             for d in bad:
@@ -138,6 +142,22 @@ class Grounder:
         self.decls = collect_declarations(statements, self.diags, limits)
         self.expanded = 0  # instances made from variables so far (bounded by limits.total)
         self._hints = MAX_HINTS
+        # One GLit per ground literal, shared by every rule and fact that mentions it (they are
+        # values): a large lawset keeps one object, not one per use.  Each is kept as the plain
+        # body element over it (a GBody holds its GLit), keyed by the atom's text, [0] positive,
+        # [1] negated; dropped once the theory is built.
+        self._plain: tuple[dict[str, GBody], dict[str, GBody]] = ({}, {})
+
+    def _gbody(self, text: str, neg: bool) -> GBody:
+        """The plain body element ``text`` / ``~text`` (and through it the literal)."""
+        cache = self._plain[neg]
+        g = cache.get(text)
+        if g is None:
+            g = cache[text] = GBody(GLit(text, neg))
+        return g
+
+    def _glit(self, text: str, neg: bool) -> GLit:
+        return self._gbody(text, neg).lit
 
     def _hint(self, name: str, candidates: Iterable[str]) -> str | None:
         """did-you-mean for the first MAX_HINTS errors only (each compares with many names)."""
@@ -218,10 +238,9 @@ class Grounder:
         for combo in itertools.product(*pools):
             yield dict(zip(names, combo, strict=True))
 
-    @staticmethod
-    def _lit(lit: ast.Literal, env: dict[str, ast.Const]) -> GLit:
+    def _lit(self, lit: ast.Literal, env: dict[str, ast.Const]) -> GLit:
         args = [env[a.name].value if isinstance(a, ast.Var) else a.value for a in lit.atom.args]
-        return GLit(_atom_text(lit.atom.pred, args), lit.negated)
+        return self._glit(_atom_text(lit.atom.pred, args), lit.negated)
 
     # -- rules -------------------------------------------------------------------------------
     def _rule_form_ok(self, r: ast.Rule) -> bool:
@@ -248,48 +267,64 @@ class Grounder:
     def _ground_plain(self, r: ast.Rule) -> GRule | None:
         """The one ground rule of a rule without variables in an ordinary form, built directly
         (the general path below gives the same rule); None when the general path is needed."""
-        if len(r.head) != 1 or (r.mode is not None and r.kind != "defeasible"
-                                and (r.kind == "strict" or r.mode == "P")):
+        head = r.head
+        mode = r.mode
+        kind = r.kind
+        if len(head) != 1 or (mode is not None and kind != "defeasible"
+                              and (kind == "strict" or mode == "P")):
             return None
         Var = ast.Var  # noqa: N806
+        plain = self._plain
+        body = []
         for b in r.body:
-            for a in b.literal.atom.args:
-                if type(a) is Var:
+            lit = b.literal
+            atom = lit.atom
+            args = atom.args
+            if args:
+                for a in args:
+                    if a.__class__ is Var:
+                        return None
+                text = _atom_text(atom.pred, [a.value for a in args])
+            else:
+                text = atom.pred
+            modal = b.modal
+            if modal is None:
+                g = plain[lit.negated].get(text)
+                body.append(g if g is not None else self._gbody(text, lit.negated))
+            elif modal == "F":
+                body.append(GBody(self._glit(text, not lit.negated), "O", b.modal_negated))
+            else:
+                body.append(GBody(self._glit(text, lit.negated), modal, b.modal_negated))
+        h = head[0]
+        atom = h.atom
+        args = atom.args
+        if args:
+            for a in args:
+                if a.__class__ is Var:
                     return None
-        h = r.head[0]
-        for a in h.atom.args:
-            if type(a) is Var:
-                return None
+            text = _atom_text(atom.pred, [a.value for a in args])
+        else:
+            text = atom.pred
         if self.decls.by_name:
             for b in r.body:
                 self._check_atom(b.literal.atom)
-            self._check_atom(h.atom)
-        body = []
-        for b in r.body:
-            atom = b.literal.atom
-            text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
-            modal = b.modal
-            if modal is None:
-                body.append(GBody(GLit(text, b.literal.negated)))
-            elif modal == "F":
-                body.append(GBody(GLit(text, not b.literal.negated), "O", b.modal_negated))
-            else:
-                body.append(GBody(GLit(text, b.literal.negated), modal, b.modal_negated))
-        atom = h.atom
-        text = atom.pred if not atom.args else _atom_text(atom.pred, [a.value for a in atom.args])
-        mode = r.mode
+            self._check_atom(atom)
         neg = h.negated
         if mode == "F":
             mode, neg = "O", not neg
-        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
         annotations = tuple((a.key, a.value or "") for a in r.annotations) if r.annotations else ()
-        return GRule(r.label, r.label, _KIND[r.kind], mode, tuple(body), (GLit(text, neg),), src,
-                     annotations)
+        # the source is the AST rule itself: GRule.source prints it when first asked
+        g = plain[neg].get(text)
+        return GRule(r.label, r.label, _KIND[kind], mode, tuple(body),
+                     ((g if g is not None else self._gbody(text, neg)).lit,), r, annotations)
 
     def ground_rule(self, r: ast.Rule) -> list[GRule]:
         plain = self._ground_plain(r)
         if plain is not None:
             return [plain]
+        return self._ground_general(r)
+
+    def _ground_general(self, r: ast.Rule) -> list[GRule]:
         for b in r.body:
             self._check_atom(b.literal.atom)
         for h in r.head:
@@ -308,7 +343,7 @@ class Grounder:
         if not self._within_limits(doms, f"rule {r.label}", r.span):
             return []
         mode = "O" if r.mode == "F" else r.mode
-        src = SourceRef(r.span.path, r.span.line, r.span.col, rule_text(r))
+        src = r  # GRule.source turns it into a SourceRef when first asked
         annotations = tuple((a.key, a.value or "") for a in r.annotations)
         kind = Kind(r.kind)
         out = []
@@ -318,11 +353,12 @@ class Grounder:
                 lit = self._lit(b.literal, env)
                 modal = b.modal
                 if modal == "F":
-                    modal, lit = "O", lit.complement()
-                body.append(GBody(lit, modal, b.modal_negated if modal else False))
+                    modal, lit = "O", self._glit(lit.atom, not lit.neg)
+                body.append(GBody(lit, modal, b.modal_negated) if modal
+                            else self._gbody(lit.atom, lit.neg))
             head = tuple(self._lit(h, env) for h in r.head)
             if r.mode == "F":
-                head = tuple(h.complement() for h in head)
+                head = tuple(self._glit(h.atom, not h.neg) for h in head)
             rid = r.label if not env else r.label + "[" + ",".join(
                 f"{k}={v}" for k, v in env.items()) + "]"
             out.append(GRule(rid, r.label, kind, mode, tuple(body), head, src, annotations))
@@ -335,16 +371,29 @@ class Grounder:
         facts: list[GLit] = []
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority] = []
+        Rule, Fact = ast.Rule, ast.Fact  # noqa: N806
+        checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
         for s in self.statements:
-            if isinstance(s, ast.Rule):
+            cls = s.__class__
+            if cls is Rule:
                 if s.label in labels:
                     self.diags.append(error("E101", f"rule label '{s.label}' is used twice",
                                             s.label_span,
                                             notes=(f"first used at {labels[s.label].span}",)))
                     continue
                 labels[s.label] = s
-                rules.extend(self.ground_rule(s))
-            elif isinstance(s, ast.Fact):
+                g = self._ground_plain(s)
+                if g is not None:
+                    rules.append(g)
+                else:
+                    rules.extend(self._ground_general(s))
+            elif cls is Fact:
+                atom = s.literal.atom
+                if not atom.args:  # the common fact: no arguments, nothing to check
+                    if checking:
+                        self._check_atom(atom)
+                    facts.append(self._glit(atom.pred, s.literal.negated))
+                    continue
                 self._check_atom(s.literal.atom)
                 if s.literal.atom.variables():
                     self.diags.append(error("E107", f"fact '{s.literal}' has variables "
@@ -366,6 +415,7 @@ class Grounder:
             pools = [self.decls.members(d) for d in sig.domains]
             for combo in itertools.product(*pools):
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
+        self._plain = ({}, {})  # the theory holds what it needs
         return Theory(
             facts=tuple(dict.fromkeys(facts)),
             rules=tuple(rules),
