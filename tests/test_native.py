@@ -15,7 +15,7 @@ import ddlc
 from ddlc.cli.app import app
 from ddlc.reason import Reasoner
 from ddlc.reason import families as fam
-from ddlc.reason.conclusions import Semantics, all_keys, key
+from ddlc.reason.conclusions import Semantics, all_keys, body_element_holds, key
 from ddlc.reason.explain import attackers, beaters, conditions, split_key, supporters
 from ddlc.reason.native import NativeEngine
 from ddlc.resources import data_path
@@ -230,16 +230,26 @@ ALL_SEMANTICS = [Semantics(a, t, w) for a in ("blocking", "propagation") for t i
 def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: list[str],
                                         calls: list[list[GLit]]) -> None:
     """Declared inputs let the engine propagate the other literals once, ahead of every call;
-    a call naming an undeclared literal takes the general baseline.  Tags and the rules named
-    are those of the same theory without declared inputs, call after call."""
+    a call naming an undeclared literal takes the general baseline.  The tags are those of the
+    same theory without declared inputs, call after call; so are the conclusions that name a
+    rule, and each named rule proves its conclusion (where several do, the two engines may
+    name different ones: the prefix sees some rules applicable earlier)."""
     inputs = [a for a in inputs if a in theory.atoms()]  # an input is an atom of the theory
     declared = NativeEngine(Theory(theory.facts, theory.rules, theory.superiority,
                                    theory.conflicts, tuple(inputs)), sem)
     plain = NativeEngine(theory, sem)
+    by_label = {r.label: r for r in theory.rules}
     for facts in calls:
         got, want = declared.reason(facts), plain.reason(facts)
-        assert dict(got.proved) == dict(want.proved), facts
-        assert dict(got.rules) == dict(want.rules), facts
+        proved = dict(got.proved)
+        assert proved == dict(want.proved), facts
+        rules = dict(got.rules)
+        assert set(rules) == set(dict(want.rules)), facts
+        for (_tag, k), label in rules.items():
+            r = by_label[label]
+            modal, lit = split_key(k)
+            assert lit in r.head and (r.mode == modal or (modal == "P" and r.mode == "O")), k
+            assert all(body_element_holds(b, proved) for b in r.body), (k, label)
 
 
 @_SETTINGS

@@ -643,11 +643,13 @@ class NativeEngine:
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed
         # twice is decided at its first visit or stays undecided at both.
         dep = bl.dep
+        proved_by = s.proved_by
         for Y in affected:
             if status[Y]:
                 continue
             if plus_shortcut[Y]:
                 status[Y] = 1
+                proved_by[Y] = -1  # proved by the fact: no rule
                 if dep[2 * Y]:
                     stack.append(2 * Y)
             elif minus_guard[Y]:
@@ -728,6 +730,7 @@ class NativeEngine:
                                             & (supporter_applicable[c] == 1) & (open_attacks[c] == 0))
             pl = c[ok]
             status[pl] = 1
+            _i32(s.proved_by)[c[plus_shortcut[c] == 1]] = -1  # proved by a fact: no rule
             c = c[~ok]
             mi = c[(minus_guard[c] == 1) & ((minus_shortcut[c] == 1) | (live_supporters[c] == 0)
                                             | (attacker_won[c] == 1))]
