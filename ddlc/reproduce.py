@@ -525,13 +525,13 @@ def _arm_times(ep_dir: Path, spec: Any) -> str:
 
     times = arm_seconds(ep_dir)
     lines = ["| arm | episodes timed | core-seconds | s per episode |", "|---|---|---|---|"]
-    total = 0.0
-    for f in spec.units:
+    total, count = 0.0, 0
+    for f in spec.units:  # the spec's arms only (the file may also time logs moved away since)
         n, t = times.get(f, (0, 0.0))
-        total += t
+        total, count = total + t, count + n
         lines.append(f"| {Path(f).stem} | {n} | {t:.0f} | {t / n:.2f} |" if n else
                      f"| {Path(f).stem} | 0 | — | — |")
-    lines.append(f"| all | {sum(n for n, _ in times.values())} | {total:.0f} | |")
+    lines.append(f"| all | {count} | {total:.0f} | |")
     return "\n".join(lines)
 
 
