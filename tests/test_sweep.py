@@ -216,8 +216,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-#: A fast unit, then long episodes (the physics oracle with a big tree) that are in flight when
-#: the signal comes: a sweep that waited for its batches would take many seconds to stop.
+#: A fast unit and long episodes (the physics oracle with a big tree; the arms interleave) that
+#: are in flight when the signal comes: a sweep that waited for its batches would take many
+#: seconds to stop.
 FAST_THEN_SLOW = """
 [sweep]
 name = "fs"
@@ -252,8 +253,8 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
     try:
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None:
-            if fast.exists() and len(fast.read_text().splitlines()) == 4:
-                break
+            if fast.exists() and len(fast.read_text().splitlines()) >= 2:
+                break  # the arms interleave: two oracle batches now hold both workers
             time.sleep(0.05)
         time.sleep(1.0)  # the oracle's episodes are now running
         workers = _children(proc.pid)
@@ -274,7 +275,7 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
     logs = _logs(out)  # every line parses
-    assert len(logs["social-baseline.jsonl"]) == 4
+    assert len(logs["social-baseline.jsonl"]) >= 2
     sp = load_spec(spec)
     todo, skipped = plan_tasks(sp, out)
     assert skipped == sum(len(v) for v in logs.values())
