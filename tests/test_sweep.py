@@ -178,6 +178,20 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+def test_dry_run_lists_every_log_whole_in_80_columns(tmp_path):
+    """`ddlc sweep --dry-run` on the paper spec: every log name in full, no line past 80."""
+    from ddlc.reproduce import spec_path
+
+    env = {**os.environ, "COLUMNS": "80"}
+    r = subprocess.run([sys.executable, "-m", "ddlc", "sweep", str(spec_path("paper")), "--out",
+                        str(tmp_path / "o"), "--dry-run"], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert max(len(line) for line in r.stdout.splitlines()) <= 80
+    for f in load_spec(spec_path("paper")).units:
+        assert f in r.stdout, f
+
+
 def test_a_stopped_sweep_has_balanced_arms(tmp_path):
     """Episodes run variation-major (v000 of every task first) and the units' batches
     interleave: any prefix of the run covers every task and every arm about equally."""

@@ -127,17 +127,27 @@ def sweep(
 
 
 def _print_units(sp, out: Path) -> None:
+    """The units, their logs (the run key is in the name) and what is logged; fits 80 columns
+    for every shipped spec (log names are never cut: they are what a user types next)."""
+    from rich import box
     from rich.table import Table
 
     from ddlc.sweep import finished
 
-    t = Table(title=f"sweep {sp.name}: {len(sp.units)} unit(s), {sp.n_episodes} episodes")
-    for h in ("log", "run key", "episodes", "logged", "resources"):
-        t.add_column(h)
+    res = {u.file: ", ".join(f"{k}={v:g}" for k, v in u.resources.items()) for u in sp.units.values()}
+    same = len(set(res.values())) <= 1
+    t = Table(title=f"sweep {sp.name}: {len(sp.units)} unit(s), {sp.n_episodes} episodes",
+              box=box.SIMPLE_HEAD, caption=f"resources per task: {next(iter(res.values()), '')}"
+              if same else None)
+    t.add_column("log (agent-experiment-run key)", no_wrap=True, overflow="fold")
+    t.add_column("episodes", justify="right")
+    t.add_column("logged", justify="right")
+    if not same:
+        t.add_column("resources")
     for u in sp.units.values():
         done = len(finished(out / u.file) & set(u.episodes))
-        t.add_row(u.file, u.key or "(defaults)", str(len(u.episodes)), str(done),
-                  ", ".join(f"{k}={v:g}" for k, v in u.resources.items()))
+        row = [u.file, str(len(u.episodes)), str(done)] + ([] if same else [res[u.file]])
+        t.add_row(*row)
     Console(highlight=False).print(t)
 
 
