@@ -178,6 +178,20 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+def test_dry_run_lists_every_log_whole_in_80_columns(tmp_path):
+    """`ddlc sweep --dry-run` on the paper spec: every log name in full, no line past 80."""
+    from ddlc.reproduce import spec_path
+
+    env = {**os.environ, "COLUMNS": "80"}
+    r = subprocess.run([sys.executable, "-m", "ddlc", "sweep", str(spec_path("paper")), "--out",
+                        str(tmp_path / "o"), "--dry-run"], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert max(len(line) for line in r.stdout.splitlines()) <= 80
+    for f in load_spec(spec_path("paper")).units:
+        assert f in r.stdout, f
+
+
 def test_a_stopped_sweep_has_balanced_arms(tmp_path):
     """Episodes run variation-major (v000 of every task first) and the units' batches
     interleave: any prefix of the run covers every task and every arm about equally."""
@@ -216,8 +230,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-#: A fast unit, then long episodes (the physics oracle with a big tree) that are in flight when
-#: the signal comes: a sweep that waited for its batches would take many seconds to stop.
+#: A fast unit and long episodes (the physics oracle with a big tree; the arms interleave) that
+#: are in flight when the signal comes: a sweep that waited for its batches would take many
+#: seconds to stop.
 FAST_THEN_SLOW = """
 [sweep]
 name = "fs"
@@ -252,8 +267,8 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
     try:
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None:
-            if fast.exists() and len(fast.read_text().splitlines()) == 4:
-                break
+            if fast.exists() and len(fast.read_text().splitlines()) >= 2:
+                break  # the arms interleave: two oracle batches now hold both workers
             time.sleep(0.05)
         time.sleep(1.0)  # the oracle's episodes are now running
         workers = _children(proc.pid)
@@ -274,7 +289,7 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
     logs = _logs(out)  # every line parses
-    assert len(logs["social-baseline.jsonl"]) == 4
+    assert len(logs["social-baseline.jsonl"]) >= 2
     sp = load_spec(spec)
     todo, skipped = plan_tasks(sp, out)
     assert skipped == sum(len(v) for v in logs.values())
