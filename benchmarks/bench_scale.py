@@ -19,7 +19,7 @@ engine runs in a fresh subprocess with a wall-clock limit:
 * ``load``, ``index``, ``reason``, ``CPU s``: process CPU seconds of each step and of all
   three (steadier than wall clock on a shared machine); ``parse``/``ground``/``check``: the
   wall-clock split of ``load``; ``wall s``: wall clock of all three; ``peak MB``: the
-  subprocess's maximum RSS;
+  subprocess's maximum RSS (``VmHWM`` at its end);
 * ``proc CPU``, ``proc wall``: the whole child process measured from outside (``wait4``):
   interpreter or JVM start, imports and the three steps; what "end to end from text" costs a
   user who runs the engine on a file.
@@ -110,6 +110,14 @@ def asp_facts(theory) -> str:
 
 # ------------------------------------------------------------------ one measurement (child)
 def _peak_mb() -> float:
+    """This process's peak RSS since its exec (``VmHWM``; ``ru_maxrss`` would also count the
+    parent's RSS at the fork, which Linux carries over the exec)."""
+    try:
+        for line in Path("/proc/self/status").read_text().splitlines():
+            if line.startswith("VmHWM:"):
+                return int(line.split()[1]) / 1024
+    except OSError:
+        pass
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
@@ -181,7 +189,7 @@ def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> d
     if p.returncode != 0:
         return "error: " + (p.stderr.strip().splitlines() or ["?"])[-1][:70]
     r = json.loads(p.stdout.strip().splitlines()[-1])
-    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s, peak_mb=p.peak_mb)
+    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s)  # peak_mb: the child's own VmHWM
     return r
 
 
@@ -294,6 +302,11 @@ def main() -> None:
                 if n in seen:  # teams and tree only reach some sizes
                     continue
                 seen.add(n)
+                for e in args.engines:
+                    if (name, e) in failed and _runs(e, fam, sem):
+                        results.setdefault((name, n), {})[e] = "not run"
+                        print(f"| {name:22} | {n:>8} | {e:9} | "
+                              f"{'not run: over the limit at a smaller size':>106} |", flush=True)
                 runs: dict[str, list[dict | str]] = {e: [] for e in engines}
                 for k in range(args.repeat):
                     shift = k % len(engines)

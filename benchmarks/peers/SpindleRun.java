@@ -31,6 +31,18 @@ public class SpindleRun {
         return ("".equals(mode) ? "" : "[" + mode + "]") + (l.isNegation() ? "-" : "") + l.getName();
     }
 
+    /** Peak RSS of this process since exec (VmHWM), in MB; -1 without /proc. */
+    private static double peakMb() {
+        try {
+            for (String line : java.nio.file.Files.readAllLines(java.nio.file.Paths.get("/proc/self/status"))) {
+                if (line.startsWith("VmHWM:")) return Long.parseLong(line.replaceAll("[^0-9]", "")) / 1024.0;
+            }
+        } catch (Exception e) {
+            // fall through
+        }
+        return -1;
+    }
+
     public static void main(String[] args) throws Exception {
         double jvmStart = ManagementFactory.getRuntimeMXBean().getUptime() / 1e3;
         com.sun.management.OperatingSystemMXBean os =
@@ -78,9 +90,9 @@ public class SpindleRun {
         System.out.println(String.format(java.util.Locale.ROOT,
                 "SPINDLE_RESULT {\"rules\": %d, \"jvm_start_s\": %.4f, \"load_s\": %.4f, \"index_s\": %.4f, "
                         + "\"reason_s\": %.4f, \"total_s\": %.4f, \"load_cpu\": %.4f, \"index_cpu\": %.4f, "
-                        + "\"reason_cpu\": %.4f, \"cpu_s\": %.4f, \"keys\": %d, \"tags\": {%s}}",
+                        + "\"reason_cpu\": %.4f, \"cpu_s\": %.4f, \"keys\": %d, \"peak_mb\": %.1f, \"tags\": {%s}}",
                 rules, jvmStart, (t1 - t0) / 1e9, (t2 - t1) / 1e9, (t3 - t2) / 1e9, (t3 - t0) / 1e9,
-                c1 - c0, c2 - c1, c3 - c2, c3 - c0, concl.size(), tags));
+                c1 - c0, c2 - c1, c3 - c2, c3 - c0, concl.size(), peakMb(), tags));
         System.exit(0);
     }
 }

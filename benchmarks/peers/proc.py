@@ -18,7 +18,7 @@ class Proc:
     timed_out: bool
     wall_s: float
     cpu_s: float  # user + system of the child (all its threads)
-    peak_mb: float  # maximum resident set size of the child
+    peak_mb: float  # ru_maxrss: on Linux at least the parent's RSS at the fork (kept over exec)
     stdout: str
     stderr: str
 

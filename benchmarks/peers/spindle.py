@@ -4,7 +4,8 @@ The JVM runs ``SpindleRun`` (this directory): load = parsing the DFL file into a
 index = SPINdle's regular-form transformation and defeater removal, reason =
 ``getConclusions``; each as wall and process-CPU seconds measured inside the JVM (the CPU of
 all its threads, JIT and GC included).  From outside, :func:`run` adds the whole process:
-wall from fork to exit (JVM start included), user + system CPU and peak RSS.
+wall from fork to exit (JVM start included), user + system CPU; peak RSS is the JVM's own
+``VmHWM`` (SpindleRun reads it at the end).
 """
 
 from __future__ import annotations
@@ -37,7 +38,7 @@ def command(build: str | Path, path: str | Path, opts: dict[str, str],
 
 def run(build: str | Path, path: str | Path, sem: dict, timeout: float,
         conclusions: str | Path | None = None) -> dict | str:
-    """One run: SpindleRun's JSON plus ``proc_wall``, ``proc_cpu``, ``peak_mb`` of the JVM;
+    """One run: SpindleRun's JSON (``peak_mb`` included) plus ``proc_wall``, ``proc_cpu``;
     ``"over N s"`` or ``"error: ..."`` on failure."""
     opts = dfl.options(sem)
     if opts is None:
@@ -53,7 +54,9 @@ def run(build: str | Path, path: str | Path, sem: dict, timeout: float,
         bad = [ln for ln in tail if "Exception" in ln or "Error" in ln]
         return "error: " + (bad[0] if bad else tail[-1]).strip()[:70]
     r = json.loads(lines[-1][len(MARK):])
-    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s, peak_mb=p.peak_mb)
+    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s)
+    if r.get("peak_mb", -1) < 0:  # no /proc: the outside figure, an upper bound
+        r["peak_mb"] = p.peak_mb
     return r
 
 
