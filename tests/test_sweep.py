@@ -350,15 +350,15 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     assert all(len(re.findall(r"(?<!\\)\|", line)) == 8 for line in rows)  # 7 cells each
     # ours agrees with a direct rescoring of the same log
     scores = json.loads((out / "rescore.json").read_text())
-    for arm, row in (("social-baseline-center-at-rest", "| Q1 social abidance |"),
+    for arm, row in (("social-baseline-center-at-rest-taint-center", "| Q1 social abidance |"),
                      ("social-baseline", "| Q1 social abidance (planner: footprint-full-path) |")):
         soc = scores[arm]["by_interpretation"]["footprint-full-path"]["abidance"]
         assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith(row)), arm
     assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
     # Q6 pools the three model-based agents (the paper's scope); per-arm times cover every arm
     q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) |"))
-    assert ("social-baseline-center-at-rest + deviant-baseline-center-at-rest + "
-            "realistic-baseline-center-at-rest") in q6
+    assert ("social-baseline-center-at-rest-taint-center + deviant-baseline-center-at-rest-"
+            "taint-center + realistic-baseline-center-at-rest-taint-center") in q6
     q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) (planner"))
     assert "social-baseline + deviant-baseline + realistic-baseline" in q6
     times = md.split("## Time per arm", 1)[1]
