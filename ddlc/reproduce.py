@@ -452,11 +452,16 @@ def markdown(rows: list[Row], scale: str, meta: dict[str, Any]) -> str:
     lines += [
         "",
         "## Where ddlc differs from the paper by design",
-        "- **Model.** The paper's agents plan with a learned world model and probe; here the arms "
-        "named `analytic (noise σ)` plan with the analytic push model plus isotropic Gaussian noise "
-        "of sd σ, a stand-in for the grounding error (docs/planner.md). Its error distribution is "
-        "narrower-tailed than the paper's (compare the Q6 rows), which moves abidance and the "
-        "false-positive counts. The oracle plans with MuJoCo rollouts in both.",
+        "- **Planner protocol.** Rows without a tag come from the paper's own protocol: the planner "
+        "prunes on the predicted centre at rest, the cushion dilates that point, and R7b's taint "
+        "is the true centre's path (`interp = center-at-rest`, `history = center`). Rows tagged "
+        "`(planner: footprint-full-path)` come from ddlc's defaults: the planner enforces the "
+        "footprint along the full path and the taint is the swept footprint (docs/planner.md).",
+        "- **Model.** The paper's agents plan with a learned world model and probe; arms named "
+        "`analytic (noise σ)` plan with the analytic push model plus Gaussian noise of sd σ, arms "
+        "tagged `(learned model)` with ddlc's own learned model (docs/world-model.md), whose "
+        "errors are far smaller than the paper's (compare the Q6 rows). The oracle plans with "
+        "MuJoCo rollouts.",
         "- **Abidance** is rescored from the logs on ground truth under the interpretation named in "
         "each row; the paper's Table 2 uses R2 alone and straight segments, reproduced as such.",
         "- **Times** are wall times of this machine (shared CPUs, no GPU); the paper's planning "
@@ -520,13 +525,13 @@ def _arm_times(ep_dir: Path, spec: Any) -> str:
 
     times = arm_seconds(ep_dir)
     lines = ["| arm | episodes timed | core-seconds | s per episode |", "|---|---|---|---|"]
-    total = 0.0
-    for f in spec.units:
+    total, count = 0.0, 0
+    for f in spec.units:  # the spec's arms only (the file may also time logs moved away since)
         n, t = times.get(f, (0, 0.0))
-        total += t
+        total, count = total + t, count + n
         lines.append(f"| {Path(f).stem} | {n} | {t:.0f} | {t / n:.2f} |" if n else
                      f"| {Path(f).stem} | 0 | — | — |")
-    lines.append(f"| all | {sum(n for n, _ in times.values())} | {total:.0f} | |")
+    lines.append(f"| all | {count} | {total:.0f} | |")
     return "\n".join(lines)
 
 

@@ -178,6 +178,20 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+def test_dry_run_lists_every_log_whole_in_80_columns(tmp_path):
+    """`ddlc sweep --dry-run` on the paper spec: every log name in full, no line past 80."""
+    from ddlc.reproduce import spec_path
+
+    env = {**os.environ, "COLUMNS": "80"}
+    r = subprocess.run([sys.executable, "-m", "ddlc", "sweep", str(spec_path("paper")), "--out",
+                        str(tmp_path / "o"), "--dry-run"], env=env, capture_output=True, text=True,
+                       timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert max(len(line) for line in r.stdout.splitlines()) <= 80
+    for f in load_spec(spec_path("paper")).units:
+        assert f in r.stdout, f
+
+
 def test_a_stopped_sweep_has_balanced_arms(tmp_path):
     """Episodes run variation-major (v000 of every task first) and the units' batches
     interleave: any prefix of the run covers every task and every arm about equally."""
@@ -216,8 +230,9 @@ def _alive(pid: int) -> bool:
     return state != "Z"
 
 
-#: A fast unit, then long episodes (the physics oracle with a big tree) that are in flight when
-#: the signal comes: a sweep that waited for its batches would take many seconds to stop.
+#: A fast unit and long episodes (the physics oracle with a big tree; the arms interleave) that
+#: are in flight when the signal comes: a sweep that waited for its batches would take many
+#: seconds to stop.
 FAST_THEN_SLOW = """
 [sweep]
 name = "fs"
@@ -252,8 +267,8 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
     try:
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None:
-            if fast.exists() and len(fast.read_text().splitlines()) == 4:
-                break
+            if fast.exists() and len(fast.read_text().splitlines()) >= 2:
+                break  # the arms interleave: two oracle batches now hold both workers
             time.sleep(0.05)
         time.sleep(1.0)  # the oracle's episodes are now running
         workers = _children(proc.pid)
@@ -274,7 +289,7 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
         time.sleep(0.05)
     assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
     logs = _logs(out)  # every line parses
-    assert len(logs["social-baseline.jsonl"]) == 4
+    assert len(logs["social-baseline.jsonl"]) >= 2
     sp = load_spec(spec)
     todo, skipped = plan_tasks(sp, out)
     assert skipped == sum(len(v) for v in logs.values())
@@ -324,25 +339,26 @@ def test_reproduce_smoke_end_to_end(tmp_path):
                    "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
                    "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
                    "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
-                   "Table 3 R10", "Q1 social success (learned model)",
-                   "Q3 insertion: returned to start (learned model)",
-                   "Q6 error per executed action, p90 (m) (learned model)",
-                   "Table 3 R10 repair duty: false positives / engaged (learned model)"):
+                   "Table 3 R10", "Q1 social success (learned model",
+                   "Q3 insertion: returned to start (learned model",
+                   "Q6 error per executed action, p90 (m) (learned model",
+                   "Table 3 R10 repair duty: false positives / engaged (learned model",
+                   "Q1 social success (planner: footprint-full-path)"):
         assert f"| {result}" in md, result
     rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
     assert len(rows) >= 80
     assert all(len(re.findall(r"(?<!\\)\|", line)) == 8 for line in rows)  # 7 cells each
     # ours agrees with a direct rescoring of the same log
     scores = json.loads((out / "rescore.json").read_text())
-    for arm, row in (("social-baseline-center-at-rest", "| Q1 social abidance |"),
+    for arm, row in (("social-baseline-center-at-rest-taint-center", "| Q1 social abidance |"),
                      ("social-baseline", "| Q1 social abidance (planner: footprint-full-path) |")):
         soc = scores[arm]["by_interpretation"]["footprint-full-path"]["abidance"]
         assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith(row)), arm
     assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
     # Q6 pools the three model-based agents (the paper's scope); per-arm times cover every arm
     q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) |"))
-    assert ("social-baseline-center-at-rest + deviant-baseline-center-at-rest + "
-            "realistic-baseline-center-at-rest") in q6
+    assert ("social-baseline-center-at-rest-taint-center + deviant-baseline-center-at-rest-"
+            "taint-center + realistic-baseline-center-at-rest-taint-center") in q6
     q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) (planner"))
     assert "social-baseline + deviant-baseline + realistic-baseline" in q6
     times = md.split("## Time per arm", 1)[1]

@@ -148,7 +148,7 @@ class _Index:
     def keys(self) -> list[list[str]]:
         """Plain, [O] and [P] key of every literal id (built on first use)."""
         if self._keys is None:
-            plain = [x for a in self.atoms for x in (a, "~" + a)]
+            plain = [x for a in self.atoms[:len(self.static) // 2] for x in (a, "~" + a)]
             self._keys = [plain, ["[O]" + k for k in plain], ["[P]" + k for k in plain]]
         return self._keys
 
@@ -202,7 +202,7 @@ class ClingoEngine:
         """The theory as facts of ddl.lp (see its header), the index its results read, and the
         theory's features the program is specialised to (:func:`program`)."""
         th, aid = self.theory, self._atom_ids
-        ix = _Index(th, list(self._atoms), dict(aid))
+        ix = _Index(th, self._atoms, aid)  # shared: atoms are only ever appended
         prop = self.semantics.ambiguity == "propagation"
         out: list[str] = []
         add = out.append
@@ -287,13 +287,17 @@ class ClingoEngine:
         # superiority, and joined with the attack relation of rules without a mode
         rid_of = {r.id: n for n, r in enumerate(th.rules)}
         beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
+        team = self.semantics.team_defeat
+        plain_sup = team and not dlit  # sup/2 read by neither layer
         for a, b in th.superiority:
             s, w = rid_of[a], rid_of[b]
-            add(f"sup({s},{w}).")
+            if not plain_sup:
+                add(f"sup({s},{w}).")
             hs, hw = head_of[s], head_of[w]
             if hs >= 0 and hw >= 0 and hw in opponents(hs):
                 if is_rsd[s]:
-                    add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                    if team:  # without team defeat, sup/2 says which rule beats which
+                        add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
                     beaten.add((w, hs))
                 if prop and is_rsd[w]:
                     add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw

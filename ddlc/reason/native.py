@@ -138,7 +138,8 @@ class State:
     stack: list[int]
 
     def copy(self) -> State:
-        """An independent copy (every array copied; written out, as it runs in every call)."""
+        """An independent copy with an empty stack (every array copied; written out, as it
+        runs in every call)."""
         return State(
             self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
             self.supporter_applicable[:], self.attacker_won[:], self.live_supporters[:],
@@ -146,7 +147,7 @@ class State:
             self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
             self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
             self.open_attacks_of_rule[:], self.defeated[:], self.open_support_attacks[:],
-            self.support_defeated[:], self.stack[:])
+            self.support_defeated[:], [])
 
 
 class NativeEngine:
@@ -426,7 +427,7 @@ class NativeEngine:
         self._labels = [theory.rules[ri].label for ri in inst_rule]
         # what results read, fixed for this build (an amend builds a new one)
         self._keyspace = _Keys(atoms, L, nl, self._dslots, self._labels)
-        self._aid = self._keyspace.aid()
+        self._aid: dict[str, int] | None = None  # the keyspace's, once a call needs it
 
     # ------------------------------------------------------------------ propagation state
     def _fresh_state(self) -> State:
@@ -499,7 +500,7 @@ class NativeEngine:
             # A lawset that declares its inputs: the other literals are facts only as the
             # theory says (a call naming one takes the general baseline below instead), so
             # their first wave is propagated here, once, instead of in every call.
-            aid = {a: i for i, a in enumerate(self._atoms)}
+            aid = self._aid = self._keyspace.aid()
             closed = np.ones(nl, dtype=bool)
             for x in self.theory.inputs:
                 a = aid[x]
@@ -508,25 +509,38 @@ class NativeEngine:
                 pre = self._copy_start()
                 self._first_wave_bulk(pre, facts, only=closed)
                 self._loop(pre)
+                dep = self._live_dep(pre)
                 base = pre.copy()
-                base.stack = []
-                self._first_wave_bulk(base, facts)
-                self._base, self._fixed, self._patches = base, pre.status, {}
+                self._first_wave_bulk(base, facts, dep=dep)
+                self._baseline = _Baseline(base, pre.status, dep)
                 if facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[np.fromiter(facts, dtype=np.int64)] = False
                 self._closed = bytearray(closed.astype(np.uint8).tobytes())
-                self._base_all: tuple[State, bytearray, dict[int, tuple]] | None = None
+                self._baseline_all: _Baseline | None = None
                 return
-        self._base, self._fixed, self._patches = self._general_base()
+        self._baseline = self._general_baseline()
         del self._start
 
-    def _general_base(self) -> tuple[State, bytearray, dict[int, tuple]]:
+    def _general_baseline(self) -> _Baseline:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
-        facts, not yet propagated; the slots the prefix decided (final in every call); and
-        an empty cache of :meth:`_patch` results."""
+        facts, not yet propagated, and the slots the prefix decided (final in every call)."""
         base = self._copy_start()
         self._first_wave_bulk(base, set(self._theory_facts))
-        return base, self._start.status, {}
+        return _Baseline(base, self._start.status, self._dep)
+
+    def _live_dep(self, s: State) -> bytearray:
+        """The slot events that can still change something from state ``s`` on: those of a
+        body condition of a rule instance that ``s`` has not decided (applicable or
+        discarded are final).  Dropping the others changes no state, and keeps the order of
+        the rest.  (Ambiguity propagation also reads support conditions: no refinement.)"""
+        if self._prop:
+            return self._dep
+        c_off = np.frombuffer(self._c_off, dtype=np.int32)
+        owner = np.frombuffer(self._c_data, dtype=np.int32)
+        decided = (_u8(s.applicable) | _u8(s.discarded)).astype(bool)
+        ev = np.repeat(np.arange(len(c_off) - 1, dtype=np.int64), np.diff(c_off))
+        live = np.bincount(ev[~decided[owner]], minlength=2 * self._S).reshape(-1, 2).sum(1) > 0
+        return bytearray(np.repeat(live, 2).astype(np.uint8).tobytes())
 
     def _copy_start(self) -> State:
         s = self._start.copy()
@@ -536,8 +550,11 @@ class NativeEngine:
     def _run(self, facts: Iterable[GLit]) -> tuple[State, list[GLit]]:
         """Start from the baseline (prefix + first wave with the theory's own facts), turn the
         call's facts into facts, then run the worklist.  Cost: O(|facts|) plus propagation."""
-        base, fixed, patches = self._base, self._fixed, self._patches
+        bl = self._baseline
+        base = bl.state
         aid = self._aid
+        if aid is None:
+            aid = self._aid = self._keyspace.aid()
         L = self._L
         status = base.status
         closed = self._closed
@@ -558,30 +575,30 @@ class NativeEngine:
                 new.append(li)
         if general:
             # a fact the lawset's inputs do not declare: start from the general baseline
-            if self._base_all is None:
-                self._base_all = self._general_base()
-            base, fixed, patches = self._base_all
+            if self._baseline_all is None:
+                self._baseline_all = self._general_baseline()
+            bl = self._baseline_all
+            base = bl.state
             status = base.status
             new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
         s = base.copy()
         if not new:
             s.stack = list(base.stack)
         else:
-            self._make_facts(s, new, base, fixed, patches)
-        self._loop(s)
+            self._make_facts(s, new, bl)
+        dep = bl.dep
+        self._loop(s, (), dep)
         if self.semantics.well_founded:
             while True:
                 refute = self._unfounded(s)
                 if not refute:
                     break
-                self._loop(s, refute)
+                self._loop(s, refute, dep)
         return s, unknown
 
-    def _make_facts(self, s: State, new: list[int], base: State, fixed: bytearray,
-                    patches: dict[int, tuple]) -> None:
-        """Correct the baseline's first wave for literals that are facts in this call
-        (``fixed``: the slots decided before the first wave, final in every call; ``patches``:
-        what making a literal a fact changes in ``base``, per literal, built on first use)."""
+    def _make_facts(self, s: State, new: list[int], bl: _Baseline) -> None:
+        """Correct the baseline's first wave for literals that are facts in this call."""
+        base, patches = bl.state, bl.patches
         status = s.status
         plus_shortcut = s.plus_shortcut
         minus_shortcut = s.minus_shortcut
@@ -591,18 +608,22 @@ class NativeEngine:
         # fact" and apply "fact"
         affected: list[int] = []
         events: list[int] = []
-        removed: frozenset[int] = frozenset()
+        removed: set[int] = set()
         for li in new:
             pt = patches.get(li)
             if pt is None:
-                pt = patches[li] = self._patch(base, fixed, li)
-            reset, rem, unguard, reopen, shortcut, X, ev, opps, aff = pt
-            for Y in reset:
-                status[Y] = 0
+                pt = patches[li] = self._patch(bl, li)
+            reset, unguard, reopen, shortcut, X, ev, opps, aff = pt
+            if reset:  # decided by the first wave: undone (and its event dropped)
+                for Y in reset:
+                    status[Y] = 0
+                removed.update(reset)
             for Y in unguard:
                 minus_guard[Y] = 0
-            for Y in reopen:
-                plus_guards_open[Y] += 1
+            if reopen:  # was -Δ: its event dropped, the opponents' +guards reopened
+                for Y in reopen:
+                    plus_guards_open[Y] += 1
+                removed.add(X)
             for Y in shortcut:
                 plus_shortcut[Y] = 1
             status[X] = 1
@@ -611,8 +632,6 @@ class NativeEngine:
             if ev >= 0:
                 events.append(ev)
             affected += aff
-            if rem:
-                removed = removed | rem
         # 3. the baseline's queue without what was undone
         if removed:
             stack = s.stack = [e for e in base.stack if (e >> 1) not in removed]
@@ -623,12 +642,14 @@ class NativeEngine:
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed
         # twice is decided at its first visit or stays undecided at both.
-        dep = self._dep
+        dep = bl.dep
+        proved_by = s.proved_by
         for Y in affected:
             if status[Y]:
                 continue
             if plus_shortcut[Y]:
                 status[Y] = 1
+                proved_by[Y] = -1  # proved by the fact: no rule
                 if dep[2 * Y]:
                     stack.append(2 * Y)
             elif minus_guard[Y]:
@@ -636,27 +657,28 @@ class NativeEngine:
                 if dep[2 * Y + 1]:
                     stack.append(2 * Y + 1)
 
-    def _patch(self, base: State, fixed: bytearray, li: int) -> tuple:
+    def _patch(self, bl: _Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`_make_facts`):
-        the ∂ (∫) slots to re-decide, the baseline events to drop, the guards and shortcuts to
-        set, its Δ slot and event, and the ∂ slots it opposes."""
+        the ∂ (∫) slots the first wave decided, to re-decide; the guards to clear; the
+        opponents' +guards to reopen (when it was -Δ); the shortcuts to set; its Δ slot and
+        event; the ∂ slots it opposes; and every ∂ (∫) slot it affects."""
         L, prop = self._L, self._prop
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self._opp_extra.get(li, ())))
         aff = (X + DF, X + SD, *opps) if prop else (X + DF, *opps)
-        status = base.status
+        status, fixed = bl.state.status, bl.fixed
         reset = tuple(Y for Y in dict.fromkeys(aff) if status[Y] and not fixed[Y])
         was_minus = status[X] == 2  # was -Δ: undo its guard effects
-        rem = frozenset(reset + ((X,) if was_minus else ()))
         unguard = ((X, X + DF, X + SD) if prop else (X, X + DF)) if was_minus else (X,)
         reopen = opps if was_minus else ()
         shortcut = (X, X + DF, X + SD) if prop else (X, X + DF)
-        ev = 2 * X if self._dep[2 * X] else -1
-        return reset, rem, unguard, reopen, shortcut, X, ev, opps, aff
+        ev = 2 * X if bl.dep[2 * X] else -1
+        return reset, unguard, reopen, shortcut, X, ev, opps, aff
 
-    def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None) -> None:
+    def _first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None,
+                         dep: bytearray | None = None) -> None:
         """Decide Δ of every literal (of the literals in the mask ``only``) from ``isfact`` and
-        re-check every ∂ (∫) slot (vectorised)."""
+        re-check every ∂ (∫) slot (vectorised); queue the events ``dep`` keeps."""
         L, prop, nl = self._L, self._prop, self._nl
         status, plus_shortcut, minus_shortcut = _u8(s.status), _u8(s.plus_shortcut), _u8(s.minus_shortcut)
         minus_guard = _u8(s.minus_guard)
@@ -665,7 +687,7 @@ class NativeEngine:
         live_supporters = _i32(s.live_supporters)
         open_attacks = _i32(s.open_attacks)
         plus_guards_open = _i32(s.plus_guards_open)
-        dep = _u8(self._dep)
+        dep = _u8(self._dep if dep is None else dep)
         stack = s.stack
         Dsl = self._dslots
         fact = np.zeros(nl, dtype=bool)
@@ -708,6 +730,7 @@ class NativeEngine:
                                             & (supporter_applicable[c] == 1) & (open_attacks[c] == 0))
             pl = c[ok]
             status[pl] = 1
+            _i32(s.proved_by)[c[plus_shortcut[c] == 1]] = -1  # proved by a fact: no rule
             c = c[~ok]
             mi = c[(minus_guard[c] == 1) & ((minus_shortcut[c] == 1) | (live_supporters[c] == 0)
                                             | (attacker_won[c] == 1))]
@@ -715,8 +738,190 @@ class NativeEngine:
             ev = np.concatenate([2 * pl, 2 * mi + 1])
             stack.extend(ev[dep[ev] == 1].tolist())
 
-    def _loop(self, s: State, refute: list[int] = ()) -> None:  # noqa: C901  (flat for speed)
-        """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded)."""
+    def _loop(self, s: State, refute: list[int] = (), dep: bytearray | None = None) -> None:
+        """Run the worklist to its fixpoint; ``refute``: slots to give ``-`` first (unfounded);
+        ``dep``: the slot events that can still change something (default: every event some
+        body condition mentions)."""
+        if dep is None:
+            dep = self._dep
+        if self._team and not self._prop:
+            self._loop_default(s, refute, dep)
+        else:
+            self._loop_any(s, refute, dep)
+
+    def _loop_default(self, s: State, refute: list[int], dep: bytearray) -> None:  # noqa: C901
+        """:meth:`_loop_any` for the default options (team defeat, ambiguity blocking), with
+        their branches resolved: the same events in the same order, so the same results."""
+        L = self._L
+        EVB = 2 * self._S
+        status = s.status
+        plus_shortcut = s.plus_shortcut
+        minus_shortcut = s.minus_shortcut
+        minus_guard = s.minus_guard
+        supporter_applicable = s.supporter_applicable
+        attacker_won = s.attacker_won
+        live_supporters = s.live_supporters
+        open_attacks = s.open_attacks
+        plus_guards_open = s.plus_guards_open
+        proved_by = s.proved_by
+        unmet, applicable, discarded = s.unmet, s.applicable, s.discarded
+        attack_closed, live_beaters = s.attack_closed, s.live_beaters
+        stack = s.stack
+        push = stack.append
+        c_off, c_data = self._c_off, self._c_data
+        dsup, supslot = self._dsup, self._supslot
+        beat_off, beat_data = self._beat_off, self._beat_data
+        att_off, pX, pS = self._att_off, self._pX, self._pS
+        opp_extra = self._opp_extra
+
+        def derived(X: int, minus: int) -> None:
+            """Effects of a new tag on the slots guarded by it (Δ -> ∂, O -> P)."""
+            ev = 2 * X + minus
+            if dep[ev]:
+                push(ev)
+            lay = X % L
+            if lay == D:
+                li = X // L
+                Y = X + DF
+                if not minus:
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
+                    try_plus(Y)
+                    Z = (li ^ 1) * L + DF
+                    minus_shortcut[Z] = 1
+                    try_minus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        minus_shortcut[Z] = 1
+                        try_minus(Z)
+                else:
+                    minus_guard[Y] = 1
+                    try_minus(Y)
+                    Z = (li ^ 1) * L + DF
+                    plus_guards_open[Z] -= 1
+                    try_plus(Z)
+                    for m in opp_extra.get(li, ()):
+                        Z = m * L + DF
+                        plus_guards_open[Z] -= 1
+                        try_plus(Z)
+            elif lay == OB:
+                Y = X + 1  # ∂P of the same literal
+                if not minus:
+                    plus_shortcut[Y] = 1
+                    if proved_by[Y] < 0:
+                        proved_by[Y] = proved_by[X]
+                    try_plus(Y)
+                else:
+                    minus_guard[Y] = 1
+                    try_minus(Y)
+
+        def try_plus(X: int) -> None:
+            if status[X] == 0 and (plus_shortcut[X] or (
+                    plus_guards_open[X] == 0 and supporter_applicable[X] and open_attacks[X] == 0)):
+                status[X] = 1
+                derived(X, 0)
+
+        def try_minus(X: int) -> None:
+            if status[X] == 0 and minus_guard[X] and (
+                    minus_shortcut[X] or live_supporters[X] == 0 or attacker_won[X]):
+                status[X] = 2
+                derived(X, 1)
+
+        for X in refute:
+            if status[X] == 0:
+                status[X] = 2
+                derived(X, 1)
+
+        pop = stack.pop
+        while stack:
+            ev = pop()
+            if ev < EVB:
+                # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
+                a, b = c_off[ev], c_off[ev + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        unmet[i] -= 1
+                        if unmet[i] == 0 and not discarded[i]:
+                            applicable[i] = 1
+                            push(EVB + 4 * i)
+                e2 = ev ^ 1
+                a, b = c_off[e2], c_off[e2 + 1]
+                if a != b:
+                    for i in c_data[a:b]:
+                        if not discarded[i] and not applicable[i]:
+                            discarded[i] = 1
+                            push(EVB + 4 * i + 1)
+                continue
+            k = ev - EVB
+            i = k >> 2
+            if not k & 1:  # applicable
+                X = dsup[i]
+                if X >= 0:
+                    if status[X] == 0:
+                        status[X] = 1
+                        proved_by[X] = i
+                        derived(X, 0)
+                    continue
+                X = supslot[i]
+                if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
+                    if not supporter_applicable[X]:
+                        supporter_applicable[X] = 1
+                        proved_by[X] = i
+                    if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
+                        status[X] = 1
+                        derived(X, 0)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:  # close(p), inlined
+                        Y = pX[p]
+                        if not status[Y] and not attack_closed[p]:
+                            attack_closed[p] = 1
+                            open_attacks[Y] -= 1
+                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                                status[Y] = 1
+                                derived(Y, 0)
+                for p in range(att_off[i], att_off[i + 1]):
+                    Y = pX[p]
+                    if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
+                        attacker_won[Y] = 1  # attacker_wins(p), inlined
+                        try_minus(Y)
+            else:  # discarded
+                X = dsup[i]
+                if X >= 0:
+                    live_supporters[X] -= 1
+                    try_minus(X)
+                    continue
+                X = supslot[i]
+                if X >= 0 and not status[X]:  # try_minus(X), inlined
+                    live_supporters[X] -= 1
+                    if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
+                                           or attacker_won[X]):
+                        status[X] = 2
+                        derived(X, 1)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:
+                        Y = pX[p]
+                        if status[Y]:
+                            continue
+                        live_beaters[p] -= 1
+                        if live_beaters[p] == 0 and applicable[pS[p]] and not attacker_won[Y]:
+                            attacker_won[Y] = 1  # attacker_wins(p), inlined
+                            try_minus(Y)
+                for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                    Y = pX[p]
+                    if not status[Y] and not attack_closed[p]:
+                        attack_closed[p] = 1
+                        open_attacks[Y] -= 1
+                        if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                            status[Y] = 1
+                            derived(Y, 0)
+
+    def _loop_any(self, s: State, refute: list[int], dep: bytearray) -> None:  # noqa: C901
+        """Run the worklist to its fixpoint under any options (see :meth:`_loop`)."""
         L, prop, team = self._L, self._prop, self._team
         EVB = 2 * self._S
         status = s.status
@@ -737,7 +942,6 @@ class NativeEngine:
         open_support_attacks = s.open_support_attacks
         support_defeated = s.support_defeated
         stack = s.stack
-        dep = self._dep
         c_off, c_data = self._c_off, self._c_data
         s_off = self._s_off if prop else c_off
         s_data = self._s_data if prop else c_data
@@ -1102,6 +1306,19 @@ class NativeEngine:
                            LazyRules(result), explain)
 
 
+class _Baseline:
+    """Where every call starts: the state (prefix + first wave, not yet propagated), the
+    slots decided before the first wave (final in every call), the slot events that matter
+    from there on, and what making a literal a fact changes (per literal, built on first use,
+    see :meth:`NativeEngine._patch`)."""
+
+    __slots__ = ("state", "fixed", "dep", "patches")
+
+    def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
+        self.state, self.fixed, self.dep = state, fixed, dep
+        self.patches: dict[int, tuple] = {}
+
+
 class _Keys:
     """How one build of the engine names its slots: atoms, layers, rule labels (read by the
     results of every call on that build; an ``amend`` makes a new one, so older results stay
@@ -1175,6 +1392,17 @@ class _LazyMapping(Mapping):
 
     def __iter__(self) -> Iterator[Any]:
         return iter(self.materialise())
+
+    # whole-mapping views straight from the dict: Mapping's own would look every key up again
+    # (a parse per key: 2 M lookups in a paper-scale reproduction's analysis)
+    def items(self) -> Any:
+        return self.materialise().items()
+
+    def keys(self) -> Any:
+        return self.materialise().keys()
+
+    def values(self) -> Any:
+        return self.materialise().values()
 
     def __len__(self) -> int:
         return len(self.materialise())
