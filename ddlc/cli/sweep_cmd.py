@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+import sys
 from pathlib import Path
 
 import typer
@@ -154,7 +156,7 @@ def _print_units(sp, out: Path) -> None:
 def run_with_bar(sp, out: Path, ex, console: Console | None = None):
     """Run a sweep with one rich progress bar over all its episodes; prints a summary line.
     Ctrl-C (or SIGTERM) stops it at once, keeps every logged episode and exits 130."""
-    from ddlc.sweep import run_sweep
+    from ddlc.sweep import LocalExecutor, run_sweep
 
     con = console or Console(stderr=True, highlight=False)
     done = [0]
@@ -163,6 +165,12 @@ def run_with_bar(sp, out: Path, ex, console: Console | None = None):
     except KeyboardInterrupt:
         con.print(f"interrupted: {done[0]} episode(s) written this sitting; the logs in {out}/ are "
                   "intact; rerun the same command to resume", markup=False, soft_wrap=True)
+        if isinstance(ex, LocalExecutor) and not os.environ.get("DDLC_NO_HARD_EXIT"):
+            # the logs are closed (run_sweep's finally); leave now rather than let the
+            # interpreter's exit hooks join the terminated pool's manager thread
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(130)
         raise typer.Exit(130) from None
 
 
