@@ -16,6 +16,7 @@ from pathlib import Path
 
 import pytest
 from episode_builders import episode, step
+from procs import alive, children
 
 from ddlc.episodes import EpisodeWriter, ReadStats, read_episodes
 from ddlc.errors import DdlcError
@@ -232,27 +233,6 @@ def test_collect_names_a_hostile_world(tmp_path: Path) -> None:
 mujoco = pytest.importorskip("mujoco")
 
 
-def _children(pid: int) -> set[int]:
-    out = set()
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                fields = (d / "stat").read_text().rsplit(")", 1)[1].split()
-            except OSError:
-                continue
-            if int(fields[1]) == pid:
-                out.add(int(d.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"  # a zombie has ended; it only waits to be reaped
-
-
 @pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
 def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
     out = tmp_path / "ds"
@@ -265,7 +245,7 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
             assert main.poll() is None, main.stderr.read().decode()
             assert time.monotonic() < deadline, "no episode written in 180 s"
             time.sleep(0.2)
-        kids = _children(main.pid)
+        kids = children(main.pid)
         assert len(kids) >= 2, kids
         main.send_signal(signal.SIGKILL)
         main.wait()
@@ -275,10 +255,10 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
             main.wait()
         main.stderr.close()
     time.sleep(5)
-    alive = [k for k in kids if _alive(k)]
-    for k in alive:  # do not leave them running if the test fails
+    left = [k for k in kids if alive(k)]
+    for k in left:  # do not leave them running if the test fails
         os.kill(k, signal.SIGKILL)
-    assert not alive, f"{len(alive)} of {len(kids)} children outlived the killed collector"
+    assert not left, f"{len(left)} of {len(kids)} children outlived the killed collector"
     # Nothing writes any more, and a rerun takes the lock and resumes.
     from ddlc.sim.collect import CollectConfig, collect
 

@@ -12,6 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
+from procs import alive, children
 
 from ddlc.errors import DdlcError
 from ddlc.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
@@ -207,29 +208,6 @@ def test_a_stopped_sweep_has_balanced_arms(tmp_path):
         assert [e.rsplit("-v", 1)[1] for e in u.episodes] == ["000", "000", "001", "001", "002", "002"]
 
 
-def _children(pid: int) -> list[int]:
-    """PIDs of the pool workers (spawned children) of ``pid``, from /proc."""
-    out = []
-    for d in Path("/proc").iterdir():
-        if d.name.isdigit():
-            try:
-                stat = (d / "stat").read_text()
-                cmd = (d / "cmdline").read_bytes()
-            except OSError:
-                continue
-            if int(stat.rsplit(")", 1)[1].split()[1]) == pid and b"spawn_main" in cmd:
-                out.append(int(d.name))
-    return out
-
-
-def _alive(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except OSError:
-        return False
-    return state != "Z"
-
-
 #: A fast unit and long episodes (the physics oracle with a big tree; the arms interleave) that
 #: are in flight when the signal comes: a sweep that waited for its batches would take many
 #: seconds to stop.
@@ -271,7 +249,7 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
                 break  # the arms interleave: two oracle batches now hold both workers
             time.sleep(0.05)
         time.sleep(1.0)  # the oracle's episodes are now running
-        workers = _children(proc.pid)
+        workers = children(proc.pid, b"spawn_main")
         t0 = time.time()
         proc.send_signal(sig)
         _, err = proc.communicate(timeout=60)
@@ -285,9 +263,9 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
     assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the batches in flight"
     assert workers
     deadline = time.time() + 5
-    while [w for w in workers if _alive(w)] and time.time() < deadline:
+    while [w for w in workers if alive(w)] and time.time() < deadline:
         time.sleep(0.05)
-    assert not [w for w in workers if _alive(w)], "workers outlived the sweep"
+    assert not [w for w in workers if alive(w)], "workers outlived the sweep"
     logs = _logs(out)  # every line parses
     assert len(logs["social-baseline.jsonl"]) >= 2
     sp = load_spec(spec)
