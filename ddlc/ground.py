@@ -127,6 +127,17 @@ def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagno
 _KIND = {k.value: k for k in Kind}
 
 
+def _ground_text(atom: ast.Atom) -> str | None:
+    """The text of an atom without variables (``in_cell(4)``), or None if it has one."""
+    args = atom.args
+    if not args:
+        return atom.pred
+    for a in args:
+        if a.__class__ is ast.Var:
+            return None
+    return _atom_text(atom.pred, [a.value for a in args])
+
+
 def _atom_text(pred: str, args: Iterable[object]) -> str:
     a = list(args)
     return pred if not a else f"{pred}({','.join(str(x) for x in a)})"
@@ -273,20 +284,13 @@ class Grounder:
         if len(head) != 1 or (mode is not None and kind != "defeasible"
                               and (kind == "strict" or mode == "P")):
             return None
-        Var = ast.Var  # noqa: N806
         plain = self._plain
         body = []
         for b in r.body:
             lit = b.literal
-            atom = lit.atom
-            args = atom.args
-            if args:
-                for a in args:
-                    if a.__class__ is Var:
-                        return None
-                text = _atom_text(atom.pred, [a.value for a in args])
-            else:
-                text = atom.pred
+            text = _ground_text(lit.atom)
+            if text is None:
+                return None
             modal = b.modal
             if modal is None:
                 g = plain[lit.negated].get(text)
@@ -296,19 +300,13 @@ class Grounder:
             else:
                 body.append(GBody(self._glit(text, lit.negated), modal, b.modal_negated))
         h = head[0]
-        atom = h.atom
-        args = atom.args
-        if args:
-            for a in args:
-                if a.__class__ is Var:
-                    return None
-            text = _atom_text(atom.pred, [a.value for a in args])
-        else:
-            text = atom.pred
+        text = _ground_text(h.atom)
+        if text is None:
+            return None
         if self.decls.by_name:
             for b in r.body:
                 self._check_atom(b.literal.atom)
-            self._check_atom(atom)
+            self._check_atom(h.atom)
         neg = h.negated
         if mode == "F":
             mode, neg = "O", not neg
