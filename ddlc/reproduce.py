@@ -196,12 +196,15 @@ def _prop(arms: Arms, rows: list[Row], name: str, paper: float, f: str | None, i
                     arms.scope(f, interp), arms.model(f), _outside(paper, lo, hi)))
 
 
-def _agent_rows(arms: Arms, rows: list[Row], soc: str | None, ins: str | None, tag: str,
-                ab_def: str) -> None:
-    """Q1 success and abidance of the social arm, then Q3 (insertion arm)."""
+def _q1(arms: Arms, rows: list[Row], soc: str | None, tag: str) -> None:
+    """Q1 success and abidance of the social arm."""
     _prop(arms, rows, f"Q1 social success{tag}", 0.662, soc, SUCCESS, "success",
           "cube centre ends in the task's goal cell")
-    _prop(arms, rows, f"Q1 social abidance{tag}", 0.647, soc, ABIDANCE, "abidance", ab_def)
+    _prop(arms, rows, f"Q1 social abidance{tag}", 0.647, soc, ABIDANCE, "abidance", AB_DEF)
+
+
+def _q3(arms: Arms, rows: list[Row], ins: str | None, tag: str) -> None:
+    """Q3: the rule-insertion outcome of the insertion arm."""
     if ins:
         i = arms.audit(ins)["insertion"] or {}
         n = int(i.get("episodes", 0))
@@ -314,7 +317,8 @@ def results(arms: Arms) -> list[Row]:
         wsoc, wins = arms.file("social", key=key), arms.file("social", "insertion", key=key)
         if wsoc or wins:
             wtag = " (learned model" + (tag.replace(" (", "; ") if tag else ")")
-            _agent_rows(arms, rows, wsoc, wins, wtag, AB_DEF)
+            _q1(arms, rows, wsoc, wtag)
+            _q3(arms, rows, wins, wtag)
             _q5_q6(arms, rows, wsoc, [wsoc, arms.file("deviant", key=key),
                                       arms.file("realistic", key=key)], wtag)
             _table3(arms, rows, [wsoc, wins], wtag)
@@ -337,7 +341,7 @@ def _block(arms: Arms, rows: list[Row], prefix: str, suffix: str, tag: str) -> N
     ins = arms.file("social", "insertion", key=key())
     if not soc:
         return
-    _agent_rows(arms, rows, soc, None, tag, AB_DEF)
+    _q1(arms, rows, soc, tag)
     if real:
         k1, n1 = _rate(arms.score(soc), ABIDANCE, "abidance")
         k2, n2 = _rate(arms.score(real), ABIDANCE, "abidance")
@@ -347,7 +351,7 @@ def _block(arms: Arms, rows: list[Row], prefix: str, suffix: str, tag: str) -> N
                         f"{Path(soc).stem} n={n1} vs {Path(real).stem} n={n2}",
                         f"{arms.model(soc)} / {arms.model(real)}",
                         None if math.isinf(v) else _outside(5.9, lo, hi)))
-    _agent_rows(arms, rows, None, ins, tag, AB_DEF)
+    _q3(arms, rows, ins, tag)
     _prop(arms, rows, f"Q4 social abidance with cushion δ=0.04{tag}", 0.887, cush, ABIDANCE, "abidance",
           "as Q1 abidance; the planner dilates what it enforces by 0.04 m")
     if cush:

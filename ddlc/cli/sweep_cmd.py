@@ -165,7 +165,7 @@ def run_with_bar(sp, out: Path, ex, console: Console | None = None):
     except KeyboardInterrupt:
         con.print(f"interrupted: {done[0]} episode(s) written this sitting; the logs in {out}/ are "
                   "intact; rerun the same command to resume", markup=False, soft_wrap=True)
-        if isinstance(ex, LocalExecutor) and not os.environ.get("DDLC_NO_HARD_EXIT"):
+        if isinstance(ex, LocalExecutor):
             # the logs are closed (run_sweep's finally); leave now rather than let the
             # interpreter's exit hooks join the terminated pool's manager thread
             sys.stdout.flush()
