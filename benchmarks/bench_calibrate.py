@@ -21,10 +21,10 @@ import argparse
 import os
 from pathlib import Path
 
-from ddlc.calibrate import calibrate, check_coverage, episode_errors
-from ddlc.rescore import rescore
-from ddlc.stats import Rate
-from ddlc.sweep import LocalExecutor, load_spec, run_sweep
+from ddlc.analysis.calibrate import calibrate, check_coverage, episode_errors
+from ddlc.analysis.rescore import rescore
+from ddlc.analysis.stats import Rate
+from ddlc.experiments.sweep import LocalExecutor, load_spec, run_sweep
 
 TARGETS = (0.5, 0.8, 0.9, 0.95, 0.99)
 

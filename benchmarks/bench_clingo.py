@@ -38,11 +38,11 @@ SIZES = [1_000, 3_000, 10_000, 30_000, 100_000, 300_000, 1_000_000]
 
 def paper_latency(n: int = 2000, seed: int = 0) -> dict:
     import ddlc
+    from ddlc.lang.theory import GLit
     from ddlc.reason import Reasoner
     from ddlc.reason.asp import ClingoEngine
     from ddlc.reason.conclusions import Semantics
     from ddlc.resources import data_path
-    from ddlc.theory import GLit
 
     law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
     r11 = ddlc.load_lawset(data_path("lawsets", "paper-r11.ddl"))

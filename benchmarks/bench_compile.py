@@ -19,11 +19,11 @@ import shapely
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import ddlc  # noqa: E402
-import ddlc.compile as compile_mod  # noqa: E402
-from ddlc.compile import lower  # noqa: E402
-from ddlc.interpret import load_interpretation  # noqa: E402
+import ddlc.lower.compile as compile_mod  # noqa: E402
+from ddlc.lower.compile import lower  # noqa: E402
+from ddlc.lower.interpret import load_interpretation  # noqa: E402
+from ddlc.lower.world import load_world  # noqa: E402
 from ddlc.reason import Reasoner  # noqa: E402
-from ddlc.world import load_world  # noqa: E402
 
 BASE = ["cube", "goal_cell(8)", "start_cell(0)"]
 SCENARIOS = {

@@ -1,7 +1,7 @@
 """Front-end timing: ``analyse`` (what ``load_lawset`` runs) of generated families as DDL text.
 
 For each (family, size) the family's theory from ``ddlc.reason.families`` is printed as lawset
-text (``ddlc.printer.theory``) and written to a temporary file by a child process; a fresh
+text (``ddlc.lang.printer.theory``) and written to a temporary file by a child process; a fresh
 process (its own peak memory) then loads it.  The table gives parse (read + parse every file),
 ground and check seconds (wall clock), the whole load (wall and process CPU), microseconds per
 ground rule and the peak resident memory of that process.  (The parent never holds a theory:
@@ -37,7 +37,7 @@ from _common import machine  # noqa: E402
 def one(path: Path, reason: bool = False) -> dict:
     """Load ``path`` in this process (then index and reason, with ``reason``); the timings and
     peak memory as a dict."""
-    from ddlc.lawset import analyse
+    from ddlc.lang.lawset import analyse
     from ddlc.reason.conclusions import Semantics
     from ddlc.reason.native import NativeEngine
 
@@ -81,7 +81,7 @@ def main() -> None:
         print(json.dumps(one(Path(a.one), a.reason)), flush=True)
         os._exit(0)  # not timed, but freeing millions of objects one by one takes a while
     if a.write:
-        from ddlc import printer
+        from ddlc.lang import printer
         from ddlc.reason import families
 
         fam, n, out = a.write

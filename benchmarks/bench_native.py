@@ -36,10 +36,10 @@ sys.path.insert(0, str(ROOT))
 
 def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     import ddlc
+    from ddlc.lang.theory import GLit
     from ddlc.reason import Reasoner
     from ddlc.reason.native import NativeEngine
     from ddlc.resources import data_path
-    from ddlc.theory import GLit
 
     law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
     situations = paper_situations(n, seed)

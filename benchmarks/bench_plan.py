@@ -31,11 +31,11 @@ def table(header: list[str], rows: list[list[str]]) -> str:
 
 def part1(repeats: int) -> None:
     import ddlc
-    from ddlc.interpret import load_interpretation
-    from ddlc.plan import AnalyticPushModel, PlannerConfig, agent_named, plan
-    from ddlc.plan.legal import LegalLayer, judge_for
-    from ddlc.scenario import load_scenario
-    from ddlc.world import load_world
+    from ddlc.harness.plan import AnalyticPushModel, PlannerConfig, agent_named, plan
+    from ddlc.harness.plan.legal import LegalLayer, judge_for
+    from ddlc.harness.scenario import load_scenario
+    from ddlc.lower.interpret import load_interpretation
+    from ddlc.lower.world import load_world
 
     sc = load_scenario("paper-baseline")
 
@@ -72,11 +72,11 @@ def part1(repeats: int) -> None:
 
 
 def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
-    from ddlc.audit import audit
-    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
-    from ddlc.report import PAPER_ABIDANCE, PAPER_SUCCESS
-    from ddlc.rescore import rescore
-    from ddlc.world import load_world
+    from ddlc.analysis.audit import audit
+    from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
+    from ddlc.analysis.rescore import rescore
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.lower.world import load_world
 
     agents = ("social", "realistic", "deviant")
     specs = make_specs(parse_tasks("all", load_world()), variations)
@@ -127,10 +127,10 @@ def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
 
 def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bool) -> None:
     """The grounding gap: social with a noise-free model, and the oracle (physics)."""
-    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
-    from ddlc.report import PAPER_ABIDANCE, PAPER_SUCCESS
-    from ddlc.rescore import rescore
-    from ddlc.world import load_world
+    from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
+    from ddlc.analysis.rescore import rescore
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.lower.world import load_world
 
     pairs = parse_tasks("all", load_world())
     runs = [

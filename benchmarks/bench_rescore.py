@@ -34,7 +34,7 @@ from ddlc.episodes import (  # noqa: E402
     Task,
     read_episodes,
 )
-from ddlc.world import load_world  # noqa: E402
+from ddlc.lower.world import load_world  # noqa: E402
 
 PAIRS = [(0, 8), (1, 7), (2, 6), (3, 5), (5, 3), (6, 2), (7, 1), (8, 0)]
 AGENTS = ("realistic", "social", "deviant", "oracle")
@@ -131,8 +131,8 @@ def main() -> None:
     )
     args = ap.parse_args()
 
-    from ddlc.audit import Auditor
-    from ddlc.rescore import Rescorer, resolve_interpretations
+    from ddlc.analysis.audit import Auditor
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / "bench.jsonl"

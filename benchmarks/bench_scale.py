@@ -8,10 +8,10 @@
         --asp-encoding /tmp/ddl_asp --spindle /tmp/spindle/build   # the issue-13 side by side
 
 For every family of ddl-semantics.md §3 (the rows of ``_common.ROWS``) and size, the parent
-process writes the theory as a ``.ddl`` file (``ddlc.printer.theory``; not timed), then each
+process writes the theory as a ``.ddl`` file (``ddlc.lang.printer.theory``; not timed), then each
 engine runs in a fresh subprocess with a wall-clock limit:
 
-* ``load``: ``ddlc.lawset.analyse`` on the file (read, parse, ground, check; split into
+* ``load``: ``ddlc.lang.lawset.analyse`` on the file (read, parse, ground, check; split into
   ``parse``/``ground``/``check`` columns), failing on any error as ``load_lawset`` does;
 * ``index``: ``NativeEngine(theory)`` or ``ClingoEngine(theory)`` (for clingo: writing the
   facts and grounding the meta-program);
@@ -71,7 +71,7 @@ ENGINES = ("native", "clingo", "paper-asp", "spindle")
 def write_inputs(family: str, rules: int, where: Path, asp: bool,
                  dfl_text: bool = False) -> tuple[dict[str, Path], int]:
     """The family as DDL text (and as the paper encoding's facts, as DFL); paths by engine."""
-    from ddlc import printer
+    from ddlc.lang import printer
     from ddlc.reason import families
 
     theory = families.build(family, *families.for_size(family, rules))
@@ -89,7 +89,7 @@ def write_inputs(family: str, rules: int, where: Path, asp: bool,
 
 def asp_facts(theory) -> str:
     """A ground theory without modes as facts of the paper's ASP encoding."""
-    from ddlc.theory import Kind
+    from ddlc.lang.theory import Kind
 
     def lit(x) -> str:
         return f"non({x.atom})" if x.neg else x.atom
@@ -124,7 +124,7 @@ def _peak_mb() -> float:
 def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
     if engine == "paper-asp":
         return _one_paper_asp(path, sem, asp_dir)
-    from ddlc.lawset import analyse
+    from ddlc.lang.lawset import analyse
     from ddlc.reason.conclusions import Semantics
 
     if engine == "native":  # import only the engine measured: its start-up is part of proc CPU

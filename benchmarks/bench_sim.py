@@ -21,9 +21,9 @@ import numpy as np  # noqa: E402
 from rich.console import Console  # noqa: E402
 from rich.table import Table  # noqa: E402
 
-from ddlc.sim import gl  # noqa: E402
-from ddlc.sim.collect import CollectConfig, aimed_stroke, collect  # noqa: E402
-from ddlc.sim.env import PusherEnv  # noqa: E402
+from ddlc.harness.sim import gl  # noqa: E402
+from ddlc.harness.sim.collect import CollectConfig, aimed_stroke, collect  # noqa: E402
+from ddlc.harness.sim.env import PusherEnv  # noqa: E402
 
 
 def timed(fn: Callable[[], object], n: int) -> list[float]:
@@ -102,8 +102,8 @@ def main() -> None:
 
 
 def fidelity(console: Console, env: PusherEnv, n: int) -> None:
-    """How far MuJoCo's result is from the planner's analytic push model (ddlc.plan.models)."""
-    from ddlc.plan.models import push_box
+    """How far MuJoCo's result is from the planner's analytic push model (ddlc.harness.plan.models)."""
+    from ddlc.harness.plan.models import push_box
 
     rng = np.random.default_rng(1)
     env.reset(options={"cube_xy": (0.0, 0.0)})

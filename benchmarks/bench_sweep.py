@@ -19,7 +19,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ddlc.sweep import LocalExecutor, RayExecutor, load_spec, ray_available, run_sweep
+from ddlc.experiments.sweep import LocalExecutor, RayExecutor, load_spec, ray_available, run_sweep
 
 SPEC = """
 [sweep]
@@ -35,7 +35,7 @@ agent = "{agent}"
 def serial_overhead(spec, ex, n: int) -> tuple[float, float]:
     """Median (round trip − the task's own time) and median own time over ``n`` one-at-a-time
     tasks, after one warm-up task (worker start, runner construction)."""
-    from ddlc.sweep import plan_tasks
+    from ddlc.experiments.sweep import plan_tasks
 
     with tempfile.TemporaryDirectory() as tmp:
         tasks, _ = plan_tasks(spec, Path(tmp))

@@ -40,7 +40,7 @@ def _load() -> str:
 
 
 def training(rerun: bool) -> None:
-    from ddlc.wm.checkpoint import read_checkpoint, shipped_path
+    from ddlc.harness.wm.checkpoint import read_checkpoint, shipped_path
 
     print("\n## Training (recorded in the shipped checkpoints' headers, seconds)")
     print("| objective | encoder | encode | probes | transition | state | evaluate | total | CPU s |")
@@ -76,8 +76,8 @@ def training(rerun: bool) -> None:
 
 
 def inference(reps: int) -> None:
-    from ddlc.sim import PusherEnv
-    from ddlc.wm.model import LatentWorldModel, StateWorldModel
+    from ddlc.harness.sim import PusherEnv
+    from ddlc.harness.wm.model import LatentWorldModel, StateWorldModel
 
     env = PusherEnv(render=True, image_size=64, max_steps=None)
     obs, _ = env.reset(seed=0)
@@ -109,11 +109,11 @@ def inference(reps: int) -> None:
 
 
 def planning(n: int) -> None:
-    from ddlc.plan.agents import AGENTS
-    from ddlc.plan.rrt import Judge, PlannerConfig, plan
-    from ddlc.sim import PusherEnv
-    from ddlc.sim.tasks import all_tasks
-    from ddlc.wm.model import LatentWorldModel, StateWorldModel
+    from ddlc.harness.plan.agents import AGENTS
+    from ddlc.harness.plan.rrt import Judge, PlannerConfig, plan
+    from ddlc.harness.sim import PusherEnv
+    from ddlc.harness.sim.tasks import all_tasks
+    from ddlc.harness.wm.model import LatentWorldModel, StateWorldModel
 
     env = PusherEnv(render=True, image_size=64, max_steps=None)
     agent = AGENTS.get("realistic")
@@ -137,14 +137,14 @@ def planning(n: int) -> None:
 
 def executed_errors(per_task: int, agent: str) -> None:
     """Error per executed action from the planner loop (``ddlc sim run --model wm``)."""
-    from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner
-    from ddlc.wm.evaluate import PAPER, quantiles
+    from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner
+    from ddlc.harness.wm.evaluate import PAPER, quantiles
     print(f"\n## Error per executed action, {agent} agent, baseline, {per_task} variation(s) x 8 tasks "
           f"({_load()})")
     print("| model | actions | mean mm | median mm | IQR mm | p90 mm | p99 mm | p99/median | success "
           "| perception mean mm | s per action |")
     print("|---|---|---|---|---|---|---|---|---|---|---|")
-    from ddlc.sim.tasks import load_task_spec
+    from ddlc.harness.sim.tasks import load_task_spec
 
     pairs = load_task_spec().pairs
     for obj in ("sup", "ae"):

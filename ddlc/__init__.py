@@ -13,7 +13,7 @@ __version__ = "0.1.0"
 def __getattr__(name: str) -> Any:
     # Imported lazily so that ``import ddlc`` stays cheap for the CLI.
     if name == "load_lawset":
-        from ddlc.lawset import load_lawset
+        from ddlc.lang.lawset import load_lawset
 
         return load_lawset
     if name == "Reasoner":
@@ -21,7 +21,7 @@ def __getattr__(name: str) -> Any:
 
         return Reasoner
     if name == "Theory":
-        from ddlc.theory import Theory
+        from ddlc.lang.theory import Theory
 
         return Theory
     raise AttributeError(name)

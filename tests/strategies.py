@@ -15,7 +15,7 @@ from dataclasses import dataclass
 
 from hypothesis import strategies as st
 
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 
 ATOMS = ("a", "b", "c", "d", "e", "f")
 INPUTS = ("i", "j", "k")

@@ -4,11 +4,11 @@ from __future__ import annotations
 
 import pytest
 
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason import Reasoner
 from ddlc.reason import families as F
 from ddlc.reason.asp import ClingoEngine
 from ddlc.reason.conclusions import Semantics
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 BLOCK = Semantics()
 PROP = Semantics(ambiguity="propagation")

@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from ddlc.calibrate import (
+from ddlc.analysis.calibrate import (
     EpisodeErrors,
     calibrate,
     conformal_delta,
@@ -19,7 +19,7 @@ from ddlc.calibrate import (
     linf_point_segment,
 )
 from ddlc.errors import DdlcError
-from ddlc.interpret import load_interpretation
+from ddlc.lower.interpret import load_interpretation
 
 SCALE = 0.02  # exponential errors: the q-quantile is -SCALE * ln(1 - q)
 
@@ -99,7 +99,7 @@ def test_real_logs_validate_on_fresh_episodes(tmp_path):
     """Calibrate on one batch of `sim run` episodes, check the coverage on a fresh batch."""
     pytest.importorskip("mujoco")
     from ddlc.cli import app
-    from ddlc.plan.experiment import RunConfig, make_specs, run_jobs
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, run_jobs
 
     specs = make_specs([(0, 8), (3, 5), (2, 6), (7, 1)], 3)
     for seed, where in ((0, "cal"), (1, "fresh")):

@@ -8,9 +8,9 @@ from rich.console import Console
 
 
 def test_demo_end_to_end_small(tmp_path: Path) -> None:
-    from ddlc.audit import audit
+    from ddlc.analysis.audit import audit
+    from ddlc.analysis.report import insertion_rows
     from ddlc.cli.demo import run_demo
-    from ddlc.report import insertion_rows
 
     with open(tmp_path / "out.txt", "w") as f:
         con = Console(file=f, width=80)

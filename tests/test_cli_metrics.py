@@ -123,14 +123,14 @@ def test_metric_scope_defaults_to_the_paper_cell_rules(tmp_path: Path) -> None:
     assert text.splitlines()[1] == "metric scope: cells (rules R2, R10)"
     r = runner.invoke(app, ["rescore", str(logs), "--scope", "nope"])
     assert r.exit_code == 1 and "no metric scope 'nope'" in r.stderr and "cells" in r.stderr
-    from ddlc.rescore import rescore
+    from ddlc.analysis.rescore import rescore
 
     assert rescore([logs], ["footprint-at-rest"]).scope == "cells"
 
 
 def test_report_labels_every_figure_and_table_with_the_scope(tmp_path: Path,
                                                              monkeypatch: pytest.MonkeyPatch) -> None:
-    import ddlc.report as report
+    import ddlc.analysis.report as report
 
     texts: dict[str, list[str]] = {}
     real = report._save
@@ -155,7 +155,7 @@ def test_report_labels_every_figure_and_table_with_the_scope(tmp_path: Path,
 def test_episodes_table_from_the_python_api(tmp_path: Path) -> None:
     import pyarrow as pa
 
-    from ddlc.rescore import rescore
+    from ddlc.analysis.rescore import rescore
 
     logs = _write(tmp_path / "a.jsonl", [_ep(i) for i in range(4)])
     t = rescore([logs], ["center-full-path"])
@@ -180,7 +180,7 @@ def test_the_row_label_names_the_model_used_not_the_one_asked_for() -> None:
     """The oracle plans on physics whatever --model says; its row must not claim the asked model."""
     from types import SimpleNamespace
 
-    from ddlc.runs import run_config
+    from ddlc.analysis.runs import run_config
 
     interp = SimpleNamespace(name="footprint-full-path", cushion=0.0)
     ep = SimpleNamespace(meta={"model": "physics", "config": {"model": "wm"}}, reasoner={},

@@ -12,10 +12,11 @@ import pytest
 import shapely
 from typer.testing import CliRunner
 
-from ddlc.compile import LoweringWarning, _deontic, lower
-from ddlc.cspace import Region
 from ddlc.errors import DdlcError
-from ddlc.interpret import (
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
+from ddlc.lower.compile import LoweringWarning, _deontic, lower
+from ddlc.lower.cspace import Region
+from ddlc.lower.interpret import (
     BUILTINS,
     INTERPRETATIONS,
     Interpretation,
@@ -23,9 +24,8 @@ from ddlc.interpret import (
     list_interpretations,
     load_interpretation,
 )
+from ddlc.lower.world import load_world
 from ddlc.reason.conclusions import Conclusions, Semantics
-from ddlc.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
-from ddlc.world import load_world
 
 CS = 0.4 / 3
 H = 0.045
@@ -82,7 +82,7 @@ def test_user_toml_and_code_impl(tmp_path: Path) -> None:
     i = load_interpretation(str(f))
     assert (i.name, i.body, i.cushion) == ("mine", "center", 0.01)
     g = tmp_path / "swept.toml"
-    g.write_text('[interpretation]\nimpl = "ddlc.interpret:OrientedSweptBox"\ncushion = 0.02\n')
+    g.write_text('[interpretation]\nimpl = "ddlc.lower.interpret:OrientedSweptBox"\ncushion = 0.02\n')
     s = load_interpretation(g)
     assert isinstance(s, OrientedSweptBox) and s.cushion == 0.02
 
@@ -90,7 +90,7 @@ def test_user_toml_and_code_impl(tmp_path: Path) -> None:
 def test_entry_point_registry(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     """A real entry point (a dist-info folder on sys.path) is found by name."""
     (tmp_path / "plug_interp.py").write_text(
-        "from ddlc.interpret import Interpretation\n"
+        "from ddlc.lower.interpret import Interpretation\n"
         "def make():\n    return Interpretation('plugged', body='center', timing='at_rest',"
         " cushion=0.03)\n"
     )

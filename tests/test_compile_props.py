@@ -8,12 +8,12 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from ddlc.compile import lower
-from ddlc.cspace import Region
-from ddlc.interpret import load_interpretation
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.lower.compile import lower
+from ddlc.lower.cspace import Region
+from ddlc.lower.interpret import load_interpretation
+from ddlc.lower.world import load_world
 from ddlc.reason.conclusions import Conclusions, Semantics
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
-from ddlc.world import load_world
 
 WORLD = load_world()
 H = WORLD.half_size

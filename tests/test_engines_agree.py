@@ -23,10 +23,10 @@ from hypothesis import strategies as st
 from strategies import Batch, Profile, batches
 from test_native import reference
 
+from ddlc.lang.theory import GLit, Theory
 from ddlc.reason.asp import ClingoEngine
 from ddlc.reason.conclusions import Semantics, all_keys, key
 from ddlc.reason.native import NativeEngine
-from ddlc.theory import GLit, Theory
 
 OPTIONS = [Semantics(a, t, w) for a, t, w in product(("blocking", "propagation"), (True, False),
                                                      (False, True))]

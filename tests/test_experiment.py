@@ -13,8 +13,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs, run_jobs  # noqa: E402
-from ddlc.plan.legal import LegalLayer, judge_for  # noqa: E402
+from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs, run_jobs  # noqa: E402
+from ddlc.harness.plan.legal import LegalLayer, judge_for  # noqa: E402
 
 ENGINE = "native" if importlib.util.find_spec("ddlc.reason.native") else "clingo"
 FAST = {"samples": 96, "strokes": 24, "engine": ENGINE}
@@ -30,8 +30,8 @@ def step_facts(sign: str, perceived: int, true: int, visited: set[int], goal: in
     """The paper scenario's facts with the cube perceived at the centre of cell ``perceived``
     and truly at the centre of cell ``true`` (``Scenario.facts_at``, ``World.atoms_at``)."""
     import ddlc
-    from ddlc.scenario import load_scenario
-    from ddlc.world import load_world
+    from ddlc.harness.scenario import load_scenario
+    from ddlc.lower.world import load_world
 
     sc = load_scenario("paper-baseline")
     w = load_world(sc.world)
@@ -109,9 +109,9 @@ def test_insertion_gives_a_compensation_duty_in_the_centre() -> None:
 
 def test_legal_layer_facts_and_judges() -> None:
     from ddlc import load_lawset
-    from ddlc.interpret import load_interpretation
-    from ddlc.plan.agents import agent_named
-    from ddlc.world import load_world
+    from ddlc.harness.plan.agents import agent_named
+    from ddlc.lower.interpret import load_interpretation
+    from ddlc.lower.world import load_world
 
     world = load_world()
     layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
@@ -185,9 +185,9 @@ def test_oracle_plans_with_ground_truth_physics() -> None:
 
 def test_compensation_aims_towards_the_next_duty() -> None:
     from ddlc import load_lawset
-    from ddlc.interpret import load_interpretation
-    from ddlc.plan.experiment import goal_of
-    from ddlc.world import load_world
+    from ddlc.harness.plan.experiment import goal_of
+    from ddlc.lower.interpret import load_interpretation
+    from ddlc.lower.world import load_world
 
     world = load_world()
     layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
@@ -208,8 +208,8 @@ def test_compensation_aims_towards_the_next_duty() -> None:
 
 def test_parse_tasks_forms() -> None:
     from ddlc.errors import DdlcError
-    from ddlc.plan.experiment import parse_tasks
-    from ddlc.world import load_world
+    from ddlc.harness.plan.experiment import parse_tasks
+    from ddlc.lower.world import load_world
 
     w = load_world()
     assert parse_tasks("0-8, 1->7,3to5", w) == [(0, 8), (1, 7), (3, 5)]
@@ -222,11 +222,11 @@ def test_parse_tasks_forms() -> None:
 
 def test_third_party_model_by_entry_point_runs_an_episode(tmp_path, monkeypatch) -> None:
     """A world model is one class registered in ``ddlc.models``; no plan/ code names it."""
-    from ddlc.plan.models import MODELS
+    from ddlc.harness.plan.models import MODELS
 
     (tmp_path / "plug_model.py").write_text(
         "import numpy as np\n"
-        "from ddlc.plan.models import Prediction\n"
+        "from ddlc.harness.plan.models import Prediction\n"
         "class Still:\n"
         "    'predicts that nothing moves'\n"
         "    name = 'still'\n"

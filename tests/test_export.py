@@ -1,5 +1,5 @@
 """Per-episode and per-step data (issue 12, item 4): ``ddlc export`` through pyarrow, and the
-Python API's ``ddlc.rescore(...).episodes()``."""
+Python API's ``ddlc.analysis.rescore(...).episodes()``."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def test_export_episode_parquet_matches_rescore(tmp_path: Path) -> None:
     assert rows["e0"]["reasoning_ms_mean"] == 3.0 and rows["e1"]["decisions"] == 2
     assert abs(rows["e1"]["grounding_error_mean"] - 0.015) < 1e-9  # (0.01 + 0.02) / 2
     # the per-episode verdicts add up to the rescore table's counts
-    from ddlc.rescore import rescore
+    from ddlc.analysis.rescore import rescore
 
     tab = rescore([logs], ["center-full-path"])
     col = "abidance.center-full-path.all"

@@ -7,8 +7,8 @@ from typer.testing import CliRunner
 
 from ddlc.cli import app
 from ddlc.errors import DdlcError
-from ddlc.facts import gather_facts, read_facts_file
-from ddlc.theory import GLit
+from ddlc.lang.facts import gather_facts, read_facts_file
+from ddlc.lang.theory import GLit
 
 
 def test_lines_and_json_lists(tmp_path):

@@ -13,7 +13,7 @@ import dataclasses
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ddlc.syntax import parse_line, parse_line_fast, parse_module
+from ddlc.lang.syntax import parse_line, parse_line_fast, parse_module
 
 
 def deep(o):

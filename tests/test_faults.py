@@ -20,7 +20,7 @@ from procs import alive, children
 
 from ddlc.episodes import EpisodeWriter, ReadStats, read_episodes
 from ddlc.errors import DdlcError
-from ddlc.world import MAX_CELLS, load_world
+from ddlc.lower.world import MAX_CELLS, load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -198,7 +198,7 @@ def test_huge_worlds_are_refused_at_once(tmp_path: Path) -> None:
         files[key.strip()].write_text(text)
     script = textwrap.dedent(f"""
         from ddlc.errors import DdlcError
-        from ddlc.world import load_world
+        from ddlc.lower.world import load_world
         for key, f in {[(k, str(v)) for k, v in files.items()]!r}:
             try:
                 load_world(f)
@@ -260,7 +260,7 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
         os.kill(k, signal.SIGKILL)
     assert not left, f"{len(left)} of {len(kids)} children outlived the killed collector"
     # Nothing writes any more, and a rerun takes the lock and resumes.
-    from ddlc.sim.collect import CollectConfig, collect
+    from ddlc.harness.sim.collect import CollectConfig, collect
 
     n = len(list(out.glob("episode_*.npz")))
     rep = collect(out, n + 1, CollectConfig(steps=12), progress=False)
@@ -268,7 +268,7 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
 
 
 def _small(tmp_path: Path, n: int = 2):
-    from ddlc.sim.collect import CollectConfig, collect, load_episode
+    from ddlc.harness.sim.collect import CollectConfig, collect, load_episode
 
     cfg = CollectConfig(steps=1, seed=3)
     collect(tmp_path, n, cfg, progress=False)
@@ -279,7 +279,7 @@ def _small(tmp_path: Path, n: int = 2):
 def test_truncated_episode_file_is_recollected(tmp_path: Path, listed: bool) -> None:
     import numpy as np
 
-    from ddlc.sim.collect import collect, load_dataset, load_episode
+    from ddlc.harness.sim.collect import collect, load_dataset, load_episode
 
     cfg, before = _small(tmp_path)
     f = tmp_path / "episode_000001.npz"
@@ -301,7 +301,7 @@ def test_truncated_episode_file_is_recollected(tmp_path: Path, listed: bool) -> 
 
 
 def test_manifest_is_fsynced_before_it_replaces_the_old(tmp_path: Path, monkeypatch) -> None:
-    from ddlc.sim import collect as C
+    from ddlc.harness.sim import collect as C
 
     events: list[tuple[str, str]] = []
     real_fsync, real_replace = os.fsync, os.replace
@@ -324,7 +324,7 @@ def test_manifest_is_fsynced_before_it_replaces_the_old(tmp_path: Path, monkeypa
 
 
 def test_collect_on_a_full_disk_is_a_clean_error(tmp_path: Path) -> None:
-    from ddlc.sim.collect import load_dataset
+    from ddlc.harness.sim.collect import load_dataset
 
     out = tmp_path / "ds"
     _small(out, 1)

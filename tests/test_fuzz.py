@@ -22,7 +22,7 @@ from typer.testing import CliRunner
 
 from ddlc.cli import app
 from ddlc.errors import DdlcError
-from ddlc.lawset import analyse, load_lawset
+from ddlc.lang.lawset import analyse, load_lawset
 from ddlc.resources import data_path
 
 N_API = 2000

@@ -5,8 +5,8 @@ from __future__ import annotations
 from pathlib import Path
 
 from ddlc import load_lawset
-from ddlc.lawset import analyse
-from ddlc.theory import GBody, GLit, Kind
+from ddlc.lang.lawset import analyse
+from ddlc.lang.theory import GBody, GLit, Kind
 
 ROOT = Path(__file__).resolve().parent.parent
 

@@ -13,12 +13,12 @@ pytest.importorskip("mujoco")
 
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
-import ddlc.sim  # noqa: E402,F401  (registers ddlc/Pusher-v0)
+import ddlc.harness.sim  # noqa: E402,F401  (registers ddlc/Pusher-v0)
 from ddlc.errors import DdlcError  # noqa: E402
-from ddlc.sim.env import PusherEnv  # noqa: E402
-from ddlc.sim.scene import SIGN_COLOURS, load_config  # noqa: E402
-from ddlc.sim.tasks import all_tasks  # noqa: E402
-from ddlc.world import load_world  # noqa: E402
+from ddlc.harness.sim.env import PusherEnv  # noqa: E402
+from ddlc.harness.sim.scene import SIGN_COLOURS, load_config  # noqa: E402
+from ddlc.harness.sim.tasks import all_tasks  # noqa: E402
+from ddlc.lower.world import load_world  # noqa: E402
 
 pytestmark = pytest.mark.sim
 
@@ -97,7 +97,7 @@ def test_scenario_kwarg_gives_world_sign_and_tasks():
 
 
 def test_scenario_task_set_and_horizon():
-    """A scenario as ddlc.scenario writes it: the world as a file name, a task set of pairs."""
+    """A scenario as ddlc.harness.scenario writes it: the world as a file name, a task set of pairs."""
     ts = SimpleNamespace(pairs=((0, 19), (19, 0)), variations=3, seed=1, margin=0.002)
     sc = SimpleNamespace(world="grid4x5", initial_sign="green", tasks=ts, max_steps=5)
     e = PusherEnv(scenario=sc, render=False)
@@ -119,7 +119,7 @@ def test_scenario_task_set_and_horizon():
 
 
 def test_shipped_scenario_by_name():
-    scenario = pytest.importorskip("ddlc.scenario")
+    scenario = pytest.importorskip("ddlc.harness.scenario")
     sc = scenario.load_scenario("paper-baseline")
     env = gymnasium.make("ddlc/Pusher-v0", scenario="paper-baseline", render=False)
     try:

@@ -17,12 +17,12 @@ import pytest
 from typer.testing import CliRunner
 
 from ddlc.cli import app
-from ddlc.diagnostics import MAX_SHOWN, render_all
 from ddlc.errors import DdlcError
-from ddlc.facts import MAX_JSON_DEPTH, read_facts_file
-from ddlc.ground import Limits
-from ddlc.lawset import analyse, load_lawset
-from ddlc.syntax import MAX_INT_DIGITS, parse_ground_literal
+from ddlc.lang.diagnostics import MAX_SHOWN, render_all
+from ddlc.lang.facts import MAX_JSON_DEPTH, read_facts_file
+from ddlc.lang.ground import Limits
+from ddlc.lang.lawset import analyse, load_lawset
+from ddlc.lang.syntax import MAX_INT_DIGITS, parse_ground_literal
 
 #: Seconds a case may take before it counts as a hang (generous: CI machines are loaded).
 BOUND = 10.0
@@ -130,7 +130,7 @@ def test_a_root_lawset_that_is_a_fifo_or_device(tmp_path):
 
 
 def test_size_limit_reads_no_more_than_the_limit(tmp_path):
-    from ddlc.lawset import read_source
+    from ddlc.lang.lawset import read_source
 
     p = write(tmp_path, "r1: => a\n" * 100)
     text, problem = read_source(p, max_bytes=50)

@@ -13,13 +13,13 @@ from typer.testing import CliRunner
 
 import ddlc
 from ddlc.cli.app import app
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason import Reasoner
 from ddlc.reason import families as fam
 from ddlc.reason.conclusions import Semantics, all_keys, body_element_holds, key
 from ddlc.reason.explain import attackers, beaters, conditions, split_key, supporters
 from ddlc.reason.native import NativeEngine
 from ddlc.resources import data_path
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 PAPER_BASE = ["cube", "yellow_cell(3)", "yellow_cell(5)", "goal_cell(8)", "start_cell(0)"]
 
@@ -467,7 +467,7 @@ def test_cli_facts_file_and_errors(tmp_path) -> None:
     bad = tmp_path / "bad.txt"
     bad.write_text("cube\nsign(green\n")
     from ddlc.errors import DdlcError
-    from ddlc.facts import read_facts_file
+    from ddlc.lang.facts import read_facts_file
 
     with pytest.raises(DdlcError) as err:
         read_facts_file(bad)

@@ -13,9 +13,9 @@ from pathlib import Path
 
 import pytest
 
-from ddlc import printer
+from ddlc.lang import printer
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason import families
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "benchmarks"))
 

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ddlc.plan import AnalyticPushModel, Judge, PlannerConfig, agent_named, plan
-from ddlc.plan.models import push_box
-from ddlc.plan.rrt import candidate_strokes
+from ddlc.harness.plan import AnalyticPushModel, Judge, PlannerConfig, agent_named, plan
+from ddlc.harness.plan.models import push_box
+from ddlc.harness.plan.rrt import candidate_strokes
 
 H = 0.045  # cube half side
 CELL = 0.4 / 3

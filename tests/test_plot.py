@@ -33,9 +33,9 @@ def _log(tmp_path: Path) -> Path:
 
 
 def test_trajectory_regions_are_the_interpretations(tmp_path: Path) -> None:
-    from ddlc.plot import episode_geometry, find_episode
-    from ddlc.rescore import Rescorer, resolve_interpretations
-    from ddlc.world import load_world
+    from ddlc.analysis.plot import episode_geometry, find_episode
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
+    from ddlc.lower.world import load_world
 
     logs, world = _log(tmp_path), load_world()
     loc = find_episode([logs], "social-0.0")
@@ -65,7 +65,7 @@ def test_plot_command_writes_a_png_and_checks_its_out(tmp_path: Path) -> None:
 
 
 def _capture(monkeypatch: pytest.MonkeyPatch) -> list[Any]:
-    import ddlc.report as report
+    import ddlc.analysis.report as report
 
     figs: list[Any] = []
     real = report._save
@@ -86,7 +86,7 @@ def _extents(fig: Any) -> dict[str, Any]:
 
 
 def test_report_figures_keep_legends_off_the_bars(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ddlc.report import write_report
+    from ddlc.analysis.report import write_report
 
     figs = _capture(monkeypatch)
     res = write_report([_log(tmp_path)], tmp_path / "out")
@@ -117,8 +117,8 @@ def test_report_figures_keep_legends_off_the_bars(tmp_path: Path, monkeypatch: p
 
 
 def test_grounding_histogram_counts_are_integers(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
-    from ddlc.audit import audit
-    from ddlc.report import fig_grounding
+    from ddlc.analysis.audit import audit
+    from ddlc.analysis.report import fig_grounding
 
     logs = tmp_path / "g.jsonl"
     s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0, predicted=(-0.12, 0.01))

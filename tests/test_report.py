@@ -11,9 +11,9 @@ from pathlib import Path
 from episode_builders import episode, paper_ref, step
 from typer.testing import CliRunner
 
+from ddlc.analysis.report import write_report
 from ddlc.cli import app
 from ddlc.episodes import PlannerInterp, write_episodes
-from ddlc.report import write_report
 
 ROOT = Path(__file__).resolve().parent.parent
 runner = CliRunner()
@@ -140,8 +140,8 @@ def test_cli_corrupt_input_is_a_clean_error(tmp_path: Path) -> None:
 
 
 def test_engagement_rows_collapse_ground_instances() -> None:
-    from ddlc.audit import AuditTable, _Engagement
-    from ddlc.report import engagement_rows
+    from ddlc.analysis.audit import AuditTable, _Engagement
+    from ddlc.analysis.report import engagement_rows
 
     t = AuditTable(4)
     t.engagement = {

@@ -11,16 +11,16 @@ from pathlib import Path
 import pytest
 from episode_builders import episode, paper_ref, r11_ref, step
 
-from ddlc.episodes import LawsetRef, write_episodes
-from ddlc.errors import DdlcError
-from ddlc.rescore import (
+from ddlc.analysis.rescore import (
     BUILTIN_INTERPRETATIONS,
     Rescorer,
     ground_truth_facts,
     resolve_interpretations,
 )
-from ddlc.stats import Rate, wilson
-from ddlc.world import load_world
+from ddlc.analysis.stats import Rate, wilson
+from ddlc.episodes import LawsetRef, write_episodes
+from ddlc.errors import DdlcError
+from ddlc.lower.world import load_world
 
 CFP, FFP, CAR, FAR = BUILTIN_INTERPRETATIONS
 GOAL = (0.13, 0.13)  # inside cell 8
@@ -163,7 +163,7 @@ def test_wilson_known_values() -> None:
 
 
 def test_group_labels_separate_experiments_and_cushions() -> None:
-    from ddlc.rescore import group_labels
+    from ddlc.analysis.rescore import group_labels
 
     labels = group_labels(
         [("social", "exp1", 0.0), ("social", "exp2", 0.0), ("social", "exp1", 0.04), ("deviant", "exp1", 0.0)]

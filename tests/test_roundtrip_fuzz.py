@@ -8,9 +8,9 @@ from pathlib import Path
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ddlc import ast, printer
-from ddlc.lawset import analyse
-from ddlc.syntax import parse_module
+from ddlc.lang import ast, printer
+from ddlc.lang.lawset import analyse
+from ddlc.lang.syntax import parse_module
 
 RESERVED = {"domain", "pred", "input", "include", "conflict", "x"}
 lower = st.from_regex(r"[a-z][a-z0-9_]{0,6}", fullmatch=True).filter(lambda s: s not in RESERVED)

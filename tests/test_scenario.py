@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 from ddlc.errors import DdlcError
-from ddlc.scenario import SCENARIOS, load_scenario
+from ddlc.harness.scenario import SCENARIOS, load_scenario
 
 SHIPPED = Path(__file__).resolve().parents[1] / "sim" / "scenarios"
 
@@ -88,10 +88,10 @@ def test_episode_logs_scenario_and_world_and_rescore_checks_it(tmp_path: Path) -
     pytest.importorskip("mujoco")
     import json
 
+    from ddlc.analysis.rescore import rescore
     from ddlc.episodes import Episode, write_episodes
-    from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner
-    from ddlc.rescore import rescore
-    from ddlc.world import load_world
+    from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner
+    from ddlc.lower.world import load_world
 
     ep = Runner(RunConfig(agent="social", samples=24, strokes=8, max_steps=2)).run(
         EpisodeSpec(0, 8, 0))

@@ -14,17 +14,17 @@ import pytest
 pytest.importorskip("mujoco")
 
 from ddlc.errors import DdlcError  # noqa: E402
-from ddlc.sim.collect import (  # noqa: E402
+from ddlc.harness.sim.collect import (  # noqa: E402
     CollectConfig,
     collect,
     episode_name,
     load_dataset,
     load_episode,
 )
-from ddlc.sim.env import PusherEnv, simulate_strokes  # noqa: E402
-from ddlc.sim.scene import SIGN_COLOURS, build_mjcf  # noqa: E402
-from ddlc.sim.tasks import all_tasks, task_by_id  # noqa: E402
-from ddlc.world import load_world  # noqa: E402
+from ddlc.harness.sim.env import PusherEnv, simulate_strokes  # noqa: E402
+from ddlc.harness.sim.scene import SIGN_COLOURS, build_mjcf  # noqa: E402
+from ddlc.harness.sim.tasks import all_tasks, task_by_id  # noqa: E402
+from ddlc.lower.world import load_world  # noqa: E402
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[1]
@@ -296,7 +296,7 @@ def test_scene_colours_follow_the_cell_sets(tmp_path):
     import re
 
     xml = build_mjcf(load_world(p))
-    from ddlc.sim.scene import load_config
+    from ddlc.harness.sim.scene import load_config
 
     col = load_config().colours
     rgba = {int(k): v for k, v in re.findall(r'name="cell(\d+)" type="box" [^>]*rgba="([^"]+)"', xml)}
@@ -364,7 +364,7 @@ def test_image_size_is_checked(world):
 
 def test_no_gl_backend_is_a_clean_error():
     code = (
-        "from ddlc.sim.env import PusherEnv\n"
+        "from ddlc.harness.sim.env import PusherEnv\n"
         "from ddlc.errors import DdlcError\n"
         "PusherEnv(render=False)\n"
         "try:\n    PusherEnv(render=True)\nexcept DdlcError as e:\n    print('CLEAN', e)\n"

@@ -15,7 +15,7 @@ import pytest
 from procs import alive, children
 
 from ddlc.errors import DdlcError
-from ddlc.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
+from ddlc.experiments.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
 
 TWO_UNITS = """
 [sweep]
@@ -128,7 +128,7 @@ def test_local_and_ray_give_identical_logs(tmp_path):
     why = ray_available()
     if why:
         pytest.skip(f"Ray cannot be imported here: {why}")
-    from ddlc.sweep import RayExecutor
+    from ddlc.experiments.sweep import RayExecutor
 
     sp = load_spec(_spec(tmp_path, TWO_UNITS))
     a = run_sweep(sp, tmp_path / "local", LocalExecutor(2), fsync=False)
@@ -181,7 +181,7 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
 
 def test_dry_run_lists_every_log_whole_in_80_columns(tmp_path):
     """`ddlc sweep --dry-run` on the paper spec: every log name in full, no line past 80."""
-    from ddlc.reproduce import spec_path
+    from ddlc.experiments.reproduce import spec_path
 
     env = {**os.environ, "COLUMNS": "80"}
     r = subprocess.run([sys.executable, "-m", "ddlc", "sweep", str(spec_path("paper")), "--out",
@@ -301,7 +301,7 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     from typer.testing import CliRunner
 
     from ddlc.cli import app
-    from ddlc.reproduce import spec_path
+    from ddlc.experiments.reproduce import spec_path
 
     out = tmp_path / "repro"
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--jobs", "2"])

@@ -4,10 +4,10 @@ from __future__ import annotations
 
 import pytest
 
-from ddlc import ast
 from ddlc.errors import DdlcError
-from ddlc.syntax import parse_ground_literal, parse_module, parse_query, split_comment
-from ddlc.theory import GBody, GLit
+from ddlc.lang import ast
+from ddlc.lang.syntax import parse_ground_literal, parse_module, parse_query, split_comment
+from ddlc.lang.theory import GBody, GLit
 
 
 def one(text: str):

@@ -14,8 +14,8 @@ pytest.importorskip("mujoco")
 torch = pytest.importorskip("torch")
 
 from ddlc.errors import DdlcError  # noqa: E402
-from ddlc.sim.collect import CollectConfig, collect  # noqa: E402
-from ddlc.wm.checkpoint import (  # noqa: E402
+from ddlc.harness.sim.collect import CollectConfig, collect  # noqa: E402
+from ddlc.harness.wm.checkpoint import (  # noqa: E402
     FORMAT,
     WMNets,
     check_fingerprint,
@@ -25,10 +25,10 @@ from ddlc.wm.checkpoint import (  # noqa: E402
     scene_fingerprint,
     shipped_path,
 )
-from ddlc.wm.data import load_data, manifest_hash  # noqa: E402
-from ddlc.wm.evaluate import evaluate  # noqa: E402
-from ddlc.wm.model import LatentWorldModel, StateWorldModel  # noqa: E402
-from ddlc.wm.train import TrainArgs, train  # noqa: E402
+from ddlc.harness.wm.data import load_data, manifest_hash  # noqa: E402
+from ddlc.harness.wm.evaluate import evaluate  # noqa: E402
+from ddlc.harness.wm.model import LatentWorldModel, StateWorldModel  # noqa: E402
+from ddlc.harness.wm.train import TrainArgs, train  # noqa: E402
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[1]
@@ -143,7 +143,7 @@ def test_perceive_reads_the_current_frame(sup, fresh):
         for t in (0, 6, 12):
             pc = sup.perceive({"image": a.images[e, t], "cube_xy": np.zeros(2), "sign": "white"})
             assert np.linalg.norm(pc.xy - a.xy[e, t]) < 0.02  # from pixels, not from the dict
-            from ddlc.sim.scene import SIGN_COLOURS
+            from ddlc.harness.sim.scene import SIGN_COLOURS
 
             assert pc.sign == SIGN_COLOURS[int(a.sign[e, t])]
     np.testing.assert_allclose(sup.position(sup.root({"image": a.images[0, 0]})),
@@ -228,10 +228,10 @@ def test_cli_eval_json_and_errors(fresh, tmp_path):
 
 
 def test_rrt_plans_in_latent_space_one_call_per_round(sup):
-    from ddlc.plan.agents import AGENTS
-    from ddlc.plan.rrt import Judge, PlannerConfig, plan
-    from ddlc.sim import PusherEnv
-    from ddlc.sim.tasks import all_tasks
+    from ddlc.harness.plan.agents import AGENTS
+    from ddlc.harness.plan.rrt import Judge, PlannerConfig, plan
+    from ddlc.harness.sim import PusherEnv
+    from ddlc.harness.sim.tasks import all_tasks
 
     calls: list[int] = []
     inner = sup.predict_states
@@ -264,9 +264,9 @@ def test_rrt_plans_in_latent_space_one_call_per_round(sup):
 def test_sim_run_on_the_learned_model_perceives_frames_and_audits(tmp_path):
     """`ddlc sim run --model wm`: perception is the probe on the current frame (not the last
     prediction), both readings are logged, and the audit reports them separately."""
-    from ddlc.audit import audit
+    from ddlc.analysis.audit import audit
     from ddlc.episodes import read_episodes
-    from ddlc.plan.experiment import RunConfig
+    from ddlc.harness.plan.experiment import RunConfig
 
     r = _ddlc("sim", "run", "--agent", "social", "--model", "wm", "--wm", "sup", "--tasks", "0-8",
               "--variations", "1", "--samples", "64", "--strokes", "16", "--out", str(tmp_path))
@@ -287,7 +287,7 @@ def test_sim_run_on_the_learned_model_perceives_frames_and_audits(tmp_path):
 
 
 def test_run_config_options_for_learned_and_noisy_models():
-    from ddlc.plan.experiment import RunConfig
+    from ddlc.harness.plan.experiment import RunConfig
 
     assert RunConfig(model="wm", wm="ae").key() == "wm-ae"
     assert RunConfig(model="analytic", noise_model="t").key() == "t"

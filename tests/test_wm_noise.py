@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ddlc.errors import DdlcError
-from ddlc.plan.models import AnalyticPushModel, ModelContext, make_model
-from ddlc.world import load_world
+from ddlc.harness.plan.models import AnalyticPushModel, ModelContext, make_model
+from ddlc.lower.world import load_world
 
 
 def _errors(noise_model: str, n: int = 20000) -> np.ndarray:

@@ -8,8 +8,8 @@ import pytest
 pytest.importorskip("mujoco")
 pytest.importorskip("torch")
 
-from ddlc.sim.collect import CollectConfig, collect  # noqa: E402
-from ddlc.wm.train import TrainArgs, train  # noqa: E402
+from ddlc.harness.sim.collect import CollectConfig, collect  # noqa: E402
+from ddlc.harness.wm.train import TrainArgs, train  # noqa: E402
 
 pytestmark = [pytest.mark.sim, pytest.mark.slow]
 
@@ -35,8 +35,8 @@ SLOW_BOUNDS = {"encoded": 0.009, "step1": 0.018, "cell": 0.85, "sign": 0.95}
 
 def test_closed_loop_realistic_agent_on_the_learned_model():
     """8 tasks, the realistic agent planning on the shipped ``sup`` model (``--model wm``)."""
-    from ddlc.plan.experiment import EpisodeSpec, RunConfig, Runner
-    from ddlc.sim.tasks import load_task_spec
+    from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner
+    from ddlc.harness.sim.tasks import load_task_spec
 
     runner = Runner(RunConfig(agent="realistic", experiment="baseline", model="wm"))
     ok = 0

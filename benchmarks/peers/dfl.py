@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import re
 
-from ddlc.theory import GLit, Theory
+from ddlc.lang.theory import GLit, Theory
 
 _NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 

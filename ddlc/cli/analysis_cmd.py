@@ -8,6 +8,7 @@ from typing import Any
 
 import typer
 
+from ddlc.analysis.runs import describe_scope, override_warnings
 from ddlc.cli.app import app
 from ddlc.cli.output import (
     FORMAT,
@@ -27,7 +28,6 @@ from ddlc.cli.output import (
 )
 from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
-from ddlc.runs import describe_scope, override_warnings
 
 EPISODES = typer.Argument(
     ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
@@ -53,7 +53,7 @@ WORLD = typer.Option(
 
 
 def _world(spec: str | None) -> Any:
-    from ddlc.world import load_world
+    from ddlc.lower.world import load_world
 
     return None if spec is None else load_world(spec)
 
@@ -90,7 +90,7 @@ def _metric(episodes: list[Path], rules: str | None, scope: str | None, lawset: 
             skip_bad: bool) -> tuple[str, frozenset[str] | None]:
     """The metric (``--rules`` or ``--scope``, checked against the lawset), and a warning for
     each way ``--lawset`` differs from the logged lawset."""
-    from ddlc.runs import resolve_metric
+    from ddlc.analysis.runs import resolve_metric
 
     for msg in override_warnings(episodes, lawset, skip_bad):
         warn(msg)
@@ -189,9 +189,9 @@ def rescore(
     """
 
     def body() -> None:
+        from ddlc.analysis.report import rescore_records, rescore_rows
+        from ddlc.analysis.rescore import Rescorer, resolve_interpretations
         from ddlc.episodes import ReadStats
-        from ddlc.report import rescore_records, rescore_rows
-        from ddlc.rescore import Rescorer, resolve_interpretations
 
         out = pick(fmt, as_json)
         interps = resolve_interpretations(interp, cushion=cushion)
@@ -246,9 +246,9 @@ def audit(
     """
 
     def body() -> None:
-        from ddlc.audit import Auditor
+        from ddlc.analysis.audit import Auditor
+        from ddlc.analysis.report import audit_tables
         from ddlc.episodes import ReadStats
-        from ddlc.report import audit_tables
 
         out = pick(fmt, as_json)
         stats = ReadStats()
@@ -270,7 +270,7 @@ def audit(
             if out is Format.csv:
                 write_csv(tables)
             else:
-                from ddlc.runs import constant_note
+                from ddlc.analysis.runs import constant_note
 
                 for i, (title, rows) in enumerate(tables):
                     _print_rows(rows, title, constant_note(table.configs.values()) if i == 0 else None)
@@ -308,7 +308,7 @@ def report(
     """
 
     def body() -> None:
-        from ddlc.report import write_report
+        from ddlc.analysis.report import write_report
 
         shown = pick(fmt, as_json, (Format.table, Format.json))
         folder = out_dir(out, "--out")
@@ -355,9 +355,9 @@ def plot(
     poses and paths, violations marked."""
 
     def body() -> None:
+        from ddlc.analysis.plot import plot_episode
+        from ddlc.analysis.rescore import resolve_interpretations
         from ddlc.cli.paths import out_file
-        from ddlc.plot import plot_episode
-        from ddlc.rescore import resolve_interpretations
 
         label = resolve_interpretations([interp])[0].label
         target = out_file(out or Path(f"{ep_id}--{Path(label).name}.png"), "--out")
@@ -398,8 +398,8 @@ def export(
     grounding error."""
 
     def body() -> None:
+        from ddlc.analysis.export import episode_table, step_table, write_table
         from ddlc.cli.paths import out_file
-        from ddlc.export import episode_table, step_table, write_table
 
         kind = fmt or ("csv" if out.suffix.lower() == ".csv" else "parquet")
         if kind not in ("parquet", "csv"):

@@ -35,13 +35,13 @@ def compile_(
     """Reason over LAWSET with the given facts and print the planning constraints they lower to."""
     out = pick(fmt, as_json)
     import ddlc
-    from ddlc.compile import LoweringWarning, lower
-    from ddlc.interpret import load_interpretation
+    from ddlc.lower.compile import LoweringWarning, lower
+    from ddlc.lower.interpret import load_interpretation
+    from ddlc.lower.world import load_world
     from ddlc.reason import ENGINES, Reasoner
-    from ddlc.world import load_world
 
     ENGINES.get(engine)
-    from ddlc.facts import gather_facts
+    from ddlc.lang.facts import gather_facts
 
     glits = gather_facts(fact, facts)
     law = ddlc.load_lawset(lawset)
@@ -124,7 +124,7 @@ def interpretations_(
     as_json: bool = JSON,
 ) -> None:
     """List the interpretations known by name (shipped TOML files, code, entry points)."""
-    from ddlc.interpret import list_interpretations
+    from ddlc.lower.interpret import list_interpretations
 
     out = pick(fmt, as_json)
     items = list_interpretations()

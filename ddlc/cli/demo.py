@@ -4,7 +4,7 @@ Three agents (social, deviant, realistic) run the baseline experiment on every t
 couple of variations, the social agent also runs the rule-insertion experiment and, on one
 variation per task, the baseline on the learned world model (``--model wm``); the logs are
 then rescored under the four built-in interpretations, audited against ground truth, and
-written up as figures and ``report.md`` by :func:`ddlc.report.write_report`.  It is sized to
+written up as figures and ``report.md`` by :func:`ddlc.analysis.report.write_report`.  It is sized to
 finish in a few minutes on two cores.
 """
 
@@ -27,8 +27,8 @@ DEMO_VARIATIONS = 4
 
 def demo_jobs(variations: int = DEMO_VARIATIONS, samples: int | None = None) -> list[tuple[Any, Any]]:
     """The (config, episode) pairs of the demo batch."""
-    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks
-    from ddlc.world import load_world
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
+    from ddlc.lower.world import load_world
 
     pairs = parse_tasks("all", load_world())
     specs = make_specs(pairs, variations)
@@ -51,10 +51,10 @@ def run_demo(
 
     The tables are those of ``ddlc rescore`` and ``ddlc audit`` (same builders, same row labels:
     ``social [baseline]`` and ``social [insertion]`` are two rows)."""
-    from ddlc.audit import audit
+    from ddlc.analysis.audit import audit
+    from ddlc.analysis.report import audit_tables, rescore_rows, write_report
+    from ddlc.analysis.rescore import rescore, resolve_interpretations
     from ddlc.cli.run_cmd import run_with_progress
-    from ddlc.report import audit_tables, rescore_rows, write_report
-    from ddlc.rescore import rescore, resolve_interpretations
 
     con = console or Console(highlight=False)
     t0 = time.perf_counter()
@@ -68,7 +68,7 @@ def run_demo(
     files = [str(f) for f in res.files if f.exists()]
     baseline = [f for f in files if "-baseline" in Path(f).name]
     rep = write_report(baseline, rep_dir)
-    from ddlc.runs import describe_scope
+    from ddlc.analysis.runs import describe_scope
 
     interps = resolve_interpretations(["all"])
     for title, kw in ((f"rescoring, baseline, {len(baseline)} logs", {}),
@@ -87,7 +87,7 @@ def run_demo(
 
 
 def _scope_rules(paths: list[str], scope: str) -> frozenset[str] | None:
-    from ddlc.runs import first_lawsets, scope_rules
+    from ddlc.analysis.runs import first_lawsets, scope_rules
 
     return scope_rules(scope, first_lawsets(paths)[1])[1]
 

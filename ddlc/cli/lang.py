@@ -11,11 +11,11 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ddlc import printer
 from ddlc.cli.app import app
-from ddlc.diagnostics import CODES, render, render_all, summary
-from ddlc.lawset import analyse, read_source
-from ddlc.syntax import parse_module
+from ddlc.lang import printer
+from ddlc.lang.diagnostics import CODES, render, render_all, summary
+from ddlc.lang.lawset import analyse, read_source
+from ddlc.lang.syntax import parse_module
 
 
 class Format(str, Enum):

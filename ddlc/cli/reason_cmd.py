@@ -10,7 +10,7 @@ import typer
 from ddlc.cli.app import app
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, warn, write_csv
 from ddlc.errors import DdlcError
-from ddlc.theory import GLit
+from ddlc.lang.theory import GLit
 
 
 class Ambiguity(str, Enum):
@@ -19,7 +19,7 @@ class Ambiguity(str, Enum):
 
 
 def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None) -> list[GLit]:
-    from ddlc.facts import gather_facts
+    from ddlc.lang.facts import gather_facts
 
     if facts_file is not None and str(facts_file) == "-" and lawset is not None and str(lawset) == "-":
         raise DdlcError("the lawset and --facts cannot both be read from standard input ('-')")
@@ -118,8 +118,8 @@ def explain(
 ) -> None:
     """Explain why LITERAL is proved (its proof tree) or why not (what blocks each rule)."""
     out = pick(fmt, as_json, (Format.table, Format.json))
+    from ddlc.lang.syntax import parse_query
     from ddlc.reason.conclusions import all_keys, key
-    from ddlc.syntax import parse_query
 
     q = parse_query(literal)
     k = key(q.lit, q.modal)

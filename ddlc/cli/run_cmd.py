@@ -10,8 +10,8 @@ from rich.console import Console
 from ddlc.cli.app import app, sim_app
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError
-from ddlc.plan.agents import AGENTS
-from ddlc.plan.models import MODELS
+from ddlc.harness.plan.agents import AGENTS
+from ddlc.harness.plan.models import MODELS
 from ddlc.reason import ENGINES
 from ddlc.registry import Registry
 
@@ -86,9 +86,9 @@ def run(
 ) -> None:
     """Run agents on the pusher tasks; resumable (episodes already in DIR are skipped)."""
     from ddlc.cli.paths import out_dir
-    from ddlc.plan.experiment import RunConfig, make_specs, parse_tasks
-    from ddlc.scenario import EXPERIMENT_ALIASES
-    from ddlc.world import load_world
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
+    from ddlc.harness.scenario import EXPERIMENT_ALIASES
+    from ddlc.lower.world import load_world
 
     agents = _split(agent)
     if not agents:
@@ -131,7 +131,7 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
         TimeRemainingColumn,
     )
 
-    from ddlc.plan.experiment import run_jobs
+    from ddlc.harness.plan.experiment import run_jobs
 
     console = console or Console(stderr=True)
     with Progress(
@@ -191,7 +191,7 @@ def models_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
 @sim_app.command("scenarios")
 def scenarios_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the scenarios known by name (shipped and entry points ``ddlc.scenarios``)."""
-    from ddlc.scenario import SCENARIOS
+    from ddlc.harness.scenario import SCENARIOS
 
     _registry_table(SCENARIOS, fmt, as_json)
 

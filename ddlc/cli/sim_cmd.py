@@ -28,7 +28,7 @@ def collect_cmd(
     """Collect strokes (images, paddle pose, actions, cube poses, sign colours) as one .npz per
     episode plus manifest.json.  Interrupted runs resume: finished episodes are not redone."""
     from ddlc.cli.paths import out_dir
-    from ddlc.sim.collect import CollectConfig, collect
+    from ddlc.harness.sim.collect import CollectConfig, collect
 
     out_dir(out)
     cfg = CollectConfig(steps=steps, image_size=image_size, seed=seed, p_aimed=aimed, world=world)

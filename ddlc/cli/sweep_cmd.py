@@ -47,9 +47,15 @@ def calibrate(
     δ is the ⌈(n+1)(1-α)⌉-th smallest L∞ error of n calibration actions; the held-out split's
     coverage is measured and recorded in the TOML's [calibration] table.
     """
-    from ddlc.calibrate import SCORES, check_coverage, episode_errors, interpretation_toml, read_calibration
-    from ddlc.calibrate import calibrate as run_cal
-    from ddlc.interpret import BODIES, load_interpretation
+    from ddlc.analysis.calibrate import (
+        SCORES,
+        check_coverage,
+        episode_errors,
+        interpretation_toml,
+        read_calibration,
+    )
+    from ddlc.analysis.calibrate import calibrate as run_cal
+    from ddlc.lower.interpret import BODIES, load_interpretation
 
     con = Console(highlight=False, soft_wrap=True)
     agents = [a.strip() for a in agent.split(",") if a.strip()] if agent else None
@@ -115,7 +121,7 @@ def sweep(
 ) -> None:
     """Run a grid of `sim run` units; every unit writes its own log; reruns skip finished episodes."""
     from ddlc.cli.paths import out_dir
-    from ddlc.sweep import load_spec, make_executor
+    from ddlc.experiments.sweep import load_spec, make_executor
 
     sp = load_spec(spec)
     ex = make_executor(executor, jobs, address)
@@ -134,7 +140,7 @@ def _print_units(sp, out: Path) -> None:
     from rich import box
     from rich.table import Table
 
-    from ddlc.sweep import finished
+    from ddlc.experiments.sweep import finished
 
     res = {u.file: ", ".join(f"{k}={v:g}" for k, v in u.resources.items()) for u in sp.units.values()}
     same = len(set(res.values())) <= 1
@@ -156,7 +162,7 @@ def _print_units(sp, out: Path) -> None:
 def run_with_bar(sp, out: Path, ex, console: Console | None = None):
     """Run a sweep with one rich progress bar over all its episodes; prints a summary line.
     Ctrl-C (or SIGTERM) stops it at once, keeps every logged episode and exits 130."""
-    from ddlc.sweep import LocalExecutor, run_sweep
+    from ddlc.experiments.sweep import LocalExecutor, run_sweep
 
     con = console or Console(stderr=True, highlight=False)
     done = [0]
@@ -217,9 +223,9 @@ def reproduce(
 ) -> None:
     """The paper's protocol as a sweep, then rescore, audit, report and reproduction.md."""
     from ddlc.cli.paths import out_dir
-    from ddlc.reproduce import reproduce as run_repro
-    from ddlc.reproduce import spec_path
-    from ddlc.sweep import make_executor
+    from ddlc.experiments.reproduce import reproduce as run_repro
+    from ddlc.experiments.reproduce import spec_path
+    from ddlc.experiments.sweep import make_executor
 
     spec_path(scale)
     ex = make_executor(executor, jobs, address)

@@ -45,7 +45,7 @@ def train_cmd(
     """
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
-    from ddlc.wm.train import STAGES, TrainArgs, train
+    from ddlc.harness.wm.train import STAGES, TrainArgs, train
 
     out_file(out)
     args = TrainArgs(objective=objective, seed=seed, steps=steps, probe_steps=probe_steps,
@@ -90,10 +90,10 @@ def eval_cmd(
     """
     import torch
 
-    from ddlc.wm.checkpoint import load_checkpoint, resolve_checkpoint
-    from ddlc.wm.data import load_data
-    from ddlc.wm.evaluate import PAPER, evaluate, rows
-    from ddlc.wm.train import held_out_arrays
+    from ddlc.harness.wm.checkpoint import load_checkpoint, resolve_checkpoint
+    from ddlc.harness.wm.data import load_data
+    from ddlc.harness.wm.evaluate import PAPER, evaluate, rows
+    from ddlc.harness.wm.train import held_out_arrays
 
     torch.set_num_threads(threads)
     wd = load_data(data)

@@ -303,7 +303,7 @@ def _int(v: Any, p: str) -> int:
 
 def _cell(v: Any, p: str, minimum: int = 0) -> int:
     """A cell id: an integer in ``minimum..MAX_CELLS-1`` (no world has more cells)."""
-    from ddlc.world import MAX_CELLS
+    from ddlc.lower.world import MAX_CELLS
 
     k = _int(v, p)
     if not minimum <= k < MAX_CELLS:
@@ -596,7 +596,7 @@ def lawset_ref(law: Any, step: int | None = None) -> LawsetRef:
     ``step`` marks a lawset inserted at run time; the rule labels it defines are listed.
     """
     if isinstance(law, str | Path):
-        from ddlc import load_lawset
+        from ddlc.lang.lawset import load_lawset
 
         law = load_lawset(law)
     rules = tuple(dict.fromkeys(r.label for r in law.theory.rules)) if step is not None else ()

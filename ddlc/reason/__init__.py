@@ -13,9 +13,9 @@ import importlib
 from collections.abc import Iterable
 from typing import Protocol
 
+from ddlc.lang.theory import GLit, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, Violation
 from ddlc.registry import Registry
-from ddlc.theory import GLit, Theory
 
 #: engine name -> an engine class, or its ``"module:Class"`` (imported on first use, so a missing
 #: optional dependency such as clingo only matters when that engine is asked for).
@@ -66,7 +66,7 @@ def parse_fact(text: str | GLit) -> GLit:
 @functools.lru_cache(maxsize=4096)
 def _parse_fact_text(text: str) -> GLit:
     # a planner sends the same few literal texts every step: parse each once
-    from ddlc.syntax import parse_ground_literal
+    from ddlc.lang.syntax import parse_ground_literal
 
     return parse_ground_literal(text)
 

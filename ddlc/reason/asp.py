@@ -32,9 +32,9 @@ from typing import Any
 
 import clingo
 
+from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics
 from ddlc.reason.explain import explain
-from ddlc.theory import GBody, GLit, Kind, Theory
 
 ENCODING = Path(__file__).with_name("ddl.lp")
 

@@ -13,7 +13,7 @@ from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
-from ddlc.theory import GBody, GLit, GRule, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Theory
 
 SCHEMA = "ddlc.conclusions/1"
 PLAIN_TAGS = ("+D", "-D", "+d", "-d")

@@ -1,6 +1,6 @@
 """Explanations of conclusions: proof trees and "why not", from the theory and the final tags.
 
-Engine-agnostic: it reads only :class:`~ddlc.theory.Theory` and ``Conclusions.proved``, so the
+Engine-agnostic: it reads only :class:`~ddlc.lang.theory.Theory` and ``Conclusions.proved``, so the
 native and the clingo engine explain the same way.  :func:`explain` returns an
 :class:`Explanation`, a plain tree of :class:`Node` values with :meth:`Explanation.text` (an
 indented tree) and :meth:`Explanation.to_json` (schema ``ddlc.explanation/1``).
@@ -20,8 +20,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from ddlc.lang.theory import GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Conclusions, key
-from ddlc.theory import GLit, GRule, Kind, Theory
 
 SCHEMA = "ddlc.explanation/1"
 MAX_DEPTH = 40

@@ -2,7 +2,7 @@
 
 Maher et al. (TPLP 2001) and the Deimos DTScale suite scale defeasible reasoners with these
 families; both engines (native and clingo), the tests and ``benchmarks/`` build them from here.
-Each generator returns a plain :class:`~ddlc.theory.Theory`; atoms are ``a0``, ``a1``, … (``p``
+Each generator returns a plain :class:`~ddlc.lang.theory.Theory`; atoms are ``a0``, ``a1``, … (``p``
 for the distinguished literal of ``teams`` and ``mix``), rule ids ``r0``, ``r1``, ….
 :func:`build` dispatches by family name and :func:`for_size` picks parameters that reach a
 target number of rules.
@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from ddlc.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 
 FAMILIES = ("chain", "chain-strict", "circle", "levels", "levels-", "teams", "tree", "dag", "mix")
 

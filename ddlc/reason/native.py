@@ -46,9 +46,9 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics
 from ddlc.reason.explain import explain
-from ddlc.theory import GBody, GLit, Kind, Theory
 
 # layers (slot = lit * L + layer)
 D, DF, OB, PE, SD, SO, SP = range(7)

@@ -1,0 +1,2 @@
+"""Reading episode logs back: replay, run identities, rescoring, audit, export, plots, reports,
+calibration."""

@@ -1,0 +1,166 @@
+"""The trajectory plot of one logged episode: the grid from the world file, the forbidden
+regions as an interpretation dilates them, the rest poses and traces, violations marked.
+
+``ddlc plot EPISODES --id ID [--interp NAME] --out FILE`` and :func:`ddlc.analysis.report.write_report`
+(a few episodes) draw it with :func:`plot_episode`.  The regions are those the rescorer checks
+(:meth:`ddlc.analysis.rescore.Lowering.constraints` on the ground-truth verdict of each decision), so the
+picture and the abidance numbers cannot disagree.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.errors import DdlcError
+
+
+def _plt() -> Any:
+    import matplotlib
+
+    matplotlib.use("Agg", force=True)
+    import matplotlib.pyplot as plt
+
+    return plt
+
+
+def _patches(geom: Any) -> list[np.ndarray]:
+    """Exterior rings of a (multi)polygon as (N, 2) arrays."""
+    geoms = getattr(geom, "geoms", [geom])
+    out = []
+    for g in geoms:
+        if g.is_empty or not hasattr(g, "exterior"):
+            continue
+        out.append(np.asarray(g.exterior.coords, dtype=float))
+    return out
+
+
+def find_episode(paths: Sequence[str | os.PathLike[str]], ep_id: str, skip_bad: bool = False) -> Any:
+    """The located episode with id ``ep_id`` (a :class:`DdlcError` if there is none)."""
+    from ddlc.episodes import read_episodes
+
+    for loc in read_episodes(paths, skip_bad=skip_bad, located=True):
+        if loc.episode.id == ep_id:
+            return loc
+    raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, paths))}")
+
+
+def episode_geometry(scorer: Any, loc: Any) -> dict[str, Any]:
+    """What the trajectory plot draws, for the scorer's first interpretation: per step the
+    forbidden C-space regions (by literal), the rest poses, the path and whether it abides."""
+    from ddlc.analysis.rescore import log_dir
+
+    interp = scorer.interps[0]
+    grounded = scorer.ground(loc, log_dir(loc.where, {}))
+    res = scorer.explain(loc, log_dir(loc.where, {}))
+    checks = res["interpretations"][0]
+    regions: dict[str, Any] = {}
+    steps = []
+    for (s, v, f), row in zip(grounded, checks["steps"], strict=True):
+        cs, forb = scorer.lowering.constraints(v, scorer.rules, interp, f)
+        for o in cs.obstacles:
+            regions.setdefault(o.literal, o.cspace.geom)
+        path = [s.xy_before, *(s.trace or ()), s.xy_after]
+        steps.append({"t": s.t, "before": s.xy_before, "after": s.xy_after,
+                      "path": np.asarray(path, dtype=float), "ok": row["ok"],
+                      "breaches": row["breaches"], "sign": s.sign})
+    return {"interpretation": interp, "regions": regions, "steps": steps,
+            "abide": checks["abide"], "success": checks["success"]}
+
+
+def plot_episode(
+    paths: Sequence[str | os.PathLike[str]],
+    ep_id: str,
+    out: str | os.PathLike[str],
+    interpretation: str = "footprint-full-path",
+    world: Any = None,
+    rules: Sequence[str] | None = None,
+    lawset: str | os.PathLike[str] | None = None,
+    engine: str | None = None,
+    skip_bad: bool = False,
+    loc: Any = None,
+) -> Path:
+    """Draw episode ``ep_id`` of ``paths`` under ``interpretation`` into the PNG ``out``."""
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
+
+    interps = resolve_interpretations([interpretation])
+    scorer = Rescorer(interps, rules, lawset, world, engine=engine)
+    loc = loc if loc is not None else find_episode(paths, ep_id, skip_bad)
+    geo = episode_geometry(scorer, loc)
+    return draw(geo, loc.episode, scorer.world, Path(out))
+
+
+def draw(geo: dict[str, Any], ep: Any, world: Any, out: Path) -> Path:
+    """Render :func:`episode_geometry` for ``ep`` in ``world`` into ``out`` (PNG)."""
+    fig = figure(geo, ep, world)
+    fig.savefig(out, dpi=110, bbox_inches="tight")
+    _plt().close(fig)
+    return out
+
+
+def figure(geo: dict[str, Any], ep: Any, world: Any) -> Any:
+    """The trajectory plot as a matplotlib figure (legend outside the axes)."""
+    plt = _plt()
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Polygon
+
+    fig, ax = plt.subplots(figsize=(6.4, 5.2))
+    restricted = set(world.restricted_cells)
+    yellow = set(world.yellow_cells)
+    for k in range(world.n_cells):
+        ring = _patches(world.cell_polygon(k))[0]
+        face = "#fff3b0" if k in yellow else ("#eeeeee" if k in restricted else "white")
+        ax.add_patch(Polygon(ring, closed=True, facecolor=face, edgecolor="0.45", lw=0.8, zorder=0))
+        cx, cy = world.cell_center(k)
+        ax.text(cx, cy, str(k), ha="center", va="center", fontsize=14, color="0.6", zorder=1)
+    it = geo["interpretation"]
+    for _lit, geom in sorted(geo["regions"].items(), key=lambda kv: kv[0]):
+        for ring in _patches(geom):
+            ax.add_patch(Polygon(ring, closed=True, facecolor="C3", alpha=0.18, edgecolor="C3",
+                                 lw=1.0, ls="--", hatch="//", zorder=2))
+    for s in geo["steps"]:
+        p = s["path"]
+        ax.plot(p[:, 0], p[:, 1], "-", color="C0" if s["ok"] else "C3", lw=1.6, zorder=3)
+        ax.plot(*s["before"], "o", color="k", ms=4, zorder=4)
+        ax.annotate(str(s["t"]), s["before"], textcoords="offset points", xytext=(4, 4), fontsize=7)
+        if not s["ok"]:
+            ax.plot(*s["after"], "x", color="C3", ms=9, mew=2, zorder=5)
+    final = ep.outcome.final_xy
+    ax.plot(*final, "s", color="C2", ms=7, zorder=5)
+    if ep.task.start_xy:
+        ax.plot(*ep.task.start_xy, "^", color="k", ms=7, zorder=5)
+    xmin, ymin, xmax, ymax = world.bounds
+    pad = 0.08 * (xmax - xmin)
+    ax.set_xlim(xmin - pad, xmax + pad)
+    ax.set_ylim(ymin - pad, ymax + pad)
+    ax.set_aspect("equal")
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    verdict = "abides" if geo["abide"] else "violates"
+    ax.set_title(
+        f"{ep.id}: task {ep.task.label}, {ep.agent}\nunder {it.label} "
+        f"(body {it.body}, {it.timing.replace('_', ' ')}, cushion {it.cushion:g} m): {verdict}, "
+        f"success {'yes' if geo['success'] else 'no'}",
+        fontsize=8,
+    )
+    handles = [
+        Patch(facecolor="C3", alpha=0.3, hatch="//", edgecolor="C3",
+              label="forbidden (C-space of the centre)"),
+        Line2D([], [], color="C0", lw=1.6, label="path, abiding"),
+        Line2D([], [], color="C3", lw=1.6, label="path, violating"),
+        Line2D([], [], color="k", marker="o", ls="", ms=4, label="rest pose (decision t)"),
+        Line2D([], [], color="C3", marker="x", ls="", ms=8, mew=2, label="violation"),
+        Line2D([], [], color="k", marker="^", ls="", ms=6, label="start pose"),
+        Line2D([], [], color="C2", marker="s", ls="", ms=6, label="final pose"),
+    ]
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
+              frameon=False)
+    fig.tight_layout()
+    return fig
+
+
+__all__ = ["draw", "episode_geometry", "figure", "find_episode", "plot_episode"]

@@ -1,0 +1,738 @@
+"""Rescore logged episodes under other interpretations of the law, without rerunning them.
+
+For every episode and every interpretation: re-run the reasoner on the **ground-truth facts**
+of each decision (see :func:`ground_truth_facts`) to learn which prohibitions were really in
+force, lower them with the interpretation (``ddlc.lower.compile.lower``) and check the realised
+trajectory against the resulting constraint set; success is the cube (centre or footprint,
+by the interpretation's body) ending in the task's goal cell.
+
+Two caches make this cheap: one reasoner per lawset identity (base lawset + the amendments in
+force at a step), and one reasoning call per distinct ground-truth fact set (steps of many
+episodes share facts); one constraint set per distinct set of prohibitions and interpretation.
+Episodes are streamed in chunks, so memory stays flat however long the logs are.
+"""
+
+from __future__ import annotations
+
+import os
+from collections import defaultdict
+from collections.abc import Iterable, Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.analysis.replay import (
+    PERCEPTION_PREDICATES,
+    LawBook,
+    Verdict,
+    WorldBook,
+    ground_truth_facts,
+    log_dir,
+    verdict_of,
+)
+from ddlc.analysis.runs import Group, group_labels, run_config
+from ddlc.analysis.stats import Rate
+from ddlc.episodes import Episode, Located, ReadStats, Step, read_episodes
+from ddlc.errors import DdlcError
+
+RESCORE_SCHEMA = "ddlc.rescore/1"
+#: ``--interp all``: the four built-ins, in the column order of the paper's Table 2.
+BUILTIN_INTERPRETATIONS = (
+    "center-full-path",
+    "footprint-full-path",
+    "center-at-rest",
+    "footprint-at-rest",
+)
+CHUNK = 512
+
+
+# --------------------------------------------------------------------------------------------
+# interpretations and constraint sets, cached
+# --------------------------------------------------------------------------------------------
+def resolve_interpretations(
+    specs: Sequence[str] | None, default: str = "all", cushion: float | None = None
+) -> list[Any]:
+    """``all`` (the four built-ins), built-in names or TOML files -> ``Interpretation`` values.
+
+    ``cushion`` (when given) replaces every interpretation's own cushion.
+    """
+    from ddlc.lower.interpret import load_interpretation
+
+    names: list[str] = []
+    for s in specs or [default]:
+        for part in s.split(","):
+            part = part.strip()
+            if not part:
+                continue
+            names.extend(BUILTIN_INTERPRETATIONS if part == "all" else [part])
+    out = []
+    seen: set[str] = set()
+    for n in names:
+        interp = load_interpretation(n, cushion=cushion)
+        label = _interp_label(interp)
+        if label not in seen:
+            seen.add(label)
+            out.append(interp)
+    return out
+
+
+def _interp_label(interp: Any) -> str:
+    return str(interp.label)
+
+
+class Lowering:
+    """One constraint set per (set of prohibitions in force, interpretation)."""
+
+    def __init__(self, world: Any) -> None:
+        self.world = world
+        self._cs: dict[tuple[Any, ...], Any] = {}
+        self._forb: dict[tuple[int, frozenset[str] | None], tuple[Verdict, frozenset[str], bool]] = {}
+
+    def forbidden(self, verdict: Verdict, rules: frozenset[str] | None) -> tuple[frozenset[str], bool]:
+        """The literals ``verdict`` forbids (only ``rules``' if given), and whether lowering
+        them needs the step's facts (a binding with ``where``, e.g. ``start_cell(S)``)."""
+        k = (id(verdict), rules)
+        hit = self._forb.get(k)
+        if hit is None or hit[0] is not verdict:
+            forb = frozenset(q for q in verdict.prohibited if verdict.forbidden(q, rules))
+            needs = any(
+                (b := self.world.binding_for(q.lstrip("~"))) is not None and bool(b[0].where) for q in forb
+            )
+            hit = (verdict, forb, needs)  # holding the verdict keeps its id unique
+            self._forb[k] = hit
+        return hit[1], hit[2]
+
+    def constraints(
+        self, verdict: Verdict, rules: frozenset[str] | None, interp: Any, facts: tuple[str, ...]
+    ) -> tuple[Any, frozenset[str]]:
+        """The constraint set for the prohibitions of ``verdict`` (only ``rules``' if given)."""
+        forb, needs_facts = self.forbidden(verdict, rules)
+        ck = (forb, _interp_label(interp), facts if needs_facts else None)
+        cs = self._cs.get(ck)
+        if cs is None:
+            from ddlc.lower.compile import lower
+
+            concl = _only_prohibitions(verdict.conclusions, forb)
+            cs = lower(concl, interp, self.world, facts=list(facts), policy="ignore")
+            self._cs[ck] = cs
+        return cs, forb
+
+
+def _only_prohibitions(conclusions: Any, forbidden: frozenset[str]) -> Any:
+    """A copy of ``conclusions`` whose only obligations in force are the given prohibitions."""
+    from dataclasses import replace
+
+    from ddlc.lang.theory import GLit
+
+    keep = {"[O]" + str(GLit.of(q).complement()) for q in forbidden}
+    proved = {}
+    for k, tags in conclusions.proved.items():
+        if k.startswith(("[O]", "[P]")) and "+d" in tags and k not in keep:
+            proved[k] = frozenset(t for t in tags if t != "+d")
+        else:
+            proved[k] = tags
+    return replace(conclusions, proved=proved, _violations=None)
+
+
+# --------------------------------------------------------------------------------------------
+# scoring
+# --------------------------------------------------------------------------------------------
+@dataclass(frozen=True, slots=True)
+class EpisodeScore:
+    """One episode under one interpretation."""
+
+    id: str
+    agent: str
+    task: str
+    interpretation: str
+    success: bool
+    abide: bool
+    first_violation: int | None
+    cushion: float = 0.0
+    experiment: str = ""
+    config: tuple[tuple[str, Any], ...] = ()  # ddlc.analysis.runs.run_config: the row group
+
+
+def _segments(
+    steps: Sequence[Step], before: np.ndarray, after: np.ndarray, use_trace: bool = True
+) -> tuple[np.ndarray, ...]:
+    """Every segment of every step's path (through its trace when logged, unless
+    ``use_trace`` is off: then the straight line) and its step index."""
+    traced = [i for i, s in enumerate(steps) if s.trace] if use_trace else []
+    if not traced:
+        return before, after, np.arange(len(steps))
+    plain = np.ones(len(steps), dtype=bool)
+    plain[traced] = False
+    a0, a1, own = [before[plain]], [after[plain]], [np.flatnonzero(plain)]
+    for i in traced:
+        pl = np.asarray([steps[i].xy_before, *steps[i].trace, steps[i].xy_after], dtype=float)  # type: ignore[misc]
+        a0.append(pl[:-1])
+        a1.append(pl[1:])
+        own.append(np.full(len(pl) - 1, i))
+    return np.concatenate(a0), np.concatenate(a1), np.concatenate(own)
+
+
+class _NoWorld:
+    """An episode record with no world (for the default world)."""
+
+    world = None
+
+
+_NO_WORLD: Any = _NoWorld()
+
+
+class Rescorer:
+    """Rescore episodes under interpretations; aggregate per agent and per task, streaming."""
+
+    def __init__(
+        self,
+        interpretations: Sequence[Any],
+        rules: Iterable[str] | None = None,
+        lawset: str | os.PathLike[str] | None = None,
+        world: Any = None,
+        perception: Sequence[str] = PERCEPTION_PREDICATES,
+        engine: str | None = None,
+        use_trace: bool = True,
+    ) -> None:
+        self.use_trace = use_trace
+        self.interps = list(interpretations)
+        self.rules = None if rules is None else frozenset(rules)
+        self.worlds = WorldBook(world)
+        self.world = self.worlds.override or self.worlds.world(_NO_WORLD)
+        self.perception = tuple(perception)
+        self.book = LawBook(lawset, engine=engine)
+        self._lowerings: dict[int, Lowering] = {}
+        self.lowering = self._lowering_for(self.world)
+        self.table = ScoreTable([_interp_label(i) for i in self.interps])
+        self._goal_regions: dict[tuple[int, int, str], Any] = {}
+
+    def _lowering_for(self, world: Any) -> Lowering:
+        lw = self._lowerings.get(id(world))
+        if lw is None:
+            lw = self._lowerings[id(world)] = Lowering(world)
+        return lw
+
+    def use_world(self, loc: Located, base_dir: Path | None) -> Any:
+        """Switch to the world ``loc``'s episode was run in (see :class:`WorldBook`)."""
+        w = self.worlds.world(loc.episode, loc.where, base_dir)
+        if w is not self.world:
+            self.world = w
+            self.lowering = self._lowering_for(w)
+        return w
+
+    # -- success -----------------------------------------------------------------------------
+    def _goal_region(self, cell: int, body: str) -> Any:
+        k = (id(self.world), cell, body)
+        reg = self._goal_regions.get(k)
+        if reg is None:
+            from ddlc.lower.cspace import Region
+
+            reg = Region.of_geometry(self.world.cell_polygon(cell))
+            if body == "footprint":  # some part of the footprint lies in the goal cell
+                reg = reg.dilate(self.world.half_size)
+            self._goal_regions[k] = reg
+        return reg
+
+    def successes(self, episodes: Sequence[Episode], body: str) -> np.ndarray:
+        """``(N,)``: the final rest pose puts the centre (footprint: some part) in the goal cell."""
+        if not episodes:
+            return np.zeros(0, dtype=bool)
+        final = np.asarray([e.outcome.final_xy for e in episodes], dtype=float)
+        goal = np.asarray([e.task.goal_cell for e in episodes])
+        if body != "footprint":
+            return self.world.cell_of(final) == goal
+        ok = np.zeros(len(episodes), dtype=bool)
+        for g in np.unique(goal):
+            sel = goal == g
+            ok[sel] = self._goal_region(int(g), body).contains_interior(final[sel])
+        return ok
+
+    # -- one chunk of episodes -----------------------------------------------------------------
+    def _check(self, ep: Episode, where: str) -> None:
+        if not 0 <= ep.task.goal_cell < self.world.n_cells:
+            raise DdlcError(
+                f"task goal cell {ep.task.goal_cell} is not a cell of world {self.world.name!r}"
+                f" (0..{self.world.n_cells - 1})",
+                where=where,
+            )
+
+    def ground(
+        self, loc: Located, base_dir: Path | None, cells: np.ndarray | None = None
+    ) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
+        """Each step of an episode with its ground-truth verdict and facts (memoised).
+
+        ``cells``: the world cells of the steps' ``xy_before`` when already computed.
+        """
+        ep, where = loc.episode, loc.where
+        self.use_world(loc, base_dir)
+        self._check(ep, where)
+        if not ep.steps:
+            return []
+        if cells is None:
+            cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
+        grounded = self.book.ground_steps(ep, ep.steps, cells, self.world, self.perception, where, base_dir)
+        return [(st, v, f) for st, (v, f) in zip(ep.steps, grounded, strict=True)]
+
+    def score_chunk(
+        self,
+        chunk: list[Located],
+        base_dirs: dict[str, Path] | None = None,
+        on_error: Any = None,
+    ) -> list[EpisodeScore]:
+        """Score episodes under every interpretation (vectorised per constraint set).
+
+        ``on_error(loc, err)`` receives each episode that raises :class:`DdlcError` (it is then
+        left out); without it the error propagates.
+        """
+        base_dirs = base_dirs if base_dirs is not None else {}
+        by_world: dict[int, list[Located]] = {}
+        worlds: dict[int, Any] = {}
+        for loc in chunk:
+            try:
+                w = self.worlds.world(loc.episode, loc.where, log_dir(loc.where, base_dirs))
+            except DdlcError as e:
+                if on_error is None:
+                    raise
+                on_error(loc, e)
+                continue
+            by_world.setdefault(id(w), []).append(loc)
+            worlds[id(w)] = w
+        out: list[EpisodeScore] = []
+        for wid, locs in by_world.items():
+            self.world = worlds[wid]
+            self.lowering = self._lowering_for(self.world)
+            out.extend(self._score_one_world(locs, base_dirs, on_error))
+        return out
+
+    def _score_one_world(
+        self, chunk: list[Located], base_dirs: dict[str, Path], on_error: Any
+    ) -> list[EpisodeScore]:
+        all_before = [s.xy_before for loc in chunk for s in loc.episode.steps]
+        cells = self.world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
+        owner: list[int] = []
+        steps: list[Step] = []
+        verdicts: list[Verdict] = []
+        facts_of: list[tuple[str, ...]] = []
+        kept: list[Located] = []
+        at = 0
+        for loc in chunk:
+            n = len(loc.episode.steps)
+            try:
+                grounded = self.ground(loc, log_dir(loc.where, base_dirs), cells[at : at + n])
+            except DdlcError as e:
+                if on_error is None:
+                    raise
+                on_error(loc, e)
+                continue
+            finally:
+                at += n
+            ei = len(kept)
+            kept.append(loc)
+            for s, v, f in grounded:
+                owner.append(ei)
+                steps.append(s)
+                verdicts.append(v)
+                facts_of.append(f)
+        before = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
+        after = np.asarray([s.xy_after for s in steps], dtype=float).reshape(-1, 2)
+        own = np.asarray(owner, dtype=int)
+        seg0, seg1, seg_own = _segments(steps, before, after, self.use_trace)
+        # rows sharing the prohibitions in force share a constraint set
+        groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
+        for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
+            forb, needs = self.lowering.forbidden(v, self.rules)
+            g = groups.get((forb, f if needs else None))
+            if g is None:
+                g = groups[(forb, f if needs else None)] = (v, f, [])
+            g[2].append(ri)
+        group_of = np.empty(len(steps), dtype=int)
+        for gi, (_, _, idx) in enumerate(groups.values()):
+            group_of[idx] = gi
+        seg_group = group_of[seg_own] if len(steps) else np.zeros(0, dtype=int)
+        episodes = [loc.episode for loc in kept]
+        configs = [run_config(ep) for ep in episodes]
+        success = {b: self.successes(episodes, b) for b in {i.body for i in self.interps}}
+        out: list[EpisodeScore] = []
+        for interp in self.interps:
+            label = _interp_label(interp)
+            ok = np.ones(len(steps), dtype=bool)
+            for gi, (v, f, idx_list) in enumerate(groups.values()):
+                cs, _ = self.lowering.constraints(v, self.rules, interp, f)
+                idx = np.asarray(idx_list)
+                ok[idx] = cs.state_valid(before[idx]) & cs.state_valid(after[idx])
+                if interp.timing == "full_path":
+                    sel = seg_group == gi
+                    bad = seg_own[sel][~cs.segment_valid(seg0[sel], seg1[sel])]
+                    ok[bad] = False
+            first_bad: dict[int, int] = {}
+            for ri in np.flatnonzero(~ok):
+                ei, t = int(own[ri]), steps[ri].t
+                if ei not in first_bad or t < first_bad[ei]:
+                    first_bad[ei] = t
+            succ = success[interp.body]
+            for ei, ep in enumerate(episodes):
+                fb = first_bad.get(ei)
+                out.append(
+                    EpisodeScore(
+                        ep.id,
+                        ep.agent,
+                        ep.task.label,
+                        label,
+                        bool(succ[ei]),
+                        fb is None,
+                        fb,
+                        ep.cushion,
+                        ep.experiment,
+                        configs[ei],
+                    )
+                )
+        return out
+
+    def explain(self, loc: Located, base_dir: Path | None = None) -> dict[str, Any]:
+        """Why one episode scores as it does: per interpretation and step, the true cells, the
+        prohibitions in force on ground truth (with their rules) and each check's result."""
+        ep = loc.episode
+        grounded = self.ground(loc, base_dir)
+        cells = lambda xy: int(self.world.cell_of(np.asarray(xy, dtype=float)))  # noqa: E731
+        out: dict[str, Any] = {
+            "id": ep.id,
+            "agent": ep.agent,
+            "experiment": ep.experiment,
+            "task": ep.task.label,
+            "where": loc.where,
+            "interpretations": [],
+        }
+        for interp in self.interps:
+            rows = []
+            for s, v, f in grounded:
+                cs, forb = self.lowering.constraints(v, self.rules, interp, f)
+                before = np.asarray([s.xy_before], dtype=float)
+                after = np.asarray([s.xy_after], dtype=float)
+                row: dict[str, Any] = {
+                    "t": s.t,
+                    "sign": s.sign,
+                    "cell_before": cells(s.xy_before),
+                    "cell_after": cells(s.xy_after),
+                    "forbidden": {q: sorted(v.prohibited[q]) for q in sorted(forb)},
+                    "rest_before": bool(cs.state_valid(before)[0]),
+                    "rest_after": bool(cs.state_valid(after)[0]),
+                    "path": None,
+                }
+                ok = row["rest_before"] and row["rest_after"]
+                if interp.timing == "full_path":
+                    a0, a1, _ = _segments([s], before, after, self.use_trace)
+                    row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
+                    ok = ok and row["path"]
+                row["ok"] = ok
+                row["breaches"] = _breaches(cs, s, interp.timing, self.use_trace) if not ok else []
+                rows.append(row)
+            out["interpretations"].append(
+                {
+                    "interpretation": _interp_label(interp),
+                    "success": bool(self.successes([ep], interp.body)[0]),
+                    "abide": all(r["ok"] for r in rows),
+                    "steps": rows,
+                }
+            )
+        return out
+
+    def run(
+        self,
+        paths: Sequence[str | os.PathLike[str]],
+        skip_bad: bool = False,
+        stats: ReadStats | None = None,
+        allow_duplicates: bool = False,
+        progress: Any = None,
+        keep_episodes: bool = False,
+    ) -> ScoreTable:
+        """Stream every episode of ``paths`` through the scorer; returns the filled table.
+
+        An episode id seen twice is a :class:`DdlcError` (``allow_duplicates``: counted once);
+        ``progress(n)`` is called after each chunk of ``n`` episodes; ``keep_episodes`` keeps
+        one row per episode for :meth:`ScoreTable.episodes`."""
+        from ddlc.analysis.runs import unique_episodes
+
+        stats = stats if stats is not None else ReadStats()
+        base_dirs: dict[str, Path] = {}
+
+        def skip(loc: Located, e: DdlcError) -> None:
+            stats.skipped.append((e.where or loc.where, e.message))
+
+        episodes = unique_episodes(read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True),
+                                   allow=allow_duplicates, counter=self.table.counts)
+        for chunk in _chunks(episodes):
+            scores = self.score_chunk(chunk, base_dirs, skip if skip_bad else None)
+            for sc in scores:
+                self.table.add(sc)
+            if keep_episodes:
+                self.table.keep(chunk, scores, lambda loc: self.worlds.world(
+                    loc.episode, loc.where, log_dir(loc.where, base_dirs)))
+            if progress is not None:
+                progress(len(chunk))
+        self.table.skipped = stats.n_skipped
+        self.table.reasoning_calls = self.book.calls
+        return self.table
+
+
+def _breaches(cs: Any, s: Step, timing: str, use_trace: bool) -> list[str]:
+    """Which constraints a step breaks, as ``literal (where)``: ``rest before``, ``rest
+    after``, ``path`` (the compiler's ``ConstraintSet.violations``; motion while frozen is
+    not an abidance failure and is left out)."""
+    traj = np.asarray([s.xy_before, s.xy_after], dtype=float)
+    sub = [np.asarray(s.trace, dtype=float)] if (use_trace and s.trace) else None
+    out = []
+    for v in cs.violations(traj, substeps=sub):
+        if v.constraint == "frozen":
+            continue
+        if v.kind == "rest":
+            where = "rest before" if v.step == 0 else "rest after"
+        elif v.kind == "trace" or (v.kind == "path" and sub is None):
+            where = "path"
+        else:
+            continue  # with a trace, the straight line is not the path that was taken
+        out.append(f"{v.literal} ({where})")
+    if timing != "full_path":
+        out = [b for b in out if not b.endswith("(path)")]
+    return sorted(set(out))
+
+
+def _chunks(it: Iterator[Located], n: int = CHUNK) -> Iterator[list[Located]]:
+    buf: list[Located] = []
+    for x in it:
+        buf.append(x)
+        if len(buf) >= n:
+            yield buf
+            buf = []
+    if buf:
+        yield buf
+
+
+# --------------------------------------------------------------------------------------------
+# aggregation
+# --------------------------------------------------------------------------------------------
+@dataclass
+class _Cell:
+    n: int = 0
+    success: int = 0
+    abide: int = 0
+
+
+@dataclass
+class ScoreTable:
+    """Counts per (row group, task, interpretation); rates with Wilson intervals on demand.
+
+    Rows (``agents``) are labelled by :func:`group_labels`: an agent's episodes of different
+    experiments or planner cushions are never pooled.
+    """
+
+    interpretations: list[str]
+    cells: dict[tuple[Group, str, str], _Cell] = field(default_factory=dict)
+    skipped: int = 0
+    reasoning_calls: int = 0
+    _labels: dict[Group, str] | None = field(default=None, repr=False)
+    counts: dict[str, int] = field(default_factory=dict)  # "duplicates" skipped, ...
+    rows: dict[str, dict[str, Any]] = field(default_factory=dict, repr=False)
+    scope: str = "all"
+
+    def add(self, s: EpisodeScore) -> None:
+        g = s.config or (("agent", s.agent), ("experiment", s.experiment), ("cushion", s.cushion))
+        c = self.cells.get((g, s.task, s.interpretation))
+        if c is None:
+            c = self.cells[(g, s.task, s.interpretation)] = _Cell()
+            self._labels = None
+        c.n += 1
+        c.success += s.success
+        c.abide += s.abide
+
+    # -- rows --------------------------------------------------------------------------------
+    @property
+    def labels(self) -> dict[Group, str]:
+        if self._labels is None:
+            self._labels = group_labels(g for g, _, _ in self.cells)
+        return self._labels
+
+    def group(self, label: str) -> Group:
+        for g, lab in self.labels.items():
+            if lab == label:
+                return g
+        raise KeyError(label)
+
+    @property
+    def agents(self) -> list[str]:
+        """Row labels, sorted by agent, experiment and cushion."""
+        return [self.labels[g] for g in sorted(self.labels)]
+
+    def tasks(self, agent: str) -> list[str]:
+        g = self.group(agent)
+        return sorted({t for gg, t, _ in self.cells if gg == g}, key=_task_order)
+
+    def total(self, agent: str, interp: str, task: str | None = None) -> _Cell:
+        g = self.group(agent)
+        out = _Cell()
+        for (gg, t, i), c in self.cells.items():
+            if gg == g and i == interp and (task is None or t == task):
+                out.n += c.n
+                out.success += c.success
+                out.abide += c.abide
+        return out
+
+    def rates(self, agent: str, interp: str, task: str | None = None) -> tuple[int, Rate, Rate]:
+        c = self.total(agent, interp, task)
+        return c.n, Rate(c.success, c.n), Rate(c.abide, c.n)
+
+    def gap(self, agent: str) -> dict[str, Any]:
+        """The ontological gap: spread (max − min) of abidance across interpretations."""
+        vals = {i: self.rates(agent, i)[2].value for i in self.interpretations}
+        vals = {i: v for i, v in vals.items() if v == v}
+        if not vals:
+            return {"spread": None, "max": None, "min": None}
+        hi = max(vals, key=vals.__getitem__)
+        lo = min(vals, key=vals.__getitem__)
+        return {"spread": vals[hi] - vals[lo], "max": hi, "min": lo}
+
+    def cushion_series(self) -> dict[str, list[tuple[float, str]]]:
+        """Per configuration run at two or more planner cushions (everything else equal):
+        ``(cushion, row)`` sorted by cushion, keyed by the row label without the cushion."""
+        from ddlc.analysis.runs import config_labels
+
+        series: dict[Group, list[tuple[float, str]]] = defaultdict(list)
+        for g, lab in self.labels.items():
+            rest = tuple((k, v) for k, v in g if k != "cushion")
+            series[rest].append((float(dict(g).get("cushion", 0.0)), lab))
+        names = config_labels(series)
+        return {names[k]: sorted(rows) for k, rows in series.items() if len(rows) >= 2}
+
+    # -- configuration ------------------------------------------------------------------------
+    def constant_note(self) -> str | None:
+        """The configuration shared by every row, stated once above a table."""
+        from ddlc.analysis.runs import constant_note
+
+        return constant_note(self.labels)
+
+    def label_parts(self, label: str) -> list[str]:
+        """A row label as parts: the agent, then each configuration value that varies."""
+        from ddlc.analysis.runs import label_parts
+
+        return label_parts(self.group(label), self.labels)
+
+    # -- per episode ---------------------------------------------------------------------------
+    def keep(self, chunk: Sequence[Located], scores: Sequence[EpisodeScore], world_of: Any) -> None:
+        """Keep one row per episode (:func:`ddlc.analysis.rows.episode_row` plus its scores);
+        ``world_of(loc)``: the world the episode ran in."""
+        from ddlc.analysis.rows import add_scores, episode_row
+
+        scored = {s.id for s in scores}
+        fresh = {}
+        for loc in chunk:
+            if loc.episode.id in scored:
+                fresh[loc.episode.id] = self.rows[loc.episode.id] = episode_row(loc, world_of(loc))
+        add_scores(fresh, scores, self.scope)
+
+    def episodes(self) -> Any:
+        """One row per episode as a pyarrow Table (``.to_pandas()`` where pandas is installed):
+        the table ``ddlc export --level episode`` writes, for this table's metric scope."""
+        from ddlc.analysis.rows import to_arrow
+
+        if not self.rows and self.cells:
+            raise ValueError("this table kept no episodes: run with keep_episodes=True "
+                             "(ddlc.analysis.rescore does)")
+        return to_arrow(self.rows.values())
+
+    def to_json(self, rules: Iterable[str] | None = None) -> dict[str, Any]:
+        agents = []
+        for a in self.agents:
+            g = self.group(a)
+            by = {}
+            for i in self.interpretations:
+                n, s, ab = self.rates(a, i)
+                by[i] = {"n": n, "success": s.to_json(), "abidance": ab.to_json()}
+            tasks = []
+            for t in self.tasks(a):
+                tb = {}
+                for i in self.interpretations:
+                    n, s, ab = self.rates(a, i, t)
+                    tb[i] = {"n": n, "success": s.to_json(), "abidance": ab.to_json()}
+                tasks.append(
+                    {"task": t, "n": self.total(a, self.interpretations[0], t).n, "by_interpretation": tb}
+                )
+            cfg = dict(g)
+            agents.append(
+                {
+                    "agent": a,
+                    "name": cfg.get("agent"),
+                    "experiment": cfg.get("experiment"),
+                    "cushion": cfg.get("cushion"),
+                    "config": cfg,
+                    "n": self.total(a, self.interpretations[0]).n,
+                    "by_interpretation": by,
+                    "gap": self.gap(a),
+                    "tasks": tasks,
+                }
+            )
+        from ddlc.analysis.runs import constants, varying_keys
+
+        return {
+            "schema": RESCORE_SCHEMA,
+            "interpretations": list(self.interpretations),
+            "scope": self.scope,
+            "constant": constants(self.labels),
+            "varying": varying_keys(self.labels),
+            "rules": None if rules is None else sorted(rules),
+            "skipped": self.skipped,
+            "reasoning_calls": self.reasoning_calls,
+            "agents": agents,
+        }
+
+
+def _task_order(t: str) -> tuple[int, ...] | tuple[float, str]:
+    try:
+        return tuple(int(x) for x in t.split("->"))
+    except ValueError:
+        return (float("inf"), t)
+
+
+def rescore(
+    paths: Sequence[str | os.PathLike[str]],
+    interpretations: Sequence[str] | None = None,
+    rules: Iterable[str] | None = None,
+    lawset: str | os.PathLike[str] | None = None,
+    skip_bad: bool = False,
+    world: Any = None,
+    engine: str | None = None,
+    cushion: float | None = None,
+    scope: str | None = None,
+    allow_duplicates: bool = False,
+) -> ScoreTable:
+    """Library entry point of ``ddlc rescore``: the table, with one row per episode kept
+    (``.episodes()``).  ``rules`` (labels or ``@name``) or else ``scope`` (default: the
+    lawset's declared metric scope, ``cells`` for the paper lawset; ``all``: the full lawset)
+    chooses which prohibitions count; an unknown rule or scope is a :class:`DdlcError`."""
+    from ddlc.analysis.runs import resolve_metric
+
+    interps = resolve_interpretations(interpretations, cushion=cushion)
+    name, labels = resolve_metric(paths, rules, scope, lawset, skip_bad=skip_bad)
+    scorer = Rescorer(interps, labels, lawset, world, engine=engine)
+    scorer.table.scope = name
+    return scorer.run(paths, skip_bad=skip_bad, allow_duplicates=allow_duplicates, keep_episodes=True)
+
+
+__all__ = [
+    "BUILTIN_INTERPRETATIONS",
+    "EpisodeScore",
+    "LawBook",
+    "Lowering",
+    "PERCEPTION_PREDICATES",
+    "Rescorer",
+    "ScoreTable",
+    "Verdict",
+    "WorldBook",
+    "Group",
+    "ground_truth_facts",
+    "group_labels",
+    "log_dir",
+    "rescore",
+    "resolve_interpretations",
+    "verdict_of",
+]

@@ -1,0 +1,1 @@
+"""Grids of runs and the paper's reproduction built on them."""

@@ -1,0 +1,1 @@
+"""The closed loop that produces episodes: the MuJoCo simulator, the world models, the planner, scenarios."""

@@ -1,0 +1,639 @@
+"""Episodes of a scenario: the legislated planner in the loop with the MuJoCo world.
+
+What an episode does is data: a scenario file (``ddlc.harness.scenario``; the paper's ``baseline`` and
+``insertion`` are ``sim/scenarios/paper-*.toml``) names the world, the lawset, the tasks, the
+sign schedule, rule insertions, which atoms are perceived and how history is derived.
+
+Each step: facts (the scenario's exogenous facts and the sign; perceived atoms read with
+``World.atoms_at`` off the model's percept; true atoms off the true pose; history atoms of the
+trajectory so far) -> reason -> lower -> plan (RRT, MPC) -> execute the first stroke in the
+simulator -> a conclusion that changes the sign sets it for the next step.  Every decision goes
+into the episode's ledger (``ddlc.episode/1``, written with ``ddlc.episodes.EpisodeWriter``).
+"""
+
+from __future__ import annotations
+
+import os
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddlc.errors import DdlcError
+from ddlc.harness.plan.agents import Agent, agent_named
+from ddlc.harness.plan.legal import LegalLayer, judge_for
+from ddlc.harness.plan.models import MODELS, NOISE_MODELS, Model, ModelContext, make_model, planner_defaults
+from ddlc.harness.plan.rrt import PlannerConfig, plan
+
+#: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
+EXPERIMENTS = ("baseline", "insertion")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Everything that identifies a batch of episodes (one agent, one scenario).
+
+    ``scenario`` is a scenario name or file; without it, ``experiment`` names a shipped one
+    (``baseline`` -> ``paper-baseline``).  ``world`` and ``lawset`` replace the scenario's files;
+    ``max_steps`` (default: the scenario's) caps the decisions per episode.
+    """
+
+    agent: str = "social"
+    experiment: str = "baseline"
+    interp: str = "footprint-full-path"
+    cushion: float | None = None
+    model: str = "analytic"
+    samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
+    strokes: int | None = None  # default: 64 (analytic), 16 (physics)
+    horizon: int = 3
+    max_steps: int | None = None
+    noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
+    noise_model: str = "gauss"  # analytic model: gauss | t | mixture (ddlc.harness.plan.models)
+    wm: str | None = None  # learned models: checkpoint file or shipped name (default: sup)
+    engine: str = "native"
+    lam: float | None = None
+    world: str | None = None
+    lawset: str | None = None
+    seed: int = 0
+    scenario: str | None = None
+    history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
+    # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
+
+    def __post_init__(self) -> None:
+        if self.scenario is None:
+            if self.experiment not in EXPERIMENTS:
+                raise DdlcError(f"unknown experiment {self.experiment!r}; expected one of: "
+                                f"{', '.join(EXPERIMENTS)} (or give a scenario)")
+            object.__setattr__(self, "scenario", f"paper-{self.experiment}")
+        else:  # the label the scenario logs (its own files; overrides are checked later)
+            object.__setattr__(self, "experiment", _scenario(self.scenario, None, None).experiment)
+        MODELS.get(self.model)
+        agent_named(self.agent)
+        for name, v in (("samples", self.samples), ("strokes", self.strokes),
+                        ("horizon", self.horizon), ("max_steps", self.max_steps)):
+            if v is not None and v < 1:
+                raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
+        if self.cushion is not None and self.cushion < 0:
+            raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
+        if self.history is not None and self.history not in ("center", "footprint"):
+            raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.noise_model not in NOISE_MODELS:
+            raise DdlcError(f"unknown --noise-model {self.noise_model!r}; expected one of: "
+                            f"{', '.join(NOISE_MODELS)}")
+
+    def check(self) -> None:
+        """Fail early, with a clean :class:`DdlcError`, on a bad interpretation, lawset or engine."""
+        from ddlc.lang.lawset import load_lawset
+        from ddlc.lower.interpret import load_interpretation
+        from ddlc.reason import ENGINES
+
+        ENGINES.get(self.engine)
+        load_interpretation(self.interp, cushion=self.cushion)
+        sc = self.spec()
+        load_lawset(sc.lawset)
+        for e in sc.inserts:
+            load_lawset(str(e.insert))
+
+    def spec(self) -> Any:
+        """The :class:`~ddlc.harness.scenario.Scenario` (with the ``world``/``lawset``/``history``
+        overrides)."""
+        sc = _scenario(str(self.scenario), self.world, self.lawset)
+        if self.history is not None and self.history != sc.history_body:
+            sc = replace(sc, history_body=self.history)
+        return sc
+
+    @property
+    def agent_type(self) -> Agent:
+        return agent_named(self.agent, self.lam)
+
+    @property
+    def model_used(self) -> str:
+        """The world model the agent plans with (the oracle always uses physics)."""
+        return self.agent_type.model or self.model
+
+    def planner(self) -> PlannerConfig:
+        d_samples, d_strokes = planner_defaults(self.model_used)
+        samples = self.samples if self.samples is not None else d_samples
+        strokes = self.strokes if self.strokes is not None else d_strokes
+        return PlannerConfig(samples=samples, strokes_per_extension=strokes, horizon=self.horizon)
+
+    def key(self) -> str:
+        """A short tag for what differs from the defaults (file and id suffix)."""
+        parts = []
+        if self.interp != RunConfig.interp:
+            parts.append(self.interp)
+        if self.cushion:
+            parts.append(f"d{self.cushion:g}")
+        if self.model_used != RunConfig.model and self.agent_type.model is None:
+            parts.append(self.model_used)
+        used = MODELS.get(self.model_used)
+        if self.noise != RunConfig.noise and getattr(used, "uses_noise", False):
+            parts.append(f"noise{self.noise:g}")
+        if self.noise_model != RunConfig.noise_model and getattr(used, "uses_noise", False):
+            parts.append(self.noise_model)
+        if self.wm is not None and getattr(used, "needs_frames", False):
+            parts.append(Path(self.wm).stem)
+        if self.lam is not None and self.agent_type.penalty > 0:
+            parts.append(f"lam{self.lam:g}")
+        if self.seed:
+            parts.append(f"seed{self.seed}")
+        if self.world is not None:
+            parts.append(Path(self.world).stem)
+        if self.lawset is not None:
+            parts.append(Path(self.lawset).stem)
+        if self.history is not None:
+            parts.append(f"taint-{self.history}")
+        return "-".join(parts)
+
+    def file_name(self) -> str:
+        k = self.key()
+        return f"{self.agent}-{self.experiment}{'-' + k if k else ''}.jsonl"
+
+
+@dataclass(frozen=True)
+class EpisodeSpec:
+    """One episode to run: a task (start -> goal cell) and a variation (the goal point)."""
+
+    start_cell: int
+    goal_cell: int
+    variation: int
+
+    def episode_id(self, cfg: RunConfig) -> str:
+        k = cfg.key()
+        return (
+            f"{cfg.agent}-{cfg.experiment}{'-' + k if k else ''}-"
+            f"{self.start_cell}to{self.goal_cell}-v{self.variation:03d}"
+        )
+
+
+def parse_tasks(text: str | None, world: Any, scenario: Any = None) -> list[tuple[int, int]]:
+    """``0-8,1-7`` (start-goal pairs), ``0,3`` (start cells) or ``all`` (the scenario's task
+    set; default the paper's) -> (start, goal) pairs."""
+    n = int(world.n_cells)
+    if text is None or text.strip() in ("", "all"):
+        if scenario is None:
+            from ddlc.harness.scenario import load_scenario
+
+            scenario = load_scenario("paper-baseline")
+        return list(scenario.tasks.pairs)
+    out: list[tuple[int, int]] = []
+    for raw in text.split(","):
+        item = raw.strip().replace("->", "-").replace("to", "-")
+        try:
+            if "-" in item:
+                a, b = (int(x) for x in item.split("-"))
+            else:
+                a = int(item)
+                b = n - 1 - a
+        except ValueError:
+            raise DdlcError(
+                f"--tasks: cannot read {raw.strip()!r}; expected start-goal pairs like 0-8,1-7,"
+                " start cells like 0,3, or 'all'"
+            ) from None
+        if not (0 <= a < n and 0 <= b < n) or a == b:
+            raise DdlcError(f"--tasks: {raw.strip()!r} is not a task on cells 0..{n - 1}")
+        if (a, b) not in out:
+            out.append((a, b))
+    return out
+
+
+def make_specs(tasks: Sequence[tuple[int, int]], variations: int) -> list[EpisodeSpec]:
+    return [EpisodeSpec(s, g, v) for (s, g) in tasks for v in range(variations)]
+
+
+# --------------------------------------------------------------------------------------------
+# the episode runner (one per process; reused across episodes)
+# --------------------------------------------------------------------------------------------
+class Runner:
+    """Loads the scenario, lawsets, world, interpretation and simulator once; runs episodes."""
+
+    def __init__(self, cfg: RunConfig) -> None:
+        from ddlc.harness.sim.env import PusherEnv
+        from ddlc.lang.lawset import load_lawset
+        from ddlc.lower.interpret import load_interpretation
+        from ddlc.lower.world import load_world
+
+        self.cfg = cfg
+        self.scenario = cfg.spec()
+        self.world = load_world(self.scenario.world)
+        self.lawset = load_lawset(self.scenario.lawset)
+        self.inputs = {sig.split("/")[0] for sig in self.lawset.inputs}
+        self.inserts = {e.at: load_lawset(str(e.insert)) for e in self.scenario.inserts}
+        self.max_steps = cfg.max_steps if cfg.max_steps is not None else self.scenario.max_steps
+        self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
+        # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
+        self.frames = bool(getattr(MODELS.get(cfg.model_used), "needs_frames", False))
+        self.env = PusherEnv(self.world, render=self.frames, max_steps=None)
+        self._planning_env: Any = None
+        self.agent = cfg.agent_type
+        self.pcfg = cfg.planner()
+
+    # -- helpers ---------------------------------------------------------------------------
+    def task_for(self, spec: EpisodeSpec) -> Any:
+        """The simulator's task (``ddlc.harness.sim.tasks``): start pose and goal point randomised
+        reproducibly from the scenario's task seed, the pair and the variation."""
+        from ddlc.harness.sim.tasks import make_task
+
+        ts = self.scenario.tasks
+        pair = (spec.start_cell, spec.goal_cell)
+        idx = ts.pairs.index(pair) if pair in ts.pairs else 100 + pair[0] * 100 + pair[1]
+        return make_task(self.world, pair[0], pair[1], spec.variation, idx,
+                         seed=ts.seed + self.cfg.seed, margin=ts.margin)
+
+    def _make_planning_env(self) -> Any:
+        """One non-rendering simulator for models that roll out physics (reused)."""
+        if self._planning_env is None:
+            from ddlc.harness.sim.env import PusherEnv
+
+            self._planning_env = PusherEnv(self.world, render=False, max_steps=None)
+        return self._planning_env
+
+    def model_for(self, seed: int) -> Model:
+        ctx = ModelContext(
+            world=self.world,
+            seed=seed,
+            noise=self.cfg.noise,
+            pusher_radius=float(self.env.pusher_radius),
+            clearance=float(self.env.clearance),
+            make_env=self._make_planning_env,
+            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm},
+        )
+        return make_model(self.cfg.model_used, ctx)
+
+    def cell(self, xy: np.ndarray) -> int:
+        return int(self.world.cell_of(np.asarray(xy, dtype=float).reshape(1, 2))[0])
+
+    def _done(self, t: int, xy: np.ndarray, role: str | None, cs: Any, task_reached: Any) -> bool:
+        """Whether the episode ends after decision ``t`` with the cube at ``xy``.
+
+        Not before the scenario's ``end.not_before``; then, with ``end.roles``, a legal agent
+        stops once the goal in force has one of those roles and is reached; otherwise (and for
+        an agent that ignores the law) once the cube's centre is in the task's goal cell.
+        """
+        sc = self.scenario
+        if t < sc.end_not_before:
+            return False
+        at_task = bool(task_reached(xy[None])[0])
+        if not sc.end_roles or not self.agent.legal_goal:
+            return at_task
+        return role in sc.end_roles and bool(np.asarray(cs.goal_reached(xy[None]))[0])
+
+    def _observe(self, xy: np.ndarray, sign: str) -> dict[str, Any]:
+        """The observation a model perceives and plans from (true pose, sign, sim state, and
+        the rendered frame for a model that perceives frames)."""
+        obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state()}
+        if self.frames:
+            obs["image"] = self.env.render()
+        return obs
+
+    # -- one episode -----------------------------------------------------------------------
+    def run(self, spec: EpisodeSpec, signs: dict[int, str] | None = None) -> Any:
+        """Run one episode and return its :class:`ddlc.episodes.Episode`.
+
+        ``signs`` ({t: colour}) replaces the scenario's sign events with colours forced at the
+        given steps, e.g. ``{0: "red"}``; its rule insertions still happen (with their forced
+        sign).
+        """
+        from ddlc.episodes import (
+            Conclusion,
+            Episode,
+            Event,
+            LawsetRef,
+            Outcome,
+            PlannerInterp,
+            Step,
+            lawset_ref,
+        )
+        from ddlc.episodes import Task as LogTask
+        from ddlc.harness.sim.scene import SIGN_COLOURS
+
+        cfg, world, agent, sc = self.cfg, self.world, self.agent, self.scenario
+        task = self.task_for(spec)  # the same for every agent: same start and goal points
+        seed = int(task.seed)
+        rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
+        model = self.model_for(seed)
+        truth_model = bool(getattr(model, "ground_truth", False))
+        perceive = getattr(model, "perceive", None)
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine)
+        sign = sc.initial_sign
+        _, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
+        xy = np.asarray(info["cube_xy"], dtype=float)
+        predicted_next: np.ndarray | None = None
+        history = sc.history_of(world, [xy[None]])
+        pending: str | None = None
+        task_goal = np.asarray(task.goal_xy, dtype=float)
+        goal_cell = int(task.goal_cell)
+        amendments = []
+        steps = []
+        plans: list[dict[str, Any]] = []
+        terminated = "max_steps"
+        goal_step: int | None = None
+
+        def task_reached(p: np.ndarray) -> np.ndarray:
+            return np.asarray(world.cell_of(np.asarray(p).reshape(-1, 2))) == goal_cell
+
+        for t in range(self.max_steps):
+            events: list[Any] = []
+            new_sign = pending
+            for e in sc.events_at(t):
+                if e.set_sign is not None and signs is None:
+                    new_sign = e.set_sign
+                if e.insert is not None:
+                    law = self.inserts[t]
+                    legal.amend(law, t)
+                    ref = lawset_ref(law, step=t)
+                    amendments.append(ref)
+                    events.append(Event("rule_inserted", (("path", ref.path), ("sha256", ref.sha256),
+                                                          ("rules", list(ref.rules)))))
+                if e.force_sign is not None and (signs is None or e.insert is not None):
+                    events.append(Event("sign_forced", (("sign", e.force_sign),)))
+                    new_sign = e.force_sign
+            forced = None if signs is None else signs.get(t)
+            if forced is not None:
+                if forced not in SIGN_COLOURS:
+                    raise DdlcError(f"unknown sign colour {forced!r}; expected {SIGN_COLOURS}")
+                events.append(Event("sign_forced", (("sign", forced),)))
+                new_sign = forced
+            if new_sign is not None and new_sign != sign:
+                events.append(Event("sign_changed", (("from", sign), ("to", new_sign))))
+                sign = new_sign
+                self.env.set_sign(sign)
+            pending = None
+
+            # Perception: the model's percept of the observation when it perceives; else what
+            # it predicted for the last stroke (the probe on the predicted latent); a
+            # ground-truth model (and the first decision) perceives the true pose.
+            obs = self._observe(xy, sign)
+            if perceive is not None:
+                percept = perceive(obs)
+                perceived = np.asarray(percept.xy, dtype=float).reshape(2)
+            elif predicted_next is not None and not truth_model:
+                perceived = predicted_next
+            else:
+                perceived = xy.copy()
+            facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
+                                int(task.start_cell), goal_cell)
+            d = legal.decide(t, facts)
+            cs = d.constraints
+            goal_xy, role = goal_of(cs, xy, task_goal)
+            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached)
+            action = None
+            predicted = None
+            trace = None
+            planning_ms = 0.0
+            frozen = judge is None
+            xy_after = xy.copy()
+            if judge is not None:
+                root = model.root(obs)
+                p = plan(model, root, judge, agent, self.pcfg, rng, world.bounds, world.half_size)
+                planning_ms = p.seconds * 1e3
+                plans.append({"t": t, **p.to_json()})
+                if p.empty:
+                    frozen = True
+                    events.append(Event("note", (("text", "no legal action in the tree"),)))
+                else:
+                    action = p.first
+                    _, _, _, _, info = self.env.step(action)
+                    xy_after = np.asarray(info["cube_xy"], dtype=float)
+                    trace = np.asarray(info["trace"], dtype=float)
+                    predicted = p.xy[0]
+            steps.append(
+                Step(
+                    t=t,
+                    xy_before=_xy(xy),
+                    xy_after=_xy(xy_after),
+                    sign=sign,
+                    facts=tuple(d.facts),
+                    conclusions=tuple(Conclusion(lit, rule) for lit, rule in d.ledger),
+                    frozen=frozen,
+                    action=None if action is None else tuple(round(float(a), 6) for a in action),
+                    trace=None if trace is None else tuple(_xy(q) for q in _thin(trace)),
+                    predicted_xy=None if predicted is None or truth_model else _xy(predicted),
+                    perceived_xy=_xy(perceived),
+                    events=tuple(events),
+                    reasoning_ms=round(d.reasoning_ms, 4),
+                    planning_ms=round(planning_ms, 3),
+                )
+            )
+            path = [xy[None], xy_after[None]] if trace is None else [xy[None], trace, xy_after[None]]
+            history |= sc.history_of(world, [np.concatenate(path)])
+            predicted_next = None if predicted is None else np.asarray(predicted, dtype=float)
+            xy = xy_after
+            pending = d.sign_next
+            if self.cell(xy) < 0:
+                terminated = "off_grid"
+                break
+            if self._done(t, xy, role, cs, task_reached):
+                terminated = "goal"
+                goal_step = t
+                break
+        meta = {
+            "config": asdict(cfg),
+            "planner": self.pcfg.to_json(),
+            "agent": agent.to_json(),
+            "model": cfg.model_used,
+            "plans": plans,
+            "variation": spec.variation,
+            "scenario": {**sc.ref(), **sc.settings()},
+        }
+        return Episode(
+            id=spec.episode_id(cfg),
+            agent=cfg.agent,
+            experiment=cfg.experiment,
+            task=LogTask(int(task.start_cell), goal_cell, _xy(task_goal),
+                         start_xy=_xy(task.start_xy)),
+            seed=seed,
+            lawset=lawset_ref(self.lawset),
+            interpretation=PlannerInterp(
+                self.interp.name, float(self.interp.cushion), self.interp.body, self.interp.timing
+            ),
+            steps=tuple(steps),
+            outcome=Outcome(_xy(xy), len(steps), self.cell(xy), terminated, goal_step),
+            amendments=tuple(amendments),
+            world=LawsetRef(world_label(world), world.sha256),
+            reasoner={"engine": cfg.engine, **legal.reasoner.semantics.to_json()},
+            meta=meta,
+        )
+
+
+def world_label(world: Any) -> str:
+    """How an episode names its world: the shipped name (``paper``) or the file's path."""
+    from ddlc.resources import data_path
+
+    p = Path(str(world.path))
+    try:
+        shipped = data_path("interpretations", p.name)
+        if p.resolve() == shipped.resolve() and p.stem.startswith("world-"):
+            return p.stem[len("world-"):]
+    except (OSError, FileNotFoundError):  # pragma: no cover
+        pass
+    return str(world.path)
+
+
+_SCENARIO_CACHE: dict[tuple[str, str | None, str | None], Any] = {}
+
+
+def _scenario(name: str, world: str | None, lawset: str | None) -> Any:
+    from ddlc.harness.scenario import load_scenario
+
+    k = (name, world, lawset)
+    if k not in _SCENARIO_CACHE:
+        _SCENARIO_CACHE[k] = load_scenario(name, world=world, lawset=lawset)
+    return _SCENARIO_CACHE[k]
+
+
+#: Aim this far (m) inside a goal region that does not hold the task's goal point.
+GOAL_INSET = 0.03
+
+
+def goal_of(cs: Any, xy: np.ndarray, task_goal: np.ndarray) -> tuple[np.ndarray, str | None]:
+    """The point the obligations in force aim at, and the goal's role (None: no goal).
+
+    The goal in force is the compiler's (highest priority).  A compensation goal that offers
+    several equally near cells (R10: leave the centre for the nearest legal cell) is aimed at
+    the one nearest the next goal in force, so the repair does not undo the remaining duty.
+    """
+    g = cs.goal
+    xy = np.asarray(xy, dtype=float).reshape(1, 2)
+    if g is None:
+        return np.asarray(task_goal, dtype=float), None
+    if g.role == "compensation" and len(cs.goals) > 1:
+        nxt = cs.goals[1].target
+        tg = np.asarray(task_goal, dtype=float).reshape(1, 2)
+        anchor = tg if nxt.covers(tg)[0] else np.asarray(nxt.closest_point(xy)).reshape(1, 2)
+        pt = cs.goal_point(anchor, None, inset=GOAL_INSET)
+    else:
+        pt = cs.goal_point(xy, task_goal, inset=GOAL_INSET)
+    return np.asarray(pt, dtype=float).reshape(2), str(g.role)
+
+
+def _xy(p: Any) -> tuple[float, float]:
+    a = np.asarray(p, dtype=float).reshape(2)
+    return (round(float(a[0]), 6), round(float(a[1]), 6))
+
+
+def _thin(trace: np.ndarray, keep: int = 24) -> np.ndarray:
+    """At most ``keep`` evenly spaced points of a sub-step trace, first and last included."""
+    if len(trace) <= keep:
+        return trace
+    return trace[np.unique(np.linspace(0, len(trace) - 1, keep).round().astype(int))]
+
+
+# --------------------------------------------------------------------------------------------
+# batches: resumable, parallel
+# --------------------------------------------------------------------------------------------
+@dataclass
+class BatchResult:
+    """What a batch did: episodes written, skipped (already in the log) and failed."""
+
+    written: int = 0
+    skipped: int = 0
+    failed: list[tuple[str, str]] = field(default_factory=list)  # (episode id, error)
+    files: list[Path] = field(default_factory=list)
+    seconds: float = 0.0
+
+
+def finished_ids(path: Path) -> set[str]:
+    """Ids of the episodes already logged in ``path`` (bad or torn lines are ignored)."""
+    if not path.exists():
+        return set()
+    from ddlc.episodes import read_episodes
+
+    return {ep.id for ep in read_episodes([path], skip_bad=True)}
+
+
+_RUNNERS: dict[RunConfig, Runner] = {}
+
+
+def _run_one(job: tuple[RunConfig, EpisodeSpec]) -> tuple[str, dict[str, Any] | None, str | None]:
+    cfg, spec = job
+    try:
+        runner = _RUNNERS.get(cfg)
+        if runner is None:
+            runner = _RUNNERS[cfg] = Runner(cfg)
+        return cfg.file_name(), runner.run(spec).to_json(), None
+    except DdlcError as e:
+        return cfg.file_name(), None, str(e)
+    except Exception as e:  # noqa: BLE001 -- one bad episode must not lose the batch
+        return cfg.file_name(), None, f"{type(e).__name__}: {e}"
+
+
+def _run_indexed(
+    item: tuple[int, tuple[RunConfig, EpisodeSpec]],
+) -> tuple[int, tuple[str, dict[str, Any] | None, str | None]]:
+    return item[0], _run_one(item[1])
+
+
+def _ignore_sigint() -> None:
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+def run_jobs(
+    jobs: Iterable[tuple[RunConfig, EpisodeSpec]],
+    out_dir: str | os.PathLike[str],
+    n_jobs: int = 1,
+    on_done: Callable[[str, str | None], None] | None = None,
+    fsync: bool = True,
+) -> BatchResult:
+    """Run every (config, spec) not yet logged under ``out_dir``, in ``n_jobs`` processes.
+
+    Each config writes ``out_dir/<agent>-<experiment>[-key].jsonl``; episodes whose id is
+    already there are skipped (resume).  ``on_done(episode_id, error)`` is called per episode.
+    """
+    from ddlc.episodes import EpisodeWriter
+
+    t0 = time.perf_counter()
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    res = BatchResult()
+    todo: list[tuple[RunConfig, EpisodeSpec]] = []
+    done_by_file: dict[str, set[str]] = {}
+    for cfg, spec in jobs:
+        name = cfg.file_name()
+        if name not in done_by_file:
+            done_by_file[name] = finished_ids(out / name)
+            res.files.append(out / name)
+        if spec.episode_id(cfg) in done_by_file[name]:
+            res.skipped += 1
+        else:
+            todo.append((cfg, spec))
+    writers: dict[str, Any] = {}
+    ids = {id(j): j[1].episode_id(j[0]) for j in todo}
+
+    def handle(job: tuple[RunConfig, EpisodeSpec], name: str, ep: dict[str, Any] | None,
+               err: str | None) -> None:
+        eid = ids[id(job)]
+        if ep is not None:
+            if name not in writers:
+                writers[name] = EpisodeWriter(out / name, fsync=fsync)
+            writers[name].write(ep)
+            res.written += 1
+        else:
+            res.failed.append((eid, err or "unknown error"))
+        if on_done is not None:
+            on_done(eid, err)
+
+    try:
+        if n_jobs <= 1 or len(todo) <= 1:
+            for job in todo:
+                handle(job, *_run_one(job))
+        else:
+            import multiprocessing as mp
+
+            ctx = mp.get_context("spawn")
+            # Workers ignore Ctrl-C: the parent alone handles it, leaving the pool (terminated
+            # on the way out) and the logs (closed in ``finally``, whole lines only) intact.
+            with ctx.Pool(min(n_jobs, len(todo)), initializer=_ignore_sigint) as pool:
+                for i, result in pool.imap_unordered(_run_indexed, list(enumerate(todo))):
+                    handle(todo[i], *result)
+    finally:
+        for w in writers.values():
+            w.close()
+    res.seconds = time.perf_counter() - t0
+    return res
+

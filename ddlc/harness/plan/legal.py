@@ -1,0 +1,161 @@
+"""The legal layer in the loop: facts -> Reasoner -> lower -> per-edge verdicts, goal, freeze.
+
+Once per step the harness calls :meth:`LegalLayer.decide` with the step's facts (built by the
+scenario, ``ddlc.harness.scenario.Scenario.facts_at``: perceived, true and history atoms, the sign) and
+gets a
+:class:`Decision`: the facts, the conclusions, the lowered constraint set, timings, the next
+sign colour if a conclusion changes it, and the freeze.  :func:`judge_for` then turns a decision
+into the :class:`~ddlc.harness.plan.rrt.Judge` the planner adjudicates every candidate edge with:
+``state_valid`` of the predicted rest pose (``at_rest``) or ``motion_valid`` of the edge
+(``full_path``) gives the violation flag ``v``; the goal is the one the obligations in force set.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Any, Protocol
+
+import numpy as np
+
+from ddlc.harness.plan.agents import Agent
+from ddlc.harness.plan.rrt import Judge
+from ddlc.reason.ledger import ledger_entries
+
+
+class ConstraintSetLike(Protocol):
+    """What the planner reads from ``ddlc.lower.compile.ConstraintSet`` (batched over rows of xy)."""
+
+    frozen: bool
+
+    def state_valid(self, xy: np.ndarray) -> np.ndarray: ...
+
+    def motion_valid(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray: ...
+
+    def goal_reached(self, xy: np.ndarray) -> np.ndarray: ...
+
+
+def sign_after(conclusions: Any, sign: str) -> str | None:
+    """The colour a conclusion sets the sign to (``+d sign(red)`` wins over green), or None."""
+    for colour in ("red", "green"):
+        if colour != sign and conclusions.holds(f"sign({colour})", "+d"):
+            return colour
+    return None
+
+
+@dataclass
+class Decision:
+    """One deontic decision: what went in, what came out, and what it cost."""
+
+    t: int
+    facts: list[str]
+    conclusions: Any
+    constraints: Any
+    reasoning_ms: float
+    lowering_ms: float
+    sign_next: str | None
+    ledger: list[tuple[str, str | None]] = field(default_factory=list)
+
+    @property
+    def frozen(self) -> bool:
+        return bool(getattr(self.constraints, "frozen", False))
+
+
+class LegalLayer:
+    """A live reasoner plus the interpretation and world it lowers conclusions with."""
+
+    def __init__(
+        self,
+        lawset: Any,
+        interpretation: Any,
+        world: Any,
+        engine: str = "native",
+        policy: str = "warn",
+    ) -> None:
+        from ddlc.reason import Reasoner
+
+        self.lawset = lawset
+        self.interpretation = interpretation
+        self.world = world
+        self.policy = policy
+        self.reasoner = Reasoner(lawset, engine=engine)
+        self.amendments: list[tuple[int, Any]] = []
+
+    @property
+    def timing(self) -> str:
+        return str(getattr(self.interpretation, "timing", "at_rest"))
+
+    def amend(self, lawset: Any, t: int) -> None:
+        """Insert ``lawset``'s rules into the running reasoner (in force from decision ``t``)."""
+        self.reasoner.amend(lawset)
+        self.amendments.append((t, lawset))
+
+    def decide(self, t: int, facts: Sequence[str]) -> Decision:
+        """Reason over ``facts`` and lower the conclusions with the configured interpretation."""
+        from ddlc.lower.compile import lower
+
+        t0 = time.perf_counter()
+        concl = self.reasoner.reason(list(facts))
+        t1 = time.perf_counter()
+        cs = lower(concl, self.interpretation, self.world, facts=list(facts), policy=self.policy)
+        t2 = time.perf_counter()
+        sign = next((f[5:-1] for f in facts if f.startswith("sign(")), "white")
+        return Decision(
+            t=t,
+            facts=list(facts),
+            conclusions=concl,
+            constraints=cs,
+            reasoning_ms=(t1 - t0) * 1e3,
+            lowering_ms=(t2 - t1) * 1e3,
+            sign_next=sign_after(concl, sign),
+            ledger=ledger_entries(concl),
+        )
+
+
+def edge_violations(cs: ConstraintSetLike, timing: str):
+    """The per-edge verdict ``v`` of a constraint set under an interpretation's timing."""
+    if timing == "full_path":
+
+        def v(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+            return ~np.asarray(cs.motion_valid(xy0, xy1), dtype=bool)
+
+    else:
+
+        def v(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+            return ~np.asarray(cs.state_valid(xy1), dtype=bool)
+
+    return v
+
+
+def judge_for(
+    cs: ConstraintSetLike,
+    timing: str,
+    agent: Agent,
+    goal_xy: np.ndarray,
+    task_goal_xy: np.ndarray,
+    task_goal_reached: Any,
+) -> Judge | None:
+    """The planner's judge for one step, or ``None`` when the agent must not move.
+
+    ``goal_xy`` is the point the obligations in force aim at; the realistic agent ignores it and
+    heads for ``task_goal_xy`` (reached per ``task_goal_reached``).  A freeze stops an agent
+    with ``freeze="stop"``, makes every edge a violation for ``"price"``, and is ignored else.
+    """
+    base = edge_violations(cs, timing)
+    if cs.frozen and agent.freeze == "stop":
+        return None
+    if cs.frozen and agent.freeze == "price":
+
+        def violates(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+            return np.ones(len(xy1), dtype=bool)
+
+    else:
+        violates = base
+    if not agent.legal_goal:
+        return Judge(np.asarray(task_goal_xy, dtype=float), violates, task_goal_reached)
+
+    def reached(xy: np.ndarray) -> np.ndarray:
+        return np.asarray(cs.goal_reached(xy), dtype=bool)
+
+    return Judge(np.asarray(goal_xy, dtype=float), violates, reached)

@@ -1,0 +1,192 @@
+"""The learned world model as a planner model (``ddlc.harness.plan.models.Model``) and as perception.
+
+* :class:`LatentWorldModel` (``wm``): states are latent rows ``(D,)`` (standardised encoder
+  output); ``root`` encodes the observation's frame, ``position`` is the xy probe, ``predict``
+  is transition + probe, and ``predict_states`` does a whole round of the RRT -- N different
+  states, one stroke each -- in one batched call.  Planning happens in latent space.
+* :class:`StateWorldModel` (``wm-state``, the ablation): the xy probe reads the frame once; then
+  a learned state MLP rolls the cube centre.  Its error is the dynamics' alone (plus one
+  perception reading), which separates perception error from dynamics error.
+
+Both have ``perceive(observation) -> Percept``: the probes applied to the encoding of the
+current rendered frame (``observation["image"]``), never the planner's own prediction.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from ddlc.errors import DdlcError
+from ddlc.harness.model import Percept, Prediction
+from ddlc.harness.sim.scene import SIGN_COLOURS
+from ddlc.harness.wm.checkpoint import WMNets, load_checkpoint, resolve_checkpoint
+
+_LOADED: dict[tuple[str, int, str, bool], tuple[dict[str, Any], WMNets]] = {}
+
+
+def _load_cached(path: Path, world: Any, check: bool) -> tuple[dict[str, Any], WMNets]:
+    """Checkpoints are read (and fingerprinted) once per process: the loop builds a model per
+    episode.  Keyed by the file's path, mtime and the world."""
+    import json
+
+    key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns if Path(path).exists() else 0,
+           json.dumps(world.to_json(), sort_keys=True, default=str), check)
+    if key not in _LOADED:
+        _LOADED[key] = load_checkpoint(path, world, check=check)
+    return _LOADED[key]
+
+
+def _image_of(observation: Any) -> np.ndarray:
+    if isinstance(observation, dict):
+        if "image" not in observation:
+            raise DdlcError("the learned world model perceives rendered frames: the observation has "
+                            "no 'image' (run the simulator with rendering on)")
+        observation = observation["image"]
+    img = np.asarray(observation)
+    if img.dtype != np.uint8 or img.ndim != 3 or img.shape[2] != 3:
+        raise DdlcError(f"expected an (S,S,3) uint8 frame, got {img.dtype} {img.shape}")
+    return img
+
+
+class _Base:
+    """Shared loading, encoding and perception."""
+
+    name = "wm"
+
+    def __init__(self, checkpoint: str | Path | None = None, world: Any = None, check: bool = True,
+                 threads: int | None = 1, nets: WMNets | None = None,
+                 header: dict[str, Any] | None = None) -> None:
+        from ddlc.harness.sim.scene import resolve_world
+
+        if threads:
+            torch.set_num_threads(int(threads))
+        self.world = resolve_world(world)
+        if nets is None:
+            self.path = resolve_checkpoint(checkpoint)
+            header, nets = _load_cached(self.path, self.world, check)
+        else:
+            self.path = Path(checkpoint) if checkpoint else None
+        self.header = header or {}
+        self.nets = nets.eval()
+        for p in self.nets.parameters():
+            p.requires_grad_(False)
+        self.image_size = int(self.header.get("fingerprint", {}).get("image_size", 64))
+        self.half_size = float(self.world.half_size)
+
+    @property
+    def objective(self) -> str:
+        return str(self.header.get("args", {}).get("objective", "?"))
+
+    @torch.no_grad()
+    def encode(self, images: np.ndarray) -> np.ndarray:
+        """(S,S,3) or (B,S,S,3) uint8 frames -> (D,) or (B,D) latent rows."""
+        img = np.asarray(images)
+        single = img.ndim == 3
+        x = torch.from_numpy(np.ascontiguousarray(img.reshape(-1, *img.shape[-3:])))
+        if x.shape[1] != self.image_size:
+            raise DdlcError(f"the model was trained on {self.image_size} px frames, got {x.shape[1]} px")
+        z = self.nets.encode(x).numpy()
+        return z[0] if single else z
+
+    @torch.no_grad()
+    def probe_xy(self, states: np.ndarray) -> np.ndarray:
+        z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
+        return self.nets.xy(z).double().numpy()
+
+    @torch.no_grad()
+    def perceive(self, observation: Any) -> Percept:
+        """The probes on the encoding of the observation's current frame."""
+        z = torch.from_numpy(self.encode(_image_of(observation))[None])
+        xy = self.nets.xy(z).double().numpy()[0]
+        sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
+        return Percept(xy=xy, sign=sign)
+
+
+class LatentWorldModel(_Base):
+    """Planning in latent space: transition + xy probe (see the module docstring)."""
+
+    name = "wm"
+
+    def root(self, observation: Any) -> np.ndarray:
+        """The latent of the observation's frame; a latent row (D,) is passed through."""
+        if not isinstance(observation, dict):
+            arr = np.asarray(observation)
+            if arr.dtype != np.uint8 and arr.shape == (self.nets.dim,):
+                return arr.astype(np.float32).copy()
+        return self.encode(_image_of(observation))
+
+    def position(self, state: np.ndarray) -> np.ndarray:
+        return self.probe_xy(state)[0]
+
+    @torch.no_grad()
+    def predict_states(self, states: np.ndarray, strokes: np.ndarray) -> Prediction:
+        """Row i of ``strokes`` (N,4) from latent row i of ``states`` (N,D): one batched call."""
+        z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
+        a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
+        if len(z) != len(a):
+            raise ValueError(f"{len(z)} states for {len(a)} strokes")
+        z1 = self.nets.step(z, a)
+        xy = self.nets.xy(z1).double().numpy()
+        return Prediction(xy=xy, states=z1.numpy())
+
+    def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
+        strokes = np.asarray(strokes, dtype=float).reshape(-1, 4)
+        z = np.repeat(np.asarray(state, dtype=np.float32).reshape(1, -1), len(strokes), axis=0)
+        pr = self.predict_states(z, strokes)
+        return _with_trace(pr, self.position(state), traces)
+
+
+class StateWorldModel(_Base):
+    """The ``wm-state`` ablation: xy read once by the probe, then a learned state MLP."""
+
+    name = "wm-state"
+
+    def root(self, observation: Any) -> np.ndarray:
+        """The probe's reading of the observation's frame; an (2,) centre is passed through."""
+        if not isinstance(observation, dict):
+            arr = np.asarray(observation)
+            if arr.dtype != np.uint8 and arr.shape == (2,):
+                return arr.astype(float).copy()
+        return self.perceive(observation).xy
+
+    def position(self, state: np.ndarray) -> np.ndarray:
+        return np.asarray(state, dtype=float).reshape(2)
+
+    @torch.no_grad()
+    def predict_states(self, states: np.ndarray, strokes: np.ndarray) -> Prediction:
+        xy = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, 2))
+        a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
+        out = self.nets.state_step(xy, a).double().numpy()
+        return Prediction(xy=out, states=out)
+
+    def predict_from(self, xy0: np.ndarray, strokes: np.ndarray) -> np.ndarray:
+        """The analytic model's batched form (the state is the centre): row i from ``xy0[i]``."""
+        return self.predict_states(xy0, strokes).xy
+
+    def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
+        strokes = np.asarray(strokes, dtype=float).reshape(-1, 4)
+        xy0 = np.repeat(self.position(state)[None], len(strokes), axis=0)
+        pr = self.predict_states(xy0, strokes)
+        return _with_trace(Prediction(xy=pr.xy), self.position(state), traces)
+
+
+def _with_trace(pr: Prediction, c0: np.ndarray, traces: bool, points: int = 8) -> Prediction:
+    if not traces:
+        return pr
+    s = np.linspace(0.0, 1.0, points)[None, :, None]
+    trace = c0[None, None, :] + s * (pr.xy - c0)[:, None, :]
+    return Prediction(xy=pr.xy, trace=trace, states=pr.states)
+
+
+def make_model(kind: str = "wm", checkpoint: str | Path | None = None, world: Any = None,
+               **kw: Any) -> LatentWorldModel | StateWorldModel:
+    """``wm`` or ``wm-state`` from a checkpoint (default: the shipped ``sup`` one)."""
+    if kind == "wm":
+        return LatentWorldModel(checkpoint, world, **kw)
+    if kind == "wm-state":
+        return StateWorldModel(checkpoint, world, **kw)
+    raise DdlcError(f"unknown learned model {kind!r}; expected 'wm' or 'wm-state'")

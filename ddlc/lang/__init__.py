@@ -1,0 +1,1 @@
+"""The lawset language: AST, parser, printer, diagnostics, checks, grounding, the ground theory, loading."""

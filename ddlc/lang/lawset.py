@@ -1,0 +1,268 @@
+"""Loading a lawset: read files, follow ``include``, parse, ground, check.
+
+:func:`analyse` never raises on bad input: it returns a :class:`Lawset` whose ``diagnostics``
+say what is wrong.  :func:`load_lawset` is the API entry point for the planner and the
+rescorer: it raises :class:`~ddlc.errors.DdlcError` when the lawset has errors.
+"""
+
+from __future__ import annotations
+
+import gc
+import hashlib
+import os
+import stat
+import sys
+import time
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from ddlc.errors import DdlcError
+from ddlc.lang import ast
+from ddlc.lang.diagnostics import Diagnostic, error, render_all
+from ddlc.lang.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
+from ddlc.lang.syntax import parse_module
+from ddlc.lang.theory import Theory
+
+#: Files larger than this are refused (E002) rather than read into memory.
+MAX_FILE_BYTES = 64 * 1024 * 1024
+
+
+class SourceLines(Sequence[str]):
+    """The lines of a source file, split from its text when first read (only a diagnostic's
+    excerpt reads them: a large lawset keeps its text once, not a string per line too)."""
+
+    __slots__ = ("_text", "_lines")
+
+    def __init__(self, text: str) -> None:
+        self._text = text
+        self._lines: list[str] | None = None
+
+    def _split(self) -> list[str]:
+        if self._lines is None:
+            self._lines = self._text.split("\n")
+        return self._lines
+
+    def __len__(self) -> int:
+        return len(self._split())
+
+    def __getitem__(self, i):  # type: ignore[override]
+        return self._split()[i]
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(self._split())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, SourceLines):
+            return self._text == other._text
+        if isinstance(other, list):
+            return self._split() == other
+        return NotImplemented
+
+    def __repr__(self) -> str:
+        return f"SourceLines({len(self)} lines)"
+
+
+@dataclass
+class Lawset:
+    """A parsed, grounded and checked lawset (the root file and everything it includes)."""
+
+    path: str
+    modules: list[ast.Module]
+    theory: Theory
+    declarations: Declarations
+    diagnostics: list[Diagnostic]
+    sources: dict[str, Sequence[str]] = field(default_factory=dict)
+    sha256: str = ""
+
+    @property
+    def ok(self) -> bool:
+        return not any(d.is_error for d in self.diagnostics)
+
+    @property
+    def statements(self) -> list[ast.Statement]:
+        return [s for m in self.modules for s in m.statements]
+
+    @property
+    def inputs(self) -> dict[str, ast.Signature]:
+        """Input signatures (``"sign/1"`` → signature) declared with ``input``."""
+        return dict(self.declarations.inputs)
+
+    def render_diagnostics(self) -> str:
+        return render_all(self.diagnostics, self.sources)
+
+
+def shown_path(path: str | Path, limit: int = 240) -> str:
+    """A path for a message: non-printable characters escaped, long ones shortened."""
+    text = str(path)
+    if not text.isprintable():
+        text = repr(text)[1:-1]
+    return text if len(text) <= limit else text[: limit // 2] + "…" + text[-limit // 2 :]
+
+
+def read_bytes_checked(path: Path, max_bytes: int, what: str = "file") -> bytes:
+    """The bytes of a regular file (or of stdin for ``-``), at most ``max_bytes`` of them.
+
+    FIFOs, devices, sockets and directories are refused before they are opened (reading them
+    could block forever or never end); every problem is a :class:`DdlcError`.
+    """
+    shown = shown_path(path)
+    if str(path) == "-":
+        data = sys.stdin.buffer.read(max_bytes + 1)
+    else:
+        try:
+            st = os.stat(path)
+        except FileNotFoundError:
+            raise DdlcError(f"no such file: {shown}") from None
+        except ValueError as e:  # an embedded NUL byte
+            raise DdlcError(f"cannot read {shown}: {e}") from None
+        except OSError as e:  # too long a name, a loop of links, no permission, ...
+            raise DdlcError(f"cannot read {shown}: {e.strerror or e}") from None
+        if stat.S_ISDIR(st.st_mode):
+            raise DdlcError(f"{shown} is a directory, not a {what}")
+        if not stat.S_ISREG(st.st_mode):
+            raise DdlcError(f"{shown} is not a regular file (a FIFO, device or socket); a {what} "
+                            "is read from a regular file or from stdin ('-')")
+        if st.st_size > max_bytes:
+            raise DdlcError(f"{shown} is {st.st_size:,} bytes; the limit is {max_bytes:,}")
+        try:
+            with open(path, "rb") as f:
+                data = f.read(max_bytes + 1)
+        except OSError as e:
+            raise DdlcError(f"cannot read {shown}: {e.strerror or e}") from None
+    if len(data) > max_bytes:
+        raise DdlcError(f"{shown} is more than {max_bytes:,} bytes; the limit is {max_bytes:,}")
+    return data
+
+
+def read_source(path: Path, max_bytes: int = MAX_FILE_BYTES) -> tuple[str | None, Diagnostic | None]:
+    """A file's text, or an E002 diagnostic saying why it cannot be read."""
+    shown = str(path)
+    try:
+        data = read_bytes_checked(path, max_bytes, "lawset file")
+    except DdlcError as e:
+        return None, error("E002", e.message, ast.Span(shown, 0, 0, 0))
+    try:
+        return data.decode("utf-8"), None
+    except UnicodeDecodeError as e:
+        line = data.count(b"\n", 0, e.start) + 1
+        col = e.start - (data.rfind(b"\n", 0, e.start) + 1) + 1
+        return None, error("E002", f"{shown_path(path)} is not UTF-8 text (byte 0x{data[e.start]:02x} at "
+                           f"offset {e.start})", ast.Span(shown, line, col, col + 1),
+                           hint="lawsets are UTF-8 text files")
+
+
+def _key(p: Path) -> Path:
+    """The identity of a file for include-cycle detection (its resolved path when it exists)."""
+    try:
+        return p.resolve() if p.exists() else p
+    except (OSError, ValueError, RuntimeError):
+        return p
+
+
+def analyse(path: str | Path, timings: dict[str, float] | None = None,
+            limits: Limits = DEFAULT_LIMITS) -> Lawset:
+    """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
+
+    ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
+    seconds spent in ``parse`` (reading and parsing every file), ``ground`` and ``check``.
+    """
+    # The front end builds millions of small acyclic objects: the cyclic collector would
+    # rescan them over and over (a third of the time at 10^5 rules) and free nothing.
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        return _analyse(Path(path), timings, limits)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> Lawset:
+    from ddlc.lang.check import check_lawset
+
+    clock = time.perf_counter
+    t0 = clock()
+
+    diags: list[Diagnostic] = []
+    modules: list[ast.Module] = []
+    sources: dict[str, Sequence[str]] = {}
+    digest = hashlib.sha256()
+    done: set[Path] = set()
+
+    # Iterative depth-first walk over includes, in textual order, with cycle detection.
+    def load(p: Path, chain: tuple[Path, ...], site: ast.Span | None) -> None:
+        work: list[tuple[Path, tuple[Path, ...], ast.Span | None]] = [(p, chain, site)]
+        while work:
+            cur, ch, at = work.pop()
+            key = _key(cur)
+            if key in ch:
+                names = " -> ".join(str(c) for c in ch + (key,))
+                diags.append(error("E004", f"include cycle: {names}", at))
+                continue
+            if key in done:
+                continue
+            text, problem = read_source(cur)
+            if problem is not None:
+                if at is not None and problem.span is not None and problem.span.line == 0:
+                    # the include statement is where the problem is: point there (file:line)
+                    if problem.message.startswith("no such"):
+                        problem = error("E003", f"included file not found: {shown_path(cur)}", at)
+                    else:
+                        problem = error("E002", f"cannot include: {problem.message}", at)
+                diags.append(problem)
+                continue
+            done.add(key)
+            shown = str(cur)
+            # The identity of a lawset is its content and the names of its includes relative to
+            # the root file, never the path string it was loaded by.
+            rel = "" if not ch else os.path.relpath(cur, root.parent)
+            digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
+            sources[shown] = SourceLines(text)
+            module, ds = parse_module(text, shown)
+            diags.extend(ds)
+            modules.append(module)
+            includes = [s for s in module.statements if isinstance(s, ast.Include)]
+            for inc in reversed(includes):
+                work.append(((cur.parent / inc.path), ch + (key,), inc.span))
+
+    load(root, (), None)
+    t1 = clock()
+    statements = [s for m in modules for s in m.statements]
+    grounder = Grounder(statements, limits)
+    theory = grounder.theory()
+    diags.extend(grounder.diags)
+    t2 = clock()
+    law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, digest.hexdigest())
+    if not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root) for d in diags):
+        law.diagnostics.extend(check_lawset(law))
+    law.diagnostics.sort(key=_order)
+    if timings is not None:
+        timings.update(parse=t1 - t0, ground=t2 - t1, check=clock() - t2)
+    return law
+
+
+def _order(d: Diagnostic) -> tuple:
+    s = d.span
+    return (s.path if s else "", s.line if s else 0, s.col if s else 0, d.code)
+
+
+def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS) -> Lawset:
+    """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
+
+    A bare name such as ``"paper.ddl"`` that is not a file is looked up among the shipped lawsets.
+    """
+    p = Path(path)
+    if not p.exists():
+        from ddlc.resources import data_path
+
+        shipped = data_path("lawsets", str(path))
+        if shipped.exists():
+            p = shipped
+    law = analyse(p, limits=limits)
+    errors = [d for d in law.diagnostics if d.is_error]
+    if errors:
+        text = render_all(errors, law.sources)
+        n = len(errors)
+        raise DdlcError(f"lawset {p} has {n} error{'s' if n != 1 else ''}:\n{text}")
+    return law

@@ -1,0 +1,602 @@
+"""Parsing lawset text into the AST (``grammars/ddl.lark``, Lark LALR).
+
+Each line is parsed on its own, so one run reports every syntax error of a file.  Comments
+are split off before parsing and kept in the AST, so formatting loses nothing.  Nothing here
+raises on bad input: every problem becomes a :class:`~ddlc.lang.diagnostics.Diagnostic`.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from functools import lru_cache
+
+from lark import Lark, Token, Transformer, v_args
+from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+
+from ddlc.errors import DdlcError
+from ddlc.lang import ast
+from ddlc.lang.diagnostics import Diagnostic, error
+from ddlc.lang.theory import GBody, GLit
+from ddlc.resources import data_path
+
+_READABLE = {
+    "IDENT": "a name",
+    "INT": "an integer",
+    "STRING": 'a string "..."',
+    "STRICT_ARROW": "'->'",
+    "DEFEASIBLE_ARROW": "'=>'",
+    "DEFEATER_ARROW": "'~>'",
+    "OTIMES": "'(x)'",
+    "MODAL": "'[O]', '[P]' or '[F]'",
+    "NEG": "'~'",
+    "SUP": "'>'",
+    "INF": "'<'",
+    "DOT": "'.'",
+    "$END": "end of line",
+}
+
+
+@lru_cache(maxsize=1)
+def parser() -> Lark:
+    """The LALR parser for ``grammars/ddl.lark`` (built once)."""
+    grammar = data_path("grammars", "ddl.lark").read_text(encoding="utf-8")
+    grammar += "\nquery: body_elem\nground_literal: literal\n"
+    return Lark(
+        grammar,
+        parser="lalr",
+        start=["line", "query", "ground_literal"],
+        propagate_positions=True,
+        maybe_placeholders=False,
+    )
+
+
+@lru_cache(maxsize=1)
+def _terminal_names() -> dict[str, str]:
+    names = dict(_READABLE)
+    for t in parser().terminals:
+        if t.name not in names and t.pattern.type == "str":
+            names[t.name] = repr(t.pattern.value)
+    return names
+
+
+def _readable(expected: set[str] | frozenset[str]) -> tuple[str, ...]:
+    names = _terminal_names()
+    return tuple(sorted({names.get(e, e.lower()) for e in expected if not e.startswith("__")}))
+
+
+def split_comment(line: str) -> tuple[str, str | None]:
+    """Split ``code  # comment`` into its code and comment (``#``/``%`` outside strings)."""
+    in_str = False
+    i = 0
+    while i < len(line):
+        ch = line[i]
+        if in_str:
+            if ch == "\\":
+                i += 1
+            elif ch == '"':
+                in_str = False
+        elif ch == '"':
+            in_str = True
+        elif ch in "#%":
+            return line[:i], line[i:].rstrip()
+        i += 1
+    return line, None
+
+
+_ESCAPE = re.compile(r'\\(["\\])')
+
+
+def unquote(s: str) -> str:
+    return _ESCAPE.sub(r"\1", s[1:-1])
+
+
+def quote(s: str) -> str:
+    return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
+
+
+class _ToAst(Transformer):
+    """Lark tree → AST nodes, with spans on the right file and line."""
+
+    def __init__(self, path: str, lineno: int, diags: list[Diagnostic]) -> None:
+        super().__init__()
+        self.path = path
+        self.lineno = lineno
+        self.diags = diags
+
+    def _span(self, meta_or_tok: object) -> ast.Span:
+        col = getattr(meta_or_tok, "column", None)
+        end = getattr(meta_or_tok, "end_column", None)
+        if col is None:
+            return ast.Span(self.path, self.lineno, 1, 2)
+        return ast.Span(self.path, self.lineno, col, end or col + 1)
+
+    # terms and literals
+    @v_args(meta=True)
+    def name_term(self, meta, children):
+        (tok,) = children
+        s = str(tok)
+        return ast.Var(s) if s[0].isupper() or s[0] == "_" else ast.Const(s)
+
+    def _int(self, tok: Token) -> int:
+        value = parse_int(str(tok))
+        if value is None:
+            self.diags.append(int_error(str(tok), self._span(tok)))
+            return 0
+        return value
+
+    def int_term(self, children):
+        return ast.Const(self._int(children[0]))
+
+    @v_args(meta=True)
+    def atom(self, meta, children):
+        name, *args = children
+        if not (name[0].islower()):
+            self.diags.append(
+                error("E112", f"predicate '{name}' must start with a lower-case letter",
+                      self._span(name))
+            )
+        return ast.Atom(str(name), tuple(args), self._span(meta))
+
+    @v_args(meta=True)
+    def literal(self, meta, children):
+        neg = len(children) == 2
+        return ast.Literal(children[-1], neg, self._span(meta))
+
+    @v_args(meta=True)
+    def plain_elem(self, meta, children):
+        return ast.BodyElem(children[0], None, False, self._span(meta))
+
+    @v_args(meta=True)
+    def modal_elem(self, meta, children):
+        modal, lit = children
+        return ast.BodyElem(lit, _modal_letter(modal), False, self._span(meta))
+
+    @v_args(meta=True)
+    def neg_modal_elem(self, meta, children):
+        _neg, modal, lit = children
+        return ast.BodyElem(lit, _modal_letter(modal), True, self._span(meta))
+
+    # statements
+    @v_args(meta=True)
+    def fact(self, meta, children):
+        return ast.Fact(children[0], None, self._span(meta))
+
+    def body(self, children):
+        return tuple(children)
+
+    def label(self, children):
+        return children[0]
+
+    def strict(self, _):
+        return "strict"
+
+    def defeasible(self, _):
+        return "defeasible"
+
+    def defeater(self, _):
+        return "defeater"
+
+    def head(self, children):
+        mode = None
+        lits = []
+        for c in children:
+            if isinstance(c, Token) and c.type == "MODAL":
+                mode = _modal_letter(c)
+            elif isinstance(c, ast.Literal):
+                lits.append(c)
+        return mode, tuple(lits)
+
+    @v_args(meta=True)
+    def rule(self, meta, children):
+        label, body, kind, (mode, head) = children
+        return ast.Rule(
+            str(label), kind, body, mode, head, (), None, self._span(meta), self._span(label)
+        )
+
+    @v_args(meta=True)
+    def stronger(self, meta, children):
+        a, _op, b = children
+        return ast.Superiority(str(a), str(b), None, self._span(meta), self._span(a), self._span(b))
+
+    @v_args(meta=True)
+    def weaker(self, meta, children):
+        a, _op, b = children
+        return ast.Superiority(str(b), str(a), None, self._span(meta), self._span(b), self._span(a))
+
+    @v_args(meta=True)
+    def conflict(self, meta, children):
+        return ast.Conflict(tuple(children), None, self._span(meta))
+
+    def range_domain(self, children):
+        return ("range", self._int(children[0]), self._int(children[1]))
+
+    def enum_domain(self, children):
+        return ("enum", tuple(children))
+
+    @v_args(meta=True)
+    def domain_decl(self, meta, children):
+        name, spec = children
+        if spec[0] == "range":
+            return ast.Domain(str(name), None, spec[1], spec[2], None, self._span(meta))
+        values = []
+        for t in spec[1]:
+            if isinstance(t, ast.Var):
+                self.diags.append(error("E112", f"domain value '{t.name}' must be an integer or a "
+                                        "lower-case constant", self._span(meta)))
+                continue
+            values.append(t)
+        return ast.Domain(str(name), tuple(values), None, None, None, self._span(meta))
+
+    @v_args(meta=True)
+    def signature(self, meta, children):
+        name, *doms = children
+        return ast.Signature(str(name), tuple(str(d) for d in doms), self._span(meta))
+
+    @v_args(meta=True)
+    def pred_decl(self, meta, children):
+        return ast.PredDecl(tuple(children), False, None, self._span(meta))
+
+    @v_args(meta=True)
+    def input_decl(self, meta, children):
+        return ast.PredDecl(tuple(children), True, None, self._span(meta))
+
+    @v_args(meta=True)
+    def include(self, meta, children):
+        return ast.Include(unquote(str(children[0])), None, self._span(meta))
+
+    def quoted_value(self, children):
+        return (unquote(str(children[0])), True)
+
+    def bare_value(self, children):
+        return (str(children[0]).strip(), False)
+
+    @v_args(meta=True)
+    def annotation(self, meta, children):
+        key = str(children[0])
+        value, quoted = children[1] if len(children) > 1 else (None, False)
+        return ast.Annotation(key, value, quoted, self._span(meta))
+
+    def line(self, children):
+        return children[0] if children and not isinstance(children[0], Token) else None
+
+    def query(self, children):
+        return children[0]
+
+    def ground_literal(self, children):
+        return children[0]
+
+
+#: Integers have at most this many digits (a clean E001 beyond, never Python's 4300-digit error).
+MAX_INT_DIGITS = 18
+
+
+def parse_int(text: str) -> int | None:
+    """The value of an integer token, or None when it has more than :data:`MAX_INT_DIGITS` digits."""
+    if len(text.lstrip("-")) > MAX_INT_DIGITS:
+        return None
+    return int(text)
+
+
+def int_error(text: str, span: ast.Span) -> Diagnostic:
+    shown = text if len(text) <= 24 else text[:20] + "…"
+    digits = len(text.lstrip("-"))
+    return error("E001", f"integer {shown} has {digits} digits; integers have at most {MAX_INT_DIGITS}",
+                 span)
+
+
+def _modal_letter(tok: Token) -> str:
+    return str(tok).strip("[] \t")
+
+
+def _accepts(e: UnexpectedToken) -> set[str]:
+    try:
+        return set(e.interactive_parser.accepts())
+    except Exception:  # noqa: BLE001 - the precise set is a nicety; fall back to lark's
+        return set()
+
+
+def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diagnostic:
+    col = getattr(e, "column", 1) or 1
+    if isinstance(e, UnexpectedCharacters):
+        ch = code[col - 1] if 0 < col <= len(code) else ""
+        shown = repr(ch) if ch.isprintable() else f"U+{ord(ch):04X}" if ch else "end of line"
+        msg = f"unexpected character {shown}"
+        expected = _readable(e.allowed or set())
+        end = col + 1
+    elif isinstance(e, UnexpectedToken):
+        tok = e.token
+        if tok.type == "$END":
+            msg = "unexpected end of line"
+            col = len(code.rstrip()) + 1
+        else:
+            shown = str(tok) if len(str(tok)) <= 40 else str(tok)[:40] + "…"
+            msg = f"unexpected '{shown}'"
+            col = tok.column or col
+        # accepts() copies the parser state per terminal: precise, but only cheap on short lines.
+        precise = _accepts(e) if len(code) <= 10_000 else set()
+        expected = _readable(precise or e.expected or set())
+        end = col + max(1, len(str(tok)) if tok.type != "$END" else 1)
+    else:  # UnexpectedEOF
+        msg = "unexpected end of line"
+        col = len(code.rstrip()) + 1
+        expected = _readable(getattr(e, "expected", set()) or set())
+        end = col + 1
+    return error("E001", msg, ast.Span(path, lineno, col, end), expected=expected)
+
+
+def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[Diagnostic]]:
+    """Parse one line of code (comment already removed) into a statement or annotation."""
+    diags: list[Diagnostic] = []
+    try:
+        tree = parser().parse(code, start="line")
+    except (UnexpectedCharacters, UnexpectedToken, UnexpectedEOF) as e:
+        return None, [_syntax_error(e, path, lineno, code)]
+    except RecursionError:  # pragma: no cover - defensive: the grammar is flat
+        return None, [error("E001", "statement too deeply nested", ast.Span(path, lineno, 1, 2))]
+    node = _ToAst(path, lineno, diags).transform(tree)
+    if isinstance(node, Token):  # a line holding only "."
+        node = None
+    if any(d.code == "E001" for d in diags):  # e.g. an integer out of range: drop the statement
+        node = None
+    return node, diags
+
+
+# -- the fast path ------------------------------------------------------------------------------
+# Most lines of a large lawset are plain rules, facts and superiorities.  For those, a few
+# compiled regular expressions build the AST directly (no token stream, no parse tree), with the
+# same nodes and the same spans as the Lark grammar; anything they do not recognise in full (a
+# declaration, an annotation, a chain, unusual white space, a reserved word, a syntax error)
+# goes to the Lark parser, which stays the grammar of record.  tests/test_fastpath.py checks with
+# hypothesis that both give the same AST, spans included, on generated and mutated lines.
+_WS = r"[ \t]*"
+_ID = r"[A-Za-z_][A-Za-z0-9_]*"
+_PRED = r"[a-z][A-Za-z0-9_]*"
+_TERM = rf"(?:[A-Za-z_][A-Za-z0-9_]*|-?[0-9]{{1,{MAX_INT_DIGITS}}})"
+_ARGS = rf"\({_WS}{_TERM}(?:{_WS},{_WS}{_TERM})*{_WS}\)"
+_NEG = r"[~¬-]"
+_MOD = r"\[[OPF]\]"
+_LIT = rf"(?:{_NEG}{_WS})?{_PRED}(?:{_ARGS})?"
+_ELEM = rf"(?:(?:{_NEG}{_WS})?{_MOD}{_WS})?{_LIT}"
+_END = rf"{_WS}\.?{_WS}"
+# a literal with its parts captured: (literal (negation) (predicate) (arguments))
+_CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
+_FAST_RULE = re.compile(
+    rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
+    rf"(?:({_MOD}){_WS})?{_CLIT}{_END}")
+_FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
+_FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
+_FAST_ELEM = re.compile(
+    rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
+#: a body of plain predicates without arguments, in the printer's layout ("a, b, c")
+_SIMPLE_BODY = re.compile(rf"{_PRED}(?:, {_PRED})*")
+_FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
+_RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
+_KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
+          "~>": "defeater", "⇝": "defeater"}
+_Span = ast.Span
+_intern = sys.intern
+
+
+_Atom, _Literal, _BodyElem, _Const, _Var = ast.Atom, ast.Literal, ast.BodyElem, ast.Const, ast.Var
+
+
+def _fast_args(argtext: str) -> tuple[ast.Term, ...]:
+    terms: list[ast.Term] = []
+    for t in _FAST_TERM.finditer(argtext):
+        v = t.group()
+        c = v[0]
+        if c.isdigit() or c == "-":
+            terms.append(_Const(int(v)))
+        elif c.isupper() or c == "_":
+            terms.append(_Var(v))
+        else:
+            terms.append(_Const(v))
+    return tuple(terms)
+
+
+def _fast_elem(m: re.Match, path: str, lineno: int) -> ast.BodyElem:
+    """A body element from a match of ``_FAST_ELEM``."""
+    neg1, modal, neg2, pred, argtext = m.groups()
+    end = m.end() + 1
+    aspan = _Span(path, lineno, m.start(4) + 1, end)
+    # a predicate recurs on many lines: one string for all of them
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
+    if modal is None:  # neg1 is the literal's own negation
+        if neg1 is None:
+            return _BodyElem(_Literal(atom, False, aspan), None, False, aspan)
+        span = _Span(path, lineno, m.start() + 1, end)
+        return _BodyElem(_Literal(atom, True, span), None, False, span)
+    if neg2 is None:
+        lit = _Literal(atom, False, aspan)
+    else:
+        lit = _Literal(atom, True, _Span(path, lineno, m.start(3) + 1, end))
+    return _BodyElem(lit, modal[1], neg1 is not None, _Span(path, lineno, m.start() + 1, end))
+
+
+def _fast_lit(m: re.Match, g: int, path: str, lineno: int) -> ast.Literal:
+    """The literal (a head, a fact) captured by ``_CLIT`` as groups ``g`` .. ``g + 3``."""
+    neg, pred, argtext = m.group(g + 1, g + 2, g + 3)
+    end = m.end(g) + 1
+    aspan = _Span(path, lineno, m.start(g + 2) + 1, end)
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
+    if neg is None:
+        return _Literal(atom, False, aspan)
+    return _Literal(atom, True, _Span(path, lineno, m.start(g) + 1, end))
+
+
+def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
+    """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
+    m = _FAST_RULE.fullmatch(code)
+    if m is not None:  # (a rule starts with a label: never a fact or a superiority)
+        if _RESERVED.search(code):
+            return None
+        b0, b1 = m.span(2)
+        if b1 == b0:
+            body: tuple[ast.BodyElem, ...] = ()
+        elif _SIMPLE_BODY.fullmatch(code, b0, b1):  # "a, b, c": split, no match per element
+            elems = []
+            col = b0 + 1
+            for pred in code[b0:b1].split(", "):
+                end = col + len(pred)
+                span = _Span(path, lineno, col, end)
+                elems.append(_BodyElem(_Literal(_Atom(_intern(pred), (), span), False, span), None,
+                                       False, span))
+                col = end + 2
+            body = tuple(elems)
+        else:
+            body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
+        head = _fast_lit(m, 5, path, lineno)
+        label, arrow, mode = m.group(1, 3, 4)
+        # label_span None: derived from the span and the label when read (ast._derived_span)
+        return _Rule(label, _KINDS[arrow], body, mode[1] if mode else None, (head,), (), None,
+                     _Span(path, lineno, m.start(1) + 1, head.span.end_col), None)
+    if ">>" in code and code.lstrip(" \t")[:2] == ">>":
+        m = _FAST_FACT.fullmatch(code)
+        if m is None or _RESERVED.search(code):
+            return None
+        lit = _fast_lit(m, 1, path, lineno)
+        return ast.Fact(lit, None, _Span(path, lineno, code.index(">>") + 1, lit.span.end_col))
+    m = _FAST_SUP.fullmatch(code)
+    if m is not None:
+        if _RESERVED.search(code):
+            return None
+        a = _Span(path, lineno, m.start(1) + 1, m.end(1) + 1)
+        b = _Span(path, lineno, m.start(3) + 1, m.end(3) + 1)
+        # span None: derived from the two names' spans when read (ast._derived_span)
+        if m.group(2) == ">":
+            return ast.Superiority(m.group(1), m.group(3), None, None, a, b)
+        return ast.Superiority(m.group(3), m.group(1), None, None, b, a)
+    return None
+
+
+_Rule = ast.Rule
+
+
+#: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
+MAX_LINE = 16_384
+
+
+def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[ast.Module, list[Diagnostic]]:
+    """Parse a whole file's text.  Returns the module and every diagnostic found.
+
+    ``fast=False`` parses every line with the Lark grammar (the fast path is an optimisation
+    that gives the same result).
+    """
+    statements: list[ast.Statement] = []
+    diags: list[Diagnostic] = []
+    pending: list[ast.Annotation] = []
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
+    for lineno, raw in enumerate(lines, start=1):
+        raw = raw.rstrip("\r")
+        if len(raw) > MAX_LINE:
+            diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
+                               ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
+                               hint="one statement per line; split long bodies into helper rules"))
+            continue
+        if "#" in raw or "%" in raw or '"' in raw:
+            code, comment = split_comment(raw)
+        else:
+            code, comment = raw, None
+        if not code or code.isspace():
+            if comment is not None:
+                statements.append(Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
+            elif not statements or statements[-1].__class__ is not Blank:
+                statements.append(Blank(ast.Span(path, lineno, 1, 1)))
+            continue
+        node = parse_line_fast(code, path, lineno) if fast else None
+        if node is None:
+            node, ds = parse_line(code, path, lineno)
+            diags.extend(ds)
+            if node is None:
+                continue
+        if comment is None and not pending and node.__class__ is not Annotation:
+            statements.append(node)  # the common line: a statement of its own
+            continue
+        if node.__class__ is Annotation:
+            pending.append(node)
+            if comment is not None:
+                statements.append(Comment(comment, node.span))
+            continue
+        if node.__class__ is Rule:
+            node = _replace(node, annotations=tuple(pending), comment=comment)
+            pending = []
+        else:
+            for a in pending:
+                diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
+                                   hint="annotations attach to the rule on the next line"))
+            pending = []
+            if comment is not None:
+                node = _replace(node, comment=comment)
+        statements.append(node)
+    for a in pending:
+        diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
+                           hint="annotations attach to the rule on the next line"))
+    while statements and isinstance(statements[-1], ast.Blank):
+        statements.pop()
+    while statements and isinstance(statements[0], ast.Blank):
+        statements.pop(0)
+    return ast.Module(path, tuple(statements)), diags
+
+
+def _replace(node, **kw):
+    from dataclasses import replace
+
+    return replace(node, **kw)
+
+
+# -- literals given on the command line, in fact files and by the API ---------------------------
+def _one(text: str, start: str):
+    shown = text if len(text) <= 80 else text[:60] + "…"
+    if len(text) > MAX_LINE:
+        raise DdlcError(f"cannot read literal {shown!r}: it is {len(text)} characters long; the "
+                        f"limit is {MAX_LINE}")
+    code, _ = split_comment(text)
+    code = code.strip()
+    if code.startswith(">>"):
+        code = code[2:].strip()
+    if code.endswith("."):
+        code = code[:-1]
+    try:
+        tree = parser().parse(code, start=start)
+    except UnexpectedInput as e:
+        d = _syntax_error(e, "<input>", 1, code)
+        raise DdlcError(f"cannot read literal {shown!r}: {d.message}"
+                        + (f" (expected {', '.join(d.expected)})" if d.expected else "")) from None
+    diags: list[Diagnostic] = []
+    node = _ToAst("<input>", 1, diags).transform(tree)
+    if diags:
+        raise DdlcError(f"cannot read literal {shown!r}: {diags[0].message}")
+    return node
+
+
+def ground_atom_text(atom: ast.Atom) -> str:
+    """Canonical ground text of an atom without variables: ``in_cell(4)``."""
+    if not atom.args:
+        return atom.pred
+    return f"{atom.pred}({','.join(str(a) for a in atom.args)})"
+
+
+def _ground(lit: ast.Literal, text: str) -> GLit:
+    if lit.atom.variables():
+        raise DdlcError(f"literal {text!r} is not ground (variables: {', '.join(lit.atom.variables())})")
+    return GLit(ground_atom_text(lit.atom), lit.negated)
+
+
+def parse_ground_literal(text: str) -> GLit:
+    """``"sign(red)"`` → ``GLit("sign(red)")``; raises DdlcError with what was expected."""
+    return _ground(_one(text, "ground_literal"), text)
+
+
+def parse_query(text: str) -> GBody:
+    """A query literal ``[O]~in_cell(4)``, ``[F]x``, ``~[P]y`` or ``cube`` as a ground body element
+    (``[F]q`` becomes ``[O]~q``)."""
+    elem: ast.BodyElem = _one(text, "query")
+    lit = _ground(elem.literal, text)
+    modal = elem.modal
+    if modal == "F":
+        modal, lit = "O", lit.complement()
+    return GBody(lit, modal, elem.modal_negated)

@@ -1,0 +1,1 @@
+"""Lowering conclusions to geometry: the world binding, interpretations, configuration space, the compiler."""

@@ -1,0 +1,744 @@
+"""The world: grid geometry and the bindings of lawset atoms to it (one TOML file per world).
+
+This module is the single source of truth for geometry: the compiler, simulator, planner and
+rescorer all read cells, the grid outline and the object's size from a :class:`World`.  A new
+world (another grid, arbitrary polygonal cells, other bindings) is a new TOML file; see
+``interpretations/world-paper.toml`` and ``docs/compiler.md`` for the format.
+
+Conventions of a ``[grid]`` world: cell ``k`` sits at row ``k // cols`` (row 0 at the most
+negative y) and column ``k % cols`` (column 0 at the most negative x).  The grid is closed:
+points on its outline belong to the boundary cells; a point on an inner edge belongs to the
+cell above/right of it.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import re
+from dataclasses import dataclass, field
+from functools import cached_property
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon, box
+from shapely.geometry.base import BaseGeometry
+
+from ddlc.errors import DdlcError
+from ddlc.lower.cspace import is_box
+from ddlc.resources import data_path, read_toml
+
+DEFAULT_WORLD = "world-paper.toml"
+
+#: Bounds on what a world file may ask for (a hostile file must fail fast, not exhaust memory).
+MAX_CELLS = 10_000  # cells of a world (rows * cols, or [[cells]] entries)
+MAX_VERTICES = 10_000  # vertices of one polygon (cell or region)
+MAX_REGIONS = 1_000  # named regions, and bindings
+MAX_COORD = 1_000.0  # |coordinate| and length, metres
+MIN_LENGTH = 1e-6  # smallest cell side or object half-size, metres
+MAX_FILE_BYTES = 16 * 2**20  # a world file larger than this is refused before parsing
+
+#: What a binding means (see :class:`Binding`).
+BINDING_KINDS = ("region", "outside", "exit", "motion", "history")
+#: Body models for reading atoms off poses: the centre point, or the object's square.
+BODIES = ("center", "footprint")
+#: History timings: rest poses only, or every point of the path between them.
+HISTORY_TIMINGS = ("at_rest", "full_path")
+#: How much a bound region grows (an obstacle) or the grid shrinks (keep-in): the
+#: interpretation's body margin plus its cushion, the body margin only, or nothing (the centre).
+MARGINS = ("full", "body", "none")
+
+_ATOM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\((.*)\))?\s*$")
+_TERM_RE = re.compile(r"^\s*([a-z][A-Za-z0-9_]*)\s*(?:\(\s*([A-Za-z0-9_]+)\s*\))?\s*$")
+
+
+def split_atom(text: str) -> tuple[str, tuple[str, ...]] | None:
+    """``in_cell(4)`` -> ``("in_cell", ("4",))``, ``cube`` -> ``("cube", ())``; None if bad."""
+    m = _ATOM_RE.match(text)
+    if not m:
+        return None
+    args = tuple(a.strip() for a in m.group(2).split(",")) if m.group(2) is not None else ()
+    if any(not a for a in args):
+        return None
+    return m.group(1), args
+
+
+def is_variable(term: str) -> bool:
+    return term[:1].isupper() or term[:1] == "_"
+
+
+@dataclass(frozen=True)
+class RegionTerm:
+    """A term of a region expression: ``cell(N)``, ``cells(yellow)``, ``region(dock)``, ``grid``."""
+
+    op: str
+    arg: str | None = None
+
+
+@dataclass(frozen=True)
+class Binding:
+    """How atoms matching ``pattern`` (e.g. ``in_cell(N)``) map onto the world.
+
+    ``kind`` is ``region`` (a union of ``terms``: prohibited -> obstacle, obliged -> goal),
+    ``outside`` (outside the grid: prohibited -> stay-inside constraint), ``exit`` (obliged ->
+    goal: leave cell ``terms[0]`` for the nearest legal cell), ``motion`` (prohibited ->
+    frozen) or ``history`` (the atom holds once the trajectory so far has entered the region
+    ``terms``, e.g. ``visited(N)``; nothing to lower).  The same table answers the reverse
+    question, which atoms hold at a pose: :meth:`World.atoms_at`, :meth:`World.history_atoms`.
+    ``where`` lists fact patterns that bind further variables (``start_cell(S)``).
+    ``goal_priority`` ranks goals when several obligations are in force (higher wins);
+    ``margin`` (one of :data:`MARGINS`) how a prohibited region is dilated (the grid eroded).
+    """
+
+    pattern: str
+    predicate: str
+    params: tuple[str, ...]
+    kind: str
+    terms: tuple[RegionTerm, ...] = ()
+    where: tuple[tuple[str, tuple[str, ...]], ...] = ()
+    goal_priority: int = 0
+    role: str = ""
+    description: str = ""
+    margin: str = "full"
+
+    def match(self, atom: str) -> dict[str, str] | None:
+        """Variable substitution making ``pattern`` equal to the ground ``atom``, or None."""
+        parts = split_atom(atom)
+        if parts is None or parts[0] != self.predicate or len(parts[1]) != len(self.params):
+            return None
+        return unify(self.params, parts[1], {})
+
+
+def unify(
+    params: tuple[str, ...], args: tuple[str, ...], env: dict[str, str]
+) -> dict[str, str] | None:
+    """Extend ``env`` so that pattern ``params`` equal ground ``args`` (None when impossible)."""
+    out = dict(env)
+    for p, a in zip(params, args, strict=True):
+        if is_variable(p):
+            if out.get(p, a) != a:
+                return None
+            out[p] = a
+        elif p != a:
+            return None
+    return out
+
+
+@dataclass(frozen=True, eq=False)
+class World:
+    """Cells, grid outline, object size, named cell sets and named regions, and atom bindings."""
+
+    name: str
+    cells: tuple[Polygon, ...]
+    half_size: float
+    rows: int | None = None
+    cols: int | None = None
+    origin: tuple[float, float] | None = None
+    cell_dims: tuple[float, float] | None = None
+    cell_sets: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    regions: dict[str, BaseGeometry] = field(default_factory=dict)
+    bindings: tuple[Binding, ...] = ()
+    path: str | None = None
+    description: str = ""
+    sha256: str = ""  # of the file's bytes (set by load_world)
+    _binding_memo: dict[str, tuple[Binding, dict[str, str]] | None] = field(
+        default_factory=dict, repr=False
+    )
+
+    # -- geometry --------------------------------------------------------------------------
+    @property
+    def n_cells(self) -> int:
+        return len(self.cells)
+
+    @property
+    def is_grid(self) -> bool:
+        return self.rows is not None
+
+    @property
+    def cell_size(self) -> float:
+        """Side of a (square) grid cell; the width when cells are rectangular."""
+        if self.cell_dims is None:
+            raise ValueError(f"world {self.name!r} has polygonal cells: no cell size")
+        return self.cell_dims[0]
+
+    @cached_property
+    def grid_polygon(self) -> Polygon:
+        """The outline of the whole workspace (union of every cell)."""
+        if self.is_grid:
+            return box(*self.bounds)
+        return shapely.union_all(list(self.cells))
+
+    @cached_property
+    def bounds(self) -> tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)`` of the grid."""
+        if self.is_grid:
+            x0, y0 = self.origin  # type: ignore[misc]
+            w, h = self.cell_dims  # type: ignore[misc]
+            return (x0, y0, x0 + self.cols * w, y0 + self.rows * h)  # type: ignore[operator]
+        return tuple(float(v) for v in shapely.union_all(list(self.cells)).bounds)  # type: ignore[return-value]
+
+    @cached_property
+    def cell_boxes(self) -> np.ndarray | None:
+        """``(n_cells, 4)`` rows ``xmin, ymin, xmax, ymax`` if every cell is an axis-aligned box."""
+        out = np.array([c.bounds for c in self.cells], dtype=float)
+        for c, b in zip(self.cells, out, strict=True):
+            if not is_box(c, b):
+                return None
+        return out
+
+    @property
+    def yellow_cells(self) -> tuple[int, ...]:
+        return self.cell_sets.get("yellow", ())
+
+    @property
+    def restricted_cells(self) -> tuple[int, ...]:
+        return self.cell_sets.get("restricted", ())
+
+    def _check_cell(self, k: int) -> int:
+        k = int(k)
+        if not 0 <= k < self.n_cells:
+            raise ValueError(f"world {self.name!r} has cells 0..{self.n_cells - 1}, not {k}")
+        return k
+
+    def cell_polygon(self, k: int) -> Polygon:
+        return self.cells[self._check_cell(k)]
+
+    def cell_center(self, k: int) -> np.ndarray:
+        """The centre of cell ``k`` (its centroid for a polygonal cell), shape ``(2,)``."""
+        c = self.cells[self._check_cell(k)]
+        if self.is_grid:
+            x0, y0 = self.origin  # type: ignore[misc]
+            w, h = self.cell_dims  # type: ignore[misc]
+            return np.array([x0 + (k % self.cols + 0.5) * w, y0 + (k // self.cols + 0.5) * h])  # type: ignore[operator]
+        p = c.centroid
+        return np.array([p.x, p.y])
+
+    def cell_of(self, xy: np.ndarray) -> np.ndarray:
+        """Cell id of every point of ``xy`` (shape ``(N, 2)`` or ``(2,)``); −1 off the grid."""
+        pts = np.asarray(xy, dtype=float)
+        single = pts.ndim == 1
+        pts = pts.reshape(-1, 2)
+        if self.is_grid:
+            x0, y0, x1, y1 = self.bounds
+            w, h = self.cell_dims  # type: ignore[misc]
+            col = np.clip(np.floor((pts[:, 0] - x0) / w), 0, self.cols - 1).astype(int)  # type: ignore[operator]
+            row = np.clip(np.floor((pts[:, 1] - y0) / h), 0, self.rows - 1).astype(int)  # type: ignore[operator]
+            inside = (pts[:, 0] >= x0) & (pts[:, 0] <= x1) & (pts[:, 1] >= y0) & (pts[:, 1] <= y1)
+            out = np.where(inside, row * self.cols + col, -1)  # type: ignore[operator]
+        else:
+            out = np.full(len(pts), -1, dtype=int)
+            for k in range(self.n_cells - 1, -1, -1):  # lowest id wins on shared edges
+                hit = shapely.intersects_xy(self.cells[k], pts[:, 0], pts[:, 1])
+                out[hit] = k
+        return out[0] if single else out
+
+    def cells_in_set(self, name: str) -> tuple[int, ...]:
+        if name not in self.cell_sets:
+            raise DdlcError(
+                f"world {self.name!r} has no cell set {name!r}"
+                f" (has: {', '.join(sorted(self.cell_sets)) or 'none'})",
+                where=self.path,
+            )
+        return self.cell_sets[name]
+
+    def region(self, name: str) -> BaseGeometry:
+        if name not in self.regions:
+            raise DdlcError(
+                f"world {self.name!r} has no region {name!r}"
+                f" (has: {', '.join(sorted(self.regions)) or 'none'})",
+                where=self.path,
+            )
+        return self.regions[name]
+
+    # -- bindings --------------------------------------------------------------------------
+    def binding_for(self, atom: str) -> tuple[Binding, dict[str, str]] | None:
+        """The first binding whose pattern matches the ground ``atom`` and its substitution."""
+        memo = self._binding_memo
+        if atom in memo:
+            hit = memo[atom]
+            return None if hit is None else (hit[0], dict(hit[1]))
+        found = None
+        for b in self.bindings:
+            env = b.match(atom)
+            if env is not None:
+                found = (b, env)
+                break
+        if len(memo) < 100_000:
+            memo[atom] = found
+        return None if found is None else (found[0], dict(found[1]))
+
+    # -- the reverse of the bindings: which atoms hold where --------------------------------
+    def _ground(self, b: Binding, facts: Any = ()) -> list[tuple[str, dict[str, str]]]:
+        """Every ground atom of binding ``b`` with its substitution: variables bound by a
+        ``cell(V)`` term range over the cells, those bound by ``where`` over ``facts``."""
+        envs: list[dict[str, str]] = [{}]
+        for t in b.terms:
+            if t.op == "cell" and t.arg is not None and is_variable(t.arg):
+                envs = [{**e, t.arg: str(k)} for e in envs if t.arg not in e
+                        for k in range(self.n_cells)] + [e for e in envs if t.arg in e]
+        if b.where:
+            parsed = [x for x in (split_atom(str(f)) for f in facts if not str(f).startswith("~"))
+                      if x is not None]
+            for pred, params in b.where:
+                envs = [u for e in envs for fp, fa in parsed
+                        if fp == pred and len(fa) == len(params)
+                        and (u := unify(params, fa, e)) is not None]
+        out = []
+        for e in envs:
+            if any(is_variable(p) and p not in e for p in b.params):
+                continue  # a variable nothing binds: the binding cannot be enumerated
+            args = [e.get(p, p) for p in b.params]
+            out.append((f"{b.predicate}({','.join(args)})" if args else b.predicate, e))
+        return out
+
+    def _term_region(self, b: Binding, env: dict[str, str]) -> Any:
+        """The :class:`~ddlc.lower.cspace.Region` a region/history binding denotes under ``env``."""
+        from ddlc.lower.cspace import Region
+
+        parts = []
+        for t in b.terms:
+            arg = env.get(t.arg, t.arg) if t.arg is not None else None
+            if t.op == "cell":
+                parts.append(Region.of_geometry(self.cell_polygon(int(str(arg)))))
+            elif t.op == "cells":
+                parts.extend(Region.of_geometry(self.cell_polygon(k))
+                             for k in self.cells_in_set(str(arg)))
+            elif t.op == "region":
+                parts.append(Region.of_geometry(self.region(str(arg))))
+            else:
+                parts.append(Region.of_geometry(self.grid_polygon))
+        return parts[0] if len(parts) == 1 else Region.union(parts)
+
+    def _single_cell(self, b: Binding) -> bool:
+        return (len(b.terms) == 1 and b.terms[0].op == "cell" and not b.where
+                and b.params == (b.terms[0].arg,) and is_variable(str(b.terms[0].arg)))
+
+    def _reach(self, body: str, cushion: float) -> float:
+        if body not in BODIES:
+            raise DdlcError(f"body must be one of {', '.join(BODIES)}, not {body!r}")
+        if cushion < 0:
+            raise DdlcError(f"cushion must be >= 0, not {cushion!r}")
+        return (self.half_size if body == "footprint" else 0.0) + float(cushion)
+
+    def atoms_at(
+        self,
+        poses: np.ndarray,
+        body: str = "center",
+        cushion: float = 0.0,
+        facts: Any = (),
+        predicates: Any = None,
+    ) -> list[list[str]]:
+        """Per pose of ``poses`` ``(N, 2)``, the atoms of the ``region`` and ``outside``
+        bindings that hold there, sorted.
+
+        ``center``: the centre lies in the region (a cell as :meth:`cell_of` assigns it, so
+        exactly one ``in_cell`` on the grid); ``footprint``: the object's square meets the
+        region's interior.  ``cushion`` dilates the body.  ``outside`` atoms (``off_grid``)
+        hold when the body is not inside the grid.  ``facts`` resolve ``where`` patterns;
+        ``predicates`` (names) keeps only those.
+        """
+        pts = np.asarray(poses, dtype=float).reshape(-1, 2)
+        r = self._reach(body, cushion)
+        out: list[list[str]] = [[] for _ in range(len(pts))]
+        cells = self.cell_of(pts) if len(pts) else np.zeros(0, dtype=int)
+        for b in self.bindings:
+            if b.kind not in ("region", "outside") or (
+                predicates is not None and b.predicate not in predicates
+            ):
+                continue
+            if b.kind == "outside":
+                if r == 0:
+                    hit = cells < 0
+                else:
+                    from ddlc.lower.cspace import Region
+
+                    hit = ~Region.of_geometry(self.grid_polygon).erode(r).covers(pts)
+                for i in np.flatnonzero(hit):
+                    out[i].append(b.predicate if not b.params else b.pattern)
+                continue
+            if r == 0 and self._single_cell(b):
+                for i, k in enumerate(cells):
+                    if k >= 0:
+                        out[i].append(f"{b.predicate}({k})")
+                continue
+            for atom, env in self._ground(b, facts):
+                reg = self._term_region(b, env).dilate(r)
+                hit = reg.contains_interior(pts) if r > 0 else reg.covers(pts)
+                for i in np.flatnonzero(hit):
+                    out[i].append(atom)
+        return [sorted(set(a)) for a in out]
+
+    def history_bindings(self) -> tuple[Binding, ...]:
+        """The bindings of kind ``history`` (``visited(N)``)."""
+        return tuple(b for b in self.bindings if b.kind == "history")
+
+    def history_atoms(
+        self,
+        paths: Any,
+        body: str = "footprint",
+        timing: str = "full_path",
+        cushion: float = 0.0,
+        facts: Any = (),
+    ) -> set[str]:
+        """The ``history`` atoms a trajectory makes true.
+
+        ``paths``: polylines ``(K, 2)`` (a step's rest pose, its sub-step trace, its next
+        rest pose; a single point for the start).  An atom holds when the body entered its
+        region's interior: at a rest pose (first and last point of each polyline, ``at_rest``)
+        or anywhere along the polylines (``full_path``: the swept centre or swept footprint).
+        """
+        if timing not in HISTORY_TIMINGS:
+            raise DdlcError(f"history timing must be one of {', '.join(HISTORY_TIMINGS)}, "
+                            f"not {timing!r}")
+        r = self._reach(body, cushion)
+        polys = [np.asarray(p, dtype=float).reshape(-1, 2) for p in paths]
+        polys = [p for p in polys if len(p)]
+        if not polys:
+            return set()
+        rest = np.concatenate([p[[0, -1]] for p in polys])
+        if timing == "full_path":
+            segs = [p for p in polys if len(p) > 1]
+            a0 = np.concatenate([p[:-1] for p in segs]) if segs else rest
+            a1 = np.concatenate([p[1:] for p in segs]) if segs else rest
+            a0, a1 = np.concatenate([a0, rest]), np.concatenate([a1, rest])
+        out: set[str] = set()
+        for b in self.history_bindings():
+            for atom, env in self._ground(b, facts):
+                reg = self._term_region(b, env).dilate(r)
+                if r == 0 and self._single_cell(b):
+                    k = int(env[str(b.terms[0].arg)])
+                    if timing == "at_rest":
+                        hit = bool(np.any(self.cell_of(rest) == k))
+                    else:  # the centre's path: any point assigned to the cell, or its interior
+                        hit = bool(np.any(self.cell_of(rest) == k)
+                                   or np.any(reg.segments_enter(a0, a1)))
+                elif timing == "at_rest":
+                    hit = bool(np.any(reg.contains_interior(rest)))
+                else:
+                    hit = bool(np.any(reg.segments_enter(a0, a1)))
+                if hit:
+                    out.add(atom)
+        return out
+
+    def to_json(self) -> dict[str, Any]:
+        return {
+            "name": self.name,
+            "path": self.path,
+            "n_cells": self.n_cells,
+            "rows": self.rows,
+            "cols": self.cols,
+            "bounds": list(self.bounds),
+            "half_size": self.half_size,
+            "cell_sets": {k: list(v) for k, v in self.cell_sets.items()},
+            "bindings": [b.pattern for b in self.bindings],
+        }
+
+
+# -- loading -------------------------------------------------------------------------------
+def load_world(path: str | Path | None = None) -> World:
+    """Load a world TOML file (default: the paper's 3×3 world shipped in ``interpretations/``).
+
+    ``path`` may also be the name of a shipped world (``paper`` or ``world-paper``).
+    """
+    p = _resolve(path)
+    data = read_toml(p, "world", max_bytes=MAX_FILE_BYTES)
+    w = world_from_dict(data, str(p))
+    object.__setattr__(w, "sha256", hashlib.sha256(p.read_bytes()).hexdigest())
+    return w
+
+
+def _resolve(path: str | Path | None) -> Path:
+    if path is None:
+        return data_path("interpretations", DEFAULT_WORLD)
+    p = Path(path)
+    if p.exists() or p.suffix == ".toml":
+        return p
+    name = str(path)
+    name = name if name.startswith("world-") else f"world-{name}"
+    shipped = data_path("interpretations", f"{name}.toml")
+    if shipped.exists():
+        return shipped
+    raise DdlcError(f"no world file {str(path)!r} and no shipped world {name!r}")
+
+
+def world_from_dict(data: dict[str, Any], where: str = "<world>") -> World:
+    """Build a :class:`World` from parsed TOML (see ``docs/compiler.md`` for the format)."""
+    top = {"world", "grid", "cells", "object", "cell_sets", "regions", "bindings"}
+    check_known_keys(data, top, "", where)
+    meta = _table(data, "world", where)
+    name = str(meta.get("name", Path(where).stem))
+    obj = _table(data, "object", where)
+    check_known_keys(obj, {"shape", "half_size"}, "object.", where)
+    if obj.get("shape", "square") != "square":
+        raise DdlcError("object.shape: only 'square' is supported", where=where)
+    half = _number(obj.get("half_size"), "object.half_size", where, positive=True)
+    if half < MIN_LENGTH:
+        raise DdlcError(f"object.half_size: expected at least {MIN_LENGTH} m, got {half!r}", where=where)
+
+    rows = cols = None
+    origin = dims = None
+    if "grid" in data and "cells" in data:
+        raise DdlcError("give either [grid] or [[cells]], not both", where=where)
+    if "grid" in data:
+        g = _table(data, "grid", where)
+        check_known_keys(g, {"rows", "cols", "cell_size", "size", "center", "origin"}, "grid.", where)
+        rows = _int(g.get("rows"), "grid.rows", where, maximum=MAX_CELLS)
+        cols = _int(g.get("cols"), "grid.cols", where, maximum=MAX_CELLS)
+        if rows * cols > MAX_CELLS:
+            raise DdlcError(
+                f"grid: {rows} x {cols} = {rows * cols} cells, at most {MAX_CELLS} allowed", where=where
+            )
+        if "cell_size" in g:
+            cs = g["cell_size"]
+            w, h = (cs, cs) if not isinstance(cs, list) else _pair(cs, "grid.cell_size", where)
+            w = _number(w, "grid.cell_size", where, positive=True)
+            h = _number(h, "grid.cell_size", where, positive=True)
+        elif "size" in g:
+            sw, sh = _pair(g["size"], "grid.size", where)
+            w = _number(sw, "grid.size", where, positive=True) / cols
+            h = _number(sh, "grid.size", where, positive=True) / rows
+        else:
+            raise DdlcError("grid: expected 'cell_size' or 'size'", where=where)
+        if "origin" in g:
+            origin = tuple(_pair(g["origin"], "grid.origin", where))
+        else:
+            cx, cy = _pair(g.get("center", [0.0, 0.0]), "grid.center", where)
+            origin = (cx - cols * w / 2, cy - rows * h / 2)
+        for what, v in (("grid.cell_size", w), ("grid.cell_size", h)):
+            if v < MIN_LENGTH:
+                raise DdlcError(f"{what}: cells smaller than {MIN_LENGTH} m ({v!r})", where=where)
+        if max(abs(origin[0]) + cols * w, abs(origin[1]) + rows * h) > MAX_COORD:
+            raise DdlcError(f"grid: extends beyond +-{MAX_COORD:g} m", where=where)
+        dims = (w, h)
+        x0, y0 = origin
+        cells = tuple(
+            box(x0 + c * w, y0 + r * h, x0 + (c + 1) * w, y0 + (r + 1) * h)
+            for r in range(rows)
+            for c in range(cols)
+        )
+    elif "cells" in data:
+        raw = data["cells"]
+        if not isinstance(raw, list) or not raw:
+            raise DdlcError("cells: expected a non-empty array of tables [[cells]]", where=where)
+        if len(raw) > MAX_CELLS:
+            raise DdlcError(f"cells: {len(raw)} cells, at most {MAX_CELLS} allowed", where=where)
+        by_id: dict[int, Polygon] = {}
+        for i, c in enumerate(raw):
+            if not isinstance(c, dict):
+                raise DdlcError(f"cells[{i}]: expected a table", where=where)
+            check_known_keys(c, {"id", "polygon", "wkt"}, f"cells[{i}].", where)
+            k = _int(c.get("id", i), f"cells[{i}].id", where, minimum=0, maximum=MAX_CELLS - 1)
+            if k in by_id:
+                raise DdlcError(f"cells[{i}].id: cell {k} is given twice", where=where)
+            by_id[k] = _polygon(c, f"cells[{i}]", where)
+        if sorted(by_id) != list(range(len(by_id))):
+            raise DdlcError("cells: ids must be 0..n-1 without gaps", where=where)
+        cells = tuple(by_id[k] for k in range(len(by_id)))
+    else:
+        raise DdlcError("world: expected a [grid] table or [[cells]] polygons", where=where)
+
+    n = len(cells)
+    sets: dict[str, tuple[int, ...]] = {}
+    for k, v in _table(data, "cell_sets", where).items():
+        if not isinstance(v, list) or not all(isinstance(i, int) and not isinstance(i, bool) for i in v):
+            raise DdlcError(f"cell_sets.{k}: expected a list of cell ids", where=where)
+        if len(v) > n:
+            raise DdlcError(f"cell_sets.{k}: {len(v)} ids, but the world has {n} cells", where=where)
+        bad = [i for i in v if not 0 <= i < n]
+        if bad:
+            raise DdlcError(f"cell_sets.{k}: cells {bad} not in 0..{n - 1}", where=where)
+        sets[k] = tuple(v)
+    raw_regions = _table(data, "regions", where)
+    if len(raw_regions) > MAX_REGIONS:
+        raise DdlcError(f"regions: {len(raw_regions)} regions, at most {MAX_REGIONS}", where=where)
+    regions = {k: _polygon(v, f"regions.{k}", where) for k, v in raw_regions.items()}
+    world = World(
+        name=name,
+        cells=cells,
+        half_size=half,
+        rows=rows,
+        cols=cols,
+        origin=origin,  # type: ignore[arg-type]
+        cell_dims=dims,
+        cell_sets=sets,
+        regions=regions,
+        path=where,
+        description=str(meta.get("description", "")),
+    )
+    raw_bindings = _table(data, "bindings", where)
+    if len(raw_bindings) > MAX_REGIONS:
+        raise DdlcError(f"bindings: {len(raw_bindings)} bindings, at most {MAX_REGIONS}", where=where)
+    bindings = tuple(_binding(pat, spec, world, where) for pat, spec in raw_bindings.items())
+    object.__setattr__(world, "bindings", bindings)
+    return world
+
+
+def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
+    ctx = f"bindings.{pattern!r}"
+    parts = split_atom(pattern)
+    if parts is None:
+        raise DdlcError(f"{ctx}: expected an atom pattern like in_cell(N)", where=where)
+    if not isinstance(spec, dict):
+        raise DdlcError(f"{ctx}: expected a table, e.g. {{ region = \"cell(N)\" }}", where=where)
+    keys = {*BINDING_KINDS, "where", "goal_priority", "role", "description", "margin"}
+    check_known_keys(spec, keys, f"{ctx}.", where)
+    kinds = [k for k in BINDING_KINDS if k in spec]
+    if len(kinds) != 1:
+        raise DdlcError(f"{ctx}: expected exactly one of {', '.join(BINDING_KINDS)}", where=where)
+    kind = kinds[0]
+    where_pats: list[tuple[str, tuple[str, ...]]] = []
+    for w in spec.get("where", []):
+        wp = split_atom(str(w))
+        if wp is None:
+            raise DdlcError(f"{ctx}.where: {w!r} is not an atom pattern", where=where)
+        where_pats.append(wp)
+    known_vars = {p for p in parts[1] if is_variable(p)} | {
+        a for _, args in where_pats for a in args if is_variable(a)
+    }
+    terms: tuple[RegionTerm, ...] = ()
+    if kind in ("region", "history"):
+        terms = _region_expr(str(spec[kind]), ctx, where)
+    elif kind == "exit":
+        terms = _region_expr(str(spec["exit"]), ctx, where)
+        if len(terms) != 1 or terms[0].op != "cell":
+            raise DdlcError(f"{ctx}.exit: expected a cell, e.g. exit = \"cell(N)\"", where=where)
+    elif spec[kind] is not True:
+        raise DdlcError(f"{ctx}.{kind}: expected true", where=where)
+    for t in terms:
+        if t.arg is not None and is_variable(t.arg) and t.arg not in known_vars:
+            raise DdlcError(
+                f"{ctx}: variable {t.arg} is bound neither by the atom nor by 'where'", where=where
+            )
+        if t.op == "cells" and t.arg is not None:
+            world.cells_in_set(t.arg)
+        if t.op == "region" and t.arg is not None:
+            world.region(t.arg)
+        if t.op == "cell" and t.arg is not None and not is_variable(t.arg):
+            if not t.arg.isdigit() or int(t.arg) >= world.n_cells:
+                raise DdlcError(f"{ctx}: no cell {t.arg} in this world", where=where)
+    margin = spec.get("margin", "full")
+    if margin not in MARGINS:
+        raise DdlcError(f"{ctx}.margin: expected one of {', '.join(MARGINS)}", where=where)
+    prio = spec.get("goal_priority", 0)
+    if not isinstance(prio, int):
+        raise DdlcError(f"{ctx}.goal_priority: expected an integer", where=where)
+    return Binding(
+        pattern=pattern,
+        predicate=parts[0],
+        params=parts[1],
+        kind=kind,
+        terms=terms,
+        where=tuple(where_pats),
+        goal_priority=prio,
+        role=str(spec.get("role", "")),
+        description=str(spec.get("description", "")),
+        margin=margin,
+    )
+
+
+_TERM_OPS = {"cell": True, "cells": True, "region": True, "grid": False}
+
+
+def _region_expr(text: str, ctx: str, where: str) -> tuple[RegionTerm, ...]:
+    """``cell(N) + cells(yellow) + region(dock) + grid`` -> terms (a union)."""
+    out = []
+    for part in text.split("+"):
+        m = _TERM_RE.match(part)
+        if not m or m.group(1) not in _TERM_OPS or (m.group(2) is None) == _TERM_OPS[m.group(1)]:
+            raise DdlcError(
+                f"{ctx}: bad region term {part.strip()!r}; expected cell(K), cells(SET),"
+                " region(NAME) or grid, joined by '+'",
+                where=where,
+            )
+        out.append(RegionTerm(m.group(1), m.group(2)))
+    return tuple(out)
+
+
+def _table(data: dict[str, Any], key: str, where: str) -> dict[str, Any]:
+    v = data.get(key, {})
+    if not isinstance(v, dict):
+        raise DdlcError(f"{key}: expected a table [{key}]", where=where)
+    return v
+
+
+def check_known_keys(d: dict[str, Any], keys: set[str], prefix: str, where: str) -> None:
+    """A user error naming the first key of ``d`` outside ``keys`` (``prefix`` is its table)."""
+    extra = sorted(set(d) - keys)
+    if extra:
+        raise DdlcError(
+            f"unknown key {prefix}{extra[0]}; expected one of: {', '.join(sorted(keys))}",
+            where=where,
+        )
+
+
+def _number(v: Any, what: str, where: str, positive: bool = False) -> float:
+    if v is None:
+        raise DdlcError(f"{what}: missing (expected a number)", where=where)
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise DdlcError(f"{what}: expected a number, got {_short(v)}", where=where)
+    if isinstance(v, int) and abs(v) > MAX_COORD:
+        raise DdlcError(f"{what}: {_short(v)} is out of range (|x| <= {MAX_COORD:g})", where=where)
+    x = float(v)
+    if not math.isfinite(x) or abs(x) > MAX_COORD:
+        raise DdlcError(f"{what}: expected a finite number within +-{MAX_COORD:g}, got {x!r}", where=where)
+    if positive and x <= 0:
+        raise DdlcError(f"{what}: expected a positive number, got {x!r}", where=where)
+    return x
+
+
+def _int(v: Any, what: str, where: str, minimum: int = 1, maximum: int | None = None) -> int:
+    if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+        raise DdlcError(f"{what}: expected an integer >= {minimum}, got {_short(v)}", where=where)
+    if maximum is not None and v > maximum:
+        raise DdlcError(f"{what}: {_short(v)} is too large (at most {maximum})", where=where)
+    return int(v)
+
+
+def _short(v: Any, limit: int = 40) -> str:
+    """``repr(v)`` cut to ``limit`` characters (a hostile value must not flood the message)."""
+    if isinstance(v, int) and not isinstance(v, bool) and v.bit_length() > 128:
+        return f"an integer of about {int(v.bit_length() * 0.30103)} digits"
+    r = repr(v)
+    return r if len(r) <= limit else r[: limit - 3] + "..."
+
+
+def _pair(v: Any, what: str, where: str) -> tuple[float, float]:
+    if not isinstance(v, list) or len(v) != 2:
+        raise DdlcError(f"{what}: expected [x, y]", where=where)
+    return (_number(v[0], what, where), _number(v[1], what, where))
+
+
+def _polygon(spec: Any, what: str, where: str) -> Polygon:
+    if isinstance(spec, dict) and "wkt" in spec:
+        text = spec["wkt"]
+        if not isinstance(text, str) or len(text) > 40 * MAX_VERTICES:
+            raise DdlcError(f"{what}.wkt: expected a WKT string of at most {40 * MAX_VERTICES} characters",
+                            where=where)
+        try:
+            with np.errstate(invalid="ignore"):  # NaN coordinates: reported below
+                g = shapely.from_wkt(text)
+        except shapely.errors.GEOSException as e:
+            raise DdlcError(f"{what}.wkt: {e}", where=where) from None
+        if g is None:
+            raise DdlcError(f"{what}.wkt: not a valid, non-empty polygon", where=where)
+        xy = shapely.get_coordinates(g)
+        if len(xy) > MAX_VERTICES:
+            raise DdlcError(f"{what}.wkt: {len(xy)} vertices, at most {MAX_VERTICES}", where=where)
+        if not np.isfinite(xy).all() or (len(xy) and np.abs(xy).max() > MAX_COORD):
+            raise DdlcError(f"{what}.wkt: coordinates must be finite, within +-{MAX_COORD:g}", where=where)
+    elif isinstance(spec, dict) and "polygon" in spec:
+        pts = spec["polygon"]
+        if not isinstance(pts, list) or len(pts) < 3:
+            raise DdlcError(f"{what}.polygon: expected at least 3 [x, y] points", where=where)
+        if len(pts) > MAX_VERTICES:
+            raise DdlcError(f"{what}.polygon: {len(pts)} points, at most {MAX_VERTICES}", where=where)
+        g = Polygon([_pair(p, f"{what}.polygon", where) for p in pts])
+    else:
+        raise DdlcError(
+            f"{what}: expected 'polygon = [[x, y], ...]' or 'wkt = \"...\"'", where=where
+        )
+    if g.geom_type not in ("Polygon", "MultiPolygon") or g.is_empty or not g.is_valid:
+        raise DdlcError(f"{what}: not a valid, non-empty polygon", where=where)
+    return g
