@@ -220,3 +220,14 @@ def resolve_checkpoint(spec: str | Path | None) -> Path:
     if str(spec) in SHIPPED and not Path(spec).exists():
         return shipped_path(str(spec))
     return Path(spec)
+
+
+@torch.no_grad()
+def encode_all(nets: WMNets, images: np.ndarray, batch: int = 512, standardise: bool = True) -> torch.Tensor:
+    """(E, T+1, S, S, 3) uint8 -> (E, T+1, D) latents (standardised with the nets' statistics)."""
+    flat = images.reshape(-1, *images.shape[-3:])
+    out = []
+    for i in range(0, len(flat), batch):
+        x = torch.from_numpy(np.ascontiguousarray(flat[i : i + batch]))
+        out.append(nets.encode(x) if standardise else nets.encoder(x))
+    return torch.cat(out).reshape(*images.shape[:2], -1)

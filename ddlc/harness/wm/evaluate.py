@@ -37,7 +37,7 @@ def _world(manifest: dict[str, Any] | None) -> Any:
 def evaluate(nets: WMNets, arrays: Arrays, manifest: dict[str, Any] | None = None,
              horizons: tuple[int, ...] = (1, 3)) -> dict[str, Any]:
     """Every metric of ``docs/world-model.md`` on ``arrays`` (usually held-out episodes)."""
-    from ddlc.harness.wm.nets import encode_all
+    from ddlc.harness.wm.checkpoint import encode_all
 
     world = _world(manifest)
     zn = encode_all(nets, arrays.images)  # (E, T+1, D)

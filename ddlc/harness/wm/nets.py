@@ -15,15 +15,10 @@
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING
 
-import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
-
-if TYPE_CHECKING:
-    from ddlc.harness.wm.checkpoint import WMNets
 
 #: Metres: scale of positions and stroke offsets fed to the networks.
 POS_SCALE = 0.2
@@ -158,14 +153,3 @@ class Transition(nn.Module):
                 position: Callable[[torch.Tensor], torch.Tensor]) -> torch.Tensor:
         feats = stroke_features(position(zn), actions)
         return zn + self.f(torch.cat([zn, feats], dim=1))
-
-
-@torch.no_grad()
-def encode_all(nets: WMNets, images: np.ndarray, batch: int = 512, standardise: bool = True) -> torch.Tensor:
-    """(E, T+1, S, S, 3) uint8 -> (E, T+1, D) latents (standardised with the nets' statistics)."""
-    flat = images.reshape(-1, *images.shape[-3:])
-    out = []
-    for i in range(0, len(flat), batch):
-        x = torch.from_numpy(np.ascontiguousarray(flat[i : i + batch]))
-        out.append(nets.encode(x) if standardise else nets.encoder(x))
-    return torch.cat(out).reshape(*images.shape[:2], -1)

@@ -30,9 +30,15 @@ import torch
 from torch.nn import functional as F
 
 from ddlc.errors import DdlcError
-from ddlc.harness.wm.checkpoint import WMNets, nets_from_args, save_checkpoint, scene_fingerprint
+from ddlc.harness.wm.checkpoint import (
+    WMNets,
+    encode_all,
+    nets_from_args,
+    save_checkpoint,
+    scene_fingerprint,
+)
 from ddlc.harness.wm.data import Arrays, WMData, load_data
-from ddlc.harness.wm.nets import POS_SCALE, encode_all, images_to_float
+from ddlc.harness.wm.nets import POS_SCALE, images_to_float
 
 OBJECTIVES = ("ae", "sup")
 STAGES = ("encoder", "probes", "transition", "state")
