@@ -1,7 +1,9 @@
 """Scenarios: the closed loop's experiment as data (one TOML file per scenario).
 
-A scenario names the world file, the lawset, the task set, the initial sign, timed events
-(``set_sign``, ``force_sign``, ``insert`` a lawset into the live reasoner), which input atoms
+A scenario names the world file, the lawset, the task set, the initial sign and inputs, events
+that drive any declared ``input`` atom over time (scheduled, triggered by the true state, or
+stochastic: ``ddlc.harness.inputs``; the sign is one such input), ``force_sign`` and ``insert``
+(a lawset into the live reasoner) at a decision, which input atoms
 are *perceived* (read off the model's percept) and which are *true* (the world's), how history
 atoms (``visited(N)``) are derived, and when an episode ends.  The paper's two experiments are
 the shipped ``sim/scenarios/paper-baseline.toml`` and ``paper-insertion.toml``; a user's
@@ -22,6 +24,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
+from ddlc.harness.inputs import ACTION_KEYS, TRIGGER_KEYS, InputTrack, Trigger, check_when, parse_atoms
 from ddlc.harness.sim.scene import SIGN_COLOURS
 from ddlc.lower.world import BODIES, HISTORY_TIMINGS, check_known_keys
 from ddlc.registry import Registry
@@ -32,28 +35,39 @@ SCENARIOS: Registry[Any] = Registry("scenario", "ddlc.scenarios")
 #: ``--experiment NAME`` is an alias of ``--scenario paper-NAME``.
 EXPERIMENT_ALIASES = {"baseline": "paper-baseline", "insertion": "paper-insertion"}
 
-_TOP = {"scenario", "tasks", "sign", "events", "atoms", "history", "end"}
+_TOP = {"scenario", "tasks", "sign", "inputs", "events", "atoms", "history", "end"}
 _KEYS = {
     "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps"},
     "tasks": {"file", "pairs", "generate", "min_distance", "exclude", "variations", "seed",
               "margin"},
     "sign": {"initial"},
+    "inputs": {"initial", "exclusive"},
     "atoms": {"perceived", "body", "facts"},
     "history": {"body", "timing", "cushion"},
     "end": {"not_before", "roles"},
 }
-_EVENT_KEYS = {"at", "set_sign", "force_sign", "insert"}
+_EVENT_KEYS = {"set_sign", "force_sign", "insert"} | TRIGGER_KEYS | ACTION_KEYS
 
 
 @dataclass(frozen=True)
 class Event:
-    """Something the scenario does at decision ``at``: set the sign (``set_sign``, logged as a
-    change), force it (``force_sign``, logged as forced), or insert a lawset (``insert``)."""
+    """Something the scenario does when its ``trigger`` fires: make input atoms hold (``set``,
+    reverted after ``hold`` decisions when given) or stop holding (``clear``); at a scheduled
+    decision ``at`` also force the sign (``force_sign``, logged as forced) or insert a lawset
+    (``insert``).  ``set_sign = C`` in a file is ``set = ["sign(C)"]``."""
 
-    at: int
-    set_sign: str | None = None
+    at: int | None
     force_sign: str | None = None
     insert: str | None = None
+    set: tuple[str, ...] = ()
+    clear: tuple[str, ...] = ()
+    hold: int | None = None
+    trigger: Trigger = field(default_factory=Trigger)
+
+    @property
+    def set_sign(self) -> str | None:
+        """The colour this event sets the sign to, if it does."""
+        return next((a[5:-1] for a in self.set if a.startswith("sign(")), None)
 
 
 @dataclass(frozen=True)
@@ -89,10 +103,19 @@ class Scenario:
     end_not_before: int = 0
     end_roles: tuple[str, ...] = ()
     description: str = ""
+    initial_inputs: tuple[str, ...] = ()
+    exclusive: tuple[str, ...] = ("sign",)
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def events_at(self, t: int) -> list[Event]:
-        return [e for e in self.events if e.at == t]
+        """The events scheduled at decision ``t`` (triggered ones fire in an :meth:`input_track`)."""
+        return [e for e in self.events if e.at == t and e.trigger.scheduled]
+
+    def input_track(self, seed: int) -> InputTrack:
+        """The inputs of one episode (seeded by the episode's ``seed``), starting with the
+        initial sign and ``[inputs] initial``."""
+        return InputTrack(self.events, (f"sign({self.initial_sign})", *self.initial_inputs),
+                          self.exclusive, seed)
 
     @property
     def inserts(self) -> tuple[Event, ...]:
@@ -128,10 +151,12 @@ class Scenario:
         history: Iterable[str],
         start_cell: int,
         goal_cell: int,
+        held: Iterable[str] = (),
     ) -> list[str]:
         """The facts of one decision, filtered to the lawset's input predicates ``inputs``.
 
-        Exogenous: the scenario's ``facts``, ``sign(C)``, ``goal_cell(G)``, ``start_cell(S)``;
+        Exogenous: the scenario's ``facts``, ``sign(C)``, the other inputs ``held`` (an
+        :class:`InputTrack`'s), ``goal_cell(G)``, ``start_cell(S)``;
         perceived: the ``perceived`` predicates read by ``World.atoms_at`` off the percept;
         true: every other bound input predicate read off the true pose; history: as given.
         """
@@ -139,6 +164,7 @@ class Scenario:
         out = [f for f in self.facts if _pred(f) in names]
         if sign is not None and "sign" in names:
             out.append(f"sign({sign})")
+        out += sorted(a for a in held if _pred(a) in names and _pred(a) != "sign")
         task = [f"goal_cell({goal_cell})", f"start_cell({start_cell})"]
         perceived = [p for p in self.perceived if p in names]
         true = sorted(names - set(perceived) - {b.predicate for b in world.history_bindings()})
@@ -222,30 +248,14 @@ def load_scenario(
     sign = data.get("sign", {})
     initial = _colour(sign.get("initial", "white"), "sign.initial", where)
 
-    events: list[Event] = []
-    raw_events = data.get("events", [])
-    if not isinstance(raw_events, list):
-        raise DdlcError("events: expected an array of tables [[events]]", where=where)
-    for i, e in enumerate(raw_events):
-        ctx = f"events[{i}]"
-        if not isinstance(e, dict):
-            raise DdlcError(f"{ctx}: expected a table", where=where)
-        check_known_keys(e, _EVENT_KEYS, f"{ctx}.", where)
-        at = _int(_req(e, "at", f"{ctx}.at", where), f"{ctx}.at", where, 0)
-        if at >= max_steps:
-            raise DdlcError(f"{ctx}.at: step {at} is past the horizon (max_steps = {max_steps})",
-                            where=where)
-        if not set(e) - {"at"}:
-            raise DdlcError(f"{ctx}: expected set_sign, force_sign or insert", where=where)
-        ins = None
-        if "insert" in e:
-            ins = _file(e["insert"], f"{ctx}.insert", base, where, kind="lawset")
-        events.append(Event(
-            at,
-            None if "set_sign" not in e else _colour(e["set_sign"], f"{ctx}.set_sign", where),
-            None if "force_sign" not in e else _colour(e["force_sign"], f"{ctx}.force_sign", where),
-            ins,
-        ))
+    from ddlc.lang.lawset import load_lawset
+
+    law = load_lawset(lawset_file)
+    inputs = {sig.split("/")[0] for sig in law.inputs}
+    ins = data.get("inputs", {})
+    initial_inputs = parse_atoms(ins.get("initial", []), "inputs.initial", where, inputs)
+    exclusive = _names(ins.get("exclusive", ["sign"]), "inputs.exclusive", where)
+    events = _events(data.get("events", []), max_steps, base, where, w, inputs)
 
     atoms = data.get("atoms", {})
     perceived = _names(atoms.get("perceived", ["in_cell"]), "atoms.perceived", where)
@@ -268,10 +278,6 @@ def load_scenario(
     roles = _names(end.get("roles", []), "end.roles", where)
 
     tasks = _tasks(data.get("tasks", {}), w, base, where)
-    from ddlc.lang.lawset import load_lawset
-
-    law = load_lawset(lawset_file)
-    inputs = {sig.split("/")[0] for sig in law.inputs}
     for q in perceived:
         if q not in inputs:
             raise DdlcError(f"atoms.perceived: {q!r} is not an input of lawset {lawset_file}",
@@ -296,7 +302,49 @@ def load_scenario(
         end_not_before=not_before,
         end_roles=roles,
         description=str(meta.get("description", "")),
+        initial_inputs=initial_inputs,
+        exclusive=exclusive,
     )
+
+
+def _events(raw_events: Any, max_steps: int, base: Path, where: str, world: Any,
+            inputs: set[str]) -> tuple[Event, ...]:
+    """The ``[[events]]`` tables, checked (see ``ddlc.harness.inputs`` for triggers)."""
+    from ddlc.harness.inputs import parse_trigger
+
+    if not isinstance(raw_events, list):
+        raise DdlcError("events: expected an array of tables [[events]]", where=where)
+    events: list[Event] = []
+    for i, e in enumerate(raw_events):
+        ctx = f"events[{i}]"
+        if not isinstance(e, dict):
+            raise DdlcError(f"{ctx}: expected a table", where=where)
+        check_known_keys(e, _EVENT_KEYS, f"{ctx}.", where)
+        if "at" not in e and not set(e) & TRIGGER_KEYS:
+            raise DdlcError(f"{ctx}.at: missing", where=where)
+        tr = parse_trigger(e, ctx, where, max_steps)
+        check_when(tr, ctx, where, world, inputs)
+        if not set(e) - TRIGGER_KEYS - {"for"}:
+            raise DdlcError(f"{ctx}: expected set, clear, set_sign, force_sign or insert", where=where)
+        if ("insert" in e or "force_sign" in e) and not tr.scheduled:
+            raise DdlcError(f"{ctx}: insert and force_sign need a scheduled step (at) and no other"
+                            " trigger", where=where)
+        sets = list(parse_atoms(e.get("set", []), f"{ctx}.set", where, inputs | {"sign"}))
+        if "set_sign" in e:
+            sets.append(f"sign({_colour(e['set_sign'], f'{ctx}.set_sign', where)})")
+        clears = parse_atoms(e.get("clear", []), f"{ctx}.clear", where, inputs | {"sign"})
+        for a in [*sets, *clears]:
+            if a.startswith("sign("):
+                _colour(a[5:-1], f"{ctx}: {a}", where)
+        hold = None
+        if "for" in e:
+            hold = _int(e["for"], f"{ctx}.for", where, 1)
+            if not sets:
+                raise DdlcError(f"{ctx}.for: only an event that sets atoms can revert them", where=where)
+        ins = _file(e["insert"], f"{ctx}.insert", base, where, kind="lawset") if "insert" in e else None
+        force = None if "force_sign" not in e else _colour(e["force_sign"], f"{ctx}.force_sign", where)
+        events.append(Event(tr.at, force, ins, tuple(sets), clears, hold, tr))
+    return tuple(events)
 
 
 def _tasks(t: dict[str, Any], world: Any, base: Path, where: str) -> TaskSet:

@@ -335,10 +335,17 @@ class Runner:
         def task_reached(p: np.ndarray) -> np.ndarray:
             return np.asarray(world.cell_of(np.asarray(p).reshape(-1, 2))) == goal_cell
 
+        track = sc.input_track(seed)
+        watch = track.predicates_in_conditions()
         for t in range(self.max_steps):
             events: list[Any] = []
             new_sign = pending
-            for e in sc.events_at(t):
+            truth: set[str] = set()
+            if watch:  # the true state the triggered input events look at
+                task_facts = [f"goal_cell({goal_cell})", f"start_cell({int(task.start_cell)})"]
+                truth = set(world.atoms_at(xy, sc.body, predicates=watch, facts=task_facts)[0]) | history
+            fired = track.fires(t, truth)
+            for e in fired:
                 if e.set_sign is not None and signs is None:
                     new_sign = e.set_sign
                 if e.insert is not None:
@@ -351,6 +358,8 @@ class Runner:
                 if e.force_sign is not None and (signs is None or e.insert is not None):
                     events.append(Event("sign_forced", (("sign", e.force_sign),)))
                     new_sign = e.force_sign
+            for kind, atom in track.apply(t, fired, skip=("sign",)):
+                events.append(Event(f"input_{kind}", (("atom", atom),)))
             forced = None if signs is None else signs.get(t)
             if forced is not None:
                 if forced not in SIGN_COLOURS:
@@ -361,6 +370,7 @@ class Runner:
                 events.append(Event("sign_changed", (("from", sign), ("to", new_sign))))
                 sign = new_sign
                 self.env.set_sign(sign)
+            track.put(f"sign({sign})")
             pending = None
 
             # Perception: the model's percept of the observation when it perceives; else what
@@ -375,7 +385,7 @@ class Runner:
             else:
                 perceived = xy.copy()
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
-                                int(task.start_cell), goal_cell)
+                                int(task.start_cell), goal_cell, track.held)
             d = legal.decide(t, facts)
             cs = d.constraints
             goal_xy, role = goal_of(cs, xy, task_goal)
