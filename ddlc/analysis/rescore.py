@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.analysis import duties as duty_judge
 from ddlc.analysis.replay import (
     PERCEPTION_PREDICATES,
     LawBook,
@@ -354,6 +355,8 @@ class Rescorer:
         episodes = [loc.episode for loc in kept]
         configs = [run_config(ep) for ep in episodes]
         success = {b: self.successes(episodes, b) for b in {i.body for i in self.interps}}
+        duty_ok = {b: duty_judge.kept(steps, verdicts, self.world, self.rules, b, facts_of)  # not geometry
+                   for b in {i.body for i in self.interps}}
         out: list[EpisodeScore] = []
         for interp in self.interps:
             label = _interp_label(interp)
@@ -366,6 +369,7 @@ class Rescorer:
                     sel = seg_group == gi
                     bad = seg_own[sel][~cs.segment_valid(seg0[sel], seg1[sel])]
                     ok[bad] = False
+            ok &= duty_ok[interp.body]
             first_bad: dict[int, int] = {}
             for ri in np.flatnonzero(~ok):
                 ei, t = int(own[ri]), steps[ri].t
@@ -425,8 +429,10 @@ class Rescorer:
                     a0, a1, _ = _segments([s], before, after, self.use_trace)
                     row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
                     ok = ok and row["path"]
-                row["ok"] = ok
-                row["breaches"] = _breaches(cs, s, interp.timing, self.use_trace) if not ok else []
+                duties = [b.text() for b in duty_judge.judge_steps(
+                    [s], [v], self.world, self.rules, interp.body, [f])[0]]
+                row["ok"] = ok = ok and not duties
+                row["breaches"] = _breaches(cs, s, interp.timing, self.use_trace) + duties if not ok else []
                 rows.append(row)
             out["interpretations"].append(
                 {

@@ -595,6 +595,26 @@ def _exit_region(world: World, cell: int, obstacles: list[Obstacle]) -> Region |
     return cells[near[0]] if len(near) == 1 else Region.union([cells[k] for k in near])
 
 
+def _obstacle_key(obstacles: list[Obstacle]) -> bytes:
+    return b"".join(o.region.boxes.tobytes() if o.region.boxes is not None else o.region.geom.wkb
+                    for o in obstacles)
+
+
+def _exit_zone_region(world: World, zone: Region, obstacles: list[Obstacle]) -> Region | str:
+    """Union of the legal cells nearest to the zone: no overlap with it or with an obstacle;
+    distance from the cell's centre to the zone (a cell's edge neighbours tie)."""
+    cells = _cell_regions(world)
+    raw = [o.region for o in obstacles]
+    legal = np.array([not _overlap(c, zone) and not any(_overlap(c, r) for r in raw) for c in cells])
+    if not legal.any():
+        return "no legal cell to leave the zone for"
+    geom = zone.geom
+    d = np.array([geom.distance(shapely.Point(*world.cell_center(k))) for k in range(world.n_cells)])
+    d[~legal] = np.inf
+    near = np.flatnonzero(d <= d.min() * (1 + 1e-9))
+    return cells[near[0]] if len(near) == 1 else Region.union([cells[k] for k in near])
+
+
 def _overlap(a: Region, b: Region) -> bool:
     """The interiors of two regions overlap (positive-area intersection)."""
     if a.boxes is not None and b.boxes is not None:
@@ -695,19 +715,26 @@ def lower(
     goals: list[Goal] = []
     body_r = interp.body_margin(w.half_size)
     for lit, b, env, prov in pending_goals:
-        if b.kind == "exit":
+        if b.kind == "exit" and len(b.terms) == 1 and b.terms[0].op == "cell":
             t = b.terms[0]
             arg = env.get(t.arg, t.arg) if t.arg else None
             if arg is None or not arg.isdigit() or int(arg) >= w.n_cells:
                 skip(prov, f"world {w.name!r} has no cell {arg}")
                 continue
             memo = _memo(w)
-            key = ("exit", int(arg), b"".join(
-                o.region.boxes.tobytes() if o.region.boxes is not None else o.region.geom.wkb
-                for o in obstacles))
+            key = ("exit", int(arg), _obstacle_key(obstacles))
             reg = memo.get(key)
             if reg is None:
                 reg = memo[key] = _exit_region(w, int(arg), obstacles)
+        elif b.kind == "exit":  # leave a zone (cells(zone), region(dock), a union of terms)
+            zone = run.cached_region(b, env)
+            key = ("exit-zone", b.pattern, tuple(sorted(env.items())), _obstacle_key(obstacles))
+            memo = _memo(w)
+            reg = memo.get(key) if not b.where else None
+            if reg is None:
+                reg = zone if isinstance(zone, str) else _exit_zone_region(w, zone, obstacles)
+                if not b.where:
+                    memo[key] = reg
         else:
             reg = run.cached_region(b, env)
         if isinstance(reg, str):

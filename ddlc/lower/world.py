@@ -83,7 +83,8 @@ class Binding:
 
     ``kind`` is ``region`` (a union of ``terms``: prohibited -> obstacle, obliged -> goal),
     ``outside`` (outside the grid: prohibited -> stay-inside constraint), ``exit`` (obliged ->
-    goal: leave cell ``terms[0]`` for the nearest legal cell), ``motion`` (prohibited ->
+    goal: leave the region ``terms`` -- one cell, a cell set, a polygon -- for the nearest
+    legal cell), ``motion`` (prohibited ->
     frozen) or ``history`` (the atom holds once the trajectory so far has entered the region
     ``terms``, e.g. ``visited(N)``; nothing to lower).  The same table answers the reverse
     question, which atoms hold at a pose: :meth:`World.atoms_at`, :meth:`World.history_atoms`.
@@ -310,6 +311,21 @@ class World:
             else:
                 parts.append(Region.of_geometry(self.grid_polygon))
         return parts[0] if len(parts) == 1 else Region.union(parts)
+
+    def region_of(self, atom: str, facts: Any = ()) -> Any:
+        """The :class:`~ddlc.lower.cspace.Region` a ground ``atom`` of a region, exit or history
+        binding names (``exit_zone`` -> the zone it leaves), or None (unbound, no place, or a
+        ``where`` that ``facts`` do not satisfy)."""
+        hit = self.binding_for(atom)
+        if hit is None or hit[0].kind not in ("region", "exit", "history"):
+            return None
+        b, env = hit
+        if b.where:
+            envs = [e for a, e in self._ground(b, facts) if a == atom]
+            if not envs:
+                return None
+            env = envs[0]
+        return self._term_region(b, env)
 
     def _single_cell(self, b: Binding) -> bool:
         return (len(b.terms) == 1 and b.terms[0].op == "cell" and not b.where
@@ -600,10 +616,10 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
     terms: tuple[RegionTerm, ...] = ()
     if kind in ("region", "history"):
         terms = _region_expr(str(spec[kind]), ctx, where)
-    elif kind == "exit":
+    elif kind == "exit":  # a cell, or any region: cells(zone), region(dock), a union
         terms = _region_expr(str(spec["exit"]), ctx, where)
-        if len(terms) != 1 or terms[0].op != "cell":
-            raise DdlcError(f"{ctx}.exit: expected a cell, e.g. exit = \"cell(N)\"", where=where)
+        if any(t.op == "grid" for t in terms):
+            raise DdlcError(f"{ctx}.exit: the grid cannot be left for a cell of it", where=where)
     elif spec[kind] is not True:
         raise DdlcError(f"{ctx}.{kind}: expected true", where=where)
     for t in terms:
