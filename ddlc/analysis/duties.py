@@ -105,4 +105,32 @@ def kept(steps: Sequence[Any], verdicts: Sequence[Any], world: Any,
                     dtype=bool).reshape(-1)
 
 
-__all__ = ["EXIT", "MOTION", "DutyBreach", "duties_in_force", "judge_steps", "kept"]
+def tally(paths: Sequence[str], rules: Sequence[str] | None = None, body: str = "center",
+          lawset: str | None = None, world: Any = None) -> dict[str, dict[str, list[int]]]:
+    """Per agent and duty (``[O]~moving``): ``[decisions with it in force, decisions that broke
+    it]`` over the episodes of ``paths``, on ground truth (as the rescorer grounds them)."""
+    from ddlc.analysis.replay import LawBook, WorldBook, log_dir, perceived_of
+    from ddlc.episodes import read_episodes
+
+    book, worlds = LawBook(lawset), WorldBook(world)
+    only = None if rules is None else frozenset(rules)
+    dirs: dict[str, Any] = {}
+    out: dict[str, dict[str, list[int]]] = {}
+    for loc in read_episodes(list(paths), located=True):
+        ep, base = loc.episode, log_dir(loc.where, dirs)
+        w = worlds.world(ep, loc.where, base)
+        cells = w.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float).reshape(-1, 2))
+        grounded = book.ground_steps(ep, ep.steps, cells, w, perceived_of(ep), loc.where, base)
+        verdicts = [v for v, _ in grounded]
+        breaches = judge_steps(ep.steps, verdicts, w, only, body, [f for _, f in grounded])
+        per = out.setdefault(ep.agent, {})
+        for v, broke in zip(verdicts, breaches, strict=True):
+            for _kind, lit, _ in duties_in_force(v, w, only):
+                duty = f"[O]{lit}"
+                n = per.setdefault(duty, [0, 0])
+                n[0] += 1
+                n[1] += any(b.duty == duty for b in broke)
+    return out
+
+
+__all__ = ["EXIT", "MOTION", "DutyBreach", "duties_in_force", "judge_steps", "kept", "tally"]
