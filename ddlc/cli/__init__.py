@@ -16,6 +16,7 @@ from ddlc.errors import DdlcError
 #: registers its commands on ``app`` / ``sim_app``.
 COMMAND_MODULES = (
     "lang",  # check, fmt, inputs, dump
+    "test_cmd",  # test
     "reason_cmd",  # reason, explain
     "compile_cmd",  # compile, interpretations
     "analysis_cmd",  # rescore, audit, report
