@@ -1,10 +1,8 @@
 """A ground ddlc theory as SPINdle's DFL text, and which benchmark rows SPINdle can run.
 
-DFL (SPINdle 2.2.x, ``DflTheoryParser2``) is one statement a line: ``>> a`` a fact,
-``r1: a, b -> c`` strict, ``=>`` defeasible, ``~>`` defeater, ``r1 > r2`` superiority,
-``-a`` negation, ``#`` a comment.  The benchmark families use only these (no modes, no
-compensation chains, no extra conflicts), so the writer refuses anything else rather than
-guess a translation.
+The DFL writer is ``ddlc.lang.dfl`` (also behind ``ddlc convert``); it refuses what DFL
+cannot say the same way (conflicts, compensation chains, ``~[O]a``) rather than guess a
+translation.  The benchmark families use none of these.
 
 Semantics: SPINdle's default reasoner (version 2) is ambiguity blocking with team defeat;
 ``--reasoner.ambiguityPropagation`` and ``--reasoner.wellFoundedSemantics`` switch those on.
@@ -15,37 +13,26 @@ from __future__ import annotations
 
 import re
 
-from ddlc.lang.theory import GLit, Theory
+from ddlc.lang.dfl import theory_to_dfl
+from ddlc.lang.theory import Theory
 
-_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
-
-
-def _lit(x: GLit) -> str:
-    if not _NAME.match(x.atom):
-        raise ValueError(f"atom {x.atom!r} is not a plain DFL literal name")
-    return ("-" if x.neg else "") + x.atom
-
-
-def _label(rid: str) -> str:
-    if not _NAME.match(rid):
-        raise ValueError(f"rule id {rid!r} is not a plain DFL rule label")
-    return rid
+_PLAIN = re.compile(r"[A-Za-z][A-Za-z0-9_]*\Z")
 
 
 def theory(t: Theory) -> str:
-    """``t`` as DFL text; ValueError for what DFL cannot say the same way (modes, chains)."""
-    if t.conflicts:
-        raise ValueError("conflict declarations have no DFL counterpart here")
-    out = [f">> {_lit(f)}" for f in t.facts]
+    """``t`` as DFL text (``ddlc.lang.dfl.theory_to_dfl``, the one writer); ValueError for
+    what DFL cannot say the same way.  Compared with SPINdle is plain defeasible logic only:
+    modal rules and atoms with arguments are refused here (SPINdle's modal logic and predicate
+    literals are not the semantics the benchmark checks)."""
     for r in t.rules:
-        if r.mode is not None or len(r.head) != 1:
-            raise ValueError(f"rule {r.id}: modal rules and chains are not written as DFL")
-        if any(b.modal is not None for b in r.body):
-            raise ValueError(f"rule {r.id}: modal body literals are not written as DFL")
-        body = ", ".join(_lit(b.lit) for b in r.body)
-        out.append(f"{_label(r.id)}: {body} {r.kind.arrow} {_lit(r.head[0])}".replace(":  ", ": "))
-    out += [f"{_label(a)} > {_label(b)}" for a, b in t.superiority]
-    return "\n".join(out) + "\n"
+        if r.mode is not None or any(b.modal is not None for b in r.body):
+            raise ValueError(f"rule {r.id}: modal rules are not compared with SPINdle")
+    atoms = {f.atom for f in t.facts} | {h.atom for r in t.rules for h in r.head} | {
+        b.lit.atom for r in t.rules for b in r.body}
+    bad = sorted(a for a in atoms if not _PLAIN.match(a))
+    if bad:
+        raise ValueError(f"atom {bad[0]!r} is not a plain DFL literal name")
+    return theory_to_dfl(t)
 
 
 def options(sem: dict) -> dict[str, str] | None:

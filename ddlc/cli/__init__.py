@@ -17,6 +17,7 @@ from ddlc.errors import DdlcError
 COMMAND_MODULES = (
     "lang",  # check, fmt, inputs, dump
     "test_cmd",  # test
+    "convert_cmd",  # convert
     "reason_cmd",  # reason, explain
     "compile_cmd",  # compile, interpretations
     "analysis_cmd",  # rescore, audit, report

@@ -219,6 +219,12 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
             rel = "" if not ch else os.path.relpath(cur, root.parent)
             digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
             sources[shown] = SourceLines(text)
+            if cur.suffix == ".dfl":  # SPINdle's format, read line for line (ddlc.lang.dfl)
+                from ddlc.lang.dfl import dfl_to_ddl
+
+                sources[shown] = SourceLines(text)  # diagnostics quote the DFL lines
+                text, bad = dfl_to_ddl(text)
+                diags.extend(error("E001", msg, ast.Span(shown, n, 1, 2)) for n, msg in bad)
             module, ds = parse_module(text, shown)
             diags.extend(ds)
             modules.append(module)
