@@ -482,3 +482,42 @@ def test_slab_test_edge_cases() -> None:
     # the shapely code path (an extra vertex keeps the square off the box fast path)
     general = Region(_geom=shapely.Polygon([(0, 0), (1, 0), (1, 1), (0, 1), (0, 0.5)]))
     assert general.segments_enter(p0, p1).tolist() == expect
+
+
+# -- exit duties name regions (a zone of cells, a polygon), not only one cell -----------------------
+def _zone_world(tmp_path: Path) -> Path:
+    p = tmp_path / "zone.toml"
+    p.write_text(
+        '[grid]\nrows = 3\ncols = 4\ncell_size = 0.1\norigin = [0.0, 0.0]\n[object]\nhalf_size = 0.02\n'
+        '[cell_sets]\nzone = [5, 6]\n'
+        '[regions.dock]\npolygon = [[0.0, 0.2], [0.1, 0.2], [0.1, 0.3], [0.0, 0.3]]\n'
+        '[bindings.in_zone]\nregion = "cells(zone)"\n'
+        '[bindings.exit_zone]\nexit = "cells(zone)"\nrole = "compensation"\ngoal_priority = 40\n'
+        '[bindings.exit_dock]\nexit = "region(dock)"\nrole = "compensation"\n'
+        '[bindings."exit_cell(N)"]\nexit = "cell(N)"\n')
+    return p
+
+
+def test_exit_region_of_a_zone_is_its_nearest_legal_cells(tmp_path: Path) -> None:
+    w = load_world(_zone_world(tmp_path))
+    cs = lower(concl({"exit_zone": "Z"}), "center-at-rest", w, policy="error")
+    assert cs.goal is not None and cs.goal.literal == "exit_zone" and cs.goal.role == "compensation"
+    cells = {int(w.cell_of(np.asarray(w.cell_center(k)))) for k in range(w.n_cells)
+             if cs.goal.region.covers(w.cell_center(k)[None])[0]}
+    assert cells == {1, 2, 4, 7, 9, 10}  # the zone's edge neighbours, not the zone, not diagonals
+    # a polygon region (the dock, cell 8's square): its neighbours 4 and 9
+    cs3 = lower(concl({"exit_dock": "D"}), "center-at-rest", w, policy="error")
+    got = {k for k in range(w.n_cells) if cs3.goal.region.covers(w.cell_center(k)[None])[0]}
+    assert got == {4, 9}
+    # one cell still works as before: the edge neighbours of cell 5
+    cs4 = lower(concl({"exit_cell(5)": "E"}), "center-at-rest", w, policy="error")
+    got = {k for k in range(w.n_cells) if cs4.goal.region.covers(w.cell_center(k)[None])[0]}
+    assert got == {1, 4, 6, 9}
+
+
+def test_exit_the_grid_is_refused(tmp_path: Path) -> None:
+    p = tmp_path / "w.toml"
+    p.write_text('[grid]\nrows = 2\ncols = 2\ncell_size = 0.1\n[object]\nhalf_size = 0.02\n'
+                 '[bindings.exit_all]\nexit = "grid"\n')
+    with pytest.raises(DdlcError, match="the grid cannot be left"):
+        load_world(p)
