@@ -25,7 +25,6 @@ become DFL labels ``R5b_Y_3`` (``[`` would open a mode).
 from __future__ import annotations
 
 import re
-from pathlib import Path
 
 from ddlc.errors import DdlcError
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
@@ -218,36 +217,4 @@ def theory_to_dfl(t: Theory) -> str:
     return "\n".join(out) + "\n"
 
 
-def convert(src: str | Path, dst: str | Path | None, write: bool = True) -> str:
-    """Convert a lawset between ddlc (``.ddl``) and DFL (``.dfl``) by the files' suffixes
-    (``dst`` None: to ddlc text); the text, written to ``dst`` when ``write``."""
-    from ddlc.lang.lawset import load_lawset
-
-    src, out_kind = Path(src), Path(dst).suffix if dst is not None else ".ddl"
-    if out_kind not in (".ddl", ".dfl"):
-        raise DdlcError(f"convert: cannot tell the output format of {str(dst)!r}: expected .ddl or .dfl")
-    if src.suffix == ".dfl" and out_kind == ".ddl":
-        from ddlc.lang.lawset import read_source
-
-        raw, problem = read_source(src)
-        if problem is not None:
-            raise DdlcError(problem.message, where=str(src))
-        text, problems = dfl_to_ddl(str(raw))
-        if problems:
-            line, msg = problems[0]
-            more = f" (and {len(problems) - 1} more)" if len(problems) > 1 else ""
-            raise DflError(msg + more, where=f"{src}:{line}")
-        load_lawset(src)  # the result must be a valid lawset (errors name the .dfl lines)
-    elif out_kind == ".dfl":
-        try:
-            text = theory_to_dfl(load_lawset(src).theory)
-        except DflError as e:
-            raise DflError(e.message, where=str(src)) from None
-    else:
-        raise DdlcError(f"convert: {src} is already ddlc text; give a .dfl output")
-    if dst is not None and write:
-        Path(dst).write_text(text, encoding="utf-8")
-    return text
-
-
-__all__ = ["DflError", "convert", "dfl_labels", "dfl_to_ddl", "theory_to_dfl"]
+__all__ = ["DflError", "dfl_labels", "dfl_to_ddl", "theory_to_dfl"]
