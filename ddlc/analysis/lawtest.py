@@ -262,12 +262,8 @@ class _Context:
         xy = w.cell_center(cell)
         history = sc.history_of(w, [xy[None]])
         track = sc.input_track(int(step.get("seed", 0)))
-        watch = track.predicates_in_conditions()
-        task = [f"goal_cell({goal})", f"start_cell({start})"]
         for k in range(t + 1):
-            truth = (set(w.atoms_at(xy, sc.body, predicates=watch, facts=task)[0]) | history
-                     if watch else set())
-            track.apply(k, track.fires(k, truth))
+            track.apply(k, track.fires(k, sc.trigger_truth(w, track, xy, history, int(start), int(goal))))
         sign = track.value("sign")
         inputs = {sig.split("/")[0] for sig in self.lawset.inputs}
         return sc.facts_at(w, inputs, sign, np.asarray(xy), np.asarray(xy), history,

@@ -121,6 +121,17 @@ class Scenario:
     def inserts(self) -> tuple[Event, ...]:
         return tuple(e for e in self.events if e.insert)
 
+    def trigger_truth(self, world: Any, track: InputTrack, xy: np.ndarray, history: Iterable[str],
+                      start_cell: int, goal_cell: int) -> set[str]:
+        """The true atoms ``track``'s ``when`` conditions look at: the world's region/outside
+        atoms at the true pose ``xy`` (the scenario's body) and the history atoms."""
+        watch = track.predicates_in_conditions()
+        if not watch:
+            return set()
+        task = [f"goal_cell({goal_cell})", f"start_cell({start_cell})"]
+        return set(world.atoms_at(np.asarray(xy, dtype=float), self.body, predicates=watch,
+                                  facts=task)[0]) | set(history)
+
     def ref(self) -> dict[str, Any]:
         """What an episode logs about its scenario."""
         return {"name": self.name, "path": self.path, "sha256": self.sha256}

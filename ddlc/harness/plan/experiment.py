@@ -335,16 +335,12 @@ class Runner:
         def task_reached(p: np.ndarray) -> np.ndarray:
             return np.asarray(world.cell_of(np.asarray(p).reshape(-1, 2))) == goal_cell
 
-        track = sc.input_track(seed)
-        watch = track.predicates_in_conditions()
+        track = sc.input_track(seed)  # the exogenous inputs (the sign among them)
         for t in range(self.max_steps):
             events: list[Any] = []
             new_sign = pending
-            truth: set[str] = set()
-            if watch:  # the true state the triggered input events look at
-                task_facts = [f"goal_cell({goal_cell})", f"start_cell({int(task.start_cell)})"]
-                truth = set(world.atoms_at(xy, sc.body, predicates=watch, facts=task_facts)[0]) | history
-            fired = track.fires(t, truth)
+            fired = track.fires(t, sc.trigger_truth(world, track, xy, history, int(task.start_cell),
+                                                    goal_cell))
             for e in fired:
                 if e.set_sign is not None and signs is None:
                     new_sign = e.set_sign
