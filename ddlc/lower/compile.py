@@ -34,6 +34,8 @@ import shapely
 from ddlc.errors import DdlcError
 from ddlc.lang.theory import GLit, Theory
 from ddlc.lower.cspace import Region, as_points
+from ddlc.lower.exits import cell_regions as _cell_regions
+from ddlc.lower.exits import exit_cell_region, exit_zone_region, regions_key
 from ddlc.lower.interpret import Interpretation, load_interpretation
 from ddlc.lower.world import Binding, World, load_world, unify
 from ddlc.reason.conclusions import Conclusions, all_keys
@@ -412,7 +414,6 @@ def _goal_target(region: Region, r: float) -> Region:
 
 
 # -- lowering ------------------------------------------------------------------------------
-_CELL_CACHE: weakref.WeakKeyDictionary[World, list[Region]] = weakref.WeakKeyDictionary()
 #: Per world: regions of fact-free bindings, exit regions and goal targets (all immutable).
 _MEMO: weakref.WeakKeyDictionary[World, dict[tuple[Any, ...], Any]] = weakref.WeakKeyDictionary()
 
@@ -433,18 +434,6 @@ def _target(world: World, region: Region, r: float) -> Region:
         hit = m[key] = (region, _goal_target(region, r))
     return hit[1]
 _THEORY_CACHE: dict[int, _TheoryIndex] = {}
-
-
-def _cell_regions(world: World) -> list[Region]:
-    regs = _CELL_CACHE.get(world)
-    if regs is None:
-        boxes = world.cell_boxes
-        if boxes is not None:
-            regs = [Region(boxes=boxes[k : k + 1]) for k in range(world.n_cells)]
-        else:
-            regs = [Region.of_geometry(c) for c in world.cells]
-        _CELL_CACHE[world] = regs
-    return regs
 
 
 @dataclass
@@ -571,59 +560,6 @@ def _grid_region(world: World) -> Region:
     )
 
 
-def _exit_region(world: World, cell: int, obstacles: list[Obstacle]) -> Region | str:
-    """Union of the legal cells nearest to ``cell`` (other than it; no overlap with obstacles)."""
-    boxes = world.cell_boxes
-    raw = [o.region for o in obstacles]
-    if boxes is not None and all(r.boxes is not None for r in raw):
-        ob = np.concatenate([r.boxes for r in raw]) if raw else np.zeros((0, 4))  # type: ignore[misc]
-        lo = np.maximum(boxes[:, None, :2], ob[None, :, :2])
-        hi = np.minimum(boxes[:, None, 2:], ob[None, :, 2:])
-        legal = ~np.all(hi > lo, axis=2).any(axis=1)
-        centres = (boxes[:, :2] + boxes[:, 2:]) / 2
-    else:
-        cells = _cell_regions(world)
-        legal = np.array([not any(_overlap(c, r) for r in raw) for c in cells])
-        centres = np.array([world.cell_center(k) for k in range(world.n_cells)])
-    legal[cell] = False
-    if not legal.any():
-        return f"no legal cell to leave cell {cell} for"
-    d = np.hypot(*(centres - centres[cell]).T)
-    d[~legal] = np.inf
-    near = np.flatnonzero(d <= d.min() * (1 + 1e-9))
-    cells = _cell_regions(world)
-    return cells[near[0]] if len(near) == 1 else Region.union([cells[k] for k in near])
-
-
-def _obstacle_key(obstacles: list[Obstacle]) -> bytes:
-    return b"".join(o.region.boxes.tobytes() if o.region.boxes is not None else o.region.geom.wkb
-                    for o in obstacles)
-
-
-def _exit_zone_region(world: World, zone: Region, obstacles: list[Obstacle]) -> Region | str:
-    """Union of the legal cells nearest to the zone: no overlap with it or with an obstacle;
-    distance from the cell's centre to the zone (a cell's edge neighbours tie)."""
-    cells = _cell_regions(world)
-    raw = [o.region for o in obstacles]
-    legal = np.array([not _overlap(c, zone) and not any(_overlap(c, r) for r in raw) for c in cells])
-    if not legal.any():
-        return "no legal cell to leave the zone for"
-    geom = zone.geom
-    d = np.array([geom.distance(shapely.Point(*world.cell_center(k))) for k in range(world.n_cells)])
-    d[~legal] = np.inf
-    near = np.flatnonzero(d <= d.min() * (1 + 1e-9))
-    return cells[near[0]] if len(near) == 1 else Region.union([cells[k] for k in near])
-
-
-def _overlap(a: Region, b: Region) -> bool:
-    """The interiors of two regions overlap (positive-area intersection)."""
-    if a.boxes is not None and b.boxes is not None:
-        lo = np.maximum(a.boxes[:, None, :2], b.boxes[None, :, :2])
-        hi = np.minimum(a.boxes[:, None, 2:], b.boxes[None, :, 2:])
-        return bool(np.any(np.all(hi > lo, axis=2)))
-    return a.geom.intersection(b.geom).area > 1e-12
-
-
 def _deontic(c: Conclusions, idx: _TheoryIndex | None = None) -> tuple[list[GLit], list[GLit]]:
     """``(c.obligations(), c.permissions())`` in one pass over the documented ``proved`` map,
     with the literals of the theory's modal keys parsed once (the two query methods each scan
@@ -714,6 +650,7 @@ def lower(
 
     goals: list[Goal] = []
     body_r = interp.body_margin(w.half_size)
+    forbidden = [o.region for o in obstacles]
     for lit, b, env, prov in pending_goals:
         if b.kind == "exit" and len(b.terms) == 1 and b.terms[0].op == "cell":
             t = b.terms[0]
@@ -722,17 +659,17 @@ def lower(
                 skip(prov, f"world {w.name!r} has no cell {arg}")
                 continue
             memo = _memo(w)
-            key = ("exit", int(arg), _obstacle_key(obstacles))
+            key = ("exit", int(arg), regions_key(forbidden))
             reg = memo.get(key)
             if reg is None:
-                reg = memo[key] = _exit_region(w, int(arg), obstacles)
+                reg = memo[key] = exit_cell_region(w, int(arg), forbidden)
         elif b.kind == "exit":  # leave a zone (cells(zone), region(dock), a union of terms)
             zone = run.cached_region(b, env)
-            key = ("exit-zone", b.pattern, tuple(sorted(env.items())), _obstacle_key(obstacles))
             memo = _memo(w)
+            key = ("exit-zone", b.pattern, tuple(sorted(env.items())), regions_key(forbidden))
             reg = memo.get(key) if not b.where else None
             if reg is None:
-                reg = zone if isinstance(zone, str) else _exit_zone_region(w, zone, obstacles)
+                reg = zone if isinstance(zone, str) else exit_zone_region(w, zone, forbidden)
                 if not b.where:
                     memo[key] = reg
         else:
