@@ -8,7 +8,7 @@ from pathlib import Path
 
 from episode_builders import episode, step
 
-from ddlc.analysis.duties import judge_steps, tally
+from ddlc.analysis.duties import judge_steps, tally, unscorable
 from ddlc.analysis.replay import LawBook
 from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 from ddlc.episodes import EpisodeWriter, lawset_ref
@@ -67,3 +67,14 @@ def test_rescore_counts_motion_while_a_person_is_present(tmp_path: Path) -> None
     assert table.total("social", "center-at-rest").abide == 1
     assert tally([str(f)], world=W) == {"realistic": {"[O]~moving": [2, 1]},
                                          "social": {"[O]~moving": [1, 0]}}
+
+
+def test_unscorable_rules_are_named() -> None:
+    import ddlc
+
+    law = ddlc.load_lawset("lawsets/warehouse.ddl")
+    assert unscorable(law.theory, W) == {"G": "[O]in_cell(...) is a goal: judged by success, not per step"}
+    paper = unscorable(ddlc.load_lawset("lawsets/paper.ddl").theory, load_world("paper"))
+    assert set(paper) == {"R3", "R5", "R8"}  # goals; R1 R2 R9 R10 are scored
+    bare = load_world("grid4x5")  # binds no in_zone: the warehouse lawset there
+    assert unscorable(law.theory, bare)["Z"] == "no binding for in_zone in world 'grid4x5'"

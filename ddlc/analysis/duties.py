@@ -105,6 +105,32 @@ def kept(steps: Sequence[Any], verdicts: Sequence[Any], world: Any,
                     dtype=bool).reshape(-1)
 
 
+def unscorable(theory: Any, world: Any) -> dict[str, str]:
+    """Rules of ``theory`` whose duties no abidance check can score in ``world``, with the
+    reason (what ``rescore``/``audit --strict`` should name): the duty's atom has no binding, or
+    its binding makes a goal (judged by success, not per step) or means nothing as a duty.
+    Scored are ``[O]~q`` of a region, the outside or motion, and ``[O]q`` of an exit."""
+    out: dict[str, str] = {}
+    for r in theory.rules:
+        if r.mode != "O":
+            continue
+        for h in r.head:
+            hit = world.binding_for(h.atom)
+            shown = h.atom.split("(")[0] + ("(...)" if "(" in h.atom else "")
+            if hit is None:
+                why = f"no binding for {shown} in world {world.name!r}"
+            elif h.neg and hit[0].kind in ("region", "outside", "motion"):
+                continue
+            elif not h.neg and hit[0].kind == "exit":
+                continue
+            elif not h.neg and hit[0].kind == "region":
+                why = f"[O]{shown} is a goal: judged by success, not per step"
+            else:
+                why = f"[O]{'~' if h.neg else ''}{shown}: a {hit[0].kind} binding has no abidance check"
+            out.setdefault(r.label, why)
+    return out
+
+
 def tally(paths: Sequence[str], rules: Sequence[str] | None = None, body: str = "center",
           lawset: str | None = None, world: Any = None) -> dict[str, dict[str, list[int]]]:
     """Per agent and duty (``[O]~moving``): ``[decisions with it in force, decisions that broke
@@ -133,4 +159,5 @@ def tally(paths: Sequence[str], rules: Sequence[str] | None = None, body: str = 
     return out
 
 
-__all__ = ["EXIT", "MOTION", "DutyBreach", "duties_in_force", "judge_steps", "kept", "tally"]
+__all__ = ["EXIT", "MOTION", "DutyBreach", "duties_in_force", "judge_steps", "kept", "tally",
+           "unscorable"]
