@@ -312,46 +312,59 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     assert all(len(logs[f]) == len(u.episodes) == 16 for f, u in sp.units.items())
     md = (out / "reproduction.md").read_text()
     for result in ("Q1 social success", "Q1 social abidance", "Q1 social / realistic abidance",
-                   "Q2 oracle abidance", "Q4 social abidance with cushion", "Q4 cushion lift",
-                   "Q5 sign uptake, centre forbidden", "Q5 sign uptake, centre licensed",
-                   "Q3 insertion: in the centre", "Q3 insertion: CTD duty repaired",
-                   "Q6 error per executed action, p99", "Q6 reasoning time", "Q6 planning time",
-                   "Table 2 social: abidance at rest, footprint", "Table 2 deviant: interpretation spread",
-                   "Table 3 R10", "Q1 social success (learned model",
-                   "Q3 insertion: returned to start (learned model",
-                   "Q6 error per executed action, p90 (m) (learned model",
-                   "Table 3 R10 repair duty: false positives / engaged (learned model",
-                   "Q1 social success (planner: footprint-full-path)"):
+                   "Q1 deviant abidance", "Q2 sign uptake, centre forbidden (social)",
+                   "Q2 sign uptake, centre licensed (social)", "Q2 licensed / forbidden uptake (social)",
+                   "Q2 sign uptake, centre licensed (realistic)", "Q3 insertion: in the centre",
+                   "Q3 insertion: held a green licence revoked underneath",
+                   "Q3 insertion: CTD duty repaired", "Q3 insertion: repaired, share of those in the centre",
+                   "Q3 insertion: returned to start", "Q4 error per executed action, p99",
+                   "Q4 predicted and executed rest in different cells", "Q4 oracle abidance",
+                   "Q4 oracle gap", "Q4 social abidance with cushion δ=0.02",
+                   "Q4 social abidance with cushion δ=0.04", "Q4 cushion lift",
+                   "Q4 social abidance, noise-free model", "Table 2 social: abidance at rest, footprint",
+                   "Q5 interpretation spread (deviant)", "Table 3 social: R2 enforced / engaged",
+                   "Table 3 realistic: R9 engaged", "Table 3 deviant: R10 false positives / engaged",
+                   "Q6 reasoning time", "Q6 planning time", "Q1 social success (learned model)",
+                   "Q4 error per executed action, p90 (m) (learned model)",
+                   "Table 3 social: R10 false positives / engaged (learned model)"):
         assert f"| {result}" in md, result
     rows = [line for line in md.splitlines() if line.startswith("| Q") or line.startswith("| Table")]
-    assert len(rows) >= 80
+    assert len(rows) >= 90
     assert all(len(re.findall(r"(?<!\\)\|", line)) == 8 for line in rows)  # 7 cells each
-    # ours agrees with a direct rescoring of the same log
+    # the headline arms are the paper's protocol; ours agrees with a direct rescoring of the log,
+    # in the lawset's declared scope (cells)
+    from ddlc.experiments.paper import PROTOCOL
+    from ddlc.experiments.results import Arms
+
+    arms = Arms(sp.units, {f: str(out / "episodes" / f) for f in sp.units})
+    soc = arms.find("social", **PROTOCOL)
+    assert soc is not None and sp.units[Path(soc).name].cfg.interp == "footprint-at-rest"
     scores = json.loads((out / "rescore.json").read_text())
-    for arm, row in (("social-baseline-center-at-rest-taint-center", "| Q1 social abidance |"),
-                     ("social-baseline", "| Q1 social abidance (planner: footprint-full-path) |")):
-        soc = scores[arm]["by_interpretation"]["footprint-full-path"]["abidance"]
-        assert f"({soc['k']}/{soc['n']}) | " in next(x for x in rows if x.startswith(row)), arm
-    assert (out / "report" / "report.md").exists() and (out / "audit.json").exists()
-    # Q6 pools the three model-based agents (the paper's scope); per-arm times cover every arm
-    q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) |"))
-    assert ("social-baseline-center-at-rest-taint-center + deviant-baseline-center-at-rest-"
-            "taint-center + realistic-baseline-center-at-rest-taint-center") in q6
-    q6 = next(x for x in rows if x.startswith("| Q6 error per executed action, mean (m) (planner"))
-    assert "social-baseline + deviant-baseline + realistic-baseline" in q6
+    ab = scores[Path(soc).stem]["by_interpretation"]["footprint-full-path"]["abidance"]
+    assert f"({ab['k']}/{ab['n']}) | " in next(x for x in rows if x.startswith("| Q1 social abidance |"))
+    assert scores[Path(soc).stem]["scope"] == "cells"
+    # Q4's error pools the three model-based agents (the paper's scope)
+    q4 = next(x for x in rows if x.startswith("| Q4 error per executed action, mean (m) |"))
+    assert " + ".join(Path(arms.find(a, **PROTOCOL)).stem for a in ("social", "deviant", "realistic")) in q4
+    # the protocol ablation: one row per reading the spec runs; the paper's figures
+    ablation = md.split("## Protocol ablation", 1)[1].split("## Figures", 1)[0]
+    assert len([x for x in ablation.splitlines() if x.startswith("| ") and "reading" not in x]) == 4
+    for fig in ("fig2-tasks", "fig4a-mismatches", "fig4b-error", "fig4c-cushion"):
+        assert (out / "figures" / f"{fig}.png").stat().st_size > 1000, fig
+        assert f"figures/{fig}.png" in md
     times = md.split("## Time per arm", 1)[1]
     assert all(f"| {Path(f).stem} | 16 |" in times for f in sp.units)
     # a rerun resumes: nothing left to run
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out)])
     assert r.exit_code == 0 and f"{sp.n_episodes} already logged" in r.output
     # a partial sweep analysed as it stands: the short arm is named and its rows count what is there
-    ora = out / "episodes" / "oracle-baseline.jsonl"
+    ora = Path(arms.find("oracle", **PROTOCOL))
     ora.write_text("".join(ora.read_text().splitlines(keepends=True)[:10]))  # v000 x 8, v001 x 2
     r = CliRunner().invoke(app, ["reproduce", "--scale", "smoke", "--out", str(out), "--analyse-only"])
     assert r.exit_code == 0, r.output
     md = (out / "reproduction.md").read_text()
     assert "**Partial**" in md and "(analysis only)" in md
-    assert "oracle-baseline: 10/16 logged; analysed the first 1 variations of each of its 8 tasks" in md
-    q2 = next(x for x in md.splitlines() if x.startswith("| Q2 oracle abidance"))
-    assert "oracle-baseline, n=8 episodes" in q2  # balanced: v000 of every task, not 10
+    assert f"{ora.stem}: 10/16 logged; analysed the first 1 variations of each of its 8 tasks" in md
+    q4 = next(x for x in md.splitlines() if x.startswith("| Q4 oracle abidance"))
+    assert f"{ora.stem}, n=8 episodes" in q4  # balanced: v000 of every task, not 10
     assert len(ora.read_text().splitlines()) == 10  # nothing was run

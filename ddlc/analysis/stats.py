@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from statistics import NormalDist
 from typing import Any
@@ -85,4 +85,46 @@ def summarize(values: Iterable[float] | np.ndarray) -> dict[str, float | int]:
     }
 
 
-__all__ = ["Rate", "summarize", "wilson", "z_for"]
+# -- intervals for ratios, differences and resampled statistics ----------------------------------
+Z95 = 1.959964
+
+
+def katz_ratio(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float, float]:
+    """p1/p2 with the Katz log interval (inf when k2 = 0)."""
+    if not (n1 and n2):
+        return math.nan, math.nan, math.nan
+    if k2 == 0:
+        return math.inf, math.nan, math.inf
+    if k1 == 0:
+        return 0.0, 0.0, math.nan
+    r = (k1 / n1) / (k2 / n2)
+    se = math.sqrt(1 / k1 - 1 / n1 + 1 / k2 - 1 / n2)
+    return r, r * math.exp(-Z95 * se), r * math.exp(Z95 * se)
+
+
+def newcombe_diff(k1: int, n1: int, k2: int, n2: int) -> tuple[float, float, float]:
+    """p1 − p2 with Newcombe's hybrid score interval (method 10)."""
+    p1, p2 = k1 / n1, k2 / n2
+    l1, u1 = wilson(k1, n1)
+    l2, u2 = wilson(k2, n2)
+    d = p1 - p2
+    return d, d - math.sqrt((p1 - l1) ** 2 + (u2 - p2) ** 2), d + math.sqrt((u1 - p1) ** 2 + (p2 - l2) ** 2)
+
+
+def bootstrap(groups: list[np.ndarray], stat: Callable[[np.ndarray], float], reps: int = 2000,
+              seed: int = 0) -> tuple[float, float, float]:
+    """``stat`` of the pooled values, with a percentile interval resampling whole groups."""
+    groups = [g for g in groups if len(g)]
+    if not groups:
+        return math.nan, math.nan, math.nan
+    est = float(stat(np.concatenate(groups)))
+    rng = np.random.default_rng(seed)
+    m = len(groups)
+    vals = np.empty(reps)
+    for i in range(reps):
+        vals[i] = stat(np.concatenate([groups[j] for j in rng.integers(0, m, m)]))
+    lo, hi = np.percentile(vals, [2.5, 97.5])
+    return est, float(lo), float(hi)
+
+
+__all__ = ["Rate", "bootstrap", "katz_ratio", "newcombe_diff", "summarize", "wilson", "z_for"]
