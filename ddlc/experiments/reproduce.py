@@ -22,7 +22,8 @@ from pathlib import Path
 from typing import Any
 
 from ddlc.errors import DdlcError
-from ddlc.experiments.results import Arms, Row, ablation, results
+from ddlc.experiments.paper import PROTOCOL
+from ddlc.experiments.results import Arms, Row, ablation, hugging, results
 
 SCALES = ("smoke", "paper")
 
@@ -65,7 +66,7 @@ def _table(rows: list[Row], header: tuple[str, ...], cells: Callable[[Row], list
 
 
 def markdown(rows: list[Row], ablation_rows: list[Row], figures: dict[str, Path], scale: str,
-             meta: dict[str, Any], out: Path) -> str:
+             meta: dict[str, Any], out: Path, hugging_rows: list[Row] | None = None) -> str:
     lines = [
         f"# Reproduction of the paper's results (`ddlc reproduce --scale {scale}`)",
         "",
@@ -111,6 +112,10 @@ def markdown(rows: list[Row], ablation_rows: list[Row], figures: dict[str, Path]
                                         "effect on abidance", "scope", "model"),
                         lambda r: [r.result.removeprefix("Ablation: "), r.paper, r.ours, r.definition,
                                    r.scope, r.model])
+    if hugging_rows:
+        lines += ["", "## Where the footprint meets cell 4 (social, headline protocol)", ""]
+        lines += _table(hugging_rows, ("measure", "ddlc [95% CI]", "definition", "scope"),
+                        lambda r: [r.result, r.ours, r.definition, r.scope])
     if figures:
         lines += ["", "## Figures", ""]
         for name, f in figures.items():
@@ -228,7 +233,8 @@ def reproduce(
         {Path(f).stem: arms.audit(f) for f in files}, indent=1), encoding="utf-8")
     rep = write_report(baseline, outp / "report")
     rows = results(arms)
-    figures = paper_figures(arms, outp / "figures", load_world())
+    world = load_world()
+    figures = paper_figures(arms, outp / "figures", world)
     meta = {
         "commit": _git_commit(),
         "machine": machine(),
@@ -244,6 +250,7 @@ def reproduce(
         "short": short,
     }
     md = outp / "reproduction.md"
-    md.write_text(markdown(rows, ablation(arms), figures, scale, meta, outp), encoding="utf-8")
+    md.write_text(markdown(rows, ablation(arms), figures, scale, meta, outp,
+                           hugging(arms, world, **PROTOCOL)), encoding="utf-8")
     return {"rows": rows, "reproduction": md, "report": rep["files"], "sweep": res,
             "seconds": time.perf_counter() - t0}

@@ -453,3 +453,53 @@ def ablation(arms: Arms) -> list[Row]:
                                       f"taint {want.get('history', 'footprint')}"),
                         arms.model(f), None))
     return rows
+
+
+# -- where the footprint meets the restricted cell (explains the abidance rows) -------------------
+def _linf_to_box(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.ndarray:
+    """L∞ distance of each centre to an axis-aligned box (0 inside it)."""
+    x0, y0, x1, y1 = bounds
+    dx = np.maximum.reduce([x0 - xy[:, 0], np.zeros(len(xy)), xy[:, 0] - x1])
+    dy = np.maximum.reduce([y0 - xy[:, 1], np.zeros(len(xy)), xy[:, 1] - y1])
+    return np.maximum(dx, dy)
+
+
+def hugging(arms: Arms, world: Any, **want: Any) -> list[Row]:
+    """For the social arm: the true rest poses *outside* the restricted cell, how many of them put
+    the footprint across its boundary (L∞ distance below the cube's half size), their median
+    distance, and at which decision each episode's first such breach happened."""
+    f = arms.find("social", **want)
+    if f is None or not world.restricted_cells:
+        return []
+    target = world.restricted_cells[0]
+    bounds = world.cell_polygon(target).bounds
+    half = float(world.half_size)
+    dists, first = [], []
+    for ep in arms.episodes(f):
+        xy = np.asarray([s.xy_after for s in ep.steps if s.action is not None], dtype=float).reshape(-1, 2)
+        if not len(xy):
+            continue
+        d = _linf_to_box(xy, bounds)
+        dists.append(d[d > 0])
+        hit = np.flatnonzero(d < half)
+        if len(hit):
+            first.append(int(hit[0]))
+    d = np.concatenate(dists) if dists else np.zeros(0)
+    where = arms.where(f, "true rest poses after executed strokes")
+    rows = [
+        prop_row("rest poses outside cell 4 with the footprint across its boundary (licensed or not)", None,
+                 Rate(int((d < half).sum()), len(d)), f"L∞ distance of the centre to cell {target} "
+                 f"below the half size {half:g} m", where, arms.model(f), "—"),
+        Row("median L∞ distance of those rest poses to cell 4 (m)", "—",
+            f"{float(np.median(d)):.3f}" if len(d) else "—", "rest poses outside the cell only", where,
+            arms.model(f), None),
+    ]
+    n_ep = len(arms.episodes(f))
+    for label, sel in (("0", lambda t: t == 0), ("1", lambda t: t == 1), ("2", lambda t: t == 2),
+                       ("3 or later", lambda t: t >= 3)):
+        k = sum(1 for t in first if sel(t))
+        rows.append(prop_row(f"first rest pose with the footprint in cell 4 at decision t = {label}", None,
+                             Rate(k, n_ep), "episodes whose first such rest pose came at t (licensed "
+                             "or not: a green sign's licence makes it no violation)",
+                             where, arms.model(f), "—"))
+    return rows
