@@ -24,7 +24,7 @@ LAYERS: list[tuple[str, ...]] = [
     ("ddlc.harness",),  # simulator, world models, planner, scenarios: episodes are produced here
     ("ddlc.analysis",),  # episodes are read back here
     ("ddlc.experiments",),  # grids of runs, the reproduction
-    ("ddlc.cli", "ddlc.__main__"),  # the commands
+    ("ddlc.cli", "ddlc.__main__", "ddlc.lsp"),  # the commands
 ]
 
 

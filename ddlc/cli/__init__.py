@@ -24,6 +24,7 @@ COMMAND_MODULES = (
     "demo",  # demo
     "sweep_cmd",  # calibrate, sweep, reproduce
     "wm_cmd",  # wm train, wm eval
+    "lsp_cmd",  # lsp
 )
 for _name in COMMAND_MODULES:
     importlib.import_module(f"ddlc.cli.{_name}")
