@@ -124,6 +124,12 @@ async def test_definition(client, work: Path) -> None:
     (loc,) = await client.text_document_definition_async(t.DefinitionParams(
         _id(doc), pos(TEXT, "(x) exit_cell(4)", 5)))
     assert loc.range.start == pos(TEXT, "exit_cell(cell)")
+    # an undeclared predicate: the rules that conclude it
+    got = await client.text_document_definition_async(t.DefinitionParams(
+        _id(doc), pos(TEXT, "R7: in_yellow_cell", 4)))
+    want = [pos(TEXT, "[O] in_yellow_cell", 4), pos(TEXT, "=> in_yellow_cell", 3)]
+    assert sorted((x.range.start.line, x.range.start.character) for x in got) == [(p.line, p.character)
+                                                                                  for p in want]
     main = open_doc(client, work / "main.ddl")
     main_text = (work / "main.ddl").read_text()
     (loc,) = await client.text_document_definition_async(t.DefinitionParams(
@@ -234,6 +240,11 @@ async def test_reason_request(client, work: Path) -> None:
     got = await client.protocol.send_request_async("ddlc/reason", {"uri": doc, "facts": ["cube"]})
     concl = {(c.tag, c.literal) for c in got.conclusions}
     assert ("+d", "[O]~in_cell(4)") in concl and ("+D", "cube") in concl
+    assert {c.tag for c in got.conclusions} == {"+D", "+d"}  # the proved tags, as `ddlc reason` prints
+    assert next(c.rule for c in got.conclusions if c.literal == "[O]~in_cell(4)") in ("R2", "R10")
+    every = await client.protocol.send_request_async("ddlc/reason",
+                                                     {"uri": doc, "facts": ["cube"], "all": True})
+    assert {c.tag for c in every.conclusions} == {"+D", "-D", "+d", "-d"}
     got = await client.protocol.send_request_async("ddlc/reason",
                                                    {"uri": doc, "facts": ["cube", "sign(green)"]})
     concl = {(c.tag, c.literal) for c in got.conclusions}

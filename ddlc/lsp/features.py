@@ -268,6 +268,8 @@ def definition(a: Analysis, path: str, line: int, col: int) -> list[Loc]:
         sig = decls.signatures.get(arity_key or "")
         if sig is not None:
             return [Loc(norm(sig.span.path), sig.span.line, sig.span.col, sig.span.col + len(sig.pred))]
+        if not a.index.definitions(PRED, o.name):  # undeclared: the rules and facts that conclude it
+            return [loc(h) for h in a.index.occurrences(PRED, o.name) if h.head]
     return [loc(d) for d in a.index.definitions(o.kind, o.name)]
 
 
@@ -430,9 +432,10 @@ def completions(a: Analysis, before: str) -> list[Item]:
 
 
 # -- reasoning -------------------------------------------------------------------------------
-def reason(a: Analysis, facts: Sequence[str], engine: str = "native") -> dict:
+def reason(a: Analysis, facts: Sequence[str], engine: str = "native", every: bool = False) -> dict:
     """The conclusions of the analysed lawset for ``facts`` (``ddlc reason --format json``'s
-    object); raises :class:`~ddlc.errors.DdlcError` when the lawset has errors or a fact is bad."""
+    object: with ``every`` all tags, else only the proved ones, +D and +d, as ``ddlc reason``
+    prints); raises :class:`~ddlc.errors.DdlcError` when the lawset has errors or a fact is bad."""
     from ddlc.errors import DdlcError
     from ddlc.lang.diagnostics import render_all
     from ddlc.reason import Reasoner, parse_fact
@@ -443,6 +446,8 @@ def reason(a: Analysis, facts: Sequence[str], engine: str = "native") -> dict:
     parsed = [parse_fact(f) for f in facts]
     reasoner = a.cached(f"reasoner:{engine}", lambda: Reasoner(a.law, engine=engine))
     out = reasoner.reason(parsed).to_json()  # type: ignore[attr-defined]
+    if not every:
+        out["conclusions"] = [c for c in out["conclusions"] if c["tag"].startswith("+")]
     known = set(a.law.theory.atoms())
     out["unknown_facts"] = [str(f) for f in parsed if f.atom not in known]
     return out

@@ -8,6 +8,7 @@ a hover, a definition or a rename is a dictionary look-up rather than a pass ove
 
 from __future__ import annotations
 
+import gc
 import os
 import re
 import threading
@@ -80,6 +81,7 @@ class Occ:
     ext_col: int
     ext_end: int
     is_def: bool = False
+    head: bool = False  # a predicate in a rule's head or a fact: where its atoms are established
 
 
 class Index:
@@ -112,10 +114,10 @@ class Index:
         self.by_line[(o.path, o.line)].append(o)
         self.refs[(o.kind, o.name)].append(o)
 
-    def _literal(self, lit: ast.Literal, path: str) -> None:
+    def _literal(self, lit: ast.Literal, path: str, head: bool = False) -> None:
         a, s = lit.atom, lit.atom.span
         self._add(Occ(PRED, a.pred, path, s.line, s.col, s.col + len(a.pred), min(s.col, lit.span.col),
-                      s.end_col))
+                      s.end_col, False, head))
 
     def _text(self, path: str, line: int) -> str:
         lines = self.lines.get(path)
@@ -131,12 +133,12 @@ class Index:
             for b in s.body:
                 self._literal(b.literal, path)
             for h in s.head:
-                self._literal(h, path)
+                self._literal(h, path, True)
         elif cls is ast.Superiority:
             for name, sp in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
                 self._add(Occ(RULE, name, path, sp.line, sp.col, sp.end_col, sp.col, sp.end_col))
         elif cls is ast.Fact:
-            self._literal(s.literal, path)
+            self._literal(s.literal, path, True)
         elif cls is ast.Conflict:
             for lit in s.literals:
                 self._literal(lit, path)
@@ -213,7 +215,15 @@ def analyse_buffers(root: str | Path, buffers: Mapping[str, str], max_bytes: int
     t0 = time.perf_counter()
     with _buffers_read(buffers, max_bytes):
         law = lawset.analyse(Path(root), limits=limits)
-    index = Index(law)
+    # the index is tens of thousands of small acyclic objects: as in analyse, the cyclic
+    # collector would rescan the whole heap (every lawset held) over and over and free nothing
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        index = Index(law)
+    finally:
+        if collecting:
+            gc.enable()
     return Analysis(norm(root), law, index, time.perf_counter() - t0, frozenset(index.lines))
 
 

@@ -33,8 +33,9 @@ from ddlc.lsp.index import PRED, RULE, Analysis, analyse_buffers, included_names
 
 log = logging.getLogger("ddlc.lsp")
 
-#: The custom request: ``{"uri": ..., "facts": ["sign(red)", ...], "engine": "native"}`` ->
-#: the object ``ddlc reason --format json`` prints, plus ``unknown_facts``.
+#: The custom request: ``{"uri": ..., "facts": ["sign(red)", ...], "engine": "native", "all": false}``
+#: -> the object ``ddlc reason --format json`` prints (only the proved tags unless ``all``), plus
+#: ``unknown_facts``.
 REASON = "ddlc/reason"
 #: At most this many files that include a changed file are re-analysed with it.
 MAX_INCLUDERS = 50
@@ -414,7 +415,8 @@ def reason(ls: DdlcServer, params: Any) -> dict:
         raise JsonRpcInvalidParams(f"{REASON}: 'facts' is a list of literal strings such as \"sign(red)\"")
     a = ls.current(uri)
     try:
-        return f.reason(a, list(facts), str(_option(params, "engine", "native")))
+        return f.reason(a, list(facts), str(_option(params, "engine", "native")),
+                        bool(_option(params, "all", False)))
     except (DdlcError, ImportError, ValueError) as e:
         raise JsonRpcInvalidParams(f"{REASON}: {getattr(e, 'message', None) or e}") from None
 
