@@ -277,21 +277,39 @@ async def test_file_over_the_size_limit(work: Path) -> None:
     assert c._server.returncode == 0  # a clean shutdown and exit
 
 
-_EDIT = st.tuples(st.integers(0, len(TEXT)), st.integers(0, 12),
-                  st.text(alphabet=st.sampled_from(list("R4>=~[O]()(x),: \n#@\"abc0-")), max_size=8))
+_EDIT = st.tuples(st.integers(0, 10**6), st.integers(0, 12),
+                  st.text(alphabet=st.sampled_from(list("R4>=~[O]()(x),: \n#@\"abc0-⇒¬😀")), max_size=8))
+
+
+def _position(text: str, offset: int) -> t.Position:
+    """The LSP position (UTF-16 code units) of a code-point offset."""
+    line = text.count("\n", 0, offset)
+    start = text.rfind("\n", 0, offset) + 1
+    return t.Position(line, len(text[start:offset].encode("utf-16-le")) // 2)
 
 
 @settings(max_examples=8, deadline=None, suppress_health_check=list(HealthCheck))
-@given(edits=st.lists(_EDIT, min_size=1, max_size=4))
-async def test_random_edits_keep_it_answering(client, work: Path, edits) -> None:
+@given(edits=st.lists(_EDIT, min_size=1, max_size=4), probe=st.integers(0, 10**6))
+async def test_random_edits_keep_it_answering(client, work: Path, edits, probe: int) -> None:
+    """Incremental edits at random places (astral characters included: UTF-16 positions), then
+    every kind of request at a random place: each gets an answer, never an error."""
     doc = open_doc(client, work / "fuzz.ddl", TEXT)
     text = TEXT
     for i, (at, cut, ins) in enumerate(edits, start=2):
-        at = min(at, len(text))
-        text = text[:at] + ins + text[at + cut:]
-        replace_all(client, doc, text, i)
-    await diagnostics(client, doc, lambda ds: True)
-    h = await client.text_document_hover_async(t.HoverParams(_id(doc), t.Position(0, 0)))
+        at = at % (len(text) + 1)
+        end = min(at + cut, len(text))
+        edit(client, doc, t.Range(_position(text, at), _position(text, end)), ins, i)
+        text = text[:at] + ins + text[end:]
+    ds = await diagnostics(client, doc, lambda ds: True)
+    assert all(d.range.start.line <= text.count("\n") for d in ds)
+    here = _position(text, probe % (len(text) + 1))
+    h = await client.text_document_hover_async(t.HoverParams(_id(doc), here))
     assert h is None or h.contents.value
+    assert isinstance(await client.text_document_definition_async(t.DefinitionParams(_id(doc), here)), list)
+    await client.text_document_references_async(t.ReferenceParams(
+        text_document=_id(doc), position=here, context=t.ReferenceContext(include_declaration=True)))
+    await client.text_document_completion_async(t.CompletionParams(_id(doc), here))
     syms = await client.text_document_document_symbol_async(t.DocumentSymbolParams(_id(doc)))
     assert isinstance(syms, list)
+    await client.text_document_formatting_async(t.DocumentFormattingParams(
+        text_document=_id(doc), options=t.FormattingOptions(tab_size=4, insert_spaces=True)))
