@@ -156,9 +156,10 @@ async def test_references_and_rename(client, work: Path) -> None:
     renamed = apply_edits(TEXT, ws.changes[doc])
     assert renamed == re.sub(r"^R4\b", "R4x", TEXT, flags=re.M)  # comments keep "R4"
     assert set(ws.changes) == {doc, uri(work / "main.ddl")}
-    with pytest.raises(Exception, match="cannot rename to '4x'"):
-        await client.text_document_rename_async(t.RenameParams(
-            text_document=_id(doc), position=pos(TEXT, "\nR4 > R2", 1), new_name="4x"))
+    for bad, why in (("4x", "a rule label is a name"), ("R2", "a rule of that label exists")):
+        with pytest.raises(Exception, match=f"cannot rename to '{bad}': {why}"):
+            await client.text_document_rename_async(t.RenameParams(
+                text_document=_id(doc), position=pos(TEXT, "\nR4 > R2", 1), new_name=bad))
 
 
 async def test_rename_across_an_include(client, work: Path) -> None:

@@ -67,6 +67,19 @@ def _buffers_read(texts: Mapping[str, str], max_bytes: int) -> Iterator[None]:
             lawset.read_source = original  # type: ignore[assignment]
 
 
+@contextmanager
+def _no_gc() -> Iterator[None]:
+    """The cyclic collector off while building many small acyclic objects (as in ``analyse``):
+    it would rescan the whole heap, every lawset the server holds, over and over and free nothing."""
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if collecting:
+            gc.enable()
+
+
 @dataclass(slots=True)
 class Occ:
     """One occurrence of a name: ``col``..``end`` is the name (1-based, end exclusive),
@@ -203,8 +216,10 @@ class Analysis:
     _cache: dict[str, object] = field(default_factory=dict, repr=False)
 
     def cached(self, key: str, make):  # noqa: ANN001, ANN201 - a memo of derived values
+        """``make()``, computed once per analysis (with the cyclic collector off, as the index)."""
         if key not in self._cache:
-            self._cache[key] = make()
+            with _no_gc():
+                self._cache[key] = make()
         return self._cache[key]
 
 
@@ -215,15 +230,8 @@ def analyse_buffers(root: str | Path, buffers: Mapping[str, str], max_bytes: int
     t0 = time.perf_counter()
     with _buffers_read(buffers, max_bytes):
         law = lawset.analyse(Path(root), limits=limits)
-    # the index is tens of thousands of small acyclic objects: as in analyse, the cyclic
-    # collector would rescan the whole heap (every lawset held) over and over and free nothing
-    collecting = gc.isenabled()
-    gc.disable()
-    try:
+    with _no_gc():
         index = Index(law)
-    finally:
-        if collecting:
-            gc.enable()
     return Analysis(norm(root), law, index, time.perf_counter() - t0, frozenset(index.lines))
 
 

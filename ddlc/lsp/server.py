@@ -256,6 +256,9 @@ def did_close(ls: DdlcServer, params: t.DidCloseTextDocumentParams) -> None:
     ls.analyses.pop(path, None)
     ls._lines.pop(params.text_document.uri, None)
     ls.text_document_publish_diagnostics(t.PublishDiagnosticsParams(params.text_document.uri, []))
+    for root in ls.includers(path, ls.buffers()):  # they read the file from disk now
+        if root in ls.analyses:
+            ls.schedule(root)
 
 
 @server.feature(t.TEXT_DOCUMENT_HOVER)
@@ -311,6 +314,9 @@ def rename(ls: DdlcServer, params: t.RenameParams) -> t.WorkspaceEdit | None:
     if o is None or o.kind not in (RULE, PRED):
         raise JsonRpcInvalidRequest("nothing to rename here: place the cursor on a rule label or a predicate")
     problem = f.rename_error(o.kind, params.new_name)
+    if not problem and o.kind == RULE and params.new_name != o.name and any(
+            params.new_name in a.index.rules for a in analyses):
+        problem = f"cannot rename to {params.new_name!r}: a rule of that label exists (E101 would follow)"
     if problem:
         raise JsonRpcInvalidParams(problem)
     changes: dict[str, list[t.TextEdit]] = {}
