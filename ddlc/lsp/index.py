@@ -17,6 +17,7 @@ from collections import defaultdict
 from collections.abc import Iterator, Mapping, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 
 from ddlc.lang import ast, lawset
@@ -34,7 +35,12 @@ _IDENT = re.compile(r"[A-Za-z_][A-Za-z0-9_]*")
 def norm(path: str | Path) -> str:
     """The key of a file: its absolute path with ``.`` and ``..`` folded (links are kept, so a
     buffer's path and the path an include reaches it by agree)."""
-    return os.path.normpath(os.path.abspath(str(path)))
+    return _norm(str(path))
+
+
+@lru_cache(maxsize=65536)
+def _norm(path: str) -> str:  # abspath asks the system for the working directory every time
+    return os.path.normpath(os.path.abspath(path))
 
 
 _READ_LOCK = threading.Lock()
@@ -78,6 +84,13 @@ def _no_gc() -> Iterator[None]:
     finally:
         if collecting:
             gc.enable()
+
+
+def collect_frozen() -> None:
+    """Collect cyclic garbage among frozen objects (the server calls it now and then)."""
+    gc.unfreeze()
+    gc.collect()
+    gc.freeze()
 
 
 @dataclass(slots=True)
@@ -228,10 +241,15 @@ def analyse_buffers(root: str | Path, buffers: Mapping[str, str], max_bytes: int
     """Analyse the lawset rooted at ``root``; files in ``buffers`` (by :func:`norm`) are read from
     there.  Never raises on bad input: problems are the lawset's diagnostics."""
     t0 = time.perf_counter()
-    with _buffers_read(buffers, max_bytes):
-        law = lawset.analyse(Path(root), limits=limits)
     with _no_gc():
+        with _buffers_read(buffers, max_bytes):
+            law = lawset.analyse(Path(root), limits=limits)
         index = Index(law)
+        # The new lawset is the bulk of the heap and lives until the next edit: without this the
+        # first collection after it would trace all of it (and again as it ages).  Frozen objects
+        # are still freed when the next analysis replaces them (reference counting); the rare
+        # cycles among them are collected by collect_frozen().
+        gc.freeze()
     return Analysis(norm(root), law, index, time.perf_counter() - t0, frozenset(index.lines))
 
 

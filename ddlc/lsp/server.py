@@ -29,7 +29,16 @@ from ddlc import __version__
 from ddlc.errors import DdlcError
 from ddlc.lang.lawset import MAX_FILE_BYTES
 from ddlc.lsp import features as f
-from ddlc.lsp.index import PRED, RULE, Analysis, analyse_buffers, included_names, lawset_files, norm
+from ddlc.lsp.index import (
+    PRED,
+    RULE,
+    Analysis,
+    analyse_buffers,
+    collect_frozen,
+    included_names,
+    lawset_files,
+    norm,
+)
 
 log = logging.getLogger("ddlc.lsp")
 
@@ -39,6 +48,8 @@ log = logging.getLogger("ddlc.lsp")
 REASON = "ddlc/reason"
 #: At most this many files that include a changed file are re-analysed with it.
 MAX_INCLUDERS = 50
+#: After this many analyses, cyclic garbage among frozen objects is collected (index.collect_frozen).
+COLLECT_EVERY = 64
 
 _SYMBOL_KINDS = {RULE: t.SymbolKind.Function, PRED: t.SymbolKind.Interface, "input": t.SymbolKind.Event,
                  "domain": t.SymbolKind.Enum}
@@ -65,6 +76,7 @@ class DdlcServer(LanguageServer):
         self.folder_files: list[str] = []
         self._includes: dict[str, tuple[float, list[str]]] = {}
         self._lines: dict[str, tuple[int | None, Sequence[str]]] = {}
+        self._analysed = 0
 
     # -- documents and paths -----------------------------------------------------------------
     def open_paths(self) -> dict[str, str]:
@@ -162,8 +174,12 @@ class DdlcServer(LanguageServer):
         return list(seen)
 
     def analyse(self, root: str, buffers: dict[str, str] | None = None) -> Analysis:
+        self.analyses.pop(root, None)  # freed before the new one is built
         a = analyse_buffers(root, self.buffers() if buffers is None else buffers, self.max_bytes)
         self.analyses[root] = a
+        self._analysed += 1
+        if self._analysed % COLLECT_EVERY == 0:
+            collect_frozen()
         log.info("analysed %s in %.1f ms", root, a.seconds * 1000)
         return a
 
