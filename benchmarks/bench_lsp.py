@@ -160,6 +160,10 @@ async def main(args: argparse.Namespace) -> None:
 
 
 if __name__ == "__main__":
+    try:
+        import pytest_lsp  # noqa: F401
+    except ImportError:
+        sys.exit("bench_lsp.py needs pytest-lsp (pip install '.[test]')")
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--repeat", type=int, default=10, help="edits per file (requests: twice as many)")
     p.add_argument("--rules", type=int, default=10_000, help="size of the generated files")

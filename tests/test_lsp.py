@@ -267,7 +267,7 @@ async def test_limits_give_clean_diagnostics(client, work: Path) -> None:
 
 
 async def test_file_over_the_size_limit(work: Path) -> None:
-    c = await start(work, {"maxFileBytes": 1000})
+    c = await start(work, {"maxFileBytes": 1000}, args=("--stdio",))  # as VS Code starts it
     try:
         doc = open_doc(c, work / "big.ddl", ">> a\n" * 1000)
         (d,) = await diagnostics(c, doc, lambda ds: len(ds) > 0)

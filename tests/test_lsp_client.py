@@ -9,22 +9,26 @@ import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
 
-from lsprotocol import types as t
-from pygls.uris import from_fs_path
-from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities
+import pytest
+
+pytest.importorskip("pytest_lsp", reason="pytest-lsp is not installed (the test extra)")
+
+from lsprotocol import types as t  # noqa: E402
+from pygls.uris import from_fs_path  # noqa: E402
+from pytest_lsp import ClientServerConfig, LanguageClient, client_capabilities  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 PAPER = REPO / "lawsets" / "paper.ddl"
 
 
-def server_config() -> ClientServerConfig:
+def server_config(*args: str) -> ClientServerConfig:
     env = {**os.environ, "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")])}
-    return ClientServerConfig(server_command=[sys.executable, "-m", "ddlc", "lsp"], server_env=env)
+    return ClientServerConfig(server_command=[sys.executable, "-m", "ddlc", "lsp", *args], server_env=env)
 
 
-async def start(root: Path, options: dict | None = None) -> LanguageClient:
-    """A client connected to a fresh server, initialised on the workspace folder ``root``."""
-    client = await server_config().start()
+async def start(root: Path, options: dict | None = None, args: tuple[str, ...] = ()) -> LanguageClient:
+    """A client connected to a fresh server (``ddlc lsp ARGS``), initialised on the folder ``root``."""
+    client = await server_config(*args).start()
     await client.initialize_session(t.InitializeParams(
         capabilities=client_capabilities("visual-studio-code"),
         workspace_folders=[t.WorkspaceFolder(from_fs_path(str(root)), root.name)],

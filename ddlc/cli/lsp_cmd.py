@@ -14,7 +14,8 @@ EXTRA = "pip install 'ddlc[lsp]'"
 
 @app.command()
 def lsp(
-    stdio: bool = typer.Option(True, "--stdio", help="Speak LSP over stdin/stdout (the only transport)."),
+    stdio: bool = typer.Option(False, "--stdio", help="Accepted as clients pass it (VS Code); "
+                               "stdin/stdout is the only transport."),
     log: Path | None = typer.Option(None, "--log", help="Append the server's log to this file."),
 ) -> None:
     """Run the Language Server Protocol server for .ddl files over stdio (editors start it:
