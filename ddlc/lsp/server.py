@@ -77,16 +77,20 @@ class DdlcServer(LanguageServer):
         self._includes: dict[str, tuple[float, list[str]]] = {}
         self._lines: dict[str, tuple[int | None, Sequence[str]]] = {}
         self._analysed = 0
+        self._open: tuple[tuple[str, ...], dict[str, str]] = ((), {})
 
     # -- documents and paths -----------------------------------------------------------------
     def open_paths(self) -> dict[str, str]:
-        """Open buffers: norm(path) -> uri."""
-        out = {}
-        for uri in self.workspace.text_documents:
-            p = to_fs_path(uri)
-            if p is not None:
-                out[norm(p)] = uri
-        return out
+        """Open buffers: norm(path) -> uri (recomputed when the set of open documents changes)."""
+        uris = tuple(self.workspace.text_documents)
+        if self._open[0] != uris:
+            out = {}
+            for uri in uris:
+                p = to_fs_path(uri)
+                if p is not None:
+                    out[norm(p)] = uri
+            self._open = (uris, out)
+        return self._open[1]
 
     def buffers(self) -> dict[str, str]:
         return {p: self.workspace.text_documents[u].source for p, u in self.open_paths().items()}
