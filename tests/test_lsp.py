@@ -70,6 +70,9 @@ async def test_open_edit_into_an_error_and_back(client, work: Path) -> None:
     assert "R100" in d.message and "did you mean 'R10'?" in d.message
     start_ = pos(broken, "\nR4 > R100", 6)
     assert d.range == t.Range(start_, t.Position(start_.line, start_.character + 4))
+    # main.ddl, not open but in the workspace, includes paper.ddl: it gets the error on its include line
+    (inc,) = await diagnostics(client, uri(work / "main.ddl"), lambda ds: len(ds) > 0)
+    assert inc.code == "E102" and inc.range.start.line == 0 and "included lawset has 1 error" in inc.message
     # the did-you-mean quick fix repairs it
     actions = await client.text_document_code_action_async(t.CodeActionParams(
         text_document=_id(doc), range=d.range, context=t.CodeActionContext(diagnostics=[d])))
@@ -79,6 +82,7 @@ async def test_open_edit_into_an_error_and_back(client, work: Path) -> None:
     assert fixed == TEXT
     edit(client, doc, fix.edit.changes[doc][0].range, "R10", 3)  # an incremental change
     assert await diagnostics(client, doc, lambda ds: len(ds) == 0) == []
+    assert await diagnostics(client, uri(work / "main.ddl"), lambda ds: len(ds) == 0) == []
 
 
 async def test_warning_with_related_location_and_allow_action(client, work: Path) -> None:
