@@ -101,6 +101,15 @@ async def test_warning_with_related_location_and_allow_action(client, work: Path
     assert new == "pred a, b\ninput a\n\nr1: a => b\n@allow W201\nr2: a => ~b\n"
     replace_all(client, doc, new, 2)
     assert await diagnostics(client, doc, lambda ds: len(ds) == 0) == []
+    # a rule with an @allow line already: the code is added to it
+    text = "pred b, c\n\n@allow W201\nr1: c => b\n"
+    doc = open_doc(client, work / "w202.ddl", text)
+    (d,) = await diagnostics(client, doc, lambda ds: len(ds) > 0)
+    assert d.code == "W202"
+    actions = await client.text_document_code_action_async(t.CodeActionParams(
+        text_document=_id(doc), range=d.range, context=t.CodeActionContext(diagnostics=[d])))
+    allow = next(a for a in actions if "@allow" in a.title)
+    assert apply_edits(text, allow.edit.changes[doc]) == "pred b, c\n\n@allow W201 W202\nr1: c => b\n"
 
 
 async def test_hover_rule_and_predicate(client, work: Path) -> None:

@@ -8,6 +8,7 @@ converts to the client's positions and to protocol types.
 from __future__ import annotations
 
 import difflib
+import os
 import re
 from collections import defaultdict
 from collections.abc import Iterable, Sequence
@@ -177,8 +178,6 @@ def _members(a: Analysis, domain: str) -> str:
 
 
 def _where(path: str, line: int, root: str) -> str:
-    import os
-
     shown = os.path.relpath(path, os.path.dirname(root)) if path != root else os.path.basename(path)
     return f"{shown}:{line}"
 
@@ -241,7 +240,7 @@ def hover(a: Analysis, path: str, line: int, col: int) -> tuple[str, Loc] | None
         text = hover_rule(a, o.name)
         return (text, where) if text else None
     if o.kind == PRED:
-        src = a.index._text(o.path, o.line)[o.ext_col - 1: o.ext_end - 1]
+        src = a.index.text(o.path, o.line)[o.ext_col - 1: o.ext_end - 1]
         return hover_predicate(a, o.name, src), where
     if o.kind == DOMAIN:
         return f"**domain** {_members(a, o.name)}", where
@@ -260,7 +259,7 @@ def definition(a: Analysis, path: str, line: int, col: int) -> list[Loc]:
     if o.kind == PRED:
         decls = a.law.declarations
         arity_key = None
-        src = a.index._text(o.path, o.line)[o.ext_col - 1: o.ext_end - 1]
+        src = a.index.text(o.path, o.line)[o.ext_col - 1: o.ext_end - 1]
         if src and "(" in src:
             arity_key = f"{o.name}/{src.count(',') + 1}"
         elif src:
@@ -371,9 +370,9 @@ def allow_edit(index: Index, rule: ast.Rule, code: str) -> tuple[Loc, str]:
     for ann in rule.annotations:
         if ann.key == "allow":
             text = f"@allow {ann.value} {code}" if ann.value else f"@allow {code}"
-            line = index._text(path, ann.span.line)
+            line = index.text(path, ann.span.line)
             return Loc(path, ann.span.line, 1, len(line) + 1), text
-    line = index._text(path, rule.span.line)
+    line = index.text(path, rule.span.line)
     indent = line[: len(line) - len(line.lstrip(" \t"))]
     return Loc(path, rule.span.line, 1, 1), f"{indent}@allow {code}\n"
 

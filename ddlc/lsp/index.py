@@ -145,7 +145,8 @@ class Index:
         self._add(Occ(PRED, a.pred, path, s.line, s.col, s.col + len(a.pred), min(s.col, lit.span.col),
                       s.end_col, False, head))
 
-    def _text(self, path: str, line: int) -> str:
+    def text(self, path: str, line: int) -> str:
+        """Line ``line`` (1-based) of ``path`` as analysed ("" when there is none)."""
         lines = self.lines.get(path)
         return lines[line - 1] if lines is not None and 0 < line <= len(lines) else ""
 
@@ -173,14 +174,14 @@ class Index:
                 sp = sig.span
                 self._add(Occ(PRED, sig.pred, path, sp.line, sp.col, sp.col + len(sig.pred), sp.col,
                               sp.end_col, True))
-                text = self._text(path, sp.line)
+                text = self.text(path, sp.line)
                 start = sp.col - 1 + len(sig.pred)
                 for m in _IDENT.finditer(text, start, sp.end_col - 1):
                     self._add(Occ(DOMAIN, m.group(), path, sp.line, m.start() + 1, m.end() + 1,
                                   m.start() + 1, m.end() + 1))
         elif cls is ast.Domain:
             sp = s.span
-            m = _DOMAIN_NAME.match(self._text(path, sp.line), sp.col - 1)
+            m = _DOMAIN_NAME.match(self.text(path, sp.line), sp.col - 1)
             if m is not None:
                 self._add(Occ(DOMAIN, s.name, path, sp.line, m.start(1) + 1, m.end(1) + 1, m.start(1) + 1,
                               m.end(1) + 1, True))
