@@ -127,6 +127,8 @@ async def test_hover_rule_and_predicate(client, work: Path) -> None:
     assert "input in_cell(cell)" in text and "`cell` = 0..8" in text and "~in_cell(4)" in text
     h = await client.text_document_hover_async(t.HoverParams(_id(doc), pos(TEXT, "sign(red)", 1)))
     assert "{white, yellow, green, red}" in h.contents.value
+    h = await client.text_document_hover_async(t.HoverParams(_id(doc), pos(TEXT, "sign(colour)", 6)))
+    assert h.contents.value == "**domain** `colour` = {white, yellow, green, red}"
 
 
 async def test_definition(client, work: Path) -> None:
@@ -137,6 +139,9 @@ async def test_definition(client, work: Path) -> None:
     (loc,) = await client.text_document_definition_async(t.DefinitionParams(
         _id(doc), pos(TEXT, "(x) exit_cell(4)", 5)))
     assert loc.range.start == pos(TEXT, "exit_cell(cell)")
+    (loc,) = await client.text_document_definition_async(t.DefinitionParams(
+        _id(doc), pos(TEXT, "in_cell(cell)", 9)))
+    assert loc.range.start == pos(TEXT, "domain cell", 7)  # a domain name -> its domain line
     # an undeclared predicate: the rules that conclude it
     got = await client.text_document_definition_async(t.DefinitionParams(
         _id(doc), pos(TEXT, "R7: in_yellow_cell", 4)))
