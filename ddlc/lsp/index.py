@@ -240,7 +240,9 @@ class Analysis:
 def analyse_buffers(root: str | Path, buffers: Mapping[str, str], max_bytes: int = MAX_FILE_BYTES,
                     limits: Limits = DEFAULT_LIMITS) -> Analysis:
     """Analyse the lawset rooted at ``root``; files in ``buffers`` (by :func:`norm`) are read from
-    there.  Never raises on bad input: problems are the lawset's diagnostics."""
+    there.  Never raises on bad input: problems are the lawset's diagnostics.
+
+    Meant for the server's process: it ends with ``gc.freeze()`` (see :func:`collect_frozen`)."""
     t0 = time.perf_counter()
     with _no_gc():
         with _buffers_read(buffers, max_bytes):
