@@ -11,7 +11,7 @@ from __future__ import annotations
 import functools
 import importlib
 from collections.abc import Iterable
-from typing import Protocol
+from typing import Any, Protocol
 
 from ddlc.lang.theory import GLit, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, Violation
@@ -95,6 +95,14 @@ class Reasoner:
         extra: Theory = law if isinstance(law, Theory) else law.theory  # type: ignore[attr-defined]
         self.theory = self.theory.merged(extra)
         self._engine.amend(extra)
+
+    def whatif(self, facts: Iterable[str | GLit], add: Iterable[str | GLit] = (),
+               remove: Iterable[str | GLit] = (), tags: tuple[str, ...] = ("+D", "+d")) -> Any:
+        """Reason on ``facts`` and on ``facts`` with ``add``/``remove`` applied: a
+        :class:`~ddlc.reason.whatif.WhatIf` with both conclusions and their ``diff``."""
+        from ddlc.reason.whatif import whatif
+
+        return whatif(self, facts, add, remove, tags)
 
 
 __all__ = ["ENGINES", "Conclusions", "Engine", "Reasoner", "Semantics", "Violation", "engine_class",

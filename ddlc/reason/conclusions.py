@@ -159,6 +159,14 @@ class Conclusions:
             "violations": [v.to_json() for v in self.violations()],
         }
 
+    # -- what-if ---------------------------------------------------------------------------
+    def diff(self, other: Conclusions, tags: tuple[str, ...] = ("+D", "+d")) -> Any:
+        """What changes from these conclusions to ``other`` (same theory): a
+        :class:`~ddlc.reason.whatif.Diff` of the ``tags`` gained and lost, each with its rule."""
+        from ddlc.reason.whatif import diff
+
+        return diff(self, other, tags)
+
 
 def normalise_key(text: str) -> str:
     """Canonical key for user text: strips spaces, maps ``¬``/``-`` to ``~`` and ``[F]q`` to ``[O]~q``."""
