@@ -17,6 +17,7 @@ from ddlc.errors import DdlcError
 COMMAND_MODULES = (
     "lang",  # check, fmt, inputs, dump
     "reason_cmd",  # reason, explain
+    "trust_cmd",  # whatif, abduce, margins
     "compile_cmd",  # compile, interpretations
     "analysis_cmd",  # rescore, audit, report
     "sim_cmd",  # sim collect

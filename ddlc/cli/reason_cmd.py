@@ -28,6 +28,17 @@ def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None)
 
 def _reason(lawset: Path, facts: list[GLit], engine: str, team_defeat: bool,
             ambiguity: Ambiguity, well_founded: bool, amend: list[Path]):
+    reasoner = make_reasoner(lawset, engine, team_defeat, ambiguity, well_founded, amend)
+    known = set(reasoner.theory.atoms())
+    for f in facts:
+        if f.atom not in known:
+            warn(f"fact {f} is not mentioned by the lawset")
+    return reasoner.reason(facts)
+
+
+def make_reasoner(lawset: Path, engine: str, team_defeat: bool, ambiguity: Ambiguity,
+                  well_founded: bool, amend: list[Path]):
+    """The reasoner the reasoning commands share: the lawset, engine, options and amendments."""
     import ddlc
     from ddlc.reason import ENGINES, Reasoner
 
@@ -46,11 +57,7 @@ def _reason(lawset: Path, facts: list[GLit], engine: str, team_defeat: bool,
             reasoner.amend(ddlc.load_lawset(extra))
         except ValueError as e:
             raise DdlcError(str(e), where=str(extra)) from None
-    known = set(reasoner.theory.atoms())
-    for f in facts:
-        if f.atom not in known:
-            warn(f"fact {f} is not mentioned by the lawset")
-    return reasoner.reason(facts)
+    return reasoner
 
 
 _FACT = typer.Option([], "--fact", "-f", help="A fact for this situation, e.g. 'sign(red)' (repeatable).")
