@@ -342,6 +342,10 @@ class LawBook:
             out.append(hit)
         return out
 
+    def reasoner(self, k: _LawKey) -> Any:
+        """The live reasoner of a lawset identity from :meth:`key_at`."""
+        return self._reasoners[k]
+
     def relevant(self, k: _LawKey) -> frozenset[str]:
         """Atoms that can influence a conclusion other than their own fact: every atom in a
         rule body or head, a conflict or a fact of the theory in force."""
