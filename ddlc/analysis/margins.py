@@ -176,7 +176,8 @@ class MarginBook:
         self._rel: dict[Any, tuple[frozenset[str], frozenset[str]]] = {}
         self.calls = 0  # reasoner calls made
 
-    def _arrangement(self, world: Any, body: str, perceived: tuple[str, ...], facts: Sequence[str]) -> Arrangement:
+    def _arrangement(self, world: Any, body: str, perceived: tuple[str, ...],
+                     facts: Sequence[str]) -> Arrangement:
         where_preds = any(b.where for b in world.bindings if b.predicate in perceived)
         k = (id(world), world.sha256, body, perceived, tuple(sorted(facts)) if where_preds else ())
         arr = self._arr.get(k)
@@ -266,15 +267,30 @@ class MarginBook:
                       _change(acted, sigs[sets[i]]), _change(acted, sigs[sets[j]]),
                       (float(w_inf[0]), float(w_inf[1])), (float(w_2[0]), float(w_2[1])), e_inf, e_2)
 
-    def verdict_at(self, ep: Any, s: Any, xy: Any, where: str = "", base_dir: Path | None = None) -> frozenset[str]:
-        """The verdict of decision ``s`` had the perceived pose been ``xy`` (for checks)."""
+    def verdicts_at(self, ep: Any, s: Any, poses: Any, where: str = "",
+                    base_dir: Path | None = None) -> list[frozenset[str]]:
+        """The verdict of decision ``s`` had the perceived pose been each of ``poses`` ``(N, 2)``
+        (read off ``World.atoms_at`` pose by pose: the check of the arrangement)."""
         world = self.worlds.world(ep, where, base_dir)
         perceived = perceived_of(ep)
         sc = ep.meta.get("scenario") if isinstance(ep.meta, dict) else None
         body = sc.get("body", "center") if isinstance(sc, dict) else "center"
-        atoms = world.atoms_at(np.asarray(xy, dtype=float), body, predicates=perceived, facts=list(s.facts))[0]
         k = self.laws.key_at(ep, s.t, where, base_dir)
-        return self._signature(k, ground_truth_facts(s, world, perceived, atoms=atoms))
+        other = ground_truth_facts(s, world, perceived, atoms=())
+        atoms = world.atoms_at(np.asarray(poses, dtype=float).reshape(-1, 2), body, predicates=perceived,
+                               facts=list(s.facts))
+        memo: dict[tuple[str, ...], frozenset[str]] = {}
+        out = []
+        for a in atoms:
+            t = tuple(a)
+            if t not in memo:
+                memo[t] = self._signature(k, (*other, *t))
+            out.append(memo[t])
+        return out
+
+    def acted(self, ep: Any, s: Any, where: str = "", base_dir: Path | None = None) -> frozenset[str]:
+        """The verdict decision ``s`` acted on (its logged facts)."""
+        return self._signature(self.laws.key_at(ep, s.t, where, base_dir), s.facts)
 
 
 def margins(paths: Sequence[str | Path], ids: Iterable[str] | None = None, step: int | None = None,

@@ -8,6 +8,7 @@ from pathlib import Path
 
 import typer
 
+from ddlc.cli.analysis_cmd import EPISODES, LAWSET, SKIP_BAD, WORLD
 from ddlc.cli.app import app
 from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, write_csv
 from ddlc.cli.reason_cmd import (
@@ -102,7 +103,8 @@ def abduce(
 ) -> None:
     """The minimal sets of changes to the input facts under which GOAL holds (or, with
     --negate, stops holding), smallest first, each with the proof (or why-not) of the goal."""
-    from ddlc.reason.abduce import SEARCH_BOUND, abduce as run_abduce
+    from ddlc.reason.abduce import SEARCH_BOUND
+    from ddlc.reason.abduce import abduce as run_abduce
 
     out = pick(fmt, as_json)
     base = _facts(fact, facts, lawset)
@@ -134,3 +136,52 @@ def abduce(
         con.print(f"\n{i}. {'; '.join(map(str, s.edits)) or '(no change: it already does)'}", soft_wrap=True)
         for line in s.explanation(a.goal).text().splitlines():
             con.print("   " + line, soft_wrap=True, markup=False)
+
+
+def _m(x: float | None) -> str:
+    if x is None:
+        return "—"
+    return "inf" if x == float("inf") else f"{x:.4f}"
+
+
+@app.command()
+def margins(
+    episodes: list[Path] = EPISODES,
+    id_: list[str] = typer.Option([], "--id", help="Only this episode (repeatable)."),
+    step: int | None = typer.Option(None, "--step", help="Only the decision at this step t."),
+    lawset: Path | None = LAWSET,
+    world: str | None = WORLD,
+    skip_bad: bool = SKIP_BAD,
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
+) -> None:
+    """Per logged decision: the smallest displacement of the perceived pose (m, L-inf and
+    Euclidean) under which the legal verdict the planner acted on would change, what would
+    change there, and the perception error it was made under (|perceived - true|)."""
+    from ddlc.analysis.margins import MarginBook
+    from ddlc.analysis.margins import margins as run_margins
+    from ddlc.analysis.replay import LawBook, WorldBook
+
+    out = pick(fmt, as_json)
+    book = MarginBook(LawBook(lawset), WorldBook(world))
+    ms = list(run_margins(episodes, ids=id_ or None, step=step, book=book, skip_bad=skip_bad))
+    if (id_ or step is not None) and not ms:
+        raise DdlcError("no logged decision matches --id/--step")
+    if out is Format.json:
+        print_json({"decisions": [m.to_json() for m in ms]}, "ddlc.margins/1")
+        return
+    rows = (["episode", "t", "perceived", "L-inf", "L2", "change at the nearest flip (L2)", "error L2"],
+            [[m.episode, str(m.t), f"{m.perceived[0]:.3f},{m.perceived[1]:.3f}", _m(m.linf), _m(m.l2),
+              " ".join(m.change_l2) or "—", _m(m.error_l2)] for m in ms])
+    if out is Format.csv:
+        rows = (["episode", "agent", "t", "x", "y", "linf", "l2", "change_linf", "change_l2", "error_linf",
+                 "error_l2", "within_error"],
+                [[m.episode, m.agent, str(m.t), repr(m.perceived[0]), repr(m.perceived[1]), repr(m.linf),
+                  repr(m.l2), " ".join(m.change_linf), " ".join(m.change_l2),
+                  "" if m.error_linf is None else repr(m.error_linf),
+                  "" if m.error_l2 is None else repr(m.error_l2), str(m.within_error).lower()] for m in ms])
+        write_csv([("margins", rows)])
+        return
+    within = sum(m.within_error for m in ms)
+    print_table(rows, title=f"legal robustness margins (m): {len(ms)} decisions, {within} with a"
+                f" perception error at least the margin ({book.calls} reasoner calls)")
