@@ -141,7 +141,12 @@ def abduce(
 def _m(x: float | None) -> str:
     if x is None:
         return "—"
-    return "inf" if x == float("inf") else f"{x:.4f}"
+    return "inf" if x == float("inf") else f"{x:.3f}"
+
+
+def _shown(change: tuple[str, ...]) -> list[str]:
+    """A change without the ``[P]q`` that only echoes an ``[O]q`` gained or lost with it."""
+    return [c for c in change if not (c[1:4] == "[P]" and f"{c[0]}[O]{c[4:]}" in change)]
 
 
 @app.command()
@@ -170,9 +175,9 @@ def margins(
     if out is Format.json:
         print_json({"decisions": [m.to_json() for m in ms]}, "ddlc.margins/1")
         return
-    rows = (["episode", "t", "perceived", "L-inf", "L2", "change at the nearest flip (L2)", "error L2"],
-            [[m.episode, str(m.t), f"{m.perceived[0]:.3f},{m.perceived[1]:.3f}", _m(m.linf), _m(m.l2),
-              " ".join(m.change_l2) or "—", _m(m.error_l2)] for m in ms])
+    rows = (["episode", "t", "L-inf", "L2", "error", "at the nearest flip (L2)"],
+            [[m.episode, str(m.t), _m(m.linf), _m(m.l2), _m(m.error_l2), " ".join(_shown(m.change_l2)) or "—"]
+             for m in ms])
     if out is Format.csv:
         rows = (["episode", "agent", "t", "x", "y", "linf", "l2", "change_linf", "change_l2", "error_linf",
                  "error_l2", "within_error"],
