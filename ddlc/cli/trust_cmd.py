@@ -25,6 +25,7 @@ from ddlc.cli.reason_cmd import (
     make_reasoner,
 )
 from ddlc.errors import DdlcError
+from ddlc.reason.abduce import SEARCH_BOUND
 
 
 def _names(text: str | None, flag: str) -> list[str] | None:
@@ -92,6 +93,7 @@ def abduce(
         help="Predicates with one value (changing it is one change), comma-separated; default: those "
         "with arguments the facts give exactly one atom of (a sign's colour, the cube's cell); '' none."),
     max_size: int = typer.Option(3, "--max", help="The largest change set searched."),
+    bound: int = typer.Option(SEARCH_BOUND, "--bound", help="Refuse past this many candidate sets."),
     engine: str = _ENGINE,
     no_team_defeat: bool = _NO_TEAM,
     ambiguity: Ambiguity = _AMBIG,
@@ -103,14 +105,13 @@ def abduce(
 ) -> None:
     """The minimal sets of changes to the input facts under which GOAL holds (or, with
     --negate, stops holding), smallest first, each with the proof (or why-not) of the goal."""
-    from ddlc.reason.abduce import SEARCH_BOUND
     from ddlc.reason.abduce import abduce as run_abduce
 
     out = pick(fmt, as_json)
     base = _facts(fact, facts, lawset)
     r = make_reasoner(lawset, engine, not no_team_defeat, ambiguity, well_founded, amend)
     a = run_abduce(r, base, goal, negate=negate, over=_names(over, "--over"),
-                   one_of=_names(one_of, "--one-of"), max_size=max_size, bound=SEARCH_BOUND)
+                   one_of=_names(one_of, "--one-of"), max_size=max_size, bound=bound)
     if out is Format.json:
         print_json(a.to_json(), "ddlc.abduction/1")
         return
