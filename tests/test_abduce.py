@@ -19,7 +19,7 @@ from ddlc.errors import DdlcError
 from ddlc.lang.theory import GLit
 from ddlc.reason import Reasoner
 from ddlc.reason.abduce import abduce, count_candidates, parse_goal, space
-from ddlc.reason.conclusions import all_keys
+from ddlc.reason.conclusions import all_keys, key
 
 ROOT = Path(__file__).resolve().parent.parent
 PAPER = ROOT / "lawsets" / "paper.ddl"
@@ -111,14 +111,16 @@ def test_paper_all_inputs_two_changes(paper: Reasoner) -> None:
     assert got.calls < full / 10  # the pruning is what keeps it fast
 
 
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=100, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(theories(), st.data())
 def test_random_theories_against_brute_force(th, data) -> None:
     atoms = th.atoms()[:6]
     th = dataclasses.replace(th, inputs=tuple(atoms))
     r = Reasoner(th)
     base = sorted(data.draw(st.sets(st.sampled_from(atoms)), label="facts"))
-    keys = [k for k in all_keys(th)]
+    # a goal a rule concludes (so that bodies matter), now and then any key of the theory
+    heads = sorted({key(h, r.mode) for r in th.rules for h in r.head})
+    keys = heads if heads and data.draw(st.integers(0, 3), label="any") else all_keys(th)
     goal = data.draw(st.sampled_from(["+d", "-d"]), label="tag") + " " + data.draw(st.sampled_from(keys))
     negate = data.draw(st.booleans(), label="negate")
     got = abduce(r, base, goal, negate=negate, one_of=[], max_size=len(atoms))

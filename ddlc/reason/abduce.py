@@ -14,16 +14,19 @@ Every other atom is a boolean variable (``+visited(4)``, ``-cube``).  Given nega
 (``~x``) and facts outside ``over`` stay as they are.  A change set is *admissible* when the
 facts it gives contain no pair of a declared ``conflict``.
 
-The method: exact enumeration by size with two prunings, both sound.  (1) *Relevance*: a
-change whose old and new atoms occur in no rule that can fire (a rule with a plain body literal
-that no fact, input or live rule can give is dead, as ``R5b`` for ``occupies(0)``), in no
-factual head or compensation chain, no conflict and not in the goal changes no conclusion the
-goal can read, so no minimal set contains it.  (2) *Supersets*: sizes are enumerated in order,
-so a candidate that contains a solution already found is not minimal and is not reasoned on.
-Every other candidate costs one native call (tens of microseconds, see ``docs/whatif.md``);
-clingo's optimisation would ground and solve the whole encoding per model instead, which costs
-more than the few hundred calls the paper lawset needs.  Before searching, the number of
-candidates up to ``max_size`` is counted exactly; past ``bound`` the search is refused with
+The method: exact enumeration by size with two prunings, both sound.  (1) *Relevance*: only
+atoms in the goal's dependency cone can change it: from the goal's literal, every rule for it
+or an opponent (any mode: supporters, attackers, beaters), their bodies and the chain elements
+before it, transitively, skipping *dead* rules (a plain body literal no fact, input or live rule
+can give, as ``R5b`` for ``occupies(0)``); and the atoms of declared conflicts, which decide
+admissibility.  A change whose old and new atoms are outside both changes neither the goal nor
+admissibility, so no minimal set contains it (``goal_cell(0)`` does not matter to
+``[O]~in_cell(4)``).  (2) *Supersets*: sizes are enumerated in order, so a candidate that
+contains a solution already found is not minimal and is not reasoned on.  Every other candidate
+costs one native call (tens of microseconds, see ``docs/whatif.md``); clingo's optimisation would
+ground and solve the whole encoding per model instead, which costs more than the few dozen calls
+the paper lawset needs.  Before searching, the number of candidates up to ``max_size`` (after
+the relevance pruning) is counted exactly; past ``bound`` the search is refused with
 that count (narrow ``over`` or lower ``max_size``).
 """
 
@@ -250,8 +253,8 @@ def relevant_atoms(theory: Theory, possible_facts: Iterable[GLit], goal: Goal | 
             break
         dead |= more
     live = [r for i, r in enumerate(theory.rules) if i not in dead]
-    if goal is not None:
-        return _cone(theory, live, goal)
+    if goal is not None:  # conflict atoms too: a change to one can make a fact set admissible
+        return _cone(theory, live, goal) | {x.atom for pair in theory.conflicts for x in pair}
     rel: set[str] = set()
     for r in live:
         rel.update(b.lit.atom for b in r.body if b.modal is None)
