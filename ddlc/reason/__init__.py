@@ -102,7 +102,8 @@ class Reasoner:
         :class:`~ddlc.reason.whatif.WhatIf` with both conclusions and their ``diff``."""
         from ddlc.reason.whatif import whatif
 
-        return whatif(self, facts, add, remove, tags)
+        return whatif(self, [parse_fact(f) for f in facts], [parse_fact(f) for f in add],
+                      [parse_fact(f) for f in remove], tags)
 
 
 __all__ = ["ENGINES", "Conclusions", "Engine", "Reasoner", "Semantics", "Violation", "engine_class",

@@ -65,22 +65,12 @@ class Diff:
         return {"gained": [c.to_json() for c in self.gained], "lost": [c.to_json() for c in self.lost]}
 
 
-def _order(theory: Any) -> dict[str, int]:
-    from ddlc.reason.conclusions import all_keys
-
-    return {k: i for i, k in enumerate(all_keys(theory))}
-
-
-_ORDER_MEMO: dict[int, tuple[Any, dict[str, int]]] = {}
-
-
-def _key_order(theory: Any) -> dict[str, int]:
-    hit = _ORDER_MEMO.get(id(theory))
-    if hit is None or hit[0] is not theory:
-        if len(_ORDER_MEMO) > 64:
-            _ORDER_MEMO.clear()
-        hit = _ORDER_MEMO[id(theory)] = (theory, _order(theory))
-    return hit[1]
+def _rank(k: str) -> tuple[int, str, bool]:
+    """The place of a key in ``conclusions.all_keys`` order: plain, ``[O]``, ``[P]``; by atom;
+    the positive literal first."""
+    mode = 1 if k.startswith("[O]") else 2 if k.startswith("[P]") else 0
+    lit = k[3:] if mode else k
+    return (mode, lit.lstrip("~"), lit.startswith("~"))
 
 
 def diff(before: Any, after: Any, tags: Sequence[str] = POSITIVE_TAGS) -> Diff:
@@ -90,15 +80,14 @@ def diff(before: Any, after: Any, tags: Sequence[str] = POSITIVE_TAGS) -> Diff:
     if bad:
         raise DdlcError(f"unknown tags {sorted(bad)}: expected some of {', '.join(ALL_TAGS)}")
     want = frozenset(tags)
-    order = _key_order(after.theory)
     changed = _native_changed(before.proved, after.proved)
     if changed is not None:  # the native engine: compare slot codes, decode only what differs
         a = {k: ta for k, ta, _ in changed}
         b = {k: tb for k, _, tb in changed}
     else:
         a, b = _plain(before.proved), _plain(after.proved)
-    gained = _one_side(b, a, want, after.rules, order)
-    lost = _one_side(a, b, want, before.rules, order)
+    gained = _one_side(b, a, want, after.rules)
+    lost = _one_side(a, b, want, before.rules)
     return Diff(tuple(gained), tuple(lost))
 
 
@@ -132,16 +121,16 @@ _CODES: dict[int, tuple[Any, Any]] = {}
 
 def _native_changed(pa: Any, pb: Any) -> list[tuple[str, frozenset[str], frozenset[str]]] | None:
     """``(key, tags before, tags after)`` for each key whose tags differ between two results of
-    one native engine build, found by comparing per-key codes (vectorised); None for any other
-    pair of mappings."""
-    from ddlc.reason.native import LazyProved
-
-    if not (isinstance(pa, LazyProved) and isinstance(pb, LazyProved)):
+    one native engine build (``ddlc.reason.native.LazyProved``, known by its result ``_r``:
+    the build's key space and the final slot states), found by comparing per-key codes
+    (vectorised); None for any other pair of mappings."""
+    ra, rb = getattr(pa, "_r", None), getattr(pb, "_r", None)
+    if ra is None or rb is None or not hasattr(ra, "status") or ra.engine is not rb.engine:
         return None
-    if pa._r.engine is not pb._r.engine or pa._extra or pb._extra:  # noqa: SLF001
+    if getattr(pa, "_extra", True) or getattr(pb, "_extra", True):  # facts on unknown atoms
         return None
     ca, cb = _codes(pa), _codes(pb)
-    keys = pa._r.engine.keys()  # noqa: SLF001
+    keys = ra.engine.keys()
     idx = np.flatnonzero(ca != cb)
     return [(keys[i], _TAGS_OF[x], _TAGS_OF[y])
             for i, x, y in zip(idx.tolist(), ca[idx].tolist(), cb[idx].tolist(), strict=True)]
@@ -155,14 +144,14 @@ def _plain(m: Mapping[str, frozenset[str]]) -> Mapping[str, frozenset[str]]:
 
 
 def _one_side(x: Mapping[str, frozenset[str]], y: Mapping[str, frozenset[str]], want: frozenset[str],
-              rules: Mapping[tuple[str, str], str], order: dict[str, int]) -> list[Change]:
-    out: list[tuple[int, int, Change]] = []
+              rules: Mapping[tuple[str, str], str]) -> list[Change]:
+    out: list[tuple[tuple[int, str, bool], int, Change]] = []
     empty: frozenset[str] = frozenset()
     for k, tx in x.items() - y.items():  # a set operation in C: only the changed keys remain
         ty = y.get(k, empty)
         for t in (tx - ty) & want:
-            out.append((order.get(k, len(order)), ALL_TAGS.index(t), Change(t, k, rules.get((t, k)))))
-    out.sort(key=lambda e: (e[0], e[1], e[2].literal))
+            out.append((_rank(k), ALL_TAGS.index(t), Change(t, k, rules.get((t, k)))))
+    out.sort(key=lambda e: (e[0], e[1]))
     return [c for _, _, c in out]
 
 
@@ -205,16 +194,15 @@ class WhatIf:
         }
 
 
-def whatif(reasoner: Any, facts: Iterable[str | GLit], add: Iterable[str | GLit] = (),
-           remove: Iterable[str | GLit] = (), tags: Sequence[str] = POSITIVE_TAGS) -> WhatIf:
-    """Reason on ``facts`` and on ``facts`` with ``add``/``remove`` applied; the change.
+def whatif(reasoner: Any, facts: Iterable[GLit], add: Iterable[GLit] = (), remove: Iterable[GLit] = (),
+           tags: Sequence[str] = POSITIVE_TAGS) -> WhatIf:
+    """Reason on ``facts`` and on ``facts`` with ``add``/``remove`` applied; the change
+    (``Reasoner.whatif`` parses text facts first).
 
     The base conclusions of the last base fact set are kept on ``reasoner`` (dropped when the
     reasoner is amended), so that a series of what-ifs on one situation reasons the base once."""
-    from ddlc.reason import parse_fact
-
-    base = tuple(dict.fromkeys(parse_fact(f) for f in facts))
-    new = tuple(apply_changes(base, [parse_fact(f) for f in add], [parse_fact(f) for f in remove]))
+    base = tuple(dict.fromkeys(facts))
+    new = tuple(apply_changes(base, add, remove))
     memo = reasoner.__dict__.get("_whatif_base")
     if memo is not None and memo[0] == base and memo[1] is reasoner.theory:
         before = memo[2]
