@@ -92,7 +92,7 @@ def test_margin_within_error_on_a_false_positive(logs: dict[str, Path]) -> None:
     from ddlc.analysis.replay import perceived_of
 
     book = MarginBook()
-    total = within = 0
+    total = within = flipped = 0
     for loc in read_episodes([logs["paper"], logs["grid4x5"]], located=True):
         ep = loc.episode
         w = book.worlds.world(ep, loc.where)
@@ -104,8 +104,15 @@ def test_margin_within_error_on_a_false_positive(logs: dict[str, Path]) -> None:
         total += fp
         within += wi
         for s, m in zip(ep.steps, ms, strict=True):
-            if s.perceived_xy is not None and book.acted(ep, s) != book.verdicts_at(ep, s, [s.xy_before])[0]:
+            if s.perceived_xy is None:
+                assert m.truth_flips is None
+                continue
+            did = book.acted(ep, s) != book.verdicts_at(ep, s, [s.xy_before])[0]
+            assert m.truth_flips is did
+            if did:  # the gap did flip the law, so it reached the margin in both norms
                 assert m.within_error and m.error_linf >= m.linf - 1e-12, (ep.id, s.t)
+                flipped += 1
+    assert flipped >= 1
     assert within == total
 
 

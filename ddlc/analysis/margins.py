@@ -40,7 +40,8 @@ NUDGE = 1e-9
 class Margin:
     """The margins of one decision.  ``linf``/``l2`` are ``inf`` when no perceived pose changes
     the verdict; ``change_*`` lists the conclusions gained (``+``) and lost (``-``) at the nearest
-    flip; ``error_*`` is the distance of the perceived pose from the true one (None: not logged)."""
+    flip; ``error_*`` is the distance of the perceived pose from the true one (None: not logged);
+    ``truth_flips``: the true pose has another verdict (the gap did flip the law)."""
 
     episode: str
     agent: str
@@ -54,6 +55,7 @@ class Margin:
     witness_l2: tuple[float, float] | None
     error_linf: float | None
     error_l2: float | None
+    truth_flips: bool | None = None
 
     @property
     def within_error(self) -> bool:
@@ -70,7 +72,7 @@ class Margin:
                 "witness_linf": None if self.witness_linf is None else list(self.witness_linf),
                 "witness_l2": None if self.witness_l2 is None else list(self.witness_l2),
                 "error_linf": self.error_linf, "error_l2": self.error_l2,
-                "within_error": self.within_error}
+                "within_error": self.within_error, "truth_flips": self.truth_flips}
 
 
 @dataclass(frozen=True)
@@ -255,8 +257,13 @@ class MarginBook:
         err = np.abs(p - true)
         e_inf, e_2 = (float(err.max()), float(np.hypot(*err))) if s.perceived_xy is not None else (None, None)
         pxy = (float(p[0]), float(p[1]))
+        truth = None
+        if s.perceived_xy is not None:
+            t_atoms = world.atoms_at(true, body, predicates=perceived, facts=list(s.facts))[0]
+            truth = self._signature(k, (*other, *t_atoms)) != acted
         if not flips.any():
-            return Margin(ep.id, ep.agent, s.t, pxy, math.inf, math.inf, (), (), None, None, e_inf, e_2)
+            return Margin(ep.id, ep.agent, s.t, pxy, math.inf, math.inf, (), (), None, None, e_inf, e_2,
+                          truth)
         lo, hi, rep = arr.lo[flips], arr.hi[flips], arr.rep[flips]
         sets = arr.face_set[flips]
         dinf, d2, q = _distances(p, lo, hi)
@@ -265,7 +272,8 @@ class MarginBook:
         w_2 = _nudge(q[j], rep[j])
         return Margin(ep.id, ep.agent, s.t, pxy, float(dinf[i]), float(d2[j]),
                       _change(acted, sigs[sets[i]]), _change(acted, sigs[sets[j]]),
-                      (float(w_inf[0]), float(w_inf[1])), (float(w_2[0]), float(w_2[1])), e_inf, e_2)
+                      (float(w_inf[0]), float(w_inf[1])), (float(w_2[0]), float(w_2[1])), e_inf, e_2,
+                      truth)
 
     def verdicts_at(self, ep: Any, s: Any, poses: Any, where: str = "",
                     base_dir: Path | None = None) -> list[frozenset[str]]:

@@ -131,7 +131,7 @@ def abduce(
     if not a.solutions:
         return
     if not proofs:
-        print_table(rows, con=con)
+        print_table(([h for h in rows[0] if h != "facts"], [r[:3] + r[4:] for r in rows[1]]), con=con)
         return
     for i, s in enumerate(a.solutions, 1):
         con.print(f"\n{i}. {'; '.join(map(str, s.edits)) or '(no change: it already does)'}", soft_wrap=True)
@@ -176,18 +176,21 @@ def margins(
     if out is Format.json:
         print_json({"decisions": [m.to_json() for m in ms]}, "ddlc.margins/1")
         return
-    rows = (["episode", "t", "L-inf", "L2", "error", "at the nearest flip (L2)"],
-            [[m.episode, str(m.t), _m(m.linf), _m(m.l2), _m(m.error_l2), " ".join(_shown(m.change_l2)) or "—"]
+    rows = (["episode", "t", "L-inf", "L2", "error", "truth", "at the nearest flip (L2)"],
+            [[m.episode, str(m.t), _m(m.linf), _m(m.l2), _m(m.error_l2),
+              {None: "—", True: "flips", False: "same"}[m.truth_flips], " ".join(_shown(m.change_l2)) or "—"]
              for m in ms])
     if out is Format.csv:
         rows = (["episode", "agent", "t", "x", "y", "linf", "l2", "change_linf", "change_l2", "error_linf",
-                 "error_l2", "within_error"],
+                 "error_l2", "within_error", "truth_flips"],
                 [[m.episode, m.agent, str(m.t), repr(m.perceived[0]), repr(m.perceived[1]), repr(m.linf),
                   repr(m.l2), " ".join(m.change_linf), " ".join(m.change_l2),
                   "" if m.error_linf is None else repr(m.error_linf),
-                  "" if m.error_l2 is None else repr(m.error_l2), str(m.within_error).lower()] for m in ms])
+                  "" if m.error_l2 is None else repr(m.error_l2), str(m.within_error).lower(),
+                  "" if m.truth_flips is None else str(m.truth_flips).lower()] for m in ms])
         write_csv([("margins", rows)])
         return
     within = sum(m.within_error for m in ms)
-    print_table(rows, title=f"legal robustness margins (m): {len(ms)} decisions, {within} with a"
-                f" perception error at least the margin ({book.calls} reasoner calls)")
+    did = sum(bool(m.truth_flips) for m in ms)
+    print_table(rows, title=f"legal robustness margins (m): {len(ms)} decisions; the perception error"
+                f" reached the margin at {within}, the true pose has another verdict at {did}")
