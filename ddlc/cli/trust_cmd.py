@@ -176,9 +176,8 @@ def margins(
     if out is Format.json:
         print_json({"decisions": [m.to_json() for m in ms]}, "ddlc.margins/1")
         return
-    rows = (["episode", "t", "L-inf", "L2", "error", "truth", "at the nearest flip (L2)"],
-            [[m.episode, str(m.t), _m(m.linf), _m(m.l2), _m(m.error_l2),
-              {None: "—", True: "flips", False: "same"}[m.truth_flips], " ".join(_shown(m.change_l2)) or "—"]
+    rows = (["episode", "t", "L-inf", "L2", "error", "nearest flip"],  # 80 columns: truth in csv/json
+            [[m.episode, str(m.t), _m(m.linf), _m(m.l2), _m(m.error_l2), " ".join(_shown(m.change_l2)) or "—"]
              for m in ms])
     if out is Format.csv:
         rows = (["episode", "agent", "t", "x", "y", "linf", "l2", "change_linf", "change_l2", "error_linf",
