@@ -10,7 +10,7 @@ import typer
 
 from ddlc.cli.analysis_cmd import EPISODES, LAWSET, SKIP_BAD, WORLD
 from ddlc.cli.app import app
-from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, write_csv
+from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, warn, write_csv
 from ddlc.cli.reason_cmd import (
     _AMBIG,
     _AMEND,
@@ -35,6 +35,13 @@ def _names(text: str | None, flag: str) -> list[str] | None:
     if not names and text.strip():
         raise DdlcError(f"{flag} {text!r}: expected predicate names separated by commas")
     return names
+
+
+def _warn_unknown(reasoner: object, facts: list) -> None:
+    known = set(reasoner.theory.atoms())  # type: ignore[attr-defined]
+    for f in dict.fromkeys(facts):
+        if f.atom not in known:
+            warn(f"fact {f} is not mentioned by the lawset")
 
 
 @app.command()
@@ -64,6 +71,7 @@ def whatif(
     if not plus and not minus:
         raise DdlcError("nothing to change: give --add FACT or --remove FACT")
     r = make_reasoner(lawset, engine, not no_team_defeat, ambiguity, well_founded, amend)
+    _warn_unknown(r, [*base, *plus, *minus])
     w = r.whatif(base, add=plus, remove=minus, tags=ALL_TAGS if every else POSITIVE_TAGS)
     if out is Format.json:
         print_json(w.to_json(), "ddlc.whatif/1")
@@ -110,6 +118,7 @@ def abduce(
     out = pick(fmt, as_json)
     base = _facts(fact, facts, lawset)
     r = make_reasoner(lawset, engine, not no_team_defeat, ambiguity, well_founded, amend)
+    _warn_unknown(r, base)
     a = run_abduce(r, base, goal, negate=negate, over=_names(over, "--over"),
                    one_of=_names(one_of, "--one-of"), max_size=max_size, bound=bound)
     if out is Format.json:
