@@ -161,11 +161,6 @@ def _change(before: frozenset[str], after: frozenset[str]) -> tuple[str, ...]:
     return tuple([f"+{k}" for k in sorted(after - before)] + [f"-{k}" for k in sorted(before - after)])
 
 
-def modal_verdict(verdict: Any) -> frozenset[str]:
-    """The verdict a planner acts on: the ``+d`` modal conclusions of a replay ``Verdict``."""
-    return frozenset(k for k in verdict.in_force if k.startswith("["))
-
-
 class MarginBook:
     """Margins of logged decisions, with the lawsets, worlds, arrangements and verdicts cached."""
 
@@ -179,15 +174,17 @@ class MarginBook:
         self.calls = 0  # reasoner calls made
 
     def _arrangement(self, world: Any, body: str, perceived: tuple[str, ...],
-                     facts: Sequence[str]) -> Arrangement:
+                     facts: Sequence[str]) -> tuple[tuple[Any, ...], Arrangement]:
+        """The arrangement and its memo key (the facts count only for ``where`` bindings)."""
         where_preds = any(b.where for b in world.bindings if b.predicate in perceived)
-        k = (id(world), world.sha256, body, perceived, tuple(sorted(facts)) if where_preds else ())
+        k = (world.path, world.sha256, world.name, body, perceived,
+             tuple(sorted(facts)) if where_preds else ())
         arr = self._arr.get(k)
         if arr is None:
             if len(self._arr) > 4096:
                 self._arr.clear()
             arr = self._arr[k] = arrangement(world, body, perceived, facts)
-        return arr
+        return k, arr
 
     def episode(self, ep: Any, where: str = "", base_dir: Path | None = None,
                 steps: Sequence[Any] | None = None) -> list[Margin]:
@@ -196,10 +193,13 @@ class MarginBook:
         perceived = perceived_of(ep)
         sc = ep.meta.get("scenario") if isinstance(ep.meta, dict) else None
         body = sc.get("body", "center") if isinstance(sc, dict) else "center"
-        out = []
-        for s in ep.steps if steps is None else steps:
-            out.append(self._decision(ep, s, world, perceived, body, where, base_dir))
-        return out
+        steps = list(ep.steps if steps is None else steps)
+        true_atoms: list[Any] = [None] * len(steps)
+        if steps and not any(b.where for b in world.bindings if b.predicate in perceived):
+            xy = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
+            true_atoms = world.atoms_at(xy, body, predicates=perceived)  # one batch per episode
+        return [self._decision(ep, s, world, perceived, body, where, base_dir, ta)
+                for s, ta in zip(steps, true_atoms, strict=True)]
 
     def _relevant(self, k: Any) -> tuple[frozenset[str], frozenset[str]]:
         """The atoms whose facts can change a conclusion, and the lawset's input atoms (a fact
@@ -210,8 +210,8 @@ class MarginBook:
             from ddlc.reason.abduce import relevant_atoms
 
             th = self.laws.reasoner(k).theory
-            hit = self._rel[k] = (frozenset(relevant_atoms(th, [GLit(a) for a in th.inputs])),
-                                  frozenset(th.inputs))
+            either = [GLit(a, neg) for a in th.inputs for neg in (False, True)]
+            hit = self._rel[k] = (frozenset(relevant_atoms(th, either)), frozenset(th.inputs))
         return hit
 
     def _key(self, k: Any, facts: Iterable[str]) -> tuple[Any, ...]:
@@ -237,13 +237,13 @@ class MarginBook:
         return sig
 
     def _decision(self, ep: Any, s: Any, world: Any, perceived: tuple[str, ...], body: str,
-                  where: str, base_dir: Path | None) -> Margin:
+                  where: str, base_dir: Path | None, true_atoms: Any = None) -> Margin:
         k = self.laws.key_at(ep, s.t, where, base_dir)
         try:
             acted = self._signature(k, s.facts)
-            arr = self._arrangement(world, body, perceived, s.facts)
+            ak, arr = self._arrangement(world, body, perceived, s.facts)
             other = ground_truth_facts(s, world, perceived, atoms=())
-            sk = (k, self._key(k, other), id(arr))
+            sk = (k, self._key(k, other), ak)
             sigs = self._sigs.get(sk)
             if sigs is None:
                 if len(self._sigs) > 200_000:
@@ -259,8 +259,9 @@ class MarginBook:
         pxy = (float(p[0]), float(p[1]))
         truth = None
         if s.perceived_xy is not None:
-            t_atoms = world.atoms_at(true, body, predicates=perceived, facts=list(s.facts))[0]
-            truth = self._signature(k, (*other, *t_atoms)) != acted
+            if true_atoms is None:
+                true_atoms = world.atoms_at(true, body, predicates=perceived, facts=list(s.facts))[0]
+            truth = self._signature(k, (*other, *true_atoms)) != acted
         if not flips.any():
             return Margin(ep.id, ep.agent, s.t, pxy, math.inf, math.inf, (), (), None, None, e_inf, e_2,
                           truth)
@@ -334,4 +335,4 @@ def false_positives(ep: Any, margins_: Sequence[Margin], grounded: Sequence[Any]
 
 
 __all__ = ["NUDGE", "SCHEMA", "Arrangement", "Margin", "MarginBook", "arrangement", "false_positives",
-           "margins", "modal_verdict"]
+           "margins"]
