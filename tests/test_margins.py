@@ -51,21 +51,19 @@ def _ring(p: np.ndarray, radius: float, norm: str, n: int = 256) -> np.ndarray:
     return p + radius * d
 
 
-@pytest.mark.parametrize("world", ["paper", "grid4x5"])
-def test_margin_matches_dense_sampling(logs: dict[str, Path], world: str) -> None:
-    book = MarginBook()
+def _check(book: MarginBook, episodes: list, where: str = "") -> tuple[int, int]:
+    """Each decision's margins against dense rings of displaced perceived poses, both norms."""
     checked = finite = 0
     radii = np.linspace(0.0005, 0.25, 100)
-    for loc in read_episodes([logs[world]], located=True):
-        ep = loc.episode
-        for s, m in zip(ep.steps, book.episode(ep, loc.where), strict=True):
-            acted = book.acted(ep, s, loc.where)
+    for ep in episodes:
+        for s, m in zip(ep.steps, book.episode(ep, where), strict=True):
+            acted = book.acted(ep, s, where)
             p = np.asarray(m.perceived)
             for norm, margin in (("linf", m.linf), ("l2", m.l2)):
                 # dense rings: the first sampled flip is never nearer than the margin
                 poses = np.concatenate([_ring(p, r, norm, 64) for r in radii])
                 dist = np.repeat(radii, 64)
-                flip = np.array([v != acted for v in book.verdicts_at(ep, s, poses, loc.where)])
+                flip = np.array([v != acted for v in book.verdicts_at(ep, s, poses, where)])
                 if flip.any():
                     assert dist[flip].min() >= margin - 1e-9, (ep.id, s.t, norm)
                 if math.isinf(margin):
@@ -73,16 +71,43 @@ def test_margin_matches_dense_sampling(logs: dict[str, Path], world: str) -> Non
                     continue
                 # slightly less than the margin never flips, in any direction
                 inner = _ring(p, margin * (1 - 1e-6), norm, 360)
-                assert all(v == acted for v in book.verdicts_at(ep, s, inner, loc.where)), (ep.id, s.t)
+                assert all(v == acted for v in book.verdicts_at(ep, s, inner, where)), (ep.id, s.t)
                 # and the witness, a hair past the margin, does
                 w = np.asarray(m.witness_linf if norm == "linf" else m.witness_l2)
                 d = np.abs(w - p).max() if norm == "linf" else float(np.hypot(*(w - p)))
                 assert margin - 1e-12 <= d <= margin + 2 * NUDGE
-                assert book.verdicts_at(ep, s, w[None], loc.where)[0] != acted, (ep.id, s.t, norm)
+                assert book.verdicts_at(ep, s, w[None], where)[0] != acted, (ep.id, s.t, norm)
                 finite += 1
             assert m.linf <= m.l2 + 1e-12  # the L-inf ball lies inside the Euclidean one
             checked += 1
+    return checked, finite
+
+
+@pytest.mark.parametrize("world", ["paper", "grid4x5"])
+def test_margin_matches_dense_sampling(logs: dict[str, Path], world: str) -> None:
+    checked, finite = _check(MarginBook(), list(read_episodes([logs[world]])))
     assert checked >= 10 and finite >= 4, (checked, finite)
+
+
+def test_margin_under_a_footprint_perception_body(logs: dict[str, Path]) -> None:
+    """The same decisions re-perceived with the footprint body (a cube meets several cells at
+    once): the arrangement is offset by the half size, and it still matches the sampling."""
+    import dataclasses
+
+    from ddlc.analysis.replay import ground_truth_facts
+
+    w = load_world("paper")
+    eps = []
+    for ep in list(read_episodes([logs["paper"]]))[:2]:
+        meta = {**ep.meta, "scenario": {**ep.meta["scenario"], "body": "footprint"}}
+        steps = []
+        for s in ep.steps:
+            xy = s.perceived_xy if s.perceived_xy is not None else s.xy_before
+            atoms = w.atoms_at(np.asarray(xy), "footprint", predicates=("in_cell",))[0]
+            steps.append(dataclasses.replace(s, facts=ground_truth_facts(s, w, ("in_cell",), atoms)))
+        eps.append(dataclasses.replace(ep, meta=meta, steps=tuple(steps)))
+    checked, finite = _check(MarginBook(), eps)
+    assert checked >= 4 and finite >= 2, (checked, finite)
 
 
 def test_margin_within_error_on_a_false_positive(logs: dict[str, Path]) -> None:
