@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "test_cmd",  # test
     "convert_cmd",  # convert
     "reason_cmd",  # reason, explain
+    "trust_cmd",  # whatif, abduce, margins
     "compile_cmd",  # compile, interpretations
     "analysis_cmd",  # rescore, audit, report
     "sim_cmd",  # sim collect
