@@ -138,7 +138,7 @@ class PusherEnv(gymnasium.Env):
         self.max_steps = max_steps
         self.camera = camera
         self.trace_every = max(1, int(trace_every))
-        self.model = build_model(self.world, self.config, self.image_size)
+        self.model = self._build_model()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._sign_gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "sign")
@@ -336,6 +336,10 @@ class PusherEnv(gymnasium.Env):
         return StrokeResult(cube_xy=xy, blocked=blocked, traces=out_traces, states=out_states)
 
     # -- internals ----------------------------------------------------------------------------
+    def _build_model(self) -> Any:
+        """The scene's ``MjModel`` (an embodiment other than the paddle overrides this)."""
+        return build_model(self.world, self.config, self.image_size)
+
     def _reset_physics(self, xy: np.ndarray) -> None:
         d = self.data
         mujoco.mj_resetData(self.model, d)
