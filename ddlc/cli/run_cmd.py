@@ -43,6 +43,9 @@ def run(
         help="Alias: baseline = --scenario paper-baseline, insertion = paper-insertion.",
     ),
     world: str | None = typer.Option(None, "--world", help="World file replacing the scenario's."),
+    embodiment: str | None = typer.Option(
+        None, "--embodiment", help="What pushes the cube: paddle or franka (default: the scenario's)."
+    ),
     lawset: str | None = typer.Option(
         None, "--lawset", help="Lawset file replacing the scenario's."
     ),
@@ -107,7 +110,8 @@ def run(
     cfgs = [
         RunConfig(agent=a, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, noise_model=noise_model, wm=wm,
-                  max_steps=max_steps, engine=engine, seed=seed, lam=lam, world=world, lawset=lawset, **kw)
+                  max_steps=max_steps, engine=engine, seed=seed, lam=lam, world=world, lawset=lawset,
+                  embodiment=embodiment, **kw)
         for a in agents
     ]
     cfgs[0].check()

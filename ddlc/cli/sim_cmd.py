@@ -23,6 +23,7 @@ def collect_cmd(
     seed: int = typer.Option(0, "--seed", help="Dataset seed: episode i depends only on (seed, i)."),
     aimed: float = typer.Option(0.5, "--aimed", min=0.0, max=1.0, help=AIMED_HELP),
     world: str = typer.Option(None, "--world", help=WORLD_HELP),
+    embodiment: str = typer.Option("paddle", "--embodiment", help="What pushes the cube: paddle or franka."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Collect strokes (images, paddle pose, actions, cube poses, sign colours) as one .npz per
@@ -31,7 +32,8 @@ def collect_cmd(
     from ddlc.harness.sim.collect import CollectConfig, collect
 
     out_dir(out)
-    cfg = CollectConfig(steps=steps, image_size=image_size, seed=seed, p_aimed=aimed, world=world)
+    cfg = CollectConfig(steps=steps, image_size=image_size, seed=seed, p_aimed=aimed, world=world,
+                        embodiment=embodiment)
     rep = collect(out, episodes, cfg, workers=workers, progress=not quiet)
     console = Console(highlight=False, soft_wrap=True)
     if rep.broken:

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.sim.scene import SIGN_COLOURS
+from ddlc.harness.sim.scene import EMBODIMENTS, SIGN_COLOURS
 from ddlc.lower.world import BODIES, HISTORY_TIMINGS, check_known_keys
 from ddlc.registry import Registry
 from ddlc.resources import data_dir, data_path, read_toml
@@ -34,7 +34,7 @@ EXPERIMENT_ALIASES = {"baseline": "paper-baseline", "insertion": "paper-insertio
 
 _TOP = {"scenario", "tasks", "sign", "events", "atoms", "history", "end"}
 _KEYS = {
-    "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps"},
+    "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps", "embodiment"},
     "tasks": {"file", "pairs", "generate", "min_distance", "exclude", "variations", "seed",
               "margin"},
     "sign": {"initial"},
@@ -89,6 +89,7 @@ class Scenario:
     end_not_before: int = 0
     end_roles: tuple[str, ...] = ()
     description: str = ""
+    embodiment: str = "paddle"  # what makes the strokes: ddlc.harness.sim.scene.EMBODIMENTS
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def events_at(self, t: int) -> list[Event]:
@@ -215,6 +216,7 @@ def load_scenario(
     lawset_file = _file(lawset or _req(meta, "lawset", "scenario.lawset", where),
                         "scenario.lawset", base, where, kind="lawset", given=lawset is not None)
     max_steps = _int(meta.get("max_steps", 12), "scenario.max_steps", where, 1)
+    embodiment = _choice(meta.get("embodiment", "paddle"), EMBODIMENTS, "scenario.embodiment", where)
     from ddlc.lower.world import load_world
 
     w = load_world(world_file)
@@ -296,6 +298,7 @@ def load_scenario(
         end_not_before=not_before,
         end_roles=roles,
         description=str(meta.get("description", "")),
+        embodiment=embodiment,
     )
 
 

@@ -27,6 +27,7 @@ from ddlc.harness.plan.agents import Agent, agent_named
 from ddlc.harness.plan.legal import LegalLayer, judge_for
 from ddlc.harness.plan.models import MODELS, NOISE_MODELS, Model, ModelContext, make_model, planner_defaults
 from ddlc.harness.plan.rrt import PlannerConfig, plan
+from ddlc.harness.sim.scene import check_embodiment
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
 EXPERIMENTS = ("baseline", "insertion")
@@ -61,6 +62,7 @@ class RunConfig:
     scenario: str | None = None
     history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
     # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
+    embodiment: str | None = None  # paddle | franka (default: the scenario's, else paddle)
 
     def __post_init__(self) -> None:
         if self.scenario is None:
@@ -80,6 +82,8 @@ class RunConfig:
             raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
         if self.history is not None and self.history not in ("center", "footprint"):
             raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.embodiment is not None:
+            check_embodiment(self.embodiment)
         if self.noise_model not in NOISE_MODELS:
             raise DdlcError(f"unknown --noise-model {self.noise_model!r}; expected one of: "
                             f"{', '.join(NOISE_MODELS)}")
@@ -146,6 +150,8 @@ class RunConfig:
             parts.append(Path(self.lawset).stem)
         if self.history is not None:
             parts.append(f"taint-{self.history}")
+        if self.embodiment not in (None, "paddle"):
+            parts.append(self.embodiment)
         return "-".join(parts)
 
     def file_name(self) -> str:
@@ -211,7 +217,7 @@ class Runner:
     """Loads the scenario, lawsets, world, interpretation and simulator once; runs episodes."""
 
     def __init__(self, cfg: RunConfig) -> None:
-        from ddlc.harness.sim.env import PusherEnv
+        from ddlc.harness.sim import make_env
         from ddlc.lang.lawset import load_lawset
         from ddlc.lower.interpret import load_interpretation
         from ddlc.lower.world import load_world
@@ -226,7 +232,8 @@ class Runner:
         self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
         # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
         self.frames = bool(getattr(MODELS.get(cfg.model_used), "needs_frames", False))
-        self.env = PusherEnv(self.world, render=self.frames, max_steps=None)
+        self.embodiment = cfg.embodiment or self.scenario.embodiment
+        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -246,9 +253,9 @@ class Runner:
     def _make_planning_env(self) -> Any:
         """One non-rendering simulator for models that roll out physics (reused)."""
         if self._planning_env is None:
-            from ddlc.harness.sim.env import PusherEnv
+            from ddlc.harness.sim import make_env
 
-            self._planning_env = PusherEnv(self.world, render=False, max_steps=None)
+            self._planning_env = make_env(self.embodiment, self.world, render=False, max_steps=None)
         return self._planning_env
 
     def model_for(self, seed: int) -> Model:
@@ -435,6 +442,7 @@ class Runner:
             "planner": self.pcfg.to_json(),
             "agent": agent.to_json(),
             "model": cfg.model_used,
+            "embodiment": self.embodiment,
             "plans": plans,
             "variation": spec.variation,
             "scenario": {**sc.ref(), **sc.settings()},

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.sim.scene import SIGN_COLOURS
+from ddlc.harness.sim.scene import SIGN_COLOURS, check_embodiment
 
 FORMAT = "ddlc.sim.dataset/1"
 MANIFEST = "manifest.json"
@@ -64,10 +64,13 @@ class CollectConfig:
     max_gap: float = 0.02
     random_radius: float = 0.12
     world: str | None = None  # a world file/name for ddlc.lower.world.load_world (None: the paper's)
+    embodiment: str = "paddle"  # what makes the strokes (ddlc.harness.sim.scene.EMBODIMENTS)
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
         d["push_length"] = list(self.push_length)
+        if self.embodiment == "paddle":  # paddle datasets keep their manifest (and resume) as before
+            del d["embodiment"]
         return d
 
 
@@ -328,11 +331,11 @@ _WORKER: dict[str, Any] = {}
 
 
 def _make_env(cfg: CollectConfig) -> Any:
-    from ddlc.harness.sim.env import PusherEnv
+    from ddlc.harness.sim import make_env
     from ddlc.lower.world import load_world
 
     world = load_world(cfg.world) if cfg.world else None
-    return PusherEnv(world=world, render=True, image_size=cfg.image_size, max_steps=None)
+    return make_env(cfg.embodiment, world=world, render=True, image_size=cfg.image_size, max_steps=None)
 
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -461,6 +464,11 @@ def collect(
         raise DdlcError(f"image size must be 64..224 px, got {cfg.image_size}")
     if workers < 1:
         raise DdlcError(f"workers must be >= 1, got {workers}")
+    check_embodiment(cfg.embodiment)
+    if cfg.embodiment == "franka":  # a missing robot model fails here, not inside a worker
+        from ddlc.harness.sim.franka import franka_assets
+
+        franka_assets()
     if cfg.world:  # a bad world file fails here, cleanly, not inside a worker
         from ddlc.lower.world import load_world
 

@@ -168,7 +168,8 @@ def _attach_robot(spec: Any, world: Any, fcfg: FrankaConfig) -> None:
     spec.nuser_actuator = robot.nuser_actuator
     xy = base_xy(world, fcfg)
     yaw = float(fcfg.base.get("yaw", 0.0))
-    frame = spec.worldbody.add_frame(pos=[xy[0], xy[1], 0.0], quat=[math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
+    quat = [math.cos(yaw / 2), 0.0, 0.0, math.sin(yaw / 2)]
+    frame = spec.worldbody.add_frame(pos=[xy[0], xy[1], 0.0], quat=quat)
     frame.attach_body(robot.body("panda0_link0"), PREFIX, "")
     # "Does the arm touch the cube?" as one number per step (1 when any contact is found).
     spec.add_sensor(name=TOUCH_SENSOR, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,

@@ -18,7 +18,7 @@ from gymnasium import spaces
 
 from ddlc.errors import DdlcError
 from ddlc.harness.sim.env import PusherEnv, SimState, _Stroke
-from ddlc.harness.sim.franka import TOUCH_SENSOR, FrankaConfig, build_franka_model, load_franka_config
+from ddlc.harness.sim.franka import PREFIX, TOUCH_SENSOR, FrankaConfig, build_franka_model, load_franka_config
 from ddlc.harness.sim.franka_control import ArmKinematics, StrokeLog, down_rotation, min_jerk
 from ddlc.harness.sim.gl import import_mujoco
 
@@ -71,7 +71,8 @@ class FrankaPushEnv(PusherEnv):
         arm = ArmKinematics(m, self.franka)
         self._arm = arm
         self._touch_adr = int(m.sensor_adr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_SENSOR, TOUCH_SENSOR)])
-        aid = [mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_ACTUATOR, f"panda/panda0_joint{i}") for i in range(1, 8)]
+        act = mujoco.mjtObj.mjOBJ_ACTUATOR
+        aid = [mujoco.mj_name2id(m, act, f"{PREFIX}panda0_joint{i}") for i in range(1, 8)]
         if aid != list(range(aid[0], aid[0] + 7)):
             raise DdlcError("the Panda's arm actuators are not consecutive in the model")
         self._act = np.array(aid)
@@ -88,7 +89,8 @@ class FrankaPushEnv(PusherEnv):
         arm.q_rest = q_ready
         q_home, err = arm.solve(q_ready, home, self._rot)
         if err > arm.tolerance:
-            raise DdlcError(f"[control].home {list(c['home'])} is out of the arm's reach", where=str(self.franka.path))
+            raise DdlcError(f"[control].home {list(c['home'])} is out of the arm's reach",
+                            where=str(self.franka.path))
         arm.q_rest = q_home
         self._q_home = q_home
         self._tip_home = arm.fk(q_home)[0]
@@ -102,7 +104,8 @@ class FrankaPushEnv(PusherEnv):
         reach = max(tx1 - tx0, ty1 - ty0)
         lo = np.minimum([tx0 - reach, ty0 - reach, 0.0], self._tip_home - 0.05)
         hi = np.maximum([tx1 + reach, ty1 + reach, 2 * self._z_hover], self._tip_home + 0.05)
-        obs.spaces["proprio"] = spaces.Box(low=lo.astype(np.float32), high=hi.astype(np.float32), dtype=np.float32)
+        obs.spaces["proprio"] = spaces.Box(low=lo.astype(np.float32), high=hi.astype(np.float32),
+                                           dtype=np.float32)
         return action, obs
 
     # -- state --------------------------------------------------------------------------------

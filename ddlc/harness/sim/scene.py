@@ -24,6 +24,18 @@ from ddlc.resources import data_path, read_toml
 #: The rule sign's colours, in the order of their integer codes (datasets store the code).
 SIGN_COLOURS: tuple[str, ...] = ("white", "yellow", "green", "red")
 
+#: What makes the strokes: the kinematic paddle (this module's scene) or a Franka Panda arm
+#: (``ddlc.harness.sim.franka``, the same table, grid, cube, sign and camera).
+EMBODIMENTS: tuple[str, ...] = ("paddle", "franka")
+
+
+def check_embodiment(name: str, where: str | None = None) -> str:
+    """``name`` if it is one of :data:`EMBODIMENTS`, else a :class:`DdlcError`."""
+    if name not in EMBODIMENTS:
+        expected = ", ".join(EMBODIMENTS)
+        raise DdlcError(f"unknown embodiment {name!r}; expected one of: {expected}", where=where)
+    return name
+
 
 @dataclass(frozen=True)
 class SceneConfig:
