@@ -156,9 +156,17 @@ def aimed_stroke(env: Any, rng: np.random.Generator, cfg: CollectConfig) -> np.n
         home = np.array([(x0 + x1) / 2, (y0 + y1) / 2]) - c
         theta = np.arctan2(home[1], home[0]) + rng.uniform(-np.pi / 3, np.pi / 3)
     u = np.array([np.cos(theta), np.sin(theta)])
+    gap = rng.uniform(0.0, cfg.max_gap)
+    return stroke_through(env, u, gap, rng.uniform(*cfg.push_length))
+
+
+def stroke_through(env: Any, u: np.ndarray, gap: float, length: float) -> np.ndarray:
+    """A stroke of ``length`` along the unit vector ``u`` through the cube centre, starting
+    ``gap`` beyond the point where the pusher (radius plus clearance, with a 50 % margin) would
+    meet the cube's bounding square."""
+    c = env.cube_xy
     back = env.half_size / np.abs(u).max() + 1.5 * (env.pusher_radius + env._clearance)
-    start = c - u * (back + rng.uniform(0.0, cfg.max_gap))
-    length = rng.uniform(*cfg.push_length)
+    start = c - u * (back + gap)
     return np.concatenate([start, u * length])
 
 
