@@ -159,7 +159,8 @@ def _attach_robot(spec: Any, world: Any, fcfg: FrankaConfig) -> None:
         raise DdlcError(f"[dynamics].damping needs {len(ARM_JOINTS)} values", where=str(fcfg.path))
     for name, b in zip(ARM_JOINTS, damping, strict=True):
         joint = robot.joint(name)
-        joint.damping = [b, 0.0, 0.0]  # linear damping (the other two are higher-order terms)
+        # MuJoCo 4 gives a joint polynomial damping (3 coefficients, the first linear); 3.x a scalar.
+        joint.damping = [b, 0.0, 0.0] if np.ndim(joint.damping) else b
         joint.armature = float(fcfg.dynamics["armature"])
     for geom in robot.geoms:
         if geom.contype or geom.conaffinity:
