@@ -44,9 +44,11 @@ TOUCH_SENSOR = "arm_cube_contact"
 
 @dataclass(frozen=True)
 class FrankaConfig:
-    """``sim/franka.toml``: the base, the free cube's contacts, joint dynamics, the push controller."""
+    """``sim/franka.toml``: the base, the arm's looks, the free cube's contacts, joint dynamics and
+    the push controller."""
 
     base: dict[str, Any]
+    look: dict[str, Any]
     cube: dict[str, Any]
     dynamics: dict[str, Any]
     control: dict[str, Any]
@@ -57,7 +59,7 @@ def load_franka_config(path: str | Path | None = None) -> FrankaConfig:
     """Read the Franka parameters (default: the shipped ``sim/franka.toml``)."""
     p = Path(path) if path is not None else data_path("sim", "franka.toml")
     raw = read_toml(p, "Franka parameters")
-    needed = ("base", "cube", "dynamics", "control")
+    needed = ("base", "look", "cube", "dynamics", "control")
     missing = [k for k in needed if k not in raw]
     if missing:
         raise DdlcError(f"missing table(s) {missing}; expected {list(needed)}", where=str(p))
@@ -99,6 +101,26 @@ def robot_spec() -> Any:
         mesh.file = str(root / "meshes" / rel)
     spec.meshdir = ""
     return spec
+
+
+def _robot_look(robot: Any, fcfg: FrankaConfig) -> None:
+    """Draw the arm with its collision meshes (``[look].robot_meshes = "collision"``, fast in
+    software GL) or its visual ones (``"visual"``)."""
+    kind = fcfg.look.get("robot_meshes", "collision")
+    if kind not in ("collision", "visual"):
+        raise DdlcError(f"[look].robot_meshes: expected collision or visual, got {kind!r}",
+                        where=str(fcfg.path))
+    rgba = [float(v) for v in fcfg.look["robot_rgba"]]
+    names = {m.name for m in robot.meshes}
+    for geom in robot.geoms:
+        if geom.meshname.endswith("_viz"):
+            if kind == "collision" and geom.meshname[:-4] + "_col" in names:
+                geom.meshname = geom.meshname[:-4] + "_col"
+            geom.rgba = rgba
+    if kind == "collision":
+        for mesh in list(robot.meshes):
+            if mesh.name.endswith("_viz") and mesh.name[:-4] + "_col" in names:
+                robot.delete(mesh)
 
 
 def _delete_paddle(spec: Any) -> None:
@@ -148,6 +170,7 @@ def base_xy(world: Any, fcfg: FrankaConfig) -> np.ndarray:
 def _attach_robot(spec: Any, world: Any, fcfg: FrankaConfig) -> None:
     mujoco = import_mujoco()
     robot = robot_spec()
+    _robot_look(robot, fcfg)
     link7 = robot.body(TIP_BODY)
     link7.add_site(name=TIP_SITE, pos=[0.0, 0.0, float(fcfg.control["tip_offset"])], size=[0.006, 0, 0],
                    rgba=[1, 0, 0, 0])

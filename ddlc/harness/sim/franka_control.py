@@ -120,7 +120,7 @@ class ArmKinematics:
         err = math.inf
         for _ in range(self.iterations):
             q_new, err = self.dls_step(q, pos, rot)
-            if err < 0.05 * self.tolerance:
+            if err < 0.25 * self.tolerance:
                 break
             q = q_new
         return q, err
