@@ -20,7 +20,7 @@ from ddlc.errors import DdlcError  # noqa: E402
 from ddlc.harness.sim import FRANKA_ENV_ID, make_env  # noqa: E402
 from ddlc.harness.sim.collect import CollectConfig, collect, load_dataset, stroke_through  # noqa: E402
 from ddlc.harness.sim.env import PusherEnv  # noqa: E402
-from ddlc.harness.sim.franka import franka_assets  # noqa: E402
+from ddlc.harness.sim.franka import build_franka_spec, franka_assets  # noqa: E402
 from ddlc.harness.sim.franka_env import FrankaPushEnv  # noqa: E402
 from ddlc.harness.sim.scene import build_mjcf  # noqa: E402
 from ddlc.harness.sim.tasks import all_tasks  # noqa: E402
@@ -67,7 +67,8 @@ def test_scene_is_the_package_panda_beside_the_table(env):
     assert names[0] == "cube_free" and sum("panda0_joint" in n for n in names) == 7
     assert m.nu == 9 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "paddle") < 0
     # The meshes are the package's files (nothing copied into the repository).
-    assert m.nmesh >= 18
+    files = [Path(mesh.file) for mesh in build_franka_spec().meshes]
+    assert len(files) == m.nmesh >= 10 and all(root in f.parents and f.is_file() for f in files)
     base = m.body_pos[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "panda/panda0_link0")]
     tx0 = env.layout.table[0]
     assert base[0] < tx0 and abs(base[1]) < 1e-9  # beside the table's left edge
