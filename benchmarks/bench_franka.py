@@ -47,6 +47,7 @@ def main() -> None:
         t.add_column(c, justify="left" if c in ("what", "target") else "right")
 
     sim_s: dict[str, list[float]] = {}
+    cpu_ms: dict[str, float] = {}
     outcomes: Counter[str] = Counter()
     for emb in ("franka", "paddle"):
         env = make_env(emb, render=False, max_steps=None)
@@ -64,8 +65,11 @@ def main() -> None:
             if emb == "franka":
                 outcomes[info.get("outcome", "ok")] += 1
 
-        row(t, f"{emb}: one stroke, no rendering (aimed)", timed(stroke, n if emb == "franka" else 10 * n),
+        reps = n if emb == "franka" else 10 * n
+        cpu0 = time.process_time()
+        row(t, f"{emb}: one stroke, no rendering (aimed)", timed(stroke, reps),
             "<= 50 ms" if emb == "franka" else "<= 10 ms")
+        cpu_ms[emb] = 1e3 * (time.process_time() - cpu0) / (reps + 1)
         sim_s[emb] = sims
         if emb == "franka":
             batch = np.asarray(strokes[:8])
@@ -106,7 +110,8 @@ def main() -> None:
                   f"{rep.strokes_per_s:.1f}", "", "", "strokes/s", f"{wall:.1f} s incl. start-up")
     console.print(t)
     for emb, s in sim_s.items():
-        console.print(f"{emb}: one stroke = {statistics.median(s):.2f} s simulated (median of {len(s)})")
+        console.print(f"{emb}: one stroke = {statistics.median(s):.2f} s simulated (median of {len(s)}), "
+                      f"{cpu_ms[emb]:.2f} ms of CPU time (mean; the wall time less waiting for a core)")
     console.print(f"franka stroke outcomes in the timing loop: {dict(outcomes)}")
     console.print(f"load average after: {loadavg()}")
 

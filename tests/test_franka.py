@@ -212,3 +212,17 @@ def test_collect_and_run_log_the_embodiment(tmp_path):
     )
     assert ep.meta["embodiment"] == "franka" and ep.meta["config"]["embodiment"] == "franka"
     assert ep.id.startswith("social-baseline-franka-")
+
+
+def test_fit_recovers_the_paddle_radius(tmp_path):
+    from ddlc.harness.sim.fit import fit_push_model, push_errors
+
+    collect(tmp_path / "p", 8, CollectConfig(steps=12, seed=5), progress=False)
+    ds = load_dataset(tmp_path / "p")
+    fit = fit_push_model(ds, half_size=0.045, clearance=0.002)
+    paddle = PusherEnv(render=False)
+    assert abs(fit.pusher_radius - paddle.pusher_radius) <= 0.002  # the paddle's true radius
+    assert fit.noise < 0.006 and fit.errors.shape == (96,)
+    tr = ds.transitions()
+    wider = push_errors(tr["cube_xy"], tr["action"], tr["next_cube_xy"], 0.045, 0.03, 0.002)
+    assert wider.mean() > 2 * fit.errors.mean()
