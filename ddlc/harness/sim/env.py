@@ -106,6 +106,7 @@ class PusherEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    embodiment = "paddle"  # ddlc.harness.sim.scene.EMBODIMENTS
 
     def __init__(
         self,
@@ -212,6 +213,7 @@ class PusherEnv(gymnasium.Env):
         s = self._stroke(action, keep_trace=True)
         self.steps += 1
         info = self._info(s.trace, blocked=s.blocked, touched=s.touched)
+        info.update(s.extra)  # what an embodiment adds (the Franka's outcome, tracking error)
         reward, terminated = 0.0, False
         if self.task is not None:
             reward = -float(np.linalg.norm(info["cube_xy"] - np.asarray(self.task.goal_xy)))

@@ -24,10 +24,9 @@ from ddlc.harness.sim.gl import import_mujoco
 
 mujoco = import_mujoco()
 
-#: Joint posture the home IK starts from (the Panda's "ready" pose in this model's joint offsets).
 #: Cartesian moves solve IK every KNOT-th physics step and interpolate the joints in between.
 KNOT = 5
-
+#: Joint posture the home IK starts from (the Panda's "ready" pose in this model's joint offsets).
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 0.0, 0.0])
 
 
@@ -51,7 +50,7 @@ class FrankaPushEnv(PusherEnv):
         self._decel = float(c["decel_distance"])
         self._settle_max = int(math.ceil(float(c["settle_max"]) / self.model.opt.timestep))
         self._settle_speed = float(c["settle_speed"])
-        self._profiles = {}
+        self._profiles: dict[float, np.ndarray] = {}
         self.action_space, self.observation_space = self._spaces()
 
     # -- the model ----------------------------------------------------------------------------
@@ -268,15 +267,3 @@ class FrankaPushEnv(PusherEnv):
         blocked = log.outcome != "ok"
         return _Stroke(trace=tr, blocked=blocked, touched=log.touched, sim_time=float(d.time) - t0,
                        extra={"outcome": log.outcome, "tracking_error": log.tracking_error})
-
-    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
-        s = self._stroke(action, keep_trace=True)
-        self.steps += 1
-        info = self._info(s.trace, blocked=s.blocked, touched=s.touched)
-        info.update(s.extra)
-        reward, terminated = 0.0, False
-        if self.task is not None:
-            reward = -float(np.linalg.norm(info["cube_xy"] - np.asarray(self.task.goal_xy)))
-            terminated = bool(info["cell"] == int(self.task.goal_cell))
-        truncated = self.max_steps is not None and self.steps >= self.max_steps
-        return self._obs(), reward, terminated, bool(truncated), info
