@@ -29,9 +29,8 @@ from ddlc.resources import data_path, read_toml
 
 #: Where the Panda model lies inside the ``gymnasium_robotics`` package.
 ASSET_DIR = ("envs", "assets", "kitchen_franka", "franka_assets")
-#: The arm's seven joints and the two finger joints, in the package's names (before the prefix).
+#: The arm's seven joints, in the package's names (before the prefix).
 ARM_JOINTS = tuple(f"robot:panda0_joint{i}" for i in range(1, 8))
-FINGER_JOINTS = ("robot:panda0_finger_joint1", "robot:panda0_finger_joint2")
 PREFIX = "panda/"
 #: The geom bit the robot's collision geoms and the cube share (nothing else collides with the arm).
 ROBOT_BIT = 2

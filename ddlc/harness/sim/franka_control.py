@@ -24,13 +24,10 @@ from typing import Any
 
 import numpy as np
 
-from ddlc.harness.sim.franka import ARM_JOINTS, FINGER_JOINTS, PREFIX, TIP_SITE, FrankaConfig
+from ddlc.harness.sim.franka import ARM_JOINTS, PREFIX, TIP_SITE, FrankaConfig
 from ddlc.harness.sim.gl import import_mujoco
 
 mujoco = import_mujoco()
-
-#: Stroke outcomes (``info["outcome"]``).
-OUTCOMES = ("ok", "unreachable", "collision")
 
 
 def down_rotation(yaw: float) -> np.ndarray:
@@ -51,8 +48,6 @@ class ArmKinematics:
         jid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, PREFIX + j) for j in ARM_JOINTS]
         self.qadr = np.array([model.jnt_qposadr[j] for j in jid])
         self.dadr = np.array([model.jnt_dofadr[j] for j in jid])
-        fid = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, PREFIX + j) for j in FINGER_JOINTS]
-        self.finger_qadr = np.array([model.jnt_qposadr[j] for j in fid])
         margin = float(cfg.control["limit_margin"])
         self.lo = model.jnt_range[jid, 0] + margin
         self.hi = model.jnt_range[jid, 1] - margin
@@ -136,7 +131,7 @@ def min_jerk(n: int) -> np.ndarray:
 class StrokeLog:
     """What one executed stroke did (besides moving the cube)."""
 
-    outcome: str = "ok"
+    outcome: str = "ok"  # or "unreachable", "collision" (info["outcome"])
     touched: bool = False
     tracking_error: float = 0.0  # largest fingertip distance from its Cartesian reference (m)
     steps: int = 0
