@@ -226,3 +226,17 @@ def test_fit_recovers_the_paddle_radius(tmp_path):
     tr = ds.transitions()
     wider = push_errors(tr["cube_xy"], tr["action"], tr["next_cube_xy"], 0.045, 0.03, 0.002)
     assert wider.mean() > 2 * fit.errors.mean()
+
+
+def test_another_world_gets_its_own_arm_scene():
+    e = FrankaPushEnv(world="grid4x5", render=False, max_steps=None)  # 4 x 5 cells of 0.1 m, a 4 cm cube
+    try:
+        gx0, gy0, gx1, gy1 = e.world.bounds
+        assert e._base[0] < e.layout.table[0] and np.isclose(e._base[1], (gy0 + gy1) / 2)
+        assert e._z_down <= e.half_size  # the fingers meet the smaller cube below its middle
+        e.reset(options={"cube_xy": np.array([0.2, 0.25])})
+        _, _, _, _, info = e.step(stroke_through(e, np.array([0.0, 1.0]), 0.005, 0.08))
+        moved = info["cube_xy"] - [0.2, 0.25]
+        assert info["outcome"] == "ok" and moved[1] > 0.03 and abs(moved[0]) < 0.3 * moved[1]
+    finally:
+        e.close()

@@ -93,7 +93,7 @@ class FrankaPushEnv(PusherEnv):
         arm.q_rest = q_home
         self._q_home = q_home
         self._tip_home = arm.fk(q_home)[0]
-        self._z_down = float(c["push_height"])
+        self._z_down = min(float(c["push_height"]), self.half_size)  # at most the cube's mid-height
         self._z_hover = 2 * self.half_size + float(c["hover"])
         self._home = self._tip_home
 
