@@ -240,3 +240,17 @@ def test_another_world_gets_its_own_arm_scene():
         assert info["outcome"] == "ok" and moved[1] > 0.03 and abs(moved[0]) < 0.3 * moved[1]
     finally:
         e.close()
+
+
+def test_cli_takes_the_embodiment(tmp_path):
+    from typer.testing import CliRunner
+
+    from ddlc.cli import app
+
+    res = CliRunner().invoke(app, ["sim", "collect", "-n", "1", "-T", "1", "--embodiment", "franka",
+                                   "--out", str(tmp_path / "d"), "-q"])
+    assert res.exit_code == 0, res.output
+    assert load_dataset(tmp_path / "d").config.embodiment == "franka"
+    for args in (["sim", "collect", "-n", "1", "--out", str(tmp_path / "e")], ["sim", "run"]):
+        res = CliRunner().invoke(app, [*args, "--embodiment", "wheel"])
+        assert isinstance(res.exception, DdlcError) and "unknown embodiment 'wheel'" in str(res.exception)
