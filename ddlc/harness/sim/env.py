@@ -75,6 +75,14 @@ class _Stroke:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def stroke_array(action: Any) -> np.ndarray:
+    """A stroke as a (4,) float array, or a :class:`DdlcError` for anything but 4 finite numbers."""
+    a = np.asarray(action, dtype=float).reshape(-1)
+    if a.shape != (4,) or not np.all(np.isfinite(a)):
+        raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+    return a
+
+
 #: Longest sign colour name (the ``sign`` observation is a :class:`gymnasium.spaces.Text`).
 _SIGN_TEXT = spaces.Text(
     max_length=max(map(len, SIGN_COLOURS)),
@@ -385,9 +393,7 @@ class PusherEnv(gymnasium.Env):
         return dist > self.pusher_radius + self._clearance
 
     def _stroke(self, action: Any, keep_trace: bool) -> _Stroke:
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != (4,) or not np.all(np.isfinite(a)):
-            raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+        a = stroke_array(action)
         m, d = self.model, self.data
         p0, delta = a[:2], a[2:]
         length = float(np.hypot(*delta))

@@ -17,7 +17,7 @@ import numpy as np
 from gymnasium import spaces
 
 from ddlc.errors import DdlcError
-from ddlc.harness.sim.env import PusherEnv, SimState, _Stroke
+from ddlc.harness.sim.env import PusherEnv, SimState, _Stroke, stroke_array
 from ddlc.harness.sim.franka import PREFIX, TOUCH_SENSOR, FrankaConfig, build_franka_model, load_franka_config
 from ddlc.harness.sim.franka_control import ArmKinematics, StrokeLog, down_rotation, min_jerk
 from ddlc.harness.sim.gl import import_mujoco
@@ -206,9 +206,7 @@ class FrankaPushEnv(PusherEnv):
         return np.column_stack([np.full(n, xy[0]), np.full(n, xy[1]), z])
 
     def _stroke(self, action: Any, keep_trace: bool) -> _Stroke:
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != (4,) or not np.all(np.isfinite(a)):
-            raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+        a = stroke_array(action)
         d = self.data
         p0, delta = a[:2], a[2:]
         end = p0 + delta
