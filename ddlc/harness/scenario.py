@@ -25,7 +25,7 @@ import numpy as np
 
 from ddlc.errors import DdlcError
 from ddlc.harness.inputs import ACTION_KEYS, TRIGGER_KEYS, InputTrack, Trigger, check_when, parse_atoms
-from ddlc.harness.sim.scene import SIGN_COLOURS
+from ddlc.harness.sim.scene import EMBODIMENTS, SIGN_COLOURS
 from ddlc.lower.world import BODIES, HISTORY_TIMINGS, check_known_keys
 from ddlc.registry import Registry
 from ddlc.resources import data_dir, data_path, read_toml
@@ -37,7 +37,7 @@ EXPERIMENT_ALIASES = {"baseline": "paper-baseline", "insertion": "paper-insertio
 
 _TOP = {"scenario", "tasks", "sign", "inputs", "events", "atoms", "history", "end"}
 _KEYS = {
-    "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps"},
+    "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps", "embodiment"},
     "tasks": {"file", "pairs", "generate", "min_distance", "exclude", "variations", "seed",
               "margin"},
     "sign": {"initial"},
@@ -105,6 +105,7 @@ class Scenario:
     description: str = ""
     initial_inputs: tuple[str, ...] = ()
     exclusive: tuple[str, ...] = ("sign",)
+    embodiment: str = "paddle"  # what makes the strokes: ddlc.harness.sim.scene.EMBODIMENTS
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
 
     def events_at(self, t: int) -> list[Event]:
@@ -252,6 +253,7 @@ def load_scenario(
     lawset_file = _file(lawset or _req(meta, "lawset", "scenario.lawset", where),
                         "scenario.lawset", base, where, kind="lawset", given=lawset is not None)
     max_steps = _int(meta.get("max_steps", 12), "scenario.max_steps", where, 1)
+    embodiment = _choice(meta.get("embodiment", "paddle"), EMBODIMENTS, "scenario.embodiment", where)
     from ddlc.lower.world import load_world
 
     w = load_world(world_file)
@@ -315,6 +317,7 @@ def load_scenario(
         description=str(meta.get("description", "")),
         initial_inputs=initial_inputs,
         exclusive=exclusive,
+        embodiment=embodiment,
     )
 
 

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.sim.scene import SIGN_COLOURS
+from ddlc.harness.sim.scene import SIGN_COLOURS, check_embodiment
 
 FORMAT = "ddlc.sim.dataset/1"
 MANIFEST = "manifest.json"
@@ -64,10 +64,13 @@ class CollectConfig:
     max_gap: float = 0.02
     random_radius: float = 0.12
     world: str | None = None  # a world file/name for ddlc.lower.world.load_world (None: the paper's)
+    embodiment: str = "paddle"  # what makes the strokes (ddlc.harness.sim.scene.EMBODIMENTS)
 
     def to_json(self) -> dict[str, Any]:
         d = asdict(self)
         d["push_length"] = list(self.push_length)
+        if self.embodiment == "paddle":  # paddle datasets keep their manifest (and resume) as before
+            del d["embodiment"]
         return d
 
 
@@ -153,9 +156,17 @@ def aimed_stroke(env: Any, rng: np.random.Generator, cfg: CollectConfig) -> np.n
         home = np.array([(x0 + x1) / 2, (y0 + y1) / 2]) - c
         theta = np.arctan2(home[1], home[0]) + rng.uniform(-np.pi / 3, np.pi / 3)
     u = np.array([np.cos(theta), np.sin(theta)])
+    gap = rng.uniform(0.0, cfg.max_gap)
+    return stroke_through(env, u, gap, rng.uniform(*cfg.push_length))
+
+
+def stroke_through(env: Any, u: np.ndarray, gap: float, length: float) -> np.ndarray:
+    """A stroke of ``length`` along the unit vector ``u`` through the cube centre, starting
+    ``gap`` beyond the point where the pusher (radius plus clearance, with a 50 % margin) would
+    meet the cube's bounding square."""
+    c = env.cube_xy
     back = env.half_size / np.abs(u).max() + 1.5 * (env.pusher_radius + env._clearance)
-    start = c - u * (back + rng.uniform(0.0, cfg.max_gap))
-    length = rng.uniform(*cfg.push_length)
+    start = c - u * (back + gap)
     return np.concatenate([start, u * length])
 
 
@@ -328,11 +339,11 @@ _WORKER: dict[str, Any] = {}
 
 
 def _make_env(cfg: CollectConfig) -> Any:
-    from ddlc.harness.sim.env import PusherEnv
+    from ddlc.harness.sim import make_env
     from ddlc.lower.world import load_world
 
     world = load_world(cfg.world) if cfg.world else None
-    return PusherEnv(world=world, render=True, image_size=cfg.image_size, max_steps=None)
+    return make_env(cfg.embodiment, world=world, render=True, image_size=cfg.image_size, max_steps=None)
 
 
 PR_SET_PDEATHSIG = 1  # linux/prctl.h
@@ -461,6 +472,11 @@ def collect(
         raise DdlcError(f"image size must be 64..224 px, got {cfg.image_size}")
     if workers < 1:
         raise DdlcError(f"workers must be >= 1, got {workers}")
+    check_embodiment(cfg.embodiment)
+    if cfg.embodiment == "franka":  # a missing robot model fails here, not inside a worker
+        from ddlc.harness.sim.franka import franka_assets
+
+        franka_assets()
     if cfg.world:  # a bad world file fails here, cleanly, not inside a worker
         from ddlc.lower.world import load_world
 

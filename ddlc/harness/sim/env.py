@@ -75,6 +75,14 @@ class _Stroke:
     extra: dict[str, Any] = field(default_factory=dict)
 
 
+def stroke_array(action: Any) -> np.ndarray:
+    """A stroke as a (4,) float array, or a :class:`DdlcError` for anything but 4 finite numbers."""
+    a = np.asarray(action, dtype=float).reshape(-1)
+    if a.shape != (4,) or not np.all(np.isfinite(a)):
+        raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+    return a
+
+
 #: Longest sign colour name (the ``sign`` observation is a :class:`gymnasium.spaces.Text`).
 _SIGN_TEXT = spaces.Text(
     max_length=max(map(len, SIGN_COLOURS)),
@@ -106,6 +114,7 @@ class PusherEnv(gymnasium.Env):
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 4}
+    embodiment = "paddle"  # ddlc.harness.sim.scene.EMBODIMENTS
 
     def __init__(
         self,
@@ -138,7 +147,7 @@ class PusherEnv(gymnasium.Env):
         self.max_steps = max_steps
         self.camera = camera
         self.trace_every = max(1, int(trace_every))
-        self.model = build_model(self.world, self.config, self.image_size)
+        self.model = self._build_model()
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._sign_gid = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "sign")
@@ -212,6 +221,7 @@ class PusherEnv(gymnasium.Env):
         s = self._stroke(action, keep_trace=True)
         self.steps += 1
         info = self._info(s.trace, blocked=s.blocked, touched=s.touched)
+        info.update(s.extra)  # what an embodiment adds (the Franka's outcome, tracking error)
         reward, terminated = 0.0, False
         if self.task is not None:
             reward = -float(np.linalg.norm(info["cube_xy"] - np.asarray(self.task.goal_xy)))
@@ -336,6 +346,10 @@ class PusherEnv(gymnasium.Env):
         return StrokeResult(cube_xy=xy, blocked=blocked, traces=out_traces, states=out_states)
 
     # -- internals ----------------------------------------------------------------------------
+    def _build_model(self) -> Any:
+        """The scene's ``MjModel`` (an embodiment other than the paddle overrides this)."""
+        return build_model(self.world, self.config, self.image_size)
+
     def _reset_physics(self, xy: np.ndarray) -> None:
         d = self.data
         mujoco.mj_resetData(self.model, d)
@@ -379,9 +393,7 @@ class PusherEnv(gymnasium.Env):
         return dist > self.pusher_radius + self._clearance
 
     def _stroke(self, action: Any, keep_trace: bool) -> _Stroke:
-        a = np.asarray(action, dtype=float).reshape(-1)
-        if a.shape != (4,) or not np.all(np.isfinite(a)):
-            raise DdlcError(f"a stroke is 4 finite numbers [x_start, y_start, dx, dy], got {a!r}")
+        a = stroke_array(action)
         m, d = self.model, self.data
         p0, delta = a[:2], a[2:]
         length = float(np.hypot(*delta))
