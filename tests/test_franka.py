@@ -62,7 +62,10 @@ def test_scene_is_the_package_panda_beside_the_table(env):
 
     m = env.model
     root = franka_assets()
-    assert "gymnasium_robotics" in root.parts and not str(root).startswith(str(Path(__file__).parents[1]))
+    import gymnasium_robotics  # the installed package's own files, not a copy in the repository
+
+    assert root.is_relative_to(Path(gymnasium_robotics.__file__).parent)
+    assert not any((Path(__file__).parents[1] / d).resolve() in root.parents for d in ("ddlc", "sim"))
     names = [m.joint(i).name for i in range(m.njnt)]
     assert names[0] == "cube_free" and sum("panda0_joint" in n for n in names) == 7
     assert m.nu == 9 and mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "paddle") < 0
