@@ -10,6 +10,12 @@ forbidden, planning time per executed action, reasoning time per decision.
 
 ``--gap`` adds part 3, the grounding gap: the social agent with a noise-free analytic model and
 the oracle planning with MuJoCo itself (``--oracle-variations`` per task; about 8 s an episode).
+
+``--loop`` runs part 0 alone, the planner's hot loop in one fresh process: the reasoning call
+inside the loop (as logged, first decisions of the process included) against the same fact sets
+in a tight loop, and CPU ms per executed action for the analytic and the learned model:
+
+    PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 8] [--models analytic,wm]
 """
 
 from __future__ import annotations
@@ -27,6 +33,73 @@ def table(header: list[str], rows: list[list[str]]) -> str:
     sep = "  ".join("-" * x for x in w)
     body = ["  ".join(c.rjust(w[i]) if i else c.ljust(w[i]) for i, c in enumerate(r)) for r in rows]
     return "\n".join([line, sep, *body])
+
+
+def part0(episodes: int, repeats: int, models: list[str]) -> None:
+    """The hot loop: in-loop vs tight-loop reasoning, and CPU per executed action per model."""
+    import os
+
+    from ddlc.harness.plan.experiment import RunConfig, Runner, make_specs, parse_tasks
+    from ddlc.reason import Reasoner
+
+    rows = []
+    reasoning: tuple[list[float], list[list[str]], object] | None = None
+    for model in models:
+        cfg = RunConfig(agent="social", model=model)
+        runner = Runner(cfg)
+        specs = make_specs(parse_tasks("all", runner.world, runner.scenario), 1)
+        specs = (specs * (1 + episodes // max(len(specs), 1)))[:episodes]
+        loop: list[float] = []
+        sets: list[list[str]] = []
+        actions = decisions = 0
+        c0 = time.process_time()
+        for spec in specs:
+            ep = runner.run(spec)
+            decisions += len(ep.steps)
+            actions += sum(st.action is not None for st in ep.steps)
+            loop += [float(st.reasoning_ms) for st in ep.steps]
+            sets += [list(st.facts) for st in ep.steps]
+        cpu = time.process_time() - c0
+        if reasoning is None:
+            reasoning = (loop, sets, runner.lawset)
+        rows.append([model, str(len(specs)), str(decisions), str(actions),
+                     f"{cpu * 1e3 / max(actions, 1):.1f}", f"{cpu * 1e3 / max(decisions, 1):.1f}"])
+    print(f"Part 0: the hot loop (social agent, paper-baseline, one process; loadavg "
+          f"{' '.join(os.getloadavg().__repr__()[1:-1].split(', ')[:3])})")
+    print(table(["model", "episodes", "decisions", "actions", "CPU ms/action", "CPU ms/decision"], rows))
+    assert reasoning is not None
+    loop, sets, law = reasoning
+    r = Reasoner(law)
+    for f in sets:  # warm: parse caches filled, engine state touched
+        r.reason(f)
+    tight: list[float] = []
+    for _ in range(repeats):
+        for f in sets:
+            t0 = time.perf_counter()
+            r.reason(f)
+            tight.append((time.perf_counter() - t0) * 1e3)
+    # The same calls with the CPU caches flushed between them (a 32 MB numpy pass, about what
+    # one planning call touches): what is left of the in-loop cost once parsing is gone.
+    big = np.random.default_rng(0).random(4_000_000)
+    flushed: list[float] = []
+    for f in sets:
+        big *= 1.0
+        t0 = time.perf_counter()
+        r.reason(f)
+        flushed.append((time.perf_counter() - t0) * 1e3)
+    lo, ti, fl = np.array(loop), np.array(tight), np.array(flushed)
+    print()
+    print(table(["reasoning call (ms)", "n", "mean", "median", "p90", "max"], [
+        ["in the loop (as logged)", str(len(lo)), f"{lo.mean():.3f}", f"{np.median(lo):.3f}",
+         f"{np.percentile(lo, 90):.3f}", f"{lo.max():.3f}"],
+        ["same fact sets, tight loop", str(len(ti)), f"{ti.mean():.3f}", f"{np.median(ti):.3f}",
+         f"{np.percentile(ti, 90):.3f}", f"{ti.max():.3f}"],
+        ["tight loop, caches flushed", str(len(fl)), f"{fl.mean():.3f}", f"{np.median(fl):.3f}",
+         f"{np.percentile(fl, 90):.3f}", f"{fl.max():.3f}"],
+    ]))
+    print(f"in-loop / tight-loop: mean {lo.mean() / ti.mean():.2f}x, median "
+          f"{np.median(lo) / np.median(ti):.2f}x (target <= 1.2x)")
+    print()
 
 
 def part1(repeats: int) -> None:
@@ -164,7 +237,14 @@ def main() -> None:
     ap.add_argument("--gap", action="store_true",
                     help="part 3: social without noise and the oracle (slow: real rollouts)")
     ap.add_argument("--oracle-variations", type=int, default=2)
+    ap.add_argument("--loop", action="store_true", help="part 0 only: the planner's hot loop")
+    ap.add_argument("--loop-episodes", type=int, default=8)
+    ap.add_argument("--loop-repeats", type=int, default=20)
+    ap.add_argument("--models", default="analytic,wm", help="part 0: models, comma-separated")
     args = ap.parse_args()
+    if args.loop:
+        part0(args.loop_episodes, args.loop_repeats, [m for m in args.models.split(",") if m])
+        return
     if not args.skip_part1:
         part1(args.repeats)
     part2(args.variations, args.jobs, args.out, not args.no_run)

@@ -226,8 +226,8 @@ def test_third_party_model_by_entry_point_runs_an_episode(tmp_path, monkeypatch)
 
     (tmp_path / "plug_model.py").write_text(
         "import numpy as np\n"
-        "from ddlc.harness.plan.models import Prediction\n"
-        "class Still:\n"
+        "from ddlc.harness.model import Model, Prediction\n"
+        "class Still(Model):\n"
         "    'predicts that nothing moves'\n"
         "    name = 'still'\n"
         "    default_samples = 16\n"

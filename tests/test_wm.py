@@ -126,6 +126,11 @@ def test_predict_states_equals_row_wise_predict(sup, fresh):
         single = sup.predict(rows[i], strokes[i : i + 1])
         np.testing.assert_allclose(single.xy[0], batched.xy[i], atol=1e-6)
         np.testing.assert_allclose(single.state(0), batched.states[i], atol=1e-5)
+    # A round of the RRT: block j from state j, node-only work once per node, same answer.
+    blocks = sup.predict_blocks([states[0], states[1]], strokes.reshape(2, 4, 4))
+    rowwise = sup.predict_states(np.repeat(states[:2], 4, axis=0), strokes)
+    np.testing.assert_allclose(blocks.xy, rowwise.xy, atol=1e-6)
+    np.testing.assert_allclose(blocks.states, rowwise.states, atol=1e-5)
     # A block from one state, as the RRT asks; traces for the log.
     pr = sup.predict(states[0], strokes, traces=True)
     assert pr.xy.shape == (8, 2) and pr.trace.shape == (8, 8, 2) and len(pr.states) == 8
@@ -135,6 +140,7 @@ def test_predict_states_equals_row_wise_predict(sup, fresh):
     b = ws.predict_states(np.repeat(xy0[None], 8, 0), strokes).xy
     np.testing.assert_allclose(ws.predict(xy0, strokes).xy, b, atol=1e-9)
     np.testing.assert_allclose(ws.predict_from(np.repeat(xy0[None], 8, 0), strokes), b, atol=1e-9)
+    np.testing.assert_allclose(ws.predict_blocks([xy0, xy0], strokes.reshape(2, 4, 4)).xy, b, atol=1e-9)
 
 
 def test_perceive_reads_the_current_frame(sup, fresh):
@@ -234,14 +240,14 @@ def test_rrt_plans_in_latent_space_one_call_per_round(sup):
     from ddlc.harness.sim.tasks import all_tasks
 
     calls: list[int] = []
-    inner = sup.predict_states
+    inner = sup.predict_blocks
 
     def counting(states, strokes):
-        calls.append(len(strokes))
-        assert states.shape == (len(strokes), sup.nets.dim)
+        calls.append(strokes.shape[0] * strokes.shape[1])
+        assert len(states) == strokes.shape[0] and all(z.shape == (sup.nets.dim,) for z in states)
         return inner(states, strokes)
 
-    sup.predict_states = counting  # type: ignore[method-assign]
+    sup.predict_blocks = counting  # type: ignore[method-assign]
     try:
         env = PusherEnv(render=True, image_size=64, max_steps=None)
         task = all_tasks(variations=1)[0]
@@ -251,7 +257,7 @@ def test_rrt_plans_in_latent_space_one_call_per_round(sup):
         p = plan(sup, sup.root(obs), judge, AGENTS.get("realistic"), cfg, np.random.default_rng(0),
                  env.world.bounds, env.world.half_size)
     finally:
-        del sup.predict_states
+        del sup.predict_blocks
     assert calls == [8 * 16] * 8  # one batched call per round of 8 extensions
     assert not p.empty and p.first_state.shape == (sup.nets.dim,)
     _, _, _, _, info = env.step(p.first)

@@ -1,6 +1,6 @@
-"""What every world model is to the planner: the :class:`Model` interface, what it predicts
-(:class:`Prediction`), what it perceives (:class:`Percept`), and what a factory may use
-(:class:`ModelContext`).
+"""What every world model is to the planner: the :class:`Model` base class (its capabilities
+declared as class attributes with defaults), what it predicts (:class:`Prediction`), what it
+perceives (:class:`Percept`), and what a factory may use (:class:`ModelContext`).
 
 This module sits below both ``ddlc.harness.plan`` (which rolls candidates through a model) and
 ``ddlc.harness.wm`` (the learned model), so neither imports the other for these types.
@@ -8,9 +8,10 @@ This module sits below both ``ddlc.harness.plan`` (which rolls candidates throug
 
 from __future__ import annotations
 
+from abc import ABC, abstractmethod
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -42,37 +43,87 @@ class Percept:
     sign: str | None = None
 
 
-class Model(Protocol):
-    """What the planner needs from a world model.
+class Model(ABC):
+    """The base of every world model the planner rolls candidates through.
 
-    Optional: ``perceive(observation) -> Percept``; ``ground_truth = True`` for a model whose
-    predictions are the simulator's own (the loop then perceives the true pose).
+    A subclass implements :meth:`root`, :meth:`position` and :meth:`predict`, and declares what
+    it is by overriding the class attributes below (the loop reads them off the registered
+    class before it builds a model, as a dialect base class declares a dialect's features):
+
+    * ``needs_frames`` -- it perceives rendered frames: the loop runs a rendering simulator and
+      puts the current frame in the observation (``observation["image"]``);
+    * ``uses_noise`` -- the run's analytic error settings (prediction ``noise``, its
+      ``noise_model``, ``perception_noise``) apply to it, so they are part of the run's name;
+    * ``ground_truth`` -- its predictions are the simulator's own (the oracle's physics): the
+      loop logs no prediction and the model perceives the true pose;
+    * ``default_samples`` / ``default_strokes`` -- the RRT's samples per step and strokes per
+      extension when the run does not set them (expensive models default to fewer).
+
+    :meth:`perceive` (what the model believes of an observation) and :meth:`predict_blocks`
+    (one batched call per RRT round) have defaults a model may override.
     """
 
-    name: str
+    name: ClassVar[str] = "model"
+    needs_frames: ClassVar[bool] = False
+    uses_noise: ClassVar[bool] = False
+    ground_truth: ClassVar[bool] = False
+    default_samples: ClassVar[int] = 512
+    default_strokes: ClassVar[int] = 64
 
+    @classmethod
+    def from_context(cls, ctx: ModelContext) -> Model:
+        """The model for ``ctx`` (default: ``cls(ctx)``)."""
+        return cls(ctx)  # type: ignore[call-arg]
+
+    @abstractmethod
     def root(self, observation: Any) -> Any:
         """The model state to plan from, given the simulator's current observation/state."""
-        ...
 
+    @abstractmethod
     def position(self, state: Any) -> np.ndarray:
         """The cube centre (2,) the model believes for ``state``."""
-        ...
 
+    @abstractmethod
     def predict(self, state: Any, strokes: np.ndarray, traces: bool = False) -> Prediction:
         """Roll each stroke of ``strokes`` (N,4) from ``state``; batched."""
-        ...
+
+    def predict_blocks(self, states: Sequence[Any], strokes: np.ndarray) -> Prediction:
+        """Block ``j`` of ``strokes`` (B,K,4) from ``states[j]``: xy (B*K,2) and the states after
+        each stroke (``None``: the state is the centre).  Default: one :meth:`predict` per block."""
+        xs: list[np.ndarray] = []
+        out: list[Any] = []
+        for s, block in zip(states, strokes, strict=True):
+            pr = self.predict(s, block)
+            xs.append(pr.xy)
+            out.extend(pr.state(i) for i in range(len(pr.xy)))
+        return Prediction(xy=np.concatenate(xs).reshape(-1, 2), states=out)
+
+    def perceive(self, observation: Mapping[str, Any]) -> Percept:
+        """What the model perceives of ``observation`` (keys: ``cube_xy`` the true centre,
+        ``sign``, ``state``, ``predicted_xy`` the model's prediction for the stroke just executed
+        or ``None`` at the first decision, ``image`` for a model that ``needs_frames``).
+
+        Default: a ground-truth model perceives the true pose; any other model perceives what it
+        predicted for the last stroke (the probe on the predicted latent), the true pose before
+        its first stroke.  The sign is left to the world (``None``).
+        """
+        predicted = observation.get("predicted_xy")
+        xy = observation["cube_xy"] if predicted is None or self.ground_truth else predicted
+        return Percept(xy=np.asarray(xy, dtype=float).reshape(2).copy())
 
 
 @dataclass(frozen=True)
 class ModelContext:
     """What a model factory may use: the world, the executing simulator's pusher geometry, a
-    seed, the analytic noise, a factory of fresh (non-rendering) simulators for models that
-    roll out physics, and free-form ``options`` (e.g. a checkpoint path for a learned model)."""
+    seed, the analytic prediction ``noise`` (sd, m) and ``perception_noise`` (sd, m, of the
+    error of a perceived pose; ``None``: the model perceives its own last prediction), a factory
+    of fresh (non-rendering) simulators for models that roll out physics, and free-form
+    ``options`` (e.g. a checkpoint path for a learned model)."""
 
     world: Any
     seed: int = 0
     noise: float = 0.015
+    perception_noise: float | None = None
     pusher_radius: float = 0.0
     clearance: float = 0.0
     make_env: Callable[[], Any] | None = None

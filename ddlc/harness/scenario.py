@@ -37,7 +37,7 @@ _KEYS = {
     "scenario": {"name", "description", "experiment", "world", "lawset", "max_steps"},
     "tasks": {"file", "pairs", "generate", "min_distance", "exclude", "variations", "seed",
               "margin"},
-    "sign": {"initial"},
+    "sign": {"initial", "verdicts"},
     "atoms": {"perceived", "body", "facts"},
     "history": {"body", "timing", "cushion"},
     "end": {"not_before", "roles"},
@@ -66,6 +66,31 @@ class TaskSet:
     margin: float = 0.002
 
 
+#: The colours a conclusion may turn the sign to when a scenario does not say (``[sign]
+#: verdicts``), first listed wins: the paper's, a derived ``sign(red)`` wins over ``sign(green)``.
+DEFAULT_VERDICTS: tuple[str, ...] = ("red", "green")
+
+
+@dataclass(frozen=True)
+class Signs:
+    """The sign's vocabulary for the legal layer: it shows ``initial`` until a conclusion
+    ``+d sign(C)`` for a colour ``C`` of ``verdicts`` (first listed wins) turns it."""
+
+    initial: str = "white"
+    verdicts: tuple[str, ...] = DEFAULT_VERDICTS
+
+    def shown(self, facts: Iterable[str]) -> str:
+        """The colour the decision's ``sign(C)`` fact shows (none: ``initial``)."""
+        return next((f[5:-1] for f in facts if f.startswith("sign(")), self.initial)
+
+    def after(self, conclusions: Any, sign: str) -> str | None:
+        """The colour a conclusion turns the sign ``sign`` to, or ``None``."""
+        for colour in self.verdicts:
+            if colour != sign and conclusions.holds(f"sign({colour})", "+d"):
+                return colour
+        return None
+
+
 @dataclass(frozen=True)
 class Scenario:
     """One closed-loop experiment (see the module docstring)."""
@@ -79,6 +104,7 @@ class Scenario:
     tasks: TaskSet
     max_steps: int = 12
     initial_sign: str = "white"
+    sign_verdicts: tuple[str, ...] = DEFAULT_VERDICTS
     events: tuple[Event, ...] = ()
     perceived: tuple[str, ...] = ("in_cell",)
     body: str = "center"
@@ -90,6 +116,11 @@ class Scenario:
     end_roles: tuple[str, ...] = ()
     description: str = ""
     extra: dict[str, Any] = field(default_factory=dict, compare=False, repr=False)
+
+    @property
+    def signs(self) -> Signs:
+        """The sign's vocabulary (``[sign] initial`` and ``verdicts``)."""
+        return Signs(self.initial_sign, self.sign_verdicts)
 
     def events_at(self, t: int) -> list[Event]:
         return [e for e in self.events if e.at == t]
@@ -154,6 +185,30 @@ class Scenario:
         """History atoms made true by the polylines ``paths`` (see ``World.history_atoms``)."""
         return world.history_atoms(paths, self.history_body, self.history_timing,
                                    self.history_cushion)
+
+
+_LAWSETS: dict[tuple[str, str, int, int], Any] = {}
+
+
+def cached_lawset(path: str | Path) -> Any:
+    """``ddlc.lang.lawset.load_lawset(path)``, once per process per file version (keyed by the
+    path, its resolved file, mtime and size): a scenario, its checks and its runners share one
+    analysed lawset.  A lawset is not changed by reasoning over it (amending a live reasoner
+    merges into the reasoner's own theory)."""
+    from ddlc.lang.lawset import load_lawset
+
+    p = Path(path)
+    if not p.exists():
+        shipped = data_path("lawsets", str(path))
+        p = shipped if shipped.exists() else p
+    try:
+        st = p.stat()
+        key = (str(path), str(p.resolve()), st.st_mtime_ns, st.st_size)
+    except OSError:  # missing: load_lawset says so
+        return load_lawset(path)
+    if key not in _LAWSETS:
+        _LAWSETS[key] = load_lawset(path)
+    return _LAWSETS[key]
 
 
 def _pred(fact: str) -> str:
@@ -221,6 +276,8 @@ def load_scenario(
 
     sign = data.get("sign", {})
     initial = _colour(sign.get("initial", "white"), "sign.initial", where)
+    verdicts = tuple(_colour(c, "sign.verdicts", where) for c in
+                     _names(sign.get("verdicts", list(DEFAULT_VERDICTS)), "sign.verdicts", where))
 
     events: list[Event] = []
     raw_events = data.get("events", [])
@@ -268,9 +325,7 @@ def load_scenario(
     roles = _names(end.get("roles", []), "end.roles", where)
 
     tasks = _tasks(data.get("tasks", {}), w, base, where)
-    from ddlc.lang.lawset import load_lawset
-
-    law = load_lawset(lawset_file)
+    law = cached_lawset(lawset_file)
     inputs = {sig.split("/")[0] for sig in law.inputs}
     for q in perceived:
         if q not in inputs:
@@ -286,6 +341,7 @@ def load_scenario(
         tasks=tasks,
         max_steps=max_steps,
         initial_sign=initial,
+        sign_verdicts=verdicts,
         events=tuple(events),
         perceived=perceived,
         body=body,
@@ -409,5 +465,5 @@ def _names(v: Any, key: str, where: str) -> tuple[str, ...]:
 
 _register_shipped()
 
-__all__ = ["EXPERIMENT_ALIASES", "SCENARIOS", "Event", "Scenario", "TaskSet",
-           "load_scenario", "scenario_path"]
+__all__ = ["DEFAULT_VERDICTS", "EXPERIMENT_ALIASES", "SCENARIOS", "Event", "Scenario", "Signs", "TaskSet",
+           "cached_lawset", "load_scenario", "scenario_path"]

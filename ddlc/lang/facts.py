@@ -1,10 +1,17 @@
 """Facts for one decision from the command line or a file (the input of ``reason``, ``explain``,
 ``compile``): one ground literal per line (``>>`` optional, ``#``/``%`` comments, trailing ``.``)
-or a JSON list of literal strings.  Every bad entry is a :class:`DdlcError` with ``file:line``."""
+or a JSON list of literal strings.  Every bad entry is a :class:`DdlcError` with ``file:line``.
+
+:func:`literal` is the one text -> :class:`GLit` step for facts everywhere, cached by text: a
+literal already in canonical form (``in_cell(4)``, ``~raining``; what the planner sends every
+step) is read without the Lark grammar; anything else is parsed by it once.
+"""
 
 from __future__ import annotations
 
+import functools
 import json
+import re
 from collections.abc import Iterable
 from pathlib import Path
 
@@ -15,9 +22,29 @@ from ddlc.lang.theory import GLit
 _EXPECTED = "expected a ground literal such as 'sign(red)' or '~raining'"
 
 
+#: A ground literal already in the parser's canonical form: ``~``?, a lower-case predicate, and
+#: optional arguments that are lower-case constants or non-negative integers without leading
+#: zeros, no spaces.  Such a text is its own canonical atom text.
+_CANONICAL = re.compile(
+    r"(~?)([a-z][A-Za-z0-9_]*(?:\((?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8})"
+    r"(?:,(?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8}))*\))?)")
+#: Words of the lawset grammar that the canonical shortcut leaves to the parser.
+_KEYWORDS = frozenset({"conflict", "domain", "pred", "input", "include"})
+
+
+@functools.lru_cache(maxsize=1 << 16)
+def literal(text: str) -> GLit:
+    """The ground literal of ``text`` (``sign(red)``, ``~in_cell(4)``), cached by text; a bad
+    one is a :class:`DdlcError` (from the parser) saying what was expected."""
+    m = _CANONICAL.fullmatch(text)
+    if m is not None and not _KEYWORDS.intersection(re.findall(r"[a-z][A-Za-z0-9_]*", m.group(2))):
+        return GLit(m.group(2), bool(m.group(1)))
+    return parse_ground_literal(text)
+
+
 def _literal(text: str, where: str) -> GLit:
     try:
-        return parse_ground_literal(text)
+        return literal(text)
     except DdlcError as e:
         shown = text if len(text) <= 80 else text[:60] + "…"
         raise DdlcError(f"{_EXPECTED}, got {shown!r} ({e.message})", where=where) from None
@@ -96,7 +123,7 @@ def gather_facts(texts: Iterable[str], facts_file: Path | None = None, flag: str
     out: list[GLit] = []
     for t in texts:
         try:
-            out.append(parse_ground_literal(t))
+            out.append(literal(t))
         except DdlcError as e:
             raise DdlcError(f"{flag} {t!r}: {e.message}") from None
     if facts_file is not None:

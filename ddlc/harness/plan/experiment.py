@@ -25,7 +25,15 @@ import numpy as np
 from ddlc.errors import DdlcError
 from ddlc.harness.plan.agents import Agent, agent_named
 from ddlc.harness.plan.legal import LegalLayer, judge_for
-from ddlc.harness.plan.models import MODELS, NOISE_MODELS, Model, ModelContext, make_model, planner_defaults
+from ddlc.harness.plan.models import (
+    MODELS,
+    NOISE_MODELS,
+    Model,
+    ModelContext,
+    make_model,
+    model_class,
+    planner_defaults,
+)
 from ddlc.harness.plan.rrt import PlannerConfig, plan
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
@@ -52,6 +60,8 @@ class RunConfig:
     max_steps: int | None = None
     noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
     noise_model: str = "gauss"  # analytic model: gauss | t | mixture (ddlc.harness.plan.models)
+    perception_noise: float | None = None  # analytic model: sd (m) of the perception error
+    # (perceives the true pose plus it); None: it perceives its own last prediction
     wm: str | None = None  # learned models: checkpoint file or shipped name (default: sup)
     engine: str = "native"
     lam: float | None = None
@@ -80,22 +90,24 @@ class RunConfig:
             raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
         if self.history is not None and self.history not in ("center", "footprint"):
             raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.perception_noise is not None and not self.perception_noise >= 0:
+            raise DdlcError(f"--perception-noise must be >= 0, got {self.perception_noise}")
         if self.noise_model not in NOISE_MODELS:
             raise DdlcError(f"unknown --noise-model {self.noise_model!r}; expected one of: "
                             f"{', '.join(NOISE_MODELS)}")
 
     def check(self) -> None:
         """Fail early, with a clean :class:`DdlcError`, on a bad interpretation, lawset or engine."""
-        from ddlc.lang.lawset import load_lawset
+        from ddlc.harness.scenario import cached_lawset
         from ddlc.lower.interpret import load_interpretation
         from ddlc.reason import ENGINES
 
         ENGINES.get(self.engine)
         load_interpretation(self.interp, cushion=self.cushion)
         sc = self.spec()
-        load_lawset(sc.lawset)
+        cached_lawset(sc.lawset)  # the runners reuse it: one analysis per file per process
         for e in sc.inserts:
-            load_lawset(str(e.insert))
+            cached_lawset(str(e.insert))
 
     def spec(self) -> Any:
         """The :class:`~ddlc.harness.scenario.Scenario` (with the ``world``/``lawset``/``history``
@@ -129,12 +141,14 @@ class RunConfig:
             parts.append(f"d{self.cushion:g}")
         if self.model_used != RunConfig.model and self.agent_type.model is None:
             parts.append(self.model_used)
-        used = MODELS.get(self.model_used)
-        if self.noise != RunConfig.noise and getattr(used, "uses_noise", False):
+        used = model_class(self.model_used)
+        if self.noise != RunConfig.noise and used.uses_noise:
             parts.append(f"noise{self.noise:g}")
-        if self.noise_model != RunConfig.noise_model and getattr(used, "uses_noise", False):
+        if self.noise_model != RunConfig.noise_model and used.uses_noise:
             parts.append(self.noise_model)
-        if self.wm is not None and getattr(used, "needs_frames", False):
+        if self.perception_noise is not None and used.uses_noise:
+            parts.append(f"pnoise{self.perception_noise:g}")
+        if self.wm is not None and used.needs_frames:
             parts.append(Path(self.wm).stem)
         if self.lam is not None and self.agent_type.penalty > 0:
             parts.append(f"lam{self.lam:g}")
@@ -211,21 +225,21 @@ class Runner:
     """Loads the scenario, lawsets, world, interpretation and simulator once; runs episodes."""
 
     def __init__(self, cfg: RunConfig) -> None:
+        from ddlc.harness.scenario import cached_lawset
         from ddlc.harness.sim.env import PusherEnv
-        from ddlc.lang.lawset import load_lawset
         from ddlc.lower.interpret import load_interpretation
         from ddlc.lower.world import load_world
 
         self.cfg = cfg
         self.scenario = cfg.spec()
         self.world = load_world(self.scenario.world)
-        self.lawset = load_lawset(self.scenario.lawset)
+        self.lawset = cached_lawset(self.scenario.lawset)
         self.inputs = {sig.split("/")[0] for sig in self.lawset.inputs}
-        self.inserts = {e.at: load_lawset(str(e.insert)) for e in self.scenario.inserts}
+        self.inserts = {e.at: cached_lawset(str(e.insert)) for e in self.scenario.inserts}
         self.max_steps = cfg.max_steps if cfg.max_steps is not None else self.scenario.max_steps
         self.interp = load_interpretation(cfg.interp, cushion=cfg.cushion)
         # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
-        self.frames = bool(getattr(MODELS.get(cfg.model_used), "needs_frames", False))
+        self.frames = model_class(cfg.model_used).needs_frames
         self.env = PusherEnv(self.world, render=self.frames, max_steps=None)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
@@ -256,6 +270,7 @@ class Runner:
             world=self.world,
             seed=seed,
             noise=self.cfg.noise,
+            perception_noise=self.cfg.perception_noise,
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
@@ -281,10 +296,11 @@ class Runner:
             return at_task
         return role in sc.end_roles and bool(np.asarray(cs.goal_reached(xy[None]))[0])
 
-    def _observe(self, xy: np.ndarray, sign: str) -> dict[str, Any]:
-        """The observation a model perceives and plans from (true pose, sign, sim state, and
-        the rendered frame for a model that perceives frames)."""
-        obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state()}
+    def _observe(self, xy: np.ndarray, sign: str, predicted: np.ndarray | None) -> dict[str, Any]:
+        """The observation a model perceives and plans from (true pose, sign, sim state, the
+        model's prediction for the last stroke, and the rendered frame for a model that
+        perceives frames; see ``Model.perceive``)."""
+        obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state(), "predicted_xy": predicted}
         if self.frames:
             obs["image"] = self.env.render()
         return obs
@@ -315,9 +331,8 @@ class Runner:
         seed = int(task.seed)
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
-        truth_model = bool(getattr(model, "ground_truth", False))
-        perceive = getattr(model, "perceive", None)
-        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine)
+        truth_model = model.ground_truth
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs)
         sign = sc.initial_sign
         _, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
         xy = np.asarray(info["cube_xy"], dtype=float)
@@ -363,17 +378,10 @@ class Runner:
                 self.env.set_sign(sign)
             pending = None
 
-            # Perception: the model's percept of the observation when it perceives; else what
-            # it predicted for the last stroke (the probe on the predicted latent); a
-            # ground-truth model (and the first decision) perceives the true pose.
-            obs = self._observe(xy, sign)
-            if perceive is not None:
-                percept = perceive(obs)
-                perceived = np.asarray(percept.xy, dtype=float).reshape(2)
-            elif predicted_next is not None and not truth_model:
-                perceived = predicted_next
-            else:
-                perceived = xy.copy()
+            # Perception: the model's percept of the observation (Model.perceive: by default
+            # what it predicted for the last stroke; the true pose for a ground-truth model).
+            obs = self._observe(xy, sign, predicted_next)
+            perceived = np.asarray(model.perceive(obs).xy, dtype=float).reshape(2)
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
                                 int(task.start_cell), goal_cell)
             d = legal.decide(t, facts)

@@ -21,6 +21,8 @@ import numpy as np
 
 from ddlc.harness.plan.agents import Agent
 from ddlc.harness.plan.rrt import Judge
+from ddlc.harness.scenario import Signs
+from ddlc.lang.facts import literal
 from ddlc.reason.ledger import ledger_entries
 
 
@@ -34,14 +36,6 @@ class ConstraintSetLike(Protocol):
     def motion_valid(self, xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray: ...
 
     def goal_reached(self, xy: np.ndarray) -> np.ndarray: ...
-
-
-def sign_after(conclusions: Any, sign: str) -> str | None:
-    """The colour a conclusion sets the sign to (``+d sign(red)`` wins over green), or None."""
-    for colour in ("red", "green"):
-        if colour != sign and conclusions.holds(f"sign({colour})", "+d"):
-            return colour
-    return None
 
 
 @dataclass
@@ -63,7 +57,9 @@ class Decision:
 
 
 class LegalLayer:
-    """A live reasoner plus the interpretation and world it lowers conclusions with."""
+    """A live reasoner plus the interpretation and world it lowers conclusions with, and the
+    sign's vocabulary (``signs``: the scenario's, ``Scenario.signs``; default the scenario
+    format's defaults, the paper's)."""
 
     def __init__(
         self,
@@ -72,6 +68,7 @@ class LegalLayer:
         world: Any,
         engine: str = "native",
         policy: str = "warn",
+        signs: Signs | None = None,
     ) -> None:
         from ddlc.reason import Reasoner
 
@@ -79,6 +76,7 @@ class LegalLayer:
         self.interpretation = interpretation
         self.world = world
         self.policy = policy
+        self.signs = signs if signs is not None else Signs()
         self.reasoner = Reasoner(lawset, engine=engine)
         self.amendments: list[tuple[int, Any]] = []
 
@@ -96,11 +94,10 @@ class LegalLayer:
         from ddlc.lower.compile import lower
 
         t0 = time.perf_counter()
-        concl = self.reasoner.reason(list(facts))
+        concl = self.reasoner.reason([literal(f) for f in facts])  # cached: no grammar in the loop
         t1 = time.perf_counter()
         cs = lower(concl, self.interpretation, self.world, facts=list(facts), policy=self.policy)
         t2 = time.perf_counter()
-        sign = next((f[5:-1] for f in facts if f.startswith("sign(")), "white")
         return Decision(
             t=t,
             facts=list(facts),
@@ -108,7 +105,7 @@ class LegalLayer:
             constraints=cs,
             reasoning_ms=(t1 - t0) * 1e3,
             lowering_ms=(t2 - t1) * 1e3,
-            sign_next=sign_after(concl, sign),
+            sign_next=self.signs.after(concl, self.signs.shown(facts)),
             ledger=ledger_entries(concl),
         )
 

@@ -5,57 +5,66 @@ stroke ``[x_start, y_start, dx, dy]`` leave the cube?  :meth:`Model.predict` ret
 :class:`Prediction` (next cube centres, optional traces along the stroke, and the model states
 the tree keeps extending from).  A model may also perceive: :meth:`Model.perceive` turns the
 simulator's observation into a :class:`Percept` (where it believes the cube is, and the sign); the
-loop reads the perceived atoms off that pose with ``World.atoms_at``.  A model without
-``perceive`` perceives what it predicted for the last stroke (the probe on the predicted latent).
+loop reads the perceived atoms off that pose with ``World.atoms_at``.  The base's default
+perceives what the model predicted for the last stroke (the probe on the predicted latent).
 
-Models are registered by name in :data:`MODELS` (entry-point group ``ddlc.models``); the loop
-builds one with :func:`make_model` from a :class:`ModelContext`.  A third-party world model is
-one class with a ``from_context(ctx)`` classmethod (or an ``__init__(ctx)``), registered by an
-entry point.  Two built-ins:
+Every model derives from :class:`ddlc.harness.model.Model`, whose class attributes declare what
+it needs (``needs_frames``, ``uses_noise``, ``ground_truth``, its planner defaults).  Models are
+registered by name in :data:`MODELS` (entry-point group ``ddlc.models``); the loop builds one with
+:func:`make_model` from a :class:`ModelContext`.  A third-party world model is one ``Model``
+subclass (``from_context(ctx)``, by default ``cls(ctx)``), registered by an entry point.
+Built-ins:
 
 * :class:`AnalyticPushModel` -- numpy, vectorised: a stroke whose path passes through the cube's
   footprint pushes it along the stroke by the remaining push length, a miss leaves it, and
-  configurable Gaussian noise on every prediction stands in for a learned model's error (the
-  grounding gap).
+  configurable noise on every prediction stands in for a learned model's error (the grounding
+  gap); with ``perception_noise`` it perceives the true pose plus its own, separately drawn
+  perception error.
 * :class:`PhysicsModel` -- the MuJoCo simulator itself (``ddlc.harness.sim.simulate_strokes``): ground
   truth, used by the oracle agent.
+* ``wm`` and ``wm-state`` -- the learned models of ``ddlc.harness.wm.model`` (torch is imported
+  when one is built).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Mapping, Sequence
 from typing import Any, ClassVar
 
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.model import Model, ModelContext, Prediction
+from ddlc.harness.model import Model, ModelContext, Percept, Prediction
+from ddlc.harness.wm.model import LatentWorldModel, StateWorldModel
 from ddlc.registry import Registry
 
 #: Object half side (m) when no world is given: the paper's 0.09 m cube.
 DEFAULT_HALF_SIZE = 0.045
 
 #: World models by name; third-party models join through the entry-point group ``ddlc.models``.
-MODELS: Registry[Any] = Registry("model", "ddlc.models")
+MODELS: Registry[type[Model]] = Registry("model", "ddlc.models")
 
 
-def model_class(name: str) -> Any:
-    """The class (or factory) registered as ``name``."""
-    return MODELS.get(name)
+def model_class(name: str) -> type[Model]:
+    """The :class:`Model` subclass registered as ``name`` (its declared capabilities are read
+    off the class before a model is built)."""
+    cls = MODELS.get(name)
+    if not (isinstance(cls, type) and issubclass(cls, Model)):
+        raise DdlcError(f"model {name!r} ({MODELS.entry(name).origin}) is not a subclass of "
+                        "ddlc.harness.model.Model")
+    return cls
 
 
 def make_model(name: str, ctx: ModelContext) -> Model:
     """Build the model registered as ``name`` for ``ctx``."""
-    cls = MODELS.get(name)
-    make = getattr(cls, "from_context", None)
-    return make(ctx) if make is not None else cls(ctx)
+    return model_class(name).from_context(ctx)
 
 
 def planner_defaults(name: str) -> tuple[int, int]:
     """A model's default RRT samples per step and strokes per extension (expensive models,
     such as real rollouts, default to fewer)."""
-    cls = MODELS.get(name)
-    return int(getattr(cls, "default_samples", 512)), int(getattr(cls, "default_strokes", 64))
+    cls = model_class(name)
+    return int(cls.default_samples), int(cls.default_strokes)
 
 
 def push_box(
@@ -106,9 +115,12 @@ NOISE_MODELS = ("gauss", "t", "mixture")
 NOISE_T_DF = 2.0
 NOISE_MIX_P = 0.1
 NOISE_MIX_RATIO = 6.0
+#: The perception error's random stream: ``default_rng((seed, PERCEPTION_STREAM))``, independent
+#: of the prediction noise's ``default_rng(seed + 7)``.
+PERCEPTION_STREAM = 2
 
 
-class AnalyticPushModel:
+class AnalyticPushModel(Model):
     """A fast, vectorised push model with configurable Gaussian noise (the grounding gap).
 
     ``noise`` is the standard deviation (m) of isotropic noise added to every predicted
@@ -118,11 +130,15 @@ class AnalyticPushModel:
     about 9.8, as the paper's measured 0.190/0.019; Gaussian gives 2.6); ``mixture``, Gaussian
     with probability 0.9 and ``NOISE_MIX_RATIO`` = 6 times wider otherwise (p99/median about
     10, p90/median 2.3).  ``rng`` (or ``seed``) makes predictions reproducible.
+
+    ``perception_noise`` (sd, m): the model perceives the true pose plus isotropic Gaussian
+    error of that sd, drawn from its own stream (``perception_rng``, or ``seed`` with
+    :data:`PERCEPTION_STREAM`), so a perceived cell can differ from the true one (R10's false
+    positives) independently of the prediction noise.  ``None``: it perceives its own last
+    prediction (the base's default).
     """
 
     name = "analytic"
-    default_samples: ClassVar[int] = 512
-    default_strokes: ClassVar[int] = 64
     uses_noise: ClassVar[bool] = True  # the context's ``noise`` applies (file names show it)
 
     def __init__(
@@ -136,6 +152,8 @@ class AnalyticPushModel:
         seed: int | None = None,
         rng: np.random.Generator | None = None,
         noise_model: str = "gauss",
+        perception_noise: float | None = None,
+        perception_rng: np.random.Generator | None = None,
     ) -> None:
         if noise_model not in NOISE_MODELS:
             raise DdlcError(f"unknown noise model {noise_model!r}; expected one of {', '.join(NOISE_MODELS)}")
@@ -148,12 +166,27 @@ class AnalyticPushModel:
         self.clearance = float(clearance)
         self.trace_points = int(trace_points)
         self.rng = rng if rng is not None else np.random.default_rng(seed)
+        if perception_noise is not None and not perception_noise >= 0:
+            raise DdlcError(f"perception noise must be >= 0 (m), got {perception_noise}")
+        self.perception_noise = None if perception_noise is None else float(perception_noise)
+        self.perception_rng = (perception_rng if perception_rng is not None else
+                               np.random.default_rng((0 if seed is None else int(seed), PERCEPTION_STREAM)))
 
     @classmethod
     def from_context(cls, ctx: ModelContext) -> AnalyticPushModel:
         return cls(ctx.world, noise=ctx.noise, pusher_radius=ctx.pusher_radius,
                    clearance=ctx.clearance, seed=ctx.seed + 7,
-                   noise_model=str(ctx.options.get("noise_model") or "gauss"))
+                   noise_model=str(ctx.options.get("noise_model") or "gauss"),
+                   perception_noise=ctx.perception_noise,
+                   perception_rng=np.random.default_rng((int(ctx.seed), PERCEPTION_STREAM)))
+
+    def perceive(self, observation: Mapping[str, Any]) -> Percept:
+        """The true pose plus the perception error (``perception_noise`` set); else the base's
+        default (the last prediction)."""
+        if self.perception_noise is None:
+            return super().perceive(observation)
+        xy = np.asarray(observation["cube_xy"], dtype=float).reshape(2)
+        return Percept(xy=xy + self.perception_rng.normal(0.0, self.perception_noise, 2))
 
     def root(self, observation: Any) -> np.ndarray:
         """The state is the cube centre: from an array, or a dict with ``cube_xy``."""
@@ -183,6 +216,12 @@ class AnalyticPushModel:
                             self.half_size, self.pusher_radius, self.clearance)
         return self._noisy(xy, push)
 
+    def predict_blocks(self, states: Sequence[Any], strokes: np.ndarray) -> Prediction:
+        """A whole RRT round in one call: block ``j`` of ``strokes`` (B,K,4) from centre ``states[j]``."""
+        b, k = strokes.shape[:2]
+        xy0 = np.repeat(np.asarray(states, dtype=float).reshape(b, 2), k, axis=0)
+        return Prediction(xy=self.predict_from(xy0, strokes.reshape(-1, 4)))
+
     def _noisy(self, xy: np.ndarray, push: np.ndarray) -> np.ndarray:
         if self.noise > 0 or self.noise_per_metre > 0:
             sd = self.noise + self.noise_per_metre * push
@@ -195,8 +234,7 @@ class AnalyticPushModel:
         return xy
 
 
-
-class PhysicsModel:
+class PhysicsModel(Model):
     """Ground truth as a model: every prediction is a MuJoCo rollout from a cloned state.
 
     ``env`` is a :class:`ddlc.harness.sim.PusherEnv` (ideally ``render=False``) used only for
@@ -243,21 +281,6 @@ class PhysicsModel:
 
 MODELS.register("analytic", AnalyticPushModel, help="vectorised push geometry + Gaussian noise")
 MODELS.register("physics", PhysicsModel, help="MuJoCo rollouts from cloned states (ground truth)")
-
-
-def _learned(kind: str) -> Callable[[ModelContext], Model]:
-    """A lazy factory for ``ddlc.harness.wm``'s models (torch is imported only when one is built);
-    ``ctx.options["wm"]``: a checkpoint file or a shipped name (default ``sup``)."""
-
-    def build(ctx: ModelContext) -> Model:
-        from ddlc.harness.wm.model import make_model as make_wm
-
-        return make_wm(kind, ctx.options.get("wm"), ctx.world)
-
-    build.needs_frames = True  # type: ignore[attr-defined]  # it perceives rendered frames
-    return build
-
-
-MODELS.register("wm", _learned("wm"),
+MODELS.register("wm", LatentWorldModel,
                 help="learned world model: latent transition + probes (ddlc.harness.wm)")
-MODELS.register("wm-state", _learned("wm-state"), help="ablation: xy probe once, then a learned state MLP")
+MODELS.register("wm-state", StateWorldModel, help="ablation: xy probe once, then a learned state MLP")

@@ -19,8 +19,8 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.harness.model import Model
 from ddlc.harness.plan.agents import Agent
-from ddlc.harness.plan.models import Model
 
 #: (xy0 (N,2), xy1 (N,2)) -> (N,) bool: does the edge violate the law in force?
 EdgeCheck = Callable[[np.ndarray, np.ndarray], np.ndarray]
@@ -162,31 +162,6 @@ def candidate_strokes(
     return out[0] if single else out
 
 
-def _predict_blocks(
-    model: Model, states: list[Any], nodes: np.ndarray, xy0: np.ndarray, cand: np.ndarray
-) -> tuple[np.ndarray, list[Any] | None]:
-    """Predictions for every block of candidates (one block per node): xy (B*S,2), states.
-
-    Batched when the model offers ``predict_from`` (centres as states) or ``predict_states``
-    (N array states, one stroke each); else one ``predict`` call per block.
-    """
-    b, k = cand.shape[:2]
-    flat = cand.reshape(-1, 4)
-    batch = getattr(model, "predict_from", None)
-    if batch is not None:
-        return batch(np.repeat(xy0, k, axis=0), flat), None
-    rows = getattr(model, "predict_states", None)
-    if rows is not None:  # array states (a learned latent): the whole round in one call
-        pr = rows(np.repeat(np.stack([states[int(i)] for i in nodes]), k, axis=0), flat)
-        return pr.xy, list(pr.states)
-    xs, sts = [], []
-    for j in range(b):
-        pr = model.predict(states[int(nodes[j])], cand[j])
-        xs.append(pr.xy)
-        sts.extend(pr.state(i) for i in range(len(pr.xy)))
-    return np.concatenate(xs), sts
-
-
 def plan(
     model: Model,
     state: Any,
@@ -236,7 +211,8 @@ def plan(
         nodes = np.argmin(d2, axis=1)
         xy0 = xy[nodes]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
-        pxy, pstates = _predict_blocks(model, states, nodes, xy0, cand)
+        pr = model.predict_blocks([states[int(i)] for i in nodes], cand)  # one call per round
+        pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
         moved = np.linalg.norm(pxy - rep0, axis=1) >= cfg.min_progress

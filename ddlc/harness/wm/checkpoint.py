@@ -62,6 +62,10 @@ class WMNets(nn.Module):
     def step(self, zn: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         return self.transition(zn, actions, self.xy)
 
+    def step_blocks(self, zn: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+        """Block ``j`` of ``actions`` (B,K,4) from row ``j`` of ``zn`` (B,D): (B*K,D) latents."""
+        return self.transition.forward_blocks(zn, actions, self.xy)
+
     def state_step(self, xy: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
         """The ``wm-state`` ablation: xy (metres) -> xy after the stroke."""
         return self.state_mlp(xy / POS_SCALE, actions, lambda s: s * POS_SCALE) * POS_SCALE

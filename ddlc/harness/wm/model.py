@@ -8,22 +8,31 @@
   a learned state MLP rolls the cube centre.  Its error is the dynamics' alone (plus one
   perception reading), which separates perception error from dynamics error.
 
-Both have ``perceive(observation) -> Percept``: the probes applied to the encoding of the
-current rendered frame (``observation["image"]``), never the planner's own prediction.
+Both are :class:`ddlc.harness.model.Model` subclasses that declare ``needs_frames``, and
+have ``perceive(observation) -> Percept``: the probes applied to the encoding of the current
+rendered frame (``observation["image"]``), never the planner's own prediction.  A frame is
+encoded once per decision (``root`` and ``perceive`` share it).  ``predict_blocks`` rolls a
+whole RRT round (B nodes x K strokes) in one forward pass, computing what depends only on a
+node (its xy probe, the node's share of the transition's first layer) once per node.
+
+Importing this module does not import torch (the model registry lists these classes); building
+a model does.
 """
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
-import torch
 
 from ddlc.errors import DdlcError
-from ddlc.harness.model import Percept, Prediction
+from ddlc.harness.model import Model, ModelContext, Percept, Prediction
 from ddlc.harness.sim.scene import SIGN_COLOURS
-from ddlc.harness.wm.checkpoint import WMNets, load_checkpoint, resolve_checkpoint
+
+if TYPE_CHECKING:
+    from ddlc.harness.wm.checkpoint import WMNets
 
 _LOADED: dict[tuple[str, int, str, bool], tuple[dict[str, Any], WMNets]] = {}
 
@@ -32,6 +41,8 @@ def _load_cached(path: Path, world: Any, check: bool) -> tuple[dict[str, Any], W
     """Checkpoints are read (and fingerprinted) once per process: the loop builds a model per
     episode.  Keyed by the file's path, mtime and the world."""
     import json
+
+    from ddlc.harness.wm.checkpoint import load_checkpoint
 
     key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns if Path(path).exists() else 0,
            json.dumps(world.to_json(), sort_keys=True, default=str), check)
@@ -52,15 +63,19 @@ def _image_of(observation: Any) -> np.ndarray:
     return img
 
 
-class _Base:
+class _Base(Model):
     """Shared loading, encoding and perception."""
 
-    name = "wm"
+    name: ClassVar[str] = "wm"
+    needs_frames: ClassVar[bool] = True  # it perceives (and plans from) rendered frames
 
     def __init__(self, checkpoint: str | Path | None = None, world: Any = None, check: bool = True,
                  threads: int | None = 1, nets: WMNets | None = None,
                  header: dict[str, Any] | None = None) -> None:
+        import torch
+
         from ddlc.harness.sim.scene import resolve_world
+        from ddlc.harness.wm.checkpoint import resolve_checkpoint
 
         if threads:
             torch.set_num_threads(int(threads))
@@ -76,40 +91,60 @@ class _Base:
             p.requires_grad_(False)
         self.image_size = int(self.header.get("fingerprint", {}).get("image_size", 64))
         self.half_size = float(self.world.half_size)
+        self._frame: tuple[np.ndarray, np.ndarray] | None = None  # (last frame, its latent)
+
+    @classmethod
+    def from_context(cls, ctx: ModelContext) -> _Base:
+        """``ctx.options["wm"]``: a checkpoint file or a shipped name (default ``sup``)."""
+        return cls(ctx.options.get("wm"), ctx.world)
 
     @property
     def objective(self) -> str:
         return str(self.header.get("args", {}).get("objective", "?"))
 
-    @torch.no_grad()
     def encode(self, images: np.ndarray) -> np.ndarray:
         """(S,S,3) or (B,S,S,3) uint8 frames -> (D,) or (B,D) latent rows."""
+        import torch
+
         img = np.asarray(images)
         single = img.ndim == 3
         x = torch.from_numpy(np.ascontiguousarray(img.reshape(-1, *img.shape[-3:])))
         if x.shape[1] != self.image_size:
             raise DdlcError(f"the model was trained on {self.image_size} px frames, got {x.shape[1]} px")
-        z = self.nets.encode(x).numpy()
+        with torch.no_grad():
+            z = self.nets.encode(x).numpy()
         return z[0] if single else z
 
-    @torch.no_grad()
-    def probe_xy(self, states: np.ndarray) -> np.ndarray:
-        z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
-        return self.nets.xy(z).double().numpy()
+    def encode_frame(self, observation: Any) -> np.ndarray:
+        """The latent (D,) of the observation's frame; the same frame object is encoded once
+        (``root`` and ``perceive`` of one decision share it)."""
+        img = _image_of(observation)
+        if self._frame is None or self._frame[0] is not img:
+            self._frame = (img, self.encode(img))
+        return self._frame[1]
 
-    @torch.no_grad()
-    def perceive(self, observation: Any) -> Percept:
+    def probe_xy(self, states: np.ndarray) -> np.ndarray:
+        import torch
+
+        z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
+        with torch.no_grad():
+            return self.nets.xy(z).double().numpy()
+
+    def perceive(self, observation: Mapping[str, Any]) -> Percept:
         """The probes on the encoding of the observation's current frame."""
-        z = torch.from_numpy(self.encode(_image_of(observation))[None])
-        xy = self.nets.xy(z).double().numpy()[0]
-        sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
+        import torch
+
+        z = torch.from_numpy(self.encode_frame(observation)[None])
+        with torch.no_grad():
+            xy = self.nets.xy(z).double().numpy()[0]
+            sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
         return Percept(xy=xy, sign=sign)
 
 
 class LatentWorldModel(_Base):
     """Planning in latent space: transition + xy probe (see the module docstring)."""
 
-    name = "wm"
+    name: ClassVar[str] = "wm"
 
     def root(self, observation: Any) -> np.ndarray:
         """The latent of the observation's frame; a latent row (D,) is passed through."""
@@ -117,20 +152,35 @@ class LatentWorldModel(_Base):
             arr = np.asarray(observation)
             if arr.dtype != np.uint8 and arr.shape == (self.nets.dim,):
                 return arr.astype(np.float32).copy()
-        return self.encode(_image_of(observation))
+        return self.encode_frame(observation).copy()
 
     def position(self, state: np.ndarray) -> np.ndarray:
         return self.probe_xy(state)[0]
 
-    @torch.no_grad()
     def predict_states(self, states: np.ndarray, strokes: np.ndarray) -> Prediction:
         """Row i of ``strokes`` (N,4) from latent row i of ``states`` (N,D): one batched call."""
+        import torch
+
         z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
         if len(z) != len(a):
             raise ValueError(f"{len(z)} states for {len(a)} strokes")
-        z1 = self.nets.step(z, a)
-        xy = self.nets.xy(z1).double().numpy()
+        with torch.no_grad():
+            z1 = self.nets.step(z, a)
+            xy = self.nets.xy(z1).double().numpy()
+        return Prediction(xy=xy, states=z1.numpy())
+
+    def predict_blocks(self, states: Sequence[Any], strokes: np.ndarray) -> Prediction:
+        """A whole RRT round, one forward pass: block ``j`` of ``strokes`` (B,K,4) from latent
+        ``states[j]``; the node-only work (xy probe, first-layer share) runs once per node."""
+        import torch
+
+        b, k = strokes.shape[:2]
+        z = torch.from_numpy(np.asarray(np.stack(list(states)), dtype=np.float32).reshape(b, self.nets.dim))
+        a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(b, k, 4))
+        with torch.no_grad():
+            z1 = self.nets.step_blocks(z, a)
+            xy = self.nets.xy(z1).double().numpy()
         return Prediction(xy=xy, states=z1.numpy())
 
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
@@ -143,7 +193,7 @@ class LatentWorldModel(_Base):
 class StateWorldModel(_Base):
     """The ``wm-state`` ablation: xy read once by the probe, then a learned state MLP."""
 
-    name = "wm-state"
+    name: ClassVar[str] = "wm-state"
 
     def root(self, observation: Any) -> np.ndarray:
         """The probe's reading of the observation's frame; an (2,) centre is passed through."""
@@ -156,16 +206,24 @@ class StateWorldModel(_Base):
     def position(self, state: np.ndarray) -> np.ndarray:
         return np.asarray(state, dtype=float).reshape(2)
 
-    @torch.no_grad()
     def predict_states(self, states: np.ndarray, strokes: np.ndarray) -> Prediction:
+        import torch
+
         xy = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, 2))
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
-        out = self.nets.state_step(xy, a).double().numpy()
+        with torch.no_grad():
+            out = self.nets.state_step(xy, a).double().numpy()
         return Prediction(xy=out, states=out)
 
     def predict_from(self, xy0: np.ndarray, strokes: np.ndarray) -> np.ndarray:
         """The analytic model's batched form (the state is the centre): row i from ``xy0[i]``."""
         return self.predict_states(xy0, strokes).xy
+
+    def predict_blocks(self, states: Sequence[Any], strokes: np.ndarray) -> Prediction:
+        """A whole RRT round in one call: block ``j`` of ``strokes`` (B,K,4) from centre ``states[j]``."""
+        b, k = strokes.shape[:2]
+        xy0 = np.repeat(np.asarray(states, dtype=float).reshape(b, 2), k, axis=0)
+        return Prediction(xy=self.predict_from(xy0, strokes.reshape(-1, 4)))
 
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:
         strokes = np.asarray(strokes, dtype=float).reshape(-1, 4)

@@ -159,6 +159,24 @@ class Transition(nn.Module):
         feats = stroke_features(position(zn), actions)
         return zn + self.f(torch.cat([zn, feats], dim=1))
 
+    def forward_blocks(self, zn: torch.Tensor, actions: torch.Tensor,
+                       position: Callable[[torch.Tensor], torch.Tensor]) -> torch.Tensor:
+        """Block ``j`` of ``actions`` (B,K,4) from latent row ``j`` of ``zn`` (B,D) -> (B*K,D).
+
+        The same map as :meth:`forward` on the rows repeated K times, but the node-only work --
+        ``position(zn)`` and the latent's share of the first layer, ``W[:, :D] @ zn`` -- runs on
+        the B rows once instead of on all B*K.
+        """
+        b, k = actions.shape[:2]
+        flat = actions.reshape(b * k, 4)
+        xy = position(zn).repeat_interleave(k, dim=0)
+        feats = stroke_features(xy, flat)
+        first = self.f.net[0]
+        d = self.latent
+        node = F.linear(zn, first.weight[:, :d], first.bias).repeat_interleave(k, dim=0)
+        h = torch.addmm(node, feats, first.weight[:, d:].t())
+        return zn.repeat_interleave(k, dim=0) + self.f.net[1:](h)
+
 
 @torch.no_grad()
 def encode_all(nets: WMNets, images: np.ndarray, batch: int = 512, standardise: bool = True) -> torch.Tensor:
