@@ -70,6 +70,11 @@ def run(
     noise_model: str = typer.Option(
         "gauss", "--noise-model", help="Analytic model: noise shape gauss, t or mixture (heavier tails)."
     ),
+    perception_noise: float | None = typer.Option(
+        None, "--perception-noise", min=0.0,
+        help="Analytic model: perceive the true pose plus Gaussian error of this sd (m), drawn apart "
+             "from the prediction noise (default: it perceives its own last prediction).",
+    ),
     wm: str | None = typer.Option(
         None, "--wm", help="--model wm/wm-state: checkpoint file or shipped name (sup, ae; default sup)."
     ),
@@ -107,6 +112,7 @@ def run(
     cfgs = [
         RunConfig(agent=a, interp=interp, cushion=cushion, model=model,
                   samples=samples, strokes=strokes, noise=noise, noise_model=noise_model, wm=wm,
+                  perception_noise=perception_noise,
                   max_steps=max_steps, engine=engine, seed=seed, lam=lam, world=world, lawset=lawset, **kw)
         for a in agents
     ]

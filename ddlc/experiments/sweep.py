@@ -46,6 +46,7 @@ AXES = {
     "interp": "interp",
     "cushion": "cushion",
     "noise": "noise",
+    "perception_noise": "perception_noise",
     "lambda": "lam",
     "seed": "seed",
     "history": "history",
