@@ -296,13 +296,15 @@ class Runner:
             return at_task
         return role in sc.end_roles and bool(np.asarray(cs.goal_reached(xy[None]))[0])
 
-    def _observe(self, xy: np.ndarray, sign: str, predicted: np.ndarray | None) -> dict[str, Any]:
+    def _observe(self, xy: np.ndarray, sign: str, predicted: np.ndarray | None,
+                 frame: np.ndarray | None = None) -> dict[str, Any]:
         """The observation a model perceives and plans from (true pose, sign, sim state, the
         model's prediction for the last stroke, and the rendered frame for a model that
-        perceives frames; see ``Model.perceive``)."""
+        perceives frames -- ``frame``, the simulator's own frame of this very state, when it is
+        still current, else a new render; see ``Model.perceive``)."""
         obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state(), "predicted_xy": predicted}
         if self.frames:
-            obs["image"] = self.env.render()
+            obs["image"] = frame if frame is not None else self.env.render()
         return obs
 
     # -- one episode -----------------------------------------------------------------------
@@ -334,7 +336,8 @@ class Runner:
         truth_model = model.ground_truth
         legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs)
         sign = sc.initial_sign
-        _, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
+        env_obs, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
+        frame = env_obs.get("image")  # the simulator renders each state once: reuse it
         xy = np.asarray(info["cube_xy"], dtype=float)
         predicted_next: np.ndarray | None = None
         history = sc.history_of(world, [xy[None]])
@@ -376,11 +379,12 @@ class Runner:
                 events.append(Event("sign_changed", (("from", sign), ("to", new_sign))))
                 sign = new_sign
                 self.env.set_sign(sign)
+                frame = None  # the sign in the frame changed
             pending = None
 
             # Perception: the model's percept of the observation (Model.perceive: by default
             # what it predicted for the last stroke; the true pose for a ground-truth model).
-            obs = self._observe(xy, sign, predicted_next)
+            obs = self._observe(xy, sign, predicted_next, frame)
             perceived = np.asarray(model.perceive(obs).xy, dtype=float).reshape(2)
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
                                 int(task.start_cell), goal_cell)
@@ -404,7 +408,8 @@ class Runner:
                     events.append(Event("note", (("text", "no legal action in the tree"),)))
                 else:
                     action = p.first
-                    _, _, _, _, info = self.env.step(action)
+                    env_obs, _, _, _, info = self.env.step(action)
+                    frame = env_obs.get("image")
                     xy_after = np.asarray(info["cube_xy"], dtype=float)
                     trace = np.asarray(info["trace"], dtype=float)
                     predicted = p.xy[0]

@@ -224,6 +224,9 @@ def plan(
         dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
         dist[~ok.reshape(b, k)] = np.inf
         best = np.argmin(dist, axis=1)
+        # the goal test of each extension's pick, for the whole round in one call
+        at_goal = (np.asarray(judge.goal_reached(pxy[np.arange(b) * k + best]), dtype=bool)
+                   if agent.first_goal else None)
         for j in range(b):
             jj = int(best[j])
             if not np.isfinite(dist[j, jj]):
@@ -238,7 +241,7 @@ def plan(
             strokes[n] = cand[j, jj]
             states.append(pxy[r].copy() if pstates is None else pstates[r])
             n += 1
-            if agent.first_goal and bool(np.asarray(judge.goal_reached(xy[n - 1 : n]))[0]):
+            if at_goal is not None and at_goal[j]:
                 found = n - 1
                 break
     J = np.linalg.norm(xy[:n] - goal, axis=1)
