@@ -23,6 +23,7 @@ COMMAND_MODULES = (
     "run_cmd",  # sim run
     "demo",  # demo
     "sweep_cmd",  # calibrate, sweep, reproduce
+    "noise_cmd",  # calibrate-noise
     "wm_cmd",  # wm train, wm eval
 )
 for _name in COMMAND_MODULES:
