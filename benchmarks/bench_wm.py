@@ -97,6 +97,16 @@ def inference(reps: int) -> None:
             ts.append((time.perf_counter() - t0) * 1e3)
         print(f"| {m.name} | transition + probe, 512 candidates | {_q(ts)[0]:.2f} | {_q(ts)[1]:.2f} "
               f"| {np.quantile(ts, 0.1):.2f} |")
+        # the RRT's call: a round of 8 nodes x 64 strokes, node-only work once per node
+        nodes = [np.asarray(root)] * 8
+        blocks = strokes.reshape(8, 64, 4)
+        ts = []
+        for _ in range(reps):
+            t0 = time.perf_counter()
+            m.predict_blocks(nodes, blocks)
+            ts.append((time.perf_counter() - t0) * 1e3)
+        print(f"| {m.name} | predict_blocks, 8 nodes x 64 strokes (the RRT's round) | {_q(ts)[0]:.2f} "
+              f"| {_q(ts)[1]:.2f} | {np.quantile(ts, 0.1):.2f} |")
     m = LatentWorldModel("sup")
     ts = []
     for _ in range(reps):

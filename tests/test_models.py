@@ -163,3 +163,15 @@ def test_a_lawset_is_analysed_once_per_process(tmp_path, monkeypatch) -> None:
     f.write_text(src + "\n% edited\n")
     cached_lawset(f)
     assert len(calls) == 2  # a changed file is analysed again
+
+
+def test_the_model_registry_imports_neither_torch_nor_the_simulator() -> None:
+    """Every command lists the models; only building a learned one may import torch."""
+    import subprocess
+    import sys
+
+    code = ("import sys, ddlc.harness.plan.models as m; m.model_class('wm').needs_frames; "
+            "print(sorted(x for x in ('torch', 'mujoco', 'gymnasium') if x in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

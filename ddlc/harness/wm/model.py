@@ -15,8 +15,8 @@ encoded once per decision (``root`` and ``perceive`` share it).  ``predict_block
 whole RRT round (B nodes x K strokes) in one forward pass, computing what depends only on a
 node (its xy probe, the node's share of the transition's first layer) once per node.
 
-Importing this module does not import torch (the model registry lists these classes); building
-a model does.
+Importing this module imports neither torch nor the simulator (the model registry lists these
+classes on every command); building a model does.
 """
 
 from __future__ import annotations
@@ -29,7 +29,6 @@ import numpy as np
 
 from ddlc.errors import DdlcError
 from ddlc.harness.model import Model, ModelContext, Percept, Prediction
-from ddlc.harness.sim.scene import SIGN_COLOURS
 
 if TYPE_CHECKING:
     from ddlc.harness.wm.checkpoint import WMNets
@@ -133,6 +132,8 @@ class _Base(Model):
     def perceive(self, observation: Mapping[str, Any]) -> Percept:
         """The probes on the encoding of the observation's current frame."""
         import torch
+
+        from ddlc.harness.sim.scene import SIGN_COLOURS
 
         z = torch.from_numpy(self.encode_frame(observation)[None])
         with torch.no_grad():
