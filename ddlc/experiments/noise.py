@@ -130,20 +130,31 @@ def executed_error_at(noise_model: str, sigma: float, s: FitSettings) -> dict[st
 
 def fit_shape(noise_model: str, target: Mapping[str, float], s: FitSettings, iterations: int = 5,
               tolerance: float = 0.02, on_trial: Any = None) -> ShapeFit:
-    """Rescale ``sigma`` for one noise shape until the executed quantiles match ``target``
-    (at most ``iterations`` evaluations; stop once a step changes sigma by under ``tolerance``)."""
+    """Find the sd for one noise shape whose executed quantiles match ``target``: the root of
+    ``g(sigma) = mean_k log(target_k / achieved_k)`` in ``log sigma`` -- proportional steps
+    (``sigma * exp(g)``) until two trials bracket it, then bisection between the closest pair;
+    at most ``iterations`` evaluations, stopping once ``|g|`` is under ``tolerance``."""
     fit = ShapeFit(noise_model)
     sigma = float(target.get("median", next(iter(target.values()))))
+    seen: list[tuple[float, float]] = []  # (log sigma, g)
     for _ in range(max(1, iterations)):
         got = executed_error_at(noise_model, sigma, s)
         trial = Trial(sigma, got, loss(got, target))
         fit.trials.append(trial)
         if on_trial is not None:
             on_trial(noise_model, trial)
-        step = float(np.mean([math.log(t / got[k]) for k, t in target.items() if got.get(k, 0) > 0]))
-        if abs(step) < tolerance:
+        g = float(np.mean([math.log(t / got[k]) for k, t in target.items() if got.get(k, 0) > 0]))
+        if abs(g) < tolerance:
             break
-        sigma = sigma * math.exp(step)
+        seen.append((math.log(sigma), g))
+        below = [x for x in seen if x[1] > 0]  # achieved too small: sigma must grow
+        above = [x for x in seen if x[1] < 0]
+        if below and above:
+            lo = max(below, key=lambda x: x[0])
+            hi = min(above, key=lambda x: x[0])
+            sigma = math.exp((lo[0] + hi[0]) / 2)
+        else:
+            sigma = sigma * math.exp(g)
     return fit
 
 
