@@ -49,7 +49,7 @@ def calibrate_noise(
     def progress(model: str, t: Trial) -> None:
         if not as_json:
             got = ", ".join(f"{k} {t.achieved[k]:.3f}" for k in QUANTILES)
-            typer.echo(f"  {model}: noise {t.sigma:.4f} -> {got}  (loss {t.loss:.3f})", err=True)
+            typer.echo(f"  {model}: noise {t.sigma:.4g} -> {got}  (loss {t.loss:.3f})", err=True)
 
     fits = fit_noise(goal, models, settings, iterations, on_trial=progress)
     if as_json:
@@ -60,8 +60,8 @@ def calibrate_noise(
     rows = [["target", "", "", *(f"{goal[k]:.3f}" if k in goal else "" for k in QUANTILES), ""]]
     for f in fits:
         b = f.best
-        rows.append([f.noise_model, f"{b.sigma:.4f}", str(int(b.achieved["n"])),
+        rows.append([f.noise_model, f"{b.sigma:.4g}", str(int(b.achieved["n"])),
                      *(f"{b.achieved[k]:.3f}" for k in QUANTILES), f"{b.loss:.3f}"])
     print_table((header, rows), title="Executed error (m) of the fitted analytic noise, best first")
     best = fits[0].best
-    typer.echo(f"use: ddlc sim run --noise-model {fits[0].noise_model} --noise {best.sigma:.4f}")
+    typer.echo(f"use: ddlc sim run --noise-model {fits[0].noise_model} --noise {best.sigma:.4g}")
