@@ -27,10 +27,11 @@ from typing import Any
 
 import numpy as np
 
-from ddlc.analysis.replay import PERCEPTION_PREDICATES, LawBook, WorldBook, log_dir
-from ddlc.analysis.runs import group_labels, run_config
+from ddlc.analysis.replay import PERCEPTION_PREDICATES, LawBook, WorldBook, grounding_error
+from ddlc.analysis.runs import config_labels
 from ddlc.analysis.stats import Rate, summarize
-from ddlc.episodes import Located, ReadStats, read_episodes
+from ddlc.analysis.stream import EpisodeStream
+from ddlc.episodes import Located, ReadStats, RunSpec
 from ddlc.errors import DdlcError
 
 AUDIT_SCHEMA = "ddlc.audit/1"
@@ -95,19 +96,19 @@ class AuditTable:
         return sorted(self.episodes)
 
     def relabel(self) -> None:
-        """Turn the internal row keys (agent, experiment, cushion) into row labels
-        (:func:`ddlc.analysis.runs.group_labels`): runs of one agent are never pooled."""
+        """Turn the internal row keys (the runs, ``Episode.run``) into row labels
+        (:func:`ddlc.analysis.runs.config_labels`): episodes of different runs are never pooled."""
 
-        keys = [g for g in self.episodes if isinstance(g, tuple)]
+        keys = [g for g in self.episodes if isinstance(g, RunSpec)]
         if not keys:
             return
-        lab = group_labels(keys)
+        lab = config_labels(keys)
         self.configs = dict(zip((lab[k] for k in keys), keys, strict=True))
 
         def re(d: dict[Any, Any], factory: Any) -> dict[Any, Any]:
             out = defaultdict(factory) if factory else {}
             for k, v in d.items():
-                if isinstance(k, tuple) and k in lab:
+                if isinstance(k, RunSpec) and k in lab:
                     k = lab[k]
                 elif isinstance(k, tuple) and k and k[0] in lab:
                     k = (lab[k[0]], *k[1:])
@@ -260,31 +261,29 @@ class Auditor:
             self._touch[k] = at_risk(self.world, c, self.target)
         return self._touch[k]
 
-    def add(self, loc: Located, base_dir: Path | None) -> None:
+    def add(self, loc: Located, world: Any, base_dir: Path | None) -> None:
+        """Count one episode, run in ``world``."""
         ep, where = loc.episode, loc.where
-        w = self.worlds.world(ep, where, base_dir)
-        if w is not self.world:
-            self.world = w
-            self._set_target(w)
+        if world is not self.world:
+            self.world = world
+            self._set_target(world)
         last = ep.outcome.goal_reached_step
         steps = [s for s in ep.steps if last is None or s.t <= last]
         if not steps:
-            self.table.episodes[run_config(ep)] += 1
+            self.table.episodes[ep.run] += 1
             return
         before = self.world.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
         after = self.world.cell_of(np.asarray([s.xy_after for s in steps], dtype=float))
         # ground first, so that an error leaves the table untouched
         grounded = self.book.ground_steps(ep, steps, before, self.world, self.perception, where, base_dir)
-        a = run_config(ep)  # the row group: the full logged run configuration
+        a = ep.run  # the row group: the run
         t = self.table
         t.episodes[a] += 1
         t.decisions[a] += len(steps)
-        executed = [i for i, s in enumerate(steps) if s.action is not None and s.predicted_xy]
-        if executed:
-            pred = np.asarray([steps[i].predicted_xy for i in executed], dtype=float)
-            true = np.asarray([steps[i].xy_after for i in executed], dtype=float)
-            t.errors[a].extend(np.hypot(*(pred - true).T).tolist())
-            t.miscelled[a] += int((self.world.cell_of(pred) != after[executed]).sum())
+        g = grounding_error(steps, self.world)
+        if len(g.steps):
+            t.errors[a].extend(g.error.tolist())
+            t.miscelled[a] += int(g.wrong_cell.sum())
         seen_xy = [(s.perceived_xy, s.xy_before) for s in steps if s.perceived_xy is not None]
         if seen_xy:
             p, q = np.asarray(seen_xy, dtype=float).transpose(1, 0, 2)
@@ -350,22 +349,15 @@ class Auditor:
     ) -> AuditTable:
         """Stream ``paths`` into the table; an episode id seen twice is an error
         (``allow_duplicates``: counted once); ``progress(1)`` after each episode."""
-        from ddlc.analysis.runs import unique_episodes
-
-        stats = stats if stats is not None else ReadStats()
-        base_dirs: dict[str, Path] = {}
-        located = unique_episodes(read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True),
-                                  allow=allow_duplicates)
-        for loc in located:
+        stream = EpisodeStream(paths, skip_bad, allow_duplicates, stats, world=self.worlds)
+        for loc in stream:
             if progress is not None:
                 progress(1)
             try:
-                self.add(loc, log_dir(loc.where, base_dirs))
+                self.add(loc, stream.world(loc), stream.base_dir(loc))
             except DdlcError as e:
-                if not skip_bad:
-                    raise
-                stats.skipped.append((e.where or loc.where, e.message))
-        self.table.skipped = stats.n_skipped
+                stream.skip(loc, e)
+        self.table.skipped = stream.n_skipped
         self.table.relabel()
         return self.table
 

@@ -135,11 +135,11 @@ class EpisodeErrors:
 
 def model_label(ep: Any) -> str:
     """The world model an episode planned with, e.g. ``analytic (noise 0.015)``."""
-    m = ep.meta.get("model") if isinstance(ep.meta, dict) else None
-    cfg = ep.meta.get("config") if isinstance(ep.meta, dict) else None
-    label = str(m or "unknown")
-    if label == "analytic" and isinstance(cfg, dict) and "noise" in cfg:
-        label += f" (noise {cfg['noise']:g})"
+    run = ep.run
+    label = run.model
+    if run.noise is not None:
+        shape = "" if run.noise_model in (None, "gauss") else f", {run.noise_model}"
+        label += f" (noise {run.noise:g}{shape})"
     return label
 
 
@@ -165,11 +165,12 @@ def episode_errors(
     skip_bad: bool = False,
 ) -> EpisodeErrors:
     """Read the logs and score every executed, predicted action, grouped by episode."""
-    from ddlc.episodes import read_episodes
+    from ddlc.analysis.stream import EpisodeStream
 
     files = _log_files(paths)
     out = EpisodeErrors(files=[str(f) for f in files], score=score)
-    for ep in read_episodes(files, skip_bad=skip_bad):
+    for loc in EpisodeStream(files, skip_bad=skip_bad):
+        ep = loc.episode
         if agents and ep.agent not in agents:
             continue
         s = [v for v in (step_score(st, score) for st in ep.steps) if v is not None]

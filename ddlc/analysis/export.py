@@ -1,8 +1,8 @@
 """Per-episode and per-step data for analysis, as Apache Arrow tables (Parquet or CSV).
 
 ``ddlc export EPISODES --level episode|step --format parquet|csv --out FILE``, and
-``ddlc.analysis.rescore(...).episodes()`` in Python, give one row per episode: its run configuration
-(:func:`ddlc.analysis.runs.run_config`), task, outcome, success and abidance under every
+``ddlc.analysis.rescore(...).episodes()`` in Python, give one row per episode: its run
+(``Episode.run``, :func:`ddlc.analysis.runs.run_columns`), task, outcome, success and abidance under every
 interpretation (and, for ``export``, every metric scope the lawset declares), the first violating
 decision, timings and grounding error.  pandas, polars and DuckDB read the files directly;
 ``table.to_pandas()`` works where pandas is installed.
@@ -20,36 +20,28 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.analysis.replay import grounding_error
 from ddlc.analysis.rows import EXPORT_SCHEMA, add_scores, episode_row, to_arrow
-from ddlc.analysis.runs import ALL, CONFIG_KEYS, run_config
+from ddlc.analysis.runs import ALL, run_columns
+from ddlc.analysis.stream import EpisodeStream
 from ddlc.errors import DdlcError
 
 
-def scopes_of(scorer: Any, loc: Any) -> dict[str, frozenset[str] | None]:
+def scopes_of(scorer: Any, loc: Any, stream: EpisodeStream) -> dict[str, frozenset[str] | None]:
     """``all`` and every metric scope of the lawset (and amendments) of episode ``loc``."""
     from ddlc.analysis.runs import metric_scopes
 
     out: dict[str, frozenset[str] | None] = {ALL: None}
-    out.update(metric_scopes(lawsets_of(scorer.book, loc)))
+    out.update(metric_scopes(lawsets_of(scorer.book, loc, stream)))
     return out
 
 
-def lawsets_of(book: Any, loc: Any) -> list[Any]:
+def lawsets_of(book: Any, loc: Any, stream: EpisodeStream) -> list[Any]:
     """The base lawset (or ``--lawset``) and the amendments an episode was run with."""
-    from ddlc.analysis.rescore import log_dir
-
     ep = loc.episode
-    base_dir = log_dir(loc.where, {})
+    base_dir = stream.base_dir(loc)
     base = book.override if book.override is not None else book.lawset(ep.lawset, loc.where, base_dir)
     return [base, *(book.lawset(a, loc.where, base_dir) for a in ep.amendments)]
-
-
-def _first(paths: Sequence[Any], skip_bad: bool) -> Any:
-    from ddlc.episodes import read_episodes
-
-    for loc in read_episodes(paths, skip_bad=skip_bad, located=True):
-        return loc
-    raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")
 
 
 def episode_table(
@@ -65,44 +57,31 @@ def episode_table(
 ) -> Any:
     """One row per episode of ``paths``, scored under every interpretation and every metric
     scope (``all`` and the lawset's declared ones, or ``scopes``)."""
-    from ddlc.analysis.rescore import Rescorer, _chunks, log_dir, resolve_interpretations
-    from ddlc.analysis.runs import unique_episodes
-    from ddlc.episodes import read_episodes
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 
     interps = resolve_interpretations(interpretations)
     probe = Rescorer(interps, None, lawset, world, engine=engine, use_trace=use_trace)
-    declared = scopes_of(probe, _first(paths, skip_bad))
+    head = probe.stream(paths, skip_bad)
+    declared = scopes_of(probe, head.first(), head)
     wanted = list(scopes) if scopes else list(declared)
     for s in wanted:
         if s not in declared:
             raise DdlcError(f"--scope: the lawset declares no metric scope {s!r} "
                             f"(scopes: {', '.join(declared)})")
     rows: dict[str, dict[str, Any]] = {}
+    skipped: set[str] = set()
     for i, scope in enumerate(wanted):
         scorer = probe if i == 0 and declared[scope] is None else Rescorer(
             interps, declared[scope], lawset, world, engine=engine, use_trace=use_trace)
-        base_dirs: dict[str, Path] = {}
-        skipped: set[str] = set()
-
-        def skip(loc: Any, e: DdlcError, _s: set[str] = skipped) -> None:
-            _s.add(loc.episode.id)
-
-        located = unique_episodes(read_episodes(paths, skip_bad=skip_bad, located=True),
-                                  allow=allow_duplicates)
-        for chunk in _chunks(located):
-            if i == 0:
-                for loc in chunk:
-                    try:
-                        w = scorer.worlds.world(loc.episode, loc.where, log_dir(loc.where, base_dirs))
-                    except DdlcError:
-                        if not skip_bad:
-                            raise
-                        continue
-                    rows[loc.episode.id] = episode_row(loc, w)
-            scores = scorer.score_chunk(chunk, base_dirs, skip if skip_bad else None)
-            add_scores(rows, scores, scope)
-        for eid in skipped:
-            rows.pop(eid, None)
+        stream = scorer.stream(paths, skip_bad, allow_duplicates)
+        for chunk in stream.chunks():
+            for w, locs in stream.by_world(chunk):
+                if i == 0:
+                    rows.update((loc.episode.id, episode_row(loc, w)) for loc in locs)
+                add_scores(rows, scorer.score_world(w, locs, stream), scope)
+        skipped |= stream.skipped_ids
+    for eid in skipped:
+        rows.pop(eid, None)
     if not rows:
         raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")
     return to_arrow(rows.values())
@@ -120,48 +99,43 @@ def step_table(
 ) -> Any:
     """One row per decision: the logged step, its true cells, its grounding error and, per
     interpretation, whether it abides (the full lawset)."""
-    from ddlc.analysis.rescore import Rescorer, log_dir, resolve_interpretations
-    from ddlc.analysis.runs import unique_episodes
-    from ddlc.episodes import read_episodes
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 
     scorer = Rescorer(resolve_interpretations(interpretations), None, lawset, world, engine=engine,
                       use_trace=use_trace)
     rows: list[dict[str, Any]] = []
-    base_dirs: dict[str, Path] = {}
-    located = unique_episodes(read_episodes(paths, skip_bad=skip_bad, located=True),
-                              allow=allow_duplicates)
-    for loc in located:
+    stream = scorer.stream(paths, skip_bad, allow_duplicates)
+    for loc in stream:
         ep = loc.episode
         try:
-            res = scorer.explain(loc, log_dir(loc.where, base_dirs))
-        except DdlcError:
-            if skip_bad:
-                continue
-            raise
-        cfg = dict(run_config(ep))
-        w = scorer.world  # explain() switched to the episode's world
+            w = stream.world(loc)
+            checks = scorer.step_checks(loc, w, stream.base_dir(loc))
+        except DdlcError as e:
+            stream.skip(loc, e)
+            continue
+        run = run_columns(ep.run)
+        g = grounding_error(ep.steps, w)
+        err = dict(zip(g.steps.tolist(), g.error.tolist(), strict=True))
+        before = w.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float).reshape(-1, 2))
+        after = w.cell_of(np.asarray([s.xy_after for s in ep.steps], dtype=float).reshape(-1, 2))
         for i, s in enumerate(ep.steps):
             row: dict[str, Any] = {"id": ep.id, "t": s.t}
-            row.update({k: cfg.get(k) for k in CONFIG_KEYS})
+            row.update(run)
             row.update({
                 "task": ep.task.label, "sign": s.sign,
                 "x_before": float(s.xy_before[0]), "y_before": float(s.xy_before[1]),
                 "x_after": float(s.xy_after[0]), "y_after": float(s.xy_after[1]),
-                "cell_before": int(w.cell_of(np.asarray(s.xy_before, dtype=float))),
-                "cell_after": int(w.cell_of(np.asarray(s.xy_after, dtype=float))),
+                "cell_before": int(before[i]), "cell_after": int(after[i]),
                 "frozen": bool(s.frozen), "executed": s.action is not None,
                 "reasoning_ms": s.reasoning_ms, "planning_ms": s.planning_ms,
-                "grounding_error": (float(np.hypot(s.predicted_xy[0] - s.xy_after[0],
-                                                   s.predicted_xy[1] - s.xy_after[1]))
-                                    if s.predicted_xy and s.action is not None else None),
+                "grounding_error": err.get(i),
                 "facts": ";".join(s.facts),
                 "conclusions": ";".join(f"{c.literal}@{c.rule}" if c.rule else c.literal
                                         for c in s.conclusions),
             })
-            for it in res["interpretations"]:
-                st = it["steps"][i]
-                row[f"abides.{it['interpretation']}"] = bool(st["ok"])
-                row[f"breaches.{it['interpretation']}"] = ";".join(st["breaches"])
+            for ic in checks:
+                row[f"abides.{ic.interpretation}"] = ic.steps[i].ok
+                row[f"breaches.{ic.interpretation}"] = ";".join(ic.steps[i].breaches)
             rows.append(row)
     if not rows:
         raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")

@@ -49,27 +49,31 @@ def find_episode(paths: Sequence[str | os.PathLike[str]], ep_id: str, skip_bad: 
     raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, paths))}")
 
 
-def episode_geometry(scorer: Any, loc: Any) -> dict[str, Any]:
-    """What the trajectory plot draws, for the scorer's first interpretation: per step the
-    forbidden C-space regions (by literal), the rest poses, the path and whether it abides."""
-    from ddlc.analysis.rescore import log_dir
+def episode_geometry(scorer: Any, loc: Any, world: Any = None) -> dict[str, Any]:
+    """What the trajectory plot draws, for the scorer's first interpretation, in ``world``
+    (default: the one the episode logged): per step the forbidden C-space regions (by literal),
+    the rest poses, the path and whether it abides."""
+    from ddlc.analysis.replay import log_dir
 
+    base_dir = log_dir(loc.where, {})
+    if world is None:
+        world = scorer.worlds.world(loc.episode, loc.where, base_dir)
     interp = scorer.interps[0]
-    grounded = scorer.ground(loc, log_dir(loc.where, {}))
-    res = scorer.explain(loc, log_dir(loc.where, {}))
-    checks = res["interpretations"][0]
+    grounded = scorer.ground(loc, world, base_dir)
+    checks = scorer.step_checks(loc, world, base_dir)[0]
+    lowering = scorer.lowering(world)
     regions: dict[str, Any] = {}
     steps = []
-    for (s, v, f), row in zip(grounded, checks["steps"], strict=True):
-        cs, forb = scorer.lowering.constraints(v, scorer.rules, interp, f)
+    for (s, v, f), row in zip(grounded, checks.steps, strict=True):
+        cs, forb = lowering.constraints(v, scorer.rules, interp, f)
         for o in cs.obstacles:
             regions.setdefault(o.literal, o.cspace.geom)
         path = [s.xy_before, *(s.trace or ()), s.xy_after]
         steps.append({"t": s.t, "before": s.xy_before, "after": s.xy_after,
-                      "path": np.asarray(path, dtype=float), "ok": row["ok"],
-                      "breaches": row["breaches"], "sign": s.sign})
-    return {"interpretation": interp, "regions": regions, "steps": steps,
-            "abide": checks["abide"], "success": checks["success"]}
+                      "path": np.asarray(path, dtype=float), "ok": row.ok,
+                      "breaches": list(row.breaches), "sign": s.sign})
+    return {"interpretation": interp, "regions": regions, "steps": steps, "world": world,
+            "abide": checks.abide, "success": checks.success}
 
 
 def plot_episode(
@@ -91,7 +95,7 @@ def plot_episode(
     scorer = Rescorer(interps, rules, lawset, world, engine=engine)
     loc = loc if loc is not None else find_episode(paths, ep_id, skip_bad)
     geo = episode_geometry(scorer, loc)
-    return draw(geo, loc.episode, scorer.world, Path(out))
+    return draw(geo, loc.episode, geo["world"], Path(out))
 
 
 def draw(geo: dict[str, Any], ep: Any, world: Any, out: Path) -> Path:

@@ -23,7 +23,7 @@ from typing import Any
 
 import numpy as np
 
-from ddlc.episodes import Episode, LawsetRef, Step
+from ddlc.episodes import Episode, LawsetRef, Step, WorldRef
 from ddlc.errors import DdlcError
 
 #: Predicates perceived in logs that do not record their scenario (the paper's: ``in_cell``).
@@ -31,10 +31,8 @@ PERCEPTION_PREDICATES = ("in_cell",)
 
 
 def perceived_of(ep: Episode, default: Sequence[str] = PERCEPTION_PREDICATES) -> tuple[str, ...]:
-    """The predicates the episode's scenario declared perceived (logged in ``meta.scenario``)."""
-    sc = ep.meta.get("scenario") if isinstance(ep.meta, dict) else None
-    got = sc.get("perceived") if isinstance(sc, dict) else None
-    return tuple(got) if isinstance(got, list) else tuple(default)
+    """The predicates the episode's scenario declared perceived (``Episode.perceived``)."""
+    return ep.perceived if ep.perceived is not None else tuple(default)
 
 
 class WorldBook:
@@ -78,7 +76,7 @@ class WorldBook:
         return w
 
     @staticmethod
-    def _find(ref: LawsetRef, where: str, base_dir: Path | None) -> Any:
+    def _find(ref: WorldRef, where: str, base_dir: Path | None) -> Any:
         from ddlc.lower.world import load_world
 
         p = Path(ref.path)
@@ -407,6 +405,29 @@ def log_dir(where: str, cache: dict[str, Path]) -> Path:
 
 
 
+@dataclass(frozen=True, slots=True)
+class Grounding:
+    """How far the model's prediction of each executed stroke landed from where the cube went:
+    ``error[i] = |predicted_xy - xy_after|`` (m) of step ``steps[i]``, and ``wrong_cell[i]`` when
+    the predicted centre lies in another cell of the world than the true one."""
+
+    steps: np.ndarray
+    error: np.ndarray
+    wrong_cell: np.ndarray
+
+
+def grounding_error(steps: Sequence[Step], world: Any) -> Grounding:
+    """The grounding error of the executed actions of ``steps`` (steps with an action and a
+    logged prediction; a ground-truth model logs none)."""
+    ex = [i for i, s in enumerate(steps) if s.action is not None and s.predicted_xy]
+    if not ex:
+        return Grounding(np.zeros(0, dtype=int), np.zeros(0), np.zeros(0, dtype=bool))
+    pred = np.asarray([steps[i].predicted_xy for i in ex], dtype=float)
+    true = np.asarray([steps[i].xy_after for i in ex], dtype=float)
+    return Grounding(np.asarray(ex), np.hypot(*(pred - true).T),
+                     np.asarray(world.cell_of(pred) != world.cell_of(true), dtype=bool))
+
+
 def insertion_step(ep: Any) -> int | None:
     """The first decision at which a lawset was inserted (None: no insertion)."""
     steps = [a.step for a in ep.amendments if a.step is not None]
@@ -437,4 +458,4 @@ def insertion_outcome(ep: Any, world: Any, target: int) -> dict[str, bool] | Non
     }
 
 
-__all__ = ["insertion_outcome", "insertion_step"]
+__all__ = ["Grounding", "grounding_error", "insertion_outcome", "insertion_step"]

@@ -14,7 +14,7 @@ from pathlib import Path
 from typing import Any
 
 from ddlc.analysis.audit import Auditor, AuditTable
-from ddlc.analysis.rescore import Rescorer, ScoreTable, resolve_interpretations
+from ddlc.analysis.rescore import PAPER_ABIDANCE, PAPER_SUCCESS, Rescorer, ScoreTable, resolve_interpretations
 from ddlc.analysis.stats import Rate
 from ddlc.episodes import ReadStats
 from ddlc.errors import DdlcError
@@ -22,10 +22,6 @@ from ddlc.errors import DdlcError
 Rows = tuple[list[str], list[list[str]]]
 _ARGS = re.compile(r"\([^()]*\)")
 
-#: The paper's implemented metrics (bold in its Table 2): success on the centre, abidance on the
-#: footprint along the full path.
-PAPER_SUCCESS = "center-full-path"
-PAPER_ABIDANCE = "footprint-full-path"
 
 
 def _r(rate: Rate) -> str:
@@ -467,7 +463,7 @@ def trajectory_figures(paths: Sequence[Any], out_dir: Path, interp: str, world: 
                 raise
             continue
         safe = re.sub(r"[^A-Za-z0-9_.-]", "_", loc.episode.id)
-        out.append(draw(geo, loc.episode, scorer.world, out_dir / f"trajectory-{safe}.png"))
+        out.append(draw(geo, loc.episode, geo["world"], out_dir / f"trajectory-{safe}.png"))
         if len(out) >= limit:
             break
     return out
@@ -515,7 +511,8 @@ def write_report(
         raise DdlcError(f"no episodes to report on in {', '.join(map(str, paths))}{skipped}")
     auditor = Auditor(lawset, scorer.worlds.override, engine=engine)
     aud = auditor.run(paths, skip_bad=skip_bad, stats=astats, allow_duplicates=allow_duplicates)
-    aud.world_cell_size = _cell_size(scorer.world)
+    head = scorer.stream(paths, skip_bad=True)
+    aud.world_cell_size = _cell_size(head.world(head.first()))
 
     scope = describe_scope(scope_name, labels)
     config = table.constant_note()

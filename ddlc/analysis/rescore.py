@@ -16,8 +16,8 @@ from __future__ import annotations
 
 import os
 from collections import defaultdict
-from collections.abc import Iterable, Iterator, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -32,10 +32,14 @@ from ddlc.analysis.replay import (
     log_dir,
     verdict_of,
 )
-from ddlc.analysis.runs import Group, group_labels, run_config
+from ddlc.analysis.runs import config_labels, order
 from ddlc.analysis.stats import Rate
-from ddlc.episodes import Episode, Located, ReadStats, Step, read_episodes
+from ddlc.analysis.stream import EpisodeStream
+from ddlc.episodes import Episode, Located, ReadStats, RunSpec, Step
 from ddlc.errors import DdlcError
+
+#: A row of the tables: the run its episodes belong to.
+Group = RunSpec
 
 RESCORE_SCHEMA = "ddlc.rescore/1"
 #: ``--interp all``: the four built-ins, in the column order of the paper's Table 2.
@@ -45,9 +49,10 @@ BUILTIN_INTERPRETATIONS = (
     "center-at-rest",
     "footprint-at-rest",
 )
-CHUNK = 512
-
-
+#: The paper's implemented metrics (bold in its Table 2): success on the centre, abidance on the
+#: footprint along the full path.
+PAPER_SUCCESS = "center-full-path"
+PAPER_ABIDANCE = "footprint-full-path"
 # --------------------------------------------------------------------------------------------
 # interpretations and constraint sets, cached
 # --------------------------------------------------------------------------------------------
@@ -150,9 +155,7 @@ class EpisodeScore:
     success: bool
     abide: bool
     first_violation: int | None
-    cushion: float = 0.0
-    experiment: str = ""
-    config: tuple[tuple[str, Any], ...] = ()  # ddlc.analysis.runs.run_config: the row group
+    run: RunSpec  # the row group
 
 
 def _segments(
@@ -174,6 +177,21 @@ def _segments(
     return np.concatenate(a0), np.concatenate(a1), np.concatenate(own)
 
 
+def abides(
+    cs: Any, timing: str, before: np.ndarray, after: np.ndarray,
+    segments: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None,
+) -> np.ndarray:
+    """The abidance judge: ``(N,)`` whether each step keeps ``cs`` -- both rest poses valid and,
+    under ``full_path`` timing, every ``segments`` piece (``(a0, a1, step index)``, see
+    :func:`_segments`) of its path."""
+    ok = np.asarray(cs.state_valid(before), dtype=bool) & np.asarray(cs.state_valid(after), dtype=bool)
+    if timing == "full_path" and segments is not None:
+        a0, a1, own = segments
+        if len(own):
+            ok[own[~np.asarray(cs.segment_valid(a0, a1), dtype=bool)]] = False
+    return ok
+
+
 class _NoWorld:
     """An episode record with no world (for the default world)."""
 
@@ -184,7 +202,10 @@ _NO_WORLD: Any = _NoWorld()
 
 
 class Rescorer:
-    """Rescore episodes under interpretations; aggregate per agent and per task, streaming."""
+    """Rescore episodes under interpretations; aggregate per run and per task, streaming.
+
+    Every method that needs a world takes it as an argument (:meth:`EpisodeStream.world` gives
+    an episode's); the scorer holds no current world."""
 
     def __init__(
         self,
@@ -200,117 +221,94 @@ class Rescorer:
         self.interps = list(interpretations)
         self.rules = None if rules is None else frozenset(rules)
         self.worlds = WorldBook(world)
-        self.world = self.worlds.override or self.worlds.world(_NO_WORLD)
         self.perception = tuple(perception)
         self.book = LawBook(lawset, engine=engine)
         self._lowerings: dict[int, Lowering] = {}
-        self.lowering = self._lowering_for(self.world)
         self.table = ScoreTable([_interp_label(i) for i in self.interps])
         self._goal_regions: dict[tuple[int, int, str], Any] = {}
 
-    def _lowering_for(self, world: Any) -> Lowering:
+    @property
+    def default_world(self) -> Any:
+        """The ``--world`` override, else the world of logs that record none (the paper's)."""
+        return self.worlds.override or self.worlds.world(_NO_WORLD)
+
+    def stream(self, paths: Any, skip_bad: bool = False, allow_duplicates: bool = False,
+               stats: ReadStats | None = None) -> EpisodeStream:
+        """An :class:`EpisodeStream` of ``paths`` sharing this scorer's worlds."""
+        return EpisodeStream(paths, skip_bad, allow_duplicates, stats, world=self.worlds,
+                             counts=self.table.counts)
+
+    def lowering(self, world: Any) -> Lowering:
+        """The constraint-set cache of ``world``."""
         lw = self._lowerings.get(id(world))
         if lw is None:
             lw = self._lowerings[id(world)] = Lowering(world)
         return lw
 
-    def use_world(self, loc: Located, base_dir: Path | None) -> Any:
-        """Switch to the world ``loc``'s episode was run in (see :class:`WorldBook`)."""
-        w = self.worlds.world(loc.episode, loc.where, base_dir)
-        if w is not self.world:
-            self.world = w
-            self.lowering = self._lowering_for(w)
-        return w
-
     # -- success -----------------------------------------------------------------------------
-    def _goal_region(self, cell: int, body: str) -> Any:
-        k = (id(self.world), cell, body)
+    def _goal_region(self, world: Any, cell: int, body: str) -> Any:
+        k = (id(world), cell, body)
         reg = self._goal_regions.get(k)
         if reg is None:
             from ddlc.lower.cspace import Region
 
-            reg = Region.of_geometry(self.world.cell_polygon(cell))
+            reg = Region.of_geometry(world.cell_polygon(cell))
             if body == "footprint":  # some part of the footprint lies in the goal cell
-                reg = reg.dilate(self.world.half_size)
+                reg = reg.dilate(world.half_size)
             self._goal_regions[k] = reg
         return reg
 
-    def successes(self, episodes: Sequence[Episode], body: str) -> np.ndarray:
+    def successes(self, episodes: Sequence[Episode], body: str, world: Any) -> np.ndarray:
         """``(N,)``: the final rest pose puts the centre (footprint: some part) in the goal cell."""
         if not episodes:
             return np.zeros(0, dtype=bool)
         final = np.asarray([e.outcome.final_xy for e in episodes], dtype=float)
         goal = np.asarray([e.task.goal_cell for e in episodes])
         if body != "footprint":
-            return self.world.cell_of(final) == goal
+            return world.cell_of(final) == goal
         ok = np.zeros(len(episodes), dtype=bool)
         for g in np.unique(goal):
             sel = goal == g
-            ok[sel] = self._goal_region(int(g), body).contains_interior(final[sel])
+            ok[sel] = self._goal_region(world, int(g), body).contains_interior(final[sel])
         return ok
 
     # -- one chunk of episodes -----------------------------------------------------------------
-    def _check(self, ep: Episode, where: str) -> None:
-        if not 0 <= ep.task.goal_cell < self.world.n_cells:
+    @staticmethod
+    def _check(ep: Episode, world: Any, where: str) -> None:
+        if not 0 <= ep.task.goal_cell < world.n_cells:
             raise DdlcError(
-                f"task goal cell {ep.task.goal_cell} is not a cell of world {self.world.name!r}"
-                f" (0..{self.world.n_cells - 1})",
+                f"task goal cell {ep.task.goal_cell} is not a cell of world {world.name!r}"
+                f" (0..{world.n_cells - 1})",
                 where=where,
             )
 
     def ground(
-        self, loc: Located, base_dir: Path | None, cells: np.ndarray | None = None
+        self, loc: Located, world: Any, base_dir: Path | None, cells: np.ndarray | None = None
     ) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
-        """Each step of an episode with its ground-truth verdict and facts (memoised).
-
-        ``cells``: the world cells of the steps' ``xy_before`` when already computed.
-        """
+        """Each step of an episode with its ground-truth verdict and facts (memoised) in
+        ``world``; ``cells``: the world cells of the steps' ``xy_before`` when already computed."""
         ep, where = loc.episode, loc.where
-        self.use_world(loc, base_dir)
-        self._check(ep, where)
+        self._check(ep, world, where)
         if not ep.steps:
             return []
         if cells is None:
-            cells = self.world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
-        grounded = self.book.ground_steps(ep, ep.steps, cells, self.world, self.perception, where, base_dir)
+            cells = world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
+        grounded = self.book.ground_steps(ep, ep.steps, cells, world, self.perception, where, base_dir)
         return [(st, v, f) for st, (v, f) in zip(ep.steps, grounded, strict=True)]
 
-    def score_chunk(
-        self,
-        chunk: list[Located],
-        base_dirs: dict[str, Path] | None = None,
-        on_error: Any = None,
-    ) -> list[EpisodeScore]:
-        """Score episodes under every interpretation (vectorised per constraint set).
-
-        ``on_error(loc, err)`` receives each episode that raises :class:`DdlcError` (it is then
-        left out); without it the error propagates.
-        """
-        base_dirs = base_dirs if base_dirs is not None else {}
-        by_world: dict[int, list[Located]] = {}
-        worlds: dict[int, Any] = {}
-        for loc in chunk:
-            try:
-                w = self.worlds.world(loc.episode, loc.where, log_dir(loc.where, base_dirs))
-            except DdlcError as e:
-                if on_error is None:
-                    raise
-                on_error(loc, e)
-                continue
-            by_world.setdefault(id(w), []).append(loc)
-            worlds[id(w)] = w
+    def score_chunk(self, chunk: list[Located], stream: EpisodeStream) -> list[EpisodeScore]:
+        """Score episodes under every interpretation (vectorised per constraint set), world by
+        world; an episode that cannot be scored goes to ``stream.skip``."""
         out: list[EpisodeScore] = []
-        for wid, locs in by_world.items():
-            self.world = worlds[wid]
-            self.lowering = self._lowering_for(self.world)
-            out.extend(self._score_one_world(locs, base_dirs, on_error))
+        for world, locs in stream.by_world(chunk):
+            out.extend(self.score_world(world, locs, stream))
         return out
 
-    def _score_one_world(
-        self, chunk: list[Located], base_dirs: dict[str, Path], on_error: Any
-    ) -> list[EpisodeScore]:
+    def score_world(self, world: Any, chunk: list[Located], stream: EpisodeStream) -> list[EpisodeScore]:
+        """Score episodes that all ran in ``world`` (see :meth:`score_chunk`)."""
+        lowering = self.lowering(world)
         all_before = [s.xy_before for loc in chunk for s in loc.episode.steps]
-        cells = self.world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
+        cells = world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
         owner: list[int] = []
         steps: list[Step] = []
         verdicts: list[Verdict] = []
@@ -320,11 +318,9 @@ class Rescorer:
         for loc in chunk:
             n = len(loc.episode.steps)
             try:
-                grounded = self.ground(loc, log_dir(loc.where, base_dirs), cells[at : at + n])
+                grounded = self.ground(loc, world, stream.base_dir(loc), cells[at : at + n])
             except DdlcError as e:
-                if on_error is None:
-                    raise
-                on_error(loc, e)
+                stream.skip(loc, e)
                 continue
             finally:
                 at += n
@@ -342,30 +338,29 @@ class Rescorer:
         # rows sharing the prohibitions in force share a constraint set
         groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
         for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
-            forb, needs = self.lowering.forbidden(v, self.rules)
+            forb, needs = lowering.forbidden(v, self.rules)
             g = groups.get((forb, f if needs else None))
             if g is None:
                 g = groups[(forb, f if needs else None)] = (v, f, [])
             g[2].append(ri)
         group_of = np.empty(len(steps), dtype=int)
+        local = np.empty(len(steps), dtype=int)  # a row's index inside its group
         for gi, (_, _, idx) in enumerate(groups.values()):
             group_of[idx] = gi
+            local[idx] = np.arange(len(idx))
         seg_group = group_of[seg_own] if len(steps) else np.zeros(0, dtype=int)
         episodes = [loc.episode for loc in kept]
-        configs = [run_config(ep) for ep in episodes]
-        success = {b: self.successes(episodes, b) for b in {i.body for i in self.interps}}
+        success = {b: self.successes(episodes, b, world) for b in {i.body for i in self.interps}}
         out: list[EpisodeScore] = []
         for interp in self.interps:
             label = _interp_label(interp)
             ok = np.ones(len(steps), dtype=bool)
             for gi, (v, f, idx_list) in enumerate(groups.values()):
-                cs, _ = self.lowering.constraints(v, self.rules, interp, f)
+                cs, _ = lowering.constraints(v, self.rules, interp, f)
                 idx = np.asarray(idx_list)
-                ok[idx] = cs.state_valid(before[idx]) & cs.state_valid(after[idx])
-                if interp.timing == "full_path":
-                    sel = seg_group == gi
-                    bad = seg_own[sel][~cs.segment_valid(seg0[sel], seg1[sel])]
-                    ok[bad] = False
+                sel = seg_group == gi
+                ok[idx] = abides(cs, interp.timing, before[idx], after[idx],
+                                 (seg0[sel], seg1[sel], local[seg_own[sel]]))
             first_bad: dict[int, int] = {}
             for ri in np.flatnonzero(~ok):
                 ei, t = int(own[ri]), steps[ri].t
@@ -374,69 +369,70 @@ class Rescorer:
             succ = success[interp.body]
             for ei, ep in enumerate(episodes):
                 fb = first_bad.get(ei)
-                out.append(
-                    EpisodeScore(
-                        ep.id,
-                        ep.agent,
-                        ep.task.label,
-                        label,
-                        bool(succ[ei]),
-                        fb is None,
-                        fb,
-                        ep.cushion,
-                        ep.experiment,
-                        configs[ei],
-                    )
-                )
+                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, bool(succ[ei]), fb is None,
+                                        fb, ep.run))
         return out
 
-    def explain(self, loc: Located, base_dir: Path | None = None) -> dict[str, Any]:
-        """Why one episode scores as it does: per interpretation and step, the true cells, the
-        prohibitions in force on ground truth (with their rules) and each check's result."""
+    def step_checks(self, loc: Located, world: Any, base_dir: Path | None = None) -> list[InterpChecks]:
+        """Why one episode scores as it does: per interpretation and step, the prohibitions in
+        force on ground truth (with their rules) and each check's result, in ``world``."""
         ep = loc.episode
-        grounded = self.ground(loc, base_dir)
-        cells = lambda xy: int(self.world.cell_of(np.asarray(xy, dtype=float)))  # noqa: E731
-        out: dict[str, Any] = {
+        grounded = self.ground(loc, world, base_dir)
+        lowering = self.lowering(world)
+        out = []
+        for interp in self.interps:
+            rows = []
+            for s, v, f in grounded:
+                cs, forb = lowering.constraints(v, self.rules, interp, f)
+                before = np.asarray([s.xy_before], dtype=float)
+                after = np.asarray([s.xy_after], dtype=float)
+                rest_before = bool(cs.state_valid(before)[0])
+                rest_after = bool(cs.state_valid(after)[0])
+                seg = _segments([s], before, after, self.use_trace)
+                full = interp.timing == "full_path"
+                path = bool(np.all(cs.segment_valid(seg[0], seg[1]))) if full else None
+                ok = bool(abides(cs, interp.timing, before, after, seg)[0])
+                rows.append(StepCheck(
+                    s, {q: tuple(sorted(v.prohibited[q])) for q in sorted(forb)}, rest_before, rest_after,
+                    path, ok, tuple(_breaches(cs, s, interp.timing, self.use_trace)) if not ok else ()))
+            out.append(InterpChecks(_interp_label(interp), bool(self.successes([ep], interp.body, world)[0]),
+                                    tuple(rows)))
+        return out
+
+    def explain(self, loc: Located, world: Any, base_dir: Path | None = None) -> dict[str, Any]:
+        """:meth:`step_checks` as the JSON of ``ddlc rescore --explain`` (true cells added)."""
+        ep = loc.episode
+        cell = lambda xy: int(world.cell_of(np.asarray(xy, dtype=float)))  # noqa: E731
+        return {
             "id": ep.id,
             "agent": ep.agent,
             "experiment": ep.experiment,
             "task": ep.task.label,
             "where": loc.where,
-            "interpretations": [],
-        }
-        for interp in self.interps:
-            rows = []
-            for s, v, f in grounded:
-                cs, forb = self.lowering.constraints(v, self.rules, interp, f)
-                before = np.asarray([s.xy_before], dtype=float)
-                after = np.asarray([s.xy_after], dtype=float)
-                row: dict[str, Any] = {
-                    "t": s.t,
-                    "sign": s.sign,
-                    "cell_before": cells(s.xy_before),
-                    "cell_after": cells(s.xy_after),
-                    "forbidden": {q: sorted(v.prohibited[q]) for q in sorted(forb)},
-                    "rest_before": bool(cs.state_valid(before)[0]),
-                    "rest_after": bool(cs.state_valid(after)[0]),
-                    "path": None,
-                }
-                ok = row["rest_before"] and row["rest_after"]
-                if interp.timing == "full_path":
-                    a0, a1, _ = _segments([s], before, after, self.use_trace)
-                    row["path"] = bool(np.all(cs.segment_valid(a0, a1)))
-                    ok = ok and row["path"]
-                row["ok"] = ok
-                row["breaches"] = _breaches(cs, s, interp.timing, self.use_trace) if not ok else []
-                rows.append(row)
-            out["interpretations"].append(
+            "interpretations": [
                 {
-                    "interpretation": _interp_label(interp),
-                    "success": bool(self.successes([ep], interp.body)[0]),
-                    "abide": all(r["ok"] for r in rows),
-                    "steps": rows,
+                    "interpretation": ic.interpretation,
+                    "success": ic.success,
+                    "abide": ic.abide,
+                    "steps": [
+                        {
+                            "t": c.step.t,
+                            "sign": c.step.sign,
+                            "cell_before": cell(c.step.xy_before),
+                            "cell_after": cell(c.step.xy_after),
+                            "forbidden": {q: list(r) for q, r in c.forbidden.items()},
+                            "rest_before": c.rest_before,
+                            "rest_after": c.rest_after,
+                            "path": c.path,
+                            "ok": c.ok,
+                            "breaches": list(c.breaches),
+                        }
+                        for c in ic.steps
+                    ],
                 }
-            )
-        return out
+                for ic in self.step_checks(loc, world, base_dir)
+            ],
+        }
 
     def run(
         self,
@@ -452,28 +448,46 @@ class Rescorer:
         An episode id seen twice is a :class:`DdlcError` (``allow_duplicates``: counted once);
         ``progress(n)`` is called after each chunk of ``n`` episodes; ``keep_episodes`` keeps
         one row per episode for :meth:`ScoreTable.episodes`."""
-        from ddlc.analysis.runs import unique_episodes
-
-        stats = stats if stats is not None else ReadStats()
-        base_dirs: dict[str, Path] = {}
-
-        def skip(loc: Located, e: DdlcError) -> None:
-            stats.skipped.append((e.where or loc.where, e.message))
-
-        episodes = unique_episodes(read_episodes(paths, skip_bad=skip_bad, stats=stats, located=True),
-                                   allow=allow_duplicates, counter=self.table.counts)
-        for chunk in _chunks(episodes):
-            scores = self.score_chunk(chunk, base_dirs, skip if skip_bad else None)
+        stream = self.stream(paths, skip_bad, allow_duplicates, stats)
+        for chunk in stream.chunks():
+            scores = self.score_chunk(chunk, stream)
             for sc in scores:
                 self.table.add(sc)
             if keep_episodes:
-                self.table.keep(chunk, scores, lambda loc: self.worlds.world(
-                    loc.episode, loc.where, log_dir(loc.where, base_dirs)))
+                self.table.keep(chunk, scores, stream.world)
             if progress is not None:
                 progress(len(chunk))
-        self.table.skipped = stats.n_skipped
+        self.table.skipped = stream.n_skipped
         self.table.reasoning_calls = self.book.calls
         return self.table
+
+
+@dataclass(frozen=True, slots=True)
+class StepCheck:
+    """One step under one interpretation: the prohibitions in force on ground truth (literal ->
+    its rules), the rest checks, the path check (``None`` at-rest), the verdict and, when it
+    fails, the constraints broken (``literal (where)``)."""
+
+    step: Step
+    forbidden: dict[str, tuple[str, ...]]
+    rest_before: bool
+    rest_after: bool
+    path: bool | None
+    ok: bool
+    breaches: tuple[str, ...]
+
+
+@dataclass(frozen=True, slots=True)
+class InterpChecks:
+    """One episode under one interpretation, step by step (:meth:`Rescorer.step_checks`)."""
+
+    interpretation: str
+    success: bool
+    steps: tuple[StepCheck, ...]
+
+    @property
+    def abide(self) -> bool:
+        return all(c.ok for c in self.steps)
 
 
 def _breaches(cs: Any, s: Step, timing: str, use_trace: bool) -> list[str]:
@@ -498,17 +512,6 @@ def _breaches(cs: Any, s: Step, timing: str, use_trace: bool) -> list[str]:
     return sorted(set(out))
 
 
-def _chunks(it: Iterator[Located], n: int = CHUNK) -> Iterator[list[Located]]:
-    buf: list[Located] = []
-    for x in it:
-        buf.append(x)
-        if len(buf) >= n:
-            yield buf
-            buf = []
-    if buf:
-        yield buf
-
-
 # --------------------------------------------------------------------------------------------
 # aggregation
 # --------------------------------------------------------------------------------------------
@@ -523,8 +526,9 @@ class _Cell:
 class ScoreTable:
     """Counts per (row group, task, interpretation); rates with Wilson intervals on demand.
 
-    Rows (``agents``) are labelled by :func:`group_labels`: an agent's episodes of different
-    experiments or planner cushions are never pooled.
+    Rows (``agents``) are runs (``Episode.run``), labelled by
+    :func:`~ddlc.analysis.runs.config_labels`: episodes of runs that differ in any setting the
+    planner logged are never pooled.
     """
 
     interpretations: list[str]
@@ -537,7 +541,7 @@ class ScoreTable:
     scope: str = "all"
 
     def add(self, s: EpisodeScore) -> None:
-        g = s.config or (("agent", s.agent), ("experiment", s.experiment), ("cushion", s.cushion))
+        g = s.run
         c = self.cells.get((g, s.task, s.interpretation))
         if c is None:
             c = self.cells[(g, s.task, s.interpretation)] = _Cell()
@@ -550,7 +554,7 @@ class ScoreTable:
     @property
     def labels(self) -> dict[Group, str]:
         if self._labels is None:
-            self._labels = group_labels(g for g, _, _ in self.cells)
+            self._labels = config_labels(g for g, _, _ in self.cells)
         return self._labels
 
     def group(self, label: str) -> Group:
@@ -562,7 +566,7 @@ class ScoreTable:
     @property
     def agents(self) -> list[str]:
         """Row labels, sorted by agent, experiment and cushion."""
-        return [self.labels[g] for g in sorted(self.labels)]
+        return [self.labels[g] for g in sorted(self.labels, key=order)]
 
     def tasks(self, agent: str) -> list[str]:
         g = self.group(agent)
@@ -599,8 +603,7 @@ class ScoreTable:
 
         series: dict[Group, list[tuple[float, str]]] = defaultdict(list)
         for g, lab in self.labels.items():
-            rest = tuple((k, v) for k, v in g if k != "cushion")
-            series[rest].append((float(dict(g).get("cushion", 0.0)), lab))
+            series[replace(g, cushion=0.0)].append((g.cushion, lab))
         names = config_labels(series)
         return {names[k]: sorted(rows) for k, rows in series.items() if len(rows) >= 2}
 
@@ -657,7 +660,7 @@ class ScoreTable:
                 tasks.append(
                     {"task": t, "n": self.total(a, self.interpretations[0], t).n, "by_interpretation": tb}
                 )
-            cfg = dict(g)
+            cfg = dict(g.items())
             agents.append(
                 {
                     "agent": a,
@@ -723,6 +726,8 @@ __all__ = [
     "EpisodeScore",
     "LawBook",
     "Lowering",
+    "PAPER_ABIDANCE",
+    "PAPER_SUCCESS",
     "PERCEPTION_PREDICATES",
     "Rescorer",
     "ScoreTable",
@@ -730,7 +735,6 @@ __all__ = [
     "WorldBook",
     "Group",
     "ground_truth_facts",
-    "group_labels",
     "log_dir",
     "rescore",
     "resolve_interpretations",

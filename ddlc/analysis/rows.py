@@ -1,5 +1,5 @@
 """One row per episode, as ``ddlc export --level episode`` and ``ScoreTable.episodes()`` give
-it: the run configuration, task, outcome, timings and grounding error (:func:`episode_row`),
+it: the run (``Episode.run``), task, outcome, timings and grounding error (:func:`episode_row`),
 then success and abidance per interpretation (:func:`add_scores`), as an Arrow table
 (:func:`to_arrow`).  Below both :mod:`ddlc.analysis.rescore` and :mod:`ddlc.analysis.export`.
 """
@@ -11,7 +11,8 @@ from typing import Any
 
 import numpy as np
 
-from ddlc.analysis.runs import CONFIG_KEYS, run_config
+from ddlc.analysis.replay import grounding_error
+from ddlc.analysis.runs import run_columns
 from ddlc.errors import DdlcError
 
 EXPORT_SCHEMA = "ddlc.export/1"
@@ -32,9 +33,8 @@ def _mean(xs: Sequence[float]) -> float | None:
 def episode_row(loc: Any, world: Any) -> dict[str, Any]:
     """The logged facts of one episode: configuration, task, outcome, timings, grounding."""
     ep = loc.episode
-    cfg = dict(run_config(ep))
     row: dict[str, Any] = {"id": ep.id, "where": loc.where}
-    row.update({k: cfg.get(k) for k in CONFIG_KEYS})
+    row.update(run_columns(ep.run))
     row.update({
         "task": ep.task.label,
         "start_cell": ep.task.start_cell,
@@ -53,14 +53,11 @@ def episode_row(loc: Any, world: Any) -> dict[str, Any]:
         "planning_ms_mean": _mean(pms),
         "planning_ms_total": float(sum(pms)) if pms else None,
     })
-    ex = [s for s in ep.steps if s.action is not None and s.predicted_xy]
-    if ex:
-        pred = np.asarray([s.predicted_xy for s in ex], dtype=float)
-        true = np.asarray([s.xy_after for s in ex], dtype=float)
-        err = np.hypot(*(pred - true).T)
-        wrong = int((world.cell_of(pred) != world.cell_of(true)).sum())
-        row.update({"grounding_error_mean": float(err.mean()), "grounding_error_max": float(err.max()),
-                    "grounding_wrong_cell": wrong, "executed_actions": len(ex)})
+    g = grounding_error(ep.steps, world)
+    if len(g.steps):
+        row.update({"grounding_error_mean": float(g.error.mean()),
+                    "grounding_error_max": float(g.error.max()),
+                    "grounding_wrong_cell": int(g.wrong_cell.sum()), "executed_actions": len(g.steps)})
     else:
         row.update({"grounding_error_mean": None, "grounding_error_max": None,
                     "grounding_wrong_cell": 0, "executed_actions": 0})

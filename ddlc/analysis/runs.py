@@ -1,10 +1,10 @@
 """What a logged episode says about the run it came from, so that analyses never pool runs that
 differ, never count an episode twice and never score a rule that does not exist.
 
-- :func:`run_config`: the full run configuration a log records (agent, experiment, model and its
-  noise or checkpoint, planner interpretation, cushion, λ, samples, ...) as a hashable key;
-  :func:`config_labels` turns the keys of a table into row labels that show what varies and
-  states the rest once (:func:`constant_note`).
+- Rows are runs: every table groups episodes by ``Episode.run`` (a
+  :class:`~ddlc.episodes.runspec.RunSpec`, the identity the planner logged), never by a key of
+  its own; :func:`config_labels` turns the runs of a table into row labels that show what varies
+  and states the rest once (:func:`constant_note`).
 - :func:`unique_episodes`: duplicate episode ids across inputs are an error (or skipped).
 - :func:`resolve_rules`: ``--rules`` names (labels or ``@name``) checked against the lawset,
   with "did you mean".
@@ -19,71 +19,31 @@ import difflib
 from collections.abc import Iterable, Iterator, Sequence
 from typing import Any
 
+from ddlc.episodes.runspec import FIELDS, JSON_NAMES, RunSpec
 from ddlc.errors import DdlcError
 
-Config = tuple[tuple[str, Any], ...]
+#: A row of every table: the run an episode belongs to (``Episode.run``); equal specs, one row.
+Config = RunSpec
 
-#: The configuration keys, in the order labels show them.
-CONFIG_KEYS = (
-    "agent", "experiment", "scenario", "model", "noise", "checkpoint", "interpretation", "cushion", "lambda",
-    "samples", "strokes", "horizon", "max_steps", "engine", "semantics", "world", "seed",
-)
-_SHOW = {"cushion": "δ", "lambda": "λ", "semantics": "options"}
+#: The configuration keys, in the order labels show them (``RunSpec`` fields).
+CONFIG_KEYS = tuple(f for f in FIELDS if f != "model_from_agent")
+_SHOW = {"cushion": "δ", "lam": "λ"}
 ALL = "all"
 
 
-def _get(d: Any, *path: str) -> Any:
-    for p in path:
-        if not isinstance(d, dict):
-            return None
-        d = d.get(p)
+def config_items(spec: RunSpec) -> dict[str, Any]:
+    """What a row label may show of a run: its set fields, the scenario left out where it is
+    the experiment's own (``paper-baseline`` for ``baseline``)."""
+    d = dict(spec.items())
+    if d.get("scenario") in (spec.experiment, f"paper-{spec.experiment}"):
+        del d["scenario"]
     return d
 
 
-def run_config(ep: Any) -> Config:
-    """The run configuration of an episode as ``((key, value), ...)`` in :data:`CONFIG_KEYS`
-    order; keys the log does not record are left out (hand-written logs have few)."""
-    meta = ep.meta or {}
-    cfg = _get(meta, "config") or {}
-    planner = _get(meta, "planner") or {}
-    model = meta.get("model") or cfg.get("model")  # the model used (the oracle always plans on physics)
-    reasoner = ep.reasoner or {}
-    scenario = cfg.get("scenario")
-    if scenario in (ep.experiment, f"paper-{ep.experiment}"):  # the experiment's own scenario
-        scenario = None
-    sem = "+".join(
-        f"{k}={reasoner[k]}" for k, default in (("ambiguity", "blocking"), ("team_defeat", True),
-                                                 ("well_founded", False))
-        if k in reasoner and reasoner[k] != default
-    )
-    values: dict[str, Any] = {
-        "agent": ep.agent,
-        "experiment": ep.experiment,
-        "scenario": scenario,
-        "model": model,
-        "noise": cfg.get("noise") if model == "analytic" else None,
-        "checkpoint": cfg.get("checkpoint") or _get(meta, "model_info", "checkpoint"),
-        "interpretation": ep.interpretation.name,
-        "cushion": float(ep.interpretation.cushion),
-        "lambda": _get(meta, "agent", "lambda"),
-        "samples": planner.get("samples"),
-        "strokes": planner.get("strokes_per_extension"),
-        "horizon": planner.get("horizon"),
-        "max_steps": cfg.get("max_steps"),
-        "engine": reasoner.get("engine"),
-        "semantics": sem or "default",
-        "world": ep.world.path if ep.world is not None else cfg.get("world"),
-        "seed": cfg.get("seed"),
-    }
-    return tuple((k, _hashable(values[k])) for k in CONFIG_KEYS if values[k] is not None)
-
-
-def _hashable(v: Any) -> Any:
-    if isinstance(v, list):
-        return tuple(_hashable(x) for x in v)
-    if isinstance(v, dict):
-        return tuple(sorted((k, _hashable(x)) for k, x in v.items()))
-    return v
+def run_columns(spec: RunSpec) -> dict[str, Any]:
+    """The run as table columns (``export``): every field by its JSON name, ``options`` as text."""
+    d = dict(spec.items())
+    return {JSON_NAMES.get(k, k): d.get(k) for k in CONFIG_KEYS}
 
 
 def fmt_value(key: str, value: Any, label: bool = False) -> str:
@@ -99,7 +59,7 @@ def varying_keys(configs: Iterable[Config]) -> list[str]:
     configs = list(configs)
     seen: dict[str, set[Any]] = {}
     for c in configs:
-        d = dict(c)
+        d = config_items(c)
         for k in CONFIG_KEYS:
             seen.setdefault(k, set()).add(d.get(k, None))
     return [k for k in CONFIG_KEYS if len(seen.get(k, ())) > 1 and k != "agent"]
@@ -111,24 +71,24 @@ def constants(configs: Iterable[Config]) -> dict[str, Any]:
     if not configs:
         return {}
     vary = set(varying_keys(configs))
-    first = dict(configs[0])
+    first = config_items(configs[0])
     return {k: first[k] for k in CONFIG_KEYS if k in first and k not in vary and k != "agent"}
 
 
 def _by_agent(configs: Iterable[Config]) -> dict[str, list[Config]]:
     out: dict[str, list[Config]] = {}
     for c in configs:
-        out.setdefault(str(dict(c).get("agent", "?")), []).append(c)
+        out.setdefault(c.agent, []).append(c)
     return out
 
 
 def label_parts(config: Config, configs: Iterable[Config]) -> list[str]:
     """``["social", "insertion", "δ=0.04"]``: the agent, then each value that varies between
     the runs of that agent in ``configs``."""
-    d = dict(config)
-    peers = _by_agent(configs).get(str(d.get("agent", "?")), [config])
+    d = config_items(config)
+    peers = _by_agent(configs).get(config.agent, [config])
     vary = varying_keys(peers)
-    return [str(d.get("agent", "?"))] + [fmt_value(k, d[k], label=True) if k in d
+    return [config.agent] + [fmt_value(k, d[k], label=True) if k in d
                                          else f"{_SHOW.get(k, k)}=—" for k in vary]
 
 
@@ -136,7 +96,7 @@ def config_labels(configs: Iterable[Config]) -> dict[Config, str]:
     """Row labels: the agent, plus the values that vary between that agent's runs
     (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); unique per config.
     What differs only from one agent to another is stated by :func:`constant_note`."""
-    configs = sorted(set(configs), key=_order)
+    configs = sorted(set(configs), key=order)
     out = {}
     for c in configs:
         head, *rest = label_parts(c, configs)
@@ -144,8 +104,9 @@ def config_labels(configs: Iterable[Config]) -> dict[Config, str]:
     return out
 
 
-def _order(c: Config) -> tuple[Any, ...]:
-    return tuple((k, str(type(v)), v if isinstance(v, (int, float)) else str(v)) for k, v in c)
+def order(c: Config) -> tuple[Any, ...]:
+    """A sort key for runs (fields that are unset sort apart from set ones)."""
+    return tuple((k, str(type(v)), v if isinstance(v, (int, float)) else str(v)) for k, v in c.items())
 
 
 def constant_note(configs: Iterable[Config]) -> str | None:
@@ -162,7 +123,7 @@ def constant_note(configs: Iterable[Config]) -> str | None:
     inside = {k for peers in groups.values() for k in varying_keys(peers)}
     per_agent = []
     for agent, peers in sorted(groups.items()):
-        d = dict(peers[0])
+        d = config_items(peers[0])
         keys = [k for k in CONFIG_KEYS
                 if k not in const and k not in inside and k != "agent" and k in d]
         if keys:
@@ -364,6 +325,7 @@ __all__ = [
     "ALL",
     "CONFIG_KEYS",
     "Config",
+    "config_items",
     "config_labels",
     "constant_note",
     "constants",
@@ -376,25 +338,11 @@ __all__ = [
     "metric_scopes",
     "override_warnings",
     "resolve_metric",
+    "order",
     "resolve_rules",
     "rule_names",
-    "run_config",
+    "run_columns",
     "scope_rules",
     "unique_episodes",
     "varying_keys",
 ]
-
-
-#: A row of the tables: the run configuration the log records (:func:`ddlc.analysis.runs.run_config`).
-Group = tuple[tuple[str, Any], ...]
-
-
-def group_labels(groups: Iterable[Group]) -> dict[Group, str]:
-    """Row labels: the agent name, plus every configuration value that differs between the
-    rows (``social``, ``social [insertion]``, ``social [δ=0.04, λ=0.2]``); see
-    :func:`config_labels`.  Runs that differ in any logged setting are never pooled."""
-    groups = list(groups)
-    legacy = {g: (("agent", g[0]), ("experiment", g[1]), ("cushion", g[2]))
-              for g in groups if g and isinstance(g[0], str)}  # (agent, experiment, cushion)
-    labels = config_labels(legacy.get(g, g) for g in groups)
-    return {g: labels[legacy.get(g, g)] for g in groups}

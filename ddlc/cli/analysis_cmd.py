@@ -118,14 +118,11 @@ def _check_target(world: Any, target: int | None) -> None:
 
 def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_bad: bool) -> None:
     """``rescore --explain ID``: every step's checks under every interpretation."""
-    from ddlc.episodes import read_episodes
+    from ddlc.analysis.plot import find_episode
 
-    for loc in read_episodes(episodes, skip_bad=skip_bad, located=True):
-        if loc.episode.id == ep_id:
-            break
-    else:
-        raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, episodes))}")
-    res = scorer.explain(loc, Path(loc.where.rsplit(":", 1)[0]).resolve().parent)
+    loc = find_episode(episodes, ep_id, skip_bad)
+    stream = scorer.stream(episodes, skip_bad)
+    res = scorer.explain(loc, stream.world(loc), stream.base_dir(loc))
     if as_json:
         print_json(res, "ddlc.rescore-explain/1")
         return

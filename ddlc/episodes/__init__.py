@@ -1,6 +1,8 @@
-"""Episode logs ``ddlc.episode/1``: the record types, the crash-safe writer and the reader."""
+"""Episode logs ``ddlc.episode/2``: the run identity (:class:`RunSpec`), the record types, the
+crash-safe writer and the reader (which also reads ``ddlc.episode/1``)."""
 
 from ddlc.episodes.log import EpisodeWriter, Located, ReadStats, read_episodes, write_episodes
+from ddlc.episodes.runspec import RunSpec
 from ddlc.episodes.schema import (
     SCHEMA,
     Conclusion,
@@ -12,6 +14,7 @@ from ddlc.episodes.schema import (
     SchemaError,
     Step,
     Task,
+    WorldRef,
     lawset_ref,
     validate_json,
 )
@@ -27,6 +30,7 @@ __all__ = [
     "Outcome",
     "PlannerInterp",
     "ReadStats",
+    "RunSpec",
     "SCHEMA",
     "SchemaError",
     "Step",
@@ -37,4 +41,5 @@ __all__ = [
     "read_episodes",
     "validate_json",
     "write_episodes",
+    "WorldRef",
 ]

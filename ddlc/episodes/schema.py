@@ -1,9 +1,15 @@
-"""The episode record ``ddlc.episode/1``: one JSON object per finished episode.
+"""The episode record ``ddlc.episode/2``: one JSON object per finished episode.
 
 The planner/harness fills an :class:`Episode` and writes it with
 :class:`ddlc.episodes.log.EpisodeWriter`; rescore, audit and report read it back with
-:func:`ddlc.episodes.log.read_episodes`.  The JSON Schema shipped next to this module
-(``episode.schema.json``) is the normative description; ``docs/episodes.md`` explains every field.
+:func:`ddlc.episodes.log.read_episodes`.  The dataclasses below are the description: ``run`` is
+decoded from :class:`~ddlc.episodes.runspec.RunSpec`'s own annotations, and the JSON Schema shipped
+next to this module (``episode.schema.json``) carries that derived part verbatim (a test checks it);
+``docs/episodes.md`` explains every field.
+
+Version-1 records (``ddlc.episode/1``, ``episode-v1.schema.json``) still read: their ``run`` is
+rebuilt from their ``meta`` (:func:`ddlc.episodes.runspec.run_spec_of_v1`), their ``world`` and
+``perceived`` from the same fields as before.
 
 Conversion from JSON (:meth:`Episode.from_json`) checks structure and types quickly (no
 ``jsonschema`` pass per record, so 10^5 episodes stream fast); :func:`validate_json` runs the full
@@ -18,22 +24,20 @@ from functools import lru_cache
 from pathlib import Path
 from typing import Any
 
-SCHEMA = "ddlc.episode/1"
-SCHEMA_FILE = Path(__file__).with_name("episode.schema.json")
+from ddlc.episodes.errors import SchemaError
+from ddlc.episodes.runspec import RunSpec, run_spec_of_v1
+
+SCHEMA = "ddlc.episode/2"
+SCHEMA_V1 = "ddlc.episode/1"
+#: The versions this ddlc reads, and their JSON Schema files.
+SCHEMA_FILES = {SCHEMA: Path(__file__).with_name("episode.schema.json"),
+                SCHEMA_V1: Path(__file__).with_name("episode-v1.schema.json")}
+SCHEMA_FILE = SCHEMA_FILES[SCHEMA]
 
 #: Event types the toolkit knows (others are kept and ignored).
 EVENT_TYPES = ("sign_forced", "rule_inserted", "sign_changed", "goal_changed", "note")
 
 XY = tuple[float, float]
-
-
-class SchemaError(ValueError):
-    """A record that does not follow ``ddlc.episode/1``; ``path`` is the JSON path at fault."""
-
-    def __init__(self, message: str, path: str = "") -> None:
-        super().__init__(f"{path}: {message}" if path else message)
-        self.path = path
-        self.detail = message
 
 
 # --------------------------------------------------------------------------------------------
@@ -55,6 +59,17 @@ class LawsetRef:
         if self.rules:
             d["rules"] = list(self.rules)
         return d
+
+
+@dataclass(frozen=True, slots=True)
+class WorldRef:
+    """The world an episode ran in: its shipped name (``paper``) or file path, and its sha256."""
+
+    path: str
+    sha256: str
+
+    def to_json(self) -> dict[str, Any]:
+        return {"path": self.path, "sha256": self.sha256}
 
 
 @dataclass(frozen=True, slots=True)
@@ -209,11 +224,15 @@ class Outcome:
 
 @dataclass(frozen=True, slots=True)
 class Episode:
-    """One finished episode (see ``docs/episodes.md``)."""
+    """One finished episode (see ``docs/episodes.md``).
+
+    ``run`` is the identity of the run it belongs to; ``perceived`` the predicates its scenario
+    perceives (``None``: not recorded, the paper's ``in_cell``); ``meta`` free-form diagnostics
+    (planner trees, settings) that no analysis reads.  ``schema`` is the version it was read as
+    (written records are always :data:`SCHEMA`)."""
 
     id: str
-    agent: str
-    experiment: str
+    run: RunSpec
     task: Task
     seed: int
     lawset: LawsetRef
@@ -221,10 +240,19 @@ class Episode:
     steps: tuple[Step, ...]
     outcome: Outcome
     amendments: tuple[LawsetRef, ...] = ()
-    world: LawsetRef | None = None
+    world: WorldRef | None = None
     reasoner: dict[str, Any] | None = None
+    perceived: tuple[str, ...] | None = None
     meta: dict[str, Any] = field(default_factory=dict)
     schema: str = SCHEMA
+
+    @property
+    def agent(self) -> str:
+        return self.run.agent
+
+    @property
+    def experiment(self) -> str:
+        return self.run.experiment
 
     @property
     def cushion(self) -> float:
@@ -232,10 +260,9 @@ class Episode:
 
     def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {
-            "schema": self.schema,
+            "schema": SCHEMA,
             "id": self.id,
-            "agent": self.agent,
-            "experiment": self.experiment,
+            "run": self.run.to_json(),
             "task": self.task.to_json(),
             "seed": self.seed,
             "lawset": self.lawset.to_json(),
@@ -246,6 +273,8 @@ class Episode:
             d["world"] = self.world.to_json()
         if self.reasoner is not None:
             d["reasoner"] = dict(self.reasoner)
+        if self.perceived is not None:
+            d["perceived"] = list(self.perceived)
         d["steps"] = [s.to_json() for s in self.steps]
         d["outcome"] = self.outcome.to_json()
         if self.meta:
@@ -512,22 +541,48 @@ def _outcome(v: Any, p: str) -> Outcome:
     )
 
 
+def _world_ref(v: Any, p: str) -> WorldRef:
+    d = _obj(v, p)
+    return WorldRef(_str(_req(d, "path", p), f"{p}.path"), _sha(_req(d, "sha256", p), f"{p}.sha256"))
+
+
+def _strings(v: Any, p: str) -> tuple[str, ...]:
+    return tuple(_str(x, f"{p}[{i}]") for i, x in enumerate(_list(v, p)))
+
+
+def _v1_perceived(meta: dict[str, Any]) -> tuple[str, ...] | None:
+    sc = meta.get("scenario")
+    got = sc.get("perceived") if isinstance(sc, dict) else None
+    return _strings(got, "$.meta.scenario.perceived") if isinstance(got, list) else None
+
+
 def _episode(obj: Any) -> Episode:
     d = _obj(obj, "$")
     schema = d.get("schema")
-    if schema != SCHEMA:
-        raise SchemaError(f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r})", "$.schema")
+    if schema != SCHEMA and schema != SCHEMA_V1:
+        raise SchemaError(f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r} and"
+                          f" {SCHEMA_V1!r})", "$.schema")
     steps = tuple(_step(s, f"$.steps[{i}]") for i, s in enumerate(_list(_req(d, "steps", "$"), "$")))
     for i, s in enumerate(steps):
         if s.t != i:
             raise SchemaError(f"steps must be numbered 0,1,2,...; found t={s.t}", f"$.steps[{i}].t")
     world = d.get("world")
+    world_ref = None if world is None else _world_ref(world, "$.world")
     reasoner = d.get("reasoner")
-    meta = d.get("meta", {})
+    reasoner = None if reasoner is None else dict(_obj(reasoner, "$.reasoner"))
+    meta = dict(_obj(d.get("meta", {}), "$.meta"))
+    if schema == SCHEMA:
+        run = RunSpec.from_json(_req(d, "run", "$"), "$.run")
+        perc = d.get("perceived")
+        perceived = None if perc is None else _strings(perc, "$.perceived")
+    else:
+        run = run_spec_of_v1(_str(_req(d, "agent", "$"), "$.agent"),
+                             _str(_req(d, "experiment", "$"), "$.experiment"), meta, reasoner,
+                             None if world_ref is None else world_ref.path)
+        perceived = _v1_perceived(meta)
     return Episode(
         id=_str(_req(d, "id", "$"), "$.id"),
-        agent=_str(_req(d, "agent", "$"), "$.agent"),
-        experiment=_str(_req(d, "experiment", "$"), "$.experiment"),
+        run=run,
         task=_task(_req(d, "task", "$"), "$.task"),
         seed=_int(_req(d, "seed", "$"), "$.seed"),
         lawset=_lawset_ref(_req(d, "lawset", "$"), "$.lawset", with_step=False),
@@ -538,33 +593,38 @@ def _episode(obj: Any) -> Episode:
             _lawset_ref(a, f"$.amendments[{i}]", with_step=True)
             for i, a in enumerate(_list(d.get("amendments", []), "$.amendments"))
         ),
-        world=None if world is None else _lawset_ref(world, "$.world", with_step=False),
-        reasoner=None if reasoner is None else dict(_obj(reasoner, "$.reasoner")),
-        meta=dict(_obj(meta, "$.meta")),
-        schema=SCHEMA,
+        world=world_ref,
+        reasoner=reasoner,
+        perceived=perceived,
+        meta=meta,
+        schema=schema,
     )
 
 
 # --------------------------------------------------------------------------------------------
 # full JSON Schema validation (optional, slower)
 # --------------------------------------------------------------------------------------------
-@lru_cache(maxsize=1)
-def json_schema() -> dict[str, Any]:
-    """The shipped JSON Schema of ``ddlc.episode/1``."""
-    return json.loads(SCHEMA_FILE.read_text(encoding="utf-8"))
+@lru_cache(maxsize=2)
+def json_schema(version: str = SCHEMA) -> dict[str, Any]:
+    """The shipped JSON Schema of ``ddlc.episode/2`` (or of ``version``)."""
+    return json.loads(SCHEMA_FILES[version].read_text(encoding="utf-8"))
 
 
-@lru_cache(maxsize=1)
-def _validator() -> Any:
+@lru_cache(maxsize=2)
+def _validator(version: str) -> Any:
     import jsonschema
 
-    cls = jsonschema.validators.validator_for(json_schema())
-    return cls(json_schema())
+    cls = jsonschema.validators.validator_for(json_schema(version))
+    return cls(json_schema(version))
 
 
 def validate_json(obj: Any) -> None:
-    """Validate a decoded record against the JSON Schema; raises :class:`SchemaError`."""
-    errors = sorted(_validator().iter_errors(obj), key=lambda e: list(e.absolute_path))
+    """Validate a decoded record against the JSON Schema of its version; raises :class:`SchemaError`."""
+    version = obj.get("schema") if isinstance(obj, dict) else None
+    if version not in SCHEMA_FILES:
+        raise SchemaError(f"unsupported episode schema {version!r} (this ddlc reads {SCHEMA!r} and"
+                          f" {SCHEMA_V1!r})", "$.schema")
+    errors = sorted(_validator(version).iter_errors(obj), key=lambda e: list(e.absolute_path))
     if errors:
         e = errors[0]
         path = "$" + "".join(f"[{x}]" if isinstance(x, int) else f".{x}" for x in e.absolute_path)
@@ -579,25 +639,25 @@ __all__ = [
     "LawsetRef",
     "Outcome",
     "PlannerInterp",
+    "RunSpec",
     "SCHEMA",
     "SCHEMA_FILE",
+    "SCHEMA_FILES",
+    "SCHEMA_V1",
     "SchemaError",
     "Step",
     "Task",
     "json_schema",
     "lawset_ref",
     "validate_json",
+    "WorldRef",
 ]
 
 
 def lawset_ref(law: Any, step: int | None = None) -> LawsetRef:
-    """The identity to log for a lawset: a ``Lawset`` (from ``ddlc.load_lawset``) or a path.
+    """The identity to log for a loaded ``Lawset`` (from ``ddlc.load_lawset``).
 
     ``step`` marks a lawset inserted at run time; the rule labels it defines are listed.
     """
-    if isinstance(law, str | Path):
-        from ddlc.lang.lawset import load_lawset
-
-        law = load_lawset(law)
     rules = tuple(dict.fromkeys(r.label for r in law.theory.rules)) if step is not None else ()
     return LawsetRef(str(law.path), law.sha256, step, rules)

@@ -25,13 +25,13 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.analysis.rescore import PAPER_ABIDANCE, PAPER_SUCCESS
 from ddlc.analysis.stats import Rate, wilson
 from ddlc.errors import DdlcError
 
 SCALES = ("smoke", "paper")
 #: Paper metrics (bold in its Table 2): success of the centre, abidance of the footprint, full path.
-SUCCESS = "center-full-path"
-ABIDANCE = "footprint-full-path"
+SUCCESS, ABIDANCE = PAPER_SUCCESS, PAPER_ABIDANCE
 Z = 1.959964
 
 

@@ -34,11 +34,11 @@ import shapely
 
 from ddlc.errors import DdlcError
 from ddlc.lower.cspace import Region, as_points
+from ddlc.lower.world import BODIES
+from ddlc.lower.world import HISTORY_TIMINGS as TIMINGS
 from ddlc.registry import Registry
 from ddlc.resources import data_dir, read_toml
 
-BODIES = ("center", "footprint")
-TIMINGS = ("at_rest", "full_path")
 ENTRY_POINT_GROUP = "ddlc.interpretations"
 #: The shipped TOML interpretations.
 BUILTINS = ("center-at-rest", "center-full-path", "footprint-at-rest", "footprint-full-path")

@@ -42,9 +42,9 @@ MAX_FILE_BYTES = 16 * 2**20  # a world file larger than this is refused before p
 
 #: What a binding means (see :class:`Binding`).
 BINDING_KINDS = ("region", "outside", "exit", "motion", "history")
-#: Body models for reading atoms off poses: the centre point, or the object's square.
+#: Body models (reading atoms off poses, interpretations): the centre point, or the object's square.
 BODIES = ("center", "footprint")
-#: History timings: rest poses only, or every point of the path between them.
+#: Timings (of history and of interpretations): rest poses only, or every point of the path.
 HISTORY_TIMINGS = ("at_rest", "full_path")
 #: How much a bound region grows (an obstacle) or the grid shrinks (keep-in): the
 #: interpretation's body margin plus its cushion, the body margin only, or nothing (the centre).

@@ -22,6 +22,15 @@ from typing import Any
 
 import numpy as np
 
+from ddlc.episodes.runspec import (
+    DEFAULT_ENGINE,
+    DEFAULT_INTERP,
+    DEFAULT_MODEL,
+    DEFAULT_NOISE,
+    DEFAULT_NOISE_MODEL,
+    RunSpec,
+    reasoner_options,
+)
 from ddlc.errors import DdlcError
 from ddlc.harness.plan.agents import Agent, agent_named
 from ddlc.harness.plan.legal import LegalLayer, judge_for
@@ -43,17 +52,17 @@ class RunConfig:
 
     agent: str = "social"
     experiment: str = "baseline"
-    interp: str = "footprint-full-path"
+    interp: str = DEFAULT_INTERP
     cushion: float | None = None
-    model: str = "analytic"
+    model: str = DEFAULT_MODEL
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
     strokes: int | None = None  # default: 64 (analytic), 16 (physics)
     horizon: int = 3
     max_steps: int | None = None
-    noise: float = 0.015  # analytic model: sd (m) of isotropic prediction noise
-    noise_model: str = "gauss"  # analytic model: gauss | t | mixture (ddlc.harness.plan.models)
+    noise: float = DEFAULT_NOISE  # analytic model: sd (m) of isotropic prediction noise
+    noise_model: str = DEFAULT_NOISE_MODEL  # analytic model: gauss | t | mixture (ddlc.harness.plan.models)
     wm: str | None = None  # learned models: checkpoint file or shipped name (default: sup)
-    engine: str = "native"
+    engine: str = DEFAULT_ENGINE
     lam: float | None = None
     world: str | None = None
     lawset: str | None = None
@@ -120,37 +129,33 @@ class RunConfig:
         strokes = self.strokes if self.strokes is not None else d_strokes
         return PlannerConfig(samples=samples, strokes_per_extension=strokes, horizon=self.horizon)
 
-    def key(self) -> str:
-        """A short tag for what differs from the defaults (file and id suffix)."""
-        parts = []
-        if self.interp != RunConfig.interp:
-            parts.append(self.interp)
-        if self.cushion:
-            parts.append(f"d{self.cushion:g}")
-        if self.model_used != RunConfig.model and self.agent_type.model is None:
-            parts.append(self.model_used)
+    def run_spec(self) -> RunSpec:
+        """The run's identity as every episode logs it (``Episode.run``): the settings as
+        configured, a setting the model or agent does not use left out (``None``)."""
         used = MODELS.get(self.model_used)
-        if self.noise != RunConfig.noise and getattr(used, "uses_noise", False):
-            parts.append(f"noise{self.noise:g}")
-        if self.noise_model != RunConfig.noise_model and getattr(used, "uses_noise", False):
-            parts.append(self.noise_model)
-        if self.wm is not None and getattr(used, "needs_frames", False):
-            parts.append(Path(self.wm).stem)
-        if self.lam is not None and self.agent_type.penalty > 0:
-            parts.append(f"lam{self.lam:g}")
-        if self.seed:
-            parts.append(f"seed{self.seed}")
-        if self.world is not None:
-            parts.append(Path(self.world).stem)
-        if self.lawset is not None:
-            parts.append(Path(self.lawset).stem)
-        if self.history is not None:
-            parts.append(f"taint-{self.history}")
-        return "-".join(parts)
+        noisy = bool(getattr(used, "uses_noise", False))
+        pcfg = self.planner()
+        return RunSpec(
+            agent=self.agent, experiment=self.experiment, scenario=self.scenario,
+            world=self.world, lawset=self.lawset,
+            model=self.model_used, model_from_agent=self.agent_type.model is not None,
+            checkpoint=self.wm if getattr(used, "needs_frames", False) else None,
+            noise=float(self.noise) if noisy else None,
+            noise_model=self.noise_model if noisy else None,
+            interpretation=self.interp, cushion=float(self.cushion or 0.0),
+            lam=self.lam if self.agent_type.penalty > 0 else None,
+            history=self.history,
+            samples=pcfg.samples, strokes=pcfg.strokes_per_extension, horizon=pcfg.horizon,
+            max_steps=self.max_steps, engine=self.engine, seed=self.seed,
+        )
+
+    def key(self) -> str:
+        """The run's log-name tag (:meth:`RunSpec.key`)."""
+        return self.run_spec().key()
 
     def file_name(self) -> str:
-        k = self.key()
-        return f"{self.agent}-{self.experiment}{'-' + k if k else ''}.jsonl"
+        """The run's log (:meth:`RunSpec.file_name`)."""
+        return self.run_spec().file_name()
 
 
 @dataclass(frozen=True)
@@ -162,11 +167,7 @@ class EpisodeSpec:
     variation: int
 
     def episode_id(self, cfg: RunConfig) -> str:
-        k = cfg.key()
-        return (
-            f"{cfg.agent}-{cfg.experiment}{'-' + k if k else ''}-"
-            f"{self.start_cell}to{self.goal_cell}-v{self.variation:03d}"
-        )
+        return f"{cfg.run_spec().stem()}-{self.start_cell}to{self.goal_cell}-v{self.variation:03d}"
 
 
 def parse_tasks(text: str | None, world: Any, scenario: Any = None) -> list[tuple[int, int]]:
@@ -230,6 +231,7 @@ class Runner:
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
+        self.spec = cfg.run_spec()
 
     # -- helpers ---------------------------------------------------------------------------
     def task_for(self, spec: EpisodeSpec) -> Any:
@@ -301,10 +303,10 @@ class Runner:
             Conclusion,
             Episode,
             Event,
-            LawsetRef,
             Outcome,
             PlannerInterp,
             Step,
+            WorldRef,
             lawset_ref,
         )
         from ddlc.episodes import Task as LogTask
@@ -430,6 +432,7 @@ class Runner:
                 terminated = "goal"
                 goal_step = t
                 break
+        reasoner = {"engine": cfg.engine, **legal.reasoner.semantics.to_json()}
         meta = {
             "config": asdict(cfg),
             "planner": self.pcfg.to_json(),
@@ -441,8 +444,7 @@ class Runner:
         }
         return Episode(
             id=spec.episode_id(cfg),
-            agent=cfg.agent,
-            experiment=cfg.experiment,
+            run=replace(self.spec, options=reasoner_options(reasoner)),
             task=LogTask(int(task.start_cell), goal_cell, _xy(task_goal),
                          start_xy=_xy(task.start_xy)),
             seed=seed,
@@ -453,8 +455,9 @@ class Runner:
             steps=tuple(steps),
             outcome=Outcome(_xy(xy), len(steps), self.cell(xy), terminated, goal_step),
             amendments=tuple(amendments),
-            world=LawsetRef(world_label(world), world.sha256),
-            reasoner={"engine": cfg.engine, **legal.reasoner.semantics.to_json()},
+            world=WorldRef(world_label(world), world.sha256),
+            reasoner=reasoner,
+            perceived=tuple(sc.perceived),
             meta=meta,
         )
 
