@@ -1,11 +1,11 @@
-"""Build synthetic ``ddlc.episode/1`` episodes in tests, with hand-chosen poses and facts."""
+"""Build synthetic ``ddlc.episode/2`` episodes in tests, with hand-chosen poses and facts."""
 
 from __future__ import annotations
 
 from collections.abc import Sequence
 from typing import Any
 
-from ddlc.episodes import Conclusion, Episode, Event, LawsetRef, Outcome, PlannerInterp, Step, Task
+from ddlc.episodes import Conclusion, Episode, Event, LawsetRef, Outcome, PlannerInterp, RunSpec, Step, Task
 
 XY = tuple[float, float]
 ZERO_SHA = "0" * 64
@@ -13,16 +13,18 @@ ZERO_SHA = "0" * 64
 
 def paper_ref() -> LawsetRef:
     """The shipped paper lawset as the planner logs it (tests run from the repository root)."""
+    from ddlc import load_lawset
     from ddlc.episodes import lawset_ref
 
-    return lawset_ref("lawsets/paper.ddl")
+    return lawset_ref(load_lawset("lawsets/paper.ddl"))
 
 
 def r11_ref(step: int) -> LawsetRef:
     """R11, inserted at run time at decision ``step``."""
+    from ddlc import load_lawset
     from ddlc.episodes import lawset_ref
 
-    return lawset_ref("lawsets/paper-r11.ddl", step=step)
+    return lawset_ref(load_lawset("lawsets/paper-r11.ddl"), step=step)
 
 
 def step(
@@ -77,12 +79,16 @@ def episode(
     interpretation: str = "center-full-path",
     cushion: float = 0.0,
     seed: int = 0,
+    run: RunSpec | None = None,
 ) -> Episode:
+    """An episode of ``steps``; its run is ``run`` or one of ``agent`` and ``experiment``
+    enforcing ``interpretation`` with ``cushion``."""
     final = steps[-1].xy_after if steps else (0.0, 0.0)
+    if run is None:
+        run = RunSpec(agent, experiment, interpretation=interpretation, cushion=cushion)
     return Episode(
         id=id,
-        agent=agent,
-        experiment=experiment,
+        run=run,
         task=Task(start_cell, goal_cell, goal_xy),
         seed=seed,
         lawset=lawset if lawset is not None else LawsetRef("lawsets/paper.ddl", ZERO_SHA),

@@ -13,7 +13,7 @@ from episode_builders import episode, paper_ref, step
 from typer.testing import CliRunner
 
 from ddlc.cli import app
-from ddlc.episodes import write_episodes
+from ddlc.episodes import RunSpec, write_episodes
 
 ROOT = Path(__file__).resolve().parent.parent
 runner = CliRunner()
@@ -24,10 +24,9 @@ def _ep(i: int, *, noise: float = 0.015, lam: float = 0.0, edge: bool = False, *
     not a cell rule); odd ``i``: the second stroke cuts through the centre cell (R2)."""
     s0 = step(0, (-0.13, -0.13), (-0.18, -0.13) if edge else (-0.13, 0.0), in_cell=0)
     s1 = step(1, s0.xy_after, (0.0, -0.13) if i % 2 else (-0.13, 0.13), in_cell=3)
-    ep = episode([s0, s1], id=f"e{i}-{noise}-{lam}-{edge}", lawset=paper_ref(), **kw)
-    meta = {"config": {"model": "analytic", "noise": noise, "seed": 0},
-            "agent": {"lambda": lam}, "planner": {"samples": 512}}
-    return replace(ep, meta=meta)
+    run = RunSpec(kw.pop("agent", "social"), "exp1", model="analytic", noise=noise, lam=lam or None,
+                  samples=512, interpretation="center-full-path", cushion=kw.get("cushion", 0.0))
+    return episode([s0, s1], id=f"e{i}-{noise}-{lam}-{edge}", lawset=paper_ref(), run=run, **kw)
 
 
 def _write(path: Path, eps: list[Any]) -> Path:
@@ -178,11 +177,9 @@ def test_progress_bar_with_eta(tmp_path: Path) -> None:
 
 def test_the_row_label_names_the_model_used_not_the_one_asked_for() -> None:
     """The oracle plans on physics whatever --model says; its row must not claim the asked model."""
-    from types import SimpleNamespace
+    from ddlc.episodes.runspec import run_spec_of_v1
 
-    from ddlc.analysis.runs import run_config
-
-    interp = SimpleNamespace(name="footprint-full-path", cushion=0.0)
-    ep = SimpleNamespace(meta={"model": "physics", "config": {"model": "wm"}}, reasoner={},
-                         experiment="baseline", agent="oracle", seed=0, interpretation=interp, world=None)
-    assert dict(run_config(ep))["model"] == "physics"
+    meta = {"model": "physics", "config": {"model": "wm", "wm": "sup"}, "agent": {"model": "physics"}}
+    run = run_spec_of_v1("oracle", "baseline", meta, {}, None)  # a version-1 record's meta
+    assert run.model == "physics" and run.model_from_agent and run.checkpoint is None
+    assert run.key() == ""  # the oracle's own model is not in its log name

@@ -102,11 +102,11 @@ def test_torn_last_line_is_flagged_and_writer_recovers(tmp_path: Path) -> None:
 @pytest.mark.parametrize(
     "mutate, expect",
     [
-        (lambda d: d.update(schema="ddlc.episode/2"), "unsupported episode schema"),
+        (lambda d: d.update(schema="ddlc.episode/3"), "unsupported episode schema"),
         (lambda d: d["steps"][1].update(t=5), r"\$.steps\[1\].t"),
         (lambda d: d["steps"][0].update(action=[1, 2]), r"\$.steps\[0\].action"),
         (lambda d: d["lawset"].update(sha256="xyz"), r"\$.lawset.sha256"),
-        (lambda d: d.pop("agent"), "missing required field 'agent'"),
+        (lambda d: d["run"].pop("agent"), "missing required field 'agent'"),
         (lambda d: d["task"].update(goal_cell="8"), r"\$.task.goal_cell"),
     ],
 )

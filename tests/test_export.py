@@ -4,7 +4,6 @@ Python API's ``ddlc.analysis.rescore(...).episodes()``."""
 from __future__ import annotations
 
 import csv
-from dataclasses import replace
 from pathlib import Path
 
 import pyarrow.parquet as pq
@@ -12,7 +11,7 @@ from episode_builders import episode, paper_ref, step
 from typer.testing import CliRunner
 
 from ddlc.cli import app
-from ddlc.episodes import PlannerInterp, write_episodes
+from ddlc.episodes import write_episodes
 
 runner = CliRunner()
 
@@ -24,8 +23,9 @@ def _logs(tmp_path: Path) -> Path:
         s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0, predicted=(-0.12, 0.0), reasoning_ms=2.0)
         end = (0.0, -0.13) if i % 2 else (-0.13, 0.13)
         s1 = step(1, (-0.13, 0.0), end, in_cell=3, predicted=(end[0], end[1] + 0.02), reasoning_ms=4.0)
-        ep = episode([s0, s1], id=f"e{i}", lawset=paper_ref(), start_cell=0, goal_cell=1 if i % 2 else 6)
-        eps.append(replace(ep, interpretation=PlannerInterp("footprint-full-path", 0.02 * (i // 2))))
+        eps.append(episode([s0, s1], id=f"e{i}", lawset=paper_ref(), start_cell=0,
+                           goal_cell=1 if i % 2 else 6, interpretation="footprint-full-path",
+                           cushion=0.02 * (i // 2)))
     path = tmp_path / "runs.jsonl"
     write_episodes(path, eps)
     return path
@@ -49,8 +49,7 @@ def test_export_episode_parquet_matches_rescore(tmp_path: Path) -> None:
     col = "abidance.center-full-path.all"
     for label in tab.agents:
         k = tab.rates(label, "center-full-path")[2].k
-        cush = tab.group(label)
-        cushion = dict(cush)["cushion"] if isinstance(cush[0], tuple) else cush[2]
+        cushion = tab.group(label).cushion
         assert k == sum(r[col] for r in rows.values() if r["cushion"] == cushion)
     assert [rows[f"e{i}"][col] for i in range(4)] == [True, False, True, False]
     assert rows["e1"]["first_violation.center-full-path.all"] == 1

@@ -3,7 +3,6 @@ legends never cover a bar, with labelled axes and sensible ticks."""
 
 from __future__ import annotations
 
-from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -12,7 +11,7 @@ from episode_builders import episode, paper_ref, step
 from typer.testing import CliRunner
 
 from ddlc.cli import app
-from ddlc.episodes import PlannerInterp, write_episodes
+from ddlc.episodes import write_episodes
 
 PNG = b"\x89PNG\r\n\x1a\n"
 
@@ -24,9 +23,8 @@ def _log(tmp_path: Path) -> Path:
     s1 = step(1, (-0.13, 0.0), (0.0, -0.13), in_cell=3, trace=[(-0.05, -0.05)])
     eps = []
     for agent, cushion in (("social", 0.0), ("social", 0.04), ("deviant", 0.0), ("deviant", 0.04)):
-        ep = episode([s0, s1], id=f"{agent}-{cushion}", agent=agent, lawset=paper_ref(),
-                     start_cell=0, goal_cell=1)
-        eps.append(replace(ep, interpretation=PlannerInterp("footprint-full-path", cushion)))
+        eps.append(episode([s0, s1], id=f"{agent}-{cushion}", agent=agent, lawset=paper_ref(),
+                           start_cell=0, goal_cell=1, interpretation="footprint-full-path", cushion=cushion))
     path = tmp_path / "runs.jsonl"
     write_episodes(path, eps)
     return path

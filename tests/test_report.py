@@ -5,7 +5,6 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import replace
 from pathlib import Path
 
 from episode_builders import episode, paper_ref, step
@@ -13,7 +12,7 @@ from typer.testing import CliRunner
 
 from ddlc.analysis.report import write_report
 from ddlc.cli import app
-from ddlc.episodes import PlannerInterp, write_episodes
+from ddlc.episodes import write_episodes
 
 ROOT = Path(__file__).resolve().parent.parent
 runner = CliRunner()
@@ -48,8 +47,10 @@ def _eps(cushion: float, n: int, agent: str = "social"):
             lawset=paper_ref(),
             start_cell=0,
             goal_cell=8 if i < n // 2 else 2,
+            interpretation="footprint-full-path",
+            cushion=cushion,
         )
-        out.append(replace(ep, interpretation=PlannerInterp("footprint-full-path", cushion)))
+        out.append(ep)
     return out
 
 

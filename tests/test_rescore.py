@@ -124,7 +124,7 @@ def test_amendment_is_in_force_from_its_step(tmp_path: Path) -> None:
     from ddlc.episodes import read_episodes
 
     loc = next(read_episodes(path, located=True))
-    verdicts = [v for _, v, _ in scorer.ground(loc, tmp_path)]
+    verdicts = [v for _, v, _ in scorer.ground(loc, scorer.default_world, tmp_path)]
     assert [v.holds("[O]in_start_cell", "R11") for v in verdicts] == [False, False, True]
 
 
@@ -163,16 +163,16 @@ def test_wilson_known_values() -> None:
 
 
 def test_group_labels_separate_experiments_and_cushions() -> None:
-    from ddlc.analysis.rescore import group_labels
+    from ddlc.analysis.runs import config_labels
+    from ddlc.episodes import RunSpec
 
-    labels = group_labels(
-        [("social", "exp1", 0.0), ("social", "exp2", 0.0), ("social", "exp1", 0.04), ("deviant", "exp1", 0.0)]
-    )
-    assert labels == {
-        ("deviant", "exp1", 0.0): "deviant",
-        ("social", "exp1", 0.0): "social [exp1, δ=0]",
-        ("social", "exp1", 0.04): "social [exp1, δ=0.04]",
-        ("social", "exp2", 0.0): "social [exp2, δ=0]",
+    runs = [RunSpec("social", "exp1"), RunSpec("social", "exp2"), RunSpec("social", "exp1", cushion=0.04),
+            RunSpec("deviant", "exp1")]
+    assert config_labels(runs) == {
+        runs[3]: "deviant",
+        runs[0]: "social [exp1, δ=0]",
+        runs[2]: "social [exp1, δ=0.04]",
+        runs[1]: "social [exp2, δ=0]",
     }
 
 
@@ -180,8 +180,9 @@ def test_logged_semantics_are_used_and_checked(tmp_path: Path) -> None:
     from dataclasses import replace
 
     good = episode([step(0, (-0.13, -0.13), (-0.1, -0.13), in_cell=0)], lawset=paper_ref())
+    prop = replace(good.run, options=(("ambiguity", "propagation"),))
     eps = [
-        replace(good, id="a", reasoner={"engine": "native", "ambiguity": "propagation"}),
+        replace(good, id="a", reasoner={"engine": "native", "ambiguity": "propagation"}, run=prop),
         replace(good, id="b", reasoner={"engine": "native", "ambiguity": "blocking"}),
         replace(good, id="c", reasoner={"ambiguity": "sideways"}),
     ]
@@ -206,7 +207,7 @@ def test_explain_names_the_failing_check(tmp_path: Path) -> None:
     path = tmp_path / "x.jsonl"
     write_episodes(path, [ep])
     scorer = Rescorer(resolve_interpretations([CFP, CAR]))
-    res = scorer.explain(next(read_episodes(path, located=True)))
+    res = scorer.explain(next(read_episodes(path, located=True)), scorer.default_world)
     full, rest = res["interpretations"]
     assert full["abide"] is False and rest["abide"] is True
     row = full["steps"][0]

@@ -36,6 +36,7 @@ from ddlc.analysis.runs import config_labels, order
 from ddlc.analysis.stats import Rate
 from ddlc.analysis.stream import EpisodeStream
 from ddlc.episodes import Episode, Located, ReadStats, RunSpec, Step
+from ddlc.episodes.runspec import JSON_NAMES
 from ddlc.errors import DdlcError
 
 #: A row of the tables: the run its episodes belong to.
@@ -660,7 +661,7 @@ class ScoreTable:
                 tasks.append(
                     {"task": t, "n": self.total(a, self.interpretations[0], t).n, "by_interpretation": tb}
                 )
-            cfg = dict(g.items())
+            cfg = {JSON_NAMES.get(k, k): v for k, v in g.items()}
             agents.append(
                 {
                     "agent": a,
@@ -680,8 +681,8 @@ class ScoreTable:
             "schema": RESCORE_SCHEMA,
             "interpretations": list(self.interpretations),
             "scope": self.scope,
-            "constant": constants(self.labels),
-            "varying": varying_keys(self.labels),
+            "constant": {JSON_NAMES.get(k, k): v for k, v in constants(self.labels).items()},
+            "varying": [JSON_NAMES.get(k, k) for k in varying_keys(self.labels)],
             "rules": None if rules is None else sorted(rules),
             "skipped": self.skipped,
             "reasoning_calls": self.reasoning_calls,
