@@ -1,0 +1,72 @@
+"""Version-1 logs (``ddlc.episode/1``, written by main before the episode format 2) still read,
+and rescore, audit and export give the numbers main gave on them (tests/data/v1-expected)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ddlc.cli import app
+from ddlc.episodes import read_episodes
+
+DATA = Path(__file__).resolve().parent / "data"
+LOGS = DATA / "v1"
+EXPECTED = DATA / "v1-expected"
+runner = CliRunner()
+#: What describes the runs rather than scores them: the run identity grew (RunSpec), so these
+#: name more settings than main's did.
+IDENTITY = {"config", "constant", "varying"}
+
+
+def _json(args: list[str]) -> dict:
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    return json.loads(r.stdout)
+
+
+def _scores(d: dict) -> dict:
+    out = {k: v for k, v in d.items() if k not in IDENTITY}
+    out["agents"] = [{k: v for k, v in a.items() if k not in IDENTITY} for a in d["agents"]]
+    return out
+
+
+def test_v1_logs_read_with_a_run_built_from_meta() -> None:
+    eps = list(read_episodes(LOGS))
+    assert len(eps) == 12 and {e.schema for e in eps} == {"ddlc.episode/1"}
+    runs = {e.run for e in eps}
+    assert len(runs) == 3
+    assert {(r.agent, r.experiment, r.max_steps, r.samples, r.noise_model) for r in runs} == {
+        ("social", "baseline", 8, 64, "gauss"), ("deviant", "baseline", 8, 64, "gauss"),
+        ("social", "insertion", 10, 64, "gauss")}
+    assert all(e.perceived == ("in_cell",) for e in eps)
+    assert {e.run.file_name() for e in eps} == {p.name for p in LOGS.glob("*.jsonl")}
+
+
+@pytest.mark.parametrize("args, expected", [
+    (["rescore", str(LOGS), "--json"], "rescore.json"),
+    (["rescore", str(LOGS), "--scope", "all", "--json"], "rescore-all.json"),
+    (["audit", str(LOGS), "--json"], "audit.json"),
+])
+def test_v1_logs_score_as_before(args: list[str], expected: str) -> None:
+    before = json.loads((EXPECTED / expected).read_text())
+    assert _scores(_json(args)) == _scores(before)
+
+
+def test_v1_logs_export_as_before(tmp_path: Path) -> None:
+    out = tmp_path / "e.csv"
+    r = runner.invoke(app, ["export", str(LOGS), "--format", "csv", "--out", str(out)])
+    assert r.exit_code == 0, r.output
+    now = {row["id"]: row for row in csv.DictReader(out.open())}
+    before = {row["id"]: row for row in csv.DictReader((EXPECTED / "export.csv").open())}
+    assert set(now) == set(before)
+    scored = [c for c in next(iter(before.values())) if c.split(".")[0] in
+              ("success", "abidance", "first_violation")] + [
+        "task", "decisions", "terminated", "final_cell", "grounding_error_mean", "grounding_wrong_cell",
+        "executed_actions", "reasoning_ms_mean", "planning_ms_total"]
+    assert len(scored) > 20
+    for eid, row in before.items():
+        assert {c: now[eid][c] for c in scored} == {c: row[c] for c in scored}, eid
