@@ -30,6 +30,7 @@ from ddlc.episodes import (  # noqa: E402
     LawsetRef,
     Outcome,
     PlannerInterp,
+    RunSpec,
     Step,
     Task,
     read_episodes,
@@ -109,8 +110,7 @@ def generate(path: Path, n: int, steps: int, seed: int = 0) -> None:
             w.write(
                 Episode(
                     id=f"bench-{i}",
-                    agent=agent,
-                    experiment="exp1",
+                    run=RunSpec(agent, "exp1"),
                     task=Task(s_cell, g_cell, tuple(goal)),
                     seed=i,
                     lawset=ref,

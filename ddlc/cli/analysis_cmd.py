@@ -30,7 +30,7 @@ from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
 
 EPISODES = typer.Argument(
-    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
+    ..., help="Episode logs (ddlc.episode/2 or /1 JSON-Lines files); a folder means every *.jsonl below it."
 )
 SKIP_BAD = typer.Option(
     False, "--skip-bad", help="Skip bad lines and unusable episodes (counted), instead of failing."

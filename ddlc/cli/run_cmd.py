@@ -1,4 +1,4 @@
-"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``."""
+"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/2``."""
 
 from __future__ import annotations
 

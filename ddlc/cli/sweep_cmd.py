@@ -14,7 +14,7 @@ from ddlc.cli.paths import out_file
 from ddlc.errors import DdlcError
 
 EPISODES = typer.Argument(
-    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
+    ..., help="Episode logs (ddlc.episode/2 or /1 JSON-Lines files); a folder means every *.jsonl below it."
 )
 
 

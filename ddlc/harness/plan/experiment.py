@@ -8,7 +8,8 @@ Each step: facts (the scenario's exogenous facts and the sign; perceived atoms r
 ``World.atoms_at`` off the model's percept; true atoms off the true pose; history atoms of the
 trajectory so far) -> reason -> lower -> plan (RRT, MPC) -> execute the first stroke in the
 simulator -> a conclusion that changes the sign sets it for the next step.  Every decision goes
-into the episode's ledger (``ddlc.episode/1``, written with ``ddlc.episodes.EpisodeWriter``).
+into the episode's ledger (``ddlc.episode/2``, its run named by ``RunConfig.run_spec()``; written
+with ``ddlc.episodes.EpisodeWriter``).
 """
 
 from __future__ import annotations
