@@ -159,7 +159,8 @@ def main() -> None:
         def rescore() -> str:
             sc = Rescorer(interps)  # cold caches every repeat (one reasoner, fresh memo)
             table = sc.run([path])
-            return f"{sc.book.calls} reasoning calls, {len(sc.lowering._cs)} constraint sets; " + (
+            n_cs = sum(len(lw._cs) for lw in sc._lowerings.values())
+            return f"{sc.book.calls} reasoning calls, {n_cs} constraint sets; " + (
                 f"n={table.total('social', interps[0].label).n} per agent"
             )
 

@@ -4,9 +4,10 @@ A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product o
 list-valued axes (agent, scenario or experiment, world, lawset, model, wm checkpoint, interp,
 cushion, noise, lambda, seed, history body) and its scalar settings (tasks, variations, samples, strokes,
 max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
-whose key (the planner's ``RunConfig`` key, the one ``ddlc rescore`` groups by) names its log
-``DIR/<agent>-<experiment>[-key].jsonl``.  Units of different grids with the same key share the
-log (their episodes are united, never duplicated).
+whose run identity (``RunConfig.run_spec()``, the ``RunSpec`` every episode logs and every
+analysis groups by) names its log ``DIR/<agent>-<experiment>[-key].jsonl`` (``RunSpec.file_name``).
+Units of different grids with the same spec share the log (their episodes are united, never
+duplicated); two different specs with one log name are an error.
 
 Execution: the episodes not yet in a unit's log, in variation-major order (v000 of every task,
 then v001, ...), are cut into batches of ``batch`` episodes of one unit; one task per batch, the
@@ -71,8 +72,9 @@ def unit_config(params: dict[str, Any]) -> Any:
 
 
 def unit_key(cfg: Any) -> tuple[str, str]:
-    """(log file name, run key) of a configuration: the planner's own naming."""
-    return cfg.file_name(), cfg.key()
+    """(log file name, run key) of a configuration: its ``RunSpec``'s naming."""
+    spec = cfg.run_spec()
+    return spec.file_name(), spec.key()
 
 
 def episode_specs(cfg: Any, tasks: str | None, variations: int | None) -> list[tuple[str, Any]]:
