@@ -135,6 +135,10 @@ class RunSpec:
         :class:`ddlc.episodes.schema.SchemaError` with the JSON path at fault."""
         if not isinstance(obj, dict):
             raise SchemaError("expected an object", path)
+        memo = _memo_key(obj)  # the episodes of one run share it: decode it once
+        hit = _DECODED.get(memo) if memo is not None else None
+        if hit is not None:
+            return hit
         unknown = sorted(set(obj) - set(_BY_JSON))
         if unknown:
             raise SchemaError(f"unknown field {unknown[0]!r} (a newer ddlc wrote this log?)", path)
@@ -145,7 +149,23 @@ class RunSpec:
         for f in _REQUIRED:
             if f not in kw:
                 raise SchemaError(f"missing required field {JSON_NAMES.get(f, f)!r}", path)
-        return RunSpec(**kw)
+        spec = RunSpec(**kw)
+        if memo is not None and len(_DECODED) < 4096:
+            _DECODED[memo] = spec
+        return spec
+
+
+#: Decoded ``run`` objects by :func:`_memo_key` (bounded).
+_DECODED: dict[tuple[Any, ...], RunSpec] = {}
+
+
+def _memo_key(obj: dict[str, Any]) -> tuple[Any, ...] | None:
+    """A hashable image of a ``run`` object that tells ``1`` from ``1.0`` and ``true``."""
+    try:
+        return tuple((k, type(v), tuple((a, type(b), b) for a, b in v.items()) if type(v) is dict else v)
+                     for k, v in obj.items())
+    except TypeError:  # an unhashable value (a list): decoded, and refused, the slow way
+        return None
 
 
 FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSpec))
