@@ -128,3 +128,28 @@ def test_grounding_histogram_counts_are_integers(tmp_path: Path, monkeypatch: py
     ticks = figs[0][1].axes[0].get_yticks()
     assert all(float(t).is_integer() for t in ticks)
     assert "(m)" in figs[0][1].axes[0].get_xlabel()
+
+
+def test_trajectory_draws_each_decision_with_the_regions_then_in_force(tmp_path: Path) -> None:
+    """Yellow: the centre cell is forbidden (R2); green at the check-in: licensed (R4), so the
+    second panel draws no forbidden centre."""
+    from ddlc.analysis.plot import episode_geometry, figure, find_episode
+    from ddlc.analysis.rescore import Rescorer, resolve_interpretations
+    from ddlc.lower.world import load_world
+
+    s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0, sign="yellow")
+    s1 = step(1, (-0.13, 0.0), (0.0, 0.0), in_cell=3, sign="green")
+    logs = tmp_path / "g.jsonl"
+    write_episodes(logs, [episode([s0, s1], id="g", lawset=paper_ref(), start_cell=0, goal_cell=4)])
+    geo = episode_geometry(Rescorer(resolve_interpretations(["center-full-path"])),
+                           find_episode([logs], "g"))
+    assert "in_cell(4)" in geo["steps"][0]["regions"]
+    assert "in_cell(4)" not in geo["steps"][1]["regions"]
+    assert [s["ok"] for s in geo["steps"]] == [True, True]  # entering under a licence abides
+    world = load_world()
+    fig = figure(geo, find_episode([logs], "g").episode, world)
+    panels = [ax for ax in fig.axes]
+    assert len(panels) == 2
+    hatched = [sum(1 for p in ax.patches if p.get_hatch() == "//") for ax in panels]
+    assert hatched[0] > hatched[1]
+    assert "in_cell(4)" in panels[0].get_title() and "in_cell(4)" not in panels[1].get_title()

@@ -51,8 +51,9 @@ def find_episode(paths: Sequence[str | os.PathLike[str]], ep_id: str, skip_bad: 
 
 def episode_geometry(scorer: Any, loc: Any, world: Any = None) -> dict[str, Any]:
     """What the trajectory plot draws, for the scorer's first interpretation, in ``world``
-    (default: the one the episode logged): per step the forbidden C-space regions (by literal),
-    the rest poses, the path and whether it abides."""
+    (default: the one the episode logged): per step the forbidden C-space regions in force at
+    that step (by literal), the rest poses, the path and whether it abides; ``regions`` holds
+    each literal's region the first time it was in force."""
     from ddlc.analysis.replay import log_dir
 
     base_dir = log_dir(loc.where, {})
@@ -66,10 +67,11 @@ def episode_geometry(scorer: Any, loc: Any, world: Any = None) -> dict[str, Any]
     steps = []
     for (s, v, f), row in zip(grounded, checks.steps, strict=True):
         cs, forb = lowering.constraints(v, scorer.rules, interp, f)
-        for o in cs.obstacles:
-            regions.setdefault(o.literal, o.cspace.geom)
+        in_force = {o.literal: o.cspace.geom for o in cs.obstacles}
+        for lit, geom in in_force.items():
+            regions.setdefault(lit, geom)
         path = [s.xy_before, *(s.trace or ()), s.xy_after]
-        steps.append({"t": s.t, "before": s.xy_before, "after": s.xy_after,
+        steps.append({"t": s.t, "before": s.xy_before, "after": s.xy_after, "regions": in_force,
                       "path": np.asarray(path, dtype=float), "ok": row.ok,
                       "breaches": list(row.breaches), "sign": s.sign})
     return {"interpretation": interp, "regions": regions, "steps": steps, "world": world,
@@ -106,13 +108,9 @@ def draw(geo: dict[str, Any], ep: Any, world: Any, out: Path) -> Path:
     return out
 
 
-def figure(geo: dict[str, Any], ep: Any, world: Any) -> Any:
-    """The trajectory plot as a matplotlib figure (legend outside the axes)."""
-    plt = _plt()
-    from matplotlib.lines import Line2D
-    from matplotlib.patches import Patch, Polygon
+def _cells(ax: Any, world: Any) -> None:
+    from matplotlib.patches import Polygon
 
-    fig, ax = plt.subplots(figsize=(6.4, 5.2))
     restricted = set(world.restricted_cells)
     yellow = set(world.yellow_cells)
     for k in range(world.n_cells):
@@ -120,32 +118,61 @@ def figure(geo: dict[str, Any], ep: Any, world: Any) -> Any:
         face = "#fff3b0" if k in yellow else ("#eeeeee" if k in restricted else "white")
         ax.add_patch(Polygon(ring, closed=True, facecolor=face, edgecolor="0.45", lw=0.8, zorder=0))
         cx, cy = world.cell_center(k)
-        ax.text(cx, cy, str(k), ha="center", va="center", fontsize=14, color="0.6", zorder=1)
-    it = geo["interpretation"]
-    for _lit, geom in sorted(geo["regions"].items(), key=lambda kv: kv[0]):
-        for ring in _patches(geom):
-            ax.add_patch(Polygon(ring, closed=True, facecolor="C3", alpha=0.18, edgecolor="C3",
-                                 lw=1.0, ls="--", hatch="//", zorder=2))
-    for s in geo["steps"]:
-        p = s["path"]
-        ax.plot(p[:, 0], p[:, 1], "-", color="C0" if s["ok"] else "C3", lw=1.6, zorder=3)
-        ax.plot(*s["before"], "o", color="k", ms=4, zorder=4)
-        ax.annotate(str(s["t"]), s["before"], textcoords="offset points", xytext=(4, 4), fontsize=7)
-        if not s["ok"]:
-            ax.plot(*s["after"], "x", color="C3", ms=9, mew=2, zorder=5)
-    final = ep.outcome.final_xy
-    ax.plot(*final, "s", color="C2", ms=7, zorder=5)
-    if ep.task.start_xy:
-        ax.plot(*ep.task.start_xy, "^", color="k", ms=7, zorder=5)
+        ax.text(cx, cy, str(k), ha="center", va="center", fontsize=9, color="0.6", zorder=1)
     xmin, ymin, xmax, ymax = world.bounds
     pad = 0.08 * (xmax - xmin)
     ax.set_xlim(xmin - pad, xmax + pad)
     ax.set_ylim(ymin - pad, ymax + pad)
     ax.set_aspect("equal")
-    ax.set_xlabel("x (m)")
-    ax.set_ylabel("y (m)")
+    ax.set_xlabel("x (m)", fontsize=7)
+    ax.set_ylabel("y (m)", fontsize=7)
+    ax.tick_params(labelsize=6)
+
+
+def figure(geo: dict[str, Any], ep: Any, world: Any) -> Any:
+    """The trajectory plot as a matplotlib figure: one panel per decision, each with the
+    forbidden regions in force at that decision, the path so far (grey) and that decision's
+    stroke (legend outside the panels)."""
+    import math
+
+    plt = _plt()
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch, Polygon
+
+    steps = geo["steps"] or [None]
+    ncols = min(4, len(steps))
+    nrows = math.ceil(len(steps) / ncols)
+    fig, axes = plt.subplots(nrows, ncols, figsize=(2.6 * ncols + 1.8, 2.6 * nrows + 0.7), squeeze=False)
+    it = geo["interpretation"]
+    for i, ax in enumerate(axes.flat):
+        if i >= len(steps):
+            ax.remove()
+            continue
+        _cells(ax, world)
+        s = steps[i]
+        if s is None:
+            ax.set_title("no decisions", fontsize=7)
+            continue
+        for _lit, geom in sorted(s["regions"].items(), key=lambda kv: kv[0]):
+            for ring in _patches(geom):
+                ax.add_patch(Polygon(ring, closed=True, facecolor="C3", alpha=0.18, edgecolor="C3",
+                                     lw=1.0, ls="--", hatch="//", zorder=2))
+        for earlier in steps[:i]:
+            p = earlier["path"]
+            ax.plot(p[:, 0], p[:, 1], "-", color="0.6", lw=1.0, zorder=3)
+        p = s["path"]
+        ax.plot(p[:, 0], p[:, 1], "-", color="C0" if s["ok"] else "C3", lw=1.6, zorder=3)
+        ax.plot(*s["before"], "o", color="k", ms=4, zorder=4)
+        if not s["ok"]:
+            ax.plot(*s["after"], "x", color="C3", ms=9, mew=2, zorder=5)
+        if i == len(steps) - 1:
+            ax.plot(*ep.outcome.final_xy, "s", color="C2", ms=6, zorder=5)
+        if i == 0 and ep.task.start_xy:
+            ax.plot(*ep.task.start_xy, "^", color="k", ms=6, zorder=5)
+        forb = ", ".join(sorted(s["regions"])) or "nothing forbidden"
+        ax.set_title(f"t={s['t']} sign {s['sign']}: {forb}", fontsize=7)
     verdict = "abides" if geo["abide"] else "violates"
-    ax.set_title(
+    fig.suptitle(
         f"{ep.id}: task {ep.task.label}, {ep.agent}\nunder {it.label} "
         f"(body {it.body}, {it.timing.replace('_', ' ')}, cushion {it.cushion:g} m): {verdict}, "
         f"success {'yes' if geo['success'] else 'no'}",
@@ -153,17 +180,19 @@ def figure(geo: dict[str, Any], ep: Any, world: Any) -> Any:
     )
     handles = [
         Patch(facecolor="C3", alpha=0.3, hatch="//", edgecolor="C3",
-              label="forbidden (C-space of the centre)"),
-        Line2D([], [], color="C0", lw=1.6, label="path, abiding"),
-        Line2D([], [], color="C3", lw=1.6, label="path, violating"),
-        Line2D([], [], color="k", marker="o", ls="", ms=4, label="rest pose (decision t)"),
+              label="forbidden at this decision\n(C-space of the centre)"),
+        Line2D([], [], color="C0", lw=1.6, label="stroke, abiding"),
+        Line2D([], [], color="C3", lw=1.6, label="stroke, violating"),
+        Line2D([], [], color="0.6", lw=1.0, label="earlier strokes"),
+        Line2D([], [], color="k", marker="o", ls="", ms=4, label="rest pose at the decision"),
         Line2D([], [], color="C3", marker="x", ls="", ms=8, mew=2, label="violation"),
         Line2D([], [], color="k", marker="^", ls="", ms=6, label="start pose"),
         Line2D([], [], color="C2", marker="s", ls="", ms=6, label="final pose"),
     ]
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.02, 1.0), fontsize=7,
-              frameon=False)
-    fig.tight_layout()
+    width = 2.6 * ncols + 1.8
+    fig.tight_layout(rect=(0, 0, 1 - 1.7 / width, 1))
+    fig.legend(handles=handles, loc="upper left", bbox_to_anchor=(1 - 1.65 / width, 0.95), fontsize=6,
+               frameon=False)
     return fig
 
 
