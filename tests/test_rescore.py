@@ -225,3 +225,36 @@ def test_explain_names_the_failing_check(tmp_path: Path) -> None:
     assert r.exit_code == 0 and "VIOLATION" in r.stdout and "in_cell(4) (R10/R2)" in r.stdout
     r = CliRunner().invoke(app, ["rescore", str(path), "--explain", "nope"])
     assert r.exit_code == 1 and "no episode with id 'nope'" in r.stderr
+
+
+def test_prohibitions_without_geometry_are_named_and_refused_under_strict(tmp_path: Path) -> None:
+    """A prohibition the world cannot express cannot be violated: rescore says it did not score
+    it (stderr, JSON) instead of counting a silent 'kept', and ``--strict`` exits 1."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ddlc import load_lawset
+    from ddlc.cli import app
+    from ddlc.episodes import lawset_ref
+
+    law = tmp_path / "dock.ddl"
+    law.write_text("input cube, in_cell(cell)\ndomain cell = 0..8\npred near_dock\n"
+                   "R1: cube => [O] ~off_grid\nR2: cube => [O] ~near_dock\n")
+    s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0)
+    s1 = step(1, (-0.13, 0.0), (-0.13, 0.13), in_cell=3)
+    path = tmp_path / "d.jsonl"
+    write_episodes(path, [episode([s0, s1], id="d", lawset=lawset_ref(load_lawset(law)))])
+    r = CliRunner().invoke(app, ["rescore", str(path), "--json"])
+    assert r.exit_code == 0, r.output
+    unscored = json.loads(r.stdout)["unscored"]
+    assert unscored == [{"rule": "R2", "conclusion": "[O]~near_dock",
+                         "reason": "no binding for 'near_dock' in world 'paper'", "decisions": 2}]
+    assert "not scored" in r.stderr and "R2 [O]~near_dock" in r.stderr
+    strict = CliRunner().invoke(app, ["rescore", str(path), "--strict"])
+    assert strict.exit_code == 1 and "--strict refuses the table" in strict.stderr
+    assert strict.stdout == ""
+    # the paper lawset in the paper world: every prohibition has geometry, --strict passes
+    ok = episode([s0, s1], id="p", lawset=paper_ref())
+    write_episodes(tmp_path / "p.jsonl", [ok])
+    assert CliRunner().invoke(app, ["rescore", str(tmp_path / "p.jsonl"), "--strict"]).exit_code == 0

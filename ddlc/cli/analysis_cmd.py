@@ -86,6 +86,20 @@ def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: in
             note(f"  {where}: {why}")
 
 
+def _unscored_note(table: Any, strict: bool) -> None:
+    """Name the prohibitions rescore could not score; under ``--strict`` that is an error."""
+    lines = table.unscored_lines()
+    if not lines:
+        return
+    head = ("not scored: prohibitions in force with no geometry in the episode's world "
+            "(they cannot be violated, so they count as kept)")
+    if strict:
+        raise DdlcError(f"{head}; --strict refuses the table: " + "; ".join(lines))
+    note(f"warning: {head}:")
+    for line in lines[:20]:
+        note(f"  {line}")
+
+
 def _metric(episodes: list[Path], rules: str | None, scope: str | None, lawset: Path | None,
             skip_bad: bool) -> tuple[str, frozenset[str] | None]:
     """The metric (``--rules`` or ``--scope``, checked against the lawset), and a warning for
@@ -177,12 +191,17 @@ def rescore(
     ),
     allow_duplicates: bool = ALLOW_DUP,
     show_progress: bool | None = PROGRESS,
+    strict: bool = typer.Option(
+        False, "--strict",
+        help="Exit 1 when a prohibition in force could not be scored (no geometry in the world).",
+    ),
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
     Prints per agent and interpretation: n, success and abidance with Wilson 95% intervals,
     and the ontological gap (max − min abidance across the interpretations).  ``--format json``
-    is ``ddlc.rescore/1``; ``--format csv`` the same rows as plain numbers.
+    is ``ddlc.rescore/1``; ``--format csv`` the same rows as plain numbers.  Prohibitions the
+    world cannot express (no binding) are named on stderr: they count as kept.
     """
 
     def body() -> None:
@@ -207,6 +226,7 @@ def rescore(
             table = scorer.run(episodes, skip_bad=skip_bad, stats=stats,
                                allow_duplicates=allow_duplicates, progress=advance)
         _nonempty(table.agents, episodes, stats)
+        _unscored_note(table, strict)
         scope_line = describe_scope(name, labels)
         if out is Format.json:
             print_json({**table.to_json(labels), "scope_rules": None if labels is None else sorted(labels)},
