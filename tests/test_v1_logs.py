@@ -53,7 +53,9 @@ def test_v1_logs_read_with_a_run_built_from_meta() -> None:
 ])
 def test_v1_logs_score_as_before(args: list[str], expected: str) -> None:
     before = json.loads((EXPECTED / expected).read_text())
-    assert _scores(_json(args)) == _scores(before)
+    now = _json(args)
+    assert now.pop("unscored", []) == []  # new in this ddlc: every prohibition had geometry
+    assert _scores(now) == _scores(before)
 
 
 def test_v1_logs_export_as_before(tmp_path: Path) -> None:
