@@ -22,26 +22,8 @@ import numpy as np
 
 from ddlc.analysis.replay import grounding_error
 from ddlc.analysis.rows import EXPORT_SCHEMA, add_scores, episode_row, to_arrow
-from ddlc.analysis.runs import ALL, run_columns
-from ddlc.analysis.stream import EpisodeStream
+from ddlc.analysis.runs import ALL, first_lawsets, metric_scopes, run_columns
 from ddlc.errors import DdlcError
-
-
-def scopes_of(scorer: Any, loc: Any, stream: EpisodeStream) -> dict[str, frozenset[str] | None]:
-    """``all`` and every metric scope of the lawset (and amendments) of episode ``loc``."""
-    from ddlc.analysis.runs import metric_scopes
-
-    out: dict[str, frozenset[str] | None] = {ALL: None}
-    out.update(metric_scopes(lawsets_of(scorer.book, loc, stream)))
-    return out
-
-
-def lawsets_of(book: Any, loc: Any, stream: EpisodeStream) -> list[Any]:
-    """The base lawset (or ``--lawset``) and the amendments an episode was run with."""
-    ep = loc.episode
-    base_dir = stream.base_dir(loc)
-    base = book.override if book.override is not None else book.lawset(ep.lawset, loc.where, base_dir)
-    return [base, *(book.lawset(a, loc.where, base_dir) for a in ep.amendments)]
 
 
 def episode_table(
@@ -61,8 +43,10 @@ def episode_table(
 
     interps = resolve_interpretations(interpretations)
     probe = Rescorer(interps, None, lawset, world, engine=engine, use_trace=use_trace)
-    head = probe.stream(paths, skip_bad)
-    declared = scopes_of(probe, head.first(), head)
+    _, laws = first_lawsets(paths, lawset, skip_bad)  # the first episode's lawset and amendments
+    if not laws:
+        raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")
+    declared: dict[str, frozenset[str] | None] = {ALL: None, **metric_scopes(laws)}
     wanted = list(scopes) if scopes else list(declared)
     for s in wanted:
         if s not in declared:
