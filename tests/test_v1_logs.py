@@ -35,7 +35,7 @@ def _scores(d: dict) -> dict:
 
 
 def test_v1_logs_read_with_a_run_built_from_meta() -> None:
-    eps = list(read_episodes(LOGS))
+    eps = list(read_episodes(LOGS, validate=True))  # and they follow episode-v1.schema.json
     assert len(eps) == 12 and {e.schema for e in eps} == {"ddlc.episode/1"}
     runs = {e.run for e in eps}
     assert len(runs) == 3
