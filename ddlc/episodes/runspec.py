@@ -161,11 +161,13 @@ _DECODED: dict[tuple[Any, ...], RunSpec] = {}
 
 def _memo_key(obj: dict[str, Any]) -> tuple[Any, ...] | None:
     """A hashable image of a ``run`` object that tells ``1`` from ``1.0`` and ``true``."""
+    key = tuple((k, type(v), tuple((a, type(b), b) for a, b in v.items()) if type(v) is dict else v)
+                for k, v in obj.items())
     try:
-        return tuple((k, type(v), tuple((a, type(b), b) for a, b in v.items()) if type(v) is dict else v)
-                     for k, v in obj.items())
+        hash(key)
     except TypeError:  # an unhashable value (a list): decoded, and refused, the slow way
         return None
+    return key
 
 
 FIELDS: tuple[str, ...] = tuple(f.name for f in fields(RunSpec))

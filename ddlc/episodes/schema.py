@@ -621,7 +621,7 @@ def _validator(version: str) -> Any:
 def validate_json(obj: Any) -> None:
     """Validate a decoded record against the JSON Schema of its version; raises :class:`SchemaError`."""
     version = obj.get("schema") if isinstance(obj, dict) else None
-    if version not in SCHEMA_FILES:
+    if not isinstance(version, str) or version not in SCHEMA_FILES:
         raise SchemaError(f"unsupported episode schema {version!r} (this ddlc reads {SCHEMA!r} and"
                           f" {SCHEMA_V1!r})", "$.schema")
     errors = sorted(_validator(version).iter_errors(obj), key=lambda e: list(e.absolute_path))
