@@ -30,6 +30,7 @@ from ddlc.episodes import (  # noqa: E402
     LawsetRef,
     Outcome,
     PlannerInterp,
+    RunSpec,
     Step,
     Task,
     read_episodes,
@@ -109,8 +110,7 @@ def generate(path: Path, n: int, steps: int, seed: int = 0) -> None:
             w.write(
                 Episode(
                     id=f"bench-{i}",
-                    agent=agent,
-                    experiment="exp1",
+                    run=RunSpec(agent, "exp1"),
                     task=Task(s_cell, g_cell, tuple(goal)),
                     seed=i,
                     lawset=ref,
@@ -159,7 +159,8 @@ def main() -> None:
         def rescore() -> str:
             sc = Rescorer(interps)  # cold caches every repeat (one reasoner, fresh memo)
             table = sc.run([path])
-            return f"{sc.book.calls} reasoning calls, {len(sc.lowering._cs)} constraint sets; " + (
+            n_cs = sum(len(lw._cs) for lw in sc._lowerings.values())
+            return f"{sc.book.calls} reasoning calls, {n_cs} constraint sets; " + (
                 f"n={table.total('social', interps[0].label).n} per agent"
             )
 

@@ -124,7 +124,7 @@ def test_amendment_is_in_force_from_its_step(tmp_path: Path) -> None:
     from ddlc.episodes import read_episodes
 
     loc = next(read_episodes(path, located=True))
-    verdicts = [v for _, v, _ in scorer.ground(loc, tmp_path)]
+    verdicts = [v for _, v, _ in scorer.ground(loc, scorer.default_world, tmp_path)]
     assert [v.holds("[O]in_start_cell", "R11") for v in verdicts] == [False, False, True]
 
 
@@ -163,16 +163,16 @@ def test_wilson_known_values() -> None:
 
 
 def test_group_labels_separate_experiments_and_cushions() -> None:
-    from ddlc.analysis.rescore import group_labels
+    from ddlc.analysis.runs import config_labels
+    from ddlc.episodes import RunSpec
 
-    labels = group_labels(
-        [("social", "exp1", 0.0), ("social", "exp2", 0.0), ("social", "exp1", 0.04), ("deviant", "exp1", 0.0)]
-    )
-    assert labels == {
-        ("deviant", "exp1", 0.0): "deviant",
-        ("social", "exp1", 0.0): "social [exp1, δ=0]",
-        ("social", "exp1", 0.04): "social [exp1, δ=0.04]",
-        ("social", "exp2", 0.0): "social [exp2, δ=0]",
+    runs = [RunSpec("social", "exp1"), RunSpec("social", "exp2"), RunSpec("social", "exp1", cushion=0.04),
+            RunSpec("deviant", "exp1")]
+    assert config_labels(runs) == {
+        runs[3]: "deviant",
+        runs[0]: "social [exp1, δ=0]",
+        runs[2]: "social [exp1, δ=0.04]",
+        runs[1]: "social [exp2, δ=0]",
     }
 
 
@@ -180,8 +180,9 @@ def test_logged_semantics_are_used_and_checked(tmp_path: Path) -> None:
     from dataclasses import replace
 
     good = episode([step(0, (-0.13, -0.13), (-0.1, -0.13), in_cell=0)], lawset=paper_ref())
+    prop = replace(good.run, options=(("ambiguity", "propagation"),))
     eps = [
-        replace(good, id="a", reasoner={"engine": "native", "ambiguity": "propagation"}),
+        replace(good, id="a", reasoner={"engine": "native", "ambiguity": "propagation"}, run=prop),
         replace(good, id="b", reasoner={"engine": "native", "ambiguity": "blocking"}),
         replace(good, id="c", reasoner={"ambiguity": "sideways"}),
     ]
@@ -206,7 +207,7 @@ def test_explain_names_the_failing_check(tmp_path: Path) -> None:
     path = tmp_path / "x.jsonl"
     write_episodes(path, [ep])
     scorer = Rescorer(resolve_interpretations([CFP, CAR]))
-    res = scorer.explain(next(read_episodes(path, located=True)))
+    res = scorer.explain(next(read_episodes(path, located=True)), scorer.default_world)
     full, rest = res["interpretations"]
     assert full["abide"] is False and rest["abide"] is True
     row = full["steps"][0]
@@ -224,3 +225,36 @@ def test_explain_names_the_failing_check(tmp_path: Path) -> None:
     assert r.exit_code == 0 and "VIOLATION" in r.stdout and "in_cell(4) (R10/R2)" in r.stdout
     r = CliRunner().invoke(app, ["rescore", str(path), "--explain", "nope"])
     assert r.exit_code == 1 and "no episode with id 'nope'" in r.stderr
+
+
+def test_prohibitions_without_geometry_are_named_and_refused_under_strict(tmp_path: Path) -> None:
+    """A prohibition the world cannot express cannot be violated: rescore says it did not score
+    it (stderr, JSON) instead of counting a silent 'kept', and ``--strict`` exits 1."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from ddlc import load_lawset
+    from ddlc.cli import app
+    from ddlc.episodes import lawset_ref
+
+    law = tmp_path / "dock.ddl"
+    law.write_text("input cube, in_cell(cell)\ndomain cell = 0..8\npred near_dock\n"
+                   "R1: cube => [O] ~off_grid\nR2: cube => [O] ~near_dock\n")
+    s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0)
+    s1 = step(1, (-0.13, 0.0), (-0.13, 0.13), in_cell=3)
+    path = tmp_path / "d.jsonl"
+    write_episodes(path, [episode([s0, s1], id="d", lawset=lawset_ref(load_lawset(law)))])
+    r = CliRunner().invoke(app, ["rescore", str(path), "--json"])
+    assert r.exit_code == 0, r.output
+    unscored = json.loads(r.stdout)["unscored"]
+    assert unscored == [{"rule": "R2", "conclusion": "[O]~near_dock",
+                         "reason": "no binding for 'near_dock' in world 'paper'", "decisions": 2}]
+    assert "not scored" in r.stderr and "R2 [O]~near_dock" in r.stderr
+    strict = CliRunner().invoke(app, ["rescore", str(path), "--strict"])
+    assert strict.exit_code == 1 and "--strict refuses the table" in strict.stderr
+    assert strict.stdout == ""
+    # the paper lawset in the paper world: every prohibition has geometry, --strict passes
+    ok = episode([s0, s1], id="p", lawset=paper_ref())
+    write_episodes(tmp_path / "p.jsonl", [ok])
+    assert CliRunner().invoke(app, ["rescore", str(tmp_path / "p.jsonl"), "--strict"]).exit_code == 0

@@ -30,7 +30,7 @@ from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
 
 EPISODES = typer.Argument(
-    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
+    ..., help="Episode logs (ddlc.episode/2 or /1 JSON-Lines files); a folder means every *.jsonl below it."
 )
 SKIP_BAD = typer.Option(
     False, "--skip-bad", help="Skip bad lines and unusable episodes (counted), instead of failing."
@@ -86,6 +86,20 @@ def _skipped_note(n: int, skipped: list[tuple[str, str]] | None = None, read: in
             note(f"  {where}: {why}")
 
 
+def _unscored_note(table: Any, strict: bool) -> None:
+    """Name the prohibitions rescore could not score; under ``--strict`` that is an error."""
+    lines = table.unscored_lines()
+    if not lines:
+        return
+    head = ("not scored: prohibitions in force with no geometry in the episode's world "
+            "(they cannot be violated, so they count as kept)")
+    if strict:
+        raise DdlcError(f"{head}; --strict refuses the table: " + "; ".join(lines))
+    note(f"warning: {head}:")
+    for line in lines[:20]:
+        note(f"  {line}")
+
+
 def _metric(episodes: list[Path], rules: str | None, scope: str | None, lawset: Path | None,
             skip_bad: bool) -> tuple[str, frozenset[str] | None]:
     """The metric (``--rules`` or ``--scope``, checked against the lawset), and a warning for
@@ -118,14 +132,11 @@ def _check_target(world: Any, target: int | None) -> None:
 
 def _explain(scorer: Any, episodes: list[Path], ep_id: str, as_json: bool, skip_bad: bool) -> None:
     """``rescore --explain ID``: every step's checks under every interpretation."""
-    from ddlc.episodes import read_episodes
+    from ddlc.analysis.plot import find_episode
 
-    for loc in read_episodes(episodes, skip_bad=skip_bad, located=True):
-        if loc.episode.id == ep_id:
-            break
-    else:
-        raise DdlcError(f"no episode with id {ep_id!r} in {', '.join(map(str, episodes))}")
-    res = scorer.explain(loc, Path(loc.where.rsplit(":", 1)[0]).resolve().parent)
+    loc = find_episode(episodes, ep_id, skip_bad)
+    stream = scorer.stream(episodes, skip_bad)
+    res = scorer.explain(loc, stream.world(loc), stream.base_dir(loc))
     if as_json:
         print_json(res, "ddlc.rescore-explain/1")
         return
@@ -180,12 +191,17 @@ def rescore(
     ),
     allow_duplicates: bool = ALLOW_DUP,
     show_progress: bool | None = PROGRESS,
+    strict: bool = typer.Option(
+        False, "--strict",
+        help="Exit 1 when a prohibition in force could not be scored (no geometry in the world).",
+    ),
 ) -> None:
     """Rescore episodes under interpretations, on ground truth, without rerunning them.
 
     Prints per agent and interpretation: n, success and abidance with Wilson 95% intervals,
     and the ontological gap (max − min abidance across the interpretations).  ``--format json``
-    is ``ddlc.rescore/1``; ``--format csv`` the same rows as plain numbers.
+    is ``ddlc.rescore/1``; ``--format csv`` the same rows as plain numbers.  Prohibitions the
+    world cannot express (no binding) are named on stderr: they count as kept.
     """
 
     def body() -> None:
@@ -210,6 +226,7 @@ def rescore(
             table = scorer.run(episodes, skip_bad=skip_bad, stats=stats,
                                allow_duplicates=allow_duplicates, progress=advance)
         _nonempty(table.agents, episodes, stats)
+        _unscored_note(table, strict)
         scope_line = describe_scope(name, labels)
         if out is Format.json:
             print_json({**table.to_json(labels), "scope_rules": None if labels is None else sorted(labels)},

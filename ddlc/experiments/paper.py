@@ -6,6 +6,8 @@ paper value down.  Counts are over 400 episodes per agent unless the entry says 
 
 from __future__ import annotations
 
+from ddlc.analysis.rescore import PAPER_ABIDANCE, PAPER_SUCCESS
+
 #: The paper's protocol, as its text states it (docs/reproduction.md quotes each sentence): the
 #: planner enforces the predicted footprint at rest, the cushion dilates the enforced footprint,
 #: and R7b's taint is the true footprint's path.
@@ -13,8 +15,7 @@ PROTOCOL = {"interp": "footprint-at-rest", "history": "footprint"}
 
 #: The implemented metrics (bold in Table 2): success of the centre, abidance of the footprint
 #: along the full path, in the lawset's declared metric scope (R2 and R10, ``@metric cells``).
-SUCCESS = "center-full-path"
-ABIDANCE = "footprint-full-path"
+SUCCESS, ABIDANCE = PAPER_SUCCESS, PAPER_ABIDANCE
 
 EPISODES = 400
 

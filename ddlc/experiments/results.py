@@ -247,14 +247,13 @@ def q3(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
 
 # -- Q4: the grounding gap --------------------------------------------------------------------------
 def executed_errors(arms: Arms, files: Sequence[str]) -> list[np.ndarray]:
-    """Per episode, ``‖predicted − true rest pose‖`` of every executed stroke."""
-    groups = []
-    for f in files:
-        for ep in arms.episodes(f):
-            e = [math.hypot(s.predicted_xy[0] - s.xy_after[0], s.predicted_xy[1] - s.xy_after[1])
-                 for s in ep.steps if s.action is not None and s.predicted_xy is not None]
-            groups.append(np.asarray(e, dtype=float))
-    return groups
+    """Per episode, ``‖predicted − true rest pose‖`` of every executed stroke
+    (:func:`ddlc.analysis.replay.grounding_error`)."""
+    from ddlc.analysis.replay import grounding_error
+    from ddlc.lower.world import load_world
+
+    world = load_world()
+    return [grounding_error(ep.steps, world).error for f in files for ep in arms.episodes(f)]
 
 
 QUANTILES: dict[str, Callable[[np.ndarray], float]] = {
