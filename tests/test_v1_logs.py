@@ -20,6 +20,11 @@ runner = CliRunner()
 #: What describes the runs rather than scores them: the run identity grew (RunSpec), so these
 #: name more settings than main's did.
 IDENTITY = {"config", "constant", "varying"}
+#: The one intended change since main recorded the expected files: motion duties are scored
+#: (issue 21, ``ddlc.analysis.duties``).  Two deviant episodes moved while R9's ``[O]~moving``
+#: froze them -- main counted that as kept -- so under ``--scope all`` their centre abidance is
+#: now false, from the decision named.  Nothing else may differ.
+DUTY_SCORED = {("deviant-baseline-0to8-v000", 2), ("deviant-baseline-3to5-v001", 1)}
 
 
 def _json(args: list[str]) -> dict:
@@ -52,9 +57,22 @@ def test_v1_logs_read_with_a_run_built_from_meta() -> None:
     (["audit", str(LOGS), "--json"], "audit.json"),
 ])
 def test_v1_logs_score_as_before(args: list[str], expected: str) -> None:
+    """Scores as main recorded them, but for :data:`DUTY_SCORED`."""
     before = json.loads((EXPECTED / expected).read_text())
     now = _json(args)
     assert now.pop("unscored", []) == []  # new in this ddlc: every prohibition had geometry
+    if expected == "rescore-all.json":  # the deviant's two centre rows: 3/4 abided, now 1/4
+        for a in before["agents"]:
+            if a["name"] == "deviant":
+                for i in ("center-full-path", "center-at-rest"):
+                    r = a["by_interpretation"][i]["abidance"]
+                    assert r["k"] == 3
+                    r["k"] -= len(DUTY_SCORED)
+                    for k in ("rate", "lo", "hi"):
+                        r[k] = next(x for x in now["agents"] if x["name"] == "deviant")[
+                            "by_interpretation"][i]["abidance"][k]
+                a["gap"] = next(x for x in now["agents"] if x["name"] == "deviant")["gap"]
+                a["tasks"] = next(x for x in now["agents"] if x["name"] == "deviant")["tasks"]
     assert _scores(now) == _scores(before)
 
 
@@ -70,5 +88,9 @@ def test_v1_logs_export_as_before(tmp_path: Path) -> None:
         "task", "decisions", "terminated", "final_cell", "grounding_error_mean", "grounding_wrong_cell",
         "executed_actions", "reasoning_ms_mean", "planning_ms_total"]
     assert len(scored) > 20
+    for eid, t in DUTY_SCORED:  # the one intended change (see DUTY_SCORED)
+        for i in ("center-full-path", "center-at-rest"):
+            assert before[eid][f"abidance.{i}.all"] == "true" and before[eid][f"first_violation.{i}.all"] == ""
+            before[eid][f"abidance.{i}.all"], before[eid][f"first_violation.{i}.all"] = "false", str(t)
     for eid, row in before.items():
         assert {c: now[eid][c] for c in scored} == {c: row[c] for c in scored}, eid
