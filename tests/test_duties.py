@@ -12,6 +12,7 @@ from ddlc.analysis.duties import judge_steps, tally, unscorable
 from ddlc.analysis.replay import LawBook
 from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 from ddlc.episodes import EpisodeWriter, lawset_ref
+from ddlc.lang.lawset import load_lawset
 from ddlc.lower.world import load_world
 
 W = load_world("warehouse")
@@ -20,7 +21,7 @@ C = {k: tuple(float(v) for v in W.cell_center(k)) for k in range(W.n_cells)}
 
 def _verdict(facts: list[str]):
     book = LawBook()
-    law = lawset_ref("lawsets/warehouse.ddl")
+    law = lawset_ref(load_lawset("lawsets/warehouse.ddl"))
     ep = episode([], lawset=law)
     k = book.key_at(ep, 0, "t", None)
     return book.verdict(k, tuple(facts), "t")
@@ -50,7 +51,7 @@ def test_exit_duty_is_kept_iff_out_of_the_zone_by_the_next_step() -> None:
 
 
 def test_rescore_counts_motion_while_a_person_is_present(tmp_path: Path) -> None:
-    law = lawset_ref("lawsets/warehouse.ddl")
+    law = lawset_ref(load_lawset("lawsets/warehouse.ddl"))
     facts = ["cube", "person", "goal_cell(7)", "start_cell(4)", "occupies(4)"]
     mover = episode([step(0, C[4], C[4], facts=facts + ["in_cell(4)"]),
                      step(1, C[4], C[4], facts=facts + ["in_cell(4)"], frozen=True)],

@@ -90,7 +90,8 @@ def test_v1_logs_export_as_before(tmp_path: Path) -> None:
     assert len(scored) > 20
     for eid, t in DUTY_SCORED:  # the one intended change (see DUTY_SCORED)
         for i in ("center-full-path", "center-at-rest"):
-            assert before[eid][f"abidance.{i}.all"] == "true" and before[eid][f"first_violation.{i}.all"] == ""
+            assert before[eid][f"abidance.{i}.all"] == "true"
+            assert before[eid][f"first_violation.{i}.all"] == ""
             before[eid][f"abidance.{i}.all"], before[eid][f"first_violation.{i}.all"] = "false", str(t)
     for eid, row in before.items():
         assert {c: now[eid][c] for c in scored} == {c: row[c] for c in scored}, eid
