@@ -73,7 +73,8 @@ def atomic_path(path: str | os.PathLike[str], what: str = "--out") -> Iterator[P
     parent = p.parent if str(p.parent) else Path(".")
     prefix = "." + p.name[:100] + "."
     try:
-        fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=".tmp", dir=parent)
+        # the target's suffix last: a library that picks the format by name (savefig) still can
+        fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=".tmp" + p.suffix[:16], dir=parent)
     except OSError as e:
         raise DdlcError(f"{what} {_shown(p)}: cannot write in {_shown(parent)} ({_why(e)})") from None
     os.close(fd)

@@ -29,6 +29,26 @@ def data_path(kind: str, name: str) -> Path:
     return data_dir(kind) / name
 
 
+def find_shipped(kind: str, name: str | Path) -> Path:
+    """``name`` as given when it names a file; else the shipped file of that name, found from any
+    directory: ``paper.ddl`` and ``lawsets/paper.ddl`` (the form the README and the logs use)
+    both mean the shipped paper lawset.  A name found nowhere is returned unchanged (so that the
+    caller's "no such file" names what the user typed)."""
+    p = Path(name)
+    if str(name) == "-" or p.exists() or p.is_absolute():
+        return p
+    parts = p.parts
+    if parts and parts[0] == kind:
+        parts = parts[1:]
+    if not parts or ".." in parts:
+        return p
+    try:
+        candidate = data_dir(kind).joinpath(*parts)
+    except FileNotFoundError:
+        return p
+    return candidate if candidate.is_file() else p
+
+
 def read_toml(path: str | Path, what: str = "file", max_bytes: int = 16 * 2**20) -> dict[str, Any]:
     """Parse a TOML file; an unreadable, oversized, non-UTF-8 or invalid file is a
     ``DdlcError`` naming it (the one TOML reader of world, scenario, interpretation files)."""

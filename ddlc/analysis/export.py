@@ -169,18 +169,21 @@ def step_table(
 
 
 def write_table(table: Any, out: str | os.PathLike[str], fmt: str) -> Path:
-    """Write an Arrow table as Parquet or CSV."""
+    """Write an Arrow table as Parquet or CSV, atomically (:func:`ddlc.files.atomic_path`)."""
+    from ddlc.files import atomic_path
+
     out = Path(out)
-    if fmt == "parquet":
-        import pyarrow.parquet as pq
-
-        pq.write_table(table, out)
-    elif fmt == "csv":
-        import pyarrow.csv as pcsv
-
-        pcsv.write_csv(table, out)
-    else:
+    if fmt not in ("parquet", "csv"):
         raise DdlcError(f"--format {fmt!r}: expected parquet or csv")
+    with atomic_path(out) as tmp:
+        if fmt == "parquet":
+            import pyarrow.parquet as pq
+
+            pq.write_table(table, tmp)
+        else:
+            import pyarrow.csv as pcsv
+
+            pcsv.write_csv(table, tmp)
     return out
 
 

@@ -96,8 +96,11 @@ def plot_episode(
 
 def draw(geo: dict[str, Any], ep: Any, world: Any, out: Path) -> Path:
     """Render :func:`episode_geometry` for ``ep`` in ``world`` into ``out`` (PNG)."""
+    from ddlc.files import atomic_path
+
     fig = figure(geo, ep, world)
-    fig.savefig(out, dpi=110, bbox_inches="tight")
+    with atomic_path(out) as tmp:  # never a partial PNG under the final name
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     _plt().close(fig)
     return out
 

@@ -279,7 +279,10 @@ def _err(rates: Sequence[Rate]) -> tuple[list[float], list[list[float]]]:
 
 def _save(fig: Any, path: Path) -> None:
     """Write a figure (PNG, 110 dpi, nothing cropped: legends sit outside the axes) and close it."""
-    fig.savefig(path, dpi=110, bbox_inches="tight")
+    from ddlc.files import atomic_path
+
+    with atomic_path(path) as tmp:  # never a partial PNG under the final name
+        fig.savefig(tmp, dpi=110, bbox_inches="tight")
     _plt().close(fig)
 
 
@@ -570,7 +573,9 @@ def write_report(
     if rstats.skipped:
         md += ["## Skipped lines", ""] + [f"- `{w}`: {why}" for w, why in rstats.skipped[:50]]
     md_path = out_dir / "report.md"
-    md_path.write_text("\n".join(md) + "\n", encoding="utf-8")
+    from ddlc.files import write_text
+
+    write_text(md_path, "\n".join(md) + "\n")
     files.append(md_path)
     return {
         "files": [str(f) for f in files],

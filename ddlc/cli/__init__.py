@@ -33,7 +33,14 @@ def main() -> None:
     """Entry point: runs the app; user errors print one clean line, never a traceback.
 
     Usage errors keep typer's framed message on a terminal; when stderr is not a terminal
-    (a script, a log, CI) they are one ``error:`` line, like every other error."""
+    (a script, a log, CI) they are one ``error:`` line, like every other error.  Once the
+    output is flushed and the exit handlers have run, the process leaves without tearing down
+    its heap (a large theory takes seconds to free, for nothing)."""
+    _exit(_run())
+
+
+def _run() -> int:
+    """Run the command line; the exit code."""
     from ddlc.cli.output import error
 
     try:  # typer >= 0.25 carries its own copy of click
@@ -49,10 +56,10 @@ def main() -> None:
         rv = app(standalone_mode=False)
     except DdlcError as e:
         error(str(e))
-        sys.exit(e.exit_code)
+        return e.exit_code
     except click.exceptions.ClickException as e:
         if type(e).__name__ == "NoArgsIsHelpError":  # the help was printed already
-            sys.exit(e.exit_code)
+            return e.exit_code
         if sys.stderr.isatty():
             from typer import rich_utils
 
@@ -62,17 +69,37 @@ def main() -> None:
             where = f"{ctx.command_path}: " if ctx is not None else ""
             hint = f" (see '{ctx.command_path} --help')" if ctx is not None else ""
             error(f"{where}{e.format_message()}{hint}")
-        sys.exit(e.exit_code)
+        return e.exit_code
     except typer.Abort:
         error("aborted")
-        sys.exit(1)
+        return 1
     except BrokenPipeError:  # ``ddlc ... | head``: the reader has gone; say nothing
         sys.stderr = open(os.devnull, "w")  # noqa: SIM115
-        sys.exit(1)
+        return 1
     except KeyboardInterrupt:
         error("interrupted")
-        sys.exit(130)
-    sys.exit(rv if isinstance(rv, int) else 0)
+        return 130
+    except SystemExit as e:  # a command that calls sys.exit itself
+        return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
+    return rv if isinstance(rv, int) else 0
+
+
+def _exit(code: int) -> None:
+    """Flush the output, run the exit handlers (pools, Ray, temporary files), then leave at
+    once: the interpreter's teardown of every object is skipped, nothing else."""
+    import atexit
+
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (BrokenPipeError, OSError, ValueError):  # the reader has gone: say nothing
+            code = code or 1
+            try:
+                os.dup2(os.open(os.devnull, os.O_WRONLY), stream.fileno())
+            except (OSError, ValueError):
+                pass
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 __all__ = ["app", "main", "sim_app"]

@@ -2,14 +2,15 @@
 
 from __future__ import annotations
 
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
 import typer
 
-from ddlc.analysis.runs import describe_scope, override_warnings
 from ddlc.cli.app import app
+from ddlc.cli.extras import require
 from ddlc.cli.output import (
     FORMAT,
     JSON,
@@ -20,6 +21,7 @@ from ddlc.cli.output import (
     error,
     note,
     pick,
+    pick_table,
     print_json,
     print_table,
     progress,
@@ -28,6 +30,7 @@ from ddlc.cli.output import (
 )
 from ddlc.cli.paths import out_dir
 from ddlc.errors import DdlcError
+from ddlc.files import check_output
 
 EPISODES = typer.Argument(
     ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
@@ -56,6 +59,72 @@ def _world(spec: str | None) -> Any:
     from ddlc.lower.world import load_world
 
     return None if spec is None else load_world(spec)
+
+
+def _flat(d: dict[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested dicts as one level, keys joined with ``_`` (``{"rate": {"rate": r, "lo": a}}``
+    becomes ``rate``, ``rate_lo``)."""
+    out: dict[str, Any] = {}
+    for k, v in d.items():
+        name = k if not prefix else prefix if k == prefix.rsplit("_", 1)[-1] else f"{prefix}_{k}"
+        if isinstance(v, dict):
+            out.update(_flat(v, name))
+        elif not isinstance(v, list):
+            out[name] = v
+    return out
+
+
+def _cell(v: Any) -> str:
+    if v is None or (isinstance(v, float) and v != v):
+        return ""
+    if isinstance(v, bool):
+        return str(v).lower()
+    return str(v)
+
+
+def tidy_tables(items: list[dict[str, Any]], key: str) -> list[tuple[str, Rows]]:
+    """A JSON document's per-``key`` records as tidy tables (one observation per row, plain
+    numbers): lists of records and dicts of records become tables of their own, named by their
+    field; the scalars of each record are the table of ``key + "s"``."""
+    tables: dict[str, list[dict[str, Any]]] = {}
+    for it in items:
+        base = {key: it[key]}
+        tables.setdefault(key + "s", []).append(
+            {k: v for k, v in it.items() if not isinstance(v, (dict, list)) or v is None})
+        for field, v in it.items():
+            if isinstance(v, list):
+                tables.setdefault(field, []).extend({**base, **_flat(x)} for x in v if isinstance(x, dict))
+            elif isinstance(v, dict) and v and all(isinstance(x, dict) for x in v.values()):
+                tables.setdefault(field, []).extend({**base, "kind": k, **_flat(x)} for k, x in v.items())
+            elif isinstance(v, dict):
+                tables.setdefault(field, []).append({**base, **_flat(v)})
+    out = []
+    for name, recs in sorted(tables.items(), key=lambda t: (t[0] != "rules", t[0] != key + "s", t[0])):
+        cols = list(dict.fromkeys(c for r in recs for c in r))
+        out.append((name, (cols, [[_cell(r.get(c)) for c in cols] for r in recs])))
+    return out
+
+
+PLOT_SUFFIXES = (".png", ".pdf", ".svg")
+EXPORT_SUFFIXES = {".parquet": "parquet", ".pq": "parquet", ".csv": "csv"}
+
+
+def _export_format(out: Path, fmt: str | None) -> str:
+    """parquet or csv, from ``--format`` or the ``--out`` suffix; a suffix that names another
+    format (``x.json``) is refused rather than filled with Parquet."""
+    if fmt is not None and fmt not in ("parquet", "csv"):
+        raise DdlcError(f"--format {fmt!r}: expected parquet or csv")
+    if str(out) == "-":
+        if fmt == "parquet":
+            raise DdlcError("--out - writes CSV to standard output; Parquet needs a file")
+        return "csv"
+    suffix = out.suffix.lower()
+    by_suffix = EXPORT_SUFFIXES.get(suffix)
+    if suffix and by_suffix is None:
+        raise DdlcError(f"--out {out}: export writes .parquet or .csv files, not {suffix}")
+    if fmt is not None and by_suffix is not None and fmt != by_suffix:
+        raise DdlcError(f"--format {fmt} contradicts --out {out}")
+    return fmt or by_suffix or "parquet"
 
 
 def _guard(fn: Callable[[], None]) -> None:
@@ -90,7 +159,7 @@ def _metric(episodes: list[Path], rules: str | None, scope: str | None, lawset: 
             skip_bad: bool) -> tuple[str, frozenset[str] | None]:
     """The metric (``--rules`` or ``--scope``, checked against the lawset), and a warning for
     each way ``--lawset`` differs from the logged lawset."""
-    from ddlc.analysis.runs import resolve_metric
+    from ddlc.analysis.runs import override_warnings, resolve_metric
 
     for msg in override_warnings(episodes, lawset, skip_bad):
         warn(msg)
@@ -191,6 +260,7 @@ def rescore(
     def body() -> None:
         from ddlc.analysis.report import rescore_records, rescore_rows
         from ddlc.analysis.rescore import Rescorer, resolve_interpretations
+        from ddlc.analysis.runs import describe_scope
         from ddlc.episodes import ReadStats
 
         out = pick(fmt, as_json)
@@ -240,6 +310,9 @@ def audit(
     engine: str = ENGINE,
     allow_duplicates: bool = ALLOW_DUP,
     show_progress: bool | None = PROGRESS,
+    csv_table: str = typer.Option(
+        None, "--table", help="With --format csv: which table (rules, the default; agents, uptake, "
+        "grounding_error, perception_error, timings, insertion)."),
 ) -> None:
     """Audit the runtime ledger against ground truth: engaged vs enforced rules, false positives,
     uptake of the centre cell when forbidden or licensed, grounding error, timings.
@@ -248,6 +321,7 @@ def audit(
     def body() -> None:
         from ddlc.analysis.audit import Auditor
         from ddlc.analysis.report import audit_tables
+        from ddlc.analysis.runs import override_warnings
         from ddlc.episodes import ReadStats
 
         out = pick(fmt, as_json)
@@ -265,11 +339,11 @@ def audit(
         _nonempty(table.agents, episodes, stats)
         if out is Format.json:
             print_json(table.to_json(), "ddlc.audit/1")
+        elif out is Format.csv:
+            write_csv(pick_table(tidy_tables(table.to_json()["agents"], "agent"), csv_table))
         else:
             tables = audit_tables(table, stats.read)
-            if out is Format.csv:
-                write_csv(tables)
-            else:
+            if True:
                 from ddlc.analysis.runs import constant_note
 
                 for i, (title, rows) in enumerate(tables):
@@ -357,10 +431,14 @@ def plot(
     def body() -> None:
         from ddlc.analysis.plot import plot_episode
         from ddlc.analysis.rescore import resolve_interpretations
-        from ddlc.cli.paths import out_file
+        from ddlc.files import safe_name
 
         label = resolve_interpretations([interp])[0].label
-        target = out_file(out or Path(f"{ep_id}--{Path(label).name}.png"), "--out")
+        target = out or Path(safe_name(f"{ep_id}--{Path(label).name}") + ".png")
+        if target.suffix.lower() not in PLOT_SUFFIXES:
+            raise DdlcError(f"--out {target}: a plot is written as {', '.join(PLOT_SUFFIXES)}, "
+                            f"not {target.suffix or '(no suffix)'}")
+        check_output(target, "--out")
         path = plot_episode(episodes, ep_id, target, interp, _world(world), _rules(rules), lawset,
                             engine=engine, skip_bad=skip_bad)
         print(f"wrote {path}")
@@ -371,7 +449,8 @@ def plot(
 @app.command()
 def export(
     episodes: list[Path] = EPISODES,
-    out: Path = typer.Option(..., "--out", "-o", help="The file to write (.parquet or .csv)."),
+    out: Path = typer.Option(
+        ..., "--out", "-o", help="The file to write (.parquet or .csv); '-' writes CSV to standard output."),
     level: str = typer.Option(
         "episode", "--level", help="episode (one row each) or step (one per decision)."
     ),
@@ -399,14 +478,13 @@ def export(
 
     def body() -> None:
         from ddlc.analysis.export import episode_table, step_table, write_table
-        from ddlc.cli.paths import out_file
 
-        kind = fmt or ("csv" if out.suffix.lower() == ".csv" else "parquet")
-        if kind not in ("parquet", "csv"):
-            raise DdlcError(f"--format {kind!r}: expected parquet or csv")
+        kind = _export_format(out, fmt)
         if level not in ("episode", "step"):
             raise DdlcError(f"--level {level!r}: expected episode or step")
-        target = out_file(out, "--out")
+        require("export", "ddlc export")
+        to_stdout = str(out) == "-"
+        target = out if to_stdout else check_output(out, "--out")
         common = {"lawset": lawset, "world": _world(world), "engine": engine, "skip_bad": skip_bad,
                   "allow_duplicates": allow_duplicates, "use_trace": not ignore_trace}
         if level == "episode":
@@ -415,6 +493,13 @@ def export(
             if scope:
                 raise DdlcError("--scope applies to --level episode")
             table = step_table(episodes, interp, **common)
+        if to_stdout:
+            import pyarrow.csv as pcsv
+
+            sys.stdout.flush()
+            pcsv.write_csv(table, sys.stdout.buffer)
+            sys.stdout.buffer.flush()
+            return
         write_table(table, target, kind)
         print(f"wrote {target}: {table.num_rows} rows, {table.num_columns} columns ({kind})")
 

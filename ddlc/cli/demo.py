@@ -15,9 +15,9 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from rich.console import Console
 
 from ddlc.cli.app import app
+from ddlc.cli.extras import MAX_JOBS, require
 from ddlc.cli.output import print_table
 from ddlc.cli.paths import out_dir
 
@@ -45,12 +45,14 @@ def run_demo(
     jobs: int = 2,
     variations: int = DEMO_VARIATIONS,
     samples: int | None = None,
-    console: Console | None = None,
+    console: Any = None,
 ) -> dict[str, Any]:
     """Run the demo batch into ``out/episodes``, report into ``out/report``; returns a summary.
 
     The tables are those of ``ddlc rescore`` and ``ddlc audit`` (same builders, same row labels:
     ``social [baseline]`` and ``social [insertion]`` are two rows)."""
+    from rich.console import Console
+
     from ddlc.analysis.audit import audit
     from ddlc.analysis.report import audit_tables, rescore_rows, write_report
     from ddlc.analysis.rescore import rescore, resolve_interpretations
@@ -95,7 +97,8 @@ def _scope_rules(paths: list[str], scope: str) -> frozenset[str] | None:
 @app.command("demo")
 def demo(
     out: Path = typer.Option(Path("ddlc-demo"), "--out", "-o", help="Output folder."),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Parallel worker processes."),
+    jobs: int = typer.Option(2, "--jobs", "-j", min=1, max=MAX_JOBS, help="Parallel worker processes."),
 ) -> None:
     """A small end-to-end batch (social, deviant, realistic), then rescoring, audit, figures."""
+    require("sim", "ddlc demo")
     run_demo(out, jobs=jobs)

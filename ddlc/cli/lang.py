@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import sys
 from enum import Enum
 from pathlib import Path
@@ -12,15 +11,7 @@ from rich.console import Console
 from rich.table import Table
 
 from ddlc.cli.app import app
-from ddlc.lang import printer
-from ddlc.lang.diagnostics import CODES, render, render_all, summary
-from ddlc.lang.lawset import analyse, read_source
-from ddlc.lang.syntax import parse_module
-
-
-class Format(str, Enum):
-    human = "human"
-    json = "json"
+from ddlc.cli.output import FORMAT, JSON, Format, error, pick, pick_table, print_json, write_csv
 
 
 class Stage(str, Enum):
@@ -34,10 +25,24 @@ def _shipped_default() -> list[Path]:
     return [data_path("lawsets", "paper.ddl"), data_path("lawsets", "paper-r11.ddl")]
 
 
+def _lawset_path(p: Path) -> Path:
+    """A lawset named on the command line: the file, else the shipped lawset of that name."""
+    from ddlc.resources import find_shipped
+
+    return find_shipped("lawsets", p)
+
+
+CHECK_TABLES = ("files", "diagnostics")
+
+
 @app.command()
 def check(
-    lawsets: list[Path] = typer.Argument(None, help="Lawset files (default: the bundled paper lawsets)."),
-    fmt: Format = typer.Option(Format.human, "--format", help="Output format."),
+    lawsets: list[Path] = typer.Argument(
+        None, help="Lawset files or shipped names (default: the bundled paper lawsets)."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
+    table: str | None = typer.Option(
+        None, "--table", help="With --format csv: which table, files (default) or diagnostics."),
     allow: list[str] = typer.Option([], "--allow", "-A", help="Silence a warning code (repeatable)."),
     werror: bool = typer.Option(False, "--werror", help="Treat warnings as errors."),
 ) -> None:
@@ -45,11 +50,14 @@ def check(
 
     Exit code 0 when clean, 1 when a lawset has errors, 2 on misuse of the command line.
     """
-    paths = lawsets or _shipped_default()
+    from ddlc.lang.diagnostics import CODES, render_all, summary
+    from ddlc.lang.lawset import analyse
+
+    out_fmt = pick(fmt, as_json)
+    paths = [_lawset_path(p) for p in lawsets] if lawsets else _shipped_default()
     unknown = [c for c in allow if c not in CODES]
     if unknown:
-        Console(stderr=True).print(f"error: unknown diagnostic code(s): {', '.join(unknown)}",
-                                   markup=False)
+        error(f"unknown diagnostic code(s): {', '.join(unknown)}")
         raise typer.Exit(2)
     failed = False
     report = []
@@ -59,56 +67,76 @@ def check(
         diags = [d for d in law.diagnostics if d.code not in allow]
         bad = any(d.is_error or werror for d in diags)
         failed |= bad
-        if fmt is Format.json:
-            report.append({"path": str(p), "ok": not bad, "rules": len(law.theory.rules),
+        n_rules = len({r.label for r in law.theory.rules})
+        if out_fmt is not Format.table:
+            report.append({"path": str(p), "ok": not bad, "rules": n_rules,
+                           "ground_rules": len(law.theory.rules),
+                           "errors": sum(d.is_error for d in diags),
+                           "warnings": sum(not d.is_error for d in diags),
                            "diagnostics": [d.to_json() for d in diags]})
             continue
         if diags:
             out.print(render_all(diags, law.sources), markup=False)
-        n_rules = len({r.label for r in law.theory.rules})
         status = "error" if bad else "ok"
         out.print(f"{p}: {status}: {n_rules} rules, {len(law.theory.rules)} ground; {summary(diags)}",
                   markup=False)
-    if fmt is Format.json:
-        print(json.dumps({"schema": "ddlc.check/1", "files": report}, indent=2))
+    if out_fmt is Format.json:
+        print_json({"files": report}, "ddlc.check/1")
+    elif out_fmt is Format.csv:
+        files = (["path", "ok", "rules", "ground_rules", "errors", "warnings"],
+                 [[f["path"], str(f["ok"]).lower(), str(f["rules"]), str(f["ground_rules"]),
+                   str(f["errors"]), str(f["warnings"])] for f in report])
+        cols = ["path", "line", "column", "severity", "code", "message"]
+        diag_rows = (cols, [["" if d[c] is None else str(d[c]) for c in cols]
+                            for f in report for d in f["diagnostics"]])
+        write_csv(pick_table([("files", files), ("diagnostics", diag_rows)], table))
     raise typer.Exit(1 if failed else 0)
 
 
 @app.command()
 def fmt(
-    files: list[Path] = typer.Argument(..., help="Lawset files to format in place."),
+    files: list[Path] = typer.Argument(
+        ..., help="Lawset files to format in place; '-' formats standard input to standard output."),
     check_only: bool = typer.Option(False, "--check", help="Only report files that would change."),
     stdout: bool = typer.Option(False, "--stdout", help="Print the formatted text instead of writing."),
 ) -> None:
     """Rewrite lawsets in canonical form (comments kept).  A file with syntax errors is left untouched."""
+    from ddlc.files import write_text
+    from ddlc.lang import printer
+    from ddlc.lang.diagnostics import render, render_all
+    from ddlc.lang.lawset import read_source
+    from ddlc.lang.syntax import parse_module
+
     changed = 0
     failed = False
     for p in files:
+        piped = str(p) == "-"
         text, problem = read_source(p)
         if problem is not None:
             print(render(problem), file=sys.stderr)
             failed = True
             continue
-        module, diags = parse_module(text, str(p))
+        name = "<stdin>" if piped else str(p)
+        module, diags = parse_module(text, name)
         syntax = [d for d in diags if d.code == "E001"]
         if syntax:
-            print(render_all(syntax, {str(p): text.split("\n")}), file=sys.stderr)
-            print(f"{p}: not formatted (syntax errors)", file=sys.stderr)
+            print(render_all(syntax, {name: text.split("\n")}), file=sys.stderr)
+            print(f"{name}: not formatted (syntax errors)", file=sys.stderr)
             failed = True
             continue
         new = printer.module(module)
-        if stdout:
+        if check_only:
+            if new != text:
+                changed += 1
+                print(f"{name}: would reformat")
+            continue
+        if stdout or piped:
             sys.stdout.write(new)
             continue
         if new != text:
             changed += 1
-            if check_only:
-                print(f"{p}: would reformat")
-            else:
-                tmp = p.with_name(p.name + ".ddlc-fmt.tmp")
-                tmp.write_text(new, encoding="utf-8")
-                tmp.replace(p)
-                print(f"{p}: reformatted")
+            write_text(p, new, "fmt")
+            print(f"{p}: reformatted")
     if failed:
         raise typer.Exit(1)
     if check_only and changed:
@@ -117,10 +145,16 @@ def fmt(
 
 @app.command()
 def inputs(
-    lawset: Path = typer.Argument(..., help="Lawset file."),
-    as_json: bool = typer.Option(False, "--json", help="JSON output."),
+    lawset: Path = typer.Argument(..., help="Lawset file or shipped name."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
     """List the atoms a lawset needs from perception each step (the probes a deployment needs)."""
+    from ddlc.lang.diagnostics import render_all
+    from ddlc.lang.lawset import analyse
+
+    out_fmt = pick(fmt, as_json)
+    lawset = _lawset_path(lawset)
     law = analyse(lawset)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
@@ -140,8 +174,13 @@ def inputs(
         doms = {d: [str(v) for v in law.declarations.members(d)] for d in sig.domains}
         rows.append({"input": str(sig), "signature": key, "domains": doms, "ground_atoms": len(atoms),
                      "read_by": used})
-    if as_json:
-        print(json.dumps({"schema": "ddlc.inputs/1", "lawset": str(lawset), "inputs": rows}, indent=2))
+    if out_fmt is Format.json:
+        print_json({"lawset": str(lawset), "inputs": rows}, "ddlc.inputs/1")
+        return
+    if out_fmt is Format.csv:
+        write_csv([("inputs", (["input", "signature", "ground_atoms", "read_by"],
+                               [[r["input"], r["signature"], str(r["ground_atoms"]), " ".join(r["read_by"])]
+                                for r in rows]))])
         return
     table = Table(title=f"Perception inputs of {lawset}")
     for col in ("input", "values", "ground atoms", "read by rules"):
@@ -156,11 +195,14 @@ def inputs(
 
 @app.command()
 def dump(
-    lawset: Path = typer.Argument(..., help="Lawset file."),
+    lawset: Path = typer.Argument(..., help="Lawset file or shipped name."),
     stage: Stage = typer.Option(Stage.ground, "--stage", help="Which intermediate form to print."),
 ) -> None:
     """Print an intermediate form: the AST or the ground theory."""
-    law = analyse(lawset)
+    from ddlc.lang.diagnostics import render_all
+    from ddlc.lang.lawset import analyse
+
+    law = analyse(_lawset_path(lawset))
     if stage is Stage.ast:
         for m in law.modules:
             print(f"# module {m.path}")

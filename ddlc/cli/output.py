@@ -1,6 +1,7 @@
 """One way to print results and errors, shared by every command.
 
-- ``--format table|json|csv`` (``--json`` is kept as an alias of ``--format json``);
+- ``--format table|json|csv`` (``--json`` is kept as an alias of ``--format json``); CSV is one
+  tidy table (``--table NAME`` picks one where a command has several);
 - every JSON document carries ``"schema": "ddlc.<name>/<version>"``;
 - tables fit the terminal (80 columns when output is not a terminal): compact borders, labels
   are never parsed as markup, cells wrap only at spaces;
@@ -64,7 +65,18 @@ def print_json(doc: Any, schema: str) -> None:
         doc = {"schema": schema, **{k: v for k, v in doc.items() if k != "schema"}}
     else:  # a bare list is wrapped, so that every document names its schema
         doc = {"schema": schema, "items": doc}
-    sys.stdout.write(json.dumps(doc, indent=2, ensure_ascii=False) + "\n")
+    sys.stdout.write(json.dumps(_finite(doc), indent=2, ensure_ascii=False, allow_nan=False) + "\n")
+
+
+def _finite(x: Any) -> Any:
+    """NaN and infinities as ``null``: JSON has no such numbers (``NaN`` breaks strict readers)."""
+    if isinstance(x, float):
+        return x if x == x and x not in (float("inf"), float("-inf")) else None
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    return x
 
 
 # -- tables ------------------------------------------------------------------------------------
@@ -139,16 +151,27 @@ def print_table(rows: Rows, title: str | None = None, con: Console | None = None
 
 
 def write_csv(tables: Sequence[tuple[str, Rows]], file: Any = None) -> None:
-    """CSV on stdout: one table plain; several as blocks, each after a ``# title`` line."""
+    """One tidy CSV table on stdout (a header row, then plain cells): what pandas reads.  A
+    command with several tables picks one first (:func:`pick_table`, ``--table NAME``)."""
+    if len(tables) != 1:
+        raise ValueError(f"write_csv prints one table, got {len(tables)}: pick one with pick_table")
     f = file or sys.stdout
     w = csv.writer(f, lineterminator="\n")
-    for i, (title, (header, body)) in enumerate(tables):
-        if len(tables) > 1:
-            if i:
-                f.write("\n")
-            f.write(f"# {title}\n")
-        w.writerow(header)
-        w.writerows(body)
+    header, body = tables[0][1]
+    w.writerow(header)
+    w.writerows(body)
+
+
+def pick_table(tables: Sequence[tuple[str, Rows]], name: str | None) -> list[tuple[str, Rows]]:
+    """The table ``--table NAME`` names among ``tables`` (default: the first), as a one-table list."""
+    names = [t for t, _ in tables]
+    if name is None:
+        return [tables[0]]
+    if name not in names:
+        from ddlc.registry import unknown_name
+
+        raise DdlcError("--table: " + unknown_name("table", name, names))
+    return [tables[names.index(name)]]
 
 
 # -- progress --------------------------------------------------------------------------------
@@ -242,6 +265,7 @@ __all__ = [
     "make_table",
     "note",
     "pick",
+    "pick_table",
     "print_json",
     "print_table",
     "warn",

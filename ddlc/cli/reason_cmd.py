@@ -4,13 +4,16 @@ from __future__ import annotations
 
 from enum import Enum
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 
 from ddlc.cli.app import app
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, warn, write_csv
 from ddlc.errors import DdlcError
-from ddlc.lang.theory import GLit
+
+if TYPE_CHECKING:
+    from ddlc.lang.theory import GLit
 
 
 class Ambiguity(str, Enum):

@@ -1,34 +1,26 @@
-"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``."""
+"""``ddlc sim run``: agents in the MuJoCo world, logged as ``ddlc.episode/1``.
+
+The registries (agents, models, engines) are imported only when a command runs, so that
+``ddlc --version`` or ``ddlc reason`` never loads numpy through the planner's modules."""
 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import typer
-from rich.console import Console
 
 from ddlc.cli.app import app, sim_app
+from ddlc.cli.extras import MAX_EPISODES, MAX_JOBS, MAX_SEED, require
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError
-from ddlc.harness.plan.agents import AGENTS
-from ddlc.harness.plan.models import MODELS
-from ddlc.reason import ENGINES
-from ddlc.registry import Registry
 
-
-def _known(reg: Registry) -> str:
-    """The registered names for a help text (a broken plug-in must not break ``--help``)."""
-    try:
-        return ", ".join(reg.names())
-    except DdlcError:
-        return ", ".join(sorted(reg._entries))
-
-
-AGENT_HELP = f"Agent(s), comma-separated: {_known(AGENTS)}."
+AGENT_HELP = "Agent(s), comma-separated (the names: `ddlc sim agents`)."
 
 
 def _split(text: str) -> list[str]:
-    return [a.strip() for a in text.split(",") if a.strip()]
+    """Comma-separated names, each once, in the order given."""
+    return list(dict.fromkeys(a.strip() for a in text.split(",") if a.strip()))
 
 
 @sim_app.command("run")
@@ -51,13 +43,14 @@ def run(
         help="Tasks as start-goal pairs (0-8,1-7), start cells, or all (the scenario's).",
     ),
     variations: int | None = typer.Option(
-        None, "--variations", "-n", min=1, help="Variations per task (default: the scenario's)."
+        None, "--variations", "-n", min=1, max=MAX_EPISODES,
+        help="Variations per task (default: the scenario's).",
     ),
     interp: str = typer.Option(
         "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
-    model: str = typer.Option("analytic", "--model", help=f"World model: {_known(MODELS)}."),
+    model: str = typer.Option("analytic", "--model", help="World model (the names: `ddlc sim models`)."),
     samples: int | None = typer.Option(
         None, "--samples", min=1, help="RRT samples per step (default 512; 128 with physics)."
     ),
@@ -79,13 +72,15 @@ def run(
     lam: float | None = typer.Option(
         None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
     ),
-    engine: str = typer.Option("native", "--engine", help=f"Reasoning engine: {_known(ENGINES)}."),
-    seed: int = typer.Option(0, "--seed", help="Offset added to the task file's seed."),
-    jobs: int = typer.Option(1, "--jobs", "-j", min=1, help="Parallel worker processes."),
+    engine: str = typer.Option("native", "--engine", help="Reasoning engine (the names: `ddlc engines`)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Offset added to the task file's seed."),
+    jobs: int = typer.Option(1, "--jobs", "-j", min=1, max=MAX_JOBS, help="Parallel worker processes."),
     out: Path = typer.Option(Path("runs"), "--out", "-o", help="Output folder for *.jsonl."),
 ) -> None:
     """Run agents on the pusher tasks; resumable (episodes already in DIR are skipped)."""
+    require("sim", "ddlc sim run", ("mujoco",))
     from ddlc.cli.paths import out_dir
+    from ddlc.harness.plan.agents import AGENTS
     from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
     from ddlc.harness.scenario import EXPERIMENT_ALIASES
     from ddlc.lower.world import load_world
@@ -111,9 +106,23 @@ def run(
         for a in agents
     ]
     cfgs[0].check()
+    from ddlc.harness.plan.models import MODELS
+
+    if getattr(MODELS.get(cfgs[0].model_used), "needs_frames", False):
+        require("sim", f"ddlc sim run --model {model}", ("torch",))
+    if wm is not None:
+        require("sim", "ddlc sim run --wm", ("torch",))
+        from ddlc.files import input_file
+        from ddlc.harness.wm.checkpoint import resolve_checkpoint
+
+        input_file(resolve_checkpoint(wm), "world-model checkpoint (--wm)")
     sc = cfgs[0].spec()
     pairs = parse_tasks(tasks, load_world(sc.world), sc)
-    specs = make_specs(pairs, variations or sc.tasks.variations)
+    n_var = variations or sc.tasks.variations
+    if len(pairs) * n_var * len(cfgs) > MAX_EPISODES:
+        raise DdlcError(f"{len(cfgs)} agent(s) x {len(pairs)} task(s) x {n_var} variation(s) is more than "
+                        f"{MAX_EPISODES:,} episodes, the limit of one run; split it (or use `ddlc sweep`)")
+    specs = make_specs(pairs, n_var)
     out = out_dir(out, "--out")
     jobs_list = [(c, s) for c in cfgs for s in specs]
     res = run_with_progress(jobs_list, out, jobs)
@@ -121,8 +130,9 @@ def run(
         raise DdlcError(f"{len(res.failed)} episode(s) failed; rerun to retry them")
 
 
-def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | None = None):
+def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Any = None) -> Any:
     """Run (config, spec) pairs with a rich progress bar; prints a one-line summary."""
+    from rich.console import Console
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -168,7 +178,7 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Console | 
     return res
 
 
-def _registry_table(reg: Registry, fmt: Format | None, as_json: bool) -> None:
+def _registry_table(reg: Any, fmt: Format | None, as_json: bool) -> None:
     out = pick(fmt, as_json)
     entries = list(reg)
     if out is Format.json:
@@ -185,6 +195,8 @@ def _registry_table(reg: Registry, fmt: Format | None, as_json: bool) -> None:
 @sim_app.command("models")
 def models_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the world models known by name (built-in and entry points ``ddlc.models``)."""
+    from ddlc.harness.plan.models import MODELS
+
     _registry_table(MODELS, fmt, as_json)
 
 
@@ -199,10 +211,14 @@ def scenarios_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
 @sim_app.command("agents")
 def agents_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the agent types."""
+    from ddlc.harness.plan.agents import AGENTS
+
     _registry_table(AGENTS, fmt, as_json)
 
 
 @app.command("engines")
 def engines_(fmt: Format | None = FORMAT, as_json: bool = JSON) -> None:
     """List the reasoning engines."""
+    from ddlc.reason import ENGINES
+
     _registry_table(ENGINES, fmt, as_json)

@@ -10,6 +10,7 @@ import typer
 from rich.console import Console
 
 from ddlc.cli.app import app
+from ddlc.cli.extras import MAX_JOBS, MAX_SEED, require
 from ddlc.cli.paths import out_file
 from ddlc.errors import DdlcError
 
@@ -34,7 +35,9 @@ def calibrate(
     holdout: float = typer.Option(
         0.5, "--holdout", help="Share of the episodes held out to measure coverage."
     ),
-    seed: int = typer.Option(0, "--seed", help="Seed of the calibration/held-out split."),
+    seed: int = typer.Option(
+        0, "--seed", min=0, max=MAX_SEED, help="Seed of the calibration/held-out split."
+    ),
     agent: str = typer.Option(None, "--agent", help="Use only these agents' episodes (comma-separated)."),
     check: Path = typer.Option(
         None, "--check", help="Instead: measure the coverage of this calibrated TOML on EPISODES (fresh)."
@@ -116,7 +119,9 @@ def sweep(
     address: str = typer.Option(
         None, "--address", help="Ray: join this cluster (ray start --head); default: a local Ray."
     ),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    jobs: int = typer.Option(
+        2, "--jobs", "-j", min=1, max=MAX_JOBS, help="Worker processes (local) / CPUs (local Ray)."
+    ),
     dry_run: bool = typer.Option(False, "--dry-run", help="List the units and what is left; run nothing."),
 ) -> None:
     """Run a grid of `sim run` units; every unit writes its own log; reruns skip finished episodes."""
@@ -124,14 +129,23 @@ def sweep(
     from ddlc.experiments.sweep import load_spec, make_executor
 
     sp = load_spec(spec)
-    ex = make_executor(executor, jobs, address)
-    out_dir(out)
     if dry_run:
+        out_dir(out)
         _print_units(sp, out)
         return
+    _require(executor, "ddlc sweep")
+    ex = make_executor(executor, jobs, address)
+    out_dir(out)
     res = run_with_bar(sp, out, ex)
     if res.failed:
         raise DdlcError(f"{len(res.failed)} episode(s) failed after retries; rerun to retry them")
+
+
+def _require(executor: str, command: str) -> None:
+    """The extras a sweep needs: the simulator, and Ray for ``--executor ray``."""
+    require("sim", command, ("mujoco",))
+    if executor == "ray":
+        require("cluster", f"{command} --executor ray")
 
 
 def _print_units(sp, out: Path) -> None:
@@ -216,7 +230,9 @@ def reproduce(
     ),
     executor: str = typer.Option("local", "--executor", "-x", help="local (process pool) or ray."),
     address: str = typer.Option(None, "--address", help="Ray: join this cluster; default: a local Ray."),
-    jobs: int = typer.Option(2, "--jobs", "-j", min=1, help="Worker processes (local) / CPUs (local Ray)."),
+    jobs: int = typer.Option(
+        2, "--jobs", "-j", min=1, max=MAX_JOBS, help="Worker processes (local) / CPUs (local Ray)."
+    ),
     analyse_only: bool = typer.Option(
         False, "--analyse-only", help="Run nothing: analyse the episodes logged so far (a partial "
         "sweep; the table says which arms are short)."),
@@ -228,6 +244,8 @@ def reproduce(
     from ddlc.experiments.sweep import make_executor
 
     spec_path(scale)
+    if not analyse_only:
+        _require(executor, "ddlc reproduce")
     ex = make_executor(executor, jobs, address)
     out_dir(out)
     con = Console(highlight=False, soft_wrap=True)

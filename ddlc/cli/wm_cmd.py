@@ -7,10 +7,9 @@ from pathlib import Path
 from typing import Any
 
 import typer
-from rich.console import Console
-from rich.table import Table
 
 from ddlc.cli.app import app
+from ddlc.cli.extras import MAX_SEED, MAX_TRAIN_STEPS, require
 from ddlc.cli.paths import out_file
 
 KEYS = ("mean", "median", "iqr", "p90", "p99")
@@ -29,13 +28,21 @@ def train_cmd(
     data: Path = typer.Option(..., "--data", "-d", help="Dataset folder (`ddlc sim collect`)."),
     out: Path = typer.Option(..., "--out", "-o", help="Checkpoint file to write (ddlc.wm/1)."),
     objective: str = typer.Option("sup", "--objective", help="Encoder objective: ae (label-free) or sup."),
-    seed: int = typer.Option(0, "--seed", help="Initialisation and batch seed."),
-    steps: int = typer.Option(0, "--steps", min=0, help="Encoder steps (0: the objective's default)."),
-    probe_steps: int = typer.Option(1500, "--probe-steps", min=1, help="Probe steps (frozen latents)."),
-    transition_steps: int = typer.Option(2000, "--transition-steps", min=1, help="Transition steps."),
-    state_steps: int = typer.Option(1500, "--state-steps", min=1, help="wm-state MLP steps."),
-    rollout: int = typer.Option(3, "--rollout", min=1, help="Steps of the multi-step rollout loss."),
-    threads: int = typer.Option(1, "--threads", min=1, help="torch threads (1: fastest when busy)."),
+    seed: int = typer.Option(0, "--seed", min=0, max=MAX_SEED, help="Initialisation and batch seed."),
+    steps: int = typer.Option(
+        0, "--steps", min=0, max=MAX_TRAIN_STEPS, help="Encoder steps (0: the objective's default)."
+    ),
+    probe_steps: int = typer.Option(
+        1500, "--probe-steps", min=1, max=MAX_TRAIN_STEPS, help="Probe steps (frozen latents)."
+    ),
+    transition_steps: int = typer.Option(
+        2000, "--transition-steps", min=1, max=MAX_TRAIN_STEPS, help="Transition steps."
+    ),
+    state_steps: int = typer.Option(
+        1500, "--state-steps", min=1, max=MAX_TRAIN_STEPS, help="wm-state MLP steps."
+    ),
+    rollout: int = typer.Option(3, "--rollout", min=1, max=64, help="Steps of the multi-step rollout loss."),
+    threads: int = typer.Option(1, "--threads", min=1, max=256, help="torch threads (1: fastest when busy)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Train the encoder, the probes and the latent transition; write a ddlc.wm/1 checkpoint.
@@ -43,6 +50,8 @@ def train_cmd(
     Interrupted runs resume from OUT.partial; a checkpoint already trained with the same
     arguments, data and scene is kept.
     """
+    require("sim", "ddlc wm train", ("torch",))
+    from rich.console import Console
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
 
     from ddlc.harness.wm.train import STAGES, TrainArgs, train
@@ -81,14 +90,17 @@ def eval_cmd(
     checkpoint: str = typer.Argument(..., help="Checkpoint file, or a shipped one: sup, ae."),
     data: Path = typer.Option(..., "--data", "-d", help="Dataset folder (`ddlc sim collect`)."),
     as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
-    threads: int = typer.Option(1, "--threads", min=1, help="torch threads."),
+    threads: int = typer.Option(1, "--threads", min=1, max=256, help="torch threads."),
 ) -> None:
     """Probe errors of the encoded frame and of 1- and 3-step predictions, beside no motion.
 
     Also the wm-state ablation, cell and sign accuracy.  On the training data only the held-out
     episodes count.
     """
+    require("sim", "ddlc wm eval", ("torch",))
     import torch
+    from rich.console import Console
+    from rich.table import Table
 
     from ddlc.harness.wm.checkpoint import load_checkpoint, resolve_checkpoint
     from ddlc.harness.wm.data import load_data

@@ -250,15 +250,12 @@ def _order(d: Diagnostic) -> tuple:
 def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS) -> Lawset:
     """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
 
-    A bare name such as ``"paper.ddl"`` that is not a file is looked up among the shipped lawsets.
+    A name such as ``"paper.ddl"`` or ``"lawsets/paper.ddl"`` that is not a file here is looked up
+    among the shipped lawsets (:func:`ddlc.resources.find_shipped`).
     """
-    p = Path(path)
-    if not p.exists():
-        from ddlc.resources import data_path
+    from ddlc.resources import find_shipped
 
-        shipped = data_path("lawsets", str(path))
-        if shipped.exists():
-            p = shipped
+    p = find_shipped("lawsets", path)
     law = analyse(p, limits=limits)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
