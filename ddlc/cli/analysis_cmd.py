@@ -435,10 +435,10 @@ def plot(
 
         label = resolve_interpretations([interp])[0].label
         target = out or Path(safe_name(f"{ep_id}--{Path(label).name}") + ".png")
+        check_output(target, "--out")
         if target.suffix.lower() not in PLOT_SUFFIXES:
             raise DdlcError(f"--out {target}: a plot is written as {', '.join(PLOT_SUFFIXES)}, "
                             f"not {target.suffix or '(no suffix)'}")
-        check_output(target, "--out")
         path = plot_episode(episodes, ep_id, target, interp, _world(world), _rules(rules), lawset,
                             engine=engine, skip_bad=skip_bad)
         print(f"wrote {path}")

@@ -2,7 +2,15 @@
 
 from __future__ import annotations
 
+import re
+from typing import Any
+
 import typer
+from typer.core import _TyperParameter
+
+# Help texts are Markdown: ``code`` shows as code (no literal backticks) and a paragraph is
+# re-flowed to the terminal's width (no line breaks in mid-sentence from the docstring).
+MARKUP = "markdown"
 
 app = typer.Typer(
     name="ddlc",
@@ -10,8 +18,33 @@ app = typer.Typer(
     no_args_is_help=True,
     add_completion=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=MARKUP,
 )
-sim_app = typer.Typer(help="The MuJoCo pusher world: collect data, run agents.", no_args_is_help=True)
+sim_app = typer.Typer(help="The MuJoCo pusher world: collect data, run agents.", no_args_is_help=True,
+                      rich_markup_mode=MARKUP)
+
+_PLAIN = {"str": "TEXT", "int": "INTEGER", "float": "FLOAT", "Path": "PATH", "path": "PATH",
+          "file": "FILE", "directory": "DIR"}
+_typer_display_type = _TyperParameter.display_type
+
+
+def _display_type(self: Any, ctx: Any) -> str | None:
+    """Option types as click shows them (``INTEGER``, ``PATH``, ``[table|json|csv]``), none for
+    flags: typer's ``<bool>`` and ``<list[str]>`` are Python annotations, not what to type."""
+    if getattr(self, "is_flag", False) or getattr(self, "is_bool_flag", False):
+        return None
+    label = _typer_display_type(self, ctx) or ""
+    inner = label[1:-1] if label.startswith("<") and label.endswith(">") else label
+    inner = re.sub(r"^list\[(.*)\]$", r"\1", inner)
+    inner = re.sub(r" range$", "", inner)
+    if inner == "bool":
+        return None
+    if "|" in inner:
+        return f"[{inner}]"
+    return _PLAIN.get(inner, inner.upper())
+
+
+_TyperParameter.display_type = _display_type  # type: ignore[method-assign,assignment]
 app.add_typer(sim_app, name="sim")
 
 

@@ -142,8 +142,8 @@ def print_table(rows: Rows, title: str | None = None, con: Console | None = None
                 note: str | None = None) -> None:
     """Print a (header, rows) table; ``note`` (e.g. the constant configuration) goes above it."""
     con = con or console()
-    if title:
-        con.print(Text(title, style="bold"), soft_wrap=True)
+    if title:  # wrapped at spaces to the terminal's width, like the note
+        con.print(Text(title, style="bold"), overflow="fold")
     if note:  # prose: wrapped at spaces to the terminal's width
         for line in note.split("\n"):
             con.print(Text(line), overflow="fold")

@@ -91,12 +91,16 @@ def reason(
     out = pick(fmt, as_json)
     concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
                     well_founded, amend)
-    if out is Format.json:
-        print_json(concl.to_json(), "ddlc.conclusions/1")
-        return
     lines = concl.lines(undecided=undecided)
     if not every:
         lines = [ln for ln in lines if not ln.startswith("-")]
+    if out is Format.json:  # the same selection as the table: +D/+d, --all the refuted, ?d
+        doc = concl.to_json()
+        doc["conclusions"] = [{"tag": t, "literal": k, "rule": concl.rules.get((t, k))}
+                              for t, k in (ln.split(" ", 1) for ln in lines)]
+        doc["all"], doc["undecided"] = every, undecided
+        print_json(doc, "ddlc.conclusions/1")
+        return
     if out is Format.csv:
         rows = [[ln.split(" ", 1)[0], ln.split(" ", 1)[1], concl.rules.get(tuple(ln.split(" ", 1))) or ""]
                 for ln in lines]
@@ -134,4 +138,30 @@ def explain(
     if out is Format.json:
         print_json(ex.to_json(), "ddlc.explanation/1")
     else:
-        print(ex.text())
+        from ddlc.cli.output import console
+
+        print(wrap_tree(ex.text(), console().width))
+
+
+_TREE = "│├└─ "
+
+
+def wrap_tree(text: str, width: int) -> str:
+    """A proof tree whose long lines are wrapped at spaces to ``width``: a continuation line
+    keeps the tree's rails (``│``) and is indented under its line's text."""
+    import textwrap
+
+    out = []
+    for line in text.split("\n"):
+        if len(line) <= width:
+            out.append(line)
+            continue
+        n = len(line) - len(line.lstrip(_TREE))
+        prefix, body = line[:n], line[n:]
+        rails = prefix.replace("├─", "│ ").replace("└─", "  ")
+        label = len(body) - len(body.lstrip()) + (body.lstrip().find(": ") + 2 if ": " in body[:12] else 2)
+        parts = textwrap.wrap(body, max(20, width - n), break_long_words=False, break_on_hyphens=False,
+                              subsequent_indent=" " * min(label, 12))
+        out.append(prefix + parts[0])
+        out.extend(rails + p for p in parts[1:])
+    return "\n".join(out)

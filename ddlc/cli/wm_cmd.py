@@ -15,7 +15,7 @@ from ddlc.cli.paths import out_file
 KEYS = ("mean", "median", "iqr", "p90", "p99")
 
 wm_app = typer.Typer(help="The learned world model: train it on simulator data, evaluate it.",
-                     no_args_is_help=True)
+                     no_args_is_help=True, rich_markup_mode="markdown")
 app.add_typer(wm_app, name="wm")
 
 
