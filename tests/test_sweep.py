@@ -355,3 +355,35 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     q2 = next(x for x in md.splitlines() if x.startswith("| Q2 oracle abidance"))
     assert "oracle-baseline, n=8 episodes" in q2  # balanced: v000 of every task, not 10
     assert len(ora.read_text().splitlines()) == 10  # nothing was run
+
+
+@pytest.mark.sim
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
+def test_pool_workers_die_with_a_sigkilled_driver(tmp_path):
+    """SIGKILL of the `sweep` driver (no handler runs) ends its pool workers within seconds, as
+    the collector's do; found and checked by pid."""
+    pytest.importorskip("mujoco")
+    spec = _spec(tmp_path, FAST_THEN_SLOW)
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
+    proc = subprocess.Popen(cmd, env={**os.environ, "MUJOCO_GL": "egl"}, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    workers: set[int] = set()
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None and len(workers) < 2:
+            workers = children(proc.pid, b"spawn_main")
+            time.sleep(0.1)
+        assert len(workers) == 2, "the pool never started"
+        time.sleep(2.0)  # the workers have run their initializer
+        proc.kill()  # the driver only: the workers are not signalled
+        proc.wait()
+        deadline = time.time() + 10
+        while [w for w in workers if alive(w)] and time.time() < deadline:
+            time.sleep(0.1)
+        left = [w for w in workers if alive(w)]
+    finally:
+        for w in workers:
+            if alive(w):
+                os.kill(w, signal.SIGKILL)
+    assert not left, f"pool workers {left} outlived the SIGKILLed driver"

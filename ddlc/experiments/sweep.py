@@ -392,9 +392,15 @@ def _task_fn(cfg: Any, specs: list[Any]) -> tuple[list[Any], float]:
     return res, time.perf_counter() - t0
 
 
-def _init_worker() -> None:
+def _init_worker(driver: int | None = None) -> None:
+    """A pool worker's set-up: one thread, EGL; it ends with the driver ``driver`` even when
+    the driver is SIGKILLed (the collector's lifecycle: :func:`die_with_parent`)."""
     os.environ.setdefault("OMP_NUM_THREADS", "1")
     os.environ.setdefault("MUJOCO_GL", "egl")
+    if driver is not None:
+        from ddlc.harness.sim.collect import die_with_parent
+
+        die_with_parent(driver)
 
 
 class LocalExecutor:
@@ -415,7 +421,7 @@ class LocalExecutor:
         from concurrent.futures import ProcessPoolExecutor
 
         self.pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("spawn"),
-                                        initializer=_init_worker)
+                                        initializer=_init_worker, initargs=(os.getpid(),))
 
     def submit(self, task: Task) -> Any:
         from concurrent.futures.process import BrokenProcessPool
