@@ -13,10 +13,12 @@ from ddlc.cli.app import app
 from ddlc.cli.extras import require
 from ddlc.cli.output import (
     FORMAT,
+    FORMAT_TJ,
     JSON,
     PROGRESS,
     Format,
     Rows,
+    TableJson,
     console,
     error,
     note,
@@ -368,7 +370,7 @@ def report(
     abidance: str = typer.Option(
         "footprint-full-path", "--abidance", help="Interpretation scoring abidance in figures."
     ),
-    fmt: Format | None = FORMAT,
+    fmt: TableJson | None = FORMAT_TJ,
     as_json: bool = JSON,
     ignore_trace: bool = typer.Option(
         False, "--ignore-trace", help="Full path = the straight line between rest poses."

@@ -63,6 +63,71 @@ def compile_(
     for c in caught:
         if issubclass(c.category, LoweringWarning):
             warn(str(c.message))
+    for msg in world_warnings(law, w) + geometry_warnings(cs):
+        warn(msg)
+
+
+def world_warnings(law, world) -> list[str]:  # type: ignore[no-untyped-def]
+    """Where the world and the lawset disagree: a cell the lawset names that the world lacks,
+    or world cells no atom of the lawset can name (for every atom the world binds to ``cell(N)``),
+    once per domain."""
+    preds: dict[str, list[str]] = {}
+    for b in world.bindings:
+        for t in b.terms:
+            sig = law.declarations.signatures.get(f"{b.predicate}/{len(b.params)}")
+            if t.op == "cell" and t.arg in b.params and sig is not None:
+                i = b.params.index(t.arg)
+                if i < len(sig.domains) and b.predicate not in preds.setdefault(sig.domains[i], []):
+                    preds[sig.domains[i]].append(b.predicate)
+    out: list[str] = []
+    cells = set(range(world.n_cells))
+    for dom, ps in preds.items():
+        used = f"domain {dom!r} ({', '.join(ps)})"
+        try:
+            named = {int(str(v)) for v in law.declarations.members(dom)}
+        except (KeyError, ValueError):
+            out.append(f"world {world.name!r} binds {used} to cells, but the domain has members that are "
+                       "not cell numbers")
+            continue
+        if named - cells:
+            out.append(f"the lawset's {used} names cell(s) {_ids(sorted(named - cells))} that world "
+                       f"{world.name!r} lacks (its cells are 0..{world.n_cells - 1})")
+        if cells - named:
+            out.append(f"world {world.name!r} has cell(s) {_ids(sorted(cells - named))} that the lawset's "
+                       f"{used} never names")
+    return out
+
+
+def _ids(ids: list[int]) -> str:
+    return ", ".join(map(str, ids[:8])) + (f", ... ({len(ids)} in all)" if len(ids) > 8 else "")
+
+
+def geometry_warnings(cs) -> list[str]:  # type: ignore[no-untyped-def]
+    """Geometry that leaves the planner nothing to do: an empty keep-in (the cushion and the
+    object's size leave its centre no room), obstacles covering all of it, a goal inside an
+    obstacle or outside the keep-in."""
+    import shapely
+
+    if cs.frozen:
+        return []
+    out: list[str] = []
+    free = shapely.intersection_all([k.cspace.geom for k in cs.keep_in]) if cs.keep_in else None
+    if free is not None and free.area <= 0:
+        out.append("the keep-in region is empty for the object's centre: the cushion "
+                   f"({cs.interpretation.cushion:g} m) and the object leave it no room")
+        return out
+    obstacles = shapely.union_all([o.cspace.geom for o in cs.obstacles]) if cs.obstacles else None
+    if free is not None and obstacles is not None and free.difference(obstacles).area <= 0:
+        out.append("the obstacles cover the whole keep-in region: no free space is left "
+                   f"(cushion {cs.interpretation.cushion:g} m)")
+    for g in cs.goals:
+        t = g.target.geom
+        if obstacles is not None and not t.is_empty and t.difference(obstacles).area <= 0 \
+                and t.area > 0:
+            out.append(f"goal {g.literal} lies inside an obstacle: it cannot be reached")
+        elif free is not None and not t.is_empty and t.intersection(free).is_empty:
+            out.append(f"goal {g.literal} lies outside the keep-in region: it cannot be reached")
+    return out
 
 
 def _print_table(cs, facts: list[str]) -> None:  # type: ignore[no-untyped-def]

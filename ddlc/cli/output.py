@@ -38,12 +38,22 @@ class Format(str, Enum):
     csv = "csv"
 
 
+class TableJson(str, Enum):
+    """The formats of a command whose result is no table of rows (an explanation, a report)."""
+
+    table = "table"
+    json = "json"
+
+
 FORMAT = typer.Option(None, "--format", help="Output format: table (default), json or csv.")
+FORMAT_TJ = typer.Option(None, "--format", help="Output format: table (default) or json.")
 JSON = typer.Option(False, "--json", help="Alias of --format json.")
 
 
-def pick(fmt: Format | None, as_json: bool, allowed: Sequence[Format] = tuple(Format)) -> Format:
+def pick(fmt: Format | TableJson | None, as_json: bool,
+         allowed: Sequence[Format] = tuple(Format)) -> Format:
     """The output format from ``--format`` and its alias ``--json`` (which must agree)."""
+    fmt = None if fmt is None else Format(fmt.value)
     if as_json and fmt not in (None, Format.json):
         raise DdlcError(f"--json contradicts --format {fmt.value}; give one of them")
     out = Format.json if as_json else (fmt or Format.table)
@@ -255,6 +265,8 @@ def note(message: str) -> None:
 
 __all__ = [
     "FORMAT",
+    "FORMAT_TJ",
+    "TableJson",
     "JSON",
     "PROGRESS",
     "progress",

@@ -1,11 +1,27 @@
-"""Checks of the paths a command writes to: the command-line boundary is user input too."""
+"""Checks of the paths a command writes to: the command-line boundary is user input too.
+
+Both checks probe the folder with a real (removed) temporary file, so that ``/proc``, ``/sys``,
+a read-only mount or a full name table fails before any work, not after an hour of training."""
 
 from __future__ import annotations
 
 import os
+import tempfile
 from pathlib import Path
 
 from ddlc.errors import DdlcError
+from ddlc.files import check_output
+
+
+def _probe(folder: Path, what: str, shown: Path) -> None:
+    """Create and remove a file in ``folder``: the one test of writability that root and
+    pseudo file systems (``/proc``, ``/sys``) cannot fool."""
+    try:
+        fd, name = tempfile.mkstemp(prefix=".ddlc-probe.", dir=folder)
+    except OSError as e:
+        raise DdlcError(f"{what} {shown}: the folder {folder} is not writable ({e.strerror or e})") from None
+    os.close(fd)
+    os.unlink(name)
 
 
 def out_dir(path: Path, what: str = "--out", create: bool = True) -> Path:
@@ -13,9 +29,13 @@ def out_dir(path: Path, what: str = "--out", create: bool = True) -> Path:
 
     Raises :class:`DdlcError` if ``path`` is an existing file, or if it cannot be created or
     written (for example an unwritable parent)."""
-    if path.exists() and not path.is_dir():
+    try:
+        exists, is_dir = path.exists(), path.is_dir()
+    except (OSError, ValueError) as e:
+        raise DdlcError(f"{what} {path}: {e}") from None
+    if exists and not is_dir:
         raise DdlcError(f"{what} {path} is a file, not a folder")
-    if not path.exists():
+    if not exists:
         if not create:
             raise DdlcError(f"{what} {path} does not exist")
         try:
@@ -24,16 +44,16 @@ def out_dir(path: Path, what: str = "--out", create: bool = True) -> Path:
             raise DdlcError(f"{what} {path}: cannot create the folder ({e.strerror or e})") from e
     if not os.access(path, os.W_OK | os.X_OK):
         raise DdlcError(f"{what} {path}: the folder is not writable")
+    _probe(path, what, path)
     return path
 
 
 def out_file(path: Path, what: str = "--out") -> Path:
-    """A file a command writes: its parent must exist and be writable, and it must not be a folder."""
-    if path.is_dir():
-        raise DdlcError(f"{what} {path} is a folder, not a file")
+    """A file a command writes: its parent must exist and be writable, and it must be a regular
+    file if it exists (not a folder, a device such as ``/dev/full``, or a FIFO)."""
+    check_output(path, what)
     parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise DdlcError(f"{what} {path}: the folder {parent} does not exist")
     if not os.access(parent, os.W_OK | os.X_OK):
         raise DdlcError(f"{what} {path}: the folder {parent} is not writable")
+    _probe(parent, what, path)
     return path

@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 import typer
 
 from ddlc.cli.app import app
-from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, warn, write_csv
+from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, warn, write_csv
 from ddlc.errors import DdlcError
 
 if TYPE_CHECKING:
@@ -120,7 +120,7 @@ def explain(
     ambiguity: Ambiguity = _AMBIG,
     well_founded: bool = _WF,
     amend: list[Path] = _AMEND,
-    fmt: Format | None = FORMAT,
+    fmt: TableJson | None = FORMAT_TJ,
     as_json: bool = JSON,
 ) -> None:
     """Explain why LITERAL is proved (its proof tree) or why not (what blocks each rule)."""

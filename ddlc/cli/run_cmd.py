@@ -117,7 +117,14 @@ def run(
 
         input_file(resolve_checkpoint(wm), "world-model checkpoint (--wm)")
     sc = cfgs[0].spec()
-    pairs = parse_tasks(tasks, load_world(sc.world), sc)
+    w = load_world(sc.world)
+    from ddlc.cli.compile_cmd import world_warnings
+    from ddlc.cli.output import warn
+    from ddlc.lang.lawset import load_lawset
+
+    for msg in world_warnings(load_lawset(sc.lawset), w):
+        warn(msg)
+    pairs = parse_tasks(tasks, w, sc)
     n_var = variations or sc.tasks.variations
     if len(pairs) * n_var * len(cfgs) > MAX_EPISODES:
         raise DdlcError(f"{len(cfgs)} agent(s) x {len(pairs)} task(s) x {n_var} variation(s) is more than "

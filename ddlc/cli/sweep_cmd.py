@@ -11,6 +11,7 @@ from rich.console import Console
 
 from ddlc.cli.app import app
 from ddlc.cli.extras import MAX_JOBS, MAX_SEED, require
+from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, write_csv
 from ddlc.cli.paths import out_file
 from ddlc.errors import DdlcError
 
@@ -44,6 +45,8 @@ def calibrate(
     ),
     name: str = typer.Option(None, "--name", help="Name of the written interpretation."),
     skip_bad: bool = typer.Option(False, "--skip-bad", help="Skip bad lines (counted) instead of failing."),
+    fmt: TableJson | None = FORMAT_TJ,
+    as_json: bool = JSON,
 ) -> None:
     """Split-conformal cushion: the smallest δ that covers the logged prediction errors.
 
@@ -60,17 +63,24 @@ def calibrate(
     from ddlc.analysis.calibrate import calibrate as run_cal
     from ddlc.lower.interpret import BODIES, load_interpretation
 
-    con = Console(highlight=False, soft_wrap=True)
+    shown = pick(fmt, as_json, (Format.table, Format.json))
+    con = Console(highlight=False, soft_wrap=True, stderr=shown is Format.json)
     agents = [a.strip() for a in agent.split(",") if a.strip()] if agent else None
     if check is not None:
         rec = read_calibration(check)
+        delta, target, n_cal = _record(rec, check)
         errs = episode_errors(episodes, str(rec.get("score", "rest")), agents, skip_bad)
-        target = float(rec["coverage_target"])
-        res = check_coverage(errs, float(rec["delta"]), target, int(rec["n_calibration"]))
+        res = check_coverage(errs, delta, target, n_cal)
+        if shown is Format.json:
+            print_json({"file": str(check), "delta": delta, "coverage_target": target, **res},
+                       "ddlc.calibration-check/1")
+            if not res["consistent"]:
+                raise typer.Exit(1)
+            return
         lo, hi = res["ci95"]
         b_lo, b_hi = res["bound"]
         con.print(
-            f"{check}: δ = {float(rec['delta']):.4f} m covers {res['covered']}/{res['n']} fresh actions "
+            f"{check}: δ = {delta:.4f} m covers {res['covered']}/{res['n']} fresh actions "
             f"({len(errs.scores)} episodes): {res['coverage']:.3f} [95% CI {lo:.3f}, {hi:.3f}]; "
             f"conformal bound on the expected coverage [{b_lo:.3f}, {b_hi:.3f}]: "
             + ("consistent with the guarantee" if res["consistent"] else "NOT consistent: below the target")
@@ -103,12 +113,39 @@ def calibrate(
         )
     con.print(msg)
     text = interpretation_toml(interp, cal, name=name, body=body)
-    if out is None:
+    if out is not None:
+        import tomllib
+
+        from ddlc.files import write_text
+
+        tomllib.loads(text)  # what we write must parse ...
+        write_text(out, text)
+        load_interpretation(out)  # ... and load
+    if shown is Format.json:
+        print_json({**cal.to_toml_table(), "file": None if out is None else str(out), "toml": text},
+                   "ddlc.calibration/1")
+    elif out is None:
         con.print(text, markup=False)
-        return
-    out.write_text(text, encoding="utf-8")
-    load_interpretation(out)  # what we wrote must load
-    con.print(f"-> {out}")
+    else:
+        con.print(f"-> {out}")
+
+
+def _record(rec: dict, path: Path) -> tuple[float, float, int]:
+    """δ, the coverage target and n of a ``[calibration]`` table; a missing or mistyped key is
+    a clean error naming it."""
+    out = []
+    for key, kind in (("delta", float), ("coverage_target", float), ("n_calibration", int)):
+        v = rec.get(key)
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or (kind is int and not isinstance(v, int)):
+            got = "missing" if v is None else f"{type(v).__name__} {v!r}"[:60]
+            raise DdlcError(f"[calibration] {key}: expected {'an integer' if kind is int else 'a number'}, "
+                            f"got {got}", where=str(path))
+        out.append(kind(v))
+    delta, target, n = out
+    if not (delta >= 0 and delta == delta and delta != float("inf")) or not 0 < target < 1 or n < 1:
+        raise DdlcError("[calibration]: delta must be finite and >= 0, coverage_target in (0, 1), "
+                        "n_calibration >= 1", where=str(path))
+    return float(delta), float(target), int(n)
 
 
 @app.command()
@@ -123,15 +160,20 @@ def sweep(
         2, "--jobs", "-j", min=1, max=MAX_JOBS, help="Worker processes (local) / CPUs (local Ray)."
     ),
     dry_run: bool = typer.Option(False, "--dry-run", help="List the units and what is left; run nothing."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
 ) -> None:
     """Run a grid of `sim run` units; every unit writes its own log; reruns skip finished episodes."""
     from ddlc.cli.paths import out_dir
     from ddlc.experiments.sweep import load_spec, make_executor
 
+    shown = pick(fmt, as_json)
+    if shown is not Format.table and not dry_run:
+        raise DdlcError(f"--format {shown.value} applies to --dry-run (a sweep prints a progress bar)")
     sp = load_spec(spec)
     if dry_run:
         out_dir(out)
-        _print_units(sp, out)
+        _print_units(sp, out, shown)
         return
     _require(executor, "ddlc sweep")
     ex = make_executor(executor, jobs, address)
@@ -148,7 +190,7 @@ def _require(executor: str, command: str) -> None:
         require("cluster", f"{command} --executor ray")
 
 
-def _print_units(sp, out: Path) -> None:
+def _print_units(sp, out: Path, shown: Format = Format.table) -> None:
     """The units, their logs (the run key is in the name) and what is logged; fits 80 columns
     for every shipped spec (log names are never cut: they are what a user types next)."""
     from rich import box
@@ -156,6 +198,17 @@ def _print_units(sp, out: Path) -> None:
 
     from ddlc.experiments.sweep import finished
 
+    if shown is not Format.table:
+        units = [{"log": u.file, "episodes": len(u.episodes), "logged": len(finished(out / u.file) &
+                  set(u.episodes)), "resources": dict(u.resources)} for u in sp.units.values()]
+        if shown is Format.json:
+            print_json({"sweep": sp.name, "episodes": sp.n_episodes, "units": units}, "ddlc.sweep-plan/1")
+        else:
+            keys = sorted({k for u in units for k in u["resources"]})
+            write_csv([("units", (["log", "episodes", "logged", *keys],
+                                  [[u["log"], str(u["episodes"]), str(u["logged"]),
+                                    *(f"{u['resources'].get(k, '')}" for k in keys)] for u in units]))])
+        return
     res = {u.file: ", ".join(f"{k}={v:g}" for k, v in u.resources.items()) for u in sp.units.values()}
     same = len(set(res.values())) <= 1
     t = Table(title=f"sweep {sp.name}: {len(sp.units)} unit(s), {sp.n_episodes} episodes",

@@ -10,6 +10,7 @@ import typer
 
 from ddlc.cli.app import app
 from ddlc.cli.extras import MAX_SEED, MAX_TRAIN_STEPS, require
+from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, write_csv
 from ddlc.cli.paths import out_file
 
 KEYS = ("mean", "median", "iqr", "p90", "p99")
@@ -89,7 +90,8 @@ def train_cmd(
 def eval_cmd(
     checkpoint: str = typer.Argument(..., help="Checkpoint file, or a shipped one: sup, ae."),
     data: Path = typer.Option(..., "--data", "-d", help="Dataset folder (`ddlc sim collect`)."),
-    as_json: bool = typer.Option(False, "--json", help="Print the metrics as JSON."),
+    fmt: Format | None = FORMAT,
+    as_json: bool = JSON,
     threads: int = typer.Option(1, "--threads", min=1, max=256, help="torch threads."),
 ) -> None:
     """Probe errors of the encoded frame and of 1- and 3-step predictions, beside no motion.
@@ -97,6 +99,7 @@ def eval_cmd(
     Also the wm-state ablation, cell and sign accuracy.  On the training data only the held-out
     episodes count.
     """
+    shown = pick(fmt, as_json)
     require("sim", "ddlc wm eval", ("torch",))
     import torch
     from rich.console import Console
@@ -118,8 +121,12 @@ def eval_cmd(
     m["data"] = str(data)
     m["held_out_only"] = len(arrays) != len(wd.arrays)
     console = Console(highlight=False, soft_wrap=True)
-    if as_json:
-        console.print(json.dumps(m, indent=2, sort_keys=True), markup=False)
+    if shown is Format.json:
+        print_json(json.loads(json.dumps(m, sort_keys=True, default=float)), "ddlc.wm-eval/1")
+        return
+    if shown is Format.csv:
+        write_csv([("errors", (["error", "n", *KEYS], [[label, str(q["n"]), *(str(q[k]) for k in KEYS)]
+                                                         for label, q in rows(m)]))])
         return
     t = Table(title=f"{path.name} ({m['objective']}) on {m['episodes']} episodes of {data}"
               + (" (held out)" if m["held_out_only"] else ""))
