@@ -6,6 +6,8 @@
   final name and no temporary file behind; a target that exists and is not a regular file
   (``/dev/full``, a FIFO, a folder) is refused before anything is written.
 - :func:`input_file`: an input must be a regular file (a FIFO would block, ``/dev/zero`` never end).
+- :func:`confined`: a file named by data (a log's lawset or world path) is opened only if it is
+  a regular file inside the folders the command allows.
 - :func:`safe_name`: a file name derived from data (an experiment's text, an interpretation's
   path) with no separators, no ``..`` and a bounded length.
 """
@@ -17,7 +19,7 @@ import os
 import re
 import stat
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
 from typing import IO, Any
@@ -170,6 +172,26 @@ def input_file(path: str | os.PathLike[str], what: str = "file") -> Path:
     return p
 
 
+def is_regular(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is an existing regular file (checked without opening it)."""
+    try:
+        return stat.S_ISREG(os.stat(path).st_mode)
+    except (OSError, ValueError):
+        return False
+
+
+def confined(path: str | os.PathLike[str], roots: Iterable[str | os.PathLike[str] | None]) -> bool:
+    """Whether ``path`` is a regular file inside one of the folders ``roots`` (links resolved):
+    what a file named by data (a log's lawset or world) must be before it is opened."""
+    if not is_regular(path):
+        return False
+    try:
+        real = Path(path).resolve()
+        return any(real.is_relative_to(Path(r).resolve()) for r in roots if r is not None)
+    except (OSError, ValueError, RuntimeError):
+        return False
+
+
 def safe_name(text: str, max_len: int = 120) -> str:
     """A file-name component from ``text`` (data, not a path the user typed): characters other
     than letters, digits and ``._+=,@-`` become ``_``, no ``..``, no leading dot, at most
@@ -189,6 +211,8 @@ __all__ = [
     "atomic_path",
     "atomic_write",
     "check_output",
+    "confined",
+    "is_regular",
     "input_file",
     "safe_name",
     "write_bytes",

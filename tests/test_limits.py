@@ -261,3 +261,45 @@ def test_rendering_thousands_of_diagnostics_is_bounded(tmp_path):
     assert str(e.value).count("error[") == MAX_SHOWN and "more diagnostics not shown" in str(e.value)
     r = CliRunner().invoke(app, ["check", str(p)])
     assert r.exit_code == 1 and r.output.count("error[") == MAX_SHOWN and "not shown" in r.output
+
+
+# -- issue 26, item 5: junk floods, include depth, spec grids ---------------------------------------
+def test_a_junk_flood_is_cut_short_with_one_diagnostic_naming_the_limit(tmp_path):
+    from ddlc.lang.lawset import MAX_SYNTAX_ERRORS
+
+    p = write(tmp_path, "\n".join(f"@@@ junk {i} >> > <" for i in range(200_000)))
+    law = bounded(analyse, p, seconds=5)
+    e001 = [d for d in law.diagnostics if d.code == "E001"]
+    assert len(e001) == MAX_SYNTAX_ERRORS + 1
+    assert "too many syntax errors" in e001[-1].message and str(MAX_SYNTAX_ERRORS) in e001[-1].message
+
+
+def test_a_long_valid_lawset_is_not_mistaken_for_junk(tmp_path):
+    p = write(tmp_path, "\n".join(f"R{i}: a{i} => a{i + 1}" for i in range(5000)) + "\n")
+    law = analyse(p)
+    assert not [d for d in law.diagnostics if d.is_error] and len(law.theory.rules) == 5000
+
+
+def test_include_depth_is_bounded(tmp_path):
+    from ddlc.lang.lawset import MAX_INCLUDE_DEPTH
+
+    for i in range(3000):
+        (tmp_path / f"i{i}.ddl").write_text(f'include "i{i + 1}.ddl"\nR{i}: a => b{i}\n')
+    law = bounded(analyse, tmp_path / "i0.ddl", seconds=5)
+    e004 = [d for d in law.diagnostics if d.code == "E004"]
+    assert len(e004) == 1 and f"deeper than {MAX_INCLUDE_DEPTH}" in e004[0].message
+    assert e004[0].span.path.endswith(f"i{MAX_INCLUDE_DEPTH - 1}.ddl")  # at the include statement
+
+
+@pytest.mark.parametrize(("grid", "needle"), [
+    ('agent = "social"\nseed = [{}]\ncushion = [{}]'.format(",".join(map(str, range(2000))),
+                                                      ",".join(str(i / 1000) for i in range(1000))),
+     "2,000,000 combinations"),
+    ('agent = "social"\nvariations = 1000000000000', "1..100,000"),
+])
+def test_sweep_dry_run_refuses_huge_grids_quickly(tmp_path, grid, needle):
+    spec = tmp_path / "spec.toml"
+    spec.write_text(f'[sweep]\nname = "big"\ntasks = "0-8"\n[[grid]]\n{grid}\n')
+    r = bounded(CliRunner().invoke, app, ["sweep", str(spec), "--out", str(tmp_path / "o"), "--dry-run"],
+                seconds=10)
+    assert r.exit_code == 1 and needle in str(r.exception), r.exception

@@ -25,6 +25,7 @@ import numpy as np
 
 from ddlc.episodes import Episode, LawsetRef, Step
 from ddlc.errors import DdlcError
+from ddlc.files import confined
 
 #: Predicates perceived in logs that do not record their scenario (the paper's: ``in_cell``).
 PERCEPTION_PREDICATES = ("in_cell",)
@@ -35,6 +36,19 @@ def perceived_of(ep: Episode, default: Sequence[str] = PERCEPTION_PREDICATES) ->
     sc = ep.meta.get("scenario") if isinstance(ep.meta, dict) else None
     got = sc.get("perceived") if isinstance(sc, dict) else None
     return tuple(got) if isinstance(got, list) else tuple(default)
+
+
+def allowed_roots(base_dir: Path | None) -> list[Path | None]:
+    """The folders a file named by a log may be read from: the log's own and the shipped data."""
+    from ddlc.resources import data_dir
+
+    roots: list[Path | None] = [base_dir]
+    for kind in ("lawsets", "interpretations", "sim"):
+        try:
+            roots.append(data_dir(kind))
+        except FileNotFoundError:
+            pass
+    return roots
 
 
 class WorldBook:
@@ -85,6 +99,10 @@ class WorldBook:
         cands: list[str] = [ref.path]
         if not p.is_absolute() and base_dir is not None:
             cands.append(str(base_dir / p))
+        # a path the log names is opened only inside the log's folder or the shipped data (a
+        # bare name is a shipped world's); never /proc/kmsg, a FIFO, or ../../elsewhere
+        cands = [c for c in cands if (Path(c).name == c and not Path(c).exists())
+                 or confined(c, allowed_roots(base_dir))]
         seen = None
         for c in cands:
             try:
@@ -245,7 +263,8 @@ class LawBook:
                 candidates.append(data_path("lawsets", parts[-1]))
             elif len(parts) == 1:
                 candidates.append(data_path("lawsets", parts[0]))
-        found = [c for c in dict.fromkeys(candidates) if c.is_file()]
+        roots = allowed_roots(base_dir)
+        found = [c for c in dict.fromkeys(candidates) if confined(c, roots)]
         if found and not any(c.suffix == ".ddl" for c in found):
             # identity before content: a file that is not a lawset is never opened (its
             # lines must not end up in an error message)

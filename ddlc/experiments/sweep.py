@@ -24,6 +24,7 @@ The one place that knows the planner's API is the *adapter* section below
 from __future__ import annotations
 
 import itertools
+import math
 import os
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -51,6 +52,10 @@ AXES = {
     "history": "history",
 }
 #: Scalar settings of a grid.
+#: Bounds of one spec, checked before anything is expanded (a typo must not take minutes).
+MAX_UNITS = 10_000
+MAX_VARIATIONS = 100_000
+MAX_SWEEP_EPISODES = 1_000_000
 SETTINGS = {"tasks", "variations", "samples", "strokes", "max_steps", "horizon", "engine", "name"}
 SWEEP_KEYS = {"name", "description", "batch", "retries", "tasks", "variations"}
 RESOURCE_KEYS = {"num_cpus", "num_gpus", "memory"}
@@ -189,6 +194,7 @@ def load_spec(path: str | os.PathLike[str], check: bool = True) -> SweepSpec:
     if not isinstance(grids, list) or not grids:
         raise _err(p, "grid", "expected at least one [[grid]] table")
     units: dict[str, Unit] = {}
+    total = 0
     for gi, g in enumerate(grids):
         for params in _expand(p, gi, g, sw):
             where = f"grid[{gi}]"
@@ -209,6 +215,10 @@ def load_spec(path: str | os.PathLike[str], check: bool = True) -> SweepSpec:
                 eps = episode_specs(cfg, params.get("tasks"), params["variations"])
             except DdlcError as e:
                 raise _err(p, f"{where}.tasks", e.message) from None
+            total += len(eps)
+            if total > MAX_SWEEP_EPISODES:
+                raise _err(p, where, f"more than {MAX_SWEEP_EPISODES:,} episodes in all; the limit of "
+                           "one sweep (split it into several specs)")
             u = units.get(file)
             if u is None:
                 u = units[file] = Unit(cfg, file, key, grid=gi,
@@ -259,9 +269,13 @@ def _expand(p: Path, gi: int, g: Any, sw: dict[str, Any]) -> Iterator[dict[str, 
         tasks = ",".join(str(t) for t in tasks)
     fixed["tasks"] = str(tasks)
     var = fixed.get("variations", sw.get("variations"))
-    if var is not None and (isinstance(var, bool) or not isinstance(var, int) or var < 1):
-        raise _err(p, f"{where}.variations", f"expected an integer >= 1, got {var!r}")
+    if var is not None and (isinstance(var, bool) or not isinstance(var, int)
+                            or not 1 <= var <= MAX_VARIATIONS):
+        raise _err(p, f"{where}.variations", f"expected an integer in 1..{MAX_VARIATIONS:,}, got {var!r}")
     fixed["variations"] = var
+    n_units = math.prod(len(vals) for _, vals in axes)
+    if n_units > MAX_UNITS:  # refused before one configuration is built
+        raise _err(p, where, f"{n_units:,} combinations of its axes; the limit is {MAX_UNITS:,} units")
     fixed.pop("name", None)
     names = [a for a, _ in axes]
     for combo in itertools.product(*(vals for _, vals in axes)):

@@ -26,6 +26,13 @@ from ddlc.lang.theory import Theory
 
 #: Files larger than this are refused (E002) rather than read into memory.
 MAX_FILE_BYTES = 64 * 1024 * 1024
+#: Includes nested deeper than this are refused (E004), as are more files than MAX_FILES.
+MAX_INCLUDE_DEPTH = 64
+MAX_FILES = 4096
+#: A file whose first WINDOW lines hold MAX_SYNTAX_ERRORS syntax errors is junk: it is not
+#: parsed further (the grammar's error recovery costs ~0.2 ms a line: 64 MiB would take hours).
+MAX_SYNTAX_ERRORS = 1000
+WINDOW = 2_000
 
 
 class SourceLines(Sequence[str]):
@@ -202,6 +209,11 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
                 continue
             if key in done:
                 continue
+            if len(ch) >= MAX_INCLUDE_DEPTH or len(done) >= MAX_FILES:
+                limit = (f"includes nested deeper than {MAX_INCLUDE_DEPTH}" if len(ch) >= MAX_INCLUDE_DEPTH
+                         else f"more than {MAX_FILES} files")
+                diags.append(error("E004", f"include limit: {limit} (at {shown_path(cur)})", at))
+                break
             text, problem = read_source(cur)
             if problem is not None:
                 if at is not None and problem.span is not None and problem.span.line == 0:
@@ -219,6 +231,10 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
             rel = "" if not ch else os.path.relpath(cur, root.parent)
             digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
             sources[shown] = SourceLines(text)
+            junk = junk_flood(text, shown)
+            if junk is not None:
+                diags.extend(junk)
+                continue
             module, ds = parse_module(text, shown)
             diags.extend(ds)
             modules.append(module)
@@ -240,6 +256,34 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
     if timings is not None:
         timings.update(parse=t1 - t0, ground=t2 - t1, check=clock() - t2)
     return law
+
+
+def junk_flood(text: str, path: str) -> list[Diagnostic] | None:
+    """The diagnostics of a file that is mostly not DDL (its first :data:`WINDOW` lines hold
+    :data:`MAX_SYNTAX_ERRORS` syntax errors), ending with one saying the rest was not parsed;
+    ``None`` for a file worth parsing.  A lawset the fast path reads costs a scan of its first
+    lines, nothing more."""
+    from ddlc.lang.syntax import parse_line_fast
+
+    if text.count("\n", 0, 4 * WINDOW * 80) < MAX_SYNTAX_ERRORS:
+        return None
+    head = text.split("\n", WINDOW)[:WINDOW]
+    refused = 0
+    for i, line in enumerate(head, 1):
+        code = line.strip()
+        if code and code[0] not in "#%" and parse_line_fast(code, path, i) is None:
+            refused += 1
+    if refused < MAX_SYNTAX_ERRORS:
+        return None
+    _, ds = parse_module("\n".join(head), path)
+    syntax = [d for d in ds if d.code == "E001"]
+    if len(syntax) < MAX_SYNTAX_ERRORS:
+        return None
+    last = syntax[-1].span
+    stop = error("E001", f"too many syntax errors ({len(syntax)} in the first {len(head)} lines; the "
+                 f"limit is {MAX_SYNTAX_ERRORS}): the rest of the file was not parsed",
+                 ast.Span(path, last.line if last else 1, 1, 1), hint="is this a lawset (.ddl) file?")
+    return syntax[:MAX_SYNTAX_ERRORS] + [stop]
 
 
 def _order(d: Diagnostic) -> tuple:

@@ -149,8 +149,12 @@ class RunConfig:
         return "-".join(parts)
 
     def file_name(self) -> str:
+        """The log's name in ``--out``: one safe component (the experiment's text and an
+        ``--interp`` path are data: no separators, no ``..``)."""
+        from ddlc.files import safe_name
+
         k = self.key()
-        return f"{self.agent}-{self.experiment}{'-' + k if k else ''}.jsonl"
+        return safe_name(f"{self.agent}-{self.experiment}{'-' + k if k else ''}", 200) + ".jsonl"
 
 
 @dataclass(frozen=True)
