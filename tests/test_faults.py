@@ -338,3 +338,94 @@ def test_collect_on_a_full_disk_is_a_clean_error(tmp_path: Path) -> None:
     assert "disk is full" in res.stdout + res.stderr and "Traceback" not in res.stderr
     assert not list(out.glob(".*tmp*"))
     assert len(load_dataset(out)) == 1  # what was there is intact
+
+
+# -- issue 26, items 3-4: atomic outputs, confinement --------------------------------------------------
+def _ddlc(*args: str, cwd: Path = ROOT, fsize: int | None = None) -> subprocess.CompletedProcess[str]:
+    def limit() -> None:  # pragma: no cover - runs in the child
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)  # a write past the limit fails with EFBIG
+        resource.setrlimit(resource.RLIMIT_FSIZE, (fsize, fsize))
+
+    return subprocess.run([sys.executable, "-m", "ddlc", *args], capture_output=True, text=True, cwd=cwd,
+                          env=_env(), timeout=120, preexec_fn=limit if fsize is not None else None)
+
+
+def _cli_logs(tmp_path: Path) -> Path:
+    sys.path.insert(0, str(Path(__file__).parent))
+    from test_cli_output import _logs
+
+    return _logs(tmp_path)
+
+
+def _one_error(p: subprocess.CompletedProcess[str], *needles: str) -> None:
+    assert p.returncode == 1 and "Traceback" not in p.stderr, p.stderr
+    lines = p.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("error: "), p.stderr
+    for n in needles:
+        assert n in lines[0], lines[0]
+
+
+@pytest.mark.skipif(not Path("/dev/full").exists(), reason="needs /dev/full")
+@pytest.mark.parametrize("cmd", [
+    ["export", "LOGS", "--out", "/dev/full", "--format", "csv"],
+    ["calibrate", "LOGS", "--out", "/dev/full"],
+    ["plot", "LOGS", "--id", "social-0", "--out", "/dev/full"],
+    ["wm", "train", "--data", "LOGS", "--out", "/dev/full"],
+])
+def test_dev_full_as_out_is_an_error_not_a_success(tmp_path: Path, cmd: list[str]) -> None:
+    logs = _cli_logs(tmp_path)
+    p = _ddlc(*(str(logs) if a == "LOGS" else a for a in cmd))
+    _one_error(p, "/dev/full", "not a regular file")
+
+
+@pytest.mark.parametrize("target", ["/sys/x.pt", "/proc/x.pt"])
+def test_wm_train_into_proc_or_sys_fails_before_training(tmp_path: Path, target: str) -> None:
+    pytest.importorskip("torch")
+    p = _ddlc("wm", "train", "--data", str(tmp_path), "--out", target)
+    _one_error(p, target, "not writable")
+
+
+def test_a_write_that_stops_part_way_leaves_nothing_under_the_final_name(tmp_path: Path) -> None:
+    pytest.importorskip("pyarrow")
+    logs = _cli_logs(tmp_path)
+    out = tmp_path / "out"
+    out.mkdir()
+    p = _ddlc("export", str(logs), "--out", str(out / "x.csv"), fsize=600)
+    _one_error(p, "x.csv", "write failed")
+    assert sorted(out.iterdir()) == []  # neither x.csv nor a temporary file
+    q = _ddlc("export", str(logs), "--out", str(out / "x.csv"))
+    assert q.returncode == 0 and (out / "x.csv").read_text().count("\n") == 5
+
+
+def test_run_log_names_from_data_stay_inside_out(tmp_path: Path) -> None:
+    from ddlc.harness.plan.experiment import RunConfig
+
+    evil = tmp_path / "evil.toml"
+    evil.write_text((ROOT / "sim" / "scenarios" / "paper-baseline.toml").read_text().replace(
+        'experiment = "baseline"', 'experiment = "../../../../escaped"'))
+    for cfg in (RunConfig(agent="social", interp="../../../../X.toml"),
+                RunConfig(agent="social", scenario=str(evil))):
+        name = cfg.file_name()
+        assert "/" not in name and ".." not in name and name.endswith(".jsonl"), name
+        assert (tmp_path / name).resolve().parent == tmp_path.resolve()
+
+
+@pytest.mark.parametrize("path", ["/proc/kmsg", "/etc/hostname", "../../../../etc/hostname"])
+def test_a_logged_world_outside_the_log_folder_and_shipped_data_is_never_opened(tmp_path: Path,
+                                                                                 path: str) -> None:
+    import dataclasses
+
+    from ddlc.episodes import LawsetRef
+    from ddlc.episodes.log import write_episodes
+
+    from episode_builders import paper_ref
+
+    ep = episode([step(0, (-0.13, -0.13), (-0.08, -0.12), sign="white", in_cell=0)], id="w",
+                 lawset=paper_ref())
+    ep = dataclasses.replace(ep, world=LawsetRef(path, "0" * 64))
+    log = tmp_path / "w.jsonl"
+    write_episodes(log, [ep])
+    p = subprocess.run([sys.executable, "-m", "ddlc", "rescore", str(log)], capture_output=True, text=True,
+                       cwd=ROOT, env=_env(), timeout=20)  # /proc/kmsg would block: a hang fails here
+    assert p.returncode == 1 and "Traceback" not in p.stderr
+    assert f"unknown world {path!r}" in p.stderr
