@@ -1,0 +1,62 @@
+"""Start-up (issue 25, item 2): a command imports only what it runs.  Behaviour, not timing:
+``python -X importtime`` lists every module a process imported; the heavy ones must be absent."""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parent.parent
+ENV = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTHONPATH", "")}
+HEAVY = ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "shapely", "gymnasium")
+
+
+def imported(*argv: str) -> tuple[set[str], subprocess.CompletedProcess[str]]:
+    """The top-level modules ``python -X importtime ARGV`` imported, and the process."""
+    p = subprocess.run([sys.executable, "-X", "importtime", *argv], capture_output=True, text=True,
+                       cwd=ROOT, env=ENV, timeout=120)
+    mods = set()
+    for line in p.stderr.splitlines():
+        if line.startswith("import time:") and "|" in line:
+            mods.add(line.rsplit("|", 1)[1].strip().split(".")[0])
+    return mods, p
+
+
+def test_version_imports_neither_the_cli_framework_nor_any_heavy_module() -> None:
+    mods, p = imported("-m", "ddlc", "--version")
+    assert p.returncode == 0 and p.stdout.startswith("ddlc ")
+    assert "ddlc" in mods  # the measurement works
+    for m in (*HEAVY, "typer", "rich", "pydantic", "lark", "clingo"):
+        assert m not in mods, f"ddlc --version imports {m}"
+
+
+def test_building_the_command_line_imports_no_heavy_module() -> None:
+    """Every command module loads (``ddlc.cli``) without the planner, engines or plots."""
+    mods, p = imported("-c", "import ddlc.cli")
+    assert p.returncode == 0, p.stderr
+    assert "typer" in mods
+    for m in (*HEAVY, "lark", "clingo"):
+        assert m not in mods, f"importing the command line imports {m}"
+
+
+@pytest.mark.parametrize("argv", [["reason", "lawsets/paper.ddl", "--fact", "cube"],
+                                  ["check", "lawsets/paper.ddl"], ["engines"]])
+def test_language_commands_never_load_the_simulator_plots_or_arrow(argv: list[str]) -> None:
+    mods, p = imported("-m", "ddlc", *argv)
+    assert p.returncode == 0, p.stderr
+    for m in ("torch", "mujoco", "matplotlib", "pyarrow", "shapely", "gymnasium"):
+        assert m not in mods, f"ddlc {' '.join(argv)} imports {m}"
+
+
+def test_output_is_complete_when_the_process_skips_its_teardown() -> None:
+    """main() leaves with os._exit after flushing: a large output piped must arrive whole."""
+    p = subprocess.run([sys.executable, "-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube",
+                        "--all", "--format", "csv"], capture_output=True, text=True, cwd=ROOT, env=ENV,
+                       timeout=120)
+    assert p.returncode == 0, p.stderr
+    lines = p.stdout.splitlines()
+    assert lines[0] == "tag,literal,rule" and len(lines) > 400 and p.stdout.endswith("\n")
