@@ -505,7 +505,9 @@ def _balance_short_arms(arms: Arms, spec: Any, ep_dir: Path, out: Path) -> str:
         keep = {eid for eid, es in u.episodes.items() if es.variation < k}
         dst = out / "balanced" / f
         dst.parent.mkdir(parents=True, exist_ok=True)
-        with open(ep_dir / f, encoding="utf-8") as src, open(dst, "w", encoding="utf-8") as fh:
+        from ddlc.files import atomic_write
+
+        with open(ep_dir / f, encoding="utf-8") as src, atomic_write(dst) as fh:
             for line in src:
                 try:
                     eid = _json.loads(line).get("id")
@@ -572,12 +574,12 @@ def reproduce(
     baseline = [arms.files[f] for f, u in spec.units.items()
                 if f in arms.files and u.cfg.experiment == "baseline"]
     # rescore, audit, report: the same library calls as the commands, saved as JSON + figures
-    (outp / "rescore.json").write_text(json.dumps(
-        {Path(f).stem: arms.score(f) for f in files}, indent=1), encoding="utf-8")
-    (outp / "rescore-r2.json").write_text(json.dumps(
-        {Path(f).stem: arms.score(f, r2=True) for f in baseline}, indent=1), encoding="utf-8")
-    (outp / "audit.json").write_text(json.dumps(
-        {Path(f).stem: arms.audit(f) for f in files}, indent=1), encoding="utf-8")
+    from ddlc.files import write_text
+
+    write_text(outp / "rescore.json", json.dumps({Path(f).stem: arms.score(f) for f in files}, indent=1))
+    write_text(outp / "rescore-r2.json", json.dumps(
+        {Path(f).stem: arms.score(f, r2=True) for f in baseline}, indent=1))
+    write_text(outp / "audit.json", json.dumps({Path(f).stem: arms.audit(f) for f in files}, indent=1))
     rep = write_report(baseline, outp / "report")
     rows = results(arms)
     meta = {
@@ -595,6 +597,6 @@ def reproduce(
         "short": short,
     }
     md = outp / "reproduction.md"
-    md.write_text(markdown(rows, scale, meta), encoding="utf-8")
+    write_text(md, markdown(rows, scale, meta))
     return {"rows": rows, "reproduction": md, "report": rep["files"], "sweep": res,
             "seconds": time.perf_counter() - t0}

@@ -155,15 +155,14 @@ def check_fingerprint(recorded: dict[str, Any], current: dict[str, Any], where: 
 
 # -- save / load ----------------------------------------------------------------------------
 def save_checkpoint(path: str | Path, nets: WMNets, header: dict[str, Any]) -> Path:
-    """Write ``ddlc.wm/1`` atomically (temporary name, then ``os.replace``)."""
-    import os
+    """Write ``ddlc.wm/1`` atomically (:func:`ddlc.files.atomic_path`: temporary, fsync, rename)."""
+    from ddlc.files import atomic_path
 
     path = Path(path)
     header = {"format": FORMAT, "torch": torch.__version__, **header}
     state = {k: v.detach().clone().contiguous() for k, v in nets.state_dict().items()}
-    tmp = path.with_name(f".{path.name}.tmp")
-    torch.save({"format": FORMAT, "header": json.dumps(header, sort_keys=True), "state": state}, tmp)
-    os.replace(tmp, path)
+    with atomic_path(path) as tmp:
+        torch.save({"format": FORMAT, "header": json.dumps(header, sort_keys=True), "state": state}, tmp)
     return path
 
 

@@ -106,15 +106,14 @@ class _Partial:
 
     def save(self, nets: WMNets, stage: str, step: int, opt: torch.optim.Optimizer | None,
              heads: torch.nn.Module | None, extra: dict[str, Any] | None = None) -> None:
-        import os
+        from ddlc.files import atomic_path
 
         blob = {"key": self.key, "stage": stage, "step": step, "nets": nets.state_dict(),
                 "opt": opt.state_dict() if opt is not None else {},
                 "heads": heads.state_dict() if heads is not None else {},
                 "extra": json.dumps(extra or {})}
-        tmp = self.path.with_name("." + self.path.name + ".tmp")
-        torch.save(blob, tmp)
-        os.replace(tmp, self.path)
+        with atomic_path(self.path) as tmp:
+            torch.save(blob, tmp)
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)
