@@ -221,3 +221,62 @@ def test_help_shows_no_python_types_or_literal_backticks(cmd: list[str]) -> None
     assert p.returncode == 0, p.stderr
     for bad in ("<bool>", "<list[", "``", "<str>", "<int>"):
         assert bad not in p.stdout, (bad, p.stdout)
+
+
+# -- more commands with --format; calibrate's record checked -----------------------------------------
+def test_sweep_dry_run_prints_json_and_csv(tmp_path: Path) -> None:
+    spec = str(ROOT / "sim" / "sweeps" / "smoke.toml")
+    r = runner.invoke(app, ["sweep", spec, "--out", str(tmp_path / "o"), "--dry-run", "--format", "json"])
+    assert r.exit_code == 0, r.output
+    doc = _strict(r.stdout)
+    assert doc["schema"] == "ddlc.sweep-plan/1" and sum(u["episodes"] for u in doc["units"]) == doc["episodes"]
+    c = runner.invoke(app, ["sweep", spec, "--out", str(tmp_path / "o"), "--dry-run", "--format", "csv"])
+    assert c.stdout.splitlines()[0].startswith("log,episodes,logged")
+    assert len(c.stdout.splitlines()) == len(doc["units"]) + 1
+
+
+def test_commands_without_rows_do_not_offer_csv() -> None:
+    for cmd in (["explain", "lawsets/paper.ddl", "cube"], ["calibrate", "x.jsonl"], ["report", "x", "-o", "y"]):
+        r = runner.invoke(app, [*cmd, "--format", "csv"])
+        assert r.exit_code == 2 and "csv" in r.stderr
+        h = subprocess.run([sys.executable, "-m", "ddlc", cmd[0], "--help"], capture_output=True, text=True,
+                           cwd=ROOT, env={**ENV, "COLUMNS": "100"}, timeout=60)
+        assert "[table|json]" in h.stdout and "json or csv" not in h.stdout
+
+
+@pytest.mark.parametrize(("record", "needle"), [
+    ("delta = 0.01\nn_calibration = 10\n", "coverage_target: expected a number, got missing"),
+    ('delta = "wide"\ncoverage_target = 0.9\nn_calibration = 10\n', "delta: expected a number, got str"),
+    ("delta = 0.01\ncoverage_target = 0.9\nn_calibration = 1.5\n", "n_calibration: expected an integer"),
+])
+def test_calibrate_check_names_a_missing_or_mistyped_key(tmp_path: Path, record: str, needle: str) -> None:
+    logs = _logs(tmp_path)
+    toml = tmp_path / "cal.toml"
+    toml.write_text('name = "c"\nbody = "footprint"\ntiming = "full_path"\ncushion = 0.01\n'
+                    "[calibration]\n" + record)
+    p = ddlc("calibrate", str(logs), "--check", str(toml))
+    assert p.returncode == 1
+    one_error_line(p, needle, "cal.toml")
+
+
+# -- impossible geometry, world and lawset at odds -----------------------------------------------------
+SITUATION = ["-f", "cube", "-f", "sign(white)", "-f", "in_cell(0)", "-f", "goal_cell(8)"]
+
+
+def test_compile_warns_when_the_cushion_leaves_no_free_space() -> None:
+    ok = runner.invoke(app, ["compile", "lawsets/paper.ddl", *SITUATION, "--json"])
+    assert ok.exit_code == 0 and "warning:" not in ok.stderr
+    r = runner.invoke(app, ["compile", "lawsets/paper.ddl", *SITUATION, "--cushion", "0.5", "--json"])
+    assert r.exit_code == 0
+    assert "no free space" in r.stderr and "goal in_cell(8) lies inside an obstacle" in r.stderr
+
+
+def test_compile_warns_when_world_cells_and_lawset_cells_differ() -> None:
+    world = str(ROOT / "interpretations" / "world-grid4x5.toml")
+    r = runner.invoke(app, ["compile", "lawsets/paper.ddl", "-f", "cube", "--world", world, "--json"])
+    assert r.exit_code == 0
+    assert "world 'grid4x5' has cell(s) 9, 10, 11" in r.stderr and "never names" in r.stderr
+    same = runner.invoke(app, ["compile", "lawsets/grid4x5.ddl", "-f", "cube", "--world", world, "--json"])
+    assert "never names" not in same.stderr and "lacks" not in same.stderr
+    other = runner.invoke(app, ["compile", "lawsets/grid4x5.ddl", "-f", "cube", "--json"])
+    assert "names cell(s) 9, 10, 11" in other.stderr and "world 'paper' lacks" in other.stderr
