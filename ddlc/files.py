@@ -40,6 +40,15 @@ def _why(e: OSError) -> str:
     return e.strerror or str(e)
 
 
+def describe_os_error(e: OSError) -> str:
+    """An OS error as one line: the file (shortened if long) and the system's reason."""
+    name = e.filename if e.filename is not None else ""
+    shown = _shown(name) if name != "" else ""
+    if len(shown) > 240:
+        shown = shown[:120] + "…" + shown[-120:]
+    return f"{shown}: {_why(e).lower()}" if shown else _why(e)
+
+
 def check_output(path: str | os.PathLike[str], what: str = "--out") -> Path:
     """``path`` as a file a command may write: not an existing non-regular file (a device, a
     FIFO, a folder), in a folder that exists, with a name the file system takes."""
@@ -212,6 +221,7 @@ __all__ = [
     "atomic_write",
     "check_output",
     "confined",
+    "describe_os_error",
     "is_regular",
     "input_file",
     "safe_name",

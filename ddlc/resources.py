@@ -35,7 +35,10 @@ def find_shipped(kind: str, name: str | Path) -> Path:
     both mean the shipped paper lawset.  A name found nowhere is returned unchanged (so that the
     caller's "no such file" names what the user typed)."""
     p = Path(name)
-    if str(name) == "-" or p.exists() or p.is_absolute():
+    try:
+        if str(name) == "-" or p.exists() or p.is_absolute():
+            return p
+    except (OSError, ValueError):  # a name too long, a NUL byte: the caller says so
         return p
     parts = p.parts
     if parts and parts[0] == kind:

@@ -229,14 +229,16 @@ def test_sweep_dry_run_prints_json_and_csv(tmp_path: Path) -> None:
     r = runner.invoke(app, ["sweep", spec, "--out", str(tmp_path / "o"), "--dry-run", "--format", "json"])
     assert r.exit_code == 0, r.output
     doc = _strict(r.stdout)
-    assert doc["schema"] == "ddlc.sweep-plan/1" and sum(u["episodes"] for u in doc["units"]) == doc["episodes"]
+    assert doc["schema"] == "ddlc.sweep-plan/1"
+    assert sum(u["episodes"] for u in doc["units"]) == doc["episodes"]
     c = runner.invoke(app, ["sweep", spec, "--out", str(tmp_path / "o"), "--dry-run", "--format", "csv"])
     assert c.stdout.splitlines()[0].startswith("log,episodes,logged")
     assert len(c.stdout.splitlines()) == len(doc["units"]) + 1
 
 
 def test_commands_without_rows_do_not_offer_csv() -> None:
-    for cmd in (["explain", "lawsets/paper.ddl", "cube"], ["calibrate", "x.jsonl"], ["report", "x", "-o", "y"]):
+    for cmd in (["explain", "lawsets/paper.ddl", "cube"], ["calibrate", "x.jsonl"],
+                ["report", "x", "-o", "y"]):
         r = runner.invoke(app, [*cmd, "--format", "csv"])
         assert r.exit_code == 2 and "csv" in r.stderr
         h = subprocess.run([sys.executable, "-m", "ddlc", cmd[0], "--help"], capture_output=True, text=True,
@@ -280,3 +282,23 @@ def test_compile_warns_when_world_cells_and_lawset_cells_differ() -> None:
     assert "never names" not in same.stderr and "lacks" not in same.stderr
     other = runner.invoke(app, ["compile", "lawsets/grid4x5.ddl", "-f", "cube", "--json"])
     assert "names cell(s) 9, 10, 11" in other.stderr and "world 'paper' lacks" in other.stderr
+
+
+# -- issue 26's tracebacks at the command line: names over 255 characters ------------------------------
+LONG = "n" * 300
+
+
+@pytest.mark.parametrize("args", [
+    ["reason", f"{LONG}.ddl"], ["check", f"{LONG}.ddl"], ["inputs", f"{LONG}.ddl"],
+    ["compile", "lawsets/paper.ddl", "--world", f"{LONG}.toml"], ["rescore", LONG], ["audit", LONG],
+    ["rescore", "LOGS", "-i", f"{LONG}.toml"], ["sweep", f"{LONG}.toml", "--out", "OUT"],
+    ["sim", "run", "--scenario", f"{LONG}.toml", "--out", "OUT"], ["export", "LOGS", "--out", f"{LONG}.csv"],
+    ["plot", "LOGS", "--id", "social-0", "--out", f"{LONG}.png"], ["report", "LOGS", "--out", LONG],
+])
+def test_names_over_255_characters_are_one_clean_error(tmp_path: Path, args: list[str]) -> None:
+    logs = _logs(tmp_path)
+    args = [str(logs) if a == "LOGS" else str(tmp_path / "o") if a == "OUT" else a for a in args]
+    p = ddlc(*args, cwd=tmp_path)
+    out = p.stdout + p.stderr  # check prints its diagnostics on stdout
+    assert p.returncode == 1 and "Traceback" not in out, out
+    assert "too long" in out.lower() or "longer than 255" in out

@@ -415,10 +415,10 @@ def test_a_logged_world_outside_the_log_folder_and_shipped_data_is_never_opened(
                                                                                  path: str) -> None:
     import dataclasses
 
+    from episode_builders import paper_ref
+
     from ddlc.episodes import LawsetRef
     from ddlc.episodes.log import write_episodes
-
-    from episode_builders import paper_ref
 
     ep = episode([step(0, (-0.13, -0.13), (-0.08, -0.12), sign="white", in_cell=0)], id="w",
                  lawset=paper_ref())

@@ -79,6 +79,11 @@ def _run() -> int:
     except KeyboardInterrupt:
         error("interrupted")
         return 130
+    except OSError as e:  # the environment said no (a name too long, a full disk, no permission)
+        from ddlc.files import describe_os_error
+
+        error(describe_os_error(e))
+        return 1
     except SystemExit as e:  # a command that calls sys.exit itself
         return e.code if isinstance(e.code, int) else (0 if e.code is None else 1)
     return rv if isinstance(rv, int) else 0
