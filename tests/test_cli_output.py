@@ -93,7 +93,10 @@ def test_reason_prints_what_is_proved_unless_all() -> None:
     assert set(lines) < set(every) and any(ln.startswith("-d ") for ln in every)
     js = json.loads(runner.invoke(app, ["reason", PAPER, *SITUATION, "--json"]).stdout)
     assert js["schema"] == "ddlc.conclusions/1"
-    assert {f"{c['tag']} {c['literal']}" for c in js["conclusions"]} == set(every)  # unchanged
+    # the JSON selects as the table does (issue 21: it used to ignore --all)
+    assert {f"{c['tag']} {c['literal']}" for c in js["conclusions"]} == set(lines)
+    js_all = json.loads(runner.invoke(app, ["reason", PAPER, *SITUATION, "--json", "--all"]).stdout)
+    assert {f"{c['tag']} {c['literal']}" for c in js_all["conclusions"]} == set(every)
     same = json.loads(runner.invoke(app, ["reason", PAPER, *SITUATION, "--format", "json"]).stdout)
     assert same == js
     rows = list(csv.reader(io.StringIO(runner.invoke(app, ["reason", PAPER, *SITUATION,
