@@ -176,8 +176,8 @@ def input_file(path: str | os.PathLike[str], what: str = "file") -> Path:
     if stat.S_ISDIR(st.st_mode):
         raise DdlcError(f"{shown} is a folder, not a {what}")
     if not stat.S_ISREG(st.st_mode):
-        raise DdlcError(f"{shown} is not a regular file (a FIFO, device or socket); a {what} "
-                        "is read from a regular file")
+        raise DdlcError(f"{shown} is not a regular file (a FIFO, device or socket); only regular "
+                        f"files are read as {what}s")
     return p
 
 

@@ -429,3 +429,15 @@ def test_a_logged_world_outside_the_log_folder_and_shipped_data_is_never_opened(
                        cwd=ROOT, env=_env(), timeout=20)  # /proc/kmsg would block: a hang fails here
     assert p.returncode == 1 and "Traceback" not in p.stderr
     assert f"unknown world {path!r}" in p.stderr
+
+
+@pytest.mark.parametrize("cmd", ["rescore", "audit", "calibrate", "export", "plot"])
+def test_an_episode_log_that_is_a_fifo_or_dev_zero_is_refused_not_read(tmp_path: Path, cmd: str) -> None:
+    fifo = tmp_path / "log.jsonl"
+    os.mkfifo(fifo)
+    extra = {"export": ["--out", str(tmp_path / "x.csv")], "plot": ["--id", "x"]}.get(cmd, [])
+    for bad in (str(fifo), "/dev/zero"):
+        p = subprocess.run([sys.executable, "-m", "ddlc", cmd, bad, *extra], capture_output=True,
+                           text=True, cwd=ROOT, env=_env(), timeout=30)  # reading either would hang
+        assert p.returncode == 2 and "Traceback" not in p.stderr
+        assert "not a regular file" in p.stderr and bad in p.stderr

@@ -30,13 +30,10 @@ from ddlc.cli.output import (
     warn,
     write_csv,
 )
-from ddlc.cli.paths import out_dir
+from ddlc.cli.paths import EPISODES, out_dir
 from ddlc.errors import DdlcError
 from ddlc.files import check_output
 
-EPISODES = typer.Argument(
-    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
-)
 SKIP_BAD = typer.Option(
     False, "--skip-bad", help="Skip bad lines and unusable episodes (counted), instead of failing."
 )

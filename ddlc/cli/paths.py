@@ -9,8 +9,10 @@ import os
 import tempfile
 from pathlib import Path
 
+import typer
+
 from ddlc.errors import DdlcError
-from ddlc.files import check_output
+from ddlc.files import check_output, input_file
 
 
 def _probe(folder: Path, what: str, shown: Path) -> None:
@@ -57,3 +59,25 @@ def out_file(path: Path, what: str = "--out") -> Path:
         raise DdlcError(f"{what} {path}: the folder {parent} is not writable")
     _probe(parent, what, path)
     return path
+
+
+def episode_inputs(paths: list[Path] | None) -> list[Path] | None:
+    """Episode logs named on the command line: each a folder or a regular file (a FIFO would
+    block the reader, ``/dev/zero`` never end); a missing one is left to the reader's message."""
+    for p in paths or ():
+        try:
+            if p.is_dir() or not os.path.lexists(p):
+                continue
+        except (OSError, ValueError):
+            continue
+        try:
+            input_file(p, "episode log")
+        except DdlcError as e:
+            raise typer.BadParameter(e.message) from None
+    return paths
+
+
+EPISODES = typer.Argument(
+    ..., callback=episode_inputs,
+    help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it.",
+)

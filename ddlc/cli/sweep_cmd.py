@@ -12,12 +12,8 @@ from rich.console import Console
 from ddlc.cli.app import app
 from ddlc.cli.extras import MAX_JOBS, MAX_SEED, require
 from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, write_csv
-from ddlc.cli.paths import out_file
+from ddlc.cli.paths import EPISODES, out_file
 from ddlc.errors import DdlcError
-
-EPISODES = typer.Argument(
-    ..., help="Episode logs (ddlc.episode/1 JSON-Lines files); a folder means every *.jsonl below it."
-)
 
 
 @app.command()
