@@ -295,7 +295,7 @@ def test_include_depth_is_bounded(tmp_path):
     ('agent = "social"\nseed = [{}]\ncushion = [{}]'.format(",".join(map(str, range(2000))),
                                                       ",".join(str(i / 1000) for i in range(1000))),
      "2,000,000 combinations"),
-    ('agent = "social"\nvariations = 1000000000000', "1..100,000"),
+    ('agent = "social"\nvariations = 1000000000000', "<= 100,000"),
 ])
 def test_sweep_dry_run_refuses_huge_grids_quickly(tmp_path, grid, needle):
     spec = tmp_path / "spec.toml"

@@ -271,7 +271,8 @@ def _expand(p: Path, gi: int, g: Any, sw: dict[str, Any]) -> Iterator[dict[str, 
     var = fixed.get("variations", sw.get("variations"))
     if var is not None and (isinstance(var, bool) or not isinstance(var, int)
                             or not 1 <= var <= MAX_VARIATIONS):
-        raise _err(p, f"{where}.variations", f"expected an integer in 1..{MAX_VARIATIONS:,}, got {var!r}")
+        raise _err(p, f"{where}.variations",
+                   f"expected an integer >= 1 and <= {MAX_VARIATIONS:,}, got {var!r}")
     fixed["variations"] = var
     n_units = math.prod(len(vals) for _, vals in axes)
     if n_units > MAX_UNITS:  # refused before one configuration is built
