@@ -341,12 +341,10 @@ def audit(
         elif out is Format.csv:
             write_csv(pick_table(tidy_tables(table.to_json()["agents"], "agent"), csv_table))
         else:
-            tables = audit_tables(table, stats.read)
-            if True:
-                from ddlc.analysis.runs import constant_note
+            from ddlc.analysis.runs import constant_note
 
-                for i, (title, rows) in enumerate(tables):
-                    _print_rows(rows, title, constant_note(table.configs.values()) if i == 0 else None)
+            for i, (title, rows) in enumerate(audit_tables(table, stats.read)):
+                _print_rows(rows, title, constant_note(table.configs.values()) if i == 0 else None)
         _skipped_note(stats.n_skipped, stats.skipped, stats.read)
 
     _guard(body)

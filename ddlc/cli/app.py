@@ -6,7 +6,6 @@ import re
 from typing import Any
 
 import typer
-from typer.core import _TyperParameter
 
 # Help texts are Markdown: ``code`` shows as code (no literal backticks) and a paragraph is
 # re-flowed to the terminal's width (no line breaks in mid-sentence from the docstring).
@@ -25,7 +24,12 @@ sim_app = typer.Typer(help="The MuJoCo pusher world: collect data, run agents.",
 
 _PLAIN = {"str": "TEXT", "int": "INTEGER", "float": "FLOAT", "Path": "PATH", "path": "PATH",
           "file": "FILE", "directory": "DIR"}
-_typer_display_type = _TyperParameter.display_type
+try:  # typer >= 0.25 shows annotation types (<bool>, <list[str]>); older typer shows click's
+    from typer.core import _TyperParameter
+
+    _typer_display_type = _TyperParameter.display_type
+except (ImportError, AttributeError):  # pragma: no cover
+    _TyperParameter = None
 
 
 def _display_type(self: Any, ctx: Any) -> str | None:
@@ -44,7 +48,8 @@ def _display_type(self: Any, ctx: Any) -> str | None:
     return _PLAIN.get(inner, inner.upper())
 
 
-_TyperParameter.display_type = _display_type  # type: ignore[method-assign,assignment]
+if _TyperParameter is not None:
+    _TyperParameter.display_type = _display_type  # type: ignore[method-assign,assignment]
 app.add_typer(sim_app, name="sim")
 
 
