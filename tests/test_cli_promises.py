@@ -58,6 +58,8 @@ def test_plot_out_with_a_suffix_matplotlib_cannot_write_is_one_line(tmp_path: Pa
     ["sim", "run", "--seed", "-5", "--out", "OUT"],
     ["sim", "run", "--seed", str(2**70), "--out", "OUT"],
     ["sim", "run", "--jobs", "100000", "--out", "OUT"],
+    ["sim", "run", "--max-steps", "1000000000000", "--out", "OUT"],
+    ["sim", "run", "--samples", "1000000000000", "--out", "OUT"],
 ])
 def test_counts_are_bounded_up_front_with_the_limit_named(tmp_path: Path, args: list[str]) -> None:
     args = [str(tmp_path / "out") if a == "OUT" else a for a in args]

@@ -11,7 +11,7 @@ from typing import Any
 import typer
 
 from ddlc.cli.app import app, sim_app
-from ddlc.cli.extras import MAX_EPISODES, MAX_JOBS, MAX_SEED, require
+from ddlc.cli.extras import MAX_EPISODES, MAX_JOBS, MAX_SAMPLES, MAX_SEED, MAX_STEPS, require
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError
 
@@ -52,10 +52,12 @@ def run(
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
     model: str = typer.Option("analytic", "--model", help="World model (the names: `ddlc sim models`)."),
     samples: int | None = typer.Option(
-        None, "--samples", min=1, help="RRT samples per step (default 512; 128 with physics)."
+        None, "--samples", min=1, max=MAX_SAMPLES,
+        help="RRT samples per step (default 512; 128 with physics).",
     ),
     strokes: int | None = typer.Option(
-        None, "--strokes", min=1, help="Candidate strokes per extension (default 64; 16 physics)."
+        None, "--strokes", min=1, max=MAX_SAMPLES,
+        help="Candidate strokes per extension (default 64; 16 physics).",
     ),
     noise: float = typer.Option(
         0.015, "--noise", min=0.0, help="Analytic model: prediction noise sd (m)."
@@ -67,7 +69,7 @@ def run(
         None, "--wm", help="--model wm/wm-state: checkpoint file or shipped name (sup, ae; default sup)."
     ),
     max_steps: int | None = typer.Option(
-        None, "--max-steps", min=1, help="Decisions per episode (default: the scenario's)."
+        None, "--max-steps", min=1, max=MAX_STEPS, help="Decisions per episode (default: the scenario's)."
     ),
     lam: float | None = typer.Option(
         None, "--lambda", min=0.0, help="Deviant: price of one violation in metres (0.067)."
