@@ -201,6 +201,25 @@ def confined(path: str | os.PathLike[str], roots: Iterable[str | os.PathLike[str
         return False
 
 
+def file_sha256(path: str | os.PathLike[str], max_bytes: int = 64 * 2**20) -> str | None:
+    """The sha256 of a regular file's bytes (``None`` if it cannot be read or is larger than
+    ``max_bytes``): compared with a logged hash before the file is parsed."""
+    if not is_regular(path):
+        return None
+    h = hashlib.sha256()
+    try:
+        with open(path, "rb") as f:
+            n = 0
+            while chunk := f.read(1 << 20):
+                n += len(chunk)
+                if n > max_bytes:
+                    return None
+                h.update(chunk)
+    except OSError:
+        return None
+    return h.hexdigest()
+
+
 def safe_name(text: str, max_len: int = 120) -> str:
     """A file-name component from ``text`` (data, not a path the user typed): characters other
     than letters, digits and ``._+=,@-`` become ``_``, no ``..``, no leading dot, at most
@@ -222,6 +241,7 @@ __all__ = [
     "check_output",
     "confined",
     "describe_os_error",
+    "file_sha256",
     "is_regular",
     "input_file",
     "safe_name",

@@ -441,3 +441,24 @@ def test_an_episode_log_that_is_a_fifo_or_dev_zero_is_refused_not_read(tmp_path:
                            text=True, cwd=ROOT, env=_env(), timeout=30)  # reading either would hang
         assert p.returncode == 2 and "Traceback" not in p.stderr
         assert "not a regular file" in p.stderr and bad in p.stderr
+
+
+def test_a_logged_world_whose_hash_differs_is_not_parsed(tmp_path: Path) -> None:
+    """The hash is compared before the file is read as a world: junk with the wrong hash is named
+    as a different file, its content never parsed (nor echoed)."""
+    import dataclasses
+
+    from episode_builders import paper_ref
+
+    from ddlc.episodes import LawsetRef
+    from ddlc.episodes.log import write_episodes
+
+    (tmp_path / "w.toml").write_text("secret = [[[ not toml\n")
+    ep = episode([step(0, (-0.13, -0.13), (-0.08, -0.12), sign="white", in_cell=0)], id="w",
+                 lawset=paper_ref())
+    log = tmp_path / "w.jsonl"
+    write_episodes(log, [dataclasses.replace(ep, world=LawsetRef("w.toml", "0" * 64))])
+    p = subprocess.run([sys.executable, "-m", "ddlc", "rescore", str(log)], capture_output=True, text=True,
+                       cwd=ROOT, env=_env(), timeout=60)
+    assert p.returncode == 1 and "is not the one the episode was run with" in p.stderr, p.stderr
+    assert "secret" not in p.stderr and "TOML" not in p.stderr

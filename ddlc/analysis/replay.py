@@ -25,7 +25,7 @@ import numpy as np
 
 from ddlc.episodes import Episode, LawsetRef, Step
 from ddlc.errors import DdlcError
-from ddlc.files import confined
+from ddlc.files import confined, file_sha256, is_regular
 
 #: Predicates perceived in logs that do not record their scenario (the paper's: ``in_cell``).
 PERCEPTION_PREDICATES = ("in_cell",)
@@ -103,19 +103,24 @@ class WorldBook:
         # bare name is a shipped world's); never /proc/kmsg, a FIFO, or ../../elsewhere
         cands = [c for c in cands if (Path(c).name == c and not Path(c).exists())
                  or confined(c, allowed_roots(base_dir))]
-        seen = None
+        seen: tuple[str, str] | None = None
         for c in cands:
+            if ref.sha256 and is_regular(c):  # the hash first: a file that is not it is never parsed
+                digest = file_sha256(c)
+                if digest is not None and digest != ref.sha256:
+                    seen = seen or (c, digest)
+                    continue
             try:
                 w = load_world(c)
             except DdlcError:
                 continue
             if not ref.sha256 or w.sha256 == ref.sha256:
                 return w
-            seen = seen or w
+            seen = seen or (w.path, w.sha256)
         if seen is not None:
             raise DdlcError(
                 f"world {ref.path!r} is not the one the episode was run with: sha256 logged"
-                f" {ref.sha256[:12]}…, {seen.path} has {seen.sha256[:12]}…; pass --world FILE"
+                f" {ref.sha256[:12]}…, {seen[0]} has {seen[1][:12]}…; pass --world FILE"
                 " to use it anyway",
                 where=where,
             )
