@@ -462,3 +462,24 @@ def test_a_logged_world_whose_hash_differs_is_not_parsed(tmp_path: Path) -> None
                        cwd=ROOT, env=_env(), timeout=60)
     assert p.returncode == 1 and "is not the one the episode was run with" in p.stderr, p.stderr
     assert "secret" not in p.stderr and "TOML" not in p.stderr
+
+
+def test_a_logged_lawset_includes_nothing_outside_the_allowed_folders(tmp_path: Path) -> None:
+    """A lawset beside a log may include files beside it or shipped ones, never /etc/…: the
+    include is refused before it is opened, so none of its lines reaches a message."""
+    import dataclasses
+
+    from ddlc.episodes import LawsetRef
+    from ddlc.episodes.log import write_episodes
+    from ddlc.lang.lawset import analyse
+
+    law = tmp_path / "law.ddl"
+    law.write_text('include "/etc/passwd"\n' + (ROOT / "lawsets" / "paper.ddl").read_text())
+    ep = episode([step(0, (-0.13, -0.13), (-0.08, -0.12), sign="white", in_cell=0)], id="l")
+    log = tmp_path / "l.jsonl"
+    write_episodes(log, [dataclasses.replace(ep, lawset=LawsetRef("law.ddl", analyse(law).sha256))])
+    p = subprocess.run([sys.executable, "-m", "ddlc", "rescore", str(log)], capture_output=True, text=True,
+                       cwd=ROOT, env=_env(), timeout=60)
+    assert p.returncode == 1 and "cannot include /etc/passwd: outside the folders" in p.stderr, p.stderr
+    assert "root:" not in p.stderr
+    assert not [d for d in analyse(law).diagnostics if "outside" in d.message]  # the user's own: allowed

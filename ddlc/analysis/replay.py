@@ -235,11 +235,11 @@ class LawBook:
         self.calls = 0
 
     @staticmethod
-    def _load(path: Path, where: str | None) -> Any:
+    def _load(path: Path, where: str | None, roots: list[Path | None] | None = None) -> Any:
         from ddlc.lang.lawset import load_lawset
 
         try:
-            return load_lawset(path)
+            return load_lawset(path, confine=roots)
         except DdlcError as e:
             raise DdlcError(f"cannot load lawset {path}: {e}", where=where) from None
 
@@ -286,7 +286,7 @@ class LawBook:
             )
         first = None
         for c in found:  # the first candidate with the logged hash wins
-            law = self._load(c, where)
+            law = self._load(c, where, roots)
             if law.sha256 == ref.sha256:
                 self._lawsets[k] = law
                 return law

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ddlc.errors import DdlcError
+from ddlc.files import confined
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, error, render_all
 from ddlc.lang.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
@@ -168,7 +169,7 @@ def _key(p: Path) -> Path:
 
 
 def analyse(path: str | Path, timings: dict[str, float] | None = None,
-            limits: Limits = DEFAULT_LIMITS) -> Lawset:
+            limits: Limits = DEFAULT_LIMITS, confine: Sequence[Path | None] | None = None) -> Lawset:
     """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
 
     ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
@@ -179,13 +180,14 @@ def analyse(path: str | Path, timings: dict[str, float] | None = None,
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _analyse(Path(path), timings, limits)
+        return _analyse(Path(path), timings, limits, confine)
     finally:
         if collecting:
             gc.enable()
 
 
-def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> Lawset:
+def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
+             confine: Sequence[Path | None] | None = None) -> Lawset:
     from ddlc.lang.check import check_lawset
 
     clock = time.perf_counter
@@ -214,6 +216,11 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
                          else f"more than {MAX_FILES} files")
                 diags.append(error("E004", f"include limit: {limit} (at {shown_path(cur)})", at))
                 break
+            if confine is not None and ch and os.path.lexists(cur) and not confined(cur, confine):
+                # a lawset named by data (a log) includes only files beside it or shipped ones
+                diags.append(error("E002", f"cannot include {shown_path(cur)}: outside the folders this "
+                                   "lawset may read (its own, the log's, the shipped lawsets)", at))
+                continue
             text, problem = read_source(cur)
             if problem is not None:
                 if at is not None and problem.span is not None and problem.span.line == 0:
@@ -291,16 +298,18 @@ def _order(d: Diagnostic) -> tuple:
     return (s.path if s else "", s.line if s else 0, s.col if s else 0, d.code)
 
 
-def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS) -> Lawset:
+def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS,
+                confine: Sequence[Path | None] | None = None) -> Lawset:
     """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
 
     A name such as ``"paper.ddl"`` or ``"lawsets/paper.ddl"`` that is not a file here is looked up
-    among the shipped lawsets (:func:`ddlc.resources.find_shipped`).
+    among the shipped lawsets (:func:`ddlc.resources.find_shipped`).  ``confine``: the folders
+    its includes may lie in (for a lawset a log names; default: anywhere).
     """
     from ddlc.resources import find_shipped
 
     p = find_shipped("lawsets", path)
-    law = analyse(p, limits=limits)
+    law = analyse(p, limits=limits, confine=confine)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
         text = render_all(errors, law.sources)
