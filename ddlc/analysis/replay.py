@@ -25,6 +25,7 @@ import numpy as np
 
 from ddlc.episodes import Episode, LawsetRef, Step, WorldRef
 from ddlc.errors import DdlcError
+from ddlc.files import confined, file_sha256, is_regular
 
 #: Predicates perceived in logs that do not record their scenario (the paper's: ``in_cell``).
 PERCEPTION_PREDICATES = ("in_cell",)
@@ -33,6 +34,19 @@ PERCEPTION_PREDICATES = ("in_cell",)
 def perceived_of(ep: Episode, default: Sequence[str] = PERCEPTION_PREDICATES) -> tuple[str, ...]:
     """The predicates the episode's scenario declared perceived (``Episode.perceived``)."""
     return ep.perceived if ep.perceived is not None else tuple(default)
+
+
+def allowed_roots(base_dir: Path | None) -> list[Path | None]:
+    """The folders a file named by a log may be read from: the log's own and the shipped data."""
+    from ddlc.resources import data_dir
+
+    roots: list[Path | None] = [base_dir]
+    for kind in ("lawsets", "interpretations", "sim"):
+        try:
+            roots.append(data_dir(kind))
+        except FileNotFoundError:
+            pass
+    return roots
 
 
 class WorldBook:
@@ -83,19 +97,28 @@ class WorldBook:
         cands: list[str] = [ref.path]
         if not p.is_absolute() and base_dir is not None:
             cands.append(str(base_dir / p))
-        seen = None
+        # a path the log names is opened only inside the log's folder or the shipped data (a
+        # bare name is a shipped world's); never /proc/kmsg, a FIFO, or ../../elsewhere
+        cands = [c for c in cands if (Path(c).name == c and not Path(c).exists())
+                 or confined(c, allowed_roots(base_dir))]
+        seen: tuple[str, str] | None = None
         for c in cands:
+            if ref.sha256 and is_regular(c):  # the hash first: a file that is not it is never parsed
+                digest = file_sha256(c)
+                if digest is not None and digest != ref.sha256:
+                    seen = seen or (c, digest)
+                    continue
             try:
                 w = load_world(c)
             except DdlcError:
                 continue
             if not ref.sha256 or w.sha256 == ref.sha256:
                 return w
-            seen = seen or w
+            seen = seen or (w.path, w.sha256)
         if seen is not None:
             raise DdlcError(
                 f"world {ref.path!r} is not the one the episode was run with: sha256 logged"
-                f" {ref.sha256[:12]}…, {seen.path} has {seen.sha256[:12]}…; pass --world FILE"
+                f" {ref.sha256[:12]}…, {seen[0]} has {seen[1][:12]}…; pass --world FILE"
                 " to use it anyway",
                 where=where,
             )
@@ -210,11 +233,11 @@ class LawBook:
         self.calls = 0
 
     @staticmethod
-    def _load(path: Path, where: str | None) -> Any:
+    def _load(path: Path, where: str | None, roots: list[Path | None] | None = None) -> Any:
         from ddlc.lang.lawset import load_lawset
 
         try:
-            return load_lawset(path)
+            return load_lawset(path, confine=roots)
         except DdlcError as e:
             raise DdlcError(f"cannot load lawset {path}: {e}", where=where) from None
 
@@ -243,7 +266,8 @@ class LawBook:
                 candidates.append(data_path("lawsets", parts[-1]))
             elif len(parts) == 1:
                 candidates.append(data_path("lawsets", parts[0]))
-        found = [c for c in dict.fromkeys(candidates) if c.is_file()]
+        roots = allowed_roots(base_dir)
+        found = [c for c in dict.fromkeys(candidates) if confined(c, roots)]
         if found and not any(c.suffix == ".ddl" for c in found):
             # identity before content: a file that is not a lawset is never opened (its
             # lines must not end up in an error message)
@@ -260,7 +284,7 @@ class LawBook:
             )
         first = None
         for c in found:  # the first candidate with the logged hash wins
-            law = self._load(c, where)
+            law = self._load(c, where, roots)
             if law.sha256 == ref.sha256:
                 self._lawsets[k] = law
                 return law

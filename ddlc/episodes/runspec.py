@@ -103,9 +103,13 @@ class RunSpec:
         return "-".join(parts)
 
     def stem(self) -> str:
-        """``<agent>-<experiment>[-key]``: the log's name without ``.jsonl``, the id prefix."""
+        """``<agent>-<experiment>[-key]``: the log's name without ``.jsonl``, the id prefix; one
+        safe path component (a scenario's experiment text and an interpretation path are data:
+        no separators, no ``..``; :func:`ddlc.files.safe_name`)."""
+        from ddlc.files import safe_name
+
         k = self.key()
-        return f"{self.agent}-{self.experiment}{'-' + k if k else ''}"
+        return safe_name(f"{self.agent}-{self.experiment}{'-' + k if k else ''}", 200)
 
     def file_name(self) -> str:
         """The log this run's episodes go to: ``<agent>-<experiment>[-key].jsonl``."""

@@ -18,6 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 from ddlc.errors import DdlcError
+from ddlc.files import confined
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, error, render_all
 from ddlc.lang.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
@@ -26,6 +27,13 @@ from ddlc.lang.theory import Theory
 
 #: Files larger than this are refused (E002) rather than read into memory.
 MAX_FILE_BYTES = 64 * 1024 * 1024
+#: Includes nested deeper than this are refused (E004), as are more files than MAX_FILES.
+MAX_INCLUDE_DEPTH = 64
+MAX_FILES = 4096
+#: A file whose first WINDOW lines hold MAX_SYNTAX_ERRORS syntax errors is junk: it is not
+#: parsed further (the grammar's error recovery costs ~0.2 ms a line: 64 MiB would take hours).
+MAX_SYNTAX_ERRORS = 1000
+WINDOW = 2_000
 
 
 class SourceLines(Sequence[str]):
@@ -161,7 +169,7 @@ def _key(p: Path) -> Path:
 
 
 def analyse(path: str | Path, timings: dict[str, float] | None = None,
-            limits: Limits = DEFAULT_LIMITS) -> Lawset:
+            limits: Limits = DEFAULT_LIMITS, confine: Sequence[Path | None] | None = None) -> Lawset:
     """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
 
     ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
@@ -172,13 +180,14 @@ def analyse(path: str | Path, timings: dict[str, float] | None = None,
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _analyse(Path(path), timings, limits)
+        return _analyse(Path(path), timings, limits, confine)
     finally:
         if collecting:
             gc.enable()
 
 
-def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> Lawset:
+def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
+             confine: Sequence[Path | None] | None = None) -> Lawset:
     from ddlc.lang.check import check_lawset
 
     clock = time.perf_counter
@@ -202,6 +211,16 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
                 continue
             if key in done:
                 continue
+            if len(ch) >= MAX_INCLUDE_DEPTH or len(done) >= MAX_FILES:
+                limit = (f"includes nested deeper than {MAX_INCLUDE_DEPTH}" if len(ch) >= MAX_INCLUDE_DEPTH
+                         else f"more than {MAX_FILES} files")
+                diags.append(error("E004", f"include limit: {limit} (at {shown_path(cur)})", at))
+                break
+            if confine is not None and ch and os.path.lexists(cur) and not confined(cur, confine):
+                # a lawset named by data (a log) includes only files beside it or shipped ones
+                diags.append(error("E002", f"cannot include {shown_path(cur)}: outside the folders this "
+                                   "lawset may read (its own, the log's, the shipped lawsets)", at))
+                continue
             text, problem = read_source(cur)
             if problem is not None:
                 if at is not None and problem.span is not None and problem.span.line == 0:
@@ -219,6 +238,10 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
             rel = "" if not ch else os.path.relpath(cur, root.parent)
             digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
             sources[shown] = SourceLines(text)
+            junk = junk_flood(text, shown)
+            if junk is not None:
+                diags.extend(junk)
+                continue
             if cur.suffix == ".dfl":  # SPINdle's format, read line for line (ddlc.lang.dfl)
                 from ddlc.lang.dfl import dfl_to_ddl
 
@@ -248,24 +271,51 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits) -> La
     return law
 
 
+def junk_flood(text: str, path: str) -> list[Diagnostic] | None:
+    """The diagnostics of a file that is mostly not DDL (its first :data:`WINDOW` lines hold
+    :data:`MAX_SYNTAX_ERRORS` syntax errors), ending with one saying the rest was not parsed;
+    ``None`` for a file worth parsing.  A lawset the fast path reads costs a scan of its first
+    lines, nothing more."""
+    from ddlc.lang.syntax import parse_line_fast
+
+    if text.count("\n", 0, 4 * WINDOW * 80) < MAX_SYNTAX_ERRORS:
+        return None
+    head = text.split("\n", WINDOW)[:WINDOW]
+    refused = 0
+    for i, line in enumerate(head, 1):
+        code = line.strip()
+        if code and code[0] not in "#%" and parse_line_fast(code, path, i) is None:
+            refused += 1
+    if refused < MAX_SYNTAX_ERRORS:
+        return None
+    _, ds = parse_module("\n".join(head), path)
+    syntax = [d for d in ds if d.code == "E001"]
+    if len(syntax) < MAX_SYNTAX_ERRORS:
+        return None
+    last = syntax[-1].span
+    stop = error("E001", f"too many syntax errors ({len(syntax)} in the first {len(head)} lines; the "
+                 f"limit is {MAX_SYNTAX_ERRORS}): the rest of the file was not parsed",
+                 ast.Span(path, last.line if last else 1, 1, 1), hint="is this a lawset (.ddl) file?")
+    return syntax[:MAX_SYNTAX_ERRORS] + [stop]
+
+
 def _order(d: Diagnostic) -> tuple:
     s = d.span
     return (s.path if s else "", s.line if s else 0, s.col if s else 0, d.code)
 
 
-def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS) -> Lawset:
+def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS,
+                confine: Sequence[Path | None] | None = None) -> Lawset:
     """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
 
-    A bare name such as ``"paper.ddl"`` that is not a file is looked up among the shipped lawsets.
+    A name such as ``"paper.ddl"`` or ``"lawsets/paper.ddl"`` that is not a file here is looked up
+    among the shipped lawsets (:func:`ddlc.resources.find_shipped`).  ``confine``: the folders
+    its includes may lie in (for a lawset a log names; default: anywhere).
     """
-    p = Path(path)
-    if not p.exists():
-        from ddlc.resources import data_path
+    from ddlc.resources import find_shipped
 
-        shipped = data_path("lawsets", str(path))
-        if shipped.exists():
-            p = shipped
-    law = analyse(p, limits=limits)
+    p = find_shipped("lawsets", path)
+    law = analyse(p, limits=limits, confine=confine)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
         text = render_all(errors, law.sources)
