@@ -26,8 +26,18 @@ from ddlc.experiments import paper as P
 
 #: The run settings an arm is identified by (beside agent and experiment); a setting a caller
 #: does not name must have its default value.
-ARM_FIELDS = ("interp", "history", "cushion", "model", "noise", "noise_model", "wm", "seed", "world",
-              "lawset", "lam")
+ARM_FIELDS = ("interp", "history", "cushion", "model", "noise", "noise_model", "perception_noise", "wm",
+              "seed", "world", "lawset", "lam", "embodiment")
+
+
+class _Any:
+    """A setting :meth:`Arms.find` accepts at any value but the default (the spec holds it)."""
+
+    def __repr__(self) -> str:
+        return "ANY"
+
+
+ANY: Any = _Any()
 
 
 @dataclass
@@ -64,6 +74,12 @@ def _norm(name: str, v: Any) -> Any:
     return v
 
 
+def _matches(name: str, value: Any, want: Any, default: Any) -> bool:
+    if want is ANY:
+        return _norm(name, value) != _norm(name, default)
+    return _norm(name, value) == _norm(name, want)
+
+
 class Arms:
     """The logs of a reproduction (``units``: the sweep's units by log file; ``files``: the log
     file -> the path to analyse), with cached rescoring and audits."""
@@ -83,7 +99,7 @@ class Arms:
             if cfg.agent != agent or cfg.experiment != experiment or f not in self.files:
                 continue
             defaults = {fl.name: fl.default for fl in dataclasses.fields(cfg)}
-            if all(_norm(k, getattr(cfg, k)) == _norm(k, want.get(k, defaults.get(k)))
+            if all(_matches(k, getattr(cfg, k), want.get(k, defaults.get(k)), defaults.get(k))
                    for k in ARM_FIELDS if k in defaults):
                 return self.files[f]
         return None
@@ -406,6 +422,8 @@ def q6(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
 
 # -- everything --------------------------------------------------------------------------------------
 LEARNED = " (learned model)"
+CALIBRATED = " (error model fitted to executed actions)"
+PERCEPTION = " (perception apart from prediction)"
 
 
 def results(arms: Arms) -> list[Row]:
@@ -416,6 +434,12 @@ def results(arms: Arms) -> list[Row]:
     rows += q5(arms, **p) + q6(arms, **p)
     rows += q1(arms, LEARNED, **wm) + q2(arms, LEARNED, **wm) + q3(arms, LEARNED, **wm)
     rows += q4_error(arms, LEARNED, **wm) + q6(arms, LEARNED, **wm)
+    # the analytic model's error fitted to the executed-error quantiles (ddlc calibrate-noise)
+    cal = {**P.PROTOCOL, "noise": ANY, "noise_model": ANY}
+    rows += q1(arms, CALIBRATED, **cal) + q4_error(arms, CALIBRATED, **cal)
+    # the analytic model perceiving the true pose plus its own error: R10 can levy on it
+    per = {**P.PROTOCOL, "perception_noise": ANY}
+    rows += q1(arms, PERCEPTION, **per) + q2(arms, PERCEPTION, **per) + q6(arms, PERCEPTION, **per)
     return rows
 
 
