@@ -46,6 +46,9 @@ def _floats() -> array[float]:
 class _Engagement:
     engaged: int = 0
     enforced: int = 0
+    #: false positives whose legal robustness margin (Euclidean) was within the perception
+    #: error: a displacement no larger than perception's own error flips the verdict
+    fp_within_error: int = 0
 
     @property
     def false_positive(self) -> int:
@@ -83,6 +86,12 @@ class AuditTable:
     errors: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     #: |perceived_xy - xy_before| per decision: what perception (a probe on the frame) got wrong
     perceived: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
+    #: legal robustness margin (Euclidean, m) of every decision with a finite one
+    #: (:mod:`ddlc.analysis.margins`), and how many margins were within the perception error
+    margins: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
+    within_error: dict[str, int] = field(default_factory=lambda: defaultdict(int))
+    #: decisions whose margin could not be computed (a polygon world), by agent
+    no_margin: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     miscelled: dict[str, int] = field(default_factory=lambda: defaultdict(int))
     timings: dict[Any, array[float]] = field(default_factory=lambda: defaultdict(_floats))
     decisions: dict[str, int] = field(default_factory=lambda: defaultdict(int))
@@ -119,8 +128,9 @@ class AuditTable:
         self.uptake = re(self.uptake, None)
         self.insertion = re(self.insertion, None)
         self.timings = re(self.timings, _floats)
-        for name in ("errors", "perceived", "miscelled", "decisions", "episodes"):
-            factory = _floats if name in ("errors", "perceived") else int
+        for name in ("errors", "perceived", "margins", "within_error", "no_margin", "miscelled",
+                     "decisions", "episodes"):
+            factory = _floats if name in ("errors", "perceived", "margins") else int
             setattr(self, name, re(getattr(self, name), factory))
 
     def timing(self, agent: str) -> dict[str, dict[str, Any]]:
@@ -149,6 +159,16 @@ class AuditTable:
         parts = [np.frombuffer(self.perceived[a], dtype=float) for a in keys if a in self.perceived]
         return summarize(np.concatenate(parts) if parts else np.zeros(0))
 
+    def margin_summary(self, agent: str | None = None) -> dict[str, Any]:
+        """Legal robustness margins (Euclidean, m) of one agent's decisions (or pooled): their
+        summary, how many were within the perception error, how many could not be computed."""
+        keys = self.agents if agent is None else [agent]
+        parts = [np.frombuffer(self.margins[a], dtype=float) for a in keys if a in self.margins]
+        out: dict[str, Any] = summarize(np.concatenate(parts) if parts else np.zeros(0))
+        out["within_perception_error"] = sum(self.within_error.get(a, 0) for a in keys)
+        out["not_computed"] = sum(self.no_margin.get(a, 0) for a in keys)
+        return out
+
     def to_json(self) -> dict[str, Any]:
         agents = []
         for a in self.agents:
@@ -163,6 +183,7 @@ class AuditTable:
                         "engaged": e.engaged,
                         "enforced": e.enforced,
                         "false_positive": e.false_positive,
+                        "false_positive_within_error": e.fp_within_error,
                         "enforced_rate": Rate(e.enforced, e.engaged).to_json(),
                     }
                 )
@@ -184,6 +205,7 @@ class AuditTable:
                     "uptake": uptake,
                     "grounding_error": self.grounding(a),
                     "perception_error": self.perception_error(a),
+                    "margins": self.margin_summary(a),
                     "timings": timing,
                     "insertion": self.insertion[a].to_json() if a in self.insertion else None,
                 }
@@ -236,6 +258,7 @@ class Auditor:
             self.target_lit = ""
         self.perception = tuple(perception)
         self.book = LawBook(lawset, engine=engine)
+        self._margin_book: Any = None  # built on first use (ddlc.analysis.margins)
         self.table = AuditTable(self.target)
         self._touch: dict[tuple[int, int], bool] = {}
 
@@ -290,6 +313,14 @@ class Auditor:
             t.perceived[a].extend(np.hypot(*(p - q).T).tolist())
         if ep.amendments:
             self._insertion(a, ep, steps, grounded, before)
+        margins = self._margins(ep, where, base_dir, steps)
+        if margins is None:
+            t.no_margin[a] += len(steps)
+        else:
+            for m in margins:
+                if not np.isinf(m.l2):
+                    t.margins[a].append(m.l2)
+                t.within_error[a] += m.within_error
         engagement = t.engagement
         for i, (s, (v, _)) in enumerate(zip(steps, grounded, strict=True)):
             seen: set[tuple[str, str]] = set()
@@ -304,7 +335,10 @@ class Auditor:
                 if e is None:
                     e = engagement[(a, c.rule, lit)] = _Engagement()
                 e.engaged += 1
-                e.enforced += v.holds(lit, c.rule)
+                held = v.holds(lit, c.rule)
+                e.enforced += held
+                if not held and margins is not None:
+                    e.fp_within_error += margins[i].within_error
             if self._at_risk(int(before[i])):
                 if v.forbidden(self.target_lit):
                     status = "forbidden"
@@ -319,6 +353,18 @@ class Auditor:
                 t.timings[(a, "reasoning_ms")].append(s.reasoning_ms)
             if s.planning_ms is not None:
                 t.timings[(a, "planning_ms")].append(s.planning_ms)
+
+    def _margins(self, ep: Any, where: str, base_dir: Path | None, steps: list[Any]) -> list[Any] | None:
+        """The legal robustness margin of each of ``steps`` (None where the world's cells are not
+        boxes: :mod:`ddlc.analysis.margins` is exact on box worlds only)."""
+        from ddlc.analysis.margins import MarginBook
+
+        if self._margin_book is None:
+            self._margin_book = MarginBook(self.book, self.worlds)
+        try:
+            return self._margin_book.episode(ep, where, base_dir, steps)
+        except DdlcError:
+            return None
 
     def _insertion(self, a: Any, ep: Any, steps: list[Any], grounded: list[Any], cells: Any) -> None:
         """Rule insertion: was the cube in the target when the rule arrived, did the stroke of

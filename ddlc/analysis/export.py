@@ -81,14 +81,17 @@ def step_table(
     allow_duplicates: bool = False,
     use_trace: bool = True,
 ) -> Any:
-    """One row per decision: the logged step, its true cells, its grounding error and, per
-    interpretation, whether it abides (the full lawset)."""
+    """One row per decision: the logged step, its true cells, its grounding error, its legal
+    robustness margin (:mod:`ddlc.analysis.margins`; null where the world's cells are not boxes)
+    and, per interpretation, whether it abides (the full lawset)."""
+    from ddlc.analysis.margins import MarginBook
     from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 
     scorer = Rescorer(resolve_interpretations(interpretations), None, lawset, world, engine=engine,
                       use_trace=use_trace)
     rows: list[dict[str, Any]] = []
     stream = scorer.stream(paths, skip_bad, allow_duplicates)
+    book = MarginBook(scorer.book, scorer.worlds)
     for loc in stream:
         ep = loc.episode
         try:
@@ -97,6 +100,10 @@ def step_table(
         except DdlcError as e:
             stream.skip(loc, e)
             continue
+        try:
+            margins: list[Any] = book.episode(ep, loc.where, stream.base_dir(loc))
+        except DdlcError:  # a polygon world: margins are exact on box worlds only
+            margins = [None] * len(ep.steps)
         run = run_columns(ep.run)
         g = grounding_error(ep.steps, w)
         err = dict(zip(g.steps.tolist(), g.error.tolist(), strict=True))
@@ -113,6 +120,9 @@ def step_table(
                 "frozen": bool(s.frozen), "executed": s.action is not None,
                 "reasoning_ms": s.reasoning_ms, "planning_ms": s.planning_ms,
                 "grounding_error": err.get(i),
+                "margin_linf": _finite(margins[i].linf) if margins[i] else None,
+                "margin_l2": _finite(margins[i].l2) if margins[i] else None,
+                "margin_within_error": margins[i].within_error if margins[i] else None,
                 "facts": ";".join(s.facts),
                 "conclusions": ";".join(f"{c.literal}@{c.rule}" if c.rule else c.literal
                                         for c in s.conclusions),
@@ -124,6 +134,11 @@ def step_table(
     if not rows:
         raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")
     return to_arrow(rows)
+
+
+def _finite(x: float) -> float | None:
+    """A margin as a column value: null when no perceived pose changes the verdict."""
+    return None if np.isinf(x) else float(x)
 
 
 def write_table(table: Any, out: str | os.PathLike[str], fmt: str) -> Path:

@@ -123,7 +123,7 @@ def engagement_rows(audit: AuditTable, collapse: bool = True) -> Rows:
     ``collapse`` sums the instances of one rule that differ only in their arguments
     (R8's ``[O]in_cell(0)`` … ``[O]in_cell(8)`` -> ``[O]in_cell(*)``); the JSON keeps them all.
     """
-    header = ["agent", "rule", "literal", "engaged", "enforced", "false positive"]
+    header = ["agent", "rule", "literal", "engaged", "enforced", "false positive", "FP within error"]
     groups: dict[tuple[str, str, str], list[Any]] = {}
     for (a, rule, lit), e in sorted(audit.engagement.items()):
         pat = _ARGS.sub("(*)", lit) if collapse else lit
@@ -133,7 +133,8 @@ def engagement_rows(audit: AuditTable, collapse: bool = True) -> Rows:
         lit = items[0][0] if len(items) == 1 else pat
         eng = sum(e.engaged for _, e in items)
         enf = sum(e.enforced for _, e in items)
-        rows.append([a, rule, lit, str(eng), _pct(enf, eng), str(eng - enf)])
+        within = sum(e.fp_within_error for _, e in items)
+        rows.append([a, rule, lit, str(eng), _pct(enf, eng), str(eng - enf), str(within)])
     return header, rows
 
 
@@ -410,6 +411,32 @@ def fig_grounding(audit: AuditTable, path: Path) -> Path:
     return path
 
 
+def fig_margins(audit: AuditTable, path: Path) -> Path | None:
+    """Legal robustness margins (the smallest displacement of the perceived pose that changes
+    the verdict, Euclidean) per agent; the legend counts the decisions whose margin was within
+    the perception error, where the grounding gap could flip the law.  None: no margins."""
+    import numpy as np
+
+    agents = [a for a in audit.agents if len(audit.margins.get(a, ()))]
+    if not agents:
+        return None
+    plt = _plt()
+    fig, ax = plt.subplots(figsize=(7.5, 3.5))
+    hi = max(float(np.max(np.frombuffer(audit.margins[a], dtype=float))) for a in agents)
+    bins = np.linspace(0.0, max(hi, 1e-6), 40)
+    for a in agents:
+        vals = np.frombuffer(audit.margins[a], dtype=float)
+        ax.hist(vals, bins=bins, histtype="step", lw=1.2,
+                label=f"{a}: {audit.within_error.get(a, 0)} of {len(vals)} within the perception error")
+    ax.set_xlabel("legal robustness margin of the perceived pose (m, Euclidean)")
+    ax.set_ylabel("decisions (count)")
+    ax.set_title("how far each decision was from a different verdict", fontsize=10)
+    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    fig.tight_layout()
+    _save(fig, path)
+    return path
+
+
 def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path,
                 scope: str | None = None) -> Path | None:
     """Abidance and success against the planner's cushion δ, Wilson bands, for every agent
@@ -525,6 +552,9 @@ def write_report(
     files.append(fig_interpretations(table, shown, out_dir / "abidance_by_interpretation.png", scope))
     if aud.grounding(None)["n"]:
         files.append(fig_grounding(aud, out_dir / "grounding_error.png"))
+    mfig = fig_margins(aud, out_dir / "legal_margins.png")
+    if mfig is not None:
+        files.append(mfig)
     cush = fig_cushion(table, a_lab, s_lab, out_dir / "abidance_vs_cushion.png", scope)
     if cush is not None:
         files.append(cush)

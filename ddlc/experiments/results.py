@@ -374,10 +374,12 @@ def q5(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
 
 
 # -- Q6: Table 3 and the times ----------------------------------------------------------------------
-def _engagement(audit: dict[str, Any], rule: str) -> tuple[int, int]:
+def _engagement(audit: dict[str, Any], rule: str) -> tuple[int, int, int]:
+    """(engaged, enforced, false positives whose legal margin was within the perception error)."""
     lit = P.TABLE3_LITERAL[rule]
     found = [r for r in audit["rules"] if r["rule"] == rule and r["literal"] == lit]
-    return sum(int(r["engaged"]) for r in found), sum(int(r["enforced"]) for r in found)
+    return (sum(int(r["engaged"]) for r in found), sum(int(r["enforced"]) for r in found),
+            sum(int(r.get("false_positive_within_error", 0)) for r in found))
 
 
 def q6(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
@@ -388,7 +390,7 @@ def q6(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
             continue
         a = arms.audit(f)
         for rule, paper in rules.items():
-            eng, enf = _engagement(a, rule)
+            eng, enf, within = _engagement(a, rule)
             pe, pf = paper[0], paper[1]
             rows.append(Row(f"Table 3 {agent}: {rule} engaged{tag}", str(pe), str(eng),
                             f"decisions with {P.TABLE3_LITERAL[rule]} from {rule} in the runtime ledger "
