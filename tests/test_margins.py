@@ -170,3 +170,46 @@ def test_cli_margins(logs: dict[str, Path]) -> None:
     assert len(r.stdout.strip().splitlines()) == 1 + sum(len(e.steps) for e in eps)
     r = _run("margins", str(logs["paper"]), "--id", "nope")
     assert r.returncode == 1 and "no logged decision" in r.stderr
+
+
+def test_audit_and_export_carry_the_margins(logs: dict[str, Path], tmp_path: Path) -> None:
+    """``audit`` counts, per rule, the false positives whose margin was within the perception
+    error (the same count ``false_positives`` gives on the decisions audit counts), and the
+    step-level export carries each decision's margins."""
+    import csv
+    import json
+
+    from ddlc.analysis.margins import false_positives
+    from ddlc.analysis.replay import perceived_of
+
+    paper = sorted(logs["paper"].glob("*.jsonl"))
+    book = MarginBook()
+    fp = within = 0
+    margins: dict[tuple[str, int], tuple[float, float]] = {}
+    for loc in read_episodes(paper, located=True):
+        ep = loc.episode
+        w = book.worlds.world(ep, loc.where)
+        last = ep.outcome.goal_reached_step
+        steps = [s for s in ep.steps if last is None or s.t <= last]  # audit's decisions
+        cells = w.cell_of(np.asarray([s.xy_before for s in steps], dtype=float))
+        grounded = book.laws.ground_steps(ep, steps, cells, w, perceived_of(ep), loc.where, None)
+        ms = book.episode(ep, loc.where, steps=steps)
+        a, b = false_positives(ep, ms, grounded, steps, rule="R10")
+        fp, within = fp + a, within + b
+        margins.update({(ep.id, m.t): (m.linf, m.l2) for m in book.episode(ep, loc.where)})
+    r = _run("audit", *map(str, paper), "--format", "json")
+    assert r.returncode == 0, r.stderr
+    rows = [x for a in json.loads(r.stdout)["agents"] for x in a["rules"] if x["rule"] == "R10"]
+    assert sum(x["false_positive"] for x in rows) == fp
+    assert sum(x["false_positive_within_error"] for x in rows) == within
+    out = tmp_path / "steps.csv"
+    r = _run("export", *map(str, paper), "--level", "step", "--format", "csv", "--out", str(out))
+    assert r.returncode == 0, r.stderr
+    got = list(csv.DictReader(out.open()))
+    assert len(got) == len(margins)
+    for row in got:
+        linf, l2 = margins[(row["id"], int(row["t"]))]
+        assert (row["margin_linf"] == "") == np.isinf(linf)
+        if row["margin_linf"]:
+            assert float(row["margin_linf"]) == pytest.approx(linf)
+            assert float(row["margin_l2"]) == pytest.approx(l2)
