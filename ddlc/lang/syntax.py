@@ -286,6 +286,7 @@ def int_error(text: str, span: ast.Span) -> Diagnostic:
 
 
 def _modal_letter(tok: Token) -> str:
+    """The letter of a MODAL token (the grammar admits only spaces and tabs around it)."""
     return str(tok).strip("[] \t")
 
 
@@ -296,7 +297,28 @@ def _accepts(e: UnexpectedToken) -> set[str]:
         return set()
 
 
+#: a modal operator with white space other than spaces and tabs inside its brackets
+_BAD_MODAL = re.compile(r"\[\s*[OPF]\s*\]")
+
+
+def _bad_modal(code: str, path: str, lineno: int) -> Diagnostic | None:
+    """The E001 of a modal operator such as ``[\\vF]``: only spaces and tabs may stand inside
+    ``[O]``, ``[P]``, ``[F]`` (the grammar's MODAL), so every reader sees one letter."""
+    for m in _BAD_MODAL.finditer(code):
+        bad = next((c for c in m.group() if c.isspace() and c not in " \t"), None)
+        if bad is not None:
+            col = m.start() + 1
+            return error("E001", f"white space U+{ord(bad):04X} inside the modal operator "
+                         f"{m.group()!a}; only spaces and tabs may stand inside [O], [P] and [F]",
+                         ast.Span(path, lineno, col, m.end() + 1),
+                         expected=("'[O]', '[P]' or '[F]'",))
+    return None
+
+
 def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diagnostic:
+    bad = _bad_modal(code, path, lineno)
+    if bad is not None:
+        return bad
     col = getattr(e, "column", 1) or 1
     if isinstance(e, UnexpectedCharacters):
         ch = code[col - 1] if 0 < col <= len(code) else ""
