@@ -33,7 +33,7 @@ from typing import Any
 import clingo
 
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
-from ddlc.reason.conclusions import Conclusions, Semantics
+from ddlc.reason.conclusions import Conclusions, Semantics, unknown_fact_tags
 from ddlc.reason.explain import explain
 
 ENCODING = Path(__file__).with_name("ddl.lp")
@@ -468,8 +468,8 @@ class ClingoEngine:
                     proved[key_] = minus
                 elif lid in c:
                     proved[key_] = tagset[c[lid]]
-        for f in unknown:  # an atom the theory never mentions is just +D and +d
-            proved[str(f)] = tagset[_PD | _Pd]
+        if unknown:  # an atom the theory never mentions: +D +d, and its minus tags
+            proved.update(unknown_fact_tags(unknown))
         rules = _Rules(ix, proved, ix.tfacts | facts,
                        None if self.semantics.team_defeat else wins)
         return Conclusions(self.name, self.semantics, self.theory, proved, rules,

@@ -188,6 +188,24 @@ def all_keys(theory: Theory) -> list[str]:
     return keys
 
 
+def unknown_fact_tags(facts: Iterable[GLit]) -> dict[str, frozenset[str]]:
+    """The tags of facts over atoms the theory never mentions (both engines use this).
+
+    Such a fact ``x`` is ``+D``/``+d``; its complement is ``-D``/``-d`` (no rule concludes it and
+    ``x`` is ``+D``) unless it is a fact too; every ``[O]``/``[P]`` key of the atom is ``-d``
+    (no rule has a mode for it).  So ``tags("~x")`` and ``tags("[O]x")`` are decided.
+    """
+    plus, minus, modal = frozenset({"+D", "+d"}), frozenset({"-D", "-d"}), frozenset({"-d"})
+    given = set(facts)
+    out: dict[str, frozenset[str]] = {}
+    for f in given:
+        for lit in (f, f.complement()):
+            out[key(lit)] = plus if lit in given else minus
+            out[key(lit, "O")] = modal
+            out[key(lit, "P")] = modal
+    return out
+
+
 def body_element_holds(b: GBody, proved: dict[str, frozenset[str]]) -> bool:
     """Whether a ground body element is proved (applicable side) under the given tags."""
     if b.modal is None:

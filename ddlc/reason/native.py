@@ -47,7 +47,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
-from ddlc.reason.conclusions import Conclusions, Semantics
+from ddlc.reason.conclusions import Conclusions, Semantics, unknown_fact_tags
 from ddlc.reason.explain import explain
 
 # layers (slot = lit * L + layer)
@@ -1301,7 +1301,7 @@ class NativeEngine:
         """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
         result = _Final(self._keyspace, s.status, s.proved_by)
         del s
-        extra = {str(f): _PLAIN_TAGS[4] for f in unknown} if unknown else {}
+        extra = unknown_fact_tags(unknown) if unknown else {}
         return Conclusions(self.name, self.semantics, self.theory, LazyProved(result, extra),
                            LazyRules(result), explain)
 

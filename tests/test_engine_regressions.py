@@ -1,0 +1,69 @@
+"""Engine answers that were wrong (issue 26): each test fails on the code before its fix.
+
+- a fact about an atom no rule mentions gets its minus tags too (``-D ~x``, ``-d [O]x`` ...);
+- ``--well-founded`` refutes loops through ``~[O]x`` / ``~[P]x`` (both engines);
+- ``--ambiguity propagation --well-founded`` refutes support loops (both engines).
+"""
+
+from __future__ import annotations
+
+import pytest
+from engines import engine_params
+
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.reason import Reasoner
+from ddlc.reason.conclusions import all_keys
+
+D = Kind.DEFEASIBLE
+
+
+def _rule(rid: str, body: list[GBody], head: list[GLit], mode: str | None = None) -> GRule:
+    return GRule(rid, rid, D, mode, tuple(body), tuple(head))
+
+
+@pytest.mark.parametrize("engine", engine_params())
+def test_fact_about_an_unknown_atom_has_its_minus_tags(engine: str) -> None:
+    th = Theory(facts=(GLit("a"),), rules=(_rule("r1", [GBody(GLit("a"))], [GLit("b")]),))
+    got = Reasoner(th, engine=engine).reason(["x", "~y", "z", "~z"])
+    assert got.tags("x") == {"+D", "+d"}
+    assert got.tags("~x") == {"-D", "-d"}
+    assert got.tags("y") == {"-D", "-d"}
+    assert got.tags("z") == got.tags("~z") == {"+D", "+d"}
+    for k in ("[O]x", "[O]~x", "[P]x", "[P]~x", "[O]~y", "[P]z"):
+        assert got.tags(k) == {"-d"}, k
+    # exactly what the same facts give when the theory itself states them
+    facts = (GLit("x"), GLit("y", True), GLit("z"), GLit("z", True))
+    stated = Reasoner(Theory(facts=th.facts + facts, rules=th.rules), engine=engine).reason([])
+    for k in all_keys(stated.theory):
+        assert got.tags(k) == stated.tags(k), k
+
+
+@pytest.mark.parametrize("engine", engine_params())
+def test_well_founded_refutes_a_loop_through_a_negated_modal(engine: str) -> None:
+    """Fact p3, ``r1: ~[O]p1 => [O]p3``, ``r2: => [O]~p3 (x) p1``: +d [O]~p3 needs r1
+    discarded, i.e. +d [O]p1, which needs r2 at index 2, i.e. +d [O]~p3 again.  Every
+    derivation loops, so the well-founded option gives -d [O]~p3 (and -d [O]p1)."""
+    p1, p3 = GLit("p1"), GLit("p3")
+    th = Theory(facts=(p3,), rules=(
+        _rule("r1", [GBody(p1, "O", True)], [p3], "O"),
+        _rule("r2", [], [p3.complement(), p1], "O")))
+    plain = Reasoner(th, engine=engine).reason([])
+    assert plain.tags("[O]~p3") == set()  # a loop: undecided without the option
+    got = Reasoner(th, engine=engine, well_founded=True).reason([])
+    assert "-d" in got.tags("[O]~p3")
+    assert "-d" in got.tags("[O]p1")
+    assert "+d" not in got.tags("[O]~p3")
+
+
+@pytest.mark.parametrize("engine", engine_params())
+def test_well_founded_refutes_a_support_loop_under_propagation(engine: str) -> None:
+    """``r0: ~p0 => ~p0``, ``r1: => p0``: the support of ~p0 only loops through itself, so
+    with ambiguity propagation and the well-founded option r0 is unsupported and +d p0."""
+    p0 = GLit("p0")
+    th = Theory(rules=(_rule("r0", [GBody(p0.complement())], [p0.complement()]),
+                       _rule("r1", [], [p0])))
+    plain = Reasoner(th, engine=engine, ambiguity="propagation").reason([])
+    assert plain.tags("p0") == {"-D"}  # undecided without the option
+    got = Reasoner(th, engine=engine, ambiguity="propagation", well_founded=True).reason([])
+    assert got.tags("p0") == {"-D", "+d"}
+    assert got.tags("~p0") == {"-D", "-d"}
