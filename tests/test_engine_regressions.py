@@ -9,10 +9,15 @@ from __future__ import annotations
 
 import pytest
 from engines import engine_params
+from hypothesis import HealthCheck, given, settings
+from strategies import Profile, cases
+from test_native import reference
 
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason import Reasoner
-from ddlc.reason.conclusions import all_keys
+from ddlc.reason.asp import ClingoEngine
+from ddlc.reason.conclusions import Semantics, all_keys
+from ddlc.reason.native import NativeEngine
 
 D = Kind.DEFEASIBLE
 
@@ -67,3 +72,23 @@ def test_well_founded_refutes_a_support_loop_under_propagation(engine: str) -> N
     got = Reasoner(th, engine=engine, ambiguity="propagation", well_founded=True).reason([])
     assert got.tags("p0") == {"-D", "+d"}
     assert got.tags("~p0") == {"-D", "-d"}
+
+
+WF = [Semantics(a, t, True) for a in ("blocking", "propagation") for t in (True, False)]
+
+
+@pytest.mark.parametrize("sem", WF, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=cases(Profile(max_atoms=4, max_rules=6), decisions=2))
+def test_well_founded_agrees_with_a_naive_reference(sem: Semantics, case) -> None:
+    """Both engines give the well-founded model that the naive reference of test_native.py
+    computes from the definition of the greatest unfounded set, call after call."""
+    theory, decisions = case
+    keys = set(all_keys(theory))
+    engines = [NativeEngine(theory, sem), ClingoEngine(theory, sem)]
+    for facts in decisions:
+        want = reference(theory, facts, team=sem.team_defeat,
+                         prop=sem.ambiguity == "propagation", well_founded=True)
+        for e in engines:
+            got = {k: v for k, v in e.reason(facts).proved.items() if k in keys}
+            assert got == want, e.name

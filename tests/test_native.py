@@ -30,18 +30,23 @@ def paper():
 
 
 # ------------------------------------------------------------------ naive reference engine
-def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool = False) -> dict:
+def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool = False,
+              well_founded: bool = False) -> dict:
     """Iterate the proof conditions of §2 literally, rule by rule, until nothing changes.
 
     Quadratic and slow on purpose: every condition is re-checked on every pass.  Support tags
-    of ambiguity propagation are ``+S``/``-S``.
+    of ambiguity propagation are ``+S``/``-S``.  ``well_founded``: once nothing changes, the
+    greatest unfounded set is found by its definition (start from every undecided tag, drop
+    each whose minus condition fails while the rest read as refuted, until none is dropped),
+    refuted, and the iteration resumes.
     """
     F = set(theory.facts) | set(facts)
     T: dict[str, set[str]] = {k: set() for k in all_keys(theory)}
     sup = set(theory.superiority)
+    U: set[tuple[str, str]] = set()  # (key, "D" / "d" / "S") read as refuted
 
     def has(k: str, t: str) -> bool:
-        return t in T.get(k, ())
+        return t in T.get(k, ()) or (t[0] == "-" and (k, t[1]) in U)
 
     def cstate(c, level: str) -> str:  # level "d" (proof) or "S" (support) or "D"
         k, want, _ = c
@@ -123,6 +128,26 @@ def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool =
         return all(discarded(r, "S") or any(applicable(s) and beats(s, r) for s in att)
                    for r in supporters(theory, k))
 
+    def dminus(k: str) -> bool:
+        return split_key(k)[1] not in F and all(
+            discarded(r, "D") for r in supporters(theory, k, definite=True))
+
+    def unfounded() -> set[tuple[str, str]]:
+        fams = ("D", "d", "S") if prop else ("D", "d")
+        cand = {(k, f) for k in T for f in fams if not (f == "D" and k.startswith("["))
+                and not T[k] & {"+" + f, "-" + f}}
+        test = {"D": dminus, "d": minus, "S": sminus}
+        U.update(cand)
+        while True:
+            keep = {(k, f) for k, f in U if test[f](k)}
+            if keep == U:
+                break
+            U.clear()
+            U.update(keep)
+        out = set(U)
+        U.clear()
+        return out
+
     changed = True
     while changed:
         changed = False
@@ -134,7 +159,7 @@ def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool =
                 strict = supporters(theory, k, definite=True)
                 if lit in F or any(applicable(r, "D") for r in strict):
                     new.add("+D")
-                elif all(discarded(r, "D") for r in strict):
+                elif dminus(k):
                     new.add("-D")
             if not tags & {"+d", "-d"}:
                 if plus(k):
@@ -148,6 +173,10 @@ def reference(theory: Theory, facts: list[GLit], team: bool = True, prop: bool =
                     new.add("-S")
             if new:
                 tags |= new
+                changed = True
+        if not changed and well_founded:
+            for k, f in unfounded():
+                T[k].add("-" + f)
                 changed = True
     return {k: frozenset(v - {"+S", "-S"}) for k, v in T.items() if v - {"+S", "-S"}}
 

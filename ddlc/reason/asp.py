@@ -66,10 +66,12 @@ SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
 
 #: what an attacker's state reads as under each option (see the header of ddl.lp)
 _ATTACKER = {
-    "blocking": {"live": "app", "dead": "disc", "liveI": "appI", "deadI": "discI"},
-    "propagation": {"live": "supp", "dead": "usupp", "liveI": "supI", "deadI": "usupI"},
+    "blocking": {"live": "app", "dead": "disc", "liveI": "appI", "deadI": "discI",
+                 "nlive": "napp", "nliveI": "nappI"},
+    "propagation": {"live": "supp", "dead": "usupp", "liveI": "supI", "deadI": "usupI",
+                    "nlive": "nsupp", "nliveI": "nsupI"},
 }
-_ATTACKER_RE = re.compile(r"\b(live|dead|liveI|deadI)\(")
+_ATTACKER_RE = re.compile(r"\b(live|dead|liveI|deadI|nlive|nliveI)\(")
 #: body conjunctions: (plain element, ([O]a, [P]a, ~[O]a, ~[P]a) elements)
 _BODIES = {
     "ok": ("pd", ("pO", "pP", "mO", "mP")),
@@ -77,8 +79,9 @@ _BODIES = {
     "okS": ("pS", ("pSO", "pSP", "mO", "mP")),
     "ep": ("possd", ("possO", "possP", "not pO", "not pP")),
     "epD": ("possD", ("possO", "possP", "not pO", "not pP")),
+    "epS": ("possS", ("possSO", "possSP", "not pO", "not pP")),
 }
-_BODY_RE = re.compile(r"\bbody_(ok|okD|okS|ep|epD)\((\w+)\)")
+_BODY_RE = re.compile(r"\bbody_(ok|okD|okS|ep|epD|epS)\((\w+)\)")
 
 
 def program(semantics: Semantics, strict: bool = True, modal: bool = True,
@@ -91,6 +94,8 @@ def program(semantics: Semantics, strict: bool = True, modal: bool = True,
     parts.append("team" if semantics.team_defeat else "noteam")
     if semantics.well_founded:
         parts += ["wf", "wf_team" if semantics.team_defeat else "wf_noteam"]
+        if semantics.ambiguity == "propagation":
+            parts.append("wf_propagation")
     suffixes = [s for s, on in (("strict", strict), ("nostrict", not strict), ("modal", modal),
                                 ("defeater", defeater)) if on]
     if strict and modal:

@@ -195,11 +195,15 @@ loseP(R,Q) :- rp(R,Q), disc(R).
 loseP(R,Q) :- rp(R,Q), attp(S,J,Q), liveI(S,J), not sup(R,S).
 
 #program wf.
-% Well-founded option.  poss* is the least fixpoint of the duals of the -conditions, reading a
-% -tag as "not possible" and a +tag from the closure above; what is not possible is the
-% greatest unfounded set.  The engine asserts those as wn(T,L) and solves again until no new
-% literal is unfounded (the alternating fixpoint of well-founded defeasible logic).  Only
+% Well-founded option.  A set U of literals (per tag) is unfounded when each meets its
+% -condition once every member of U reads as refuted; the greatest one is asserted as wn(T,L)
+% and the program solved again until no new literal is unfounded (the alternating fixpoint of
+% well-founded defeasible logic).  Its complement, poss*, is the least fixpoint of the duals of
+% the -conditions, with a -tag read as "not possible" and a +tag from the closure above.  Only
 % literals that can be proved at all are candidates (the others have their - tags already).
+% An attacker is live under U when its positive elements are proved and its negated modal ones
+% (~[O]a, ~[P]a) are refuted or unfounded; nlive(S) / nliveI(S,J): it is not (a body element
+% not proved, or a negated modal one proved or possible), which is monotone in poss*.
 #external wn(dD,L) : dp(L).
 #external wn(d,L) : dp(L).
 #external wn(d,L) : rsd(_,L).
@@ -211,6 +215,7 @@ possd(L) :- possD(L).
 unf(dD,L) :- dp(L), not possD(L), not mD(L).
 unf(d,L)  :- dp(L), not possd(L), not md(L).
 unf(d,L)  :- rsd(_,L), not possd(L), not md(L).
+napp(S) :- bl(S,L), not pd(L).
 
 #program wf_strict.
 possD(L) :- rs(R,L), epD(R).
@@ -227,30 +232,77 @@ possI(R,I+1) :- possI(R,I), chain(R,I,C,N), possO(C), possd(N).
 possP(Q) :- possO(Q).
 unf(o,L)  :- dlit(L), not possO(L), not mO(L).
 unf(p,L)  :- dlit(L), not possP(L), not mP(L).
+napp(S) :- bo(S,L), not pO(L).
+napp(S) :- bp(S,L), not pP(L).
+napp(S) :- bno(S,L), pO(L).
+napp(S) :- bno(S,L), possO(L).
+napp(S) :- bnp(S,L), pP(L).
+napp(S) :- bnp(S,L), possP(L).
+nappI(S,1)   :- mh(S,1,_), napp(S).
+nappI(S,I+1) :- nappI(S,I), chain(S,I,_,_).
+nappI(S,I+1) :- chain(S,I,C,_), not pO(C).
+nappI(S,I+1) :- chain(S,I,_,N), not pd(N).
+
+#program wf_propagation.
+% Support loops: +S q needs a supported rule whose superior attackers are out; the support
+% tags are refuted like the others (wn(s,L), and wn(so,L) / wn(sp,L) for [O] and [P]).
+#external wn(s,L) : dp(L).
+#external wn(s,L) : rsd(_,L).
+mS(L) :- wn(s,L).
+possS(L) :- possD(L).
+epS(R) :- rsd(R,_), body_epS(R).
+possS(L) :- rsd(R,L), epS(R), napp(S) : ba(S,R,L).
+unf(s,L) :- dp(L), not possS(L), not mS(L).
+unf(s,L) :- rsd(_,L), not possS(L), not mS(L).
+nsupp(S) :- bl(S,L), not pS(L).
+
+#program wf_propagation_modal.
+#external wn(so,L) : dlit(L).
+#external wn(sp,L) : dlit(L).
+mSO(L) :- wn(so,L).
+mSP(L) :- wn(sp,L).
+epS(R) :- mh(R,1,_), body_epS(R).
+possSI(R,1)   :- mh(R,1,_), epS(R).
+possSI(R,I+1) :- possSI(R,I), chain(R,I,C,N), possSO(C), possS(N).
+possSO(Q) :- ro(R,I,Q), possSI(R,I), nappI(S,J) : sup(S,R), atto(S,J,Q).
+possSP(Q) :- possSO(Q).
+possSP(Q) :- rp(R,Q), epS(R), nappI(S,J) : sup(S,R), attp(S,J,Q).
+unf(so,L) :- dlit(L), not possSO(L), not mSO(L).
+unf(sp,L) :- dlit(L), not possSP(L), not mSP(L).
+nsupp(S) :- bo(S,L), not pSO(L).
+nsupp(S) :- bp(S,L), not pSP(L).
+nsupp(S) :- bno(S,L), pO(L).
+nsupp(S) :- bno(S,L), possO(L).
+nsupp(S) :- bnp(S,L), pP(L).
+nsupp(S) :- bnp(S,L), possP(L).
+nsupI(S,1)   :- mh(S,1,_), nsupp(S).
+nsupI(S,I+1) :- nsupI(S,I), chain(S,I,_,_).
+nsupI(S,I+1) :- chain(S,I,C,_), not pSO(C).
+nsupI(S,I+1) :- chain(S,I,_,N), not pS(N).
 
 #program wf_team.
-possd(L) :- possup(L), not pD(M) : oppD(L,M); not live(S) : att0(S,L); okd(S,L) : att(S,L).
+possd(L) :- possup(L), not pD(M) : oppD(L,M); nlive(S) : att0(S,L); okd(S,L) : att(S,L).
 possup(L) :- rsd(R,L), epall(R).
-okd(S,L) :- att(S,L), not live(S).
+okd(S,L) :- att(S,L), nlive(S).
 okd(S,L) :- bt(T,S,L), epall(T).
 
 #program wf_team_modal.
 possO(Q) :- possupO(Q), okO(S,J,Q) : atto(S,J,Q).
 possupO(Q) :- ro(R,I,Q), possI(R,I).
-okO(S,J,Q) :- atto(S,J,Q), not liveI(S,J).
+okO(S,J,Q) :- atto(S,J,Q), nliveI(S,J).
 okO(S,J,Q) :- atto(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 possP(Q) :- possupP(Q), okP(S,J,Q) : attp(S,J,Q).
 possupP(Q) :- rp(R,Q), epall(R).
-okP(S,J,Q) :- attp(S,J,Q), not liveI(S,J).
+okP(S,J,Q) :- attp(S,J,Q), nliveI(S,J).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
 #program wf_noteam.
-possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); not live(S) : att0(S,L);
+possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); nlive(S) : att0(S,L);
             okd1(R,S,L) : att(S,L).
-okd1(R,S,L) :- rsd(R,L), att(S,L), not live(S).
+okd1(R,S,L) :- rsd(R,L), att(S,L), nlive(S).
 okd1(R,S,L) :- rsd(R,L), att(S,L), sup(R,S).
 
 #program wf_noteam_modal.
-possO(Q) :- ro(R,I,Q), possI(R,I), not liveI(S,J) : atto(S,J,Q), not sup(R,S).
-possP(Q) :- rp(R,Q), epall(R), not liveI(S,J) : attp(S,J,Q), not sup(R,S).
+possO(Q) :- ro(R,I,Q), possI(R,I), nliveI(S,J) : atto(S,J,Q), not sup(R,S).
+possP(Q) :- rp(R,Q), epall(R), nliveI(S,J) : attp(S,J,Q), not sup(R,S).

@@ -1206,38 +1206,88 @@ class NativeEngine:
     def _unfounded(self, s: State) -> list[int]:  # noqa: C901
         """The undecided slots outside the *possible* set; they are refuted next.
 
-        Possible (founded) is the least fixpoint of the duals of the ``-`` conditions: Δq when
-        q is a fact or a strict rule for it has a possible body; ∂q when Δq is, or when some
-        rule for q has a possible body, no opponent is +Δ, and every live attacker is beaten
-        by a rule for q with a possible body (without team defeat: by that same rule); ∂O/∂P
-        alike per index, and ∂P q when ∂O q is.  A body condition is possible when proved or
-        possible; a negated modal one unless refuted.  Undecided slots of Δ, ∂, ∂O, ∂P that
-        are not possible form the greatest unfounded set; the ∫ layer is left as is.
+        A set U of undecided slots is unfounded when every slot in it meets its ``-``
+        condition once every slot of U is read as ``-`` (a body element wanting ``-∂O a``,
+        ``~[O]a``, then holds when ∂O a is in U); the greatest such set is refuted.  Its
+        complement among the undecided slots, *possible*, is the least fixpoint of the duals
+        of the ``-`` conditions: Δq when a strict rule for q has a possible body; ∂q when Δq is,
+        or when some rule for q has a possible body, no opponent is +Δ, and every attacker that
+        is still applicable under U is beaten by a rule for q with a possible body (without team
+        defeat: by that same rule); ∂O/∂P alike per index, and ∂P q when ∂O q is.  A body is
+        possible when no element is refuted under U: a plain or modal element is proved or
+        possible, a negated modal one is not proved.  An attacker is applicable under U when
+        its positive elements are proved and its negated modal ones are ``-`` or in U: it stops
+        being so when one of those becomes possible.  Under ambiguity propagation the attacks
+        of the ∂ layers read *supported under U* instead, and the support slots ∫ are refuted
+        alike: ∫q is possible when Δq is (∫P q: when ∫O q is) or some rule for q has a
+        possibly supported body and no attacker superior to it is applicable under U.
         """
-        L, S, ni, team = self._L, self._S, self._ni, self._team
+        L, S, ni, team, prop = self._L, self._S, self._ni, self._team, self._prop
         status = s.status
         discarded = s.discarded
         minus_shortcut = s.minus_shortcut
         attack_closed = s.attack_closed
-        defeated = s.defeated
-        active = s.supported if self._prop else s.applicable
         conds_off, conds_data = self._conds_off, self._conds_data
         c_off, c_data = self._c_off, self._c_data
         dsup, supslot = self._dsup, self._supslot
         beat_off, beat_data = self._beat_off, self._beat_data
-        pX, pS = self._pX, self._pS
+        att_off, pX, pS = self._att_off, self._pX, self._pS
+        npairs = len(pX)
         founded = bytearray(S)
         supf = bytearray(S)  # some supporter with a possible body (and, no team: unbeaten)
         need = array("i", [0]) * S  # live attack pairs still without a possible beater
-        needp = bytearray(len(pX))
-        fcnt = array("i", [0]) * ni
+        needp = bytearray(npairs)
+        fcnt = array("i", [0]) * ni  # positive body conditions not yet proved or possible
+        body_ok = bytearray(ni)  # the body is possible
+        uapp = bytearray(ni)  # applicable under U
         work: list[int] = []
+        for i in range(ni):
+            if discarded[i]:
+                continue
+            n = 0
+            for c in conds_data[conds_off[i]:conds_off[i + 1]]:
+                if not (c & 1) and status[c >> 1] != 1:
+                    n += 1
+            fcnt[i] = n
+            if n == 0 and dsup[i] < 0:
+                uapp[i] = 1
+        if prop:
+            s_off, s_data = self._s_off, self._s_data
+            unsupported = s.unsupported
+            fcntS = array("i", [0]) * ni  # positive support conditions not yet + or possible
+            bodyS_ok = bytearray(ni)
+            usup = bytearray(ni)  # supported under U
+            for i in range(ni):
+                if dsup[i] >= 0 or unsupported[i]:
+                    continue
+                n = 0
+                for c in conds_data[conds_off[i]:conds_off[i + 1]]:
+                    if not (c & 1) and status[(c >> 1) + 3] != 1:
+                        n += 1
+                fcntS[i] = n
+                if n == 0:
+                    usup[i] = 1
+            # per supporter: the attackers superior to it that are applicable under U
+            sig_off, sig_data = self._sig_off, self._sig_data
+            sigcnt = array("i", [0]) * ni
+            for p in range(npairs):
+                if uapp[pS[p]]:
+                    for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                        sigcnt[r] += 1
+        active = usup if prop else uapp
         if team:
-            for p in range(len(pX)):
+            for p in range(npairs):
                 X = pX[p]
                 if status[X] == 0 and active[pS[p]] and not attack_closed[p]:
                     needp[p] = 1
                     need[X] += 1
+        else:
+            nb_off, nb_data = self._nb_off, self._nb_data
+            nbcnt = array("i", [0]) * ni  # attackers active under U that the rule does not beat
+            for p in range(npairs):
+                if active[pS[p]]:
+                    for r in nb_data[nb_off[p]:nb_off[p + 1]]:
+                        nbcnt[r] += 1
 
         def found(X: int) -> None:
             if status[X] == 0 and not founded[X]:
@@ -1248,36 +1298,70 @@ class NativeEngine:
             if supf[X] and need[X] == 0 and not minus_shortcut[X]:
                 found(X)
 
+        def support(i: int) -> None:  # no team: rule i has a possible body and is unbeaten
+            X = supslot[i]
+            if X >= 0:
+                supf[X] = 1
+                check(X)
+
         def possible(i: int) -> None:
+            body_ok[i] = 1
             if dsup[i] >= 0:
                 found(dsup[i])
                 return
-            X = supslot[i]
-            if X >= 0 and (team or not defeated[i]):
-                supf[X] = 1
-                check(X)
             if team:
+                X = supslot[i]
+                if X >= 0:
+                    supf[X] = 1
+                    check(X)
                 for p in beat_data[beat_off[i]:beat_off[i + 1]]:
                     if needp[p]:
                         needp[p] = 0
                         Y = pX[p]
                         need[Y] -= 1
                         check(Y)
+            elif nbcnt[i] == 0:
+                support(i)
+
+        def inactive(i: int) -> None:  # attacker i no longer active under U (∂ layers)
+            for p in range(att_off[i], att_off[i + 1]):
+                if team:
+                    if needp[p]:
+                        needp[p] = 0
+                        Y = pX[p]
+                        need[Y] -= 1
+                        check(Y)
+                else:
+                    for r in nb_data[nb_off[p]:nb_off[p + 1]]:
+                        nbcnt[r] -= 1
+                        if nbcnt[r] == 0 and body_ok[r]:
+                            support(r)
+
+        def inapplicable(i: int) -> None:  # attacker i no longer applicable under U
+            if not prop:
+                inactive(i)
+                return
+            for p in range(att_off[i], att_off[i + 1]):
+                for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                    sigcnt[r] -= 1
+                    if sigcnt[r] == 0 and bodyS_ok[r]:
+                        found(supslot[r] + 3)
 
         for i in range(ni):
-            if discarded[i]:
-                continue
-            n = 0
-            for c in conds_data[conds_off[i]:conds_off[i + 1]]:
-                if not (c & 1) and status[c >> 1] == 0:
-                    n += 1
-            fcnt[i] = n
-            if n == 0:
+            if not discarded[i] and fcnt[i] == 0:
                 possible(i)
+            if prop and dsup[i] < 0 and not unsupported[i] and fcntS[i] == 0:
+                bodyS_ok[i] = 1
+                if supslot[i] >= 0 and sigcnt[i] == 0:
+                    found(supslot[i] + 3)
         while work:
             X = work.pop()
             lay = X % L
-            if lay == D or lay == OB:
+            if lay == D:
+                found(X + DF)
+                if prop:
+                    found(X + SD)
+            elif lay == OB or lay == SO:
                 found(X + 1)
             ev = 2 * X
             for i in c_data[c_off[ev]:c_off[ev + 1]]:
@@ -1286,9 +1370,25 @@ class NativeEngine:
                 fcnt[i] -= 1
                 if fcnt[i] == 0:
                     possible(i)
+            for i in c_data[c_off[ev + 1]:c_off[ev + 2]]:  # ~[O]a, ~[P]a: no longer met under U
+                if uapp[i]:
+                    uapp[i] = 0
+                    inapplicable(i)
+            if prop:
+                for i in s_data[s_off[ev]:s_off[ev + 1]]:
+                    if unsupported[i]:
+                        continue
+                    fcntS[i] -= 1
+                    if fcntS[i] == 0:
+                        bodyS_ok[i] = 1
+                        if supslot[i] >= 0 and sigcnt[i] == 0:
+                            found(supslot[i] + 3)
+                for i in s_data[s_off[ev + 1]:s_off[ev + 2]]:
+                    if usup[i]:
+                        usup[i] = 0
+                        inactive(i)
         stv = _u8(status)
-        slots = np.arange(S, dtype=np.int64)
-        new = slots[(stv == 0) & (_u8(founded) == 0) & (slots % L <= PE)].tolist()
+        new = np.nonzero((stv == 0) & (_u8(founded) == 0))[0].tolist()
         del stv
         return new
 
