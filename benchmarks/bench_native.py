@@ -70,15 +70,35 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     }
 
 
+def no_team_stress(kind: str, n: int):
+    """``n`` rules ``r_i: => p`` / ``=> ~p`` alternating (``same-head``), and with the
+    superiority chain ``r_0 > r_1 > ...`` (``sup-chain``): the cases where a per-(attack,
+    supporter) table of no team defeat is quadratic."""
+    from ddlc.lang.theory import GLit, GRule, Kind, Theory
+
+    p = GLit("p")
+    rules = tuple(GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, None, (),
+                        (p if i % 2 == 0 else p.complement(),)) for i in range(n))
+    sup = tuple((f"r{i}", f"r{i + 1}") for i in range(n - 1)) if kind == "sup-chain" else ()
+    return Theory(rules=rules, superiority=sup)
+
+
+NO_TEAM_ROWS = ("same-head", "sup-chain")
+
+
 def one_family(family: str, rules: int, sem: dict) -> dict:
     """Run in a subprocess: build, index, reason; report times and peak memory."""
     from ddlc.reason import families
     from ddlc.reason.conclusions import Semantics
     from ddlc.reason.native import NativeEngine
 
-    params = families.for_size(family, rules)
     t0 = time.perf_counter()
-    theory = families.build(family, *params)
+    if family in NO_TEAM_ROWS:
+        params: tuple = (rules,)
+        theory = no_team_stress(family, rules)
+    else:
+        params = families.for_size(family, rules)
+        theory = families.build(family, *params)
     t1, c1 = time.perf_counter(), time.process_time()
     engine = NativeEngine(theory, Semantics(**sem))
     t2, c2 = time.perf_counter(), time.process_time()
@@ -115,6 +135,8 @@ def main() -> None:
     ap.add_argument("--families", nargs="*", help="row names to run (default: all)")
     ap.add_argument("--timeout", type=float, default=300.0, help="seconds per family size")
     ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
+    ap.add_argument("--no-team", nargs="*", type=int, metavar="N",
+                    help="only the no-team-defeat stress rows (same-head, sup-chain) at these sizes")
     args = ap.parse_args()
     if args.one:
         fam, rules, sem = args.one
@@ -122,6 +144,18 @@ def main() -> None:
         return
 
     print(f"machine: {machine()}")
+    if args.no_team is not None:
+        print("\n## no team defeat: n rules for p and ~p (fresh process per size)\n")
+        print("| row | rules | index s | reason s | peak RSS MB |\n|---|---|---|---|---|")
+        for name in NO_TEAM_ROWS:
+            for n in args.no_team or (1000, 3000, 10000, 30000):
+                r = run_family(name, n, {"team_defeat": False}, args.timeout)
+                if r is None:
+                    print(f"| {name} | {n} | timeout or error | | |")
+                    break
+                print(f"| {name} | {r['rules']} | {r['index_s']:.3f} | {r['reason_s']:.3f} "
+                      f"| {r['peak_rss_mb']:.0f} |", flush=True)
+        return
     p = paper_latency()
     print("\n## paper lawset (one deontic decision, fresh random facts each call)\n")
     print(f"ground rules {p['rules']}, keys {p['keys']}, index {p['index_ms']:.2f} ms")

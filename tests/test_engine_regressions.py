@@ -2,10 +2,13 @@
 
 - a fact about an atom no rule mentions gets its minus tags too (``-D ~x``, ``-d [O]x`` ...);
 - ``--well-founded`` refutes loops through ``~[O]x`` / ``~[P]x`` (both engines);
-- ``--ambiguity propagation --well-founded`` refutes support loops (both engines).
+- ``--ambiguity propagation --well-founded`` refutes support loops (both engines);
+- ``--no-team-defeat`` keeps an index linear in the theory (native engine).
 """
 
 from __future__ import annotations
+
+from array import array
 
 import pytest
 from engines import engine_params
@@ -92,3 +95,43 @@ def test_well_founded_agrees_with_a_naive_reference(sem: Semantics, case) -> Non
         for e in engines:
             got = {k: v for k, v in e.reason(facts).proved.items() if k in keys}
             assert got == want, e.name
+
+
+def _no_team_theory(n: int, chain: bool = False, champion: bool = False) -> Theory:
+    """``n`` rules alternating ``=> p`` / ``=> ~p``; ``chain``: r0 > r1 > ... ; ``champion``:
+    one more rule for p superior to every rule for ~p."""
+    p = GLit("p")
+    rules = [_rule(f"r{i}", [], [p if i % 2 == 0 else p.complement()]) for i in range(n)]
+    sup = [(f"r{i}", f"r{i + 1}") for i in range(n - 1)] if chain else []
+    if champion:
+        rules.append(_rule("w", [], [p]))
+        sup += [("w", f"r{i}") for i in range(1, n, 2)]
+    return Theory(rules=tuple(rules), superiority=tuple(sup))
+
+
+def _index_entries(engine: NativeEngine) -> int:
+    """Entries of every array, byte array and container the engine's index keeps."""
+    return sum(len(v) for v in vars(engine).values()
+               if isinstance(v, (array, bytearray, set, dict, list)))
+
+
+@pytest.mark.parametrize("variant", [{}, {"chain": True}, {"champion": True}],
+                         ids=["same-head", "sup-chain", "champion"])
+def test_no_team_defeat_index_is_linear(variant: dict) -> None:
+    """Without team defeat the index grows linearly with the rules (it held a table per attack
+    and supporter: 10,000 rules for one literal and its complement took over 1 GB); the
+    answers stay those of the naive reference, and 10,000 rules reason."""
+    sem = Semantics(team_defeat=False)
+    small, large = (NativeEngine(_no_team_theory(n, **variant), sem) for n in (400, 3200))
+    assert _index_entries(large) <= 10 * _index_entries(small)  # 8x the rules; quadratic: 64x
+    for n in (2, 3, 6):
+        th = _no_team_theory(n, **variant)
+        want = reference(th, [], team=False)
+        for e in (NativeEngine(th, sem), ClingoEngine(th, sem)):
+            assert {k: v for k, v in e.reason([]).proved.items() if k in want} == want
+    big = NativeEngine(_no_team_theory(10_000, **variant), sem).reason([])
+    win = variant.get("champion", False)
+    assert big.tags("p") == ({"-D", "+d"} if win else {"-D", "-d"})
+    assert big.tags("~p") == {"-D", "-d"}
+    if win:
+        assert big.rule_for("p") == "w"

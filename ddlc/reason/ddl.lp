@@ -169,14 +169,16 @@ mP(Q) :- mO(Q), attp(S,J,Q), liveI(S,J),
          disc(T) : sup(T,S), rp(T,Q); discI(T,I) : sup(T,S), ro(T,I,Q).
 
 #program noteam.
-% Factual layer without team defeat: one applicable rule must beat every live attacker.
+% Factual layer without team defeat: one applicable rule must beat every live attacker.  The
+% attackers no rule beats (att0) are joined once per literal (dead0 / live0), not per rule.
 pd(L) :- win(R,L).
-win(R,L) :- rsd(R,L), app(R), mD(M) : oppD(L,M); dead(S) : att0(S,L);
-            dead(S) : att(S,L), not sup(R,S).
+win(R,L) :- rsd(R,L), app(R), dead0(L), mD(M) : oppD(L,M); dead(S) : att(S,L), not sup(R,S).
+dead0(L) :- rsd(_,L), dead(S) : att0(S,L).
+live0(L) :- att0(S,L), live(S).
 md(L) :- mD(L), oppD(L,M), pD(M).
 md(L) :- mD(L), lose(R,L) : rsd(R,L).
 lose(R,L) :- rsd(R,L), disc(R).
-lose(R,L) :- rsd(R,L), att0(S,L), live(S).
+lose(R,L) :- rsd(R,L), live0(L).
 lose(R,L) :- rsd(R,L), att(S,L), live(S), not sup(R,S).
 
 #program noteam_modal.
@@ -298,8 +300,8 @@ okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
 #program wf_noteam.
-possd(L) :- rsd(R,L), epall(R), not pD(M) : oppD(L,M); nlive(S) : att0(S,L);
-            okd1(R,S,L) : att(S,L).
+possd(L) :- rsd(R,L), epall(R), nlive0(L), not pD(M) : oppD(L,M); okd1(R,S,L) : att(S,L).
+nlive0(L) :- rsd(_,L), nlive(S) : att0(S,L).
 okd1(R,S,L) :- rsd(R,L), att(S,L), nlive(S).
 okd1(R,S,L) :- rsd(R,L), att(S,L), sup(R,S).
 

@@ -108,9 +108,12 @@ class State:
     pairs not yet closed); ``attacker_won`` (an applicable attacker whose beaters are all
     discarded); ``proved_by`` (the rule instance behind a ``+``).  Per rule instance:
     ``unmet`` body conditions, ``applicable``, ``discarded``, and under ambiguity propagation
-    ``unmet_support``, ``supported``, ``unsupported``; without team defeat
-    ``open_attacks_of_rule`` and ``defeated`` (and their support-layer twins).  Per attack pair:
-    ``attack_closed`` and ``live_beaters``.  ``stack``: the worklist of events.
+    ``unmet_support``, ``supported``, ``unsupported``; without team defeat ``open_pairs`` (per
+    slot: attackers not yet out), ``open_beaten`` (per rule: those of them it beats),
+    ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
+    every live attacker so far), and the support-layer twins ``open_support_attacks``,
+    ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
+    ``stack``: the worklist of events.
     """
 
     status: bytearray
@@ -131,8 +134,10 @@ class State:
     unsupported: bytearray
     attack_closed: bytearray
     live_beaters: array
-    open_attacks_of_rule: array
+    open_pairs: array
+    open_beaten: array
     defeated: bytearray
+    survivors: dict[int, list[int]]
     open_support_attacks: array
     support_defeated: bytearray
     stack: list[int]
@@ -146,7 +151,8 @@ class State:
             self.open_attacks[:], self.plus_guards_open[:], self.proved_by[:], self.unmet[:],
             self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
             self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
-            self.open_attacks_of_rule[:], self.defeated[:], self.open_support_attacks[:],
+            self.open_pairs[:], self.open_beaten[:], self.defeated[:],
+            {X: v[:] for X, v in self.survivors.items()}, self.open_support_attacks[:],
             self.support_defeated[:], [])
 
 
@@ -324,7 +330,6 @@ class NativeEngine:
         self._pX, self._pS = _arr(pX), _arr(pS)
 
         # superiority over instances -> beaters of attack pairs
-        stronger: set[tuple[int, int]] = set()
         beat_t: list[int] = []
         beat_p: list[int] = []
         sig_p: list[int] = []
@@ -333,7 +338,6 @@ class NativeEngine:
         for a, b in theory.superiority:
             for t in rule_insts.get(a, ()):
                 for s_ in rule_insts.get(b, ()):
-                    stronger.add((t, s_))
                     lo, hi = att_off[s_], att_off[s_ + 1]
                     for X in bflat[b_off[t]:b_off[t + 1]]:
                         for p in range(lo, hi):
@@ -359,21 +363,22 @@ class NativeEngine:
         live_supporters = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
         live_supporters += np.bincount(np_sup[np_sup >= 0], minlength=S)
 
-        # no team defeat: per attack pair, the supporters of its slot that do not beat it
+        # no team defeat, in space linear in the theory (no table per attack and supporter):
+        # per attack pair the supporters of its slot that beat it (``pb``), per supporter the
+        # number of pairs it beats (``bc``), per slot its supporters by ``bc``, most first
         if not team:
-            sp_off, sp_data = _group(np_sup[np_sup >= 0], np.nonzero(np_sup >= 0)[0], S)
-            nb_p: list[int] = []
-            nb_r: list[int] = []
-            pSl = self._pS
-            for p in range(npairs):
-                X = pXl[p]
-                s_ = pSl[p]
-                for r in sp_data[sp_off[X]:sp_off[X + 1]]:
-                    if (r, s_) not in stronger:
-                        nb_p.append(p)
-                        nb_r.append(r)
-            self._nb_off, self._nb_data = _group(np.array(nb_p), np.array(nb_r), npairs)
-            self._cnt_sp0 = _arr(np.bincount(np.array(nb_r, dtype=np.int64), minlength=ni))
+            bt = np.array(beat_t, dtype=np.int64)
+            bp = np.array(beat_p, dtype=np.int64)
+            own = np_sup[bt] == pX[bp] if len(bt) else np.zeros(0, dtype=bool)
+            bt, bp = bt[own], bp[own]
+            self._pb_off, self._pb_data = _group(bp, bt, npairs)
+            bc = np.bincount(bt, minlength=ni)
+            self._bc = _arr(bc)
+            rs = np.nonzero(np_sup >= 0)[0]
+            rs = rs[np.lexsort((rs, -bc[rs], np_sup[rs]))]
+            self._sp_off, self._sp_data = _group(np_sup[rs], rs, S)
+            self._beats = set((bt * npairs + bp).tolist())
+            self._open_pairs0 = _arr(np.bincount(pX, minlength=S))
 
         # conditions -> instances
         np_cflat = _np(cflat)
@@ -452,8 +457,10 @@ class NativeEngine:
             unsupported=bytearray(ni if prop else 0),
             attack_closed=bytearray(len(self._pX)),
             live_beaters=array("i", self._livebeat0),
-            open_attacks_of_rule=array("i", self._cnt_sp0) if not team else array("i"),
+            open_pairs=array("i", self._open_pairs0) if not team else array("i"),
+            open_beaten=array("i", self._bc) if not team else array("i"),
             defeated=bytearray(0 if team else ni),
+            survivors={},
             open_support_attacks=array("i", self._cntS0) if prop else array("i"),
             support_defeated=bytearray(ni if prop else 0),
             stack=[],
@@ -463,7 +470,7 @@ class NativeEngine:
         """Propagate everything that holds whatever the facts are; every call starts here."""
         s = self._fresh_state()
         for name in ("_nlive0", "_gplus0", "_gminus0", "_open0", "_cnt0", "_livebeat0",
-                     "_scnt0", "_cnt_sp0", "_cntS0"):  # start values: copied, not needed again
+                     "_scnt0", "_open_pairs0", "_cntS0"):  # start values: copied, not needed again
             self.__dict__.pop(name, None)
         stack = s.stack
         EVB = 2 * self._S
@@ -937,8 +944,8 @@ class NativeEngine:
         unmet, applicable, discarded = s.unmet, s.applicable, s.discarded
         unmet_support, supported, unsupported = s.unmet_support, s.supported, s.unsupported
         attack_closed, live_beaters = s.attack_closed, s.live_beaters
-        open_attacks_of_rule = s.open_attacks_of_rule
-        defeated = s.defeated
+        open_pairs, open_beaten = s.open_pairs, s.open_beaten
+        defeated, survivors = s.defeated, s.survivors
         open_support_attacks = s.open_support_attacks
         support_defeated = s.support_defeated
         stack = s.stack
@@ -948,8 +955,10 @@ class NativeEngine:
         dsup, supslot = self._dsup, self._supslot
         beat_off, beat_data = self._beat_off, self._beat_data
         att_off, pX, pS = self._att_off, self._pX, self._pS
-        nb_off = self._nb_off if not team else None
-        nb_data = self._nb_data if not team else None
+        if not team:
+            pb_off, pb_data, bc = self._pb_off, self._pb_data, self._bc
+            sp_off, sp_data, beats = self._sp_off, self._sp_data, self._beats
+            npairs = len(pX)
         sig_off = self._sig_off if prop else None
         sig_data = self._sig_data if prop else None
         opp_extra = self._opp_extra
@@ -1029,10 +1038,50 @@ class NativeEngine:
                 live_supporters[X] -= 1
                 try_minus(X)
 
-        def dec(r: int) -> None:  # no team defeat: one more attacker of r's slot closed
-            open_attacks_of_rule[r] -= 1
-            if open_attacks_of_rule[r] == 0 and applicable[r] and not defeated[r]:
-                set_sup(supslot[r], r)
+        def activate(p: int) -> None:
+            """No team defeat: the attacker of pair p is live, so every supporter of its slot
+            that does not beat it is defeated.  After the slot's first live attacker only the
+            survivors (the beaters of that attacker) are looked at again."""
+            X = pX[p]
+            if status[X]:
+                return
+            surv = survivors.get(X)
+            if surv is None:
+                keep = pb_data[pb_off[p]:pb_off[p + 1]]
+                keepset = set(keep)
+                for r in sp_data[sp_off[X]:sp_off[X + 1]]:
+                    if r not in keepset:
+                        kill(r)
+                survivors[X] = [r for r in keep if not defeated[r]]
+                return
+            alive = []
+            for r in surv:
+                if defeated[r]:
+                    continue
+                if r * npairs + p in beats:
+                    alive.append(r)
+                else:
+                    kill(r)
+            survivors[X] = alive
+
+        def closed(p: int) -> None:
+            """No team defeat: the attacker of pair p is out.  A supporter r of the slot wins
+            once every attacker it does not beat is out: ``open_pairs == open_beaten[r]``,
+            which only a supporter beating at least that many pairs can meet (supporters are
+            stored by that number, most first), so the scan is linear over the call."""
+            X = pX[p]
+            if status[X]:
+                return
+            n = open_pairs[X] - 1
+            open_pairs[X] = n
+            for t in pb_data[pb_off[p]:pb_off[p + 1]]:
+                open_beaten[t] -= 1
+            for k in range(sp_off[X], sp_off[X + 1]):
+                r = sp_data[k]
+                if bc[r] < n or status[X]:
+                    break
+                if open_beaten[r] == n and applicable[r] and not defeated[r]:
+                    set_sup(X, r)
 
         def killS(r: int) -> None:
             if not support_defeated[r]:
@@ -1127,12 +1176,11 @@ class NativeEngine:
                             if live_beaters[p] == 0 and not status[pX[p]]:
                                 attacker_wins(p)
                 else:
-                    if X >= 0 and open_attacks_of_rule[i] == 0 and not defeated[i]:
+                    if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
                         set_sup(X, i)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                                kill(r)
+                            activate(p)
                 if prop:
                     for p in range(att_off[i], att_off[i + 1]):
                         for r in sig_data[sig_off[p]:sig_off[p + 1]]:
@@ -1174,8 +1222,7 @@ class NativeEngine:
                         kill(i)
                     if not prop:
                         for p in range(att_off[i], att_off[i + 1]):
-                            for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                                dec(r)
+                            closed(p)
                 if prop:
                     for p in range(att_off[i], att_off[i + 1]):
                         for r in sig_data[sig_off[p]:sig_off[p + 1]]:
@@ -1189,8 +1236,7 @@ class NativeEngine:
                         if live_beaters[p] == 0:
                             attacker_wins(p)
                     else:
-                        for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                            kill(r)
+                        activate(p)
             else:  # unsupported
                 X = supslot[i]
                 if X >= 0:
@@ -1199,8 +1245,7 @@ class NativeEngine:
                     if team:
                         close(p)
                     else:
-                        for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                            dec(r)
+                        closed(p)
 
     # ------------------------------------------------------------------ well-founded pass
     def _unfounded(self, s: State) -> list[int]:  # noqa: C901
@@ -1281,13 +1326,16 @@ class NativeEngine:
                 if status[X] == 0 and active[pS[p]] and not attack_closed[p]:
                     needp[p] = 1
                     need[X] += 1
-        else:
-            nb_off, nb_data = self._nb_off, self._nb_data
-            nbcnt = array("i", [0]) * ni  # attackers active under U that the rule does not beat
+        else:  # per slot, the pairs active under U; per supporter, those of them it beats
+            pb_off, pb_data, bc = self._pb_off, self._pb_data, self._bc
+            sp_off, sp_data = self._sp_off, self._sp_data
+            uact = array("i", [0]) * S
+            uact_b = array("i", [0]) * ni
             for p in range(npairs):
                 if active[pS[p]]:
-                    for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                        nbcnt[r] += 1
+                    uact[pX[p]] += 1
+                    for t in pb_data[pb_off[p]:pb_off[p + 1]]:
+                        uact_b[t] += 1
 
         def found(X: int) -> None:
             if status[X] == 0 and not founded[X]:
@@ -1320,7 +1368,7 @@ class NativeEngine:
                         Y = pX[p]
                         need[Y] -= 1
                         check(Y)
-            elif nbcnt[i] == 0:
+            elif supslot[i] >= 0 and uact[supslot[i]] == uact_b[i]:
                 support(i)
 
         def inactive(i: int) -> None:  # attacker i no longer active under U (∂ layers)
@@ -1331,10 +1379,17 @@ class NativeEngine:
                         Y = pX[p]
                         need[Y] -= 1
                         check(Y)
-                else:
-                    for r in nb_data[nb_off[p]:nb_off[p + 1]]:
-                        nbcnt[r] -= 1
-                        if nbcnt[r] == 0 and body_ok[r]:
+                else:  # as in the loop's closed(): supporters by pairs beaten, most first
+                    X = pX[p]
+                    n = uact[X] - 1
+                    uact[X] = n
+                    for t in pb_data[pb_off[p]:pb_off[p + 1]]:
+                        uact_b[t] -= 1
+                    for k in range(sp_off[X], sp_off[X + 1]):
+                        r = sp_data[k]
+                        if bc[r] < n:
+                            break
+                        if uact_b[r] == n and body_ok[r]:
                             support(r)
 
         def inapplicable(i: int) -> None:  # attacker i no longer applicable under U
