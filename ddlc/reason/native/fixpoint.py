@@ -1,0 +1,370 @@
+"""The native engine's fixpoint: one worklist loop over integer events, for every option.
+
+Events: ``2 * slot + minus`` (a slot got ``+`` / ``-``) and, from ``EVB = 2 * S`` on,
+``EVB + 4 * instance + kind`` with kind 0 applicable, 1 discarded, 2 supported, 3 unsupported
+(the last two under ambiguity propagation).  The options select data and a branch per event,
+not another copy of the loop: under team defeat the attack pairs close and their attackers
+win through the pair counters; without it through the linear structures of the index
+(``closed`` and ``activate``); under ambiguity propagation the attacker side of an instance
+moves from its applicable/discarded events to its supported/unsupported ones, and the support
+slots ∫ follow their own conditions (``s_off``/``s_data``).  No recursion: a chain of 10^6
+rules is fine (functions only nest as deep as one slot's consequences).
+"""
+
+from __future__ import annotations
+
+from typing import TYPE_CHECKING
+
+from ddlc.reason.native.slots import DF, OB, SD, SO, D
+from ddlc.reason.native.state import State
+
+if TYPE_CHECKING:
+    from ddlc.reason.native.index import Index
+
+
+def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = None) -> None:  # noqa: C901
+    """Run the worklist of ``s`` to its fixpoint; ``refute``: slots to give ``-`` first
+    (unfounded); ``dep``: the slot events that can still change something (default: every
+    event some body condition mentions)."""
+    if dep is None:
+        dep = ix.dep
+    L, prop, team = ix.L, ix.prop, ix.team
+    EVB = 2 * ix.S
+    status = s.status
+    plus_shortcut = s.plus_shortcut
+    minus_shortcut = s.minus_shortcut
+    minus_guard = s.minus_guard
+    supporter_applicable = s.supporter_applicable
+    attacker_won = s.attacker_won
+    live_supporters = s.live_supporters
+    open_attacks = s.open_attacks
+    plus_guards_open = s.plus_guards_open
+    proved_by = s.proved_by
+    unmet, applicable, discarded = s.unmet, s.applicable, s.discarded
+    attack_closed, live_beaters = s.attack_closed, s.live_beaters
+    stack = s.stack
+    push = stack.append
+    c_off, c_data = ix.c_off, ix.c_data
+    dsup, supslot = ix.dsup, ix.supslot
+    beat_off, beat_data = ix.beat_off, ix.beat_data
+    att_off, pX, pS = ix.att_off, ix.pX, ix.pS
+    opp_extra = ix.opp_extra
+    active = applicable  # an attacker in play: applicable, or supported under propagation
+    if prop:
+        unmet_support, supported, unsupported = s.unmet_support, s.supported, s.unsupported
+        open_support_attacks, support_defeated = s.open_support_attacks, s.support_defeated
+        s_off, s_data = ix.s_off, ix.s_data
+        sig_off, sig_data = ix.sig_off, ix.sig_data
+        active = supported
+    if not team:
+        open_pairs, open_beaten = s.open_pairs, s.open_beaten
+        defeated, survivors = s.defeated, s.survivors
+        pb_off, pb_data, bc = ix.pb_off, ix.pb_data, ix.bc
+        sp_off, sp_data, beats = ix.sp_off, ix.sp_data, ix.beats
+        npairs = len(pX)
+
+    def derived(X: int, minus: int) -> None:
+        """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
+        ev = 2 * X + minus
+        if dep[ev]:
+            push(ev)
+        lay = X % L
+        if lay == D:
+            li = X // L
+            Y = X + DF
+            if not minus:
+                plus_shortcut[Y] = 1
+                if proved_by[Y] < 0:
+                    proved_by[Y] = proved_by[X]
+                try_plus(Y)
+                Z = (li ^ 1) * L + DF
+                minus_shortcut[Z] = 1
+                try_minus(Z)
+                for m in opp_extra.get(li, ()):
+                    Z = m * L + DF
+                    minus_shortcut[Z] = 1
+                    try_minus(Z)
+                if prop:
+                    plus_shortcut[X + SD] = 1
+                    try_plus(X + SD)
+            else:
+                minus_guard[Y] = 1
+                try_minus(Y)
+                Z = (li ^ 1) * L + DF
+                plus_guards_open[Z] -= 1
+                try_plus(Z)
+                for m in opp_extra.get(li, ()):
+                    Z = m * L + DF
+                    plus_guards_open[Z] -= 1
+                    try_plus(Z)
+                if prop:
+                    minus_guard[X + SD] = 1
+                    try_minus(X + SD)
+        elif lay == OB or lay == SO:
+            Y = X + 1  # ∂P / ∫P of the same literal
+            if not minus:
+                plus_shortcut[Y] = 1
+                if proved_by[Y] < 0:
+                    proved_by[Y] = proved_by[X]
+                try_plus(Y)
+            else:
+                minus_guard[Y] = 1
+                try_minus(Y)
+
+    def try_plus(X: int) -> None:
+        if status[X] == 0 and (plus_shortcut[X] or (
+                plus_guards_open[X] == 0 and supporter_applicable[X] and open_attacks[X] == 0)):
+            status[X] = 1
+            derived(X, 0)
+
+    def try_minus(X: int) -> None:
+        if status[X] == 0 and minus_guard[X] and (
+                minus_shortcut[X] or live_supporters[X] == 0 or attacker_won[X]):
+            status[X] = 2
+            derived(X, 1)
+
+    # the helpers of the other options exist only under them (no closures to build in the
+    # default call)
+    if prop or not team:
+        def set_sup(X: int, r: int) -> None:
+            if not supporter_applicable[X]:
+                supporter_applicable[X] = 1
+                if not status[X]:  # the rule behind a decided slot stays the one that decided it
+                    proved_by[X] = r
+            try_plus(X)
+
+    if not team:
+        def kill(r: int) -> None:  # no team defeat: supporter r defeated
+            if not defeated[r]:
+                defeated[r] = 1
+                X = supslot[r]
+                live_supporters[X] -= 1
+                try_minus(X)
+
+        def activate(p: int) -> None:
+            """No team defeat: the attacker of pair p is live, so every supporter of its slot
+            that does not beat it is defeated.  After the slot's first live attacker only the
+            survivors (the beaters of that attacker) are looked at again."""
+            X = pX[p]
+            if status[X]:
+                return
+            surv = survivors.get(X)
+            if surv is None:
+                keep = pb_data[pb_off[p]:pb_off[p + 1]]
+                keepset = set(keep)
+                for r in sp_data[sp_off[X]:sp_off[X + 1]]:
+                    if r not in keepset:
+                        kill(r)
+                survivors[X] = [r for r in keep if not defeated[r]]
+                return
+            alive = []
+            for r in surv:
+                if defeated[r]:
+                    continue
+                if r * npairs + p in beats:
+                    alive.append(r)
+                else:
+                    kill(r)
+            survivors[X] = alive
+
+        def closed(p: int) -> None:
+            """No team defeat: the attacker of pair p is out.  A supporter r of the slot wins
+            once every attacker it does not beat is out: ``open_pairs == open_beaten[r]``,
+            which only a supporter beating at least that many pairs can meet (supporters are
+            stored by that number, most first), so the scan is linear over the call."""
+            X = pX[p]
+            if status[X]:
+                return
+            n = open_pairs[X] - 1
+            open_pairs[X] = n
+            for t in pb_data[pb_off[p]:pb_off[p + 1]]:
+                open_beaten[t] -= 1
+            for k in range(sp_off[X], sp_off[X + 1]):
+                r = sp_data[k]
+                if bc[r] < n or status[X]:
+                    break
+                if open_beaten[r] == n and applicable[r] and not defeated[r]:
+                    set_sup(X, r)
+
+    if prop:
+        def killS(r: int) -> None:
+            if not support_defeated[r]:
+                support_defeated[r] = 1
+                X = supslot[r] + 3
+                live_supporters[X] -= 1
+                try_minus(X)
+
+        def decS(r: int) -> None:
+            open_support_attacks[r] -= 1
+            if open_support_attacks[r] == 0 and supported[r] and not support_defeated[r]:
+                set_sup(supslot[r] + 3, r)
+
+        def close(p: int) -> None:
+            # the counters of a decided slot are never read again: skip them
+            X = pX[p]
+            if not status[X] and not attack_closed[p]:
+                attack_closed[p] = 1
+                open_attacks[X] -= 1
+                if open_attacks[X] == 0 and (plus_shortcut[X] or (
+                        plus_guards_open[X] == 0 and supporter_applicable[X])):
+                    status[X] = 1
+                    derived(X, 0)
+
+        def attacker_wins(p: int) -> None:
+            X = pX[p]
+            if not attacker_won[X]:
+                attacker_won[X] = 1
+                try_minus(X)
+
+
+    for X in refute:
+        if status[X] == 0:
+            status[X] = 2
+            derived(X, 1)
+
+    pop = stack.pop
+    while stack:
+        ev = pop()
+        if ev < EVB:
+            # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
+            a, b = c_off[ev], c_off[ev + 1]
+            if a != b:
+                for i in c_data[a:b]:
+                    unmet[i] -= 1
+                    if unmet[i] == 0 and not discarded[i]:
+                        applicable[i] = 1
+                        push(EVB + 4 * i)
+            e2 = ev ^ 1
+            a, b = c_off[e2], c_off[e2 + 1]
+            if a != b:
+                for i in c_data[a:b]:
+                    if not discarded[i] and not applicable[i]:
+                        discarded[i] = 1
+                        push(EVB + 4 * i + 1)
+            if prop:  # support conditions
+                for i in s_data[s_off[ev]:s_off[ev + 1]]:
+                    unmet_support[i] -= 1
+                    if unmet_support[i] == 0 and not unsupported[i]:
+                        supported[i] = 1
+                        push(EVB + 4 * i + 2)
+                for i in s_data[s_off[e2]:s_off[e2 + 1]]:
+                    if not unsupported[i] and not supported[i]:
+                        unsupported[i] = 1
+                        push(EVB + 4 * i + 3)
+            continue
+        k = ev - EVB
+        i = k >> 2
+        if k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
+            if not k & 1:
+                X = supslot[i]
+                if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
+                    set_sup(X + 3, i)
+                for p in range(att_off[i], att_off[i + 1]):
+                    if team:
+                        if live_beaters[p] == 0:
+                            attacker_wins(p)
+                    else:
+                        activate(p)
+                continue
+            X = supslot[i]
+            if X >= 0:
+                killS(i)
+            for p in range(att_off[i], att_off[i + 1]):
+                if team:
+                    close(p)
+                else:
+                    closed(p)
+            continue
+        if not k & 1:  # applicable
+            X = dsup[i]
+            if X >= 0:  # a strict rule's Δ instance
+                if status[X] == 0:
+                    status[X] = 1
+                    proved_by[X] = i
+                    derived(X, 0)
+                continue
+            X = supslot[i]
+            if team:
+                if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
+                    if not supporter_applicable[X]:
+                        supporter_applicable[X] = 1
+                        proved_by[X] = i
+                    if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
+                        status[X] = 1
+                        derived(X, 0)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:  # close(p), inlined: i beats the attacker of p
+                        Y = pX[p]
+                        if not status[Y] and not attack_closed[p]:
+                            attack_closed[p] = 1
+                            open_attacks[Y] -= 1
+                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                                status[Y] = 1
+                                derived(Y, 0)
+                if not prop:  # attacker i in play: it wins where no beater is left
+                    for p in range(att_off[i], att_off[i + 1]):
+                        Y = pX[p]
+                        if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
+                            attacker_won[Y] = 1  # attacker_wins(p), inlined
+                            try_minus(Y)
+                    continue
+            else:
+                if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
+                    set_sup(X, i)
+                if not prop:
+                    for p in range(att_off[i], att_off[i + 1]):
+                        activate(p)
+                    continue
+            # ambiguity propagation: i's superior attackers defeat the support of the rules
+            # they attack (its own attacks are in play once it is supported, kind 2)
+            for p in range(att_off[i], att_off[i + 1]):
+                for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                    killS(r)
+        else:  # discarded
+            X = dsup[i]
+            if X >= 0:
+                live_supporters[X] -= 1
+                try_minus(X)
+                continue
+            X = supslot[i]
+            if team:
+                if X >= 0 and not status[X]:  # try_minus(X), inlined
+                    live_supporters[X] -= 1
+                    if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
+                                           or attacker_won[X]):
+                        status[X] = 2
+                        derived(X, 1)
+                a, b = beat_off[i], beat_off[i + 1]
+                if a != b:
+                    for p in beat_data[a:b]:  # one beater fewer for the pairs i beats
+                        Y = pX[p]
+                        if status[Y]:
+                            continue
+                        live_beaters[p] -= 1
+                        if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
+                            attacker_won[Y] = 1  # attacker_wins(p), inlined
+                            try_minus(Y)
+                if not prop:  # attacker i out: its pairs close
+                    for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                        Y = pX[p]
+                        if not status[Y] and not attack_closed[p]:
+                            attack_closed[p] = 1
+                            open_attacks[Y] -= 1
+                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                                status[Y] = 1
+                                derived(Y, 0)
+                    continue
+            else:
+                if X >= 0:
+                    kill(i)
+                if not prop:
+                    for p in range(att_off[i], att_off[i + 1]):
+                        closed(p)
+                    continue
+            # ambiguity propagation: one superior attacker fewer for the rules i attacks
+            for p in range(att_off[i], att_off[i + 1]):
+                for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                    decS(r)

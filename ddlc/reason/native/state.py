@@ -1,0 +1,116 @@
+"""The propagation state of one native reasoning call, and where calls start from."""
+
+from __future__ import annotations
+
+from array import array
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from ddlc.reason.native.index import Index
+
+
+@dataclass(slots=True)
+class State:
+    """The propagation state of one call (copied from the baseline, then run to a fixpoint).
+
+    Per slot: ``status`` (0 undecided, 1 ``+``, 2 ``-``); the shortcuts (``+Δq`` for ``∂q``,
+    ``+∂O q`` for ``∂P q``; an opponent ``+Δ`` for ``-∂``); ``minus_guard`` (``-Δq`` for ``-∂q``,
+    ``-∂O q`` for ``-∂P q``); ``plus_guards_open`` (opponents not yet ``-Δ``);
+    ``supporter_applicable``; ``live_supporters`` (not yet discarded); ``open_attacks`` (attack
+    pairs not yet closed); ``attacker_won`` (an applicable attacker whose beaters are all
+    discarded); ``proved_by`` (the rule instance behind a ``+``).  Per rule instance:
+    ``unmet`` body conditions, ``applicable``, ``discarded``, and under ambiguity propagation
+    ``unmet_support``, ``supported``, ``unsupported``; without team defeat ``open_pairs`` (per
+    slot: attackers not yet out), ``open_beaten`` (per rule: those of them it beats),
+    ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
+    every live attacker so far), and the support-layer twins ``open_support_attacks``,
+    ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
+    ``stack``: the worklist of events.
+    """
+
+    status: bytearray
+    plus_shortcut: bytearray
+    minus_shortcut: bytearray
+    minus_guard: bytearray
+    supporter_applicable: bytearray
+    attacker_won: bytearray
+    live_supporters: array
+    open_attacks: array
+    plus_guards_open: array
+    proved_by: array
+    unmet: array
+    applicable: bytearray
+    discarded: bytearray
+    unmet_support: array
+    supported: bytearray
+    unsupported: bytearray
+    attack_closed: bytearray
+    live_beaters: array
+    open_pairs: array
+    open_beaten: array
+    defeated: bytearray
+    survivors: dict[int, list[int]]
+    open_support_attacks: array
+    support_defeated: bytearray
+    stack: list[int]
+
+    def copy(self) -> State:
+        """An independent copy with an empty stack (every array copied; written out, as it
+        runs in every call)."""
+        return State(
+            self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
+            self.supporter_applicable[:], self.attacker_won[:], self.live_supporters[:],
+            self.open_attacks[:], self.plus_guards_open[:], self.proved_by[:], self.unmet[:],
+            self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
+            self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
+            self.open_pairs[:], self.open_beaten[:], self.defeated[:],
+            {X: v[:] for X, v in self.survivors.items()} if self.survivors else {},
+            self.open_support_attacks[:],
+            self.support_defeated[:], [])
+
+
+def fresh_state(ix: Index) -> State:
+    """The state before any propagation: every counter at its start value."""
+    S, ni, prop, team = ix.S, ix.ni, ix.prop, ix.team
+    return State(
+        status=bytearray(S),
+        plus_shortcut=bytearray(S),
+        minus_shortcut=bytearray(S),
+        minus_guard=bytearray(ix.gminus0),
+        supporter_applicable=bytearray(S),
+        attacker_won=bytearray(S),
+        live_supporters=array("i", ix.nlive0),
+        open_attacks=array("i", ix.open0),
+        plus_guards_open=array("i", ix.gplus0),
+        proved_by=array("i", [-1]) * S,
+        unmet=array("i", ix.cnt0),
+        applicable=bytearray(ni),
+        discarded=bytearray(ni),
+        # the arrays of the other options stay empty (never read under these options)
+        unmet_support=array("i", ix.scnt0) if prop else array("i"),
+        supported=bytearray(ni if prop else 0),
+        unsupported=bytearray(ni if prop else 0),
+        attack_closed=bytearray(len(ix.pX)),
+        live_beaters=array("i", ix.livebeat0),
+        open_pairs=array("i", ix.open_pairs0) if not team else array("i"),
+        open_beaten=array("i", ix.bc) if not team else array("i"),
+        defeated=bytearray(0 if team else ni),
+        survivors={},
+        open_support_attacks=array("i", ix.cntS0) if prop else array("i"),
+        support_defeated=bytearray(ni if prop else 0),
+        stack=[],
+    )
+
+
+class Baseline:
+    """Where every call starts: the state (prefix + first wave, not yet propagated), the
+    slots decided before the first wave (final in every call), the slot events that matter
+    from there on, and what making a literal a fact changes (per literal, built on first use,
+    see :meth:`Baselines.patch`)."""
+
+    __slots__ = ("state", "fixed", "dep", "patches")
+
+    def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
+        self.state, self.fixed, self.dep = state, fixed, dep
+        self.patches: dict[int, tuple] = {}

@@ -1,0 +1,245 @@
+"""Result views of the native engine: the key space of one build and the read-only mappings
+``Conclusions.proved`` / ``Conclusions.rules`` answered from the final slot arrays."""
+
+from __future__ import annotations
+
+from abc import abstractmethod
+from array import array
+from collections.abc import Iterator, Mapping
+from itertools import compress
+from typing import Any
+
+import numpy as np
+
+from ddlc.reason.native.slots import DF, OB, PE, D, i32, u8
+
+PLAIN_TAGS = {
+    # st[Δ] * 3 + st[∂]  (0 undecided, 1 plus, 2 minus)
+    0: frozenset(),
+    1: frozenset({"+d"}),
+    2: frozenset({"-d"}),
+    3: frozenset({"+D"}),
+    4: frozenset({"+D", "+d"}),
+    5: frozenset({"+D", "-d"}),
+    6: frozenset({"-D"}),
+    7: frozenset({"-D", "+d"}),
+    8: frozenset({"-D", "-d"}),
+}
+MODAL_TAGS = {0: frozenset(), 1: frozenset({"+d"}), 2: frozenset({"-d"})}
+#: code -> tag set (plain codes Δ*3+∂, modal codes 16+state) and whether any tag is decided
+TAGS = dict(PLAIN_TAGS)
+TAGS.update({16 + k: v for k, v in MODAL_TAGS.items()})
+DECIDED = {c: bool(c & 15) for c in TAGS}
+
+
+class Keys:
+    """How one build of the engine names its slots: atoms, layers, rule labels (read by the
+    results of every call on that build; an ``amend`` makes a new one, so older results stay
+    right)."""
+
+    __slots__ = ("atoms", "L", "nl", "dslots", "labels", "_aid", "_keys")
+
+    def __init__(self, atoms: list[str], L: int, nl: int, dslots: np.ndarray,
+                 labels: list[str]) -> None:
+        self.atoms, self.L, self.nl, self.dslots, self.labels = atoms, L, nl, dslots, labels
+        self._aid: dict[str, int] | None = None
+        self._keys: list[str] | None = None
+
+    def aid(self) -> dict[str, int]:
+        """Atom text -> atom id (built on first use)."""
+        if self._aid is None:
+            self._aid = {a: i for i, a in enumerate(self.atoms)}
+        return self._aid
+
+    def keys(self) -> list[str]:
+        """``conclusions.all_keys(theory)``, computed once."""
+        if self._keys is None:
+            plain = [x for a in self.atoms for x in (a, "~" + a)]
+            self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
+        return self._keys
+
+    def codes(self, status: np.ndarray) -> np.ndarray:
+        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
+        Dsl = self.dslots
+        return np.concatenate([status[Dsl] * 3 + status[Dsl + DF], status[Dsl + OB] + 16,
+                               status[Dsl + PE] + 16])
+
+    def key_of(self, text: str) -> tuple[int, int, bool] | None:
+        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
+        modal = text[:1] == "["
+        layer = DF
+        if modal:
+            head = text[:3]
+            if head == "[O]":
+                layer = OB
+            elif head == "[P]":
+                layer = PE
+            else:
+                return None
+            text = text[3:]
+        neg = text[:1] == "~"
+        a = self.aid().get(text[1:] if neg else text)
+        return None if a is None else (2 * a + neg, layer, modal)
+
+
+class Final:
+    """The final slot states of one call and the key space that names them (shared by the
+    two lazy mappings of one :class:`Conclusions`)."""
+
+    __slots__ = ("engine", "status", "proved_by")
+
+    def __init__(self, keyspace: Keys, status: bytearray, proved_by: array) -> None:
+        self.engine, self.status, self.proved_by = keyspace, status, proved_by
+
+
+class _LazyMapping(Mapping):
+    """A read-only mapping answered from the engine's arrays; whole-mapping operations
+    (iteration, ``len``, ``==``, ``repr``, pickling) go through the plain dict that
+    :meth:`materialise` builds once."""
+
+    __slots__ = ()
+
+    @abstractmethod
+    def materialise(self) -> dict[Any, Any]:
+        """The plain dict, built on first use and then kept."""
+
+    def __iter__(self) -> Iterator[Any]:
+        return iter(self.materialise())
+
+    # whole-mapping views straight from the dict: Mapping's own would look every key up again
+    # (a parse per key: 2 M lookups in a paper-scale reproduction's analysis)
+    def items(self) -> Any:
+        return self.materialise().items()
+
+    def keys(self) -> Any:
+        return self.materialise().keys()
+
+    def values(self) -> Any:
+        return self.materialise().values()
+
+    def __len__(self) -> int:
+        return len(self.materialise())
+
+    def __eq__(self, other: object) -> bool:
+        if isinstance(other, _LazyMapping):
+            other = other.materialise()
+        return self.materialise() == other
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"{type(self).__name__}({self.materialise()!r})"
+
+    def __reduce__(self) -> tuple:
+        return (dict, (self.materialise(),))  # pickles (and deep-copies) as the plain dict
+
+
+class LazyProved(_LazyMapping):
+    """``Conclusions.proved`` of the native engine: key -> tag set, read from the slot array.
+
+    A lookup (``proved.get(k)``, ``tags()``, ``holds()``) costs one parse of the key; only
+    iteration (``items()``, ``==``, JSON output) builds the text keys of every decided literal,
+    once.  The mapping is read-only and holds the same entries as the dict it replaces: every
+    key with at least one tag, plus facts over atoms the theory never mentions.
+    """
+
+    __slots__ = ("_r", "_extra", "_dict")
+
+    def __init__(self, result: Final, extra: dict[str, frozenset[str]]) -> None:
+        self._r, self._extra = result, extra
+        self._dict: dict[str, frozenset[str]] | None = None
+
+    def _code(self, k: str) -> int:
+        e = self._r.engine
+        loc = e.key_of(k)
+        if loc is None:
+            return -1
+        li, layer, modal = loc
+        status, base = self._r.status, li * e.L
+        return 16 + status[base + layer] if modal else status[base] * 3 + status[base + DF]
+
+    def __getitem__(self, k: str) -> frozenset[str]:
+        code = self._code(k)
+        if code < 0:
+            return self._extra[k]
+        if not code & 15:
+            raise KeyError(k)
+        return TAGS[code]
+
+    def get(self, k: str, default: Any = None) -> Any:
+        code = self._code(k)
+        if code < 0:
+            return self._extra.get(k, default)
+        return TAGS[code] if code & 15 else default
+
+    def __contains__(self, k: object) -> bool:
+        return isinstance(k, str) and self.get(k) is not None
+
+    def materialise(self) -> dict[str, frozenset[str]]:
+        """The plain dict (built on first use, then kept)."""
+        if self._dict is None:
+            e = self._r.engine
+            codes = e.codes(u8(self._r.status)).tolist()
+            d = dict(compress(zip(e.keys(), map(TAGS.__getitem__, codes), strict=True),
+                              map(DECIDED.__getitem__, codes)))
+            d.update(self._extra)
+            self._dict = d
+        return self._dict
+
+
+class LazyRules(_LazyMapping):
+    """``Conclusions.rules`` of the native engine: ``(tag, key)`` -> label of the rule behind a
+    positive conclusion, read from the prover array; iteration builds the dict once."""
+
+    __slots__ = ("_r", "_dict")
+
+    def __init__(self, result: Final) -> None:
+        self._r = result
+        self._dict: dict[tuple[str, str], str] | None = None
+
+    def _label(self, tk: tuple[str, str]) -> str | None:
+        tag, k = tk
+        e = self._r.engine
+        loc = e.key_of(k)
+        if loc is None:
+            return None
+        li, layer, modal = loc
+        if tag == "+D" and not modal:
+            layer = D
+        elif tag != "+d":
+            return None
+        X = li * e.L + layer
+        if self._r.status[X] != 1:
+            return None
+        r = self._r.proved_by[X]
+        return e.labels[r] if r >= 0 else None
+
+    def __getitem__(self, tk: tuple[str, str]) -> str:
+        lab = self._label(tk)
+        if lab is None:
+            raise KeyError(tk)
+        return lab
+
+    def get(self, tk: tuple[str, str], default: Any = None) -> Any:
+        lab = self._label(tk)
+        return default if lab is None else lab
+
+    def __contains__(self, tk: object) -> bool:
+        return isinstance(tk, tuple) and len(tk) == 2 and self._label(tk) is not None
+
+    def materialise(self) -> dict[tuple[str, str], str]:
+        if self._dict is None:
+            e = self._r.engine
+            L, nl = e.L, e.nl
+            status = u8(self._r.status)
+            byv = i32(self._r.proved_by)
+            pl = np.nonzero((status == 1) & (byv >= 0))[0]
+            lay = pl % L
+            pl = pl[lay <= PE]
+            lay = lay[lay <= PE]
+            kidx = (pl // L + nl * np.maximum(lay - 1, 0)).tolist()
+            definite = (lay == D).tolist()
+            keys, labels = e.keys(), e.labels
+            self._dict = {("+D" if dd else "+d", keys[k]): labels[r]
+                          for dd, k, r in zip(definite, kidx, byv[pl].tolist(), strict=True)}
+        return self._dict
