@@ -56,18 +56,23 @@ class State:
     stack: list[int]
 
     def copy(self) -> State:
-        """An independent copy with an empty stack (every array copied; written out, as it
-        runs in every call)."""
+        """An independent copy with an empty stack (written out, as it runs in every call).
+        The arrays of the options not in use are empty and never written: they are shared."""
         return State(
             self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
             self.supporter_applicable[:], self.attacker_won[:], self.live_supporters[:],
             self.open_attacks[:], self.plus_guards_open[:], self.proved_by[:], self.unmet[:],
-            self.applicable[:], self.discarded[:], self.unmet_support[:], self.supported[:],
-            self.unsupported[:], self.attack_closed[:], self.live_beaters[:],
-            self.open_pairs[:], self.open_beaten[:], self.defeated[:],
+            self.applicable[:], self.discarded[:],
+            self.unmet_support[:] if self.unmet_support else self.unmet_support,
+            self.supported[:] if self.supported else self.supported,
+            self.unsupported[:] if self.unsupported else self.unsupported,
+            self.attack_closed[:], self.live_beaters[:],
+            self.open_pairs[:] if self.open_pairs else self.open_pairs,
+            self.open_beaten[:] if self.open_beaten else self.open_beaten,
+            self.defeated[:] if self.defeated else self.defeated,
             {X: v[:] for X, v in self.survivors.items()} if self.survivors else {},
-            self.open_support_attacks[:],
-            self.support_defeated[:], [])
+            self.open_support_attacks[:] if self.open_support_attacks else self.open_support_attacks,
+            self.support_defeated[:] if self.support_defeated else self.support_defeated, [])
 
 
 def fresh_state(ix: Index) -> State:
