@@ -100,7 +100,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if prop:
                     minus_guard[X + SD] = 1
                     try_minus(X + SD)
-        elif lay == OB or lay == SO:
+        elif lay == OB or (prop and lay == SO):
             Y = X + 1  # ∂P / ∫P of the same literal
             if not minus:
                 plus_shortcut[Y] = 1
