@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from ddlc.lang.theory import GBody, GLit, GRule, Theory
 
@@ -130,10 +130,23 @@ class Conclusions:
         return self.explainer(self, normalise_key(literal))
 
     # -- output --------------------------------------------------------------------------
-    def lines(self, undecided: bool = False) -> list[str]:
-        """SPINdle-style lines ``+d [O]~in_cell(4)`` for every atom, both polarities, each mode."""
+    def lines(self, undecided: bool = False, modal: str = "all") -> list[str]:
+        """SPINdle-style lines ``+d [O]~in_cell(4)`` for every atom, both polarities, each mode.
+
+        ``modal="reachable"`` leaves out the ``[O]``/``[P]`` keys of atoms that no rule with a
+        mode has in its head (a theory without such rules gets no modal lines, as SPINdle
+        writes them).  An engine whose ``proved`` is a :class:`LineWriter` writes the lines
+        from its own arrays (the native engine); the result is the same.
+        """
+        if modal not in ("all", "reachable"):
+            raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
+        only = modal_atoms(self.theory) if modal == "reachable" else None
+        if isinstance(self.proved, LineWriter):
+            return self.proved.lines(undecided, only)
         out: list[str] = []
         for k in all_keys(self.theory):
+            if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
+                continue
             tags = self.proved.get(k, frozenset())
             order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
             for t in order:
@@ -158,6 +171,18 @@ class Conclusions:
             "conclusions": items,
             "violations": [v.to_json() for v in self.violations()],
         }
+
+
+@runtime_checkable
+class LineWriter(Protocol):
+    """A ``proved`` mapping that writes ``Conclusions.lines()`` itself (from engine arrays)."""
+
+    def lines(self, undecided: bool, modal_atoms: frozenset[str] | None) -> list[str]: ...
+
+
+def modal_atoms(theory: Theory) -> frozenset[str]:
+    """The atoms some rule with a mode ([O] or [P]) has in its head."""
+    return frozenset(h.atom for r in theory.rules if r.mode is not None for h in r.head)
 
 
 def normalise_key(text: str) -> str:

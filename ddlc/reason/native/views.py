@@ -32,18 +32,54 @@ TAGS.update({16 + k: v for k, v in MODAL_TAGS.items()})
 DECIDED = {c: bool(c & 15) for c in TAGS}
 
 
+def _prefixes(undecided: bool) -> dict[int, tuple[str, ...]]:
+    """Per code, the line prefixes ``Conclusions.lines()`` writes (its tag order; ``?d`` for a
+    key with neither ``+d`` nor ``-d`` when ``undecided``)."""
+    out = {}
+    for c, tags in TAGS.items():
+        order = ("+D", "-D", "+d", "-d") if c < 16 else ("+d", "-d")
+        pre = tuple(t + " " for t in order if t in tags)
+        if undecided and "+d" not in tags and "-d" not in tags:
+            pre += ("?d ",)
+        out[c] = pre
+    return out
+
+
+_PREFIXES, _UNDECIDED_PREFIXES = _prefixes(False), _prefixes(True)
+
+
 class Keys:
     """How one build of the engine names its slots: atoms, layers, rule labels (read by the
     results of every call on that build; an ``amend`` makes a new one, so older results stay
     right)."""
 
-    __slots__ = ("atoms", "L", "nl", "dslots", "labels", "_aid", "_keys")
+    __slots__ = ("atoms", "L", "nl", "dslots", "labels", "_aid", "_keys", "_listing")
 
     def __init__(self, atoms: list[str], L: int, nl: int, dslots: np.ndarray,
                  labels: list[str]) -> None:
         self.atoms, self.L, self.nl, self.dslots, self.labels = atoms, L, nl, dslots, labels
         self._aid: dict[str, int] | None = None
         self._keys: list[str] | None = None
+        self._listing: dict[frozenset[str] | None, tuple[np.ndarray, list[str]]] = {}
+
+    def listing(self, modal_atoms: frozenset[str] | None) -> tuple[np.ndarray, list[str]]:
+        """The positions (into :meth:`codes`) and texts of the keys ``Conclusions.lines()``
+        writes, in its order (``all_keys(theory)``: atoms sorted, plain, then [O], then [P]);
+        ``modal_atoms``: only those atoms' modal keys (None: every atom's).  Built once."""
+        hit = self._listing.get(modal_atoms)
+        if hit is None:
+            atoms = self.atoms
+            ids = np.array(sorted(range(len(atoms)), key=atoms.__getitem__), dtype=np.int64)
+            plain = np.stack([2 * ids, 2 * ids + 1], axis=1).ravel()
+            if modal_atoms is None:
+                mplain = plain
+            else:
+                keep = np.array([atoms[i] in modal_atoms for i in ids.tolist()], dtype=bool)
+                mplain = np.stack([2 * ids[keep], 2 * ids[keep] + 1], axis=1).ravel()
+            pos = np.concatenate([plain, self.nl + mplain, 2 * self.nl + mplain])
+            keys = self.keys()
+            hit = self._listing[modal_atoms] = (pos, [keys[j] for j in pos.tolist()])
+        return hit
 
     def aid(self) -> dict[str, int]:
         """Atom text -> atom id (built on first use)."""
@@ -174,6 +210,15 @@ class LazyProved(_LazyMapping):
 
     def __contains__(self, k: object) -> bool:
         return isinstance(k, str) and self.get(k) is not None
+
+    def lines(self, undecided: bool = False, modal_atoms: frozenset[str] | None = None) -> list[str]:
+        """``Conclusions.lines()`` straight from the slot array: no key is parsed or looked up,
+        the key texts of the build are made once (see ``Conclusions.lines``)."""
+        e = self._r.engine
+        pos, keys = e.listing(modal_atoms)
+        codes = e.codes(u8(self._r.status))[pos].tolist()
+        pre = _UNDECIDED_PREFIXES if undecided else _PREFIXES
+        return [p + k for k, c in zip(keys, codes, strict=True) for p in pre[c]]
 
     def materialise(self) -> dict[str, frozenset[str]]:
         """The plain dict (built on first use, then kept)."""
