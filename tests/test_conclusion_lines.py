@@ -43,3 +43,16 @@ def test_reachable_modal_lines() -> None:
     assert [x for x in got if "[" in x] == ["+d [O]b", "-d [O]~b", "+d [P]b", "-d [P]~b"]
     with pytest.raises(ValueError, match="modal"):
         c.lines(modal="some")
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=cases(decisions=2))
+def test_json_from_the_arrays_is_the_generic_json(case) -> None:
+    theory, decisions = case
+    native = NativeEngine(theory)
+    for facts in decisions:
+        c = native.reason(facts)
+        generic = Conclusions(c.engine, c.semantics, c.theory, dict(c.proved.items()),
+                              dict(c.rules.items()))
+        for modal in ("all", "reachable"):
+            assert c.to_json(modal) == generic.to_json(modal)

@@ -156,14 +156,23 @@ class Conclusions:
                 out.append(f"?d {k}")
         return out
 
-    def to_json(self) -> dict[str, Any]:
-        items = []
-        for k in all_keys(self.theory):
-            tags = self.proved.get(k, frozenset())
-            order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
-            for t in order:
-                if t in tags:
-                    items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
+    def to_json(self, modal: str = "all") -> dict[str, Any]:
+        """The JSON document of ``ddlc reason --json`` (``modal`` as in :meth:`lines`)."""
+        if modal not in ("all", "reachable"):
+            raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
+        only = modal_atoms(self.theory) if modal == "reachable" else None
+        if isinstance(self.proved, LineWriter):
+            items = self.proved.items_json(only)
+        else:
+            items = []
+            for k in all_keys(self.theory):
+                if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
+                    continue
+                tags = self.proved.get(k, frozenset())
+                order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
+                for t in order:
+                    if t in tags:
+                        items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
         return {
             "schema": SCHEMA,
             "engine": self.engine,
@@ -175,9 +184,12 @@ class Conclusions:
 
 @runtime_checkable
 class LineWriter(Protocol):
-    """A ``proved`` mapping that writes ``Conclusions.lines()`` itself (from engine arrays)."""
+    """A ``proved`` mapping that writes ``Conclusions.lines()`` and the items of
+    ``Conclusions.to_json()`` itself (from engine arrays)."""
 
     def lines(self, undecided: bool, modal_atoms: frozenset[str] | None) -> list[str]: ...
+
+    def items_json(self, modal_atoms: frozenset[str] | None) -> list[dict[str, Any]]: ...
 
 
 def modal_atoms(theory: Theory) -> frozenset[str]:

@@ -46,6 +46,7 @@ def _prefixes(undecided: bool) -> dict[int, tuple[str, ...]]:
 
 
 _PREFIXES, _UNDECIDED_PREFIXES = _prefixes(False), _prefixes(True)
+_JSON_TAGS = {c: tuple(p[:-1] for p in pre) for c, pre in _PREFIXES.items()}
 
 
 class Keys:
@@ -219,6 +220,32 @@ class LazyProved(_LazyMapping):
         codes = e.codes(u8(self._r.status))[pos].tolist()
         pre = _UNDECIDED_PREFIXES if undecided else _PREFIXES
         return [p + k for k, c in zip(keys, codes, strict=True) for p in pre[c]]
+
+    def items_json(self, modal_atoms: frozenset[str] | None = None) -> list[dict[str, Any]]:
+        """The ``conclusions`` items of ``Conclusions.to_json()`` (tag, literal, the rule behind
+        a ``+`` tag) straight from the slot and prover arrays, in the order of ``lines()``."""
+        e = self._r.engine
+        pos, keys = e.listing(modal_atoms)
+        status = u8(self._r.status)
+        byv = i32(self._r.proved_by)
+        codes = e.codes(status)[pos].tolist()
+        lit, band = pos % e.nl, pos // e.nl
+        base = lit * e.L
+        dslot = base + np.array([DF, OB, PE])[band]
+        labels = e.labels
+
+        def rule_of(slots: np.ndarray) -> list[str | None]:
+            r = np.where(status[slots] == 1, byv[slots], -1).tolist()
+            return [labels[x] if x >= 0 else None for x in r]
+
+        rD, rd = rule_of(base + D), rule_of(dslot)
+        out: list[dict[str, Any]] = []
+        add = out.append
+        for k, c, a, b in zip(keys, codes, rD, rd, strict=True):
+            for t in _JSON_TAGS[c]:
+                add({"tag": t, "literal": k,
+                     "rule": a if t == "+D" else b if t == "+d" else None})
+        return out
 
     def materialise(self) -> dict[str, frozenset[str]]:
         """The plain dict (built on first use, then kept)."""
