@@ -117,6 +117,59 @@ def program(semantics: Semantics, strict: bool = True, modal: bool = True,
     return _BODY_RE.sub(body, text)
 
 
+def _cover_facts(add: Any, li: int, attackers: list[int], sups: list[int],
+                 beats_of: dict[tuple[int, int], list[int]]) -> None:
+    """No team defeat, literal ``li``: the attackers some rule for it beats (``att``) as the
+    leaves of a segment tree (``sgleaf(L,K,S)``, ``sgch(L,K,C)``), and per rule R for ``li``
+    the nodes covering the attackers R does not beat (``cover(R,L,K)``), so "every attacker R
+    does not beat is out" grounds in O(log n) per beaten attacker, not once per attacker and
+    rule (a superiority chain of n rules was quadratic)."""
+    attackers = list(dict.fromkeys(attackers))
+    n = len(attackers)
+    pos = {s: i for i, s in enumerate(attackers)}
+    size = 1
+    while size < n:
+        size *= 2
+    # node k covers [lo, hi); leaves k = size + i; children 2k, 2k + 1 (absent past n)
+    for i, s in enumerate(attackers):
+        add(f"sgleaf({li},{size + i},{s}).")
+    for k in range(size - 1, 0, -1):
+        lo = k
+        while lo < size:
+            lo *= 2
+        if lo - size >= n:
+            continue  # no leaf under it
+        for c in (2 * k, 2 * k + 1):
+            clo = c
+            while clo < size:
+                clo *= 2
+            if clo - size < n:
+                add(f"sgch({li},{k},{c}).")
+
+    def nodes(lo: int, hi: int) -> list[int]:  # the canonical cover of leaves [lo, hi)
+        out = []
+        lo += size
+        hi += size
+        while lo < hi:
+            if lo & 1:
+                out.append(lo)
+                lo += 1
+            if hi & 1:
+                hi -= 1
+                out.append(hi)
+            lo //= 2
+            hi //= 2
+        return out
+
+    for r in sups:
+        cut = sorted(pos[s] for s in beats_of.get((r, li), ()) if s in pos)
+        prev = 0
+        for b in [*cut, n]:
+            for k in nodes(prev, b):
+                add(f"cover({r},{li},{k}).")
+            prev = b + 1
+
+
 def _show(semantics: Semantics) -> str:
     out = ["#show pD/1.", "#show mD(L) : mD(L), dp(L).", "#show pd/1.", "#show md/1.",
            "#show pO/1.", "#show mO/1.", "#show pP/1.", "#show mP/1."]
@@ -294,6 +347,7 @@ class ClingoEngine:
         beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
         team = self.semantics.team_defeat
         plain_sup = team and not dlit  # sup/2 read by neither layer
+        beats_of: dict[tuple[int, int], list[int]] = {}  # (rule, literal) -> attackers it beats
         for a, b in th.superiority:
             s, w = rid_of[a], rid_of[b]
             if not plain_sup:
@@ -303,6 +357,8 @@ class ClingoEngine:
                 if is_rsd[s]:
                     if team:  # without team defeat, sup/2 says which rule beats which
                         add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                    else:
+                        beats_of.setdefault((s, hs), []).append(w)
                     beaten.add((w, hs))
                 if prop and is_rsd[w]:
                     add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw
@@ -310,13 +366,20 @@ class ClingoEngine:
         # and the opponents that can be +D; atk1 / atk: attacked, with one / more supporters
         for li, sups in rsd_of.items():
             attacked = False
+            beaten_here: list[int] = []
             for m in opponents(li):
                 if m in dposs:
                     add(f"oppD({li},{m}).")
                     attacked = True
                 for s in heads.get(m, ()):
-                    add(f"att({s},{li})." if (s, li) in beaten else f"att0({s},{li}).")
+                    if (s, li) in beaten:
+                        add(f"att({s},{li}).")
+                        beaten_here.append(s)
+                    else:
+                        add(f"att0({s},{li}).")
                     attacked = True
+            if not team and beaten_here:
+                _cover_facts(add, li, beaten_here, sups, beats_of)
             if attacked:
                 add(f"atk1({li})." if len(sups) == 1 else f"atk({li}).")
         # [O] and [P]: their attackers (O-rules at their index, P-rules attack [O] only)

@@ -171,15 +171,22 @@ mP(Q) :- mO(Q), attp(S,J,Q), liveI(S,J),
 #program noteam.
 % Factual layer without team defeat: one applicable rule must beat every live attacker.  The
 % attackers no rule beats (att0) are joined once per literal (dead0 / live0), not per rule.
+% The attackers some rule beats (att) are the leaves of a segment tree per literal (sgleaf,
+% sgch, from asp.py); cover(R,L,K): the nodes covering those R does not beat, so a rule's
+% condition grounds per covering node, not per attacker (linear up to a log factor).
 pd(L) :- win(R,L).
-win(R,L) :- rsd(R,L), app(R), dead0(L), mD(M) : oppD(L,M); dead(S) : att(S,L), not sup(R,S).
+win(R,L) :- rsd(R,L), app(R), dead0(L), mD(M) : oppD(L,M); sdead(L,K) : cover(R,L,K).
 dead0(L) :- rsd(_,L), dead(S) : att0(S,L).
 live0(L) :- att0(S,L), live(S).
+sdead(L,K) :- sgleaf(L,K,S), dead(S).
+sdead(L,K) :- sgch(L,K,_), sdead(L,C) : sgch(L,K,C).
+slive(L,K) :- sgleaf(L,K,S), live(S).
+slive(L,K) :- sgch(L,K,C), slive(L,C).
 md(L) :- mD(L), oppD(L,M), pD(M).
 md(L) :- mD(L), lose(R,L) : rsd(R,L).
 lose(R,L) :- rsd(R,L), disc(R).
 lose(R,L) :- rsd(R,L), live0(L).
-lose(R,L) :- rsd(R,L), att(S,L), live(S), not sup(R,S).
+lose(R,L) :- cover(R,L,K), slive(L,K).
 
 #program noteam_modal.
 % Deontic layer without team defeat.
@@ -300,10 +307,10 @@ okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
 #program wf_noteam.
-possd(L) :- rsd(R,L), epall(R), nlive0(L), not pD(M) : oppD(L,M); okd1(R,S,L) : att(S,L).
+possd(L) :- rsd(R,L), epall(R), nlive0(L), not pD(M) : oppD(L,M); snlive(L,K) : cover(R,L,K).
 nlive0(L) :- rsd(_,L), nlive(S) : att0(S,L).
-okd1(R,S,L) :- rsd(R,L), att(S,L), nlive(S).
-okd1(R,S,L) :- rsd(R,L), att(S,L), sup(R,S).
+snlive(L,K) :- sgleaf(L,K,S), nlive(S).
+snlive(L,K) :- sgch(L,K,_), snlive(L,C) : sgch(L,K,C).
 
 #program wf_noteam_modal.
 possO(Q) :- ro(R,I,Q), possI(R,I), nliveI(S,J) : atto(S,J,Q), not sup(R,S).
