@@ -13,6 +13,7 @@ rules is fine (functions only nest as deep as one slot's consequences).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import TYPE_CHECKING
 
 from ddlc.reason.native.slots import DF, OB, SD, SO, D
@@ -57,11 +58,9 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
         sig_off, sig_data = ix.sig_off, ix.sig_data
         active = supported
     if not team:
-        open_pairs, open_beaten = s.open_pairs, s.open_beaten
-        defeated, survivors = s.defeated, s.survivors
-        pb_off, pb_data, bc = ix.pb_off, ix.pb_data, ix.bc
-        sp_off, sp_data, beats = ix.sp_off, ix.sp_data, ix.beats
-        npairs = len(pX)
+        open_pairs, open_beaten, defeated = s.open_pairs, s.open_beaten, s.defeated
+
+    support = prop  # read by derived (its own name: the loop's `prop` stays a plain local)
 
     def derived(X: int, minus: int) -> None:
         """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
@@ -84,7 +83,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     Z = m * L + DF
                     minus_shortcut[Z] = 1
                     try_minus(Z)
-                if prop:
+                if support:
                     plus_shortcut[X + SD] = 1
                     try_plus(X + SD)
             else:
@@ -97,10 +96,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     Z = m * L + DF
                     plus_guards_open[Z] -= 1
                     try_plus(Z)
-                if prop:
+                if support:
                     minus_guard[X + SD] = 1
                     try_minus(X + SD)
-        elif lay == OB or (prop and lay == SO):
+        elif lay == OB or (support and lay == SO):
             Y = X + 1  # ∂P / ∫P of the same literal
             if not minus:
                 plus_shortcut[Y] = 1
@@ -123,99 +122,9 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             status[X] = 2
             derived(X, 1)
 
-    # the helpers of the other options exist only under them (no closures to build in the
-    # default call)
-    if prop or not team:
-        def set_sup(X: int, r: int) -> None:
-            if not supporter_applicable[X]:
-                supporter_applicable[X] = 1
-                if not status[X]:  # the rule behind a decided slot stays the one that decided it
-                    proved_by[X] = r
-            try_plus(X)
-
-    if not team:
-        def kill(r: int) -> None:  # no team defeat: supporter r defeated
-            if not defeated[r]:
-                defeated[r] = 1
-                X = supslot[r]
-                live_supporters[X] -= 1
-                try_minus(X)
-
-        def activate(p: int) -> None:
-            """No team defeat: the attacker of pair p is live, so every supporter of its slot
-            that does not beat it is defeated.  After the slot's first live attacker only the
-            survivors (the beaters of that attacker) are looked at again."""
-            X = pX[p]
-            if status[X]:
-                return
-            surv = survivors.get(X)
-            if surv is None:
-                keep = pb_data[pb_off[p]:pb_off[p + 1]]
-                keepset = set(keep)
-                for r in sp_data[sp_off[X]:sp_off[X + 1]]:
-                    if r not in keepset:
-                        kill(r)
-                survivors[X] = [r for r in keep if not defeated[r]]
-                return
-            alive = []
-            for r in surv:
-                if defeated[r]:
-                    continue
-                if r * npairs + p in beats:
-                    alive.append(r)
-                else:
-                    kill(r)
-            survivors[X] = alive
-
-        def closed(p: int) -> None:
-            """No team defeat: the attacker of pair p is out.  A supporter r of the slot wins
-            once every attacker it does not beat is out: ``open_pairs == open_beaten[r]``,
-            which only a supporter beating at least that many pairs can meet (supporters are
-            stored by that number, most first), so the scan is linear over the call."""
-            X = pX[p]
-            if status[X]:
-                return
-            n = open_pairs[X] - 1
-            open_pairs[X] = n
-            for t in pb_data[pb_off[p]:pb_off[p + 1]]:
-                open_beaten[t] -= 1
-            for k in range(sp_off[X], sp_off[X + 1]):
-                r = sp_data[k]
-                if bc[r] < n or status[X]:
-                    break
-                if open_beaten[r] == n and applicable[r] and not defeated[r]:
-                    set_sup(X, r)
-
-    if prop:
-        def killS(r: int) -> None:
-            if not support_defeated[r]:
-                support_defeated[r] = 1
-                X = supslot[r] + 3
-                live_supporters[X] -= 1
-                try_minus(X)
-
-        def decS(r: int) -> None:
-            open_support_attacks[r] -= 1
-            if open_support_attacks[r] == 0 and supported[r] and not support_defeated[r]:
-                set_sup(supslot[r] + 3, r)
-
-        def close(p: int) -> None:
-            # the counters of a decided slot are never read again: skip them
-            X = pX[p]
-            if not status[X] and not attack_closed[p]:
-                attack_closed[p] = 1
-                open_attacks[X] -= 1
-                if open_attacks[X] == 0 and (plus_shortcut[X] or (
-                        plus_guards_open[X] == 0 and supporter_applicable[X])):
-                    status[X] = 1
-                    derived(X, 0)
-
-        def attacker_wins(p: int) -> None:
-            X = pX[p]
-            if not attacker_won[X]:
-                attacker_won[X] = 1
-                try_minus(X)
-
+    if prop or not team:  # the helpers of the other options (see _option_helpers)
+        set_sup, kill, activate, closed, killS, decS, close, attacker_wins = _option_helpers(
+            ix, s, try_plus, try_minus, derived)
 
     for X in refute:
         if status[X] == 0:
@@ -254,7 +163,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             continue
         k = ev - EVB
         i = k >> 2
-        if k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
+        if prop and k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
             if not k & 1:
                 X = supslot[i]
                 if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
@@ -368,3 +277,112 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             for p in range(att_off[i], att_off[i + 1]):
                 for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                     decS(r)
+
+
+def _option_helpers(ix: Index, s: State, try_plus: Callable[[int], None],
+                    try_minus: Callable[[int], None], derived: Callable[[int, int], None]) -> tuple:
+    """The helpers of no team defeat and of ambiguity propagation, built only under those
+    options and in their own frame, so that the loop's arrays stay plain locals of
+    :func:`run` (a closure over them would make every access in the loop a cell lookup)."""
+    status, proved_by, supporter_applicable = s.status, s.proved_by, s.supporter_applicable
+    live_supporters, attacker_won, applicable = s.live_supporters, s.attacker_won, s.applicable
+    attack_closed, open_attacks = s.attack_closed, s.open_attacks
+    plus_shortcut, plus_guards_open = s.plus_shortcut, s.plus_guards_open
+    open_pairs, open_beaten, defeated, survivors = s.open_pairs, s.open_beaten, s.defeated, s.survivors
+    supported, open_support_attacks = s.supported, s.open_support_attacks
+    support_defeated = s.support_defeated
+    pX, supslot = ix.pX, ix.supslot
+    if not ix.team:
+        pb_off, pb_data, bc = ix.pb_off, ix.pb_data, ix.bc
+        sp_off, sp_data, beats = ix.sp_off, ix.sp_data, ix.beats
+        npairs = len(pX)
+
+    def set_sup(X: int, r: int) -> None:
+        if not supporter_applicable[X]:
+            supporter_applicable[X] = 1
+            if not status[X]:  # the rule behind a decided slot stays the one that decided it
+                proved_by[X] = r
+        try_plus(X)
+
+    def kill(r: int) -> None:  # no team defeat: supporter r defeated
+        if not defeated[r]:
+            defeated[r] = 1
+            X = supslot[r]
+            live_supporters[X] -= 1
+            try_minus(X)
+
+    def activate(p: int) -> None:
+        """No team defeat: the attacker of pair p is live, so every supporter of its slot
+        that does not beat it is defeated.  After the slot's first live attacker only the
+        survivors (the beaters of that attacker) are looked at again."""
+        X = pX[p]
+        if status[X]:
+            return
+        surv = survivors.get(X)
+        if surv is None:
+            keep = pb_data[pb_off[p]:pb_off[p + 1]]
+            keepset = set(keep)
+            for r in sp_data[sp_off[X]:sp_off[X + 1]]:
+                if r not in keepset:
+                    kill(r)
+            survivors[X] = [r for r in keep if not defeated[r]]
+            return
+        alive = []
+        for r in surv:
+            if defeated[r]:
+                continue
+            if r * npairs + p in beats:
+                alive.append(r)
+            else:
+                kill(r)
+        survivors[X] = alive
+
+    def closed(p: int) -> None:
+        """No team defeat: the attacker of pair p is out.  A supporter r of the slot wins
+        once every attacker it does not beat is out: ``open_pairs == open_beaten[r]``,
+        which only a supporter beating at least that many pairs can meet (supporters are
+        stored by that number, most first), so the scan is linear over the call."""
+        X = pX[p]
+        if status[X]:
+            return
+        n = open_pairs[X] - 1
+        open_pairs[X] = n
+        for t in pb_data[pb_off[p]:pb_off[p + 1]]:
+            open_beaten[t] -= 1
+        for k in range(sp_off[X], sp_off[X + 1]):
+            r = sp_data[k]
+            if bc[r] < n or status[X]:
+                break
+            if open_beaten[r] == n and applicable[r] and not defeated[r]:
+                set_sup(X, r)
+
+    def killS(r: int) -> None:
+        if not support_defeated[r]:
+            support_defeated[r] = 1
+            X = supslot[r] + 3
+            live_supporters[X] -= 1
+            try_minus(X)
+
+    def decS(r: int) -> None:
+        open_support_attacks[r] -= 1
+        if open_support_attacks[r] == 0 and supported[r] and not support_defeated[r]:
+            set_sup(supslot[r] + 3, r)
+
+    def close(p: int) -> None:
+        # the counters of a decided slot are never read again: skip them
+        X = pX[p]
+        if not status[X] and not attack_closed[p]:
+            attack_closed[p] = 1
+            open_attacks[X] -= 1
+            if open_attacks[X] == 0 and (plus_shortcut[X] or (
+                    plus_guards_open[X] == 0 and supporter_applicable[X])):
+                status[X] = 1
+                derived(X, 0)
+
+    def attacker_wins(p: int) -> None:
+        X = pX[p]
+        if not attacker_won[X]:
+            attacker_won[X] = 1
+            try_minus(X)
+
+    return set_sup, kill, activate, closed, killS, decS, close, attacker_wins
