@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import gc
 import re
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -117,34 +117,28 @@ def program(semantics: Semantics, strict: bool = True, modal: bool = True,
     return _BODY_RE.sub(body, text)
 
 
-def _cover_facts(add: Any, li: int, attackers: list[int], sups: list[int],
-                 beats_of: dict[tuple[int, int], list[int]]) -> None:
-    """No team defeat, literal ``li``: the attackers some rule for it beats (``att``) as the
-    leaves of a segment tree (``sgleaf(L,K,S)``, ``sgch(L,K,C)``), and per rule R for ``li``
-    the nodes covering the attackers R does not beat (``cover(R,L,K)``), so "every attacker R
-    does not beat is out" grounds in O(log n) per beaten attacker, not once per attacker and
-    rule (a superiority chain of n rules was quadratic)."""
-    attackers = list(dict.fromkeys(attackers))
-    n = len(attackers)
-    pos = {s: i for i, s in enumerate(attackers)}
+def _cover_facts(add: Any, tree: str, li: int, leaves: list[tuple[int, str]], sups: list[int],
+                 beats: Callable[[int], Iterable[int]]) -> None:
+    """No team defeat, literal ``li``: its attackers as the leaves of a segment tree
+    (``<tree>leaf(L,K,S...)``, ``<tree>ch(L,K,C)``), and per rule R for ``li`` the nodes covering
+    the attackers R does not beat (``<tree>cover(R,L,K)``), so "every attacker R does not beat
+    is out" grounds in O(log n) nodes per beaten attacker, not once per attacker and rule (a
+    superiority chain of n rules was quadratic).  ``leaves``: (rule, term text) per attacker;
+    ``beats(R)``: the rules R is superior to."""
+    n = len(leaves)
     size = 1
     while size < n:
         size *= 2
-    # node k covers [lo, hi); leaves k = size + i; children 2k, 2k + 1 (absent past n)
-    for i, s in enumerate(attackers):
-        add(f"sgleaf({li},{size + i},{s}).")
-    for k in range(size - 1, 0, -1):
-        lo = k
-        while lo < size:
-            lo *= 2
-        if lo - size >= n:
-            continue  # no leaf under it
+    # node k covers the leaves below it; leaves k = size + i; children 2k, 2k + 1
+    first = [0] * (2 * size)  # leftmost leaf index under each node
+    for k in range(2 * size - 1, 0, -1):
+        first[k] = k - size if k >= size else first[2 * k]
+    for i, (_, term) in enumerate(leaves):
+        add(f"{tree}leaf({li},{size + i},{term}).")
+    for k in range(1, size):
         for c in (2 * k, 2 * k + 1):
-            clo = c
-            while clo < size:
-                clo *= 2
-            if clo - size < n:
-                add(f"sgch({li},{k},{c}).")
+            if first[c] < n:
+                add(f"{tree}ch({li},{k},{c}).")
 
     def nodes(lo: int, hi: int) -> list[int]:  # the canonical cover of leaves [lo, hi)
         out = []
@@ -161,12 +155,15 @@ def _cover_facts(add: Any, li: int, attackers: list[int], sups: list[int],
             hi //= 2
         return out
 
-    for r in sups:
-        cut = sorted(pos[s] for s in beats_of.get((r, li), ()) if s in pos)
+    at: dict[int, list[int]] = {}  # attacker rule -> its leaves
+    for i, (s, _) in enumerate(leaves):
+        at.setdefault(s, []).append(i)
+    for r in dict.fromkeys(sups):
+        cut = sorted({i for b in beats(r) for i in at.get(b, ())})
         prev = 0
         for b in [*cut, n]:
             for k in nodes(prev, b):
-                add(f"cover({r},{li},{k}).")
+                add(f"{tree}cover({r},{li},{k}).")
             prev = b + 1
 
 
@@ -379,20 +376,36 @@ class ClingoEngine:
                         add(f"att0({s},{li}).")
                     attacked = True
             if not team and beaten_here:
-                _cover_facts(add, li, beaten_here, sups, beats_of)
+                here = list(dict.fromkeys(beaten_here))
+                _cover_facts(add, "s", li, [(x, str(x)) for x in here], sups,
+                             lambda r, li=li: beats_of.get((r, li), ()))
             if attacked:
                 add(f"atk1({li})." if len(sups) == 1 else f"atk({li}).")
         # [O] and [P]: their attackers (O-rules at their index, P-rules attack [O] only)
-        for q in ro_of:
+        sup_of: dict[int, set[int]] = {}  # without team defeat: rule -> rules it beats
+        if not team:
+            for a, b in th.superiority:
+                sup_of.setdefault(rid_of[a], set()).add(rid_of[b])
+        for q, sups_q in ro_of.items():
+            leaves: list[tuple[int, str]] = []
             for m in opponents(q):
                 for s, j in oheads.get(m, ()):
                     add(f"atto({s},{j},{q}).")
+                    leaves.append((s, f"{s},{j}"))
                 for s in pheads.get(m, ()):
                     add(f"atto({s},1,{q}).")
-        for q in rp_of:
+                    leaves.append((s, f"{s},1"))
+            if not team:
+                _cover_facts(add, "o", q, leaves, [r for r, _ in sups_q],
+                             lambda r: sup_of.get(r, ()))
+        for q, sups_q in rp_of.items():
+            leaves = []
             for m in opponents(q):
                 for s, j in oheads.get(m, ()):
                     add(f"attp({s},{j},{q}).")
+                    leaves.append((s, f"{s},{j}"))
+            if not team:
+                _cover_facts(add, "p", q, leaves, sups_q, lambda r: sup_of.get(r, ()))
         # literals that cannot be +D: -D without grounding (ddl.lp derives it where read)
         static = ix.static
         for li in range(2 * len(ix.atoms)):

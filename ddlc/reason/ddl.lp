@@ -171,37 +171,47 @@ mP(Q) :- mO(Q), attp(S,J,Q), liveI(S,J),
 #program noteam.
 % Factual layer without team defeat: one applicable rule must beat every live attacker.  The
 % attackers no rule beats (att0) are joined once per literal (dead0 / live0), not per rule.
-% The attackers some rule beats (att) are the leaves of a segment tree per literal (sgleaf,
-% sgch, from asp.py); cover(R,L,K): the nodes covering those R does not beat, so a rule's
+% The attackers some rule beats (att) are the leaves of a segment tree per literal (sleaf,
+% sch, from asp.py); scover(R,L,K): the nodes covering those R does not beat, so a rule's
 % condition grounds per covering node, not per attacker (linear up to a log factor).
 pd(L) :- win(R,L).
-win(R,L) :- rsd(R,L), app(R), dead0(L), mD(M) : oppD(L,M); sdead(L,K) : cover(R,L,K).
+win(R,L) :- rsd(R,L), app(R), dead0(L), mD(M) : oppD(L,M); sdead(L,K) : scover(R,L,K).
 dead0(L) :- rsd(_,L), dead(S) : att0(S,L).
 live0(L) :- att0(S,L), live(S).
-sdead(L,K) :- sgleaf(L,K,S), dead(S).
-sdead(L,K) :- sgch(L,K,_), sdead(L,C) : sgch(L,K,C).
-slive(L,K) :- sgleaf(L,K,S), live(S).
-slive(L,K) :- sgch(L,K,C), slive(L,C).
+sdead(L,K) :- sleaf(L,K,S), dead(S).
+sdead(L,K) :- sch(L,K,_), sdead(L,C) : sch(L,K,C).
+slive(L,K) :- sleaf(L,K,S), live(S).
+slive(L,K) :- sch(L,K,C), slive(L,C).
 md(L) :- mD(L), oppD(L,M), pD(M).
 md(L) :- mD(L), lose(R,L) : rsd(R,L).
 lose(R,L) :- rsd(R,L), disc(R).
 lose(R,L) :- rsd(R,L), live0(L).
-lose(R,L) :- cover(R,L,K), slive(L,K).
+lose(R,L) :- scover(R,L,K), slive(L,K).
 
 #program noteam_modal.
-% Deontic layer without team defeat.
+% Deontic layer without team defeat.  The attackers of [O]Q / [P]Q are the leaves of a segment
+% tree per literal (oleaf/och, pleaf/pch, from asp.py), ocover/pcover the nodes covering the
+% attackers a rule does not beat (as in the factual layer).
 pO(Q) :- winO(R,Q).
-winO(R,Q) :- ro(R,I,Q), appI(R,I), deadI(S,J) : atto(S,J,Q), not sup(R,S).
+winO(R,Q) :- ro(R,I,Q), appI(R,I), odead(Q,K) : ocover(R,Q,K).
 mO(Q) :- dlit(Q), loseO(R,I,Q) : ro(R,I,Q).
 loseO(R,I,Q) :- ro(R,I,Q), discI(R,I).
-loseO(R,I,Q) :- ro(R,I,Q), atto(S,J,Q), liveI(S,J), not sup(R,S).
+loseO(R,I,Q) :- ro(R,I,Q), ocover(R,Q,K), olive(Q,K).
+odead(Q,K) :- oleaf(Q,K,S,J), deadI(S,J).
+odead(Q,K) :- och(Q,K,_), odead(Q,C) : och(Q,K,C).
+olive(Q,K) :- oleaf(Q,K,S,J), liveI(S,J).
+olive(Q,K) :- och(Q,K,C), olive(Q,C).
 
 pP(Q) :- pO(Q).
 pP(Q) :- winP(R,Q).
-winP(R,Q) :- rp(R,Q), app(R), deadI(S,J) : attp(S,J,Q), not sup(R,S).
+winP(R,Q) :- rp(R,Q), app(R), pdead(Q,K) : pcover(R,Q,K).
 mP(Q) :- mO(Q), loseP(R,Q) : rp(R,Q).
 loseP(R,Q) :- rp(R,Q), disc(R).
-loseP(R,Q) :- rp(R,Q), attp(S,J,Q), liveI(S,J), not sup(R,S).
+loseP(R,Q) :- pcover(R,Q,K), plive(Q,K).
+pdead(Q,K) :- pleaf(Q,K,S,J), deadI(S,J).
+pdead(Q,K) :- pch(Q,K,_), pdead(Q,C) : pch(Q,K,C).
+plive(Q,K) :- pleaf(Q,K,S,J), liveI(S,J).
+plive(Q,K) :- pch(Q,K,C), plive(Q,C).
 
 #program wf.
 % Well-founded option.  A set U of literals (per tag) is unfounded when each meets its
@@ -307,11 +317,15 @@ okP(S,J,Q) :- attp(S,J,Q), sup(T,S), rp(T,Q), epall(T).
 okP(S,J,Q) :- attp(S,J,Q), sup(T,S), ro(T,I,Q), possI(T,I).
 
 #program wf_noteam.
-possd(L) :- rsd(R,L), epall(R), nlive0(L), not pD(M) : oppD(L,M); snlive(L,K) : cover(R,L,K).
+possd(L) :- rsd(R,L), epall(R), nlive0(L), not pD(M) : oppD(L,M); snlive(L,K) : scover(R,L,K).
 nlive0(L) :- rsd(_,L), nlive(S) : att0(S,L).
-snlive(L,K) :- sgleaf(L,K,S), nlive(S).
-snlive(L,K) :- sgch(L,K,_), snlive(L,C) : sgch(L,K,C).
+snlive(L,K) :- sleaf(L,K,S), nlive(S).
+snlive(L,K) :- sch(L,K,_), snlive(L,C) : sch(L,K,C).
 
 #program wf_noteam_modal.
-possO(Q) :- ro(R,I,Q), possI(R,I), nliveI(S,J) : atto(S,J,Q), not sup(R,S).
-possP(Q) :- rp(R,Q), epall(R), nliveI(S,J) : attp(S,J,Q), not sup(R,S).
+possO(Q) :- ro(R,I,Q), possI(R,I), onlive(Q,K) : ocover(R,Q,K).
+possP(Q) :- rp(R,Q), epall(R), pnlive(Q,K) : pcover(R,Q,K).
+onlive(Q,K) :- oleaf(Q,K,S,J), nliveI(S,J).
+onlive(Q,K) :- och(Q,K,_), onlive(Q,C) : och(Q,K,C).
+pnlive(Q,K) :- pleaf(Q,K,S,J), nliveI(S,J).
+pnlive(Q,K) :- pch(Q,K,_), pnlive(Q,C) : pch(Q,K,C).
