@@ -81,7 +81,7 @@ WF = [Semantics(a, t, True) for a in ("blocking", "propagation") for t in (True,
 
 
 @pytest.mark.parametrize("sem", WF, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
-@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(case=cases(Profile(max_atoms=4, max_rules=6), decisions=2))
 def test_well_founded_agrees_with_a_naive_reference(sem: Semantics, case) -> None:
     """Both engines give the well-founded model that the naive reference of test_native.py
