@@ -34,7 +34,8 @@
 % rules, rules or bodies with a mode, defeaters.  It replaces live(S)/dead(S) (an attacker
 % without a mode is alive / out) and liveI(S,J)/deadI(S,J) (a modal attacker at index J) by the
 % option's predicates: applicable / discarded under ambiguity blocking, supported /
-% unsupported under propagation; and body_ok(R) (body proved), body_okD(R) (proved for +D),
+% unsupported under propagation (and, in the well-founded part, nlive/nliveI by napp/nappI or
+% nsupp/nsupI: not live once the unfounded set is read as refuted); and body_ok(R) (body proved), body_okD(R) (proved for +D),
 % body_okS(R) (supported), body_ep(R) / body_epD(R) (possible) by the conjunction over the
 % body predicates the theory has (bl, and bo/bp/bno/bnp where some body has a mode).
 %
