@@ -26,14 +26,14 @@ from __future__ import annotations
 
 import gc
 import re
-from collections.abc import Iterable, Iterator, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from pathlib import Path
 from typing import Any
 
 import clingo
 
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
-from ddlc.reason.conclusions import Conclusions, Semantics
+from ddlc.reason.conclusions import Conclusions, Semantics, unknown_fact_tags
 from ddlc.reason.explain import explain
 
 ENCODING = Path(__file__).with_name("ddl.lp")
@@ -66,10 +66,12 @@ SECTIONS = _sections(ENCODING.read_text(encoding="utf-8"))
 
 #: what an attacker's state reads as under each option (see the header of ddl.lp)
 _ATTACKER = {
-    "blocking": {"live": "app", "dead": "disc", "liveI": "appI", "deadI": "discI"},
-    "propagation": {"live": "supp", "dead": "usupp", "liveI": "supI", "deadI": "usupI"},
+    "blocking": {"live": "app", "dead": "disc", "liveI": "appI", "deadI": "discI",
+                 "nlive": "napp", "nliveI": "nappI"},
+    "propagation": {"live": "supp", "dead": "usupp", "liveI": "supI", "deadI": "usupI",
+                    "nlive": "nsupp", "nliveI": "nsupI"},
 }
-_ATTACKER_RE = re.compile(r"\b(live|dead|liveI|deadI)\(")
+_ATTACKER_RE = re.compile(r"\b(live|dead|liveI|deadI|nlive|nliveI)\(")
 #: body conjunctions: (plain element, ([O]a, [P]a, ~[O]a, ~[P]a) elements)
 _BODIES = {
     "ok": ("pd", ("pO", "pP", "mO", "mP")),
@@ -77,8 +79,9 @@ _BODIES = {
     "okS": ("pS", ("pSO", "pSP", "mO", "mP")),
     "ep": ("possd", ("possO", "possP", "not pO", "not pP")),
     "epD": ("possD", ("possO", "possP", "not pO", "not pP")),
+    "epS": ("possS", ("possSO", "possSP", "not pO", "not pP")),
 }
-_BODY_RE = re.compile(r"\bbody_(ok|okD|okS|ep|epD)\((\w+)\)")
+_BODY_RE = re.compile(r"\bbody_(ok|okD|okS|ep|epD|epS)\((\w+)\)")
 
 
 def program(semantics: Semantics, strict: bool = True, modal: bool = True,
@@ -91,6 +94,8 @@ def program(semantics: Semantics, strict: bool = True, modal: bool = True,
     parts.append("team" if semantics.team_defeat else "noteam")
     if semantics.well_founded:
         parts += ["wf", "wf_team" if semantics.team_defeat else "wf_noteam"]
+        if semantics.ambiguity == "propagation":
+            parts.append("wf_propagation")
     suffixes = [s for s, on in (("strict", strict), ("nostrict", not strict), ("modal", modal),
                                 ("defeater", defeater)) if on]
     if strict and modal:
@@ -110,6 +115,56 @@ def program(semantics: Semantics, strict: bool = True, modal: bool = True,
                    for p in parts for x in ("", *suffixes))
     text = _ATTACKER_RE.sub(lambda m: names[m.group(1)] + "(", text)
     return _BODY_RE.sub(body, text)
+
+
+def _cover_facts(add: Any, tree: str, li: int, leaves: list[tuple[int, str]], sups: list[int],
+                 beats: Callable[[int], Iterable[int]]) -> None:
+    """No team defeat, literal ``li``: its attackers as the leaves of a segment tree
+    (``<tree>leaf(L,K,S...)``, ``<tree>ch(L,K,C)``), and per rule R for ``li`` the nodes covering
+    the attackers R does not beat (``<tree>cover(R,L,K)``), so "every attacker R does not beat
+    is out" grounds in O(log n) nodes per beaten attacker, not once per attacker and rule (a
+    superiority chain of n rules was quadratic).  ``leaves``: (rule, term text) per attacker;
+    ``beats(R)``: the rules R is superior to."""
+    n = len(leaves)
+    size = 1
+    while size < n:
+        size *= 2
+    # node k covers the leaves below it; leaves k = size + i; children 2k, 2k + 1
+    first = [0] * (2 * size)  # leftmost leaf index under each node
+    for k in range(2 * size - 1, 0, -1):
+        first[k] = k - size if k >= size else first[2 * k]
+    for i, (_, term) in enumerate(leaves):
+        add(f"{tree}leaf({li},{size + i},{term}).")
+    for k in range(1, size):
+        for c in (2 * k, 2 * k + 1):
+            if first[c] < n:
+                add(f"{tree}ch({li},{k},{c}).")
+
+    def nodes(lo: int, hi: int) -> list[int]:  # the canonical cover of leaves [lo, hi)
+        out = []
+        lo += size
+        hi += size
+        while lo < hi:
+            if lo & 1:
+                out.append(lo)
+                lo += 1
+            if hi & 1:
+                hi -= 1
+                out.append(hi)
+            lo //= 2
+            hi //= 2
+        return out
+
+    at: dict[int, list[int]] = {}  # attacker rule -> its leaves
+    for i, (s, _) in enumerate(leaves):
+        at.setdefault(s, []).append(i)
+    for r in dict.fromkeys(sups):
+        cut = sorted({i for b in beats(r) for i in at.get(b, ())})
+        prev = 0
+        for b in [*cut, n]:
+            for k in nodes(prev, b):
+                add(f"{tree}cover({r},{li},{k}).")
+            prev = b + 1
 
 
 def _show(semantics: Semantics) -> str:
@@ -289,6 +344,7 @@ class ClingoEngine:
         beaten: set[tuple[int, int]] = set()  # (attacker, literal) with a beater in rsd
         team = self.semantics.team_defeat
         plain_sup = team and not dlit  # sup/2 read by neither layer
+        beats_of: dict[tuple[int, int], list[int]] = {}  # (rule, literal) -> attackers it beats
         for a, b in th.superiority:
             s, w = rid_of[a], rid_of[b]
             if not plain_sup:
@@ -298,6 +354,8 @@ class ClingoEngine:
                 if is_rsd[s]:
                     if team:  # without team defeat, sup/2 says which rule beats which
                         add(f"bt({s},{w},{hs}).")  # s beats its attacker w for hs
+                    else:
+                        beats_of.setdefault((s, hs), []).append(w)
                     beaten.add((w, hs))
                 if prop and is_rsd[w]:
                     add(f"ba({s},{w},{hw}).")  # attacker s beats supporter w of hw
@@ -305,26 +363,49 @@ class ClingoEngine:
         # and the opponents that can be +D; atk1 / atk: attacked, with one / more supporters
         for li, sups in rsd_of.items():
             attacked = False
+            beaten_here: list[int] = []
             for m in opponents(li):
                 if m in dposs:
                     add(f"oppD({li},{m}).")
                     attacked = True
                 for s in heads.get(m, ()):
-                    add(f"att({s},{li})." if (s, li) in beaten else f"att0({s},{li}).")
+                    if (s, li) in beaten:
+                        add(f"att({s},{li}).")
+                        beaten_here.append(s)
+                    else:
+                        add(f"att0({s},{li}).")
                     attacked = True
+            if not team and beaten_here:
+                here = list(dict.fromkeys(beaten_here))
+                _cover_facts(add, "s", li, [(x, str(x)) for x in here], sups,
+                             lambda r, li=li: beats_of.get((r, li), ()))
             if attacked:
                 add(f"atk1({li})." if len(sups) == 1 else f"atk({li}).")
         # [O] and [P]: their attackers (O-rules at their index, P-rules attack [O] only)
-        for q in ro_of:
+        sup_of: dict[int, set[int]] = {}  # without team defeat: rule -> rules it beats
+        if not team:
+            for a, b in th.superiority:
+                sup_of.setdefault(rid_of[a], set()).add(rid_of[b])
+        for q, sups_q in ro_of.items():
+            leaves: list[tuple[int, str]] = []
             for m in opponents(q):
                 for s, j in oheads.get(m, ()):
                     add(f"atto({s},{j},{q}).")
+                    leaves.append((s, f"{s},{j}"))
                 for s in pheads.get(m, ()):
                     add(f"atto({s},1,{q}).")
-        for q in rp_of:
+                    leaves.append((s, f"{s},1"))
+            if not team:
+                _cover_facts(add, "o", q, leaves, [r for r, _ in sups_q],
+                             lambda r: sup_of.get(r, ()))
+        for q, sups_q in rp_of.items():
+            leaves = []
             for m in opponents(q):
                 for s, j in oheads.get(m, ()):
                     add(f"attp({s},{j},{q}).")
+                    leaves.append((s, f"{s},{j}"))
+            if not team:
+                _cover_facts(add, "p", q, leaves, sups_q, lambda r: sup_of.get(r, ()))
         # literals that cannot be +D: -D without grounding (ddl.lp derives it where read)
         static = ix.static
         for li in range(2 * len(ix.atoms)):
@@ -468,8 +549,8 @@ class ClingoEngine:
                     proved[key_] = minus
                 elif lid in c:
                     proved[key_] = tagset[c[lid]]
-        for f in unknown:  # an atom the theory never mentions is just +D and +d
-            proved[str(f)] = tagset[_PD | _Pd]
+        if unknown:  # an atom the theory never mentions: +D +d, and its minus tags
+            proved.update(unknown_fact_tags(unknown))
         rules = _Rules(ix, proved, ix.tfacts | facts,
                        None if self.semantics.team_defeat else wins)
         return Conclusions(self.name, self.semantics, self.theory, proved, rules,

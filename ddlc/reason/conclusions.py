@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 from ddlc.lang.theory import GBody, GLit, GRule, Theory
 
@@ -130,10 +130,23 @@ class Conclusions:
         return self.explainer(self, normalise_key(literal))
 
     # -- output --------------------------------------------------------------------------
-    def lines(self, undecided: bool = False) -> list[str]:
-        """SPINdle-style lines ``+d [O]~in_cell(4)`` for every atom, both polarities, each mode."""
+    def lines(self, undecided: bool = False, modal: str = "all") -> list[str]:
+        """SPINdle-style lines ``+d [O]~in_cell(4)`` for every atom, both polarities, each mode.
+
+        ``modal="reachable"`` leaves out the ``[O]``/``[P]`` keys of atoms that no rule with a
+        mode has in its head (a theory without such rules gets no modal lines, as SPINdle
+        writes them).  An engine whose ``proved`` is a :class:`LineWriter` writes the lines
+        from its own arrays (the native engine); the result is the same.
+        """
+        if modal not in ("all", "reachable"):
+            raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
+        only = modal_atoms(self.theory) if modal == "reachable" else None
+        if isinstance(self.proved, LineWriter):
+            return self.proved.lines(undecided, only)
         out: list[str] = []
         for k in all_keys(self.theory):
+            if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
+                continue
             tags = self.proved.get(k, frozenset())
             order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
             for t in order:
@@ -143,14 +156,23 @@ class Conclusions:
                 out.append(f"?d {k}")
         return out
 
-    def to_json(self) -> dict[str, Any]:
-        items = []
-        for k in all_keys(self.theory):
-            tags = self.proved.get(k, frozenset())
-            order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
-            for t in order:
-                if t in tags:
-                    items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
+    def to_json(self, modal: str = "all") -> dict[str, Any]:
+        """The JSON document of ``ddlc reason --json`` (``modal`` as in :meth:`lines`)."""
+        if modal not in ("all", "reachable"):
+            raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
+        only = modal_atoms(self.theory) if modal == "reachable" else None
+        if isinstance(self.proved, LineWriter):
+            items = self.proved.items_json(only)
+        else:
+            items = []
+            for k in all_keys(self.theory):
+                if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
+                    continue
+                tags = self.proved.get(k, frozenset())
+                order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
+                for t in order:
+                    if t in tags:
+                        items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
         return {
             "schema": SCHEMA,
             "engine": self.engine,
@@ -166,6 +188,21 @@ class Conclusions:
         from ddlc.reason.whatif import diff
 
         return diff(self, other, tags)
+
+
+@runtime_checkable
+class LineWriter(Protocol):
+    """A ``proved`` mapping that writes ``Conclusions.lines()`` and the items of
+    ``Conclusions.to_json()`` itself (from engine arrays)."""
+
+    def lines(self, undecided: bool, modal_atoms: frozenset[str] | None) -> list[str]: ...
+
+    def items_json(self, modal_atoms: frozenset[str] | None) -> list[dict[str, Any]]: ...
+
+
+def modal_atoms(theory: Theory) -> frozenset[str]:
+    """The atoms some rule with a mode ([O] or [P]) has in its head."""
+    return frozenset(h.atom for r in theory.rules if r.mode is not None for h in r.head)
 
 
 def normalise_key(text: str) -> str:
@@ -194,6 +231,24 @@ def all_keys(theory: Theory) -> list[str]:
             for neg in (False, True):
                 keys.append(key(GLit(atom, neg), modal))
     return keys
+
+
+def unknown_fact_tags(facts: Iterable[GLit]) -> dict[str, frozenset[str]]:
+    """The tags of facts over atoms the theory never mentions (both engines use this).
+
+    Such a fact ``x`` is ``+D``/``+d``; its complement is ``-D``/``-d`` (no rule concludes it and
+    ``x`` is ``+D``) unless it is a fact too; every ``[O]``/``[P]`` key of the atom is ``-d``
+    (no rule has a mode for it).  So ``tags("~x")`` and ``tags("[O]x")`` are decided.
+    """
+    plus, minus, modal = frozenset({"+D", "+d"}), frozenset({"-D", "-d"}), frozenset({"-d"})
+    given = set(facts)
+    out: dict[str, frozenset[str]] = {}
+    for f in given:
+        for lit in (f, f.complement()):
+            out[key(lit)] = plus if lit in given else minus
+            out[key(lit, "O")] = modal
+            out[key(lit, "P")] = modal
+    return out
 
 
 def body_element_holds(b: GBody, proved: dict[str, frozenset[str]]) -> bool:
