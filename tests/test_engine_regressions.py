@@ -135,3 +135,20 @@ def test_no_team_defeat_index_is_linear(variant: dict) -> None:
     assert big.tags("~p") == {"-D", "-d"}
     if win:
         assert big.rule_for("p") == "w"
+
+
+def test_a_fact_the_declared_inputs_baseline_already_proved_names_no_rule() -> None:
+    """Found by hypothesis (test_native::test_declared_inputs_change_nothing): with ``b``
+    declared an input, the prefix proves ~b strictly (r0: [O]a -> ~b, [O]a from r4); a call
+    giving the fact ~b then kept naming r0 for +D/+d ~b, where the engine without declared
+    inputs names no rule for a fact."""
+    a, not_b = GLit("a", False), GLit("b", True)
+    rules = (GRule("r0", "r0", Kind.STRICT, None, (GBody(a, "O", False),), (not_b,)),
+             GRule("r1", "r1", Kind.DEFEASIBLE, None, (), (a,)),
+             GRule("r4", "r4", Kind.DEFEASIBLE, "O", (GBody(a, None, False),), (a,)))
+    sem = Semantics("blocking", True, False)
+    plain = NativeEngine(Theory((), rules, (), (), ()), sem).reason([not_b])
+    declared = NativeEngine(Theory((), rules, (), (), ("b",)), sem).reason([not_b])
+    assert dict(declared.proved) == dict(plain.proved)
+    assert dict(declared.rules) == dict(plain.rules)
+    assert ("+D", "~b") not in dict(declared.rules) and "+D" in dict(declared.proved)["~b"]

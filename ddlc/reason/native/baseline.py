@@ -159,6 +159,11 @@ class Baselines:
             s.stack = list(base.stack)
         else:
             self.make_facts(s, new, bl)
+        own = (0, DF, SD) if ix.prop else (0, DF)
+        for li in ids:  # a fact names no rule, even where the baseline had proved it by one
+            for off in own:
+                if s.status[li * L + off] == 1:
+                    s.proved_by[li * L + off] = -1
         return s, bl.dep, unknown
 
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
