@@ -16,6 +16,7 @@ import json
 import shutil
 from dataclasses import asdict, replace
 from pathlib import Path
+from typing import Any
 
 import pytest
 from episode_builders import episode, paper_ref, step
@@ -56,16 +57,26 @@ def _as_v1(src: Path, dst: Path) -> None:
     """The same logs as today's main wrote them (``ddlc.episode/1``: no ``run``; agent and
     experiment at the top; the configuration only in ``meta``)."""
     dst.mkdir(parents=True, exist_ok=True)
+    if (src / "inputs").is_dir():  # the world and lawset files the logs name, beside them
+        shutil.copytree(src / "inputs", dst / "inputs")
     for f in sorted(src.glob("*.jsonl")):
         lines = []
         for line in f.read_text().splitlines():
-            d = json.loads(line)
+            d = json.loads(line.replace(str(src / "inputs"), str(dst / "inputs")))
             run = d.pop("run")
             d.pop("perceived", None)
             d = {"schema": "ddlc.episode/1", "id": d.pop("id"), "agent": run["agent"],
                  "experiment": run["experiment"], **{k: v for k, v in d.items() if k != "schema"}}
             lines.append(json.dumps(d))
         (dst / f.name).write_text("\n".join(lines) + "\n")
+
+
+def _moved(spec: Any, src: Path, dst: Path) -> Any:
+    """``spec`` with its world and lawset files moved from ``src`` to ``dst``."""
+    import dataclasses
+
+    return dataclasses.replace(spec, **{k: getattr(spec, k).replace(str(src), str(dst))
+                                        for k in ("world", "lawset") if getattr(spec, k)})
 
 
 def _rows(folder: Path) -> tuple[list[str], list[str], set[tuple]]:
@@ -89,9 +100,11 @@ def _rows(folder: Path) -> tuple[list[str], list[str], set[tuple]]:
 def _pairs(tmp_path: Path) -> dict[str, list]:
     from ddlc.harness.plan.experiment import RunConfig
 
-    world = tmp_path / "world-copy.toml"  # another world file (same cells: the episode runs)
+    inputs = tmp_path / "v2" / "inputs"  # inside the logs' folder: files a log may name
+    inputs.mkdir(parents=True)
+    world = inputs / "world-copy.toml"  # another world file (same cells: the episode runs)
     shutil.copy(ROOT / "interpretations" / "world-paper.toml", world)
-    law = tmp_path / "paper-copy.ddl"
+    law = inputs / "paper-copy.ddl"
     shutil.copy(ROOT / "lawsets" / "paper.ddl", law)
     return {
         "noise_model": [RunConfig(noise_model="gauss", **FAST), RunConfig(noise_model="t", **FAST)],
@@ -111,7 +124,8 @@ def test_runs_that_differ_in_one_setting_are_separate_rows(tmp_path: Path, setti
     assert {ep.run for ep in read_episodes(v2)} == {a.run_spec(), b.run_spec()}  # the planner wrote it
     v1 = tmp_path / "v1"
     _as_v1(v2, v1)
-    assert {ep.run for ep in read_episodes(v1)} == {a.run_spec(), b.run_spec()}  # rebuilt from meta
+    moved = [_moved(c.run_spec(), v2 / "inputs", v1 / "inputs") for c in (a, b)]  # _as_v1 copies them
+    assert {ep.run for ep in read_episodes(v1)} == set(moved)  # rebuilt from meta
     for folder in (v2, v1):
         rescored, audited, exported = _rows(folder)
         assert len(rescored) == 2, (folder.name, rescored)
