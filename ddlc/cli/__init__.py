@@ -100,6 +100,8 @@ def _exit(code: int) -> None:
     import atexit
 
     for stream in (sys.stdout, sys.stderr):
+        if stream is None or stream.closed:  # closed by the command (the language server's exit)
+            continue
         try:
             stream.flush()
         except (BrokenPipeError, OSError, ValueError):  # the reader has gone: say nothing
