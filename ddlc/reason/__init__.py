@@ -2,7 +2,7 @@
 
 ``Reasoner(law, engine="native"|"clingo", ...)`` indexes the ground theory once; each
 :meth:`Reasoner.reason` call takes a fresh set of facts (one deontic decision) and returns
-:class:`~ddlc.reason.conclusions.Conclusions`.  Engines live in ``native.py`` and ``asp.py``
+:class:`~ddlc.reason.conclusions.Conclusions`.  Engines live in ``native/`` (a package) and ``asp.py``
 and implement :class:`Engine`.
 """
 
