@@ -300,3 +300,17 @@ def test_run_config_options_for_learned_and_noisy_models():
     assert RunConfig(model="wm", noise_model="t").key() == "wm"  # no noise in a learned model
     with pytest.raises(DdlcError, match="unknown --noise-model"):
         RunConfig(noise_model="cauchy")
+
+
+def test_the_paper_error_model_ships_beside_sup() -> None:
+    """``paper-error`` (issue 20): ``sup``'s recipe on 25 episodes, resolvable by name, for this
+    scene; its held-out probe error is larger than ``sup``'s (1,000 episodes) -- the grounding
+    gap comes from less data, not from injected noise."""
+    from ddlc.harness.wm.checkpoint import SHIPPED, load_checkpoint, read_checkpoint, resolve_checkpoint
+
+    assert "paper-error" in SHIPPED
+    header, _ = read_checkpoint(resolve_checkpoint("paper-error"))
+    assert header["dataset"]["episodes"] == 25 and header["args"]["objective"] == "sup"
+    load_checkpoint(resolve_checkpoint("paper-error"))  # the scene fingerprint matches
+    sup, _ = read_checkpoint(resolve_checkpoint("sup"))
+    assert header["metrics"]["step1"]["mean"] > 5 * sup["metrics"]["step1"]["mean"]

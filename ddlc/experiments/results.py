@@ -425,6 +425,7 @@ def q6(arms: Arms, tag: str = "", **want: Any) -> list[Row]:
 # -- everything --------------------------------------------------------------------------------------
 LEARNED = " (learned model)"
 CALIBRATED = " (error model fitted to executed actions)"
+PAPER_ERROR = " (learned model on 25 episodes: paper-error)"
 PERCEPTION = " (perception apart from prediction)"
 
 
@@ -436,6 +437,9 @@ def results(arms: Arms) -> list[Row]:
     rows += q5(arms, **p) + q6(arms, **p)
     rows += q1(arms, LEARNED, **wm) + q2(arms, LEARNED, **wm) + q3(arms, LEARNED, **wm)
     rows += q4_error(arms, LEARNED, **wm) + q6(arms, LEARNED, **wm)
+    pe = {**wm, "wm": "paper-error"}
+    rows += q1(arms, PAPER_ERROR, **pe) + q2(arms, PAPER_ERROR, **pe) + q4_error(arms, PAPER_ERROR, **pe)
+    rows += q6(arms, PAPER_ERROR, **pe)
     # the analytic model's error fitted to the executed-error quantiles (ddlc calibrate-noise)
     cal = {**P.PROTOCOL, "noise": ANY, "noise_model": ANY}
     rows += q1(arms, CALIBRATED, **cal) + q4_error(arms, CALIBRATED, **cal)

@@ -25,8 +25,10 @@ from ddlc.errors import DdlcError
 from ddlc.harness.wm.nets import MLP, POS_SCALE, Decoder, Encoder, Transition
 
 FORMAT = "ddlc.wm/1"
-#: The shipped checkpoints (``sim/wm/<objective>.pt``).
-SHIPPED = ("sup", "ae")
+#: The shipped checkpoints (``sim/wm/<name>.pt``): the two objectives on 1,000 episodes, and
+#: ``paper-error``, ``sup`` on 25 episodes, whose executed error is the closest to the paper's
+#: (docs/world-model.md, "Training data and the grounding gap").
+SHIPPED = ("sup", "ae", "paper-error")
 #: A reference frame may differ from the recorded one by this much (mean |diff| of the 16x16
 #: block means, 0..255) before it counts as a change of rendering (GL drivers differ by ~0-1).
 FRAME_TOLERANCE = 2.0
@@ -217,7 +219,8 @@ def shipped_path(objective: str = "sup") -> Path:
 
 
 def resolve_checkpoint(spec: str | Path | None) -> Path:
-    """A checkpoint path, or the name of a shipped one (``sup``/``ae``; default ``sup``)."""
+    """A checkpoint path, or the name of a shipped one (``sup``/``ae``/``paper-error``; default
+    ``sup``)."""
     if spec is None:
         return shipped_path("sup")
     if str(spec) in SHIPPED and not Path(spec).exists():
