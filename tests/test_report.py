@@ -63,6 +63,7 @@ def test_report_writes_figures_and_markdown(tmp_path: Path) -> None:
         "abidance_by_interpretation.png",
         "abidance_vs_cushion.png",
         "grounding_error.png",
+        "legal_margins.png",
         "report.md",
         "success_abidance_by_task.png",
         "trajectory-realistic-0.0-0.png",
@@ -148,11 +149,11 @@ def test_engagement_rows_collapse_ground_instances() -> None:
     t.engagement = {
         ("social", "R8", "[O]in_cell(7)"): _Engagement(3, 3),
         ("social", "R8", "[O]in_cell(8)"): _Engagement(2, 1),
-        ("social", "R10", "[O]exit_cell(4)"): _Engagement(5, 2),
+        ("social", "R10", "[O]exit_cell(4)"): _Engagement(5, 2, 2),
     }
     _, rows = engagement_rows(t)
-    assert rows == [
-        ["social", "R10", "[O]exit_cell(4)", "5", "2 (40.0%)", "3"],
-        ["social", "R8", "[O]in_cell(*)", "5", "4 (80.0%)", "1"],
+    assert rows == [  # the last column: false positives whose legal margin was within the error
+        ["social", "R10", "[O]exit_cell(4)", "5", "2 (40.0%)", "3", "2"],
+        ["social", "R8", "[O]in_cell(*)", "5", "4 (80.0%)", "1", "0"],
     ]
     assert len(engagement_rows(t, collapse=False)[1]) == 3

@@ -73,6 +73,11 @@ def test_v1_logs_score_as_before(args: list[str], expected: str) -> None:
                             "by_interpretation"][i]["abidance"][k]
                 a["gap"] = next(x for x in now["agents"] if x["name"] == "deviant")["gap"]
                 a["tasks"] = next(x for x in now["agents"] if x["name"] == "deviant")["tasks"]
+    if expected == "audit.json":  # new in this ddlc: legal robustness margins (ddlc.analysis.margins)
+        for a in now["agents"]:
+            assert a.pop("margins")["n"] > 0
+            for r in a["rules"]:
+                assert 0 <= r.pop("false_positive_within_error") <= r["false_positive"]
     assert _scores(now) == _scores(before)
 
 
