@@ -95,7 +95,8 @@ class EpisodeStream:
     def first(self) -> Located:
         """The first episode (a :class:`DdlcError` for an empty input)."""
         for loc in read_episodes(self.paths, skip_bad=self.skip_bad, located=True):
-            return loc
+            first: Located = loc
+            return first
         raise DdlcError(f"no episodes in {', '.join(map(str, self.paths))}")
 
     @property

@@ -99,7 +99,7 @@ def _last_line_start(f: Any, size: int) -> int:
     while pos > 0:
         step = min(2**16, pos)
         f.seek(pos - step)
-        chunk = f.read(step)
+        chunk: bytes = f.read(step)
         i = chunk.rfind(b"\n")
         if i >= 0:
             return pos - step + i + 1

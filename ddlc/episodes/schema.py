@@ -516,7 +516,7 @@ def _step(d: Any, p: str) -> Step:
         tuple(facts),
         _fconclusions(d["conclusions"], p),
         frozen,
-        action,  # type: ignore[arg-type]
+        action,
         trace,
         None if pred is None else _fxy(pred, p, "predicted_xy"),
         None if perc is None else _fxy(perc, p, "perceived_xy"),
@@ -607,7 +607,8 @@ def _episode(obj: Any) -> Episode:
 @lru_cache(maxsize=2)
 def json_schema(version: str = SCHEMA) -> dict[str, Any]:
     """The shipped JSON Schema of ``ddlc.episode/2`` (or of ``version``)."""
-    return json.loads(SCHEMA_FILES[version].read_text(encoding="utf-8"))
+    schema: dict[str, Any] = json.loads(SCHEMA_FILES[version].read_text(encoding="utf-8"))
+    return schema
 
 
 @lru_cache(maxsize=2)
