@@ -128,3 +128,27 @@ def test_shipped_scenario_by_name():
         assert obs["sign"] == sc.initial_sign and info["cell"] == env.unwrapped.task.start_cell
     finally:
         env.close()
+
+
+def test_make_vec_batches_ragged_traces_and_the_id_needs_no_prior_import() -> None:
+    """``gymnasium.make_vec`` steps strokes of different lengths (their traces differ in length:
+    an object array, one trace per env); the ids carry ``max_episode_steps``; naming the module
+    in the id (gymnasium 1.x has no plugin entry points) needs no ``import ddlc`` first."""
+    import subprocess
+    import sys
+
+    code = (
+        "import gymnasium, numpy as np\n"
+        "env = gymnasium.make_vec('ddlc.harness.sim:ddlc/Pusher-v0', num_envs=2, render=False)\n"
+        "env.reset(seed=0)\n"
+        "a = np.array([[-0.13, -0.13, 0.09, 0.0], [0.1, 0.1, -0.02, -0.01]])\n"
+        "_, r, term, trunc, info = env.step(a)\n"
+        "lens = sorted(len(t) for t in info['trace'])\n"
+        "assert info['trace'].dtype == object and lens[0] < lens[1], lens\n"
+        "assert all(t.shape[1] == 2 for t in info['trace']) and r.shape == (2,)\n"
+        "assert gymnasium.spec('ddlc/Pusher-v0').max_episode_steps == 12\n"
+        "assert gymnasium.spec('ddlc/FrankaPush-v0').max_episode_steps == 12\n"
+        "print('ok')\n"
+    )
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0 and r.stdout.strip() == "ok", r.stderr[-2000:]

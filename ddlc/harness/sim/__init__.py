@@ -37,15 +37,25 @@ FRANKA_ENV_ID = "ddlc/FrankaPush-v0"
 _ENTRY = {"paddle": "ddlc.harness.sim.env:PusherEnv", "franka": "ddlc.harness.sim.franka_env:FrankaPushEnv"}
 
 
+#: The episode cap the ids are registered with: the paper's 12 decisions (``gymnasium.make(...,
+#: max_episode_steps=N)`` sets another; the env also truncates at its scenario's own cap).
+MAX_EPISODE_STEPS = 12
+_VECTOR = {"paddle": "ddlc.harness.sim.vector:PusherVectorEnv",
+           "franka": "ddlc.harness.sim.vector:franka_vector_env"}
+
+
 def _register() -> None:
-    """Register :data:`ENV_ID` with gymnasium (lazily: MuJoCo loads only on ``make``)."""
+    """Register :data:`ENV_ID` and :data:`FRANKA_ENV_ID` with gymnasium (lazily: MuJoCo loads
+    only on ``make``).  gymnasium 1.x has no plugin entry points: without ``import ddlc``, name
+    the module in the id, ``gymnasium.make("ddlc.harness.sim:ddlc/Pusher-v0")``."""
     try:
         import gymnasium
     except ImportError:  # the sim extra is not installed: nothing to register
         return
-    for env_id, entry in ((ENV_ID, _ENTRY["paddle"]), (FRANKA_ENV_ID, _ENTRY["franka"])):
+    for env_id, kind in ((ENV_ID, "paddle"), (FRANKA_ENV_ID, "franka")):
         if env_id not in gymnasium.registry:
-            gymnasium.register(env_id, entry_point=entry, max_episode_steps=None)
+            gymnasium.register(env_id, entry_point=_ENTRY[kind], vector_entry_point=_VECTOR[kind],
+                               max_episode_steps=MAX_EPISODE_STEPS)
 
 
 def make_env(embodiment: str = "paddle", *args: Any, **kwargs: Any) -> Any:
