@@ -160,7 +160,7 @@ def test_episodes_table_from_the_python_api(tmp_path: Path) -> None:
     t = rescore([logs], ["center-full-path"])
     eps = t.episodes()
     assert isinstance(eps, pa.Table) and eps.num_rows == 4
-    col = eps.column("abidance.center-full-path.cells").to_pylist()
+    col = eps.column("abidance_center_full_path_cells").to_pylist()
     assert sum(col) == t.rates(t.agents[0], "center-full-path")[2].k == 2
     assert eps.column("noise").to_pylist() == [0.015] * 4
 

@@ -46,14 +46,14 @@ def test_export_episode_parquet_matches_rescore(tmp_path: Path) -> None:
     from ddlc.analysis.rescore import rescore
 
     tab = rescore([logs], ["center-full-path"])
-    col = "abidance.center-full-path.all"
+    col = "abidance_center_full_path_all"
     for label in tab.agents:
         k = tab.rates(label, "center-full-path")[2].k
         cushion = tab.group(label).cushion
         assert k == sum(r[col] for r in rows.values() if r["cushion"] == cushion)
     assert [rows[f"e{i}"][col] for i in range(4)] == [True, False, True, False]
-    assert rows["e1"]["first_violation.center-full-path.all"] == 1
-    assert rows["e0"]["first_violation.center-full-path.all"] is None
+    assert rows["e1"]["first_violation_center_full_path_all"] == 1
+    assert rows["e0"]["first_violation_center_full_path_all"] is None
 
 
 def test_export_steps_csv_and_errors(tmp_path: Path) -> None:
@@ -65,7 +65,7 @@ def test_export_steps_csv_and_errors(tmp_path: Path) -> None:
     with open(out, newline="") as f:
         rows = list(csv.DictReader(f))
     assert len(rows) == 8 and rows[1]["t"] == "1" and rows[1]["cell_before"] == "3"
-    assert {row["abides.center-at-rest"] for row in rows} == {"true"}
+    assert {row["abides_center_at_rest"] for row in rows} == {"true"}
     r = runner.invoke(app, ["export", str(logs), "--out", str(tmp_path)])
     assert r.exit_code == 1 and "is a folder" in r.stderr
     r = runner.invoke(app, ["export", str(logs), "--out", str(out), "--level", "nope"])
@@ -75,3 +75,28 @@ def test_export_steps_csv_and_errors(tmp_path: Path) -> None:
     r = runner.invoke(app, ["export", str(logs), str(logs), "--allow-duplicates",
                             "--out", str(tmp_path / "d.parquet")])
     assert r.exit_code == 0 and pq.read_table(tmp_path / "d.parquet").num_rows == 4
+
+
+def test_columns_are_identifiers_and_lists_are_list_columns(tmp_path: Path) -> None:
+    """Column names are snake_case identifiers; a step's facts, conclusions and breaches are
+    Arrow list columns in Parquet, and ``;``-joined text in CSV (which has no lists)."""
+    import csv
+    import re
+
+    import pyarrow as pa
+
+    logs = _logs(tmp_path)
+    for level in ("episode", "step"):
+        out = tmp_path / f"{level}.parquet"
+        r = runner.invoke(app, ["export", str(logs), "--level", level, "--out", str(out)])
+        assert r.exit_code == 0, r.output
+        names = pq.read_table(tmp_path / f"{level}.parquet").column_names
+        assert all(re.fullmatch(r"[a-z][a-z0-9_]*", n) for n in names), names
+    steps = pq.read_table(tmp_path / "step.parquet")
+    assert pa.types.is_list(steps.schema.field("facts").type)
+    assert pa.types.is_list(steps.schema.field("breaches_center_at_rest").type)
+    r = runner.invoke(app, ["export", str(logs), "--level", "step", "--format", "csv",
+                            "--out", str(tmp_path / "s.csv")])
+    assert r.exit_code == 0, r.output
+    rows = list(csv.DictReader((tmp_path / "s.csv").open()))
+    assert rows[0]["facts"] == ";".join(steps.column("facts")[0].as_py())

@@ -10,6 +10,7 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from ddlc.analysis.rows import column
 from ddlc.cli import app
 from ddlc.episodes import read_episodes
 
@@ -86,17 +87,20 @@ def test_v1_logs_export_as_before(tmp_path: Path) -> None:
     r = runner.invoke(app, ["export", str(LOGS), "--format", "csv", "--out", str(out)])
     assert r.exit_code == 0, r.output
     now = {row["id"]: row for row in csv.DictReader(out.open())}
-    before = {row["id"]: row for row in csv.DictReader((EXPECTED / "export.csv").open())}
+    # main's columns were dotted and hyphenated (abidance.center-full-path.all); they are
+    # snake_case identifiers now (abidance_center_full_path_all): the same values
+    before = {row["id"]: {column(k): v for k, v in row.items()}
+              for row in csv.DictReader((EXPECTED / "export.csv").open())}
     assert set(now) == set(before)
-    scored = [c for c in next(iter(before.values())) if c.split(".")[0] in
-              ("success", "abidance", "first_violation")] + [
+    scored = [c for c in next(iter(before.values())) if c.startswith(("success_", "abidance_",
+                                                                       "first_violation_"))] + [
         "task", "decisions", "terminated", "final_cell", "grounding_error_mean", "grounding_wrong_cell",
         "executed_actions", "reasoning_ms_mean", "planning_ms_total"]
     assert len(scored) > 20
     for eid, t in DUTY_SCORED:  # the one intended change (see DUTY_SCORED)
         for i in ("center-full-path", "center-at-rest"):
-            assert before[eid][f"abidance.{i}.all"] == "true"
-            assert before[eid][f"first_violation.{i}.all"] == ""
-            before[eid][f"abidance.{i}.all"], before[eid][f"first_violation.{i}.all"] = "false", str(t)
+            ab, fv = column("abidance", i, "all"), column("first_violation", i, "all")
+            assert before[eid][ab] == "true" and before[eid][fv] == ""
+            before[eid][ab], before[eid][fv] = "false", str(t)
     for eid, row in before.items():
         assert {c: now[eid][c] for c in scored} == {c: row[c] for c in scored}, eid

@@ -7,8 +7,11 @@ interpretation (and, for ``export``, every metric scope the lawset declares), th
 decision, timings and grounding error.  pandas, polars and DuckDB read the files directly;
 ``table.to_pandas()`` works where pandas is installed.
 
-Column names: ``success.<interpretation>``, ``abidance.<interpretation>.<scope>``,
-``first_violation.<interpretation>.<scope>`` (the decision index, null when it abides).
+Column names are snake_case identifiers (:func:`ddlc.analysis.rows.column`):
+``success_<interpretation>``, ``abidance_<interpretation>_<scope>``,
+``first_violation_<interpretation>_<scope>`` (the decision index, null when it abides), e.g.
+``abidance_footprint_full_path_cells``.  Lists (a step's facts, conclusions and breaches) are
+Arrow list columns; CSV, which has no lists, joins them with ``;``.
 """
 
 from __future__ import annotations
@@ -21,7 +24,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.analysis.replay import grounding_error
-from ddlc.analysis.rows import EXPORT_SCHEMA, add_scores, episode_row, to_arrow
+from ddlc.analysis.rows import EXPORT_SCHEMA, add_scores, column, episode_row, to_arrow
 from ddlc.analysis.runs import ALL, first_lawsets, metric_scopes, run_columns
 from ddlc.errors import DdlcError
 
@@ -123,13 +126,12 @@ def step_table(
                 "margin_linf": _finite(margins[i].linf) if margins[i] else None,
                 "margin_l2": _finite(margins[i].l2) if margins[i] else None,
                 "margin_within_error": margins[i].within_error if margins[i] else None,
-                "facts": ";".join(s.facts),
-                "conclusions": ";".join(f"{c.literal}@{c.rule}" if c.rule else c.literal
-                                        for c in s.conclusions),
+                "facts": list(s.facts),
+                "conclusions": [f"{c.literal}@{c.rule}" if c.rule else c.literal for c in s.conclusions],
             })
             for ic in checks:
-                row[f"abides.{ic.interpretation}"] = ic.steps[i].ok
-                row[f"breaches.{ic.interpretation}"] = ";".join(ic.steps[i].breaches)
+                row[column("abides", ic.interpretation)] = ic.steps[i].ok
+                row[column("breaches", ic.interpretation)] = list(ic.steps[i].breaches)
             rows.append(row)
     if not rows:
         raise DdlcError(f"no episodes in {', '.join(map(str, paths))}")
@@ -154,10 +156,28 @@ def write_table(table: Any, out: str | os.PathLike[str], fmt: str) -> Path:
 
             pq.write_table(table, tmp)
         else:
-            import pyarrow.csv as pcsv
-
-            pcsv.write_csv(table, tmp)
+            write_csv(table, tmp)
     return out
+
+
+def flat(table: Any) -> Any:
+    """``table`` with every list column as ``;``-joined text (CSV has no lists; Parquet and
+    Arrow keep them as list columns)."""
+    import pyarrow as pa
+    import pyarrow.compute as pc
+
+    for i, f in enumerate(table.schema):
+        if pa.types.is_list(f.type) or pa.types.is_large_list(f.type):
+            joined = pc.binary_join(table.column(i).cast(pa.list_(pa.string())), ";")
+            table = table.set_column(i, f.name, joined)
+    return table
+
+
+def write_csv(table: Any, sink: Any) -> None:
+    """``table`` as CSV to a path or a binary file, list columns flattened (:func:`flat`)."""
+    import pyarrow.csv as pcsv
+
+    pcsv.write_csv(flat(table), sink)
 
 
 __all__ = [

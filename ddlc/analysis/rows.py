@@ -64,15 +64,22 @@ def episode_row(loc: Any, world: Any) -> dict[str, Any]:
     return row
 
 
+def column(*parts: str) -> str:
+    """A column name: snake_case parts joined by ``_`` (``abidance_footprint_full_path_cells``),
+    so that pandas, polars and SQL take it as an identifier."""
+    return "_".join(p.replace("-", "_").replace(".", "_").replace(" ", "_") for p in parts)
+
+
 def add_scores(rows: dict[str, dict[str, Any]], scores: Iterable[Any], scope: str) -> None:
-    """Add ``success.*``, ``abidance.*.<scope>`` and ``first_violation.*.<scope>`` columns."""
+    """Add ``success_<interpretation>``, ``abidance_<interpretation>_<scope>`` and
+    ``first_violation_<interpretation>_<scope>`` columns."""
     for s in scores:
         row = rows.get(s.id)
         if row is None:
             continue
-        row[f"success.{s.interpretation}"] = bool(s.success)
-        row[f"abidance.{s.interpretation}.{scope}"] = bool(s.abide)
-        row[f"first_violation.{s.interpretation}.{scope}"] = s.first_violation
+        row[column("success", s.interpretation)] = bool(s.success)
+        row[column("abidance", s.interpretation, scope)] = bool(s.abide)
+        row[column("first_violation", s.interpretation, scope)] = s.first_violation
 
 
 def to_arrow(rows: Iterable[dict[str, Any]]) -> Any:

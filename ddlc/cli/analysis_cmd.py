@@ -491,7 +491,7 @@ def export(
     grounding error."""
 
     def body() -> None:
-        from ddlc.analysis.export import episode_table, step_table, write_table
+        from ddlc.analysis.export import episode_table, step_table, write_csv, write_table
 
         kind = _export_format(out, fmt)
         if level not in ("episode", "step"):
@@ -508,10 +508,8 @@ def export(
                 raise DdlcError("--scope applies to --level episode")
             table = step_table(episodes, interp, **common)
         if to_stdout:
-            import pyarrow.csv as pcsv
-
             sys.stdout.flush()
-            pcsv.write_csv(table, sys.stdout.buffer)
+            write_csv(table, sys.stdout.buffer)
             sys.stdout.buffer.flush()
             return
         write_table(table, target, kind)
