@@ -4,6 +4,7 @@ pass their golden cases; a wrong expectation fails with a readable difference an
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 import xml.etree.ElementTree as ET
@@ -112,9 +113,12 @@ def test_bad_test_files_name_file_line_and_key(tmp_path: Path, text: str, messag
 
 def test_pytest_plugin_collects_cases(tmp_path: Path) -> None:
     p = _wrong(tmp_path)
+    # the plugin named once, whether or not the installed package's pytest11 entry point is
+    # there too (an installed ddlc registers it; a source checkout may not)
+    env = {**os.environ, "PYTEST_DISABLE_PLUGIN_AUTOLOAD": "1"}
     r = subprocess.run([sys.executable, "-m", "pytest", "-q", "-p", "ddlc.analysis.pytest_plugin",
                         "-p", "no:cacheprovider", str(p)], capture_output=True, text=True,
-                       timeout=120, cwd=tmp_path)
+                       timeout=120, cwd=tmp_path, env=env)
     assert r.returncode == 1, r.stdout[-2000:]
     assert "1 failed, 1 passed" in r.stdout
     assert f"{p}:11: case 'wrong'" in r.stdout and "frozen: expected False, got True" in r.stdout
