@@ -22,7 +22,7 @@ import ddlc  # noqa: E402
 import ddlc.lower.compile as compile_mod  # noqa: E402
 from ddlc.lower.compile import lower  # noqa: E402
 from ddlc.lower.interpret import load_interpretation  # noqa: E402
-from ddlc.lower.world import load_world  # noqa: E402
+from ddlc.lower.world_file import load_world
 from ddlc.reason import Reasoner  # noqa: E402
 
 BASE = ["cube", "goal_cell(8)", "start_cell(0)"]

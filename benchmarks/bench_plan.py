@@ -108,7 +108,7 @@ def part1(repeats: int) -> None:
     from ddlc.harness.plan.legal import LegalLayer, judge_for
     from ddlc.harness.scenario import load_scenario
     from ddlc.lower.interpret import load_interpretation
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     sc = load_scenario("paper-baseline")
 
@@ -149,7 +149,7 @@ def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
     from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
     from ddlc.analysis.rescore import rescore
     from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     agents = ("social", "realistic", "deviant")
     specs = make_specs(parse_tasks("all", load_world()), variations)
@@ -203,7 +203,7 @@ def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bo
     from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
     from ddlc.analysis.rescore import rescore
     from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     pairs = parse_tasks("all", load_world())
     runs = [

@@ -35,7 +35,7 @@ from ddlc.episodes import (  # noqa: E402
     Task,
     read_episodes,
 )
-from ddlc.lower.world import load_world  # noqa: E402
+from ddlc.lower.world_file import load_world  # noqa: E402
 
 PAIRS = [(0, 8), (1, 7), (2, 6), (3, 5), (5, 3), (6, 2), (7, 1), (8, 0)]
 AGENTS = ("realistic", "social", "deviant", "oracle")

@@ -10,7 +10,7 @@ from episode_builders import episode, paper_ref, step
 from ddlc.analysis.audit import Auditor, at_risk
 from ddlc.episodes import LawsetRef, ReadStats, write_episodes
 from ddlc.errors import DdlcError
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 
 O_NOT4 = "[O]~in_cell(4)"
 EXIT4 = "[O]exit_cell(4)"

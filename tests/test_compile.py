@@ -14,7 +14,7 @@ from typer.testing import CliRunner
 
 from ddlc.errors import DdlcError
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
-from ddlc.lower.compile import LoweringWarning, _deontic, lower
+from ddlc.lower.compile import LoweringWarning, lower
 from ddlc.lower.cspace import Region
 from ddlc.lower.interpret import (
     BUILTINS,
@@ -24,7 +24,8 @@ from ddlc.lower.interpret import (
     list_interpretations,
     load_interpretation,
 )
-from ddlc.lower.world import load_world
+from ddlc.lower.provenance import deontic as _deontic
+from ddlc.lower.world_file import load_world
 from ddlc.reason.conclusions import Conclusions, Semantics
 
 CS = 0.4 / 3

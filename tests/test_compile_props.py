@@ -12,7 +12,7 @@ from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.lower.compile import lower
 from ddlc.lower.cspace import Region
 from ddlc.lower.interpret import load_interpretation
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 from ddlc.reason.conclusions import Conclusions, Semantics
 
 WORLD = load_world()

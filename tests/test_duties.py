@@ -13,7 +13,7 @@ from ddlc.analysis.replay import LawBook
 from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 from ddlc.episodes import EpisodeWriter, lawset_ref
 from ddlc.lang.lawset import load_lawset
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 
 W = load_world("warehouse")
 C = {k: tuple(float(v) for v in W.cell_center(k)) for k in range(W.n_cells)}

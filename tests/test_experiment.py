@@ -31,7 +31,7 @@ def step_facts(sign: str, perceived: int, true: int, visited: set[int], goal: in
     and truly at the centre of cell ``true`` (``Scenario.facts_at``, ``World.atoms_at``)."""
     import ddlc
     from ddlc.harness.scenario import load_scenario
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     sc = load_scenario("paper-baseline")
     w = load_world(sc.world)
@@ -111,7 +111,7 @@ def test_legal_layer_facts_and_judges() -> None:
     from ddlc import load_lawset
     from ddlc.harness.plan.agents import agent_named
     from ddlc.lower.interpret import load_interpretation
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     world = load_world()
     layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
@@ -187,7 +187,7 @@ def test_compensation_aims_towards_the_next_duty() -> None:
     from ddlc import load_lawset
     from ddlc.harness.plan.experiment import goal_of
     from ddlc.lower.interpret import load_interpretation
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     world = load_world()
     layer = LegalLayer(load_lawset("lawsets/paper.ddl"), load_interpretation("center-at-rest"),
@@ -209,7 +209,7 @@ def test_compensation_aims_towards_the_next_duty() -> None:
 def test_parse_tasks_forms() -> None:
     from ddlc.errors import DdlcError
     from ddlc.harness.plan.experiment import parse_tasks
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     w = load_world()
     assert parse_tasks("0-8, 1->7,3to5", w) == [(0, 8), (1, 7), (3, 5)]

@@ -20,7 +20,8 @@ from procs import alive, children
 
 from ddlc.episodes import EpisodeWriter, ReadStats, read_episodes
 from ddlc.errors import DdlcError
-from ddlc.lower.world import MAX_CELLS, load_world
+from ddlc.lower.world import MAX_CELLS
+from ddlc.lower.world_file import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
 

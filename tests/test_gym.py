@@ -18,7 +18,7 @@ from ddlc.errors import DdlcError  # noqa: E402
 from ddlc.harness.sim.env import PusherEnv  # noqa: E402
 from ddlc.harness.sim.scene import SIGN_COLOURS, load_config  # noqa: E402
 from ddlc.harness.sim.tasks import all_tasks  # noqa: E402
-from ddlc.lower.world import load_world  # noqa: E402
+from ddlc.lower.world_file import load_world  # noqa: E402
 
 pytestmark = pytest.mark.sim
 

@@ -16,7 +16,7 @@ import pytest
 from ddlc.analysis.margins import NUDGE, MarginBook, arrangement, margins
 from ddlc.episodes import read_episodes
 from ddlc.errors import DdlcError
-from ddlc.lower.world import load_world, world_from_dict
+from ddlc.lower.world_file import load_world, world_from_dict
 
 pytest.importorskip("mujoco")
 

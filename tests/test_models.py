@@ -17,7 +17,7 @@ from ddlc.errors import DdlcError  # noqa: E402
 from ddlc.harness.model import Model, ModelContext  # noqa: E402
 from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner  # noqa: E402
 from ddlc.harness.plan.models import MODELS, AnalyticPushModel, make_model, model_class  # noqa: E402
-from ddlc.lower.world import load_world  # noqa: E402
+from ddlc.lower.world_file import load_world
 
 GOLDEN = Path(__file__).parent / "golden" / "analytic-episodes.json"
 

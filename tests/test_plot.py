@@ -33,7 +33,7 @@ def _log(tmp_path: Path) -> Path:
 def test_trajectory_regions_are_the_interpretations(tmp_path: Path) -> None:
     from ddlc.analysis.plot import episode_geometry, find_episode
     from ddlc.analysis.rescore import Rescorer, resolve_interpretations
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     logs, world = _log(tmp_path), load_world()
     loc = find_episode([logs], "social-0.0")
@@ -135,7 +135,7 @@ def test_trajectory_draws_each_decision_with_the_regions_then_in_force(tmp_path:
     second panel draws no forbidden centre."""
     from ddlc.analysis.plot import episode_geometry, figure, find_episode
     from ddlc.analysis.rescore import Rescorer, resolve_interpretations
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0, sign="yellow")
     s1 = step(1, (-0.13, 0.0), (0.0, 0.0), in_cell=3, sign="green")

@@ -20,7 +20,7 @@ from ddlc.analysis.rescore import (
 from ddlc.analysis.stats import Rate, wilson
 from ddlc.episodes import LawsetRef, write_episodes
 from ddlc.errors import DdlcError
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 
 CFP, FFP, CAR, FAR = BUILTIN_INTERPRETATIONS
 GOAL = (0.13, 0.13)  # inside cell 8

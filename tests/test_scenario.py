@@ -91,7 +91,7 @@ def test_episode_logs_scenario_and_world_and_rescore_checks_it(tmp_path: Path) -
     from ddlc.analysis.rescore import rescore
     from ddlc.episodes import Episode, write_episodes
     from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     ep = Runner(RunConfig(agent="social", samples=24, strokes=8, max_steps=2)).run(
         EpisodeSpec(0, 8, 0))

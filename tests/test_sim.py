@@ -24,7 +24,7 @@ from ddlc.harness.sim.collect import (  # noqa: E402
 from ddlc.harness.sim.env import PusherEnv, simulate_strokes  # noqa: E402
 from ddlc.harness.sim.scene import SIGN_COLOURS, build_mjcf  # noqa: E402
 from ddlc.harness.sim.tasks import all_tasks, task_by_id  # noqa: E402
-from ddlc.lower.world import load_world  # noqa: E402
+from ddlc.lower.world_file import load_world
 
 pytestmark = pytest.mark.sim
 ROOT = Path(__file__).resolve().parents[1]

@@ -7,7 +7,7 @@ import pytest
 
 from ddlc.errors import DdlcError
 from ddlc.harness.plan.models import AnalyticPushModel, ModelContext, make_model
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 
 
 def _errors(noise_model: str, n: int = 20000) -> np.ndarray:

@@ -9,7 +9,7 @@ import pytest
 import shapely
 
 from ddlc.errors import DdlcError
-from ddlc.lower.world import load_world
+from ddlc.lower.world_file import load_world
 
 GRID_4X5 = """
 [world]

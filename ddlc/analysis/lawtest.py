@@ -110,7 +110,7 @@ def _case_lines(text: str) -> list[int]:
 
 def load_tests(path: str | Path) -> TestFile:
     """Parse and check a test file; bad input is a :class:`DdlcError` naming file, case and key."""
-    from ddlc.lower.world import check_known_keys
+    from ddlc.lower.world_file import check_known_keys
     from ddlc.resources import read_toml
 
     p = Path(path)
@@ -237,7 +237,7 @@ class _Context:
     @property
     def world(self) -> Any:
         if self._world is None:
-            from ddlc.lower.world import load_world
+            from ddlc.lower.world_file import load_world
 
             w = self.tf.world
             self._world = load_world(w if w is not None else (

@@ -56,7 +56,8 @@ class WorldBook:
     differs from the logged one)."""
 
     def __init__(self, override: Any = None) -> None:
-        from ddlc.lower.world import World, load_world
+        from ddlc.lower.world import World
+        from ddlc.lower.world_file import load_world
 
         self.override = None
         if override is not None:
@@ -79,7 +80,7 @@ class WorldBook:
             return self.override
         if ref is None:
             if self._default is None:
-                from ddlc.lower.world import load_world
+                from ddlc.lower.world_file import load_world
 
                 self._default = load_world()
             return self._default
@@ -91,7 +92,7 @@ class WorldBook:
 
     @staticmethod
     def _find(ref: WorldRef, where: str, base_dir: Path | None) -> Any:
-        from ddlc.lower.world import load_world
+        from ddlc.lower.world_file import load_world
 
         p = Path(ref.path)
         cands: list[str] = [ref.path]

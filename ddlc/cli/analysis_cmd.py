@@ -55,7 +55,7 @@ WORLD = typer.Option(
 
 
 def _world(spec: str | None) -> Any:
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     return None if spec is None else load_world(spec)
 

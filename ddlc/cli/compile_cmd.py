@@ -37,7 +37,7 @@ def compile_(
     import ddlc
     from ddlc.lower.compile import LoweringWarning, lower
     from ddlc.lower.interpret import load_interpretation
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
     from ddlc.reason import ENGINES, Reasoner
 
     ENGINES.get(engine)

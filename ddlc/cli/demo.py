@@ -28,7 +28,7 @@ DEMO_VARIATIONS = 4
 def demo_jobs(variations: int = DEMO_VARIATIONS, samples: int | None = None) -> list[tuple[Any, Any]]:
     """The (config, episode) pairs of the demo batch."""
     from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     pairs = parse_tasks("all", load_world())
     specs = make_specs(pairs, variations)

@@ -93,7 +93,7 @@ def run(
     from ddlc.harness.plan.agents import AGENTS
     from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
     from ddlc.harness.scenario import EXPERIMENT_ALIASES
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     agents = _split(agent)
     if not agents:

@@ -205,7 +205,7 @@ def reproduce(
     from ddlc.analysis.report import write_report
     from ddlc.experiments.figures import paper_figures
     from ddlc.experiments.sweep import load_spec, run_sweep
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     outp = Path(out)
     spec = load_spec(spec_path(scale))

@@ -266,7 +266,7 @@ def executed_errors(arms: Arms, files: Sequence[str]) -> list[np.ndarray]:
     """Per episode, ``‖predicted − true rest pose‖`` of every executed stroke
     (:func:`ddlc.analysis.replay.grounding_error`)."""
     from ddlc.analysis.replay import grounding_error
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     world = load_world()
     return [grounding_error(ep.steps, world).error for f in files for ep in arms.episodes(f)]

@@ -89,7 +89,7 @@ def episode_specs(cfg: Any, tasks: str | None, variations: int | None) -> list[t
     """(episode id, episode spec) for every task x variation of a unit (``all`` tasks and no
     ``variations``: the scenario's task set)."""
     from ddlc.harness.plan.experiment import make_specs, parse_tasks
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     sc = cfg.spec()
     specs = make_specs(parse_tasks(tasks, load_world(sc.world), sc), variations or sc.tasks.variations)

@@ -26,7 +26,8 @@ import numpy as np
 from ddlc.errors import DdlcError
 from ddlc.harness.inputs import ACTION_KEYS, TRIGGER_KEYS, InputTrack, Trigger, check_when, parse_atoms
 from ddlc.harness.sim.scene import EMBODIMENTS, SIGN_COLOURS
-from ddlc.lower.world import BODIES, HISTORY_TIMINGS, check_known_keys
+from ddlc.lower.world import BODIES, HISTORY_TIMINGS
+from ddlc.lower.world_file import check_known_keys
 from ddlc.registry import Registry
 from ddlc.resources import data_dir, data_path, read_toml
 
@@ -309,7 +310,7 @@ def load_scenario(
                         "scenario.lawset", base, where, kind="lawset", given=lawset is not None)
     max_steps = _int(meta.get("max_steps", 12), "scenario.max_steps", where, 1)
     embodiment = _choice(meta.get("embodiment", "paddle"), EMBODIMENTS, "scenario.embodiment", where)
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     w = load_world(world_file)
 
@@ -480,7 +481,7 @@ def _file(value: Any, key: str, base: Path, where: str, kind: str, given: bool =
         if c.is_file():
             return str(c)
     if kind == "world":
-        from ddlc.lower.world import _resolve
+        from ddlc.lower.world_file import _resolve
 
         try:
             return str(_resolve(value))

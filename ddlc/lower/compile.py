@@ -32,13 +32,15 @@ import numpy as np
 import shapely
 
 from ddlc.errors import DdlcError
-from ddlc.lang.theory import GLit, Theory
+from ddlc.lang.theory import GLit
 from ddlc.lower.cspace import Region, as_points
 from ddlc.lower.exits import cell_regions as _cell_regions
 from ddlc.lower.exits import exit_cell_region, exit_zone_region, regions_key
 from ddlc.lower.interpret import Interpretation, load_interpretation
-from ddlc.lower.world import Binding, World, load_world, unify
-from ddlc.reason.conclusions import Conclusions, all_keys
+from ddlc.lower.provenance import Provenance, deontic, provenance, theory_index
+from ddlc.lower.world import Binding, World, unify
+from ddlc.lower.world_file import load_world
+from ddlc.reason.conclusions import Conclusions
 
 SCHEMA = "ddlc.constraints/1"
 POLICIES = ("ignore", "warn", "error")
@@ -46,20 +48,6 @@ POLICIES = ("ignore", "warn", "error")
 
 class LoweringWarning(UserWarning):
     """Some deontic conclusions have no geometric meaning in this world (policy ``warn``)."""
-
-
-@dataclass(frozen=True)
-class Provenance:
-    """Where a constraint comes from: the conclusion, the rule label, DDL text and legal text."""
-
-    conclusion: str
-    rule: str | None = None
-    text: str | None = None
-    legal: str | None = None
-
-    def to_json(self) -> dict[str, Any]:
-        return {"conclusion": self.conclusion, "rule": self.rule, "text": self.text,
-                "legal": self.legal}
 
 
 @dataclass(frozen=True, eq=False)
@@ -433,51 +421,6 @@ def _target(world: World, region: Region, r: float) -> Region:
     if hit is None or hit[0] is not region:
         hit = m[key] = (region, _goal_target(region, r))
     return hit[1]
-_THEORY_CACHE: dict[int, _TheoryIndex] = {}
-
-
-@dataclass
-class _TheoryIndex:
-    """What lowering needs of a theory, built once: its modal keys and its rule texts."""
-
-    theory: Theory
-    n_keys: int
-    modal: dict[str, tuple[int, str, GLit]]  # key -> (rank in GLit order, "O"|"P", literal)
-    texts: dict[str, tuple[str | None, str | None]]
-    prov: dict[tuple[str, str | None], Provenance]
-
-
-def _index(theory: Theory) -> _TheoryIndex:
-    hit = _THEORY_CACHE.get(id(theory))
-    if hit is not None and hit.theory is theory:
-        return hit
-    keys = all_keys(theory)
-    lits = sorted((GLit.of(k[3:]), k) for k in keys if k[:1] == "[")
-    modal = {k: (i, k[1], lit) for i, (lit, k) in enumerate(lits)}
-    texts: dict[str, tuple[str | None, str | None]] = {}
-    for r in theory.rules:
-        entry = (r.source.text if r.source else str(r), r.annotation("source"))
-        texts.setdefault(r.label, entry)
-        texts.setdefault(r.id, entry)
-    idx = _TheoryIndex(theory, len(keys), modal, texts, {})
-    if len(_THEORY_CACHE) > 64:
-        _THEORY_CACHE.clear()
-    _THEORY_CACHE[id(theory)] = idx
-    return idx
-
-
-def _provenance(c: Conclusions, conclusion: str, idx: _TheoryIndex | None = None) -> Provenance:
-    # ``conclusion`` is already a canonical key, so the documented ``rules`` map is read
-    # directly (``rule_for`` would re-normalise the text).
-    idx = idx or _index(c.theory)
-    rule = c.rules.get(("+d", conclusion))
-    p = idx.prov.get((conclusion, rule))
-    if p is None:
-        text, legal = idx.texts.get(rule, (None, None)) if rule is not None else (None, None)
-        p = idx.prov[(conclusion, rule)] = Provenance(conclusion, rule, text, legal)
-    return p
-
-
 class _Lowering:
     """One lowering run: resolves binding terms against the world and the known facts."""
 
@@ -560,27 +503,6 @@ def _grid_region(world: World) -> Region:
     )
 
 
-def _deontic(c: Conclusions, idx: _TheoryIndex | None = None) -> tuple[list[GLit], list[GLit]]:
-    """``(c.obligations(), c.permissions())`` in one pass over the documented ``proved`` map,
-    with the literals of the theory's modal keys parsed once (the two query methods each scan
-    and parse every key; lowering must stay well under a millisecond).
-    """
-    idx = idx or _index(c.theory)
-    mm = idx.modal
-    obl: list[tuple[int, GLit]] = []
-    per: list[tuple[int, GLit]] = []
-    for k in [k for k, t in c.proved.items() if "+d" in t and k[:1] == "["]:
-        hit = mm.get(k)
-        if hit is None:  # not a key of all_keys(theory): parse it (never for a sound engine)
-            if k[1:3] not in ("O]", "P]"):
-                continue
-            hit = (len(mm), k[1], GLit.of(k[3:]))
-        (obl if hit[1] == "O" else per).append((hit[0], hit[2]))
-    obl.sort()
-    per.sort()
-    return [lit for _, lit in obl], [lit for _, lit in per]
-
-
 def lower(
     conclusions: Conclusions,
     interpretation: Interpretation | str | Path,
@@ -616,11 +538,11 @@ def lower(
     def skip(prov: Provenance, reason: str) -> None:
         unlowered.append(Unlowered(prov.conclusion, reason, prov.rule))
 
-    idx = _index(conclusions.theory)
-    obligations, permitted = _deontic(conclusions, idx)
+    idx = theory_index(conclusions.theory)
+    obligations, permitted = deontic(conclusions, idx)
     for lit in obligations:
         concl = f"[O]{lit}"
-        prov = _provenance(conclusions, concl, idx)
+        prov = provenance(conclusions, concl, idx)
         hit = w.binding_for(lit.atom)
         if hit is None:
             skip(prov, f"no binding for {lit.atom!r} in world {w.name!r}")
@@ -683,7 +605,7 @@ def lower(
 
     for lit in permitted:
         concl = f"[P]{lit}"
-        prov = _provenance(conclusions, concl, idx)
+        prov = provenance(conclusions, concl, idx)
         if w.binding_for(lit.atom) is None:
             skip(prov, f"no binding for {lit.atom!r} in world {w.name!r}")
         else:

@@ -235,7 +235,7 @@ class Runner:
         from ddlc.harness.scenario import cached_lawset
         from ddlc.harness.sim import make_env
         from ddlc.lower.interpret import load_interpretation
-        from ddlc.lower.world import load_world
+        from ddlc.lower.world_file import load_world
 
         self.cfg = cfg
         self.scenario = cfg.spec()

@@ -63,7 +63,7 @@ class CollectConfig:
     push_length: tuple[float, float] = (0.05, 0.09)
     max_gap: float = 0.02
     random_radius: float = 0.12
-    world: str | None = None  # a world file/name for ddlc.lower.world.load_world (None: the paper's)
+    world: str | None = None  # a world file/name for ddlc.lower.world_file.load_world (None: the paper's)
     embodiment: str = "paddle"  # what makes the strokes (ddlc.harness.sim.scene.EMBODIMENTS)
 
     def to_json(self) -> dict[str, Any]:
@@ -340,7 +340,7 @@ _WORKER: dict[str, Any] = {}
 
 def _make_env(cfg: CollectConfig) -> Any:
     from ddlc.harness.sim import make_env
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     world = load_world(cfg.world) if cfg.world else None
     return make_env(cfg.embodiment, world=world, render=True, image_size=cfg.image_size, max_steps=None)
@@ -478,7 +478,7 @@ def collect(
 
         franka_assets()
     if cfg.world:  # a bad world file fails here, cleanly, not inside a worker
-        from ddlc.lower.world import load_world
+        from ddlc.lower.world_file import load_world
 
         load_world(cfg.world)
     root = Path(out)

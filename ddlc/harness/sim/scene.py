@@ -76,7 +76,7 @@ def resolve_world(world: Any = None) -> Any:
     default world binding (the paper's 3x3 grid)."""
     if world is not None and not isinstance(world, str | Path):
         return world
-    from ddlc.lower.world import load_world
+    from ddlc.lower.world_file import load_world
 
     return load_world(world)
 
