@@ -55,6 +55,8 @@ AXES = {
     "embodiment": "embodiment",
     "noise_model": "noise_model",
 }
+#: The axes whose values are numbers (every other axis takes strings).
+NUMERIC_AXES = {"cushion", "noise", "perception_noise", "lambda", "seed"}
 #: Scalar settings of a grid.
 #: Bounds of one spec, checked before anything is expanded (a typo must not take minutes).
 MAX_UNITS = 10_000
@@ -211,11 +213,7 @@ def load_spec(path: str | os.PathLike[str], check: bool = True) -> SweepSpec:
                 raise _err(p, f"{where} ({_describe(params)})", e.message) from None
             except TypeError as e:
                 raise _err(p, where, str(e)) from None
-            file, key = unit_key(cfg)
-            if Path(file).name != file:
-                raise _err(p, f"{where}.interp", f"the run key {key!r} is not a file name; "
-                           "give interpretations by shipped name, or as a TOML file name in the "
-                           "spec's folder without subfolders")
+            file, key = unit_key(cfg)  # one safe file name (RunSpec.stem)
             try:
                 eps = episode_specs(cfg, params.get("tasks"), params["variations"])
             except DdlcError as e:
@@ -259,6 +257,10 @@ def _expand(p: Path, gi: int, g: Any, sw: dict[str, Any]) -> Iterator[dict[str, 
         vals = v if isinstance(v, list) else [v]
         if not vals:
             raise _err(p, f"{where}.{k}", "empty axis: give at least one value")
+        kind = (int, float) if k in NUMERIC_AXES else str
+        if any(isinstance(x, bool) or not isinstance(x, kind) for x in vals):
+            raise _err(p, f"{where}.{k}", f"expected {'a number' if k in NUMERIC_AXES else 'a string'} or a "
+                       f"list of them, got {v!r}"[:200])
         if k in ("interp", "wm"):
             vals = [_resolve_file(x, p.parent, ".toml" if k == "interp" else ".pt") for x in vals]
         axes.append((AXES[k], vals))

@@ -148,7 +148,12 @@ def check_fingerprint(recorded: dict[str, Any], current: dict[str, Any], where: 
     if recorded.get("world") != current["world"]:
         changed.append("the world (grid, cells, cube size)")
     if not changed:
-        old, new = np.asarray(recorded["frame_blocks"]), np.asarray(current["frame_blocks"])
+        try:
+            old = np.asarray(recorded.get("frame_blocks"), dtype=float)
+        except (TypeError, ValueError):  # a header field of the wrong shape or type
+            raise DdlcError("broken scene fingerprint (frame_blocks is not a grid of numbers)",
+                            where=where) from None
+        new = np.asarray(current["frame_blocks"])
         diff = float(np.abs(old - new).mean()) if old.shape == new.shape else float("inf")
         if diff > FRAME_TOLERANCE:
             changed.append(f"the rendering (reference frame differs by {diff:.1f}/255 on average)")
