@@ -199,7 +199,7 @@ def test_huge_worlds_are_refused_at_once(tmp_path: Path) -> None:
         files[key.strip()].write_text(text)
     script = textwrap.dedent(f"""
         from ddlc.errors import DdlcError
-        from ddlc.lower.world import load_world
+        from ddlc.lower.world_file import load_world
         for key, f in {[(k, str(v)) for k, v in files.items()]!r}:
             try:
                 load_world(f)
