@@ -24,3 +24,33 @@ def test_every_file_kind_survives_mutation(tmp_path: Path) -> None:
     for kind, c in counts.items():
         assert c["traceback"] == 0 and c["hang"] == 0, (kind, dict(c), kept)
         assert c["loaded"] and c["clean error"], (kind, dict(c))  # the mutations reach both sides
+
+
+FOUND = sorted((Path(__file__).resolve().parent / "data" / "fuzz").glob("*.toml"))
+
+
+@pytest.mark.parametrize("case", FOUND, ids=lambda p: p.name)
+def test_cases_the_release_run_found_are_clean_errors(case: Path) -> None:
+    """Inputs of the 10^5-case run (seed 2) that raised a traceback before their fix: a world's
+    ``where`` that is not a list, a scenario's ``tasks.exclude`` of lists, a file name too long
+    for the file system."""
+    from fuzz_files import loaders
+
+    from ddlc.errors import DdlcError
+
+    with pytest.raises(DdlcError):
+        loaders()[case.name.split("-")[0]](case)
+
+
+def test_a_checkpoint_whose_frame_blocks_are_ragged_is_a_clean_error(tmp_path: Path) -> None:
+    torch = pytest.importorskip("torch")
+    from ddlc.errors import DdlcError
+    from ddlc.harness.wm.checkpoint import FORMAT, load_checkpoint, read_checkpoint, resolve_checkpoint
+
+    header, state = read_checkpoint(resolve_checkpoint("paper-error"))
+    header["fingerprint"]["frame_blocks"][0] = [1, [2, 3]]
+    import json
+
+    torch.save({"format": FORMAT, "header": json.dumps(header), "state": state}, tmp_path / "x.pt")
+    with pytest.raises(DdlcError, match="frame_blocks"):
+        load_checkpoint(tmp_path / "x.pt")

@@ -444,7 +444,11 @@ def _tasks(t: dict[str, Any], world: Any, base: Path, where: str) -> TaskSet:
             if t["generate"] != "all-pairs":
                 raise DdlcError("tasks.generate: expected \"all-pairs\"", where=where)
             dmin = _number(t.get("min_distance", 0.0), "tasks.min_distance", where)
-            excl = set(t.get("exclude", []))
+            excl_raw = t.get("exclude", [])
+            if not isinstance(excl_raw, list) or not all(isinstance(x, int) and not isinstance(x, bool)
+                                                         for x in excl_raw):
+                raise DdlcError("tasks.exclude: expected a list of cell numbers", where=where)
+            excl = set(excl_raw)
             cand = [k for k in range(n) if k not in excl]
             pairs = tuple(
                 (a, b) for a, b in itertools.permutations(cand, 2)
@@ -478,8 +482,11 @@ def _file(value: Any, key: str, base: Path, where: str, kind: str, given: bool =
         shipped_kind = "lawsets" if kind == "lawset" else "sim"
         cands.append(data_path(shipped_kind, p.name))
     for c in cands:
-        if c.is_file():
-            return str(c)
+        try:
+            if c.is_file():
+                return str(c)
+        except OSError as e:  # a name too long for the file system, say
+            raise DdlcError(f"{key}: {e.strerror}", where=where) from None
     if kind == "world":
         from ddlc.lower.world_file import _resolve
 

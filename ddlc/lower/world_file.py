@@ -186,6 +186,8 @@ def _binding(pattern: str, spec: Any, world: World, where: str) -> Binding:
         raise DdlcError(f"{ctx}: expected exactly one of {', '.join(BINDING_KINDS)}", where=where)
     kind = kinds[0]
     where_pats: list[tuple[str, tuple[str, ...]]] = []
+    if not isinstance(spec.get("where", []), list):
+        raise DdlcError(f"{ctx}.where: expected a list of atom patterns", where=where)
     for w in spec.get("where", []):
         wp = split_atom(str(w))
         if wp is None:
