@@ -303,3 +303,16 @@ def test_sweep_dry_run_refuses_huge_grids_quickly(tmp_path, grid, needle):
     r = bounded(CliRunner().invoke, app, ["sweep", str(spec), "--out", str(tmp_path / "o"), "--dry-run"],
                 seconds=10)
     assert r.exit_code == 1 and needle in str(r.exception), r.exception
+
+
+@pytest.mark.parametrize("setting", ["noise = -1", "cushion = 1e308", "noise = nan", 'interp = {}'])
+def test_a_spec_value_out_of_range_or_of_the_wrong_type_is_refused_up_front(tmp_path, setting) -> None:
+    """Issue 26: ``noise = -1`` was accepted by a sweep spec (and failed per episode); an axis
+    of the wrong type raised a traceback in ``--dry-run``."""
+    from ddlc.errors import DdlcError
+    from ddlc.experiments.sweep import load_spec
+
+    spec = tmp_path / "s.toml"
+    spec.write_text(f'[sweep]\nname = "x"\nvariations = 1\n[[grid]]\nagent = "social"\n{setting}\n')
+    with pytest.raises(DdlcError, match=setting.split()[0]):
+        load_spec(spec, check=False)

@@ -52,6 +52,10 @@ from ddlc.harness.sim.scene import check_embodiment
 EXPERIMENTS = ("baseline", "insertion")
 
 
+#: The largest cushion or noise sd a run accepts (metres): far beyond any world's size.
+MAX_METRES = 100.0
+
+
 @dataclass(frozen=True)
 class RunConfig:
     """Everything that identifies a batch of episodes (one agent, one scenario).
@@ -99,8 +103,9 @@ class RunConfig:
                         ("horizon", self.horizon), ("max_steps", self.max_steps)):
             if v is not None and v < 1:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
-        if self.cushion is not None and self.cushion < 0:
-            raise DdlcError(f"--cushion must be >= 0, got {self.cushion}")
+        for name, v in (("cushion", self.cushion), ("noise", self.noise)):
+            if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
+                raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
         if self.history is not None and self.history not in ("center", "footprint"):
             raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
         if self.embodiment is not None:
