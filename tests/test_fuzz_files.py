@@ -54,3 +54,20 @@ def test_a_checkpoint_whose_frame_blocks_are_ragged_is_a_clean_error(tmp_path: P
     torch.save({"format": FORMAT, "header": json.dumps(header), "state": state}, tmp_path / "x.pt")
     with pytest.raises(DdlcError, match="frame_blocks"):
         load_checkpoint(tmp_path / "x.pt")
+
+
+@pytest.mark.parametrize("value", [10_000_000, -1, "16", 1.5, None])
+def test_a_checkpoint_asking_for_huge_or_mistyped_nets_is_refused_before_allocating(tmp_path: Path,
+                                                                                   value) -> None:
+    """Issue 26: ``keypoints = 1e7`` in a header allocated 11.5 GB."""
+    torch = pytest.importorskip("torch")
+    import json
+
+    from ddlc.errors import DdlcError
+    from ddlc.harness.wm.checkpoint import FORMAT, load_checkpoint, read_checkpoint, resolve_checkpoint
+
+    header, state = read_checkpoint(resolve_checkpoint("paper-error"))
+    header["args"]["keypoints"] = value
+    torch.save({"format": FORMAT, "header": json.dumps(header), "state": state}, tmp_path / "x.pt")
+    with pytest.raises(DdlcError, match="args.keypoints"):
+        load_checkpoint(tmp_path / "x.pt")

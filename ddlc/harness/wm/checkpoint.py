@@ -73,8 +73,21 @@ class WMNets(nn.Module):
         return self.state_mlp(xy / POS_SCALE, actions, lambda s: s * POS_SCALE) * POS_SCALE
 
 
+#: Bounds on the network sizes a checkpoint header (or ``wm train``) may ask for: a header is
+#: data, and ``keypoints = 1e7`` would allocate gigabytes before any check.
+MAX_KEYPOINTS, MAX_FEATURES = 1024, 4096
+
+
 def nets_from_args(args: dict[str, Any]) -> WMNets:
-    return WMNets(keypoints=int(args.get("keypoints", 16)), features=int(args.get("features", 32)))
+    """The networks a header's ``args`` describe; a size of the wrong type or out of bounds is a
+    :class:`DdlcError` naming it."""
+    sizes = {}
+    for key, default, top in (("keypoints", 16, MAX_KEYPOINTS), ("features", 32, MAX_FEATURES)):
+        v = args.get(key, default) if isinstance(args, dict) else None
+        if isinstance(v, bool) or not isinstance(v, int) or not 1 <= v <= top:
+            raise DdlcError(f"checkpoint args.{key}: expected an integer in 1..{top}, got {v!r}"[:200])
+        sizes[key] = v
+    return WMNets(**sizes)
 
 
 # -- fingerprint ----------------------------------------------------------------------------
