@@ -211,13 +211,13 @@ def run(cases: int, seed: int = 0, kinds: list[str] | None = None, bound: float 
                 outcome = "traceback"
                 if out is not None:
                     out.mkdir(parents=True, exist_ok=True)
-                    (out / f"{kind}-{seed}-{i}{suffix}").write_bytes(data)
+                    (out / f"{kind}-{seed}-{i}{suffix}").write_bytes(path.read_bytes())  # as loaded
                     (out / f"{kind}-{seed}-{i}.txt").write_text(traceback.format_exc())
             finally:
                 signal.setitimer(signal.ITIMER_REAL, 0)
             if outcome == "hang" and out is not None:
                 out.mkdir(parents=True, exist_ok=True)
-                (out / f"{kind}-{seed}-{i}-hang{suffix}").write_bytes(data)
+                (out / f"{kind}-{seed}-{i}-hang{suffix}").write_bytes(path.read_bytes())
             counts[kind][outcome] += 1
     finally:
         signal.signal(signal.SIGALRM, old)

@@ -71,3 +71,24 @@ def test_a_checkpoint_asking_for_huge_or_mistyped_nets_is_refused_before_allocat
     torch.save({"format": FORMAT, "header": json.dumps(header), "state": state}, tmp_path / "x.pt")
     with pytest.raises(DdlcError, match="args.keypoints"):
         load_checkpoint(tmp_path / "x.pt")
+
+
+@pytest.mark.parametrize("field, value", [("fingerprint", "x"), ("fingerprint", {"image_size": 10**9}),
+                                          (None, [1, 2])])
+def test_a_checkpoint_header_of_the_wrong_shape_is_a_clean_error(tmp_path: Path, field, value) -> None:
+    """Found by the 10^5-case run (seed 3): a fingerprint that is not an object, and a header
+    that is not one, raised AttributeError; a huge image size would render a huge frame."""
+    torch = pytest.importorskip("torch")
+    import json
+
+    from ddlc.errors import DdlcError
+    from ddlc.harness.wm.checkpoint import FORMAT, load_checkpoint, read_checkpoint, resolve_checkpoint
+
+    header, state = read_checkpoint(resolve_checkpoint("paper-error"))
+    if field is None:
+        header = value
+    else:
+        header[field] = value
+    torch.save({"format": FORMAT, "header": json.dumps(header), "state": state}, tmp_path / "x.pt")
+    with pytest.raises(DdlcError):
+        load_checkpoint(tmp_path / "x.pt")

@@ -208,6 +208,9 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, torch.T
         state = blob["state"]
     except (KeyError, TypeError, json.JSONDecodeError) as e:
         raise DdlcError(f"broken {FORMAT} header ({e})", where=str(path)) from None
+    if not isinstance(header, dict):
+        raise DdlcError(f"broken {FORMAT} header (a JSON {type(header).__name__}, not an object)",
+                        where=str(path))
     return header, state
 
 
@@ -222,7 +225,11 @@ def load_checkpoint(path: str | Path, world: Any = None, check: bool = True) -> 
     nets.eval()
     if check:
         fp = header.get("fingerprint", {})
-        check_fingerprint(fp, scene_fingerprint(world, int(fp.get("image_size", 64))), str(path))
+        size = fp.get("image_size", 64) if isinstance(fp, dict) else None
+        if isinstance(size, bool) or not isinstance(size, int) or not 16 <= size <= 1024:
+            raise DdlcError(f"broken scene fingerprint (image_size {size!r}: expected 16..1024 px)"[:200],
+                            where=str(path))
+        check_fingerprint(fp, scene_fingerprint(world, size), str(path))
     return header, nets
 
 
