@@ -38,7 +38,7 @@ def test_check_exit_codes(tmp_path):
 
 def test_check_missing_file_and_binary(tmp_path):
     r = runner.invoke(app, ["check", str(tmp_path / "nope.ddl")])
-    assert r.exit_code == 1 and "E002" in r.output and "no such file" in r.output
+    assert r.exit_code == 1 and "E002" in r.output and "no such lawset file" in r.output
     b = tmp_path / "bin.ddl"
     b.write_bytes(b"R1: a => b\n\xff\xfe\x00junk")
     r = runner.invoke(app, ["check", str(b)])

@@ -171,7 +171,7 @@ def test_deeply_nested_json_facts(tmp_path):
 
 
 def test_missing_facts_file(tmp_path):
-    with pytest.raises(DdlcError, match="no such file"):
+    with pytest.raises(DdlcError, match="no such facts file"):
         read_facts_file(tmp_path / "nope")
 
 

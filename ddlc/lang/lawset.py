@@ -10,7 +10,6 @@ from __future__ import annotations
 import gc
 import hashlib
 import os
-import stat
 import sys
 import time
 from collections.abc import Iterator, Sequence
@@ -118,19 +117,9 @@ def read_bytes_checked(path: Path, max_bytes: int, what: str = "file") -> bytes:
     if str(path) == "-":
         data = sys.stdin.buffer.read(max_bytes + 1)
     else:
-        try:
-            st = os.stat(path)
-        except FileNotFoundError:
-            raise DdlcError(f"no such file: {shown}") from None
-        except ValueError as e:  # an embedded NUL byte
-            raise DdlcError(f"cannot read {shown}: {e}") from None
-        except OSError as e:  # too long a name, a loop of links, no permission, ...
-            raise DdlcError(f"cannot read {shown}: {e.strerror or e}") from None
-        if stat.S_ISDIR(st.st_mode):
-            raise DdlcError(f"{shown} is a directory, not a {what}")
-        if not stat.S_ISREG(st.st_mode):
-            raise DdlcError(f"{shown} is not a regular file (a FIFO, device or socket); a {what} "
-                            "is read from a regular file or from stdin ('-')")
+        from ddlc.files import input_file  # the one regular-file check (FIFOs, devices, folders)
+
+        st = os.stat(input_file(path, what))
         if st.st_size > max_bytes:
             raise DdlcError(f"{shown} is {st.st_size:,} bytes; the limit is {max_bytes:,}")
         try:
