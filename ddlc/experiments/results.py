@@ -488,9 +488,7 @@ def ablation(arms: Arms) -> list[Row]:
 def _linf_to_box(xy: np.ndarray, bounds: tuple[float, float, float, float]) -> np.ndarray:
     """L∞ distance of each centre to an axis-aligned box (0 inside it)."""
     x0, y0, x1, y1 = bounds
-    dx = np.maximum.reduce([x0 - xy[:, 0], np.zeros(len(xy)), xy[:, 0] - x1])
-    dy = np.maximum.reduce([y0 - xy[:, 1], np.zeros(len(xy)), xy[:, 1] - y1])
-    return np.maximum(dx, dy)
+    return np.abs(np.clip(xy, (x0, y0), (x1, y1)) - xy).max(axis=1)
 
 
 def hugging(arms: Arms, world: Any, **want: Any) -> list[Row]:
