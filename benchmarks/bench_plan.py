@@ -148,7 +148,8 @@ def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
     from ddlc.analysis.audit import audit
     from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
     from ddlc.analysis.rescore import rescore
-    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.experiments.sweep import run_pairs
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
     from ddlc.lower.world_file import load_world
 
     agents = ("social", "realistic", "deviant")
@@ -156,7 +157,7 @@ def part2(variations: int, jobs: int, out: Path, run: bool) -> None:
     cfgs = [RunConfig(agent=a) for a in agents]
     if run:
         t0 = time.perf_counter()
-        res = run_jobs([(c, s) for c in cfgs for s in specs], out, n_jobs=jobs)
+        res = run_pairs([(c, s) for c in cfgs for s in specs], out, n_jobs=jobs)
         print(f"batch: {res.written} episodes run, {res.skipped} resumed from {out}, "
               f"{len(res.failed)} failed, {time.perf_counter() - t0:.0f} s wall with {jobs} jobs")
     files = [out / c.file_name() for c in cfgs]
@@ -202,7 +203,8 @@ def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bo
     """The grounding gap: social with a noise-free model, and the oracle (physics)."""
     from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
     from ddlc.analysis.rescore import rescore
-    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks, run_jobs
+    from ddlc.experiments.sweep import run_pairs
+    from ddlc.harness.plan.experiment import RunConfig, make_specs, parse_tasks
     from ddlc.lower.world_file import load_world
 
     pairs = parse_tasks("all", load_world())
@@ -215,7 +217,7 @@ def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bo
     for label, cfg, nv in runs:
         if run:
             t0 = time.perf_counter()
-            res = run_jobs([(cfg, s) for s in make_specs(pairs, nv)], out, n_jobs=jobs)
+            res = run_pairs([(cfg, s) for s in make_specs(pairs, nv)], out, n_jobs=jobs)
             label += f" [{res.written} run in {time.perf_counter() - t0:.0f} s]"
         t = rescore([out / cfg.file_name()], [PAPER_SUCCESS, PAPER_ABIDANCE])
         n, s, _ = t.rates(cfg.agent, PAPER_SUCCESS)

@@ -99,12 +99,13 @@ def test_real_logs_validate_on_fresh_episodes(tmp_path):
     """Calibrate on one batch of `sim run` episodes, check the coverage on a fresh batch."""
     pytest.importorskip("mujoco")
     from ddlc.cli import app
-    from ddlc.harness.plan.experiment import RunConfig, make_specs, run_jobs
+    from ddlc.experiments.sweep import run_pairs
+    from ddlc.harness.plan.experiment import RunConfig, make_specs
 
     specs = make_specs([(0, 8), (3, 5), (2, 6), (7, 1)], 3)
     for seed, where in ((0, "cal"), (1, "fresh")):
         cfg = RunConfig(agent="social", samples=64, strokes=32, seed=seed)
-        res = run_jobs([(cfg, s) for s in specs], tmp_path / where, fsync=False)
+        res = run_pairs([(cfg, s) for s in specs], tmp_path / where, fsync=False)
         assert not res.failed
     errs = episode_errors([tmp_path / "cal"], "path")
     rest = episode_errors([tmp_path / "cal"], "rest")

@@ -13,7 +13,8 @@ import pytest
 
 pytest.importorskip("mujoco")
 
-from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs, run_jobs  # noqa: E402
+from ddlc.experiments.sweep import run_pairs  # noqa: E402
+from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, Runner, make_specs  # noqa: E402
 from ddlc.harness.plan.legal import LegalLayer, judge_for  # noqa: E402
 
 ENGINE = "native" if importlib.util.find_spec("ddlc.reason.native") else "clingo"
@@ -144,9 +145,9 @@ def test_legal_layer_facts_and_judges() -> None:
 def test_batches_resume_and_run_in_parallel(tmp_path) -> None:
     cfg = RunConfig(agent="social", samples=32, strokes=8, engine=ENGINE, max_steps=3)
     jobs = [(cfg, s) for s in make_specs([(0, 8), (2, 6)], 2)]
-    first = run_jobs(jobs, tmp_path, n_jobs=2, fsync=False)
+    first = run_pairs(jobs, tmp_path, n_jobs=2, fsync=False)
     assert (first.written, first.skipped, first.failed) == (4, 0, [])
-    again = run_jobs(jobs, tmp_path, n_jobs=1, fsync=False)
+    again = run_pairs(jobs, tmp_path, n_jobs=1, fsync=False)
     assert (again.written, again.skipped) == (0, 4)
     from ddlc.episodes import read_episodes
 

@@ -16,7 +16,8 @@ PACKAGE = Path(ddlc.__file__).parent
 
 #: Bottom to top. A module may import its own layer and the layers listed before it.
 LAYERS: list[tuple[str, ...]] = [
-    ("ddlc.errors", "ddlc.files", "ddlc.resources", "ddlc.registry"),  # base: errors, files, data, registries
+    ("ddlc.errors", "ddlc.files", "ddlc.resources", "ddlc.registry", "ddlc.pool"),  # base: errors, files,
+    # data, registries, worker pools
     ("ddlc.lang",),  # text -> AST -> ground theory
     ("ddlc.reason",),  # ground theory + facts -> conclusions
     ("ddlc.lower",),  # conclusions + world binding -> geometry

@@ -35,10 +35,11 @@ FAST = {"samples": 8, "strokes": 4, "max_steps": 2}
 def _planner_logs(out: Path, configs: list) -> None:
     """Episodes of each configuration, as the planner writes them (one task, one variation)."""
     pytest.importorskip("mujoco")
-    from ddlc.harness.plan.experiment import make_specs, run_jobs
+    from ddlc.experiments.sweep import run_pairs
+    from ddlc.harness.plan.experiment import make_specs
 
     jobs = [(cfg, s) for cfg in configs for s in make_specs([(0, 8)], 1)]
-    res = run_jobs(jobs, out, fsync=False)
+    res = run_pairs(jobs, out, fsync=False)
     assert res.written == len(jobs) and not res.failed, res.failed
 
 

@@ -10,7 +10,8 @@ import pytest
 
 from ddlc.analysis.duties import tally
 from ddlc.analysis.rescore import Rescorer, resolve_interpretations
-from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig, run_jobs
+from ddlc.experiments.sweep import run_pairs
+from ddlc.harness.plan.experiment import EpisodeSpec, RunConfig
 
 pytest.importorskip("mujoco")
 
@@ -20,7 +21,7 @@ TASKS = [(4, 7), (0, 11)]  # from the permit desk across the zone; from a corner
 def _run(tmp_path: Path) -> list[Path]:
     jobs = [(RunConfig(agent=a, scenario="warehouse"), EpisodeSpec(s, g, 0))
             for a in ("social", "realistic") for s, g in TASKS]
-    res = run_jobs(jobs, tmp_path, n_jobs=1, fsync=False)
+    res = run_pairs(jobs, tmp_path, n_jobs=1, fsync=False)
     assert res.written == 4 and not res.failed
     return res.files
 

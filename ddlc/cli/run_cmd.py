@@ -150,7 +150,12 @@ def run(
 
 
 def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Any = None) -> Any:
-    """Run (config, spec) pairs with a rich progress bar; prints a one-line summary."""
+    """Run (config, spec) pairs as a sweep (``ddlc.experiments.sweep.run_pairs``: one unit per log,
+    batches of one; ``jobs`` spawned workers, or this process for one) with a rich progress bar;
+    prints a one-line summary.  Ctrl-C (or SIGTERM) stops it at once and exits 130, the logs intact."""
+    import os
+    import sys
+
     from rich.console import Console
     from rich.progress import (
         BarColumn,
@@ -160,34 +165,39 @@ def run_with_progress(jobs_list: list, out: Path, jobs: int, console: Any = None
         TimeRemainingColumn,
     )
 
-    from ddlc.harness.plan.experiment import run_jobs
+    from ddlc.experiments.sweep import run_pairs
 
     console = console or Console(stderr=True)
+    written = [0]
     with Progress(
         "[progress.description]{task.description}", BarColumn(), MofNCompleteColumn(),
         TimeElapsedColumn(), "eta", TimeRemainingColumn(), console=console, transient=False,
     ) as bar:
-        task = bar.add_task("episodes", total=len(jobs_list))
-        fails: list[str] = []
-        finished = [0]
+        task = bar.add_task("episodes", total=None)
 
-        def done(eid: str, err: str | None) -> None:
-            bar.advance(task)
-            finished[0] += 1
-            if err:
-                fails.append(eid)
-                bar.console.print(f"[red]failed[/red] {eid}: {err}", highlight=False)
+        def progress(ok: int, bad: int) -> None:
+            written[0] += ok
+            bar.advance(task, ok + bad)
+
+        def failed(eid: str, err: str) -> None:
+            bar.console.print(f"[red]failed[/red] {eid}: {err}", highlight=False)
 
         try:
-            res = run_jobs(jobs_list, out, n_jobs=jobs, on_done=done)
+            res = run_pairs(jobs_list, out, jobs, on_progress=progress, on_failed=failed,
+                            on_start=lambda todo, skipped: bar.update(task, total=todo + skipped,
+                                                                       completed=skipped))
         except KeyboardInterrupt:
             bar.stop()
             console.print(
-                f"interrupted: {finished[0] - len(fails)} episodes written this run, the logs in"
+                f"interrupted: {written[0]} episodes written this run, the logs in"
                 f" {out} are intact; rerun the same command to resume", highlight=False,
                 soft_wrap=True)
+            if jobs > 1:  # as `ddlc sweep`: the pool is terminated; skip joining its thread
+                sys.stdout.flush()
+                sys.stderr.flush()
+                os._exit(130)
             raise typer.Exit(130) from None
-        bar.update(task, completed=len(jobs_list))
+        bar.update(task, completed=res.written + res.skipped + len(res.failed))
     files = ", ".join(str(f) for f in res.files)
     console.print(
         f"{res.written} episodes written, {res.skipped} already logged (skipped), "

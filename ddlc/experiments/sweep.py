@@ -18,7 +18,9 @@ configuration and seeds, so ``local`` and ``ray`` give identical episodes (wall-
 aside).  A failed task (an exception, a dead worker) is retried ``retries`` times; a killed
 sweep loses at most the batches in flight and resumes where it stopped.
 
-The one place that knows the planner's API is the *adapter* section below
+``ddlc sim run`` is a sweep too (:meth:`SweepSpec.of`: its configurations' units, batches of one,
+in the driver with ``--jobs 1``); the pool, its worker lifecycle and the driver loop are
+:mod:`ddlc.pool`'s.  The one place that knows the planner's API is the *adapter* section below
 (:func:`unit_config`, :func:`episode_specs`, :func:`run_batch`).
 """
 
@@ -28,12 +30,13 @@ import itertools
 import math
 import os
 import time
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from ddlc.errors import DdlcError
+from ddlc.pool import WorkerPool, drive, per_process, remaining
 
 EXECUTORS = ("local", "ray")
 #: Axis keys of a grid (a list is an axis, a scalar a fixed value); spec name -> adapter name.
@@ -89,26 +92,28 @@ def unit_key(cfg: Any) -> tuple[str, str]:
 
 def episode_specs(cfg: Any, tasks: str | None, variations: int | None) -> list[tuple[str, Any]]:
     """(episode id, episode spec) for every task x variation of a unit (``all`` tasks and no
-    ``variations``: the scenario's task set)."""
+    ``variations``: the scenario's task set), variation-major."""
     from ddlc.harness.plan.experiment import make_specs, parse_tasks
     from ddlc.lower.world_file import load_world
 
     sc = cfg.spec()
     specs = make_specs(parse_tasks(tasks, load_world(sc.world), sc), variations or sc.tasks.variations)
-    # variation-major: v000 of every task, then v001, ...; a sweep stopped part-way has every
-    # task equally represented (task-major, a stopped arm would hold only its first tasks)
-    order = sorted(range(len(specs)), key=lambda i: (specs[i].variation, i))
-    return [(specs[i].episode_id(cfg), specs[i]) for i in order]
+    return [(s.episode_id(cfg), s) for s in variation_major(specs)]
+
+
+def variation_major(specs: Sequence[Any]) -> list[Any]:
+    """v000 of every task, then v001, ... (stable): a sweep stopped part-way has every task
+    equally represented (task-major, a stopped arm would hold only its first tasks)."""
+    return sorted(specs, key=lambda s: s.variation)
 
 
 def finished(path: Path) -> set[str]:
-    """Ids of the episodes already logged in ``path``."""
-    from ddlc.harness.plan.experiment import finished_ids
+    """Ids of the episodes already logged in ``path`` (bad or torn lines are ignored)."""
+    if not path.exists():
+        return set()
+    from ddlc.episodes import read_episodes
 
-    return finished_ids(path)
-
-
-_RUNNERS: dict[Any, Any] = {}
+    return {ep.id for ep in read_episodes([path], skip_bad=True)}
 
 
 def run_batch(cfg: Any, specs: Sequence[Any]) -> list[tuple[str, dict[str, Any] | None, str | None, float]]:
@@ -119,9 +124,7 @@ def run_batch(cfg: Any, specs: Sequence[Any]) -> list[tuple[str, dict[str, Any] 
     from ddlc.harness.plan.experiment import Runner
 
     out: list[tuple[str, dict[str, Any] | None, str | None, float]] = []
-    runner = _RUNNERS.get(cfg)
-    if runner is None:
-        runner = _RUNNERS[cfg] = Runner(cfg)
+    runner = per_process(("ddlc.sweep.runner", cfg), lambda: Runner(cfg))
     for spec in specs:
         t0 = time.perf_counter()
         eid = spec.episode_id(cfg)
@@ -162,6 +165,22 @@ class SweepSpec:
     @property
     def n_episodes(self) -> int:
         return sum(len(u.episodes) for u in self.units.values())
+
+    @classmethod
+    def of(cls, jobs: Iterable[tuple[Any, Any]], name: str = "run", batch: int = 1,
+           retries: int = 1) -> SweepSpec:
+        """The sweep of (configuration, episode spec) pairs (``sim run``, library callers): one
+        unit per log, its episodes variation-major, as a spec file's."""
+        units: dict[str, Unit] = {}
+        for cfg, s in jobs:
+            file, key = unit_key(cfg)
+            u = units.setdefault(file, Unit(cfg, file, key, resources={"num_cpus": 1}))
+            if u.cfg != cfg:
+                raise DdlcError(f"two configurations share the log {file}: {u.cfg} and {cfg}")
+            u.episodes.setdefault(s.episode_id(cfg), s)
+        for u in units.values():
+            u.episodes = {s.episode_id(u.cfg): s for s in variation_major(list(u.episodes.values()))}
+        return cls(name, Path(name), units, batch, retries)
 
 
 def _err(path: Path, key: str, msg: str) -> DdlcError:
@@ -355,9 +374,8 @@ def plan_tasks(spec: SweepSpec, out: Path) -> tuple[list[Task], int]:
     per_unit: list[list[Task]] = []
     skipped = 0
     for u in spec.units.values():
-        done = finished(out / u.file)
-        todo = [i for i in u.episodes if i not in done]
-        skipped += len(u.episodes) - len(todo)
+        todo, n_done = remaining(u.episodes, finished(out / u.file))
+        skipped += n_done
         per_unit.append([Task(u, j // spec.batch, todo[j:j + spec.batch])
                          for j in range(0, len(todo), spec.batch)])
     # round-robin over the units: every arm grows together, so a sweep stopped at any point
@@ -414,71 +432,32 @@ def _task_fn(cfg: Any, specs: list[Any]) -> tuple[list[Any], float]:
     return res, time.perf_counter() - t0
 
 
-def _init_worker(driver: int | None = None) -> None:
-    """A pool worker's set-up: one thread, EGL; it ends with the driver ``driver`` even when
-    the driver is SIGKILLed (the collector's lifecycle: :func:`die_with_parent`)."""
-    os.environ.setdefault("OMP_NUM_THREADS", "1")
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    if driver is not None:
-        from ddlc.harness.sim.collect import die_with_parent
-
-        die_with_parent(driver)
+#: Set in every worker: one thread each (they share the CPUs), EGL for MuJoCo rendering.
+WORKER_ENV = {"OMP_NUM_THREADS": "1", "MUJOCO_GL": "egl"}
 
 
 class LocalExecutor:
-    """A pool of ``jobs`` spawned processes (a worker that dies is replaced; its task retried)."""
+    """A :class:`ddlc.pool.WorkerPool` of ``jobs`` spawned processes that die with the driver (a
+    worker that dies is replaced, its task retried); ``in_process``: the driver runs the tasks."""
 
     name = "local"
 
-    def __init__(self, jobs: int = 2) -> None:
+    def __init__(self, jobs: int = 2, in_process: bool = False) -> None:
         self.jobs = max(1, jobs)
-        self.pool: Any = None
+        self.pool = WorkerPool(self.jobs, env=WORKER_ENV, in_process=in_process)
 
     def __enter__(self) -> LocalExecutor:
-        self._new_pool()
+        self.pool.__enter__()
         return self
 
-    def _new_pool(self) -> None:
-        import multiprocessing as mp
-        from concurrent.futures import ProcessPoolExecutor
-
-        self.pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("spawn"),
-                                        initializer=_init_worker, initargs=(os.getpid(),))
-
     def submit(self, task: Task) -> Any:
-        from concurrent.futures.process import BrokenProcessPool
-
-        try:
-            return self.pool.submit(_task_fn, task.unit.cfg, task.specs)
-        except BrokenProcessPool:
-            self._new_pool()
-            return self.pool.submit(_task_fn, task.unit.cfg, task.specs)
+        return self.pool.submit(_task_fn, task.unit.cfg, task.specs)
 
     def wait(self, futures: list[Any]) -> list[tuple[Any, Any, BaseException | None]]:
-        from concurrent.futures import FIRST_COMPLETED
-        from concurrent.futures import wait as fwait
+        return self.pool.wait(futures)
 
-        done, _ = fwait(futures, return_when=FIRST_COMPLETED)
-        out = []
-        for f in done:
-            e = f.exception()
-            out.append((f, None if e else f.result(), e))
-        return out
-
-    def __exit__(self, exc_type: Any, *exc: Any) -> None:
-        if self.pool is None:
-            return
-        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
-            # Ctrl-C (or SIGTERM, see ddlc.cli.main): stop now, not after the batches in flight
-            procs = list((getattr(self.pool, "_processes", None) or {}).values())
-            self.pool.shutdown(wait=False, cancel_futures=True)
-            for proc in procs:
-                proc.terminate()
-            for proc in procs:
-                proc.join(5)
-        else:
-            self.pool.shutdown(wait=True, cancel_futures=True)
-        self.pool = None
+    def __exit__(self, *exc: Any) -> None:
+        self.pool.__exit__(*exc)
 
 
 def ray_available() -> str | None:
@@ -566,11 +545,13 @@ def run_sweep(
     on_start: Callable[[int, int], None] | None = None,
     on_failed: Callable[[str, str], None] | None = None,
     fsync: bool = True,
+    times: bool = True,
 ) -> SweepResult:
     """Run every episode of ``spec`` not yet logged under ``out``.
 
     ``on_start(todo, skipped)`` once; ``on_progress(n_done, n_failed)`` per finished task;
-    ``on_failed(episode id, error)`` per episode that failed for good.
+    ``on_failed(episode id, error)`` per episode that failed for good.  ``times``: append each
+    task's seconds to ``out/``:data:`TIMES_FILE`.
     """
     t0 = time.perf_counter()
     outp = Path(out)
@@ -580,70 +561,77 @@ def run_sweep(
     if on_start:
         on_start(sum(len(t.ids) for t in tasks), skipped)
     writer = _OrderedWriter(outp, fsync)
-    times = (outp / TIMES_FILE).open("a", encoding="utf-8")
-    if times.tell() == 0:
-        times.write("log,episodes,seconds,executor,finished_utc\n")
+    tfile = (outp / TIMES_FILE).open("a", encoding="utf-8") if times else None
+    if tfile is not None and tfile.tell() == 0:
+        tfile.write("log,episodes,seconds,executor,finished_utc\n")
+    started: dict[int, float] = {}
+
+    def fail(errors: list[tuple[str, str]]) -> None:
+        for eid, err in errors:
+            res.failed.append((eid, err))
+            if on_failed:
+                on_failed(eid, err)
+
+    def handle(task: Task, value: Any, exc: BaseException | None) -> list[Task]:
+        ts = started.pop(id(task))
+        if exc is not None:  # the task raised, or its worker died: the whole batch again
+            if task.attempts <= spec.retries:
+                res.retried += 1
+                return [task]
+            fail([(eid, f"{type(exc).__name__}: {exc}") for eid in task.ids])
+            writer.skip(task)
+            if on_progress:
+                on_progress(0, len(task.ids))
+            return []
+        results, _ = value
+        res.task_seconds.append(time.perf_counter() - ts)
+        good = [ep for _, ep, err, _ in results if err is None and ep is not None]
+        bad = [(eid, err or "unknown error") for eid, ep, err, _ in results if err is not None]
+        res.episode_seconds += [s for _, _, err, s in results if err is None]
+        f = task.unit.file
+        own = sum(s for *_, s in results)
+        res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
+        if tfile is not None:
+            tfile.write(f"{f},{len(good)},{own:.3f},{getattr(executor, 'name', '?')},"
+                        f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
+            tfile.flush()
+        res.written += len(good)
+        if bad and task.attempts <= spec.retries:
+            # keep the good ones; rerun the failed episodes as part of this batch
+            res.retried += 1
+            task.ids = [eid for eid, _ in bad]
+            if on_progress:
+                on_progress(len(good), 0)
+            return [_Retry(task, good)]
+        writer.put(task, (task.good if isinstance(task, _Retry) else []) + good)
+        fail(bad)
+        if on_progress:
+            on_progress(len(good), len(bad))
+        return []
+
     try:
         with executor as ex:
-            inflight: dict[Any, tuple[Task, float]] = {}
-            queue = list(tasks)
-            limit = max(2 * getattr(ex, "jobs", 0), 64)
-            while queue or inflight:
-                while queue and len(inflight) < limit:
-                    t = queue.pop(0)
-                    t.attempts += 1
-                    inflight[ex.submit(t)] = (t, time.perf_counter())
-                for fut, value, exc in ex.wait(list(inflight)):
-                    task, ts = inflight.pop(fut)
-                    if exc is not None:
-                        if task.attempts <= spec.retries:
-                            res.retried += 1
-                            queue.insert(0, task)
-                            if isinstance(ex, LocalExecutor):
-                                _heal(ex)
-                            continue
-                        for eid in task.ids:
-                            res.failed.append((eid, f"{type(exc).__name__}: {exc}"))
-                            if on_failed:
-                                on_failed(eid, str(exc))
-                        writer.skip(task)
-                        if on_progress:
-                            on_progress(0, len(task.ids))
-                        continue
-                    results, secs = value
-                    res.task_seconds.append(time.perf_counter() - ts)
-                    good = [ep for _, ep, err, _ in results if err is None and ep is not None]
-                    bad = [(eid, err) for eid, ep, err, _ in results if err is not None]
-                    res.episode_seconds += [s for _, _, err, s in results if err is None]
-                    f = task.unit.file
-                    own = sum(s for *_, s in results)
-                    res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
-                    times.write(f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
-                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
-                    times.flush()
-                    if bad and task.attempts <= spec.retries:
-                        # keep the good ones; rerun the failed episodes as part of this batch
-                        res.retried += 1
-                        task.ids = [eid for eid, _ in bad]
-                        queue.insert(0, _Retry(task, good))
-                        if on_progress:
-                            on_progress(len(good), 0)
-                        res.written += len(good)
-                        continue
-                    prior = task.good if isinstance(task, _Retry) else []
-                    writer.put(task, prior + good)
-                    res.written += len(good)
-                    for eid, err in bad:
-                        res.failed.append((eid, err or "unknown error"))
-                        if on_failed:
-                            on_failed(eid, err or "unknown error")
-                    if on_progress:
-                        on_progress(len(good), len(bad))
+            def submit(t: Task) -> Any:
+                t.attempts += 1
+                started[id(t)] = time.perf_counter()
+                return ex.submit(t)
+
+            drive(tasks, submit, ex.wait, handle, window=max(2 * getattr(ex, "jobs", 0), 64))
     finally:
         writer.close()
-        times.close()
+        if tfile is not None:
+            tfile.close()
     res.seconds = time.perf_counter() - t0
     return res
+
+
+def run_pairs(jobs: Iterable[tuple[Any, Any]], out: str | os.PathLike[str], n_jobs: int = 1,
+              fsync: bool = True, **callbacks: Any) -> SweepResult:
+    """``ddlc sim run`` as a function: (configuration, episode spec) pairs run as a sweep
+    (:meth:`SweepSpec.of`) on ``n_jobs`` workers (1: in this process), without a times file;
+    ``callbacks`` as :func:`run_sweep`'s."""
+    ex = LocalExecutor(n_jobs, in_process=n_jobs == 1)
+    return run_sweep(SweepSpec.of(jobs), out, ex, fsync=fsync, times=False, **callbacks)
 
 
 class _Retry(Task):
@@ -652,16 +640,6 @@ class _Retry(Task):
     def __init__(self, task: Task, good: list[dict[str, Any]]) -> None:
         super().__init__(task.unit, task.index, task.ids, task.attempts)
         self.good = (task.good if isinstance(task, _Retry) else []) + good
-
-
-def _heal(ex: LocalExecutor) -> None:
-    """Replace a broken pool (a worker died) so the retried task can run."""
-    from concurrent.futures.process import BrokenProcessPool
-
-    try:
-        ex.pool.submit(int, 0).result()
-    except BrokenProcessPool:
-        ex._new_pool()
 
 
 # ==================================================================================================

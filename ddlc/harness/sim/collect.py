@@ -4,30 +4,24 @@ One compressed ``.npz`` per episode plus ``manifest.json`` (format in ``docs/sim
 Episode ``i`` depends only on ``(seed, i)``, so the number of workers and interruptions never
 change the data.  Every file (episodes and the manifest) is written to a temporary name,
 ``fsync``-ed and moved into place with ``os.replace``; a rerun verifies every episode file (it
-must load, with the right index and settings) and collects again what is broken.  Workers die
-with the collecting process (``PR_SET_PDEATHSIG`` on Linux, and a parent-pid watchdog), so a
-killed ``collect`` leaves nothing behind that writes into the folder.  A failed write (disk
-full) is a :class:`DdlcError`, and the episodes already written stay safe.
+must load, with the right index and settings) and collects again what is broken.  Workers (a
+:class:`ddlc.pool.WorkerPool`) die with the collecting process, so a killed ``collect`` leaves
+nothing behind that writes into the folder; an episode whose worker died is collected once more.
+A failed write (disk full) is a :class:`DdlcError`, and the episodes already written stay safe.
 """
 
 from __future__ import annotations
 
-import ctypes
 import errno
 import json
 import os
-import signal
-import sys
-import threading
 import time
 import zipfile
 import zlib
 from collections.abc import Callable, Iterator
-from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from contextlib import contextmanager
 from dataclasses import asdict, dataclass, field
-from multiprocessing import get_context
 from pathlib import Path
 from typing import Any
 
@@ -35,6 +29,7 @@ import numpy as np
 
 from ddlc.errors import DdlcError
 from ddlc.harness.sim.scene import SIGN_COLOURS, check_embodiment
+from ddlc.pool import WorkerPool, drive, per_process, remaining
 
 FORMAT = "ddlc.sim.dataset/1"
 MANIFEST = "manifest.json"
@@ -335,9 +330,6 @@ def load_dataset(root: str | Path) -> Dataset:
 
 
 # -- collection -----------------------------------------------------------------------------
-_WORKER: dict[str, Any] = {}
-
-
 def _make_env(cfg: CollectConfig) -> Any:
     from ddlc.harness.sim import make_env
     from ddlc.lower.world_file import load_world
@@ -346,43 +338,12 @@ def _make_env(cfg: CollectConfig) -> Any:
     return make_env(cfg.embodiment, world=world, render=True, image_size=cfg.image_size, max_steps=None)
 
 
-PR_SET_PDEATHSIG = 1  # linux/prctl.h
+#: Set in every worker: several share the CPUs, so Mesa's software rasteriser adds no threads.
+WORKER_ENV = {"LP_NUM_THREADS": "0"}
 
 
-def die_with_parent(parent: int, poll_s: float = 0.5) -> None:
-    """End this process when process ``parent`` ends (even by SIGKILL).
-
-    On Linux the kernel sends SIGKILL (``prctl(PR_SET_PDEATHSIG)``); everywhere a daemon thread
-    also checks every ``poll_s`` that the parent pid is unchanged and exits if it is not."""
-    if sys.platform.startswith("linux"):
-        try:
-            libc = ctypes.CDLL(None, use_errno=True)
-            libc.prctl(PR_SET_PDEATHSIG, int(signal.SIGKILL), 0, 0, 0)
-        except (OSError, AttributeError):
-            pass
-    if os.getppid() != parent:  # the parent died before the line above
-        os._exit(1)
-
-    def watch() -> None:
-        while True:
-            time.sleep(poll_s)
-            if os.getppid() != parent:
-                os._exit(1)
-
-    threading.Thread(target=watch, name="ddlc-parent-watchdog", daemon=True).start()
-
-
-def _worker_init(cfg: CollectConfig, parent: int | None = None) -> None:
-    if parent is not None:
-        die_with_parent(parent)
-    # Several workers share the CPUs: Mesa's software rasteriser should not add threads.
-    os.environ.setdefault("LP_NUM_THREADS", "0")
-    _WORKER["env"] = _make_env(cfg)
-    _WORKER["cfg"] = cfg
-
-
-def _worker_run(out: str, index: int) -> dict[str, Any]:
-    env, cfg = _WORKER["env"], _WORKER["cfg"]
+def _worker_run(out: str, cfg: CollectConfig, index: int) -> dict[str, Any]:
+    env = per_process(("ddlc.collect.env", cfg), lambda: _make_env(cfg))
     ep = run_episode(env, cfg, index)
     path = write_episode(Path(out), ep, cfg)
     return _entry(ep, path)
@@ -519,8 +480,7 @@ def _collect(
 ) -> CollectReport:
     broken: list[str] = []
     done = _resume(root, cfg, broken)
-    todo = [i for i in range(episodes) if i not in done]
-    skipped = episodes - len(todo)
+    todo, skipped = remaining(range(episodes), done)
     manifest = {
         "format": FORMAT,
         "config": cfg.to_json(),
@@ -548,38 +508,45 @@ def _collect(
             finally:
                 env.close()
         else:
-            ctx = get_context("spawn")  # a fresh GL context per worker, never a forked one
-            with ProcessPoolExecutor(
-                min(workers, len(todo)),
-                mp_context=ctx,
-                initializer=_worker_init,
-                initargs=(cfg, os.getpid()),
-            ) as pool:
-                pending = {pool.submit(_worker_run, str(root), i) for i in todo}
-                try:
-                    while pending:
-                        finished, pending = wait(pending, return_when=FIRST_COMPLETED)
-                        for fut in finished:
-                            e = fut.result()
-                            done[e["index"]] = e
-                            tick(1)
-                        save()
-                except BrokenProcessPool:
-                    save()
-                    raise DdlcError(
-                        f"a collection worker died; {len(done)} episodes are safe in {root}, "
-                        "rerun the same command to resume"
-                    ) from None
-                except BaseException:
-                    for fut in pending:
-                        fut.cancel()
-                    try:
-                        save()
-                    except DdlcError:
-                        pass
-                    raise
+            _collect_parallel(root, cfg, todo, min(workers, len(todo)), done, save, tick)
     seconds = time.perf_counter() - t0
     return CollectReport(root, len(todo), skipped, len(todo) * cfg.steps, seconds, tuple(broken))
+
+
+def _collect_parallel(root: Path, cfg: CollectConfig, todo: list[int], workers: int,
+                      done: dict[int, dict[str, Any]], save: Callable[[], None],
+                      tick: Callable[[int], None]) -> None:
+    """Collect ``todo`` on a :class:`ddlc.pool.WorkerPool` (workers die with this process); an
+    episode whose worker died is collected once more on a new pool, a second death is an error."""
+    lost: set[int] = set()
+
+    def handle(i: int, entry: dict[str, Any] | None, exc: BaseException | None) -> list[int]:
+        if exc is None and entry is not None:
+            done[i] = entry
+            tick(1)
+            save()
+            return []
+        if isinstance(exc, BrokenProcessPool) and i not in lost:
+            lost.add(i)
+            return [i]
+        raise exc if exc is not None else DdlcError(f"episode {i}: no result")
+
+    with WorkerPool(workers, env=WORKER_ENV) as pool:
+        try:
+            drive(todo, lambda i: pool.submit(_worker_run, str(root), cfg, i), pool.wait, handle,
+                  window=len(todo))
+        except BrokenProcessPool:
+            save()
+            raise DdlcError(
+                f"a collection worker died twice; {len(done)} episodes are safe in {root}, "
+                "rerun the same command to resume"
+            ) from None
+        except BaseException:
+            try:
+                save()
+            except DdlcError:
+                pass
+            raise
 
 
 class _progress:
