@@ -268,6 +268,43 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
     assert rep.written >= 1 and rep.skipped <= n
 
 
+@pytest.mark.skipif(not sys.platform.startswith("linux"), reason="reads /proc")
+def test_a_killed_collect_worker_is_replaced_and_the_data_unchanged(tmp_path: Path) -> None:
+    """SIGKILL one worker (not the collector): a new pool collects its episode again; the run
+    ends well, with every episode, equal to one collected by a single process, and no temp file."""
+    import numpy as np
+
+    from ddlc.harness.sim.collect import CollectConfig, collect, load_dataset
+
+    out = tmp_path / "ds"
+    cmd = [sys.executable, "-m", "ddlc", "sim", "collect", "-n", "16", "-T", "12", "--workers", "2",
+           "--seed", "5", "--out", str(out), "-q"]
+    main = subprocess.Popen(cmd, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.monotonic() + 180
+        while not list(out.glob("episode_*.npz")):
+            assert main.poll() is None, main.communicate()
+            assert time.monotonic() < deadline, "no episode written in 180 s"
+            time.sleep(0.05)
+        workers = children(main.pid, b"spawn_main")
+        assert workers
+        os.kill(min(workers), signal.SIGKILL)
+        stdout, stderr = main.communicate(timeout=300)
+    finally:
+        if main.poll() is None:
+            main.kill()
+            main.wait()
+    assert main.returncode == 0, stdout + stderr
+    assert not list(out.glob(".*tmp*"))
+    serial = tmp_path / "serial"
+    collect(serial, 16, CollectConfig(steps=12, seed=5), progress=False)
+    a, b = load_dataset(out), load_dataset(serial)
+    assert len(a) == len(b) == 16
+    for x, y in zip(a, b, strict=True):
+        for k, v in x.arrays().items():
+            np.testing.assert_array_equal(v, getattr(y, k))
+
+
 def _small(tmp_path: Path, n: int = 2):
     from ddlc.harness.sim.collect import CollectConfig, collect, load_episode
 

@@ -384,12 +384,17 @@ def _verified(f: Path, idx: int) -> dict[str, Any] | None:
     return _entry(ep, f) if ep.index == idx else None
 
 
+def _remove_temp_files(root: Path) -> None:
+    """Temp files a killed writer left (none is writing: the folder is locked, no worker runs)."""
+    for tmp in root.glob(".*.tmp*"):
+        tmp.unlink(missing_ok=True)
+
+
 def _resume(root: Path, cfg: CollectConfig, broken: list[str] | None = None) -> dict[int, dict[str, Any]]:
     """Finished episodes already in ``root`` (checked against ``cfg``, every file verified:
     broken ones are removed and listed in ``broken``, to be collected again); stale temp files go."""
     broken = broken if broken is not None else []
-    for tmp in root.glob(".*.tmp*"):
-        tmp.unlink(missing_ok=True)
+    _remove_temp_files(root)
     done: dict[int, dict[str, Any]] = {}
     if (root / MANIFEST).exists():
         m = read_manifest(root)
@@ -516,8 +521,9 @@ def _collect(
 def _collect_parallel(root: Path, cfg: CollectConfig, todo: list[int], workers: int,
                       done: dict[int, dict[str, Any]], save: Callable[[], None],
                       tick: Callable[[int], None]) -> None:
-    """Collect ``todo`` on a :class:`ddlc.pool.WorkerPool` (workers die with this process); an
-    episode whose worker died is collected once more on a new pool, a second death is an error."""
+    """Collect ``todo`` on a :class:`ddlc.pool.WorkerPool` (workers die with this process); the
+    episodes a dead worker's pool lost are collected once more on a new pool, a second loss of
+    one episode is an error."""
     lost: set[int] = set()
 
     def handle(i: int, entry: dict[str, Any] | None, exc: BaseException | None) -> list[int]:
@@ -534,11 +540,11 @@ def _collect_parallel(root: Path, cfg: CollectConfig, todo: list[int], workers: 
     with WorkerPool(workers, env=WORKER_ENV) as pool:
         try:
             drive(todo, lambda i: pool.submit(_worker_run, str(root), cfg, i), pool.wait, handle,
-                  window=len(todo))
+                  window=2 * workers)  # a dead worker's pool loses only these
         except BrokenProcessPool:
             save()
             raise DdlcError(
-                f"a collection worker died twice; {len(done)} episodes are safe in {root}, "
+                f"collection workers died twice on one episode; {len(done)} episodes are safe in {root}, "
                 "rerun the same command to resume"
             ) from None
         except BaseException:
@@ -547,6 +553,8 @@ def _collect_parallel(root: Path, cfg: CollectConfig, todo: list[int], workers: 
             except DdlcError:
                 pass
             raise
+    if lost:  # the dead workers' half-written files
+        _remove_temp_files(root)
 
 
 class _progress:
