@@ -179,6 +179,40 @@ def test_killed_sweep_resumes_without_loss_or_duplicates(tmp_path):
         assert len(ids) == len(set(ids))
 
 
+@pytest.mark.sim
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
+def test_a_killed_worker_is_replaced_and_its_batches_retried(tmp_path):
+    """SIGKILL one pool worker (not the driver): the pool is rebuilt, the lost batches rerun, and
+    the sweep ends well with every episode exactly once."""
+    pytest.importorskip("mujoco")
+    spec = _spec(tmp_path, TWO_UNITS.replace("variations = 2", "variations = 4").replace(
+        "batch = 2", "batch = 1"))
+    out = tmp_path / "o"
+    cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
+    proc = subprocess.Popen(cmd, env={**os.environ, "MUJOCO_GL": "egl"}, start_new_session=True,
+                            stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 120
+        while time.time() < deadline and proc.poll() is None:
+            if out.exists() and sum(len(v) for v in _logs(out).values()) >= 1:
+                break
+            time.sleep(0.05)
+        workers = children(proc.pid, b"spawn_main")
+        assert workers, "no pool worker to kill"
+        os.kill(min(workers), signal.SIGKILL)
+        _, err = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+    assert proc.returncode == 0, err
+    m = re.search(r"(\d+) episodes written, 0 already logged, 0 failed, (\d+) retried", err)
+    assert m and int(m.group(1)) == 16 and int(m.group(2)) >= 1, err
+    logs = _logs(out)
+    for f, u in load_spec(spec).units.items():
+        assert [e["id"] for e in logs[f]] == list(u.episodes)  # none lost, none twice, in order
+
+
 def test_dry_run_lists_every_log_whole_in_80_columns(tmp_path):
     """`ddlc sweep --dry-run` on the paper spec: every log name in full, no line past 80."""
     from ddlc.experiments.reproduce import spec_path
