@@ -140,8 +140,8 @@ class WorkerPool:
             done = list(wait(futures, return_when=FIRST_COMPLETED)[0])
         out: list[tuple[Future[T], T | None, BaseException | None]] = []
         for f in done:
-            e = f.exception()
-            out.append((f, None if e is not None else f.result(), e))
+            err = f.exception()
+            out.append((f, None if err is not None else f.result(), err))
         return out
 
     def __exit__(self, exc_type: type[BaseException] | None, exc: BaseException | None,

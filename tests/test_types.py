@@ -1,7 +1,7 @@
 """The seam modules type-check under ``mypy --strict`` (issue 19, item 8): the run identity and
 the episode log (``ddlc/episodes``), the episode stream, the export rows, the file writers, the
-world-model interface and the paper's numbers.  The list and the options are in pyproject.toml
-(``[tool.mypy]``), so ``mypy`` alone from the checkout checks the same."""
+worker pool, the world-model interface and the paper's numbers.  The list and the options are in
+pyproject.toml (``[tool.mypy]``), so ``mypy`` alone from the checkout checks the same."""
 
 from __future__ import annotations
 
