@@ -10,6 +10,7 @@ uses them (a bad proof option is refused when the reasoner is built, at the epis
 from __future__ import annotations
 
 import copy
+import dataclasses
 import json
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ from typing import Any
 import pytest
 from episode_builders import episode, paper_ref, r11_ref, step
 
-from ddlc.episodes import Episode, RunSpec, SchemaError, validate_json
+from ddlc.episodes import Conclusion, Episode, RunSpec, SchemaError, validate_json
 from ddlc.episodes.schema import json_schema
 
 LOGS = Path(__file__).resolve().parent / "data" / "v1"
@@ -128,3 +129,46 @@ def test_decoder_and_schema_agree_on_every_required_field(version: str) -> None:
         rec = copy.deepcopy(RECORDS[version])
         del rec[field]
         assert _verdicts(rec) == (False, False), field
+
+
+def test_the_shipped_schema_is_the_one_derived_from_the_dataclasses() -> None:
+    from ddlc.episodes import derive
+
+    shipped = Path(derive.S.SCHEMA_FILE).read_text(encoding="utf-8")
+    assert shipped == derive.text(), "rerun: python -m ddlc.episodes.derive"
+
+
+@dataclasses.dataclass(frozen=True)
+class Probe:
+    """A record type made for the test below."""
+
+    cell: int = dataclasses.field(metadata={"json": {"kind": "cell", "description": "a cell"}})
+    where: tuple[float, float] = (0.0, 0.0)
+    ms: float | None = dataclasses.field(default=None, metadata={"json": {"group": "timings", "minimum": 0}})
+    tags: tuple[str, ...] = ()
+    conclusion: Conclusion | None = None
+    sha: str = dataclasses.field(default="", metadata={"json": {"kind": "sha256"}})
+
+
+def test_the_derived_schema_follows_the_annotations_and_the_field_metadata() -> None:
+    """Types, required and nullable fields, nested records and metadata, on a record made here."""
+    from ddlc.episodes import derive
+    from ddlc.lower.world import MAX_CELLS
+
+    s = derive.record(Probe)
+    assert s["required"] == ["cell"]
+    p = s["properties"]
+    assert p["cell"] == {"type": "integer", "minimum": 0, "maximum": MAX_CELLS - 1, "description": "a cell"}
+    assert p["where"] == {"$ref": "#/$defs/xy"}
+    assert p["timings"] == {"type": "object",
+                            "properties": {"ms": {"type": ["number", "null"], "minimum": 0}}}
+    assert p["tags"] == {"type": "array", "items": {"type": "string"}}
+    assert p["conclusion"] == {"anyOf": [{"$ref": "#/$defs/conclusion"}, {"type": "null"}]}
+    assert p["sha"] == {"$ref": "#/$defs/sha256"}
+    full = derive.episode_schema()
+    for cls, name in derive.NAMES.items():  # every record type's every field is in its schema
+        props = full["$defs"][name]["properties"]
+        grouped = {k for v in props.values() if isinstance(v, dict) for k in v.get("properties", {})}
+        for f in dataclasses.fields(cls):
+            meta = f.metadata.get("json", {})
+            assert "fields" in meta or meta.get("name", f.name) in set(props) | grouped, (name, f.name)

@@ -4,8 +4,10 @@ The planner/harness fills an :class:`Episode` and writes it with
 :class:`ddlc.episodes.log.EpisodeWriter`; rescore, audit and report read it back with
 :func:`ddlc.episodes.log.read_episodes`.  The dataclasses below are the description: ``run`` is
 decoded from :class:`~ddlc.episodes.runspec.RunSpec`'s own annotations, and the JSON Schema shipped
-next to this module (``episode.schema.json``) carries that derived part verbatim (a test checks it);
-``docs/episodes.md`` explains every field.
+next to this module (``episode.schema.json``) is derived from the annotations and the fields'
+``metadata["json"]`` (:mod:`ddlc.episodes.derive`; a test checks the file is its output, another
+that this decoder and that schema accept and refuse the same records); ``docs/episodes.md``
+explains every field.
 
 Version-1 records (``ddlc.episode/1``, ``episode-v1.schema.json``) still read: their ``run`` is
 rebuilt from their ``meta`` (:func:`ddlc.episodes.runspec.run_spec_of_v1`), their ``world`` and
@@ -40,6 +42,15 @@ EVENT_TYPES = ("sign_forced", "rule_inserted", "sign_changed", "goal_changed", "
 XY = tuple[float, float]
 
 
+def _js(**kw: Any) -> dict[str, Any]:
+    """A field's JSON Schema facts beyond its annotation (:mod:`ddlc.episodes.derive`)."""
+    return {"json": kw}
+
+
+_CELL = _js(kind="cell")
+_SHA = _js(kind="sha256")
+
+
 # --------------------------------------------------------------------------------------------
 # value types
 # --------------------------------------------------------------------------------------------
@@ -48,8 +59,8 @@ class LawsetRef:
     """A lawset file by path and content hash; ``step`` is set for rules inserted at run time."""
 
     path: str
-    sha256: str
-    step: int | None = None
+    sha256: str = field(metadata=_SHA)
+    step: int | None = field(default=None, metadata=_js(minimum=0))
     rules: tuple[str, ...] = ()
 
     def to_json(self) -> dict[str, Any]:
@@ -66,7 +77,7 @@ class WorldRef:
     """The world an episode ran in: its shipped name (``paper``) or file path, and its sha256."""
 
     path: str
-    sha256: str
+    sha256: str = field(metadata=_SHA)
 
     def to_json(self) -> dict[str, Any]:
         return {"path": self.path, "sha256": self.sha256}
@@ -76,8 +87,8 @@ class WorldRef:
 class Task:
     """Start cell, goal cell and the (randomised) goal point inside the goal cell."""
 
-    start_cell: int
-    goal_cell: int
+    start_cell: int = field(metadata=_CELL)
+    goal_cell: int = field(metadata=_CELL)
     goal_xy: XY
     start_xy: XY | None = None
     name: str | None = None
@@ -104,9 +115,9 @@ class PlannerInterp:
     """The interpretation the planner enforced (name as in ``interpretations/``) and its cushion."""
 
     name: str
-    cushion: float = 0.0
-    body: str | None = None
-    timing: str | None = None
+    cushion: float = field(default=0.0, metadata=_js(minimum=0))
+    body: str | None = field(default=None, metadata=_js(kind="body"))
+    timing: str | None = field(default=None, metadata=_js(kind="timing"))
 
     def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {"name": self.name, "cushion": self.cushion}
@@ -121,9 +132,11 @@ class PlannerInterp:
 class Conclusion:
     """A conclusion in force at a decision, e.g. ``+d [O]~in_cell(4)`` proved by ``R2``."""
 
-    literal: str
-    rule: str | None = None
-    tag: str = "+d"
+    literal: str = field(metadata=_js(description="key as in Conclusions: [O]~in_cell(4), [P]in_cell(4), "
+                                                  "sign(green)"))
+    rule: str | None = field(default=None,
+                             metadata=_js(description="label of the proving rule (null for facts)"))
+    tag: str = field(default="+d", metadata=_js(enum=["+d", "+D"]))
 
     def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {"literal": self.literal, "rule": self.rule}
@@ -140,8 +153,11 @@ class Event:
     ``from``/``to``.
     """
 
-    type: str
-    data: tuple[tuple[str, Any], ...] = ()
+    type: str = field(metadata=_js(description=" | ".join(EVENT_TYPES)))
+    data: tuple[tuple[str, Any], ...] = field(default=(), metadata=_js(fields={
+        "sign": {"type": "string"}, "from": {"type": ["string", "null"]}, "to": {"type": "string"},
+        "path": {"type": "string"}, "sha256": {"$ref": "#/$defs/sha256"},
+        "rules": {"type": "array", "items": {"type": "string"}}}))
 
     def get(self, key: str, default: Any = None) -> Any:
         for k, v in self.data:
@@ -159,7 +175,7 @@ class Event:
 class Step:
     """One deontic decision and the stroke executed after it (or none when frozen)."""
 
-    t: int
+    t: int = field(metadata=_js(minimum=0))
     xy_before: XY
     xy_after: XY
     sign: str | None
@@ -171,8 +187,8 @@ class Step:
     predicted_xy: XY | None = None
     perceived_xy: XY | None = None
     events: tuple[Event, ...] = ()
-    reasoning_ms: float | None = None
-    planning_ms: float | None = None
+    reasoning_ms: float | None = field(default=None, metadata=_js(group="timings", minimum=0))
+    planning_ms: float | None = field(default=None, metadata=_js(group="timings", minimum=0))
 
     def to_json(self) -> dict[str, Any]:
         d: dict[str, Any] = {
@@ -206,8 +222,8 @@ class Outcome:
     """What the planner records at the end: final rest pose, number of steps, and why it stopped."""
 
     final_xy: XY
-    steps: int
-    final_cell: int | None = None
+    steps: int = field(metadata=_js(minimum=0))
+    final_cell: int | None = field(default=None, metadata=_js(kind="cell_or_off"))
     terminated: str | None = None  # "goal" | "max_steps" | "frozen" | "off_grid" | "error" | ...
     goal_reached_step: int | None = None
 
@@ -231,7 +247,7 @@ class Episode:
     (planner trees, settings) that no analysis reads.  ``schema`` is the version it was read as
     (written records are always :data:`SCHEMA`)."""
 
-    id: str
+    id: str = field(metadata=_js(minLength=1))
     run: RunSpec
     task: Task
     seed: int
@@ -239,12 +255,23 @@ class Episode:
     interpretation: PlannerInterp
     steps: tuple[Step, ...]
     outcome: Outcome
-    amendments: tuple[LawsetRef, ...] = ()
-    world: WorldRef | None = None
-    reasoner: dict[str, Any] | None = None
-    perceived: tuple[str, ...] | None = None
-    meta: dict[str, Any] = field(default_factory=dict)
-    schema: str = SCHEMA
+    amendments: tuple[LawsetRef, ...] = field(default=(), metadata=_js(
+        description="Lawsets inserted into the running reasoner, with the step at which they were inserted.",
+        items={"required": ["step"], "properties": {"step": {"type": "integer", "minimum": 0}}}))
+    world: WorldRef | None = field(default=None, metadata=_js(
+        description="The world the episode ran in: shipped name or file path, and its sha256; absent for "
+                    "the default paper world."))
+    reasoner: dict[str, Any] | None = field(default=None, metadata=_js(
+        description="Engine and semantics the planner reasoned with.",
+        properties={"engine": {"type": "string"}, "ambiguity": {"enum": ["blocking", "propagation"]},
+                    "team_defeat": {"type": "boolean"}, "well_founded": {"type": "boolean"}}))
+    perceived: tuple[str, ...] | None = field(default=None, metadata=_js(
+        description="Predicates the scenario perceives (the rest of the facts are ground truth or "
+                    "exogenous)."))
+    meta: dict[str, Any] = field(default_factory=dict, metadata=_js(
+        description="Free-form diagnostics (planner trees, agent and scenario settings); no analysis "
+                    "reads it."))
+    schema: str = field(default=SCHEMA, metadata=_js(const=SCHEMA, required=True))
 
     @property
     def agent(self) -> str:
