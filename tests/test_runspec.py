@@ -109,13 +109,15 @@ def _pairs(tmp_path: Path) -> dict[str, list]:
     return {
         "noise_model": [RunConfig(noise_model="gauss", **FAST), RunConfig(noise_model="t", **FAST)],
         "history": [RunConfig(**FAST), RunConfig(history="center", **FAST)],
+        "history_timing": [RunConfig(**FAST), RunConfig(history="footprint-at-rest", **FAST)],
         "lawset": [RunConfig(**FAST), RunConfig(lawset=str(law), **FAST)],
         "world": [RunConfig(**FAST), RunConfig(world=str(world), **FAST)],
         "checkpoint": [RunConfig(model="wm", wm="sup", **FAST), RunConfig(model="wm", wm="ae", **FAST)],
     }
 
 
-@pytest.mark.parametrize("setting", ["noise_model", "history", "lawset", "world", "checkpoint"])
+@pytest.mark.parametrize("setting", ["noise_model", "history", "history_timing", "lawset", "world",
+                                     "checkpoint"])
 def test_runs_that_differ_in_one_setting_are_separate_rows(tmp_path: Path, setting: str) -> None:
     a, b = _pairs(tmp_path)[setting]
     assert a.run_spec() != b.run_spec() and a.file_name() != b.file_name()

@@ -456,6 +456,8 @@ ABLATION = (
     ("centre pruning: the predicted centre at rest, centre taint", {"interp": "center-at-rest",
                                                                    "history": "center"}),
     ("centre taint (footprint pruning kept)", {"interp": "footprint-at-rest", "history": "center"}),
+    ("taint at rest only, not swept (footprint pruning kept)",
+     {"interp": "footprint-at-rest", "history": "footprint-at-rest"}),
     ("full-path enforcement (ddlc's default planner)", {"history": "footprint"}),
 )
 

@@ -2,8 +2,8 @@
 
 A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its
 list-valued axes (agent, scenario or experiment, world, lawset, model, wm checkpoint, interp,
-cushion, noise, lambda, seed, history body) and its scalar settings (tasks, variations, samples, strokes,
-max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
+cushion, noise, lambda, seed, history body and timing) and its scalar settings (tasks, variations,
+samples, strokes, max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
 whose run identity (``RunConfig.run_spec()``, the ``RunSpec`` every episode logs and every
 analysis groups by) names its log ``DIR/<agent>-<experiment>[-key].jsonl`` (``RunSpec.file_name``).
 Units of different grids with the same spec share the log (their episodes are united, never

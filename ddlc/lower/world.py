@@ -42,6 +42,22 @@ BINDING_KINDS = ("region", "outside", "exit", "motion", "history")
 BODIES = ("center", "footprint")
 #: Timings (of history and of interpretations): rest poses only, or every point of the path.
 HISTORY_TIMINGS = ("at_rest", "full_path")
+
+
+def parse_history(text: str) -> tuple[str, str | None]:
+    """A run's ``history`` setting: ``BODY`` (the scenario's timing kept) or ``BODY-TIMING`` with
+    the timing spelled as in interpretation names (``footprint-at-rest``, ``center-full-path``).
+    Returns ``(body, timing or None)``."""
+    for timing in HISTORY_TIMINGS:
+        suffix = "-" + timing.replace("_", "-")
+        if text.endswith(suffix) and text[: -len(suffix)] in BODIES:
+            return text[: -len(suffix)], timing
+    if text in BODIES:
+        return text, None
+    spelled = [b + s for b in BODIES for s in ("", *("-" + t.replace("_", "-") for t in HISTORY_TIMINGS))]
+    raise DdlcError(f"history: expected one of {', '.join(spelled)}, got {text!r}")
+
+
 #: How much a bound region grows (an obstacle) or the grid shrinks (keep-in): the
 #: interpretation's body margin plus its cushion, the body margin only, or nothing (the centre).
 MARGINS = ("full", "body", "none")

@@ -47,6 +47,7 @@ from ddlc.harness.plan.models import (
 )
 from ddlc.harness.plan.rrt import PlannerConfig, plan
 from ddlc.harness.sim.scene import check_embodiment
+from ddlc.lower.world import parse_history
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
 EXPERIMENTS = ("baseline", "insertion")
@@ -85,8 +86,8 @@ class RunConfig:
     lawset: str | None = None
     seed: int = 0
     scenario: str | None = None
-    history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
-    # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
+    history: str | None = None  # what history atoms (visited) are taken of: BODY or BODY-TIMING
+    # (ddlc.lower.world.parse_history); None keeps the scenario's [history] (paper: the swept footprint)
     embodiment: str | None = None  # paddle | franka (default: the scenario's, else paddle)
 
     def __post_init__(self) -> None:
@@ -106,8 +107,8 @@ class RunConfig:
         for name, v in (("cushion", self.cushion), ("noise", self.noise)):
             if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
                 raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
-        if self.history is not None and self.history not in ("center", "footprint"):
-            raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.history is not None:
+            parse_history(self.history)
         if self.embodiment is not None:
             check_embodiment(self.embodiment)
         if self.perception_noise is not None and not self.perception_noise >= 0:
@@ -133,8 +134,9 @@ class RunConfig:
         """The :class:`~ddlc.harness.scenario.Scenario` (with the ``world``/``lawset``/``history``
         overrides)."""
         sc = _scenario(str(self.scenario), self.world, self.lawset)
-        if self.history is not None and self.history != sc.history_body:
-            sc = replace(sc, history_body=self.history)
+        if self.history is not None:
+            body, timing = parse_history(self.history)
+            sc = replace(sc, history_body=body, history_timing=timing or sc.history_timing)
         return sc
 
     @property
