@@ -358,8 +358,28 @@ def test_render_false_has_no_image(env):
 
 
 def test_image_size_is_checked(world):
-    with pytest.raises(DdlcError, match="64..224"):
-        PusherEnv(world=world, render=False, image_size=32)
+    with pytest.raises(DdlcError, match="32..224"):
+        PusherEnv(world=world, render=False, image_size=16)
+
+
+def test_32_px_frames_encode_and_train(world, tmp_path):
+    """32 px (the paper's resolution study): frames render, and both objectives train on them
+    (the ae target is the frame itself at the decoder's 32 px)."""
+    import torch
+
+    from ddlc.harness.wm.nets import DECODER_SIZE, Decoder, Encoder
+    from ddlc.harness.wm.train import _to_decoder
+
+    env = PusherEnv(world=world, render=True, image_size=32)
+    obs, _ = env.reset(seed=0)
+    assert obs["image"].shape == (32, 32, 3)
+    x = torch.from_numpy(obs["image"][None]).permute(0, 3, 1, 2).float() / 255.0
+    assert _to_decoder(x).shape[-1] == DECODER_SIZE and torch.equal(_to_decoder(x), x)
+    big = torch.rand(2, 3, 64, 64)
+    assert torch.equal(_to_decoder(big), torch.nn.functional.avg_pool2d(big, 2))  # 64 px unchanged
+    assert _to_decoder(torch.rand(1, 3, 80, 80)).shape[-1] == DECODER_SIZE
+    z = Encoder()(x)
+    assert Decoder()(z).shape == (1, 3, DECODER_SIZE, DECODER_SIZE)
 
 
 def test_no_gl_backend_is_a_clean_error():
@@ -490,3 +510,12 @@ def test_collect_out_is_checked(tmp_path):
     res = CliRunner().invoke(app, ["sim", "collect", "-n", "1", "--out", str(blocked), "-q"])
     assert isinstance(res.exception, DdlcError) and "cannot create the folder" in str(res.exception)
     assert "\n" not in str(res.exception)
+
+
+def test_the_loop_renders_at_the_checkpoint_frame_size():
+    """A learned model declares its frame side from its checkpoint; physics-free models the default."""
+    from ddlc.harness.model import DEFAULT_FRAME_SIZE
+    from ddlc.harness.plan.models import model_class
+
+    assert model_class("analytic").frame_size(None, {}) == DEFAULT_FRAME_SIZE
+    assert model_class("wm").frame_size(None, {"wm": "sup"}) == 64

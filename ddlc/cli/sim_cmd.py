@@ -21,7 +21,7 @@ def collect_cmd(
     out: Path = typer.Option(..., "--out", "-o", help="Dataset folder (created; resumed if it exists)."),
     steps: int = typer.Option(12, "--steps", "-T", min=1, max=MAX_STEPS, help="Strokes per episode."),
     workers: int = typer.Option(1, "--workers", "-j", min=1, max=MAX_JOBS, help="Worker processes."),
-    image_size: int = typer.Option(64, "--image-size", min=64, max=224, help="Frame side in px (64..224)."),
+    image_size: int = typer.Option(64, "--image-size", help="Frame side in px (32..224)."),
     seed: int = typer.Option(
         0, "--seed", min=0, max=MAX_SEED, help="Dataset seed: episode i depends only on (seed, i)."
     ),

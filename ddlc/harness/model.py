@@ -15,6 +15,9 @@ from typing import Any, ClassVar
 
 import numpy as np
 
+#: The frame side (px) the loop renders for a model that perceives frames and names none.
+DEFAULT_FRAME_SIZE = 64
+
 
 @dataclass(frozen=True)
 class Prediction:
@@ -58,6 +61,8 @@ class Model(ABC):
       loop logs no prediction and the model perceives the true pose;
     * ``default_samples`` / ``default_strokes`` -- the RRT's samples per step and strokes per
       extension when the run does not set them (expensive models default to fewer).
+    * :meth:`frame_size` -- the side (px) of the frames a ``needs_frames`` model perceives (the
+      loop renders at it; a learned model reads it off its checkpoint).
 
     :meth:`perceive` (what the model believes of an observation) and :meth:`predict_blocks`
     (one batched call per RRT round) have defaults a model may override.
@@ -69,6 +74,11 @@ class Model(ABC):
     ground_truth: ClassVar[bool] = False
     default_samples: ClassVar[int] = 512
     default_strokes: ClassVar[int] = 64
+
+    @classmethod
+    def frame_size(cls, world: Any, options: Mapping[str, Any]) -> int:
+        """The frame side (px) this model perceives, given the run's model ``options``."""
+        return DEFAULT_FRAME_SIZE
 
     @classmethod
     def from_context(cls, ctx: ModelContext) -> Model:

@@ -34,6 +34,7 @@ from ddlc.episodes.runspec import (
     reasoner_options,
 )
 from ddlc.errors import DdlcError
+from ddlc.harness.model import DEFAULT_FRAME_SIZE
 from ddlc.harness.plan.agents import Agent, agent_named
 from ddlc.harness.plan.legal import LegalLayer, judge_for
 from ddlc.harness.plan.models import (
@@ -255,7 +256,9 @@ class Runner:
         # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
         self.frames = model_class(cfg.model_used).needs_frames
         self.embodiment = cfg.embodiment or self.scenario.embodiment
-        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None)
+        used = model_class(cfg.model_used)
+        size = used.frame_size(self.world, self._model_options()) if self.frames else DEFAULT_FRAME_SIZE
+        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None, image_size=size)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -281,6 +284,9 @@ class Runner:
             self._planning_env = make_env(self.embodiment, self.world, render=False, max_steps=None)
         return self._planning_env
 
+    def _model_options(self) -> dict[str, Any]:
+        return {"noise_model": self.cfg.noise_model, "wm": self.cfg.wm}
+
     def model_for(self, seed: int) -> Model:
         ctx = ModelContext(
             world=self.world,
@@ -290,7 +296,7 @@ class Runner:
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
-            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm},
+            options=self._model_options(),
         )
         return make_model(self.cfg.model_used, ctx)
 

@@ -34,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.sim.scene import SIGN_COLOURS, check_embodiment
+from ddlc.harness.sim.scene import MAX_IMAGE, MIN_IMAGE, SIGN_COLOURS, check_embodiment
 
 FORMAT = "ddlc.sim.dataset/1"
 MANIFEST = "manifest.json"
@@ -468,8 +468,8 @@ def collect(
     cfg = config or CollectConfig()
     if episodes < 1 or cfg.steps < 1:
         raise DdlcError(f"need episodes >= 1 and steps >= 1, got {episodes} and {cfg.steps}")
-    if not 64 <= cfg.image_size <= 224:
-        raise DdlcError(f"image size must be 64..224 px, got {cfg.image_size}")
+    if not MIN_IMAGE <= cfg.image_size <= MAX_IMAGE:
+        raise DdlcError(f"image size must be {MIN_IMAGE}..{MAX_IMAGE} px, got {cfg.image_size}")
     if workers < 1:
         raise DdlcError(f"workers must be >= 1, got {workers}")
     check_embodiment(cfg.embodiment)

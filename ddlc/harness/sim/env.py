@@ -25,6 +25,8 @@ from ddlc.errors import DdlcError
 from ddlc.harness.sim.gl import import_mujoco
 from ddlc.harness.sim.render import classify_sign, make_renderer, project
 from ddlc.harness.sim.scene import (
+    MAX_IMAGE,
+    MIN_IMAGE,
     SIGN_COLOURS,
     SceneConfig,
     build_model,
@@ -35,7 +37,6 @@ from ddlc.harness.sim.scene import (
 
 mujoco = import_mujoco()  # after ddlc.harness.sim.gl has chosen MUJOCO_GL
 
-MIN_IMAGE, MAX_IMAGE = 64, 224
 
 
 @dataclass(frozen=True)
@@ -101,7 +102,7 @@ class PusherEnv(gymnasium.Env):
     ``ddlc.harness.scenario.load_scenario`` loads.  It gives the world (unless ``world`` is given), the
     initial sign, the horizon, and the tasks ``reset`` draws from when no task is given.
     ``render`` (or ``render_mode="rgb_array"``): produce ``obs["image"]`` (RGB uint8,
-    ``image_size`` square, 64..224 px) through EGL/OSMesa/GLFW; ``False`` for physics only.
+    ``image_size`` square, 32..224 px) through EGL/OSMesa/GLFW; ``False`` for physics only.
     ``max_steps``: ``truncated`` becomes true after that many strokes (``None``: never;
     default: the scenario's ``max_steps``, else 12).
     ``trace_every``: keep every n-th physics sub-step in the trace.

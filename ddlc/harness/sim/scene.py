@@ -21,6 +21,9 @@ import numpy as np
 from ddlc.errors import DdlcError
 from ddlc.resources import data_path, read_toml
 
+#: Rendered frame sides (px) the simulator, the collector and the world models accept.
+MIN_IMAGE, MAX_IMAGE = 32, 224
+
 #: The rule sign's colours, in the order of their integer codes (datasets store the code).
 SIGN_COLOURS: tuple[str, ...] = ("white", "yellow", "green", "red")
 

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any, ClassVar
 import numpy as np
 
 from ddlc.errors import DdlcError
-from ddlc.harness.model import Model, ModelContext, Percept, Prediction
+from ddlc.harness.model import DEFAULT_FRAME_SIZE, Model, ModelContext, Percept, Prediction
 
 if TYPE_CHECKING:
     from ddlc.harness.wm.checkpoint import WMNets
@@ -88,9 +88,18 @@ class _Base(Model):
         self.nets = nets.eval()
         for p in self.nets.parameters():
             p.requires_grad_(False)
-        self.image_size = int(self.header.get("fingerprint", {}).get("image_size", 64))
+        self.image_size = int(self.header.get("fingerprint", {}).get("image_size", DEFAULT_FRAME_SIZE))
         self.half_size = float(self.world.half_size)
         self._frame: tuple[np.ndarray, np.ndarray] | None = None  # (last frame, its latent)
+
+    @classmethod
+    def frame_size(cls, world: Any, options: Mapping[str, Any]) -> int:
+        """The checkpoint's frame side (its scene fingerprint), read once per process."""
+        from ddlc.harness.sim.scene import resolve_world
+        from ddlc.harness.wm.checkpoint import resolve_checkpoint
+
+        header, _ = _load_cached(resolve_checkpoint(options.get("wm")), resolve_world(world), True)
+        return int(header.get("fingerprint", {}).get("image_size", DEFAULT_FRAME_SIZE))
 
     @classmethod
     def from_context(cls, ctx: ModelContext) -> _Base:

@@ -70,10 +70,14 @@ class Encoder(nn.Module):
         return torch.cat([torch.stack([kx, ky], dim=2).reshape(b, 2 * k), f], dim=1)
 
 
+#: The ``ae`` decoder's frame side (px): training targets are the frames averaged down to it.
+DECODER_SIZE = 32
+
+
 class Decoder(nn.Module):
     """Keypoints and features -> a (B,3,S,S) frame (the ``ae`` objective's reconstruction)."""
 
-    def __init__(self, keypoints: int = 16, features: int = 32, size: int = 32, width: int = 32,
+    def __init__(self, keypoints: int = 16, features: int = 32, size: int = DECODER_SIZE, width: int = 32,
                  sigma: float = 0.08) -> None:
         super().__init__()
         self.keypoints = keypoints

@@ -38,7 +38,7 @@ from ddlc.harness.wm.checkpoint import (
     scene_fingerprint,
 )
 from ddlc.harness.wm.data import Arrays, WMData, load_data
-from ddlc.harness.wm.nets import POS_SCALE, images_to_float
+from ddlc.harness.wm.nets import DECODER_SIZE, POS_SCALE, images_to_float
 
 OBJECTIVES = ("ae", "sup")
 STAGES = ("encoder", "probes", "transition", "state")
@@ -138,10 +138,17 @@ def _cosine(opt: torch.optim.Optimizer, total: int, start: int) -> torch.optim.l
     return sched
 
 
+def _to_decoder(x: torch.Tensor, size: int = DECODER_SIZE) -> torch.Tensor:
+    """Frames (B,3,H,W) in [0,1] averaged down to the decoder's ``size`` (64 px: 2x2 blocks)."""
+    if x.shape[-1] % size == 0:
+        return F.avg_pool2d(x, x.shape[-1] // size) if x.shape[-1] != size else x
+    return F.adaptive_avg_pool2d(x, size)
+
+
 def _pixel_weights(images: np.ndarray) -> torch.Tensor:
     """1 + 10 x the per-pixel standard deviation over frames (label-free emphasis on what moves)."""
     sample = images.reshape(-1, *images.shape[-3:])[:: max(1, images.shape[0] // 4)][:2000]
-    small = F.avg_pool2d(images_to_float(torch.from_numpy(np.ascontiguousarray(sample))), 2)
+    small = _to_decoder(images_to_float(torch.from_numpy(np.ascontiguousarray(sample))))
     std = small.std(dim=0).mean(dim=0, keepdim=True)
     return 1.0 + 10.0 * std / std.max().clamp_min(1e-6)
 
@@ -252,7 +259,7 @@ def train(
             x = torch.from_numpy(frames[idx])
             z = nets.encoder(x)
             if args.objective == "ae":
-                target = F.avg_pool2d(images_to_float(x), 2)
+                target = _to_decoder(images_to_float(x), decoder.size)
                 loss = ((decoder(z) - target) ** 2 * weights).mean() * 100.0
             else:
                 pxy = heads["xy"](z) * POS_SCALE
