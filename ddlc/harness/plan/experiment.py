@@ -32,6 +32,7 @@ from ddlc.episodes.runspec import (
     reasoner_options,
 )
 from ddlc.errors import DdlcError
+from ddlc.harness.model import DEFAULT_FRAME_SIZE
 from ddlc.harness.plan.agents import Agent, agent_named
 from ddlc.harness.plan.legal import LegalLayer, judge_for
 from ddlc.harness.plan.models import (
@@ -45,6 +46,7 @@ from ddlc.harness.plan.models import (
 )
 from ddlc.harness.plan.rrt import PlannerConfig, plan
 from ddlc.harness.sim.scene import check_embodiment
+from ddlc.lower.world import parse_history
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
 EXPERIMENTS = ("baseline", "insertion")
@@ -83,8 +85,8 @@ class RunConfig:
     lawset: str | None = None
     seed: int = 0
     scenario: str | None = None
-    history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
-    # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
+    history: str | None = None  # what history atoms (visited) are taken of: BODY or BODY-TIMING
+    # (ddlc.lower.world.parse_history); None keeps the scenario's [history] (paper: the swept footprint)
     embodiment: str | None = None  # paddle | franka (default: the scenario's, else paddle)
 
     def __post_init__(self) -> None:
@@ -104,8 +106,8 @@ class RunConfig:
         for name, v in (("cushion", self.cushion), ("noise", self.noise)):
             if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
                 raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
-        if self.history is not None and self.history not in ("center", "footprint"):
-            raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.history is not None:
+            parse_history(self.history)
         if self.embodiment is not None:
             check_embodiment(self.embodiment)
         if self.perception_noise is not None and not self.perception_noise >= 0:
@@ -131,8 +133,9 @@ class RunConfig:
         """The :class:`~ddlc.harness.scenario.Scenario` (with the ``world``/``lawset``/``history``
         overrides)."""
         sc = _scenario(str(self.scenario), self.world, self.lawset)
-        if self.history is not None and self.history != sc.history_body:
-            sc = replace(sc, history_body=self.history)
+        if self.history is not None:
+            body, timing = parse_history(self.history)
+            sc = replace(sc, history_body=body, history_timing=timing or sc.history_timing)
         return sc
 
     @property
@@ -251,7 +254,9 @@ class Runner:
         # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
         self.frames = model_class(cfg.model_used).needs_frames
         self.embodiment = cfg.embodiment or self.scenario.embodiment
-        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None)
+        used = model_class(cfg.model_used)
+        size = used.frame_size(self.world, self._model_options()) if self.frames else DEFAULT_FRAME_SIZE
+        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None, image_size=size)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -277,6 +282,9 @@ class Runner:
             self._planning_env = make_env(self.embodiment, self.world, render=False, max_steps=None)
         return self._planning_env
 
+    def _model_options(self) -> dict[str, Any]:
+        return {"noise_model": self.cfg.noise_model, "wm": self.cfg.wm}
+
     def model_for(self, seed: int) -> Model:
         ctx = ModelContext(
             world=self.world,
@@ -286,7 +294,7 @@ class Runner:
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
-            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm},
+            options=self._model_options(),
         )
         return make_model(self.cfg.model_used, ctx)
 
