@@ -348,7 +348,10 @@ def test_reproduce_smoke_end_to_end(tmp_path):
     assert " + ".join(Path(arms.find(a, **PROTOCOL)).stem for a in ("social", "deviant", "realistic")) in q4
     # the protocol ablation: one row per reading the spec runs; the paper's figures
     ablation = md.split("## Protocol ablation", 1)[1].split("\n## ", 1)[0]
-    assert len([x for x in ablation.splitlines() if x.startswith("| ") and "reading" not in x]) == 4
+    from ddlc.experiments.results import ABLATION
+
+    readings = [x for x in ablation.splitlines() if x.startswith("| ") and "reading" not in x]
+    assert [x.split(" | ")[0][2:] for x in readings] == [name for name, _ in ABLATION]
     assert "| first rest pose with the footprint in cell 4 at decision t = 0 |" in md
     for fig in ("fig2-tasks", "fig4a-mismatches", "fig4b-error", "fig4c-cushion"):
         assert (out / "figures" / f"{fig}.png").stat().st_size > 1000, fig
