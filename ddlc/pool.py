@@ -84,8 +84,10 @@ class WorkerPool:
     """A pool of ``jobs`` spawned worker processes (or, ``in_process``, the driver itself).
 
     ``env`` is set (unless already set) in each worker before ``initializer(*initargs)`` runs.
-    Use it as a context manager: leaving it normally waits for the tasks; leaving it by
-    ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM through ``ddlc.cli``) terminates the workers now.
+    Use it as a context manager: leaving it with tasks still running waits for them; leaving it
+    by ``KeyboardInterrupt`` (Ctrl-C, or SIGTERM through ``ddlc.cli``), or with every task done,
+    terminates the workers now (an idle worker's clean exit, its interpreter's teardown, takes
+    about 0.6 s under load: nothing is left for it to do).
     """
 
     def __init__(self, jobs: int, *, env: Mapping[str, str] | None = None,
@@ -96,6 +98,7 @@ class WorkerPool:
         self._init = (os.getpid(), dict(env or {}), initializer, initargs)
         self._pool: ProcessPoolExecutor | None = None
         self._lazy: dict[Future[Any], tuple[Callable[..., Any], tuple[Any, ...]]] = {}
+        self._issued: list[Future[Any]] = []
         self.rebuilt = 0  # pools replaced after a worker died
 
     def __enter__(self) -> WorkerPool:
@@ -116,13 +119,16 @@ class WorkerPool:
             return fut
         if self._pool is None:
             raise RuntimeError("WorkerPool.submit outside its with-block")
+        self._issued = [f for f in self._issued if not f.done()]
         try:
-            return self._pool.submit(fn, *args)
+            fut = self._pool.submit(fn, *args)
         except BrokenProcessPool:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self.rebuilt += 1
             self._start()
-            return self._pool.submit(fn, *args)
+            fut = self._pool.submit(fn, *args)
+        self._issued.append(fut)
+        return fut
 
     def wait(self, futures: Iterable[Future[T]]) -> list[tuple[Future[T], T | None, BaseException | None]]:
         """At least one finished future of ``futures``: (future, value, exception)."""
@@ -150,7 +156,9 @@ class WorkerPool:
         pool, self._pool = self._pool, None
         if pool is None:
             return
-        if exc_type is not None and issubclass(exc_type, KeyboardInterrupt):
+        idle = all(f.done() for f in self._issued)
+        self._issued = []
+        if idle or (exc_type is not None and issubclass(exc_type, KeyboardInterrupt)):
             procs = list((getattr(pool, "_processes", None) or {}).values())
             pool.shutdown(wait=False, cancel_futures=True)
             for proc in procs:
