@@ -9,14 +9,15 @@ first wave is already propagated; a call naming an undeclared literal takes the 
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Iterable
-
-import numpy as np
+from itertools import compress
+from operator import not_, or_, sub
 
 from ddlc.lang.theory import GLit
 from ddlc.reason.native.fixpoint import run
 from ddlc.reason.native.index import Index
-from ddlc.reason.native.slots import DF, OB, SD, SO, i32, u8
+from ddlc.reason.native.slots import DF, OB, SD, SO, where, where_zero
 from ddlc.reason.native.state import Baseline, State, fresh_state
 
 
@@ -38,29 +39,31 @@ class Baselines:
             ix.__dict__.pop(name, None)
         stack = s.stack
         EVB = 2 * ix.S
-        empty = np.nonzero(i32(s.unmet) == 0)[0]
-        u8(s.applicable)[empty] = 1
-        stack.extend((EVB + 4 * empty).tolist())
+        empty = where_zero(s.unmet)
+        applicable = s.applicable
+        for i in empty:
+            applicable[i] = 1
+        stack.extend([EVB + 4 * i for i in empty])
         if ix.prop:
-            sup_ok = np.nonzero((i32(s.unmet_support) == 0) & (np.frombuffer(ix.dsup, np.int32) < 0))[0]
-            u8(s.supported)[sup_ok] = 1
-            stack.extend((EVB + 4 * sup_ok + 2).tolist())
+            dsup = ix.dsup
+            sup_ok = [i for i in where_zero(s.unmet_support) if dsup[i] < 0]
+            supported = s.supported
+            for i in sup_ok:
+                supported[i] = 1
+            stack.extend([EVB + 4 * i + 2 for i in sup_ok])
         # -∂O (and then -∂P) for literals no O-rule (P-rule) concludes, in bulk
-        status = u8(s.status)
-        live_supporters = i32(s.live_supporters)
-        minus_guard = u8(s.minus_guard)
-        dep = u8(ix.dep)
-        lits = ix.dslots
+        status, live_supporters, minus_guard = s.status, s.live_supporters, s.minus_guard
+        dep, L = ix.dep, ix.L
         for lo in (OB, SO) if ix.prop else (OB,):
-            o = lits + lo
-            om = o[live_supporters[o] == 0]
-            status[om] = 2
-            minus_guard[om + 1] = 1
-            p = om + 1
-            pm = p[live_supporters[p] == 0]
-            status[pm] = 2
-            ev = np.concatenate([2 * om + 1, 2 * pm + 1])
-            stack.extend(ev[dep[ev] == 1].tolist())
+            om = where_zero(live_supporters[lo::L], lo, L)
+            pm = [X + 1 for X in om if live_supporters[X + 1] == 0]
+            for X in om:
+                status[X] = 2
+                minus_guard[X + 1] = 1
+            for X in pm:
+                status[X] = 2
+            ev = [2 * X + 1 for X in om] + [2 * X + 1 for X in pm]
+            stack.extend(compress(ev, map(dep.__getitem__, ev)))
         del status, live_supporters, minus_guard, dep
         run(ix, s)
         self.start = s
@@ -72,21 +75,27 @@ class Baselines:
             # theory says (a call naming one takes the general baseline below instead), so
             # their first wave is propagated here, once, instead of in every call.
             aid = self.aid = ix.keyspace.aid()
-            closed = np.ones(nl, dtype=bool)
+            closed = bytearray(b"\x01") * nl
             for x in ix.theory.inputs:
                 a = aid[x]
-                closed[2 * a:2 * a + 2] = False
-            if closed.any() and not closed.all():
+                closed[2 * a:2 * a + 2] = b"\x00\x00"
+            if 1 in closed and 0 in closed:
                 pre = self.copy_start()
                 self.first_wave_bulk(pre, facts, only=closed)
                 run(ix, pre)
                 dep = self.live_dep(pre)
                 base = pre.copy()
                 self.first_wave_bulk(base, facts, dep=dep)
+                # a theory fact over a declared input names no rule, even where the rules
+                # propagated ahead of it proved it (as in the general baseline)
+                for li in facts:
+                    for off in (0, DF, SD) if ix.prop else (0, DF):
+                        if base.status[li * ix.L + off] == 1:
+                            base.proved_by[li * ix.L + off] = -1
                 self.baseline = Baseline(base, pre.status, dep)
-                if facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
-                    closed[np.fromiter(facts, dtype=np.int64)] = False
-                self.closed = bytearray(closed.astype(np.uint8).tobytes())
+                for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
+                    closed[li] = 0
+                self.closed = closed
                 self.baseline_all: Baseline | None = None
                 return
         self.baseline = self.general()
@@ -106,12 +115,13 @@ class Baselines:
         the rest.  (Ambiguity propagation also reads support conditions: no refinement.)"""
         if self.ix.prop:
             return self.ix.dep
-        c_off = np.frombuffer(self.ix.c_off, dtype=np.int32)
-        owner = np.frombuffer(self.ix.c_data, dtype=np.int32)
-        decided = (u8(s.applicable) | u8(s.discarded)).astype(bool)
-        ev = np.repeat(np.arange(len(c_off) - 1, dtype=np.int64), np.diff(c_off))
-        live = np.bincount(ev[~decided[owner]], minlength=2 * self.ix.S).reshape(-1, 2).sum(1) > 0
-        return bytearray(np.repeat(live, 2).astype(np.uint8).tobytes())
+        ix = self.ix
+        off, data = ix.conds_off, ix.conds_data
+        dep = bytearray(2 * ix.S)
+        for i in compress(range(ix.ni), map(not_, map(or_, s.applicable, s.discarded))):
+            for c in data[off[i]:off[i + 1]]:
+                dep[c & -2] = dep[c | 1] = 1
+        return dep
 
     def copy_start(self) -> State:
         s = self.start.copy()
@@ -245,65 +255,99 @@ class Baselines:
         ev = 2 * X if bl.dep[2 * X] else -1
         return reset, unguard, reopen, shortcut, X, ev, opps, aff
 
-    def first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None,
+    def first_wave_bulk(self, s: State, isfact: set[int], only: bytearray | None = None,
                          dep: bytearray | None = None) -> None:
-        """Decide Δ of every literal (of the literals in the mask ``only``) from ``isfact`` and
-        re-check every ∂ (∫) slot (vectorised); queue the events ``dep`` keeps."""
-        L, prop, nl = self.ix.L, self.ix.prop, self.ix.nl
-        status, plus_shortcut, minus_shortcut = u8(s.status), u8(s.plus_shortcut), u8(s.minus_shortcut)
-        minus_guard = u8(s.minus_guard)
-        supporter_applicable = u8(s.supporter_applicable)
-        attacker_won = u8(s.attacker_won)
-        live_supporters = i32(s.live_supporters)
-        open_attacks = i32(s.open_attacks)
-        plus_guards_open = i32(s.plus_guards_open)
-        dep = u8(self.ix.dep if dep is None else dep)
+        """Decide Δ of every literal (of the literals ``only`` marks) from ``isfact`` and
+        re-check every ∂ (∫) slot, in bulk; queue the events ``dep`` keeps.
+
+        Per layer the slots of all literals are one strided slice (``status[DF::L]``); a set
+        of literals is a bit mask, one byte per literal (0 or 1), combined as integers."""
+        ix = self.ix
+        L, prop, nl, S = ix.L, ix.prop, ix.nl, ix.S
+        status, plus_shortcut, minus_shortcut = s.status, s.plus_shortcut, s.minus_shortcut
+        minus_guard, proved_by = s.minus_guard, s.proved_by
+        dep = ix.dep if dep is None else dep
         stack = s.stack
-        Dsl = self.ix.dslots
-        fact = np.zeros(nl, dtype=bool)
-        if isfact:
-            fact[np.fromiter(isfact, dtype=np.int64)] = True
-        undec = status[Dsl] == 0
-        nonfact = ~fact
+        fact = bytearray(nl)
+        for li in isfact:
+            fact[li] = 1
+        nonfact = _mask(fact) ^ ((1 << 8 * nl) - 1) // 255  # one bit per byte: the complement
         if only is not None:
-            fact &= only
-            nonfact &= only
-        plus_shortcut[Dsl[fact]] = 1
-        minus_guard[Dsl[nonfact]] = 1
-        P = Dsl[fact & undec]
-        M = Dsl[nonfact & undec & (live_supporters[Dsl] == 0)]
-        status[P] = 1
-        status[M] = 2
-        ev = np.concatenate([2 * P, 2 * M + 1])
-        stack.extend(ev[dep[ev] == 1].tolist())
-        lp = P // L
-        lm = M // L
-        plus_shortcut[P + DF] = 1
-        minus_shortcut[(lp ^ 1) * L + DF] = 1
-        minus_guard[M + DF] = 1
-        plus_guards_open[(lm ^ 1) * L + DF] -= 1
-        if self.ix.opp_extra:
-            newp, newm = set(lp.tolist()), set(lm.tolist())
-            for li, ex in self.ix.opp_extra.items():
+            fact = _bytes(_mask(fact) & _mask(only), nl)
+            nonfact &= _mask(only)
+        undec = _mask(status[0::L].translate(_ZERO))
+        P = [X for X in where(fact, 0, L) if status[X] == 0]
+        M = nonfact & undec & _zero(s.live_supporters[0::L])
+        for X in where(fact, 0, L):
+            plus_shortcut[X] = 1
+        _set(minus_guard, 0, L, nonfact, 1)
+        for X in P:
+            status[X] = 1
+        _set(status, 0, L, M, 2)
+        stack.extend([2 * X for X in P if dep[2 * X]])
+        stack.extend(compress(range(1, 2 * S, 2 * L), _bytes(M & _mask(dep[1::2 * L]), nl)))
+        for X in P:
+            plus_shortcut[X + DF] = 1
+            minus_shortcut[((X // L) ^ 1) * L + DF] = 1
+        _set(minus_guard, DF, L, M, 1)
+        if M:  # the opponent's +guard: one open guard fewer (literal ids 2a, 2a + 1 swap)
+            mb = _bytes(M, nl)
+            sw = bytearray(nl)
+            sw[0::2], sw[1::2] = mb[1::2], mb[0::2]
+            pgo = s.plus_guards_open
+            pgo[DF::L] = array("i", map(sub, pgo[DF::L], sw))
+            mset = where(mb)
+        else:
+            mb, mset = b"", []
+        if ix.opp_extra:
+            newp, newm = {X // L for X in P}, set(mset)
+            for li, ex in ix.opp_extra.items():
                 for m in ex:
                     if li in newp:
                         minus_shortcut[m * L + DF] = 1
                     if li in newm:
-                        plus_guards_open[m * L + DF] -= 1
+                        s.plus_guards_open[m * L + DF] -= 1
         if prop:
-            plus_shortcut[P + SD] = 1
-            minus_guard[M + SD] = 1
+            for X in P:
+                plus_shortcut[X + SD] = 1
+            _set(minus_guard, SD, L, M, 1)
         for lay in (DF, SD) if prop else (DF,):
-            c = Dsl + lay
-            c = c[status[c] == 0]
-            ok = (plus_shortcut[c] == 1) | ((plus_guards_open[c] == 0)
-                                            & (supporter_applicable[c] == 1) & (open_attacks[c] == 0))
-            pl = c[ok]
-            status[pl] = 1
-            i32(s.proved_by)[c[plus_shortcut[c] == 1]] = -1  # proved by a fact: no rule
-            c = c[~ok]
-            mi = c[(minus_guard[c] == 1) & ((minus_shortcut[c] == 1) | (live_supporters[c] == 0)
-                                            | (attacker_won[c] == 1))]
-            status[mi] = 2
-            ev = np.concatenate([2 * pl, 2 * mi + 1])
-            stack.extend(ev[dep[ev] == 1].tolist())
+            u = _mask(status[lay::L].translate(_ZERO))
+            ps = _mask(plus_shortcut[lay::L])
+            ok = ps | (_zero(s.plus_guards_open[lay::L]) & _mask(s.supporter_applicable[lay::L])
+                       & _zero(s.open_attacks[lay::L]))
+            pl = u & ok
+            _set(status, lay, L, pl, 1)
+            for X in where(_bytes(u & ps, nl), lay, L):
+                proved_by[X] = -1  # proved by a fact: no rule
+            mi = u & ~ok & _mask(minus_guard[lay::L]) & (
+                _mask(minus_shortcut[lay::L]) | _zero(s.live_supporters[lay::L])
+                | _mask(s.attacker_won[lay::L]))
+            _set(status, lay, L, mi, 2)
+            stack.extend(compress(range(2 * lay, 2 * S, 2 * L), _bytes(pl & _mask(dep[2 * lay::2 * L]), nl)))
+            stack.extend(compress(range(2 * lay + 1, 2 * S, 2 * L),
+                                  _bytes(mi & _mask(dep[2 * lay + 1::2 * L]), nl)))
+
+
+# literal masks: one byte (0 or 1) per literal, as an integer so that & | ^ run in C
+_ZERO = bytes([1]) + bytes(255)  # translate table: 1 where a byte is 0
+
+
+def _mask(b: bytes | bytearray) -> int:
+    return int.from_bytes(b, "little")
+
+
+def _bytes(m: int, n: int) -> bytes:
+    return m.to_bytes(n, "little")
+
+
+def _zero(a: array) -> int:
+    """The mask of the entries of ``a`` that are 0."""
+    return int.from_bytes(bytes(map(not_, a)), "little")
+
+
+def _set(target: bytearray, lay: int, L: int, m: int, value: int) -> None:
+    """``target[lit * L + lay] |= value`` for every literal in mask ``m``, in one slice."""
+    if m:
+        n = len(target) // L
+        target[lay::L] = _bytes(_mask(target[lay::L]) | m * value, n)

@@ -13,11 +13,9 @@ from __future__ import annotations
 
 from array import array
 
-import numpy as np
-
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Semantics
-from ddlc.reason.native.slots import DF, OB, PE, SD, SO, SP, D, arr, group, np64
+from ddlc.reason.native.slots import DF, OB, PE, SD, SO, SP, D, counts, expand, group, offsets, zeros
 from ddlc.reason.native.views import Keys
 
 
@@ -164,118 +162,102 @@ class Index:
         self.inst_rule = inst_rule
         self.dsup = dsup
         self.supslot = supslot
-        np_ccount = np64(ccount)
-        np_acount = np64(acount)
-        att_off = np.zeros(ni + 1, dtype=np.int64)
-        np.cumsum(np_acount, out=att_off[1:])
-        b_off = np.zeros(ni + 1, dtype=np.int64)
-        np.cumsum(np64(bcount), out=b_off[1:])
-        self.att_off = arr(att_off)
-        pX = np64(aflat)
-        pS = np.repeat(np.arange(ni, dtype=np.int64), np_acount)
+        att_off = self.att_off = offsets(acount)
+        b_off = offsets(bcount)
+        pX = aflat
         npairs = len(pX)
-        self.pX, self.pS = arr(pX), arr(pS)
+        self.pX, self.pS = pX, expand(acount)
 
         # superiority over instances -> beaters of attack pairs
-        beat_t: list[int] = []
-        beat_p: list[int] = []
-        sig_p: list[int] = []
-        sig_r: list[int] = []
-        pXl = self.pX
+        beat_t = array("i")
+        beat_p = array("i")
+        sig_p = array("i")
+        sig_r = array("i")
         for a, b in theory.superiority:
             for t in rule_insts.get(a, ()):
                 for s_ in rule_insts.get(b, ()):
                     lo, hi = att_off[s_], att_off[s_ + 1]
                     for X in bflat[b_off[t]:b_off[t + 1]]:
                         for p in range(lo, hi):
-                            if pXl[p] == X:
+                            if pX[p] == X:
                                 beat_t.append(t)
                                 beat_p.append(p)
                     if prop:  # attacker t superior to supporter s_ of the slot t attacks
                         ss = supslot[s_]
                         if ss >= 0:
                             for p in range(att_off[t], att_off[t + 1]):
-                                if pXl[p] == ss:
+                                if pX[p] == ss:
                                     sig_p.append(p)
                                     sig_r.append(s_)
-        self.beat_off, self.beat_data = group(np.array(beat_t), np.array(beat_p), ni)
-        self.livebeat0 = arr(np.bincount(np.array(beat_p, dtype=np.int64), minlength=npairs))
+        self.beat_off, self.beat_data = group(beat_t, beat_p, ni)
+        self.livebeat0 = counts(beat_p, npairs)
         if prop:
-            self.sig_off, self.sig_data = group(np.array(sig_p), np.array(sig_r), npairs)
-            self.cntS0 = arr(np.bincount(np.array(sig_r, dtype=np.int64), minlength=ni))
+            self.sig_off, self.sig_data = group(sig_p, sig_r, npairs)
+            self.cntS0 = counts(sig_r, ni)
 
-        # supporters per slot
-        np_dsup = np64(dsup)
-        np_sup = np64(supslot)
-        live_supporters = np.bincount(np_dsup[np_dsup >= 0], minlength=S)
-        live_supporters += np.bincount(np_sup[np_sup >= 0], minlength=S)
+        # supporters per slot (a Δ supporter or a ∂/O/P supporter; -1: none)
+        live_supporters = counts(dsup + supslot, S)
 
         # no team defeat, in space linear in the theory (no table per attack and supporter):
         # per attack pair the supporters of its slot that beat it (``pb``), per supporter the
         # number of pairs it beats (``bc``), per slot its supporters by ``bc``, most first
         if not team:
-            bt = np.array(beat_t, dtype=np.int64)
-            bp = np.array(beat_p, dtype=np.int64)
-            own = np_sup[bt] == pX[bp] if len(bt) else np.zeros(0, dtype=bool)
-            bt, bp = bt[own], bp[own]
+            own = [j for j in range(len(beat_t)) if supslot[beat_t[j]] == pX[beat_p[j]]]
+            bt = array("i", map(beat_t.__getitem__, own))
+            bp = array("i", map(beat_p.__getitem__, own))
             self.pb_off, self.pb_data = group(bp, bt, npairs)
-            bc = np.bincount(bt, minlength=ni)
-            self.bc = arr(bc)
-            rs = np.nonzero(np_sup >= 0)[0]
-            rs = rs[np.lexsort((rs, -bc[rs], np_sup[rs]))]
-            self.sp_off, self.sp_data = group(np_sup[rs], rs, S)
-            self.beats = set((bt * npairs + bp).tolist())
-            self.open_pairs0 = arr(np.bincount(pX, minlength=S))
+            bc = self.bc = counts(bt, ni)
+            rs = [i for i in range(ni) if supslot[i] >= 0]
+            rs.sort(key=lambda i: (supslot[i], -bc[i], i))
+            self.sp_off, self.sp_data = group(array("i", map(supslot.__getitem__, rs)), rs, S)
+            self.beats = {t * npairs + p for t, p in zip(bt, bp, strict=True)}
+            self.open_pairs0 = counts(pX, S)
 
         # conditions -> instances
-        np_cflat = np64(cflat)
-        owner = np.repeat(np.arange(ni, dtype=np.int64), np_ccount)
-        self.c_off, self.c_data = group(np_cflat, owner, 2 * S)
-        c_off = np.zeros(ni + 1, dtype=np.int64)
-        np.cumsum(np_ccount, out=c_off[1:])
-        self.conds_off, self.conds_data = arr(c_off), arr(np_cflat)
-        self.cnt0 = arr(np_ccount)
-        refs = np.bincount(np_cflat, minlength=2 * S)
+        owner = expand(ccount)
+        self.c_off, self.c_data = group(cflat, owner, 2 * S)
+        self.conds_off, self.conds_data = offsets(ccount), cflat
+        self.cnt0 = ccount
+        # an event matters to the loop only if some condition mentions its slot
+        dep = bytearray(2 * S)
+        for c in set(cflat):
+            dep[c & -2] = dep[c | 1] = 1
         if prop:
             # support conditions (only ∂ instances): plain/modal wanted + -> its ∫ slot
-            keep = np_dsup[owner] < 0
-            sc = np_cflat[keep]
-            slot = sc >> 1
-            lay = slot % L
-            up = ((sc & 1) == 0) & ((lay == DF) | (lay == OB) | (lay == PE))
-            sc = np.where(up, (slot + 3) * 2, sc)
-            self.s_off, self.s_data = group(sc, owner[keep], 2 * S)
-            unmet_support = np.bincount(owner[keep], minlength=ni)
-            unmet_support[np_dsup >= 0] = 0
-            self.scnt0 = arr(unmet_support)
-            refs = refs + np.bincount(sc, minlength=2 * S)
+            keep = [j for j in range(len(cflat)) if dsup[owner[j]] < 0]
+            sc = array("i")
+            for j in keep:
+                c = cflat[j]
+                slot = c >> 1
+                if not c & 1 and slot % L in (DF, OB, PE):
+                    c = (slot + 3) * 2
+                sc.append(c)
+            sown = array("i", map(owner.__getitem__, keep))
+            self.s_off, self.s_data = group(sc, sown, 2 * S)
+            self.scnt0 = counts(sown, ni)  # a strict (Δ) instance has no support condition
+            for c in set(sc):
+                dep[c & -2] = dep[c | 1] = 1
         else:
             self.scnt0 = array("i")
-        # an event matters to the loop only if some condition mentions its slot
-        pair_refs = refs.reshape(-1, 2)
-        dep = (pair_refs[:, 0] + pair_refs[:, 1]) > 0
-        self.dep = bytearray(np.repeat(dep, 2).astype(np.uint8).tobytes())
+        self.dep = dep
 
         # slot start values
-        lits = np.arange(nl, dtype=np.int64) * L
-        plus_guards_open = np.zeros(S, dtype=np.int64)
-        plus_guards_open[lits + DF] = 1
+        plus_guards_open = zeros(S)
+        plus_guards_open[DF::L] = array("i", [1]) * nl
         for li, ex in extra.items():
             plus_guards_open[li * L + DF] += len(ex)
-        minus_guard = np.zeros(S, dtype=np.uint8)
-        minus_guard[lits + OB] = 1
+        minus_guard = bytearray(S)
+        minus_guard[OB::L] = b"\x01" * nl
         if prop:
-            minus_guard[lits + SO] = 1
+            minus_guard[SO::L] = b"\x01" * nl
             for lay_ in (SD, SO, SP):
-                live_supporters[lits + lay_] = live_supporters[lits + lay_ - 3]
-        open0 = np.bincount(pX, minlength=S) if team else np.zeros(S, dtype=np.int64)
-        self.nlive0 = arr(live_supporters)
-        self.gplus0 = arr(plus_guards_open)
-        self.gminus0 = bytearray(minus_guard.tobytes())
-        self.open0 = arr(open0)
-        self.dslots = lits
+                live_supporters[lay_::L] = live_supporters[lay_ - 3::L]
+        self.nlive0 = live_supporters
+        self.gplus0 = plus_guards_open
+        self.gminus0 = minus_guard
+        self.open0 = counts(pX, S) if team else zeros(S)
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
         self.theory_facts = [lid(f) for f in theory.facts]
         self.labels = [theory.rules[ri].label for ri in inst_rule]
         # what results read, fixed for this build (an amend builds a new one)
-        self.keyspace = Keys(atoms, L, nl, self.dslots, self.labels)
+        self.keyspace = Keys(atoms, L, nl, self.labels)

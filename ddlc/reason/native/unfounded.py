@@ -3,11 +3,10 @@
 from __future__ import annotations
 
 from array import array
+from operator import or_
 from typing import TYPE_CHECKING
 
-import numpy as np
-
-from ddlc.reason.native.slots import DF, OB, SD, SO, D, u8
+from ddlc.reason.native.slots import DF, OB, SD, SO, D, where_zero
 from ddlc.reason.native.state import State
 
 if TYPE_CHECKING:
@@ -208,7 +207,4 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
                 if usup[i]:
                     usup[i] = 0
                     inactive(i)
-    stv = u8(status)
-    new = np.nonzero((stv == 0) & (u8(founded) == 0))[0].tolist()
-    del stv
-    return new
+    return where_zero(bytes(map(or_, status, founded)))

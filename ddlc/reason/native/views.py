@@ -7,11 +7,10 @@ from abc import abstractmethod
 from array import array
 from collections.abc import Iterator, Mapping
 from itertools import compress
+from operator import add
 from typing import Any
 
-import numpy as np
-
-from ddlc.reason.native.slots import DF, OB, PE, D, i32, u8
+from ddlc.reason.native.slots import DF, OB, PE, D
 
 PLAIN_TAGS = {
     # st[Δ] * 3 + st[∂]  (0 undecided, 1 plus, 2 minus)
@@ -30,6 +29,7 @@ MODAL_TAGS = {0: frozenset(), 1: frozenset({"+d"}), 2: frozenset({"-d"})}
 TAGS = dict(PLAIN_TAGS)
 TAGS.update({16 + k: v for k, v in MODAL_TAGS.items()})
 DECIDED = {c: bool(c & 15) for c in TAGS}
+_TIMES3 = bytes(3 * b if b < 3 else 0 for b in range(256))  # a slot state s -> 3 * s
 
 
 def _prefixes(undecided: bool) -> dict[int, tuple[str, ...]]:
@@ -54,32 +54,29 @@ class Keys:
     results of every call on that build; an ``amend`` makes a new one, so older results stay
     right)."""
 
-    __slots__ = ("atoms", "L", "nl", "dslots", "labels", "_aid", "_keys", "_listing")
+    __slots__ = ("atoms", "L", "nl", "labels", "_aid", "_keys", "_listing")
 
-    def __init__(self, atoms: list[str], L: int, nl: int, dslots: np.ndarray,
-                 labels: list[str]) -> None:
-        self.atoms, self.L, self.nl, self.dslots, self.labels = atoms, L, nl, dslots, labels
+    def __init__(self, atoms: list[str], L: int, nl: int, labels: list[str]) -> None:
+        self.atoms, self.L, self.nl, self.labels = atoms, L, nl, labels
         self._aid: dict[str, int] | None = None
         self._keys: list[str] | None = None
-        self._listing: dict[frozenset[str] | None, tuple[np.ndarray, list[str]]] = {}
+        self._listing: dict[frozenset[str] | None, tuple[list[int], list[str]]] = {}
 
-    def listing(self, modal_atoms: frozenset[str] | None) -> tuple[np.ndarray, list[str]]:
+    def listing(self, modal_atoms: frozenset[str] | None) -> tuple[list[int], list[str]]:
         """The positions (into :meth:`codes`) and texts of the keys ``Conclusions.lines()``
         writes, in its order (``all_keys(theory)``: atoms sorted, plain, then [O], then [P]);
         ``modal_atoms``: only those atoms' modal keys (None: every atom's).  Built once."""
         hit = self._listing.get(modal_atoms)
         if hit is None:
-            atoms = self.atoms
-            ids = np.array(sorted(range(len(atoms)), key=atoms.__getitem__), dtype=np.int64)
-            plain = np.stack([2 * ids, 2 * ids + 1], axis=1).ravel()
+            atoms, nl = self.atoms, self.nl
+            ids = sorted(range(len(atoms)), key=atoms.__getitem__)
+            plain = [x for a in ids for x in (2 * a, 2 * a + 1)]
             if modal_atoms is None:
                 mplain = plain
             else:
-                keep = np.array([atoms[i] in modal_atoms for i in ids.tolist()], dtype=bool)
-                mplain = np.stack([2 * ids[keep], 2 * ids[keep] + 1], axis=1).ravel()
-            pos = np.concatenate([plain, self.nl + mplain, 2 * self.nl + mplain])
-            keys = self.keys()
-            hit = self._listing[modal_atoms] = (pos, [keys[j] for j in pos.tolist()])
+                mplain = [x for a in ids if atoms[a] in modal_atoms for x in (2 * a, 2 * a + 1)]
+            pos = plain + [nl + x for x in mplain] + [2 * nl + x for x in mplain]
+            hit = self._listing[modal_atoms] = (pos, list(map(self.keys().__getitem__, pos)))
         return hit
 
     def aid(self) -> dict[str, int]:
@@ -95,11 +92,13 @@ class Keys:
             self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
         return self._keys
 
-    def codes(self, status: np.ndarray) -> np.ndarray:
+    def codes(self, status: bytearray) -> list[int]:
         """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
-        Dsl = self.dslots
-        return np.concatenate([status[Dsl] * 3 + status[Dsl + DF], status[Dsl + OB] + 16,
-                               status[Dsl + PE] + 16])
+        L = self.L
+        out = list(map(add, status[D::L].translate(_TIMES3), status[DF::L]))
+        out += [16 + x for x in status[OB::L]]
+        out += [16 + x for x in status[PE::L]]
+        return out
 
     def key_of(self, text: str) -> tuple[int, int, bool] | None:
         """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
@@ -217,7 +216,7 @@ class LazyProved(_LazyMapping):
         the key texts of the build are made once (see ``Conclusions.lines``)."""
         e = self._r.engine
         pos, keys = e.listing(modal_atoms)
-        codes = e.codes(u8(self._r.status))[pos].tolist()
+        codes = map(e.codes(self._r.status).__getitem__, pos)
         pre = _UNDECIDED_PREFIXES if undecided else _PREFIXES
         return [p + k for k, c in zip(keys, codes, strict=True) for p in pre[c]]
 
@@ -226,32 +225,33 @@ class LazyProved(_LazyMapping):
         a ``+`` tag) straight from the slot and prover arrays, in the order of ``lines()``."""
         e = self._r.engine
         pos, keys = e.listing(modal_atoms)
-        status = u8(self._r.status)
-        byv = i32(self._r.proved_by)
-        codes = e.codes(status)[pos].tolist()
-        lit, band = pos % e.nl, pos // e.nl
-        base = lit * e.L
-        dslot = base + np.array([DF, OB, PE])[band]
-        labels = e.labels
+        status, byv = self._r.status, self._r.proved_by
+        codes = e.codes(status)
+        nl, L, labels = e.nl, e.L, e.labels
+        layer = (DF, OB, PE)
 
-        def rule_of(slots: np.ndarray) -> list[str | None]:
-            r = np.where(status[slots] == 1, byv[slots], -1).tolist()
-            return [labels[x] if x >= 0 else None for x in r]
+        def rule_of(X: int) -> str | None:
+            r = byv[X] if status[X] == 1 else -1
+            return labels[r] if r >= 0 else None
 
-        rD, rd = rule_of(base + D), rule_of(dslot)
         out: list[dict[str, Any]] = []
-        add = out.append
-        for k, c, a, b in zip(keys, codes, rD, rd, strict=True):
-            for t in _JSON_TAGS[c]:
-                add({"tag": t, "literal": k,
-                     "rule": a if t == "+D" else b if t == "+d" else None})
+        put = out.append
+        for k, j in zip(keys, pos, strict=True):
+            tags = _JSON_TAGS[codes[j]]
+            if not tags:
+                continue
+            band, lit = divmod(j, nl)
+            for t in tags:
+                rule = (rule_of(lit * L) if t == "+D" else rule_of(lit * L + layer[band]) if t == "+d"
+                        else None)
+                put({"tag": t, "literal": k, "rule": rule})
         return out
 
     def materialise(self) -> dict[str, frozenset[str]]:
         """The plain dict (built on first use, then kept)."""
         if self._dict is None:
             e = self._r.engine
-            codes = e.codes(u8(self._r.status)).tolist()
+            codes = e.codes(self._r.status)
             d = dict(compress(zip(e.keys(), map(TAGS.__getitem__, codes), strict=True),
                               map(DECIDED.__getitem__, codes)))
             d.update(self._extra)
@@ -303,15 +303,13 @@ class LazyRules(_LazyMapping):
         if self._dict is None:
             e = self._r.engine
             L, nl = e.L, e.nl
-            status = u8(self._r.status)
-            byv = i32(self._r.proved_by)
-            pl = np.nonzero((status == 1) & (byv >= 0))[0]
-            lay = pl % L
-            pl = pl[lay <= PE]
-            lay = lay[lay <= PE]
-            kidx = (pl // L + nl * np.maximum(lay - 1, 0)).tolist()
-            definite = (lay == D).tolist()
+            status, byv = self._r.status, self._r.proved_by
             keys, labels = e.keys(), e.labels
-            self._dict = {("+D" if dd else "+d", keys[k]): labels[r]
-                          for dd, k, r in zip(definite, kidx, byv[pl].tolist(), strict=True)}
+            d: dict[tuple[str, str], str] = {}
+            for X in compress(range(len(status)), map((1).__eq__, status)):
+                r = byv[X]
+                li, lay = divmod(X, L)
+                if r >= 0 and lay <= PE:
+                    d["+D" if lay == D else "+d", keys[li + nl * max(lay - 1, 0)]] = labels[r]
+            self._dict = d
         return self._dict
