@@ -105,6 +105,31 @@ def test_reason_prints_what_is_proved_unless_all() -> None:
     assert ["+d", "[O]~in_cell(4)", "R10"] in rows or ["+d", "[O]~in_cell(4)", "R2"] in rows
 
 
+def test_reason_lists_only_reachable_modal_keys_unless_modal_all(tmp_path: Path) -> None:
+    """``--all`` leaves out the [O]/[P] keys of atoms no [O]/[P] rule heads (always ``-d``), in
+    text, JSON and CSV alike; ``--modal all`` lists them."""
+    law = tmp_path / "plain.ddl"
+    law.write_text("input a\nr1: a => b\nr2: b => [O] c\n")
+
+    def keys(*extra: str) -> list[str]:
+        r = runner.invoke(app, ["reason", str(law), "-f", "a", "--all", *extra])
+        assert r.exit_code == 0, r.output
+        return r.stdout.splitlines()
+
+    reach, every = keys(), keys("--modal", "all")
+    modal = {ln.split(" ", 1)[1] for ln in reach if "[" in ln}
+    assert modal == {"[O]c", "[O]~c", "[P]c", "[P]~c"}  # only c is an [O] rule's head
+    assert "+d [O]c" in reach and "-d [O]a" not in reach and "-d [O]a" in every
+    assert [ln for ln in every if "[" not in ln or ln.split(" ", 1)[1] in modal] == reach
+    js = json.loads(runner.invoke(app, ["reason", str(law), "-f", "a", "--all", "--json"]).stdout)
+    assert [f"{c['tag']} {c['literal']}" for c in js["conclusions"]] == reach and js["modal"] == "reachable"
+    rows = list(csv.reader(io.StringIO(runner.invoke(
+        app, ["reason", str(law), "-f", "a", "--all", "--format", "csv", "--modal", "all"]).stdout)))
+    assert [f"{t} {k}" for t, k, _ in rows[1:]] == every
+    bad = runner.invoke(app, ["reason", str(law), "--modal", "some"])
+    assert bad.exit_code == 2
+
+
 def test_lawset_and_facts_from_standard_input() -> None:
     text = (ROOT / "lawsets" / "paper.ddl").read_text()
     p = ddlc("reason", "-", *SITUATION, stdin=text)

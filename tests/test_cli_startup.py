@@ -55,7 +55,7 @@ def test_language_commands_never_load_the_simulator_plots_or_arrow(argv: list[st
 def test_output_is_complete_when_the_process_skips_its_teardown() -> None:
     """main() leaves with os._exit after flushing: a large output piped must arrive whole."""
     p = subprocess.run([sys.executable, "-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube",
-                        "--all", "--format", "csv"], capture_output=True, text=True, cwd=ROOT, env=ENV,
+                        "--all", "--modal", "all", "--format", "csv"], capture_output=True, text=True, cwd=ROOT, env=ENV,
                        timeout=120)
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()

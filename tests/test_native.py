@@ -560,3 +560,63 @@ def test_lazy_result_reads_like_the_dict_it_replaces() -> None:
     rules = dict(c.rules.items())
     assert all(c.rules.get(k) == v for k, v in rules.items()) and ("+d", "nowhere") not in c.rules
     assert pickle.loads(pickle.dumps(c.proved)) == plain
+
+
+# ------------------------------------------------------------------ the bulk helpers (issue 25)
+@_SETTINGS
+@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
+       facts=st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()), max_size=4))
+def test_bulk_helpers_in_numpy_build_the_same_engine(theory: Theory, sem: Semantics,
+                                                     facts: list[GLit]) -> None:
+    """The array helpers hand inputs of BULK elements or more to numpy: forced on every input,
+    the index arrays and every result are those of the plain-Python helpers."""
+    from ddlc.reason.native import slots
+
+    def build(bulk: int) -> tuple[dict, dict, dict]:
+        with pytest.MonkeyPatch.context() as mp:
+            mp.setattr(slots, "BULK", bulk)
+            e = NativeEngine(theory, sem)
+            c = e.reason(facts)
+        ix = {k: v for k, v in vars(e._ix).items() if k not in ("theory", "keyspace")}
+        return ix, dict(c.proved), dict(c.rules)
+
+    assert build(0) == build(1 << 62)
+
+
+def test_bulk_helpers_match_their_definitions() -> None:
+    """counts / offsets / expand / group / marked against their definitions, on both sides of
+    BULK."""
+    import random
+    from array import array
+    from collections import Counter
+    from itertools import accumulate
+
+    from ddlc.reason.native import slots
+
+    rng = random.Random(3)
+    for n in (0, 7, slots.BULK + 17):
+        keys = array("i", (rng.randrange(-1, n) for _ in range(n)))
+        vals = array("i", (rng.randrange(100) for _ in range(n)))
+        cnt = slots.counts(keys, n)
+        c = Counter(k for k in keys if k >= 0)
+        assert list(cnt) == [c[i] for i in range(n)]
+        assert list(slots.offsets(cnt)) == [0, *accumulate(cnt)]
+        assert list(slots.expand(cnt)) == [i for i in range(n) for _ in range(cnt[i])]
+        pos = array("i", (k for k in keys if k >= 0))
+        off, data = slots.group(pos, vals[:len(pos)], n)
+        order = sorted(range(len(pos)), key=pos.__getitem__)
+        assert list(data) == [vals[j] for j in order] and list(off) == list(slots.offsets(cnt))
+        assert slots.marked(pos, n) == bytearray(1 if c[i] else 0 for i in range(n))
+
+
+def test_a_theory_fact_over_a_declared_input_names_no_rule() -> None:
+    """Found by test_declared_inputs_change_nothing: ``a`` is a fact and a declared input, and a
+    strict rule proves it once the other literals are propagated ahead of the calls; the
+    conclusion is the fact's (no rule), as without declared inputs."""
+    a, d = GLit("a"), GLit("d")
+    rules = (GRule("r0", "r0", Kind.DEFEASIBLE, None, (), (a,)),
+             GRule("r1", "r1", Kind.STRICT, None, (GBody(d, "O", True),), (a,)),
+             GRule("r4", "r4", Kind.DEFEASIBLE, "O", (GBody(GLit("b")),), (d,)))
+    for inputs in ((), ("a",)):
+        c = NativeEngine(Theory((a,), rules, (), (), inputs)).reason([])
+        assert c.tags("a") == {"+D", "+d"} and dict(c.rules) == {}, inputs

@@ -2,8 +2,14 @@
 
 from __future__ import annotations
 
+import os
 import re
-from typing import Any
+from collections.abc import Callable
+from dataclasses import dataclass
+from enum import Enum
+from pathlib import Path
+from types import UnionType
+from typing import Any, Union, get_args, get_origin
 
 import typer
 
@@ -50,6 +56,113 @@ def _display_type(self: Any, ctx: Any) -> str | None:
 
 if _TyperParameter is not None:
     _TyperParameter.display_type = _display_type  # type: ignore[method-assign,assignment]
+
+# typer >= 0.26 coerces every option through a pydantic TypeAdapter, and importing pydantic
+# costs more than the rest of a command's start-up.  The plain annotations the commands use
+# (str, int, float, Path, an Enum; optional, or a list of one) are coerced here with typer's
+# own choice and path checks; anything else (ranges, parsers, files, tuples) goes to typer.
+try:
+    from typer._coercion import RuntimeParam as _RuntimeParam
+    from typer._param_types import coerce_cli_choice, coerce_cli_path, routes_to_path
+
+    _typer_runtime_param = _TyperParameter.get_runtime_param  # type: ignore[union-attr]
+except (ImportError, AttributeError):  # pragma: no cover - older typer: no pydantic anyway
+    _RuntimeParam = None
+
+Leaf = Callable[[Any, Any, Any], Any]
+_TRUE = {"1", "true", "t", "yes", "y", "on"}
+_FALSE = {"", "0", "false", "f", "no", "n", "off"}
+
+
+def _leaf(annotation: Any, info: Any) -> Leaf | None:
+    """The coercion of one plain value (``value, param, ctx -> value``), or None."""
+    from typer import BadParameter
+
+    if getattr(info, "parser", None) is not None or getattr(info, "click_type", None) is not None:
+        return None
+    if isinstance(annotation, type) and issubclass(annotation, Enum):
+        choices, case = tuple(annotation), info.case_sensitive
+
+        def choice(v: Any, param: Any, ctx: Any) -> Any:
+            try:
+                return coerce_cli_choice(v, choices=choices, case_sensitive=case, ctx=ctx)
+            except ValueError as e:
+                raise BadParameter(str(e), ctx=ctx, param=param) from None
+        return choice
+    if annotation is bool:
+        def flag(v: Any, param: Any, ctx: Any) -> Any:
+            if isinstance(v, bool):
+                return v
+            word = str(v).strip().lower()
+            if word in _TRUE or word in _FALSE:
+                return word in _TRUE
+            raise BadParameter(f"{v!r} is not a valid boolean.", ctx=ctx, param=param)
+        return flag
+    if annotation is str:
+        return lambda v, param, ctx: os.fsdecode(v) if isinstance(v, bytes) else str(v)
+    if annotation in (int, float) and info.min is None and info.max is None:
+        kind = "integer" if annotation is int else "float"
+
+        def number(v: Any, param: Any, ctx: Any) -> Any:
+            if isinstance(v, annotation) and not isinstance(v, bool):
+                return v
+            try:
+                return annotation(v)
+            except (TypeError, ValueError):
+                raise BadParameter(f"{v!r} is not a valid {kind}.", ctx=ctx, param=param) from None
+        return number
+    if isinstance(annotation, type) and issubclass(annotation, Path) and routes_to_path(annotation, info):
+        ptype = info.path_type or annotation
+        if not (isinstance(ptype, type) and issubclass(ptype, Path)):
+            return None
+
+        def path(v: Any, param: Any, ctx: Any) -> Any:
+            if not isinstance(v, ptype):
+                v = ptype(os.fsdecode(v) if isinstance(v, bytes) else v)
+            return coerce_cli_path(v, info, path_type=ptype, param=param, ctx=ctx)
+        return path
+    return None
+
+
+def _plain_param(desc: Any) -> Any:
+    """A runtime parameter without pydantic for a plain annotation, or None."""
+    if desc.file_annotation is not None:
+        return None
+    ann, va = desc.annotation, desc.validation_annotation
+    parts = [a for a in get_args(va) if a is not type(None)] if get_origin(va) in (Union, UnionType) else [va]
+    if parts != [ann]:
+        return None
+    many = get_origin(ann) is list
+    if many:
+        args = get_args(ann)
+        if len(args) != 1:
+            return None
+        leaf = _leaf(args[0], desc.parameter_info)
+    else:
+        leaf = None if get_origin(ann) is not None else _leaf(ann, desc.parameter_info)
+    return None if leaf is None else _Plain(desc.parameter_info, desc.annotation, leaf, many)
+
+
+if _RuntimeParam is not None:
+    @dataclass(frozen=True)
+    class _Plain(_RuntimeParam):  # type: ignore[misc,valid-type]
+        """Coerces a plain value (or each of a list) with :func:`_leaf`'s function."""
+
+        leaf: Leaf
+        many: bool
+
+        def _coerce_value(self, value: Any, param: Any, ctx: Any) -> Any:
+            if self.many:
+                items = value if isinstance(value, list | tuple) else [value]
+                return [self.leaf(v, param, ctx) for v in items]
+            return self.leaf(value, param, ctx)
+
+    def _runtime_param(self: Any) -> Any:
+        if self._runtime_param is None:
+            self._runtime_param = _plain_param(self.type_descriptor)
+        return self._runtime_param or _typer_runtime_param(self)
+
+    _TyperParameter.get_runtime_param = _runtime_param  # type: ignore[union-attr,method-assign]
 app.add_typer(sim_app, name="sim")
 
 

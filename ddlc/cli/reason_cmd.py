@@ -21,6 +21,11 @@ class Ambiguity(str, Enum):
     propagation = "propagation"
 
 
+class Modal(str, Enum):
+    reachable = "reachable"
+    all = "all"
+
+
 def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None) -> list[GLit]:
     from ddlc.lang.facts import gather_facts
 
@@ -89,23 +94,29 @@ def reason(
     every: bool = typer.Option(
         False, "--all", help="Print every tag (+D -D +d -d), as SPINdle does; default: +D and +d only."
     ),
+    modal: Modal = typer.Option(
+        Modal.reachable, "--modal",
+        help="Which [O]/[P] keys to list: `reachable` (those of atoms some [O] or [P] rule has in "
+             "its head, as SPINdle lists them) or `all` (every atom's; the others are `-d`)."),
     fmt: Format | None = FORMAT,
     as_json: bool = JSON,
 ) -> None:
     """Print the proved conclusions of LAWSET for a situation, one per line (``+d [O]~in_cell(4)``).
 
-    By default only what is proved (``+D``, ``+d``); ``--all`` adds the refuted tags."""
+    By default only what is proved (``+D``, ``+d``); ``--all`` adds the refuted tags.  The
+    ``[O]``/``[P]`` keys of an atom that no ``[O]`` or ``[P]`` rule concludes are left out
+    (they can only be ``-d``) unless ``--modal all``."""
     out = pick(fmt, as_json)
     concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
                     well_founded, amend)
-    lines = concl.lines(undecided=undecided)
+    lines = concl.lines(undecided=undecided, modal=modal.value)
     if not every:
         lines = [ln for ln in lines if not ln.startswith("-")]
     if out is Format.json:  # the same selection as the table: +D/+d, --all the refuted, ?d
-        doc = concl.to_json()
+        doc = concl.to_json(modal.value)
         doc["conclusions"] = [{"tag": t, "literal": k, "rule": concl.rules.get((t, k))}
                               for t, k in (ln.split(" ", 1) for ln in lines)]
-        doc["all"], doc["undecided"] = every, undecided
+        doc["all"], doc["undecided"], doc["modal"] = every, undecided, modal.value
         print_json(doc, "ddlc.conclusions/1")
         return
     if out is Format.csv:

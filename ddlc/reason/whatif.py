@@ -112,7 +112,7 @@ def _codes(proved: Any) -> Any:
     if hit is None or hit[0] is not r:
         if len(_CODES) > 8:
             _CODES.clear()
-        hit = _CODES[id(r)] = (r, r.engine.codes(np.frombuffer(r.status, dtype=np.uint8)))
+        hit = _CODES[id(r)] = (r, np.frombuffer(r.engine.codes(r.status), dtype=np.uint8))
     return hit[1]
 
 

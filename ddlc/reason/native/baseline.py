@@ -9,15 +9,26 @@ first wave is already propagated; a call naming an undeclared literal takes the 
 
 from __future__ import annotations
 
-from array import array
 from collections.abc import Iterable
 from itertools import compress
-from operator import not_, or_, sub
+from operator import not_, or_
 
 from ddlc.lang.theory import GLit
 from ddlc.reason.native.fixpoint import run
 from ddlc.reason.native.index import Index
-from ddlc.reason.native.slots import DF, OB, SD, SO, where, where_zero
+from ddlc.reason.native.slots import (
+    DF,
+    OB,
+    SD,
+    SO,
+    mask,
+    minus_masked,
+    set_masked,
+    unmask,
+    where,
+    where_zero,
+    zero_mask,
+)
 from ddlc.reason.native.state import Baseline, State, fresh_state
 
 
@@ -54,16 +65,16 @@ class Baselines:
         # -∂O (and then -∂P) for literals no O-rule (P-rule) concludes, in bulk
         status, live_supporters, minus_guard = s.status, s.live_supporters, s.minus_guard
         dep, L = ix.dep, ix.L
-        for lo in (OB, SO) if ix.prop else (OB,):
-            om = where_zero(live_supporters[lo::L], lo, L)
-            pm = [X + 1 for X in om if live_supporters[X + 1] == 0]
-            for X in om:
-                status[X] = 2
-                minus_guard[X + 1] = 1
-            for X in pm:
-                status[X] = 2
-            ev = [2 * X + 1 for X in om] + [2 * X + 1 for X in pm]
-            stack.extend(compress(ev, map(dep.__getitem__, ev)))
+        nl = ix.nl
+        for lo in (OB, SO) if ix.prop else (OB,):  # lo + 1: ∂P (∫P)
+            om = zero_mask(live_supporters[lo::L])
+            set_masked(status, lo, L, om, 2)
+            set_masked(minus_guard, lo + 1, L, om, 1)
+            pm = om & zero_mask(live_supporters[lo + 1::L])
+            set_masked(status, lo + 1, L, pm, 2)
+            for lay, m in ((lo, om), (lo + 1, pm)):
+                e = 2 * lay + 1
+                stack.extend(where(unmask(m & mask(dep[e::2 * L]), nl), e, 2 * L))
         del status, live_supporters, minus_guard, dep
         run(ix, s)
         self.start = s
@@ -86,12 +97,7 @@ class Baselines:
                 dep = self.live_dep(pre)
                 base = pre.copy()
                 self.first_wave_bulk(base, facts, dep=dep)
-                # a theory fact over a declared input names no rule, even where the rules
-                # propagated ahead of it proved it (as in the general baseline)
-                for li in facts:
-                    for off in (0, DF, SD) if ix.prop else (0, DF):
-                        if base.status[li * ix.L + off] == 1:
-                            base.proved_by[li * ix.L + off] = -1
+                self.facts_name_no_rule(base, facts)
                 self.baseline = Baseline(base, pre.status, dep)
                 for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[li] = 0
@@ -105,8 +111,20 @@ class Baselines:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
         facts, not yet propagated, and the slots the prefix decided (final in every call)."""
         base = self.copy_start()
-        self.first_wave_bulk(base, set(self.ix.theory_facts))
+        facts = set(self.ix.theory_facts)
+        self.first_wave_bulk(base, facts)
+        self.facts_name_no_rule(base, facts)
         return Baseline(base, self.start.status, self.ix.dep)
+
+    def facts_name_no_rule(self, s: State, facts: Iterable[int]) -> None:
+        """A theory fact's own slots (Δ, ∂, ∫) name no rule, even where a rule proved them
+        before the first wave (the prefix, or the literals propagated ahead of declared
+        inputs): both baselines agree, as a call's own facts do."""
+        L = self.ix.L
+        for li in facts:
+            for off in (0, DF, SD) if self.ix.prop else (0, DF):
+                if s.status[li * L + off] == 1:
+                    s.proved_by[li * L + off] = -1
 
     def live_dep(self, s: State) -> bytearray:
         """The slot events that can still change something from state ``s`` on: those of a
@@ -263,7 +281,7 @@ class Baselines:
         Per layer the slots of all literals are one strided slice (``status[DF::L]``); a set
         of literals is a bit mask, one byte per literal (0 or 1), combined as integers."""
         ix = self.ix
-        L, prop, nl, S = ix.L, ix.prop, ix.nl, ix.S
+        L, prop, nl = ix.L, ix.prop, ix.nl
         status, plus_shortcut, minus_shortcut = s.status, s.plus_shortcut, s.minus_shortcut
         minus_guard, proved_by = s.minus_guard, s.proved_by
         dep = ix.dep if dep is None else dep
@@ -271,31 +289,30 @@ class Baselines:
         fact = bytearray(nl)
         for li in isfact:
             fact[li] = 1
-        nonfact = _mask(fact) ^ ((1 << 8 * nl) - 1) // 255  # one bit per byte: the complement
+        nonfact = mask(fact) ^ ((1 << 8 * nl) - 1) // 255  # one bit per byte: the complement
         if only is not None:
-            fact = _bytes(_mask(fact) & _mask(only), nl)
-            nonfact &= _mask(only)
-        undec = _mask(status[0::L].translate(_ZERO))
+            fact = unmask(mask(fact) & mask(only), nl)
+            nonfact &= mask(only)
+        undec = zero_mask(status[0::L])
         P = [X for X in where(fact, 0, L) if status[X] == 0]
-        M = nonfact & undec & _zero(s.live_supporters[0::L])
+        M = nonfact & undec & zero_mask(s.live_supporters[0::L])
         for X in where(fact, 0, L):
             plus_shortcut[X] = 1
-        _set(minus_guard, 0, L, nonfact, 1)
+        set_masked(minus_guard, 0, L, nonfact, 1)
         for X in P:
             status[X] = 1
-        _set(status, 0, L, M, 2)
+        set_masked(status, 0, L, M, 2)
         stack.extend([2 * X for X in P if dep[2 * X]])
-        stack.extend(compress(range(1, 2 * S, 2 * L), _bytes(M & _mask(dep[1::2 * L]), nl)))
+        stack.extend(where(unmask(M & mask(dep[1::2 * L]), nl), 1, 2 * L))
         for X in P:
             plus_shortcut[X + DF] = 1
             minus_shortcut[((X // L) ^ 1) * L + DF] = 1
-        _set(minus_guard, DF, L, M, 1)
+        set_masked(minus_guard, DF, L, M, 1)
         if M:  # the opponent's +guard: one open guard fewer (literal ids 2a, 2a + 1 swap)
-            mb = _bytes(M, nl)
+            mb = unmask(M, nl)
             sw = bytearray(nl)
             sw[0::2], sw[1::2] = mb[1::2], mb[0::2]
-            pgo = s.plus_guards_open
-            pgo[DF::L] = array("i", map(sub, pgo[DF::L], sw))
+            minus_masked(s.plus_guards_open, DF, L, sw)
             mset = where(mb)
         else:
             mb, mset = b"", []
@@ -310,44 +327,19 @@ class Baselines:
         if prop:
             for X in P:
                 plus_shortcut[X + SD] = 1
-            _set(minus_guard, SD, L, M, 1)
+            set_masked(minus_guard, SD, L, M, 1)
         for lay in (DF, SD) if prop else (DF,):
-            u = _mask(status[lay::L].translate(_ZERO))
-            ps = _mask(plus_shortcut[lay::L])
-            ok = ps | (_zero(s.plus_guards_open[lay::L]) & _mask(s.supporter_applicable[lay::L])
-                       & _zero(s.open_attacks[lay::L]))
+            u = zero_mask(status[lay::L])
+            ps = mask(plus_shortcut[lay::L])
+            ok = ps | (zero_mask(s.plus_guards_open[lay::L]) & mask(s.supporter_applicable[lay::L])
+                       & zero_mask(s.open_attacks[lay::L]))
             pl = u & ok
-            _set(status, lay, L, pl, 1)
-            for X in where(_bytes(u & ps, nl), lay, L):
+            set_masked(status, lay, L, pl, 1)
+            for X in where(unmask(u & ps, nl), lay, L):
                 proved_by[X] = -1  # proved by a fact: no rule
-            mi = u & ~ok & _mask(minus_guard[lay::L]) & (
-                _mask(minus_shortcut[lay::L]) | _zero(s.live_supporters[lay::L])
-                | _mask(s.attacker_won[lay::L]))
-            _set(status, lay, L, mi, 2)
-            stack.extend(compress(range(2 * lay, 2 * S, 2 * L), _bytes(pl & _mask(dep[2 * lay::2 * L]), nl)))
-            stack.extend(compress(range(2 * lay + 1, 2 * S, 2 * L),
-                                  _bytes(mi & _mask(dep[2 * lay + 1::2 * L]), nl)))
-
-
-# literal masks: one byte (0 or 1) per literal, as an integer so that & | ^ run in C
-_ZERO = bytes([1]) + bytes(255)  # translate table: 1 where a byte is 0
-
-
-def _mask(b: bytes | bytearray) -> int:
-    return int.from_bytes(b, "little")
-
-
-def _bytes(m: int, n: int) -> bytes:
-    return m.to_bytes(n, "little")
-
-
-def _zero(a: array) -> int:
-    """The mask of the entries of ``a`` that are 0."""
-    return int.from_bytes(bytes(map(not_, a)), "little")
-
-
-def _set(target: bytearray, lay: int, L: int, m: int, value: int) -> None:
-    """``target[lit * L + lay] |= value`` for every literal in mask ``m``, in one slice."""
-    if m:
-        n = len(target) // L
-        target[lay::L] = _bytes(_mask(target[lay::L]) | m * value, n)
+            mi = u & ~ok & mask(minus_guard[lay::L]) & (
+                mask(minus_shortcut[lay::L]) | zero_mask(s.live_supporters[lay::L])
+                | mask(s.attacker_won[lay::L]))
+            set_masked(status, lay, L, mi, 2)
+            stack.extend(where(unmask(pl & mask(dep[2 * lay::2 * L]), nl), 2 * lay, 2 * L))
+            stack.extend(where(unmask(mi & mask(dep[2 * lay + 1::2 * L]), nl), 2 * lay + 1, 2 * L))

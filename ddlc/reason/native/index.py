@@ -12,10 +12,26 @@ by :func:`ddlc.reason.native.state.fresh_state` and dropped after the prefix.
 from __future__ import annotations
 
 from array import array
+from operator import or_
 
 from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Semantics
-from ddlc.reason.native.slots import DF, OB, PE, SD, SO, SP, D, counts, expand, group, offsets, zeros
+from ddlc.reason.native.slots import (
+    DF,
+    OB,
+    PE,
+    SD,
+    SO,
+    SP,
+    D,
+    counts,
+    expand,
+    group,
+    marked,
+    offsets,
+    pair_or,
+    zeros,
+)
 from ddlc.reason.native.views import Keys
 
 
@@ -219,9 +235,7 @@ class Index:
         self.conds_off, self.conds_data = offsets(ccount), cflat
         self.cnt0 = ccount
         # an event matters to the loop only if some condition mentions its slot
-        dep = bytearray(2 * S)
-        for c in set(cflat):
-            dep[c & -2] = dep[c | 1] = 1
+        dep = marked(cflat, 2 * S)
         if prop:
             # support conditions (only ∂ instances): plain/modal wanted + -> its ∫ slot
             keep = [j for j in range(len(cflat)) if dsup[owner[j]] < 0]
@@ -235,11 +249,10 @@ class Index:
             sown = array("i", map(owner.__getitem__, keep))
             self.s_off, self.s_data = group(sc, sown, 2 * S)
             self.scnt0 = counts(sown, ni)  # a strict (Δ) instance has no support condition
-            for c in set(sc):
-                dep[c & -2] = dep[c | 1] = 1
+            dep = bytearray(map(or_, dep, marked(sc, 2 * S)))
         else:
             self.scnt0 = array("i")
-        self.dep = dep
+        self.dep = pair_or(dep)
 
         # slot start values
         plus_guards_open = zeros(S)

@@ -15,7 +15,6 @@ from array import array
 from collections import Counter
 from collections.abc import Sequence
 from itertools import accumulate, chain, compress, repeat
-from operator import not_
 from typing import Any
 
 # layers (slot = lit * L + layer): Δ, ∂, ∂O, ∂P, and the support tags ∫, ∫O, ∫P
@@ -62,13 +61,34 @@ def counts(keys: Sequence[int], n: int) -> array:
     return out
 
 
+def marked(keys: Sequence[int], n: int) -> bytearray:
+    """``n`` bytes, 1 at every key in ``keys`` (keys in ``0..n-1``), else 0."""
+    np = _numpy(len(keys) + n)
+    out = bytearray(n)
+    if np is not None:
+        np.frombuffer(out, dtype=np.uint8)[_i32(np, keys)] = 1
+        return out
+    for k in keys:
+        out[k] = 1
+    return out
+
+
+def pair_or(b: bytearray) -> bytearray:
+    """``b`` with both bytes of each pair ``2i, 2i + 1`` set to their OR (0/1 bytes)."""
+    n = len(b) // 2
+    m = unmask(mask(b[0::2]) | mask(b[1::2]), n)
+    b[0::2] = m
+    b[1::2] = m
+    return b
+
+
 def offsets(cnt: Sequence[int]) -> array:
     """CSR offsets of a count vector: ``0, c0, c0 + c1, ...`` (one more than ``cnt``)."""
     np = _numpy(len(cnt))
     if np is not None:
-        out = np.zeros(len(cnt) + 1, dtype=np.int64)
-        np.cumsum(_i32(np, cnt), out=out[1:])
-        return _arr(np, out)
+        out = zeros(len(cnt) + 1)
+        np.cumsum(_i32(np, cnt), out=np.frombuffer(out, dtype=np.int32)[1:], dtype=np.int32)
+        return out
     return array("i", accumulate(cnt, initial=0))
 
 
@@ -85,17 +105,79 @@ def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, arra
     np = _numpy(len(keys) + n)
     if np is not None:
         k = _i32(np, keys)
-        order = np.argsort(k, kind="stable")
-        return offsets(counts(keys, n)), _arr(np, _i32(np, vals)[order])
+        off = zeros(n + 1)
+        if len(k):
+            np.cumsum(np.bincount(k, minlength=n), out=np.frombuffer(off, dtype=np.int32)[1:], dtype=np.int32)
+        return off, _arr(np, _i32(np, vals)[np.argsort(k, kind="stable")])
     order = sorted(range(len(keys)), key=keys.__getitem__)  # stable
     return offsets(counts(keys, n)), array("i", map(vals.__getitem__, order))
 
 
-def where_zero(values: Sequence[int], start: int = 0, step: int = 1) -> list[int]:
+# Literal masks: one byte (0 or 1) per literal (or instance), held as an integer so that
+# & | ^ run in C over the whole set; ``status[lay::L]`` is one layer's slots of every literal.
+_ZERO = bytes([1]) + bytes(255)  # a translate table: 1 where a byte is 0, else 0
+
+
+def mask(b: bytes | bytearray) -> int:
+    """A 0/1 byte string as an integer mask."""
+    return int.from_bytes(b, "little")
+
+
+def unmask(m: int, n: int) -> bytes:
+    """The ``n`` bytes of mask ``m``."""
+    return m.to_bytes(n, "little")
+
+
+def zero_mask(a: bytes | bytearray | array) -> int:
+    """The mask of the entries of ``a`` that are 0 (bytes, or ``array('i')``)."""
+    if isinstance(a, array):
+        b = a.tobytes()
+        w = a.itemsize
+        a = unmask(_or(mask(b[k::w]) for k in range(w)), len(a))
+    return mask(a.translate(_ZERO))
+
+
+def _or(ms: Any) -> int:
+    out = 0
+    for m in ms:
+        out |= m
+    return out
+
+
+def minus_masked(a: array, lay: int, L: int, b: bytes) -> None:
+    """``a[i * L + lay] -= b[i]`` for a 0/1 byte string ``b``, where no entry goes below 0.
+
+    One subtraction of integers: each entry is a 4-byte word that is at least what is taken
+    from it, so no word borrows from the next."""
+    n = len(b)
+    words = bytearray(4 * n)
+    words[0::4] = b
+    part = a[lay::L]
+    assert part.itemsize == 4
+    part = array("i", unmask(mask(part.tobytes()) - mask(words), 4 * n))
+    a[lay::L] = part
+
+
+def set_masked(target: bytearray, lay: int, L: int, m: int, value: int) -> None:
+    """``target[lit * L + lay] |= value`` for every literal in mask ``m`` (one slice)."""
+    if m:
+        n = len(target) // L
+        target[lay::L] = unmask(mask(target[lay::L]) | m * value, n)
+
+
+def where(b: bytes | bytearray, start: int = 0, step: int = 1) -> list[int]:
+    """``start + step * i`` for every ``i`` with ``b[i] == 1`` (a 0/1 byte string)."""
+    k = b.count(1)
+    if 16 * k < len(b):  # sparse: jump from one to the next
+        out = []
+        i = b.find(1)
+        while i >= 0:
+            out.append(start + step * i)
+            i = b.find(1, i + 1)
+        return out
+    return list(compress(range(start, start + step * len(b), step), b))
+
+
+def where_zero(values: array | bytes | bytearray, start: int = 0, step: int = 1) -> list[int]:
     """``start + step * i`` for every ``i`` with ``values[i] == 0``."""
-    return list(compress(range(start, start + step * len(values), step), map(not_, values)))
-
-
-def where(mask: Sequence[int], start: int = 0, step: int = 1) -> list[int]:
-    """``start + step * i`` for every ``i`` with ``mask[i]`` true."""
-    return list(compress(range(start, start + step * len(mask), step), mask))
+    return where(unmask(zero_mask(values), len(values)), start, step)

@@ -7,7 +7,6 @@ from abc import abstractmethod
 from array import array
 from collections.abc import Iterator, Mapping
 from itertools import compress
-from operator import add
 from typing import Any
 
 from ddlc.reason.native.slots import DF, OB, PE, D
@@ -92,13 +91,18 @@ class Keys:
             self._keys = plain + ["[O]" + k for k in plain] + ["[P]" + k for k in plain]
         return self._keys
 
-    def codes(self, status: bytearray) -> list[int]:
-        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys."""
-        L = self.L
-        out = list(map(add, status[D::L].translate(_TIMES3), status[DF::L]))
-        out += [16 + x for x in status[OB::L]]
-        out += [16 + x for x in status[PE::L]]
-        return out
+    def codes(self, status: bytearray) -> bytes:
+        """One code per key of :meth:`keys`: Δ*3+∂ for plain keys, 16+state for modal keys
+        (bytes; sums of byte strings as integers: no byte carries into the next)."""
+        L, nl = self.L, self.nl
+
+        def num(b: bytes | bytearray) -> int:
+            return int.from_bytes(b, "little")
+
+        sixteen = num(b"\x10" * nl)
+        plain = num(status[D::L].translate(_TIMES3)) + num(status[DF::L])
+        return b"".join(x.to_bytes(nl, "little") for x in
+                        (plain, num(status[OB::L]) + sixteen, num(status[PE::L]) + sixteen))
 
     def key_of(self, text: str) -> tuple[int, int, bool] | None:
         """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
