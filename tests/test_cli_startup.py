@@ -52,11 +52,38 @@ def test_language_commands_never_load_the_simulator_plots_or_arrow(argv: list[st
         assert m not in mods, f"ddlc {' '.join(argv)} imports {m}"
 
 
+@pytest.mark.parametrize("extra", [[], ["--all", "--format", "json"], ["--all", "--modal", "all",
+                                                                         "--format", "csv"]])
+def test_reason_imports_neither_numpy_nor_pydantic(extra: list[str]) -> None:
+    """Issue 25 item 1: ``ddlc reason`` on a lawset runs the native engine on plain arrays (numpy
+    only accelerates builds of 2^16 elements and more) and coerces its options without
+    typer's pydantic adapters."""
+    mods, p = imported("-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube", "--fact",
+                       "sign(red)", "--ambiguity", "propagation", "--amend", "lawsets/paper-r11.ddl",
+                       *extra)
+    assert p.returncode == 0, p.stderr
+    assert "[O]~off_grid" in p.stdout  # R1 (stay on the grid) in every format
+    assert {"ddlc", "typer", "lark"} <= mods  # the measurement works
+    for m in ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "pydantic"):
+        assert m not in mods, f"ddlc reason imports {m}"
+
+
+def test_plain_option_values_are_still_checked_without_pydantic() -> None:
+    """The options coerced without pydantic keep typer's checks: a choice outside the enum and
+    a missing path are usage errors naming the option."""
+    p = subprocess.run([sys.executable, "-m", "ddlc", "reason", "lawsets/paper.ddl", "--ambiguity", "maybe"],
+                       capture_output=True, text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 2 and "'--ambiguity'" in p.stderr and "'blocking', 'propagation'" in p.stderr
+    p = subprocess.run([sys.executable, "-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube",
+                        "--modal", "all"], capture_output=True, text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 0 and "+d [O]~in_cell(4)" in p.stdout, p.stderr
+
+
 def test_output_is_complete_when_the_process_skips_its_teardown() -> None:
     """main() leaves with os._exit after flushing: a large output piped must arrive whole."""
     p = subprocess.run([sys.executable, "-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube",
-                        "--all", "--modal", "all", "--format", "csv"], capture_output=True, text=True, cwd=ROOT, env=ENV,
-                       timeout=120)
+                        "--all", "--modal", "all", "--format", "csv"], capture_output=True, text=True,
+                       cwd=ROOT, env=ENV, timeout=120)
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
     assert lines[0] == "tag,literal,rule" and len(lines) > 400 and p.stdout.endswith("\n")
