@@ -14,7 +14,8 @@ Families (ddl-semantics.md §3): each size runs in a fresh subprocess; ``index``
 ``all_keys``), ``total`` their sum (wall clock), ``CPU s`` the process CPU time of the same
 span (robust on a shared machine); ``peak RSS`` is the subprocess's maximum resident memory
 (Python, numpy, the generated Theory objects and the engine); ``growth`` is total time over the
-previous size's (CPU time).
+previous size's (CPU time).  numpy is imported before the clock starts: the engine imports it
+only for inputs of ``slots.BULK`` (2^16) elements and more, once per process.
 """
 
 from __future__ import annotations
@@ -88,6 +89,8 @@ NO_TEAM_ROWS = ("same-head", "sup-chain")
 
 def one_family(family: str, rules: int, sem: dict) -> dict:
     """Run in a subprocess: build, index, reason; report times and peak memory."""
+    import numpy  # noqa: F401  (before the clock: the engine's bulk helpers import it lazily)
+
     from ddlc.reason import families
     from ddlc.reason.conclusions import Semantics
     from ddlc.reason.native import NativeEngine

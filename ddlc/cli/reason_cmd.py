@@ -97,7 +97,8 @@ def reason(
     modal: Modal = typer.Option(
         Modal.reachable, "--modal",
         help="Which [O]/[P] keys to list: `reachable` (those of atoms some [O] or [P] rule has in "
-             "its head, as SPINdle lists them) or `all` (every atom's; the others are `-d`)."),
+             "its head; a theory without such rules prints none, as SPINdle) or `all` (every "
+             "atom's; the others are always `-d`)."),
     fmt: Format | None = FORMAT,
     as_json: bool = JSON,
 ) -> None:
