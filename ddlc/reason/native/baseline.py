@@ -10,13 +10,25 @@ first wave is already propagated; a call naming an undeclared literal takes the 
 from __future__ import annotations
 
 from collections.abc import Iterable
-
-import numpy as np
+from itertools import compress
+from operator import not_, or_
 
 from ddlc.lang.theory import GLit
 from ddlc.reason.native.fixpoint import run
 from ddlc.reason.native.index import Index
-from ddlc.reason.native.slots import DF, OB, SD, SO, i32, u8
+from ddlc.reason.native.slots import (
+    DF,
+    OB,
+    SD,
+    SO,
+    mask,
+    minus_masked,
+    set_masked,
+    unmask,
+    where,
+    where_zero,
+    zero_mask,
+)
 from ddlc.reason.native.state import Baseline, State, fresh_state
 
 
@@ -38,29 +50,31 @@ class Baselines:
             ix.__dict__.pop(name, None)
         stack = s.stack
         EVB = 2 * ix.S
-        empty = np.nonzero(i32(s.unmet) == 0)[0]
-        u8(s.applicable)[empty] = 1
-        stack.extend((EVB + 4 * empty).tolist())
+        empty = where_zero(s.unmet)
+        applicable = s.applicable
+        for i in empty:
+            applicable[i] = 1
+        stack.extend([EVB + 4 * i for i in empty])
         if ix.prop:
-            sup_ok = np.nonzero((i32(s.unmet_support) == 0) & (np.frombuffer(ix.dsup, np.int32) < 0))[0]
-            u8(s.supported)[sup_ok] = 1
-            stack.extend((EVB + 4 * sup_ok + 2).tolist())
+            dsup = ix.dsup
+            sup_ok = [i for i in where_zero(s.unmet_support) if dsup[i] < 0]
+            supported = s.supported
+            for i in sup_ok:
+                supported[i] = 1
+            stack.extend([EVB + 4 * i + 2 for i in sup_ok])
         # -∂O (and then -∂P) for literals no O-rule (P-rule) concludes, in bulk
-        status = u8(s.status)
-        live_supporters = i32(s.live_supporters)
-        minus_guard = u8(s.minus_guard)
-        dep = u8(ix.dep)
-        lits = ix.dslots
-        for lo in (OB, SO) if ix.prop else (OB,):
-            o = lits + lo
-            om = o[live_supporters[o] == 0]
-            status[om] = 2
-            minus_guard[om + 1] = 1
-            p = om + 1
-            pm = p[live_supporters[p] == 0]
-            status[pm] = 2
-            ev = np.concatenate([2 * om + 1, 2 * pm + 1])
-            stack.extend(ev[dep[ev] == 1].tolist())
+        status, live_supporters, minus_guard = s.status, s.live_supporters, s.minus_guard
+        dep, L = ix.dep, ix.L
+        nl = ix.nl
+        for lo in (OB, SO) if ix.prop else (OB,):  # lo + 1: ∂P (∫P)
+            om = zero_mask(live_supporters[lo::L])
+            set_masked(status, lo, L, om, 2)
+            set_masked(minus_guard, lo + 1, L, om, 1)
+            pm = om & zero_mask(live_supporters[lo + 1::L])
+            set_masked(status, lo + 1, L, pm, 2)
+            for lay, m in ((lo, om), (lo + 1, pm)):
+                e = 2 * lay + 1
+                stack.extend(where(unmask(m & mask(dep[e::2 * L]), nl), e, 2 * L))
         del status, live_supporters, minus_guard, dep
         run(ix, s)
         self.start = s
@@ -72,21 +86,22 @@ class Baselines:
             # theory says (a call naming one takes the general baseline below instead), so
             # their first wave is propagated here, once, instead of in every call.
             aid = self.aid = ix.keyspace.aid()
-            closed = np.ones(nl, dtype=bool)
+            closed = bytearray(b"\x01") * nl
             for x in ix.theory.inputs:
                 a = aid[x]
-                closed[2 * a:2 * a + 2] = False
-            if closed.any() and not closed.all():
+                closed[2 * a:2 * a + 2] = b"\x00\x00"
+            if 1 in closed and 0 in closed:
                 pre = self.copy_start()
                 self.first_wave_bulk(pre, facts, only=closed)
                 run(ix, pre)
                 dep = self.live_dep(pre)
                 base = pre.copy()
                 self.first_wave_bulk(base, facts, dep=dep)
+                self.facts_name_no_rule(base, facts)
                 self.baseline = Baseline(base, pre.status, dep)
-                if facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
-                    closed[np.fromiter(facts, dtype=np.int64)] = False
-                self.closed = bytearray(closed.astype(np.uint8).tobytes())
+                for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
+                    closed[li] = 0
+                self.closed = closed
                 self.baseline_all: Baseline | None = None
                 return
         self.baseline = self.general()
@@ -96,8 +111,20 @@ class Baselines:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
         facts, not yet propagated, and the slots the prefix decided (final in every call)."""
         base = self.copy_start()
-        self.first_wave_bulk(base, set(self.ix.theory_facts))
+        facts = set(self.ix.theory_facts)
+        self.first_wave_bulk(base, facts)
+        self.facts_name_no_rule(base, facts)
         return Baseline(base, self.start.status, self.ix.dep)
+
+    def facts_name_no_rule(self, s: State, facts: Iterable[int]) -> None:
+        """A theory fact's own slots (Δ, ∂, ∫) name no rule, even where a rule proved them
+        before the first wave (the prefix, or the literals propagated ahead of declared
+        inputs): both baselines agree, as a call's own facts do."""
+        L = self.ix.L
+        for li in facts:
+            for off in (0, DF, SD) if self.ix.prop else (0, DF):
+                if s.status[li * L + off] == 1:
+                    s.proved_by[li * L + off] = -1
 
     def live_dep(self, s: State) -> bytearray:
         """The slot events that can still change something from state ``s`` on: those of a
@@ -106,12 +133,13 @@ class Baselines:
         the rest.  (Ambiguity propagation also reads support conditions: no refinement.)"""
         if self.ix.prop:
             return self.ix.dep
-        c_off = np.frombuffer(self.ix.c_off, dtype=np.int32)
-        owner = np.frombuffer(self.ix.c_data, dtype=np.int32)
-        decided = (u8(s.applicable) | u8(s.discarded)).astype(bool)
-        ev = np.repeat(np.arange(len(c_off) - 1, dtype=np.int64), np.diff(c_off))
-        live = np.bincount(ev[~decided[owner]], minlength=2 * self.ix.S).reshape(-1, 2).sum(1) > 0
-        return bytearray(np.repeat(live, 2).astype(np.uint8).tobytes())
+        ix = self.ix
+        off, data = ix.conds_off, ix.conds_data
+        dep = bytearray(2 * ix.S)
+        for i in compress(range(ix.ni), map(not_, map(or_, s.applicable, s.discarded))):
+            for c in data[off[i]:off[i + 1]]:
+                dep[c & -2] = dep[c | 1] = 1
+        return dep
 
     def copy_start(self) -> State:
         s = self.start.copy()
@@ -245,65 +273,73 @@ class Baselines:
         ev = 2 * X if bl.dep[2 * X] else -1
         return reset, unguard, reopen, shortcut, X, ev, opps, aff
 
-    def first_wave_bulk(self, s: State, isfact: set[int], only: np.ndarray | None = None,
+    def first_wave_bulk(self, s: State, isfact: set[int], only: bytearray | None = None,
                          dep: bytearray | None = None) -> None:
-        """Decide Δ of every literal (of the literals in the mask ``only``) from ``isfact`` and
-        re-check every ∂ (∫) slot (vectorised); queue the events ``dep`` keeps."""
-        L, prop, nl = self.ix.L, self.ix.prop, self.ix.nl
-        status, plus_shortcut, minus_shortcut = u8(s.status), u8(s.plus_shortcut), u8(s.minus_shortcut)
-        minus_guard = u8(s.minus_guard)
-        supporter_applicable = u8(s.supporter_applicable)
-        attacker_won = u8(s.attacker_won)
-        live_supporters = i32(s.live_supporters)
-        open_attacks = i32(s.open_attacks)
-        plus_guards_open = i32(s.plus_guards_open)
-        dep = u8(self.ix.dep if dep is None else dep)
+        """Decide Δ of every literal (of the literals ``only`` marks) from ``isfact`` and
+        re-check every ∂ (∫) slot, in bulk; queue the events ``dep`` keeps.
+
+        Per layer the slots of all literals are one strided slice (``status[DF::L]``); a set
+        of literals is a bit mask, one byte per literal (0 or 1), combined as integers."""
+        ix = self.ix
+        L, prop, nl = ix.L, ix.prop, ix.nl
+        status, plus_shortcut, minus_shortcut = s.status, s.plus_shortcut, s.minus_shortcut
+        minus_guard, proved_by = s.minus_guard, s.proved_by
+        dep = ix.dep if dep is None else dep
         stack = s.stack
-        Dsl = self.ix.dslots
-        fact = np.zeros(nl, dtype=bool)
-        if isfact:
-            fact[np.fromiter(isfact, dtype=np.int64)] = True
-        undec = status[Dsl] == 0
-        nonfact = ~fact
+        fact = bytearray(nl)
+        for li in isfact:
+            fact[li] = 1
+        nonfact = mask(fact) ^ ((1 << 8 * nl) - 1) // 255  # one bit per byte: the complement
         if only is not None:
-            fact &= only
-            nonfact &= only
-        plus_shortcut[Dsl[fact]] = 1
-        minus_guard[Dsl[nonfact]] = 1
-        P = Dsl[fact & undec]
-        M = Dsl[nonfact & undec & (live_supporters[Dsl] == 0)]
-        status[P] = 1
-        status[M] = 2
-        ev = np.concatenate([2 * P, 2 * M + 1])
-        stack.extend(ev[dep[ev] == 1].tolist())
-        lp = P // L
-        lm = M // L
-        plus_shortcut[P + DF] = 1
-        minus_shortcut[(lp ^ 1) * L + DF] = 1
-        minus_guard[M + DF] = 1
-        plus_guards_open[(lm ^ 1) * L + DF] -= 1
-        if self.ix.opp_extra:
-            newp, newm = set(lp.tolist()), set(lm.tolist())
-            for li, ex in self.ix.opp_extra.items():
+            fact = unmask(mask(fact) & mask(only), nl)
+            nonfact &= mask(only)
+        undec = zero_mask(status[0::L])
+        P = [X for X in where(fact, 0, L) if status[X] == 0]
+        M = nonfact & undec & zero_mask(s.live_supporters[0::L])
+        for X in where(fact, 0, L):
+            plus_shortcut[X] = 1
+        set_masked(minus_guard, 0, L, nonfact, 1)
+        for X in P:
+            status[X] = 1
+        set_masked(status, 0, L, M, 2)
+        stack.extend([2 * X for X in P if dep[2 * X]])
+        stack.extend(where(unmask(M & mask(dep[1::2 * L]), nl), 1, 2 * L))
+        for X in P:
+            plus_shortcut[X + DF] = 1
+            minus_shortcut[((X // L) ^ 1) * L + DF] = 1
+        set_masked(minus_guard, DF, L, M, 1)
+        if M:  # the opponent's +guard: one open guard fewer (literal ids 2a, 2a + 1 swap)
+            mb = unmask(M, nl)
+            sw = bytearray(nl)
+            sw[0::2], sw[1::2] = mb[1::2], mb[0::2]
+            minus_masked(s.plus_guards_open, DF, L, sw)
+            mset = where(mb)
+        else:
+            mb, mset = b"", []
+        if ix.opp_extra:
+            newp, newm = {X // L for X in P}, set(mset)
+            for li, ex in ix.opp_extra.items():
                 for m in ex:
                     if li in newp:
                         minus_shortcut[m * L + DF] = 1
                     if li in newm:
-                        plus_guards_open[m * L + DF] -= 1
+                        s.plus_guards_open[m * L + DF] -= 1
         if prop:
-            plus_shortcut[P + SD] = 1
-            minus_guard[M + SD] = 1
+            for X in P:
+                plus_shortcut[X + SD] = 1
+            set_masked(minus_guard, SD, L, M, 1)
         for lay in (DF, SD) if prop else (DF,):
-            c = Dsl + lay
-            c = c[status[c] == 0]
-            ok = (plus_shortcut[c] == 1) | ((plus_guards_open[c] == 0)
-                                            & (supporter_applicable[c] == 1) & (open_attacks[c] == 0))
-            pl = c[ok]
-            status[pl] = 1
-            i32(s.proved_by)[c[plus_shortcut[c] == 1]] = -1  # proved by a fact: no rule
-            c = c[~ok]
-            mi = c[(minus_guard[c] == 1) & ((minus_shortcut[c] == 1) | (live_supporters[c] == 0)
-                                            | (attacker_won[c] == 1))]
-            status[mi] = 2
-            ev = np.concatenate([2 * pl, 2 * mi + 1])
-            stack.extend(ev[dep[ev] == 1].tolist())
+            u = zero_mask(status[lay::L])
+            ps = mask(plus_shortcut[lay::L])
+            ok = ps | (zero_mask(s.plus_guards_open[lay::L]) & mask(s.supporter_applicable[lay::L])
+                       & zero_mask(s.open_attacks[lay::L]))
+            pl = u & ok
+            set_masked(status, lay, L, pl, 1)
+            for X in where(unmask(u & ps, nl), lay, L):
+                proved_by[X] = -1  # proved by a fact: no rule
+            mi = u & ~ok & mask(minus_guard[lay::L]) & (
+                mask(minus_shortcut[lay::L]) | zero_mask(s.live_supporters[lay::L])
+                | mask(s.attacker_won[lay::L]))
+            set_masked(status, lay, L, mi, 2)
+            stack.extend(where(unmask(pl & mask(dep[2 * lay::2 * L]), nl), 2 * lay, 2 * L))
+            stack.extend(where(unmask(mi & mask(dep[2 * lay + 1::2 * L]), nl), 2 * lay + 1, 2 * L))

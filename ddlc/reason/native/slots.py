@@ -2,44 +2,182 @@
 
 A literal id is ``2 * atom + negated``; slot ``lit * L + layer`` holds one proof tag family of
 one literal, with ``L = 7`` layers under ambiguity propagation and 4 otherwise.
+
+Every structure is an ``array('i')`` or a ``bytearray`` (fast to index from Python).  The
+bulk helpers below are plain Python; from :data:`BULK` elements on they hand the work to
+numpy when it is installed (the same result, built in C: a 10^6-rule index), so a small
+theory -- ``ddlc reason`` on a lawset -- never imports numpy.
 """
 
 from __future__ import annotations
 
 from array import array
-
-import numpy as np
+from collections import Counter
+from collections.abc import Sequence
+from itertools import accumulate, chain, compress, repeat
+from typing import Any
 
 # layers (slot = lit * L + layer): Δ, ∂, ∂O, ∂P, and the support tags ∫, ∫O, ∫P
 D, DF, OB, PE, SD, SO, SP = range(7)
 
+#: input size from which the bulk helpers use numpy (when installed)
+BULK = 1 << 16
 
-def arr(x: np.ndarray) -> array:
-    """A numpy integer vector as ``array('i')`` (fast to index from Python)."""
+
+def _numpy(n: int) -> Any:
+    """numpy for an input of ``n`` elements, or None (small input, or numpy not installed)."""
+    if n < BULK:
+        return None
+    try:
+        import numpy as np
+    except ImportError:  # pragma: no cover - numpy is a dependency; the helpers do not need it
+        return None
+    return np
+
+
+def _i32(np: Any, x: Sequence[int]) -> Any:
+    return np.frombuffer(x, dtype=np.int32) if isinstance(x, array) else np.asarray(x, dtype=np.int64)
+
+
+def _arr(np: Any, x: Any) -> array:
     return array("i", np.ascontiguousarray(x, dtype=np.int32).tobytes())
 
 
-def group(keys: np.ndarray, vals: np.ndarray, n: int) -> tuple[array, array]:
+def zeros(n: int) -> array:
+    """``n`` zeros as ``array('i')``."""
+    return array("i", bytes(4 * n))
+
+
+def counts(keys: Sequence[int], n: int) -> array:
+    """How often each of ``0..n-1`` occurs in ``keys`` (negative keys are ignored)."""
+    np = _numpy(len(keys) + n)
+    if np is not None:
+        k = _i32(np, keys)
+        return _arr(np, np.bincount(k[k >= 0], minlength=n))
+    out = zeros(n)
+    for k, c in Counter(keys).items():
+        if k >= 0:
+            out[k] = c
+    return out
+
+
+def marked(keys: Sequence[int], n: int) -> bytearray:
+    """``n`` bytes, 1 at every key in ``keys`` (keys in ``0..n-1``), else 0."""
+    np = _numpy(len(keys) + n)
+    out = bytearray(n)
+    if np is not None:
+        np.frombuffer(out, dtype=np.uint8)[_i32(np, keys)] = 1
+        return out
+    for k in keys:
+        out[k] = 1
+    return out
+
+
+def pair_or(b: bytearray) -> bytearray:
+    """``b`` with both bytes of each pair ``2i, 2i + 1`` set to their OR (0/1 bytes)."""
+    n = len(b) // 2
+    m = unmask(mask(b[0::2]) | mask(b[1::2]), n)
+    b[0::2] = m
+    b[1::2] = m
+    return b
+
+
+def offsets(cnt: Sequence[int]) -> array:
+    """CSR offsets of a count vector: ``0, c0, c0 + c1, ...`` (one more than ``cnt``)."""
+    np = _numpy(len(cnt))
+    if np is not None:
+        out = zeros(len(cnt) + 1)
+        np.cumsum(_i32(np, cnt), out=np.frombuffer(out, dtype=np.int32)[1:], dtype=np.int32)
+        return out
+    return array("i", accumulate(cnt, initial=0))
+
+
+def expand(cnt: Sequence[int]) -> array:
+    """Each index ``i`` repeated ``cnt[i]`` times (the owner of each CSR entry)."""
+    np = _numpy(len(cnt))
+    if np is not None:
+        return _arr(np, np.repeat(np.arange(len(cnt), dtype=np.int64), _i32(np, cnt)))
+    return array("i", chain.from_iterable(map(repeat, range(len(cnt)), cnt)))
+
+
+def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, array]:
     """CSR (offsets, data) of ``vals`` grouped by ``keys`` in ``0..n-1``, order kept per key."""
-    keys = np.asarray(keys, dtype=np.int64)
-    vals = np.asarray(vals, dtype=np.int32)
-    order = np.argsort(keys, kind="stable")
-    off = array("i", [0]) * (n + 1)
-    if len(keys):
-        np.cumsum(np.bincount(keys, minlength=n), out=i32(off)[1:], dtype=np.int32)
-    return off, arr(vals[order])
+    np = _numpy(len(keys) + n)
+    if np is not None:
+        k = _i32(np, keys)
+        off = zeros(n + 1)
+        if len(k):
+            np.cumsum(np.bincount(k, minlength=n), out=np.frombuffer(off, dtype=np.int32)[1:], dtype=np.int32)
+        return off, _arr(np, _i32(np, vals)[np.argsort(k, kind="stable")])
+    order = sorted(range(len(keys)), key=keys.__getitem__)  # stable
+    return offsets(counts(keys, n)), array("i", map(vals.__getitem__, order))
 
 
-def np64(a: array) -> np.ndarray:
-    """An ``array('i')`` as an int64 numpy vector (a copy)."""
-    return np.frombuffer(a, dtype=np.int32).astype(np.int64) if len(a) else np.zeros(0, np.int64)
+# Literal masks: one byte (0 or 1) per literal (or instance), held as an integer so that
+# & | ^ run in C over the whole set; ``status[lay::L]`` is one layer's slots of every literal.
+_ZERO = bytes([1]) + bytes(255)  # a translate table: 1 where a byte is 0, else 0
 
 
-def u8(b: bytearray) -> np.ndarray:
-    """A byte array as a numpy view (no copy)."""
-    return np.frombuffer(b, dtype=np.uint8)
+def mask(b: bytes | bytearray) -> int:
+    """A 0/1 byte string as an integer mask."""
+    return int.from_bytes(b, "little")
 
 
-def i32(a: array) -> np.ndarray:
-    """An ``array('i')`` as a numpy view (no copy)."""
-    return np.frombuffer(a, dtype=np.int32)
+def unmask(m: int, n: int) -> bytes:
+    """The ``n`` bytes of mask ``m``."""
+    return m.to_bytes(n, "little")
+
+
+def zero_mask(a: bytes | bytearray | array) -> int:
+    """The mask of the entries of ``a`` that are 0 (bytes, or ``array('i')``)."""
+    if isinstance(a, array):
+        b = a.tobytes()
+        w = a.itemsize
+        a = unmask(_or(mask(b[k::w]) for k in range(w)), len(a))
+    return mask(a.translate(_ZERO))
+
+
+def _or(ms: Any) -> int:
+    out = 0
+    for m in ms:
+        out |= m
+    return out
+
+
+def minus_masked(a: array, lay: int, L: int, b: bytes) -> None:
+    """``a[i * L + lay] -= b[i]`` for a 0/1 byte string ``b``, where no entry goes below 0.
+
+    One subtraction of integers: each entry is a 4-byte word that is at least what is taken
+    from it, so no word borrows from the next."""
+    n = len(b)
+    words = bytearray(4 * n)
+    words[0::4] = b
+    part = a[lay::L]
+    assert part.itemsize == 4
+    part = array("i", unmask(mask(part.tobytes()) - mask(words), 4 * n))
+    a[lay::L] = part
+
+
+def set_masked(target: bytearray, lay: int, L: int, m: int, value: int) -> None:
+    """``target[lit * L + lay] |= value`` for every literal in mask ``m`` (one slice)."""
+    if m:
+        n = len(target) // L
+        target[lay::L] = unmask(mask(target[lay::L]) | m * value, n)
+
+
+def where(b: bytes | bytearray, start: int = 0, step: int = 1) -> list[int]:
+    """``start + step * i`` for every ``i`` with ``b[i] == 1`` (a 0/1 byte string)."""
+    k = b.count(1)
+    if 16 * k < len(b):  # sparse: jump from one to the next
+        out = []
+        i = b.find(1)
+        while i >= 0:
+            out.append(start + step * i)
+            i = b.find(1, i + 1)
+        return out
+    return list(compress(range(start, start + step * len(b), step), b))
+
+
+def where_zero(values: array | bytes | bytearray, start: int = 0, step: int = 1) -> list[int]:
+    """``start + step * i`` for every ``i`` with ``values[i] == 0``."""
+    return where(unmask(zero_mask(values), len(values)), start, step)
