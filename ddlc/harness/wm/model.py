@@ -13,7 +13,8 @@ have ``perceive(observation) -> Percept``: the probes applied to the encoding of
 rendered frame (``observation["image"]``), never the planner's own prediction.  A frame is
 encoded once per decision (``root`` and ``perceive`` share it).  ``predict_blocks`` rolls a
 whole RRT round (B nodes x K strokes) in one forward pass, computing what depends only on a
-node (its xy probe, the node's share of the transition's first layer) once per node.
+node (its xy probe, the node's share of the transition's first layer) once per node, on oneDNN
+with weights packed once per network where this torch has it (``ddlc.harness.wm.packed``).
 
 Importing this module imports neither torch nor the simulator (the model registry lists these
 classes on every command); building a model does.
@@ -21,6 +22,7 @@ classes on every command); building a model does.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, ClassVar
@@ -34,6 +36,8 @@ if TYPE_CHECKING:
     from ddlc.harness.wm.checkpoint import WMNets
 
 _LOADED: dict[tuple[str, int, str, bool], tuple[dict[str, Any], WMNets]] = {}
+#: Packed forward passes (``ddlc.harness.wm.packed``), one per loaded network (``None``: no oneDNN).
+_PACKED: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
 
 
 def _load_cached(path: Path, world: Any, check: bool) -> tuple[dict[str, Any], WMNets]:
@@ -70,7 +74,7 @@ class _Base(Model):
 
     def __init__(self, checkpoint: str | Path | None = None, world: Any = None, check: bool = True,
                  threads: int | None = 1, nets: WMNets | None = None,
-                 header: dict[str, Any] | None = None) -> None:
+                 header: dict[str, Any] | None = None, packed: bool = True) -> None:
         import torch
 
         from ddlc.harness.sim.scene import resolve_world
@@ -91,6 +95,19 @@ class _Base(Model):
         self.image_size = int(self.header.get("fingerprint", {}).get("image_size", 64))
         self.half_size = float(self.world.half_size)
         self._frame: tuple[np.ndarray, np.ndarray] | None = None  # (last frame, its latent)
+        #: ``predict_blocks`` on oneDNN with packed weights (``ddlc.harness.wm.packed``); False:
+        #: the reference ``WMNets.step_blocks`` path
+        self.packed = packed
+
+    def _head(self) -> Any:
+        """The packed forward pass of these networks (built once per loaded network), or None."""
+        if not self.packed:
+            return None
+        if self.nets not in _PACKED:
+            from ddlc.harness.wm.packed import packed_head
+
+            _PACKED[self.nets] = packed_head(self.nets)
+        return _PACKED[self.nets]
 
     @classmethod
     def from_context(cls, ctx: ModelContext) -> _Base:
@@ -179,9 +196,14 @@ class LatentWorldModel(_Base):
         b, k = strokes.shape[:2]
         z = torch.from_numpy(np.asarray(np.stack(list(states)), dtype=np.float32).reshape(b, self.nets.dim))
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(b, k, 4))
+        head = self._head()
         with torch.no_grad():
-            z1 = self.nets.step_blocks(z, a)
-            xy = self.nets.xy(z1).double().numpy()
+            if head is not None:
+                z1, xy_t = head.step_blocks_xy(z, a)
+            else:
+                z1 = self.nets.step_blocks(z, a)
+                xy_t = self.nets.xy(z1)
+            xy = xy_t.double().numpy()
         return Prediction(xy=xy, states=z1.numpy())
 
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:

@@ -1,0 +1,99 @@
+"""The planner's forward pass with its weights packed once for oneDNN (CPU inference only).
+
+One RRT round rolls B nodes x K strokes (512 rows at the paper's settings) through the
+transition and the xy probe.  ``torch.nn.functional.linear`` goes to MKL's sgemm, which on AMD
+processors runs its AVX2 kernels; oneDNN's kernels (``torch.ops.mkldnn._linear_pointwise``, the
+op PyTorch's own CPU compiler emits) take the weights pre-converted to oneDNN tensors once per
+model, use AVX-512 where the CPU has it, and fuse the ReLU.  Same float32 math, another order of
+summation: results agree with :meth:`WMNets.step_blocks` to float32 rounding (a few 1e-8 m on the
+probe's xy; ``tests/test_wm_packed.py``), not bit for bit.
+
+:func:`packed_head` returns ``None`` when this torch has no oneDNN (or the op is missing or
+disagrees with the reference on a probe batch): the model then keeps the reference path.
+``benchmarks/bench_plan.py --loop`` measures both.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import torch
+from torch.nn import functional as F
+
+from ddlc.harness.wm.nets import POS_SCALE, stroke_features
+
+#: The reference and the packed pass must agree this closely on the probe batch (metres).
+AGREE_M = 1e-5
+
+
+class PackedHead:
+    """``WMNets.step_blocks`` followed by ``WMNets.xy`` (see the module docstring)."""
+
+    def __init__(self, nets: Any) -> None:
+        lp = torch.ops.mkldnn._linear_pointwise
+        self._lp = lp
+        self.nets = nets
+        tr = nets.transition
+        self.d = int(tr.latent)
+        seq = tr.f.net
+        first = seq[0]
+        with torch.no_grad():
+            self.w_node = first.weight[:, : self.d].contiguous()
+            self.b_node = first.bias.detach().clone()
+            self.w_feat_t = first.weight[:, self.d:].t().contiguous()
+        hidden = [m for m in seq[1:] if isinstance(m, torch.nn.Linear)]
+        probe = [m for m in nets.xy_probe.net if isinstance(m, torch.nn.Linear)]
+        self.hidden = [self._pack(m) for m in hidden]
+        self.probe = [self._pack(m) for m in probe]
+
+    @staticmethod
+    def _pack(m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
+        with torch.no_grad():
+            return m.weight.detach().to_mkldnn(), m.bias.detach().clone()
+
+    def _chain(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+        """Linear layers with a ReLU between each pair (the MLP's shape), the last one plain."""
+        for i, (w, b) in enumerate(layers):
+            x = self._lp(x, w, b, "relu" if i + 1 < len(layers) else "none", [], "")
+        return x
+
+    def xy(self, zn: torch.Tensor) -> torch.Tensor:
+        """The xy probe (metres) on latent rows."""
+        return self._chain(zn, self.probe) * POS_SCALE
+
+    def step_blocks_xy(self, zn: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """Block ``j`` of ``actions`` (B,K,4) from latent row ``j`` of ``zn`` (B,D): the next
+        latents (B*K,D) and their xy (B*K,2), as ``Transition.forward_blocks`` + the probe."""
+        b, k = actions.shape[:2]
+        flat = actions.reshape(b * k, 4)
+        xy = self.nets.xy(zn).repeat_interleave(k, dim=0)  # B rows: the reference path
+        feats = stroke_features(xy, flat)
+        node = F.linear(zn, self.w_node, self.b_node).repeat_interleave(k, dim=0)
+        h = torch.addmm(node, feats, self.w_feat_t).relu_()
+        h = self._chain(h, self.hidden)
+        z1 = zn.repeat_interleave(k, dim=0) + h
+        return z1, self.xy(z1)
+
+
+def agrees(head: PackedHead, nets: Any) -> bool:
+    """Whether ``head`` gives the reference's answer on a fixed probe batch (float tolerance)."""
+    g = torch.Generator().manual_seed(0)
+    zn = torch.randn(3, head.d, generator=g)
+    a = torch.randn(3, 5, 4, generator=g) * 0.05
+    with torch.no_grad():
+        z_ref = nets.step_blocks(zn, a)
+        xy_ref = nets.xy(z_ref)
+        z1, xy = head.step_blocks_xy(zn, a)
+    return bool(torch.allclose(z1, z_ref, atol=1e-4, rtol=1e-4)
+                and float((xy - xy_ref).abs().max()) <= AGREE_M)
+
+
+def packed_head(nets: Any) -> PackedHead | None:
+    """A :class:`PackedHead` for ``nets``, or ``None`` where oneDNN cannot serve it."""
+    if not (torch.backends.mkldnn.is_available() and hasattr(torch.ops.mkldnn, "_linear_pointwise")):
+        return None
+    try:
+        head = PackedHead(nets)
+        return head if agrees(head, nets) else None
+    except (RuntimeError, AttributeError, TypeError):  # an op this build lacks
+        return None
