@@ -12,8 +12,10 @@ forbidden, planning time per executed action, reasoning time per decision.
 the oracle planning with MuJoCo itself (``--oracle-variations`` per task; about 8 s an episode).
 
 ``--loop`` runs part 0 alone, the planner's hot loop in one fresh process: the reasoning call
-inside the loop (as logged, first decisions of the process included) against the same fact sets
-in a tight loop, and CPU ms per executed action for the analytic and the learned model:
+inside the loop (as logged, first decisions of the process included; split into the fact sets
+seen for the first time, which are reasoned, and those the runner's memo answers) against the
+same fact sets in a tight loop, and CPU ms per executed action for the analytic and the learned
+model:
 
     PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 8] [--models analytic,wm]
 """
@@ -47,8 +49,9 @@ def part0(episodes: int, repeats: int, models: list[str]) -> None:
     for model in models:
         cfg = RunConfig(agent="social", model=model)
         runner = Runner(cfg)
-        specs = make_specs(parse_tasks("all", runner.world, runner.scenario), 1)
-        specs = (specs * (1 + episodes // max(len(specs), 1)))[:episodes]
+        pairs = parse_tasks("all", runner.world, runner.scenario)
+        specs = sorted(make_specs(pairs, -(-episodes // max(len(pairs), 1))),
+                       key=lambda e: e.variation)[:episodes]  # every task, variation by variation
         loop: list[float] = []
         sets: list[list[str]] = []
         actions = decisions = 0
@@ -88,15 +91,26 @@ def part0(episodes: int, repeats: int, models: list[str]) -> None:
         r.reason(f)
         flushed.append((time.perf_counter() - t0) * 1e3)
     lo, ti, fl = np.array(loop), np.array(tight), np.array(flushed)
+    # The runner's memo (ddlc.harness.plan.legal.ConclusionMemo) answers a fact set it has seen:
+    # the first sight of each set in this process is a reasoning call, the rest are lookups.
+    seen: set[frozenset[str]] = set()
+    first = np.array([not (frozenset(f) in seen or seen.add(frozenset(f))) for f in sets])  # type: ignore[func-returns-value]
+
+    def row(label: str, a: np.ndarray) -> list[str]:
+        if not len(a):
+            return [label, "0", "-", "-", "-", "-"]
+        return [label, str(len(a)), f"{a.mean():.4f}", f"{np.median(a):.4f}",
+                f"{np.percentile(a, 90):.4f}", f"{a.max():.4f}"]
+
     print()
     print(table(["reasoning call (ms)", "n", "mean", "median", "p90", "max"], [
-        ["in the loop (as logged)", str(len(lo)), f"{lo.mean():.3f}", f"{np.median(lo):.3f}",
-         f"{np.percentile(lo, 90):.3f}", f"{lo.max():.3f}"],
-        ["same fact sets, tight loop", str(len(ti)), f"{ti.mean():.3f}", f"{np.median(ti):.3f}",
-         f"{np.percentile(ti, 90):.3f}", f"{ti.max():.3f}"],
-        ["tight loop, caches flushed", str(len(fl)), f"{fl.mean():.3f}", f"{np.median(fl):.3f}",
-         f"{np.percentile(fl, 90):.3f}", f"{fl.max():.3f}"],
+        row("in the loop (as logged)", lo),
+        row("  first sight of the set (reasoned)", lo[first]),
+        row("  set seen before (memo)", lo[~first]),
+        row("same fact sets, tight loop", ti),
+        row("tight loop, caches flushed", fl),
     ]))
+    print(f"distinct fact sets: {int(first.sum())} of {len(first)} decisions")
     print(f"in-loop / tight-loop: mean {lo.mean() / ti.mean():.2f}x, median "
           f"{np.median(lo) / np.median(ti):.2f}x (target <= 1.2x)")
     print()
@@ -238,7 +252,8 @@ def main() -> None:
                     help="part 3: social without noise and the oracle (slow: real rollouts)")
     ap.add_argument("--oracle-variations", type=int, default=2)
     ap.add_argument("--loop", action="store_true", help="part 0 only: the planner's hot loop")
-    ap.add_argument("--loop-episodes", type=int, default=8)
+    ap.add_argument("--loop-episodes", type=int, default=48,
+                    help="part 0: episodes per model (tasks x variations, as a sim run)")
     ap.add_argument("--loop-repeats", type=int, default=20)
     ap.add_argument("--models", default="analytic,wm", help="part 0: models, comma-separated")
     args = ap.parse_args()

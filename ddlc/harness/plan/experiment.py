@@ -35,7 +35,7 @@ from ddlc.episodes.runspec import (
 )
 from ddlc.errors import DdlcError
 from ddlc.harness.plan.agents import Agent, agent_named
-from ddlc.harness.plan.legal import LegalLayer, judge_for
+from ddlc.harness.plan.legal import ConclusionMemo, LegalLayer, judge_for
 from ddlc.harness.plan.models import (
     MODELS,
     NOISE_MODELS,
@@ -258,6 +258,10 @@ class Runner:
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
         self.spec = cfg.run_spec()
+        # The legal layers of this runner's episodes share one live reasoner and one memo of
+        # conclusions by fact set (ddlc.harness.plan.legal).
+        self.memo = ConclusionMemo()
+        self._reasoner: Any = None
 
     # -- helpers ---------------------------------------------------------------------------
     def task_for(self, spec: EpisodeSpec) -> Any:
@@ -348,7 +352,12 @@ class Runner:
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
         truth_model = model.ground_truth
-        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs)
+        if self._reasoner is None:
+            from ddlc.reason import Reasoner
+
+            self._reasoner = Reasoner(self.lawset, engine=cfg.engine)
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs,
+                           memo=self.memo, reasoner=self._reasoner)
         sign = sc.initial_sign
         env_obs, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
         frame = env_obs.get("image")  # the simulator renders each state once: reuse it

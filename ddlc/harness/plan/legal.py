@@ -8,6 +8,15 @@ sign colour if a conclusion changes it, and the freeze.  :func:`judge_for` then 
 into the :class:`~ddlc.harness.plan.rrt.Judge` the planner adjudicates every candidate edge with:
 ``state_valid`` of the predicted rest pose (``at_rest``) or ``motion_valid`` of the edge
 (``full_path``) gives the violation flag ``v``; the goal is the one the obligations in force set.
+
+The planner asks the same few fact sets over and over (a handful per task: the cell, the sign,
+the history).  A :class:`ConclusionMemo` shared by the legal layers of one runner keeps the
+conclusions of each (amendments in force, fact set): a repeated decision is a dictionary lookup,
+not a fixpoint over cold caches.  Conclusions do not depend on the order of the facts, and a
+:class:`~ddlc.reason.conclusions.Conclusions` is not changed by lowering or by the ledger, so a
+hit is the conclusions a fresh call gives (``tests/test_legal_memo.py`` checks it on logged
+episodes, rule insertions included).  The layers of one runner share one live
+:class:`~ddlc.reason.Reasoner` as well; a layer that inserts rules amends a private copy.
 """
 
 from __future__ import annotations
@@ -56,10 +65,42 @@ class Decision:
         return bool(getattr(self.constraints, "frozen", False))
 
 
+class ConclusionMemo:
+    """Conclusions by (lawset, engine, amendments in force, fact set), at most ``limit`` of them
+    (emptied when full); ``hits`` and ``misses`` count the lookups."""
+
+    def __init__(self, limit: int = 4096) -> None:
+        self.limit = limit
+        self.hits = 0
+        self.misses = 0
+        self._memo: dict[tuple[Any, ...], Any] = {}
+
+    def __len__(self) -> int:
+        return len(self._memo)
+
+    def get(self, key: tuple[Any, ...]) -> Any:
+        hit = self._memo.get(key)
+        if hit is None:
+            self.misses += 1
+        else:
+            self.hits += 1
+        return hit
+
+    def put(self, key: tuple[Any, ...], conclusions: Any) -> None:
+        if len(self._memo) >= self.limit:
+            self._memo.clear()
+        self._memo[key] = conclusions
+
+
 class LegalLayer:
     """A live reasoner plus the interpretation and world it lowers conclusions with, and the
     sign's vocabulary (``signs``: the scenario's, ``Scenario.signs``; default the scenario
-    format's defaults, the paper's)."""
+    format's defaults, the paper's).
+
+    ``memo`` (shared across the episodes of one runner) remembers conclusions by fact set;
+    ``reasoner`` is a live reasoner over ``lawset`` to share (it is never amended: a layer that
+    inserts rules amends a private one).
+    """
 
     def __init__(
         self,
@@ -69,6 +110,8 @@ class LegalLayer:
         engine: str = "native",
         policy: str = "warn",
         signs: Signs | None = None,
+        memo: ConclusionMemo | None = None,
+        reasoner: Any = None,
     ) -> None:
         from ddlc.reason import Reasoner
 
@@ -76,9 +119,14 @@ class LegalLayer:
         self.interpretation = interpretation
         self.world = world
         self.policy = policy
+        self.engine = engine
         self.signs = signs if signs is not None else Signs()
-        self.reasoner = Reasoner(lawset, engine=engine)
+        self._shared = reasoner is not None
+        self.reasoner = reasoner if reasoner is not None else Reasoner(lawset, engine=engine)
         self.amendments: list[tuple[int, Any]] = []
+        self.memo = memo
+        #: what the conclusions of a fact set depend on besides the facts
+        self._memo_key: tuple[Any, ...] = (id(lawset), engine, self.reasoner.semantics)
 
     @property
     def timing(self) -> str:
@@ -86,15 +134,35 @@ class LegalLayer:
 
     def amend(self, lawset: Any, t: int) -> None:
         """Insert ``lawset``'s rules into the running reasoner (in force from decision ``t``)."""
+        if self._shared:  # never amend the runner's reasoner: the next episode starts without
+            from ddlc.reason import Reasoner
+
+            self.reasoner = Reasoner(self.lawset, engine=self.engine)
+            for _, law in self.amendments:
+                self.reasoner.amend(law)
+            self._shared = False
         self.reasoner.amend(lawset)
         self.amendments.append((t, lawset))
+        self._memo_key = (*self._memo_key, getattr(lawset, "sha256", "") or id(lawset))
+
+    def conclusions(self, facts: Sequence[str]) -> Any:
+        """The conclusions on ``facts`` (from the memo when this fact set was seen)."""
+        memo = self.memo
+        if memo is None:
+            return self.reasoner.reason([literal(f) for f in facts])  # cached: no grammar
+        key = (*self._memo_key, frozenset(facts))
+        concl = memo.get(key)
+        if concl is None:
+            concl = self.reasoner.reason([literal(f) for f in facts])
+            memo.put(key, concl)
+        return concl
 
     def decide(self, t: int, facts: Sequence[str]) -> Decision:
         """Reason over ``facts`` and lower the conclusions with the configured interpretation."""
         from ddlc.lower.compile import lower
 
         t0 = time.perf_counter()
-        concl = self.reasoner.reason([literal(f) for f in facts])  # cached: no grammar in the loop
+        concl = self.conclusions(facts)
         t1 = time.perf_counter()
         cs = lower(concl, self.interpretation, self.world, facts=list(facts), policy=self.policy)
         t2 = time.perf_counter()
