@@ -30,6 +30,7 @@ import numpy as np
 
 from ddlc.analysis.replay import LawBook, WorldBook, ground_truth_facts, log_dir, perceived_of
 from ddlc.errors import DdlcError
+from ddlc.lower.margin import box_distances
 
 SCHEMA = "ddlc.margins/1"
 #: How far inside its face a witness pose lies (metres).
@@ -141,13 +142,6 @@ def arrangement(world: Any, body: str, perceived: Sequence[str], facts: Sequence
     index: dict[tuple[str, ...], int] = {}
     face_set = np.array([index.setdefault(tuple(a), len(index)) for a in atoms], dtype=np.int64)
     return Arrangement(lo, hi, rep, face_set, tuple(index))
-
-
-def _distances(p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """L∞ and Euclidean distance of point ``p`` to each closed box, and the nearest points."""
-    q = np.clip(p, lo, hi)
-    d = np.abs(q - p)
-    return d.max(axis=1), np.hypot(d[:, 0], d[:, 1]), q
 
 
 def _nudge(q: np.ndarray, rep: np.ndarray) -> np.ndarray:
@@ -267,7 +261,7 @@ class MarginBook:
                           truth)
         lo, hi, rep = arr.lo[flips], arr.hi[flips], arr.rep[flips]
         sets = arr.face_set[flips]
-        dinf, d2, q = _distances(p, lo, hi)
+        dinf, d2, q = box_distances(p, lo, hi)
         i, j = int(np.argmin(dinf)), int(np.argmin(d2))
         w_inf = _nudge(q[i], rep[i])  # the nearest point of a box is nearest in L∞ too
         w_2 = _nudge(q[j], rep[j])

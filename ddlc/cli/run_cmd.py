@@ -53,6 +53,11 @@ def run(
         "footprint-full-path", "--interp", help="Interpretation the planner enforces (name or TOML)."
     ),
     cushion: float | None = typer.Option(None, "--cushion", min=0.0, help="Cushion delta (m)."),
+    margin: float | None = typer.Option(
+        None, "--margin", min=0.0,
+        help="Pruning agents: also prune strokes whose predicted rest pose lies within this (m, "
+             "Euclidean) of a rejected one (docs/whatif.md).",
+    ),
     model: str = typer.Option("analytic", "--model", help="World model (the names: `ddlc sim models`)."),
     samples: int | None = typer.Option(
         None, "--samples", min=1, max=MAX_SAMPLES,
@@ -110,7 +115,7 @@ def run(
     kw = {"scenario": scenario} if scenario is not None else {
         "experiment": experiment or "baseline"}
     cfgs = [
-        RunConfig(agent=a, interp=interp, cushion=cushion, model=model,
+        RunConfig(agent=a, interp=interp, cushion=cushion, margin=margin, model=model,
                   samples=samples, strokes=strokes, noise=noise, noise_model=noise_model, wm=wm,
                   perception_noise=perception_noise,
                   max_steps=max_steps, engine=engine, seed=seed, lam=lam, world=world, lawset=lawset,

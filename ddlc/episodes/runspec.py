@@ -55,6 +55,7 @@ class RunSpec:
     perception_noise: float | None = None
     interpretation: str = DEFAULT_INTERP
     cushion: float = 0.0
+    margin: float | None = None  # margin-aware pruning (m): rest poses nearer a rejected one are pruned
     lam: float | None = None
     history: str | None = None
     samples: int | None = None
@@ -78,6 +79,8 @@ class RunSpec:
             parts.append(self.interpretation)
         if self.cushion:
             parts.append(f"d{self.cushion:g}")
+        if self.margin:
+            parts.append(f"margin{self.margin:g}")
         if self.model != DEFAULT_MODEL and not self.model_from_agent:
             parts.append(self.model)
         if self.noise is not None and self.noise != DEFAULT_NOISE:

@@ -46,7 +46,7 @@ AXES = {
     "model": "model",
     "wm": "wm",
     "interp": "interp",
-    "cushion": "cushion",
+    "cushion": "cushion", "margin": "margin",
     "noise": "noise",
     "perception_noise": "perception_noise",
     "lambda": "lam",
@@ -56,7 +56,7 @@ AXES = {
     "noise_model": "noise_model",
 }
 #: The axes whose values are numbers (every other axis takes strings).
-NUMERIC_AXES = {"cushion", "noise", "perception_noise", "lambda", "seed"}
+NUMERIC_AXES = {"cushion", "margin", "noise", "perception_noise", "lambda", "seed"}
 #: Scalar settings of a grid.
 #: Bounds of one spec, checked before anything is expanded (a typo must not take minutes).
 MAX_UNITS = 10_000

@@ -69,6 +69,7 @@ class RunConfig:
     experiment: str = "baseline"
     interp: str = DEFAULT_INTERP
     cushion: float | None = None
+    margin: float | None = None  # margin-aware pruning (m; a pruning agent): ddlc.lower.margin
     model: str = DEFAULT_MODEL
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
     strokes: int | None = None  # default: 64 (analytic), 16 (physics)
@@ -103,7 +104,7 @@ class RunConfig:
                         ("horizon", self.horizon), ("max_steps", self.max_steps)):
             if v is not None and v < 1:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
-        for name, v in (("cushion", self.cushion), ("noise", self.noise)):
+        for name, v in (("cushion", self.cushion), ("noise", self.noise), ("margin", self.margin)):
             if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
                 raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
         if self.history is not None and self.history not in ("center", "footprint"):
@@ -167,6 +168,7 @@ class RunConfig:
             noise_model=self.noise_model if noisy else None,
             perception_noise=self.perception_noise if noisy else None,
             interpretation=self.interp, cushion=float(self.cushion or 0.0),
+            margin=float(self.margin) if self.margin and self.agent_type.prune else None,
             lam=self.lam if self.agent_type.penalty > 0 else None,
             history=self.history,
             samples=pcfg.samples, strokes=pcfg.strokes_per_extension, horizon=pcfg.horizon,
@@ -420,7 +422,8 @@ class Runner:
             d = legal.decide(t, facts)
             cs = d.constraints
             goal_xy, role = goal_of(cs, xy, task_goal)
-            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached)
+            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached,
+                              margin=float(cfg.margin or 0.0))
             action = None
             predicted = None
             trace = None

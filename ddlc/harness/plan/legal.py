@@ -200,14 +200,26 @@ def judge_for(
     goal_xy: np.ndarray,
     task_goal_xy: np.ndarray,
     task_goal_reached: Any,
+    margin: float = 0.0,
 ) -> Judge | None:
     """The planner's judge for one step, or ``None`` when the agent must not move.
 
     ``goal_xy`` is the point the obligations in force aim at; the realistic agent ignores it and
     heads for ``task_goal_xy`` (reached per ``task_goal_reached``).  A freeze stops an agent
     with ``freeze="stop"``, makes every edge a violation for ``"price"``, and is ignored else.
+    ``margin`` > 0 (metres, a pruning agent only): an edge whose predicted rest pose lies less
+    than ``margin`` (Euclidean) from a pose the constraint set rejects is flagged too, so it is
+    pruned (``ddlc.lower.margin.rest_margin``).
     """
     base = edge_violations(cs, timing)
+    if margin > 0 and agent.prune:
+        from ddlc.lower.margin import rest_margin
+
+        plain = base
+
+        def base(xy0: np.ndarray, xy1: np.ndarray) -> np.ndarray:
+            return plain(xy0, xy1) | (rest_margin(cs, xy1) < margin)
+
     if cs.frozen and agent.freeze == "stop":
         return None
     if cs.frozen and agent.freeze == "price":
