@@ -416,6 +416,7 @@ class Runner:
             # Perception: the model's percept of the observation (Model.perceive: by default
             # what it predicted for the last stroke; the true pose for a ground-truth model).
             obs = self._observe(xy, sign, predicted_next, frame)
+            frame = obs.get("image")  # current until the next stroke or sign: not rendered again
             perceived = np.asarray(model.perceive(obs).xy, dtype=float).reshape(2)
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
                                 int(task.start_cell), goal_cell, track.held)
