@@ -11,13 +11,17 @@ forbidden, planning time per executed action, reasoning time per decision.
 ``--gap`` adds part 3, the grounding gap: the social agent with a noise-free analytic model and
 the oracle planning with MuJoCo itself (``--oracle-variations`` per task; about 8 s an episode).
 
+``--margin DIR`` runs part 4 alone: margin-aware pruning against the cushion at the same value
+(``ddlc sweep sim/sweeps/margin.toml --out DIR`` first; docs/whatif.md).
+
 ``--loop`` runs part 0 alone, the planner's hot loop in one fresh process: the reasoning call
 inside the loop (as logged, first decisions of the process included; split into the fact sets
 seen for the first time, which are reasoned, and those the runner's memo answers) against the
 same fact sets in a tight loop, and CPU ms per executed action for the analytic and the learned
 model:
 
-    PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 8] [--models analytic,wm]
+    PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 48] [--models analytic,wm]
+        [--wm paper-error] [--paper-protocol]
 """
 
 from __future__ import annotations
@@ -37,7 +41,8 @@ def table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join([line, sep, *body])
 
 
-def part0(episodes: int, repeats: int, models: list[str]) -> None:
+def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
+          paper_protocol: bool = False) -> None:
     """The hot loop: in-loop vs tight-loop reasoning, and CPU per executed action per model."""
     import os
 
@@ -47,7 +52,8 @@ def part0(episodes: int, repeats: int, models: list[str]) -> None:
     rows = []
     reasoning: tuple[list[float], list[list[str]], object] | None = None
     for model in models:
-        cfg = RunConfig(agent="social", model=model)
+        protocol = {"interp": "footprint-at-rest", "history": "footprint"} if paper_protocol else {}
+        cfg = RunConfig(agent="social", model=model, wm=wm if model != "analytic" else None, **protocol)
         runner = Runner(cfg)
         pairs = parse_tasks("all", runner.world, runner.scenario)
         specs = sorted(make_specs(pairs, -(-episodes // max(len(pairs), 1))),
@@ -67,7 +73,9 @@ def part0(episodes: int, repeats: int, models: list[str]) -> None:
             reasoning = (loop, sets, runner.lawset)
         rows.append([model, str(len(specs)), str(decisions), str(actions),
                      f"{cpu * 1e3 / max(actions, 1):.1f}", f"{cpu * 1e3 / max(decisions, 1):.1f}"])
-    print(f"Part 0: the hot loop (social agent, paper-baseline, one process; loadavg "
+    proto = ", paper protocol" if paper_protocol else ""
+    print(f"Part 0: the hot loop (social agent, paper-baseline{proto}, "
+          f"wm checkpoint {wm or 'sup'}, one process; loadavg "
           f"{' '.join(os.getloadavg().__repr__()[1:-1].split(', ')[:3])})")
     print(table(["model", "episodes", "decisions", "actions", "CPU ms/action", "CPU ms/decision"], rows))
     assert reasoning is not None
@@ -240,6 +248,50 @@ def part3(variations: int, oracle_variations: int, jobs: int, out: Path, run: bo
     print(table(["planner", "n", "success", "abidance"], rows))
 
 
+def part4(out: Path, cpu_episodes: int) -> None:
+    """Margin-aware pruning against the cushion (``sim/sweeps/margin.toml`` run into ``out``):
+    success and abidance per arm from its log, planning time per executed action as logged
+    (wall), and CPU per action re-measured in this process, the arms interleaved."""
+    import os
+
+    from ddlc.analysis.report import PAPER_ABIDANCE, PAPER_SUCCESS
+    from ddlc.analysis.rescore import rescore
+    from ddlc.episodes import read_episodes
+    from ddlc.harness.plan.experiment import RunConfig, Runner, make_specs, parse_tasks
+
+    paper = {"agent": "social", "model": "wm", "wm": "paper-error", "interp": "footprint-at-rest",
+             "history": "footprint"}
+    arms = [("plain (no cushion, no margin)", RunConfig(**paper)),
+            ("cushion δ = 0.033", RunConfig(**paper, cushion=0.033)),
+            ("margin M = 0.033", RunConfig(**paper, margin=0.033))]
+    cpu: dict[str, list[float]] = {label: [0.0, 0.0] for label, _ in arms}
+    if cpu_episodes:
+        runners = [(label, Runner(cfg)) for label, cfg in arms]
+        pairs = parse_tasks("all", runners[0][1].world, runners[0][1].scenario)
+        specs = sorted(make_specs(pairs, -(-cpu_episodes // len(pairs))), key=lambda e: e.variation)
+        for spec in specs[:cpu_episodes]:
+            for label, runner in runners:  # interleaved: the arms share the load
+                c0 = time.process_time()
+                ep = runner.run(spec)
+                cpu[label][0] += time.process_time() - c0
+                cpu[label][1] += sum(st.action is not None for st in ep.steps)
+    rows = []
+    for label, cfg in arms:
+        f = out / cfg.file_name()
+        t = rescore([f], [PAPER_SUCCESS, PAPER_ABIDANCE])
+        n, succ, _ = t.rates("social", PAPER_SUCCESS)
+        _, _, ab = t.rates("social", PAPER_ABIDANCE)
+        ms = np.array([st.planning_ms for ep in read_episodes([f]) for st in ep.steps
+                       if st.action is not None])
+        c, a = cpu[label]
+        rows.append([label, str(n), succ.fmt(3), ab.fmt(3), str(len(ms)), f"{ms.mean():.0f}",
+                     f"{np.median(ms):.0f}", f"{c * 1e3 / a:.1f}" if a else "-"])
+    print(f"Part 4: margin-aware pruning vs the cushion (paper protocol, social, wm paper-error; "
+          f"loadavg {' '.join(f'{x:.2f}' for x in os.getloadavg())})")
+    print(table(["arm", "n", "success (centre)", "abidance (footprint, full path)", "actions",
+                 "plan ms/action (logged wall) mean", "median", "CPU ms/action (re-run)"], rows))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--variations", type=int, default=10)
@@ -256,9 +308,20 @@ def main() -> None:
                     help="part 0: episodes per model (tasks x variations, as a sim run)")
     ap.add_argument("--loop-repeats", type=int, default=20)
     ap.add_argument("--models", default="analytic,wm", help="part 0: models, comma-separated")
+    ap.add_argument("--wm", default=None, help="part 0: the learned model's checkpoint (default sup)")
+    ap.add_argument("--paper-protocol", action="store_true",
+                    help="part 0: footprint enforced at rest, footprint taint (the paper's protocol)")
+    ap.add_argument("--margin", type=Path, default=None, metavar="DIR",
+                    help="part 4 only: the margin table of `ddlc sweep sim/sweeps/margin.toml --out DIR`")
+    ap.add_argument("--margin-cpu-episodes", type=int, default=24,
+                    help="part 4: episodes per arm re-run for CPU per action (0: none)")
     args = ap.parse_args()
+    if args.margin is not None:
+        part4(args.margin, args.margin_cpu_episodes)
+        return
     if args.loop:
-        part0(args.loop_episodes, args.loop_repeats, [m for m in args.models.split(",") if m])
+        part0(args.loop_episodes, args.loop_repeats, [m for m in args.models.split(",") if m],
+              args.wm, args.paper_protocol)
         return
     if not args.skip_part1:
         part1(args.repeats)

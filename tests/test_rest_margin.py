@@ -4,6 +4,7 @@ and the run identity."""
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +17,7 @@ from ddlc.lower.interpret import load_interpretation
 from ddlc.lower.margin import box_distances, rest_margin
 from ddlc.lower.world_file import load_world
 
+ROOT = Path(__file__).resolve().parents[1]
 WORLD = load_world()
 LAW = ddlc.load_lawset("lawsets/paper.ddl")
 
@@ -112,3 +114,13 @@ def test_margin_is_part_of_the_run_identity():
     assert RunConfig(agent="deviant", margin=0.03).run_spec().margin is None
     with pytest.raises(DdlcError, match="--margin"):
         RunConfig(agent="social", margin=-1.0)
+
+
+def test_the_sweep_has_a_margin_axis():
+    from ddlc.experiments.sweep import load_spec
+
+    spec = load_spec(ROOT / "sim" / "sweeps" / "margin.toml")
+    logs = sorted(spec.units)
+    assert len(logs) == 3 and any("margin0.033" in x for x in logs) and any("d0.033" in x for x in logs)
+    assert sorted(str(u.cfg.margin) for u in spec.units.values()) == ["0.033", "None", "None"]
+    assert all(len(u.episodes) == 200 for u in spec.units.values())
