@@ -113,8 +113,8 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
     print()
     print(table(["reasoning call (ms)", "n", "mean", "median", "p90", "max"], [
         row("in the loop (as logged)", lo),
-        row("  first sight of the set (reasoned)", lo[first]),
-        row("  set seen before (memo)", lo[~first]),
+        row("  first sight of the fact set", lo[first]),
+        row("  fact set seen before (a memo hit)", lo[~first]),
         row("same fact sets, tight loop", ti),
         row("tight loop, caches flushed", fl),
     ]))
