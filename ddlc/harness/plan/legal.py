@@ -69,7 +69,7 @@ class ConclusionMemo:
     """Conclusions by (lawset, engine, amendments in force, fact set), at most ``limit`` of them
     (emptied when full); ``hits`` and ``misses`` count the lookups."""
 
-    def __init__(self, limit: int = 4096) -> None:
+    def __init__(self, limit: int = 1024) -> None:
         self.limit = limit
         self.hits = 0
         self.misses = 0
