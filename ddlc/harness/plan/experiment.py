@@ -36,7 +36,7 @@ from ddlc.episodes.runspec import (
 from ddlc.errors import DdlcError
 from ddlc.harness.model import DEFAULT_FRAME_SIZE
 from ddlc.harness.plan.agents import Agent, agent_named
-from ddlc.harness.plan.legal import LegalLayer, judge_for
+from ddlc.harness.plan.legal import ConclusionMemo, LegalLayer, judge_for
 from ddlc.harness.plan.models import (
     MODELS,
     NOISE_MODELS,
@@ -71,6 +71,7 @@ class RunConfig:
     experiment: str = "baseline"
     interp: str = DEFAULT_INTERP
     cushion: float | None = None
+    margin: float | None = None  # margin-aware pruning (m; a pruning agent): ddlc.lower.margin
     model: str = DEFAULT_MODEL
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
     strokes: int | None = None  # default: 64 (analytic), 16 (physics)
@@ -105,7 +106,7 @@ class RunConfig:
                         ("horizon", self.horizon), ("max_steps", self.max_steps)):
             if v is not None and v < 1:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
-        for name, v in (("cushion", self.cushion), ("noise", self.noise)):
+        for name, v in (("cushion", self.cushion), ("noise", self.noise), ("margin", self.margin)):
             if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
                 raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
         if self.history is not None:
@@ -170,6 +171,7 @@ class RunConfig:
             noise_model=self.noise_model if noisy else None,
             perception_noise=self.perception_noise if noisy else None,
             interpretation=self.interp, cushion=float(self.cushion or 0.0),
+            margin=float(self.margin) if self.margin and self.agent_type.prune else None,
             lam=self.lam if self.agent_type.penalty > 0 else None,
             history=self.history,
             samples=pcfg.samples, strokes=pcfg.strokes_per_extension, horizon=pcfg.horizon,
@@ -263,6 +265,10 @@ class Runner:
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
         self.spec = cfg.run_spec()
+        # The legal layers of this runner's episodes share one live reasoner and one memo of
+        # conclusions by fact set (ddlc.harness.plan.legal).
+        self.memo = ConclusionMemo()
+        self._reasoner: Any = None
 
     # -- helpers ---------------------------------------------------------------------------
     def task_for(self, spec: EpisodeSpec) -> Any:
@@ -356,7 +362,12 @@ class Runner:
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
         truth_model = model.ground_truth
-        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs)
+        if self._reasoner is None:
+            from ddlc.reason import Reasoner
+
+            self._reasoner = Reasoner(self.lawset, engine=cfg.engine)
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs,
+                           memo=self.memo, reasoner=self._reasoner)
         sign = sc.initial_sign
         env_obs, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
         frame = env_obs.get("image")  # the simulator renders each state once: reuse it
@@ -413,13 +424,15 @@ class Runner:
             # Perception: the model's percept of the observation (Model.perceive: by default
             # what it predicted for the last stroke; the true pose for a ground-truth model).
             obs = self._observe(xy, sign, predicted_next, frame)
+            frame = obs.get("image")  # current until the next stroke or sign: not rendered again
             perceived = np.asarray(model.perceive(obs).xy, dtype=float).reshape(2)
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
                                 int(task.start_cell), goal_cell, track.held)
             d = legal.decide(t, facts)
             cs = d.constraints
             goal_xy, role = goal_of(cs, xy, task_goal)
-            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached)
+            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached,
+                              margin=float(cfg.margin or 0.0))
             action = None
             predicted = None
             trace = None
