@@ -263,15 +263,75 @@ def test_rendering_thousands_of_diagnostics_is_bounded(tmp_path):
     assert r.exit_code == 1 and r.output.count("error[") == MAX_SHOWN and "not shown" in r.output
 
 
-# -- issue 26, item 5: junk floods, include depth, spec grids ---------------------------------------
-def test_a_junk_flood_is_cut_short_with_one_diagnostic_naming_the_limit(tmp_path):
-    from ddlc.lang.lawset import MAX_SYNTAX_ERRORS
+# -- issue 26, item 5: junk floods (the parser's error limit), include depth, spec grids --------
+JUNK = "@@@ junk {} >> > <"
 
-    p = write(tmp_path, "\n".join(f"@@@ junk {i} >> > <" for i in range(200_000)))
-    law = bounded(analyse, p, seconds=5)
-    e001 = [d for d in law.diagnostics if d.code == "E001"]
-    assert len(e001) == MAX_SYNTAX_ERRORS + 1
-    assert "too many syntax errors" in e001[-1].message and str(MAX_SYNTAX_ERRORS) in e001[-1].message
+
+def _errors(law):
+    return [d for d in law.diagnostics if d.is_error]
+
+
+@pytest.mark.parametrize("where", ["start", "middle", "end"])
+def test_a_junk_flood_anywhere_stops_at_the_error_limit(tmp_path, where):
+    """200,000 junk lines after 5,000 (or 10,000) good ones used to be parsed line by line
+    (~160 us each: 30 s); now reading stops at the limit wherever the flood starts."""
+    from ddlc.lang.diagnostics import MAX_ERRORS, is_stop
+
+    good = {"start": 0, "middle": 5000, "end": 10_000}[where]
+    lines = [f"r{i}: a{i} => a{i + 1}" for i in range(good)] + [JUNK.format(i) for i in range(200_000)]
+    if where == "middle":
+        lines += [f"s{i}: b{i} => b{i + 1}" for i in range(5000)]
+    law = bounded(analyse, write(tmp_path, "\n".join(lines)), seconds=5)
+    errs = _errors(law)
+    assert len(errs) == MAX_ERRORS + 1 and is_stop(errs[-1]) and not any(map(is_stop, errs[:-1]))
+    assert f"limit {MAX_ERRORS}" in errs[-1].message
+    assert errs[0].span.line == good + 1 and errs[-1].span.line == good + MAX_ERRORS + 1
+    assert not law.theory.rules  # nothing grounded or checked once reading stopped
+    text = law.render_diagnostics()
+    assert text.count("error[") == MAX_SHOWN + 1 and "too many errors (limit" in text
+
+
+def test_exactly_the_limit_of_errors_is_not_cut_short(tmp_path):
+    from ddlc.lang.diagnostics import MAX_ERRORS, is_stop
+
+    lines = [JUNK.format(i) for i in range(MAX_ERRORS)] + ["r1: a => b"]
+    law = analyse(write(tmp_path, "\n".join(lines) + "\n"))
+    assert len(_errors(law)) == MAX_ERRORS and not any(map(is_stop, law.diagnostics))
+    assert [r.label for r in law.theory.rules] == ["r1"]  # the last line was read
+
+
+def test_the_error_limit_counts_the_errors_of_every_included_file(tmp_path):
+    from ddlc.lang.diagnostics import MAX_ERRORS, is_stop
+
+    write(tmp_path, "\n".join(JUNK.format(i) for i in range(MAX_ERRORS)), "inc.ddl")
+    include_first = 'include "inc.ddl"\n' + "\n".join(JUNK.format(i) for i in range(10))
+    law = analyse(write(tmp_path, include_first))
+    errs = _errors(law)
+    (stop,) = [d for d in errs if is_stop(d)]
+    assert len(errs) == MAX_ERRORS + 1  # 10 in the root file (read first), 90 in the included one
+    assert stop.span.path.endswith("inc.ddl") and stop.span.line == MAX_ERRORS - 10 + 1
+
+
+def test_check_has_a_max_errors_option(tmp_path):
+    from ddlc.lang.diagnostics import MAX_ERRORS
+
+    p = write(tmp_path, "\n".join(JUNK.format(i) for i in range(40)))
+    r = CliRunner().invoke(app, ["check", "--max-errors", "5", str(p)])
+    assert r.exit_code == 1 and r.output.count("error[") == 6
+    assert "too many errors (limit 5), stopping" in r.output and ":6:1: error[E001]" in r.output
+    r = CliRunner().invoke(app, ["check", "--max-errors", "0", str(p)])  # 0: no limit
+    assert r.exit_code == 1 and r.output.count("error[") == 40 and "too many" not in r.output
+    r = CliRunner().invoke(app, ["check", "--max-errors", "-1", str(p)])
+    assert r.exit_code == 2
+    r = CliRunner().invoke(app, ["check", "--help"], env={"COLUMNS": "200"})
+    assert f"[default: {MAX_ERRORS}]" in r.output  # the option's default is the parser's
+
+
+def test_fmt_refuses_a_flood_without_reading_it_all(tmp_path):
+    p = write(tmp_path, "\n".join(JUNK.format(i) for i in range(200_000)))
+    before = p.read_bytes()
+    r = bounded(CliRunner().invoke, app, ["fmt", str(p)], seconds=5)
+    assert r.exit_code == 1 and "too many errors (limit" in r.output and p.read_bytes() == before
 
 
 def test_a_long_valid_lawset_is_not_mistaken_for_junk(tmp_path):

@@ -45,6 +45,9 @@ def check(
         None, "--table", help="With --format csv: which table, files (default) or diagnostics."),
     allow: list[str] = typer.Option([], "--allow", "-A", help="Silence a warning code (repeatable)."),
     werror: bool = typer.Option(False, "--werror", help="Treat warnings as errors."),
+    max_errors: int = typer.Option(
+        100, "--max-errors", min=0, max=10**7,
+        help="Stop reading a lawset after this many errors (0: no limit)."),
 ) -> None:
     """Check lawsets like a compiler: every error and warning of each file, with line and column.
 
@@ -63,7 +66,7 @@ def check(
     report = []
     out = Console(highlight=False, soft_wrap=True)
     for p in paths:
-        law = analyse(p)
+        law = analyse(p, max_errors=max_errors or None)
         diags = [d for d in law.diagnostics if d.code not in allow]
         bad = any(d.is_error or werror for d in diags)
         failed |= bad

@@ -139,15 +139,31 @@ def render(d: Diagnostic, sources: Mapping[str, Sequence[str]] | None = None) ->
 
 #: Renderings of many diagnostics show this many, then a count of the rest.
 MAX_SHOWN = 100
+#: Reading a lawset stops after this many errors (``ddlc check --max-errors``): a file of junk
+#: lines costs the parser's error recovery per line, so it is refused in bounded time.
+MAX_ERRORS = 100
+_STOP = "too many errors (limit "
+
+
+def too_many_errors(limit: int, span: Span | None) -> Diagnostic:
+    """The one diagnostic that ends a reading cut short after ``limit`` errors."""
+    return error("E001", f"{_STOP}{limit}), stopping: the rest of the lawset was not read", span,
+                 hint="is this a lawset (.ddl) file? `ddlc check --max-errors N` raises the limit")
+
+
+def is_stop(d: Diagnostic) -> bool:
+    """Whether ``d`` is the :func:`too_many_errors` diagnostic."""
+    return d.code == "E001" and d.message.startswith(_STOP)
 
 
 def render_all(diags: Iterable[Diagnostic], sources: Mapping[str, Sequence[str]] | None = None,
                limit: int = MAX_SHOWN) -> str:
-    """The first ``limit`` diagnostics rendered, then one line counting the others."""
+    """The first ``limit`` diagnostics rendered, then one line counting the others (a
+    :func:`too_many_errors` diagnostic is always rendered)."""
     out: list[str] = []
     rest = 0
     for d in diags:
-        if len(out) < limit:
+        if len(out) < limit or is_stop(d):
             out.append(render(d, sources))
         else:
             rest += 1

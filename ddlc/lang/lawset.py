@@ -19,7 +19,7 @@ from pathlib import Path
 from ddlc.errors import DdlcError
 from ddlc.files import confined
 from ddlc.lang import ast
-from ddlc.lang.diagnostics import Diagnostic, error, render_all
+from ddlc.lang.diagnostics import MAX_ERRORS, Diagnostic, error, is_stop, render_all, too_many_errors
 from ddlc.lang.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
 from ddlc.lang.syntax import parse_module
 from ddlc.lang.theory import Theory
@@ -29,10 +29,6 @@ MAX_FILE_BYTES = 64 * 1024 * 1024
 #: Includes nested deeper than this are refused (E004), as are more files than MAX_FILES.
 MAX_INCLUDE_DEPTH = 64
 MAX_FILES = 4096
-#: A file whose first WINDOW lines hold MAX_SYNTAX_ERRORS syntax errors is junk: it is not
-#: parsed further (the grammar's error recovery costs ~0.2 ms a line: 64 MiB would take hours).
-MAX_SYNTAX_ERRORS = 1000
-WINDOW = 2_000
 
 
 class SourceLines(Sequence[str]):
@@ -158,25 +154,28 @@ def _key(p: Path) -> Path:
 
 
 def analyse(path: str | Path, timings: dict[str, float] | None = None,
-            limits: Limits = DEFAULT_LIMITS, confine: Sequence[Path | None] | None = None) -> Lawset:
+            limits: Limits = DEFAULT_LIMITS, confine: Sequence[Path | None] | None = None,
+            max_errors: int | None = MAX_ERRORS) -> Lawset:
     """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
 
-    ``limits`` bounds grounding (E117 beyond them).  ``timings``, when given, receives the
-    seconds spent in ``parse`` (reading and parsing every file), ``ground`` and ``check``.
+    ``limits`` bounds grounding (E117 beyond them).  Reading stops after ``max_errors`` errors
+    in all its files (one "too many errors" diagnostic; nothing is grounded or checked then).
+    ``timings``, when given, receives the seconds spent in ``parse`` (reading and parsing every
+    file), ``ground`` and ``check``.
     """
     # The front end builds millions of small acyclic objects: the cyclic collector would
     # rescan them over and over (a third of the time at 10^5 rules) and free nothing.
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _analyse(Path(path), timings, limits, confine)
+        return _analyse(Path(path), timings, limits, confine, max_errors)
     finally:
         if collecting:
             gc.enable()
 
 
 def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
-             confine: Sequence[Path | None] | None = None) -> Lawset:
+             confine: Sequence[Path | None] | None = None, max_errors: int | None = MAX_ERRORS) -> Lawset:
     from ddlc.lang.check import check_lawset
 
     clock = time.perf_counter
@@ -187,9 +186,11 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
     sources: dict[str, Sequence[str]] = {}
     digest = hashlib.sha256()
     done: set[Path] = set()
+    stopped = False
 
     # Iterative depth-first walk over includes, in textual order, with cycle detection.
     def load(p: Path, chain: tuple[Path, ...], site: ast.Span | None) -> None:
+        nonlocal stopped
         work: list[tuple[Path, tuple[Path, ...], ast.Span | None]] = [(p, chain, site)]
         while work:
             cur, ch, at = work.pop()
@@ -227,65 +228,46 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
             rel = "" if not ch else os.path.relpath(cur, root.parent)
             digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
             sources[shown] = SourceLines(text)
-            junk = junk_flood(text, shown)
-            if junk is not None:
-                diags.extend(junk)
-                continue
+            seen = sum(d.is_error for d in diags)
             if cur.suffix == ".dfl":  # SPINdle's format, read line for line (ddlc.lang.dfl)
                 from ddlc.lang.dfl import dfl_to_ddl
 
                 sources[shown] = SourceLines(text)  # diagnostics quote the DFL lines
                 text, bad = dfl_to_ddl(text)
+                if max_errors is not None and seen + len(bad) > max_errors:
+                    bad = bad[: max(0, max_errors - seen)]
+                    n = bad[-1][0] if bad else 1
+                    diags.extend(error("E001", msg, ast.Span(shown, n, 1, 2)) for n, msg in bad)
+                    diags.append(too_many_errors(max_errors, ast.Span(shown, n, 1, 2)))
+                    stopped = True
+                    break
                 diags.extend(error("E001", msg, ast.Span(shown, n, 1, 2)) for n, msg in bad)
-            module, ds = parse_module(text, shown)
+                seen += len(bad)
+            module, ds = parse_module(text, shown, max_errors=max_errors, errors_before=seen)
             diags.extend(ds)
             modules.append(module)
+            if ds and is_stop(ds[-1]):  # cut short: no more files, nothing grounded or checked
+                stopped = True
+                break
             includes = [s for s in module.statements if isinstance(s, ast.Include)]
             for inc in reversed(includes):
                 work.append(((cur.parent / inc.path), ch + (key,), inc.span))
 
     load(root, (), None)
     t1 = clock()
-    statements = [s for m in modules for s in m.statements]
+    statements = [] if stopped else [s for m in modules for s in m.statements]
     grounder = Grounder(statements, limits)
     theory = grounder.theory()
     diags.extend(grounder.diags)
     t2 = clock()
     law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, digest.hexdigest())
-    if not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root) for d in diags):
+    if not stopped and not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root)
+                               for d in diags):
         law.diagnostics.extend(check_lawset(law))
     law.diagnostics.sort(key=_order)
     if timings is not None:
         timings.update(parse=t1 - t0, ground=t2 - t1, check=clock() - t2)
     return law
-
-
-def junk_flood(text: str, path: str) -> list[Diagnostic] | None:
-    """The diagnostics of a file that is mostly not DDL (its first :data:`WINDOW` lines hold
-    :data:`MAX_SYNTAX_ERRORS` syntax errors), ending with one saying the rest was not parsed;
-    ``None`` for a file worth parsing.  A lawset the fast path reads costs a scan of its first
-    lines, nothing more."""
-    from ddlc.lang.syntax import parse_line_fast
-
-    if text.count("\n", 0, 4 * WINDOW * 80) < MAX_SYNTAX_ERRORS:
-        return None
-    head = text.split("\n", WINDOW)[:WINDOW]
-    refused = 0
-    for i, line in enumerate(head, 1):
-        code = line.strip()
-        if code and code[0] not in "#%" and parse_line_fast(code, path, i) is None:
-            refused += 1
-    if refused < MAX_SYNTAX_ERRORS:
-        return None
-    _, ds = parse_module("\n".join(head), path)
-    syntax = [d for d in ds if d.code == "E001"]
-    if len(syntax) < MAX_SYNTAX_ERRORS:
-        return None
-    last = syntax[-1].span
-    stop = error("E001", f"too many syntax errors ({len(syntax)} in the first {len(head)} lines; the "
-                 f"limit is {MAX_SYNTAX_ERRORS}): the rest of the file was not parsed",
-                 ast.Span(path, last.line if last else 1, 1, 1), hint="is this a lawset (.ddl) file?")
-    return syntax[:MAX_SYNTAX_ERRORS] + [stop]
 
 
 def _order(d: Diagnostic) -> tuple:

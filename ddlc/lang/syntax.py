@@ -16,7 +16,7 @@ from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput
 
 from ddlc.errors import DdlcError
 from ddlc.lang import ast
-from ddlc.lang.diagnostics import Diagnostic, error
+from ddlc.lang.diagnostics import MAX_ERRORS, Diagnostic, error, too_many_errors
 from ddlc.lang.theory import GBody, GLit
 from ddlc.resources import data_path
 
@@ -499,14 +499,20 @@ _Rule = ast.Rule
 MAX_LINE = 16_384
 
 
-def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[ast.Module, list[Diagnostic]]:
+def parse_module(text: str, path: str = "<string>", fast: bool = True, max_errors: int | None = MAX_ERRORS,
+                 errors_before: int = 0) -> tuple[ast.Module, list[Diagnostic]]:
     """Parse a whole file's text.  Returns the module and every diagnostic found.
 
     ``fast=False`` parses every line with the Lark grammar (the fast path is an optimisation
-    that gives the same result).
+    that gives the same result).  Reading stops at the error that would exceed ``max_errors``
+    (counting ``errors_before``, those of files read before): the diagnostics then end with
+    :func:`~ddlc.lang.diagnostics.too_many_errors` and the module holds the lines before it.
+    ``None``: no limit.
     """
     statements: list[ast.Statement] = []
     diags: list[Diagnostic] = []
+    errors = errors_before
+    stopped = False
     pending: list[ast.Annotation] = []
     lines = text.split("\n")
     if lines and lines[-1] == "":
@@ -515,6 +521,11 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
     for lineno, raw in enumerate(lines, start=1):
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
+            if max_errors is not None and errors >= max_errors:
+                diags.append(too_many_errors(max_errors, ast.Span(path, lineno, 1, 2)))
+                stopped = True
+                break
+            errors += 1
             diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
                                ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
                                hint="one statement per line; split long bodies into helper rules"))
@@ -532,7 +543,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
         node = parse_line_fast(code, path, lineno) if fast else None
         if node is None:
             node, ds = parse_line(code, path, lineno)
-            diags.extend(ds)
+            if ds:  # the error path: bounded, so a flood of junk lines costs at most max_errors
+                if max_errors is not None and errors + len(ds) > max_errors:
+                    diags.extend(ds[: max(0, max_errors - errors)])
+                    diags.append(too_many_errors(max_errors, ast.Span(path, lineno, 1, 2)))
+                    stopped = True
+                    break
+                errors += len(ds)
+                diags.extend(ds)
             if node is None:
                 continue
         if comment is None and not pending and node.__class__ is not Annotation:
@@ -550,11 +568,12 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
             for a in pending:
                 diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
                                    hint="annotations attach to the rule on the next line"))
+            errors += len(pending)
             pending = []
             if comment is not None:
                 node = _replace(node, comment=comment)
         statements.append(node)
-    for a in pending:
+    for a in () if stopped else pending:  # (cut short: a rule may have followed)
         diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
                            hint="annotations attach to the rule on the next line"))
     while statements and isinstance(statements[-1], ast.Blank):
