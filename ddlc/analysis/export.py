@@ -39,9 +39,11 @@ def episode_table(
     allow_duplicates: bool = False,
     use_trace: bool = True,
     scopes: Sequence[str] | None = None,
+    stats: Any = None,
 ) -> Any:
     """One row per episode of ``paths``, scored under every interpretation and every metric
-    scope (``all`` and the lawset's declared ones, or ``scopes``)."""
+    scope (``all`` and the lawset's declared ones, or ``scopes``).  ``stats`` (a
+    :class:`~ddlc.episodes.ReadStats`) receives the lines skipped under ``skip_bad``."""
     from ddlc.analysis.rescore import Rescorer, resolve_interpretations
 
     interps = resolve_interpretations(interpretations)
@@ -60,7 +62,7 @@ def episode_table(
     for i, scope in enumerate(wanted):
         scorer = probe if i == 0 and declared[scope] is None else Rescorer(
             interps, declared[scope], lawset, world, engine=engine, use_trace=use_trace)
-        stream = scorer.stream(paths, skip_bad, allow_duplicates)
+        stream = scorer.stream(paths, skip_bad, allow_duplicates, stats if i == 0 else None)
         for chunk in stream.chunks():
             for w, locs in stream.by_world(chunk):
                 if i == 0:
@@ -83,6 +85,7 @@ def step_table(
     skip_bad: bool = False,
     allow_duplicates: bool = False,
     use_trace: bool = True,
+    stats: Any = None,
 ) -> Any:
     """One row per decision: the logged step, its true cells, its grounding error, its legal
     robustness margin (:mod:`ddlc.analysis.margins`; null where the world's cells are not boxes)
@@ -93,7 +96,7 @@ def step_table(
     scorer = Rescorer(resolve_interpretations(interpretations), None, lawset, world, engine=engine,
                       use_trace=use_trace)
     rows: list[dict[str, Any]] = []
-    stream = scorer.stream(paths, skip_bad, allow_duplicates)
+    stream = scorer.stream(paths, skip_bad, allow_duplicates, stats)
     book = MarginBook(scorer.book, scorer.worlds)
     for loc in stream:
         ep = loc.episode

@@ -499,8 +499,11 @@ def export(
         require("export", "ddlc export")
         to_stdout = str(out) == "-"
         target = out if to_stdout else check_output(out, "--out")
+        from ddlc.episodes import ReadStats
+
+        stats = ReadStats()
         common = {"lawset": lawset, "world": _world(world), "engine": engine, "skip_bad": skip_bad,
-                  "allow_duplicates": allow_duplicates, "use_trace": not ignore_trace}
+                  "allow_duplicates": allow_duplicates, "use_trace": not ignore_trace, "stats": stats}
         if level == "episode":
             table = episode_table(episodes, interp, scopes=scope or None, **common)
         else:
@@ -511,8 +514,9 @@ def export(
             sys.stdout.flush()
             write_csv(table, sys.stdout.buffer)
             sys.stdout.buffer.flush()
-            return
-        write_table(table, target, kind)
-        print(f"wrote {target}: {table.num_rows} rows, {table.num_columns} columns ({kind})")
+        else:
+            write_table(table, target, kind)
+            print(f"wrote {target}: {table.num_rows} rows, {table.num_columns} columns ({kind})")
+        _skipped_note(stats.n_skipped, stats.skipped)
 
     _guard(body)

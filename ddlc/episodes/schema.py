@@ -26,6 +26,7 @@ from typing import Any
 
 from ddlc.episodes.errors import SchemaError
 from ddlc.episodes.runspec import RunSpec, run_spec_of_v1
+from ddlc.lower.world import MAX_CELLS, MAX_COORD
 
 SCHEMA = "ddlc.episode/2"
 SCHEMA_V1 = "ddlc.episode/1"
@@ -332,8 +333,6 @@ def _int(v: Any, p: str) -> int:
 
 def _cell(v: Any, p: str, minimum: int = 0) -> int:
     """A cell id: an integer in ``minimum..MAX_CELLS-1`` (no world has more cells)."""
-    from ddlc.lower.world import MAX_CELLS
-
     k = _int(v, p)
     if not minimum <= k < MAX_CELLS:
         raise SchemaError(f"expected a cell id in {minimum}..{MAX_CELLS - 1}, got {str(k)[:20]}", p)
@@ -343,6 +342,19 @@ def _cell(v: Any, p: str, minimum: int = 0) -> int:
 def _num(v: Any, p: str) -> float:
     if isinstance(v, bool) or not isinstance(v, int | float):
         raise SchemaError(f"expected a number, got {_kind(v)}", p)
+    if not -1e300 < v < 1e300:  # 1e400 decodes as infinity (and a 400-digit integer has no float)
+        raise SchemaError(f"expected a finite number, got {str(v)[:24]}", p)
+    return float(v)
+
+
+def _coord(v: Any, p: str) -> float:
+    """A coordinate or length in metres: at most :data:`MAX_COORD` in magnitude (a world's own
+    bound; 1e308 would overflow the geometry)."""
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        raise SchemaError(f"expected a number, got {_kind(v)}", p)
+    if not -MAX_COORD <= v <= MAX_COORD:
+        raise SchemaError(f"coordinate {str(v)[:24]} is outside -{MAX_COORD:g}..{MAX_COORD:g} m (the "
+                          "bound of a world's coordinates)", p)
     return float(v)
 
 
@@ -355,7 +367,7 @@ def _bool(v: Any, p: str) -> bool:
 def _vec(v: Any, n: int, p: str) -> tuple[float, ...]:
     if not isinstance(v, list) or len(v) != n:
         raise SchemaError(f"expected an array of {n} numbers, got {_kind(v)}", p)
-    return tuple(_num(x, f"{p}[{i}]") for i, x in enumerate(v))
+    return tuple(_coord(x, f"{p}[{i}]") for i, x in enumerate(v))
 
 
 def _xy(v: Any, p: str) -> XY:
@@ -404,7 +416,7 @@ def _task(v: Any, p: str) -> Task:
 
 def _interp(v: Any, p: str) -> PlannerInterp:
     d = _obj(v, p)
-    cushion = _num(d.get("cushion", 0.0), f"{p}.cushion")
+    cushion = _coord(d.get("cushion", 0.0), f"{p}.cushion")
     if cushion < 0:
         raise SchemaError("cushion must be >= 0", f"{p}.cushion")
     return PlannerInterp(
@@ -434,9 +446,12 @@ _CONCLUSIONS: dict[tuple[str, str | None, str], Conclusion] = {}
 def _fxy(v: Any, p: str, key: str) -> XY:
     if type(v) is list and len(v) == 2:
         a, b = v
-        if type(a) in _NUMS and type(b) in _NUMS:
+        if type(a) in _NUMS and type(b) in _NUMS and -_M <= a <= _M and -_M <= b <= _M:  # (NaN: no)
             return (float(a), float(b))
     return _xy(v, f"{p}.{key}")
+
+
+_M = MAX_COORD
 
 
 def _fconclusions(v: Any, p: str) -> tuple[Conclusion, ...]:
@@ -487,7 +502,8 @@ def _step(d: Any, p: str) -> Step:
         _bool(frozen, f"{p}.frozen")
     action = d["action"]
     if action is not None:
-        if type(action) is list and len(action) == 4 and set(map(type, action)) <= _NUMSET:
+        if (type(action) is list and len(action) == 4 and set(map(type, action)) <= _NUMSET
+                and all(-_M <= x <= _M for x in action)):
             action = (float(action[0]), float(action[1]), float(action[2]), float(action[3]))
         else:
             action = _vec(action, 4, f"{p}.action")
@@ -504,9 +520,9 @@ def _step(d: Any, p: str) -> Step:
             _obj(timings, f"{p}.timings")
         rms = timings.get("reasoning_ms")
         pms = timings.get("planning_ms")
-        if rms is not None and type(rms) is not float:
+        if rms is not None and (type(rms) is not float or rms - rms != 0):
             rms = _num(rms, f"{p}.timings.reasoning_ms")
-        if pms is not None and type(pms) is not float:
+        if pms is not None and (type(pms) is not float or pms - pms != 0):
             pms = _num(pms, f"{p}.timings.planning_ms")
     return Step(
         t,
