@@ -9,8 +9,12 @@ flips, deleted / duplicated / swapped lines, truncation,
 NUL bytes, invalid UTF-8, huge integers and floats, wrong-typed TOML values and long names, then
 hands the file to the loader the commands use.  A case ends one of four ways: loaded, a clean
 :class:`~ddlc.errors.DdlcError`, any other exception (a **traceback**: a bug), or no answer
-within ``--bound`` seconds (a **hang**).  The table counts them per kind; ``--out`` keeps every
-traceback and hang case as a file to rebuild it from.  The generator is seeded: a case is a
+within ``--bound`` seconds (a **hang**).  The ``engines`` kind mutates a lawset too and, when it
+loads, reasons with both engines (``ddlc.Reasoner``, native and clingo) under a drawn semantics
+option, on the lawset's own facts and then on a multi-shot sequence of fact changes on one live
+engine each: any difference in the proved tags is a fifth outcome, a **divergence** (a bug).
+The table counts them per kind; ``--out`` keeps every traceback, hang and divergence case as a
+file to rebuild it from.  The generator is seeded: a case is a
 (seed, kind, index) triple.  tests/test_fuzz_files.py runs a few hundred cases in CI.
 """
 
@@ -56,6 +60,10 @@ class Hang(Exception):
     pass
 
 
+class Divergence(Exception):
+    """The native and clingo engines proved different tags."""
+
+
 def _alarm(signum: int, frame: Any) -> None:
     raise Hang
 
@@ -74,6 +82,7 @@ def seeds() -> dict[str, list[tuple[str, bytes]]]:
         "calibration": [(".toml", CALIBRATED.encode())],
         "episodes": [(p.suffix, p.read_bytes()) for p in sorted((ROOT / "tests/data/v1").glob("*.jsonl"))],
     }
+    out["engines"] = out["lawset"]
     out["interpretation"] = [s for s in out["interpretation"] if not s[1].startswith(b"[world]")]
     from ddlc.harness.wm.checkpoint import read_checkpoint, resolve_checkpoint
 
@@ -110,6 +119,10 @@ def loaders() -> dict[str, Callable[[Path], Any]]:
         analyse(p)  # never raises: diagnostics
         return load_lawset(p)
 
+    def engines(p: Path) -> Any:
+        law = load_lawset(p)
+        return compare_engines(law.theory, random.Random(p.read_bytes()))
+
     return {
         "lawset": lawset,
         "world": load_world,
@@ -119,7 +132,44 @@ def loaders() -> dict[str, Callable[[Path], Any]]:
         "calibration": read_calibration,
         "episodes": lambda p: list(read_episodes([p])),
         "checkpoint": load_checkpoint,
+        "engines": engines,
     }
+
+
+def compare_engines(theory: Any, rng: random.Random, shots: int = 3) -> int:
+    """Reason over ``theory`` with both engines under a semantics option drawn by ``rng``: its
+    own facts, then ``shots`` fact sets drawn from its atoms, on one live engine each.  Raises
+    :class:`Divergence` naming the option, the facts and the keys that differ; returns the
+    number of decisions compared."""
+    from ddlc.errors import DdlcError
+    from ddlc.lang.theory import GLit
+    from ddlc.reason import Reasoner
+
+    opts = {"ambiguity": rng.choice(["blocking", "propagation"]), "team_defeat": rng.random() < 0.5,
+            "well_founded": rng.random() < 0.5}
+    nat, asp = Reasoner(theory, "native", **opts), Reasoner(theory, "clingo", **opts)
+    atoms = theory.atoms()
+    decisions: list[list[GLit]] = [[]]
+    for _ in range(shots):
+        pick = rng.sample(atoms, rng.randint(0, min(len(atoms), 6)))
+        decisions.append([GLit(a, rng.random() < 0.3) for a in pick])
+    for facts in decisions:
+        got = []
+        for r in (nat, asp):
+            try:
+                got.append(dict(r.reason(facts).proved))
+            except DdlcError as e:
+                got.append(e)
+        n, a = got
+        if isinstance(n, DdlcError) and isinstance(a, DdlcError):
+            raise n  # both refuse the facts: a clean error
+        if isinstance(n, DdlcError) or isinstance(a, DdlcError):
+            raise Divergence(f"{opts}, facts {[str(f) for f in facts]}: (native, clingo) {n!r}, {a!r}")
+        if a != n:
+            diff = {k: (sorted(n.get(k, ())), sorted(a.get(k, ()))) for k in sorted(set(a) | set(n))
+                    if a.get(k) != n.get(k)}
+            raise Divergence(f"{opts}, facts {[str(f) for f in facts]}: (native, clingo) {diff}")
+    return len(decisions)
 
 
 def mutate(data: bytes, rng: random.Random) -> bytes:
@@ -205,6 +255,12 @@ def run(cases: int, seed: int = 0, kinds: list[str] | None = None, bound: float 
                 outcome = "clean error"
             except Hang:
                 outcome = "hang"
+            except Divergence as e:
+                outcome = "divergence"
+                if out is not None:
+                    out.mkdir(parents=True, exist_ok=True)
+                    (out / f"{kind}-{seed}-{i}{suffix}").write_bytes(path.read_bytes())
+                    (out / f"{kind}-{seed}-{i}.txt").write_text(str(e))
             except RecursionError:
                 outcome = "traceback"
             except Exception:  # noqa: BLE001 -- what the fuzzer exists to find
@@ -237,7 +293,7 @@ def main() -> None:
     a = ap.parse_args()
     t0 = time.perf_counter()
     counts = run(a.cases, a.seed, [k for k in a.kinds.split(",") if k] or None, a.bound, a.out)
-    cols = ("loaded", "clean error", "traceback", "hang")
+    cols = ("loaded", "clean error", "traceback", "hang", "divergence")
     print("| kind | cases | " + " | ".join(cols) + " |")
     print("|---|---|" + "---|" * len(cols))
     tot: Counter[str] = Counter()
@@ -246,7 +302,7 @@ def main() -> None:
         print(f"| {kind} | {sum(c.values())} | " + " | ".join(str(c[x]) for x in cols) + " |")
     print(f"| all | {sum(tot.values())} | " + " | ".join(str(tot[x]) for x in cols) + " |")
     print(f"\n{time.perf_counter() - t0:.0f} s; load average {os.getloadavg()}; seed {a.seed}")
-    sys.exit(1 if tot["traceback"] or tot["hang"] else 0)
+    sys.exit(1 if tot["traceback"] or tot["hang"] or tot["divergence"] else 0)
 
 
 if __name__ == "__main__":

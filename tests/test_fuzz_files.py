@@ -19,11 +19,42 @@ def test_every_file_kind_survives_mutation(tmp_path: Path) -> None:
 
     counts = run(800, seed=11, out=tmp_path / "failures")
     assert set(counts) >= {"lawset", "world", "interpretation", "scenario", "sweep", "calibration",
-                           "episodes", "checkpoint"}
+                           "episodes", "checkpoint", "engines"}
     kept = sorted(p.name for p in (tmp_path / "failures").glob("*"))
     for kind, c in counts.items():
-        assert c["traceback"] == 0 and c["hang"] == 0, (kind, dict(c), kept)
+        assert c["traceback"] == 0 and c["hang"] == 0 and c["divergence"] == 0, (kind, dict(c), kept)
         assert c["loaded"] and c["clean error"], (kind, dict(c))  # the mutations reach both sides
+
+
+def test_the_engines_kind_reasons_multi_shot_and_keeps_a_divergence(tmp_path: Path, monkeypatch) -> None:
+    """Each loaded case is reasoned on by both engines (its facts, then 3 fact changes on one
+    live engine); an engine that loses a conclusion makes the case a divergence, kept on disk."""
+    import dataclasses
+    import random
+
+    from fuzz_files import compare_engines, run
+
+    from ddlc import load_lawset
+    from ddlc.reason.asp import ClingoEngine
+
+    paper = load_lawset("lawsets/paper.ddl").theory
+    assert compare_engines(paper, random.Random(0)) == 4
+    honest = ClingoEngine.reason
+
+    def lossy(self, facts):  # a fault injected into the clingo engine: one conclusion dropped
+        c = honest(self, facts)
+        proved = dict(c.proved)
+        if proved:
+            proved.pop(min(proved))
+        return dataclasses.replace(c, proved=proved)
+
+    monkeypatch.setattr(ClingoEngine, "reason", lossy)
+    counts = run(20, seed=1, kinds=["engines"], out=tmp_path / "kept")
+    c = counts["engines"]
+    assert c["divergence"] > 0 and c["traceback"] == 0, dict(c)
+    kept = sorted((tmp_path / "kept").glob("engines-1-*.txt"))
+    assert len(kept) == c["divergence"] and all("(native, clingo)" in k.read_text() for k in kept)
+    assert all(k.with_suffix(".ddl").is_file() for k in kept)  # the case, to rebuild it from
 
 
 FOUND = sorted((Path(__file__).resolve().parent / "data" / "fuzz").glob("*.toml"))
