@@ -131,6 +131,23 @@ def write_bytes(path: str | os.PathLike[str], data: bytes, what: str = "--out") 
     return Path(path)
 
 
+def append_line(fd: int, line: str, what: str) -> None:
+    """Append ``line`` to a file opened ``O_APPEND`` in one write, or nothing: a write that
+    fails part-way (disk full) is cut back to the file's old size and raised as a
+    :class:`DdlcError` naming ``what``, so an append-only file only ever holds whole lines."""
+    data = line.encode("utf-8")
+    start = os.fstat(fd).st_size
+    try:
+        if os.write(fd, data) != len(data):
+            raise OSError(28, "No space left on device")  # a short write: the disk filled up
+    except OSError as e:
+        try:
+            os.ftruncate(fd, start)
+        except OSError:
+            pass
+        raise DdlcError(f"cannot append to {_shown(what)}: {_why(e)}") from None
+
+
 def _mode(target: Path) -> int:
     """The permissions the output gets: the replaced file's, else the umask's default
     (``mkstemp`` makes its files private)."""

@@ -69,4 +69,6 @@ def convert(
     if dst == "-":
         sys.stdout.write(text)
     else:
-        Path(dst).write_text(text, encoding="utf-8")
+        from ddlc.files import write_text  # atomic: nothing under dst unless complete
+
+        write_text(dst, text, "convert: output")

@@ -18,6 +18,24 @@ class TestFormat(str, Enum):
     junit = "junit"
 
 
+def _report(fmt: TestFormat, results: list, failed: list, n_files: int) -> str:
+    """The report text: JUnit XML, JSON (``ddlc.test/1``) or one line per case."""
+    from ddlc.analysis.lawtest import to_json, to_junit
+
+    if fmt is TestFormat.junit:
+        return to_junit(results) + "\n"
+    if fmt is TestFormat.json:  # the document names its schema (ddlc.test/1)
+        return json.dumps(to_json(results), indent=2) + "\n"
+    lines = []
+    for r in results:
+        where = f"{r.file}:{r.line}" if r.line else r.file
+        lines.append(f"{'PASS' if r.ok else 'FAIL'}  {where}  {r.name}")
+        lines.extend(f"      - {f}" for f in r.failures)
+    lines.append(f"{len(results) - len(failed)} passed, {len(failed)} failed"
+                 f" ({n_files} file{'s' if n_files != 1 else ''})")
+    return "\n".join(lines) + "\n"
+
+
 @app.command("test")
 def test_cmd(
     files: list[Path] = typer.Argument(
@@ -31,27 +49,21 @@ def test_cmd(
 
     Exit code 0 when every case passes, 1 when one fails (or a file is bad), 2 on misuse.
     """
-    from ddlc.analysis.lawtest import run_file, to_json, to_junit
+    from ddlc.analysis.lawtest import run_file
     from ddlc.resources import data_dir
 
+    if out is not None and str(out) != "-":
+        from ddlc.files import check_output
+
+        check_output(out, "--out")  # before the cases run: a device, a folder, a missing folder
     paths = list(files or sorted(data_dir("lawsets").glob("*.tests.toml")))
     results = [r for p in paths for r in run_file(p, engine=engine)]
     failed = [r for r in results if not r.ok]
-    stream = sys.stdout if out is None or str(out) == "-" else open(out, "w", encoding="utf-8")  # noqa: SIM115
-    try:
-        if fmt is TestFormat.junit:
-            stream.write(to_junit(results) + "\n")
-        elif fmt is TestFormat.json:  # the document names its schema (ddlc.test/1)
-            stream.write(json.dumps(to_json(results), indent=2) + "\n")
-        else:
-            for r in results:
-                where = f"{r.file}:{r.line}" if r.line else r.file
-                stream.write(f"{'PASS' if r.ok else 'FAIL'}  {where}  {r.name}\n")
-                for f in r.failures:
-                    stream.write(f"      - {f}\n")
-            stream.write(f"{len(results) - len(failed)} passed, {len(failed)} failed"
-                         f" ({len(paths)} file{'s' if len(paths) != 1 else ''})\n")
-    finally:
-        if stream is not sys.stdout:
-            stream.close()
+    text = _report(fmt, results, failed, len(paths))
+    if out is None or str(out) == "-":
+        sys.stdout.write(text)
+    else:
+        from ddlc.files import write_text  # atomic: nothing under --out unless complete
+
+        write_text(out, text, "--out")
     raise typer.Exit(1 if failed else 0)

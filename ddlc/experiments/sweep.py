@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from ddlc.errors import DdlcError
+from ddlc.files import append_line
 
 EXECUTORS = ("local", "ray")
 #: Axis keys of a grid (a list is an axis, a scalar a fixed value); spec name -> adapter name.
@@ -580,9 +581,9 @@ def run_sweep(
     if on_start:
         on_start(sum(len(t.ids) for t in tasks), skipped)
     writer = _OrderedWriter(outp, fsync)
-    times = (outp / TIMES_FILE).open("a", encoding="utf-8")
-    if times.tell() == 0:
-        times.write("log,episodes,seconds,executor,finished_utc\n")
+    times = os.open(outp / TIMES_FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)  # whole lines
+    if os.fstat(times).st_size == 0:
+        append_line(times, "log,episodes,seconds,executor,finished_utc\n", TIMES_FILE)
     try:
         with executor as ex:
             inflight: dict[Any, tuple[Task, float]] = {}
@@ -618,9 +619,8 @@ def run_sweep(
                     f = task.unit.file
                     own = sum(s for *_, s in results)
                     res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
-                    times.write(f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
-                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
-                    times.flush()
+                    append_line(times, f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
+                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n", TIMES_FILE)
                     if bad and task.attempts <= spec.retries:
                         # keep the good ones; rerun the failed episodes as part of this batch
                         res.retried += 1
@@ -641,7 +641,7 @@ def run_sweep(
                         on_progress(len(good), len(bad))
     finally:
         writer.close()
-        times.close()
+        os.close(times)
     res.seconds = time.perf_counter() - t0
     return res
 
