@@ -58,18 +58,19 @@ def _dataset(data: dict[str, Path]) -> Path:
 WRITERS: dict[str, tuple[list[str], str]] = {
     "export-csv": (["export", "LOGS", "--out", "OUT"], ".csv"),
     "export-parquet": (["export", "LOGS", "--out", "OUT"], ".parquet"),
-    "calibrate": (["calibrate", "LOGS", "--out", "OUT"], ".toml"),
+    "calibrate": (["calibrate", "LOGS", "--coverage", "0.5", "--out", "OUT"], ".toml"),
     "plot": (["plot", "LOGS", "--id", "social-0", "--out", "OUT"], ".png"),
     "report": (["report", "LOGS", "--out", "OUT"], "folder"),
     "convert": (["convert", "LAW", "OUT", "--to", "dfl"], ".dfl"),
     "test": (["test", "--format", "junit", "--out", "OUT"], ".xml"),
     "wm-train": (["wm", "train", "--data", "DS", "--steps", "2", "--probe-steps", "2", "--transition-steps",
-                  "2", "--state-steps", "2", "--threads", "1", "--out", "OUT"], ".pt"),
+                  "2", "--state-steps", "2", "--rollout", "1", "--threads", "1", "--out", "OUT"], ".pt"),
     "sim-run": ([*SIM_RUN, "--out", "OUT"], "folder"),
     "sweep": (["sweep", "SPEC", "--out", "OUT", "--jobs", "1"], "folder"),
+    "sim-collect": (["sim", "collect", "-n", "2", "-T", "1", "--seed", "3", "-q", "--out", "OUT"], "folder"),
 }
 NEEDS = {"export-parquet": "pyarrow", "plot": "matplotlib", "report": "matplotlib", "wm-train": "torch",
-         "sim-run": "mujoco", "sweep": "mujoco", "export-csv": "pyarrow"}
+         "sim-run": "mujoco", "sweep": "mujoco", "export-csv": "pyarrow", "sim-collect": "mujoco"}
 
 
 def _argv(name: str, data: dict[str, Path], out: str) -> list[str]:
@@ -131,9 +132,12 @@ def test_a_write_that_fails_part_way_leaves_nothing_under_the_final_name(data, t
         assert not list(target.rglob(".*tmp*"))
     else:
         assert sorted(tmp_path.iterdir()) == before  # neither the final name nor a temporary file
+    ok = _ddlc(*argv)  # the control: without the fault the same command writes its output
+    assert ok.returncode == 0, ok.stderr
+    assert target.is_file() or any(f.is_file() for f in target.rglob("*"))
 
 
-@pytest.mark.parametrize("name", ["report", "wm-train", "sim-run", "sweep"])
+@pytest.mark.parametrize("name", ["report", "wm-train", "sim-run", "sweep", "sim-collect"])
 def test_sigkill_while_writing_leaves_no_partial_file(data, tmp_path, name: str) -> None:
     """Killed as soon as a temporary output (or a log line) appears, else after 60 s: the final
     names hold nothing partial (atomic files are absent or complete, logs whole lines)."""
@@ -145,7 +149,7 @@ def test_sigkill_while_writing_leaves_no_partial_file(data, tmp_path, name: str)
     try:
         deadline = time.time() + 60
         while time.time() < deadline and proc.poll() is None:
-            if folder.exists() and (list(folder.rglob(".*.tmp*")) or list(folder.rglob("*.jsonl"))):
+            if folder.exists() and any(next(folder.rglob(p), None) for p in (".*.tmp*", "*.jsonl")):
                 break
             time.sleep(0.002)
         if proc.poll() is None:
@@ -161,6 +165,12 @@ def test_sigkill_while_writing_leaves_no_partial_file(data, tmp_path, name: str)
             from ddlc.harness.wm.checkpoint import read_checkpoint
 
             read_checkpoint(f)
+        elif f.suffix == ".npz":
+            from ddlc.harness.sim.collect import load_episode
+
+            load_episode(f)
+        elif f.name == "manifest.json":
+            json.loads(f.read_text())
     _whole_lines(folder)
 
 

@@ -178,6 +178,15 @@ def check_fingerprint(recorded: dict[str, Any], current: dict[str, Any], where: 
 
 
 # -- save / load ----------------------------------------------------------------------------
+def torch_save(obj: Any, path: Path) -> None:
+    """``torch.save``, whose write failures (a full disk: torch's C++ writer raises
+    RuntimeError) are an ``OSError``, as :func:`ddlc.files.atomic_path` expects of a write."""
+    try:
+        torch.save(obj, path)
+    except RuntimeError as e:
+        raise OSError(5, f"torch could not write the file: {str(e)[:120]}") from None
+
+
 def save_checkpoint(path: str | Path, nets: WMNets, header: dict[str, Any]) -> Path:
     """Write ``ddlc.wm/1`` atomically (:func:`ddlc.files.atomic_path`: temporary, fsync, rename)."""
     from ddlc.files import atomic_path
@@ -186,7 +195,7 @@ def save_checkpoint(path: str | Path, nets: WMNets, header: dict[str, Any]) -> P
     header = {"format": FORMAT, "torch": torch.__version__, **header}
     state = {k: v.detach().clone().contiguous() for k, v in nets.state_dict().items()}
     with atomic_path(path) as tmp:
-        torch.save({"format": FORMAT, "header": json.dumps(header, sort_keys=True), "state": state}, tmp)
+        torch_save({"format": FORMAT, "header": json.dumps(header, sort_keys=True), "state": state}, tmp)
     return path
 
 

@@ -36,6 +36,7 @@ from ddlc.harness.wm.checkpoint import (
     nets_from_args,
     save_checkpoint,
     scene_fingerprint,
+    torch_save,
 )
 from ddlc.harness.wm.data import Arrays, WMData, load_data
 from ddlc.harness.wm.nets import POS_SCALE, images_to_float
@@ -119,7 +120,7 @@ class _Partial:
                 "heads": heads.state_dict() if heads is not None else {},
                 "extra": json.dumps(extra or {})}
         with atomic_path(self.path) as tmp:
-            torch.save(blob, tmp)
+            torch_save(blob, tmp)
 
     def remove(self) -> None:
         self.path.unlink(missing_ok=True)
