@@ -70,14 +70,14 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     }
 
 
-def no_team_stress(kind: str, n: int):
-    """``n`` rules ``r_i: => p`` / ``=> ~p`` alternating (``same-head``), and with the
-    superiority chain ``r_0 > r_1 > ...`` (``sup-chain``): the cases where a per-(attack,
-    supporter) table of no team defeat is quadratic."""
+def no_team_stress(kind: str, n: int, mode: str | None = None):
+    """``n`` rules ``r_i: => p`` / ``=> ~p`` alternating (``same-head``; ``=> [O]p`` with
+    ``mode="O"``), and with the superiority chain ``r_0 > r_1 > ...`` (``sup-chain``): the
+    cases where a per-(attack, supporter) table of no team defeat is quadratic."""
     from ddlc.lang.theory import GLit, GRule, Kind, Theory
 
     p = GLit("p")
-    rules = tuple(GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, None, (),
+    rules = tuple(GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, mode, (),
                         (p if i % 2 == 0 else p.complement(),)) for i in range(n))
     sup = tuple((f"r{i}", f"r{i + 1}") for i in range(n - 1)) if kind == "sup-chain" else ()
     return Theory(rules=rules, superiority=sup)
@@ -88,19 +88,21 @@ NO_TEAM_ROWS = ("same-head", "sup-chain")
 
 def one_family(family: str, rules: int, sem: dict) -> dict:
     """Run in a subprocess: build, index, reason; report times and peak memory."""
-    from ddlc.reason import families
+    from ddlc.reason import engine_class, families
     from ddlc.reason.conclusions import Semantics
-    from ddlc.reason.native import NativeEngine
 
+    sem = dict(sem)
+    engine_cls = engine_class(sem.pop("engine", "native"))
+    mode = sem.pop("mode", None)
     t0 = time.perf_counter()
     if family in NO_TEAM_ROWS:
         params: tuple = (rules,)
-        theory = no_team_stress(family, rules)
+        theory = no_team_stress(family, rules, mode)
     else:
         params = families.for_size(family, rules)
         theory = families.build(family, *params)
     t1, c1 = time.perf_counter(), time.process_time()
-    engine = NativeEngine(theory, Semantics(**sem))
+    engine = engine_cls(theory, Semantics(**sem))
     t2, c2 = time.perf_counter(), time.process_time()
     concl = engine.reason([])
     t3, c3 = time.perf_counter(), time.process_time()
@@ -137,6 +139,8 @@ def main() -> None:
     ap.add_argument("--one", nargs=3, help=argparse.SUPPRESS)
     ap.add_argument("--no-team", nargs="*", type=int, metavar="N",
                     help="only the no-team-defeat stress rows (same-head, sup-chain) at these sizes")
+    ap.add_argument("--engine", default="native", help="with --no-team: native or clingo")
+    ap.add_argument("--mode", default=None, choices=["O", "P"], help="with --no-team: [O] or [P] rules")
     args = ap.parse_args()
     if args.one:
         fam, rules, sem = args.one
@@ -145,11 +149,13 @@ def main() -> None:
 
     print(f"machine: {machine()}")
     if args.no_team is not None:
-        print("\n## no team defeat: n rules for p and ~p (fresh process per size)\n")
+        head = f"[{args.mode}]p and [{args.mode}]~p" if args.mode else "p and ~p"
+        print(f"\n## no team defeat, {args.engine}: n rules for {head} (fresh process per size)\n")
         print("| row | rules | index s | reason s | peak RSS MB |\n|---|---|---|---|---|")
         for name in NO_TEAM_ROWS:
             for n in args.no_team or (1000, 3000, 10000, 30000):
-                r = run_family(name, n, {"team_defeat": False}, args.timeout)
+                r = run_family(name, n, {"team_defeat": False, "engine": args.engine, "mode": args.mode},
+                               args.timeout)
                 if r is None:
                     print(f"| {name} | {n} | timeout or error | | |")
                     break

@@ -197,7 +197,10 @@ pO(Q) :- winO(R,Q).
 winO(R,Q) :- ro(R,I,Q), appI(R,I), odead(Q,K) : ocover(R,Q,K).
 mO(Q) :- dlit(Q), loseO(R,I,Q) : ro(R,I,Q).
 loseO(R,I,Q) :- ro(R,I,Q), discI(R,I).
-loseO(R,I,Q) :- ro(R,I,Q), ocover(R,Q,K), olive(Q,K).
+loseO(R,I,Q) :- olose(R,Q), ro(R,I,Q).
+% (joined through olose: olive is recursive with loseO, and each new olive(Q,K) joined with
+% ro(R,I,Q) first would meet every rule for Q -- quadratic in the rules for one literal)
+olose(R,Q) :- ocover(R,Q,K), olive(Q,K).
 odead(Q,K) :- oleaf(Q,K,S,J), deadI(S,J).
 odead(Q,K) :- och(Q,K,_), odead(Q,C) : och(Q,K,C).
 olive(Q,K) :- oleaf(Q,K,S,J), liveI(S,J).
