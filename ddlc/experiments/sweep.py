@@ -36,6 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from ddlc.errors import DdlcError
+from ddlc.files import append_line
 from ddlc.pool import WorkerPool, drive, per_process, remaining
 
 EXECUTORS = ("local", "ray")
@@ -49,7 +50,7 @@ AXES = {
     "model": "model",
     "wm": "wm",
     "interp": "interp",
-    "cushion": "cushion",
+    "cushion": "cushion", "margin": "margin",
     "noise": "noise",
     "perception_noise": "perception_noise",
     "lambda": "lam",
@@ -59,7 +60,7 @@ AXES = {
     "noise_model": "noise_model",
 }
 #: The axes whose values are numbers (every other axis takes strings).
-NUMERIC_AXES = {"cushion", "noise", "perception_noise", "lambda", "seed"}
+NUMERIC_AXES = {"cushion", "margin", "noise", "perception_noise", "lambda", "seed"}
 #: Scalar settings of a grid.
 #: Bounds of one spec, checked before anything is expanded (a typo must not take minutes).
 MAX_UNITS = 10_000
@@ -561,9 +562,9 @@ def run_sweep(
     if on_start:
         on_start(sum(len(t.ids) for t in tasks), skipped)
     writer = _OrderedWriter(outp, fsync)
-    tfile = (outp / TIMES_FILE).open("a", encoding="utf-8") if times else None
-    if tfile is not None and tfile.tell() == 0:
-        tfile.write("log,episodes,seconds,executor,finished_utc\n")
+    tfile = os.open(outp / TIMES_FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644) if times else None
+    if tfile is not None and os.fstat(tfile).st_size == 0:  # appended a whole line or nothing
+        append_line(tfile, "log,episodes,seconds,executor,finished_utc\n", TIMES_FILE)
     started: dict[int, float] = {}
 
     def fail(errors: list[tuple[str, str]]) -> None:
@@ -592,9 +593,8 @@ def run_sweep(
         own = sum(s for *_, s in results)
         res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
         if tfile is not None:
-            tfile.write(f"{f},{len(good)},{own:.3f},{getattr(executor, 'name', '?')},"
-                        f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
-            tfile.flush()
+            append_line(tfile, f"{f},{len(good)},{own:.3f},{getattr(executor, 'name', '?')},"
+                        f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n", TIMES_FILE)
         res.written += len(good)
         if bad and task.attempts <= spec.retries:
             # keep the good ones; rerun the failed episodes as part of this batch
@@ -620,7 +620,7 @@ def run_sweep(
     finally:
         writer.close()
         if tfile is not None:
-            tfile.close()
+            os.close(tfile)
     res.seconds = time.perf_counter() - t0
     return res
 
