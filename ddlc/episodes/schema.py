@@ -676,25 +676,9 @@ def validate_json(obj: Any) -> None:
 
 
 __all__ = [
-    "Conclusion",
-    "EVENT_TYPES",
-    "Episode",
-    "Event",
-    "LawsetRef",
-    "Outcome",
-    "PlannerInterp",
-    "RunSpec",
-    "SCHEMA",
-    "SCHEMA_FILE",
-    "SCHEMA_FILES",
-    "SCHEMA_V1",
-    "SchemaError",
-    "Step",
-    "Task",
-    "json_schema",
-    "lawset_ref",
-    "validate_json",
-    "WorldRef",
+    "Conclusion", "EVENT_TYPES", "Episode", "Event", "LawsetRef", "Outcome", "PlannerInterp", "RunSpec",
+    "SCHEMA", "SCHEMA_FILE", "SCHEMA_FILES", "SCHEMA_V1", "SchemaError", "Step", "Task", "json_schema",
+    "lawset_ref", "validate_json", "WorldRef",
 ]
 
 
