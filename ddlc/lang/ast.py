@@ -257,12 +257,128 @@ class Blank:
 Statement = Fact | Rule | Superiority | Conflict | Domain | PredDecl | Include | Comment | Blank
 
 
+# -- compact lines ----------------------------------------------------------------------------
+# Most lines of a large lawset are rules and facts in the printer's own layout ("r1: a, b => c",
+# ">> a"): no arguments, no modal operator, single spaces.  The parser keeps such a line as one
+# small record instead of its nodes (a rule, its spans, an atom, a literal and a body element
+# per literal: about 800 bytes a rule); the grounder reads the record directly, and the nodes,
+# spans included, are built from it only when someone reads ``Module.statements``.
+_ARROW = {"strict": "->", "defeasible": "=>", "defeater": "~>"}
+
+
+class PlainRule:
+    """The record of ``label: p1, p2 => [~]h`` (``preds`` = body predicates then the head's)."""
+
+    __slots__ = ("path", "line", "label", "kind", "preds", "neg")
+
+    def __init__(self, path: str, line: int, label: str, kind: str, preds: tuple[str, ...],
+                 neg: bool) -> None:
+        self.path, self.line, self.label, self.kind, self.preds, self.neg = (
+            path, line, label, kind, preds, neg)
+
+    def __reduce__(self) -> tuple:  # type: ignore[type-arg]
+        return PlainRule, (self.path, self.line, self.label, self.kind, self.preds, self.neg)
+
+    def __repr__(self) -> str:
+        return repr(self.full())
+
+    def text(self) -> str:
+        """The line itself (the printer's layout: ``printer.rule`` of :meth:`full`)."""
+        return (f"{self.label}: {', '.join(self.preds[:-1])} {_ARROW[self.kind]} "
+                f"{'~' if self.neg else ''}{self.preds[-1]}")
+
+    @property
+    def span(self) -> Span:
+        return Span(self.path, self.line, 1, len(self.text()) + 1)
+
+    @property
+    def label_span(self) -> Span:
+        return Span(self.path, self.line, 1, 1 + len(self.label))
+
+    def resolve(self) -> object:
+        """The rule's :class:`~ddlc.lang.theory.SourceRef` (``GRule.source`` of its ground rule)."""
+        from ddlc.lang.theory import SourceRef
+
+        return SourceRef(self.path, self.line, 1, self.text())
+
+    def full(self) -> Rule:
+        """The rule's nodes, spans as the parser gives them."""
+        path, line = self.path, self.line
+        body = []
+        col = len(self.label) + 3
+        for pred in self.preds[:-1]:
+            span = Span(path, line, col, col + len(pred))
+            body.append(BodyElem(Literal(Atom(pred, (), span), False, span), None, False, span))
+            col += len(pred) + 2
+        end = len(self.text()) + 1
+        head = self.preds[-1]
+        aspan = Span(path, line, end - len(head), end)
+        lspan = Span(path, line, end - len(head) - 1, end) if self.neg else aspan
+        lit = Literal(Atom(head, (), aspan), self.neg, lspan)
+        span = Span(path, line, 1, end)
+        return Rule(self.label, self.kind, tuple(body), None, (lit,), (), None, span, None)
+
+
+class PlainFact:
+    """The record of ``>> [~]p``."""
+
+    __slots__ = ("path", "line", "pred", "neg")
+
+    def __init__(self, path: str, line: int, pred: str, neg: bool) -> None:
+        self.path, self.line, self.pred, self.neg = path, line, pred, neg
+
+    def __reduce__(self) -> tuple:  # type: ignore[type-arg]
+        return PlainFact, (self.path, self.line, self.pred, self.neg)
+
+    def __repr__(self) -> str:
+        return repr(self.full())
+
+    def full(self) -> Fact:
+        end = 4 + self.neg + len(self.pred)
+        aspan = Span(self.path, self.line, 4 + self.neg, end)
+        lspan = Span(self.path, self.line, 4, end) if self.neg else aspan
+        return Fact(Literal(Atom(self.pred, (), aspan), self.neg, lspan), None,
+                    Span(self.path, self.line, 1, end))
+
+
+class Compact(tuple):  # type: ignore[type-arg]
+    """A module's statements while some are still records (:class:`PlainRule`, :class:`PlainFact`)."""
+
+    __slots__ = ()
+
+
+_PLAIN = (PlainRule, PlainFact)
+
+
 @dataclass(slots=True, unsafe_hash=True)
 class Module:
-    """One parsed file: its statements in order (annotations already attached to rules)."""
+    """One parsed file: its statements in order (annotations already attached to rules).
+
+    The parser may store them as :class:`Compact` (records for plain lines); reading
+    ``statements`` builds every node once and keeps them.  :func:`raw_statements` reads them
+    without building (the grounder and the checker).
+    """
 
     path: str
     statements: tuple[Statement, ...]
 
     def rules(self) -> list[Rule]:
         return [s for s in self.statements if isinstance(s, Rule)]
+
+
+def _expanded(m: Module) -> tuple[Statement, ...]:
+    v = _module_get(m, Module)
+    if v.__class__ is Compact:
+        v = tuple([s.full() if s.__class__ in _PLAIN else s for s in v])  # type: ignore[union-attr]
+        _module_put(m, v)
+    return v  # type: ignore[no-any-return]
+
+
+_module_slot = Module.__dict__["statements"]
+_module_get, _module_put = _module_slot.__get__, _module_slot.__set__
+Module.statements = property(_expanded, _module_put, doc="the statements, every node built")  # type: ignore[assignment]
+
+
+def raw_statements(m: Module) -> tuple[Statement | PlainRule | PlainFact, ...]:
+    """``m``'s statements as stored: plain lines may be :class:`PlainRule`/:class:`PlainFact`."""
+    return _module_get(m, Module)  # type: ignore[no-any-return]

@@ -246,7 +246,7 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
                 f"conclusions and no superiority stopped after {budget:,} candidate pairs",
                 None, hint="the warnings above are a sample; give such rules superiorities"))
     Sup = ast.Superiority  # noqa: N806
-    sups = [s for m in law.modules for s in m.statements if s.__class__ is Sup]
+    sups = [s for m in law.modules for s in ast.raw_statements(m) if s.__class__ is Sup]
     if sups and "W204" not in allow:
         known_labels = rules()
         index.oppose_among({x for s in sups for x in (s.stronger, s.weaker)})

@@ -389,10 +389,37 @@ class Grounder:
         facts: list[GLit] = []
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority] = []
-        Rule, Fact = ast.Rule, ast.Fact  # noqa: N806
+        Rule, Fact, PlainRule, PlainFact = ast.Rule, ast.Fact, ast.PlainRule, ast.PlainFact  # noqa: N806
         checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
+        plain = self._plain
+        pos = plain[False]
+        DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
         for s in self.statements:
             cls = s.__class__
+            if cls is PlainRule and not checking:  # a record of the parser: no nodes to read
+                label = s.label
+                if label in labels:
+                    self.diags.append(error("E101", f"rule label '{label}' is used twice",
+                                            s.label_span,
+                                            notes=(f"first used at {labels[label].span}",)))
+                    continue
+                labels[label] = s
+                preds = s.preds
+                body = tuple([pos.get(p) or self._gbody(p, False) for p in preds[:-1]])
+                head = preds[-1]
+                g = plain[s.neg].get(head) or self._gbody(head, s.neg)
+                kind = s.kind
+                rules.append(GRule(label, label, DEFEASIBLE if kind == "defeasible" else _KIND[kind], None,
+                                   body, (g.lit,), s))  # GRule.source: the record's resolve()
+                continue
+            if cls is PlainFact:
+                if checking:
+                    self._check_atom(s.full().literal.atom)
+                facts.append(self._glit(s.pred, s.neg))
+                continue
+            if cls is PlainRule:  # with declarations: the atoms are checked on the nodes
+                s = s.full()
+                cls = Rule
             if cls is Rule:
                 if s.label in labels:
                     self.diags.append(error("E101", f"rule label '{s.label}' is used twice",

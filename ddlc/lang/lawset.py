@@ -240,13 +240,13 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
             module, ds = parse_module(text, shown)
             diags.extend(ds)
             modules.append(module)
-            includes = [s for s in module.statements if isinstance(s, ast.Include)]
+            includes = [s for s in ast.raw_statements(module) if s.__class__ is ast.Include]
             for inc in reversed(includes):
                 work.append(((cur.parent / inc.path), ch + (key,), inc.span))
 
     load(root, (), None)
     t1 = clock()
-    statements = [s for m in modules for s in m.statements]
+    statements = [s for m in modules for s in ast.raw_statements(m)]  # plain lines as records
     grounder = Grounder(statements, limits)
     theory = grounder.theory()
     diags.extend(grounder.diags)

@@ -493,6 +493,10 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
 
 
 _Rule = ast.Rule
+PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
+#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
+_PLAIN_RULE = re.compile(rf"({_ID}): ({_PRED}(?:, {_PRED})*) (->|=>|~>) (~)?({_PRED})")
+_PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
 
 
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
@@ -508,6 +512,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
     statements: list[ast.Statement] = []
     diags: list[Diagnostic] = []
     pending: list[ast.Annotation] = []
+    compact = False  # whether some statement is kept as a record (ast.PlainRule, ast.PlainFact)
     lines = text.split("\n")
     if lines and lines[-1] == "":
         lines.pop()
@@ -529,7 +534,23 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
             elif not statements or statements[-1].__class__ is not Blank:
                 statements.append(Blank(ast.Span(path, lineno, 1, 1)))
             continue
-        node = parse_line_fast(code, path, lineno) if fast else None
+        node = None
+        if fast:
+            m = _PLAIN_RULE.fullmatch(code)
+            if m is not None and not _RESERVED.search(code):
+                label, body, arrow, neg, head = m.groups()
+                preds = tuple([_intern(p) for p in body.split(", ")]) + (_intern(head),)
+                node = PlainRule(path, lineno, label, _KINDS[arrow], preds, neg is not None)
+                compact = True
+            elif code[:3] == ">> ":
+                m = _PLAIN_FACT.fullmatch(code)
+                if m is not None and not _RESERVED.search(code):
+                    node = PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None)
+                    compact = True
+            if node is None:
+                node = parse_line_fast(code, path, lineno)
+            elif comment is not None or pending:
+                node = node.full()
         if node is None:
             node, ds = parse_line(code, path, lineno)
             diags.extend(ds)
@@ -561,7 +582,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
         statements.pop()
     while statements and isinstance(statements[0], ast.Blank):
         statements.pop(0)
-    return ast.Module(path, tuple(statements)), diags
+    return ast.Module(path, ast.Compact(statements) if compact else tuple(statements)), diags
 
 
 def _replace(node, **kw):

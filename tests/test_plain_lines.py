@@ -1,0 +1,103 @@
+"""Plain lines kept as records (``ast.PlainRule``/``ast.PlainFact``, issue 25 item 5): the parser
+keeps a rule or fact in the printer's layout as one record, the grounder reads it directly, and
+every reader of ``Module.statements`` still sees the nodes Lark gives, spans included."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_fastpath import deep
+
+from ddlc.lang import ast
+from ddlc.lang.lawset import analyse
+from ddlc.lang.syntax import parse_module
+from ddlc.lang.theory import SourceRef
+from ddlc.lsp.features import document_symbols, hover_rule
+from ddlc.lsp.index import analyse_buffers
+
+TEXT = """>> a
+>> ~z
+r1: a => b
+r2: b, a -> ~c
+r3: b ~> c
+r4: a => b  # a comment: the nodes
+r5: a => b.
+r6:a => b
+"""
+
+
+def test_plain_lines_are_records_that_read_as_the_grammars_nodes() -> None:
+    m, diags = parse_module(TEXT, "f.ddl")
+    assert diags == []
+    raw = ast.raw_statements(m)
+    assert [type(s).__name__ for s in raw] == ["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
+    slow, _ = parse_module(TEXT, "f.ddl", fast=False)
+    assert deep(m.statements) == deep(slow.statements)  # spans included
+    assert all(s.__class__ is not ast.PlainRule for s in ast.raw_statements(m))  # built once, kept
+    assert m == slow and hash(m) == hash(slow)
+
+
+name = st.sampled_from(["a", "b1", "p_q", "in_cell", "aPred", "x", "pred", "domain_x", "includes"])
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.lists(st.tuples(st.sampled_from(["r1", "R2", "_x", "O", "rule9"]),
+                          st.lists(name, min_size=1, max_size=4),
+                          st.sampled_from(["->", "=>", "~>"]), st.booleans(), name), max_size=8),
+       st.lists(st.tuples(st.booleans(), name), max_size=4))
+def test_generated_plain_lines_parse_as_without_the_fast_path(rules, facts) -> None:
+    lines = [f">> {'~' if n else ''}{p}" for n, p in facts]
+    lines += [f"{lab}: {', '.join(body)} {arrow} {'~' if neg else ''}{head}"
+              for lab, body, arrow, neg, head in rules]
+    text = "\n".join(lines) + "\n"
+    fast, fd = parse_module(text, "g.ddl")
+    slow, sd = parse_module(text, "g.ddl", fast=False)
+    assert deep(fast.statements) == deep(slow.statements)
+    assert fd == sd
+
+
+def test_ground_rules_keep_the_record_not_the_nodes(tmp_path: Path) -> None:
+    p = tmp_path / "l.ddl"
+    p.write_text(TEXT, encoding="utf-8")
+    law = analyse(p)
+    assert law.ok, law.render_diagnostics()
+    r2 = next(r for r in law.theory.rules if r.id == "r2")
+    assert r2._source.__class__ is ast.PlainRule  # no ast.Rule held per plain rule
+    assert r2.source == SourceRef(str(p), 4, 1, "r2: b, a -> ~c")
+    assert [str(b) for b in r2.body] == ["b", "a"] and str(r2.head[0]) == "~c"
+    assert r2.kind.value == "strict"
+    r4 = next(r for r in law.theory.rules if r.id == "r4")
+    assert r4.source == SourceRef(str(p), 6, 1, "r4: a => b")
+    assert {str(f) for f in law.theory.facts} == {"a", "~z"}
+
+
+def test_a_label_used_twice_on_plain_lines_is_reported_at_its_line(tmp_path: Path) -> None:
+    p = tmp_path / "d.ddl"
+    p.write_text(">> a\nr1: a => b\nr1: b => c\n", encoding="utf-8")
+    (d,) = [d for d in analyse(p).diagnostics if d.code == "E101"]
+    assert (d.span.path, d.span.line, d.span.col, d.span.end_col) == (str(p), 3, 1, 3)
+    assert d.notes == (f"first used at {p}:2:1",)
+
+
+def test_explain_shows_the_text_of_plain_rules(tmp_path: Path) -> None:
+    p = tmp_path / "e.ddl"
+    p.write_text(TEXT, encoding="utf-8")
+    out = subprocess.run([sys.executable, "-m", "ddlc", "explain", str(p), "~c"], capture_output=True,
+                         text=True, check=True).stdout
+    assert "rule: r2: b, a -> ~c" in out and "rule: r3: b ~> c" in out
+
+
+def test_the_lsp_shows_plain_rules_with_their_text_and_place(tmp_path: Path) -> None:
+    p = tmp_path / "s.ddl"
+    p.write_text(TEXT, encoding="utf-8")
+    a = analyse_buffers(p, {})
+    symbols = {s.name: s for s in document_symbols(a, str(p))}
+    assert symbols["r2"].detail == "r2: b, a -> ~c"
+    w = symbols["r2"].where
+    assert (w.line, w.col, w.end) == (4, 1, 15)
+    hover = hover_rule(a, "r3")
+    assert hover is not None and "r3: b ~> c" in hover and "s.ddl:5" in hover
