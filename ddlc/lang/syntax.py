@@ -497,6 +497,8 @@ PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
 #: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
 _PLAIN_RULE = re.compile(rf"({_ID}): ({_PRED}(?:, {_PRED})*) (->|=>|~>) (~)?({_PRED})")
 _PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
+#: the words of _RESERVED (a plain line's words are its label and predicates)
+_WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})
 
 
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
@@ -517,7 +519,25 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
     if lines and lines[-1] == "":
         lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
+    plain_rule, plain_fact, reserved, kinds = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _WORDS, _KINDS
     for lineno, raw in enumerate(lines, start=1):
+        if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
+            m = plain_rule(raw)
+            if m is not None:
+                label, body, arrow, neg, head = m.groups()
+                words = body.split(", ")
+                words.append(head)
+                if label not in reserved and reserved.isdisjoint(words):
+                    statements.append(PlainRule(path, lineno, label, kinds[arrow],
+                                                tuple([_intern(w) for w in words]), neg is not None))
+                    compact = True
+                    continue
+            elif raw[:3] == ">> ":
+                m = plain_fact(raw)
+                if m is not None and m.group(2) not in reserved:
+                    statements.append(PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None))
+                    compact = True
+                    continue
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
             diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
