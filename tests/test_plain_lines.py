@@ -101,3 +101,12 @@ def test_the_lsp_shows_plain_rules_with_their_text_and_place(tmp_path: Path) -> 
     assert (w.line, w.col, w.end) == (4, 1, 15)
     hover = hover_rule(a, "r3")
     assert hover is not None and "r3: b ~> c" in hover and "s.ddl:5" in hover
+
+
+def test_plain_lines_after_annotations_with_crlf_or_reserved_words_read_as_the_grammar() -> None:
+    text = '@source "s1"\nr1: a => b\r\nr2: a => b\r\n>> a\r\nr3: pred => b\n>> input\n@name x\n>> c\n'
+    fast, fd = parse_module(text, "c.ddl")
+    slow, sd = parse_module(text, "c.ddl", fast=False)
+    assert deep(fast.statements) == deep(slow.statements) and fd == sd
+    assert fast.statements[0].annotation("source") == "s1"
+    assert [d.code for d in fd] == ["E113"]  # the @name before a fact
