@@ -12,6 +12,7 @@ schemas whose variables the grounder instantiates over declared domains.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from operator import itemgetter
 
 
 @dataclass(slots=True, unsafe_hash=True)
@@ -266,18 +267,24 @@ Statement = Fact | Rule | Superiority | Conflict | Domain | PredDecl | Include |
 _ARROW = {"strict": "->", "defeasible": "=>", "defeater": "~>"}
 
 
-class PlainRule:
-    """The record of ``label: p1, p2 => [~]h`` (``preds`` = body predicates then the head's)."""
+class PlainRule(tuple):  # type: ignore[type-arg]
+    """The record of ``label: p1, p2 => [~]h``: the tuple ``(path, line, label, kind, neg, p1, p2,
+    h)`` (one object per rule; ``preds`` are the body's predicates, then the head's)."""
 
-    __slots__ = ("path", "line", "label", "kind", "preds", "neg")
+    __slots__ = ()
 
-    def __init__(self, path: str, line: int, label: str, kind: str, preds: tuple[str, ...],
-                 neg: bool) -> None:
-        self.path, self.line, self.label, self.kind, self.preds, self.neg = (
-            path, line, label, kind, preds, neg)
+    path: str = property(itemgetter(0))  # type: ignore[assignment]
+    line: int = property(itemgetter(1))  # type: ignore[assignment]
+    label: str = property(itemgetter(2))  # type: ignore[assignment]
+    kind: str = property(itemgetter(3))  # type: ignore[assignment]
+    neg: bool = property(itemgetter(4))  # type: ignore[assignment]
+
+    @property
+    def preds(self) -> tuple[str, ...]:
+        return self[5:]
 
     def __reduce__(self) -> tuple:  # type: ignore[type-arg]
-        return PlainRule, (self.path, self.line, self.label, self.kind, self.preds, self.neg)
+        return PlainRule, (tuple(self),)
 
     def __repr__(self) -> str:
         return repr(self.full())

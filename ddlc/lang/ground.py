@@ -397,18 +397,16 @@ class Grounder:
         for s in self.statements:
             cls = s.__class__
             if cls is PlainRule and not checking:  # a record of the parser: no nodes to read
-                label = s.label
+                label = s[2]
                 if label in labels:
                     self.diags.append(error("E101", f"rule label '{label}' is used twice",
                                             s.label_span,
                                             notes=(f"first used at {labels[label].span}",)))
                     continue
                 labels[label] = s
-                preds = s.preds
-                body = tuple([pos.get(p) or self._gbody(p, False) for p in preds[:-1]])
-                head = preds[-1]
-                g = plain[s.neg].get(head) or self._gbody(head, s.neg)
-                kind = s.kind
+                body = tuple([pos.get(p) or self._gbody(p, False) for p in s[5:-1]])
+                head, neg, kind = s[-1], s[4], s[3]
+                g = plain[neg].get(head) or self._gbody(head, neg)
                 rules.append(GRule(label, label, DEFEASIBLE if kind == "defeasible" else _KIND[kind], None,
                                    body, (g.lit,), s))  # GRule.source: the record's resolve()
                 continue

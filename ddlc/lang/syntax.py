@@ -528,8 +528,8 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
                 words = body.split(", ")
                 words.append(head)
                 if label not in reserved and reserved.isdisjoint(words):
-                    statements.append(PlainRule(path, lineno, label, kinds[arrow],
-                                                tuple([_intern(w) for w in words]), neg is not None))
+                    statements.append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                 *[_intern(w) for w in words])))
                     compact = True
                     continue
             elif raw[:3] == ">> ":
@@ -559,8 +559,8 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True) -> tuple[
             m = _PLAIN_RULE.fullmatch(code)
             if m is not None and not _RESERVED.search(code):
                 label, body, arrow, neg, head = m.groups()
-                preds = tuple([_intern(p) for p in body.split(", ")]) + (_intern(head),)
-                node = PlainRule(path, lineno, label, _KINDS[arrow], preds, neg is not None)
+                node = PlainRule((path, lineno, label, _KINDS[arrow], neg is not None,
+                                  *[_intern(p) for p in body.split(", ")], _intern(head)))
                 compact = True
             elif code[:3] == ">> ":
                 m = _PLAIN_FACT.fullmatch(code)
