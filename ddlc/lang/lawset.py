@@ -249,13 +249,13 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
             if ds and is_stop(ds[-1]):  # cut short: no more files, nothing grounded or checked
                 stopped = True
                 break
-            includes = [s for s in module.statements if isinstance(s, ast.Include)]
+            includes = [s for s in ast.raw_statements(module) if s.__class__ is ast.Include]
             for inc in reversed(includes):
                 work.append(((cur.parent / inc.path), ch + (key,), inc.span))
 
     load(root, (), None)
     t1 = clock()
-    statements = [] if stopped else [s for m in modules for s in m.statements]
+    statements = [] if stopped else [s for m in modules for s in ast.raw_statements(m)]  # plain: records
     grounder = Grounder(statements, limits)
     theory = grounder.theory()
     diags.extend(grounder.diags)

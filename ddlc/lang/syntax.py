@@ -493,6 +493,12 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
 
 
 _Rule = ast.Rule
+PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
+#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
+_PLAIN_RULE = re.compile(rf"({_ID}): ({_PRED}(?:, {_PRED})*) (->|=>|~>) (~)?({_PRED})")
+_PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
+#: the words of _RESERVED (a plain line's words are its label and predicates)
+_WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})
 
 
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
@@ -514,11 +520,30 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     errors = errors_before
     stopped = False
     pending: list[ast.Annotation] = []
+    compact = False  # whether some statement is kept as a record (ast.PlainRule, ast.PlainFact)
     lines = text.split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
+    plain_rule, plain_fact, reserved, kinds = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _WORDS, _KINDS
     for lineno, raw in enumerate(lines, start=1):
+        if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
+            m = plain_rule(raw)
+            if m is not None:
+                label, body, arrow, neg, head = m.groups()
+                words = body.split(", ")
+                words.append(head)
+                if label not in reserved and reserved.isdisjoint(words):
+                    statements.append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                 *[_intern(w) for w in words])))
+                    compact = True
+                    continue
+            elif raw[:3] == ">> ":
+                m = plain_fact(raw)
+                if m is not None and m.group(2) not in reserved:
+                    statements.append(PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None))
+                    compact = True
+                    continue
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
             if max_errors is not None and errors >= max_errors:
@@ -540,7 +565,23 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             elif not statements or statements[-1].__class__ is not Blank:
                 statements.append(Blank(ast.Span(path, lineno, 1, 1)))
             continue
-        node = parse_line_fast(code, path, lineno) if fast else None
+        node = None
+        if fast:
+            m = _PLAIN_RULE.fullmatch(code)
+            if m is not None and not _RESERVED.search(code):
+                label, body, arrow, neg, head = m.groups()
+                node = PlainRule((path, lineno, label, _KINDS[arrow], neg is not None,
+                                  *[_intern(p) for p in body.split(", ")], _intern(head)))
+                compact = True
+            elif code[:3] == ">> ":
+                m = _PLAIN_FACT.fullmatch(code)
+                if m is not None and not _RESERVED.search(code):
+                    node = PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None)
+                    compact = True
+            if node is None:
+                node = parse_line_fast(code, path, lineno)
+            elif comment is not None or pending:
+                node = node.full()
         if node is None:
             node, ds = parse_line(code, path, lineno)
             if ds:  # the error path: bounded, so a flood of junk lines costs at most max_errors
@@ -580,7 +621,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
         statements.pop()
     while statements and isinstance(statements[0], ast.Blank):
         statements.pop(0)
-    return ast.Module(path, tuple(statements)), diags
+    return ast.Module(path, ast.Compact(statements) if compact else tuple(statements)), diags
 
 
 def _replace(node, **kw):
