@@ -50,7 +50,9 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
+import shlex
 import subprocess
 import sys
 import tempfile
@@ -64,7 +66,9 @@ from peers.proc import measure
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
 
-ENGINES = ("native", "clingo", "paper-asp", "spindle")
+ENGINES = ("native", "clingo", "paper-asp", "spindle", "ddlc", "ddlc-modal-all")
+#: the four tags of the paper encoding (+D, -D, +d, -d): what ``--output`` makes it write
+PAPER_SHOW = "#show definite/1. #show definiteRefuted/1. #show defeasible/1. #show refuted/1.\n"
 
 
 # ------------------------------------------------------------------ writing the inputs
@@ -77,7 +81,7 @@ def write_inputs(family: str, rules: int, where: Path, asp: bool,
     theory = families.build(family, *families.for_size(family, rules))
     ddl = where / f"{family}-{rules}.ddl"
     ddl.write_text(printer.theory(theory), encoding="utf-8")
-    paths = {"native": ddl, "clingo": ddl}
+    paths = {"native": ddl, "clingo": ddl, "ddlc": ddl, "ddlc-modal-all": ddl}
     if asp:
         paths["paper-asp"] = where / f"{family}-{rules}.lp"
         paths["paper-asp"].write_text(asp_facts(theory), encoding="utf-8")
@@ -121,9 +125,9 @@ def _peak_mb() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
 
 
-def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
+def one(engine: str, path: str, sem: dict, asp_dir: str | None, out: str | None = None) -> dict:
     if engine == "paper-asp":
-        return _one_paper_asp(path, sem, asp_dir)
+        return _one_paper_asp(path, sem, asp_dir, out)
     from ddlc.lang.lawset import analyse
     from ddlc.reason.conclusions import Semantics
 
@@ -150,7 +154,7 @@ def one(engine: str, path: str, sem: dict, asp_dir: str | None) -> dict:
             "keys": len(concl.proved), "load_peak_mb": load_mb, "peak_mb": _peak_mb()}
 
 
-def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
+def _one_paper_asp(path: str, sem: dict, asp_dir: str | None, out: str | None = None) -> dict:
     import clingo
 
     if not asp_dir:
@@ -161,13 +165,21 @@ def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
     ctl = clingo.Control(["--warn=none"])
     ctl.load(str(Path(asp_dir) / "Basic" / part))
     ctl.load(path)
+    if out:  # only the conclusions, written as clingo prints them (one atom a line)
+        ctl.add("base", [], PAPER_SHOW)
     t1, c1 = time.perf_counter(), time.process_time()
     ctl.ground([("base", [])])
     t2, c2 = time.perf_counter(), time.process_time()
     n = [0]
 
     def on_model(m) -> None:
-        n[0] = len(m.symbols(atoms=True))
+        if out:
+            syms = m.symbols(shown=True)
+            n[0] = len(syms)
+            with open(out, "w", encoding="utf-8") as f:
+                f.write("\n".join(map(str, syms)) + "\n")
+        else:
+            n[0] = len(m.symbols(atoms=True))
 
     ctl.solve(on_model=on_model)
     t3, c3 = time.perf_counter(), time.process_time()
@@ -177,19 +189,69 @@ def _one_paper_asp(path: str, sem: dict, asp_dir: str | None) -> dict:
             "load_peak_mb": None, "peak_mb": _peak_mb()}
 
 
-def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> dict | str:
-    """One engine on one file in a fresh process; its JSON plus the outside measurements."""
-    if engine == "spindle":
-        return spindle.run(args.spindle, path, sem, args.timeout)
-    cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem),
-           args.asp_encoding or ""]
-    p = measure(cmd, args.timeout)
+def _cli_flags(sem: dict) -> list[str]:
+    """``ddlc reason`` options for the semantics of a row."""
+    flags = ["--well-founded"] if sem.get("well_founded") else []
+    if sem.get("ambiguity") == "propagation":
+        flags += ["--ambiguity", "propagation"]
+    if sem.get("team_defeat") is False:
+        flags.append("--no-team-defeat")
+    return flags
+
+
+def _lines(path: Path) -> int | None:
+    try:
+        with open(path, "rb") as f:
+            return sum(1 for _ in f)
+    except OSError:
+        return None
+
+
+def _run_cli(engine: str, path: Path, sem: dict, args: argparse.Namespace, out: Path) -> dict | str:
+    """``ddlc reason FILE --all`` as a user runs it, its standard output a file; measured from
+    outside (through ``/usr/bin/time`` for the child's own peak RSS where it exists)."""
+    ddlc = Path(sys.executable).parent / "ddlc"
+    base = [str(ddlc)] if ddlc.is_file() else [sys.executable, "-m", "ddlc"]
+    cmd = base + ["reason", str(path), "--all", *_cli_flags(sem)]
+    if engine == "ddlc-modal-all":
+        cmd += ["--modal", "all"]
+    timer = ["/usr/bin/time", "-f", "MAXRSS_KB %M"] if Path("/usr/bin/time").is_file() else []
+    shell = " ".join(map(shlex.quote, timer + cmd)) + " > " + shlex.quote(str(out))
+    p = measure(["/bin/sh", "-c", "exec " + shell], args.timeout)
     if p.timed_out:
         return f"over {args.timeout:.0f} s"
     if p.returncode != 0:
         return "error: " + (p.stderr.strip().splitlines() or ["?"])[-1][:70]
-    r = json.loads(p.stdout.strip().splitlines()[-1])
-    r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s)  # peak_mb: the child's own VmHWM
+    rss = [ln.split()[1] for ln in p.stderr.splitlines() if ln.startswith("MAXRSS_KB ")]
+    return {"proc_wall": p.wall_s, "proc_cpu": p.cpu_s,
+            "peak_mb": int(rss[-1]) / 1024 if rss else p.peak_mb}
+
+
+def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> dict | str:
+    """One engine on one file in a fresh process; its JSON plus the outside measurements.
+    With ``--output`` (and always for the ``ddlc`` CLI rows) every conclusion goes to a file."""
+    load1 = os.getloadavg()[0]
+    out = path.with_suffix(f".{engine}.out") if args.output or engine.startswith("ddlc") else None
+    if engine.startswith("ddlc"):
+        r = _run_cli(engine, path, sem, args, out)  # type: ignore[arg-type]
+    elif engine == "spindle":
+        r = spindle.run(args.spindle, path, sem, args.timeout, conclusions=out)
+    else:
+        cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem),
+               args.asp_encoding or "", str(out or "")]
+        p = measure(cmd, args.timeout)
+        if p.timed_out:
+            r = f"over {args.timeout:.0f} s"
+        elif p.returncode != 0:
+            r = "error: " + (p.stderr.strip().splitlines() or ["?"])[-1][:70]
+        else:
+            r = json.loads(p.stdout.strip().splitlines()[-1])
+            r.update(proc_wall=p.wall_s, proc_cpu=p.cpu_s)  # peak_mb: the child's own VmHWM
+    if isinstance(r, dict):
+        r["load1"] = load1
+        if out is not None:
+            r["out_lines"] = _lines(out)
+            out.unlink(missing_ok=True)
     return r
 
 
@@ -199,10 +261,11 @@ def _row(name: str, n: int, engine: str, r: dict) -> str:
         v = r.get(k)
         return f"{v:>{w}.{d}f}" if v is not None else " " * (w - 1) + "-"
 
-    return (f"| {name:22} | {n:>8} | {engine:9} | {f('load_cpu', 7)} | {f('parse_s', 6, 2)} "
+    return (f"| {name:22} | {n:>8} | {engine:14} | {f('load_cpu', 7)} | {f('parse_s', 6, 2)} "
             f"| {f('ground_s', 6, 2)} | {f('check_s', 6, 2)} | {f('index_cpu', 7)} "
             f"| {f('reason_cpu', 8)} | {f('cpu_s', 7)} | {f('total_s', 7)} | {f('proc_cpu', 8)} "
-            f"| {f('proc_wall', 9)} | {r['peak_mb']:>7.0f} |")
+            f"| {f('proc_wall', 9)} | {r.get('cpu_range', '-'):>11} | {r['peak_mb']:>7.0f} "
+            f"| {f('out_lines', 9, 0)} | {r.get('load_range', '-'):>9} |")
 
 
 def _paper_runs(fam: str, sem: dict) -> bool:
@@ -218,22 +281,29 @@ def _runs(engine: str, fam: str, sem: dict) -> bool:
 
 
 def _median(runs: list[dict]) -> dict:
-    """The run with the median end-to-end wall clock (the lower middle one for an even count)."""
-    return sorted(runs, key=lambda r: r["proc_wall"])[(len(runs) - 1) // 2]
+    """The run with the median end-to-end CPU (the lower middle one for an even count), with
+    ``cpu_range`` (min-max proc CPU over the runs) and ``load_range`` (1-min load at their starts)."""
+    r = dict(sorted(runs, key=lambda r: r["proc_cpu"])[(len(runs) - 1) // 2])
+    cpu = [x["proc_cpu"] for x in runs]
+    load = [x["load1"] for x in runs]
+    r["cpu_range"] = f"{min(cpu):.2f}-{max(cpu):.2f}"
+    r["load_range"] = f"{min(load):.1f}-{max(load):.1f}"
+    return r
 
 
 def _ratios(results: dict[tuple[str, int], dict[str, dict]], engines: list[str]) -> None:
-    peers = [e for e in engines if e != "native"]
-    if "native" not in engines or not peers:
+    base = next((e for e in ("ddlc", "native") if e in engines), None)
+    peers = [e for e in engines if e != base]
+    if base is None or not peers:
         return
-    print("\nEnd to end from text, each peer over native (proc CPU, proc wall; > 1: native faster):\n")
+    print(f"\nEnd to end from text, each over {base} (proc CPU, proc wall; > 1: {base} faster):\n")
     head = f"| {'family':22} | {'rules':>8} | " + " | ".join(
         f"{e + ' CPU':>15} | {e + ' wall':>16}" for e in peers) + " |"
     print(head)
     print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|")
     for (name, n), by in results.items():
-        nat = by.get("native")
-        if nat is None:
+        nat = by.get(base)
+        if not isinstance(nat, dict):
             continue
         cells = []
         for e in peers:
@@ -260,11 +330,14 @@ def main() -> None:
     ap.add_argument("--spindle", help="SPINdle build folder of benchmarks/peers/build_spindle.sh")
     ap.add_argument("--repeat", type=int, default=1,
                     help="runs per engine, family and size (order rotated; median row kept)")
-    ap.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
+    ap.add_argument("--output", action="store_true",
+                    help="paper-asp and spindle write every conclusion to a file (ddlc rows always do)")
+    ap.add_argument("--json", help="append every run (one JSON object a line) to this file")
+    ap.add_argument("--one", nargs=5, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        engine, path, sem, asp_dir = args.one
-        print(json.dumps(one(engine, path, json.loads(sem), asp_dir or None)))
+        engine, path, sem, asp_dir, out = args.one
+        print(json.dumps(one(engine, path, json.loads(sem), asp_dir or None, out or None)))
         return
 
     import clingo
@@ -281,9 +354,10 @@ def main() -> None:
         java = ", " + v.splitlines()[0].replace('"', "") + ", SPINdle 2.2.2"
     print(f"machine: {machine(f'clingo {clingo.__version__}{java}')}")
     sizes = args.sizes or [10**e for e in range(args.min_exp, args.max_exp + 1)]
-    head = (f"| {'family':22} | {'rules':>8} | {'engine':9} | {'load':>7} | {'parse':>6} "
+    head = (f"| {'family':22} | {'rules':>8} | {'engine':14} | {'load':>7} | {'parse':>6} "
             f"| {'ground':>6} | {'check':>6} | {'index':>7} | {'reason':>8} | {'CPU s':>7} "
-            f"| {'wall s':>7} | {'proc CPU':>8} | {'proc wall':>9} | {'peak MB':>7} |")
+            f"| {'wall s':>7} | {'proc CPU':>8} | {'proc wall':>9} | {'CPU min-max':>11} "
+            f"| {'peak MB':>7} | {'out lines':>9} | {'load 1m':>9} |")
     print(head)
     print("|" + "|".join("-" * len(c) for c in head.split("|")[1:-1]) + "|", flush=True)
     failed: set[tuple[str, str]] = set()  # (row, engine) that timed out: larger sizes skipped
@@ -305,8 +379,8 @@ def main() -> None:
                 for e in args.engines:
                     if (name, e) in failed and _runs(e, fam, sem):
                         results.setdefault((name, n), {})[e] = "not run"
-                        print(f"| {name:22} | {n:>8} | {e:9} | "
-                              f"{'not run: over the limit at a smaller size':>106} |", flush=True)
+                        print(f"| {name:22} | {n:>8} | {e:14} | "
+                              f"{'not run: over the limit at a smaller size':>140} |", flush=True)
                 runs: dict[str, list[dict | str]] = {e: [] for e in engines}
                 for k in range(args.repeat):
                     shift = k % len(engines)
@@ -314,6 +388,10 @@ def main() -> None:
                         if (name, e) in failed:
                             continue
                         r = run_child(e, paths[e], sem, args)
+                        if args.json:
+                            with open(args.json, "a", encoding="utf-8") as f:
+                                f.write(json.dumps({"row": name, "rules": n, "engine": e, "round": k,
+                                                    "result": r}) + "\n")
                         if isinstance(r, str):
                             failed.add((name, e))
                         runs[e].append(r)
@@ -321,7 +399,7 @@ def main() -> None:
                     bad = [r for r in runs[e] if isinstance(r, str)]
                     if bad:
                         results.setdefault((name, n), {})[e] = bad[0]
-                        print(f"| {name:22} | {n:>8} | {e:9} | {bad[0]:>106} |", flush=True)
+                        print(f"| {name:22} | {n:>8} | {e:14} | {bad[0]:>140} |", flush=True)
                     elif runs[e]:
                         r = _median(runs[e])  # type: ignore[arg-type]
                         results.setdefault((name, n), {})[e] = r
