@@ -4,8 +4,8 @@
     python benchmarks/bench_scale.py --engines native clingo --max-exp 5
     python benchmarks/bench_scale.py --families chain mix --engines clingo paper-asp \\
         --asp-encoding /tmp/ddl_asp                           # the paper's ASP encoding beside clingo
-    python benchmarks/bench_scale.py --engines native paper-asp spindle --sizes 10000 100000 \\
-        --asp-encoding /tmp/ddl_asp --spindle /tmp/spindle/build   # the issue-13 side by side
+    python benchmarks/bench_scale.py --engines ddlc paper-asp spindle --sizes 10000 100000 \\
+        --asp-encoding DDL_ASP --spindle SPINDLE_BUILD --output --repeat 3   # issue 25's side by side
 
 For every family of ddl-semantics.md §3 (the rows of ``_common.ROWS``) and size, the parent
 process writes the theory as a ``.ddl`` file (``ddlc.lang.printer.theory``; not timed), then each
@@ -41,9 +41,16 @@ regular-form transformation and defeater removal, ``reason`` ``getConclusions`` 
 of the JVM, all threads).  SPINdle has no option without team defeat, so that row does not
 run it.  ``benchmarks/peers/agree.py`` checks that the two agree on every comparable row.
 
+``ddlc`` is the command line as a user runs it: ``ddlc reason FILE --all > FILE.out`` (the
+row's semantics as options; ``ddlc-modal-all`` adds ``--modal all``), measured from outside
+only.  With ``--output`` paper-asp (``#show`` of its four conclusion predicates) and SPINdle
+also write every conclusion to a file; ``out lines`` counts the lines written.
+
 Engines alternate per family and size (their order rotates with ``--repeat``), so every
-ratio compares runs minutes apart at most.  A last table gives each peer's end-to-end time
-(``proc CPU`` and ``proc wall``) over native's, for the rows both ran.
+ratio compares runs minutes apart at most.  The row kept is the run with the median
+``proc CPU``, ``CPU min-max`` its range, ``load 1m`` the range of the 1-minute load average at
+the runs' starts.  A last table gives each peer's end-to-end time (``proc CPU`` and ``proc
+wall``) over ``ddlc``'s (or native's), for the rows both ran.
 """
 
 from __future__ import annotations
