@@ -74,7 +74,9 @@ def run(
              "from the prediction noise (default: it perceives its own last prediction).",
     ),
     wm: str | None = typer.Option(
-        None, "--wm", help="--model wm/wm-state: checkpoint file or shipped name (sup, ae; default sup)."
+        None, "--wm",
+        help="--model wm/wm-state: checkpoint file or shipped name (sup, ae, paper-error, franka; "
+             "default sup).",
     ),
     max_steps: int | None = typer.Option(
         None, "--max-steps", min=1, max=MAX_STEPS, help="Decisions per episode (default: the scenario's)."

@@ -88,7 +88,8 @@ def train_cmd(
 
 @wm_app.command("eval")
 def eval_cmd(
-    checkpoint: str = typer.Argument(..., help="Checkpoint file, or a shipped one: sup, ae."),
+    checkpoint: str = typer.Argument(
+        ..., help="Checkpoint file, or a shipped one: sup, ae, paper-error, franka."),
     data: Path = typer.Option(..., "--data", "-d", help="Dataset folder (`ddlc sim collect`)."),
     fmt: Format | None = FORMAT,
     as_json: bool = JSON,
@@ -113,7 +114,7 @@ def eval_cmd(
     torch.set_num_threads(threads)
     wd = load_data(data)
     path = resolve_checkpoint(checkpoint)
-    header, nets = load_checkpoint(path, wd.world)
+    header, nets = load_checkpoint(path, wd.world, embodiment=wd.embodiment)
     arrays = held_out_arrays(wd, header)
     m = evaluate(nets, arrays, wd.manifest)
     m["checkpoint"] = str(path)

@@ -288,7 +288,7 @@ class Runner:
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
-            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm},
+            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm, "embodiment": self.embodiment},
         )
         return make_model(self.cfg.model_used, ctx)
 

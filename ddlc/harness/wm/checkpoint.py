@@ -25,10 +25,11 @@ from ddlc.errors import DdlcError
 from ddlc.harness.wm.nets import MLP, POS_SCALE, Decoder, Encoder, Transition
 
 FORMAT = "ddlc.wm/1"
-#: The shipped checkpoints (``sim/wm/<name>.pt``): the two objectives on 1,000 episodes, and
+#: The shipped checkpoints (``sim/wm/<name>.pt``): the two objectives on 1,000 episodes,
 #: ``paper-error``, ``sup`` on 25 episodes, whose executed error is the closest to the paper's
-#: (docs/world-model.md, "Training data and the grounding gap").
-SHIPPED = ("sup", "ae", "paper-error")
+#: (docs/world-model.md, "Training data and the grounding gap"), and ``franka``, ``sup`` on
+#: Franka Panda frames (``--embodiment franka``; docs/world-model.md, "The Franka Panda").
+SHIPPED = ("sup", "ae", "paper-error", "franka")
 #: A reference frame may differ from the recorded one by this much (mean |diff| of the 16x16
 #: block means, 0..255) before it counts as a change of rendering (GL drivers differ by ~0-1).
 FRAME_TOLERANCE = 2.0
@@ -104,11 +105,12 @@ def _world_key(world: Any) -> dict[str, Any]:
             "cell_sets": {k: list(v) for k, v in sorted(world.cell_sets.items())}}
 
 
-def reference_frame(world: Any = None, image_size: int = 64) -> np.ndarray:
-    """The frame the fingerprint records: cube at cell 0's centre, paddle home, sign yellow."""
-    from ddlc.harness.sim import PusherEnv
+def reference_frame(world: Any = None, image_size: int = 64, embodiment: str = "paddle") -> np.ndarray:
+    """The frame the fingerprint records: cube at cell 0's centre, paddle home (the arm parked),
+    sign yellow."""
+    from ddlc.harness.sim import make_env
 
-    env = PusherEnv(world=world, render=True, image_size=image_size, max_steps=None)
+    env = make_env(embodiment, world=world, render=True, image_size=image_size, max_steps=None)
     try:
         env.reset(options={"cube_xy": env.world.cell_center(0), "sign": "yellow"})
         return env.render().copy()
@@ -121,9 +123,15 @@ def _blocks(frame: np.ndarray, n: int = 16) -> np.ndarray:
     return frame[: n * s, : n * s].reshape(n, s, n, s, 3).mean(axis=(1, 3))
 
 
-def scene_fingerprint(world: Any = None, image_size: int = 64) -> dict[str, Any]:
-    """Hashes of the scene config and the world, and the reference frame (16x16 block means)."""
-    return _fingerprint(_world_arg(world), int(image_size))
+def scene_fingerprint(world: Any = None, image_size: int = 64, embodiment: str = "paddle") -> dict[str, Any]:
+    """Hashes of the scene config and the world, and the reference frame (16x16 block means).
+
+    A paddle fingerprint is what it always was (the shipped paddle checkpoints keep matching);
+    another embodiment's adds ``embodiment`` and hashes its own config (``sim/franka.toml``) too.
+    """
+    from ddlc.harness.sim.scene import check_embodiment
+
+    return _fingerprint(_world_arg(world), int(image_size), check_embodiment(embodiment))
 
 
 def _world_arg(world: Any) -> Any:
@@ -135,18 +143,29 @@ def _world_arg(world: Any) -> Any:
 _CACHE: dict[str, dict[str, Any]] = {}
 
 
-def _fingerprint(world: Any, image_size: int) -> dict[str, Any]:
+def _fingerprint(world: Any, image_size: int, embodiment: str = "paddle") -> dict[str, Any]:
     from ddlc.harness.sim.scene import load_config
 
     cfg = load_config()
-    scene = {k: getattr(cfg, k) for k in ("physics", "paddle", "camera", "sign", "colours", "sign_colours")}
+    scene: dict[str, Any] = {k: getattr(cfg, k) for k in ("physics", "paddle", "camera", "sign", "colours",
+                                                           "sign_colours")}
+    if embodiment != "paddle":
+        from ddlc.harness.sim.franka import load_franka_config
+
+        fc = load_franka_config()
+        scene["embodiment"] = embodiment
+        scene["franka"] = {k: getattr(fc, k) for k in ("base", "look", "cube", "dynamics", "control")}
     wkey = _world_key(world)
     key = _sha([scene, wkey, image_size])
     if key not in _CACHE:
-        blocks = np.round(_blocks(reference_frame(world, image_size)), 1)
+        blocks = np.round(_blocks(reference_frame(world, image_size, embodiment)), 1)
         fp = {"scene": _sha(scene), "world": _sha(wkey), "image_size": image_size,
               "frame": _sha(np.round(blocks).astype(int).tolist()), "frame_blocks": blocks.tolist()}
-        fp["id"] = _sha([fp["scene"], fp["world"], fp["image_size"], fp["frame"]])[:16]
+        ident = [fp["scene"], fp["world"], fp["image_size"], fp["frame"]]
+        if embodiment != "paddle":
+            fp["embodiment"] = embodiment
+            ident.append(embodiment)
+        fp["id"] = _sha(ident)[:16]
         _CACHE[key] = fp
     return _CACHE[key]
 
@@ -154,10 +173,15 @@ def _fingerprint(world: Any, image_size: int) -> dict[str, Any]:
 def check_fingerprint(recorded: dict[str, Any], current: dict[str, Any], where: str) -> None:
     """Raise a :class:`DdlcError` naming what changed between the recorded and current scene."""
     changed = []
+    was, now = recorded.get("embodiment", "paddle"), current.get("embodiment", "paddle")
+    if was != now:
+        hint = " -- the shipped franka model is --wm franka" if now == "franka" else ""
+        changed.append(f"the embodiment (trained on {was} frames, now {now}{hint})")
     if recorded.get("image_size") != current["image_size"]:
         changed.append(f"image size {recorded.get('image_size')} px (now {current['image_size']})")
-    if recorded.get("scene") != current["scene"]:
-        changed.append("the scene config (sim/pusher.toml)")
+    if recorded.get("scene") != current["scene"] and was == now:
+        files = "sim/pusher.toml" + (", sim/franka.toml" if now != "paddle" else "")
+        changed.append(f"the scene config ({files})")
     if recorded.get("world") != current["world"]:
         changed.append("the world (grid, cells, cube size)")
     if not changed:
@@ -214,8 +238,10 @@ def read_checkpoint(path: str | Path) -> tuple[dict[str, Any], dict[str, torch.T
     return header, state
 
 
-def load_checkpoint(path: str | Path, world: Any = None, check: bool = True) -> tuple[dict[str, Any], WMNets]:
-    """(header, networks in eval mode); with ``check`` the scene fingerprint must match."""
+def load_checkpoint(path: str | Path, world: Any = None, check: bool = True,
+                    embodiment: str = "paddle") -> tuple[dict[str, Any], WMNets]:
+    """(header, networks in eval mode); with ``check`` the scene fingerprint must match the scene
+    of ``world`` with ``embodiment``."""
     header, state = read_checkpoint(path)
     nets = nets_from_args(header.get("args", {}))
     try:
@@ -229,7 +255,7 @@ def load_checkpoint(path: str | Path, world: Any = None, check: bool = True) -> 
         if isinstance(size, bool) or not isinstance(size, int) or not 16 <= size <= 1024:
             raise DdlcError(f"broken scene fingerprint (image_size {size!r}: expected 16..1024 px)"[:200],
                             where=str(path))
-        check_fingerprint(fp, scene_fingerprint(world, size), str(path))
+        check_fingerprint(fp, scene_fingerprint(world, size, embodiment), str(path))
     return header, nets
 
 
@@ -244,8 +270,7 @@ def shipped_path(objective: str = "sup") -> Path:
 
 
 def resolve_checkpoint(spec: str | Path | None) -> Path:
-    """A checkpoint path, or the name of a shipped one (``sup``/``ae``/``paper-error``; default
-    ``sup``)."""
+    """A checkpoint path, or the name of a shipped one (:data:`SHIPPED`; default ``sup``)."""
     if spec is None:
         return shipped_path("sup")
     if str(spec) in SHIPPED and not Path(spec).exists():

@@ -59,6 +59,11 @@ class WMData:
     def world(self) -> str | None:
         return self.manifest.get("config", {}).get("world")
 
+    @property
+    def embodiment(self) -> str:
+        """What made the strokes (a paddle manifest has no ``config.embodiment``)."""
+        return str(self.manifest.get("config", {}).get("embodiment", "paddle"))
+
     def split(self, held_out: float = HELD_OUT) -> tuple[Arrays, Arrays]:
         """(train, held-out): the last ``held_out`` share of episodes by index is held out."""
         n = len(self.arrays)

@@ -33,20 +33,21 @@ from ddlc.harness.model import Model, ModelContext, Percept, Prediction
 if TYPE_CHECKING:
     from ddlc.harness.wm.checkpoint import WMNets
 
-_LOADED: dict[tuple[str, int, str, bool], tuple[dict[str, Any], WMNets]] = {}
+_LOADED: dict[tuple[str, int, str, bool, str], tuple[dict[str, Any], WMNets]] = {}
 
 
-def _load_cached(path: Path, world: Any, check: bool) -> tuple[dict[str, Any], WMNets]:
+def _load_cached(path: Path, world: Any, check: bool,
+                 embodiment: str = "paddle") -> tuple[dict[str, Any], WMNets]:
     """Checkpoints are read (and fingerprinted) once per process: the loop builds a model per
-    episode.  Keyed by the file's path, mtime and the world."""
+    episode.  Keyed by the file's path, mtime, the world and the embodiment."""
     import json
 
     from ddlc.harness.wm.checkpoint import load_checkpoint
 
     key = (str(Path(path).resolve()), Path(path).stat().st_mtime_ns if Path(path).exists() else 0,
-           json.dumps(world.to_json(), sort_keys=True, default=str), check)
+           json.dumps(world.to_json(), sort_keys=True, default=str), check, embodiment)
     if key not in _LOADED:
-        _LOADED[key] = load_checkpoint(path, world, check=check)
+        _LOADED[key] = load_checkpoint(path, world, check=check, embodiment=embodiment)
     return _LOADED[key]
 
 
@@ -70,7 +71,7 @@ class _Base(Model):
 
     def __init__(self, checkpoint: str | Path | None = None, world: Any = None, check: bool = True,
                  threads: int | None = 1, nets: WMNets | None = None,
-                 header: dict[str, Any] | None = None) -> None:
+                 header: dict[str, Any] | None = None, embodiment: str = "paddle") -> None:
         import torch
 
         from ddlc.harness.sim.scene import resolve_world
@@ -81,7 +82,7 @@ class _Base(Model):
         self.world = resolve_world(world)
         if nets is None:
             self.path = resolve_checkpoint(checkpoint)
-            header, nets = _load_cached(self.path, self.world, check)
+            header, nets = _load_cached(self.path, self.world, check, embodiment)
         else:
             self.path = Path(checkpoint) if checkpoint else None
         self.header = header or {}
@@ -94,8 +95,9 @@ class _Base(Model):
 
     @classmethod
     def from_context(cls, ctx: ModelContext) -> _Base:
-        """``ctx.options["wm"]``: a checkpoint file or a shipped name (default ``sup``)."""
-        return cls(ctx.options.get("wm"), ctx.world)
+        """``ctx.options["wm"]``: a checkpoint file or a shipped name (default ``sup``), checked
+        against the scene of ``ctx.options["embodiment"]`` (default ``paddle``)."""
+        return cls(ctx.options.get("wm"), ctx.world, embodiment=str(ctx.options.get("embodiment", "paddle")))
 
     @property
     def objective(self) -> str:

@@ -194,7 +194,7 @@ def train(
     wd = data if isinstance(data, WMData) else load_data(data)
     if wd.arrays.actions.shape[1] < args.rollout:
         raise DdlcError(f"episodes have {wd.arrays.actions.shape[1]} strokes; rollout needs {args.rollout}")
-    fp = scene_fingerprint(wd.world, wd.image_size)
+    fp = scene_fingerprint(wd.world, wd.image_size, wd.embodiment)
     key = cache_key(args, wd.hash, fp["id"])
     if out.exists():
         try:
