@@ -29,6 +29,14 @@ from ddlc.harness.sim.gl import import_mujoco
 
 mujoco = import_mujoco()
 
+try:  # the LAPACK gufunc np.linalg.solve calls: the same bits without its per-call checks
+    from numpy.linalg import _umath_linalg
+
+    def _solve(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        return _umath_linalg.solve(a, b, signature="dd->d")  # type: ignore[no-any-return]
+except (ImportError, AttributeError):  # pragma: no cover -- another numpy layout
+    _solve = np.linalg.solve
+
 
 def down_rotation(yaw: float) -> np.ndarray:
     """The fingertip frame pointing straight down (its z = world -z), turned ``yaw`` about z."""
@@ -61,6 +69,7 @@ class ArmKinematics:
         self._jacp = np.zeros((3, model.nv))
         self._jacr = np.zeros((3, model.nv))
         self._jac = np.zeros((6, 7))
+        self._rhs = np.zeros((6, 8))  # [e | J]: one solve gives (JJ^T + lam)^-1 of both
         self._lam = self.damping**2 * np.eye(6)
 
     def clip(self, q: np.ndarray) -> np.ndarray:
@@ -98,7 +107,10 @@ class ArmKinematics:
         e, jac = self._error(q, pos, rot)
         jjt = jac @ jac.T + self._lam
         if self.null_gain:
-            sol = np.linalg.solve(jjt, np.column_stack([e, jac]))
+            rhs = self._rhs
+            rhs[:, 0] = e
+            rhs[:, 1:] = jac
+            sol = _solve(jjt, rhs)
             dq = jac.T @ sol[:, 0]
             z = self.null_gain * (self.q_rest - q)
             dq += z - jac.T @ (sol[:, 1:] @ z)
