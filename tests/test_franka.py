@@ -257,3 +257,33 @@ def test_cli_takes_the_embodiment(tmp_path):
     for args in (["sim", "collect", "-n", "1", "--out", str(tmp_path / "e")], ["sim", "run"]):
         res = CliRunner().invoke(app, [*args, "--embodiment", "wheel"])
         assert isinstance(res.exception, DdlcError) and "unknown embodiment 'wheel'" in str(res.exception)
+
+
+def test_planner_candidates_start_beyond_the_fingers(env):
+    """The planner's candidate strokes start ``[control].planner_gap`` behind the face on the
+    Franka (the paddle's 16-30 mm would bring the 23 mm fingers down on the cube)."""
+    from dataclasses import replace
+
+    from ddlc.harness.plan.experiment import RunConfig, Runner
+    from ddlc.harness.plan.rrt import PlannerConfig, candidate_strokes
+    from ddlc.harness.sim.franka import load_franka_config
+
+    assert Runner(RunConfig(agent="social", embodiment="franka")).pcfg.gap == env.planner_gap
+    assert Runner(RunConfig(agent="social")).pcfg.gap == PlannerConfig().gap  # the paddle's, unchanged
+    outcomes: dict[str, list[str]] = {"franka": [], "paddle": []}
+    tasks = all_tasks(variations=1)
+    for task in (tasks[0], tasks[2]):
+        for name, gap in (("franka", env.planner_gap), ("paddle", PlannerConfig().gap)):
+            env.reset(options={"task": task})
+            state = env.get_state()
+            cands = candidate_strokes(env.cube_xy, np.asarray(task.goal_xy), 12, env.half_size,
+                                      PlannerConfig(gap=gap), np.random.default_rng(0))
+            for s in cands:
+                env.set_state(state)
+                outcomes[name].append(env.step(s)[4]["outcome"])
+    assert outcomes["franka"].count("collision") <= 1, outcomes  # 0 of 24 measured
+    assert outcomes["paddle"].count("collision") >= 10, outcomes  # 15 of 24 measured
+    bad = load_franka_config()
+    for gap in ([0.05, 0.01], [0.04], "far"):
+        with pytest.raises(DdlcError, match="planner_gap"):
+            FrankaPushEnv(render=False, franka=replace(bad, control={**bad.control, "planner_gap": gap}))

@@ -257,6 +257,9 @@ class Runner:
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
+        gap = getattr(self.env, "planner_gap", None)  # a wider pusher starts its candidates farther back
+        if gap is not None:
+            self.pcfg = replace(self.pcfg, gap=gap)
         self.spec = cfg.run_spec()
 
     # -- helpers ---------------------------------------------------------------------------

@@ -30,6 +30,19 @@ KNOT = 5
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 0.0, 0.0])
 
 
+def _gap(value: Any, where: str) -> tuple[float, float]:
+    """``[control].planner_gap`` as (low, high) metres, 0 <= low <= high <= 1."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise DdlcError(f"[control].planner_gap: expected [low, high] in metres, got {value!r}"[:200],
+                        where=where) from None
+    if not 0.0 <= lo <= hi <= 1.0:
+        raise DdlcError(f"[control].planner_gap: expected 0 <= low <= high <= 1 m, got {[lo, hi]}",
+                        where=where)
+    return lo, hi
+
+
 class FrankaPushEnv(PusherEnv):
     """The pusher world with the Panda as the embodiment (see the module docstring).
 
@@ -46,6 +59,8 @@ class FrankaPushEnv(PusherEnv):
         c = self.franka.control
         self.pusher_radius = float(c["pusher_radius"])
         self._clearance = float(c["clearance"])
+        #: where the planner's candidate strokes start behind the cube's face (PlannerConfig.gap)
+        self.planner_gap = _gap(c.get("planner_gap"), str(self.franka.path))
         self._speed = float(c["speed"])
         self._decel = float(c["decel_distance"])
         self._settle_max = int(math.ceil(float(c["settle_max"]) / self.model.opt.timestep))

@@ -30,6 +30,9 @@ FORMAT = "ddlc.wm/1"
 #: (docs/world-model.md, "Training data and the grounding gap"), and ``franka``, ``sup`` on
 #: Franka Panda frames (``--embodiment franka``; docs/world-model.md, "The Franka Panda").
 SHIPPED = ("sup", "ae", "paper-error", "franka")
+#: ``sim/franka.toml`` ``[control]`` keys that shape which strokes the planner and the collector try,
+#: not the frames or the physics: not in the scene fingerprint (the dataset's hash has the strokes).
+STROKE_GEOMETRY = frozenset({"pusher_radius", "clearance", "planner_gap"})
 #: A reference frame may differ from the recorded one by this much (mean |diff| of the 16x16
 #: block means, 0..255) before it counts as a change of rendering (GL drivers differ by ~0-1).
 FRAME_TOLERANCE = 2.0
@@ -154,7 +157,8 @@ def _fingerprint(world: Any, image_size: int, embodiment: str = "paddle") -> dic
 
         fc = load_franka_config()
         scene["embodiment"] = embodiment
-        scene["franka"] = {k: getattr(fc, k) for k in ("base", "look", "cube", "dynamics", "control")}
+        scene["franka"] = {k: getattr(fc, k) for k in ("base", "look", "cube", "dynamics")}
+        scene["franka"]["control"] = {k: v for k, v in fc.control.items() if k not in STROKE_GEOMETRY}
     wkey = _world_key(world)
     key = _sha([scene, wkey, image_size])
     if key not in _CACHE:
