@@ -1,9 +1,11 @@
 """The Franka embodiment's speed: one stroke simulated (the arm's whole approach, push, lift and
 return, no rendering), a frame at 64 and 224 px, a step with a frame, candidate strokes, and
 collection throughput; paddle strokes timed in the same run for comparison.  Prints a table
-(targets from issue 24) and the machine's load average beside it.
+(targets from issue 24) and the machine's load average beside it.  ``--profile`` prints only
+where a stroke's CPU time goes: waypoint IK, Cartesian IK, the servo loop's physics steps, the
+settle and park, with the physics steps and DLS iterations per stroke.
 
-    PYTHONPATH=. MUJOCO_GL=egl python benchmarks/bench_franka.py [--quick]
+    PYTHONPATH=. MUJOCO_GL=egl python benchmarks/bench_franka.py [--quick] [--profile]
 """
 
 from __future__ import annotations
@@ -35,13 +37,82 @@ def loadavg() -> str:
         return "n/a"
 
 
+def profile(console: Console, n: int) -> None:
+    """CPU time per stroke in each part of the push controller (``time.process_time``)."""
+    from ddlc.harness.sim import franka_control, franka_env
+
+    cls = franka_env.FrankaPushEnv
+    parts = {"_solve": "waypoint IK (3 waypoints, up to 60 DLS steps each)",
+             "_line_traj": "Cartesian IK (a DLS knot every 5 physics steps)",
+             "_run": "servo loop: physics steps, feed-forward, contact sensor",
+             "_finish": "settle (cube at rest) and park"}
+    spent = dict.fromkeys(parts, 0.0)
+    calls = {"dls": 0}
+    originals = {name: getattr(cls, name) for name in parts}
+
+    def wrap(name: str, f):  # type: ignore[no-untyped-def]
+        def g(self, *a, **k):  # type: ignore[no-untyped-def]
+            t = time.process_time()
+            try:
+                return f(self, *a, **k)
+            finally:
+                spent[name] += time.process_time() - t
+        return g
+
+    dls = franka_control.ArmKinematics.dls_step
+
+    def counted(self, *a, **k):  # type: ignore[no-untyped-def]
+        calls["dls"] += 1
+        return dls(self, *a, **k)
+
+    env = make_env("franka", render=False, max_steps=None)
+    env.reset(seed=0)
+    state = env.get_state()
+    rng = np.random.default_rng(0)
+    strokes = [aimed_stroke(env, rng, CollectConfig()) for _ in range(n)]
+    env.step(strokes[0])
+    for name, f in originals.items():
+        setattr(cls, name, wrap(name, f))
+    franka_control.ArmKinematics.dls_step = counted
+    steps = 0
+    try:
+        t0 = time.process_time()
+        for s in strokes:
+            env.set_state(state)
+            info = env.step(s)[4]
+            steps += int(round((info["time"] - state.time) / env.model.opt.timestep))
+        total = time.process_time() - t0
+    finally:
+        for name, f in originals.items():
+            setattr(cls, name, f)
+        franka_control.ArmKinematics.dls_step = dls
+        env.close()
+    t = Table(title=f"where a Franka stroke's CPU time goes ({n} aimed strokes, load {loadavg()})")
+    for c in ("part", "ms per stroke", "share"):
+        t.add_column(c, justify="left" if c == "part" else "right")
+    for name, label in parts.items():
+        t.add_row(label, f"{1e3 * spent[name] / n:.2f}", f"{spent[name] / total:.0%}")
+    rest = total - sum(spent.values())
+    t.add_row("the rest (stroke set-up, state restore, observation)", f"{1e3 * rest / n:.2f}",
+              f"{rest / total:.0%}")
+    t.add_row("total", f"{1e3 * total / n:.2f}", "100%")
+    console.print(t)
+    console.print(f"per stroke: {steps / n:.0f} physics steps of {env.model.opt.timestep * 1e3:.0f} ms, "
+                  f"{calls['dls'] / n:.0f} DLS iterations")
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--profile", action="store_true", help="only the stroke's CPU split")
     args = ap.parse_args()
     n = 20 if args.quick else 60
     console = Console()
     console.print(f"load average before: {loadavg()}")
+    if args.profile:
+        profile(console, 2 * n)
+        console.print(f"load average after: {loadavg()}")
+        return
     t = Table(title=f"ddlc Franka benchmarks (MUJOCO_GL={gl.backend()}, {os.cpu_count()} CPUs)")
     for c in ("what", "median", "p90", "mean", "unit", "target"):
         t.add_column(c, justify="left" if c in ("what", "target") else "right")

@@ -186,19 +186,25 @@ class FrankaPushEnv(PusherEnv):
         ctrl = traj + self._lead * vel
         act, sens, every = self._act_slice, self._touch_adr, self.trace_every
         site = self.arm.site
-        for i in range(len(traj)):
-            d.ctrl[act] = ctrl[i]
-            mujoco.mj_step(m, d)
-            log.steps += 1
-            if trace is not None and log.steps % every == 0:
-                trace.append(self.cube_xy.copy())
-            if d.sensordata[sens] > 0:
-                log.touched = True
-                if stop_on_touch:
-                    return i
-            if ref is not None and i % KNOT == 0:
-                dev = d.site_xpos[site] - ref[i]
-                log.tracking_error = max(log.tracking_error, math.sqrt(float(dev @ dev)))
+        # the MjData arrays are views that live as long as the data: bind them once
+        dctrl, qpos, sensordata, site_xpos, origin = d.ctrl, d.qpos, d.sensordata, d.site_xpos, self._origin
+        step, steps = mujoco.mj_step, log.steps
+        try:
+            for i in range(len(traj)):
+                dctrl[act] = ctrl[i]
+                step(m, d)
+                steps += 1
+                if trace is not None and steps % every == 0:
+                    trace.append(origin + qpos[:2])  # self.cube_xy
+                if sensordata[sens] > 0:
+                    log.touched = True
+                    if stop_on_touch:
+                        return i
+                if ref is not None and i % KNOT == 0:
+                    dev = site_xpos[site] - ref[i]
+                    log.tracking_error = max(log.tracking_error, math.sqrt(float(dev @ dev)))
+        finally:
+            log.steps = steps
         return None
 
     def _solve(self, q0: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
