@@ -2,8 +2,8 @@
 
 A spec (TOML) holds one or more ``[[grid]]`` tables; each is the cross product of its
 list-valued axes (agent, scenario or experiment, world, lawset, model, wm checkpoint, interp,
-cushion, noise, lambda, seed, history body) and its scalar settings (tasks, variations, samples, strokes,
-max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
+cushion, noise, lambda, seed, history body and timing) and its scalar settings (tasks, variations,
+samples, strokes, max_steps, horizon, engine).  Every point of the product is a *unit*: one run configuration,
 whose run identity (``RunConfig.run_spec()``, the ``RunSpec`` every episode logs and every
 analysis groups by) names its log ``DIR/<agent>-<experiment>[-key].jsonl`` (``RunSpec.file_name``).
 Units of different grids with the same spec share the log (their episodes are united, never
@@ -34,6 +34,7 @@ from pathlib import Path
 from typing import Any
 
 from ddlc.errors import DdlcError
+from ddlc.files import append_line
 
 EXECUTORS = ("local", "ray")
 #: Axis keys of a grid (a list is an axis, a scalar a fixed value); spec name -> adapter name.
@@ -46,7 +47,7 @@ AXES = {
     "model": "model",
     "wm": "wm",
     "interp": "interp",
-    "cushion": "cushion",
+    "cushion": "cushion", "margin": "margin",
     "noise": "noise",
     "perception_noise": "perception_noise",
     "lambda": "lam",
@@ -56,7 +57,7 @@ AXES = {
     "noise_model": "noise_model",
 }
 #: The axes whose values are numbers (every other axis takes strings).
-NUMERIC_AXES = {"cushion", "noise", "perception_noise", "lambda", "seed"}
+NUMERIC_AXES = {"cushion", "margin", "noise", "perception_noise", "lambda", "seed"}
 #: Scalar settings of a grid.
 #: Bounds of one spec, checked before anything is expanded (a typo must not take minutes).
 MAX_UNITS = 10_000
@@ -580,9 +581,9 @@ def run_sweep(
     if on_start:
         on_start(sum(len(t.ids) for t in tasks), skipped)
     writer = _OrderedWriter(outp, fsync)
-    times = (outp / TIMES_FILE).open("a", encoding="utf-8")
-    if times.tell() == 0:
-        times.write("log,episodes,seconds,executor,finished_utc\n")
+    times = os.open(outp / TIMES_FILE, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)  # whole lines
+    if os.fstat(times).st_size == 0:
+        append_line(times, "log,episodes,seconds,executor,finished_utc\n", TIMES_FILE)
     try:
         with executor as ex:
             inflight: dict[Any, tuple[Task, float]] = {}
@@ -618,9 +619,8 @@ def run_sweep(
                     f = task.unit.file
                     own = sum(s for *_, s in results)
                     res.unit_seconds[f] = res.unit_seconds.get(f, 0.0) + own
-                    times.write(f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
-                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n")
-                    times.flush()
+                    append_line(times, f"{f},{len(good)},{own:.3f},{getattr(ex, 'name', '?')},"
+                                f"{time.strftime('%Y-%m-%dT%H:%M:%SZ', time.gmtime())}\n", TIMES_FILE)
                     if bad and task.attempts <= spec.retries:
                         # keep the good ones; rerun the failed episodes as part of this batch
                         res.retried += 1
@@ -641,7 +641,7 @@ def run_sweep(
                         on_progress(len(good), len(bad))
     finally:
         writer.close()
-        times.close()
+        os.close(times)
     res.seconds = time.perf_counter() - t0
     return res
 

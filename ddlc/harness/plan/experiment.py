@@ -34,8 +34,9 @@ from ddlc.episodes.runspec import (
     reasoner_options,
 )
 from ddlc.errors import DdlcError
+from ddlc.harness.model import DEFAULT_FRAME_SIZE
 from ddlc.harness.plan.agents import Agent, agent_named
-from ddlc.harness.plan.legal import LegalLayer, judge_for
+from ddlc.harness.plan.legal import ConclusionMemo, LegalLayer, judge_for
 from ddlc.harness.plan.models import (
     MODELS,
     NOISE_MODELS,
@@ -47,6 +48,7 @@ from ddlc.harness.plan.models import (
 )
 from ddlc.harness.plan.rrt import PlannerConfig, plan
 from ddlc.harness.sim.scene import check_embodiment
+from ddlc.lower.world import parse_history
 
 #: ``--experiment`` names (aliases of the shipped scenarios ``paper-<name>``).
 EXPERIMENTS = ("baseline", "insertion")
@@ -69,6 +71,7 @@ class RunConfig:
     experiment: str = "baseline"
     interp: str = DEFAULT_INTERP
     cushion: float | None = None
+    margin: float | None = None  # margin-aware pruning (m; a pruning agent): ddlc.lower.margin
     model: str = DEFAULT_MODEL
     samples: int | None = None  # default: 512 (analytic), 128 (physics: real rollouts)
     strokes: int | None = None  # default: 64 (analytic), 16 (physics)
@@ -85,8 +88,8 @@ class RunConfig:
     lawset: str | None = None
     seed: int = 0
     scenario: str | None = None
-    history: str | None = None  # the body history atoms (visited) are taken of: the scenario's
-    # [history] body (default footprint: the swept footprint) or "center" (the centre's path)
+    history: str | None = None  # what history atoms (visited) are taken of: BODY or BODY-TIMING
+    # (ddlc.lower.world.parse_history); None keeps the scenario's [history] (paper: the swept footprint)
     embodiment: str | None = None  # paddle | franka (default: the scenario's, else paddle)
 
     def __post_init__(self) -> None:
@@ -103,11 +106,11 @@ class RunConfig:
                         ("horizon", self.horizon), ("max_steps", self.max_steps)):
             if v is not None and v < 1:
                 raise DdlcError(f"--{name.replace('_', '-')} must be at least 1, got {v}")
-        for name, v in (("cushion", self.cushion), ("noise", self.noise)):
+        for name, v in (("cushion", self.cushion), ("noise", self.noise), ("margin", self.margin)):
             if v is not None and not 0 <= v <= MAX_METRES:  # nan fails too
                 raise DdlcError(f"--{name} must be between 0 and {MAX_METRES:g} m, got {v}")
-        if self.history is not None and self.history not in ("center", "footprint"):
-            raise DdlcError(f"history body: expected center or footprint, got {self.history!r}")
+        if self.history is not None:
+            parse_history(self.history)
         if self.embodiment is not None:
             check_embodiment(self.embodiment)
         if self.perception_noise is not None and not self.perception_noise >= 0:
@@ -133,8 +136,9 @@ class RunConfig:
         """The :class:`~ddlc.harness.scenario.Scenario` (with the ``world``/``lawset``/``history``
         overrides)."""
         sc = _scenario(str(self.scenario), self.world, self.lawset)
-        if self.history is not None and self.history != sc.history_body:
-            sc = replace(sc, history_body=self.history)
+        if self.history is not None:
+            body, timing = parse_history(self.history)
+            sc = replace(sc, history_body=body, history_timing=timing or sc.history_timing)
         return sc
 
     @property
@@ -167,6 +171,7 @@ class RunConfig:
             noise_model=self.noise_model if noisy else None,
             perception_noise=self.perception_noise if noisy else None,
             interpretation=self.interp, cushion=float(self.cushion or 0.0),
+            margin=float(self.margin) if self.margin and self.agent_type.prune else None,
             lam=self.lam if self.agent_type.penalty > 0 else None,
             history=self.history,
             samples=pcfg.samples, strokes=pcfg.strokes_per_extension, horizon=pcfg.horizon,
@@ -253,7 +258,9 @@ class Runner:
         # A model that perceives rendered frames (the learned ones) gets a rendering simulator.
         self.frames = model_class(cfg.model_used).needs_frames
         self.embodiment = cfg.embodiment or self.scenario.embodiment
-        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None)
+        used = model_class(cfg.model_used)
+        size = used.frame_size(self.world, self._model_options()) if self.frames else DEFAULT_FRAME_SIZE
+        self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None, image_size=size)
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -261,6 +268,10 @@ class Runner:
         if gap is not None:
             self.pcfg = replace(self.pcfg, gap=gap)
         self.spec = cfg.run_spec()
+        # The legal layers of this runner's episodes share one live reasoner and one memo of
+        # conclusions by fact set (ddlc.harness.plan.legal).
+        self.memo = ConclusionMemo()
+        self._reasoner: Any = None
 
     # -- helpers ---------------------------------------------------------------------------
     def task_for(self, spec: EpisodeSpec) -> Any:
@@ -282,6 +293,9 @@ class Runner:
             self._planning_env = make_env(self.embodiment, self.world, render=False, max_steps=None)
         return self._planning_env
 
+    def _model_options(self) -> dict[str, Any]:
+        return {"noise_model": self.cfg.noise_model, "wm": self.cfg.wm, "embodiment": self.embodiment}
+
     def model_for(self, seed: int) -> Model:
         ctx = ModelContext(
             world=self.world,
@@ -291,7 +305,7 @@ class Runner:
             pusher_radius=float(self.env.pusher_radius),
             clearance=float(self.env.clearance),
             make_env=self._make_planning_env,
-            options={"noise_model": self.cfg.noise_model, "wm": self.cfg.wm, "embodiment": self.embodiment},
+            options=self._model_options(),
         )
         return make_model(self.cfg.model_used, ctx)
 
@@ -351,7 +365,12 @@ class Runner:
         rng = np.random.default_rng([seed, sum(map(ord, cfg.agent))])
         model = self.model_for(seed)
         truth_model = model.ground_truth
-        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs)
+        if self._reasoner is None:
+            from ddlc.reason import Reasoner
+
+            self._reasoner = Reasoner(self.lawset, engine=cfg.engine)
+        legal = LegalLayer(self.lawset, self.interp, world, engine=cfg.engine, signs=sc.signs,
+                           memo=self.memo, reasoner=self._reasoner)
         sign = sc.initial_sign
         env_obs, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
         frame = env_obs.get("image")  # the simulator renders each state once: reuse it
@@ -408,13 +427,15 @@ class Runner:
             # Perception: the model's percept of the observation (Model.perceive: by default
             # what it predicted for the last stroke; the true pose for a ground-truth model).
             obs = self._observe(xy, sign, predicted_next, frame)
+            frame = obs.get("image")  # current until the next stroke or sign: not rendered again
             perceived = np.asarray(model.perceive(obs).xy, dtype=float).reshape(2)
             facts = sc.facts_at(world, self.inputs, sign, perceived, xy, history,
                                 int(task.start_cell), goal_cell, track.held)
             d = legal.decide(t, facts)
             cs = d.constraints
             goal_xy, role = goal_of(cs, xy, task_goal)
-            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached)
+            judge = judge_for(cs, legal.timing, agent, goal_xy, task_goal, task_reached,
+                              margin=float(cfg.margin or 0.0))
             action = None
             predicted = None
             trace = None
