@@ -262,6 +262,9 @@ class Runner:
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
+        gap = getattr(self.env, "planner_gap", None)  # a wider pusher starts its candidates farther back
+        if gap is not None:
+            self.pcfg = replace(self.pcfg, gap=gap)
         self.spec = cfg.run_spec()
         # The legal layers of this runner's episodes share one live reasoner and one memo of
         # conclusions by fact set (ddlc.harness.plan.legal).
@@ -289,7 +292,7 @@ class Runner:
         return self._planning_env
 
     def _model_options(self) -> dict[str, Any]:
-        return {"noise_model": self.cfg.noise_model, "wm": self.cfg.wm}
+        return {"noise_model": self.cfg.noise_model, "wm": self.cfg.wm, "embodiment": self.embodiment}
 
     def model_for(self, seed: int) -> Model:
         ctx = ModelContext(

@@ -30,6 +30,19 @@ KNOT = 5
 READY = np.array([0.0, -0.785, 0.0, -2.356, 0.0, 0.0, 0.0])
 
 
+def _gap(value: Any, where: str) -> tuple[float, float]:
+    """``[control].planner_gap`` as (low, high) metres, 0 <= low <= high <= 1."""
+    try:
+        lo, hi = (float(v) for v in value)
+    except (TypeError, ValueError):
+        raise DdlcError(f"[control].planner_gap: expected [low, high] in metres, got {value!r}"[:200],
+                        where=where) from None
+    if not 0.0 <= lo <= hi <= 1.0:
+        raise DdlcError(f"[control].planner_gap: expected 0 <= low <= high <= 1 m, got {[lo, hi]}",
+                        where=where)
+    return lo, hi
+
+
 class FrankaPushEnv(PusherEnv):
     """The pusher world with the Panda as the embodiment (see the module docstring).
 
@@ -46,6 +59,8 @@ class FrankaPushEnv(PusherEnv):
         c = self.franka.control
         self.pusher_radius = float(c["pusher_radius"])
         self._clearance = float(c["clearance"])
+        #: where the planner's candidate strokes start behind the cube's face (PlannerConfig.gap)
+        self.planner_gap = _gap(c.get("planner_gap"), str(self.franka.path))
         self._speed = float(c["speed"])
         self._decel = float(c["decel_distance"])
         self._settle_max = int(math.ceil(float(c["settle_max"]) / self.model.opt.timestep))
@@ -171,19 +186,25 @@ class FrankaPushEnv(PusherEnv):
         ctrl = traj + self._lead * vel
         act, sens, every = self._act_slice, self._touch_adr, self.trace_every
         site = self.arm.site
-        for i in range(len(traj)):
-            d.ctrl[act] = ctrl[i]
-            mujoco.mj_step(m, d)
-            log.steps += 1
-            if trace is not None and log.steps % every == 0:
-                trace.append(self.cube_xy.copy())
-            if d.sensordata[sens] > 0:
-                log.touched = True
-                if stop_on_touch:
-                    return i
-            if ref is not None and i % KNOT == 0:
-                dev = d.site_xpos[site] - ref[i]
-                log.tracking_error = max(log.tracking_error, math.sqrt(float(dev @ dev)))
+        # the MjData arrays are views that live as long as the data: bind them once
+        dctrl, qpos, sensordata, site_xpos, origin = d.ctrl, d.qpos, d.sensordata, d.site_xpos, self._origin
+        step, steps = mujoco.mj_step, log.steps
+        try:
+            for i in range(len(traj)):
+                dctrl[act] = ctrl[i]
+                step(m, d)
+                steps += 1
+                if trace is not None and steps % every == 0:
+                    trace.append(origin + qpos[:2])  # self.cube_xy
+                if sensordata[sens] > 0:
+                    log.touched = True
+                    if stop_on_touch:
+                        return i
+                if ref is not None and i % KNOT == 0:
+                    dev = site_xpos[site] - ref[i]
+                    log.tracking_error = max(log.tracking_error, math.sqrt(float(dev @ dev)))
+        finally:
+            log.steps = steps
         return None
 
     def _solve(self, q0: np.ndarray, pos: np.ndarray) -> tuple[np.ndarray, float]:
