@@ -273,7 +273,10 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
     out = tmp_path / "o"
     cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
     env = {**os.environ, "MUJOCO_GL": "egl"}
+    # Ctrl-C as at a terminal: a suite started in the background (`cmd &` in a script) inherits
+    # SIGINT ignored, and Python keeps an ignored SIGINT ignored.
     proc = subprocess.Popen(cmd, env=env, start_new_session=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     fast = out / "social-baseline.jsonl"
     try:
