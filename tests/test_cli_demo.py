@@ -4,9 +4,11 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import pytest
 from rich.console import Console
 
 
+@pytest.mark.slow
 def test_demo_end_to_end_small(tmp_path: Path) -> None:
     from ddlc.analysis.audit import audit
     from ddlc.analysis.report import insertion_rows

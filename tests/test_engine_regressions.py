@@ -80,6 +80,7 @@ def test_well_founded_refutes_a_support_loop_under_propagation(engine: str) -> N
 WF = [Semantics(a, t, True) for a in ("blocking", "propagation") for t in (True, False)]
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("sem", WF, ids=lambda s: f"{s.ambiguity}-team{s.team_defeat}")
 @settings(max_examples=200, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(case=cases(Profile(max_atoms=4, max_rules=6), decisions=2))

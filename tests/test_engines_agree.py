@@ -74,6 +74,7 @@ def _diff_by_part(batch: Batch, a: dict, b: dict) -> str:
             f"superiority {th.superiority}, conflicts {th.conflicts}, facts {th.facts}: {mine}")
 
 
+@pytest.mark.slow
 @FAST
 @given(sem=st.sampled_from(OPTIONS), batch=batches(size=BATCH))
 def test_engines_agree_and_keep_properties(sem: Semantics, batch: Batch) -> None:

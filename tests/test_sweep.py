@@ -123,6 +123,7 @@ def test_bad_spec_on_the_command_line(tmp_path):
 
 
 @pytest.mark.sim
+@pytest.mark.slow
 def test_local_and_ray_give_identical_logs(tmp_path):
     pytest.importorskip("mujoco")
     why = ray_available()
@@ -332,6 +333,7 @@ def test_failures_are_retried_then_reported_and_rerun(tmp_path):
 
 
 @pytest.mark.sim
+@pytest.mark.slow
 def test_reproduce_smoke_end_to_end(tmp_path):
     """`ddlc reproduce --scale smoke` (CI): sweep, rescore, audit, report, reproduction.md."""
     pytest.importorskip("mujoco")
