@@ -9,7 +9,7 @@ undecided.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import dataclass, field
 from typing import Any, Protocol, runtime_checkable
 
@@ -138,41 +138,37 @@ class Conclusions:
         writes them).  An engine whose ``proved`` is a :class:`LineWriter` writes the lines
         from its own arrays (the native engine); the result is the same.
         """
-        if modal not in ("all", "reachable"):
-            raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
-        only = modal_atoms(self.theory) if modal == "reachable" else None
+        only = self._reached(modal)
         if isinstance(self.proved, LineWriter):
             return self.proved.lines(undecided, only)
         out: list[str] = []
-        for k in all_keys(self.theory):
-            if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
-                continue
-            tags = self.proved.get(k, frozenset())
-            order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
-            for t in order:
-                if t in tags:
-                    out.append(f"{t} {k}")
+        for k, tags in self._keys(only):
+            out += [f"{t} {k}" for t in (MODAL_TAGS if k[:1] == "[" else PLAIN_TAGS) if t in tags]
             if undecided and "+d" not in tags and "-d" not in tags:
                 out.append(f"?d {k}")
         return out
 
-    def to_json(self, modal: str = "all") -> dict[str, Any]:
-        """The JSON document of ``ddlc reason --json`` (``modal`` as in :meth:`lines`)."""
+    def _reached(self, modal: str) -> frozenset[str] | None:
+        """The atoms whose modal keys are written (``None``: all), for ``modal``."""
         if modal not in ("all", "reachable"):
             raise ValueError(f"modal must be 'all' or 'reachable', not {modal!r}")
-        only = modal_atoms(self.theory) if modal == "reachable" else None
+        return modal_atoms(self.theory) if modal == "reachable" else None
+
+    def _keys(self, only: frozenset[str] | None) -> Iterator[tuple[str, frozenset[str]]]:
+        """Every key in print order with its tags, modal keys of atoms outside ``only`` left out."""
+        for k in all_keys(self.theory):
+            if only is None or k[:1] != "[" or k[3:].lstrip("~") in only:
+                yield k, self.proved.get(k, frozenset())
+
+    def to_json(self, modal: str = "all") -> dict[str, Any]:
+        """The JSON document of ``ddlc reason --json`` (``modal`` as in :meth:`lines`)."""
+        only = self._reached(modal)
         if isinstance(self.proved, LineWriter):
             items = self.proved.items_json(only)
         else:
-            items = []
-            for k in all_keys(self.theory):
-                if only is not None and k[:1] == "[" and k[3:].lstrip("~") not in only:
-                    continue
-                tags = self.proved.get(k, frozenset())
-                order = MODAL_TAGS if k.startswith("[") else PLAIN_TAGS
-                for t in order:
-                    if t in tags:
-                        items.append({"tag": t, "literal": k, "rule": self.rules.get((t, k))})
+            items = [{"tag": t, "literal": k, "rule": self.rules.get((t, k))}
+                     for k, tags in self._keys(only)
+                     for t in (MODAL_TAGS if k[:1] == "[" else PLAIN_TAGS) if t in tags]
         return {
             "schema": SCHEMA,
             "engine": self.engine,
