@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import os
+import signal
+import time
 from pathlib import Path
 
 
@@ -27,3 +30,15 @@ def alive(pid: int) -> bool:
     except OSError:
         return False
     return state != "Z"
+
+
+def outlived(workers: set[int], within: float) -> list[int]:
+    """The ``workers`` still alive after ``within`` seconds; they are killed, so that a failing
+    test leaves nothing running."""
+    deadline = time.time() + within
+    while [w for w in workers if alive(w)] and time.time() < deadline:
+        time.sleep(0.1)
+    left = [w for w in workers if alive(w)]
+    for w in left:
+        os.kill(w, signal.SIGKILL)
+    return left

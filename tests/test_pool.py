@@ -13,7 +13,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
-from procs import alive, children
+from procs import alive, children, outlived
 
 from ddlc.pool import WorkerPool, drive, per_process, remaining
 
@@ -154,15 +154,6 @@ def _start_driver(mode: str) -> tuple[subprocess.Popen, set[int]]:
     return proc, workers
 
 
-def _gone(workers: set[int], within: float) -> list[int]:
-    deadline = time.time() + within
-    while [w for w in workers if alive(w)] and time.time() < deadline:
-        time.sleep(0.1)
-    left = [w for w in workers if alive(w)]
-    for w in left:  # leave nothing running if the test fails
-        os.kill(w, signal.SIGKILL)
-    return left
-
 
 @LINUX_PROC
 def test_workers_die_with_a_sigkilled_driver_and_ignore_ctrl_c() -> None:
@@ -179,7 +170,7 @@ def test_workers_die_with_a_sigkilled_driver_and_ignore_ctrl_c() -> None:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert not _gone(workers, 10), "workers outlived the SIGKILLed driver"
+    assert not outlived(workers, 10), "workers outlived the SIGKILLed driver"
 
 
 @LINUX_PROC
@@ -194,4 +185,4 @@ def test_an_interrupted_driver_terminates_its_workers_at_once() -> None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
     assert took < 15, f"{took:.1f} s: it waited for the 120 s tasks in flight"
-    assert not _gone(workers, 5)
+    assert not outlived(workers, 5)

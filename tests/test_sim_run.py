@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from procs import alive, children
+from procs import children, outlived
 
 from ddlc.experiments.sweep import LocalExecutor, canonical, load_spec, run_sweep
 
@@ -84,15 +84,6 @@ def _start(out: Path) -> tuple[subprocess.Popen, set[int]]:
     return proc, workers
 
 
-def _left(workers: set[int], within: float) -> list[int]:
-    deadline = time.time() + within
-    while [w for w in workers if alive(w)] and time.time() < deadline:
-        time.sleep(0.1)
-    left = [w for w in workers if alive(w)]
-    for w in left:
-        os.kill(w, signal.SIGKILL)
-    return left
-
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
 def test_workers_die_with_a_sigkilled_sim_run(tmp_path: Path) -> None:
@@ -104,7 +95,7 @@ def test_workers_die_with_a_sigkilled_sim_run(tmp_path: Path) -> None:
         if proc.poll() is None:
             os.killpg(proc.pid, signal.SIGKILL)
             proc.wait()
-    assert not _left(workers, 10), "workers outlived the SIGKILLed `sim run --jobs 2`"
+    assert not outlived(workers, 10), "workers outlived the SIGKILLed `sim run --jobs 2`"
 
 
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
@@ -123,7 +114,7 @@ def test_a_terminated_sim_run_stops_at_once_and_keeps_its_logs(tmp_path: Path) -
     assert proc.returncode == 130, err
     assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
     assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the episodes in flight"
-    assert not _left(workers, 5), "workers outlived the stopped run"
+    assert not outlived(workers, 5), "workers outlived the stopped run"
     from ddlc.episodes import read_episodes
 
     logs = sorted(out.glob("*.jsonl"))
