@@ -2,18 +2,25 @@
 
 from __future__ import annotations
 
+import csv
+import gc
+import io
+import sys
+from contextlib import redirect_stdout
 from enum import Enum
+from json.encoder import encode_basestring as _js  # what json.dumps(ensure_ascii=False) quotes with
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, TextIO
 
 import typer
 
 from ddlc.cli.app import app
-from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, warn, write_csv
+from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, warn
 from ddlc.errors import DdlcError
 
 if TYPE_CHECKING:
     from ddlc.lang.theory import GLit
+    from ddlc.reason.conclusions import Conclusions
 
 
 class Ambiguity(str, Enum):
@@ -37,10 +44,11 @@ def _facts(fact: list[str], facts_file: Path | None, lawset: Path | None = None)
 def _reason(lawset: Path, facts: list[GLit], engine: str, team_defeat: bool,
             ambiguity: Ambiguity, well_founded: bool, amend: list[Path]):
     reasoner = make_reasoner(lawset, engine, team_defeat, ambiguity, well_founded, amend)
-    known = set(reasoner.theory.atoms())
-    for f in facts:
-        if f.atom not in known:
-            warn(f"fact {f} is not mentioned by the lawset")
+    if facts:
+        known = set(reasoner.theory.atoms())
+        for f in facts:
+            if f.atom not in known:
+                warn(f"fact {f} is not mentioned by the lawset")
     return reasoner.reason(facts)
 
 
@@ -108,24 +116,54 @@ def reason(
     ``[O]``/``[P]`` keys of an atom that no ``[O]`` or ``[P]`` rule concludes are left out
     (they can only be ``-d``) unless ``--modal all``."""
     out = pick(fmt, as_json)
-    concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
-                    well_founded, amend)
-    lines = concl.lines(undecided=undecided, modal=modal.value)
-    if not every:
-        lines = [ln for ln in lines if not ln.startswith("-")]
+    # the objects of a large theory are acyclic: the cyclic collector would only rescan them
+    # (seconds at 10^6 rules) and free nothing; the process ends without tearing them down
+    collecting = gc.isenabled()
+    gc.disable()
+    try:
+        concl = _reason(lawset, _facts(fact, facts, lawset), engine, not no_team_defeat, ambiguity,
+                        well_founded, amend)
+        write_conclusions(concl, out, every, undecided, modal.value)
+    finally:
+        if collecting:
+            gc.enable()
+
+
+def write_conclusions(concl: Conclusions, out: Format, every: bool, undecided: bool, modal: str,
+                      file: TextIO | None = None) -> None:
+    """Write the conclusions as ``ddlc reason`` does (table, JSON, CSV), block by block: the
+    lines go from the engine's blocks to ``file`` (standard output), never all held at once."""
+    f = file or sys.stdout
     if out is Format.json:  # the same selection as the table: +D/+d, --all the refuted, ?d
-        doc = concl.to_json(modal.value)
-        doc["conclusions"] = [{"tag": t, "literal": k, "rule": concl.rules.get((t, k))}
-                              for t, k in (ln.split(" ", 1) for ln in lines)]
-        doc["all"], doc["undecided"], doc["modal"] = every, undecided, modal.value
-        print_json(doc, "ddlc.conclusions/1")
-        return
-    if out is Format.csv:
-        rows = [[ln.split(" ", 1)[0], ln.split(" ", 1)[1], concl.rules.get(tuple(ln.split(" ", 1))) or ""]
-                for ln in lines]
-        write_csv([("conclusions", (["tag", "literal", "rule"], rows))])
+        doc = concl.json_frame()
+        doc["all"], doc["undecided"], doc["modal"] = every, undecided, modal
+        frame = io.StringIO()
+        with redirect_stdout(frame):
+            print_json(doc, "ddlc.conclusions/1")
+        head, tail = frame.getvalue().split('"conclusions": [', 1)
+        f.write(head + '"conclusions": [')
+        sep = "\n"
+        for rows in concl.rows(undecided, modal, every):
+            f.write(sep + ",\n".join([_JSON_ITEM % (t, _js(k), "null" if r is None else _js(r))
+                                       for t, k, r in rows]))
+            sep = ",\n"
+        f.write(tail if sep == "\n" else "\n  " + tail)
+    elif out is Format.csv:
+        w = csv.writer(f, lineterminator="\n")
+        w.writerow(["tag", "literal", "rule"])
+        for rows in concl.rows(undecided, modal, every):
+            w.writerows([(t, k, r or "") for t, k, r in rows])
     else:
-        print("\n".join(lines))
+        empty = True
+        for block in concl.text(undecided, modal, every):
+            f.write(block)
+            empty = False
+        if empty:
+            f.write("\n")  # as print() of no lines
+
+
+#: one item of the ``conclusions`` list, as ``print_json`` (``indent=2``) writes it
+_JSON_ITEM = '    {\n      "tag": "%s",\n      "literal": %s,\n      "rule": %s\n    }'
 
 
 @app.command()

@@ -135,18 +135,45 @@ class Conclusions:
 
         ``modal="reachable"`` leaves out the ``[O]``/``[P]`` keys of atoms that no rule with a
         mode has in its head (a theory without such rules gets no modal lines, as SPINdle
-        writes them).  An engine whose ``proved`` is a :class:`LineWriter` writes the lines
-        from its own arrays (the native engine); the result is the same.
+        writes them).  The list of :meth:`text`'s lines.
         """
+        return [ln for block in self.text(undecided, modal) for ln in block.split("\n")[:-1]]
+
+    def text(self, undecided: bool = False, modal: str = "all", refuted: bool = True) -> Iterator[str]:
+        """The lines of :meth:`lines`, each ending in a newline, as blocks of text (what
+        ``ddlc reason`` writes, never holding every line); ``refuted=False`` leaves out the
+        ``-D``/``-d`` lines.  An engine whose ``proved`` is a :class:`LineWriter` writes them
+        from its own arrays (the native engine); the lines are the same."""
         only = self._reached(modal)
         if isinstance(self.proved, LineWriter):
-            return self.proved.lines(undecided, only)
-        out: list[str] = []
+            return self.proved.text_blocks(undecided, only, refuted)
+        return ("".join(f"{t} {k}\n" for t, k, _ in rows)
+                for rows in self._row_blocks(undecided, only, refuted, False))
+
+    def rows(self, undecided: bool = False, modal: str = "all",
+             refuted: bool = True) -> Iterator[list[tuple[str, str, str | None]]]:
+        """``(tag, key, rule)`` for every line of :meth:`text`, in blocks: the label of the rule
+        behind a ``+D``/``+d`` conclusion (``rules``), None for a fact and every other tag."""
+        only = self._reached(modal)
+        if isinstance(self.proved, LineWriter):
+            return self.proved.row_blocks(undecided, only, refuted)
+        return self._row_blocks(undecided, only, refuted, True)
+
+    def _row_blocks(self, undecided: bool, only: frozenset[str] | None, refuted: bool,
+                    rules: bool, block: int = 8192) -> Iterator[list[tuple[str, str, str | None]]]:
+        """The generic key walk behind :meth:`text` and :meth:`rows` (from ``proved`` and ``rules``)."""
+        out: list[tuple[str, str, str | None]] = []
+        rule = self.rules.get if rules else (lambda tk: None)
         for k, tags in self._keys(only):
-            out += [f"{t} {k}" for t in (MODAL_TAGS if k[:1] == "[" else PLAIN_TAGS) if t in tags]
+            out += [(t, k, rule((t, k))) for t in (MODAL_TAGS if k[:1] == "[" else PLAIN_TAGS)
+                    if t in tags and (refuted or t[0] != "-")]
             if undecided and "+d" not in tags and "-d" not in tags:
-                out.append(f"?d {k}")
-        return out
+                out.append(("?d", k, rule(("?d", k))))
+            if len(out) >= block:
+                yield out
+                out = []
+        if out:
+            yield out
 
     def _reached(self, modal: str) -> frozenset[str] | None:
         """The atoms whose modal keys are written (``None``: all), for ``modal``."""
@@ -162,18 +189,19 @@ class Conclusions:
 
     def to_json(self, modal: str = "all") -> dict[str, Any]:
         """The JSON document of ``ddlc reason --json`` (``modal`` as in :meth:`lines`)."""
-        only = self._reached(modal)
-        if isinstance(self.proved, LineWriter):
-            items = self.proved.items_json(only)
-        else:
-            items = [{"tag": t, "literal": k, "rule": self.rules.get((t, k))}
-                     for k, tags in self._keys(only)
-                     for t in (MODAL_TAGS if k[:1] == "[" else PLAIN_TAGS) if t in tags]
+        doc = self.json_frame()
+        doc["conclusions"] = [{"tag": t, "literal": k, "rule": r}
+                              for rows in self.rows(False, modal) for t, k, r in rows]
+        return doc
+
+    def json_frame(self) -> dict[str, Any]:
+        """The document of :meth:`to_json` with an empty ``conclusions`` list (a writer that
+        streams the conclusions fills it in)."""
         return {
             "schema": SCHEMA,
             "engine": self.engine,
             "semantics": self.semantics.to_json(),
-            "conclusions": items,
+            "conclusions": [],
             "violations": [v.to_json() for v in self.violations()],
         }
 
@@ -188,12 +216,14 @@ class Conclusions:
 
 @runtime_checkable
 class LineWriter(Protocol):
-    """A ``proved`` mapping that writes ``Conclusions.lines()`` and the items of
-    ``Conclusions.to_json()`` itself (from engine arrays)."""
+    """A ``proved`` mapping that writes the blocks of ``Conclusions.text()`` and
+    ``Conclusions.rows()`` itself (from engine arrays)."""
 
-    def lines(self, undecided: bool, modal_atoms: frozenset[str] | None) -> list[str]: ...
+    def text_blocks(self, undecided: bool, modal_atoms: frozenset[str] | None,
+                    refuted: bool) -> Iterator[str]: ...
 
-    def items_json(self, modal_atoms: frozenset[str] | None) -> list[dict[str, Any]]: ...
+    def row_blocks(self, undecided: bool, modal_atoms: frozenset[str] | None,
+                   refuted: bool) -> Iterator[list[tuple[str, str, str | None]]]: ...
 
 
 def modal_atoms(theory: Theory) -> frozenset[str]:
@@ -262,7 +292,8 @@ def compute_violations(theory: Theory, proved: dict[str, frozenset[str]]) -> tup
         return "+d" in proved.get(k, ())
 
     out: list[Violation] = []
-    for atom in theory.atoms():
+    # +d [O]c needs a rule with mode O for c: only the atoms such rules head (sorted, as atoms())
+    for atom in sorted({h.atom for r in theory.rules if r.mode == "O" for h in r.head}):
         for neg in (False, True):
             c = GLit(atom, neg)
             if not (pd(key(c, "O")) and pd(key(c.complement()))):

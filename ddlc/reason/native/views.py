@@ -6,6 +6,7 @@ from __future__ import annotations
 from abc import abstractmethod
 from array import array
 from collections.abc import Iterator, Mapping
+from functools import cache
 from itertools import compress
 from typing import Any
 
@@ -31,21 +32,45 @@ DECIDED = {c: bool(c & 15) for c in TAGS}
 _TIMES3 = bytes(3 * b if b < 3 else 0 for b in range(256))  # a slot state s -> 3 * s
 
 
-def _prefixes(undecided: bool) -> dict[int, tuple[str, ...]]:
-    """Per code, the line prefixes ``Conclusions.lines()`` writes (its tag order; ``?d`` for a
-    key with neither ``+d`` nor ``-d`` when ``undecided``)."""
-    out = {}
-    for c, tags in TAGS.items():
-        order = ("+D", "-D", "+d", "-d") if c < 16 else ("+d", "-d")
-        pre = tuple(t + " " for t in order if t in tags)
-        if undecided and "+d" not in tags and "-d" not in tags:
-            pre += ("?d ",)
-        out[c] = pre
+#: atoms per block of written output (a block is one string or one list of rows)
+BLOCK = 1 << 13
+#: per band (plain, [O], [P]): the text before the atom of a positive / negative key
+_KEY_PREFIX = (("", "~"), ("[O]", "[O]~"), ("[P]", "[P]~"))
+
+
+def _tags(code: int, band: int, undecided: bool, refuted: bool) -> tuple[str, ...]:
+    """The tags written for a literal with state code ``code`` in ``band`` (plain codes
+    Δ*3+∂, modal codes the state), in ``Conclusions.lines()``'s order; ``?d`` for a key with
+    neither ``+d`` nor ``-d`` when ``undecided``; no ``-`` tag unless ``refuted``."""
+    tags = PLAIN_TAGS[code] if band == 0 else MODAL_TAGS.get(code, frozenset())
+    order = ("+D", "-D", "+d", "-d") if band == 0 else ("+d", "-d")
+    out = tuple(t for t in order if t in tags and (refuted or t[0] != "-"))
+    if undecided and "+d" not in tags and "-d" not in tags:
+        out += ("?d",)
     return out
 
 
-_PREFIXES, _UNDECIDED_PREFIXES = _prefixes(False), _prefixes(True)
-_JSON_TAGS = {c: tuple(p[:-1] for p in pre) for c, pre in _PREFIXES.items()}
+@cache
+def _line_tables(undecided: bool, refuted: bool) -> tuple[tuple[tuple[str, ...], ...], ...]:
+    """Per band, per atom pair code ``9 * positive + negative``: the parts that ``atom.join``
+    makes the atom's lines of (``("+D ", "\n+d ", "\n")`` -> ``+D a\n+d a\n``; ``("",)``: none)."""
+    out = []
+    for band, (pp, pn) in enumerate(_KEY_PREFIX):
+        table = []
+        for pair in range(81):
+            pres = [f"{t} {pp}" for t in _tags(pair // 9, band, undecided, refuted)]
+            pres += [f"{t} {pn}" for t in _tags(pair % 9, band, undecided, refuted)]
+            table.append((pres[0], *("\n" + x for x in pres[1:]), "\n") if pres else ("",))
+        out.append(tuple(table))
+    return tuple(out)
+
+
+@cache
+def _row_tables(undecided: bool, refuted: bool) -> tuple[tuple[tuple[tuple[int, str], ...], ...], ...]:
+    """Per band, per atom pair code: ``(negated, tag)`` of each row, in the order of the lines."""
+    return tuple(tuple(tuple((0, t) for t in _tags(pair // 9, band, undecided, refuted))
+                       + tuple((1, t) for t in _tags(pair % 9, band, undecided, refuted))
+                       for pair in range(81)) for band in range(3))
 
 
 class Keys:
@@ -53,30 +78,43 @@ class Keys:
     results of every call on that build; an ``amend`` makes a new one, so older results stay
     right)."""
 
-    __slots__ = ("atoms", "L", "nl", "labels", "_aid", "_keys", "_listing")
+    __slots__ = ("atoms", "L", "nl", "labels", "_aid", "_keys", "_order")
 
     def __init__(self, atoms: list[str], L: int, nl: int, labels: list[str]) -> None:
         self.atoms, self.L, self.nl, self.labels = atoms, L, nl, labels
         self._aid: dict[str, int] | None = None
         self._keys: list[str] | None = None
-        self._listing: dict[frozenset[str] | None, tuple[list[int], list[str]]] = {}
+        self._order: dict[frozenset[str] | None, tuple[array, array]] = {}
 
-    def listing(self, modal_atoms: frozenset[str] | None) -> tuple[list[int], list[str]]:
-        """The positions (into :meth:`codes`) and texts of the keys ``Conclusions.lines()``
-        writes, in its order (``all_keys(theory)``: atoms sorted, plain, then [O], then [P]);
-        ``modal_atoms``: only those atoms' modal keys (None: every atom's).  Built once."""
-        hit = self._listing.get(modal_atoms)
+    def order(self, modal_atoms: frozenset[str] | None) -> tuple[array, array]:
+        """The atom ids in the order ``Conclusions.lines()`` writes them (``all_keys(theory)``:
+        atoms sorted), for the plain keys and for the modal ones (``modal_atoms``: only those
+        atoms' modal keys; None: every atom's).  Built once per choice."""
+        hit = self._order.get(modal_atoms)
         if hit is None:
-            atoms, nl = self.atoms, self.nl
-            ids = sorted(range(len(atoms)), key=atoms.__getitem__)
-            plain = [x for a in ids for x in (2 * a, 2 * a + 1)]
-            if modal_atoms is None:
-                mplain = plain
-            else:
-                mplain = [x for a in ids if atoms[a] in modal_atoms for x in (2 * a, 2 * a + 1)]
-            pos = plain + [nl + x for x in mplain] + [2 * nl + x for x in mplain]
-            hit = self._listing[modal_atoms] = (pos, list(map(self.keys().__getitem__, pos)))
+            atoms = self.atoms
+            ids = self._order[None][0] if None in self._order else array(
+                "i", sorted(range(len(atoms)), key=atoms.__getitem__))
+            mids = ids if modal_atoms is None else array(
+                "i", [a for a in ids if atoms[a] in modal_atoms])
+            hit = self._order[modal_atoms] = (ids, mids)
         return hit
+
+    def pairs(self, status: bytearray) -> tuple[bytes, bytes, bytes]:
+        """Per band (plain, [O], [P]), one byte per atom: ``9 * code(a) + code(~a)``, where a
+        plain literal's code is Δ*3+∂ and a modal one's its state (sums of integers made of
+        bytes: no byte carries into the next)."""
+        L, nl = self.L, self.nl
+        na = nl // 2
+
+        def num(b: bytes | bytearray) -> int:
+            return int.from_bytes(b, "little")
+
+        def pair(codes: bytes | bytearray) -> bytes:
+            return (num(codes[0::2]) * 9 + num(codes[1::2])).to_bytes(na, "little")
+
+        plain = (num(status[D::L].translate(_TIMES3)) + num(status[DF::L])).to_bytes(nl, "little")
+        return pair(plain), pair(status[OB::L]), pair(status[PE::L])
 
     def aid(self) -> dict[str, int]:
         """Atom text -> atom id (built on first use)."""
@@ -215,41 +253,57 @@ class LazyProved(_LazyMapping):
     def __contains__(self, k: object) -> bool:
         return isinstance(k, str) and self.get(k) is not None
 
-    def lines(self, undecided: bool = False, modal_atoms: frozenset[str] | None = None) -> list[str]:
-        """``Conclusions.lines()`` straight from the slot array: no key is parsed or looked up,
-        the key texts of the build are made once (see ``Conclusions.lines``)."""
+    def _bands(self, modal_atoms: frozenset[str] | None) -> Iterator[tuple[int, array, bytes]]:
         e = self._r.engine
-        pos, keys = e.listing(modal_atoms)
-        codes = map(e.codes(self._r.status).__getitem__, pos)
-        pre = _UNDECIDED_PREFIXES if undecided else _PREFIXES
-        return [p + k for k, c in zip(keys, codes, strict=True) for p in pre[c]]
+        ids, mids = e.order(modal_atoms)
+        pairs = e.pairs(self._r.status)
+        yield 0, ids, pairs[0]
+        if mids:
+            yield 1, mids, pairs[1]
+            yield 2, mids, pairs[2]
 
-    def items_json(self, modal_atoms: frozenset[str] | None = None) -> list[dict[str, Any]]:
-        """The ``conclusions`` items of ``Conclusions.to_json()`` (tag, literal, the rule behind
-        a ``+`` tag) straight from the slot and prover arrays, in the order of ``lines()``."""
+    def text_blocks(self, undecided: bool = False, modal_atoms: frozenset[str] | None = None,
+                    refuted: bool = True) -> Iterator[str]:
+        """The lines of ``Conclusions.lines()`` (each ending in a newline) in blocks of
+        :data:`BLOCK` atoms, straight from the slot array: one ``str.join`` per atom and band,
+        no key text kept (see ``Conclusions.text``)."""
+        atoms, tables = self._r.engine.atoms, _line_tables(undecided, refuted)
+        for band, ids, pairs in self._bands(modal_atoms):
+            parts = tables[band].__getitem__
+            for i in range(0, len(ids), BLOCK):
+                blk = ids[i:i + BLOCK]
+                names, codes = map(atoms.__getitem__, blk), map(pairs.__getitem__, blk)
+                text = "".join(map(str.join, names, map(parts, codes)))
+                if text:
+                    yield text
+
+    def row_blocks(self, undecided: bool = False, modal_atoms: frozenset[str] | None = None,
+                   refuted: bool = True) -> Iterator[list[tuple[str, str, str | None]]]:
+        """``(tag, key, rule)`` of every line of :meth:`text_blocks`, in blocks, with the label
+        of the rule behind a ``+D``/``+d`` (None for a fact, a ``-`` tag, ``?d``)."""
         e = self._r.engine
-        pos, keys = e.listing(modal_atoms)
+        atoms, L, labels = e.atoms, e.L, e.labels
         status, byv = self._r.status, self._r.proved_by
-        codes = e.codes(status)
-        nl, L, labels = e.nl, e.L, e.labels
-        layer = (DF, OB, PE)
-
-        def rule_of(X: int) -> str | None:
-            r = byv[X] if status[X] == 1 else -1
-            return labels[r] if r >= 0 else None
-
-        out: list[dict[str, Any]] = []
-        put = out.append
-        for k, j in zip(keys, pos, strict=True):
-            tags = _JSON_TAGS[codes[j]]
-            if not tags:
-                continue
-            band, lit = divmod(j, nl)
-            for t in tags:
-                rule = (rule_of(lit * L) if t == "+D" else rule_of(lit * L + layer[band]) if t == "+d"
-                        else None)
-                put({"tag": t, "literal": k, "rule": rule})
-        return out
+        tables = _row_tables(undecided, refuted)
+        for band, ids, pairs in self._bands(modal_atoms):
+            rows, kp, layer = tables[band], _KEY_PREFIX[band], (DF, OB, PE)[band]
+            for i in range(0, len(ids), BLOCK):
+                out: list[tuple[str, str, str | None]] = []
+                put = out.append
+                for a in ids[i:i + BLOCK]:
+                    todo = rows[pairs[a]]
+                    if not todo:
+                        continue
+                    name = atoms[a]
+                    for neg, t in todo:
+                        rule = None
+                        if t[0] == "+":
+                            X = (2 * a + neg) * L + (layer if t == "+d" else D)
+                            r = byv[X] if status[X] == 1 else -1
+                            rule = labels[r] if r >= 0 else None
+                        put((t, kp[neg] + name, rule))
+                if out:
+                    yield out
 
     def materialise(self) -> dict[str, frozenset[str]]:
         """The plain dict (built on first use, then kept)."""
