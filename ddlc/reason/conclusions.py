@@ -18,6 +18,8 @@ from ddlc.lang.theory import GBody, GLit, GRule, Theory
 SCHEMA = "ddlc.conclusions/1"
 PLAIN_TAGS = ("+D", "-D", "+d", "-d")
 MODAL_TAGS = ("+d", "-d")
+#: rows per block of the generic writer (:meth:`Conclusions.rows` of an engine without arrays)
+BLOCK = 8192
 
 
 @dataclass(frozen=True)
@@ -160,7 +162,7 @@ class Conclusions:
         return self._row_blocks(undecided, only, refuted, True)
 
     def _row_blocks(self, undecided: bool, only: frozenset[str] | None, refuted: bool,
-                    rules: bool, block: int = 8192) -> Iterator[list[tuple[str, str, str | None]]]:
+                    rules: bool) -> Iterator[list[tuple[str, str, str | None]]]:
         """The generic key walk behind :meth:`text` and :meth:`rows` (from ``proved`` and ``rules``)."""
         out: list[tuple[str, str, str | None]] = []
         rule = self.rules.get if rules else (lambda tk: None)
@@ -169,7 +171,7 @@ class Conclusions:
                     if t in tags and (refuted or t[0] != "-")]
             if undecided and "+d" not in tags and "-d" not in tags:
                 out.append(("?d", k, rule(("?d", k))))
-            if len(out) >= block:
+            if len(out) >= BLOCK:
                 yield out
                 out = []
         if out:
