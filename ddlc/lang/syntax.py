@@ -10,9 +10,7 @@ from __future__ import annotations
 import re
 import sys
 from functools import lru_cache
-
-from lark import Lark, Token, Transformer, v_args
-from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedInput, UnexpectedToken
+from typing import TYPE_CHECKING, Any
 
 from ddlc.errors import DdlcError
 from ddlc.lang import ast
@@ -20,26 +18,24 @@ from ddlc.lang.diagnostics import MAX_ERRORS, Diagnostic, error, too_many_errors
 from ddlc.lang.theory import GBody, GLit
 from ddlc.resources import data_path
 
+if TYPE_CHECKING:
+    from lark import Lark, Token
+    from lark.exceptions import UnexpectedInput, UnexpectedToken
+
 _READABLE = {
-    "IDENT": "a name",
-    "INT": "an integer",
-    "STRING": 'a string "..."',
-    "STRICT_ARROW": "'->'",
-    "DEFEASIBLE_ARROW": "'=>'",
-    "DEFEATER_ARROW": "'~>'",
-    "OTIMES": "'(x)'",
-    "MODAL": "'[O]', '[P]' or '[F]'",
-    "NEG": "'~'",
-    "SUP": "'>'",
-    "INF": "'<'",
-    "DOT": "'.'",
+    "IDENT": "a name", "INT": "an integer", "STRING": 'a string "..."', "STRICT_ARROW": "'->'",
+    "DEFEASIBLE_ARROW": "'=>'", "DEFEATER_ARROW": "'~>'", "OTIMES": "'(x)'",
+    "MODAL": "'[O]', '[P]' or '[F]'", "NEG": "'~'", "SUP": "'>'", "INF": "'<'", "DOT": "'.'",
     "$END": "end of line",
 }
 
 
 @lru_cache(maxsize=1)
 def parser() -> Lark:
-    """The LALR parser for ``grammars/ddl.lark`` (built once)."""
+    """The LALR parser for ``grammars/ddl.lark`` (built once, and Lark imported, only when a
+    line needs it: the printer's lines and the fast path never do)."""
+    from lark import Lark
+
     grammar = data_path("grammars", "ddl.lark").read_text(encoding="utf-8")
     grammar += "\nquery: body_elem\nground_literal: literal\n"
     return Lark(
@@ -95,176 +91,183 @@ def quote(s: str) -> str:
     return '"' + s.replace("\\", "\\\\").replace('"', '\\"') + '"'
 
 
-class _ToAst(Transformer):
-    """Lark tree → AST nodes, with spans on the right file and line."""
+@lru_cache(maxsize=1)
+def _to_ast() -> Any:
+    """The Lark tree -> AST transformer class (defined on first use: it subclasses Lark's)."""
+    from lark import Token, Transformer, v_args
 
-    def __init__(self, path: str, lineno: int, diags: list[Diagnostic]) -> None:
-        super().__init__()
-        self.path = path
-        self.lineno = lineno
-        self.diags = diags
+    class _ToAst(Transformer):
+        """Lark tree → AST nodes, with spans on the right file and line."""
 
-    def _span(self, meta_or_tok: object) -> ast.Span:
-        col = getattr(meta_or_tok, "column", None)
-        end = getattr(meta_or_tok, "end_column", None)
-        if col is None:
-            return ast.Span(self.path, self.lineno, 1, 2)
-        return ast.Span(self.path, self.lineno, col, end or col + 1)
+        def __init__(self, path: str, lineno: int, diags: list[Diagnostic]) -> None:
+            super().__init__()
+            self.path = path
+            self.lineno = lineno
+            self.diags = diags
 
-    # terms and literals
-    @v_args(meta=True)
-    def name_term(self, meta, children):
-        (tok,) = children
-        s = str(tok)
-        return ast.Var(s) if s[0].isupper() or s[0] == "_" else ast.Const(s)
+        def _span(self, meta_or_tok: object) -> ast.Span:
+            col = getattr(meta_or_tok, "column", None)
+            end = getattr(meta_or_tok, "end_column", None)
+            if col is None:
+                return ast.Span(self.path, self.lineno, 1, 2)
+            return ast.Span(self.path, self.lineno, col, end or col + 1)
 
-    def _int(self, tok: Token) -> int:
-        value = parse_int(str(tok))
-        if value is None:
-            self.diags.append(int_error(str(tok), self._span(tok)))
-            return 0
-        return value
+        # terms and literals
+        @v_args(meta=True)
+        def name_term(self, meta, children):
+            (tok,) = children
+            s = str(tok)
+            return ast.Var(s) if s[0].isupper() or s[0] == "_" else ast.Const(s)
 
-    def int_term(self, children):
-        return ast.Const(self._int(children[0]))
+        def _int(self, tok: Token) -> int:
+            value = parse_int(str(tok))
+            if value is None:
+                self.diags.append(int_error(str(tok), self._span(tok)))
+                return 0
+            return value
 
-    @v_args(meta=True)
-    def atom(self, meta, children):
-        name, *args = children
-        if not (name[0].islower()):
-            self.diags.append(
-                error("E112", f"predicate '{name}' must start with a lower-case letter",
-                      self._span(name))
+        def int_term(self, children):
+            return ast.Const(self._int(children[0]))
+
+        @v_args(meta=True)
+        def atom(self, meta, children):
+            name, *args = children
+            if not (name[0].islower()):
+                self.diags.append(
+                    error("E112", f"predicate '{name}' must start with a lower-case letter",
+                          self._span(name))
+                )
+            return ast.Atom(str(name), tuple(args), self._span(meta))
+
+        @v_args(meta=True)
+        def literal(self, meta, children):
+            neg = len(children) == 2
+            return ast.Literal(children[-1], neg, self._span(meta))
+
+        @v_args(meta=True)
+        def plain_elem(self, meta, children):
+            return ast.BodyElem(children[0], None, False, self._span(meta))
+
+        @v_args(meta=True)
+        def modal_elem(self, meta, children):
+            modal, lit = children
+            return ast.BodyElem(lit, _modal_letter(modal), False, self._span(meta))
+
+        @v_args(meta=True)
+        def neg_modal_elem(self, meta, children):
+            _neg, modal, lit = children
+            return ast.BodyElem(lit, _modal_letter(modal), True, self._span(meta))
+
+        # statements
+        @v_args(meta=True)
+        def fact(self, meta, children):
+            return ast.Fact(children[0], None, self._span(meta))
+
+        def body(self, children):
+            return tuple(children)
+
+        def label(self, children):
+            return children[0]
+
+        def strict(self, _):
+            return "strict"
+
+        def defeasible(self, _):
+            return "defeasible"
+
+        def defeater(self, _):
+            return "defeater"
+
+        def head(self, children):
+            mode = None
+            lits = []
+            for c in children:
+                if isinstance(c, Token) and c.type == "MODAL":
+                    mode = _modal_letter(c)
+                elif isinstance(c, ast.Literal):
+                    lits.append(c)
+            return mode, tuple(lits)
+
+        @v_args(meta=True)
+        def rule(self, meta, children):
+            label, body, kind, (mode, head) = children
+            return ast.Rule(
+                str(label), kind, body, mode, head, (), None, self._span(meta), self._span(label)
             )
-        return ast.Atom(str(name), tuple(args), self._span(meta))
 
-    @v_args(meta=True)
-    def literal(self, meta, children):
-        neg = len(children) == 2
-        return ast.Literal(children[-1], neg, self._span(meta))
+        @v_args(meta=True)
+        def stronger(self, meta, children):
+            a, _op, b = children
+            return ast.Superiority(str(a), str(b), None, self._span(meta), self._span(a), self._span(b))
 
-    @v_args(meta=True)
-    def plain_elem(self, meta, children):
-        return ast.BodyElem(children[0], None, False, self._span(meta))
+        @v_args(meta=True)
+        def weaker(self, meta, children):
+            a, _op, b = children
+            return ast.Superiority(str(b), str(a), None, self._span(meta), self._span(b), self._span(a))
 
-    @v_args(meta=True)
-    def modal_elem(self, meta, children):
-        modal, lit = children
-        return ast.BodyElem(lit, _modal_letter(modal), False, self._span(meta))
+        @v_args(meta=True)
+        def conflict(self, meta, children):
+            return ast.Conflict(tuple(children), None, self._span(meta))
 
-    @v_args(meta=True)
-    def neg_modal_elem(self, meta, children):
-        _neg, modal, lit = children
-        return ast.BodyElem(lit, _modal_letter(modal), True, self._span(meta))
+        def range_domain(self, children):
+            return ("range", self._int(children[0]), self._int(children[1]))
 
-    # statements
-    @v_args(meta=True)
-    def fact(self, meta, children):
-        return ast.Fact(children[0], None, self._span(meta))
+        def enum_domain(self, children):
+            return ("enum", tuple(children))
 
-    def body(self, children):
-        return tuple(children)
+        @v_args(meta=True)
+        def domain_decl(self, meta, children):
+            name, spec = children
+            if spec[0] == "range":
+                return ast.Domain(str(name), None, spec[1], spec[2], None, self._span(meta))
+            values = []
+            for t in spec[1]:
+                if isinstance(t, ast.Var):
+                    self.diags.append(error("E112", f"domain value '{t.name}' must be an integer or a "
+                                            "lower-case constant", self._span(meta)))
+                    continue
+                values.append(t)
+            return ast.Domain(str(name), tuple(values), None, None, None, self._span(meta))
 
-    def label(self, children):
-        return children[0]
+        @v_args(meta=True)
+        def signature(self, meta, children):
+            name, *doms = children
+            return ast.Signature(str(name), tuple(str(d) for d in doms), self._span(meta))
 
-    def strict(self, _):
-        return "strict"
+        @v_args(meta=True)
+        def pred_decl(self, meta, children):
+            return ast.PredDecl(tuple(children), False, None, self._span(meta))
 
-    def defeasible(self, _):
-        return "defeasible"
+        @v_args(meta=True)
+        def input_decl(self, meta, children):
+            return ast.PredDecl(tuple(children), True, None, self._span(meta))
 
-    def defeater(self, _):
-        return "defeater"
+        @v_args(meta=True)
+        def include(self, meta, children):
+            return ast.Include(unquote(str(children[0])), None, self._span(meta))
 
-    def head(self, children):
-        mode = None
-        lits = []
-        for c in children:
-            if isinstance(c, Token) and c.type == "MODAL":
-                mode = _modal_letter(c)
-            elif isinstance(c, ast.Literal):
-                lits.append(c)
-        return mode, tuple(lits)
+        def quoted_value(self, children):
+            return (unquote(str(children[0])), True)
 
-    @v_args(meta=True)
-    def rule(self, meta, children):
-        label, body, kind, (mode, head) = children
-        return ast.Rule(
-            str(label), kind, body, mode, head, (), None, self._span(meta), self._span(label)
-        )
+        def bare_value(self, children):
+            return (str(children[0]).strip(), False)
 
-    @v_args(meta=True)
-    def stronger(self, meta, children):
-        a, _op, b = children
-        return ast.Superiority(str(a), str(b), None, self._span(meta), self._span(a), self._span(b))
+        @v_args(meta=True)
+        def annotation(self, meta, children):
+            key = str(children[0])
+            value, quoted = children[1] if len(children) > 1 else (None, False)
+            return ast.Annotation(key, value, quoted, self._span(meta))
 
-    @v_args(meta=True)
-    def weaker(self, meta, children):
-        a, _op, b = children
-        return ast.Superiority(str(b), str(a), None, self._span(meta), self._span(b), self._span(a))
+        def line(self, children):
+            return children[0] if children and not isinstance(children[0], Token) else None
 
-    @v_args(meta=True)
-    def conflict(self, meta, children):
-        return ast.Conflict(tuple(children), None, self._span(meta))
+        def query(self, children):
+            return children[0]
 
-    def range_domain(self, children):
-        return ("range", self._int(children[0]), self._int(children[1]))
+        def ground_literal(self, children):
+            return children[0]
 
-    def enum_domain(self, children):
-        return ("enum", tuple(children))
-
-    @v_args(meta=True)
-    def domain_decl(self, meta, children):
-        name, spec = children
-        if spec[0] == "range":
-            return ast.Domain(str(name), None, spec[1], spec[2], None, self._span(meta))
-        values = []
-        for t in spec[1]:
-            if isinstance(t, ast.Var):
-                self.diags.append(error("E112", f"domain value '{t.name}' must be an integer or a "
-                                        "lower-case constant", self._span(meta)))
-                continue
-            values.append(t)
-        return ast.Domain(str(name), tuple(values), None, None, None, self._span(meta))
-
-    @v_args(meta=True)
-    def signature(self, meta, children):
-        name, *doms = children
-        return ast.Signature(str(name), tuple(str(d) for d in doms), self._span(meta))
-
-    @v_args(meta=True)
-    def pred_decl(self, meta, children):
-        return ast.PredDecl(tuple(children), False, None, self._span(meta))
-
-    @v_args(meta=True)
-    def input_decl(self, meta, children):
-        return ast.PredDecl(tuple(children), True, None, self._span(meta))
-
-    @v_args(meta=True)
-    def include(self, meta, children):
-        return ast.Include(unquote(str(children[0])), None, self._span(meta))
-
-    def quoted_value(self, children):
-        return (unquote(str(children[0])), True)
-
-    def bare_value(self, children):
-        return (str(children[0]).strip(), False)
-
-    @v_args(meta=True)
-    def annotation(self, meta, children):
-        key = str(children[0])
-        value, quoted = children[1] if len(children) > 1 else (None, False)
-        return ast.Annotation(key, value, quoted, self._span(meta))
-
-    def line(self, children):
-        return children[0] if children and not isinstance(children[0], Token) else None
-
-    def query(self, children):
-        return children[0]
-
-    def ground_literal(self, children):
-        return children[0]
+    return _ToAst
 
 
 #: Integers have at most this many digits (a clean E001 beyond, never Python's 4300-digit error).
@@ -316,6 +319,8 @@ def _bad_modal(code: str, path: str, lineno: int) -> Diagnostic | None:
 
 
 def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diagnostic:
+    from lark.exceptions import UnexpectedCharacters, UnexpectedToken
+
     bad = _bad_modal(code, path, lineno)
     if bad is not None:
         return bad
@@ -349,6 +354,9 @@ def _syntax_error(e: UnexpectedInput, path: str, lineno: int, code: str) -> Diag
 
 def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[Diagnostic]]:
     """Parse one line of code (comment already removed) into a statement or annotation."""
+    from lark import Token
+    from lark.exceptions import UnexpectedCharacters, UnexpectedEOF, UnexpectedToken
+
     diags: list[Diagnostic] = []
     try:
         tree = parser().parse(code, start="line")
@@ -356,7 +364,7 @@ def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[D
         return None, [_syntax_error(e, path, lineno, code)]
     except RecursionError:  # pragma: no cover - defensive: the grammar is flat
         return None, [error("E001", "statement too deeply nested", ast.Span(path, lineno, 1, 2))]
-    node = _ToAst(path, lineno, diags).transform(tree)
+    node = _to_ast()(path, lineno, diags).transform(tree)
     if isinstance(node, Token):  # a line holding only "."
         node = None
     if any(d.code == "E001" for d in diags):  # e.g. an integer out of range: drop the statement
@@ -642,6 +650,8 @@ def _one(text: str, start: str):
         code = code[2:].strip()
     if code.endswith("."):
         code = code[:-1]
+    from lark.exceptions import UnexpectedInput
+
     try:
         tree = parser().parse(code, start=start)
     except UnexpectedInput as e:
@@ -649,7 +659,7 @@ def _one(text: str, start: str):
         raise DdlcError(f"cannot read literal {shown!r}: {d.message}"
                         + (f" (expected {', '.join(d.expected)})" if d.expected else "")) from None
     diags: list[Diagnostic] = []
-    node = _ToAst("<input>", 1, diags).transform(tree)
+    node = _to_ast()("<input>", 1, diags).transform(tree)
     if diags:
         raise DdlcError(f"cannot read literal {shown!r}: {diags[0].message}")
     return node
