@@ -7,7 +7,6 @@ from collections.abc import Iterable
 
 from ddlc.lang.theory import GLit, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, unknown_fact_tags
-from ddlc.reason.explain import explain
 from ddlc.reason.native.baseline import Baselines
 from ddlc.reason.native.fixpoint import run
 from ddlc.reason.native.index import Index
@@ -65,4 +64,11 @@ class NativeEngine:
         del s
         extra = unknown_fact_tags(unknown) if unknown else {}
         return Conclusions(self.name, self.semantics, self.theory, LazyProved(result, extra),
-                           LazyRules(result), explain)
+                           LazyRules(result), _explain)
+
+
+def _explain(concl: Conclusions, literal: str) -> object:
+    """``Conclusions.explain`` of the native engine (the explainer imported on first use)."""
+    from ddlc.reason.explain import explain
+
+    return explain(concl, literal)
