@@ -153,9 +153,7 @@ class Baselines:
         ix = self.ix
         bl = self.baseline
         base = bl.state
-        aid = self.aid
-        if aid is None:
-            aid = self.aid = ix.keyspace.aid()
+        aid = self.aid  # atom text -> id: built at the first fact (10^6 atoms: 70 MB)
         L = ix.L
         status = base.status
         closed = self.closed
@@ -164,6 +162,8 @@ class Baselines:
         ids: list[int] = []
         general = False
         for f in facts:
+            if aid is None:
+                aid = self.aid = ix.keyspace.aid()
             a = aid.get(f.atom)
             if a is None:
                 unknown.append(f)
