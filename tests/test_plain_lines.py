@@ -27,6 +27,8 @@ r3: b ~> c
 r4: a => b  # a comment: the nodes
 r5: a => b.
 r6:a => b
+r7: => ~d
+r8: ~> e  # no body, a comment
 """
 
 
@@ -34,7 +36,8 @@ def test_plain_lines_are_records_that_read_as_the_grammars_nodes() -> None:
     m, diags = parse_module(TEXT, "f.ddl")
     assert diags == []
     raw = ast.raw_statements(m)
-    assert [type(s).__name__ for s in raw] == ["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
+    assert [type(s).__name__ for s in raw] == (["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
+                                               + ["PlainRule", "Rule"])
     slow, _ = parse_module(TEXT, "f.ddl", fast=False)
     assert deep(m.statements) == deep(slow.statements)  # spans included
     assert all(s.__class__ is not ast.PlainRule for s in ast.raw_statements(m))  # built once, kept
@@ -46,12 +49,12 @@ name = st.sampled_from(["a", "b1", "p_q", "in_cell", "aPred", "x", "pred", "doma
 
 @settings(max_examples=200, deadline=None)
 @given(st.lists(st.tuples(st.sampled_from(["r1", "R2", "_x", "O", "rule9"]),
-                          st.lists(name, min_size=1, max_size=4),
+                          st.lists(name, min_size=0, max_size=4),
                           st.sampled_from(["->", "=>", "~>"]), st.booleans(), name), max_size=8),
        st.lists(st.tuples(st.booleans(), name), max_size=4))
 def test_generated_plain_lines_parse_as_without_the_fast_path(rules, facts) -> None:
     lines = [f">> {'~' if n else ''}{p}" for n, p in facts]
-    lines += [f"{lab}: {', '.join(body)} {arrow} {'~' if neg else ''}{head}"
+    lines += [f"{lab}: {', '.join(body) + ' ' if body else ''}{arrow} {'~' if neg else ''}{head}"
               for lab, body, arrow, neg, head in rules]
     text = "\n".join(lines) + "\n"
     fast, fd = parse_module(text, "g.ddl")
@@ -73,6 +76,9 @@ def test_ground_rules_keep_the_record_not_the_nodes(tmp_path: Path) -> None:
     r4 = next(r for r in law.theory.rules if r.id == "r4")
     assert r4.source == SourceRef(str(p), 6, 1, "r4: a => b")
     assert {str(f) for f in law.theory.facts} == {"a", "~z"}
+    r7 = next(r for r in law.theory.rules if r.id == "r7")
+    assert r7._source.__class__ is ast.PlainRule and r7.body == () and str(r7.head[0]) == "~d"
+    assert r7.source == SourceRef(str(p), 9, 1, "r7: => ~d")
 
 
 def test_a_label_used_twice_on_plain_lines_is_reported_at_its_line(tmp_path: Path) -> None:

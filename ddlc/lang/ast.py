@@ -269,7 +269,8 @@ _ARROW = {"strict": "->", "defeasible": "=>", "defeater": "~>"}
 
 class PlainRule(tuple):  # type: ignore[type-arg]
     """The record of ``label: p1, p2 => [~]h``: the tuple ``(path, line, label, kind, neg, p1, p2,
-    h)`` (one object per rule; ``preds`` are the body's predicates, then the head's)."""
+    h)`` (one object per rule; ``preds`` are the body's predicates, then the head's; a rule
+    without a body, ``label: => h``, has the head's only)."""
 
     __slots__ = ()
 
@@ -291,8 +292,9 @@ class PlainRule(tuple):  # type: ignore[type-arg]
 
     def text(self) -> str:
         """The line itself (the printer's layout: ``printer.rule`` of :meth:`full`)."""
-        return (f"{self.label}: {', '.join(self.preds[:-1])} {_ARROW[self.kind]} "
-                f"{'~' if self.neg else ''}{self.preds[-1]}")
+        preds = self.preds
+        body = ", ".join(preds[:-1]) + " " if len(preds) > 1 else ""
+        return f"{self.label}: {body}{_ARROW[self.kind]} {'~' if self.neg else ''}{preds[-1]}"
 
     @property
     def span(self) -> Span:

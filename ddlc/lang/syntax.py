@@ -503,7 +503,7 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
 _Rule = ast.Rule
 PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
 #: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
-_PLAIN_RULE = re.compile(rf"({_ID}): ({_PRED}(?:, {_PRED})*) (->|=>|~>) (~)?({_PRED})")
+_PLAIN_RULE = re.compile(rf"({_ID}): (?:({_PRED}(?:, {_PRED})*) )?(->|=>|~>) (~)?({_PRED})")
 _PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
 #: the words of _RESERVED (a plain line's words are its label and predicates)
 _WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})
@@ -539,7 +539,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             m = plain_rule(raw)
             if m is not None:
                 label, body, arrow, neg, head = m.groups()
-                words = body.split(", ")
+                words = body.split(", ") if body else []  # (no body: "r1: => h")
                 words.append(head)
                 if label not in reserved and reserved.isdisjoint(words):
                     statements.append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
@@ -579,7 +579,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             if m is not None and not _RESERVED.search(code):
                 label, body, arrow, neg, head = m.groups()
                 node = PlainRule((path, lineno, label, _KINDS[arrow], neg is not None,
-                                  *[_intern(p) for p in body.split(", ")], _intern(head)))
+                                  *[_intern(p) for p in (body.split(", ") if body else ())], _intern(head)))
                 compact = True
             elif code[:3] == ">> ":
                 m = _PLAIN_FACT.fullmatch(code)
