@@ -116,3 +116,17 @@ def test_plain_lines_after_annotations_with_crlf_or_reserved_words_read_as_the_g
     assert deep(fast.statements) == deep(slow.statements) and fd == sd
     assert fast.statements[0].annotation("source") == "s1"
     assert [d.code for d in fd] == ["E113"]  # the @name before a fact
+
+
+def test_warnings_on_plain_rules_build_only_the_nodes_they_name(tmp_path: Path) -> None:
+    """W201/W204 read the rules they report as nodes; the other records stay records."""
+    p = tmp_path / "w.ddl"
+    p.write_text(">> a\nr1: a => p\nr2: a => ~p\nr3: a => q\nr4: a => ~q\nr3 > r4\nr5: a => s\n"
+                 "r6: a => s\nr5 > r6\n", encoding="utf-8")
+    law = analyse(p)
+    got = [(d.code, d.span.line, d.span.col, d.span.end_col) for d in law.diagnostics]
+    assert got == [("W201", 3, 1, 3), ("W204", 9, 1, 8)], law.render_diagnostics()
+    assert "rules r1 and r2 have opposing conclusions" in law.diagnostics[0].message
+    raw = ast.raw_statements(law.modules[0])
+    assert raw.__class__ is ast.Compact  # Module.statements was never read
+    assert sum(s.__class__ is ast.PlainRule for s in raw) == 6

@@ -166,6 +166,31 @@ def _can_hold(b: GBody, derivable: dict[str | None, tuple[set[str], set[str]]],
     return lit.atom in derivable["P"][lit.neg] or lit.atom in derivable["O"][lit.neg]
 
 
+class _RuleNodes:
+    """Label -> the AST rule of that label, over the modules' statements as stored: a plain
+    line's record (``ast.PlainRule``) becomes its node only when looked up, so a warning about
+    a few rules of a 10^6-rule lawset does not build a node per rule."""
+
+    def __init__(self, modules: list[ast.Module]) -> None:
+        Rule, Plain = ast.Rule, ast.PlainRule  # noqa: N806
+        self._raw = {s[2] if s.__class__ is Plain else s.label: s  # type: ignore[index, union-attr]
+                     for m in modules for s in ast.raw_statements(m)
+                     if s.__class__ is Plain or isinstance(s, Rule)}
+
+    def __contains__(self, label: object) -> bool:
+        return label in self._raw
+
+    def get(self, label: str) -> ast.Rule | None:
+        s = self._raw.get(label)
+        return s.full() if s.__class__ is ast.PlainRule else s  # type: ignore[union-attr, return-value]
+
+    def __getitem__(self, label: str) -> ast.Rule:
+        r = self.get(label)
+        if r is None:
+            raise KeyError(label)
+        return r
+
+
 def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]:
     """The warnings of a lawset whose structure grounded (errors are reported elsewhere).
 
@@ -178,13 +203,12 @@ def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]
     out: list[Diagnostic] = []
     allowed: dict[str, set[str]] = {}
     hints = [MAX_HINTS]
-    by_label: list[dict[str, ast.Rule]] = []
+    by_label: list[_RuleNodes] = []
 
-    def rules() -> dict[str, ast.Rule]:
-        """The AST rule of each label (built when a warning first needs it)."""
+    def rules() -> _RuleNodes:
+        """The AST rule of each label (indexed when a warning first needs it)."""
         if not by_label:
-            by_label.append({r.label: r for m in law.modules for r in m.statements
-                             if isinstance(r, ast.Rule)})
+            by_label.append(_RuleNodes(law.modules))
         return by_label[0]
 
     def silenced(code: str, *labels: str) -> bool:
