@@ -29,6 +29,7 @@ r5: a => b.
 r6:a => b
 r7: => ~d
 r8: ~> e  # no body, a comment
+r1 > r3
 """
 
 
@@ -37,7 +38,7 @@ def test_plain_lines_are_records_that_read_as_the_grammars_nodes() -> None:
     assert diags == []
     raw = ast.raw_statements(m)
     assert [type(s).__name__ for s in raw] == (["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
-                                               + ["PlainRule", "Rule"])
+                                               + ["PlainRule", "Rule", "Superiority"])
     slow, _ = parse_module(TEXT, "f.ddl", fast=False)
     assert deep(m.statements) == deep(slow.statements)  # spans included
     assert all(s.__class__ is not ast.PlainRule for s in ast.raw_statements(m))  # built once, kept
@@ -51,9 +52,11 @@ name = st.sampled_from(["a", "b1", "p_q", "in_cell", "aPred", "x", "pred", "doma
 @given(st.lists(st.tuples(st.sampled_from(["r1", "R2", "_x", "O", "rule9"]),
                           st.lists(name, min_size=0, max_size=4),
                           st.sampled_from(["->", "=>", "~>"]), st.booleans(), name), max_size=8),
-       st.lists(st.tuples(st.booleans(), name), max_size=4))
-def test_generated_plain_lines_parse_as_without_the_fast_path(rules, facts) -> None:
+       st.lists(st.tuples(st.booleans(), name), max_size=4),
+       st.lists(st.tuples(st.sampled_from(["r1", "R2", "_x", "pred", "conflict"]), name), max_size=3))
+def test_generated_plain_lines_parse_as_without_the_fast_path(rules, facts, sups) -> None:
     lines = [f">> {'~' if n else ''}{p}" for n, p in facts]
+    lines += [f"{a} > {b}" for a, b in sups]
     lines += [f"{lab}: {', '.join(body) + ' ' if body else ''}{arrow} {'~' if neg else ''}{head}"
               for lab, body, arrow, neg, head in rules]
     text = "\n".join(lines) + "\n"

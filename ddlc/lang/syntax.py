@@ -404,10 +404,7 @@ _FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
 _RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
 _KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
           "~>": "defeater", "⇝": "defeater"}
-_Span = ast.Span
-_intern = sys.intern
-
-
+_Span, _intern = ast.Span, sys.intern
 _Atom, _Literal, _BodyElem, _Const, _Var = ast.Atom, ast.Literal, ast.BodyElem, ast.Const, ast.Var
 
 
@@ -505,6 +502,7 @@ PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
 #: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
 _PLAIN_RULE = re.compile(rf"({_ID}): (?:({_PRED}(?:, {_PRED})*) )?(->|=>|~>) (~)?({_PRED})")
 _PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
+_PLAIN_SUP = re.compile(rf"({_ID}) > ({_ID})")
 #: the words of _RESERVED (a plain line's words are its label and predicates)
 _WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})
 
@@ -534,6 +532,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
         lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, reserved, kinds = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _WORDS, _KINDS
+    plain_sup, Sup, Span = _PLAIN_SUP.fullmatch, ast.Superiority, ast.Span  # noqa: N806
     for lineno, raw in enumerate(lines, start=1):
         if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
             m = plain_rule(raw)
@@ -551,6 +550,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                 if m is not None and m.group(2) not in reserved:
                     statements.append(PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None))
                     compact = True
+                    continue
+            elif " > " in raw:  # "a > b": the node parse_line_fast makes, without its tries
+                m = plain_sup(raw)
+                if m is not None and reserved.isdisjoint(m.groups()):
+                    a, b = m.groups()
+                    n = len(a) + 4
+                    statements.append(Sup(a, b, None, None, Span(path, lineno, 1, n - 3),
+                                          Span(path, lineno, n, n + len(b))))
                     continue
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
@@ -633,9 +640,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
 
 
 def _replace(node, **kw):
-    from dataclasses import replace
-
-    return replace(node, **kw)
+    return __import__("dataclasses").replace(node, **kw)
 
 
 # -- literals given on the command line, in fact files and by the API ---------------------------
