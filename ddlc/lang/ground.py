@@ -494,6 +494,9 @@ class Grounder:
                     ids[r.label].append(r.id)
         graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
         for s in sups:
+            if s.stronger in labels and s.weaker in labels:  # the common case: both known
+                graph[s.stronger].append((s.weaker, s))
+                continue
             ok = True
             for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
                 if name not in labels:
@@ -502,11 +505,17 @@ class Grounder:
                     ok = False
             if ok:
                 graph[s.stronger].append((s.weaker, s))
-        cyclic = self._cycles(graph)
+        # a cycle passes through a rule that is both stronger and weaker than some rule
+        weaker = {w for edges in graph.values() for w, _ in edges}
+        cyclic = set() if weaker.isdisjoint(graph) else self._cycles(graph)
         pairs = []
         for s in sups:
             if s.stronger in labels and s.weaker in labels and id(s) not in cyclic:
-                na, nb = len(ids[s.stronger]), len(ids[s.weaker])
+                ia, ib = ids[s.stronger], ids[s.weaker]
+                if len(ia) == 1 == len(ib):  # rules without variables: one instance each
+                    pairs.append((ia[0], ib[0]))
+                    continue
+                na, nb = len(ia), len(ib)
                 if na * nb > 1:
                     if na * nb > self.limits.per_rule or self.expanded + na * nb > self.limits.total:
                         self.diags.append(error(
