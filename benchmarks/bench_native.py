@@ -15,7 +15,7 @@ Families (ddl-semantics.md §3): each size runs in a fresh subprocess; ``index``
 span (robust on a shared machine); ``peak RSS`` is the subprocess's maximum resident memory
 (Python, numpy, the generated Theory objects and the engine); ``growth`` is total time over the
 previous size's (CPU time).  numpy is imported before the clock starts: the engine imports it
-only for inputs of ``slots.BULK`` (2^16) elements and more, once per process.
+only for inputs of ``slots.BULK`` (2^18) elements and more, once per process.
 """
 
 from __future__ import annotations

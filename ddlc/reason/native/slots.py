@@ -20,8 +20,11 @@ from typing import Any
 # layers (slot = lit * L + layer): Δ, ∂, ∂O, ∂P, and the support tags ∫, ∫O, ∫P
 D, DF, OB, PE, SD, SO, SP = range(7)
 
-#: input size from which the bulk helpers use numpy (when installed)
-BULK = 1 << 16
+#: input size from which the bulk helpers use numpy (when installed).  2^18: a theory of 10^4
+#: rules is indexed in plain Python, cheaper than importing numpy for it (`ddlc reason FILE --all`
+#: on chain / dag / levels of 10^4 rules: median 0.55 / 0.48 / 0.53 s CPU with 2^16, 0.38 /
+#: 0.38 / 0.41 s with 2^18; 5 interleaved runs each, load 4.1-4.3)
+BULK = 1 << 18
 
 
 def _numpy(n: int) -> Any:
