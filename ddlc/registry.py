@@ -13,7 +13,6 @@ from __future__ import annotations
 import difflib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
-from importlib.metadata import entry_points
 from typing import Any, Generic, TypeVar
 
 from ddlc.errors import DdlcError
@@ -56,6 +55,8 @@ class Registry(Generic[T]):
         if self._loaded_entry_points:
             return
         self._loaded_entry_points = True
+        from importlib.metadata import entry_points  # 20 ms: only for a kind with plug-ins
+
         for ep in entry_points(group=self.group or ""):
             if ep.name in self._entries:
                 continue

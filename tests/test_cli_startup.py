@@ -15,14 +15,16 @@ ENV = {**os.environ, "PYTHONPATH": str(ROOT) + os.pathsep + os.environ.get("PYTH
 HEAVY = ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "shapely", "gymnasium")
 
 
-def imported(*argv: str) -> tuple[set[str], subprocess.CompletedProcess[str]]:
-    """The top-level modules ``python -X importtime ARGV`` imported, and the process."""
+def imported(*argv: str, full: bool = False) -> tuple[set[str], subprocess.CompletedProcess[str]]:
+    """The top-level modules (``full``: the dotted names) ``python -X importtime ARGV``
+    imported, and the process."""
     p = subprocess.run([sys.executable, "-X", "importtime", *argv], capture_output=True, text=True,
                        cwd=ROOT, env=ENV, timeout=120)
     mods = set()
     for line in p.stderr.splitlines():
         if line.startswith("import time:") and "|" in line:
-            mods.add(line.rsplit("|", 1)[1].strip().split(".")[0])
+            name = line.rsplit("|", 1)[1].strip()
+            mods.add(name if full else name.split(".")[0])
     return mods, p
 
 
@@ -35,8 +37,8 @@ def test_version_imports_neither_the_cli_framework_nor_any_heavy_module() -> Non
 
 
 def test_building_the_command_line_imports_no_heavy_module() -> None:
-    """Every command module loads (``ddlc.cli``) without the planner, engines or plots."""
-    mods, p = imported("-c", "import ddlc.cli")
+    """Every command module loads (``ddlc.cli.app``) without the planner, engines or plots."""
+    mods, p = imported("-c", "from ddlc.cli import app")
     assert p.returncode == 0, p.stderr
     assert "typer" in mods
     for m in (*HEAVY, "lark", "clingo"):
@@ -87,3 +89,30 @@ def test_output_is_complete_when_the_process_skips_its_teardown() -> None:
     assert p.returncode == 0, p.stderr
     lines = p.stdout.splitlines()
     assert lines[0] == "tag,literal,rule" and len(lines) > 400 and p.stdout.endswith("\n")
+
+
+_MODULES_AT_EXIT = (
+    "import atexit, json, sys\n"
+    "atexit.register(lambda: print(json.dumps(sorted(sys.modules)), file=sys.stderr))\n"
+    "sys.argv = ['ddlc', *json.loads(sys.argv[1])]\n"
+    "from ddlc.__main__ import main\n"
+    "main()\n"
+)
+
+
+@pytest.mark.parametrize(("argv", "word"), [(["reason", "lawsets/paper.ddl", "--fact", "cube"], "reason"),
+                                            (["check", "lawsets/paper.ddl"], "check"),
+                                            (["sim", "agents"], "sim")])
+def test_a_command_imports_only_its_own_command_module(argv: list[str], word: str) -> None:
+    """``ddlc WORD ...`` registers only the modules of ``COMMAND_MODULES`` that hold WORD (the
+    modules are listed at exit: ``-X importtime`` does not see ``importlib.import_module``)."""
+    import json
+
+    from ddlc.cli import COMMAND_MODULES
+
+    p = subprocess.run([sys.executable, "-c", _MODULES_AT_EXIT, json.dumps(argv)], capture_output=True,
+                       text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 0, p.stderr
+    mods = set(json.loads(p.stderr.strip().splitlines()[-1]))
+    loaded = {m for m in COMMAND_MODULES if f"ddlc.cli.{m}" in mods}
+    assert loaded == {m for m, words in COMMAND_MODULES.items() if word in words}, loaded

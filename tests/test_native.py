@@ -12,7 +12,7 @@ from hypothesis import strategies as st
 from typer.testing import CliRunner
 
 import ddlc
-from ddlc.cli.app import app
+from ddlc.cli import app
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason import Reasoner
 from ddlc.reason import families as fam

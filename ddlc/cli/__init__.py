@@ -1,4 +1,10 @@
-"""The ``ddlc`` command line.  Each command lives in its own module and registers on ``app``."""
+"""The ``ddlc`` command line.  Each command lives in its own module and registers on ``app``.
+
+A command runs with only its own module imported (``ddlc reason`` never loads the simulator's,
+the analysis' or the language server's imports); ``ddlc --help``, a word that names no command
+and shell completion register them all.  ``from ddlc.cli import app`` gives the app with every
+command registered.
+"""
 
 from __future__ import annotations
 
@@ -6,32 +12,58 @@ import importlib
 import os
 import signal
 import sys
+from typing import Any
 
-import typer
-
-from ddlc.cli.app import app, sim_app
 from ddlc.errors import DdlcError
 
-#: Command modules, in the order their commands appear in ``ddlc --help``; importing one
-#: registers its commands on ``app`` / ``sim_app``.
-COMMAND_MODULES = (
-    "lang",  # check, fmt, inputs, dump
-    "test_cmd",  # test
-    "convert_cmd",  # convert
-    "reason_cmd",  # reason, explain
-    "trust_cmd",  # whatif, abduce, margins
-    "compile_cmd",  # compile, interpretations
-    "analysis_cmd",  # rescore, audit, report
-    "sim_cmd",  # sim collect
-    "run_cmd",  # sim run
-    "demo",  # demo
-    "sweep_cmd",  # calibrate, sweep, reproduce
-    "noise_cmd",  # calibrate-noise
-    "wm_cmd",  # wm train, wm eval
-    "lsp_cmd",  # lsp
-)
-for _name in COMMAND_MODULES:
-    importlib.import_module(f"ddlc.cli.{_name}")
+#: Command modules, in the order their commands appear in ``ddlc --help``, each with the words
+#: it registers at the top level (``sim`` and ``wm`` are groups); importing a module registers
+#: its commands on ``app`` / ``sim_app``.  tests/test_cli_lazy.py checks this table against what
+#: each module registers.
+COMMAND_MODULES: dict[str, tuple[str, ...]] = {
+    "lang": ("check", "fmt", "inputs", "dump"),
+    "test_cmd": ("test",),
+    "convert_cmd": ("convert",),
+    "reason_cmd": ("reason", "explain"),
+    "trust_cmd": ("whatif", "abduce", "margins"),
+    "compile_cmd": ("compile", "interpretations"),
+    "analysis_cmd": ("rescore", "audit", "report", "export", "plot"),
+    "sim_cmd": ("sim",),  # sim collect
+    "run_cmd": ("sim", "engines"),  # sim run, models, scenarios, agents
+    "demo": ("demo",),
+    "sweep_cmd": ("calibrate", "sweep", "reproduce"),
+    "noise_cmd": ("calibrate-noise",),
+    "wm_cmd": ("wm",),  # wm train, wm eval
+    "lsp_cmd": ("lsp",),
+}
+
+
+def register(word: str | None = None) -> None:
+    """Import the command modules that register ``word`` (all of them for None or a word
+    no module registers)."""
+    names = [m for m, words in COMMAND_MODULES.items() if word in words] or list(COMMAND_MODULES)
+    for name in names:
+        importlib.import_module(f"ddlc.cli.{name}")
+
+
+def command_word(argv: list[str]) -> str | None:
+    """The command a command line runs (its first word that is no option), or None where the
+    whole app must be built: no word, ``--help``, or shell completion."""
+    if any(k.startswith("_DDLC_COMPLETE") for k in os.environ):
+        return None
+    if not argv or argv[0].startswith("-"):
+        return None
+    return argv[0]
+
+
+def __getattr__(name: str) -> Any:
+    """``app`` and ``sim_app`` with every command registered (for tests and embedding)."""
+    if name in ("app", "sim_app"):
+        register()
+        from ddlc.cli import apps
+
+        return getattr(apps, name)
+    raise AttributeError(f"module 'ddlc.cli' has no attribute {name!r}")
 
 
 def main() -> None:
@@ -46,6 +78,10 @@ def main() -> None:
 
 def _run() -> int:
     """Run the command line; the exit code."""
+    register(command_word(sys.argv[1:]))
+    import typer
+
+    from ddlc.cli.apps import app
     from ddlc.cli.output import error
 
     try:  # typer >= 0.25 carries its own copy of click

@@ -9,7 +9,7 @@ from typing import Any
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.extras import require
 from ddlc.cli.output import (
     FORMAT,

@@ -8,7 +8,7 @@ from pathlib import Path
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.output import FORMAT, JSON, Format, console, pick, print_json, print_table, warn, write_csv
 
 

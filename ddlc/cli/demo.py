@@ -16,7 +16,7 @@ from typing import Any
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.extras import MAX_JOBS, require
 from ddlc.cli.output import print_table
 from ddlc.cli.paths import out_dir

@@ -10,7 +10,7 @@ import typer
 from rich.console import Console
 from rich.table import Table
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.output import FORMAT, JSON, Format, error, pick, pick_table, print_json, write_csv
 
 

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.errors import DdlcError
 
 EXTRA = "pip install 'ddlc[lsp]'"

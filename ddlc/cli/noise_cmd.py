@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.output import JSON, print_json, print_table
 
 

@@ -17,14 +17,13 @@ import sys
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from enum import Enum
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import typer
-from rich import box
-from rich.cells import cell_len
-from rich.console import Console
-from rich.table import Table
-from rich.text import Text
+
+if TYPE_CHECKING:  # rich is imported where a table or a styled line is printed (start-up)
+    from rich.console import Console
+    from rich.table import Table
 
 from ddlc.errors import DdlcError
 
@@ -92,6 +91,8 @@ def _finite(x: Any) -> Any:
 # -- tables ------------------------------------------------------------------------------------
 def console() -> Console:
     """Standard output: the terminal's width (``COLUMNS`` if set; 80 when piped), no markup."""
+    from rich.console import Console
+
     return Console(highlight=False, soft_wrap=False)
 
 
@@ -104,6 +105,8 @@ def fit_widths(rows: Rows, width: int, gap: int = 2) -> list[int] | None:
     """Column widths that fit ``width`` by wrapping cells at spaces only (never inside a
     word): the widest columns give way first, none below its longest word.  ``None`` when the
     table fits as it is (or cannot be made to fit)."""
+    from rich.cells import cell_len
+
     header, body = rows
     cols = list(zip(header, *body, strict=True)) if body else [(h,) for h in header]
     natural = [max(cell_len(ln) for c in col for ln in c.split("\n")) for col in cols]
@@ -127,6 +130,10 @@ def fit_widths(rows: Rows, width: int, gap: int = 2) -> list[int] | None:
 def make_table(rows: Rows, title: str | None = None, width: int | None = None) -> Table:
     """A compact rich table (two spaces between columns, a rule under the header): numeric
     columns right-aligned; fitted to ``width`` by wrapping cells at spaces, never in a word."""
+    from rich import box
+    from rich.table import Table
+    from rich.text import Text
+
     header, body = rows
     t = Table(
         title=Text(title) if title else None,
@@ -151,6 +158,8 @@ def make_table(rows: Rows, title: str | None = None, width: int | None = None) -
 def print_table(rows: Rows, title: str | None = None, con: Console | None = None,
                 note: str | None = None) -> None:
     """Print a (header, rows) table; ``note`` (e.g. the constant configuration) goes above it."""
+    from rich.text import Text
+
     con = con or console()
     if title:  # wrapped at spaces to the terminal's width, like the note
         con.print(Text(title, style="bold"), overflow="fold")
@@ -204,6 +213,7 @@ def progress(paths: Sequence[Any], label: str, force: bool | None = None) -> Ite
     if not show or not files:
         yield None
         return
+    from rich.console import Console
     from rich.progress import (
         BarColumn,
         MofNCompleteColumn,
@@ -236,6 +246,8 @@ PROGRESS = typer.Option(
 
 # -- messages ----------------------------------------------------------------------------------
 def _stderr() -> Console:
+    from rich.console import Console
+
     return Console(stderr=True, highlight=False, soft_wrap=True)
 
 

@@ -8,7 +8,7 @@ from typing import TYPE_CHECKING
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, warn, write_csv
 from ddlc.errors import DdlcError
 

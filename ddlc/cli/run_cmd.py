@@ -10,7 +10,7 @@ from typing import Any
 
 import typer
 
-from ddlc.cli.app import app, sim_app
+from ddlc.cli.apps import app, sim_app
 from ddlc.cli.extras import MAX_EPISODES, MAX_JOBS, MAX_SAMPLES, MAX_SEED, MAX_STEPS, require
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, print_table, write_csv
 from ddlc.errors import DdlcError

@@ -6,7 +6,7 @@ from pathlib import Path
 
 import typer
 
-from ddlc.cli.app import sim_app
+from ddlc.cli.apps import sim_app
 from ddlc.cli.extras import MAX_EPISODES, MAX_JOBS, MAX_SEED, MAX_STEPS
 
 AIMED_HELP = "Share of strokes aimed through the cube centre (the rest start near it at random)."

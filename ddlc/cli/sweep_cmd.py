@@ -9,7 +9,7 @@ from pathlib import Path
 import typer
 from rich.console import Console
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.extras import MAX_JOBS, MAX_SEED, require
 from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, write_csv
 from ddlc.cli.paths import EPISODES, out_file

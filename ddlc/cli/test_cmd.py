@@ -9,7 +9,7 @@ from pathlib import Path
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 
 
 class TestFormat(str, Enum):

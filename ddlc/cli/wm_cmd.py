@@ -8,7 +8,7 @@ from typing import Any
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.extras import MAX_SEED, MAX_TRAIN_STEPS, require
 from ddlc.cli.output import FORMAT, JSON, Format, pick, print_json, write_csv
 from ddlc.cli.paths import out_file
