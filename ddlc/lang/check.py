@@ -12,14 +12,25 @@ for itself; ``ddlc check --allow W201`` silences it everywhere.
 from __future__ import annotations
 
 from collections import defaultdict
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import Protocol
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, warning
+from ddlc.lang.ground import Declarations
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 
-if TYPE_CHECKING:
-    from ddlc.lang.lawset import Lawset
+
+class Checked(Protocol):
+    """What the checker reads of a lawset (``ddlc.lang.lawset.Lawset`` has it): the parsed
+    modules, the ground theory and the declarations."""
+
+    @property
+    def modules(self) -> Sequence[ast.Module]: ...
+    @property
+    def theory(self) -> Theory: ...
+    @property
+    def declarations(self) -> Declarations: ...
 
 
 def allowed_codes(rule: ast.Rule) -> set[str]:
@@ -166,7 +177,7 @@ def _can_hold(b: GBody, derivable: dict[str | None, tuple[set[str], set[str]]],
     return lit.atom in derivable["P"][lit.neg] or lit.atom in derivable["O"][lit.neg]
 
 
-def check_lawset(law: Lawset, allow: set[str] | None = None) -> list[Diagnostic]:
+def check_lawset(law: Checked, allow: set[str] | None = None) -> list[Diagnostic]:
     """The warnings of a lawset whose structure grounded (errors are reported elsewhere).
 
     Linear in the lawset (opposing rules are found through an index by head literal), except
