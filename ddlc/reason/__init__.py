@@ -8,11 +8,11 @@ and implement :class:`Engine`.
 
 from __future__ import annotations
 
-import functools
 import importlib
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Any, Protocol
 
+from ddlc.lang.facts import literal
 from ddlc.lang.theory import GLit, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, Violation
 from ddlc.registry import Registry
@@ -57,18 +57,11 @@ def engine_class(name: str) -> type:
 
 
 def parse_fact(text: str | GLit) -> GLit:
-    """A fact from text (``sign(red)``, ``~raining``, ``>> cube``), canonicalised by the parser."""
+    """A fact from text (``sign(red)``, ``~raining``, ``>> cube``), canonicalised by the parser
+    (:func:`ddlc.lang.facts.literal`: cached by text, canonical texts without the grammar)."""
     if isinstance(text, GLit):
         return text
-    return _parse_fact_text(text)
-
-
-@functools.lru_cache(maxsize=4096)
-def _parse_fact_text(text: str) -> GLit:
-    # a planner sends the same few literal texts every step: parse each once
-    from ddlc.lang.syntax import parse_ground_literal
-
-    return parse_ground_literal(text)
+    return literal(text)
 
 
 class Reasoner:
@@ -89,6 +82,14 @@ class Reasoner:
 
     def reason(self, facts: Iterable[str | GLit] = ()) -> Conclusions:
         return self._engine.reason([parse_fact(f) for f in facts])
+
+    def reason_texts(self, texts: Sequence[str]) -> Conclusions:
+        """``reason(texts)`` for facts given as text (the planner's call), through the engine's
+        own fact path where it has one (``NativeEngine.reason_texts``): the same conclusions."""
+        fast = getattr(self._engine, "reason_texts", None)
+        if fast is None:
+            return self._engine.reason([literal(t) for t in texts])
+        return fast(texts)
 
     def amend(self, law: object) -> None:
         """Insert the rules of another lawset (e.g. ``paper-r11.ddl``) into this live reasoner."""

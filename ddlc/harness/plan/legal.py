@@ -31,7 +31,6 @@ import numpy as np
 from ddlc.harness.plan.agents import Agent
 from ddlc.harness.plan.rrt import Judge
 from ddlc.harness.scenario import Signs
-from ddlc.lang.facts import literal
 from ddlc.reason.ledger import ledger_entries
 
 
@@ -149,11 +148,11 @@ class LegalLayer:
         """The conclusions on ``facts`` (from the memo when this fact set was seen)."""
         memo = self.memo
         if memo is None:
-            return self.reasoner.reason([literal(f) for f in facts])  # cached: no grammar
+            return self.reasoner.reason_texts(facts)
         key = (*self._memo_key, frozenset(facts))
         concl = memo.get(key)
         if concl is None:
-            concl = self.reasoner.reason([literal(f) for f in facts])
+            concl = self.reasoner.reason_texts(facts)
             memo.put(key, concl)
         return concl
 
