@@ -150,38 +150,34 @@ class Baselines:
         """The state a call starts from: a copy of the baseline (prefix + first wave with the
         theory's own facts) with the call's facts made facts, the slot events that matter from
         there, and the facts over atoms the theory lacks.  Cost: O(|facts|)."""
-        ix = self.ix
-        bl = self.baseline
-        base = bl.state
         aid = self.aid
         if aid is None:
-            aid = self.aid = ix.keyspace.aid()
-        L = ix.L
-        status = base.status
-        closed = self.closed
+            aid = self.aid = self.ix.keyspace.aid()
         unknown: list[GLit] = []
-        new: list[int] = []
         ids: list[int] = []
-        general = False
         for f in facts:
             a = aid.get(f.atom)
             if a is None:
                 unknown.append(f)
-                continue
-            li = 2 * a + f.neg
-            if closed[li]:
-                general = True
-            ids.append(li)
-            if status[li * L] != 1 and li not in new:
-                new.append(li)
-        if general:
+            else:
+                ids.append(2 * a + f.neg)
+        s, dep = self.start_ids(ids)
+        return s, dep, unknown
+
+    def start_ids(self, ids: list[int]) -> tuple[State, bytearray]:
+        """:meth:`start_state` for facts given as literal ids (all of the theory's atoms)."""
+        ix = self.ix
+        bl = self.baseline
+        L = ix.L
+        closed = self.closed
+        if any(map(closed.__getitem__, ids)):
             # a fact the lawset's inputs do not declare: start from the general baseline
             if self.baseline_all is None:
                 self.baseline_all = self.general()
             bl = self.baseline_all
-            base = bl.state
-            status = base.status
-            new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
+        base = bl.state
+        status = base.status
+        new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
         s = base.copy()
         if not new:
             s.stack = list(base.stack)
@@ -192,7 +188,7 @@ class Baselines:
             for off in own:
                 if s.status[li * L + off] == 1:
                     s.proved_by[li * L + off] = -1
-        return s, bl.dep, unknown
+        return s, bl.dep
 
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
         """Correct the baseline's first wave for literals that are facts in this call."""

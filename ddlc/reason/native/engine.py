@@ -66,35 +66,47 @@ class NativeEngine:
         """``reason([literal(t) for t in texts])`` through the relevant / local split of the
         module docstring: the same conclusions; a call whose relevant facts were seen before
         costs the lookups, two array copies and the local writes, not a fixpoint."""
+        split = self.split(texts)
+        if split is None:
+            return self.reason([literal(t) for t in texts])
+        key, loc = split
+        final = self._finals.get(key)
+        if final is None:
+            final = self._final(key)
+        status, proved_by = bytearray(final[0]), final[1][:]
+        for eff in loc:
+            for X, st, pb in eff:
+                status[X] = st
+                proved_by[X] = pb
+        return self._result(status, proved_by, [])
+
+    def split(self, texts: Sequence[str]) -> tuple[tuple[int, ...], list[Effect]] | None:
+        """The relevant facts of a :meth:`reason_texts` call (literal ids, in order: the key of
+        its fixpoint) and the local facts' writes; None where the call goes to :meth:`reason`
+        (other semantics, a fact over an atom the theory lacks or that the declared inputs
+        close, both literals of a local atom)."""
+        if not self.fact_path:
+            return None
         recs = self._recs
         rel: list[int] = []
-        loc: list[tuple[int, Effect]] = []
-        if self.fact_path:
-            for t in texts:
-                r = recs.get(t, False)
-                if r is False:
-                    r = self._record(t)
-                if r is None:
-                    break
-                li, eff = r
-                if eff is None:
-                    if li not in rel:
-                        rel.append(li)
-                else:
-                    loc.append(r)  # type: ignore[arg-type]
+        loc: list[Effect] = []
+        for t in texts:
+            r = recs.get(t, False)
+            if r is False:
+                r = self._record(t)
+            if r is None:
+                return None
+            li, eff = r
+            if eff is None:
+                if li not in rel:
+                    rel.append(li)
             else:
-                if len(loc) < 2 or _one_literal_per_atom(loc):
-                    key = tuple(rel)
-                    final = self._finals.get(key)
-                    if final is None:
-                        final = self._final(key)
-                    status, proved_by = bytearray(final[0]), final[1][:]
-                    for _, eff in loc:
-                        for X, st, pb in eff:
-                            status[X] = st
-                            proved_by[X] = pb
-                    return self._result(status, proved_by, [])
-        return self.reason([literal(t) for t in texts])
+                loc.append(eff)
+        if len(loc) > 1:  # a and ~a interact: a local effect is one literal's alone
+            seen: dict[int, Effect] = {}  # by the atom's first slot (a and ~a write the same slots)
+            if not all(seen.setdefault(eff[0][0], eff) == eff for eff in loc):
+                return None
+        return tuple(rel), loc
 
     def _record(self, text: str) -> tuple[int, Effect | None] | None:
         """What :meth:`reason_texts` keeps for one fact text (see ``_recs``); a bad text raises
@@ -108,11 +120,11 @@ class NativeEngine:
         if li < 0 or bases.closed[li]:  # an atom the theory lacks; a literal the inputs close
             self._recs[text] = None
             return None
-        rec: tuple[int, Effect | None] = (li, self._effect(li, f))
+        rec: tuple[int, Effect | None] = (li, self._effect(li))
         self._recs[text] = rec
         return rec
 
-    def _effect(self, li: int, f: GLit) -> Effect | None:
+    def _effect(self, li: int) -> Effect | None:
         """The slots a local fact ``li`` decides (its atom's plain slots: slot, status, rule)
         as the fact alone sets them, or None when the fact is relevant."""
         ix, bases = self._ix, self._bases
@@ -128,16 +140,16 @@ class NativeEngine:
                 or base.status[(a0 + 1) * L + D] == 1
                 or any(self._ruled[X] or dep[2 * X] or dep[2 * X + 1] for X in plain)):
             return None
-        s, _, _ = bases.start_state([f])
+        s, _ = bases.start_ids([li])
         if s.stack != base.stack:  # it sent an event after all: leave it to the fixpoint
             return None
-        run(ix, s, (), bases.baseline.dep)
+        # final already: the fixpoint writes no slot of an atom it is not told of
         return tuple((X, s.status[X], s.proved_by[X]) for X in plain)
 
     def _final(self, key: tuple[int, ...]) -> tuple[bytes, array]:
         """The final (status, proved_by) of ``reason`` on the literals ``key``, kept."""
-        atoms = self._ix.atoms
-        s, _ = self._run([GLit(atoms[li >> 1], bool(li & 1)) for li in key])
+        s, dep = self._bases.start_ids(list(key))
+        self._fixpoint(s, dep)
         if len(self._finals) >= max(1, _FINAL_BYTES // (5 * self._ix.S + 1)):
             self._finals.clear()
         final = self._finals[key] = (bytes(s.status), s.proved_by)
@@ -151,8 +163,12 @@ class NativeEngine:
     def _run(self, facts: Iterable[GLit]) -> tuple[State, list[GLit]]:
         """The baseline corrected for ``facts``, run to its fixpoint (and, well-founded, the
         unfounded slots refuted until none is left).  Cost: O(|facts|) plus propagation."""
-        ix = self._ix
         s, dep, unknown = self._bases.start_state(facts)
+        self._fixpoint(s, dep)
+        return s, unknown
+
+    def _fixpoint(self, s: State, dep: bytearray) -> None:
+        ix = self._ix
         run(ix, s, (), dep)
         if self.semantics.well_founded:
             while True:
@@ -160,7 +176,6 @@ class NativeEngine:
                 if not refute:
                     break
                 run(ix, s, refute, dep)
-        return s, unknown
 
     def _conclusions(self, s: State, unknown: list[GLit]) -> Conclusions:
         """A :class:`Conclusions` over the final slot states (the rest of the state is freed)."""
@@ -179,8 +194,3 @@ Effect = tuple[tuple[int, int, int], ...]
 _RECS = 1 << 16
 _FINAL_BYTES = 16 << 20
 
-
-def _one_literal_per_atom(loc: list[tuple[int, Effect]]) -> bool:
-    """No two local facts are the two literals of one atom (``a`` and ``~a``: they interact)."""
-    seen: dict[int, int] = {}
-    return all(seen.setdefault(li >> 1, li) == li for li, _ in loc)
