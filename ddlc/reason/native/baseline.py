@@ -170,14 +170,22 @@ class Baselines:
         bl = self.baseline
         L = ix.L
         closed = self.closed
-        if any(map(closed.__getitem__, ids)):
+        status = bl.state.status
+        new: list[int] = []
+        general = False
+        for li in ids:
+            if closed[li]:
+                general = True
+            if status[li * L] != 1 and li not in new:
+                new.append(li)
+        if general:
             # a fact the lawset's inputs do not declare: start from the general baseline
             if self.baseline_all is None:
                 self.baseline_all = self.general()
             bl = self.baseline_all
+            status = bl.state.status
+            new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
         base = bl.state
-        status = base.status
-        new = list(dict.fromkeys(li for li in ids if status[li * L] != 1))
         s = base.copy()
         if not new:
             s.stack = list(base.stack)
