@@ -6,7 +6,10 @@
 
 Paper lawset: median latency of one deontic decision (``NativeEngine.reason`` on a fresh,
 randomly drawn situation each call: sign colour, probe cell, true cell, goal, visited centre),
-and of the same call through ``Reasoner.reason`` with facts given as text.
+and of the same call through ``Reasoner.reason`` with facts given as text; then
+``NativeEngine.reason_texts`` (the planner's entry) on the same situations, on a fresh engine:
+each call reasons the relevant facts, or finds their fixpoint kept from an earlier call (the
+count of fixpoints is printed), so its median is not the fixpoint's.
 
 Families (ddl-semantics.md §3): each size runs in a fresh subprocess; ``index`` is
 ``NativeEngine(theory)`` (compiling the theory and propagating what holds whatever the facts),
@@ -60,7 +63,16 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
         t = time.perf_counter()
         reasoner.reason(facts)
         times_text.append(time.perf_counter() - t)
+    fresh = NativeEngine(law.theory)
+    fresh.reason_texts(situations[0])
+    times_fast = []
+    for facts in situations:
+        t = time.perf_counter()
+        fresh.reason_texts(facts)
+        times_fast.append(time.perf_counter() - t)
     return {
+        "median_fast_ms": statistics.median(times_fast) * 1e3,
+        "fixpoints": fresh.fixpoints,
         "rules": len(law.theory.rules),
         "keys": len(engine.keys()),
         "index_ms": index_s * 1e3,
@@ -171,6 +183,8 @@ def main() -> None:
     print(f"NativeEngine.reason: median {p['median_ms']:.3f} ms, p90 {p['p90_ms']:.3f} ms "
           f"over {p['calls']} calls (target <= 0.05 ms)")
     print(f"Reasoner.reason (facts as text, parsed): median {p['median_text_ms']:.3f} ms")
+    print(f"NativeEngine.reason_texts (fresh engine, same situations): median "
+          f"{p['median_fast_ms']:.3f} ms, {p['fixpoints']} fixpoints in {p['calls']} calls")
     if args.paper_only:
         return
 

@@ -16,9 +16,11 @@ the oracle planning with MuJoCo itself (``--oracle-variations`` per task; about 
 
 ``--loop`` runs part 0 alone, the planner's hot loop in one fresh process: the reasoning call
 inside the loop (as logged, first decisions of the process included; split into the fact sets
-seen for the first time, which are reasoned, and those the runner's memo answers) against the
-same fact sets in a tight loop, and CPU ms per executed action for the analytic and the learned
-model:
+seen for the first time, which reach the engine, and those the runner's memo answers; a first
+sight either runs a fixpoint over its relevant facts or finds it kept, ``NativeEngine.split``)
+against the same fact sets in a tight loop (``Reasoner.reason``: a fixpoint every call; and the
+planner's entry ``reason_texts``), and CPU ms per executed action for the analytic and the
+learned model:
 
     PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 48] [--models analytic,wm]
         [--wm paper-error] [--paper-protocol]
@@ -71,6 +73,7 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
         cpu = time.process_time() - c0
         if reasoning is None:
             reasoning = (loop, sets, runner.lawset)
+            engine = runner._reasoner._engine
         rows.append([model, str(len(specs)), str(decisions), str(actions),
                      f"{cpu * 1e3 / max(actions, 1):.1f}", f"{cpu * 1e3 / max(decisions, 1):.1f}"])
     proto = ", paper protocol" if paper_protocol else ""
@@ -83,12 +86,17 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
     r = Reasoner(law)
     for f in sets:  # warm: parse caches filled, engine state touched
         r.reason(f)
+        r.reason_texts(f)
     tight: list[float] = []
+    tight_texts: list[float] = []
     for _ in range(repeats):
         for f in sets:
             t0 = time.perf_counter()
             r.reason(f)
-            tight.append((time.perf_counter() - t0) * 1e3)
+            t1 = time.perf_counter()
+            r.reason_texts(f)
+            tight.append((t1 - t0) * 1e3)
+            tight_texts.append((time.perf_counter() - t1) * 1e3)
     # The same calls with the CPU caches flushed between them (a 32 MB numpy pass, about what
     # one planning call touches): what is left of the in-loop cost once parsing is gone.
     big = np.random.default_rng(0).random(4_000_000)
@@ -101,8 +109,16 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
     lo, ti, fl = np.array(loop), np.array(tight), np.array(flushed)
     # The runner's memo (ddlc.harness.plan.legal.ConclusionMemo) answers a fact set it has seen:
     # the first sight of each set in this process is a reasoning call, the rest are lookups.
+    # A first sight runs a fixpoint when its relevant facts are new (engine.split's key).
     seen: set[frozenset[str]] = set()
     first = np.array([not (frozenset(f) in seen or seen.add(frozenset(f))) for f in sets])  # type: ignore[func-returns-value]
+    keys: set[object] = set()
+    fix = np.zeros(len(sets), dtype=bool)
+    for i in np.flatnonzero(first):
+        split = engine.split(sets[i])
+        key = split[0] if split is not None else ("reason", i)
+        fix[i] = key not in keys
+        keys.add(key)
 
     def row(label: str, a: np.ndarray) -> list[str]:
         if not len(a):
@@ -114,13 +130,18 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
     print(table(["reasoning call (ms)", "n", "mean", "median", "p90", "max"], [
         row("in the loop (as logged)", lo),
         row("  first sight of the fact set", lo[first]),
+        row("    its relevant facts new (a fixpoint)", lo[fix]),
+        row("    relevant facts seen (fixpoint kept)", lo[first & ~fix]),
         row("  fact set seen before (a memo hit)", lo[~first]),
-        row("same fact sets, tight loop", ti),
-        row("tight loop, caches flushed", fl),
+        row("same fact sets, tight loop (reason)", ti),
+        row("  through reason_texts", np.array(tight_texts)),
+        row("tight loop (reason), caches flushed", fl),
     ]))
-    print(f"distinct fact sets: {int(first.sum())} of {len(first)} decisions")
+    print(f"distinct fact sets: {int(first.sum())} of {len(first)} decisions, "
+          f"{int(fix.sum())} fixpoints")
     print(f"in-loop / tight-loop: mean {lo.mean() / ti.mean():.2f}x, median "
-          f"{np.median(lo) / np.median(ti):.2f}x (target <= 1.2x)")
+          f"{np.median(lo) / np.median(ti):.2f}x (target <= 1.2x); first sight / tight loop: "
+          f"mean {lo[first].mean() / ti.mean():.2f}x, median {np.median(lo[first]) / np.median(ti):.2f}x")
     print()
 
 

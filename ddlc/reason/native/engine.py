@@ -49,6 +49,8 @@ class NativeEngine:
         self._recs: dict[str, tuple[int, Effect | None] | None] = {}
         self._finals: dict[tuple[int, ...], tuple[bytes, array]] = {}
         self._ruled: bytearray | None = None
+        #: fixpoints reason_texts has run (the other calls found theirs kept)
+        self.fixpoints = 0
         #: the semantics the split is shown for (blocking, team defeat, not well-founded)
         self.fact_path = self.semantics == Semantics()
 
@@ -89,24 +91,21 @@ class NativeEngine:
             return None
         recs = self._recs
         rel: list[int] = []
-        loc: list[Effect] = []
+        loc: list[tuple[int, Effect]] = []
         for t in texts:
             r = recs.get(t, False)
             if r is False:
                 r = self._record(t)
             if r is None:
                 return None
-            li, eff = r
-            if eff is None:
-                if li not in rel:
-                    rel.append(li)
+            if r[1] is None:
+                if r[0] not in rel:
+                    rel.append(r[0])
             else:
-                loc.append(eff)
-        if len(loc) > 1:  # a and ~a interact: a local effect is one literal's alone
-            seen: dict[int, Effect] = {}  # by the atom's first slot (a and ~a write the same slots)
-            if not all(seen.setdefault(eff[0][0], eff) == eff for eff in loc):
-                return None
-        return tuple(rel), loc
+                loc.append(r)  # type: ignore[arg-type]
+        if len({li >> 1 for li, _ in loc}) < len({li for li, _ in loc}):
+            return None  # a and ~a interact: a local effect is one literal's alone
+        return tuple(rel), [eff for _, eff in loc]
 
     def _record(self, text: str) -> tuple[int, Effect | None] | None:
         """What :meth:`reason_texts` keeps for one fact text (see ``_recs``); a bad text raises
@@ -150,6 +149,7 @@ class NativeEngine:
         """The final (status, proved_by) of ``reason`` on the literals ``key``, kept."""
         s, dep = self._bases.start_ids(list(key))
         self._fixpoint(s, dep)
+        self.fixpoints += 1
         if len(self._finals) >= max(1, _FINAL_BYTES // (5 * self._ix.S + 1)):
             self._finals.clear()
         final = self._finals[key] = (bytes(s.status), s.proved_by)
