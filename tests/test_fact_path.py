@@ -152,3 +152,12 @@ def test_a_fact_whose_atom_a_rule_decides_is_not_local(tmp_path, text, facts):
     e.reason_texts(facts[:1])  # a alone first: what it sets would be kept if it were local
     same(e.reason_texts(facts), NativeEngine(law.theory).reason([literal(f) for f in facts]))
     assert e._recs["a"][1] is None  # type: ignore[index]
+
+
+def test_reason_texts_of_an_engine_without_a_fact_path_is_its_reason():
+    pytest.importorskip("clingo")
+    law = ddlc.load_lawset(data_path("lawsets", "paper.ddl"))
+    r = Reasoner(law, engine="clingo")
+    facts = ["cube", "sign(yellow)", "in_cell(5)", "occupies(5)", "goal_cell(8)"]
+    same(r.reason_texts(facts), r.reason(facts))
+    same(r.reason_texts(facts), Reasoner(law).reason_texts(facts))

@@ -16,7 +16,6 @@ from collections.abc import Iterable
 from pathlib import Path
 
 from ddlc.errors import DdlcError
-from ddlc.lang.syntax import parse_ground_literal, split_comment
 from ddlc.lang.theory import GLit
 
 _EXPECTED = "expected a ground literal such as 'sign(red)' or '~raining'"
@@ -40,6 +39,14 @@ def literal(text: str) -> GLit:
     if m is not None and not _KEYWORDS.intersection(re.findall(r"[a-z][A-Za-z0-9_]*", m.group(2))):
         return GLit(m.group(2), bool(m.group(1)))
     return parse_ground_literal(text)
+
+
+def parse_ground_literal(text: str) -> GLit:
+    """The grammar's reading of a ground literal (``ddlc.lang.syntax``: Lark, imported here on
+    first use, so that importing the facts or the reasoner does not load it)."""
+    from ddlc.lang.syntax import parse_ground_literal as parse
+
+    return parse(text)
 
 
 def _literal(text: str, where: str) -> GLit:
@@ -85,6 +92,7 @@ def _json_depth_error(text: str) -> tuple[int, int] | None:
 def read_facts_file(path: Path) -> list[GLit]:
     """The facts in ``path`` (a regular file, or stdin for ``-``), in order."""
     from ddlc.lang.lawset import read_bytes_checked, shown_path
+    from ddlc.lang.syntax import split_comment
 
     data = read_bytes_checked(path, MAX_FACTS_BYTES, "facts file")
     try:
