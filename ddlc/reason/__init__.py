@@ -79,17 +79,18 @@ class Reasoner:
         self.theory: Theory = law if isinstance(law, Theory) else law.theory  # type: ignore[attr-defined]
         self.engine_name = engine
         self._engine = engine_class(engine)(self.theory, self.semantics)
+        fast = getattr(self._engine, "reason_texts", None)
+        if fast is not None:  # the engine's own, called without this frame in between
+            self.reason_texts = fast
 
     def reason(self, facts: Iterable[str | GLit] = ()) -> Conclusions:
         return self._engine.reason([parse_fact(f) for f in facts])
 
     def reason_texts(self, texts: Sequence[str]) -> Conclusions:
         """``reason(texts)`` for facts given as text (the planner's call), through the engine's
-        own fact path where it has one (``NativeEngine.reason_texts``): the same conclusions."""
-        fast = getattr(self._engine, "reason_texts", None)
-        if fast is None:
-            return self._engine.reason([literal(t) for t in texts])
-        return fast(texts)
+        own fact path where it has one (``NativeEngine.reason_texts``, bound in ``__init__``): the
+        same conclusions."""
+        return self._engine.reason([literal(t) for t in texts])
 
     def amend(self, law: object) -> None:
         """Insert the rules of another lawset (e.g. ``paper-r11.ddl``) into this live reasoner."""

@@ -90,6 +90,8 @@ class NativeEngine:
         if not self.fact_path:
             return None
         recs = self._recs
+        if not recs:
+            self._prepare()
         rel: list[int] = []
         loc: list[tuple[int, Effect]] = []
         for t in texts:
@@ -106,6 +108,15 @@ class NativeEngine:
         if len({li >> 1 for li, _ in loc}) < len({li for li, _ in loc}):
             return None  # a and ~a interact: a local effect is one literal's alone
         return tuple(rel), [eff for _, eff in loc]
+
+    def _prepare(self) -> None:
+        """The records of the declared inputs' literals, made at the first call (a few ms on the
+        paper lawset), so that a decision does not pay for a literal new to it."""
+        inputs = self.theory.inputs
+        if len(inputs) <= _PREPARED:
+            for x in inputs:
+                self._record(x)
+                self._record("~" + x)
 
     def _record(self, text: str) -> tuple[int, Effect | None] | None:
         """What :meth:`reason_texts` keeps for one fact text (see ``_recs``); a bad text raises
@@ -192,5 +203,7 @@ class NativeEngine:
 Effect = tuple[tuple[int, int, int], ...]
 #: fact texts kept by one engine, and the bytes of final states it keeps (then emptied)
 _RECS = 1 << 16
+#: declared inputs up to which the first call makes their records
+_PREPARED = 4096
 _FINAL_BYTES = 16 << 20
 
