@@ -74,8 +74,9 @@ class NativeEngine:
         key, loc = split
         final = self._finals.get(key)
         if final is None:
-            final = self._final(key)
-        status, proved_by = bytearray(final[0]), final[1][:]
+            status, proved_by = self._final(key)
+        else:
+            status, proved_by = bytearray(final[0]), final[1][:]
         for eff in loc:
             for X, st, pb in eff:
                 status[X] = st
@@ -156,15 +157,15 @@ class NativeEngine:
         # final already: the fixpoint writes no slot of an atom it is not told of
         return tuple((X, s.status[X], s.proved_by[X]) for X in plain)
 
-    def _final(self, key: tuple[int, ...]) -> tuple[bytes, array]:
-        """The final (status, proved_by) of ``reason`` on the literals ``key``, kept."""
+    def _final(self, key: tuple[int, ...]) -> tuple[bytearray, array]:
+        """The final (status, proved_by) of ``reason`` on the literals ``key``; a copy is kept."""
         s, dep = self._bases.start_ids(list(key))
         self._fixpoint(s, dep)
         self.fixpoints += 1
         if len(self._finals) >= max(1, _FINAL_BYTES // (5 * self._ix.S + 1)):
             self._finals.clear()
-        final = self._finals[key] = (bytes(s.status), s.proved_by)
-        return final
+        self._finals[key] = (bytes(s.status), s.proved_by[:])
+        return s.status, s.proved_by
 
     def keys(self) -> list[str]:
         """``conclusions.all_keys(theory)``, computed once."""
