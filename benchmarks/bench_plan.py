@@ -114,8 +114,9 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
     first = np.array([not (frozenset(f) in seen or seen.add(frozenset(f))) for f in sets])  # type: ignore[func-returns-value]
     keys: set[object] = set()
     fix = np.zeros(len(sets), dtype=bool)
+    splitter = getattr(engine, "split", None)  # the native engine's (None: every sight reasons)
     for i in np.flatnonzero(first):
-        split = engine.split(sets[i])
+        split = splitter(sets[i]) if splitter is not None else None
         key = split[0] if split is not None else ("reason", i)
         fix[i] = key not in keys
         keys.add(key)

@@ -16,7 +16,9 @@ not a fixpoint over cold caches.  Conclusions do not depend on the order of the 
 :class:`~ddlc.reason.conclusions.Conclusions` is not changed by lowering or by the ledger, so a
 hit is the conclusions a fresh call gives (``tests/test_legal_memo.py`` checks it on logged
 episodes, rule insertions included).  The layers of one runner share one live
-:class:`~ddlc.reason.Reasoner` as well; a layer that inserts rules amends a private copy.
+:class:`~ddlc.reason.Reasoner` as well; a layer that inserts rules amends a private copy.  A
+fact set the memo has not seen goes to ``Reasoner.reason_texts`` (the native engine keeps the
+fixpoint of its relevant facts: ``NativeEngine.reason_texts``).
 """
 
 from __future__ import annotations
