@@ -16,7 +16,9 @@ not a fixpoint over cold caches.  Conclusions do not depend on the order of the 
 :class:`~ddlc.reason.conclusions.Conclusions` is not changed by lowering or by the ledger, so a
 hit is the conclusions a fresh call gives (``tests/test_legal_memo.py`` checks it on logged
 episodes, rule insertions included).  The layers of one runner share one live
-:class:`~ddlc.reason.Reasoner` as well; a layer that inserts rules amends a private copy.
+:class:`~ddlc.reason.Reasoner` as well; a layer that inserts rules amends a private copy.  A
+fact set the memo has not seen goes to ``Reasoner.reason_texts`` (the native engine keeps the
+fixpoint of its relevant facts: ``NativeEngine.reason_texts``).
 """
 
 from __future__ import annotations
@@ -31,7 +33,6 @@ import numpy as np
 from ddlc.harness.plan.agents import Agent
 from ddlc.harness.plan.rrt import Judge
 from ddlc.harness.scenario import Signs
-from ddlc.lang.facts import literal
 from ddlc.reason.ledger import ledger_entries
 
 
@@ -149,11 +150,11 @@ class LegalLayer:
         """The conclusions on ``facts`` (from the memo when this fact set was seen)."""
         memo = self.memo
         if memo is None:
-            return self.reasoner.reason([literal(f) for f in facts])  # cached: no grammar
+            return self.reasoner.reason_texts(facts)
         key = (*self._memo_key, frozenset(facts))
         concl = memo.get(key)
         if concl is None:
-            concl = self.reasoner.reason([literal(f) for f in facts])
+            concl = self.reasoner.reason_texts(facts)
             memo.put(key, concl)
         return concl
 
