@@ -35,6 +35,7 @@ from ddlc.analysis.replay import (
 from ddlc.analysis.stream import EpisodeStream
 from ddlc.analysis.table import RESCORE_SCHEMA, EpisodeScore, Group, ScoreTable
 from ddlc.episodes import Episode, Located, ReadStats, Step
+from ddlc.episodes.log import gc_paused
 from ddlc.errors import DdlcError
 
 #: ``--interp all``: the four built-ins, in the column order of the paper's Table 2.
@@ -437,14 +438,15 @@ class Rescorer:
         ``progress(n)`` is called after each chunk of ``n`` episodes; ``keep_episodes`` keeps
         one row per episode for :meth:`ScoreTable.episodes`."""
         stream = self.stream(paths, skip_bad, allow_duplicates, stats)
-        for chunk in stream.chunks():
-            scores = self.score_chunk(chunk, stream)
-            for sc in scores:
-                self.table.add(sc)
-            if keep_episodes:
-                self.table.keep(chunk, scores, stream.world)
-            if progress is not None:
-                progress(len(chunk))
+        with gc_paused():
+            for chunk in stream.chunks():
+                scores = self.score_chunk(chunk, stream)
+                for sc in scores:
+                    self.table.add(sc)
+                if keep_episodes:
+                    self.table.keep(chunk, scores, stream.world)
+                if progress is not None:
+                    progress(len(chunk))
         self.table.skipped = stream.n_skipped
         self.table.reasoning_calls = self.book.calls
         return self.table

@@ -14,11 +14,13 @@ with an integer too long to convert is a bad line like any other (``--skip-bad``
 from __future__ import annotations
 
 import errno
+import gc
 import json
 import os
 import sys
 import time
 from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -286,6 +288,23 @@ def read_episodes(
                 yield Located(ep, where) if located else ep
 
 
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while reading and scoring logs, then restore it.
+
+    Decoding allocates some 10^3 containers per episode, and with the collector on, its
+    passes over the episodes held in a chunk cost more than the decoding itself; the records
+    and the scorers' caches hold no reference cycles, so reference counting frees everything
+    as before (``benchmarks/bench_rescore.py`` prints the peak memory)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
+
+
 def expand_paths(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
     """Files as given; a folder stands for every ``*.jsonl`` below it, in sorted order."""
     out: list[Path] = []
@@ -352,6 +371,7 @@ __all__ = [
     "Located",
     "ReadStats",
     "expand_paths",
+    "gc_paused",
     "read_episodes",
     "repair_torn_tail",
     "TornTail",

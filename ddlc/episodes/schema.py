@@ -23,6 +23,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -481,6 +482,22 @@ def _fxy(v: Any, p: str, key: str) -> XY:
 _M = MAX_COORD
 
 
+def _fpoints(v: Any, p: str, key: str) -> tuple[XY, ...]:
+    """A list of points (``trace``), checked in bulk: one pass over the types, the lengths and
+    the extremes (C loops, not one Python call per point); any doubt takes the checked path."""
+    if type(v) is list and v and set(map(type, v)) == _LIST and set(map(len, v)) == _TWO:
+        flat = list(chain.from_iterable(v))
+        kinds = set(map(type, flat))
+        if kinds <= _NUMSET and -_M <= min(flat) and max(flat) <= _M and (s := sum(flat)) == s:  # NaN
+            return tuple(map(tuple, v)) if kinds == _FLOAT else tuple((float(a), float(b)) for a, b in v)
+    return tuple(_fxy(q, p, f"{key}[{i}]") for i, q in enumerate(_list(v, f"{p}.{key}")))
+
+
+_LIST = {list}
+_TWO = {2}
+_FLOAT = {float}
+
+
 def _fconclusions(v: Any, p: str) -> tuple[Conclusion, ...]:
     if type(v) is not list:
         _list(v, f"{p}.conclusions")
@@ -530,13 +547,13 @@ def _step(d: Any, p: str) -> Step:
     action = d["action"]
     if action is not None:
         if (type(action) is list and len(action) == 4 and set(map(type, action)) <= _NUMSET
-                and all(-_M <= x <= _M for x in action)):
+                and -_M <= min(action) and max(action) <= _M and (s := sum(action)) == s):
             action = (float(action[0]), float(action[1]), float(action[2]), float(action[3]))
         else:
             action = _vec(action, 4, f"{p}.action")
     trace = d.get("trace")
     if trace is not None:
-        trace = tuple(_fxy(q, p, f"trace[{i}]") for i, q in enumerate(_list(trace, f"{p}.trace")))
+        trace = _fpoints(trace, p, "trace")
     pred = d.get("predicted_xy")
     perc = d.get("perceived_xy")
     events = d.get("events")
