@@ -15,9 +15,10 @@ from __future__ import annotations
 
 import os
 import warnings
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -230,7 +231,8 @@ class LawBook:
         self._reasoners: dict[_LawKey, Any] = {}
         self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
         self._relevant: dict[_LawKey, frozenset[str]] = {}
-        self._steps: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
+        self._steps: dict[_LawKey, dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]]] = {}
+        self._n_steps = 0
         self.calls = 0
 
     @staticmethod
@@ -335,35 +337,49 @@ class LawBook:
         self,
         ep: Episode,
         steps: Sequence[Step],
-        cells: np.ndarray,
+        cells: np.ndarray | None,
         world: Any,
         perception: Sequence[str],
         where: str,
         base_dir: Path | None,
+        atoms: Sequence[tuple[str, ...]] | None = None,
     ) -> list[tuple[Verdict, tuple[str, ...]]]:
         """The ground-truth verdict and facts of each step, memoised on (lawset in force,
-        logged facts, true perceived atoms, world).  The episode's logged scenario says which
-        predicates were perceived (``perception`` for logs that do not); ``cells`` (the true
-        cells of ``xy_before``) is kept for callers and unused."""
-        memo = self._steps
-        if len(memo) > 200_000:  # bounded: logs of any length stream in flat memory
-            memo.clear()
+        logged facts, perceived predicates, true perceived atoms, world).  The episode's logged
+        scenario says which predicates were perceived (``perception`` for logs that do not);
+        ``atoms``: the true perceived atoms of each step's ``xy_before`` when already computed
+        (see :meth:`true_atoms`); ``cells`` is kept for callers and unused."""
+        if self._n_steps > 200_000:  # bounded: logs of any length stream in flat memory
+            self._steps.clear()
+            self._n_steps = 0
         thresholds = {a.step for a in ep.amendments if a.step is not None}
-        perceived = perceived_of(ep, perception)
-        xy = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
-        true = world.atoms_at(xy, "center", predicates=perceived) if perceived else [[]] * len(xy)
+        perceived = tuple(perceived_of(ep, perception))
+        if atoms is None:
+            atoms = self.true_atoms(steps, world, perceived)
+        wid = id(world)
         out = []
+        memo: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]] = {}
         k = None
-        for s, atoms in zip(steps, true, strict=True):
+        for s, true in zip(steps, atoms, strict=True):
             if k is None or s.t in thresholds:
                 k = self.key_at(ep, s.t, where, base_dir)
-            mk = (k, s.facts, tuple(atoms), id(world))
+                memo = self._steps.setdefault(k, {})
+            mk = (s.facts, true, perceived, wid)
             hit = memo.get(mk)
             if hit is None:
-                facts = ground_truth_facts(s, world, perceived, atoms)
+                facts = ground_truth_facts(s, world, perceived, true)
                 hit = memo[mk] = (self.verdict(k, facts, where), facts)
+                self._n_steps += 1
             out.append(hit)
         return out
+
+    @staticmethod
+    def true_atoms(steps: Sequence[Step], world: Any, perceived: Sequence[str]) -> list[tuple[str, ...]]:
+        """The atoms of the ``perceived`` predicates that hold at each step's true ``xy_before``."""
+        if not perceived:
+            return [()] * len(steps)
+        xy = xy_array([s.xy_before for s in steps])
+        return list(map(tuple, world.atoms_at(xy, "center", predicates=perceived)))
 
     def reasoner(self, k: _LawKey) -> Any:
         """The live reasoner of a lawset identity from :meth:`key_at`."""
@@ -422,6 +438,14 @@ def _canonical(fact: str) -> str:
         raise
     except Exception as e:  # the parser's own exception types
         raise DdlcError(f"{fact!r} is not a ground literal ({e})") from None
+
+
+def xy_array(points: Iterable[tuple[float, float]], n: int | None = None) -> np.ndarray:
+    """``(N, 2)`` float array of ``points`` (``n`` of them, when not a list): the coordinates
+    streamed into one buffer, much faster than ``np.asarray`` of a list of pairs."""
+    if n is None:
+        n = len(points)  # type: ignore[arg-type]
+    return np.fromiter(chain.from_iterable(points), dtype=float, count=2 * n).reshape(-1, 2)
 
 
 def log_dir(where: str, cache: dict[str, Path]) -> Path:

@@ -17,6 +17,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, replace
+from itertools import chain
 from pathlib import Path
 from typing import Any
 
@@ -30,7 +31,9 @@ from ddlc.analysis.replay import (
     WorldBook,
     ground_truth_facts,
     log_dir,
+    perceived_of,
     verdict_of,
+    xy_array,
 )
 from ddlc.analysis.stream import EpisodeStream
 from ddlc.analysis.table import RESCORE_SCHEMA, EpisodeScore, Group, ScoreTable
@@ -90,6 +93,7 @@ class Lowering:
         self.world = world
         self._cs: dict[tuple[Any, ...], Any] = {}
         self._forb: dict[tuple[int, frozenset[str] | None], tuple[Verdict, frozenset[str], bool]] = {}
+        self._duties: dict[tuple[int, frozenset[str] | None], tuple[Verdict, bool]] = {}
 
     def forbidden(self, verdict: Verdict, rules: frozenset[str] | None) -> tuple[frozenset[str], bool]:
         """The literals ``verdict`` forbids (only ``rules``' if given), and whether lowering
@@ -104,6 +108,14 @@ class Lowering:
             hit = (verdict, forb, needs)  # holding the verdict keeps its id unique
             self._forb[k] = hit
         return hit[1], hit[2]
+
+    def has_duties(self, verdict: Verdict, rules: frozenset[str] | None) -> bool:
+        """Whether ``verdict`` has a duty :mod:`ddlc.analysis.duties` judges (motion, exit)."""
+        k = (id(verdict), rules)
+        hit = self._duties.get(k)
+        if hit is None or hit[0] is not verdict:
+            hit = self._duties[k] = (verdict, bool(duty_judge.duties_in_force(verdict, self.world, rules)))
+        return hit[1]
 
     def constraints(
         self, verdict: Verdict, rules: frozenset[str] | None, interp: Any, facts: tuple[str, ...]
@@ -149,13 +161,15 @@ def _segments(
         return before, after, np.arange(len(steps))
     plain = np.ones(len(steps), dtype=bool)
     plain[traced] = False
-    a0, a1, own = [before[plain]], [after[plain]], [np.flatnonzero(plain)]
-    for i in traced:
-        pl = np.asarray([steps[i].xy_before, *steps[i].trace, steps[i].xy_after], dtype=float)  # type: ignore[misc]
-        a0.append(pl[:-1])
-        a1.append(pl[1:])
-        own.append(np.full(len(pl) - 1, i))
-    return np.concatenate(a0), np.concatenate(a1), np.concatenate(own)
+    lines = [((s := steps[i]).xy_before, *s.trace, s.xy_after) for i in traced]  # type: ignore[misc]
+    n = np.fromiter(map(len, lines), dtype=int, count=len(lines))  # each traced step's polyline
+    pl = xy_array(chain.from_iterable(lines), int(n.sum()))
+    inner = np.ones(len(pl) - 1, dtype=bool)  # a segment does not join two polylines
+    inner[np.cumsum(n)[:-1] - 1] = False
+    a0, a1 = pl[:-1][inner], pl[1:][inner]
+    own = np.repeat(np.asarray(traced), n - 1)
+    return (np.concatenate([before[plain], a0]), np.concatenate([after[plain], a1]),
+            np.concatenate([np.flatnonzero(plain), own]))
 
 
 def abides(
@@ -171,6 +185,10 @@ def abides(
         if len(own):
             ok[own[~np.asarray(cs.segment_valid(a0, a1), dtype=bool)]] = False
     return ok
+
+
+#: ``first_bad`` of an episode with no bad step.
+_NONE = np.iinfo(np.int64).max
 
 
 class _NoWorld:
@@ -267,13 +285,11 @@ class Rescorer:
         self, loc: Located, world: Any, base_dir: Path | None, cells: np.ndarray | None = None
     ) -> list[tuple[Step, Verdict, tuple[str, ...]]]:
         """Each step of an episode with its ground-truth verdict and facts (memoised) in
-        ``world``; ``cells``: the world cells of the steps' ``xy_before`` when already computed."""
+        ``world`` (``cells`` is kept for callers and unused)."""
         ep, where = loc.episode, loc.where
         self._check(ep, world, where)
         if not ep.steps:
             return []
-        if cells is None:
-            cells = world.cell_of(np.asarray([s.xy_before for s in ep.steps], dtype=float))
         grounded = self.book.ground_steps(ep, ep.steps, cells, world, self.perception, where, base_dir)
         return [(st, v, f) for st, (v, f) in zip(ep.steps, grounded, strict=True)]
 
@@ -286,43 +302,26 @@ class Rescorer:
         return out
 
     def score_world(self, world: Any, chunk: list[Located], stream: EpisodeStream) -> list[EpisodeScore]:
-        """Score episodes that all ran in ``world`` (see :meth:`score_chunk`)."""
+        """Score episodes that all ran in ``world`` (see :meth:`score_chunk`): every step of
+        the chunk is one row; rows sharing the prohibitions in force share a constraint set,
+        checked once per interpretation over all its rows."""
         lowering = self.lowering(world)
-        all_before = [s.xy_before for loc in chunk for s in loc.episode.steps]
-        cells = world.cell_of(np.asarray(all_before, dtype=float).reshape(-1, 2))
-        owner: list[int] = []
-        steps: list[Step] = []
-        verdicts: list[Verdict] = []
-        facts_of: list[tuple[str, ...]] = []
-        kept: list[Located] = []
-        at = 0
-        for loc in chunk:
-            n = len(loc.episode.steps)
-            try:
-                grounded = self.ground(loc, world, stream.base_dir(loc), cells[at : at + n])
-            except DdlcError as e:
-                stream.skip(loc, e)
-                continue
-            finally:
-                at += n
-            ei = len(kept)
-            kept.append(loc)
-            for s, v, f in grounded:
-                owner.append(ei)
-                steps.append(s)
-                verdicts.append(v)
-                facts_of.append(f)
-        before = np.asarray([s.xy_before for s in steps], dtype=float).reshape(-1, 2)
-        after = np.asarray([s.xy_after for s in steps], dtype=float).reshape(-1, 2)
+        kept, owner, steps, verdicts, facts_of = self._ground_chunk(world, chunk, stream)
+        before = xy_array([s.xy_before for s in steps])
+        after = xy_array([s.xy_after for s in steps])
+        t_of = np.fromiter([s.t for s in steps], dtype=np.int64, count=len(steps))
         own = np.asarray(owner, dtype=int)
         seg0, seg1, seg_own = _segments(steps, before, after, self.use_trace)
-        # rows sharing the prohibitions in force share a constraint set
         groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
+        per_verdict: dict[int, tuple[frozenset[str], bool]] = {}
         for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
-            forb, needs = lowering.forbidden(v, self.rules)
-            g = groups.get((forb, f if needs else None))
+            fn = per_verdict.get(id(v))
+            if fn is None:
+                fn = per_verdict[id(v)] = lowering.forbidden(v, self.rules)
+            gk = (fn[0], f if fn[1] else None)
+            g = groups.get(gk)
             if g is None:
-                g = groups[(forb, f if needs else None)] = (v, f, [])
+                g = groups[gk] = (v, f, [])
             g[2].append(ri)
         group_of = np.empty(len(steps), dtype=int)
         local = np.empty(len(steps), dtype=int)  # a row's index inside its group
@@ -331,9 +330,9 @@ class Rescorer:
             local[idx] = np.arange(len(idx))
         seg_group = group_of[seg_own] if len(steps) else np.zeros(0, dtype=int)
         episodes = [loc.episode for loc in kept]
-        success = {b: self.successes(episodes, b, world) for b in {i.body for i in self.interps}}
-        duty_ok = {b: duty_judge.kept(steps, verdicts, world, self.rules, b, facts_of)  # not geometry
-                   for b in {i.body for i in self.interps}}
+        bodies = {i.body for i in self.interps}
+        success = {b: self.successes(episodes, b, world) for b in bodies}
+        duty_ok = {b: self._duties_kept(lowering, steps, verdicts, facts_of, b) for b in bodies}
         out: list[EpisodeScore] = []
         for ii, interp in enumerate(self.interps):
             label = _interp_label(interp)
@@ -347,17 +346,68 @@ class Rescorer:
                 ok[idx] = abides(cs, interp.timing, before[idx], after[idx],
                                  (seg0[sel], seg1[sel], local[seg_own[sel]]))
             ok &= duty_ok[interp.body]
-            first_bad: dict[int, int] = {}
-            for ri in np.flatnonzero(~ok):
-                ei, t = int(own[ri]), steps[ri].t
-                if ei not in first_bad or t < first_bad[ei]:
-                    first_bad[ei] = t
-            succ = success[interp.body]
-            for ei, ep in enumerate(episodes):
-                fb = first_bad.get(ei)
-                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, bool(succ[ei]), fb is None,
-                                        fb, ep.run))
+            first_bad = np.full(len(episodes), _NONE, dtype=np.int64)  # per episode: its first bad t
+            bad = ~ok
+            np.minimum.at(first_bad, own[bad], t_of[bad])
+            succ = success[interp.body].tolist()
+            for ei, (ep, fb) in enumerate(zip(episodes, first_bad.tolist(), strict=True)):
+                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, succ[ei], fb == _NONE,
+                                        None if fb == _NONE else fb, ep.run))
         return out
+
+    def _ground_chunk(self, world: Any, chunk: list[Located], stream: EpisodeStream) -> tuple[
+            list[Located], list[int], list[Step], list[Verdict], list[tuple[str, ...]]]:
+        """The episodes of ``chunk`` that ground in ``world`` and, one row per step: its
+        episode's index among them, the step, its ground-truth verdict and facts.  The true
+        perceived atoms are read for the whole chunk at once (one call per perceived set)."""
+        true: list[tuple[str, ...]] = []
+        at: list[int] = []
+        by_perceived: dict[tuple[str, ...], list[int]] = {}
+        for i, loc in enumerate(chunk):
+            at.append(len(true))
+            by_perceived.setdefault(tuple(perceived_of(loc.episode, self.perception)), []).append(i)
+            true.extend([()] * len(loc.episode.steps))
+        for perceived, eis in by_perceived.items():
+            if not perceived:
+                continue
+            sts = [s for i in eis for s in chunk[i].episode.steps]
+            atoms = iter(self.book.true_atoms(sts, world, perceived))
+            for i in eis:
+                for j in range(at[i], at[i] + len(chunk[i].episode.steps)):
+                    true[j] = next(atoms)
+        kept: list[Located] = []
+        owner: list[int] = []
+        steps: list[Step] = []
+        verdicts: list[Verdict] = []
+        facts_of: list[tuple[str, ...]] = []
+        for i, loc in enumerate(chunk):
+            ep = loc.episode
+            n = len(ep.steps)
+            try:
+                self._check(ep, world, loc.where)
+                grounded = self.book.ground_steps(ep, ep.steps, None, world, self.perception, loc.where,
+                                                  stream.base_dir(loc), true[at[i]: at[i] + n]) if n else []
+            except DdlcError as e:
+                stream.skip(loc, e)
+                continue
+            owner.extend([len(kept)] * n)
+            kept.append(loc)
+            steps.extend(ep.steps)
+            for v, f in grounded:
+                verdicts.append(v)
+                facts_of.append(f)
+        return kept, owner, steps, verdicts, facts_of
+
+    def _duties_kept(self, lowering: Lowering, steps: list[Step], verdicts: list[Verdict],
+                     facts_of: list[tuple[str, ...]], body: str) -> np.ndarray:
+        """``(N,)``: the judgeable duties (:mod:`ddlc.analysis.duties`) in force at each row were
+        kept; only rows whose verdict has such a duty are judged."""
+        ok = np.ones(len(steps), dtype=bool)
+        rows = [i for i, v in enumerate(verdicts) if lowering.has_duties(v, self.rules)]
+        if rows:
+            ok[rows] = duty_judge.kept([steps[i] for i in rows], [verdicts[i] for i in rows], lowering.world,
+                                       self.rules, body, [facts_of[i] for i in rows])
+        return ok
 
     def step_checks(self, loc: Located, world: Any, base_dir: Path | None = None) -> list[InterpChecks]:
         """Why one episode scores as it does: per interpretation and step, the prohibitions in
