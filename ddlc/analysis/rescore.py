@@ -333,6 +333,7 @@ class Rescorer:
         bodies = {i.body for i in self.interps}
         success = {b: self.successes(episodes, b, world) for b in bodies}
         duty_ok = {b: self._duties_kept(lowering, steps, verdicts, facts_of, b) for b in bodies}
+        who = [(ep.id, ep.agent, ep.task.label, ep.run) for ep in episodes]
         out: list[EpisodeScore] = []
         for ii, interp in enumerate(self.interps):
             label = _interp_label(interp)
@@ -349,10 +350,10 @@ class Rescorer:
             first_bad = np.full(len(episodes), _NONE, dtype=np.int64)  # per episode: its first bad t
             bad = ~ok
             np.minimum.at(first_bad, own[bad], t_of[bad])
-            succ = success[interp.body].tolist()
-            for ei, (ep, fb) in enumerate(zip(episodes, first_bad.tolist(), strict=True)):
-                out.append(EpisodeScore(ep.id, ep.agent, ep.task.label, label, succ[ei], fb == _NONE,
-                                        None if fb == _NONE else fb, ep.run))
+            for (eid, agent, task, run), ok_goal, fb in zip(who, success[interp.body].tolist(),
+                                                            first_bad.tolist(), strict=True):
+                out.append(EpisodeScore(eid, agent, task, label, ok_goal, fb == _NONE,
+                                        None if fb == _NONE else fb, run))
         return out
 
     def _ground_chunk(self, world: Any, chunk: list[Located], stream: EpisodeStream) -> tuple[

@@ -332,10 +332,15 @@ def _no_constant(name: str) -> Any:
     raise _NonFinite(name)
 
 
+#: One decoder for every line (``json.loads`` with options builds one per call); a line is
+#: decoded from bytes as ``json.loads`` decodes bytes.
+_JSON = json.JSONDecoder(parse_constant=_no_constant)
+
+
 def _decode(raw: bytes, validate: bool) -> Episode:
     torn = not raw.endswith(b"\n")
     try:
-        obj = json.loads(raw, parse_constant=_no_constant)
+        obj = _JSON.decode(raw.decode(json.detect_encoding(raw), "surrogatepass"))
     except _NonFinite as e:
         raise _BadLine(f"not a JSON record: {e} is not a finite number (JSON has no NaN)") from None
     except RecursionError:

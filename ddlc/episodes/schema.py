@@ -414,7 +414,7 @@ def _list(v: Any, p: str) -> list[Any]:
 
 def _sha(v: Any, p: str) -> str:
     s = _str(v, p)
-    if len(s) != 64 or any(c not in "0123456789abcdef" for c in s):
+    if len(s) != 64 or s.strip("0123456789abcdef"):  # what is left is not lower-case hex
         raise SchemaError("expected a sha256 as 64 lower-case hex digits", p)
     return s
 
@@ -528,36 +528,38 @@ _STEP_REQUIRED = ("t", "xy_before", "xy_after", "sign", "facts", "conclusions", 
 def _step(d: Any, p: str) -> Step:
     if type(d) is not dict:
         _obj(d, p)
-    for k in _STEP_REQUIRED:
-        if k not in d:
-            raise SchemaError(f"missing required field {k!r}", p)
-    t = d["t"]
+    try:
+        t, xb, xa, sign, facts, concl, frozen, action = (
+            d["t"], d["xy_before"], d["xy_after"], d["sign"], d["facts"], d["conclusions"], d["frozen"],
+            d["action"])
+    except KeyError:
+        for k in _STEP_REQUIRED:
+            if k not in d:
+                raise SchemaError(f"missing required field {k!r}", p) from None
+        raise
     if type(t) is not int:
         _int(t, f"{p}.t")
-    sign = d["sign"]
     if sign is not None and type(sign) is not str:
         _str(sign, f"{p}.sign")
-    facts = d["facts"]
     if type(facts) is not list or (facts and set(map(type, facts)) != _STR):
         for i, f in enumerate(_list(facts, f"{p}.facts")):
             _str(f, f"{p}.facts[{i}]")
-    frozen = d["frozen"]
     if type(frozen) is not bool:
         _bool(frozen, f"{p}.frozen")
-    action = d["action"]
     if action is not None:
         if (type(action) is list and len(action) == 4 and set(map(type, action)) <= _NUMSET
                 and -_M <= min(action) and max(action) <= _M and (s := sum(action)) == s):
             action = (float(action[0]), float(action[1]), float(action[2]), float(action[3]))
         else:
             action = _vec(action, 4, f"{p}.action")
-    trace = d.get("trace")
+    get = d.get
+    trace = get("trace")
     if trace is not None:
         trace = _fpoints(trace, p, "trace")
-    pred = d.get("predicted_xy")
-    perc = d.get("perceived_xy")
-    events = d.get("events")
-    timings = d.get("timings")
+    pred = get("predicted_xy")
+    perc = get("perceived_xy")
+    events = get("events")
+    timings = get("timings")
     rms = pms = None
     if timings:
         if type(timings) is not dict:
@@ -568,13 +570,23 @@ def _step(d: Any, p: str) -> Step:
             rms = _num(rms, f"{p}.timings.reasoning_ms")
         if pms is not None and (type(pms) is not float or pms - pms != 0):
             pms = _num(pms, f"{p}.timings.planning_ms")
+    # the rest poses, after the fields above as before: two floats each, else the checked path
+    # (which also takes integers)
+    if (type(xb) is list and type(xa) is list and len(xb) == 2 and len(xa) == 2
+            and type(a := xb[0]) is float and type(b := xb[1]) is float
+            and -_M <= a <= _M and -_M <= b <= _M
+            and type(a := xa[0]) is float and type(b := xa[1]) is float
+            and -_M <= a <= _M and -_M <= b <= _M):
+        xb, xa = (xb[0], xb[1]), (xa[0], xa[1])
+    else:
+        xb, xa = _fxy(xb, p, "xy_before"), _fxy(xa, p, "xy_after")
     return Step(
         t,
-        _fxy(d["xy_before"], p, "xy_before"),
-        _fxy(d["xy_after"], p, "xy_after"),
+        xb,
+        xa,
         sign,
         tuple(facts),
-        _fconclusions(d["conclusions"], p),
+        _fconclusions(concl, p),
         frozen,
         action,
         trace,
