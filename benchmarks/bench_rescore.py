@@ -1,17 +1,25 @@
 """Benchmark: rescore 1,600 synthetic episodes of 12 steps under the 4 built-in interpretations.
 
     python benchmarks/bench_rescore.py [--episodes 1600] [--steps 12] [--repeat 3]
+        [--logs FILE...] [--against TREE]
 
 Episodes are random pushes from each task's start cell towards the opposite goal (paper world),
 with perception noise on the logged ``in_cell`` and predicted poses, the paper's sign schedule
 (white, yellow from t=1, green/red after the check-in) and a ledger from the real reasoner on
-the perceived facts.  Prints one row per phase: read only, rescore (4 interpretations), audit.
-Target: rescore ≤ 2 s.
+the perceived facts.  Prints one row per phase: read only, rescore (4 interpretations), audit;
+then the end-to-end row: ``ddlc rescore LOGS --interp all > /dev/null`` in a fresh process
+(start-up included) on ``--logs`` (default: the synthetic log), with its wall and CPU time,
+episodes/s, the commit and the load average; ``--against TREE`` interleaves the same command run
+from another checkout (e.g. main) for a side-by-side figure.
+Targets: rescore ≤ 2 s; end to end ≥ 2,000 episodes/s (issue 25).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import resource
+import subprocess
 import sys
 import tempfile
 import time
@@ -129,6 +137,10 @@ def main() -> None:
     ap.add_argument(
         "--memory", action="store_true", help="also the peak memory (tracemalloc) at 1x and 4x the log"
     )
+    ap.add_argument("--logs", nargs="+", type=Path,
+                    help="logs for the end-to-end row (default: the synthetic one)")
+    ap.add_argument("--against", type=Path,
+                    help="another checkout to run the end-to-end command from, interleaved")
     args = ap.parse_args()
 
     from ddlc.analysis.audit import Auditor
@@ -175,6 +187,7 @@ def main() -> None:
         print(f"{'phase':32} {'best of ' + str(args.repeat):>12}  notes")
         for name, best, info in rows:
             print(f"{name:32} {best:>10.3f} s  {info}")
+        end_to_end(args.logs or [path], args.repeat, args.against)
         if args.memory:
             import tracemalloc
 
@@ -187,6 +200,44 @@ def main() -> None:
                 peak = tracemalloc.get_traced_memory()[1] / 1e6
                 tracemalloc.stop()
                 print(f"{p.name:32} {n:>12}  {peak:.1f} MB")
+
+
+def commit(tree: Path) -> str:
+    """``git describe`` of a checkout: the short commit, ``+dirty`` with uncommitted changes."""
+    try:
+        out = subprocess.run(["git", "-C", str(tree), "describe", "--always", "--dirty=+dirty"],
+                             capture_output=True, text=True, timeout=30)
+    except OSError:
+        return "?"
+    return out.stdout.strip() or "?"
+
+
+def end_to_end(logs: list[Path], repeat: int, against: Path | None) -> None:
+    """``ddlc rescore LOGS --interp all > /dev/null``, a fresh process each run (best of
+    ``repeat`` by wall time; CPU is the child's user + system time), from this checkout and,
+    interleaved, from ``against``."""
+    n = sum(1 for _ in read_episodes(logs))
+    trees = [ROOT] + ([against.resolve()] if against else [])
+    best: dict[Path, tuple[float, float, float]] = {}
+    for _ in range(repeat):
+        for tree in trees:
+            env = {**os.environ, "PYTHONPATH": str(tree)}
+            load = os.getloadavg()[0]
+            before = resource.getrusage(resource.RUSAGE_CHILDREN)
+            t = time.perf_counter()
+            subprocess.run([sys.executable, "-m", "ddlc", "rescore", *map(str, logs), "--interp", "all"],
+                           cwd=tree, env=env, stdout=subprocess.DEVNULL, check=True)
+            wall = time.perf_counter() - t
+            after = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
+            if tree not in best or wall < best[tree][0]:
+                best[tree] = (wall, cpu, load)
+    shown = (" ".join(map(str, logs)) if len(logs) <= 2
+             else f"{logs[0].parent}/*.jsonl ({len(logs)} logs)")
+    print(f"\nend to end: ddlc rescore {shown} --interp all > /dev/null  ({n} episodes, best of {repeat})")
+    print(f"{'checkout':40} {'commit':>14} {'wall s':>8} {'CPU s':>8} {'episodes/s':>11} {'load':>5}")
+    for tree, (wall, cpu, load) in best.items():
+        print(f"{str(tree):40} {commit(tree):>14} {wall:>8.2f} {cpu:>8.2f} {n / wall:>11,.0f} {load:>5.2f}")
 
 
 if __name__ == "__main__":
