@@ -273,7 +273,7 @@ def read_episodes(
                     bad: _BadLine | None = _BadLine(f"line longer than {MAX_LINE_BYTES} bytes")
                 else:
                     bad = None
-                if bad is None and not raw.strip():
+                if bad is None and raw.isspace():  # (raw is not empty here)
                     continue
                 try:
                     if bad is not None:
