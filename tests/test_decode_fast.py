@@ -12,6 +12,7 @@ from hypothesis import strategies as st
 
 from ddlc.episodes import SchemaError
 from ddlc.episodes import schema as S
+from ddlc.episodes import values as V
 from ddlc.lower.world import MAX_COORD
 
 #: Coordinates a log may hold, and the values it may not: past the bound, non-finite, not a
@@ -54,7 +55,7 @@ def _outcome(f: Any, *args: Any) -> tuple[str, Any]:
 
 def _checked_points(v: Any, p: str) -> tuple[tuple[float, float], ...]:
     """The per-point path: each point through the checked helpers."""
-    return tuple(S._xy(q, f"{p}.trace[{i}]") for i, q in enumerate(S._list(v, f"{p}.trace")))
+    return tuple(V._xy(q, f"{p}.trace[{i}]") for i, q in enumerate(V._list(v, f"{p}.trace")))
 
 
 def _same(a: tuple[str, Any], b: tuple[str, Any]) -> bool:
@@ -68,7 +69,7 @@ def _same(a: tuple[str, Any], b: tuple[str, Any]) -> bool:
 @settings(max_examples=600, deadline=None)
 @given(trace)
 def test_a_trace_is_read_in_bulk_as_point_by_point(v: Any) -> None:
-    assert _same(_outcome(S._fpoints, v, "$.steps[0]", "trace"), _outcome(_checked_points, v, "$.steps[0]"))
+    assert _same(_outcome(V._fpoints, v, "$.steps[0]", "trace"), _outcome(_checked_points, v, "$.steps[0]"))
 
 
 def _step_dict(**fields: Any) -> dict[str, Any]:
@@ -82,8 +83,8 @@ def _checked_step(d: dict[str, Any]) -> tuple[Any, ...]:
     """What the per-value checks make of the rest poses and the stroke."""
     p = "$.steps[0]"
     action = d["action"]
-    return (None if action is None else S._vec(action, 4, f"{p}.action"),
-            S._xy(d["xy_before"], f"{p}.xy_before"), S._xy(d["xy_after"], f"{p}.xy_after"))
+    return (None if action is None else V._vec(action, 4, f"{p}.action"),
+            V._xy(d["xy_before"], f"{p}.xy_before"), V._xy(d["xy_after"], f"{p}.xy_after"))
 
 
 @settings(max_examples=600, deadline=None)
