@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, TextIO
 
 import typer
 
-from ddlc.cli.app import app
+from ddlc.cli.apps import app
 from ddlc.cli.output import FORMAT, FORMAT_TJ, JSON, Format, TableJson, pick, print_json, warn
 from ddlc.errors import DdlcError
 

@@ -14,11 +14,13 @@ with an integer too long to convert is a bad line like any other (``--skip-bad``
 from __future__ import annotations
 
 import errno
+import gc
 import json
 import os
 import sys
 import time
 from collections.abc import Iterable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 from types import TracebackType
@@ -271,7 +273,7 @@ def read_episodes(
                     bad: _BadLine | None = _BadLine(f"line longer than {MAX_LINE_BYTES} bytes")
                 else:
                     bad = None
-                if bad is None and not raw.strip():
+                if bad is None and raw.isspace():  # (raw is not empty here)
                     continue
                 try:
                     if bad is not None:
@@ -284,6 +286,23 @@ def read_episodes(
                     continue
                 stats.read += 1
                 yield Located(ep, where) if located else ep
+
+
+@contextmanager
+def gc_paused() -> Iterator[None]:
+    """Pause the cyclic garbage collector while reading and scoring logs, then restore it.
+
+    Decoding allocates some 10^3 containers per episode, and with the collector on, its
+    passes over the episodes held in a chunk cost more than the decoding itself; the records
+    and the scorers' caches hold no reference cycles, so reference counting frees everything
+    as before (``benchmarks/bench_rescore.py`` prints the peak memory)."""
+    was = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was:
+            gc.enable()
 
 
 def expand_paths(paths: Iterable[str | os.PathLike[str]]) -> list[Path]:
@@ -313,10 +332,15 @@ def _no_constant(name: str) -> Any:
     raise _NonFinite(name)
 
 
+#: One decoder for every line (``json.loads`` with options builds one per call); a line is
+#: decoded from bytes as ``json.loads`` decodes bytes.
+_JSON = json.JSONDecoder(parse_constant=_no_constant)
+
+
 def _decode(raw: bytes, validate: bool) -> Episode:
     torn = not raw.endswith(b"\n")
     try:
-        obj = json.loads(raw, parse_constant=_no_constant)
+        obj = _JSON.decode(raw.decode(json.detect_encoding(raw), "surrogatepass"))
     except _NonFinite as e:
         raise _BadLine(f"not a JSON record: {e} is not a finite number (JSON has no NaN)") from None
     except RecursionError:
@@ -352,6 +376,7 @@ __all__ = [
     "Located",
     "ReadStats",
     "expand_paths",
+    "gc_paused",
     "read_episodes",
     "repair_torn_tail",
     "TornTail",
