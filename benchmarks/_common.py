@@ -1,4 +1,5 @@
-"""Helpers shared by the benchmark scripts: the machine line and running one size in a subprocess."""
+"""Helpers shared by the benchmark scripts: the machine line, running one size in a subprocess,
+the paper's situations and timing a call per input."""
 
 from __future__ import annotations
 
@@ -8,6 +9,8 @@ import platform
 import random
 import subprocess
 import sys
+import time
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 
@@ -69,3 +72,13 @@ def paper_situations(n: int, seed: int = 0) -> list[list[str]]:
         return facts
 
     return [situation() for _ in range(n)]
+
+
+def per_call(call: Callable[[object], object], inputs: Iterable[object]) -> list[float]:
+    """Seconds of wall clock of ``call(x)`` for each input, in order."""
+    times = []
+    for x in inputs:
+        t = time.perf_counter()
+        call(x)
+        times.append(time.perf_counter() - t)
+    return times

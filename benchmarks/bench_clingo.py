@@ -27,7 +27,7 @@ import sys
 import time
 from pathlib import Path
 
-from _common import ROWS, paper_situations, run_one
+from _common import ROWS, paper_situations, per_call, run_one
 from _common import machine as _machine
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -52,31 +52,15 @@ def paper_latency(n: int = 2000, seed: int = 0) -> dict:
     engine = ClingoEngine(law.theory, Semantics())
     ground_s = time.perf_counter() - t0
     engine.reason(glits[0])
-    times = []
-    for facts in glits:
-        t = time.perf_counter()
-        engine.reason(facts)
-        times.append(time.perf_counter() - t)
+    times = per_call(engine.reason, glits)
     reasoner = Reasoner(law, engine="clingo")
-    times_text = []
-    for facts in situations:
-        t = time.perf_counter()
-        reasoner.reason(facts)
-        times_text.append(time.perf_counter() - t)
+    times_text = per_call(reasoner.reason, situations)
     t0 = time.perf_counter()
     engine.amend(r11.theory)
     amend_s = time.perf_counter() - t0
-    after = []
-    for facts in glits[:500]:
-        t = time.perf_counter()
-        engine.reason(facts)
-        after.append(time.perf_counter() - t)
+    after = per_call(engine.reason, glits[:500])
     wf = ClingoEngine(law.theory, Semantics(well_founded=True))
-    times_wf = []
-    for facts in glits[:500]:
-        t = time.perf_counter()
-        wf.reason(facts)
-        times_wf.append(time.perf_counter() - t)
+    times_wf = per_call(wf.reason, glits[:500])
     return {
         "rules": len(law.theory.rules),
         "ground_ms": ground_s * 1e3,

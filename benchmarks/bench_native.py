@@ -31,7 +31,7 @@ import sys
 import time
 from pathlib import Path
 
-from _common import ROWS, machine, paper_situations, run_one
+from _common import ROWS, machine, paper_situations, per_call, run_one
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -52,24 +52,12 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     engine = NativeEngine(law.theory)
     index_s = time.perf_counter() - t0
     engine.reason(glits[0])  # warm the key list
-    times = []
-    for facts in glits:
-        t = time.perf_counter()
-        engine.reason(facts)
-        times.append(time.perf_counter() - t)
+    times = per_call(engine.reason, glits)
     reasoner = Reasoner(law)
-    times_text = []
-    for facts in situations:
-        t = time.perf_counter()
-        reasoner.reason(facts)
-        times_text.append(time.perf_counter() - t)
+    times_text = per_call(reasoner.reason, situations)
     fresh = NativeEngine(law.theory)
     fresh.reason_texts(situations[0])
-    times_fast = []
-    for facts in situations:
-        t = time.perf_counter()
-        fresh.reason_texts(facts)
-        times_fast.append(time.perf_counter() - t)
+    times_fast = per_call(fresh.reason_texts, situations)
     return {
         "median_fast_ms": statistics.median(times_fast) * 1e3,
         "fixpoints": fresh.fixpoints,
