@@ -234,6 +234,23 @@ def _run_cli(engine: str, path: Path, sem: dict, args: argparse.Namespace, out: 
             "peak_mb": int(rss[-1]) / 1024 if rss else p.peak_mb}
 
 
+def compile_ddlc(source: bool) -> str:
+    """Compile ddlc's modules to bytecode before the ddlc rows are timed, as ``pip install``
+    does for an installed package (the peers' Python parts are installed, so compiled).  An
+    editable checkout where PYTHONDONTWRITEBYTECODE is set never writes ``__pycache__``, and
+    each fresh ``ddlc`` process then compiles every module it imports (about 50 ms)."""
+    import compileall
+
+    import ddlc
+
+    pkg = Path(ddlc.__file__).parent
+    if source:
+        flag = os.environ.get("PYTHONDONTWRITEBYTECODE", "")
+        return f"not compiled first (--source); PYTHONDONTWRITEBYTECODE={flag}"
+    ok = compileall.compile_dir(str(pkg), quiet=1)
+    return f"compiled first ({pkg}{'' if ok else ', with errors'})"
+
+
 def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> dict | str:
     """One engine on one file in a fresh process; its JSON plus the outside measurements.
     With ``--output`` (and always for the ``ddlc`` CLI rows) every conclusion goes to a file."""
@@ -340,6 +357,9 @@ def main() -> None:
     ap.add_argument("--output", action="store_true",
                     help="paper-asp and spindle write every conclusion to a file (ddlc rows always do)")
     ap.add_argument("--json", help="append every run (one JSON object a line) to this file")
+    ap.add_argument("--source", action="store_true",
+                    help="time the ddlc rows without ddlc's bytecode compiled first (each run then "
+                         "compiles its sources where PYTHONDONTWRITEBYTECODE is set)")
     ap.add_argument("--one", nargs=5, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
@@ -360,6 +380,8 @@ def main() -> None:
         v = subprocess.run(["java", "-version"], capture_output=True, text=True).stderr
         java = ", " + v.splitlines()[0].replace('"', "") + ", SPINdle 2.2.2"
     print(f"machine: {machine(f'clingo {clingo.__version__}{java}')}")
+    if any(e.startswith("ddlc") for e in args.engines):
+        print(f"ddlc bytecode: {compile_ddlc(args.source)}")
     sizes = args.sizes or [10**e for e in range(args.min_exp, args.max_exp + 1)]
     head = (f"| {'family':22} | {'rules':>8} | {'engine':14} | {'load':>7} | {'parse':>6} "
             f"| {'ground':>6} | {'check':>6} | {'index':>7} | {'reason':>8} | {'CPU s':>7} "
