@@ -195,6 +195,14 @@ class _RuleNodes:
         s = self._raw.get(label)
         return s.full() if s.__class__ is ast.PlainRule else s  # type: ignore[union-attr, return-value]
 
+    def allowed(self, label: str) -> set[str]:
+        """The codes the rule's ``@allow`` silences: none for a record (its node has no
+        annotations), so no node is built for it."""
+        s = self._raw.get(label)
+        if s is None or s.__class__ is ast.PlainRule:
+            return set()
+        return allowed_codes(s)  # type: ignore[arg-type]
+
     def __getitem__(self, label: str) -> ast.Rule:
         r = self.get(label)
         if r is None:
@@ -228,8 +236,7 @@ def check_lawset(law: Checked, allow: set[str] | None = None) -> list[Diagnostic
         for x in labels:
             got = allowed.get(x)
             if got is None:
-                r = rules().get(x)
-                got = allowed[x] = allowed_codes(r) if r is not None else set()
+                got = allowed[x] = rules().allowed(x)
             if code in got:
                 return True
         return False
