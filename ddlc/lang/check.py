@@ -195,6 +195,11 @@ class _RuleNodes:
         s = self._raw.get(label)
         return s.full() if s.__class__ is ast.PlainRule else s  # type: ignore[union-attr, return-value]
 
+    def located(self, label: str) -> ast.Rule | ast.PlainRule:
+        """The rule or its record, for its ``label``, ``span`` and ``label_span`` (the same
+        spans as its node's: a warning needs no node)."""
+        return self._raw[label]  # type: ignore[return-value]
+
     def allowed(self, label: str) -> set[str]:
         """The codes the rule's ``@allow`` silences: none for a record (its node has no
         annotations), so no node is built for it."""
@@ -268,7 +273,7 @@ def check_lawset(law: Checked, allow: set[str] | None = None) -> list[Diagnostic
                 break
             listed.add(pair)
         for a, b in sorted(listed):
-            ra, rb = rules()[a], rules()[b]
+            ra, rb = rules().located(a), rules().located(b)
             later = max(ra, rb, key=lambda r: (r.span.path, r.span.line))
             other = rb if later is ra else ra
             out.append(warning(
