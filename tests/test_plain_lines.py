@@ -133,3 +133,15 @@ def test_warnings_on_plain_rules_build_only_the_nodes_they_name(tmp_path: Path) 
     raw = ast.raw_statements(law.modules[0])
     assert raw.__class__ is ast.Compact  # Module.statements was never read
     assert sum(s.__class__ is ast.PlainRule for s in raw) == 6
+
+
+def test_w201_on_records_names_the_same_places_as_on_the_grammars_nodes(tmp_path: Path) -> None:
+    """W201 locates its rules by the records' spans: the same label span and note as the nodes'."""
+    p = tmp_path / "w.ddl"
+    p.write_text(">> a\nr1: a => p\nr2: a, a => ~p\n", encoding="utf-8")
+    law = analyse(p)
+    (d,) = law.diagnostics
+    slow, _ = parse_module(p.read_text(encoding="utf-8"), law.diagnostics[0].span.path, fast=False)
+    nodes = {s.label: s for s in slow.statements if isinstance(s, ast.Rule)}
+    assert d.code == "W201" and d.span == nodes["r2"].label_span
+    assert d.notes == (f"r1 is at {nodes['r1'].span}",)
