@@ -116,3 +116,18 @@ def test_a_command_imports_only_its_own_command_module(argv: list[str], word: st
     mods = set(json.loads(p.stderr.strip().splitlines()[-1]))
     loaded = {m for m in COMMAND_MODULES if f"ddlc.cli.{m}" in mods}
     assert loaded == {m for m, words in COMMAND_MODULES.items() if word in words}, loaded
+
+
+def test_reason_runs_no_checker() -> None:
+    """``ddlc reason`` shows no warnings, so it loads the lawset without the checker (``ddlc check``
+    runs it)."""
+    import json
+
+    p = subprocess.run([sys.executable, "-c", _MODULES_AT_EXIT, json.dumps(["reason", "lawsets/paper.ddl"])],
+                       capture_output=True, text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "ddlc.lang.check" not in json.loads(p.stderr.strip().splitlines()[-1])
+    p = subprocess.run([sys.executable, "-c", _MODULES_AT_EXIT, json.dumps(["check", "lawsets/paper.ddl"])],
+                       capture_output=True, text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 0, p.stderr
+    assert "ddlc.lang.check" in json.loads(p.stderr.strip().splitlines()[-1])

@@ -62,7 +62,7 @@ def make_reasoner(lawset: Path, engine: str, team_defeat: bool, ambiguity: Ambig
         ENGINES.get(engine)
     except DdlcError as e:  # a usage error (exit 2), with the known names and a did-you-mean
         raise typer.BadParameter(e.message, param_hint="'--engine'") from None
-    law = ddlc.load_lawset(lawset)
+    law = ddlc.load_lawset(lawset, warnings=False)  # reason and explain show no warnings
     try:
         reasoner = Reasoner(law, engine=engine, ambiguity=ambiguity.value,
                             team_defeat=team_defeat, well_founded=well_founded)
@@ -70,7 +70,7 @@ def make_reasoner(lawset: Path, engine: str, team_defeat: bool, ambiguity: Ambig
         raise DdlcError(f"engine {engine!r} is not available: {e}") from None
     for extra in amend:
         try:
-            reasoner.amend(ddlc.load_lawset(extra))
+            reasoner.amend(ddlc.load_lawset(extra, warnings=False))
         except ValueError as e:
             raise DdlcError(str(e), where=str(extra)) from None
     return reasoner

@@ -155,8 +155,11 @@ def _key(p: Path) -> Path:
 
 def analyse(path: str | Path, timings: dict[str, float] | None = None,
             limits: Limits = DEFAULT_LIMITS, confine: Sequence[Path | None] | None = None,
-            max_errors: int | None = MAX_ERRORS) -> Lawset:
+            max_errors: int | None = MAX_ERRORS, warnings: bool = True) -> Lawset:
     """Parse, include, ground and check a lawset; every problem is in ``.diagnostics``.
+
+    ``warnings=False`` skips the checker (``ddlc.lang.check``: warnings only, never an error),
+    for a caller that shows none, such as ``ddlc reason``; the errors are the same.
 
     ``limits`` bounds grounding (E117 beyond them).  Reading stops after ``max_errors`` errors
     in all its files (one "too many errors" diagnostic; nothing is grounded or checked then).
@@ -168,16 +171,15 @@ def analyse(path: str | Path, timings: dict[str, float] | None = None,
     collecting = gc.isenabled()
     gc.disable()
     try:
-        return _analyse(Path(path), timings, limits, confine, max_errors)
+        return _analyse(Path(path), timings, limits, confine, max_errors, warnings)
     finally:
         if collecting:
             gc.enable()
 
 
 def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
-             confine: Sequence[Path | None] | None = None, max_errors: int | None = MAX_ERRORS) -> Lawset:
-    from ddlc.lang.check import check_lawset
-
+             confine: Sequence[Path | None] | None = None, max_errors: int | None = MAX_ERRORS,
+             warnings: bool = True) -> Lawset:
     clock = time.perf_counter
     t0 = clock()
 
@@ -261,8 +263,10 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
     diags.extend(grounder.diags)
     t2 = clock()
     law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, digest.hexdigest())
-    if not stopped and not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root)
+    if warnings and not stopped and not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root)
                                for d in diags):
+        from ddlc.lang.check import check_lawset
+
         law.diagnostics.extend(check_lawset(law))
     law.diagnostics.sort(key=_order)
     if timings is not None:
@@ -276,17 +280,18 @@ def _order(d: Diagnostic) -> tuple:
 
 
 def load_lawset(path: str | Path, limits: Limits = DEFAULT_LIMITS,
-                confine: Sequence[Path | None] | None = None) -> Lawset:
+                confine: Sequence[Path | None] | None = None, warnings: bool = True) -> Lawset:
     """Load a lawset for reasoning; raises :class:`DdlcError` listing its errors if it has any.
 
     A name such as ``"paper.ddl"`` or ``"lawsets/paper.ddl"`` that is not a file here is looked up
     among the shipped lawsets (:func:`ddlc.resources.find_shipped`).  ``confine``: the folders
-    its includes may lie in (for a lawset a log names; default: anywhere).
+    its includes may lie in (for a lawset a log names; default: anywhere).  ``warnings=False``:
+    the checker's warnings are not computed (see :func:`analyse`).
     """
     from ddlc.resources import find_shipped
 
     p = find_shipped("lawsets", path)
-    law = analyse(p, limits=limits, confine=confine)
+    law = analyse(p, limits=limits, confine=confine, warnings=warnings)
     errors = [d for d in law.diagnostics if d.is_error]
     if errors:
         text = render_all(errors, law.sources)
