@@ -4,7 +4,10 @@ from __future__ import annotations
 
 import os
 import signal
+import subprocess
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 
 
@@ -42,3 +45,31 @@ def outlived(workers: set[int], within: float) -> list[int]:
     for w in left:
         os.kill(w, signal.SIGKILL)
     return left
+
+
+@contextmanager
+def reaped(proc: subprocess.Popen) -> Iterator[subprocess.Popen]:  # type: ignore[type-arg]
+    """At the end, however the block ends: the process group of ``proc`` (started with
+    ``start_new_session=True``) is killed if ``proc`` still runs, and ``proc`` is waited for."""
+    try:
+        yield proc
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+            proc.wait()
+
+
+def stop(proc: subprocess.Popen, sig: int) -> tuple[str, float]:  # type: ignore[type-arg]
+    """Send ``sig`` and wait for the end: ``proc``'s stderr and the seconds it took to stop."""
+    t0 = time.time()
+    proc.send_signal(sig)
+    _, err = proc.communicate(timeout=60)
+    return err, time.time() - t0
+
+
+def assert_interrupted(proc: subprocess.Popen, err: str, stopped: float, what: str) -> None:  # type: ignore[type-arg]
+    """A command stopped by Ctrl-C or ``kill``: exit 130, the one-line message and its resume hint,
+    no traceback, and stopped at once (not after the ``what`` in flight)."""
+    assert proc.returncode == 130, err
+    assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
+    assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the {what} in flight"

@@ -13,7 +13,7 @@ from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 
 import pytest
-from procs import alive, children, outlived
+from procs import alive, children, outlived, reaped
 
 from ddlc.pool import WorkerPool, drive, per_process, remaining
 
@@ -158,7 +158,7 @@ def _start_driver(mode: str) -> tuple[subprocess.Popen, set[int]]:
 @LINUX_PROC
 def test_workers_die_with_a_sigkilled_driver_and_ignore_ctrl_c() -> None:
     proc, workers = _start_driver("sleep")
-    try:
+    with reaped(proc):
         time.sleep(1.0)  # the initializer has run
         w = next(iter(workers))
         os.kill(w, signal.SIGINT)  # Ctrl-C is the driver's to handle
@@ -166,23 +166,15 @@ def test_workers_die_with_a_sigkilled_driver_and_ignore_ctrl_c() -> None:
         assert alive(w), "a worker died of SIGINT"
         proc.kill()  # the driver only: no handler runs, the workers are not signalled
         proc.wait()
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert not outlived(workers, 10), "workers outlived the SIGKILLed driver"
 
 
 @LINUX_PROC
 def test_an_interrupted_driver_terminates_its_workers_at_once() -> None:
     proc, workers = _start_driver("interrupt")
-    try:
+    with reaped(proc):
         t0 = time.time()
         proc.wait(timeout=60)
         took = time.time() - t0
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert took < 15, f"{took:.1f} s: it waited for the 120 s tasks in flight"
     assert not outlived(workers, 5)

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from procs import children, outlived
+from procs import assert_interrupted, children, outlived, reaped, stop
 
 from ddlc.experiments.sweep import LocalExecutor, canonical, load_spec, run_sweep
 
@@ -88,13 +88,9 @@ def _start(out: Path) -> tuple[subprocess.Popen, set[int]]:
 @pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="needs /proc to see the workers")
 def test_workers_die_with_a_sigkilled_sim_run(tmp_path: Path) -> None:
     proc, workers = _start(tmp_path / "o")
-    try:
+    with reaped(proc):
         proc.kill()  # the driver only: no handler runs, the workers are not signalled
         proc.wait()
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert not outlived(workers, 10), "workers outlived the SIGKILLed `sim run --jobs 2`"
 
 
@@ -102,18 +98,9 @@ def test_workers_die_with_a_sigkilled_sim_run(tmp_path: Path) -> None:
 def test_a_terminated_sim_run_stops_at_once_and_keeps_its_logs(tmp_path: Path) -> None:
     out = tmp_path / "o"
     proc, workers = _start(out)
-    try:
-        t0 = time.time()
-        proc.send_signal(signal.SIGTERM)
-        _, err = proc.communicate(timeout=60)
-        stopped = time.time() - t0
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130, err
-    assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
-    assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the episodes in flight"
+    with reaped(proc):
+        err, stopped = stop(proc, signal.SIGTERM)
+    assert_interrupted(proc, err, stopped, "episodes")
     assert not outlived(workers, 5), "workers outlived the stopped run"
     from ddlc.episodes import read_episodes
 

@@ -12,7 +12,7 @@ import time
 from pathlib import Path
 
 import pytest
-from procs import alive, children
+from procs import alive, assert_interrupted, children, outlived, reaped, stop
 
 from ddlc.errors import DdlcError
 from ddlc.experiments.sweep import LocalExecutor, canonical, load_spec, plan_tasks, ray_available, run_sweep
@@ -192,7 +192,7 @@ def test_a_killed_worker_is_replaced_and_its_batches_retried(tmp_path):
     cmd = [sys.executable, "-m", "ddlc", "sweep", str(spec), "--out", str(out), "--jobs", "2"]
     proc = subprocess.Popen(cmd, env={**os.environ, "MUJOCO_GL": "egl"}, start_new_session=True,
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    try:
+    with reaped(proc):
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None:
             if out.exists() and sum(len(v) for v in _logs(out).values()) >= 1:
@@ -202,10 +202,6 @@ def test_a_killed_worker_is_replaced_and_its_batches_retried(tmp_path):
         assert workers, "no pool worker to kill"
         os.kill(min(workers), signal.SIGKILL)
         _, err = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
     assert proc.returncode == 0, err
     m = re.search(r"(\d+) episodes written, 0 already logged, 0 failed, (\d+) retried", err)
     assert m and int(m.group(1)) == 16 and int(m.group(2)) >= 1, err
@@ -280,7 +276,7 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
                             preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL),
                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     fast = out / "social-baseline.jsonl"
-    try:
+    with reaped(proc):
         deadline = time.time() + 120
         while time.time() < deadline and proc.poll() is None:
             if fast.exists() and len(fast.read_text().splitlines()) >= 2:
@@ -288,22 +284,10 @@ def test_interrupted_sweep_stops_at_once_and_keeps_its_logs(tmp_path, sig):
             time.sleep(0.05)
         time.sleep(1.0)  # the oracle's episodes are now running
         workers = children(proc.pid, b"spawn_main")
-        t0 = time.time()
-        proc.send_signal(sig)
-        _, err = proc.communicate(timeout=60)
-        stopped = time.time() - t0
-    finally:
-        if proc.poll() is None:
-            os.killpg(proc.pid, signal.SIGKILL)
-            proc.wait()
-    assert proc.returncode == 130, err
-    assert "interrupted:" in err and "rerun the same command" in err and "Traceback" not in err
-    assert stopped < 10, f"took {stopped:.1f} s to stop: it waited for the batches in flight"
+        err, stopped = stop(proc, sig)
+    assert_interrupted(proc, err, stopped, "batches")
     assert workers
-    deadline = time.time() + 5
-    while [w for w in workers if alive(w)] and time.time() < deadline:
-        time.sleep(0.05)
-    assert not [w for w in workers if alive(w)], "workers outlived the sweep"
+    assert not outlived(workers, 5), "workers outlived the sweep"
     logs = _logs(out)  # every line parses
     assert len(logs["social-baseline.jsonl"]) >= 2
     sp = load_spec(spec)
