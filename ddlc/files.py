@@ -14,11 +14,9 @@
 
 from __future__ import annotations
 
-import hashlib
 import os
 import re
 import stat
-import tempfile
 from collections.abc import Iterable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -83,6 +81,8 @@ def atomic_path(path: str | os.PathLike[str], what: str = "--out") -> Iterator[P
     p = check_output(path, what)
     parent = p.parent if str(p.parent) else Path(".")
     prefix = "." + p.name[:100] + "."
+    import tempfile  # here: it imports random, shutil (≈ 2 ms), and reading never needs it
+
     try:
         # the target's suffix last: a library that picks the format by name (savefig) still can
         fd, tmp_name = tempfile.mkstemp(prefix=prefix, suffix=".tmp" + p.suffix[:16], dir=parent)
@@ -221,6 +221,8 @@ def confined(path: str | os.PathLike[str], roots: Iterable[str | os.PathLike[str
 def file_sha256(path: str | os.PathLike[str], max_bytes: int = 64 * 2**20) -> str | None:
     """The sha256 of a regular file's bytes (``None`` if it cannot be read or is larger than
     ``max_bytes``): compared with a logged hash before the file is parsed."""
+    import hashlib
+
     if not is_regular(path):
         return None
     h = hashlib.sha256()
@@ -246,6 +248,8 @@ def safe_name(text: str, max_len: int = 120) -> str:
         name = name.replace("..", "_")
     name = name.lstrip(".") or "_"
     if len(name) > max_len:
+        import hashlib
+
         digest = hashlib.sha256(text.encode("utf-8", "surrogatepass")).hexdigest()[:12]
         name = name[: max_len - 13] + "-" + digest
     return name

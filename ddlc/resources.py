@@ -6,7 +6,6 @@ they are the top-level folders of the repository.  Every consumer asks here.
 
 from __future__ import annotations
 
-import tomllib
 from pathlib import Path
 from typing import Any
 
@@ -55,6 +54,8 @@ def find_shipped(kind: str, name: str | Path) -> Path:
 def read_toml(path: str | Path, what: str = "file", max_bytes: int = 16 * 2**20) -> dict[str, Any]:
     """Parse a TOML file; an unreadable, oversized, non-UTF-8 or invalid file is a
     ``DdlcError`` naming it (the one TOML reader of world, scenario, interpretation files)."""
+    import tomllib  # here: ~2 ms to import, and only world, scenario and interpretation files need it
+
     from ddlc.errors import DdlcError
 
     p = Path(path)

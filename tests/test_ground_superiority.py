@@ -37,3 +37,25 @@ def test_unknown_names_are_reported_in_order(tmp_path: Path) -> None:
     assert [m.split("'")[1] for _, m in got] == ["x1", "x2", "x3", "x4"]
     assert [ln for ln, _ in got] == [9, 10, 11, 11]
     assert list(law.theory.superiority) == [("r3", "r7")]
+
+
+def test_schema_rules_relate_every_instance_pair(tmp_path: Path) -> None:
+    """A rule with variables among plain ones: each superiority statement naming it relates its
+    instances (the path for theories where a label is not a rule id)."""
+    p = tmp_path / "g.ddl"
+    p.write_text("domain d = 1..2\ninput q(d)\n>> a\nr1: a => b\nr2: q(X) => ~b\nr3: a => ~c\n"
+                 "r4: a => c\nr1 > r2\nr4 > r3\n", encoding="utf-8")
+    law = analyse(p)
+    assert not [d for d in law.diagnostics if d.is_error]
+    assert list(law.theory.superiority) == [("r1", "r2[X=1]"), ("r1", "r2[X=2]"), ("r4", "r3")]
+
+
+def test_a_rule_without_instances_relates_nothing(tmp_path: Path) -> None:
+    """A superiority naming a rule that has no ground instance (its variable cannot be
+    grounded: E105) gives no pair and no E102, while the plain pairs beside it stay."""
+    p = tmp_path / "e.ddl"
+    p.write_text(">> a\nr1: a => b\nr2: q(X) => ~b\nr3: a => ~c\nr4: a => c\nr1 > r2\nr4 > r3\n",
+                 encoding="utf-8")
+    law = analyse(p)
+    assert [d.code for d in law.diagnostics if d.is_error] == ["E105"]
+    assert list(law.theory.superiority) == [("r4", "r3")]

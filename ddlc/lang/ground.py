@@ -394,6 +394,7 @@ class Grounder:
         plain = self._plain
         pos = plain[False]
         DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
+        one_each = True  # every rule so far has one ground instance, its id its label
         for s in self.statements:
             cls = s.__class__
             if cls is PlainRule and not checking:  # a record of the parser: no nodes to read
@@ -429,6 +430,7 @@ class Grounder:
                 if g is not None:
                     rules.append(g)
                 else:
+                    one_each = False
                     rules.extend(self._ground_general(s))
             elif cls is Fact:
                 atom = s.literal.atom
@@ -449,7 +451,7 @@ class Grounder:
                 conflicts.extend(self._ground_conflict(s))
             elif isinstance(s, ast.Superiority):
                 sups.append(s)
-        superiority = self._superiority(sups, labels, rules)
+        superiority = self._superiority(sups, labels, rules, one_each)
         inputs = []
         for sig in self.decls.inputs.values():
             doms = {f"#{i + 1}": d for i, d in enumerate(sig.domains)}
@@ -485,46 +487,47 @@ class Grounder:
         return out
 
     def _superiority(self, sups: list[ast.Superiority], labels: dict[str, ast.Rule],
-                     rules: list[GRule]) -> tuple[tuple[str, str], ...]:
-        ids: dict[str, list[str]] = defaultdict(list)
-        named = {x for s in sups for x in (s.stronger, s.weaker)}
-        if named:
-            for r in rules:
-                if r.label in named:
-                    ids[r.label].append(r.id)
-        graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
-        for s in sups:
-            if s.stronger in labels and s.weaker in labels:  # the common case: both known
-                graph[s.stronger].append((s.weaker, s))
-                continue
-            ok = True
-            for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
-                if name not in labels:
-                    self.diags.append(error("E102", f"superiority names unknown rule '{name}'", span,
-                                            hint=self._hint(name, labels)))
-                    ok = False
-            if ok:
-                graph[s.stronger].append((s.weaker, s))
+                     rules: list[GRule], one_each: bool) -> tuple[tuple[str, str], ...]:
+        """The ground superiority pairs; E102 for a name no rule has, E103 for each cycle.
+        ``one_each``: every rule is its own only ground instance (its id is its label)."""
+        known = [s for s in sups if s.stronger in labels and s.weaker in labels]
+        if len(known) < len(sups):
+            for s in sups:
+                for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
+                    if name not in labels:
+                        self.diags.append(error("E102", f"superiority names unknown rule '{name}'", span,
+                                                hint=self._hint(name, labels)))
         # a cycle passes through a rule that is both stronger and weaker than some rule
-        weaker = {w for edges in graph.values() for w, _ in edges}
-        cyclic = set() if weaker.isdisjoint(graph) else self._cycles(graph)
+        cyclic: set[int] = set()
+        if not {s.stronger for s in known}.isdisjoint({s.weaker for s in known}):
+            graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
+            for s in known:
+                graph[s.stronger].append((s.weaker, s))
+            cyclic = self._cycles(graph)
+            known = [s for s in known if id(s) not in cyclic]
+        if one_each:  # a label is its rule's id: a statement is one pair
+            return tuple(dict.fromkeys([(s.stronger, s.weaker) for s in known]))
+        ids: dict[str, list[str]] = defaultdict(list)
+        named = {x for s in known for x in (s.stronger, s.weaker)}
+        for r in rules:
+            if r.label in named:
+                ids[r.label].append(r.id)
         pairs = []
-        for s in sups:
-            if s.stronger in labels and s.weaker in labels and id(s) not in cyclic:
-                ia, ib = ids[s.stronger], ids[s.weaker]
-                if len(ia) == 1 == len(ib):  # rules without variables: one instance each
-                    pairs.append((ia[0], ib[0]))
+        for s in known:
+            ia, ib = ids[s.stronger], ids[s.weaker]
+            if len(ia) == 1 == len(ib):  # rules without variables: one instance each
+                pairs.append((ia[0], ib[0]))
+                continue
+            na, nb = len(ia), len(ib)
+            if na * nb > 1:
+                if na * nb > self.limits.per_rule or self.expanded + na * nb > self.limits.total:
+                    self.diags.append(error(
+                        "E117", f"superiority {s.stronger} > {s.weaker} would relate {na:,} x "
+                        f"{nb:,} ground instances; the limit is {self.limits.per_rule:,} per "
+                        f"statement and {self.limits.total:,} in total", s.span))
                     continue
-                na, nb = len(ia), len(ib)
-                if na * nb > 1:
-                    if na * nb > self.limits.per_rule or self.expanded + na * nb > self.limits.total:
-                        self.diags.append(error(
-                            "E117", f"superiority {s.stronger} > {s.weaker} would relate {na:,} x "
-                            f"{nb:,} ground instances; the limit is {self.limits.per_rule:,} per "
-                            f"statement and {self.limits.total:,} in total", s.span))
-                        continue
-                    self.expanded += na * nb
-                pairs.extend((a, b) for a in ids[s.stronger] for b in ids[s.weaker])
+                self.expanded += na * nb
+            pairs.extend((a, b) for a in ia for b in ib)
         return tuple(dict.fromkeys(pairs))
 
     def _cycles(self, graph: dict[str, list[tuple[str, ast.Superiority]]]) -> set[int]:

@@ -8,12 +8,12 @@ rescorer: it raises :class:`~ddlc.errors.DdlcError` when the lawset has errors.
 from __future__ import annotations
 
 import gc
-import hashlib
 import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
+from functools import cached_property
 from pathlib import Path
 
 from ddlc.errors import DdlcError
@@ -76,7 +76,20 @@ class Lawset:
     declarations: Declarations
     diagnostics: list[Diagnostic]
     sources: dict[str, Sequence[str]] = field(default_factory=dict)
-    sha256: str = ""
+    #: what the identity is hashed from: per file, its name relative to the root file ("" for
+    #: the root) and its text, in reading order
+    contents: list[tuple[str, str]] = field(default_factory=list, repr=False, compare=False)
+
+    @cached_property
+    def sha256(self) -> str:
+        """The lawset's identity: the sha256 of its files' texts and include names (never the
+        path it was loaded by); computed when first asked for (``ddlc reason`` never does)."""
+        import hashlib
+
+        digest = hashlib.sha256()
+        for rel, text in self.contents:
+            digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
+        return digest.hexdigest()
 
     @property
     def ok(self) -> bool:
@@ -186,7 +199,7 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
     diags: list[Diagnostic] = []
     modules: list[ast.Module] = []
     sources: dict[str, Sequence[str]] = {}
-    digest = hashlib.sha256()
+    contents: list[tuple[str, str]] = []
     done: set[Path] = set()
     stopped = False
 
@@ -228,7 +241,7 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
             # The identity of a lawset is its content and the names of its includes relative to
             # the root file, never the path string it was loaded by.
             rel = "" if not ch else os.path.relpath(cur, root.parent)
-            digest.update(rel.encode() + b"\0" + text.encode("utf-8") + b"\0")
+            contents.append((rel, text))
             sources[shown] = SourceLines(text)
             seen = sum(d.is_error for d in diags)
             if cur.suffix == ".dfl":  # SPINdle's format, read line for line (ddlc.lang.dfl)
@@ -262,7 +275,7 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
     theory = grounder.theory()
     diags.extend(grounder.diags)
     t2 = clock()
-    law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, digest.hexdigest())
+    law = Lawset(str(root), modules, theory, grounder.decls, diags, sources, contents)
     if warnings and not stopped and not any(d.code in ("E002", "E003") and d.span and d.span.path == str(root)
                                for d in diags):
         from ddlc.lang.check import check_lawset
