@@ -58,7 +58,6 @@ from __future__ import annotations
 import argparse
 import json
 import os
-import resource
 import shlex
 import subprocess
 import sys
@@ -68,6 +67,7 @@ from pathlib import Path
 
 from _common import ROWS, machine
 from peers import dfl, spindle
+from peers.paper_asp import peak_mb
 from peers.proc import measure
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -75,9 +75,6 @@ sys.path.insert(0, str(ROOT))
 
 ENGINES = ("native", "clingo", "paper-asp", "spindle", "ddlc", "ddlc-modal-all")
 #: the four tags of the paper encoding (+D, -D, +d, -d): what ``--output`` makes it write
-PAPER_SHOW = "#show definite/1. #show definiteRefuted/1. #show defeasible/1. #show refuted/1.\n"
-
-
 # ------------------------------------------------------------------ writing the inputs
 def write_inputs(family: str, rules: int, where: Path, asp: bool,
                  dfl_text: bool = False) -> tuple[dict[str, Path], int]:
@@ -120,21 +117,7 @@ def asp_facts(theory) -> str:
 
 
 # ------------------------------------------------------------------ one measurement (child)
-def _peak_mb() -> float:
-    """This process's peak RSS since its exec (``VmHWM``; ``ru_maxrss`` would also count the
-    parent's RSS at the fork, which Linux carries over the exec)."""
-    try:
-        for line in Path("/proc/self/status").read_text().splitlines():
-            if line.startswith("VmHWM:"):
-                return int(line.split()[1]) / 1024
-    except OSError:
-        pass
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
-
-
-def one(engine: str, path: str, sem: dict, asp_dir: str | None, out: str | None = None) -> dict:
-    if engine == "paper-asp":
-        return _one_paper_asp(path, sem, asp_dir, out)
+def one(engine: str, path: str, sem: dict, out: str | None = None) -> dict:
     from ddlc.lang.lawset import analyse
     from ddlc.reason.conclusions import Semantics
 
@@ -150,7 +133,7 @@ def one(engine: str, path: str, sem: dict, asp_dir: str | None, out: str | None 
     if errors:
         raise SystemExit(f"{path}: {len(errors)} errors, first: {errors[0].message}")
     t1, c1 = time.perf_counter(), time.process_time()
-    load_mb = _peak_mb()
+    load_mb = peak_mb()
     eng = cls(law.theory, Semantics(**sem))
     t2, c2 = time.perf_counter(), time.process_time()
     concl = eng.reason([])
@@ -158,42 +141,7 @@ def one(engine: str, path: str, sem: dict, asp_dir: str | None, out: str | None 
     return {"rules": len(law.theory.rules), "load_s": t1 - t0, **{k + "_s": v for k, v in split.items()},
             "index_s": t2 - t1, "reason_s": t3 - t2, "total_s": t3 - t0,
             "load_cpu": c1 - c0, "index_cpu": c2 - c1, "reason_cpu": c3 - c2, "cpu_s": c3 - c0,
-            "keys": len(concl.proved), "load_peak_mb": load_mb, "peak_mb": _peak_mb()}
-
-
-def _one_paper_asp(path: str, sem: dict, asp_dir: str | None, out: str | None = None) -> dict:
-    import clingo
-
-    if not asp_dir:
-        raise SystemExit("paper-asp needs --asp-encoding DIR")
-    part = "defeasible-ap.asp" if sem.get("ambiguity") == "propagation" else "defeasible-ab.asp"
-    c0 = time.process_time()
-    t0 = time.perf_counter()
-    ctl = clingo.Control(["--warn=none"])
-    ctl.load(str(Path(asp_dir) / "Basic" / part))
-    ctl.load(path)
-    if out:  # only the conclusions, written as clingo prints them (one atom a line)
-        ctl.add("base", [], PAPER_SHOW)
-    t1, c1 = time.perf_counter(), time.process_time()
-    ctl.ground([("base", [])])
-    t2, c2 = time.perf_counter(), time.process_time()
-    n = [0]
-
-    def on_model(m) -> None:
-        if out:
-            syms = m.symbols(shown=True)
-            n[0] = len(syms)
-            with open(out, "w", encoding="utf-8") as f:
-                f.write("\n".join(map(str, syms)) + "\n")
-        else:
-            n[0] = len(m.symbols(atoms=True))
-
-    ctl.solve(on_model=on_model)
-    t3, c3 = time.perf_counter(), time.process_time()
-    return {"rules": None, "load_s": t1 - t0, "index_s": t2 - t1, "reason_s": t3 - t2,
-            "total_s": t3 - t0, "load_cpu": c1 - c0, "index_cpu": c2 - c1, "reason_cpu": c3 - c2,
-            "cpu_s": c3 - c0, "keys": n[0],
-            "load_peak_mb": None, "peak_mb": _peak_mb()}
+            "keys": len(concl.proved), "load_peak_mb": load_mb, "peak_mb": peak_mb()}
 
 
 def _cli_flags(sem: dict) -> list[str]:
@@ -261,8 +209,11 @@ def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> d
     elif engine == "spindle":
         r = spindle.run(args.spindle, path, sem, args.timeout, conclusions=out)
     else:
-        cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem),
-               args.asp_encoding or "", str(out or "")]
+        if engine == "paper-asp":  # a process of its own: the standard library and clingo only
+            cmd = [sys.executable, str(Path(__file__).parent / "peers" / "paper_asp.py"), str(path),
+                   json.dumps(sem), args.asp_encoding or "", *([str(out)] if out else [])]
+        else:
+            cmd = [sys.executable, __file__, "--one", engine, str(path), json.dumps(sem), str(out or "")]
         p = measure(cmd, args.timeout)
         if p.timed_out:
             r = f"over {args.timeout:.0f} s"
@@ -360,11 +311,11 @@ def main() -> None:
     ap.add_argument("--source", action="store_true",
                     help="time the ddlc rows without ddlc's bytecode compiled first (each run then "
                          "compiles its sources where PYTHONDONTWRITEBYTECODE is set)")
-    ap.add_argument("--one", nargs=5, help=argparse.SUPPRESS)
+    ap.add_argument("--one", nargs=4, help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.one:
-        engine, path, sem, asp_dir, out = args.one
-        print(json.dumps(one(engine, path, json.loads(sem), asp_dir or None, out or None)))
+        engine, path, sem, out = args.one
+        print(json.dumps(one(engine, path, json.loads(sem), out or None)))
         return
 
     import clingo

@@ -4,6 +4,7 @@ row's semantics, every conclusion written to the file (the lines the engine give
 from __future__ import annotations
 
 import argparse
+import subprocess
 import sys
 from pathlib import Path
 
@@ -41,3 +42,14 @@ def test_cli_flags_name_each_semantics() -> None:
     assert bench_scale._cli_flags({"well_founded": True}) == ["--well-founded"]
     assert bench_scale._cli_flags({"ambiguity": "propagation"}) == ["--ambiguity", "propagation"]
     assert bench_scale._cli_flags({"team_defeat": False}) == ["--no-team-defeat"]
+
+
+def test_the_encodings_child_imports_no_ddlc_module() -> None:
+    """The paper encoding's timed process is the interpreter, the standard library and clingo:
+    charging it ddlc's imports would flatter ddlc's ratio."""
+    code = ("import runpy, sys; runpy.run_path('benchmarks/peers/paper_asp.py', run_name='child'); "
+            "import clingo; "
+            "print(sorted(k for k in sys.modules if k.split('.')[0] in ('ddlc', 'lark', 'typer', 'numpy')))")
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, cwd=root, check=True)
+    assert out.stdout.strip() == "[]"

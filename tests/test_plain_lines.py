@@ -1,5 +1,5 @@
-"""Plain lines kept as records (``ast.PlainRule``/``ast.PlainFact``, issue 25 item 5): the parser
-keeps a rule or fact in the printer's layout as one record, the grounder reads it directly, and
+"""Plain lines kept as records (``ast.PlainRule``/``PlainFact``/``PlainSup``, issue 25 item 5): the
+parser keeps a rule, fact or superiority in the printer's layout as one record, the grounder reads it directly, and
 every reader of ``Module.statements`` still sees the nodes Lark gives, spans included."""
 
 from __future__ import annotations
@@ -38,11 +38,24 @@ def test_plain_lines_are_records_that_read_as_the_grammars_nodes() -> None:
     assert diags == []
     raw = ast.raw_statements(m)
     assert [type(s).__name__ for s in raw] == (["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
-                                               + ["PlainRule", "Rule", "Superiority"])
+                                               + ["PlainRule", "Rule", "PlainSup"])
     slow, _ = parse_module(TEXT, "f.ddl", fast=False)
     assert deep(m.statements) == deep(slow.statements)  # spans included
-    assert all(s.__class__ is not ast.PlainRule for s in ast.raw_statements(m))  # built once, kept
+    assert not any(s.__class__ in ast._PLAIN for s in ast.raw_statements(m))  # built once, kept
     assert m == slow and hash(m) == hash(slow)
+
+
+def test_a_superiority_record_reads_as_its_node() -> None:
+    """What the grounder and the checker read of an ``a > b`` record (names, spans) is what
+    the grammar's node holds."""
+    text = "r10 > r2\nlonger_name > x\n"
+    m, _ = parse_module(text, "s.ddl")
+    slow, _ = parse_module(text, "s.ddl", fast=False)
+    records = ast.raw_statements(m)
+    assert [type(s).__name__ for s in records] == ["PlainSup", "PlainSup"]
+    for rec, node in zip(records, slow.statements, strict=True):
+        for attr in ("stronger", "weaker", "comment", "span", "stronger_span", "weaker_span"):
+            assert getattr(rec, attr) == getattr(node, attr), attr
 
 
 name = st.sampled_from(["a", "b1", "p_q", "in_cell", "aPred", "x", "pred", "domain_x", "includes"])

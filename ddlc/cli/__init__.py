@@ -78,6 +78,9 @@ def main() -> None:
 
 def _run() -> int:
     """Run the command line; the exit code."""
+    import gc
+
+    gc.disable()  # the imports build thousands of long-lived objects: nothing for it to free
     register(command_word(sys.argv[1:]))
     import typer
 
@@ -93,6 +96,10 @@ def _run() -> int:
         raise KeyboardInterrupt  # `kill PID` stops a command like Ctrl-C: workers too, logs kept
 
     signal.signal(signal.SIGTERM, _terminate)
+    import gc
+
+    gc.freeze()  # what the imports built lives as long as the process: never rescanned
+    gc.enable()
     try:
         rv = app(standalone_mode=False)
     except DdlcError as e:

@@ -259,11 +259,12 @@ Statement = Fact | Rule | Superiority | Conflict | Domain | PredDecl | Include |
 
 
 # -- compact lines ----------------------------------------------------------------------------
-# Most lines of a large lawset are rules and facts in the printer's own layout ("r1: a, b => c",
-# ">> a"): no arguments, no modal operator, single spaces.  The parser keeps such a line as one
-# small record instead of its nodes (a rule, its spans, an atom, a literal and a body element
-# per literal: about 800 bytes a rule); the grounder reads the record directly, and the nodes,
-# spans included, are built from it only when someone reads ``Module.statements``.
+# Most lines of a large lawset are rules, facts and superiorities in the printer's own layout
+# ("r1: a, b => c", ">> a", "r1 > r2"): no arguments, no modal operator, single spaces.  The
+# parser keeps such a line as one small record instead of its nodes (a rule, its spans, an
+# atom, a literal and a body element per literal: about 800 bytes a rule); the grounder reads
+# the record directly, and the nodes, spans included, are built from it only when someone reads
+# ``Module.statements``.
 _ARROW = {"strict": "->", "defeasible": "=>", "defeater": "~>"}
 
 
@@ -350,13 +351,49 @@ class PlainFact:
                     Span(self.path, self.line, 1, end))
 
 
+class PlainSup(tuple):  # type: ignore[type-arg]
+    """The record of ``a > b``: the tuple ``(path, line, stronger, weaker)``; it reads as the
+    :class:`Superiority` it stands for (names, spans), which :meth:`full` builds."""
+
+    __slots__ = ()
+
+    path: str = property(itemgetter(0))  # type: ignore[assignment]
+    line: int = property(itemgetter(1))  # type: ignore[assignment]
+    stronger: str = property(itemgetter(2))  # type: ignore[assignment]
+    weaker: str = property(itemgetter(3))  # type: ignore[assignment]
+    comment = None
+
+    @property
+    def stronger_span(self) -> Span:
+        return Span(self[0], self[1], 1, 1 + len(self[2]))
+
+    @property
+    def weaker_span(self) -> Span:
+        n = len(self[2]) + 4
+        return Span(self[0], self[1], n, n + len(self[3]))
+
+    @property
+    def span(self) -> Span:
+        return Span(self[0], self[1], 1, len(self[2]) + 4 + len(self[3]))
+
+    def __reduce__(self) -> tuple:  # type: ignore[type-arg]
+        return PlainSup, (tuple(self),)
+
+    def __repr__(self) -> str:
+        return repr(self.full())
+
+    def full(self) -> Superiority:
+        return Superiority(self[2], self[3], None, None, self.stronger_span, self.weaker_span)
+
+
 class Compact(tuple):  # type: ignore[type-arg]
-    """A module's statements while some are still records (:class:`PlainRule`, :class:`PlainFact`)."""
+    """A module's statements while some are still records (:class:`PlainRule`, :class:`PlainFact`,
+    :class:`PlainSup`)."""
 
     __slots__ = ()
 
 
-_PLAIN = (PlainRule, PlainFact)
+_PLAIN = (PlainRule, PlainFact, PlainSup)
 
 
 @dataclass(slots=True, unsafe_hash=True)
@@ -388,6 +425,7 @@ _module_get, _module_put = _module_slot.__get__, _module_slot.__set__
 Module.statements = property(_expanded, _module_put, doc="the statements, every node built")  # type: ignore[assignment]
 
 
-def raw_statements(m: Module) -> tuple[Statement | PlainRule | PlainFact, ...]:
-    """``m``'s statements as stored: plain lines may be :class:`PlainRule`/:class:`PlainFact`."""
+def raw_statements(m: Module) -> tuple[Statement | PlainRule | PlainFact | PlainSup, ...]:
+    """``m``'s statements as stored: plain lines may be :class:`PlainRule`, :class:`PlainFact`
+    or :class:`PlainSup` records."""
     return _module_get(m, Module)  # type: ignore[no-any-return]

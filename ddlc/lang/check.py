@@ -292,8 +292,8 @@ def check_lawset(law: Checked, allow: set[str] | None = None) -> list[Diagnostic
                 "W201", f"more opposing rules than checked: the search for rules with opposing "
                 f"conclusions and no superiority stopped after {budget:,} candidate pairs",
                 None, hint="the warnings above are a sample; give such rules superiorities"))
-    Sup = ast.Superiority  # noqa: N806
-    sups = [s for m in law.modules for s in ast.raw_statements(m) if s.__class__ is Sup]
+    sup_classes = (ast.Superiority, ast.PlainSup)
+    sups = [s for m in law.modules for s in ast.raw_statements(m) if s.__class__ in sup_classes]
     if sups and "W204" not in allow:
         known_labels = rules()
         index.oppose_among({x for s in sups for x in (s.stronger, s.weaker)})

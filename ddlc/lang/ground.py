@@ -390,6 +390,7 @@ class Grounder:
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority] = []
         Rule, Fact, PlainRule, PlainFact = ast.Rule, ast.Fact, ast.PlainRule, ast.PlainFact  # noqa: N806
+        PlainSup = ast.PlainSup  # noqa: N806
         checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
         plain = self._plain
         pos = plain[False]
@@ -410,6 +411,9 @@ class Grounder:
                 g = plain[neg].get(head) or self._gbody(head, neg)
                 rules.append(GRule(label, label, DEFEASIBLE if kind == "defeasible" else _KIND[kind], None,
                                    body, (g.lit,), s))  # GRule.source: the record's resolve()
+                continue
+            if cls is PlainSup:  # the record reads as its node: names and spans
+                sups.append(s)
                 continue
             if cls is PlainFact:
                 if checking:

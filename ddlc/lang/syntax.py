@@ -526,13 +526,13 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     errors = errors_before
     stopped = False
     pending: list[ast.Annotation] = []
-    compact = False  # whether some statement is kept as a record (ast.PlainRule, ast.PlainFact)
+    compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
     lines = text.split("\n")
     if lines and lines[-1] == "":
         lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, reserved, kinds = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _WORDS, _KINDS
-    plain_sup, Sup, Span = _PLAIN_SUP.fullmatch, ast.Superiority, ast.Span  # noqa: N806
+    plain_sup, PlainSup = _PLAIN_SUP.fullmatch, ast.PlainSup  # noqa: N806
     for lineno, raw in enumerate(lines, start=1):
         if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
             m = plain_rule(raw)
@@ -551,14 +551,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     statements.append(PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None))
                     compact = True
                     continue
-            elif " > " in raw:  # "a > b": the node parse_line_fast makes, without its tries
+            elif " > " in raw:  # "a > b"
                 m = plain_sup(raw)
-                if m is not None and reserved.isdisjoint(m.groups()):
+                if m is not None:
                     a, b = m.groups()
-                    n = len(a) + 4
-                    statements.append(Sup(a, b, None, None, Span(path, lineno, 1, n - 3),
-                                          Span(path, lineno, n, n + len(b))))
-                    continue
+                    if a not in reserved and b not in reserved:
+                        statements.append(PlainSup((path, lineno, a, b)))
+                        compact = True
+                        continue
         raw = raw.rstrip("\r")
         if len(raw) > MAX_LINE:
             if max_errors is not None and errors >= max_errors:
