@@ -497,9 +497,8 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
     return None
 
 
-_Rule = ast.Rule
-PlainRule, PlainFact = ast.PlainRule, ast.PlainFact
-#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/PlainFact)
+_Rule, PlainRule, PlainFact, PlainSup = ast.Rule, ast.PlainRule, ast.PlainFact, ast.PlainSup
+#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/Fact/Sup)
 _PLAIN_RULE = re.compile(rf"({_ID}): (?:({_PRED}(?:, {_PRED})*) )?(->|=>|~>) (~)?({_PRED})")
 _PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
 _PLAIN_SUP = re.compile(rf"({_ID}) > ({_ID})")
@@ -531,32 +530,34 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     if lines and lines[-1] == "":
         lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
-    plain_rule, plain_fact, reserved, kinds = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _WORDS, _KINDS
-    plain_sup, PlainSup = _PLAIN_SUP.fullmatch, ast.PlainSup  # noqa: N806
+    plain_rule, plain_fact, plain_sup = _PLAIN_RULE.fullmatch, _PLAIN_FACT.fullmatch, _PLAIN_SUP.fullmatch
+    reserved, kinds = _WORDS, _KINDS
+    append, intern = statements.append, _intern
     for lineno, raw in enumerate(lines, start=1):
         if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
-            m = plain_rule(raw)
-            if m is not None:
-                label, body, arrow, neg, head = m.groups()
-                words = body.split(", ") if body else []  # (no body: "r1: => h")
-                words.append(head)
-                if label not in reserved and reserved.isdisjoint(words):
-                    statements.append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                                 *[_intern(w) for w in words])))
-                    compact = True
-                    continue
-            elif raw[:3] == ">> ":
-                m = plain_fact(raw)
-                if m is not None and m.group(2) not in reserved:
-                    statements.append(PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None))
-                    compact = True
-                    continue
-            elif " > " in raw:  # "a > b"
+            if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
                 m = plain_sup(raw)
                 if m is not None:
                     a, b = m.groups()
                     if a not in reserved and b not in reserved:
-                        statements.append(PlainSup((path, lineno, a, b)))
+                        append(PlainSup((path, lineno, a, b)))
+                        compact = True
+                        continue
+            elif raw[:3] == ">> ":
+                m = plain_fact(raw)
+                if m is not None and m.group(2) not in reserved:
+                    append(PlainFact(path, lineno, intern(m.group(2)), m.group(1) is not None))
+                    compact = True
+                    continue
+            else:
+                m = plain_rule(raw)
+                if m is not None:
+                    label, body, arrow, neg, head = m.groups()
+                    words = body.split(", ") if body else []  # (no body: "r1: => h")
+                    words.append(head)
+                    if label not in reserved and reserved.isdisjoint(words):
+                        append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                          *map(intern, words))))
                         compact = True
                         continue
         raw = raw.rstrip("\r")
