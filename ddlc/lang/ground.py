@@ -406,7 +406,13 @@ class Grounder:
                                             notes=(f"first used at {labels[label].span}",)))
                     continue
                 labels[label] = s
-                body = tuple([pos.get(p) or self._gbody(p, False) for p in s[5:-1]])
+                n = len(s)
+                if n == 6:  # no body
+                    body: tuple[GBody, ...] = ()
+                elif n == 7:  # one body literal (no comprehension to call)
+                    body = (pos.get(s[5]) or self._gbody(s[5], False),)
+                else:
+                    body = tuple([pos.get(p) or self._gbody(p, False) for p in s[5:-1]])
                 head, neg, kind = s[-1], s[4], s[3]
                 g = plain[neg].get(head) or self._gbody(head, neg)
                 rules.append(GRule(label, label, DEFEASIBLE if kind == "defeasible" else _KIND[kind], None,
