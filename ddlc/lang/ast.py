@@ -329,16 +329,18 @@ class PlainRule(tuple):  # type: ignore[type-arg]
         return Rule(self.label, self.kind, tuple(body), None, (lit,), (), None, span, None)
 
 
-class PlainFact:
-    """The record of ``>> [~]p``."""
+class PlainFact(tuple):  # type: ignore[type-arg]
+    """The record of ``>> [~]p``: the tuple ``(path, line, pred, neg)``."""
 
-    __slots__ = ("path", "line", "pred", "neg")
+    __slots__ = ()
 
-    def __init__(self, path: str, line: int, pred: str, neg: bool) -> None:
-        self.path, self.line, self.pred, self.neg = path, line, pred, neg
+    path: str = property(itemgetter(0))  # type: ignore[assignment]
+    line: int = property(itemgetter(1))  # type: ignore[assignment]
+    pred: str = property(itemgetter(2))  # type: ignore[assignment]
+    neg: bool = property(itemgetter(3))  # type: ignore[assignment]
 
     def __reduce__(self) -> tuple:  # type: ignore[type-arg]
-        return PlainFact, (self.path, self.line, self.pred, self.neg)
+        return PlainFact, (tuple(self),)
 
     def __repr__(self) -> str:
         return repr(self.full())

@@ -424,7 +424,8 @@ class Grounder:
             if cls is PlainFact:
                 if checking:
                     self._check_atom(s.full().literal.atom)
-                facts.append(self._glit(s.pred, s.neg))
+                neg, pred = s[3], s[2]
+                facts.append((plain[neg].get(pred) or self._gbody(pred, neg)).lit)
                 continue
             if cls is PlainRule:  # with declarations: the atoms are checked on the nodes
                 s = s.full()
@@ -472,7 +473,7 @@ class Grounder:
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
         self._plain = ({}, {})  # the theory holds what it needs
         return Theory(
-            facts=tuple(dict.fromkeys(facts)),
+            facts=tuple(dict(zip(map(id, facts), facts, strict=True)).values()),  # one GLit a literal
             rules=tuple(rules),
             superiority=superiority,
             conflicts=tuple(dict.fromkeys(conflicts)),

@@ -546,7 +546,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             elif raw[:3] == ">> ":
                 m = plain_fact(raw)
                 if m is not None and m.group(2) not in reserved:
-                    append(PlainFact(path, lineno, intern(m.group(2)), m.group(1) is not None))
+                    append(PlainFact((path, lineno, intern(m.group(2)), m.group(1) is not None)))
                     compact = True
                     continue
             else:
@@ -592,7 +592,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             elif code[:3] == ">> ":
                 m = _PLAIN_FACT.fullmatch(code)
                 if m is not None and not _RESERVED.search(code):
-                    node = PlainFact(path, lineno, _intern(m.group(2)), m.group(1) is not None)
+                    node = PlainFact((path, lineno, _intern(m.group(2)), m.group(1) is not None))
                     compact = True
             if node is None:
                 node = parse_line_fast(code, path, lineno)
