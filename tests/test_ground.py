@@ -79,3 +79,22 @@ def test_sha256_is_independent_of_the_path_it_is_loaded_by(tmp_path, monkeypatch
     assert analyse("sub/t.ddl").sha256 == absolute
     (tmp_path / "sub" / "inc.ddl").write_text("R2: b => d\n")
     assert analyse("sub/t.ddl").sha256 != absolute
+
+
+def test_plain_body_is_the_element_its_constructors_build() -> None:
+    """``plain_body`` (the grounder's builder, without ``__init__``) gives the value
+    ``GBody(GLit(atom, neg))`` gives: equal, same hash, frozen, picklable."""
+    import pickle
+    from dataclasses import FrozenInstanceError
+
+    import pytest
+
+    from ddlc.lang.theory import plain_body
+
+    for atom, neg in (("a", False), ("in_cell(4)", True)):
+        fast, slow = plain_body(atom, neg), GBody(GLit(atom, neg))
+        assert fast == slow and hash(fast) == hash(slow) and repr(fast) == repr(slow)
+        assert fast.lit == slow.lit and hash(fast.lit) == hash(slow.lit)
+        assert pickle.loads(pickle.dumps(fast)) == slow
+        with pytest.raises(FrozenInstanceError):
+            fast.lit.atom = "b"  # type: ignore[misc]

@@ -1,6 +1,7 @@
-"""Plain lines kept as records (``ast.PlainRule``/``PlainFact``/``PlainSup``, issue 25 item 5): the
-parser keeps a rule, fact or superiority in the printer's layout as one record, the grounder reads it directly, and
-every reader of ``Module.statements`` still sees the nodes Lark gives, spans included."""
+"""Plain lines kept as records (``ast.PlainRule``/``PlainFact``/``PlainSup``, issue 25 item 5):
+the parser keeps a rule, fact or superiority in the printer's layout as one record, the grounder
+reads it directly, and every reader of ``Module.statements`` still sees the nodes Lark gives,
+spans included."""
 
 from __future__ import annotations
 

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
-from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, plain_body
 
 
 class PendingSource:
@@ -184,7 +184,7 @@ class Grounder:
         cache = self._plain[neg]
         g = cache.get(text)
         if g is None:
-            g = cache[text] = GBody(GLit(text, neg))
+            g = cache[text] = plain_body(text, neg)
         return g
 
     def _glit(self, text: str, neg: bool) -> GLit:

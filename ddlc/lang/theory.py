@@ -157,6 +157,20 @@ class GBody:
 _set_lit = GBody.lit.__set__  # type: ignore[attr-defined]
 _set_modal = GBody.modal.__set__  # type: ignore[attr-defined]
 _set_negated = GBody.negated.__set__  # type: ignore[attr-defined]
+_new = object.__new__
+
+
+def plain_body(atom: str, neg: bool) -> GBody:
+    """``GBody(GLit(atom, neg))``, built without the two ``__init__`` frames (the grounder makes
+    one per literal of a lawset: 3 x 10^6 at 10^6 rules)."""
+    lit = _new(GLit)
+    _set_atom(lit, atom)
+    _set_neg(lit, neg)
+    g = _new(GBody)
+    _set_lit(g, lit)
+    _set_modal(g, None)
+    _set_negated(g, False)
+    return g
 
 
 @dataclass(frozen=True, slots=True)
