@@ -98,3 +98,24 @@ def test_plain_body_is_the_element_its_constructors_build() -> None:
         assert pickle.loads(pickle.dumps(fast)) == slow
         with pytest.raises(FrozenInstanceError):
             fast.lit.atom = "b"  # type: ignore[misc]
+
+
+def test_plain_rule_is_the_rule_its_constructor_builds() -> None:
+    """``plain_rule`` (the grounder's builder for a plain line) gives the value the
+    constructor gives: equal, same hash and repr, frozen, picklable, its source resolved."""
+    import pickle
+    from dataclasses import FrozenInstanceError
+
+    import pytest
+
+    from ddlc.lang.theory import GRule, SourceRef, plain_body, plain_rule
+
+    body = (plain_body("a", False), plain_body("b", True))
+    src = SourceRef("f.ddl", 3, 1, "r1: a, ~b => c")
+    fast = plain_rule("r1", Kind.DEFEASIBLE, body, GLit("c", False), src)
+    slow = GRule("r1", "r1", Kind.DEFEASIBLE, None, body, (GLit("c", False),), src)
+    assert fast == slow and hash(fast) == hash(slow) and repr(fast) == repr(slow)
+    assert fast.source == src and fast.annotations == () and fast.mode is None
+    assert pickle.loads(pickle.dumps(fast)) == slow
+    with pytest.raises(FrozenInstanceError):
+        fast.label = "r2"  # type: ignore[misc]

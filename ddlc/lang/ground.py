@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
-from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, plain_body
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, plain_body, plain_rule
 
 
 class PendingSource:
@@ -415,8 +415,8 @@ class Grounder:
                     body = tuple([pos.get(p) or self._gbody(p, False) for p in s[5:-1]])
                 head, neg, kind = s[-1], s[4], s[3]
                 g = plain[neg].get(head) or self._gbody(head, neg)
-                rules.append(GRule(label, label, DEFEASIBLE if kind == "defeasible" else _KIND[kind], None,
-                                   body, (g.lit,), s))  # GRule.source: the record's resolve()
+                rules.append(plain_rule(label, DEFEASIBLE if kind == "defeasible" else _KIND[kind],
+                                        body, g.lit, s))  # GRule.source: the record's resolve()
                 continue
             if cls is PlainSup:  # the record reads as its node: names and spans
                 sups.append(s)

@@ -273,6 +273,21 @@ _set_source = GRule._source.__set__  # type: ignore[attr-defined]
 _set_annotations = GRule.annotations.__set__  # type: ignore[attr-defined]
 
 
+def plain_rule(label: str, kind: Kind, body: tuple[GBody, ...], head: GLit, source: object) -> GRule:
+    """``GRule(label, label, kind, None, body, (head,), source)``, built without the ``__init__``
+    frame (the grounder's one rule per plain line of a lawset)."""
+    r = _new(GRule)
+    _set_id(r, label)
+    _set_label(r, label)
+    _set_kind(r, kind)
+    _set_mode(r, None)
+    _set_body(r, body)
+    _set_head(r, (head,))
+    _set_source(r, source)
+    _set_annotations(r, ())
+    return r
+
+
 @dataclass(frozen=True)
 class Theory:
     """A ground defeasible deontic theory.
