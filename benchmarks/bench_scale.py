@@ -29,7 +29,9 @@ repository, ``Basic/defeasible-ab.asp``; pass a checkout with ``--asp-encoding``
 of ddlc).  The parent writes the same theory as that encoding's facts (``atom/1``, ``fact/1``,
 ``strictRule/2``, ``defeasibleRule/2``, ``defeater/2``, ``body/2``, ``superior/2``); ``load`` is
 clingo parsing the encoding and the facts, ``index`` grounding (which, with facts known, also
-computes the whole extension), ``reason`` one solve.  It has no well-founded, no-team-defeat
+computes the whole extension), ``reason`` one solve.  Its process (``peers/paper_asp.py``) imports
+the standard library and clingo only, not this script's modules (which import ddlc).  It has
+no well-founded, no-team-defeat
 row of its own, so only default-semantics rows (and ``levels-`` under its propagation file
 ``defeasible-ap.asp``) run it.
 
