@@ -32,19 +32,15 @@ _READABLE = {
 
 @lru_cache(maxsize=1)
 def parser() -> Lark:
-    """The LALR parser for ``grammars/ddl.lark`` (built once, and Lark imported, only when a
-    line needs it: the printer's lines and the fast path never do)."""
-    from lark import Lark
+    """The LALR parser for ``grammars/ddl.lark`` (made once, and Lark imported, only when a line
+    needs it: the printer's lines and the fast path never do), from the user's cache when it
+    is there (:mod:`ddlc.lang.parser_cache`)."""
+    from ddlc.lang.parser_cache import load_or_build
 
     grammar = data_path("grammars", "ddl.lark").read_text(encoding="utf-8")
     grammar += "\nquery: body_elem\nground_literal: literal\n"
-    return Lark(
-        grammar,
-        parser="lalr",
-        start=["line", "query", "ground_literal"],
-        propagate_positions=True,
-        maybe_placeholders=False,
-    )
+    return load_or_build(grammar, {"parser": "lalr", "start": ["line", "query", "ground_literal"],
+                                   "propagate_positions": True, "maybe_placeholders": False})
 
 
 @lru_cache(maxsize=1)
