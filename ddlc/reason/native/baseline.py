@@ -18,9 +18,6 @@ from ddlc.reason.native.fixpoint import run
 from ddlc.reason.native.index import Index
 from ddlc.reason.native.slots import (
     DF,
-    OB,
-    SD,
-    SO,
     mask,
     minus_masked,
     set_masked,
@@ -66,7 +63,8 @@ class Baselines:
         status, live_supporters, minus_guard = s.status, s.live_supporters, s.minus_guard
         dep, L = ix.dep, ix.L
         nl = ix.nl
-        for lo in (OB, SO) if ix.prop else (OB,):  # lo + 1: ∂P (∫P)
+        ly = ix.layout
+        for lo in (x for x in (ly.OB, ly.SO) if x >= 0):  # lo + 1: ∂P (∫P); none if left out
             om = zero_mask(live_supporters[lo::L])
             set_masked(status, lo, L, om, 2)
             set_masked(minus_guard, lo + 1, L, om, 1)
@@ -120,9 +118,9 @@ class Baselines:
         """A theory fact's own slots (Δ, ∂, ∫) name no rule, even where a rule proved them
         before the first wave (the prefix, or the literals propagated ahead of declared
         inputs): both baselines agree, as a call's own facts do."""
-        L = self.ix.L
+        L, own = self.ix.L, self.ix.layout.own
         for li in facts:
-            for off in (0, DF, SD) if self.ix.prop else (0, DF):
+            for off in own:
                 if s.status[li * L + off] == 1:
                     s.proved_by[li * L + off] = -1
 
@@ -191,7 +189,7 @@ class Baselines:
             s.stack = list(base.stack)
         else:
             self.make_facts(s, new, bl)
-        own = (0, DF, SD) if ix.prop else (0, DF)
+        own = ix.layout.own
         for li in ids:  # a fact names no rule, even where the baseline had proved it by one
             for off in own:
                 if s.status[li * L + off] == 1:
@@ -264,16 +262,16 @@ class Baselines:
         the ∂ (∫) slots the first wave decided, to re-decide; the guards to clear; the
         opponents' +guards to reopen (when it was -Δ); the shortcuts to set; its Δ slot and
         event; the ∂ slots it opposes; and every ∂ (∫) slot it affects."""
-        L, prop = self.ix.L, self.ix.prop
+        L, own = self.ix.L, self.ix.layout.own
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self.ix.opp_extra.get(li, ())))
-        aff = (X + DF, X + SD, *opps) if prop else (X + DF, *opps)
+        aff = (*(X + lay for lay in own[1:]), *opps)
         status, fixed = bl.state.status, bl.fixed
         reset = tuple(Y for Y in dict.fromkeys(aff) if status[Y] and not fixed[Y])
         was_minus = status[X] == 2  # was -Δ: undo its guard effects
-        unguard = ((X, X + DF, X + SD) if prop else (X, X + DF)) if was_minus else (X,)
+        shortcut = tuple(X + lay for lay in own)
+        unguard = shortcut if was_minus else (X,)
         reopen = opps if was_minus else ()
-        shortcut = (X, X + DF, X + SD) if prop else (X, X + DF)
         ev = 2 * X if bl.dep[2 * X] else -1
         return reset, unguard, reopen, shortcut, X, ev, opps, aff
 
@@ -286,6 +284,7 @@ class Baselines:
         of literals is a bit mask, one byte per literal (0 or 1), combined as integers."""
         ix = self.ix
         L, prop, nl = ix.L, ix.prop, ix.nl
+        SD = ix.layout.SD
         status, plus_shortcut, minus_shortcut = s.status, s.plus_shortcut, s.minus_shortcut
         minus_guard, proved_by = s.minus_guard, s.proved_by
         dep = ix.dep if dep is None else dep
@@ -332,7 +331,7 @@ class Baselines:
             for X in P:
                 plus_shortcut[X + SD] = 1
             set_masked(minus_guard, SD, L, M, 1)
-        for lay in (DF, SD) if prop else (DF,):
+        for lay in ix.layout.own[1:]:  # ∂ (and ∫)
             u = zero_mask(status[lay::L])
             ps = mask(plus_shortcut[lay::L])
             ok = ps | (zero_mask(s.plus_guards_open[lay::L]) & mask(s.supporter_applicable[lay::L])

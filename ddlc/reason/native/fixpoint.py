@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from ddlc.reason.native.slots import DF, OB, SD, SO, D
+from ddlc.reason.native.slots import DF, D
 from ddlc.reason.native.state import State
 
 if TYPE_CHECKING:
@@ -30,6 +30,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     if dep is None:
         dep = ix.dep
     L, prop, team = ix.L, ix.prop, ix.team
+    OB, SD, SO, sup = ix.layout.OB, ix.layout.SD, ix.layout.SO, ix.layout.sup  # -1: left out
     EVB = 2 * ix.S
     status = s.status
     plus_shortcut = s.plus_shortcut
@@ -99,7 +100,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if support:
                     minus_guard[X + SD] = 1
                     try_minus(X + SD)
-        elif lay == OB or (support and lay == SO):
+        elif lay == OB or lay == SO:
             Y = X + 1  # ∂P / ∫P of the same literal
             if not minus:
                 plus_shortcut[Y] = 1
@@ -167,7 +168,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             if not k & 1:
                 X = supslot[i]
                 if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
-                    set_sup(X + 3, i)
+                    set_sup(X + sup, i)
                 for p in range(att_off[i], att_off[i + 1]):
                     if team:
                         if live_beaters[p] == 0:
@@ -291,7 +292,7 @@ def _option_helpers(ix: Index, s: State, try_plus: Callable[[int], None],
     open_pairs, open_beaten, defeated, survivors = s.open_pairs, s.open_beaten, s.defeated, s.survivors
     supported, open_support_attacks = s.supported, s.open_support_attacks
     support_defeated = s.support_defeated
-    pX, supslot = ix.pX, ix.supslot
+    pX, supslot, sup = ix.pX, ix.supslot, ix.layout.sup
     if not ix.team:
         pb_off, pb_data, bc = ix.pb_off, ix.pb_data, ix.bc
         sp_off, sp_data, beats = ix.sp_off, ix.sp_data, ix.beats
@@ -359,14 +360,14 @@ def _option_helpers(ix: Index, s: State, try_plus: Callable[[int], None],
     def killS(r: int) -> None:
         if not support_defeated[r]:
             support_defeated[r] = 1
-            X = supslot[r] + 3
+            X = supslot[r] + sup
             live_supporters[X] -= 1
             try_minus(X)
 
     def decS(r: int) -> None:
         open_support_attacks[r] -= 1
         if open_support_attacks[r] == 0 and supported[r] and not support_defeated[r]:
-            set_sup(supslot[r] + 3, r)
+            set_sup(supslot[r] + sup, r)
 
     def close(p: int) -> None:
         # the counters of a decided slot are never read again: skip them

@@ -18,18 +18,15 @@ from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
     DF,
-    OB,
-    PE,
-    SD,
-    SO,
-    SP,
     D,
     counts,
     expand,
     group,
+    layout,
     marked,
     offsets,
     pair_or,
+    reaches_modal,
     zeros,
 )
 from ddlc.reason.native.views import Keys
@@ -44,7 +41,8 @@ class Index:
         sem = semantics
         prop = sem.ambiguity == "propagation"
         team = sem.team_defeat
-        L = 7 if prop else 4
+        ly = self.layout = layout(reaches_modal(theory), prop)
+        L, OB, PE = ly.L, ly.OB, ly.PE
         self.L, self.prop, self.team = L, prop, team
 
         # atom ids in first-seen order (keys are matched to slots, so no sorting is needed)
@@ -240,11 +238,12 @@ class Index:
             # support conditions (only ∂ instances): plain/modal wanted + -> its ∫ slot
             keep = [j for j in range(len(cflat)) if dsup[owner[j]] < 0]
             sc = array("i")
+            proof, sup = ly.proof, ly.sup
             for j in keep:
                 c = cflat[j]
                 slot = c >> 1
-                if not c & 1 and slot % L in (DF, OB, PE):
-                    c = (slot + 3) * 2
+                if not c & 1 and slot % L in proof:
+                    c = (slot + sup) * 2
                 sc.append(c)
             sown = array("i", map(owner.__getitem__, keep))
             self.s_off, self.s_data = group(sc, sown, 2 * S)
@@ -260,11 +259,11 @@ class Index:
         for li, ex in extra.items():
             plus_guards_open[li * L + DF] += len(ex)
         minus_guard = bytearray(S)
-        minus_guard[OB::L] = b"\x01" * nl
-        if prop:
-            minus_guard[SO::L] = b"\x01" * nl
-            for lay_ in (SD, SO, SP):
-                live_supporters[lay_::L] = live_supporters[lay_ - 3::L]
+        for lay in (OB, ly.SO):  # ∂O and ∫O have no guard (absent layers: -1)
+            if lay >= 0:
+                minus_guard[lay::L] = b"\x01" * nl
+        for lay in ly.support:  # a support slot has the supporters of its proof slot
+            live_supporters[lay::L] = live_supporters[lay - ly.sup::L]
         self.nlive0 = live_supporters
         self.gplus0 = plus_guards_open
         self.gminus0 = minus_guard
@@ -273,4 +272,4 @@ class Index:
         self.theory_facts = [lid(f) for f in theory.facts]
         self.labels = [theory.rules[ri].label for ri in inst_rule]
         # what results read, fixed for this build (an amend builds a new one)
-        self.keyspace = Keys(atoms, L, nl, self.labels)
+        self.keyspace = Keys(atoms, ly, nl, self.labels)

@@ -1,7 +1,8 @@
 """Slots and the array helpers the native engine's modules share.
 
 A literal id is ``2 * atom + negated``; slot ``lit * L + layer`` holds one proof tag family of
-one literal, with ``L = 7`` layers under ambiguity propagation and 4 otherwise.
+one literal.  Which layers a theory's slots hold, and so ``L``, is its :class:`Layout`: only
+the layers it can reach (:func:`layout`, :func:`reaches_modal`).
 
 Every structure is an ``array('i')`` or a ``bytearray`` (fast to index from Python).  The
 bulk helpers below are plain Python; from :data:`BULK` elements on they hand the work to
@@ -14,11 +15,68 @@ from __future__ import annotations
 from array import array
 from collections import Counter
 from collections.abc import Sequence
+from dataclasses import dataclass
 from itertools import accumulate, chain, compress, repeat
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-# layers (slot = lit * L + layer): Δ, ∂, ∂O, ∂P, and the support tags ∫, ∫O, ∫P
-D, DF, OB, PE, SD, SO, SP = range(7)
+if TYPE_CHECKING:
+    from ddlc.lang.theory import Theory
+
+#: the layers every layout holds, at the same place: Δ (definite) and ∂ (defeasible)
+D, DF = 0, 1
+#: the state of every slot of a layer a layout leaves out: ``-`` (no rule can conclude it)
+ABSENT = 2
+
+
+@dataclass(frozen=True, slots=True)
+class Layout:
+    """Where each proof tag family lives: slot ``lit * L + layer``; -1 for a layer left out.
+
+    A theory without a rule with a mode or a modal body element reaches no ``∂O``/``∂P`` slot
+    (no rule supports or attacks one, no condition reads one): its layout leaves them out, and
+    every key of theirs is ``-d`` (:data:`ABSENT`), as the prefix would decide it.  Under
+    ambiguity propagation each proof layer has its support twin at ``+ sup`` (``∫``, ``∫O``,
+    ``∫P``); ``∂P`` follows ``∂O`` at ``+ 1`` (``∫P`` follows ``∫O``)."""
+
+    modal: bool
+    prop: bool
+    L: int
+    OB: int
+    PE: int
+    SD: int
+    SO: int
+    SP: int
+    sup: int
+    #: the layers with supporters and attackers (∂, ∂O, ∂P) and their support twins
+    proof: tuple[int, ...]
+    support: tuple[int, ...]
+    #: a fact's own layers: Δ, ∂ (and ∫); those after Δ are re-checked by the first wave
+    own: tuple[int, ...]
+
+
+def layout(modal: bool, prop: bool) -> Layout:
+    """The layout with the modal layers (``modal``) and the support layers (``prop``)."""
+    return _LAYOUTS[modal, prop]
+
+
+_LAYOUTS = {
+    (False, False): Layout(False, False, 2, -1, -1, -1, -1, -1, 0, (DF,), (), (D, DF)),
+    (False, True): Layout(False, True, 3, -1, -1, 2, -1, -1, 1, (DF,), (2,), (D, DF, 2)),
+    (True, False): Layout(True, False, 4, 2, 3, -1, -1, -1, 0, (DF, 2, 3), (), (D, DF)),
+    (True, True): Layout(True, True, 7, 2, 3, 4, 5, 6, 3, (DF, 2, 3), (4, 5, 6), (D, DF, 4)),
+}
+
+
+def reaches_modal(theory: Theory) -> bool:
+    """Whether a rule of ``theory`` has a mode or a modal body element (then its layout holds
+    the modal layers)."""
+    for r in theory.rules:
+        if r.mode is not None:
+            return True
+        for b in r.body:
+            if b.modal is not None:
+                return True
+    return False
 
 #: input size from which the bulk helpers use numpy (when installed).  2^18: a theory of 10^4
 #: rules is indexed in plain Python, cheaper than importing numpy for it (`ddlc reason FILE --all`

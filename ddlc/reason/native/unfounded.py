@@ -6,7 +6,7 @@ from array import array
 from operator import or_
 from typing import TYPE_CHECKING
 
-from ddlc.reason.native.slots import DF, OB, SD, SO, D, where_zero
+from ddlc.reason.native.slots import DF, D, where_zero
 from ddlc.reason.native.state import State
 
 if TYPE_CHECKING:
@@ -33,6 +33,7 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
     possibly supported body and no attacker superior to it is applicable under U.
     """
     L, S, ni, team, prop = ix.L, ix.S, ix.ni, ix.team, ix.prop
+    OB, SD, SO, sup = ix.layout.OB, ix.layout.SD, ix.layout.SO, ix.layout.sup  # -1: left out
     status = s.status
     discarded = s.discarded
     minus_shortcut = s.minus_shortcut
@@ -72,7 +73,7 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
                 continue
             n = 0
             for c in conds_data[conds_off[i]:conds_off[i + 1]]:
-                if not (c & 1) and status[(c >> 1) + 3] != 1:
+                if not (c & 1) and status[(c >> 1) + sup] != 1:
                     n += 1
             fcntS[i] = n
             if n == 0:
@@ -165,7 +166,7 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
             for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                 sigcnt[r] -= 1
                 if sigcnt[r] == 0 and bodyS_ok[r]:
-                    found(supslot[r] + 3)
+                    found(supslot[r] + sup)
 
     for i in range(ni):
         if not discarded[i] and fcnt[i] == 0:
@@ -173,7 +174,7 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
         if prop and dsup[i] < 0 and not unsupported[i] and fcntS[i] == 0:
             bodyS_ok[i] = 1
             if supslot[i] >= 0 and sigcnt[i] == 0:
-                found(supslot[i] + 3)
+                found(supslot[i] + sup)
     while work:
         X = work.pop()
         lay = X % L
@@ -202,7 +203,7 @@ def unfounded(ix: Index, s: State) -> list[int]:  # noqa: C901
                 if fcntS[i] == 0:
                     bodyS_ok[i] = 1
                     if supslot[i] >= 0 and sigcnt[i] == 0:
-                        found(supslot[i] + 3)
+                        found(supslot[i] + sup)
             for i in s_data[s_off[ev + 1]:s_off[ev + 2]]:
                 if usup[i]:
                     usup[i] = 0

@@ -10,7 +10,7 @@ from functools import cache
 from itertools import compress
 from typing import Any
 
-from ddlc.reason.native.slots import DF, OB, PE, D
+from ddlc.reason.native.slots import ABSENT, DF, D, Layout
 
 PLAIN_TAGS = {
     # st[Δ] * 3 + st[∂]  (0 undecided, 1 plus, 2 minus)
@@ -74,14 +74,14 @@ def _row_tables(undecided: bool, refuted: bool) -> tuple[tuple[tuple[tuple[int, 
 
 
 class Keys:
-    """How one build of the engine names its slots: atoms, layers, rule labels (read by the
+    """How one build of the engine names its slots: atoms, layout, rule labels (read by the
     results of every call on that build; an ``amend`` makes a new one, so older results stay
-    right)."""
+    right).  The keys of a layer the layout leaves out read :data:`ABSENT` (``-d``)."""
 
-    __slots__ = ("atoms", "L", "nl", "labels", "_aid", "_keys", "_order")
+    __slots__ = ("atoms", "layout", "L", "nl", "labels", "_aid", "_keys", "_order")
 
-    def __init__(self, atoms: list[str], L: int, nl: int, labels: list[str]) -> None:
-        self.atoms, self.L, self.nl, self.labels = atoms, L, nl, labels
+    def __init__(self, atoms: list[str], layout: Layout, nl: int, labels: list[str]) -> None:
+        self.atoms, self.layout, self.L, self.nl, self.labels = atoms, layout, layout.L, nl, labels
         self._aid: dict[str, int] | None = None
         self._keys: list[str] | None = None
         self._order: dict[frozenset[str] | None, tuple[array, array]] = {}
@@ -114,7 +114,11 @@ class Keys:
             return (num(codes[0::2]) * 9 + num(codes[1::2])).to_bytes(na, "little")
 
         plain = (num(status[D::L].translate(_TIMES3)) + num(status[DF::L])).to_bytes(nl, "little")
-        return pair(plain), pair(status[OB::L]), pair(status[PE::L])
+        ly = self.layout
+        if not ly.modal:
+            absent = bytes([9 * ABSENT + ABSENT]) * na
+            return pair(plain), absent, absent
+        return pair(plain), pair(status[ly.OB::L]), pair(status[ly.PE::L])
 
     def aid(self) -> dict[str, int]:
         """Atom text -> atom id (built on first use)."""
@@ -137,21 +141,25 @@ class Keys:
         def num(b: bytes | bytearray) -> int:
             return int.from_bytes(b, "little")
 
+        plain = (num(status[D::L].translate(_TIMES3)) + num(status[DF::L])).to_bytes(nl, "little")
+        ly = self.layout
+        if not ly.modal:
+            return plain + bytes([16 + ABSENT]) * (2 * nl)
         sixteen = num(b"\x10" * nl)
-        plain = num(status[D::L].translate(_TIMES3)) + num(status[DF::L])
-        return b"".join(x.to_bytes(nl, "little") for x in
-                        (plain, num(status[OB::L]) + sixteen, num(status[PE::L]) + sixteen))
+        return plain + b"".join((num(status[lay::L]) + sixteen).to_bytes(nl, "little")
+                                for lay in (ly.OB, ly.PE))
 
     def key_of(self, text: str) -> tuple[int, int, bool] | None:
-        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom."""
+        """``(literal id, layer, modal)`` of a key (``[O]~a``), or None for an unknown atom;
+        the layer is -1 for a modal key of a layout without the modal layers."""
         modal = text[:1] == "["
         layer = DF
         if modal:
             head = text[:3]
             if head == "[O]":
-                layer = OB
+                layer = self.layout.OB
             elif head == "[P]":
-                layer = PE
+                layer = self.layout.PE
             else:
                 return None
             text = text[3:]
@@ -234,7 +242,9 @@ class LazyProved(_LazyMapping):
             return -1
         li, layer, modal = loc
         status, base = self._r.status, li * e.L
-        return 16 + status[base + layer] if modal else status[base] * 3 + status[base + DF]
+        if modal:
+            return 16 + (status[base + layer] if layer >= 0 else ABSENT)
+        return status[base] * 3 + status[base + DF]
 
     def __getitem__(self, k: str) -> frozenset[str]:
         code = self._code(k)
@@ -285,8 +295,9 @@ class LazyProved(_LazyMapping):
         atoms, L, labels = e.atoms, e.L, e.labels
         status, byv = self._r.status, self._r.proved_by
         tables = _row_tables(undecided, refuted)
+        bands = (DF, e.layout.OB, e.layout.PE)  # a left-out layer (-1) has no + tag to look up
         for band, ids, pairs in self._bands(modal_atoms):
-            rows, kp, layer = tables[band], _KEY_PREFIX[band], (DF, OB, PE)[band]
+            rows, kp, layer = tables[band], _KEY_PREFIX[band], bands[band]
             for i in range(0, len(ids), BLOCK):
                 out: list[tuple[str, str, str | None]] = []
                 put = out.append
@@ -336,7 +347,7 @@ class LazyRules(_LazyMapping):
         li, layer, modal = loc
         if tag == "+D" and not modal:
             layer = D
-        elif tag != "+d":
+        elif tag != "+d" or layer < 0:
             return None
         X = li * e.L + layer
         if self._r.status[X] != 1:
@@ -360,14 +371,18 @@ class LazyRules(_LazyMapping):
     def materialise(self) -> dict[tuple[str, str], str]:
         if self._dict is None:
             e = self._r.engine
-            L, nl = e.L, e.nl
+            L, nl, ly = e.L, e.nl, e.layout
+            # per layer: its tag and the band of its keys (plain, [O], [P]); support layers none
+            band = {D: ("+D", 0), DF: ("+d", 0), ly.OB: ("+d", nl), ly.PE: ("+d", 2 * nl)}
+            band.pop(-1, None)
             status, byv = self._r.status, self._r.proved_by
             keys, labels = e.keys(), e.labels
             d: dict[tuple[str, str], str] = {}
             for X in compress(range(len(status)), map((1).__eq__, status)):
                 r = byv[X]
                 li, lay = divmod(X, L)
-                if r >= 0 and lay <= PE:
-                    d["+D" if lay == D else "+d", keys[li + nl * max(lay - 1, 0)]] = labels[r]
+                tb = band.get(lay)
+                if r >= 0 and tb is not None:
+                    d[tb[0], keys[li + tb[1]]] = labels[r]
             self._dict = d
         return self._dict
