@@ -58,8 +58,14 @@ class Index:
 
         for x in theory.inputs:
             lid(GLit(x))
+        fact_ids = []  # the theory's facts, registered inline (a tree of 10^4 rules: 2 * 10^4)
         for f in theory.facts:
-            lid(f)
+            x = f.atom
+            a = aid.get(x)
+            if a is None:
+                a = aid[x] = len(atoms)
+                atoms.append(x)
+            fact_ids.append(2 * a + f.neg)
 
         # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
@@ -105,32 +111,40 @@ class Index:
 
         sup_ids = {x for pair in theory.superiority for x in pair}
         DEFEASIBLE = Kind.DEFEASIBLE
+        L2, DF2 = 2 * L, 2 * DF
+        # the common case's appends, bound once (eight per rule)
+        put_rule, put_dsup, put_sup, put_cond = inst_rule.append, dsup.append, supslot.append, cflat.append
+        put_ccount, put_att, put_acount = ccount.append, aflat.append, acount.append
+        put_beat, put_bcount = bflat.append, bcount.append
         for ri, r in enumerate(theory.rules):
             if r.mode is None and r.kind is DEFEASIBLE and not extra:
                 # the common case, inlined: factual defeasible rule, complement only
-                h = lid(r.head[0])
-                n = 0
-                for b in r.body:
+                lt = r.head[0]
+                a = aid.get(lt.atom)
+                if a is None:
+                    a = lid(lt) >> 1
+                h = 2 * a + lt.neg
+                body = r.body
+                for b in body:
                     if b.modal is None:
                         lt = b.lit
                         a = aid.get(lt.atom)
                         if a is None:
                             a = lid(lt) >> 1
-                        cflat.append(((2 * a + lt.neg) * L + DF) * 2)
+                        put_cond((2 * a + lt.neg) * L2 + DF2)  # (lit * L + DF) * 2: wants +
                     else:
-                        cflat.append(cond(b, False))
-                    n += 1
+                        put_cond(cond(b, False))
                 ss = h * L + DF
                 if r.id in sup_ids:
                     rule_insts.setdefault(r.id, []).append(len(inst_rule))
-                inst_rule.append(ri)
-                dsup.append(-1)
-                supslot.append(ss)
-                ccount.append(n)
-                aflat.append((h ^ 1) * L + DF)
-                acount.append(1)
-                bflat.append(ss)
-                bcount.append(1)
+                put_rule(ri)
+                put_dsup(-1)
+                put_sup(ss)
+                put_ccount(len(body))
+                put_att((h ^ 1) * L + DF)
+                put_acount(1)
+                put_beat(ss)
+                put_bcount(1)
                 continue
             mine = rule_insts.setdefault(r.id, []) if r.id in sup_ids else []
             defeater = r.kind is Kind.DEFEATER
@@ -187,9 +201,22 @@ class Index:
         beat_p = array("i")
         sig_p = array("i")
         sig_r = array("i")
+        get = rule_insts.get
         for a, b in theory.superiority:
-            for t in rule_insts.get(a, ()):
-                for s_ in rule_insts.get(b, ()):
+            ts, ws = get(a), get(b)
+            if not ts or not ws:
+                continue
+            if not prop and len(ts) == 1 == len(ws):
+                # the common case: one instance each, one slot beaten, one attack pair
+                t, s_ = ts[0], ws[0]
+                lo, bo = att_off[s_], b_off[t]
+                if att_off[s_ + 1] - lo == 1 and b_off[t + 1] - bo == 1:
+                    if pX[lo] == bflat[bo]:
+                        beat_t.append(t)
+                        beat_p.append(lo)
+                    continue
+            for t in ts:
+                for s_ in ws:
                     lo, hi = att_off[s_], att_off[s_ + 1]
                     for X in bflat[b_off[t]:b_off[t + 1]]:
                         for p in range(lo, hi):
@@ -269,7 +296,9 @@ class Index:
         self.gminus0 = minus_guard
         self.open0 = counts(pX, S) if team else zeros(S)
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
-        self.theory_facts = [lid(f) for f in theory.facts]
-        self.labels = [theory.rules[ri].label for ri in inst_rule]
+        self.theory_facts = fact_ids
+        rule_labels = [r.label for r in theory.rules]
+        self.labels = list(map(rule_labels.__getitem__, inst_rule))
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
+

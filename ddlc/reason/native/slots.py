@@ -150,6 +150,8 @@ def offsets(cnt: Sequence[int]) -> array:
         out = zeros(len(cnt) + 1)
         np.cumsum(_i32(np, cnt), out=np.frombuffer(out, dtype=np.int32)[1:], dtype=np.int32)
         return out
+    if cnt.count(1) == len(cnt):  # one entry each (one attack pair per rule, say): a range
+        return array("i", range(len(cnt) + 1))
     return array("i", accumulate(cnt, initial=0))
 
 
@@ -158,6 +160,8 @@ def expand(cnt: Sequence[int]) -> array:
     np = _numpy(len(cnt))
     if np is not None:
         return _arr(np, np.repeat(np.arange(len(cnt), dtype=np.int64), _i32(np, cnt)))
+    if cnt.count(1) == len(cnt):
+        return array("i", range(len(cnt)))
     return array("i", chain.from_iterable(map(repeat, range(len(cnt)), cnt)))
 
 
