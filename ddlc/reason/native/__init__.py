@@ -8,11 +8,14 @@ Modules, as spindle-rust splits its reasoner: :mod:`.index` (the compiled theory
 :mod:`.state` (one call's counters and flags), :mod:`.baseline` (the prefix and the states calls
 start from), :mod:`.fixpoint` (the one worklist loop, for every option), :mod:`.unfounded` (the
 well-founded pass), :mod:`.views` (the result mappings), :mod:`.engine` (the public class);
-:mod:`.slots` holds the layer numbering and array helpers.
+:mod:`.slots` holds the slot layout and array helpers.
 
 Model.  Every plain literal ``l`` has *slots*, one per proof tag family: ``Δ`` (definite),
 ``∂`` (defeasible), ``∂O`` (obligation), ``∂P`` (strong permission) and, under ambiguity
 propagation, the support tags ``∫``, ``∫O``, ``∫P``.  A slot is undecided, ``+`` or ``-``.
+Only the layers a theory can reach get slots (:class:`~ddlc.reason.native.slots.Layout`): a
+theory without a mode or a modal body element has Δ and ∂ (and ∫), and its ``[O]``/``[P]``
+keys read ``-d``, as the prefix would decide them.
 Rules become *instances*: a strict factual rule gives one Δ instance and one ∂ instance; an
 ``[O]`` rule with head ``c1 ⊗ … ⊗ cn`` gives one instance per index ``i`` whose body is
 extended with ``[O]cj`` and ``∼cj`` for ``j < i`` (in force and violated), which is exactly
