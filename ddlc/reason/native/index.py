@@ -95,7 +95,9 @@ class Index:
         acount = array("i")
         bflat = array("i")
         bcount = array("i")
-        rule_insts: dict[str, list[int]] = {}
+        # per rule named in a superiority: its instances, or the one instance of a rule of the
+        # common case below (an int: one beaten slot, its supported one, and one attack pair)
+        rule_insts: dict[str, int | list[int]] = {}
 
         def add(ri, conds, ds, ss, bs, ats) -> int:
             inst_rule.append(ri)
@@ -136,7 +138,10 @@ class Index:
                         put_cond(cond(b, False))
                 ss = h * L + DF
                 if r.id in sup_ids:
-                    rule_insts.setdefault(r.id, []).append(len(inst_rule))
+                    if r.id in rule_insts:  # a second rule of that id
+                        _instances(rule_insts, r.id).append(len(inst_rule))
+                    else:
+                        rule_insts[r.id] = len(inst_rule)
                 put_rule(ri)
                 put_dsup(-1)
                 put_sup(ss)
@@ -146,7 +151,7 @@ class Index:
                 put_beat(ss)
                 put_bcount(1)
                 continue
-            mine = rule_insts.setdefault(r.id, []) if r.id in sup_ids else []
+            mine = _instances(rule_insts, r.id) if r.id in sup_ids else []
             defeater = r.kind is Kind.DEFEATER
             if r.mode is None:
                 h = lid(r.head[0])
@@ -204,17 +209,18 @@ class Index:
         get = rule_insts.get
         for a, b in theory.superiority:
             ts, ws = get(a), get(b)
-            if not ts or not ws:
+            if ts is None or ws is None:
                 continue
-            if not prop and len(ts) == 1 == len(ws):
-                # the common case: one instance each, one slot beaten, one attack pair
-                t, s_ = ts[0], ws[0]
-                lo, bo = att_off[s_], b_off[t]
-                if att_off[s_ + 1] - lo == 1 and b_off[t + 1] - bo == 1:
-                    if pX[lo] == bflat[bo]:
-                        beat_t.append(t)
-                        beat_p.append(lo)
+            if ts.__class__ is int:
+                if ws.__class__ is int and not prop:  # the common case: t beats s_'s one attack
+                    p = att_off[ws]
+                    if pX[p] == supslot[ts]:
+                        beat_t.append(ts)
+                        beat_p.append(p)
                     continue
+                ts = [ts]
+            if ws.__class__ is int:
+                ws = [ws]
             for t in ts:
                 for s_ in ws:
                     lo, hi = att_off[s_], att_off[s_ + 1]
@@ -302,3 +308,13 @@ class Index:
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
 
+
+
+def _instances(insts: dict[str, int | list[int]], rid: str) -> list[int]:
+    """The instance list of rule ``rid`` in ``insts`` (an int entry made a list)."""
+    v = insts.get(rid)
+    if isinstance(v, list):
+        return v
+    out: list[int] = [] if v is None else [v]
+    insts[rid] = out
+    return out
