@@ -18,18 +18,15 @@ from ddlc.lang.theory import GBody, GLit, Kind, Theory
 from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
     DF,
-    OB,
-    PE,
-    SD,
-    SO,
-    SP,
     D,
     counts,
     expand,
     group,
+    layout,
     marked,
     offsets,
     pair_or,
+    reaches_modal,
     zeros,
 )
 from ddlc.reason.native.views import Keys
@@ -44,7 +41,8 @@ class Index:
         sem = semantics
         prop = sem.ambiguity == "propagation"
         team = sem.team_defeat
-        L = 7 if prop else 4
+        ly = self.layout = layout(reaches_modal(theory), prop)
+        L, OB, PE = ly.L, ly.OB, ly.PE
         self.L, self.prop, self.team = L, prop, team
 
         # atom ids in first-seen order (keys are matched to slots, so no sorting is needed)
@@ -60,8 +58,14 @@ class Index:
 
         for x in theory.inputs:
             lid(GLit(x))
+        fact_ids = []  # the theory's facts, registered inline (a tree of 10^4 rules: 2 * 10^4)
         for f in theory.facts:
-            lid(f)
+            x = f.atom
+            a = aid.get(x)
+            if a is None:
+                a = aid[x] = len(atoms)
+                atoms.append(x)
+            fact_ids.append(2 * a + f.neg)
 
         # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
@@ -91,7 +95,9 @@ class Index:
         acount = array("i")
         bflat = array("i")
         bcount = array("i")
-        rule_insts: dict[str, list[int]] = {}
+        # per rule named in a superiority: its instances, or the one instance of a rule of the
+        # common case below (an int: one beaten slot, its supported one, and one attack pair)
+        rule_insts: dict[str, int | list[int]] = {}
 
         def add(ri, conds, ds, ss, bs, ats) -> int:
             inst_rule.append(ri)
@@ -107,34 +113,45 @@ class Index:
 
         sup_ids = {x for pair in theory.superiority for x in pair}
         DEFEASIBLE = Kind.DEFEASIBLE
+        L2, DF2 = 2 * L, 2 * DF
+        # the common case's appends, bound once (eight per rule)
+        put_rule, put_dsup, put_sup, put_cond = inst_rule.append, dsup.append, supslot.append, cflat.append
+        put_ccount, put_att, put_acount = ccount.append, aflat.append, acount.append
+        put_beat, put_bcount = bflat.append, bcount.append
         for ri, r in enumerate(theory.rules):
             if r.mode is None and r.kind is DEFEASIBLE and not extra:
                 # the common case, inlined: factual defeasible rule, complement only
-                h = lid(r.head[0])
-                n = 0
-                for b in r.body:
+                lt = r.head[0]
+                a = aid.get(lt.atom)
+                if a is None:
+                    a = lid(lt) >> 1
+                h = 2 * a + lt.neg
+                body = r.body
+                for b in body:
                     if b.modal is None:
                         lt = b.lit
                         a = aid.get(lt.atom)
                         if a is None:
                             a = lid(lt) >> 1
-                        cflat.append(((2 * a + lt.neg) * L + DF) * 2)
+                        put_cond((2 * a + lt.neg) * L2 + DF2)  # (lit * L + DF) * 2: wants +
                     else:
-                        cflat.append(cond(b, False))
-                    n += 1
+                        put_cond(cond(b, False))
                 ss = h * L + DF
                 if r.id in sup_ids:
-                    rule_insts.setdefault(r.id, []).append(len(inst_rule))
-                inst_rule.append(ri)
-                dsup.append(-1)
-                supslot.append(ss)
-                ccount.append(n)
-                aflat.append((h ^ 1) * L + DF)
-                acount.append(1)
-                bflat.append(ss)
-                bcount.append(1)
+                    if r.id in rule_insts:  # a second rule of that id
+                        _instances(rule_insts, r.id).append(len(inst_rule))
+                    else:
+                        rule_insts[r.id] = len(inst_rule)
+                put_rule(ri)
+                put_dsup(-1)
+                put_sup(ss)
+                put_ccount(len(body))
+                put_att((h ^ 1) * L + DF)
+                put_acount(1)
+                put_beat(ss)
+                put_bcount(1)
                 continue
-            mine = rule_insts.setdefault(r.id, []) if r.id in sup_ids else []
+            mine = _instances(rule_insts, r.id) if r.id in sup_ids else []
             defeater = r.kind is Kind.DEFEATER
             if r.mode is None:
                 h = lid(r.head[0])
@@ -189,9 +206,23 @@ class Index:
         beat_p = array("i")
         sig_p = array("i")
         sig_r = array("i")
+        get = rule_insts.get
         for a, b in theory.superiority:
-            for t in rule_insts.get(a, ()):
-                for s_ in rule_insts.get(b, ()):
+            ts, ws = get(a), get(b)
+            if ts is None or ws is None:
+                continue
+            if ts.__class__ is int:
+                if ws.__class__ is int and not prop:  # the common case: t beats s_'s one attack
+                    p = att_off[ws]
+                    if pX[p] == supslot[ts]:
+                        beat_t.append(ts)
+                        beat_p.append(p)
+                    continue
+                ts = [ts]
+            if ws.__class__ is int:
+                ws = [ws]
+            for t in ts:
+                for s_ in ws:
                     lo, hi = att_off[s_], att_off[s_ + 1]
                     for X in bflat[b_off[t]:b_off[t + 1]]:
                         for p in range(lo, hi):
@@ -240,11 +271,12 @@ class Index:
             # support conditions (only ∂ instances): plain/modal wanted + -> its ∫ slot
             keep = [j for j in range(len(cflat)) if dsup[owner[j]] < 0]
             sc = array("i")
+            proof, sup = ly.proof, ly.sup
             for j in keep:
                 c = cflat[j]
                 slot = c >> 1
-                if not c & 1 and slot % L in (DF, OB, PE):
-                    c = (slot + 3) * 2
+                if not c & 1 and slot % L in proof:
+                    c = (slot + sup) * 2
                 sc.append(c)
             sown = array("i", map(owner.__getitem__, keep))
             self.s_off, self.s_data = group(sc, sown, 2 * S)
@@ -260,17 +292,29 @@ class Index:
         for li, ex in extra.items():
             plus_guards_open[li * L + DF] += len(ex)
         minus_guard = bytearray(S)
-        minus_guard[OB::L] = b"\x01" * nl
-        if prop:
-            minus_guard[SO::L] = b"\x01" * nl
-            for lay_ in (SD, SO, SP):
-                live_supporters[lay_::L] = live_supporters[lay_ - 3::L]
+        for lay in (OB, ly.SO):  # ∂O and ∫O have no guard (absent layers: -1)
+            if lay >= 0:
+                minus_guard[lay::L] = b"\x01" * nl
+        for lay in ly.support:  # a support slot has the supporters of its proof slot
+            live_supporters[lay::L] = live_supporters[lay - ly.sup::L]
         self.nlive0 = live_supporters
         self.gplus0 = plus_guards_open
         self.gminus0 = minus_guard
         self.open0 = counts(pX, S) if team else zeros(S)
         # the ∂ (and ∫) slots the first wave re-checks, and the first wave's plain loop
-        self.theory_facts = [lid(f) for f in theory.facts]
-        self.labels = [theory.rules[ri].label for ri in inst_rule]
+        self.theory_facts = fact_ids
+        rule_labels = [r.label for r in theory.rules]
+        self.labels = list(map(rule_labels.__getitem__, inst_rule))
         # what results read, fixed for this build (an amend builds a new one)
-        self.keyspace = Keys(atoms, L, nl, self.labels)
+        self.keyspace = Keys(atoms, ly, nl, self.labels)
+
+
+
+def _instances(insts: dict[str, int | list[int]], rid: str) -> list[int]:
+    """The instance list of rule ``rid`` in ``insts`` (an int entry made a list)."""
+    v = insts.get(rid)
+    if isinstance(v, list):
+        return v
+    out: list[int] = [] if v is None else [v]
+    insts[rid] = out
+    return out
