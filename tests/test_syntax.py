@@ -121,3 +121,40 @@ def test_ground_literal_and_query_api():
         parse_ground_literal("in_cell(N)")
     with pytest.raises(DdlcError, match="expected"):
         parse_ground_literal("in_cell(4")
+
+
+def test_node_repr_is_the_one_dataclass_generates() -> None:
+    """Every node class's repr (written once in ast._Node) is what ``dataclass`` generates for
+    the same fields: a twin class made by ``dataclasses.make_dataclass`` with ``repr=True`` is
+    the reference, for every node of a lawset that has each kind of statement."""
+    import dataclasses
+
+    text = ('domain d = 1..3\ndomain c = {red, green}\npred p(d)\ninput q(d)\ninclude "x.ddl"\n'
+            "conflict a, b\n>> a\n@name n\nR5b: q(Y), ~[O]p(Y) => [O] ~in(Y)  # why\nr2 > R5b\n\n"
+            "% a comment\n")
+    m, _ = parse_module(text, "f.ddl", fast=False)
+    twins: dict[type, type] = {}
+
+    def reference(node: object) -> str:
+        cls = type(node)
+        if cls not in twins:
+            twins[cls] = dataclasses.make_dataclass(
+                cls.__qualname__, [(f.name, object, dataclasses.field(repr=f.repr))
+                                   for f in dataclasses.fields(cls)], repr=True)
+        shown = {f.name: getattr(node, f.name) for f in dataclasses.fields(cls)}
+        # nested nodes print through their own (tested) repr, as in the generated one
+        return repr(twins[cls](**shown))
+
+    seen: set[str] = set()
+    stack: list[object] = [m, *m.statements]
+    while stack:
+        node = stack.pop()
+        if dataclasses.is_dataclass(node):
+            assert repr(node) == reference(node)
+            seen.add(type(node).__name__)
+            stack.extend(getattr(node, f.name) for f in dataclasses.fields(node))
+        elif isinstance(node, tuple):
+            stack.extend(node)
+    assert {"Module", "Domain", "PredDecl", "Signature", "Include", "Conflict", "Fact", "Rule",
+            "Annotation", "BodyElem", "Literal", "Atom", "Var", "Const", "Superiority",
+            "Comment", "Blank"} <= seen

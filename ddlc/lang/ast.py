@@ -11,12 +11,25 @@ schemas whose variables the grounder instantiates over declared domains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from operator import itemgetter
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Span:
+class _Node:
+    """The node classes' base, for their ``repr``: the one ``dataclass`` would generate
+    (``Atom(pred='p', args=(), ...)``, fields with ``repr=False`` left out), written once here;
+    the generated one costs about 0.2 ms per class to build, in every process, on every command.
+    """
+
+    __slots__ = ()
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self) if f.repr)  # type: ignore[arg-type]
+        return f"{type(self).__qualname__}({shown})"
+
+
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Span(_Node):
     """A region of a source file; lines and columns are 1-based, ``end_col`` exclusive."""
 
     path: str
@@ -52,8 +65,8 @@ def _derived_span(cls: type, name: str, derive) -> None:
     setattr(cls, name, property(read, put, doc=f"the span of the {name.replace('_span', '')}"))
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Const:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Const(_Node):
     """A constant term: an integer or a lower-case name."""
 
     value: int | str
@@ -62,8 +75,8 @@ class Const:
         return str(self.value)
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Var:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Var(_Node):
     """A variable term (capitalised name), grounded over a declared domain."""
 
     name: str
@@ -75,8 +88,8 @@ class Var:
 Term = Const | Var
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Atom:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Atom(_Node):
     pred: str
     args: tuple[Term, ...] = ()
     span: Span = _span()
@@ -94,8 +107,8 @@ class Atom:
         return f"{self.pred}({', '.join(str(a) for a in self.args)})"
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Literal:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Literal(_Node):
     atom: Atom
     negated: bool = False
     span: Span = _span()
@@ -104,8 +117,8 @@ class Literal:
         return ("~" if self.negated else "") + str(self.atom)
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class BodyElem:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class BodyElem(_Node):
     """A body element: plain ``l``, modal ``[O]l``/``[P]l``/``[F]l``, or negated modal ``~[O]l``."""
 
     literal: Literal
@@ -119,8 +132,8 @@ class BodyElem:
         return ("~" if self.modal_negated else "") + f"[{self.modal}]" + str(self.literal)
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Annotation:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Annotation(_Node):
     """``@key value`` before a rule; ``quoted`` records whether the value was a string."""
 
     key: str
@@ -130,15 +143,15 @@ class Annotation:
 
 
 # -- statements ------------------------------------------------------------------------------
-@dataclass(slots=True, unsafe_hash=True)
-class Fact:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Fact(_Node):
     literal: Literal
     comment: str | None = None
     span: Span = _span()
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Rule:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Rule(_Node):
     """``label: body ARROW [mode] head``; ``kind`` is strict | defeasible | defeater;
     ``mode`` is None | "O" | "P" | "F"; ``head`` has several literals for a ⊗ chain."""
 
@@ -159,8 +172,8 @@ class Rule:
         return None
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Superiority:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Superiority(_Node):
     """``stronger > weaker`` (``weaker < stronger`` parses to the same value)."""
 
     stronger: str
@@ -180,8 +193,8 @@ _derived_span(Rule, "label_span",
               lambda r: Span(r.span.path, r.span.line, r.span.col, r.span.col + len(r.label)))
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Conflict:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Conflict(_Node):
     """Literals declared pairwise incompatible (besides ``l`` vs ``~l``)."""
 
     literals: tuple[Literal, ...]
@@ -189,8 +202,8 @@ class Conflict:
     span: Span = _span()
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Domain:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Domain(_Node):
     """``domain name = lo..hi`` (``values`` is None, ``lo``/``hi`` set) or ``= {a, b, 1}``."""
 
     name: str
@@ -207,8 +220,8 @@ class Domain:
         return tuple(Const(i) for i in range(self.lo, self.hi + 1))
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Signature:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Signature(_Node):
     """``pred(dom1, dom2)``: the domain of each argument position."""
 
     pred: str
@@ -223,8 +236,8 @@ class Signature:
         return self.pred + (f"({', '.join(self.domains)})" if self.domains else "")
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class PredDecl:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class PredDecl(_Node):
     """``pred ...`` (``is_input`` False) or ``input ...`` (atoms supplied by perception)."""
 
     signatures: tuple[Signature, ...]
@@ -233,23 +246,23 @@ class PredDecl:
     span: Span = _span()
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Include:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Include(_Node):
     path: str
     comment: str | None = None
     span: Span = _span()
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Comment:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Comment(_Node):
     """A line holding only a comment (text includes the ``#``/``%`` marker)."""
 
     text: str
     span: Span = _span()
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Blank:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Blank(_Node):
     """One or more empty lines (the printer writes one)."""
 
     span: Span = _span()
@@ -398,8 +411,8 @@ class Compact(tuple):  # type: ignore[type-arg]
 _PLAIN = (PlainRule, PlainFact, PlainSup)
 
 
-@dataclass(slots=True, unsafe_hash=True)
-class Module:
+@dataclass(slots=True, unsafe_hash=True, repr=False)
+class Module(_Node):
     """One parsed file: its statements in order (annotations already attached to rules).
 
     The parser may store them as :class:`Compact` (records for plain lines); reading
