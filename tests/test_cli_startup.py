@@ -70,6 +70,20 @@ def test_reason_imports_neither_numpy_nor_pydantic(extra: list[str]) -> None:
         assert m not in mods, f"ddlc reason imports {m}"
 
 
+def test_reason_on_plain_lines_imports_no_grammar_json_or_digest(tmp_path: Path) -> None:
+    """A lawset of the printer's plain lines, conclusions as a table: no Lark, and none of the
+    modules only other paths need (JSON and CSV output, the lawset's sha256, temporary files,
+    TOML)."""
+    law = tmp_path / "plain.ddl"
+    law.write_text(">> a\nr1: a => b\nr2: b => ~c\nr3: a => c\nr3 > r2\n", encoding="utf-8")
+    mods, p = imported("-m", "ddlc", "reason", str(law), "--all")
+    assert p.returncode == 0, p.stderr
+    assert "+d c" in p.stdout.splitlines()
+    assert {"ddlc", "typer"} <= mods  # the measurement works
+    for m in ("lark", "json", "csv", "hashlib", "tempfile", "tomllib"):
+        assert m not in mods, f"ddlc reason on plain lines imports {m}"
+
+
 def test_plain_option_values_are_still_checked_without_pydantic() -> None:
     """The options coerced without pydantic keep typer's checks: a choice outside the enum and
     a missing path are usage errors naming the option."""

@@ -10,8 +10,6 @@
 
 from __future__ import annotations
 
-import csv
-import json
 import re
 import sys
 from collections.abc import Iterator, Sequence
@@ -74,6 +72,8 @@ def print_json(doc: Any, schema: str) -> None:
         doc = {"schema": schema, **{k: v for k, v in doc.items() if k != "schema"}}
     else:  # a bare list is wrapped, so that every document names its schema
         doc = {"schema": schema, "items": doc}
+    import json  # here: a table or a CSV never needs it
+
     sys.stdout.write(json.dumps(_finite(doc), indent=2, ensure_ascii=False, allow_nan=False) + "\n")
 
 
@@ -174,6 +174,8 @@ def write_csv(tables: Sequence[tuple[str, Rows]], file: Any = None) -> None:
     command with several tables picks one first (:func:`pick_table`, ``--table NAME``)."""
     if len(tables) != 1:
         raise ValueError(f"write_csv prints one table, got {len(tables)}: pick one with pick_table")
+    import csv
+
     f = file or sys.stdout
     w = csv.writer(f, lineterminator="\n")
     header, body = tables[0][1]

@@ -2,13 +2,11 @@
 
 from __future__ import annotations
 
-import csv
 import gc
 import io
 import sys
 from contextlib import redirect_stdout
 from enum import Enum
-from json.encoder import encode_basestring as _js  # what json.dumps(ensure_ascii=False) quotes with
 from pathlib import Path
 from typing import TYPE_CHECKING, TextIO
 
@@ -135,6 +133,8 @@ def write_conclusions(concl: Conclusions, out: Format, every: bool, undecided: b
     lines go from the engine's blocks to ``file`` (standard output), never all held at once."""
     f = file or sys.stdout
     if out is Format.json:  # the same selection as the table: +D/+d, --all the refuted, ?d
+        from json.encoder import encode_basestring as _js  # what json.dumps(ensure_ascii=False) quotes with
+
         doc = concl.json_frame()
         doc["all"], doc["undecided"], doc["modal"] = every, undecided, modal
         frame = io.StringIO()
@@ -149,6 +149,8 @@ def write_conclusions(concl: Conclusions, out: Format, every: bool, undecided: b
             sep = ",\n"
         f.write(tail if sep == "\n" else "\n  " + tail)
     elif out is Format.csv:
+        import csv
+
         w = csv.writer(f, lineterminator="\n")
         w.writerow(["tag", "literal", "rule"])
         for rows in concl.rows(undecided, modal, every):

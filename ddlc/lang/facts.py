@@ -10,7 +10,6 @@ step) is read without the Lark grammar; anything else is parsed by it once.
 from __future__ import annotations
 
 import functools
-import json
 import re
 from collections.abc import Iterable
 from pathlib import Path
@@ -105,6 +104,8 @@ def read_facts_file(path: Path) -> list[GLit]:
         if deep is not None:
             raise DdlcError(f"JSON nests deeper than {MAX_JSON_DEPTH} levels; expected a flat list "
                             "of fact strings", where=f"{path}:{deep[0]}")
+        import json  # here: a facts file of lines never needs it
+
         try:
             data = json.loads(text)
         except json.JSONDecodeError as e:
