@@ -96,8 +96,6 @@ def _run() -> int:
         raise KeyboardInterrupt  # `kill PID` stops a command like Ctrl-C: workers too, logs kept
 
     signal.signal(signal.SIGTERM, _terminate)
-    import gc
-
     gc.freeze()  # what the imports built lives as long as the process: never rescanned
     gc.enable()
     try:

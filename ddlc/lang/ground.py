@@ -388,7 +388,7 @@ class Grounder:
         labels: dict[str, ast.Rule] = {}
         facts: list[GLit] = []
         conflicts: list[tuple[GLit, GLit]] = []
-        sups: list[ast.Superiority] = []
+        sups: list[ast.Superiority | ast.PlainSup] = []
         Rule, Fact, PlainRule, PlainFact = ast.Rule, ast.Fact, ast.PlainRule, ast.PlainFact  # noqa: N806
         PlainSup = ast.PlainSup  # noqa: N806
         checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
@@ -497,7 +497,7 @@ class Grounder:
                     out.append((a, b) if a <= b else (b, a))
         return out
 
-    def _superiority(self, sups: list[ast.Superiority], labels: dict[str, ast.Rule],
+    def _superiority(self, sups: list[ast.Superiority | ast.PlainSup], labels: dict[str, ast.Rule],
                      rules: list[GRule], one_each: bool) -> tuple[tuple[str, str], ...]:
         """The ground superiority pairs; E102 for a name no rule has, E103 for each cycle.
         ``one_each``: every rule is its own only ground instance (its id is its label)."""
