@@ -56,17 +56,17 @@ def test_language_commands_never_load_the_simulator_plots_or_arrow(argv: list[st
 
 @pytest.mark.parametrize("extra", [[], ["--all", "--format", "json"], ["--all", "--modal", "all",
                                                                          "--format", "csv"]])
-def test_reason_imports_neither_numpy_nor_pydantic(extra: list[str]) -> None:
+def test_reason_imports_neither_numpy_nor_the_cli_framework(extra: list[str]) -> None:
     """Issue 25 item 1: ``ddlc reason`` on a lawset runs the native engine on plain arrays (numpy
-    only accelerates builds of 2^16 elements and more) and coerces its options without
-    typer's pydantic adapters."""
+    only accelerates builds of 2^16 elements and more), and a plain command line runs without
+    typer (ddlc/cli/params.py reads it from the table typer's command is built from)."""
     mods, p = imported("-m", "ddlc", "reason", "lawsets/paper.ddl", "--fact", "cube", "--fact",
                        "sign(red)", "--ambiguity", "propagation", "--amend", "lawsets/paper-r11.ddl",
                        *extra)
     assert p.returncode == 0, p.stderr
     assert "[O]~off_grid" in p.stdout  # R1 (stay on the grid) in every format
-    assert {"ddlc", "typer", "lark"} <= mods  # the measurement works
-    for m in ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "pydantic"):
+    assert {"ddlc", "lark"} <= mods  # the measurement works
+    for m in ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "pydantic", "typer", "click", "rich"):
         assert m not in mods, f"ddlc reason imports {m}"
 
 
@@ -79,8 +79,8 @@ def test_reason_on_plain_lines_imports_no_grammar_json_or_digest(tmp_path: Path)
     mods, p = imported("-m", "ddlc", "reason", str(law), "--all")
     assert p.returncode == 0, p.stderr
     assert "+d c" in p.stdout.splitlines()
-    assert {"ddlc", "typer"} <= mods  # the measurement works
-    for m in ("lark", "json", "csv", "hashlib", "tempfile", "tomllib"):
+    assert "ddlc" in mods  # the measurement works
+    for m in ("lark", "json", "csv", "hashlib", "tempfile", "tomllib", "typer"):
         assert m not in mods, f"ddlc reason on plain lines imports {m}"
 
 
@@ -114,20 +114,27 @@ _MODULES_AT_EXIT = (
 )
 
 
-@pytest.mark.parametrize(("argv", "word"), [(["reason", "lawsets/paper.ddl", "--fact", "cube"], "reason"),
-                                            (["check", "lawsets/paper.ddl"], "check"),
-                                            (["sim", "agents"], "sim")])
-def test_a_command_imports_only_its_own_command_module(argv: list[str], word: str) -> None:
+@pytest.mark.parametrize(("argv", "word"), [
+    (["reason", "lawsets/paper.ddl", "--fact", "cube"], None),
+    (["reason", "lawsets/paper.ddl", "--ambiguity", "maybe"], "reason"),
+    (["explain", "lawsets/paper.ddl", "cube"], "explain"),
+    (["check", "lawsets/paper.ddl"], "check"),
+    (["sim", "agents"], "sim"),
+])
+def test_a_command_imports_only_its_own_command_module(argv: list[str], word: str | None) -> None:
     """``ddlc WORD ...`` registers only the modules of ``COMMAND_MODULES`` that hold WORD (the
-    modules are listed at exit: ``-X importtime`` does not see ``importlib.import_module``)."""
+    modules are listed at exit: ``-X importtime`` does not see ``importlib.import_module``); a
+    plain ``ddlc reason`` registers none (it runs without typer), one typer must read (a choice
+    outside ``--ambiguity``'s) registers reason's."""
     import json
 
     from ddlc.cli import COMMAND_MODULES
 
     p = subprocess.run([sys.executable, "-c", _MODULES_AT_EXIT, json.dumps(argv)], capture_output=True,
                        text=True, cwd=ROOT, env=ENV, timeout=120)
-    assert p.returncode == 0, p.stderr
+    assert p.returncode == (2 if "maybe" in argv else 0), p.stderr
     mods = set(json.loads(p.stderr.strip().splitlines()[-1]))
+    assert ("typer" in mods) is (word is not None)
     loaded = {m for m in COMMAND_MODULES if f"ddlc.cli.{m}" in mods}
     assert loaded == {m for m, words in COMMAND_MODULES.items() if word in words}, loaded
 

@@ -19,7 +19,7 @@ from strategies import cases
 
 from ddlc import Reasoner, load_lawset
 from ddlc.cli.output import Format, print_json
-from ddlc.cli.reason_cmd import write_conclusions
+from ddlc.cli.reasoning import write_conclusions
 from ddlc.reason import conclusions
 from ddlc.reason.asp import ClingoEngine
 from ddlc.reason.conclusions import Conclusions, Semantics

@@ -12,6 +12,7 @@ import importlib
 import os
 import signal
 import sys
+from collections.abc import Callable
 from typing import Any
 
 from ddlc.errors import DdlcError
@@ -36,6 +37,12 @@ COMMAND_MODULES: dict[str, tuple[str, ...]] = {
     "wm_cmd": ("wm",),  # wm train, wm eval
     "lsp_cmd": ("lsp",),
 }
+
+
+#: Commands a plain command line runs without typer (its import is a third of ``ddlc reason``'s
+#: start-up): the module whose ``quick(words after the command)`` gives the call to run, or
+#: None where typer must read the command line (``--help``, a doubtful value, an error).
+QUICK_COMMANDS: dict[str, str] = {"reason": "reasoning"}
 
 
 def register(word: str | None = None) -> None:
@@ -81,7 +88,18 @@ def _run() -> int:
     import gc
 
     gc.disable()  # the imports build thousands of long-lived objects: nothing for it to free
-    register(command_word(sys.argv[1:]))
+    argv = sys.argv[1:]
+    word = command_word(argv)
+    if word in QUICK_COMMANDS:
+        task = importlib.import_module(f"ddlc.cli.{QUICK_COMMANDS[word]}").quick(argv[1:])
+        if task is not None:
+            return _guarded(task)
+    register(word)
+    return _guarded(_typer_app)
+
+
+def _typer_app() -> int:
+    """Run the typer app; usage errors as typer's framed message or one ``error:`` line."""
     import typer
 
     from ddlc.cli.apps import app
@@ -92,17 +110,8 @@ def _run() -> int:
     except ImportError:  # pragma: no cover
         import click  # type: ignore[no-redef]
 
-    def _terminate(signum: int, frame: object) -> None:
-        raise KeyboardInterrupt  # `kill PID` stops a command like Ctrl-C: workers too, logs kept
-
-    signal.signal(signal.SIGTERM, _terminate)
-    gc.freeze()  # what the imports built lives as long as the process: never rescanned
-    gc.enable()
     try:
         rv = app(standalone_mode=False)
-    except DdlcError as e:
-        error(str(e))
-        return e.exit_code
     except click.exceptions.ClickException as e:
         if type(e).__name__ == "NoArgsIsHelpError":  # the help was printed already
             return e.exit_code
@@ -119,6 +128,26 @@ def _run() -> int:
     except typer.Abort:
         error("aborted")
         return 1
+    return rv if isinstance(rv, int) else 0
+
+
+def _guarded(task: Callable[[], int | None]) -> int:
+    """Run ``task`` (the typer app or a command run without it); user errors as one line."""
+    import gc
+
+    from ddlc.cli.output import error
+
+    def _terminate(signum: int, frame: object) -> None:
+        raise KeyboardInterrupt  # `kill PID` stops a command like Ctrl-C: workers too, logs kept
+
+    signal.signal(signal.SIGTERM, _terminate)
+    gc.freeze()  # what the imports built lives as long as the process: never rescanned
+    gc.enable()
+    try:
+        rv = task()
+    except DdlcError as e:
+        error(str(e))
+        return e.exit_code
     except BrokenPipeError:  # ``ddlc ... | head``: the reader has gone; say nothing
         sys.stderr = open(os.devnull, "w")  # noqa: SIM115
         return 1

@@ -17,7 +17,7 @@ from contextlib import contextmanager
 from enum import Enum
 from typing import TYPE_CHECKING, Any
 
-import typer
+from ddlc.cli.params import Param
 
 if TYPE_CHECKING:  # rich is imported where a table or a styled line is printed (start-up)
     from rich.console import Console
@@ -42,9 +42,21 @@ class TableJson(str, Enum):
     json = "json"
 
 
-FORMAT = typer.Option(None, "--format", help="Output format: table (default), json or csv.")
-FORMAT_TJ = typer.Option(None, "--format", help="Output format: table (default) or json.")
-JSON = typer.Option(False, "--json", help="Alias of --format json.")
+FORMAT_P = Param("fmt", Format | None, None, ("--format",), "Output format: table (default), json or csv.")
+FORMAT_TJ_P = Param("fmt", TableJson | None, None, ("--format",), "Output format: table (default) or json.")
+JSON_P = Param("as_json", bool, False, ("--json",), "Alias of --format json.")
+PROGRESS_P = Param("show_progress", bool | None, None, ("--progress/--no-progress",),
+                   "A progress bar with ETA on stderr (default: on a terminal, for inputs over 8 MB).")
+#: the typer options of the parameters above (``FORMAT``, ``FORMAT_TJ``, ``JSON``, ``PROGRESS``),
+#: made on first use: a command run without typer never imports it
+_TYPER = {"FORMAT": FORMAT_P, "FORMAT_TJ": FORMAT_TJ_P, "JSON": JSON_P, "PROGRESS": PROGRESS_P}
+
+
+def __getattr__(name: str) -> Any:
+    if name in _TYPER:
+        info = globals()[name] = _TYPER[name].typer_info()
+        return info
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
 def pick(fmt: Format | TableJson | None, as_json: bool,
@@ -240,10 +252,6 @@ def _count_lines(path: Any) -> int:
     return n
 
 
-PROGRESS = typer.Option(
-    None, "--progress/--no-progress",
-    help="A progress bar with ETA on stderr (default: on a terminal, for inputs over 8 MB).",
-)
 
 
 # -- messages ----------------------------------------------------------------------------------
@@ -278,11 +286,11 @@ def note(message: str) -> None:
 
 
 __all__ = [
-    "FORMAT",
-    "FORMAT_TJ",
+    "FORMAT_P",
+    "FORMAT_TJ_P",
     "TableJson",
-    "JSON",
-    "PROGRESS",
+    "JSON_P",
+    "PROGRESS_P",
     "progress",
     "Format",
     "Rows",
