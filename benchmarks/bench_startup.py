@@ -28,6 +28,9 @@ ROOT = Path(__file__).resolve().parent.parent
 STDLIB = ("typing, re, dataclasses, enum, pathlib, array, collections, functools, itertools, "
           "operator, contextlib, io")
 DDLC = "ddlc.lang.lawset, ddlc.reason.native.engine, ddlc.reason, ddlc.lang.facts"
+#: ``ddlc ARGV`` with the commands typer need not read sent to typer all the same
+VIA_TYPER = ("import sys, ddlc.cli; ddlc.cli.QUICK_COMMANDS.clear(); sys.argv[0] = 'ddlc'; "
+             "from ddlc.__main__ import main; main()")
 
 
 def rows(one_rule: Path, lawset: str) -> dict[str, list[str]]:
@@ -39,6 +42,7 @@ def rows(one_rule: Path, lawset: str) -> dict[str, list[str]]:
         "ddlc's reasoning modules": [py, "-c", f"import {DDLC}"],
         "ddlc's reasoning modules + typer": [py, "-c", f"import typer, {DDLC}"],
         "ddlc reason ONE-RULE --all": [py, "-m", "ddlc", "reason", str(one_rule), "--all"],
+        "the same through typer": [py, "-c", VIA_TYPER, "reason", str(one_rule), "--all"],
         f"ddlc reason {Path(lawset).name} --fact cube": [py, "-m", "ddlc", "reason", lawset,
                                                         "--fact", "cube"],
         "ddlc --version": [py, "-m", "ddlc", "--version"],
