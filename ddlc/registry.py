@@ -10,7 +10,6 @@ so no command keeps a hand-written list.
 
 from __future__ import annotations
 
-import difflib
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass
 from typing import Any, Generic, TypeVar
@@ -100,6 +99,8 @@ class Registry(Generic[T]):
 
 def unknown_name(kind: str, name: str, known: list[str]) -> str:
     """``unknown engine 'clingoo' (did you mean 'clingo'?); known: clingo, native``."""
+    import difflib  # here: only a misspelt name needs it
+
     close = difflib.get_close_matches(name, known, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""
     return f"unknown {kind} {name!r}{hint}; known: {', '.join(known) or 'none'}"

@@ -8,7 +8,6 @@ annotation on the rule).
 
 from __future__ import annotations
 
-import difflib
 import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -102,6 +101,8 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     near = [c for c in candidates if abs(len(c) - n) <= window and c != name]
     if len(near) > MAX_CANDIDATES:
         near = heapq.nsmallest(MAX_CANDIDATES, near, key=lambda c: (abs(len(c) - n), c))
+    import difflib  # here: only a misspelt name needs it
+
     close = difflib.get_close_matches(name, near, n=1, cutoff=0.6)
     return f"did you mean '{close[0]}'?" if close else None
 
