@@ -13,7 +13,8 @@ import dataclasses
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ddlc.lang.syntax import parse_line, parse_line_fast, parse_module
+from ddlc.lang.plain import parse_line_fast
+from ddlc.lang.syntax import parse_line, parse_module
 
 
 def deep(o):

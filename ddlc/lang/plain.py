@@ -1,0 +1,154 @@
+"""The parser's fast path: lawset lines read without the Lark grammar.
+
+Most lines of a lawset are plain rules, facts and superiorities.  For those, a few compiled
+regular expressions build the AST directly (no token stream, no parse tree), with the same nodes
+and the same spans as the Lark grammar (``grammars/ddl.lark``, :mod:`ddlc.lang.syntax`); anything
+they do not recognise in full (unusual white space, a reserved word, a syntax error) goes to the
+Lark parser, which stays the grammar of record.  tests/test_fastpath.py checks with hypothesis that
+both give the same AST, spans included, on generated and mutated lines.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+
+from ddlc.lang import ast
+
+#: Integers have at most this many digits (a clean E001 beyond, never Python's 4300-digit error).
+MAX_INT_DIGITS = 18
+
+_ESCAPE = re.compile(r'\\(["\\])')
+
+
+def unquote(s: str) -> str:
+    """The text of a STRING token (``"a \\"b\\""`` -> ``a "b"``)."""
+    return _ESCAPE.sub(r"\1", s[1:-1])
+
+
+_WS = r"[ \t]*"
+_ID = r"[A-Za-z_][A-Za-z0-9_]*"
+_PRED = r"[a-z][A-Za-z0-9_]*"
+_TERM = rf"(?:[A-Za-z_][A-Za-z0-9_]*|-?[0-9]{{1,{MAX_INT_DIGITS}}})"
+_ARGS = rf"\({_WS}{_TERM}(?:{_WS},{_WS}{_TERM})*{_WS}\)"
+_NEG = r"[~¬-]"
+_MOD = r"\[[OPF]\]"
+_LIT = rf"(?:{_NEG}{_WS})?{_PRED}(?:{_ARGS})?"
+_ELEM = rf"(?:(?:{_NEG}{_WS})?{_MOD}{_WS})?{_LIT}"
+_END = rf"{_WS}\.?{_WS}"
+# a literal with its parts captured: (literal (negation) (predicate) (arguments))
+_CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
+_FAST_RULE = re.compile(
+    rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
+    rf"(?:({_MOD}){_WS})?{_CLIT}{_END}")
+_FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
+_FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
+_FAST_ELEM = re.compile(
+    rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
+#: a body of plain predicates without arguments, in the printer's layout ("a, b, c")
+_SIMPLE_BODY = re.compile(rf"{_PRED}(?:, {_PRED})*")
+_FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
+RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
+KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
+          "~>": "defeater", "⇝": "defeater"}
+_Span, _intern = ast.Span, sys.intern
+_Atom, _Literal, _BodyElem, _Const, _Var = ast.Atom, ast.Literal, ast.BodyElem, ast.Const, ast.Var
+_Rule = ast.Rule
+
+
+def _fast_args(argtext: str) -> tuple[ast.Term, ...]:
+    terms: list[ast.Term] = []
+    for t in _FAST_TERM.finditer(argtext):
+        v = t.group()
+        c = v[0]
+        if c.isdigit() or c == "-":
+            terms.append(_Const(int(v)))
+        elif c.isupper() or c == "_":
+            terms.append(_Var(v))
+        else:
+            terms.append(_Const(v))
+    return tuple(terms)
+
+
+def _fast_elem(m: re.Match, path: str, lineno: int) -> ast.BodyElem:
+    """A body element from a match of ``_FAST_ELEM``."""
+    neg1, modal, neg2, pred, argtext = m.groups()
+    end = m.end() + 1
+    aspan = _Span(path, lineno, m.start(4) + 1, end)
+    # a predicate recurs on many lines: one string for all of them
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
+    if modal is None:  # neg1 is the literal's own negation
+        if neg1 is None:
+            return _BodyElem(_Literal(atom, False, aspan), None, False, aspan)
+        span = _Span(path, lineno, m.start() + 1, end)
+        return _BodyElem(_Literal(atom, True, span), None, False, span)
+    if neg2 is None:
+        lit = _Literal(atom, False, aspan)
+    else:
+        lit = _Literal(atom, True, _Span(path, lineno, m.start(3) + 1, end))
+    return _BodyElem(lit, modal[1], neg1 is not None, _Span(path, lineno, m.start() + 1, end))
+
+
+def _fast_lit(m: re.Match, g: int, path: str, lineno: int) -> ast.Literal:
+    """The literal (a head, a fact) captured by ``_CLIT`` as groups ``g`` .. ``g + 3``."""
+    neg, pred, argtext = m.group(g + 1, g + 2, g + 3)
+    end = m.end(g) + 1
+    aspan = _Span(path, lineno, m.start(g + 2) + 1, end)
+    atom = _Atom(_intern(pred), () if argtext is None else _fast_args(argtext), aspan)
+    if neg is None:
+        return _Literal(atom, False, aspan)
+    return _Literal(atom, True, _Span(path, lineno, m.start(g) + 1, end))
+
+
+def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
+    """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
+    m = _FAST_RULE.fullmatch(code)
+    if m is not None:  # (a rule starts with a label: never a fact or a superiority)
+        if RESERVED.search(code):
+            return None
+        b0, b1 = m.span(2)
+        if b1 == b0:
+            body: tuple[ast.BodyElem, ...] = ()
+        elif _SIMPLE_BODY.fullmatch(code, b0, b1):  # "a, b, c": split, no match per element
+            elems = []
+            col = b0 + 1
+            for pred in code[b0:b1].split(", "):
+                end = col + len(pred)
+                span = _Span(path, lineno, col, end)
+                elems.append(_BodyElem(_Literal(_Atom(_intern(pred), (), span), False, span), None,
+                                       False, span))
+                col = end + 2
+            body = tuple(elems)
+        else:
+            body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
+        head = _fast_lit(m, 5, path, lineno)
+        label, arrow, mode = m.group(1, 3, 4)
+        # label_span None: derived from the span and the label when read (ast._derived_span)
+        return _Rule(label, KINDS[arrow], body, mode[1] if mode else None, (head,), (), None,
+                     _Span(path, lineno, m.start(1) + 1, head.span.end_col), None)
+    if ">>" in code and code.lstrip(" \t")[:2] == ">>":
+        m = _FAST_FACT.fullmatch(code)
+        if m is None or RESERVED.search(code):
+            return None
+        lit = _fast_lit(m, 1, path, lineno)
+        return ast.Fact(lit, None, _Span(path, lineno, code.index(">>") + 1, lit.span.end_col))
+    m = _FAST_SUP.fullmatch(code)
+    if m is not None:
+        if RESERVED.search(code):
+            return None
+        a = _Span(path, lineno, m.start(1) + 1, m.end(1) + 1)
+        b = _Span(path, lineno, m.start(3) + 1, m.end(3) + 1)
+        # span None: derived from the two names' spans when read (ast._derived_span)
+        if m.group(2) == ">":
+            return ast.Superiority(m.group(1), m.group(3), None, None, a, b)
+        return ast.Superiority(m.group(3), m.group(1), None, None, b, a)
+    return None
+
+
+
+#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/Fact/Sup)
+PLAIN_RULE = re.compile(rf"({_ID}): (?:({_PRED}(?:, {_PRED})*) )?(->|=>|~>) (~)?({_PRED})")
+PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
+PLAIN_SUP = re.compile(rf"({_ID}) > ({_ID})")
+#: the words of RESERVED (a plain line's words are its label and predicates)
+WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})
