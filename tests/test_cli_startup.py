@@ -65,8 +65,9 @@ def test_reason_imports_neither_numpy_nor_the_cli_framework(extra: list[str]) ->
                        *extra)
     assert p.returncode == 0, p.stderr
     assert "[O]~off_grid" in p.stdout  # R1 (stay on the grid) in every format
-    assert {"ddlc", "lark"} <= mods  # the measurement works
-    for m in ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "pydantic", "typer", "click", "rich"):
+    assert "ddlc" in mods  # the measurement works
+    for m in ("numpy", "torch", "mujoco", "matplotlib", "pyarrow", "pydantic", "typer", "click", "rich",
+              "lark"):
         assert m not in mods, f"ddlc reason imports {m}"
 
 

@@ -1,15 +1,20 @@
 """The fast path of the parser gives the same AST as the Lark grammar, spans included.
 
-``syntax.parse_line_fast`` builds the AST of plain rule, fact and superiority lines with regular
+``plain.parse_line_fast`` builds the AST of rule (⊗ chains included), fact, superiority,
+``@annotation``, ``domain``, ``pred``, ``input``, ``conflict`` and ``include`` lines with regular
 expressions; on any line it accepts, the Lark grammar (``parse_line``) must give the same nodes
 and the same spans and no diagnostic.  Lines are generated from the grammar's tokens, with
-random white space, then mutated (tokens dropped, doubled, swapped, replaced).
+random white space, then mutated (tokens dropped, doubled, swapped, replaced); every .ddl file
+of the repository parses to the same module, and every line of a shipped lawset takes the fast
+path.
 """
 
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
+import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
@@ -65,8 +70,9 @@ def elem(draw):
 def rule_line(draw):
     body = (draw(ws) + "," + draw(ws)).join(draw(st.lists(elem(), max_size=3)))
     head = draw(literal())
-    if draw(st.integers(0, 5)) == 0:
-        head += " (x) " + draw(literal())
+    for _ in range(draw(st.sampled_from([0, 0, 0, 1, 2]))):
+        head += draw(st.sampled_from([" (x) ", "\t(x)", " (x)", "(x) ", "⊗", " ⊗ ", " ( x) "]))
+        head += draw(literal())
     mode = draw(modal) + draw(ws) if draw(st.booleans()) else ""
     return (draw(ws) + draw(ident) + draw(ws) + ":" + draw(ws) + body + draw(ws) + draw(arrow)
             + draw(ws) + mode + head + draw(st.sampled_from(["", ".", " . ", " "])))
@@ -83,7 +89,80 @@ def other_line(draw):
     return "conflict " + draw(literal()) + ", " + draw(literal())
 
 
-line = st.one_of(rule_line(), other_line())
+dot = st.sampled_from(["", ".", " .", " . ", "  "])
+word = st.sampled_from(["domain", "pred", "input", "conflict", "include", "domains", "Domain", "@"])
+string = st.sampled_from(['"a"', '""', '"The cube, on the grid."', '"x \\"y\\" z"', '"back\\\\"', '"%# in"',
+                          '"a', '"p(x) => q"'])
+bare = st.sampled_from(["cells", "W201", "stay_on_grid", "two words here ", "x.", "a\"b", "domain", "pred",
+                        ".", "..", "(x)", "{", "9z", "a\tb", "~neg", "-1", "é"])
+
+
+@st.composite
+def annotation_line(draw):
+    value = draw(st.sampled_from(["", " ", "\t"])) if draw(st.integers(0, 3)) == 0 else (
+        draw(st.sampled_from([" ", "  ", "\t", ""])) + draw(st.one_of(string, bare)))
+    return draw(ws) + "@" + draw(st.sampled_from(["", " "])) + draw(ident) + value + draw(dot)
+
+
+@st.composite
+def domain_line(draw):
+    if draw(st.booleans()):
+        spec = draw(integer) + draw(ws) + ".." + draw(ws) + draw(integer)
+    else:
+        terms = draw(st.lists(term, min_size=1, max_size=4))
+        spec = "{" + draw(ws) + (draw(ws) + "," + draw(ws)).join(terms) + draw(ws) + "}"
+    return (draw(ws) + draw(st.sampled_from(["domain ", "domain\t", "domain  "])) + draw(ident) + draw(ws)
+            + "=" + draw(ws) + spec + draw(dot))
+
+
+@st.composite
+def signature(draw):
+    name = draw(ident)
+    if draw(st.booleans()):
+        return name
+    doms = (draw(ws) + "," + draw(ws)).join(draw(st.lists(ident, min_size=1, max_size=3)))
+    return name + draw(st.sampled_from(["(", " (", "( ", "\t("])) + doms + draw(ws) + ")"
+
+
+@st.composite
+def decl_line(draw):
+    k = draw(st.integers(0, 2))
+    if k == 0:
+        sigs = (draw(ws) + "," + draw(ws)).join(draw(st.lists(signature(), min_size=1, max_size=3)))
+        kw = draw(st.sampled_from(["pred", "input"])) + draw(st.sampled_from([" ", "\t", "  "]))
+        return draw(ws) + kw + sigs + draw(dot)
+    if k == 1:
+        lits = (draw(ws) + "," + draw(ws)).join(draw(st.lists(literal(), min_size=2, max_size=4)))
+        return draw(ws) + "conflict" + draw(st.sampled_from([" ", "\t", "  "])) + lits + draw(dot)
+    return draw(ws) + "include" + draw(st.sampled_from([" ", "\t", ""])) + draw(string) + draw(dot)
+
+
+@st.composite
+def keyword_line(draw):
+    """A declaration's first word before any other line's text (a keyword where a name stands)."""
+    rest = draw(st.one_of(rule_line(), decl_line(), domain_line()))
+    return draw(word) + draw(st.sampled_from([" ", ""])) + rest
+
+
+@st.composite
+def chain_line(draw):
+    """A compensation chain most of whose parts the fast path takes (``rule_line`` mixes in
+    arrows and operators the grammar refuses)."""
+    name = st.sampled_from(["a", "in_cell", "exit_cell", "b2", "pred", "x"])
+    lit = st.tuples(st.sampled_from(["", "~", "- ", "¬"]), name,
+                    st.sampled_from(["", "(4)", "(X)", "(a, -1)", "(x)", " (x)"])).map("".join)
+    ops = st.sampled_from([" (x) ", "\t(x)\t", " (x)", "⊗", " ⊗ ", "  (x)  "])
+    head = draw(lit) + "".join(draw(ops) + draw(lit) for _ in range(draw(st.integers(1, 3))))
+    return (draw(ws) + draw(st.sampled_from(["R10", "z", "O"])) + ": " + draw(lit) + draw(ws)
+            + draw(st.sampled_from(["=>", "->", "~>", "⇒"])) + draw(ws)
+            + draw(st.sampled_from(["", "[O] ", "[P]", "[F]\t"])) + head + draw(dot))
+
+
+line = st.one_of(rule_line(), chain_line(), other_line(), annotation_line(), domain_line(), decl_line(),
+                 keyword_line())
+
+
+CHARS = list('(),:.~-[]<>{}=@"\\⊗ \t\u00a0\ufeff\f0aZ_')
 
 
 @st.composite
@@ -100,7 +179,7 @@ def mutated(draw):
         elif op == 1:
             text = text[:i] + text[i:j] * 2 + text[j:]
         elif op == 2:
-            text = text[:i] + draw(st.sampled_from(list("(),:.~-[]<> \t\u00a0\ufeff0aZ_"))) + text[i:]
+            text = text[:i] + draw(st.sampled_from(CHARS)) + text[i:]
         else:
             text = text[:i] + text[j:] + text[i:j]
     return text
@@ -116,13 +195,13 @@ def agree(code: str) -> bool:
     return True
 
 
-@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(line)
 def test_fast_path_agrees_with_lark_on_generated_lines(code):
     agree(code)
 
 
-@settings(max_examples=600, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=1500, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(mutated())
 def test_fast_path_agrees_with_lark_on_mutated_lines(code):
     agree(code)
@@ -131,10 +210,18 @@ def test_fast_path_agrees_with_lark_on_mutated_lines(code):
 def test_fast_path_takes_the_common_lines():
     taken = ["r1: a, ~b(X, 1), [O]c, ~[P]d(-3) => [O] e(X).", ">> ~ p(a)", "r1>r2", " a < b .",
              "r2: -> x", "r: ~ [O] q => p", "t: => ¬ q(Y, 12)", "r9: a, b1, in_cell => c",
-             "r9: a,b, c => c", "r9: a, ~b, c(1) => c", "  x >  y"]
+             "r9: a,b, c => c", "r9: a, ~b, c(1) => c", "  x >  y",
+             "r: a => b (x) c", "R10: cube => [O] ~in_cell(4) (x) exit_cell(4)", "r: a => b⊗~c(1) ⊗ d.",
+             "domain d = 0..3", "domain colour = {white, yellow, 3}", " domain\tc = { a } .",
+             "pred p(d)", "input cube, sign(colour), in_cell( cell ) .", "pred P(d, e), q",
+             "conflict sign(green), ~ sign(red)", "conflict a,b,c(X)", 'include "other.ddl"',
+             "@source x", '@source "The centre cell (cell 4) is off-limits."', "@allow W201", "@ name  a b  ",
+             '@k "a \\"q\\" b" .', "@flag"]
     assert all(agree(c) for c in taken)
-    left = ["r: a => b (x) c", "domain d = 0..3", "pred p(d)", "r: pred => a", "r: p (a) => b",
-            "r: a => b(" + "1" * 19 + ")", "r: A => b", "r: a =>", "@source x", "r: a\u00a0=> b"]
+    left = ["r: pred => a", "r: p (a) => b", "r: a => b(" + "1" * 19 + ")", "r: A => b", "r: a =>",
+            "r: a\u00a0=> b", "r: a => b(x) c", "domain d = {X}", "domain d = 0..9999999999999999999",
+            "domain pred = 0..1", "pred input", "conflict a", "@name domain", "@name .", '@x "y" z',
+            "domaind = 0..3", 'include x']
     assert not any(parse_line_fast(c, "f", 1) for c in left)
 
 
@@ -147,3 +234,34 @@ def test_whole_files_parse_the_same_with_and_without_the_fast_path(lines):
     slow_m, slow_d = parse_module(text, "f.ddl", fast=False)
     assert deep(fast_m) == deep(slow_m)
     assert fast_d == slow_d
+
+
+ROOT = Path(__file__).resolve().parents[1]
+DDL_FILES = sorted(p.relative_to(ROOT).as_posix() for p in ROOT.glob("**/*.ddl")
+                   if ".venv" not in p.parts and "node_modules" not in p.parts)
+SHIPPED = sorted(p.relative_to(ROOT).as_posix() for p in (ROOT / "lawsets").glob("*.ddl"))
+
+
+@pytest.mark.parametrize("rel", DDL_FILES)
+def test_every_ddl_file_parses_the_same_with_and_without_the_fast_path(rel):
+    text = (ROOT / rel).read_text(encoding="utf-8")
+    fast_m, fast_d = parse_module(text, rel)
+    slow_m, slow_d = parse_module(text, rel, fast=False)
+    assert deep(fast_m) == deep(slow_m)
+    assert fast_d == slow_d
+
+
+@pytest.mark.parametrize("rel", SHIPPED)
+def test_every_line_of_a_shipped_lawset_takes_the_fast_path(rel):
+    """What lets ``ddlc reason lawsets/...`` run without Lark (tests/test_lazy_grammar.py)."""
+    from ddlc.lang.syntax import split_comment
+
+    for lineno, raw in enumerate((ROOT / rel).read_text(encoding="utf-8").splitlines(), start=1):
+        code, _ = split_comment(raw)
+        if code.strip():
+            assert agree(code), f"{rel}:{lineno}: {code!r} goes to Lark"
+
+
+def test_the_shipped_lawsets_and_the_examples_are_found():
+    assert len(SHIPPED) >= 4 and "lawsets/paper.ddl" in SHIPPED
+    assert {"tests/golden/includes.ddl", "tests/golden/typos.ddl"} <= set(DDL_FILES)

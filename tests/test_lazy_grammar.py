@@ -1,6 +1,7 @@
 """The Lark grammar is imported and built only when a line needs it (issue 25 item 2): a lawset
-in the printer's layout (the benchmark families) and the regular-expression fast path never
-import ``lark``; a line only the grammar reads (a declaration, a syntax error) does."""
+in the printer's layout (the benchmark families), the shipped lawsets and every line the
+regular-expression fast path takes (ddlc/lang/plain.py) never import ``lark``; a line only the
+grammar reads (unusual white space, a syntax error) does."""
 
 from __future__ import annotations
 
@@ -34,9 +35,29 @@ def test_plain_and_fast_lines_do_not_import_lark(tmp_path: Path) -> None:
     assert _probe(tmp_path, fast) == (2, False)
 
 
+def test_declarations_annotations_and_chains_do_not_import_lark(tmp_path: Path) -> None:
+    text = ('domain d = 1..2\ndomain c = {red, 3}\npred p(d)\ninput q(d), s\nconflict q(1), ~s\n'
+            '@source "A rule. # not a comment"\n@allow W201\nr1: s => [O] ~p(2) (x) q(2) ⊗ t\n')
+    assert _probe(tmp_path, text) == (1, False)
+
+
 def test_a_line_only_the_grammar_reads_imports_it(tmp_path: Path) -> None:
-    assert _probe(tmp_path, "domain d = 1..2\npred p(d)\nr1: p(X) => q(X)\n") == (2, True)
+    # spaces inside a modal operator: the grammar reads it, the fast path leaves it
+    assert _probe(tmp_path, "domain d = 1..2\npred p(d)\nr1: [ O ]p(X) => q(X)\n") == (2, True)
     assert _probe(tmp_path, "r1: a => b, (\n", ok=False) == (0, True)
+
+
+def test_reason_on_the_shipped_lawsets_does_not_import_lark() -> None:
+    """Issue 25: ``ddlc reason lawsets/paper.ddl --fact cube`` (every line a declaration, an
+    annotation, a rule, a chain, a fact, a conflict or a superiority) runs without the grammar."""
+    for law in sorted((ROOT / "lawsets").glob("*.ddl")):
+        run = subprocess.run([sys.executable, "-X", "importtime", "-m", "ddlc", "reason", str(law), "--fact",
+                              "cube", "--fact", "sign(white)"], cwd=ROOT, capture_output=True, text=True,
+                             timeout=120, check=True)
+        assert run.stdout.strip(), law  # conclusions written
+        imported = {ln.split("|")[-1].strip() for ln in run.stderr.splitlines()
+                    if ln.startswith("import time")}
+        assert "ddlc.lang.plain" in imported and "lark" not in imported, law
 
 
 def test_reason_on_a_family_file_does_not_import_lark(tmp_path: Path) -> None:

@@ -1,11 +1,13 @@
 """The parser's fast path: lawset lines read without the Lark grammar.
 
-Most lines of a lawset are plain rules, facts and superiorities.  For those, a few compiled
-regular expressions build the AST directly (no token stream, no parse tree), with the same nodes
-and the same spans as the Lark grammar (``grammars/ddl.lark``, :mod:`ddlc.lang.syntax`); anything
-they do not recognise in full (unusual white space, a reserved word, a syntax error) goes to the
-Lark parser, which stays the grammar of record.  tests/test_fastpath.py checks with hypothesis that
-both give the same AST, spans included, on generated and mutated lines.
+Every line kind of the shipped lawsets (rules, ⊗ chains included, facts, superiorities,
+``@annotations``, ``domain``, ``pred``, ``input``, ``conflict`` and ``include`` lines) is matched by
+a compiled regular expression that builds the AST directly (no token stream, no parse tree), with
+the same nodes and the same spans as the Lark grammar (``grammars/ddl.lark``,
+:mod:`ddlc.lang.syntax`).  Anything a pattern does not recognise in full (unusual white space, a
+reserved word where a name stands, an integer of too many digits, a syntax error) gives None and
+goes to the Lark parser, which stays the grammar of record and the source of every error message.
+tests/test_fastpath.py checks with hypothesis that both give the same AST, spans included.
 """
 
 from __future__ import annotations
@@ -38,9 +40,12 @@ _ELEM = rf"(?:(?:{_NEG}{_WS})?{_MOD}{_WS})?{_LIT}"
 _END = rf"{_WS}\.?{_WS}"
 # a literal with its parts captured: (literal (negation) (predicate) (arguments))
 _CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
+#: the chain operator: "(x)" only after white space (the grammar's OTIMES), or "⊗"
+_OTIMES = rf"(?:[ \t]+\(x\)|{_WS}⊗){_WS}"
 _FAST_RULE = re.compile(
     rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
-    rf"(?:({_MOD}){_WS})?{_CLIT}{_END}")
+    rf"(?:({_MOD}){_WS})?{_CLIT}((?:{_OTIMES}{_LIT})*){_END}")
+_FAST_CHAIN = re.compile(rf"{_OTIMES}{_CLIT}")
 _FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
 _FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
 _FAST_ELEM = re.compile(
@@ -122,10 +127,15 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         else:
             body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
         head = _fast_lit(m, 5, path, lineno)
+        c0, c1 = m.span(9)
+        if c1 == c0:
+            heads: tuple[ast.Literal, ...] = (head,)
+        else:  # a compensation chain: "h (x) c1 ⊗ c2"
+            heads = (head, *[_fast_lit(c, 1, path, lineno) for c in _FAST_CHAIN.finditer(code, c0, c1)])
         label, arrow, mode = m.group(1, 3, 4)
         # label_span None: derived from the span and the label when read (ast._derived_span)
-        return _Rule(label, KINDS[arrow], body, mode[1] if mode else None, (head,), (), None,
-                     _Span(path, lineno, m.start(1) + 1, head.span.end_col), None)
+        return _Rule(label, KINDS[arrow], body, mode[1] if mode else None, heads, (), None,
+                     _Span(path, lineno, m.start(1) + 1, heads[-1].span.end_col), None)
     if ">>" in code and code.lstrip(" \t")[:2] == ">>":
         m = _FAST_FACT.fullmatch(code)
         if m is None or RESERVED.search(code):
@@ -142,7 +152,96 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         if m.group(2) == ">":
             return ast.Superiority(m.group(1), m.group(3), None, None, a, b)
         return ast.Superiority(m.group(3), m.group(1), None, None, b, a)
-    return None
+    m = _DECL.match(code)
+    if m is None:
+        return None
+    word = m.group(1)
+    if word is None:  # "@"
+        return _annotation(code, m.end(), path, lineno)
+    return _DECLS[word](code, m.end(), path, lineno)
+
+
+# -- declarations and annotations: one line each, read at load time (never in a hot loop) ----------
+_STRING = r'"(?:[^"\\\n]|\\.)*"'
+_INT = rf"-?[0-9]{{1,{MAX_INT_DIGITS}}}"
+#: the first word of a declaration line (always followed by white space on the fast path)
+_DECL = re.compile(r"[ \t]*(?:(domain|pred|input|conflict|include)(?=[ \t])|@)")
+_FAST_ANNOTATION = re.compile(
+    rf"{_WS}({_ID})(?:[ \t]+(?:({_STRING}){_END}|([A-Za-z0-9_][^\n]*)))?{_WS}")
+_FAST_DOMAIN = re.compile(
+    rf"[ \t]+({_ID}){_WS}={_WS}(?:({_INT}){_WS}\.\.{_WS}({_INT})"
+    rf"|\{{{_WS}((?:[a-z][A-Za-z0-9_]*|{_INT})(?:{_WS},{_WS}(?:[a-z][A-Za-z0-9_]*|{_INT}))*){_WS}\}}){_END}")
+_SIG = rf"{_ID}(?:{_WS}\({_WS}{_ID}(?:{_WS},{_WS}{_ID})*{_WS}\))?"
+_FAST_SIGS = re.compile(rf"[ \t]+({_SIG}(?:{_WS},{_WS}{_SIG})*){_END}")
+_FAST_SIG = re.compile(rf"({_ID})(?:{_WS}\(([^)]*)\))?")
+_FAST_ID = re.compile(_ID)
+_FAST_CONFLICT = re.compile(rf"[ \t]+({_LIT}(?:{_WS},{_WS}{_LIT})+){_END}")
+_FAST_LIT = re.compile(_CLIT)
+_FAST_INCLUDE = re.compile(rf"[ \t]+({_STRING}){_END}")
+
+
+def _annotation(code: str, at: int, path: str, lineno: int) -> ast.Annotation | None:
+    """``@key``, ``@key "quoted value"`` or ``@key bare value`` (the rest of the line)."""
+    m = _FAST_ANNOTATION.fullmatch(code, at)
+    if m is None or m.group(1) in WORDS:
+        return None
+    key, quoted, bare = m.group(1, 2, 3)
+    start = at  # the 1-based column of "@" (the character before index ``at``)
+    if quoted is not None:
+        return ast.Annotation(key, unquote(quoted), True, _Span(path, lineno, start, m.end(2) + 1))
+    if bare is not None:
+        if bare in WORDS:  # a keyword on its own: the grammar's lexer may read it as one
+            return None
+        return ast.Annotation(key, bare.strip(), False, _Span(path, lineno, start, len(code) + 1))
+    return ast.Annotation(key, None, False, _Span(path, lineno, start, m.end(1) + 1))
+
+
+def _domain(code: str, kw: int, path: str, lineno: int) -> ast.Domain | None:
+    """``domain name = lo..hi`` or ``domain name = {a, b, 1}``."""
+    m = _FAST_DOMAIN.fullmatch(code, kw)
+    if m is None or RESERVED.search(code, kw):
+        return None
+    if m.group(4) is None:
+        return ast.Domain(m.group(1), None, int(m.group(2)), int(m.group(3)), None,
+                          _Span(path, lineno, kw - 5, m.end(3) + 1))
+    values = tuple(_Const(int(v)) if v[0] in "-0123456789" else _Const(v)
+                   for v in _FAST_TERM.findall(code, *m.span(4)))
+    end = code.index("}", m.end(4)) + 2  # (the span ends after the closing brace)
+    return ast.Domain(m.group(1), values, None, None, None, _Span(path, lineno, kw - 5, end))
+
+
+def _signatures(code: str, kw: int, path: str, lineno: int) -> ast.PredDecl | None:
+    """``pred p(d1, d2), q`` or ``input sign(colour), cube``."""
+    m = _FAST_SIGS.fullmatch(code, kw)
+    if m is None or RESERVED.search(code, kw):
+        return None
+    sigs = tuple(ast.Signature(s.group(1), () if s.group(2) is None else tuple(_FAST_ID.findall(s.group(2))),
+                               _Span(path, lineno, s.start() + 1, s.end() + 1))
+                 for s in _FAST_SIG.finditer(code, *m.span(1)))
+    is_input = code[kw - 5:kw] == "input"
+    start = kw - (5 if is_input else 4) + 1
+    return ast.PredDecl(sigs, is_input, None, _Span(path, lineno, start, m.end(1) + 1))
+
+
+def _conflict(code: str, kw: int, path: str, lineno: int) -> ast.Conflict | None:
+    """``conflict l1, l2, ...`` (two literals or more)."""
+    m = _FAST_CONFLICT.fullmatch(code, kw)
+    if m is None or RESERVED.search(code, kw):
+        return None
+    lits = tuple(_fast_lit(c, 1, path, lineno) for c in _FAST_LIT.finditer(code, *m.span(1)))
+    return ast.Conflict(lits, None, _Span(path, lineno, kw - 7, m.end(1) + 1))
+
+
+def _include(code: str, kw: int, path: str, lineno: int) -> ast.Include | None:
+    """``include "other.ddl"``."""
+    m = _FAST_INCLUDE.fullmatch(code, kw)
+    if m is None:
+        return None
+    return ast.Include(unquote(m.group(1)), None, _Span(path, lineno, kw - 6, m.end(1) + 1))
+
+
+_DECLS = {"domain": _domain, "pred": _signatures, "input": _signatures, "conflict": _conflict,
+          "include": _include}
 
 
 
