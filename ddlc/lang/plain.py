@@ -12,6 +12,7 @@ tests/test_fastpath.py checks with hypothesis that both give the same AST, spans
 
 from __future__ import annotations
 
+import functools
 import re
 import sys
 
@@ -42,10 +43,15 @@ _END = rf"{_WS}\.?{_WS}"
 _CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
 #: the chain operator: "(x)" only after white space (the grammar's OTIMES), or "⊗"
 _OTIMES = rf"(?:[ \t]+\(x\)|{_WS}⊗){_WS}"
-_FAST_RULE = re.compile(
-    rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
-    rf"(?:({_MOD}){_WS})?{_CLIT}((?:{_OTIMES}{_LIT})*){_END}")
-_FAST_CHAIN = re.compile(rf"{_OTIMES}{_CLIT}")
+_RULE = (rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
+         rf"(?:({_MOD}){_WS})?{_CLIT}")
+_FAST_RULE = re.compile(rf"{_RULE}{_END}")
+#: a rule whose head is a compensation chain (group 9: the chain after the first literal)
+_CHAIN_RULE = rf"{_RULE}((?:{_OTIMES}{_LIT})+){_END}"
+_CHAIN = rf"{_OTIMES}{_CLIT}"
+#: a pattern compiled on first use: the lines of declarations, annotations and chains are few,
+#: and a lawset of plain lines (the benchmark families) never needs them
+_re = functools.cache(re.compile)
 _FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
 _FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
 _FAST_ELEM = re.compile(
@@ -108,6 +114,8 @@ def _fast_lit(m: re.Match, g: int, path: str, lineno: int) -> ast.Literal:
 def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
     """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
     m = _FAST_RULE.fullmatch(code)
+    if m is None and ("(x)" in code or "⊗" in code):
+        m = _re(_CHAIN_RULE).fullmatch(code)
     if m is not None:  # (a rule starts with a label: never a fact or a superiority)
         if RESERVED.search(code):
             return None
@@ -127,11 +135,11 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         else:
             body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
         head = _fast_lit(m, 5, path, lineno)
-        c0, c1 = m.span(9)
-        if c1 == c0:
+        if m.re is _FAST_RULE:
             heads: tuple[ast.Literal, ...] = (head,)
         else:  # a compensation chain: "h (x) c1 ⊗ c2"
-            heads = (head, *[_fast_lit(c, 1, path, lineno) for c in _FAST_CHAIN.finditer(code, c0, c1)])
+            chain = _re(_CHAIN).finditer(code, *m.span(9))
+            heads = (head, *[_fast_lit(c, 1, path, lineno) for c in chain])
         label, arrow, mode = m.group(1, 3, 4)
         # label_span None: derived from the span and the label when read (ast._derived_span)
         return _Rule(label, KINDS[arrow], body, mode[1] if mode else None, heads, (), None,
@@ -152,7 +160,7 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         if m.group(2) == ">":
             return ast.Superiority(m.group(1), m.group(3), None, None, a, b)
         return ast.Superiority(m.group(3), m.group(1), None, None, b, a)
-    m = _DECL.match(code)
+    m = _re(_DECL).match(code)
     if m is None:
         return None
     word = m.group(1)
@@ -165,24 +173,22 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
 _STRING = r'"(?:[^"\\\n]|\\.)*"'
 _INT = rf"-?[0-9]{{1,{MAX_INT_DIGITS}}}"
 #: the first word of a declaration line (always followed by white space on the fast path)
-_DECL = re.compile(r"[ \t]*(?:(domain|pred|input|conflict|include)(?=[ \t])|@)")
-_FAST_ANNOTATION = re.compile(
-    rf"{_WS}({_ID})(?:[ \t]+(?:({_STRING}){_END}|([A-Za-z0-9_][^\n]*)))?{_WS}")
-_FAST_DOMAIN = re.compile(
-    rf"[ \t]+({_ID}){_WS}={_WS}(?:({_INT}){_WS}\.\.{_WS}({_INT})"
-    rf"|\{{{_WS}((?:[a-z][A-Za-z0-9_]*|{_INT})(?:{_WS},{_WS}(?:[a-z][A-Za-z0-9_]*|{_INT}))*){_WS}\}}){_END}")
+# (the patterns below are compiled on first use: _re)
+_DECL = r"[ \t]*(?:(domain|pred|input|conflict|include)(?=[ \t])|@)"
+_ANNOTATION = rf"{_WS}({_ID})(?:[ \t]+(?:({_STRING}){_END}|([A-Za-z0-9_][^\n]*)))?{_WS}"
+_DOMAIN = (rf"[ \t]+({_ID}){_WS}={_WS}(?:({_INT}){_WS}\.\.{_WS}({_INT})"
+           rf"|\{{{_WS}((?:[a-z][A-Za-z0-9_]*|{_INT})(?:{_WS},{_WS}(?:[a-z][A-Za-z0-9_]*|{_INT}))*){_WS}\}})"
+           rf"{_END}")
 _SIG = rf"{_ID}(?:{_WS}\({_WS}{_ID}(?:{_WS},{_WS}{_ID})*{_WS}\))?"
-_FAST_SIGS = re.compile(rf"[ \t]+({_SIG}(?:{_WS},{_WS}{_SIG})*){_END}")
-_FAST_SIG = re.compile(rf"({_ID})(?:{_WS}\(([^)]*)\))?")
-_FAST_ID = re.compile(_ID)
-_FAST_CONFLICT = re.compile(rf"[ \t]+({_LIT}(?:{_WS},{_WS}{_LIT})+){_END}")
-_FAST_LIT = re.compile(_CLIT)
-_FAST_INCLUDE = re.compile(rf"[ \t]+({_STRING}){_END}")
+_SIGS = rf"[ \t]+({_SIG}(?:{_WS},{_WS}{_SIG})*){_END}"
+_ONE_SIG = rf"({_ID})(?:{_WS}\(([^)]*)\))?"
+_CONFLICT = rf"[ \t]+({_LIT}(?:{_WS},{_WS}{_LIT})+){_END}"
+_INCLUDE = rf"[ \t]+({_STRING}){_END}"
 
 
 def _annotation(code: str, at: int, path: str, lineno: int) -> ast.Annotation | None:
     """``@key``, ``@key "quoted value"`` or ``@key bare value`` (the rest of the line)."""
-    m = _FAST_ANNOTATION.fullmatch(code, at)
+    m = _re(_ANNOTATION).fullmatch(code, at)
     if m is None or m.group(1) in WORDS:
         return None
     key, quoted, bare = m.group(1, 2, 3)
@@ -198,7 +204,7 @@ def _annotation(code: str, at: int, path: str, lineno: int) -> ast.Annotation | 
 
 def _domain(code: str, kw: int, path: str, lineno: int) -> ast.Domain | None:
     """``domain name = lo..hi`` or ``domain name = {a, b, 1}``."""
-    m = _FAST_DOMAIN.fullmatch(code, kw)
+    m = _re(_DOMAIN).fullmatch(code, kw)
     if m is None or RESERVED.search(code, kw):
         return None
     if m.group(4) is None:
@@ -212,12 +218,12 @@ def _domain(code: str, kw: int, path: str, lineno: int) -> ast.Domain | None:
 
 def _signatures(code: str, kw: int, path: str, lineno: int) -> ast.PredDecl | None:
     """``pred p(d1, d2), q`` or ``input sign(colour), cube``."""
-    m = _FAST_SIGS.fullmatch(code, kw)
+    m = _re(_SIGS).fullmatch(code, kw)
     if m is None or RESERVED.search(code, kw):
         return None
-    sigs = tuple(ast.Signature(s.group(1), () if s.group(2) is None else tuple(_FAST_ID.findall(s.group(2))),
+    sigs = tuple(ast.Signature(s.group(1), () if s.group(2) is None else tuple(_re(_ID).findall(s.group(2))),
                                _Span(path, lineno, s.start() + 1, s.end() + 1))
-                 for s in _FAST_SIG.finditer(code, *m.span(1)))
+                 for s in _re(_ONE_SIG).finditer(code, *m.span(1)))
     is_input = code[kw - 5:kw] == "input"
     start = kw - (5 if is_input else 4) + 1
     return ast.PredDecl(sigs, is_input, None, _Span(path, lineno, start, m.end(1) + 1))
@@ -225,16 +231,16 @@ def _signatures(code: str, kw: int, path: str, lineno: int) -> ast.PredDecl | No
 
 def _conflict(code: str, kw: int, path: str, lineno: int) -> ast.Conflict | None:
     """``conflict l1, l2, ...`` (two literals or more)."""
-    m = _FAST_CONFLICT.fullmatch(code, kw)
+    m = _re(_CONFLICT).fullmatch(code, kw)
     if m is None or RESERVED.search(code, kw):
         return None
-    lits = tuple(_fast_lit(c, 1, path, lineno) for c in _FAST_LIT.finditer(code, *m.span(1)))
+    lits = tuple(_fast_lit(c, 1, path, lineno) for c in _re(_CLIT).finditer(code, *m.span(1)))
     return ast.Conflict(lits, None, _Span(path, lineno, kw - 7, m.end(1) + 1))
 
 
 def _include(code: str, kw: int, path: str, lineno: int) -> ast.Include | None:
     """``include "other.ddl"``."""
-    m = _FAST_INCLUDE.fullmatch(code, kw)
+    m = _re(_INCLUDE).fullmatch(code, kw)
     if m is None:
         return None
     return ast.Include(unquote(m.group(1)), None, _Span(path, lineno, kw - 6, m.end(1) + 1))
