@@ -225,9 +225,12 @@ def test_fast_path_takes_the_common_lines():
     assert not any(parse_line_fast(c, "f", 1) for c in left)
 
 
+FILE_LINES = ["", "# c", '@source "s"', "r: a => b  % x", "@name n  # c", '@source "s # t" % c',
+              "domain d = 0..3 # c", "r: a => b (x) c  # c", "@allow W201"]
+
+
 @settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
-@given(st.lists(st.one_of(mutated(), st.sampled_from(["", "# c", "@source \"s\"", "r: a => b  % x"])),
-                max_size=12))
+@given(st.lists(st.one_of(mutated(), st.sampled_from(FILE_LINES)), max_size=12))
 def test_whole_files_parse_the_same_with_and_without_the_fast_path(lines):
     text = "\n".join(lines) + "\n"
     fast_m, fast_d = parse_module(text, "f.ddl")
@@ -265,3 +268,17 @@ def test_every_line_of_a_shipped_lawset_takes_the_fast_path(rel):
 def test_the_shipped_lawsets_and_the_examples_are_found():
     assert len(SHIPPED) >= 4 and "lawsets/paper.ddl" in SHIPPED
     assert {"tests/golden/includes.ddl", "tests/golden/typos.ddl"} <= set(DDL_FILES)
+
+
+def test_bad_declaration_lines_keep_the_grammars_errors():
+    """A line the fast path refuses is Lark's to read: the same E001 (file, line, column, what
+    was expected) with the fast path as without it."""
+    bad = ["domain d = 0..", "pred p(", "input a,", "@", "conflict a", "include x", "R10: a => b (x)",
+           "domain d = {X}", "@x \"y\" z", "domain d = 0..99999999999999999999"]
+    text = "\n".join(bad) + "\n"
+    fast_m, fast_d = parse_module(text, "bad.ddl")
+    slow_m, slow_d = parse_module(text, "bad.ddl", fast=False)
+    assert fast_d == slow_d and deep(fast_m) == deep(slow_m)
+    assert [d.span.line for d in fast_d] == list(range(1, len(bad) + 1))
+    assert all(d.span.path == "bad.ddl" for d in fast_d)
+    assert all(d.expected for d in fast_d if d.message.startswith("unexpected")), fast_d
