@@ -172,8 +172,8 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
 # -- declarations and annotations: one line each, read at load time (never in a hot loop) ----------
 _STRING = r'"(?:[^"\\\n]|\\.)*"'
 _INT = rf"-?[0-9]{{1,{MAX_INT_DIGITS}}}"
-#: the first word of a declaration line (always followed by white space on the fast path)
-# (the patterns below are compiled on first use: _re)
+# (these patterns are compiled on first use: _re)
+#: the first word of a declaration line (always followed by white space on the fast path), or "@"
 _DECL = r"[ \t]*(?:(domain|pred|input|conflict|include)(?=[ \t])|@)"
 _ANNOTATION = rf"{_WS}({_ID})(?:[ \t]+(?:({_STRING}){_END}|([A-Za-z0-9_][^\n]*)))?{_WS}"
 _DOMAIN = (rf"[ \t]+({_ID}){_WS}={_WS}(?:({_INT}){_WS}\.\.{_WS}({_INT})"
@@ -192,7 +192,7 @@ def _annotation(code: str, at: int, path: str, lineno: int) -> ast.Annotation | 
     if m is None or m.group(1) in WORDS:
         return None
     key, quoted, bare = m.group(1, 2, 3)
-    start = at  # the 1-based column of "@" (the character before index ``at``)
+    start = at  # the 1-based column of "@" (the character just before index ``at``)
     if quoted is not None:
         return ast.Annotation(key, unquote(quoted), True, _Span(path, lineno, start, m.end(2) + 1))
     if bare is not None:
@@ -248,7 +248,6 @@ def _include(code: str, kw: int, path: str, lineno: int) -> ast.Include | None:
 
 _DECLS = {"domain": _domain, "pred": _signatures, "input": _signatures, "conflict": _conflict,
           "include": _include}
-
 
 
 #: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/Fact/Sup)
