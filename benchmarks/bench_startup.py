@@ -7,8 +7,9 @@ clock); the rows alternate round by round, so a change in the machine's speed re
 alike.  The rows, each adding to the one before: the interpreter; the standard library ddlc's
 reasoning path imports; that plus typer (the CLI framework); ddlc's reasoning-path modules
 (without typer); both; ``ddlc reason`` on a one-rule lawset (start-up with the least work); the
-same on ``--lawset`` (default: the shipped paper lawset, whose annotated lines take the grammar);
-and ``ddlc --version``.
+same through typer (the quick path off: what ``ddlc/cli/params.py`` saves); the same on
+``--lawset`` (default: the shipped paper lawset; its annotated lines, declarations and chains
+take the fast path of ``ddlc/lang/plain.py``, no grammar); and ``ddlc --version``.
 """
 
 from __future__ import annotations
