@@ -215,7 +215,8 @@ def plan(
         pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
-        moved = np.linalg.norm(pxy - rep0, axis=1) >= cfg.min_progress
+        step = pxy - rep0
+        moved = np.sqrt(np.add.reduce(step * step, axis=1)) >= cfg.min_progress  # the norm, as linalg's
         v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
         ok = moved.copy()
         if agent.prune:
@@ -227,23 +228,25 @@ def plan(
         # the goal test of each extension's pick, for the whole round in one call
         at_goal = (np.asarray(judge.goal_reached(pxy[np.arange(b) * k + best]), dtype=bool)
                    if agent.first_goal else None)
-        for j in range(b):
-            jj = int(best[j])
-            if not np.isfinite(dist[j, jj]):
-                continue
-            r = j * k + jj
-            i = int(nodes[j])
-            xy[n] = pxy[r]
-            parent[n] = i
-            depth[n] = depth[i] + 1
-            vflag[n] = v[r]
-            vsum[n] = vsum[i] + int(v[r])
-            strokes[n] = cand[j, jj]
-            states.append(pxy[r].copy() if pstates is None else pstates[r])
-            n += 1
-            if at_goal is not None and at_goal[j]:
-                found = n - 1
-                break
+        # The round's extensions join the tree in order; the first pick at the goal ends it.
+        js = np.flatnonzero(np.isfinite(dist[np.arange(b), best]))
+        if at_goal is not None:
+            hit = np.flatnonzero(at_goal[js])
+            if len(hit):
+                js = js[: hit[0] + 1]
+                found = n + int(hit[0])
+        if len(js):
+            rows = js * k + best[js]
+            src = nodes[js]
+            new = np.arange(n, n + len(js))
+            xy[new] = pxy[rows]
+            parent[new] = src
+            depth[new] = depth[src] + 1
+            vflag[new] = v[rows]
+            vsum[new] = vsum[src] + v[rows]
+            strokes[new] = cand[js, best[js]]
+            states.extend(pxy[r].copy() if pstates is None else pstates[int(r)] for r in rows)
+            n += len(js)
     J = np.linalg.norm(xy[:n] - goal, axis=1)
     score = J + agent.penalty * vsum[:n]
     if found is not None:

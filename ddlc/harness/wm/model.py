@@ -100,16 +100,19 @@ class _Base(Model):
         #: ``predict_blocks`` on oneDNN with packed weights (``ddlc.harness.wm.packed``); False:
         #: the reference ``WMNets.step_blocks`` path
         self.packed = packed
+        self._packed: tuple[Any] | None = None  # (this network's packed head or None,) once looked up
 
     def _head(self) -> Any:
         """The packed forward pass of these networks (built once per loaded network), or None."""
         if not self.packed:
             return None
-        if self.nets not in _PACKED:
-            from ddlc.harness.wm.packed import packed_head
+        if self._packed is None:
+            if self.nets not in _PACKED:
+                from ddlc.harness.wm.packed import packed_head
 
-            _PACKED[self.nets] = packed_head(self.nets)
-        return _PACKED[self.nets]
+                _PACKED[self.nets] = packed_head(self.nets)
+            self._packed = (_PACKED[self.nets],)
+        return self._packed[0]
 
     @classmethod
     def frame_size(cls, world: Any, options: Mapping[str, Any]) -> int:
@@ -207,16 +210,16 @@ class LatentWorldModel(_Base):
         import torch
 
         b, k = strokes.shape[:2]
-        z = torch.from_numpy(np.asarray(np.stack(list(states)), dtype=np.float32).reshape(b, self.nets.dim))
+        z = torch.from_numpy(np.stack(states).astype(np.float32, copy=False).reshape(b, self.nets.dim))
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(b, k, 4))
         head = self._head()
-        with torch.no_grad():
+        with torch.inference_mode():
             if head is not None:
                 z1, xy_t = head.step_blocks_xy(z, a)
             else:
                 z1 = self.nets.step_blocks(z, a)
                 xy_t = self.nets.xy(z1)
-            xy = xy_t.double().numpy()
+            xy = xy_t.numpy().astype(np.float64)
         return Prediction(xy=xy, states=z1.numpy())
 
     def predict(self, state: np.ndarray, strokes: np.ndarray, traces: bool = False) -> Prediction:

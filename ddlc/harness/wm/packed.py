@@ -20,7 +20,7 @@ from typing import Any
 import torch
 from torch.nn import functional as F
 
-from ddlc.harness.wm.nets import POS_SCALE, stroke_features
+from ddlc.harness.wm.nets import LEN_SCALE, N_STROKE_FEATURES, POS_SCALE, REL_SCALE
 
 #: The reference and the packed pass must agree this closely on the probe batch (metres).
 AGREE_M = 1e-5
@@ -30,8 +30,7 @@ class PackedHead:
     """``WMNets.step_blocks`` followed by ``WMNets.xy`` (see the module docstring)."""
 
     def __init__(self, nets: Any) -> None:
-        lp = torch.ops.mkldnn._linear_pointwise
-        self._lp = lp
+        self._lp = torch.ops.mkldnn._linear_pointwise.default  # the overload, resolved once
         self.nets = nets
         tr = nets.transition
         self.d = int(tr.latent)
@@ -45,6 +44,8 @@ class PackedHead:
         probe = [m for m in nets.xy_probe.net if isinstance(m, torch.nn.Linear)]
         self.hidden = [self._pack(m) for m in hidden]
         self.probe = [self._pack(m) for m in probe]
+        #: the xy probe's own weights for the node rows (``F.linear``, the reference's kernels)
+        self.node_probe = [(m.weight.detach(), m.bias.detach()) for m in probe]
 
     @staticmethod
     def _pack(m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
@@ -53,26 +54,54 @@ class PackedHead:
 
     def _chain(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         """Linear layers with a ReLU between each pair (the MLP's shape), the last one plain."""
+        last = len(layers) - 1
         for i, (w, b) in enumerate(layers):
-            x = self._lp(x, w, b, "relu" if i + 1 < len(layers) else "none", [], "")
+            x = self._lp(x, w, b, "relu" if i < last else "none", [], "")
         return x
 
     def xy(self, zn: torch.Tensor) -> torch.Tensor:
         """The xy probe (metres) on latent rows."""
-        return self._chain(zn, self.probe) * POS_SCALE
+        return self._chain(zn, self.probe).mul_(POS_SCALE)
+
+    def node_xy(self, zn: torch.Tensor) -> torch.Tensor:
+        """``WMNets.xy`` on the node rows, the same ``F.linear``/ReLU calls without the modules."""
+        x = zn
+        last = len(self.node_probe) - 1
+        for i, (w, b) in enumerate(self.node_probe):
+            x = F.linear(x, w, b)
+            if i < last:
+                x = torch.relu(x)
+        return x * POS_SCALE
 
     def step_blocks_xy(self, zn: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Block ``j`` of ``actions`` (B,K,4) from latent row ``j`` of ``zn`` (B,D): the next
-        latents (B*K,D) and their xy (B*K,2), as ``Transition.forward_blocks`` + the probe."""
+        latents (B*K,D) and their xy (B*K,2), as ``Transition.forward_blocks`` + the probe.
+
+        The node's xy enters the stroke features by broadcasting (``block_features``) and the
+        residual is added in place: the same float32 operations, fewer copies.
+        """
         b, k = actions.shape[:2]
-        flat = actions.reshape(b * k, 4)
-        xy = self.nets.xy(zn).repeat_interleave(k, dim=0)  # B rows: the reference path
-        feats = stroke_features(xy, flat)
+        feats = block_features(self.node_xy(zn), actions)
         node = F.linear(zn, self.w_node, self.b_node).repeat_interleave(k, dim=0)
         h = torch.addmm(node, feats, self.w_feat_t).relu_()
         h = self._chain(h, self.hidden)
-        z1 = zn.repeat_interleave(k, dim=0) + h
+        z1 = h.view(b, k, self.d).add_(zn[:, None, :]).view(b * k, self.d)
         return z1, self.xy(z1)
+
+
+def block_features(xy: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
+    """:func:`~ddlc.harness.wm.nets.stroke_features` of block ``j`` of ``actions`` (B,K,4) from
+    the centre ``xy[j]`` (B,2), without repeating the centres: (B*K,11), element for element
+    the same float32 operations."""
+    b, k = actions.shape[:2]
+    start, d = actions[..., :2], actions[..., 2:]
+    length = d.norm(dim=2, keepdim=True).clamp_min(1e-9)
+    u = d / length
+    rel = (xy[:, None, :] - start) / REL_SCALE
+    along = (rel * u).sum(dim=2, keepdim=True)
+    across = rel[..., :1] * u[..., 1:] - rel[..., 1:] * u[..., :1]
+    return torch.cat([actions / POS_SCALE, rel, along, across, u, length / LEN_SCALE], dim=2).view(
+        b * k, N_STROKE_FEATURES)
 
 
 def agrees(head: PackedHead, nets: Any) -> bool:
