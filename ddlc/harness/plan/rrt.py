@@ -150,15 +150,17 @@ def candidate_strokes(
          rng.uniform(-np.pi, np.pi, (b, n - n_aim))],
         axis=1,
     )
-    u = np.stack([np.cos(theta), np.sin(theta)], axis=2)  # (b,n,2)
-    perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
-    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n, 1))
-    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n, 1)) * half_size
+    c, s = np.cos(theta), np.sin(theta)  # the direction u = (c, s); perp = (-s, c)
+    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n))
+    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n)) * half_size
     # Behind the face along u: the square's support distance in direction u.
-    support = half_size * (np.abs(u[..., :1]) + np.abs(u[..., 1:]))
-    start = xy[:, None, :] - u * (support + gap) + perp * side
-    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n, 1))
-    out = np.concatenate([start, u * length], axis=2)
+    back = half_size * (np.abs(c) + np.abs(s)) + gap
+    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n))
+    out = np.empty((b, n, 4))
+    out[..., 0] = xy[:, :1] - c * back + -s * side  # start = xy - u * back + perp * side
+    out[..., 1] = xy[:, 1:] - s * back + c * side
+    out[..., 2] = c * length
+    out[..., 3] = s * length
     return out[0] if single else out
 
 
