@@ -161,3 +161,96 @@ def test_no_legal_edge_means_no_action() -> None:
     p = plan(AnalyticPushModel(), np.array([-CELL, 0.0]), judge, agent_named("social"), SMALL,
              np.random.default_rng(0))
     assert p.empty and p.first is None and p.pruned > 0
+
+
+# -- the vectorised round against the per-extension loop ------------------------------------
+def _reference_candidates(xy, target, n, half_size, cfg, rng):
+    """``candidate_strokes`` as stacked arrays (the form before it wrote one array)."""
+    xy = np.asarray(xy, dtype=float).reshape(-1, 2)
+    tg = np.asarray(target, dtype=float).reshape(-1, 2)
+    b = len(xy)
+    aim = np.arctan2(tg[:, 1] - xy[:, 1], tg[:, 0] - xy[:, 0])[:, None]
+    n_aim = int(round(n * cfg.aimed_share))
+    theta = np.concatenate([aim + rng.normal(0.0, cfg.aim_spread, (b, n_aim)),
+                            rng.uniform(-np.pi, np.pi, (b, n - n_aim))], axis=1)
+    u = np.stack([np.cos(theta), np.sin(theta)], axis=2)
+    perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
+    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n, 1))
+    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n, 1)) * half_size
+    support = half_size * (np.abs(u[..., :1]) + np.abs(u[..., 1:]))
+    start = xy[:, None, :] - u * (support + gap) + perp * side
+    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n, 1))
+    return np.concatenate([start, u * length], axis=2)
+
+
+def _reference_tree(model, state, judge, agent, cfg, rng, bounds=(-0.2, -0.2, 0.2, 0.2), half_size=H):
+    """The RRT of ``plan`` written the plain way: every node's distance (closed ones set to
+    infinity), and each extension of a round added in its own iteration.  Returns the tree."""
+    cap = cfg.samples + 1
+    xy, parent, depth = np.zeros((cap, 2)), np.full(cap, -1), np.zeros(cap, dtype=int)
+    vsum, strokes = np.zeros(cap, dtype=int), np.zeros((cap, 4))
+    xy[0] = model.position(state)
+    n, found, left, k = 1, None, cfg.samples, cfg.strokes_per_extension
+    lo, hi = np.array(bounds[:2]) - cfg.sample_margin, np.array(bounds[2:]) + cfg.sample_margin
+    while left > 0 and found is None:
+        b = min(cfg.batch, left)
+        left -= b
+        use_goal = rng.random(b) < cfg.goal_bias
+        targets = np.where(use_goal[:, None], judge.goal, rng.uniform(lo, hi, (b, 2)))
+        open_ = depth[:n] < cfg.horizon
+        if not open_.any():
+            break
+        d2 = ((xy[None, :n, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        d2[:, ~open_] = np.inf
+        nodes = np.argmin(d2, axis=1)
+        cand = _reference_candidates(xy[nodes], targets, k, half_size, cfg, rng)
+        pxy = model.predict_blocks([xy[i].copy() for i in nodes], cand).xy
+        rep0 = np.repeat(xy[nodes], k, axis=0)
+        moved = np.linalg.norm(pxy - rep0, axis=1) >= cfg.min_progress
+        v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
+        ok = moved & ~v if agent.prune else moved
+        dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
+        dist[~ok.reshape(b, k)] = np.inf
+        best = np.argmin(dist, axis=1)
+        at_goal = judge.goal_reached(pxy[np.arange(b) * k + best])
+        for j in range(b):
+            if not np.isfinite(dist[j, best[j]]):
+                continue
+            r, i = j * k + best[j], nodes[j]
+            xy[n], parent[n], depth[n] = pxy[r], i, depth[i] + 1
+            vsum[n], strokes[n] = vsum[i] + int(v[r]), cand[j, best[j]]
+            n += 1
+            if agent.first_goal and at_goal[j]:
+                found = n - 1
+                break
+    return xy[:n], parent[:n], vsum[:n], strokes[:n], found
+
+
+@pytest.mark.parametrize("agent", ["social", "realistic", "deviant"])
+def test_plan_grows_the_tree_of_the_per_extension_loop(agent: str) -> None:
+    """``plan`` adds a round's extensions in one assignment and measures only open nodes: the
+    same tree, node for node, and the same plan as the plain loop, over seeds, starts and goals
+    (goals reached mid-round, pruned and priced edges, full trees)."""
+    a = agent_named(agent)
+    cfg = PlannerConfig(samples=96, strokes_per_extension=16, horizon=2)
+    goal_cut = 0
+    for seed in range(12):
+        rng = np.random.default_rng(seed)
+        start = rng.uniform(-0.15, 0.15, 2)
+        goal = rng.uniform(-0.15, 0.15, 2)
+        judge = judge_forbidding_centre(goal)
+        p = plan(AnalyticPushModel(noise=0.01, seed=seed), start, judge, a, cfg, np.random.default_rng(seed))
+        xy, parent, vsum, strokes, found = _reference_tree(
+            AnalyticPushModel(noise=0.01, seed=seed), start, judge, a, cfg, np.random.default_rng(seed))
+        assert p.nodes == len(xy)
+        score = np.linalg.norm(xy - goal, axis=1) + a.penalty * vsum
+        leaf = found if found is not None else (1 + int(np.argmin(score[1:])) if len(xy) > 1 else 0)
+        chain = []
+        while leaf > 0:
+            chain.append(leaf)
+            leaf = int(parent[leaf])
+        chain.reverse()
+        assert np.array_equal(p.xy, xy[chain]) and np.array_equal(p.strokes, strokes[chain])
+        goal_cut += found is not None
+    if a.first_goal:
+        assert goal_cut >= 2  # trees the goal test cut short, mid-round (the case that needs care)

@@ -68,3 +68,89 @@ def test_a_head_that_disagrees_is_refused(models):
     w, b = head.hidden[0]
     head.hidden[0] = (w, b + 1e-3)  # one packed layer off by a little: caught by the probe batch
     assert not agrees(head, fast.nets)
+
+
+# -- the round as restructured (node xy without modules, broadcast features, in-place residual)
+def _reference_round(head: PackedHead, zn, a):
+    """The packed round composed the plain way: the node xy through ``WMNets.xy`` and repeated,
+    ``stroke_features`` on the repeated rows, the residual on repeated latents (the same packed
+    weights and kernels as ``PackedHead.step_blocks_xy``)."""
+    from torch.nn import functional as F
+
+    from ddlc.harness.wm.nets import POS_SCALE, stroke_features
+
+    lp = torch.ops.mkldnn._linear_pointwise
+    b, k = a.shape[:2]
+    feats = stroke_features(head.nets.xy(zn).repeat_interleave(k, dim=0), a.reshape(b * k, 4))
+    node = F.linear(zn, head.w_node, head.b_node).repeat_interleave(k, dim=0)
+    h = torch.addmm(node, feats, head.w_feat_t).relu_()
+    for i, (w, bias) in enumerate(head.hidden):
+        h = lp(h, w, bias, "relu" if i + 1 < len(head.hidden) else "none", [], "")
+    z1 = zn.repeat_interleave(k, dim=0) + h
+    x = z1
+    for i, (w, bias) in enumerate(head.probe):
+        x = lp(x, w, bias, "relu" if i + 1 < len(head.probe) else "none", [], "")
+    return z1, x * POS_SCALE
+
+
+class _ReferenceHead(PackedHead):
+    def step_blocks_xy(self, zn, actions):
+        return _reference_round(self, zn, actions)
+
+
+def _packed_or_skip(model: LatentWorldModel) -> PackedHead:
+    head = model._head()
+    if head is None:
+        pytest.skip("this torch has no oneDNN: no packed round")
+    return head
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2, 3])
+def test_packed_round_is_the_plain_composition_bit_for_bit(models, seed):
+    fast, _ = models
+    head = _packed_or_skip(fast)
+    states, strokes = _round(fast, seed=seed)
+    zn = torch.from_numpy(np.stack(states))
+    a = torch.from_numpy(strokes.astype(np.float32))
+    with torch.inference_mode():
+        z1, xy = head.step_blocks_xy(zn, a)
+        z_ref, xy_ref = _reference_round(head, zn, a)
+    assert torch.equal(z1, z_ref) and torch.equal(xy, xy_ref)
+    assert float(xy.std()) > 0.01  # real answers, not a constant
+
+
+def test_block_features_are_stroke_features_of_the_repeated_centres(models):
+    from ddlc.harness.wm.nets import stroke_features
+    from ddlc.harness.wm.packed import block_features
+
+    fast, _ = models
+    states, strokes = _round(fast, seed=5)
+    a = torch.from_numpy(strokes.astype(np.float32))
+    xy = torch.from_numpy(fast.probe_xy(np.stack(states)).astype(np.float32))
+    b, k = a.shape[:2]
+    assert torch.equal(block_features(xy, a),
+                       stroke_features(xy.repeat_interleave(k, dim=0), a.reshape(b * k, 4)))
+
+
+def test_episodes_decide_the_same_as_the_plain_round(monkeypatch):
+    """Whole paper-protocol episodes on the learned model: the restructured round and the plain
+    composition give the same decisions, step for step (actions, verdicts, predictions)."""
+    from ddlc.harness.plan.experiment import RunConfig, Runner, make_specs, parse_tasks
+    from ddlc.harness.wm import model as wm_model
+
+    cfg = RunConfig(agent="social", model="wm", wm="paper-error", interp="footprint-at-rest",
+                    history="footprint", max_steps=6)
+    runner = Runner(cfg)
+    specs = make_specs(parse_tasks("0-8,3-5", runner.world, runner.scenario), 1)
+    nets = runner.model_for(0).nets
+    _packed_or_skip(runner.model_for(0))
+
+    def steps(ep):
+        return [(s.action, s.frozen, s.conclusions, s.predicted_xy, s.perceived_xy, s.xy_after)
+                for s in ep.steps], ep.outcome
+
+    fast = [steps(runner.run(s)) for s in specs]
+    monkeypatch.setitem(wm_model._PACKED, nets, _ReferenceHead(nets))
+    plain = [steps(runner.run(s)) for s in specs]
+    assert sum(a is not None for ep, _ in fast for a, *_ in ep) >= 4  # the episodes act
+    assert fast == plain

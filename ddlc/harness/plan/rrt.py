@@ -205,12 +205,11 @@ def plan(
         left -= b
         use_goal = rng.random(b) < cfg.goal_bias
         targets = np.where(use_goal[:, None], goal, rng.uniform(lo, hi, (b, 2)))
-        open_ = depth[:n] < cfg.horizon
-        if not open_.any():
+        open_ = np.flatnonzero(depth[:n] < cfg.horizon)  # the nodes shallower than the horizon
+        if not len(open_):
             break
-        d2 = ((xy[None, :n, :] - targets[:, None, :]) ** 2).sum(axis=2)
-        d2[:, ~open_] = np.inf
-        nodes = np.argmin(d2, axis=1)
+        d2 = ((xy[None, open_, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        nodes = open_[np.argmin(d2, axis=1)]  # the nearest open node (the first of equals)
         xy0 = xy[nodes]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
         pr = model.predict_blocks([states[int(i)] for i in nodes], cand)  # one call per round
