@@ -24,6 +24,9 @@ from ddlc.harness.wm.nets import LEN_SCALE, N_STROKE_FEATURES, POS_SCALE, REL_SC
 
 #: The reference and the packed pass must agree this closely on the probe batch (metres).
 AGREE_M = 1e-5
+#: Rows of one RRT round at the paper's settings (8 extensions x 64 strokes): the batch size
+#: the packed weights' layout is chosen for (any other batch runs on them too).
+ROWS = 512
 
 
 class PackedHead:
@@ -49,8 +52,16 @@ class PackedHead:
 
     @staticmethod
     def _pack(m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
+        """The weight in the blocked layout oneDNN's kernel reads for a round of ``ROWS`` rows
+        (reordered once, not per call; a plain oneDNN tensor where this torch cannot)."""
         with torch.no_grad():
-            return m.weight.detach().to_mkldnn(), m.bias.detach().clone()
+            w = m.weight.detach()
+            reorder = getattr(torch.ops.mkldnn, "_reorder_linear_weight", None)
+            try:
+                packed = reorder(w, ROWS) if reorder is not None else w.to_mkldnn()
+            except RuntimeError:
+                packed = w.to_mkldnn()
+            return packed, m.bias.detach().clone()
 
     def _chain(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         """Linear layers with a ReLU between each pair (the MLP's shape), the last one plain."""
