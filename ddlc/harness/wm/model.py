@@ -143,7 +143,7 @@ class _Base(Model):
         x = torch.from_numpy(np.ascontiguousarray(img.reshape(-1, *img.shape[-3:])))
         if x.shape[1] != self.image_size:
             raise DdlcError(f"the model was trained on {self.image_size} px frames, got {x.shape[1]} px")
-        with torch.no_grad():
+        with torch.inference_mode():
             z = self.nets.encode(x).numpy()
         return z[0] if single else z
 
@@ -159,7 +159,7 @@ class _Base(Model):
         import torch
 
         z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
-        with torch.no_grad():
+        with torch.inference_mode():
             return self.nets.xy(z).double().numpy()
 
     def perceive(self, observation: Mapping[str, Any]) -> Percept:
@@ -169,7 +169,7 @@ class _Base(Model):
         from ddlc.harness.sim.scene import SIGN_COLOURS
 
         z = torch.from_numpy(self.encode_frame(observation)[None])
-        with torch.no_grad():
+        with torch.inference_mode():
             xy = self.nets.xy(z).double().numpy()[0]
             sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
         return Percept(xy=xy, sign=sign)
@@ -199,7 +199,7 @@ class LatentWorldModel(_Base):
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
         if len(z) != len(a):
             raise ValueError(f"{len(z)} states for {len(a)} strokes")
-        with torch.no_grad():
+        with torch.inference_mode():
             z1 = self.nets.step(z, a)
             xy = self.nets.xy(z1).double().numpy()
         return Prediction(xy=xy, states=z1.numpy())
@@ -250,7 +250,7 @@ class StateWorldModel(_Base):
 
         xy = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, 2))
         a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(-1, 4))
-        with torch.no_grad():
+        with torch.inference_mode():
             out = self.nets.state_step(xy, a).double().numpy()
         return Prediction(xy=out, states=out)
 
