@@ -3,10 +3,13 @@
 One RRT round rolls B nodes x K strokes (512 rows at the paper's settings) through the
 transition and the xy probe.  ``torch.nn.functional.linear`` goes to MKL's sgemm, which on AMD
 processors runs its AVX2 kernels; oneDNN's kernels (``torch.ops.mkldnn._linear_pointwise``, the
-op PyTorch's own CPU compiler emits) take the weights pre-converted to oneDNN tensors once per
-model, use AVX-512 where the CPU has it, and fuse the ReLU.  Same float32 math, another order of
-summation: results agree with :meth:`WMNets.step_blocks` to float32 rounding (a few 1e-8 m on the
-probe's xy; ``tests/test_wm_packed.py``), not bit for bit.
+op PyTorch's own CPU compiler emits) take the weights reordered once per model into the blocked
+layout the kernel reads, use AVX-512 where the CPU has it, and fuse the ReLU.  Same float32 math,
+another order of summation: results agree with :meth:`WMNets.step_blocks` to float32 rounding (a
+few 1e-8 m on the probe's xy; ``tests/test_wm_packed.py``), not bit for bit.  Around the matrix
+products the round does no more than it must (the node-only work on the B node rows, no repeated
+centres, the residual in place); that restructuring is exact: the same round composed the plain
+way gives the same bits (``tests/test_wm_packed.py``), and so the same decisions.
 
 :func:`packed_head` returns ``None`` when this torch has no oneDNN (or the op is missing or
 disagrees with the reference on a probe batch): the model then keeps the reference path.
