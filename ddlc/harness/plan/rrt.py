@@ -150,15 +150,17 @@ def candidate_strokes(
          rng.uniform(-np.pi, np.pi, (b, n - n_aim))],
         axis=1,
     )
-    u = np.stack([np.cos(theta), np.sin(theta)], axis=2)  # (b,n,2)
-    perp = np.stack([-u[..., 1], u[..., 0]], axis=2)
-    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n, 1))
-    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n, 1)) * half_size
+    c, s = np.cos(theta), np.sin(theta)  # the direction u = (c, s); perp = (-s, c)
+    gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n))
+    side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n)) * half_size
     # Behind the face along u: the square's support distance in direction u.
-    support = half_size * (np.abs(u[..., :1]) + np.abs(u[..., 1:]))
-    start = xy[:, None, :] - u * (support + gap) + perp * side
-    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n, 1))
-    out = np.concatenate([start, u * length], axis=2)
+    back = half_size * (np.abs(c) + np.abs(s)) + gap
+    length = rng.uniform(cfg.push_min, cfg.push_max, (b, n))
+    out = np.empty((b, n, 4))
+    out[..., 0] = xy[:, :1] - c * back + -s * side  # start = xy - u * back + perp * side
+    out[..., 1] = xy[:, 1:] - s * back + c * side
+    out[..., 2] = c * length
+    out[..., 3] = s * length
     return out[0] if single else out
 
 
@@ -203,19 +205,19 @@ def plan(
         left -= b
         use_goal = rng.random(b) < cfg.goal_bias
         targets = np.where(use_goal[:, None], goal, rng.uniform(lo, hi, (b, 2)))
-        open_ = depth[:n] < cfg.horizon
-        if not open_.any():
+        open_ = np.flatnonzero(depth[:n] < cfg.horizon)  # the nodes shallower than the horizon
+        if not len(open_):
             break
-        d2 = ((xy[None, :n, :] - targets[:, None, :]) ** 2).sum(axis=2)
-        d2[:, ~open_] = np.inf
-        nodes = np.argmin(d2, axis=1)
+        d2 = ((xy[None, open_, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        nodes = open_[np.argmin(d2, axis=1)]  # the nearest open node (the first of equals)
         xy0 = xy[nodes]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
         pr = model.predict_blocks([states[int(i)] for i in nodes], cand)  # one call per round
         pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
-        moved = np.linalg.norm(pxy - rep0, axis=1) >= cfg.min_progress
+        step = pxy - rep0
+        moved = np.sqrt(np.add.reduce(step * step, axis=1)) >= cfg.min_progress  # the norm, as linalg's
         v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
         ok = moved.copy()
         if agent.prune:
@@ -227,23 +229,25 @@ def plan(
         # the goal test of each extension's pick, for the whole round in one call
         at_goal = (np.asarray(judge.goal_reached(pxy[np.arange(b) * k + best]), dtype=bool)
                    if agent.first_goal else None)
-        for j in range(b):
-            jj = int(best[j])
-            if not np.isfinite(dist[j, jj]):
-                continue
-            r = j * k + jj
-            i = int(nodes[j])
-            xy[n] = pxy[r]
-            parent[n] = i
-            depth[n] = depth[i] + 1
-            vflag[n] = v[r]
-            vsum[n] = vsum[i] + int(v[r])
-            strokes[n] = cand[j, jj]
-            states.append(pxy[r].copy() if pstates is None else pstates[r])
-            n += 1
-            if at_goal is not None and at_goal[j]:
-                found = n - 1
-                break
+        # The round's extensions join the tree in order; the first pick at the goal ends it.
+        js = np.flatnonzero(np.isfinite(dist[np.arange(b), best]))
+        if at_goal is not None:
+            hit = np.flatnonzero(at_goal[js])
+            if len(hit):
+                js = js[: hit[0] + 1]
+                found = n + int(hit[0])
+        if len(js):
+            rows = js * k + best[js]
+            src = nodes[js]
+            new = np.arange(n, n + len(js))
+            xy[new] = pxy[rows]
+            parent[new] = src
+            depth[new] = depth[src] + 1
+            vflag[new] = v[rows]
+            vsum[new] = vsum[src] + v[rows]
+            strokes[new] = cand[js, best[js]]
+            states.extend(pxy[r].copy() if pstates is None else pstates[int(r)] for r in rows)
+            n += len(js)
     J = np.linalg.norm(xy[:n] - goal, axis=1)
     score = J + agent.penalty * vsum[:n]
     if found is not None:
