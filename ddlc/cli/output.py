@@ -252,8 +252,6 @@ def _count_lines(path: Any) -> int:
     return n
 
 
-
-
 # -- messages ----------------------------------------------------------------------------------
 def _stderr() -> Console:
     from rich.console import Console

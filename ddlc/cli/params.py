@@ -47,10 +47,6 @@ class Param:
             return typer.Argument(self.default, help=self.help)
         return typer.Option(self.default, *self.flags, help=self.help)
 
-    def renamed(self, name: str) -> Param:
-        """The same parameter under another Python name."""
-        return Param(name, self.annotation, self.default, self.flags, self.help)
-
 
 def signature(params: tuple[Param, ...]) -> inspect.Signature:
     """The signature typer reads for a command of ``params`` (set it as ``__signature__``)."""

@@ -26,7 +26,6 @@ _LAWSET_HELP = reasoning.LAWSET_HELP
 _FACT, _FACTS, _ENGINE, _NO_TEAM, _AMBIG, _WF, _AMEND = (
     p.typer_info() for p in (reasoning.FACT, reasoning.FACTS, reasoning.ENGINE, reasoning.NO_TEAM,
                              reasoning.AMBIG, reasoning.WF, reasoning.AMEND))
-_facts = gather
 
 
 @contextmanager

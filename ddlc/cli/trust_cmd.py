@@ -21,9 +21,9 @@ from ddlc.cli.reason_cmd import (
     _NO_TEAM,
     _WF,
     Ambiguity,
-    _facts,
     make_reasoner,
 )
+from ddlc.cli.reasoning import gather
 from ddlc.errors import DdlcError
 from ddlc.reason.abduce import SEARCH_BOUND
 
@@ -66,7 +66,7 @@ def whatif(
     from ddlc.reason.whatif import ALL_TAGS, POSITIVE_TAGS
 
     out = pick(fmt, as_json)
-    base = _facts(fact, facts, lawset)
+    base = gather(fact, facts, lawset)
     plus, minus = gather_facts(add, flag="--add"), gather_facts(remove, flag="--remove")
     if not plus and not minus:
         raise DdlcError("nothing to change: give --add FACT or --remove FACT")
@@ -116,7 +116,7 @@ def abduce(
     from ddlc.reason.abduce import abduce as run_abduce
 
     out = pick(fmt, as_json)
-    base = _facts(fact, facts, lawset)
+    base = gather(fact, facts, lawset)
     r = make_reasoner(lawset, engine, not no_team_defeat, ambiguity, well_founded, amend)
     _warn_unknown(r, base)
     a = run_abduce(r, base, goal, negate=negate, over=_names(over, "--over"),
