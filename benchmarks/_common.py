@@ -26,7 +26,43 @@ def machine(extra: str = "") -> str:
         pass
     tail = f", {extra}" if extra else ""
     return (f"{cpu}, {os.cpu_count()} logical CPUs, Python {platform.python_version()}{tail}, "
-            f"{platform.system()} {platform.release()}")
+            f"{platform.system()} {platform.release()}; load {os.getloadavg()[0]:.2f}, "
+            f"speed probe {speed_probe():.2f} ms")
+
+
+def speed_probe(rounds: int = 9) -> float:
+    """Median ms of :func:`_probe_work`, a fixed pure-Python loop (the same instructions on
+    every run and every commit).  This machine's speed swings about 2x between phases within
+    one evening, load average aside; a figure printed beside the probe taken at its time says
+    which phase it was measured in (a higher probe: a slower phase or a busier machine)."""
+    times = []
+    for _ in range(rounds):
+        t0 = time.perf_counter()
+        _probe_work()
+        times.append(time.perf_counter() - t0)
+    return sorted(times)[rounds // 2] * 1e3
+
+
+def _probe_work(n: int = 1 << 12) -> int:
+    """A worklist over a bytearray and a list of counters, the shape of the native engine's
+    loop (integer events, indexing, a counter reaching zero pushes more events)."""
+    status = bytearray(n)
+    counts = [3] * n
+    stack = list(range(0, 2 * n, 3))
+    push, pop = stack.append, stack.pop
+    done = 0
+    while stack:
+        ev = pop()
+        X = (ev >> 1) % n
+        if status[X]:
+            continue
+        counts[X] -= 1
+        if counts[X] == 0:
+            status[X] = 1
+            done += 1
+        else:
+            push((ev * 7 + 5) % (2 * n))
+    return done
 
 
 def run_one(script: str, family: str, rules: int, sem: dict, timeout: float) -> dict | str:

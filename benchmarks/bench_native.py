@@ -25,13 +25,14 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import resource
 import statistics
 import sys
 import time
 from pathlib import Path
 
-from _common import ROWS, machine, paper_situations, per_call, run_one
+from _common import ROWS, machine, paper_situations, per_call, run_one, speed_probe
 
 ROOT = Path(__file__).resolve().parent.parent
 sys.path.insert(0, str(ROOT))
@@ -52,7 +53,9 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
     engine = NativeEngine(law.theory)
     index_s = time.perf_counter() - t0
     engine.reason(glits[0])  # warm the key list
+    probe = speed_probe()
     times = per_call(engine.reason, glits)
+    probe_after = speed_probe()
     reasoner = Reasoner(law)
     times_text = per_call(reasoner.reason, situations)
     fresh = NativeEngine(law.theory)
@@ -68,6 +71,7 @@ def paper_latency(n: int = 3000, seed: int = 0) -> dict:
         "p90_ms": sorted(times)[int(0.9 * n)] * 1e3,
         "median_text_ms": statistics.median(times_text) * 1e3,
         "calls": n,
+        "probe_ms": (probe, probe_after),
     }
 
 
@@ -169,7 +173,8 @@ def main() -> None:
     print("\n## paper lawset (one deontic decision, fresh random facts each call)\n")
     print(f"ground rules {p['rules']}, keys {p['keys']}, index {p['index_ms']:.2f} ms")
     print(f"NativeEngine.reason: median {p['median_ms']:.3f} ms, p90 {p['p90_ms']:.3f} ms "
-          f"over {p['calls']} calls (target <= 0.05 ms)")
+          f"over {p['calls']} calls (target <= 0.05 ms); speed probe {p['probe_ms'][0]:.2f} ms before, "
+          f"{p['probe_ms'][1]:.2f} after, load {os.getloadavg()[0]:.2f}")
     print(f"Reasoner.reason (facts as text, parsed): median {p['median_text_ms']:.3f} ms")
     print(f"NativeEngine.reason_texts (fresh engine, same situations): median "
           f"{p['median_fast_ms']:.3f} ms, {p['fixpoints']} fixpoints in {p['calls']} calls")

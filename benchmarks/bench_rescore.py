@@ -9,7 +9,8 @@ with perception noise on the logged ``in_cell`` and predicted poses, the paper's
 the perceived facts.  Prints one row per phase: read only, rescore (4 interpretations), audit;
 then the end-to-end row: ``ddlc rescore LOGS --interp all > /dev/null`` in a fresh process
 (start-up included) on ``--logs`` (default: the synthetic log), with its wall and CPU time,
-episodes/s, the commit and the load average; ``--against TREE`` interleaves the same command run
+episodes/s, the commit, the load average and the speed probe of ``_common.speed_probe`` (the
+machine's phase); ``--against TREE`` interleaves the same command run
 from another checkout (e.g. main) for a side-by-side figure.
 Targets: rescore ≤ 2 s; end to end ≥ 2,000 episodes/s (issue 25).
 """
@@ -44,6 +45,9 @@ from ddlc.episodes import (  # noqa: E402
     read_episodes,
 )
 from ddlc.lower.world_file import load_world  # noqa: E402
+
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from _common import speed_probe  # noqa: E402
 
 PAIRS = [(0, 8), (1, 7), (2, 6), (3, 5), (5, 3), (6, 2), (7, 1), (8, 0)]
 AGENTS = ("realistic", "social", "deviant", "oracle")
@@ -218,11 +222,11 @@ def end_to_end(logs: list[Path], repeat: int, against: Path | None) -> None:
     interleaved, from ``against``."""
     n = sum(1 for _ in read_episodes(logs))
     trees = [ROOT] + ([against.resolve()] if against else [])
-    best: dict[Path, tuple[float, float, float]] = {}
+    best: dict[Path, tuple[float, float, float, float]] = {}
     for _ in range(repeat):
         for tree in trees:
             env = {**os.environ, "PYTHONPATH": str(tree)}
-            load = os.getloadavg()[0]
+            load, probe = os.getloadavg()[0], speed_probe()
             before = resource.getrusage(resource.RUSAGE_CHILDREN)
             t = time.perf_counter()
             subprocess.run([sys.executable, "-m", "ddlc", "rescore", *map(str, logs), "--interp", "all"],
@@ -231,13 +235,15 @@ def end_to_end(logs: list[Path], repeat: int, against: Path | None) -> None:
             after = resource.getrusage(resource.RUSAGE_CHILDREN)
             cpu = after.ru_utime - before.ru_utime + after.ru_stime - before.ru_stime
             if tree not in best or wall < best[tree][0]:
-                best[tree] = (wall, cpu, load)
+                best[tree] = (wall, cpu, load, probe)
     shown = (" ".join(map(str, logs)) if len(logs) <= 2
              else f"{logs[0].parent}/*.jsonl ({len(logs)} logs)")
     print(f"\nend to end: ddlc rescore {shown} --interp all > /dev/null  ({n} episodes, best of {repeat})")
-    print(f"{'checkout':40} {'commit':>14} {'wall s':>8} {'CPU s':>8} {'episodes/s':>11} {'load':>5}")
-    for tree, (wall, cpu, load) in best.items():
-        print(f"{str(tree):40} {commit(tree):>14} {wall:>8.2f} {cpu:>8.2f} {n / wall:>11,.0f} {load:>5.2f}")
+    print(f"{'checkout':40} {'commit':>14} {'wall s':>8} {'CPU s':>8} {'episodes/s':>11} {'load':>5} "
+          f"{'probe ms':>8}")
+    for tree, (wall, cpu, load, probe) in best.items():
+        print(f"{str(tree):40} {commit(tree):>14} {wall:>8.2f} {cpu:>8.2f} {n / wall:>11,.0f} {load:>5.2f} "
+              f"{probe:>8.2f}")
 
 
 if __name__ == "__main__":
