@@ -16,7 +16,7 @@ from pathlib import Path
 
 import pytest
 from episode_builders import episode, step
-from procs import alive, children
+from procs import children, outlived
 
 from ddlc.episodes import EpisodeWriter, ReadStats, read_episodes
 from ddlc.errors import DdlcError
@@ -255,10 +255,7 @@ def test_killed_collect_leaves_no_worker_alive(tmp_path: Path) -> None:
             main.kill()
             main.wait()
         main.stderr.close()
-    time.sleep(5)
-    left = [k for k in kids if alive(k)]
-    for k in left:  # do not leave them running if the test fails
-        os.kill(k, signal.SIGKILL)
+    left = outlived(kids, 5)  # polled: those still alive after 5 s (killed, so none keeps running)
     assert not left, f"{len(left)} of {len(kids)} children outlived the killed collector"
     # Nothing writes any more, and a rerun takes the lock and resumes.
     from ddlc.harness.sim.collect import CollectConfig, collect

@@ -8,6 +8,7 @@ Every import counts, lazy ones inside functions included; only imports under
 from __future__ import annotations
 
 import ast
+import functools
 from pathlib import Path
 
 import ddlc
@@ -63,7 +64,12 @@ def imports_of(path: Path) -> set[str]:
 
 FILES = sorted(PACKAGE.rglob("*.py"))
 MODULES = {module_name(p) for p in FILES}
-GRAPH = {module_name(p): imports_of(p) - {module_name(p)} for p in FILES}
+
+
+@functools.cache
+def graph() -> dict[str, set[str]]:
+    """Module -> the ddlc modules it imports (parsed on first use, not at collection)."""
+    return {module_name(p): imports_of(p) - {module_name(p)} for p in FILES}
 
 
 def layer_of(module: str) -> int:
@@ -82,7 +88,7 @@ def test_every_module_has_a_layer() -> None:
 
 
 def test_no_import_goes_up_a_layer() -> None:
-    upward = sorted(f"{a} -> {b}" for a, deps in GRAPH.items() for b in deps
+    upward = sorted(f"{a} -> {b}" for a, deps in graph().items() for b in deps
                     if layer_of(b) > layer_of(a) and not (a == "ddlc.__main__"))
     assert upward == []
 
@@ -99,7 +105,7 @@ def _cycles() -> list[list[str]]:
         index[v] = low[v] = len(index)
         stack.append(v)
         on.add(v)
-        for w in GRAPH[v]:
+        for w in graph()[v]:
             if w not in index:
                 visit(w)
                 low[v] = min(low[v], low[w])
@@ -116,7 +122,7 @@ def _cycles() -> list[list[str]]:
             if len(comp) > 1:
                 out.append(sorted(comp))
 
-    for v in sorted(GRAPH):
+    for v in sorted(graph()):
         if v not in index:
             visit(v)
     return out
@@ -138,7 +144,7 @@ def _only_through_face(cycle: list[str], faces: set[str]) -> bool:
     """A cycle that closes only because a package face re-exports one of its own submodules."""
     inner = [m for m in cycle if m not in faces]
     for m in inner:
-        for dep in GRAPH[m]:
+        for dep in graph()[m]:
             if dep in cycle and dep not in faces:
                 return False
     return True
@@ -146,10 +152,10 @@ def _only_through_face(cycle: list[str], faces: set[str]) -> bool:
 
 def test_the_library_never_imports_the_cli() -> None:
     offenders = {m: sorted(d for d in deps if d.startswith("ddlc.cli"))
-                 for m, deps in GRAPH.items() if not m.startswith(("ddlc.cli", "ddlc.__main__"))}
+                 for m, deps in graph().items() if not m.startswith(("ddlc.cli", "ddlc.__main__"))}
     assert {k: v for k, v in offenders.items() if v} == {}
 
 
 def test_audit_and_replay_do_not_import_rescore() -> None:
     for name in ("ddlc.analysis.audit", "ddlc.analysis.replay"):
-        assert "ddlc.analysis.rescore" not in GRAPH[name], name
+        assert "ddlc.analysis.rescore" not in graph()[name], name
