@@ -1,4 +1,5 @@
-"""Shared pytest configuration: ``--update-golden`` re-records golden output files."""
+"""Shared pytest configuration: ``--update-golden`` re-records golden output files; under
+pytest-xdist the tests marked ``slow`` are handed out first."""
 
 from __future__ import annotations
 
@@ -17,3 +18,10 @@ def pytest_addoption(parser: pytest.Parser) -> None:
 @pytest.fixture
 def update_golden(request: pytest.FixtureRequest) -> bool:
     return bool(request.config.getoption("--update-golden"))
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """Under pytest-xdist (``-n 2``) the ``slow`` tests go first, so that the longest start early
+    and no worker is left running one of them alone at the end (the order is stable otherwise)."""
+    if os.environ.get("PYTEST_XDIST_WORKER"):
+        items.sort(key=lambda item: item.get_closest_marker("slow") is None)
