@@ -259,6 +259,9 @@ class Runner:
         used = model_class(cfg.model_used)
         size = used.frame_size(self.world, self._model_options()) if self.frames else DEFAULT_FRAME_SIZE
         self.env = make_env(self.embodiment, self.world, render=self.frames, max_steps=None, image_size=size)
+        # Frames are rendered where the model perceives one (``_observe``), not after every
+        # stroke: a stroke followed by a sign change, or the episode's last, needs none.
+        self.env.frames_in_obs = False
         self._planning_env: Any = None
         self.agent = cfg.agent_type
         self.pcfg = cfg.planner()
@@ -329,8 +332,8 @@ class Runner:
                  frame: np.ndarray | None = None) -> dict[str, Any]:
         """The observation a model perceives and plans from (true pose, sign, sim state, the
         model's prediction for the last stroke, and the rendered frame for a model that
-        perceives frames -- ``frame``, the simulator's own frame of this very state, when it is
-        still current, else a new render; see ``Model.perceive``)."""
+        perceives frames -- ``frame``, the frame of this very state when it is still current
+        (no stroke and no sign change since), else a new render; see ``Model.perceive``)."""
         obs = {"cube_xy": xy.copy(), "sign": sign, "state": self.env.get_state(), "predicted_xy": predicted}
         if self.frames:
             obs["image"] = frame if frame is not None else self.env.render()
@@ -371,7 +374,7 @@ class Runner:
                            memo=self.memo, reasoner=self._reasoner)
         sign = sc.initial_sign
         env_obs, info = self.env.reset(seed=seed, options={"task": task, "sign": sign})
-        frame = env_obs.get("image")  # the simulator renders each state once: reuse it
+        frame = env_obs.get("image")  # None: rendered when the model first perceives this state
         xy = np.asarray(info["cube_xy"], dtype=float)
         predicted_next: np.ndarray | None = None
         history = sc.history_of(world, [xy[None]])
@@ -451,7 +454,7 @@ class Runner:
                 else:
                     action = p.first
                     env_obs, _, _, _, info = self.env.step(action)
-                    frame = env_obs.get("image")
+                    frame = env_obs.get("image")  # None (frames_in_obs off): rendered when observed
                     xy_after = np.asarray(info["cube_xy"], dtype=float)
                     trace = np.asarray(info["trace"], dtype=float)
                     predicted = p.xy[0]

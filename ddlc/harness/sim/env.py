@@ -106,6 +106,8 @@ class PusherEnv(gymnasium.Env):
     ``max_steps``: ``truncated`` becomes true after that many strokes (``None``: never;
     default: the scenario's ``max_steps``, else 12).
     ``trace_every``: keep every n-th physics sub-step in the trace.
+    ``frames_in_obs`` (attribute, default ``True``): ``False`` leaves ``image`` out of what
+    ``reset``/``step`` return, for a caller that renders only the frames it uses (``render()``).
 
     ``action_space``: ``Box`` of strokes ``[x_start, y_start, dx, dy]``: the start on the table
     (the world's grid plus ``table_margin``), ``|dx|, |dy|`` up to the table's larger side.
@@ -170,6 +172,7 @@ class PusherEnv(gymnasium.Env):
         self._settle_speed = float(pd["settle_speed"])
         self._clearance = float(pd["clearance"])
         self._renderer: Any = None
+        self.frames_in_obs = True
         if render:
             self._renderer = make_renderer(m, self.image_size)
         self.np_random = np.random.default_rng()
@@ -470,7 +473,7 @@ class PusherEnv(gymnasium.Env):
 
     def _obs(self) -> dict[str, Any]:
         obs: dict[str, Any] = {}
-        if self._renderer is not None:
+        if self._renderer is not None and self.frames_in_obs:
             obs["image"] = self.render()
         obs["proprio"] = self.data.qpos[self._p].astype(np.float32)
         obs["cube_xy"] = self.cube_xy.copy()

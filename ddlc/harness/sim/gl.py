@@ -2,6 +2,9 @@
 
 On Linux the default is EGL (``MUJOCO_GL=egl``; Mesa EGL renders without a display).  A value
 the user already set (``osmesa``, ``glfw``) is respected.  Import this module before ``mujoco``.
+Mesa's software rasteriser renders on the calling thread (``LP_NUM_THREADS=0``, unless set):
+the same pixels, and for the small frames the learned model reads (64 px) less CPU than with
+its worker threads (``benchmarks/bench_plan.py --render``).
 """
 
 from __future__ import annotations
@@ -16,6 +19,7 @@ if sys.platform.startswith("linux"):
     os.environ.setdefault("MUJOCO_GL", "egl")
     if os.environ.get("MUJOCO_GL") == "egl":
         os.environ.setdefault("PYOPENGL_PLATFORM", "egl")
+    os.environ.setdefault("LP_NUM_THREADS", "0")
 
 
 def backend() -> str:
