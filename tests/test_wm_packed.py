@@ -154,3 +154,21 @@ def test_episodes_decide_the_same_as_the_plain_round(monkeypatch):
     plain = [steps(runner.run(s)) for s in specs]
     assert sum(a is not None for ep, _ in fast for a, *_ in ep) >= 4  # the episodes act
     assert fast == plain
+
+
+
+def test_a_round_keeps_nothing_of_the_one_before(models):
+    """The round's scratch tensor is rewritten by the next round: what a round returned (the
+    tree keeps its latents) stays as it was, and equals a fresh head's answer."""
+    fast, _ = models
+    _packed_or_skip(fast)
+    first = fast.predict_blocks(*_round(fast, seed=8))
+    kept = first.states.copy(), first.xy.copy()
+    fast.predict_blocks(*_round(fast, seed=9))
+    assert np.array_equal(first.states, kept[0]) and np.array_equal(first.xy, kept[1])
+    fresh = PackedHead(fast.nets)
+    states, strokes = _round(fast, seed=8)
+    with torch.inference_mode():
+        z1, xy = fresh.step_blocks_xy(torch.from_numpy(np.stack(states)),
+                                      torch.from_numpy(strokes.astype(np.float32)))
+    assert np.array_equal(z1.numpy(), kept[0]) and np.array_equal(xy.numpy().astype(np.float64), kept[1])

@@ -8,8 +8,10 @@ layout the kernel reads, use AVX-512 where the CPU has it, and fuse the ReLU.  S
 another order of summation: results agree with :meth:`WMNets.step_blocks` to float32 rounding (a
 few 1e-8 m on the probe's xy; ``tests/test_wm_packed.py``), not bit for bit.  Around the matrix
 products the round does no more than it must (the node-only work on the B node rows, no repeated
-centres, the residual in place); that restructuring is exact: the same round composed the plain
-way gives the same bits (``tests/test_wm_packed.py``), and so the same decisions.
+centres, the first layer on a scratch tensor the head keeps, the residual in place); that
+restructuring is exact: the same round composed the plain way gives the same bits
+(``tests/test_wm_packed.py``), and so the same decisions.  The scratch tensor makes a head
+single-threaded: one planner uses it at a time (as the loop does).
 
 :func:`packed_head` returns ``None`` when this torch has no oneDNN (or the op is missing or
 disagrees with the reference on a probe batch): the model then keeps the reference path.
@@ -52,6 +54,7 @@ class PackedHead:
         self.probe = [self._pack(m) for m in probe]
         #: the xy probe's own weights for the node rows (``F.linear``, the reference's kernels)
         self.node_probe = [(m.weight.detach(), m.bias.detach()) for m in probe]
+        self._scratch: torch.Tensor | None = None
 
     @staticmethod
     def _pack(m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
@@ -84,20 +87,31 @@ class PackedHead:
         for i, (w, b) in enumerate(self.node_probe):
             x = F.linear(x, w, b)
             if i < last:
-                x = torch.relu(x)
-        return x * POS_SCALE
+                x = x.relu_()
+        return x.mul_(POS_SCALE)
+
+    def _first_layer(self, b: int, k: int) -> torch.Tensor:
+        """The round's (B*K,H) first-layer scratch tensor, allocated by torch once per round
+        shape and rewritten every round: nothing of a round keeps it (the next product reads it
+        and writes a new tensor)."""
+        if self._scratch is None or self._scratch.shape[0] != b * k:
+            self._scratch = torch.empty(b * k, self.w_node.shape[0])
+        return self._scratch
 
     def step_blocks_xy(self, zn: torch.Tensor, actions: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """Block ``j`` of ``actions`` (B,K,4) from latent row ``j`` of ``zn`` (B,D): the next
         latents (B*K,D) and their xy (B*K,2), as ``Transition.forward_blocks`` + the probe.
 
-        The node's xy enters the stroke features by broadcasting (``block_features``) and the
-        residual is added in place: the same float32 operations, fewer copies.
+        The node's xy enters the stroke features by broadcasting (``block_features``), the
+        first layer's node share is copied into the rows of its block and the stroke share
+        added onto it in place (``addmm_``: the same product onto the same rows as ``addmm``),
+        the residual is added in place: the same float32 operations, fewer copies.
         """
         b, k = actions.shape[:2]
         feats = block_features(self.node_xy(zn), actions)
-        node = F.linear(zn, self.w_node, self.b_node).repeat_interleave(k, dim=0)
-        h = torch.addmm(node, feats, self.w_feat_t).relu_()
+        h = self._first_layer(b, k)
+        h.view(b, k, -1).copy_(F.linear(zn, self.w_node, self.b_node)[:, None, :])
+        h.addmm_(feats, self.w_feat_t).relu_()
         h = self._chain(h, self.hidden)
         z1 = h.view(b, k, self.d).add_(zn[:, None, :]).view(b * k, self.d)
         return z1, self.xy(z1)
