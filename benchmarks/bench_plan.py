@@ -23,7 +23,14 @@ planner's entry ``reason_texts``), and CPU ms per executed action for the analyt
 learned model:
 
     PYTHONPATH=. python benchmarks/bench_plan.py --loop [--loop-episodes 48] [--models analytic,wm]
-        [--wm paper-error] [--paper-protocol]
+        [--wm paper-error] [--paper-protocol] [--parts]
+
+``--parts`` adds where a learned-model action's CPU goes: each part of the loop (the oneDNN
+products, the work around them, the planner's own, the verdicts, rendering, perception, the
+simulator, reasoning ...) timed by a wrapper (``time.process_time``, its own time without the
+parts it calls; the wrappers' own cost lands in their callers).  ``--render`` times one frame
+(CPU, wall) with Mesa's rasteriser on the calling thread (``LP_NUM_THREADS=0``, what
+``ddlc.harness.sim.gl`` sets) and with its worker threads, each in a fresh process.
 """
 
 from __future__ import annotations
@@ -43,8 +50,66 @@ def table(header: list[str], rows: list[list[str]]) -> str:
     return "\n".join([line, sep, *body])
 
 
+#: ``--parts``: (module, object, attribute, label) of each timed part of the learned-model loop.
+PARTS = [
+    ("ddlc.harness.wm.packed", "PackedHead", "_chain", "oneDNN products (5 per round)"),
+    ("ddlc.harness.wm.packed", "PackedHead", "step_blocks_xy", "round: first layer, residual"),
+    ("ddlc.harness.wm.packed", None, "block_features", "round: stroke features"),
+    ("ddlc.harness.wm.packed", "PackedHead", "node_xy", "round: node xy"),
+    ("ddlc.harness.wm.model", "LatentWorldModel", "predict_blocks", "round: numpy <-> torch"),
+    ("ddlc.harness.plan.experiment", None, "plan", "planner's own work"),
+    ("ddlc.harness.plan.rrt", None, "candidate_strokes", "planner: candidate strokes"),
+    ("ddlc.lower.compile", "ConstraintSet", "state_valid", "planner: verdicts (state_valid)"),
+    ("ddlc.lower.compile", "ConstraintSet", "motion_valid", "planner: verdicts (motion_valid)"),
+    ("ddlc.lower.compile", "ConstraintSet", "goal_reached", "planner: goal test"),
+    ("ddlc.harness.sim.env", "PusherEnv", "render", "rendering"),
+    ("ddlc.harness.wm.model", "LatentWorldModel", "perceive", "perception (encoder, probes)"),
+    ("ddlc.harness.wm.model", "LatentWorldModel", "position", "planner: root xy"),
+    ("ddlc.harness.sim.env", "PusherEnv", "_stroke", "simulator stroke"),
+    ("ddlc.harness.plan.legal", "LegalLayer", "decide", "reasoning + lowering"),
+    ("ddlc.harness.scenario", "Scenario", "facts_at", "facts of the step"),
+    ("ddlc.harness.scenario", "Scenario", "history_of", "history atoms"),
+    ("ddlc.harness.plan.experiment", "Runner", "run", "the episode loop's own work"),
+]
+
+
+def timed_parts() -> tuple[dict[str, list[float]], list[tuple[object, str, object]]]:
+    """Wrap each of :data:`PARTS` with a CPU timer of its own time (nested parts subtracted);
+    returns ``{label: [seconds, calls]}`` and what to restore."""
+    import importlib
+
+    acc: dict[str, list[float]] = {}
+    inner: list[float] = []
+    undo: list[tuple[object, str, object]] = []
+
+    def wrap(fn, label):  # type: ignore[no-untyped-def]
+        def timed(*a, **k):  # type: ignore[no-untyped-def]
+            t = time.process_time()
+            inner.append(0.0)
+            try:
+                return fn(*a, **k)
+            finally:
+                d = time.process_time() - t
+                own = d - inner.pop()
+                slot = acc.setdefault(label, [0.0, 0])
+                slot[0] += own
+                slot[1] += 1
+                if inner:
+                    inner[-1] += d
+        return timed
+
+    for mod, obj, attr, label in PARTS:
+        owner = importlib.import_module(mod)
+        if obj:  # the class that defines it (a base's method is timed for its subclasses too)
+            owner = next(c for c in getattr(owner, obj).__mro__ if attr in c.__dict__)
+        fn = owner.__dict__[attr]
+        undo.append((owner, attr, fn))
+        setattr(owner, attr, wrap(fn, label))
+    return acc, undo
+
+
 def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
-          paper_protocol: bool = False) -> None:
+          paper_protocol: bool = False, parts: bool = False) -> None:
     """The hot loop: in-loop vs tight-loop reasoning, and CPU per executed action per model."""
     import os
 
@@ -71,6 +136,8 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
             loop += [float(st.reasoning_ms) for st in ep.steps]
             sets += [list(st.facts) for st in ep.steps]
         cpu = time.process_time() - c0
+        if parts and model != "analytic":
+            print_parts(runner, specs, actions, cpu)
         if reasoning is None:
             reasoning = (loop, sets, runner.lawset)
             engine = runner._reasoner._engine
@@ -144,6 +211,60 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
           f"{np.median(lo) / np.median(ti):.2f}x (target <= 1.2x); first sight / tight loop: "
           f"mean {lo[first].mean() / ti.mean():.2f}x, median {np.median(lo[first]) / np.median(ti):.2f}x")
     print()
+
+
+def print_parts(runner: object, specs: list[object], actions: int, cpu: float) -> None:
+    """The same episodes again under the part timers (``--parts``): CPU ms per action by part."""
+    import os
+
+    acc, undo = timed_parts()
+    try:
+        c0 = time.process_time()
+        for spec in specs:
+            runner.run(spec)  # type: ignore[attr-defined]
+        timed = time.process_time() - c0
+    finally:
+        for owner, attr, fn in undo:
+            setattr(owner, attr, fn)
+    rows = [[label, f"{sec * 1e3 / max(actions, 1):.2f}", str(int(n)), f"{sec * 1e6 / max(n, 1):.1f}"]
+            for label, (sec, n) in sorted(acc.items(), key=lambda kv: -kv[1][0])]
+    rows.append(["all (timed run; untimed run above)", f"{timed * 1e3 / max(actions, 1):.2f}", "",
+                 f"({cpu * 1e3 / max(actions, 1):.2f})"])
+    print(f"Where a learned-model action's CPU goes ({len(specs)} episodes, {actions} actions; "
+          f"loadavg {' '.join(f'{x:.2f}' for x in os.getloadavg())})")
+    print(table(["part (own time)", "CPU ms/action", "calls", "us/call"], rows))
+    print()
+
+
+def render_cost(frames: int = 300) -> None:
+    """``--render``: one 64 px frame's CPU and wall time, Mesa on the calling thread against its
+    worker threads (one fresh process each: Mesa reads ``LP_NUM_THREADS`` once)."""
+    import json
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import json, os, time\n"
+        "from ddlc.harness.sim import make_env\n"
+        "env = make_env('paddle', render=True, max_steps=None, image_size=64)\n"
+        "env.reset(seed=0)\n"
+        "[env.render() for _ in range(20)]\n"
+        "c, w = time.process_time(), time.perf_counter()\n"
+        f"[env.render() for _ in range({frames})]\n"
+        f"print(json.dumps([(time.process_time() - c) / {frames}, (time.perf_counter() - w) / {frames}]))\n"
+    )
+    rows = []
+    for label, threads in (("calling thread (LP_NUM_THREADS=0)", "0"),
+                           (f"worker threads (LP_NUM_THREADS={os.cpu_count()})", str(os.cpu_count()))):
+        env = {**os.environ, "LP_NUM_THREADS": threads, "MUJOCO_GL": os.environ.get("MUJOCO_GL", "egl")}
+        out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                             check=True).stdout
+        cpu, wall = json.loads(out.strip().splitlines()[-1])
+        rows.append([label, f"{cpu * 1e3:.2f}", f"{wall * 1e3:.2f}"])
+    print(f"One 64 px frame ({frames} renders per process; loadavg "
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())})")
+    print(table(["Mesa's rasteriser", "CPU ms/frame", "wall ms/frame"], rows))
 
 
 def part1(repeats: int) -> None:
@@ -335,6 +456,10 @@ def main() -> None:
     ap.add_argument("--wm", default=None, help="part 0: the learned model's checkpoint (default sup)")
     ap.add_argument("--paper-protocol", action="store_true",
                     help="part 0: footprint enforced at rest, footprint taint (the paper's protocol)")
+    ap.add_argument("--parts", action="store_true",
+                    help="part 0: where a learned-model action's CPU goes, part by part")
+    ap.add_argument("--render", action="store_true",
+                    help="only: one frame's CPU, Mesa on the calling thread vs its worker threads")
     ap.add_argument("--margin", type=Path, default=None, metavar="DIR",
                     help="part 4 only: the margin table of `ddlc sweep sim/sweeps/margin.toml --out DIR`")
     ap.add_argument("--margin-cpu-episodes", type=int, default=24,
@@ -343,9 +468,12 @@ def main() -> None:
     if args.margin is not None:
         part4(args.margin, args.margin_cpu_episodes)
         return
+    if args.render:
+        render_cost()
+        return
     if args.loop:
         part0(args.loop_episodes, args.loop_repeats, [m for m in args.models.split(",") if m],
-              args.wm, args.paper_protocol)
+              args.wm, args.paper_protocol, args.parts)
         return
     if not args.skip_part1:
         part1(args.repeats)
