@@ -195,58 +195,87 @@ def plan(
     n = 1
     goal = np.asarray(judge.goal, dtype=float).reshape(2)
     lo = np.array(bounds[:2]) - cfg.sample_margin
-    hi = np.array(bounds[2:]) + cfg.sample_margin
+    span = (np.array(bounds[2:]) + cfg.sample_margin) - lo
     k = cfg.strokes_per_extension
     candidates = pruned = 0
     found: int | None = None
     left = cfg.samples
+    # The open nodes (shallower than the horizon) in index order, and their xy: kept as the
+    # tree grows rather than looked up every round.
+    open_ids = np.zeros(cap, dtype=int)
+    open_xy = np.zeros((cap, 2))
+    open_xy[0] = xy[0]
+    m = 1 if cfg.horizon > 0 else 0
+    ar = first_rows = np.arange(0)
     while left > 0 and found is None:
         b = min(max(1, cfg.batch), left)
         left -= b
+        if len(ar) != b:
+            ar = np.arange(b)
+            first_rows = ar * k  # row of each extension's first candidate
         use_goal = rng.random(b) < cfg.goal_bias
-        targets = np.where(use_goal[:, None], goal, rng.uniform(lo, hi, (b, 2)))
-        open_ = np.flatnonzero(depth[:n] < cfg.horizon)  # the nodes shallower than the horizon
-        if not len(open_):
+        # rng.uniform(lo, hi, (b, 2)), the same draws and arithmetic (low + range * u)
+        targets = lo + span * rng.random((b, 2))
+        targets[use_goal] = goal
+        if not m:
             break
-        d2 = ((xy[None, open_, :] - targets[:, None, :]) ** 2).sum(axis=2)
-        nodes = open_[np.argmin(d2, axis=1)]  # the nearest open node (the first of equals)
-        xy0 = xy[nodes]
+        d2 = ((open_xy[None, :m, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        pick = np.argmin(d2, axis=1)  # the nearest open node (the first of equals)
+        nodes = open_ids[pick]
+        xy0 = open_xy[pick]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
-        pr = model.predict_blocks([states[int(i)] for i in nodes], cand)  # one call per round
+        pr = model.predict_blocks([states[i] for i in nodes.tolist()], cand)  # one call per round
         pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
         step = pxy - rep0
         moved = np.sqrt(np.add.reduce(step * step, axis=1)) >= cfg.min_progress  # the norm, as linalg's
         v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
-        ok = moved.copy()
         if agent.prune:
-            pruned += int((moved & v).sum())
-            ok &= ~v
+            ok = moved & ~v
+            pruned += int(np.count_nonzero(moved)) - int(np.count_nonzero(ok))
+        else:
+            ok = moved
         dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
-        dist[~ok.reshape(b, k)] = np.inf
+        np.putmask(dist, ~ok.reshape(b, k), np.inf)
         best = np.argmin(dist, axis=1)
+        picked = first_rows + best  # the row of each extension's pick
         # the goal test of each extension's pick, for the whole round in one call
-        at_goal = (np.asarray(judge.goal_reached(pxy[np.arange(b) * k + best]), dtype=bool)
+        at_goal = (np.asarray(judge.goal_reached(pxy[picked]), dtype=bool)
                    if agent.first_goal else None)
         # The round's extensions join the tree in order; the first pick at the goal ends it.
-        js = np.flatnonzero(np.isfinite(dist[np.arange(b), best]))
+        js = np.flatnonzero(np.isfinite(dist[ar, best]))
         if at_goal is not None:
             hit = np.flatnonzero(at_goal[js])
             if len(hit):
                 js = js[: hit[0] + 1]
                 found = n + int(hit[0])
         if len(js):
-            rows = js * k + best[js]
+            rows = picked[js]
             src = nodes[js]
             new = np.arange(n, n + len(js))
-            xy[new] = pxy[rows]
+            xy_new = pxy[rows]
+            v_new = v[rows]
+            d_new = depth[src] + 1
+            xy[new] = xy_new
             parent[new] = src
-            depth[new] = depth[src] + 1
-            vflag[new] = v[rows]
-            vsum[new] = vsum[src] + v[rows]
+            depth[new] = d_new
+            vflag[new] = v_new
+            vsum[new] = vsum[src] + v_new
             strokes[new] = cand[js, best[js]]
-            states.extend(pxy[r].copy() if pstates is None else pstates[int(r)] for r in rows)
+            rl = rows.tolist()
+            if pstates is None:  # the state is the predicted centre
+                states.extend(pxy[rl])
+            elif isinstance(pstates, np.ndarray):
+                states.extend(pstates[rl])
+            else:
+                states.extend(pstates[r] for r in rl)
+            opened = d_new < cfg.horizon
+            n_open = int(np.count_nonzero(opened))
+            if n_open:
+                open_ids[m : m + n_open] = new[opened]
+                open_xy[m : m + n_open] = xy_new[opened]
+                m += n_open
             n += len(js)
     J = np.linalg.norm(xy[:n] - goal, axis=1)
     score = J + agent.penalty * vsum[:n]
