@@ -183,6 +183,24 @@ def _reference_candidates(xy, target, n, half_size, cfg, rng):
     return np.concatenate([start, u * length], axis=2)
 
 
+def test_candidate_strokes_are_the_stacked_form_bit_for_bit() -> None:
+    """``candidate_strokes`` (written in place) against the stacked form: the same draws and
+    the same float operations, so the same bits, batched and single, and the same stream
+    position after (the next draw agrees)."""
+    cfg = PlannerConfig()
+    for seed in range(16):
+        r = np.random.default_rng(100 + seed)
+        xy, tg = r.uniform(-0.2, 0.2, (8, 2)), r.uniform(-0.25, 0.25, (8, 2))
+        ra, rb = np.random.default_rng(seed), np.random.default_rng(seed)
+        got = candidate_strokes(xy, tg, 64, H, cfg, ra)
+        assert np.array_equal(got, _reference_candidates(xy, tg, 64, H, cfg, rb))
+        assert ra.random() == rb.random()
+        one = candidate_strokes(xy[0], tg[0], 10, H, cfg, np.random.default_rng(seed))
+        assert one.shape == (10, 4)
+        ref = _reference_candidates(xy[0], tg[0], 10, H, cfg, np.random.default_rng(seed))
+        assert np.array_equal(one, ref[0])
+
+
 def _reference_tree(model, state, judge, agent, cfg, rng, bounds=(-0.2, -0.2, 0.2, 0.2), half_size=H):
     """The RRT of ``plan`` written the plain way: every node's distance (closed ones set to
     infinity), and each extension of a round added in its own iteration.  Returns the tree."""

@@ -145,11 +145,9 @@ def candidate_strokes(
     to = tg - xy
     aim = np.arctan2(to[:, 1], to[:, 0])[:, None]
     n_aim = int(round(n * cfg.aimed_share))
-    theta = np.concatenate(
-        [aim + rng.normal(0.0, cfg.aim_spread, (b, n_aim)),
-         rng.uniform(-np.pi, np.pi, (b, n - n_aim))],
-        axis=1,
-    )
+    theta = np.empty((b, n))
+    np.add(aim, rng.normal(0.0, cfg.aim_spread, (b, n_aim)), out=theta[:, :n_aim])
+    theta[:, n_aim:] = rng.uniform(-np.pi, np.pi, (b, n - n_aim))
     c, s = np.cos(theta), np.sin(theta)  # the direction u = (c, s); perp = (-s, c)
     gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n))
     side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n)) * half_size
@@ -157,10 +155,14 @@ def candidate_strokes(
     back = half_size * (np.abs(c) + np.abs(s)) + gap
     length = rng.uniform(cfg.push_min, cfg.push_max, (b, n))
     out = np.empty((b, n, 4))
-    out[..., 0] = xy[:, :1] - c * back + -s * side  # start = xy - u * back + perp * side
-    out[..., 1] = xy[:, 1:] - s * back + c * side
-    out[..., 2] = c * length
-    out[..., 3] = s * length
+    # start = xy - u * back + perp * side, written in place (adding -s * side is subtracting it)
+    x, y = out[..., 0], out[..., 1]
+    np.subtract(xy[:, :1], c * back, out=x)
+    x -= s * side
+    np.subtract(xy[:, 1:], s * back, out=y)
+    y += c * side
+    np.multiply(c, length, out=out[..., 2])
+    np.multiply(s, length, out=out[..., 3])
     return out[0] if single else out
 
 
