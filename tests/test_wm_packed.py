@@ -172,3 +172,19 @@ def test_a_round_keeps_nothing_of_the_one_before(models):
         z1, xy = fresh.step_blocks_xy(torch.from_numpy(np.stack(states)),
                                       torch.from_numpy(strokes.astype(np.float32)))
     assert np.array_equal(z1.numpy(), kept[0]) and np.array_equal(xy.numpy().astype(np.float64), kept[1])
+
+
+def test_probes_without_modules_are_the_modules_bit_for_bit(models):
+    """``probe_xy`` and the sign probe run the probes' layers without module calls: the same
+    bits as ``WMNets.xy`` and ``sign_probe`` through the modules, on latents of every scale."""
+    fast, _ = models
+    assert fast._xy_layers is not None and fast._sign_layers is not None  # the plain shape
+    from ddlc.harness.wm.nets import run_layers
+
+    z = torch.from_numpy((np.random.default_rng(3).normal(size=(64, fast.nets.dim)) *
+                          np.geomspace(0.01, 10.0, 64)[:, None]).astype(np.float32))
+    with torch.inference_mode():
+        assert np.array_equal(fast.probe_xy(z.numpy()), fast.nets.xy(z).double().numpy())
+        logits = run_layers(z, fast._sign_layers)
+        assert torch.equal(logits, fast.nets.sign_probe(z))
+        assert len(set(logits.argmax(dim=1).tolist())) > 1  # the probe tells signs apart here

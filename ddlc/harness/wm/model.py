@@ -101,6 +101,11 @@ class _Base(Model):
         #: the reference ``WMNets.step_blocks`` path
         self.packed = packed
         self._packed: tuple[Any] | None = None  # (this network's packed head or None,) once looked up
+        from ddlc.harness.wm.nets import plain_layers
+
+        #: the probes' layers, run without module calls (``nets.run_layers``; None: the modules)
+        self._xy_layers = plain_layers(self.nets.xy_probe)
+        self._sign_layers = plain_layers(self.nets.sign_probe)
 
     def _head(self) -> Any:
         """The packed forward pass of these networks (built once per loaded network), or None."""
@@ -155,23 +160,34 @@ class _Base(Model):
             self._frame = (img, self.encode(img))
         return self._frame[1]
 
+    def _xy(self, z: Any) -> Any:
+        """``WMNets.xy`` (metres), the probe's layers without module calls: the same bits."""
+        from ddlc.harness.wm.nets import POS_SCALE, run_layers
+
+        if self._xy_layers is None:
+            return self.nets.xy(z)
+        return run_layers(z, self._xy_layers).mul_(POS_SCALE)
+
     def probe_xy(self, states: np.ndarray) -> np.ndarray:
         import torch
 
         z = torch.from_numpy(np.asarray(states, dtype=np.float32).reshape(-1, self.nets.dim))
         with torch.inference_mode():
-            return self.nets.xy(z).double().numpy()
+            return self._xy(z).double().numpy()
 
     def perceive(self, observation: Mapping[str, Any]) -> Percept:
         """The probes on the encoding of the observation's current frame."""
         import torch
 
         from ddlc.harness.sim.scene import SIGN_COLOURS
+        from ddlc.harness.wm.nets import run_layers
 
         z = torch.from_numpy(self.encode_frame(observation)[None])
         with torch.inference_mode():
-            xy = self.nets.xy(z).double().numpy()[0]
-            sign = SIGN_COLOURS[int(self.nets.sign_probe(z).argmax(dim=1)[0])]
+            xy = self._xy(z).double().numpy()[0]
+            logits = (self.nets.sign_probe(z) if self._sign_layers is None
+                      else run_layers(z, self._sign_layers))
+            sign = SIGN_COLOURS[int(logits.argmax(dim=1)[0])]
         return Percept(xy=xy, sign=sign)
 
 

@@ -121,6 +121,26 @@ class MLP(nn.Module):
         return self.net(x)
 
 
+def plain_layers(mlp: MLP) -> list[tuple[torch.Tensor, torch.Tensor]] | None:
+    """The (weight, bias) of each ``Linear`` of ``mlp`` when it is the plain shape ``MLP`` builds
+    (Linear, ReLU, ..., Linear), else ``None``."""
+    mods = list(mlp.net)
+    plain = len(mods) % 2 == 1 and all(
+        isinstance(m, nn.Linear) if i % 2 == 0 else isinstance(m, nn.ReLU) for i, m in enumerate(mods))
+    return [(m.weight, m.bias) for m in mods[::2]] if plain else None
+
+
+def run_layers(x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
+    """``MLP.forward`` from :func:`plain_layers`, without the module calls: the same
+    ``F.linear`` calls and the ReLU in place on their fresh outputs, so the same bits."""
+    last = len(layers) - 1
+    for i, (w, b) in enumerate(layers):
+        x = F.linear(x, w, b)
+        if i < last:
+            x = x.relu_()
+    return x
+
+
 def stroke_features(xy: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
     """The stroke in the cube's frame: (B,2) centres, (B,4) strokes -> (B,11) features.
 

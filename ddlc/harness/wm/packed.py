@@ -25,7 +25,7 @@ from typing import Any
 import torch
 from torch.nn import functional as F
 
-from ddlc.harness.wm.nets import LEN_SCALE, N_STROKE_FEATURES, POS_SCALE, REL_SCALE
+from ddlc.harness.wm.nets import LEN_SCALE, N_STROKE_FEATURES, POS_SCALE, REL_SCALE, run_layers
 
 #: The reference and the packed pass must agree this closely on the probe batch (metres).
 AGREE_M = 1e-5
@@ -82,13 +82,7 @@ class PackedHead:
 
     def node_xy(self, zn: torch.Tensor) -> torch.Tensor:
         """``WMNets.xy`` on the node rows, the same ``F.linear``/ReLU calls without the modules."""
-        x = zn
-        last = len(self.node_probe) - 1
-        for i, (w, b) in enumerate(self.node_probe):
-            x = F.linear(x, w, b)
-            if i < last:
-                x = x.relu_()
-        return x.mul_(POS_SCALE)
+        return run_layers(zn, self.node_probe).mul_(POS_SCALE)
 
     def _first_layer(self, b: int, k: int) -> torch.Tensor:
         """The round's (B*K,H) first-layer scratch tensor, allocated by torch once per round
