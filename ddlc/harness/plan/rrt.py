@@ -221,7 +221,8 @@ def plan(
         targets[use_goal] = goal
         if not m:
             break
-        d2 = ((open_xy[None, :m, :] - targets[:, None, :]) ** 2).sum(axis=2)
+        tcol = targets[:, None, :]
+        d2 = ((open_xy[None, :m, :] - tcol) ** 2).sum(axis=2)
         pick = np.argmin(d2, axis=1)  # the nearest open node (the first of equals)
         nodes = open_ids[pick]
         xy0 = open_xy[pick]
@@ -238,7 +239,7 @@ def plan(
             pruned += int(np.count_nonzero(moved)) - int(np.count_nonzero(ok))
         else:
             ok = moved
-        dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
+        dist = ((pxy.reshape(b, k, 2) - tcol) ** 2).sum(axis=2)
         np.putmask(dist, ~ok.reshape(b, k), np.inf)
         best = np.argmin(dist, axis=1)
         picked = first_rows + best  # the row of each extension's pick

@@ -226,8 +226,11 @@ class LatentWorldModel(_Base):
         import torch
 
         b, k = strokes.shape[:2]
-        z = torch.from_numpy(np.stack(states).astype(np.float32, copy=False).reshape(b, self.nets.dim))
-        a = torch.from_numpy(np.asarray(strokes, dtype=np.float32).reshape(b, k, 4))
+        zs = np.stack(states)  # the tree's latent rows, float32 (the model's own)
+        z = torch.from_numpy(zs if zs.dtype == np.float32 else zs.astype(np.float32))
+        if z.shape != (b, self.nets.dim):
+            raise ValueError(f"{tuple(z.shape)} latents for {b} blocks of strokes (D = {self.nets.dim})")
+        a = torch.from_numpy(np.asarray(strokes).astype(np.float32))
         head = self._head()
         with torch.inference_mode():
             if head is not None:
