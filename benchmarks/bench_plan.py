@@ -143,10 +143,12 @@ def part0(episodes: int, repeats: int, models: list[str], wm: str | None = None,
             engine = runner._reasoner._engine
         rows.append([model, str(len(specs)), str(decisions), str(actions),
                      f"{cpu * 1e3 / max(actions, 1):.1f}", f"{cpu * 1e3 / max(decisions, 1):.1f}"])
+    from _common import speed_probe
+
     proto = ", paper protocol" if paper_protocol else ""
     print(f"Part 0: the hot loop (social agent, paper-baseline{proto}, "
           f"wm checkpoint {wm or 'sup'}, one process; loadavg "
-          f"{' '.join(os.getloadavg().__repr__()[1:-1].split(', ')[:3])})")
+          f"{' '.join(f'{x:.2f}' for x in os.getloadavg())}, speed probe {speed_probe():.2f} ms)")
     print(table(["model", "episodes", "decisions", "actions", "CPU ms/action", "CPU ms/decision"], rows))
     assert reasoning is not None
     loop, sets, law = reasoning
