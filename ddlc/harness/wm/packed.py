@@ -106,7 +106,7 @@ class PackedHead:
         h = self._first_layer(b, k)
         h.view(b, k, -1).copy_(F.linear(zn, self.w_node, self.b_node)[:, None, :])
         h.addmm_(feats, self.w_feat_t).relu_()
-        h = self._chain(h, self.hidden)
+        h = self._chain(h, self.hidden) if self.hidden else h.clone()  # never hand out the scratch
         z1 = h.view(b, k, self.d).add_(zn[:, None, :]).view(b * k, self.d)
         return z1, self.xy(z1)
 
