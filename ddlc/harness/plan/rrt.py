@@ -145,11 +145,9 @@ def candidate_strokes(
     to = tg - xy
     aim = np.arctan2(to[:, 1], to[:, 0])[:, None]
     n_aim = int(round(n * cfg.aimed_share))
-    theta = np.concatenate(
-        [aim + rng.normal(0.0, cfg.aim_spread, (b, n_aim)),
-         rng.uniform(-np.pi, np.pi, (b, n - n_aim))],
-        axis=1,
-    )
+    theta = np.empty((b, n))
+    np.add(aim, rng.normal(0.0, cfg.aim_spread, (b, n_aim)), out=theta[:, :n_aim])
+    theta[:, n_aim:] = rng.uniform(-np.pi, np.pi, (b, n - n_aim))
     c, s = np.cos(theta), np.sin(theta)  # the direction u = (c, s); perp = (-s, c)
     gap = rng.uniform(cfg.gap[0], cfg.gap[1], (b, n))
     side = rng.uniform(-cfg.lateral, cfg.lateral, (b, n)) * half_size
@@ -157,10 +155,14 @@ def candidate_strokes(
     back = half_size * (np.abs(c) + np.abs(s)) + gap
     length = rng.uniform(cfg.push_min, cfg.push_max, (b, n))
     out = np.empty((b, n, 4))
-    out[..., 0] = xy[:, :1] - c * back + -s * side  # start = xy - u * back + perp * side
-    out[..., 1] = xy[:, 1:] - s * back + c * side
-    out[..., 2] = c * length
-    out[..., 3] = s * length
+    # start = xy - u * back + perp * side, written in place (adding -s * side is subtracting it)
+    x, y = out[..., 0], out[..., 1]
+    np.subtract(xy[:, :1], c * back, out=x)
+    x -= s * side
+    np.subtract(xy[:, 1:], s * back, out=y)
+    y += c * side
+    np.multiply(c, length, out=out[..., 2])
+    np.multiply(s, length, out=out[..., 3])
     return out[0] if single else out
 
 
@@ -195,58 +197,88 @@ def plan(
     n = 1
     goal = np.asarray(judge.goal, dtype=float).reshape(2)
     lo = np.array(bounds[:2]) - cfg.sample_margin
-    hi = np.array(bounds[2:]) + cfg.sample_margin
+    span = (np.array(bounds[2:]) + cfg.sample_margin) - lo
     k = cfg.strokes_per_extension
     candidates = pruned = 0
     found: int | None = None
     left = cfg.samples
+    # The open nodes (shallower than the horizon) in index order, and their xy: kept as the
+    # tree grows rather than looked up every round.
+    open_ids = np.zeros(cap, dtype=int)
+    open_xy = np.zeros((cap, 2))
+    open_xy[0] = xy[0]
+    m = 1 if cfg.horizon > 0 else 0
+    ar = first_rows = np.arange(0)
     while left > 0 and found is None:
         b = min(max(1, cfg.batch), left)
         left -= b
+        if len(ar) != b:
+            ar = np.arange(b)
+            first_rows = ar * k  # row of each extension's first candidate
         use_goal = rng.random(b) < cfg.goal_bias
-        targets = np.where(use_goal[:, None], goal, rng.uniform(lo, hi, (b, 2)))
-        open_ = np.flatnonzero(depth[:n] < cfg.horizon)  # the nodes shallower than the horizon
-        if not len(open_):
+        # rng.uniform(lo, hi, (b, 2)), the same draws and arithmetic (low + range * u)
+        targets = lo + span * rng.random((b, 2))
+        targets[use_goal] = goal
+        if not m:
             break
-        d2 = ((xy[None, open_, :] - targets[:, None, :]) ** 2).sum(axis=2)
-        nodes = open_[np.argmin(d2, axis=1)]  # the nearest open node (the first of equals)
-        xy0 = xy[nodes]
+        tcol = targets[:, None, :]
+        d2 = ((open_xy[None, :m, :] - tcol) ** 2).sum(axis=2)
+        pick = np.argmin(d2, axis=1)  # the nearest open node (the first of equals)
+        nodes = open_ids[pick]
+        xy0 = open_xy[pick]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
-        pr = model.predict_blocks([states[int(i)] for i in nodes], cand)  # one call per round
+        pr = model.predict_blocks([states[i] for i in nodes.tolist()], cand)  # one call per round
         pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
         step = pxy - rep0
         moved = np.sqrt(np.add.reduce(step * step, axis=1)) >= cfg.min_progress  # the norm, as linalg's
         v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
-        ok = moved.copy()
         if agent.prune:
-            pruned += int((moved & v).sum())
-            ok &= ~v
-        dist = ((pxy.reshape(b, k, 2) - targets[:, None, :]) ** 2).sum(axis=2)
-        dist[~ok.reshape(b, k)] = np.inf
+            ok = moved & ~v
+            pruned += int(np.count_nonzero(moved)) - int(np.count_nonzero(ok))
+        else:
+            ok = moved
+        dist = ((pxy.reshape(b, k, 2) - tcol) ** 2).sum(axis=2)
+        np.putmask(dist, ~ok.reshape(b, k), np.inf)
         best = np.argmin(dist, axis=1)
+        picked = first_rows + best  # the row of each extension's pick
         # the goal test of each extension's pick, for the whole round in one call
-        at_goal = (np.asarray(judge.goal_reached(pxy[np.arange(b) * k + best]), dtype=bool)
+        at_goal = (np.asarray(judge.goal_reached(pxy[picked]), dtype=bool)
                    if agent.first_goal else None)
         # The round's extensions join the tree in order; the first pick at the goal ends it.
-        js = np.flatnonzero(np.isfinite(dist[np.arange(b), best]))
+        js = np.flatnonzero(np.isfinite(dist[ar, best]))
         if at_goal is not None:
             hit = np.flatnonzero(at_goal[js])
             if len(hit):
                 js = js[: hit[0] + 1]
                 found = n + int(hit[0])
         if len(js):
-            rows = js * k + best[js]
+            rows = picked[js]
             src = nodes[js]
             new = np.arange(n, n + len(js))
-            xy[new] = pxy[rows]
+            xy_new = pxy[rows]
+            v_new = v[rows]
+            d_new = depth[src] + 1
+            xy[new] = xy_new
             parent[new] = src
-            depth[new] = depth[src] + 1
-            vflag[new] = v[rows]
-            vsum[new] = vsum[src] + v[rows]
+            depth[new] = d_new
+            vflag[new] = v_new
+            vsum[new] = vsum[src] + v_new
             strokes[new] = cand[js, best[js]]
-            states.extend(pxy[r].copy() if pstates is None else pstates[int(r)] for r in rows)
+            rl = rows.tolist()
+            if pstates is None:  # the state is the predicted centre
+                states.extend(pxy[rl])
+            elif isinstance(pstates, np.ndarray):
+                states.extend(pstates[rl])
+            else:
+                states.extend(pstates[r] for r in rl)
+            opened = d_new < cfg.horizon
+            n_open = int(np.count_nonzero(opened))
+            if n_open:
+                open_ids[m : m + n_open] = new[opened]
+                open_xy[m : m + n_open] = xy_new[opened]
+                m += n_open
             n += len(js)
     J = np.linalg.norm(xy[:n] - goal, axis=1)
     score = J + agent.penalty * vsum[:n]
