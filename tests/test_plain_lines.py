@@ -38,12 +38,49 @@ def test_plain_lines_are_records_that_read_as_the_grammars_nodes() -> None:
     m, diags = parse_module(TEXT, "f.ddl")
     assert diags == []
     raw = ast.raw_statements(m)
-    assert [type(s).__name__ for s in raw] == (["PlainFact"] * 2 + ["PlainRule"] * 3 + ["Rule"] * 3
+    assert [type(s).__name__ for s in raw] == (["PlainFacts"] + ["PlainRule"] * 3 + ["Rule"] * 3
                                                + ["PlainRule", "Rule", "PlainSup"])
+    assert tuple(raw[0]) == ("f.ddl", 1, ("a", "z"), b"\x00\x01")  # one record for the two lines
     slow, _ = parse_module(TEXT, "f.ddl", fast=False)
     assert deep(m.statements) == deep(slow.statements)  # spans included
     assert not any(s.__class__ in ast._PLAIN for s in ast.raw_statements(m))  # built once, kept
     assert m == slow and hash(m) == hash(slow)
+
+
+FACTS = """>> a
+>> ~b
+>> domain
+>> c
+>> ~d  # a comment
+>> e.
+>> f
+>> g\r
+>> h
+>> i"""
+
+
+def test_a_run_of_fact_lines_is_one_record_up_to_a_line_the_grammar_reads() -> None:
+    """A reserved word, a comment, a full stop, a CR and the last line without its newline end
+    a run; what the run holds reads as the grammar's nodes, spans included."""
+    m, diags = parse_module(FACTS, "f.ddl")
+    slow, sd = parse_module(FACTS, "f.ddl", fast=False)
+    assert diags == sd
+    assert deep(m.statements) == deep(slow.statements)
+    m, _ = parse_module(FACTS, "f.ddl")
+    raw = ast.raw_statements(m)
+    runs = [tuple(s) for s in raw if s.__class__ is ast.PlainFacts]
+    assert runs == [("f.ddl", 1, ("a", "b"), b"\x00\x01"), ("f.ddl", 4, ("c",), None),
+                    ("f.ddl", 7, ("f",), None), ("f.ddl", 9, ("h",), None)]
+    assert [s.literal.atom.pred for s in m.statements] == list("abcdefghi")[:2] + ["domain"] + list("cdefghi")
+
+
+def test_a_run_of_facts_grounds_to_its_literals_once_each(tmp_path: Path) -> None:
+    p = tmp_path / "f.ddl"
+    p.write_text(">> a\n>> ~b\n>> a\nr1: a => c\n>> ~b\n>> d\n>> a\n", encoding="utf-8")
+    law = analyse(p)
+    assert law.ok, law.render_diagnostics()
+    assert [str(f) for f in law.theory.facts] == ["a", "~b", "d"]
+    assert law.theory.facts[0] is law.theory.rules[0].body[0].lit  # one GLit a literal
 
 
 def test_a_superiority_record_reads_as_its_node() -> None:

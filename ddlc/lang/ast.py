@@ -366,6 +366,37 @@ class PlainFact(tuple):  # type: ignore[type-arg]
                     Span(self.path, self.line, 1, end))
 
 
+class PlainFacts(tuple):  # type: ignore[type-arg]
+    """The record of a run of lines ``>> [~]p``, one after another: the tuple ``(path, line,
+    preds, negs)``, ``line`` the first line's number, ``preds`` the predicates in order and
+    ``negs`` one byte (1: ``~``) per predicate, or None when no line has ``~``.  One record per
+    run, not one per line: most lines of a large lawset are facts."""
+
+    __slots__ = ()
+
+    path: str = property(itemgetter(0))  # type: ignore[assignment]
+    line: int = property(itemgetter(1))  # type: ignore[assignment]
+    preds: tuple[str, ...] = property(itemgetter(2))  # type: ignore[assignment]
+    negs: bytes | None = property(itemgetter(3))  # type: ignore[assignment]
+
+    def __reduce__(self) -> tuple:  # type: ignore[type-arg]
+        return PlainFacts, (tuple(self),)
+
+    def __repr__(self) -> str:
+        return repr(self.full())
+
+    def records(self) -> list[PlainFact]:
+        """One :class:`PlainFact` per line."""
+        path, line, preds, negs = self
+        if negs is None:
+            return [PlainFact((path, line + i, p, False)) for i, p in enumerate(preds)]
+        return [PlainFact((path, line + i, p, n == 1)) for i, (p, n) in enumerate(zip(preds, negs, strict=True))]
+
+    def full(self) -> list[Fact]:
+        """The facts' nodes, spans as the parser gives them."""
+        return [f.full() for f in self.records()]
+
+
 class PlainSup(tuple):  # type: ignore[type-arg]
     """The record of ``a > b``: the tuple ``(path, line, stronger, weaker)``; it reads as the
     :class:`Superiority` it stands for (names, spans), which :meth:`full` builds."""
@@ -403,12 +434,12 @@ class PlainSup(tuple):  # type: ignore[type-arg]
 
 class Compact(tuple):  # type: ignore[type-arg]
     """A module's statements while some are still records (:class:`PlainRule`, :class:`PlainFact`,
-    :class:`PlainSup`)."""
+    :class:`PlainFacts`, :class:`PlainSup`)."""
 
     __slots__ = ()
 
 
-_PLAIN = (PlainRule, PlainFact, PlainSup)
+_PLAIN = (PlainRule, PlainFact, PlainSup, PlainFacts)
 
 
 @dataclass(slots=True, unsafe_hash=True, repr=False)
@@ -430,7 +461,14 @@ class Module(_Node):
 def _expanded(m: Module) -> tuple[Statement, ...]:
     v = _module_get(m, Module)
     if v.__class__ is Compact:
-        v = tuple([s.full() if s.__class__ in _PLAIN else s for s in v])  # type: ignore[union-attr]
+        out: list[Statement] = []
+        for s in v:
+            cls = s.__class__
+            if cls is PlainFacts:
+                out.extend(s.full())  # type: ignore[union-attr]
+            else:
+                out.append(s.full() if cls in _PLAIN else s)  # type: ignore[union-attr]
+        v = tuple(out)
         _module_put(m, v)
     return v  # type: ignore[no-any-return]
 
@@ -440,7 +478,7 @@ _module_get, _module_put = _module_slot.__get__, _module_slot.__set__
 Module.statements = property(_expanded, _module_put, doc="the statements, every node built")  # type: ignore[assignment]
 
 
-def raw_statements(m: Module) -> tuple[Statement | PlainRule | PlainFact | PlainSup, ...]:
-    """``m``'s statements as stored: plain lines may be :class:`PlainRule`, :class:`PlainFact`
-    or :class:`PlainSup` records."""
+def raw_statements(m: Module) -> tuple[Statement | PlainRule | PlainFact | PlainFacts | PlainSup, ...]:
+    """``m``'s statements as stored: plain lines may be :class:`PlainRule`, :class:`PlainFact`,
+    :class:`PlainFacts` (a run of fact lines) or :class:`PlainSup` records."""
     return _module_get(m, Module)  # type: ignore[no-any-return]

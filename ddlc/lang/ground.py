@@ -390,7 +390,7 @@ class Grounder:
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority | ast.PlainSup] = []
         Rule, Fact, PlainRule, PlainFact = ast.Rule, ast.Fact, ast.PlainRule, ast.PlainFact  # noqa: N806
-        PlainSup = ast.PlainSup  # noqa: N806
+        PlainSup, PlainFacts = ast.PlainSup, ast.PlainFacts  # noqa: N806
         checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
         plain = self._plain
         pos = plain[False]
@@ -420,6 +420,18 @@ class Grounder:
                 continue
             if cls is PlainSup:  # the record reads as its node: names and spans
                 sups.append(s)
+                continue
+            if cls is PlainFacts:  # a run of fact lines
+                if checking:
+                    for f in s.records():
+                        self._check_atom(f.full().literal.atom)
+                preds, negs = s[2], s[3]
+                if negs is None:
+                    get, gbody = pos.get, self._gbody
+                    facts.extend([(get(p) or gbody(p, False)).lit for p in preds])
+                else:
+                    facts.extend([(plain[n].get(p) or self._gbody(p, n == 1)).lit
+                                  for p, n in zip(preds, negs, strict=True)])
                 continue
             if cls is PlainFact:
                 if checking:

@@ -375,6 +375,32 @@ _intern = sys.intern
 MAX_LINE = 16_384
 
 
+#: a run of fact lines in the printer's layout (``>> p`` or ``>> ~p``, each ended by a newline;
+#: a line of at most MAX_LINE characters)
+_FACT_RUN = re.compile(rf"(?:>> ~?[a-z][A-Za-z0-9_]{{0,{MAX_LINE - 5}}}\n)+")
+
+
+def _fact_block(run: str) -> tuple[tuple[str, ...], bytes | None, int] | None:
+    """The predicates of a match of ``_FACT_RUN``, ``~`` per line (None: no ``~``) and the
+    characters they take, up to the first line whose predicate is a reserved word (that line
+    is left to the grammar); None if the first one is."""
+    words = run[3:-1].split("\n>> ")
+    negs = None
+    if "~" in run:
+        negs = bytes([w[0] == "~" for w in words])
+        words = [w[1:] if w[0] == "~" else w for w in words]
+    preds = tuple(map(_intern, words))
+    chars = len(run)
+    if not WORDS.isdisjoint(preds):
+        cut = next(i for i, p in enumerate(preds) if p in WORDS)
+        if cut == 0:
+            return None
+        chars = sum(4 + len(w) for w in words[:cut]) + (sum(negs[:cut]) if negs is not None else 0)
+        preds = preds[:cut]
+        negs = None if negs is None or 1 not in negs[:cut] else negs[:cut]
+    return preds, negs, chars
+
+
 def parse_module(text: str, path: str = "<string>", fast: bool = True, max_errors: int | None = MAX_ERRORS,
                  errors_before: int = 0) -> tuple[ast.Module, list[Diagnostic]]:
     """Parse a whole file's text.  Returns the module and every diagnostic found.
@@ -391,14 +417,32 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     stopped = False
     pending: list[ast.Annotation] = []
     compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
-    lines = text.split("\n")
-    if lines and lines[-1] == "":
-        lines.pop()
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
+    fact_run, find = _FACT_RUN.match, text.find
     reserved, kinds = WORDS, KINDS
     append, intern = statements.append, _intern
-    for lineno, raw in enumerate(lines, start=1):
+    # the lines are cut from the text one at a time (no list of every line); a run of lines
+    # ">> [~]p" in the printer's layout is read by one match and kept as one record
+    size, pos, lineno = len(text), 0, 0
+    while pos < size:
+        if fast and not pending and text[pos:pos + 3] == ">> ":
+            m = fact_run(text, pos)
+            if m is not None:
+                block = _fact_block(m.group())
+                if block is not None:
+                    preds, negs, chars = block
+                    append(ast.PlainFacts((path, lineno + 1, preds, negs)))
+                    compact = True
+                    lineno += len(preds)
+                    pos += chars
+                    continue
+        end = find("\n", pos)
+        if end < 0:
+            end = size
+        raw = text[pos:end]
+        pos = end + 1
+        lineno += 1
         if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
             if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
                 m = plain_sup(raw)

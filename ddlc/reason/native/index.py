@@ -58,14 +58,17 @@ class Index:
 
         for x in theory.inputs:
             lid(GLit(x))
-        fact_ids = []  # the theory's facts, registered inline (a tree of 10^4 rules: 2 * 10^4)
+        # the theory's facts, registered inline (a tree of 10^4 rules: 2 * 10^4), kept as
+        # machine integers (no int object per fact)
+        fact_ids = array("i")
+        put_fact = fact_ids.append
         for f in theory.facts:
             x = f.atom
             a = aid.get(x)
             if a is None:
                 a = aid[x] = len(atoms)
                 atoms.append(x)
-            fact_ids.append(2 * a + f.neg)
+            put_fact(2 * a + f.neg)
 
         # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
