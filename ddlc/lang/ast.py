@@ -390,7 +390,8 @@ class PlainFacts(tuple):  # type: ignore[type-arg]
         path, line, preds, negs = self
         if negs is None:
             return [PlainFact((path, line + i, p, False)) for i, p in enumerate(preds)]
-        return [PlainFact((path, line + i, p, n == 1)) for i, (p, n) in enumerate(zip(preds, negs, strict=True))]
+        return [PlainFact((path, line + i, p, n == 1))
+                for i, (p, n) in enumerate(zip(preds, negs, strict=True))]
 
     def full(self) -> list[Fact]:
         """The facts' nodes, spans as the parser gives them."""
