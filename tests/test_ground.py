@@ -82,17 +82,20 @@ def test_sha256_is_independent_of_the_path_it_is_loaded_by(tmp_path, monkeypatch
 
 
 def test_plain_body_is_the_element_its_constructors_build() -> None:
-    """``plain_body`` (the grounder's builder, without ``__init__``) gives the value
-    ``GBody(GLit(atom, neg))`` gives: equal, same hash, frozen, picklable."""
+    """``new_plain_body`` (the grounder's builder, without ``__init__``) gives the value
+    ``GBody(GLit(atom, neg))`` gives, and keeps it in the cache: equal, same hash, frozen,
+    picklable."""
     import pickle
     from dataclasses import FrozenInstanceError
 
     import pytest
 
-    from ddlc.lang.theory import plain_body
+    from ddlc.lang.theory import new_plain_body
 
+    cache: dict[str, GBody] = {}
     for atom, neg in (("a", False), ("in_cell(4)", True)):
-        fast, slow = plain_body(atom, neg), GBody(GLit(atom, neg))
+        fast, slow = new_plain_body(cache, atom, neg), GBody(GLit(atom, neg))
+        assert cache[atom] is fast
         assert fast == slow and hash(fast) == hash(slow) and repr(fast) == repr(slow)
         assert fast.lit == slow.lit and hash(fast.lit) == hash(slow.lit)
         assert pickle.loads(pickle.dumps(fast)) == slow
@@ -108,9 +111,9 @@ def test_plain_rule_is_the_rule_its_constructor_builds() -> None:
 
     import pytest
 
-    from ddlc.lang.theory import GRule, SourceRef, plain_body, plain_rule
+    from ddlc.lang.theory import GRule, SourceRef, new_plain_body, plain_rule
 
-    body = (plain_body("a", False), plain_body("b", True))
+    body = (new_plain_body({}, "a", False), new_plain_body({}, "b", True))
     src = SourceRef("f.ddl", 3, 1, "r1: a, ~b => c")
     fast = plain_rule("r1", Kind.DEFEASIBLE, body, GLit("c", False), src)
     slow = GRule("r1", "r1", Kind.DEFEASIBLE, None, body, (GLit("c", False),), src)

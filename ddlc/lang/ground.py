@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
-from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, plain_body, plain_rule
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, new_plain_body, plain_rule
 
 
 class PendingSource:
@@ -183,9 +183,7 @@ class Grounder:
         """The plain body element ``text`` / ``~text`` (and through it the literal)."""
         cache = self._plain[neg]
         g = cache.get(text)
-        if g is None:
-            g = cache[text] = plain_body(text, neg)
-        return g
+        return new_plain_body(cache, text, neg) if g is None else g
 
     def _glit(self, text: str, neg: bool) -> GLit:
         return self._gbody(text, neg).lit
@@ -387,6 +385,7 @@ class Grounder:
         rules: list[GRule] = []
         labels: dict[str, ast.Rule] = {}
         facts: list[GLit] = []
+        fresh = 0  # facts whose literal their own line made (never a repeat of an earlier fact)
         conflicts: list[tuple[GLit, GLit]] = []
         sups: list[ast.Superiority | ast.PlainSup] = []
         Rule, Fact, PlainRule, PlainFact = ast.Rule, ast.Fact, ast.PlainRule, ast.PlainFact  # noqa: N806
@@ -394,6 +393,7 @@ class Grounder:
         checking = bool(self.decls.by_name)  # no declarations: nothing for _check_atom to check
         plain = self._plain
         pos = plain[False]
+        new = new_plain_body
         DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
         one_each = True  # every rule so far has one ground instance, its id its label
         for s in self.statements:
@@ -410,11 +410,11 @@ class Grounder:
                 if n == 6:  # no body
                     body: tuple[GBody, ...] = ()
                 elif n == 7:  # one body literal (no comprehension to call)
-                    body = (pos.get(s[5]) or self._gbody(s[5], False),)
+                    body = (pos.get(s[5]) or new(pos, s[5], False),)
                 else:
-                    body = tuple([pos.get(p) or self._gbody(p, False) for p in s[5:-1]])
+                    body = tuple([pos.get(p) or new(pos, p, False) for p in s[5:-1]])
                 head, neg, kind = s[-1], s[4], s[3]
-                g = plain[neg].get(head) or self._gbody(head, neg)
+                g = plain[neg].get(head) or new(plain[neg], head, neg)
                 rules.append(plain_rule(label, DEFEASIBLE if kind == "defeasible" else _KIND[kind],
                                         body, g.lit, s))  # GRule.source: the record's resolve()
                 continue
@@ -426,12 +426,14 @@ class Grounder:
                     for f in s.records():
                         self._check_atom(f.full().literal.atom)
                 preds, negs = s[2], s[3]
+                made = len(pos) + len(plain[1])
                 if negs is None:
-                    get, gbody = pos.get, self._gbody
-                    facts.extend([(get(p) or gbody(p, False)).lit for p in preds])
+                    get = pos.get
+                    facts.extend([(get(p) or new(pos, p, False)).lit for p in preds])
                 else:
-                    facts.extend([(plain[n].get(p) or self._gbody(p, n == 1)).lit
+                    facts.extend([(plain[n].get(p) or new(plain[n], p, n == 1)).lit
                                   for p, n in zip(preds, negs, strict=True)])
+                fresh += len(pos) + len(plain[1]) - made
                 continue
             if cls is PlainFact:
                 if checking:
@@ -485,7 +487,8 @@ class Grounder:
                 inputs.append(_atom_text(sig.pred, (c.value for c in combo)))
         self._plain = ({}, {})  # the theory holds what it needs
         return Theory(
-            facts=tuple(dict(zip(map(id, facts), facts, strict=True)).values()),  # one GLit a literal
+            facts=tuple(facts) if fresh == len(facts)  # each fact a new literal: none repeats
+            else tuple(dict(zip(map(id, facts), facts, strict=True)).values()),  # one GLit a literal
             rules=tuple(rules),
             superiority=superiority,
             conflicts=tuple(dict.fromkeys(conflicts)),

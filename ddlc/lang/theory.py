@@ -160,13 +160,13 @@ _set_negated = GBody.negated.__set__  # type: ignore[attr-defined]
 _new = object.__new__
 
 
-def plain_body(atom: str, neg: bool) -> GBody:
-    """``GBody(GLit(atom, neg))``, built without the two ``__init__`` frames (the grounder makes
-    one per literal of a lawset: 3 x 10^6 at 10^6 rules)."""
+def new_plain_body(cache: dict[str, GBody], atom: str, neg: bool) -> GBody:
+    """``cache[atom] = GBody(GLit(atom, neg))``, built without the two ``__init__`` frames (the
+    grounder's literal not seen before: 2.4 M of them in a tree of 10^6 rules)."""
     lit = _new(GLit)
     _set_atom(lit, atom)
     _set_neg(lit, neg)
-    g = _new(GBody)
+    g = cache[atom] = _new(GBody)
     _set_lit(g, lit)
     _set_modal(g, None)
     _set_negated(g, False)
