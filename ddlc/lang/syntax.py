@@ -8,7 +8,6 @@ raises on bad input: every problem becomes a :class:`~ddlc.lang.diagnostics.Diag
 from __future__ import annotations
 
 import re
-import sys
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
@@ -30,6 +29,8 @@ from ddlc.lang.theory import GBody, GLit
 from ddlc.resources import data_path
 
 if TYPE_CHECKING:
+    from collections.abc import Callable
+
     from lark import Lark, Token
     from lark.exceptions import UnexpectedInput, UnexpectedToken
 
@@ -369,7 +370,6 @@ def parse_line(code: str, path: str, lineno: int) -> tuple[object | None, list[D
 
 
 _Rule, PlainRule, PlainFact, PlainSup = ast.Rule, ast.PlainRule, ast.PlainFact, ast.PlainSup
-_intern = sys.intern
 
 #: Longer lines are refused with E001 (Lark's LALR tree building is not linear on huge lines).
 MAX_LINE = 16_384
@@ -380,7 +380,8 @@ MAX_LINE = 16_384
 _FACT_RUN = re.compile(rf"(?:>> ~?[a-z][A-Za-z0-9_]{{0,{MAX_LINE - 5}}}\n)+")
 
 
-def _fact_block(run: str) -> tuple[tuple[str, ...], bytes | None, int] | None:
+def _fact_block(run: str, intern: Callable[[str, str], str]
+                ) -> tuple[tuple[str, ...], bytes | None, int] | None:
     """The predicates of a match of ``_FACT_RUN``, ``~`` per line (None: no ``~``) and the
     characters they take, up to the first line whose predicate is a reserved word (that line
     is left to the grammar); None if the first one is."""
@@ -389,7 +390,7 @@ def _fact_block(run: str) -> tuple[tuple[str, ...], bytes | None, int] | None:
     if "~" in run:
         negs = bytes([w[0] == "~" for w in words])
         words = [w[1:] if w[0] == "~" else w for w in words]
-    preds = tuple(map(_intern, words))
+    preds = tuple(map(intern, words, words))
     chars = len(run)
     if not WORDS.isdisjoint(preds):
         cut = next(i for i, p in enumerate(preds) if p in WORDS)
@@ -421,7 +422,10 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
     fact_run, find = _FACT_RUN.match, text.find
     reserved, kinds = WORDS, KINDS
-    append, intern = statements.append, _intern
+    # one string per name in this file's records (a dict of the module's own, freed when it
+    # is parsed: sys.intern would keep 2.4 M atoms of a 10^6-rule tree for the process's life)
+    intern = {}.setdefault
+    append = statements.append
     # the lines are cut from the text one at a time (no list of every line); a run of lines
     # ">> [~]p" in the printer's layout is read by one match and kept as one record
     size, pos, lineno = len(text), 0, 0
@@ -429,7 +433,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
         if fast and not pending and text[pos:pos + 3] == ">> ":
             m = fact_run(text, pos)
             if m is not None:
-                block = _fact_block(m.group())
+                block = _fact_block(m.group(), intern)
                 if block is not None:
                     preds, negs, chars = block
                     append(ast.PlainFacts((path, lineno + 1, preds, negs)))
@@ -455,7 +459,8 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             elif raw[:3] == ">> ":
                 m = plain_fact(raw)
                 if m is not None and m.group(2) not in reserved:
-                    append(PlainFact((path, lineno, intern(m.group(2)), m.group(1) is not None)))
+                    pred = m.group(2)
+                    append(PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None)))
                     compact = True
                     continue
             else:
@@ -466,7 +471,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     words.append(head)
                     if label not in reserved and reserved.isdisjoint(words):
                         append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                          *map(intern, words))))
+                                          *map(intern, words, words))))
                         compact = True
                         continue
         raw = raw.rstrip("\r")
@@ -496,12 +501,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             if m is not None and not RESERVED.search(code):
                 label, body, arrow, neg, head = m.groups()
                 node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
-                                  *[_intern(p) for p in (body.split(", ") if body else ())], _intern(head)))
+                                  *[intern(p, p) for p in (body.split(", ") if body else ())],
+                                  intern(head, head)))
                 compact = True
             elif code[:3] == ">> ":
                 m = PLAIN_FACT.fullmatch(code)
                 if m is not None and not RESERVED.search(code):
-                    node = PlainFact((path, lineno, _intern(m.group(2)), m.group(1) is not None))
+                    pred = m.group(2)
+                    node = PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None))
                     compact = True
             if node is None:
                 node = parse_line_fast(code, path, lineno)
