@@ -12,9 +12,11 @@ by :func:`ddlc.reason.native.state.fresh_state` and dropped after the prefix.
 from __future__ import annotations
 
 from array import array
-from operator import or_
+from itertools import chain, compress, repeat
+from operator import attrgetter, is_, itemgetter, or_
+from typing import Any
 
-from ddlc.lang.theory import GBody, GLit, Kind, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
     DF,
@@ -29,6 +31,8 @@ from ddlc.reason.native.slots import (
     reaches_modal,
     zeros,
 )
+from ddlc.reason.native.slots import _arr as to_array
+from ddlc.reason.native.slots import _numpy as bulk_numpy
 from ddlc.reason.native.views import Keys
 
 
@@ -116,12 +120,18 @@ class Index:
 
         sup_ids = {x for pair in theory.superiority for x in pair}
         DEFEASIBLE = Kind.DEFEASIBLE
+        rules = theory.rules
+        np = None if extra else bulk_numpy(len(rules))
+        bulk = None if np is None else _common(np, rules, aid, atoms, L, sup_ids, rule_insts)
+        if bulk is not None:  # every rule is of the common case below: its arrays in bulk
+            inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount = bulk
+            rules = ()
         L2, DF2 = 2 * L, 2 * DF
         # the common case's appends, bound once (eight per rule)
         put_rule, put_dsup, put_sup, put_cond = inst_rule.append, dsup.append, supslot.append, cflat.append
         put_ccount, put_att, put_acount = ccount.append, aflat.append, acount.append
         put_beat, put_bcount = bflat.append, bcount.append
-        for ri, r in enumerate(theory.rules):
+        for ri, r in enumerate(rules):
             if r.mode is None and r.kind is DEFEASIBLE and not extra:
                 # the common case, inlined: factual defeasible rule, complement only
                 lt = r.head[0]
@@ -311,6 +321,54 @@ class Index:
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
 
+
+
+_MODE, _KIND, _BODY, _HEAD, _LIT, _ATOM, _NEG, _ID = map(
+    attrgetter, ("mode", "kind", "body", "head", "lit", "atom", "neg", "id"))
+
+
+def _common(np: Any, rules: tuple[GRule, ...], aid: dict[str, int], atoms: list[str], L: int,
+            sup_ids: set[str], rule_insts: dict[str, int | list[int]]) -> tuple[array, ...] | None:
+    """The instance arrays of ``Index`` where every rule is of its loop's common case (factual,
+    defeasible, plain body, no declared conflict), built in bulk (no Python frame per rule):
+    the same arrays, atoms numbered in the same first-seen order (a rule's head, then its
+    body); None where some rule is not."""
+    if any(map(_MODE, rules)) or not all(map(is_, map(_KIND, rules), repeat(Kind.DEFEASIBLE))):
+        return None
+    bodies = list(map(_BODY, rules))
+    elems = list(chain.from_iterable(bodies))
+    if any(map(attrgetter("modal"), elems)):
+        return None
+    n, m = len(rules), len(elems)
+    ccount = np.fromiter(map(len, bodies), dtype=np.int64, count=n)
+    del bodies
+    # each rule's head, then its body's literals: the order the loop meets them in
+    at_head = np.arange(n, dtype=np.int64)
+    at_head[1:] += np.cumsum(ccount)[:-1]
+    seq = np.empty(n + m, dtype=object)
+    seq[at_head] = list(map(itemgetter(0), map(_HEAD, rules)))
+    in_body = np.ones(n + m, dtype=bool)
+    in_body[at_head] = False
+    seq[in_body] = list(map(_LIT, elems))
+    del elems
+    names = list(map(_ATOM, seq))
+    fresh = [a for a in dict.fromkeys(names) if a not in aid]
+    aid.update(zip(fresh, range(len(atoms), len(atoms) + len(fresh)), strict=True))
+    atoms.extend(fresh)
+    lit = 2 * np.fromiter(map(aid.__getitem__, names), dtype=np.int64, count=n + m)
+    lit += np.fromiter(map(_NEG, seq), dtype=np.int64, count=n + m)
+    del seq, names
+    head = lit[at_head]
+    ss = to_array(np, head * L + DF)
+    for i in compress(range(n), map(sup_ids.__contains__, map(_ID, rules))):
+        rid = rules[i].id
+        if rid in rule_insts:  # a second rule of that id
+            _instances(rule_insts, rid).append(i)
+        else:
+            rule_insts[rid] = i
+    ones = array("i", [1]) * n
+    return (array("i", range(n)), array("i", [-1]) * n, ss, to_array(np, (lit[in_body] * L + DF) * 2),
+            to_array(np, ccount), to_array(np, (head ^ 1) * L + DF), ones, ss[:], ones[:])
 
 
 def _instances(insts: dict[str, int | list[int]], rid: str) -> list[int]:

@@ -1,0 +1,87 @@
+"""The native index's bulk path (``index._common``: every rule factual, defeasible, with a plain
+body, no declared conflict; numpy from ``slots.BULK`` rules on) builds the arrays its
+per-rule loop builds, atoms numbered in the same first-seen order."""
+
+from __future__ import annotations
+
+from array import array
+
+import numpy as np
+import pytest
+
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
+from ddlc.reason.conclusions import Semantics
+from ddlc.reason.families import build
+from ddlc.reason.native import index as index_mod
+from ddlc.reason.native.index import Index
+
+SEMANTICS = [Semantics(), Semantics(ambiguity="propagation"), Semantics(team_defeat=False),
+             Semantics(ambiguity="propagation", team_defeat=False)]
+
+
+def _fields(ix: Index) -> dict[str, object]:
+    out: dict[str, object] = {}
+    for k, v in vars(ix).items():
+        if k in ("theory", "layout"):
+            continue
+        if k == "keyspace":
+            v = (v.atoms, v.labels, v.nl)
+        elif isinstance(v, array):
+            v = (v.typecode, v.tolist())
+        out[k] = v
+    return out
+
+
+def _both(theory: Theory, sem: Semantics, monkeypatch: pytest.MonkeyPatch) -> tuple[dict, dict, bool]:
+    loop = _fields(Index(theory, sem))
+    took: list[bool] = []
+    real = index_mod._common
+
+    def spy(*a: object) -> object:
+        got = real(*a)  # type: ignore[arg-type]
+        took.append(got is not None)
+        return got
+
+    with monkeypatch.context() as m:
+        m.setattr(index_mod, "bulk_numpy", lambda n: np)  # the bulk path at any size
+        m.setattr(index_mod, "_common", spy)
+        bulk = _fields(Index(theory, sem))
+    return loop, bulk, bool(took) and took[0]
+
+
+@pytest.mark.parametrize("family,params", [("chain", (30,)), ("tree", (4, 3)), ("dag", (20, 3)),
+                                           ("teams", (6,)), ("circle", (12,)), ("levels-", (5,))])
+@pytest.mark.parametrize("sem", SEMANTICS, ids=str)
+def test_the_bulk_path_builds_the_loops_arrays(family: str, params: tuple[int, ...], sem: Semantics,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    theory = build(family, *params)
+    loop, bulk, took = _both(theory, sem, monkeypatch)
+    assert took  # these families are all of the common case
+    assert bulk == loop
+
+
+def test_a_rule_id_twice_and_superiority_over_it_read_as_in_the_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    a, b, c = GLit("a"), GLit("b"), GLit("c", True)
+    rules = (GRule("r1", "r1", Kind.DEFEASIBLE, None, (GBody(a),), (b,)),
+             GRule("r2", "r2", Kind.DEFEASIBLE, None, (GBody(b), GBody(a)), (c,)),
+             GRule("r1", "r1", Kind.DEFEASIBLE, None, (), (GLit("b", True),)),
+             GRule("r3", "r3", Kind.DEFEASIBLE, None, (GBody(GLit("z")),), (GLit("c"),)))
+    theory = Theory(facts=(a, GLit("y")), rules=rules, superiority=(("r3", "r2"), ("r1", "r3")))
+    for sem in SEMANTICS:
+        loop, bulk, took = _both(theory, sem, monkeypatch)
+        assert took and bulk == loop
+
+
+@pytest.mark.parametrize("odd", ["mode", "strict", "modal body", "conflict"])
+def test_a_rule_off_the_common_case_leaves_the_whole_theory_to_the_loop(
+        odd: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    a, b = GLit("a"), GLit("b")
+    plain = GRule("r1", "r1", Kind.DEFEASIBLE, None, (GBody(a),), (b,))
+    other = {"mode": GRule("r2", "r2", Kind.DEFEASIBLE, "O", (GBody(a),), (b,)),
+             "strict": GRule("r2", "r2", Kind.STRICT, None, (GBody(a),), (b,)),
+             "modal body": GRule("r2", "r2", Kind.DEFEASIBLE, None, (GBody(a, "O"),), (b,)),
+             "conflict": GRule("r2", "r2", Kind.DEFEASIBLE, None, (GBody(b),), (a,))}[odd]
+    conflicts = ((a, b),) if odd == "conflict" else ()
+    theory = Theory(facts=(a,), rules=(plain, other), conflicts=conflicts)
+    loop, bulk, took = _both(theory, Semantics(), monkeypatch)
+    assert not took and bulk == loop
