@@ -12,9 +12,12 @@ by :func:`ddlc.reason.native.state.fresh_state` and dropped after the prefix.
 from __future__ import annotations
 
 from array import array
-from itertools import chain, compress, repeat
+from collections import defaultdict
+from collections.abc import Callable, Iterable, Iterator
+from itertools import chain, compress, count, islice, repeat
+from operator import add as _plus
 from operator import attrgetter, is_, itemgetter, or_
-from typing import Any
+from typing import Any, TypeVar
 
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Semantics
@@ -51,7 +54,7 @@ class Index:
 
         # atom ids in first-seen order (keys are matched to slots, so no sorting is needed)
         atoms: list[str] = []
-        aid: dict[str, int] = {}
+        aid: defaultdict[str, int] = defaultdict(None)  # numbering() numbers a run in one pass
 
         def lid(lit: GLit) -> int:
             a = aid.get(lit.atom)
@@ -62,17 +65,10 @@ class Index:
 
         for x in theory.inputs:
             lid(GLit(x))
-        # the theory's facts, registered inline (a tree of 10^4 rules: 2 * 10^4), kept as
-        # machine integers (no int object per fact)
-        fact_ids = array("i")
-        put_fact = fact_ids.append
-        for f in theory.facts:
-            x = f.atom
-            a = aid.get(x)
-            if a is None:
-                a = aid[x] = len(atoms)
-                atoms.append(x)
-            put_fact(2 * a + f.neg)
+        # the theory's facts (a tree of 10^4 rules: 2 * 10^4) as machine integers
+        facts = theory.facts
+        fact_ids = numbering(aid, atoms, map(_ATOM, facts), lambda ids: array(
+            "i", map(_plus, map((2).__mul__, ids), map(_NEG, facts))))
 
         # opponents beyond the complement (declared conflicts), symmetric
         extra: dict[int, list[int]] = {}
@@ -323,11 +319,29 @@ class Index:
 
 
 
+T = TypeVar("T")
 _MODE, _KIND, _BODY, _HEAD, _LIT, _ATOM, _NEG, _ID = map(
     attrgetter, ("mode", "kind", "body", "head", "lit", "atom", "neg", "id"))
 
 
-def _common(np: Any, rules: tuple[GRule, ...], aid: dict[str, int], atoms: list[str], L: int,
+def numbering(aid: defaultdict[str, int], atoms: list[str], names: Iterable[str],
+              consume: Callable[[Iterator[int]], T]) -> T:
+    """``consume`` of the atom id of each name, a name not in ``aid`` numbered next and
+    appended to ``atoms``: the first-seen numbering of a loop over ``names`` in one pass in C
+    (one lookup per name in the table of 2.4 M atoms at 10^6 rules, where each costs cache
+    misses; no list of ids)."""
+    n = len(atoms)
+    aid.default_factory = count(n).__next__
+    try:
+        out = consume(map(aid.__getitem__, names))
+    finally:
+        aid.default_factory = None
+    if len(aid) > n:
+        atoms.extend(islice(aid, n, None))
+    return out
+
+
+def _common(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str], L: int,
             sup_ids: set[str], rule_insts: dict[str, int | list[int]]) -> tuple[array, ...] | None:
     """The instance arrays of ``Index`` where every rule is of its loop's common case (factual,
     defeasible, plain body, no declared conflict), built in bulk (no Python frame per rule):
@@ -351,13 +365,10 @@ def _common(np: Any, rules: tuple[GRule, ...], aid: dict[str, int], atoms: list[
     in_body[at_head] = False
     seq[in_body] = list(map(_LIT, elems))
     del elems
-    names = list(map(_ATOM, seq))
-    fresh = [a for a in dict.fromkeys(names) if a not in aid]
-    aid.update(zip(fresh, range(len(atoms), len(atoms) + len(fresh)), strict=True))
-    atoms.extend(fresh)
-    lit = 2 * np.fromiter(map(aid.__getitem__, names), dtype=np.int64, count=n + m)
+    lit = 2 * numbering(aid, atoms, map(_ATOM, seq),
+                        lambda ids: np.fromiter(ids, dtype=np.int64, count=n + m))
     lit += np.fromiter(map(_NEG, seq), dtype=np.int64, count=n + m)
-    del seq, names
+    del seq
     head = lit[at_head]
     ss = to_array(np, head * L + DF)
     for i in compress(range(n), map(sup_ids.__contains__, map(_ID, rules))):
