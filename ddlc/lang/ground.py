@@ -396,16 +396,16 @@ class Grounder:
         new = new_plain_body
         DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
         one_each = True  # every rule so far has one ground instance, its id its label
+        setlabel = labels.setdefault
         for s in self.statements:
             cls = s.__class__
             if cls is PlainRule and not checking:  # a record of the parser: no nodes to read
                 label = s[2]
-                if label in labels:
+                first = setlabel(label, s)  # (one lookup in a table of 10^6 labels, not two)
+                if first is not s:
                     self.diags.append(error("E101", f"rule label '{label}' is used twice",
-                                            s.label_span,
-                                            notes=(f"first used at {labels[label].span}",)))
+                                            s.label_span, notes=(f"first used at {first.span}",)))
                     continue
-                labels[label] = s
                 n = len(s)
                 if n == 6:  # no body
                     body: tuple[GBody, ...] = ()
