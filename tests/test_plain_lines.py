@@ -74,6 +74,18 @@ def test_a_run_of_fact_lines_is_one_record_up_to_a_line_the_grammar_reads() -> N
     assert [s.literal.atom.pred for s in m.statements] == list("abcdefghi")[:2] + ["domain"] + list("cdefghi")
 
 
+def test_a_fact_line_over_the_length_limit_ends_a_run_and_gets_its_error() -> None:
+    from ddlc.lang.syntax import MAX_LINE
+
+    text = f">> a\n>> ~{'b' * (MAX_LINE - 4)}\n>> {'c' * (MAX_LINE - 2)}\n>> d\n"
+    fast, fd = parse_module(text, "l.ddl")
+    slow, sd = parse_module(text, "l.ddl", fast=False)
+    assert [(d.code, d.span.line) for d in fd] == [("E001", 3)] and fd == sd
+    runs = [(s.line, len(s.preds)) for s in ast.raw_statements(fast) if s.__class__ is ast.PlainFacts]
+    assert runs == [(1, 2), (4, 1)]  # the line of MAX_LINE characters is in the run, the longer one not
+    assert deep(fast.statements) == deep(slow.statements)
+
+
 def test_a_run_of_facts_grounds_to_its_literals_once_each(tmp_path: Path) -> None:
     p = tmp_path / "f.ddl"
     p.write_text(">> a\n>> ~b\n>> a\nr1: a => c\n>> ~b\n>> d\n>> a\n", encoding="utf-8")

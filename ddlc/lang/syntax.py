@@ -25,6 +25,7 @@ from ddlc.lang.plain import (
     parse_line_fast,
     unquote,
 )
+from ddlc.lang.plain import _re as compiled
 from ddlc.lang.theory import GBody, GLit
 from ddlc.resources import data_path
 
@@ -375,17 +376,23 @@ _Rule, PlainRule, PlainFact, PlainSup = ast.Rule, ast.PlainRule, ast.PlainFact, 
 MAX_LINE = 16_384
 
 
-#: a run of fact lines in the printer's layout (``>> p`` or ``>> ~p``, each ended by a newline;
-#: a line of at most MAX_LINE characters)
-_FACT_RUN = re.compile(rf"(?:>> ~?[a-z][A-Za-z0-9_]{{0,{MAX_LINE - 5}}}\n)+")
+#: a run of fact lines in the printer's layout (``>> p`` or ``>> ~p``, each ended by a newline),
+#: compiled on first use (a lawset without such lines never needs it)
+_FACT_RUN = r"(?:>> ~?[a-z][A-Za-z0-9_]*\n)+"
 
 
 def _fact_block(run: str, intern: Callable[[str, str], str]
                 ) -> tuple[tuple[str, ...], bytes | None, int] | None:
     """The predicates of a match of ``_FACT_RUN``, ``~`` per line (None: no ``~``) and the
-    characters they take, up to the first line whose predicate is a reserved word (that line
-    is left to the grammar); None if the first one is."""
+    characters they take, up to the first line whose predicate is a reserved word or that is
+    longer than MAX_LINE (that line is left to the line-by-line path); None if the first one is."""
     words = run[3:-1].split("\n>> ")
+    if len(run) > MAX_LINE and max(map(len, words)) > MAX_LINE - 3:
+        cut = next(i for i, w in enumerate(words) if len(w) > MAX_LINE - 3)
+        if cut == 0:
+            return None
+        run = run[:sum(4 + len(w) for w in words[:cut])]
+        words = words[:cut]
     negs = None
     if "~" in run:
         negs = bytes([w[0] == "~" for w in words])
@@ -420,7 +427,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
-    fact_run, find = _FACT_RUN.match, text.find
+    find = text.find
     reserved, kinds = WORDS, KINDS
     # one string per name in this file's records (a dict of the module's own, freed when it
     # is parsed: sys.intern would keep 2.4 M atoms of a 10^6-rule tree for the process's life)
@@ -430,8 +437,8 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     # ">> [~]p" in the printer's layout is read by one match and kept as one record
     size, pos, lineno = len(text), 0, 0
     while pos < size:
-        if fast and not pending and text[pos:pos + 3] == ">> ":
-            m = fact_run(text, pos)
+        if fast and not pending and text.startswith(">> ", pos):
+            m = compiled(_FACT_RUN).match(text, pos)
             if m is not None:
                 block = _fact_block(m.group(), intern)
                 if block is not None:
