@@ -69,8 +69,11 @@ def test_a_run_of_fact_lines_is_one_record_up_to_a_line_the_grammar_reads() -> N
     m, _ = parse_module(FACTS, "f.ddl")
     raw = ast.raw_statements(m)
     runs = [tuple(s) for s in raw if s.__class__ is ast.PlainFacts]
-    assert runs == [("f.ddl", 1, ("a", "b"), b"\x00\x01"), ("f.ddl", 4, ("c",), None),
-                    ("f.ddl", 7, ("f",), None), ("f.ddl", 9, ("h",), None)]
+    # (after a reserved word the rest of its run goes line by line: ">> c" is a PlainFact)
+    assert runs == [("f.ddl", 1, ("a", "b"), b"\x00\x01"), ("f.ddl", 7, ("f",), None),
+                    ("f.ddl", 9, ("h",), None)]
+    assert [tuple(s) for s in raw if s.__class__ is ast.PlainFact] == [
+        ("f.ddl", 4, "c", False), ("f.ddl", 8, "g", False), ("f.ddl", 10, "i", False)]
     assert [s.literal.atom.pred for s in m.statements] == list("abcdefghi")[:2] + ["domain"] + list("cdefghi")
 
 
@@ -82,7 +85,8 @@ def test_a_fact_line_over_the_length_limit_ends_a_run_and_gets_its_error() -> No
     slow, sd = parse_module(text, "l.ddl", fast=False)
     assert [(d.code, d.span.line) for d in fd] == [("E001", 3)] and fd == sd
     runs = [(s.line, len(s.preds)) for s in ast.raw_statements(fast) if s.__class__ is ast.PlainFacts]
-    assert runs == [(1, 2), (4, 1)]  # the line of MAX_LINE characters is in the run, the longer one not
+    assert runs == [(1, 2)]  # the line of MAX_LINE characters is in the run, the longer one not
+    assert [s.line for s in ast.raw_statements(fast) if s.__class__ is ast.PlainFact] == [4]
     assert deep(fast.statements) == deep(slow.statements)
 
 

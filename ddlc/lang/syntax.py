@@ -378,7 +378,7 @@ MAX_LINE = 16_384
 
 #: a run of fact lines in the printer's layout (``>> p`` or ``>> ~p``, each ended by a newline),
 #: compiled on first use (a lawset without such lines never needs it)
-_FACT_RUN = r"(?:>> ~?[a-z][A-Za-z0-9_]*\n)+"
+_FACT_RUN = r"(?m)^(?:>> ~?[a-z][A-Za-z0-9_]*\n)+"
 
 
 def _fact_block(run: str, intern: Callable[[str, str], str]
@@ -409,6 +409,34 @@ def _fact_block(run: str, intern: Callable[[str, str], str]
     return preds, negs, chars
 
 
+def _split(text: str) -> list[str]:
+    """The lines of ``text`` (no last empty line after a final newline)."""
+    lines = text.split("\n")
+    if lines and lines[-1] == "":
+        lines.pop()
+    return lines
+
+
+def _items(text: str, intern: Callable[[str, str], str]) -> list[str | tuple[tuple[str, ...], bytes | None]]:
+    """The lines of ``text``, each run of fact lines in the printer's layout (``_FACT_RUN``) as
+    its predicates and negations instead (:func:`_fact_block`; a line it leaves stays a line)."""
+    if ">> " not in text:
+        return _split(text)  # type: ignore[return-value]
+    out: list[str | tuple[tuple[str, ...], bytes | None]] = []
+    pos = 0
+    for m in compiled(_FACT_RUN).finditer(text):
+        start, end = m.span()
+        out.extend(text[pos:start].split("\n")[:-1])  # the whole lines before the run
+        block = _fact_block(m.group(), intern)
+        if block is not None:
+            out.append(block[:2])
+            start += block[2]
+        out.extend(text[start:end].split("\n")[:-1])  # after a cut, the run's lines one by one
+        pos = end
+    out.extend(_split(text[pos:]))
+    return out
+
+
 def parse_module(text: str, path: str = "<string>", fast: bool = True, max_errors: int | None = MAX_ERRORS,
                  errors_before: int = 0) -> tuple[ast.Module, list[Diagnostic]]:
     """Parse a whole file's text.  Returns the module and every diagnostic found.
@@ -427,32 +455,28 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
-    find = text.find
     reserved, kinds = WORDS, KINDS
     # one string per name in this file's records (a dict of the module's own, freed when it
     # is parsed: sys.intern would keep 2.4 M atoms of a 10^6-rule tree for the process's life)
     intern = {}.setdefault
     append = statements.append
-    # the lines are cut from the text one at a time (no list of every line); a run of lines
-    # ">> [~]p" in the printer's layout is read by one match and kept as one record
-    size, pos, lineno = len(text), 0, 0
-    while pos < size:
-        if fast and not pending and text.startswith(">> ", pos):
-            m = compiled(_FACT_RUN).match(text, pos)
-            if m is not None:
-                block = _fact_block(m.group(), intern)
-                if block is not None:
-                    preds, negs, chars = block
-                    append(ast.PlainFacts((path, lineno + 1, preds, negs)))
-                    compact = True
-                    lineno += len(preds)
-                    pos += chars
-                    continue
-        end = find("\n", pos)
-        if end < 0:
-            end = size
-        raw = text[pos:end]
-        pos = end + 1
+    # a run of lines ">> [~]p" in the printer's layout is read by one match and kept as one
+    # record (its lines never split apart); the other lines one by one
+    items = _items(text, intern) if fast else _split(text)
+    i, lineno = 0, 0
+    while i < len(items):
+        raw = items[i]
+        i += 1
+        if raw.__class__ is not str:  # a run of fact lines: (predicates, negations)
+            preds, negs = raw  # type: ignore[misc]
+            if pending:  # after an annotation: its lines go one by one (the first is an error)
+                items[i - 1:i] = [f">> {'~' if negs and negs[k] else ''}{p}" for k, p in enumerate(preds)]
+                i -= 1
+                continue
+            append(ast.PlainFacts((path, lineno + 1, preds, negs)))
+            compact = True
+            lineno += len(preds)
+            continue
         lineno += 1
         if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
             if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
