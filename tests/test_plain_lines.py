@@ -90,6 +90,16 @@ def test_a_fact_line_over_the_length_limit_ends_a_run_and_gets_its_error() -> No
     assert deep(fast.statements) == deep(slow.statements)
 
 
+def test_an_annotation_before_a_run_of_facts_is_an_error_and_the_run_reads_as_the_grammar() -> None:
+    text = "@source x\n>> c\n>> ~d\n>> e\nr1: c => f\n@name y\n>> ~g\n>> h\n"
+    fast, fd = parse_module(text, "a.ddl")
+    slow, sd = parse_module(text, "a.ddl", fast=False)
+    assert [(d.code, d.span.line) for d in fd] == [("E113", 1), ("E113", 6)] and fd == sd
+    runs = [tuple(s) for s in ast.raw_statements(fast) if s.__class__ is ast.PlainFacts]
+    assert runs == [("a.ddl", 3, ("d", "e"), b"\x01\x00"), ("a.ddl", 8, ("h",), None)]
+    assert deep(fast.statements) == deep(slow.statements)
+
+
 def test_a_run_of_facts_grounds_to_its_literals_once_each(tmp_path: Path) -> None:
     p = tmp_path / "f.ddl"
     p.write_text(">> a\n>> ~b\n>> a\nr1: a => c\n>> ~b\n>> d\n>> a\n", encoding="utf-8")

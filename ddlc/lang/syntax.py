@@ -409,6 +409,11 @@ def _fact_block(run: str, intern: Callable[[str, str], str]
     return preds, negs, chars
 
 
+def _unattached(a: ast.Annotation) -> Diagnostic:
+    return error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
+                 hint="annotations attach to the rule on the next line")
+
+
 def _split(text: str) -> list[str]:
     """The lines of ``text`` (no last empty line after a final newline)."""
     lines = text.split("\n")
@@ -417,23 +422,25 @@ def _split(text: str) -> list[str]:
     return lines
 
 
-def _items(text: str, intern: Callable[[str, str], str]) -> list[str | tuple[tuple[str, ...], bytes | None]]:
-    """The lines of ``text``, each run of fact lines in the printer's layout (``_FACT_RUN``) as
-    its predicates and negations instead (:func:`_fact_block`; a line it leaves stays a line)."""
+def _items(text: str, intern: Callable[[str, str], str]
+           ) -> list[list[str] | tuple[tuple[str, ...], bytes | None]]:
+    """The lines of ``text`` in segments: lists of lines, and between them each run of fact
+    lines in the printer's layout (``_FACT_RUN``) as its predicates and negations
+    (:func:`_fact_block`; the lines after a cut stay lines)."""
     if ">> " not in text:
-        return _split(text)  # type: ignore[return-value]
-    out: list[str | tuple[tuple[str, ...], bytes | None]] = []
+        return [_split(text)]
+    out: list[list[str] | tuple[tuple[str, ...], bytes | None]] = []
     pos = 0
     for m in compiled(_FACT_RUN).finditer(text):
         start, end = m.span()
-        out.extend(text[pos:start].split("\n")[:-1])  # the whole lines before the run
+        out.append(text[pos:start].split("\n")[:-1])  # the whole lines before the run
         block = _fact_block(m.group(), intern)
         if block is not None:
             out.append(block[:2])
             start += block[2]
-        out.extend(text[start:end].split("\n")[:-1])  # after a cut, the run's lines one by one
+        out.append(text[start:end].split("\n")[:-1])  # after a cut, the run's lines one by one
         pos = end
-    out.extend(_split(text[pos:]))
+    out.append(_split(text[pos:]))
     return out
 
 
@@ -462,124 +469,125 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     append = statements.append
     # a run of lines ">> [~]p" in the printer's layout is read by one match and kept as one
     # record (its lines never split apart); the other lines one by one
-    items = _items(text, intern) if fast else _split(text)
-    i, lineno = 0, 0
-    while i < len(items):
-        raw = items[i]
-        i += 1
-        if raw.__class__ is not str:  # a run of fact lines: (predicates, negations)
-            preds, negs = raw  # type: ignore[misc]
-            if pending:  # after an annotation: its lines go one by one (the first is an error)
-                items[i - 1:i] = [f">> {'~' if negs and negs[k] else ''}{p}" for k, p in enumerate(preds)]
-                i -= 1
-                continue
-            append(ast.PlainFacts((path, lineno + 1, preds, negs)))
-            compact = True
-            lineno += len(preds)
-            continue
-        lineno += 1
-        if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
-            if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
-                m = plain_sup(raw)
-                if m is not None:
-                    a, b = m.groups()
-                    if a not in reserved and b not in reserved:
-                        append(PlainSup((path, lineno, a, b)))
-                        compact = True
-                        continue
-            elif raw[:3] == ">> ":
-                m = plain_fact(raw)
-                if m is not None and m.group(2) not in reserved:
-                    pred = m.group(2)
-                    append(PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None)))
-                    compact = True
-                    continue
-            else:
-                m = plain_rule(raw)
-                if m is not None:
-                    label, body, arrow, neg, head = m.groups()
-                    words = body.split(", ") if body else []  # (no body: "r1: => h")
-                    words.append(head)
-                    if label not in reserved and reserved.isdisjoint(words):
-                        append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                          *map(intern, words, words))))
-                        compact = True
-                        continue
-        raw = raw.rstrip("\r")
-        if len(raw) > MAX_LINE:
-            if max_errors is not None and errors >= max_errors:
-                diags.append(too_many_errors(max_errors, ast.Span(path, lineno, 1, 2)))
-                stopped = True
-                break
-            errors += 1
-            diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
-                               ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
-                               hint="one statement per line; split long bodies into helper rules"))
-            continue
-        if "#" in raw or "%" in raw or '"' in raw:
-            code, comment = split_comment(raw)
-        else:
-            code, comment = raw, None
-        if not code or code.isspace():
-            if comment is not None:
-                statements.append(Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
-            elif not statements or statements[-1].__class__ is not Blank:
-                statements.append(Blank(ast.Span(path, lineno, 1, 1)))
-            continue
-        node = None
-        if fast:
-            m = PLAIN_RULE.fullmatch(code)
-            if m is not None and not RESERVED.search(code):
-                label, body, arrow, neg, head = m.groups()
-                node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
-                                  *[intern(p, p) for p in (body.split(", ") if body else ())],
-                                  intern(head, head)))
+    segments = _items(text, intern) if fast else [_split(text)]
+    base = 1  # the number of the segment's first line
+    for seg in segments:
+        if seg.__class__ is tuple:  # a run of fact lines: (predicates, negations)
+            preds, negs = seg  # type: ignore[misc]
+            if pending:  # after an annotation: that is an error, and the first fact a node
+                diags.extend(_unattached(a) for a in pending)
+                errors += len(pending)
+                pending = []
+                append(ast.PlainFact((path, base, preds[0], bool(negs and negs[0]))).full())
+                preds, negs, base = preds[1:], negs[1:] if negs and 1 in negs[1:] else None, base + 1
+            if preds:
+                append(ast.PlainFacts((path, base, preds, negs)))
                 compact = True
-            elif code[:3] == ">> ":
-                m = PLAIN_FACT.fullmatch(code)
-                if m is not None and not RESERVED.search(code):
-                    pred = m.group(2)
-                    node = PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None))
-                    compact = True
-            if node is None:
-                node = parse_line_fast(code, path, lineno)
-            elif comment is not None or pending:
-                node = node.full()
-        if node is None:
-            node, ds = parse_line(code, path, lineno)
-            if ds:  # the error path: bounded, so a flood of junk lines costs at most max_errors
-                if max_errors is not None and errors + len(ds) > max_errors:
-                    diags.extend(ds[: max(0, max_errors - errors)])
+                base += len(preds)
+            continue
+        for lineno, raw in enumerate(seg, start=base):  # type: ignore[arg-type]
+            if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
+                if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
+                    m = plain_sup(raw)
+                    if m is not None:
+                        a, b = m.groups()
+                        if a not in reserved and b not in reserved:
+                            append(PlainSup((path, lineno, a, b)))
+                            compact = True
+                            continue
+                elif raw[:3] == ">> ":
+                    m = plain_fact(raw)
+                    if m is not None and m.group(2) not in reserved:
+                        pred = m.group(2)
+                        append(PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None)))
+                        compact = True
+                        continue
+                else:
+                    m = plain_rule(raw)
+                    if m is not None:
+                        label, body, arrow, neg, head = m.groups()
+                        words = body.split(", ") if body else []  # (no body: "r1: => h")
+                        words.append(head)
+                        if label not in reserved and reserved.isdisjoint(words):
+                            append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                              *map(intern, words, words))))
+                            compact = True
+                            continue
+            raw = raw.rstrip("\r")
+            if len(raw) > MAX_LINE:
+                if max_errors is not None and errors >= max_errors:
                     diags.append(too_many_errors(max_errors, ast.Span(path, lineno, 1, 2)))
                     stopped = True
                     break
-                errors += len(ds)
-                diags.extend(ds)
-            if node is None:
+                errors += 1
+                diags.append(error("E001", f"line is {len(raw)} characters long; the limit is {MAX_LINE}",
+                                   ast.Span(path, lineno, MAX_LINE + 1, MAX_LINE + 2),
+                                   hint="one statement per line; split long bodies into helper rules"))
                 continue
-        if comment is None and not pending and node.__class__ is not Annotation:
-            statements.append(node)  # the common line: a statement of its own
-            continue
-        if node.__class__ is Annotation:
-            pending.append(node)
-            if comment is not None:
-                statements.append(Comment(comment, node.span))
-            continue
-        if node.__class__ is Rule:
-            node = _replace(node, annotations=tuple(pending), comment=comment)
-            pending = []
-        else:
-            for a in pending:
-                diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
-                                   hint="annotations attach to the rule on the next line"))
-            errors += len(pending)
-            pending = []
-            if comment is not None:
-                node = _replace(node, comment=comment)
-        statements.append(node)
-    for a in () if stopped else pending:  # (cut short: a rule may have followed)
-        diags.append(error("E113", f"annotation '@{a.key}' is not followed by a rule", a.span,
-                           hint="annotations attach to the rule on the next line"))
+            if "#" in raw or "%" in raw or '"' in raw:
+                code, comment = split_comment(raw)
+            else:
+                code, comment = raw, None
+            if not code or code.isspace():
+                if comment is not None:
+                    statements.append(Comment(comment, ast.Span(path, lineno, 1, len(raw) + 1)))
+                elif not statements or statements[-1].__class__ is not Blank:
+                    statements.append(Blank(ast.Span(path, lineno, 1, 1)))
+                continue
+            node = None
+            if fast:
+                m = PLAIN_RULE.fullmatch(code)
+                if m is not None and not RESERVED.search(code):
+                    label, body, arrow, neg, head = m.groups()
+                    node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
+                                      *[intern(p, p) for p in (body.split(", ") if body else ())],
+                                      intern(head, head)))
+                    compact = True
+                elif code[:3] == ">> ":
+                    m = PLAIN_FACT.fullmatch(code)
+                    if m is not None and not RESERVED.search(code):
+                        pred = m.group(2)
+                        node = PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None))
+                        compact = True
+                if node is None:
+                    node = parse_line_fast(code, path, lineno)
+                elif comment is not None or pending:
+                    node = node.full()
+            if node is None:
+                node, ds = parse_line(code, path, lineno)
+                if ds:  # the error path: bounded, so a flood of junk lines costs at most max_errors
+                    if max_errors is not None and errors + len(ds) > max_errors:
+                        diags.extend(ds[: max(0, max_errors - errors)])
+                        diags.append(too_many_errors(max_errors, ast.Span(path, lineno, 1, 2)))
+                        stopped = True
+                        break
+                    errors += len(ds)
+                    diags.extend(ds)
+                if node is None:
+                    continue
+            if comment is None and not pending and node.__class__ is not Annotation:
+                statements.append(node)  # the common line: a statement of its own
+                continue
+            if node.__class__ is Annotation:
+                pending.append(node)
+                if comment is not None:
+                    statements.append(Comment(comment, node.span))
+                continue
+            if node.__class__ is Rule:
+                node = _replace(node, annotations=tuple(pending), comment=comment)
+                pending = []
+            else:
+                diags.extend(_unattached(a) for a in pending)
+                errors += len(pending)
+                pending = []
+                if comment is not None:
+                    node = _replace(node, comment=comment)
+            statements.append(node)
+        if stopped:
+            break
+        base += len(seg)
+    if not stopped:  # (cut short: a rule may have followed)
+        diags.extend(_unattached(a) for a in pending)
     while statements and isinstance(statements[-1], ast.Blank):
         statements.pop()
     while statements and isinstance(statements[0], ast.Blank):
