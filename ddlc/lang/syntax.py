@@ -8,6 +8,7 @@ raises on bad input: every problem becomes a :class:`~ddlc.lang.diagnostics.Diag
 from __future__ import annotations
 
 import re
+import sys
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
 
@@ -381,7 +382,7 @@ MAX_LINE = 16_384
 _FACT_RUN = r"(?m)^(?:>> ~?[a-z][A-Za-z0-9_]*\n)+"
 
 
-def _fact_block(run: str, intern: Callable[[str, str], str]
+def _fact_block(run: str, intern: Callable[[str], str]
                 ) -> tuple[tuple[str, ...], bytes | None, int] | None:
     """The predicates of a match of ``_FACT_RUN``, ``~`` per line (None: no ``~``) and the
     characters they take, up to the first line whose predicate is a reserved word or that is
@@ -397,7 +398,7 @@ def _fact_block(run: str, intern: Callable[[str, str], str]
     if "~" in run:
         negs = bytes([w[0] == "~" for w in words])
         words = [w[1:] if w[0] == "~" else w for w in words]
-    preds = tuple(map(intern, words, words))
+    preds = tuple(map(intern, words))
     chars = len(run)
     if not WORDS.isdisjoint(preds):
         cut = next(i for i, p in enumerate(preds) if p in WORDS)
@@ -422,7 +423,7 @@ def _split(text: str) -> list[str]:
     return lines
 
 
-def _items(text: str, intern: Callable[[str, str], str]
+def _items(text: str, intern: Callable[[str], str]
            ) -> list[list[str] | tuple[tuple[str, ...], bytes | None]]:
     """The lines of ``text`` in segments: lists of lines, and between them each run of fact
     lines in the printer's layout (``_FACT_RUN``) as its predicates and negations
@@ -463,9 +464,10 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
     plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
     reserved, kinds = WORDS, KINDS
-    # one string per name in this file's records (a dict of the module's own, freed when it
-    # is parsed: sys.intern would keep 2.4 M atoms of a 10^6-rule tree for the process's life)
-    intern = {}.setdefault
+    # one string per name in the records (a dict of the module's own instead frees the 10^6
+    # tree's table of 2.4 M names after the parse, 58 MiB, but costs 0.2% more instructions on
+    # teams at 10^4: it grows from empty where sys.intern's table is grown already)
+    intern = sys.intern
     append = statements.append
     # a run of lines ">> [~]p" in the printer's layout is read by one match and kept as one
     # record (its lines never split apart); the other lines one by one
@@ -499,7 +501,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     m = plain_fact(raw)
                     if m is not None and m.group(2) not in reserved:
                         pred = m.group(2)
-                        append(PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None)))
+                        append(PlainFact((path, lineno, intern(pred), m.group(1) is not None)))
                         compact = True
                         continue
                 else:
@@ -510,7 +512,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                         words.append(head)
                         if label not in reserved and reserved.isdisjoint(words):
                             append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                              *map(intern, words, words))))
+                                              *map(intern, words))))
                             compact = True
                             continue
             raw = raw.rstrip("\r")
@@ -540,14 +542,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                 if m is not None and not RESERVED.search(code):
                     label, body, arrow, neg, head = m.groups()
                     node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
-                                      *[intern(p, p) for p in (body.split(", ") if body else ())],
-                                      intern(head, head)))
+                                      *[intern(p) for p in (body.split(", ") if body else ())],
+                                      intern(head)))
                     compact = True
                 elif code[:3] == ">> ":
                     m = PLAIN_FACT.fullmatch(code)
                     if m is not None and not RESERVED.search(code):
                         pred = m.group(2)
-                        node = PlainFact((path, lineno, intern(pred, pred), m.group(1) is not None))
+                        node = PlainFact((path, lineno, intern(pred), m.group(1) is not None))
                         compact = True
                 if node is None:
                     node = parse_line_fast(code, path, lineno)
