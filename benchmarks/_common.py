@@ -30,6 +30,26 @@ def machine(extra: str = "") -> str:
             f"speed probe {speed_probe():.2f} ms")
 
 
+def compile_ddlc(source: bool) -> str:
+    """Compile ddlc's modules to bytecode before the ddlc rows are timed, as ``pip install``
+    does for an installed package (the peers' Python parts are installed, so compiled).  An
+    editable checkout where PYTHONDONTWRITEBYTECODE is set never writes ``__pycache__``, and
+    each fresh ``ddlc`` process then compiles every module it imports (about 50 ms)."""
+    import compileall
+
+    root = str(Path(__file__).resolve().parent.parent)  # this checkout's ddlc
+    if root not in sys.path:
+        sys.path.insert(0, root)
+    import ddlc
+
+    pkg = Path(ddlc.__file__).parent
+    if source:
+        flag = os.environ.get("PYTHONDONTWRITEBYTECODE", "")
+        return f"not compiled first (--source); PYTHONDONTWRITEBYTECODE={flag}"
+    ok = compileall.compile_dir(str(pkg), quiet=1)
+    return f"compiled first ({pkg}{'' if ok else ', with errors'})"
+
+
 def speed_probe(rounds: int = 9) -> float:
     """Median ms of :func:`_probe_work`, a fixed pure-Python loop (the same instructions on
     every run and every commit).  This machine's speed swings about 2x between phases within

@@ -67,7 +67,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import ROWS, machine
+from _common import ROWS, compile_ddlc, machine
 from peers import dfl, spindle
 from peers.paper_asp import peak_mb
 from peers.proc import measure
@@ -182,23 +182,6 @@ def _run_cli(engine: str, path: Path, sem: dict, args: argparse.Namespace, out: 
     rss = [ln.split()[1] for ln in p.stderr.splitlines() if ln.startswith("MAXRSS_KB ")]
     return {"proc_wall": p.wall_s, "proc_cpu": p.cpu_s,
             "peak_mb": int(rss[-1]) / 1024 if rss else p.peak_mb}
-
-
-def compile_ddlc(source: bool) -> str:
-    """Compile ddlc's modules to bytecode before the ddlc rows are timed, as ``pip install``
-    does for an installed package (the peers' Python parts are installed, so compiled).  An
-    editable checkout where PYTHONDONTWRITEBYTECODE is set never writes ``__pycache__``, and
-    each fresh ``ddlc`` process then compiles every module it imports (about 50 ms)."""
-    import compileall
-
-    import ddlc
-
-    pkg = Path(ddlc.__file__).parent
-    if source:
-        flag = os.environ.get("PYTHONDONTWRITEBYTECODE", "")
-        return f"not compiled first (--source); PYTHONDONTWRITEBYTECODE={flag}"
-    ok = compileall.compile_dir(str(pkg), quiet=1)
-    return f"compiled first ({pkg}{'' if ok else ', with errors'})"
 
 
 def run_child(engine: str, path: Path, sem: dict, args: argparse.Namespace) -> dict | str:

@@ -9,7 +9,8 @@ reasoning path imports; that plus typer (the CLI framework); ddlc's reasoning-pa
 (without typer); both; ``ddlc reason`` on a one-rule lawset (start-up with the least work); the
 same through typer (the quick path off: what ``ddlc/cli/params.py`` saves); the same on
 ``--lawset`` (default: the shipped paper lawset; its annotated lines, declarations and chains
-take the fast path of ``ddlc/lang/plain.py``, no grammar); and ``ddlc --version``.
+take the fast path of ``ddlc/lang/plain.py``, no grammar); and ``ddlc --version``.  ddlc's
+modules are compiled to bytecode first, as ``pip install`` does (``--source``: not).
 """
 
 from __future__ import annotations
@@ -23,7 +24,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from _common import machine
+from _common import compile_ddlc, machine
 
 ROOT = Path(__file__).resolve().parent.parent
 STDLIB = ("typing, re, dataclasses, enum, pathlib, array, collections, functools, itertools, "
@@ -66,7 +67,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--rounds", type=int, default=15)
     ap.add_argument("--lawset", default=str(ROOT / "lawsets" / "paper.ddl"))
+    ap.add_argument("--source", action="store_true",
+                    help="time without ddlc's bytecode compiled first (where PYTHONDONTWRITEBYTECODE is "
+                         "set, each process then compiles every ddlc module it imports)")
     args = ap.parse_args()
+    compiled = compile_ddlc(args.source)
     with tempfile.TemporaryDirectory(prefix="bench_startup_") as tmp:
         one = Path(tmp) / "one.ddl"
         one.write_text("r1: a => b\n", encoding="utf-8")
@@ -83,6 +88,7 @@ def main() -> None:
     commit = subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
                             cwd=ROOT).stdout.strip() or "?"
     print(f"machine: {machine()}")
+    print(f"ddlc bytecode: {compiled}")
     print(f"commit {commit}, {args.rounds} rounds, load 1m {load0:.1f} -> {load1:.1f}")
     print(f"| {'process':40} | CPU ms median | CPU ms min | wall ms median |")
     print(f"|{'-' * 42}|---------------|------------|----------------|")
