@@ -54,7 +54,11 @@ def speed_probe(rounds: int = 9) -> float:
     """Median ms of :func:`_probe_work`, a fixed pure-Python loop (the same instructions on
     every run and every commit).  This machine's speed swings about 2x between phases within
     one evening, load average aside; a figure printed beside the probe taken at its time says
-    which phase it was measured in (a higher probe: a slower phase or a busier machine)."""
+    which phase it was measured in (a higher probe: a slower phase or a busier machine).
+    Eight untimed calls first: CPython 3.11 runs a function's first calls unspecialised (its
+    first seven took 5.7 ms here, the next 4.1)."""
+    for _ in range(8):
+        _probe_work()
     times = []
     for _ in range(rounds):
         t0 = time.perf_counter()
