@@ -153,3 +153,31 @@ def test_trajectory_draws_each_decision_with_the_regions_then_in_force(tmp_path:
     hatched = [sum(1 for p in ax.patches if p.get_hatch() == "//") for ax in panels]
     assert hatched[0] > hatched[1]
     assert "in_cell(4)" in panels[0].get_title() and "in_cell(4)" not in panels[1].get_title()
+
+
+def test_grounding_legend_of_many_long_arms_is_wrapped_and_drawn_without_a_layout_warning(
+        tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A reproduction's arms are described at length (``social [baseline, model=analytic, …]``,
+    130 characters): the legend wraps them and the figure is written with no layout warning."""
+    import warnings
+
+    from ddlc.analysis.audit import audit
+    from ddlc.analysis.report import fig_grounding
+
+    logs = tmp_path / "g.jsonl"
+    s0 = step(0, (-0.13, -0.13), (-0.13, 0.0), in_cell=0, predicted=(-0.12, 0.01))
+    write_episodes(logs, [episode([s0], id=f"e{i}", lawset=paper_ref()) for i in range(3)])
+    aud = audit([logs])
+    (agent,) = aud.agents
+    names = [f"social [baseline, model=analytic, noise=0.015, noise_model=gauss, perception_noise=—, "
+             f"interpretation=footprint-at-rest, δ=0.0{i}, history=footprint]" for i in range(12)]
+    aud.episodes = {n: aud.episodes[agent] for n in names}  # (agents: the keys, sorted)
+    aud.errors = {n: aud.errors[agent] for n in names}
+    figs = _capture(monkeypatch)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        fig_grounding(aud, tmp_path / "g.png")
+    texts = [t.get_text() for t in figs[0][1].axes[0].get_legend().get_texts()]
+    assert [t.replace("\n", " ") for t in texts[:12]] == sorted(names)  # wrapped, not cut
+    assert all(max(map(len, t.split("\n"))) <= 60 for t in texts[:12])
+    assert (tmp_path / "g.png").stat().st_size > 1000

@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -274,6 +275,15 @@ def _err(rates: Sequence[Rate]) -> tuple[list[float], list[list[float]]]:
     return vals, [lo, hi]
 
 
+def _side_legend(ax: Any) -> None:
+    """The legend beside the axes, each label wrapped at 60 characters (an arm's description
+    runs to 130); the figure keeps matplotlib's default margins and ``_save`` crops to what is
+    drawn (a layout engine cannot fit a legend wider than the figure and warns instead)."""
+    handles, labels = ax.get_legend_handles_labels()
+    wrapped = [textwrap.fill(x, 60, break_on_hyphens=False) for x in labels]
+    ax.legend(handles, wrapped, fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+
+
 def _save(fig: Any, path: Path) -> None:
     """Write a figure (PNG, 110 dpi, nothing cropped: legends sit outside the axes) and close it."""
     from ddlc.files import atomic_path
@@ -405,8 +415,7 @@ def fig_grounding(audit: AuditTable, path: Path) -> Path:
     ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_xlim(0, bins[-1])
     ax.set_title("world-model + probe error per executed action", fontsize=10)
-    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
+    _side_legend(ax)
     _save(fig, path)
     return path
 
@@ -431,8 +440,7 @@ def fig_margins(audit: AuditTable, path: Path) -> Path | None:
     ax.set_xlabel("legal robustness margin of the perceived pose (m, Euclidean)")
     ax.set_ylabel("decisions (count)")
     ax.set_title("how far each decision was from a different verdict", fontsize=10)
-    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    fig.tight_layout()
+    _side_legend(ax)
     _save(fig, path)
     return path
 
