@@ -275,13 +275,12 @@ def _err(rates: Sequence[Rate]) -> tuple[list[float], list[list[float]]]:
     return vals, [lo, hi]
 
 
-def _side_legend(ax: Any) -> None:
-    """The legend beside the axes, each label wrapped at 60 characters (an arm's description
-    runs to 130); the figure keeps matplotlib's default margins and ``_save`` crops to what is
-    drawn (a layout engine cannot fit a legend wider than the figure and warns instead)."""
+def _side_legend(ax: Any, **kw: Any) -> None:
+    """The legend beside the axes (every report figure's), each label wrapped at 60 characters:
+    an arm's description runs to 130.  ``kw``: more ``Axes.legend`` options (a title)."""
     handles, labels = ax.get_legend_handles_labels()
     wrapped = [textwrap.fill(x, 60, break_on_hyphens=False) for x in labels]
-    ax.legend(handles, wrapped, fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.legend(handles, wrapped, fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0), **kw)
 
 
 def _save(fig: Any, path: Path) -> None:
@@ -363,8 +362,7 @@ def fig_interpretations(table: ScoreTable, interps: Sequence[Any], path: Path,
     ax.set_xlabel("agent (run configuration)")
     _rate_axis(ax, "abidance (share of episodes)")
     ax.set_title("abidance under each interpretation, 95% Wilson intervals", fontsize=10)
-    ax.legend(title="interpretation", fontsize=7, title_fontsize=8, frameon=False,
-              loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _side_legend(ax, title="interpretation", title_fontsize=8)
     _caption(fig, scope)
     fig.tight_layout(rect=(0, 0.04, 1, 1))
     _save(fig, path)
@@ -468,8 +466,7 @@ def fig_cushion(table: ScoreTable, abidance: str, success: str, path: Path,
         ax.set_xticks(sorted({c for rows in series.values() for c, _ in rows}))
         _rate_axis(ax, f"{kind} (share of episodes)")
         ax.set_title(f"{kind} ({lab})", fontsize=9)
-    axes[1].legend(title="agent", fontsize=7, title_fontsize=8, frameon=False,
-                   loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _side_legend(axes[1], title="agent", title_fontsize=8)
     fig.suptitle("abidance and success against the planner's cushion, 95% Wilson bands", fontsize=10)
     _caption(fig, scope)
     fig.tight_layout(rect=(0, 0.04, 1, 1))

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ddlc.analysis.report import _err, _plt, _rate_axis, _save, fig_cushion, fig_grounding
+from ddlc.analysis.report import _err, _plt, _rate_axis, _save, _side_legend, fig_cushion, fig_grounding
 from ddlc.experiments import paper as P
 
 AGENT_COLOURS = {"realistic": "C3", "social": "C0", "deviant": "C1", "oracle": "C4"}
@@ -48,7 +48,7 @@ def fig2(arms: Any, path: Path, **want: Any) -> Path | None:
         ax.set_xticks(x, labels)
         _rate_axis(ax)
         ax.set_title(f"{agent} (n={table.rates(row, P.SUCCESS)[0]})", fontsize=9, loc="left")
-        ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+        _side_legend(ax)
     axes[-1, 0].set_xlabel("task (start cell -> goal cell)")
     fig.suptitle("Fig. 2: success (solid) and abidance (light) by task, 95% Wilson intervals",
                  fontsize=10)
@@ -98,7 +98,7 @@ def fig4a(arms: Any, path: Path, world: Any, **want: Any) -> Path | None:
     ax.set_aspect("equal")
     ax.set_title(f"Fig. 4a: the {len(cases)} largest predicted-vs-executed cell mismatches\n"
                  f"({Path(f).stem})", fontsize=9)
-    ax.legend(fontsize=7, frameon=False, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    _side_legend(ax)
     fig.tight_layout()
     _save(fig, path)
     return path
