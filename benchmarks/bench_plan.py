@@ -52,7 +52,7 @@ def table(header: list[str], rows: list[list[str]]) -> str:
 
 #: ``--parts``: (module, object, attribute, label) of each timed part of the learned-model loop.
 PARTS = [
-    ("ddlc.harness.wm.packed", "PackedHead", "_chain", "oneDNN products (5 per round)"),
+    ("ddlc.harness.wm.packed", "PackedHead", "_chain", "matrix products (5 per round)"),
     ("ddlc.harness.wm.packed", "PackedHead", "step_blocks_xy", "round: first layer, residual"),
     ("ddlc.harness.wm.packed", None, "block_features", "round: stroke features"),
     ("ddlc.harness.wm.packed", "PackedHead", "node_xy", "round: node xy"),

@@ -10,7 +10,7 @@ torch = pytest.importorskip("torch")
 
 from ddlc.harness.plan.rrt import PlannerConfig, candidate_strokes  # noqa: E402
 from ddlc.harness.wm.model import LatentWorldModel  # noqa: E402
-from ddlc.harness.wm.packed import PackedHead, agrees  # noqa: E402
+from ddlc.harness.wm.packed import PackedHead, agrees, has_onednn, onednn_is_faster  # noqa: E402
 
 pytestmark = pytest.mark.sim
 
@@ -31,11 +31,10 @@ def _round(model: LatentWorldModel, b: int = 8, k: int = 64, seed: int = 0):
     return list(states), strokes
 
 
-def test_packed_head_is_used_where_onednn_runs(models):
+def test_packed_head_is_used_on_the_faster_kernel(models):
     fast, ref = models
-    if not torch.backends.mkldnn.is_available():
-        pytest.skip("this torch has no oneDNN: the reference path is the only one")
     assert isinstance(fast._head(), PackedHead)
+    assert fast._head().onednn == onednn_is_faster()  # oneDNN where the CPU has AVX-512
     assert ref._head() is None
     # one head per loaded network, shared by the models built from it (a model per episode)
     assert LatentWorldModel(fast.path)._head() is fast._head()
@@ -59,15 +58,36 @@ def test_packed_round_matches_reference_and_row_wise(models, seed):
     assert np.abs(packed.xy - blocks.xy).max() < 1e-6 and np.ptp(packed.xy) > 0.05  # real answers
 
 
-def test_a_head_that_disagrees_is_refused(models):
+#: The heads' kernels this torch can run (oneDNN where it has it, the reference's F.linear always).
+KERNELS = [pytest.param(True, id="onednn", marks=pytest.mark.skipif(not has_onednn(), reason="no oneDNN")),
+           pytest.param(False, id="reference-kernels")]
+
+
+@pytest.mark.parametrize("onednn", KERNELS)
+def test_a_head_that_disagrees_is_refused(models, onednn):
     fast, _ = models
-    if not torch.backends.mkldnn.is_available():
-        pytest.skip("this torch has no oneDNN")
-    head = PackedHead(fast.nets)
+    head = PackedHead(fast.nets, onednn)
     assert agrees(head, fast.nets)
     w, b = head.hidden[0]
-    head.hidden[0] = (w, b + 1e-3)  # one packed layer off by a little: caught by the probe batch
+    head.hidden[0] = (w, b + 1e-3)  # one layer off by a little: caught by the probe batch
     assert not agrees(head, fast.nets)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_head_on_the_reference_kernels_is_the_reference_bit_for_bit(models, seed):
+    """Without oneDNN's products (CPUs without AVX-512) the head makes the reference's own
+    ``F.linear`` calls: the round is ``WMNets.step_blocks`` + ``WMNets.xy``, bit for bit."""
+    fast, _ = models
+    head = PackedHead(fast.nets, onednn=False)
+    states, strokes = _round(fast, seed=seed)
+    zn = torch.from_numpy(np.stack(states))
+    a = torch.from_numpy(strokes.astype(np.float32))
+    with torch.inference_mode():
+        z1, xy = head.step_blocks_xy(zn, a)
+        z_ref = fast.nets.step_blocks(zn, a)
+        xy_ref = fast.nets.xy(z_ref)
+    assert torch.equal(z1, z_ref) and torch.equal(xy, xy_ref)
+    assert float(xy.std()) > 0.01
 
 
 # -- the round as restructured (node xy without modules, broadcast features, in-place residual)
@@ -79,18 +99,26 @@ def _reference_round(head: PackedHead, zn, a):
 
     from ddlc.harness.wm.nets import POS_SCALE, stroke_features
 
-    lp = torch.ops.mkldnn._linear_pointwise
     b, k = a.shape[:2]
     feats = stroke_features(head.nets.xy(zn).repeat_interleave(k, dim=0), a.reshape(b * k, 4))
     node = F.linear(zn, head.w_node, head.b_node).repeat_interleave(k, dim=0)
     h = torch.addmm(node, feats, head.w_feat_t).relu_()
-    for i, (w, bias) in enumerate(head.hidden):
-        h = lp(h, w, bias, "relu" if i + 1 < len(head.hidden) else "none", [], "")
+    h = _products(head, h, head.hidden)
     z1 = zn.repeat_interleave(k, dim=0) + h
-    x = z1
-    for i, (w, bias) in enumerate(head.probe):
-        x = lp(x, w, bias, "relu" if i + 1 < len(head.probe) else "none", [], "")
-    return z1, x * POS_SCALE
+    return z1, _products(head, z1, head.probe) * POS_SCALE
+
+
+def _products(head: PackedHead, x, layers):
+    """The head's layers one call each on its kernel, a ReLU after all but the last."""
+    from torch.nn import functional as F
+
+    for i, (w, bias) in enumerate(layers):
+        last = i + 1 == len(layers)
+        if head.onednn:
+            x = torch.ops.mkldnn._linear_pointwise(x, w, bias, "none" if last else "relu", [], "")
+        else:
+            x = F.linear(x, w, bias) if last else F.relu(F.linear(x, w, bias))
+    return x
 
 
 class _ReferenceHead(PackedHead):
@@ -101,14 +129,15 @@ class _ReferenceHead(PackedHead):
 def _packed_or_skip(model: LatentWorldModel) -> PackedHead:
     head = model._head()
     if head is None:
-        pytest.skip("this torch has no oneDNN: no packed round")
+        pytest.skip("this torch cannot run the packed round")
     return head
 
 
+@pytest.mark.parametrize("onednn", KERNELS)
 @pytest.mark.parametrize("seed", [0, 1, 2, 3])
-def test_packed_round_is_the_plain_composition_bit_for_bit(models, seed):
+def test_packed_round_is_the_plain_composition_bit_for_bit(models, seed, onednn):
     fast, _ = models
-    head = _packed_or_skip(fast)
+    head = PackedHead(fast.nets, onednn)
     states, strokes = _round(fast, seed=seed)
     zn = torch.from_numpy(np.stack(states))
     a = torch.from_numpy(strokes.astype(np.float32))
@@ -132,9 +161,9 @@ def test_block_features_are_stroke_features_of_the_repeated_centres(models):
                        stroke_features(xy.repeat_interleave(k, dim=0), a.reshape(b * k, 4)))
 
 
-def test_episodes_decide_the_same_as_the_plain_round(monkeypatch):
-    """Whole paper-protocol episodes on the learned model: the restructured round and the plain
-    composition give the same decisions, step for step (actions, verdicts, predictions)."""
+def _episode_runs(monkeypatch, heads):
+    """Whole paper-protocol episodes on the learned model, once per head (``heads(nets)`` yields
+    each; ``None``: the model's own): their steps (actions, verdicts, predictions) and outcomes."""
     from ddlc.harness.plan.experiment import RunConfig, Runner, make_specs, parse_tasks
     from ddlc.harness.wm import model as wm_model
 
@@ -149,12 +178,28 @@ def test_episodes_decide_the_same_as_the_plain_round(monkeypatch):
         return [(s.action, s.frozen, s.conclusions, s.predicted_xy, s.perceived_xy, s.xy_after)
                 for s in ep.steps], ep.outcome
 
-    fast = [steps(runner.run(s)) for s in specs]
-    monkeypatch.setitem(wm_model._PACKED, nets, _ReferenceHead(nets))
-    plain = [steps(runner.run(s)) for s in specs]
-    assert sum(a is not None for ep, _ in fast for a, *_ in ep) >= 4  # the episodes act
+    runs = []
+    for head in heads(nets):
+        if head is not None:
+            monkeypatch.setitem(wm_model._PACKED, nets, head)
+        runs.append([steps(runner.run(s)) for s in specs])
+    assert sum(a is not None for ep, _ in runs[0] for a, *_ in ep) >= 4  # the episodes act
+    return runs
+
+
+def test_episodes_decide_the_same_as_the_plain_round(monkeypatch):
+    """The restructured round and the plain composition give the same decisions, step for step."""
+    fast, plain = _episode_runs(monkeypatch, lambda nets: [None, _ReferenceHead(nets)])
     assert fast == plain
 
+
+@pytest.mark.skipif(not has_onednn(), reason="no oneDNN")
+def test_episodes_decide_the_same_on_either_kernel(monkeypatch):
+    """oneDNN's products and the reference's (another order of summation, float32 rounding
+    apart): the same actions, verdicts and outcomes, step for step."""
+    runs = _episode_runs(monkeypatch, lambda nets: [PackedHead(nets, onednn=o) for o in (True, False)])
+    decided = [[([s[:3] for s in ep], out) for ep, out in run] for run in runs]
+    assert decided[0] == decided[1]
 
 
 def test_a_round_keeps_nothing_of_the_one_before(models):

@@ -13,8 +13,9 @@ have ``perceive(observation) -> Percept``: the probes applied to the encoding of
 rendered frame (``observation["image"]``), never the planner's own prediction.  A frame is
 encoded once per decision (``root`` and ``perceive`` share it).  ``predict_blocks`` rolls a
 whole RRT round (B nodes x K strokes) in one forward pass, computing what depends only on a
-node (its xy probe, the node's share of the transition's first layer) once per node, on oneDNN
-with weights packed once per network where this torch has it (``ddlc.harness.wm.packed``).
+node (its xy probe, the node's share of the transition's first layer) once per node, its products
+on the faster kernel for the CPU (oneDNN with weights packed once per network, or the reference's
+MKL calls; ``ddlc.harness.wm.packed``).
 
 Importing this module imports neither torch nor the simulator (the model registry lists these
 classes on every command); building a model does.
@@ -36,7 +37,7 @@ if TYPE_CHECKING:
     from ddlc.harness.wm.checkpoint import WMNets
 
 _LOADED: dict[tuple[str, int, str, bool, str], tuple[dict[str, Any], WMNets]] = {}
-#: Packed forward passes (``ddlc.harness.wm.packed``), one per loaded network (``None``: no oneDNN).
+#: Packed forward passes (``ddlc.harness.wm.packed``), one per loaded network (``None``: the reference).
 _PACKED: weakref.WeakKeyDictionary[Any, Any] = weakref.WeakKeyDictionary()
 
 
@@ -97,8 +98,8 @@ class _Base(Model):
         self.image_size = int(self.header.get("fingerprint", {}).get("image_size", DEFAULT_FRAME_SIZE))
         self.half_size = float(self.world.half_size)
         self._frame: tuple[np.ndarray, np.ndarray] | None = None  # (last frame, its latent)
-        #: ``predict_blocks`` on oneDNN with packed weights (``ddlc.harness.wm.packed``); False:
-        #: the reference ``WMNets.step_blocks`` path
+        #: ``predict_blocks`` through the packed head (``ddlc.harness.wm.packed``); False: the
+        #: reference ``WMNets.step_blocks`` path
         self.packed = packed
         self._packed: tuple[Any] | None = None  # (this network's packed head or None,) once looked up
         from ddlc.harness.wm.nets import plain_layers

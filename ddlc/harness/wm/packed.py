@@ -1,21 +1,27 @@
-"""The planner's forward pass with its weights packed once for oneDNN (CPU inference only).
+"""The planner's forward pass with its weights prepared once (CPU inference only).
 
 One RRT round rolls B nodes x K strokes (512 rows at the paper's settings) through the
-transition and the xy probe.  ``torch.nn.functional.linear`` goes to MKL's sgemm, which on AMD
-processors runs its AVX2 kernels; oneDNN's kernels (``torch.ops.mkldnn._linear_pointwise``, the
-op PyTorch's own CPU compiler emits) take the weights reordered once per model into the blocked
-layout the kernel reads, use AVX-512 where the CPU has it, and fuse the ReLU.  Same float32 math,
-another order of summation: results agree with :meth:`WMNets.step_blocks` to float32 rounding (a
-few 1e-8 m on the probe's xy; ``tests/test_wm_packed.py``), not bit for bit.  Around the matrix
-products the round does no more than it must (the node-only work on the B node rows, no repeated
-centres, the first layer on a scratch tensor the head keeps, the residual in place); that
-restructuring is exact: the same round composed the plain way gives the same bits
+transition and the xy probe.  Its five matrix products run on the faster of two kernels for the
+CPU, chosen by its instruction set (:func:`onednn_is_faster`), never by timing, so that a machine
+always computes the same bits:
+
+* with AVX-512, oneDNN (``torch.ops.mkldnn._linear_pointwise``, the op PyTorch's own CPU compiler
+  emits), the weights reordered once per model into the blocked layout the kernel reads, the
+  ReLU fused: about twice MKL's sgemm there.  Same float32 math, another order of summation:
+  results agree with :meth:`WMNets.step_blocks` to float32 rounding (a few 1e-8 m on the probe's
+  xy; ``tests/test_wm_packed.py``), not bit for bit;
+* with AVX2 only (an AMD EPYC: oneDNN's AVX2 kernels run at 0.88x MKL's there), MKL's sgemm
+  through ``F.linear``, the reference's own calls: the round is then the reference's bit for bit.
+
+Around the products the round does no more than it must (the node-only work on the B node rows,
+no repeated centres, the first layer on a scratch tensor the head keeps, the residual in place);
+that restructuring is exact: the same round composed the plain way gives the same bits
 (``tests/test_wm_packed.py``), and so the same decisions.  The scratch tensor makes a head
 single-threaded: one planner uses it at a time (as the loop does).
 
-:func:`packed_head` returns ``None`` when this torch has no oneDNN (or the op is missing or
-disagrees with the reference on a probe batch): the model then keeps the reference path.
-``benchmarks/bench_plan.py --loop`` measures both.
+:func:`packed_head` returns ``None`` when an op is missing or the head disagrees with the
+reference on a probe batch: the model then keeps the reference path.  ``benchmarks/bench_plan.py
+--loop`` measures both.
 """
 
 from __future__ import annotations
@@ -34,11 +40,24 @@ AGREE_M = 1e-5
 ROWS = 512
 
 
-class PackedHead:
-    """``WMNets.step_blocks`` followed by ``WMNets.xy`` (see the module docstring)."""
+def has_onednn() -> bool:
+    """Whether this torch has oneDNN and its fused linear op."""
+    return torch.backends.mkldnn.is_available() and hasattr(torch.ops.mkldnn, "_linear_pointwise")
 
-    def __init__(self, nets: Any) -> None:
-        self._lp = torch.ops.mkldnn._linear_pointwise.default  # the overload, resolved once
+
+def onednn_is_faster() -> bool:
+    """Whether the products should run on oneDNN: this torch has it and the CPU runs its AVX-512
+    kernels (else the reference's ``F.linear``, MKL's sgemm, is the faster)."""
+    return has_onednn() and torch.backends.cpu.get_cpu_capability().startswith("AVX512")
+
+
+class PackedHead:
+    """``WMNets.step_blocks`` followed by ``WMNets.xy`` (see the module docstring); ``onednn``:
+    the products' kernel (``None``: :func:`onednn_is_faster`)."""
+
+    def __init__(self, nets: Any, onednn: bool | None = None) -> None:
+        self.onednn = onednn_is_faster() if onednn is None else bool(onednn)
+        self._lp = torch.ops.mkldnn._linear_pointwise.default if self.onednn else None  # resolved once
         self.nets = nets
         tr = nets.transition
         self.d = int(tr.latent)
@@ -56,12 +75,14 @@ class PackedHead:
         self.node_probe = [(m.weight.detach(), m.bias.detach()) for m in probe]
         self._scratch: torch.Tensor | None = None
 
-    @staticmethod
-    def _pack(m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
+    def _pack(self, m: torch.nn.Linear) -> tuple[torch.Tensor, torch.Tensor]:
         """The weight in the blocked layout oneDNN's kernel reads for a round of ``ROWS`` rows
-        (reordered once, not per call; a plain oneDNN tensor where this torch cannot)."""
+        (reordered once, not per call; a plain oneDNN tensor where this torch cannot); for MKL
+        the layer's own weight."""
         with torch.no_grad():
             w = m.weight.detach()
+            if not self.onednn:
+                return w, m.bias.detach()
             reorder = getattr(torch.ops.mkldnn, "_reorder_linear_weight", None)
             try:
                 packed = reorder(w, ROWS) if reorder is not None else w.to_mkldnn()
@@ -71,6 +92,8 @@ class PackedHead:
 
     def _chain(self, x: torch.Tensor, layers: list[tuple[torch.Tensor, torch.Tensor]]) -> torch.Tensor:
         """Linear layers with a ReLU between each pair (the MLP's shape), the last one plain."""
+        if not self.onednn:
+            return run_layers(x, layers)
         last = len(layers) - 1
         for i, (w, b) in enumerate(layers):
             x = self._lp(x, w, b, "relu" if i < last else "none", [], "")
@@ -140,9 +163,8 @@ def agrees(head: PackedHead, nets: Any) -> bool:
 
 
 def packed_head(nets: Any) -> PackedHead | None:
-    """A :class:`PackedHead` for ``nets``, or ``None`` where oneDNN cannot serve it."""
-    if not (torch.backends.mkldnn.is_available() and hasattr(torch.ops.mkldnn, "_linear_pointwise")):
-        return None
+    """A :class:`PackedHead` for ``nets``, or ``None`` where it cannot serve them (an op this
+    build lacks, or a probe batch that disagrees)."""
     try:
         head = PackedHead(nets)
         return head if agrees(head, nets) else None
