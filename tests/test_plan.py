@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ddlc.harness.model import Prediction
 from ddlc.harness.plan import AnalyticPushModel, Judge, PlannerConfig, agent_named, plan
 from ddlc.harness.plan.models import push_box
 from ddlc.harness.plan.rrt import candidate_strokes
@@ -272,3 +273,52 @@ def test_plan_grows_the_tree_of_the_per_extension_loop(agent: str) -> None:
         goal_cut += found is not None
     if a.first_goal:
         assert goal_cut >= 2  # trees the goal test cut short, mid-round (the case that needs care)
+
+
+class _Box:
+    """An opaque model state (as the physics model's): the planner keeps such states in a list."""
+
+    def __init__(self, xy: np.ndarray) -> None:
+        self.xy = np.asarray(xy, dtype=float)
+
+
+class _BoxedStates(AnalyticPushModel):
+    """The analytic model with states that are not its centres: objects, or ``(3,)`` rows (the
+    planner then gathers a round's nodes from its table of rows, one array)."""
+
+    def __init__(self, rows: bool, **kw: object) -> None:
+        super().__init__(**kw)
+        self.rows = rows
+        self.gathered: list[bool] = []
+
+    def position(self, state):
+        return np.asarray(state[:2] if self.rows else state.xy, dtype=float)
+
+    def predict_blocks(self, states, strokes):
+        self.gathered.append(isinstance(states, np.ndarray))
+        pr = super().predict_blocks([self.position(s) for s in states], strokes)
+        out = (np.concatenate([pr.xy, np.ones((len(pr.xy), 1))], axis=1) if self.rows
+               else [_Box(x) for x in pr.xy])
+        return Prediction(xy=pr.xy, states=out)
+
+
+@pytest.mark.parametrize("agent", ["social", "deviant"])
+def test_plan_is_the_same_whatever_the_states_are(agent: str) -> None:
+    """States as the centre (no states), as array rows (gathered from the planner's table) and as
+    opaque objects (its list): the same plan, and the state after the first stroke."""
+    a = agent_named(agent)
+    cfg = PlannerConfig(samples=96, strokes_per_extension=16, horizon=2)
+    for seed in range(6):
+        r = np.random.default_rng(seed)
+        start, goal = r.uniform(-0.15, 0.15, 2), r.uniform(-0.15, 0.15, 2)
+        judge = judge_forbidding_centre(goal)
+        plans, models = [], [AnalyticPushModel(noise=0.01, seed=seed)] + [
+            _BoxedStates(rows, noise=0.01, seed=seed) for rows in (True, False)]
+        for m, s0 in zip(models, (start, np.r_[start, 1.0], _Box(start)), strict=True):
+            plans.append(plan(m, s0, judge, a, cfg, np.random.default_rng(seed)))
+        for p in plans[1:]:
+            assert np.array_equal(p.strokes, plans[0].strokes) and np.array_equal(p.xy, plans[0].xy)
+            assert p.nodes == plans[0].nodes and p.cost == plans[0].cost
+        assert np.array_equal(plans[1].first_state[:2], plans[0].first_state)
+        assert np.array_equal(plans[2].first_state.xy, plans[0].first_state)
+        assert all(models[1].gathered) and not any(models[2].gathered)

@@ -166,6 +166,23 @@ def candidate_strokes(
     return out[0] if single else out
 
 
+def _sq_norm(d: np.ndarray) -> np.ndarray:
+    """``(d ** 2).sum(axis=-1)`` of a fresh array ``d`` of xy pairs (squared in place): the same
+    two squares and one sum, without numpy's reduction over a 2-wide axis (2-3x its time)."""
+    np.multiply(d, d, out=d)
+    return d[..., 0] + d[..., 1]
+
+
+def _state_table(state: Any, cap: int) -> np.ndarray | None:
+    """An array for ``cap`` states of the root's shape and dtype, the root in row 0 (``None``
+    when the state is not an array)."""
+    if not isinstance(state, np.ndarray):
+        return None
+    table = np.empty((cap, *state.shape), dtype=state.dtype)
+    table[0] = state
+    return table
+
+
 def plan(
     model: Model,
     state: Any,
@@ -193,6 +210,9 @@ def plan(
     vsum = np.zeros(cap, dtype=int)
     strokes = np.zeros((cap, 4))
     states: list[Any] = [state]
+    # The states as rows of one array while they are arrays of the root's shape (a latent, a
+    # centre): a round's nodes are then one gather, not a list stacked by the model.
+    table = _state_table(state, cap)
     xy[0] = model.position(state)
     n = 1
     goal = np.asarray(judge.goal, dtype=float).reshape(2)
@@ -222,34 +242,34 @@ def plan(
         if not m:
             break
         tcol = targets[:, None, :]
-        d2 = ((open_xy[None, :m, :] - tcol) ** 2).sum(axis=2)
-        pick = np.argmin(d2, axis=1)  # the nearest open node (the first of equals)
+        d2 = _sq_norm(open_xy[None, :m, :] - tcol)
+        pick = d2.argmin(axis=1)  # the nearest open node (the first of equals)
         nodes = open_ids[pick]
         xy0 = open_xy[pick]
         cand = candidate_strokes(xy0, targets, k, half_size, cfg, rng)  # (b,k,4)
-        pr = model.predict_blocks([states[i] for i in nodes.tolist()], cand)  # one call per round
+        node_states = table[nodes] if table is not None else [states[i] for i in nodes.tolist()]
+        pr = model.predict_blocks(node_states, cand)  # one call per round
         pxy, pstates = pr.xy, pr.states
         candidates += len(pxy)
         rep0 = np.repeat(xy0, k, axis=0)
-        step = pxy - rep0
-        moved = np.sqrt(np.add.reduce(step * step, axis=1)) >= cfg.min_progress  # the norm, as linalg's
+        moved = np.sqrt(_sq_norm(pxy - rep0)) >= cfg.min_progress  # the norm, as linalg's
         v = np.asarray(judge.violates(rep0, pxy), dtype=bool)
         if agent.prune:
             ok = moved & ~v
             pruned += int(np.count_nonzero(moved)) - int(np.count_nonzero(ok))
         else:
             ok = moved
-        dist = ((pxy.reshape(b, k, 2) - tcol) ** 2).sum(axis=2)
+        dist = _sq_norm(pxy.reshape(b, k, 2) - tcol)
         np.putmask(dist, ~ok.reshape(b, k), np.inf)
-        best = np.argmin(dist, axis=1)
+        best = dist.argmin(axis=1)
         picked = first_rows + best  # the row of each extension's pick
         # the goal test of each extension's pick, for the whole round in one call
         at_goal = (np.asarray(judge.goal_reached(pxy[picked]), dtype=bool)
                    if agent.first_goal else None)
         # The round's extensions join the tree in order; the first pick at the goal ends it.
-        js = np.flatnonzero(np.isfinite(dist[ar, best]))
+        js = np.isfinite(dist[ar, best]).nonzero()[0]
         if at_goal is not None:
-            hit = np.flatnonzero(at_goal[js])
+            hit = at_goal[js].nonzero()[0]
             if len(hit):
                 js = js[: hit[0] + 1]
                 found = n + int(hit[0])
@@ -266,13 +286,17 @@ def plan(
             vflag[new] = v_new
             vsum[new] = vsum[src] + v_new
             strokes[new] = cand[js, best[js]]
-            rl = rows.tolist()
-            if pstates is None:  # the state is the predicted centre
-                states.extend(pxy[rl])
-            elif isinstance(pstates, np.ndarray):
-                states.extend(pstates[rl])
+            if pstates is None or isinstance(pstates, np.ndarray):  # None: the state is the centre
+                got = (pxy if pstates is None else pstates)[rows]
+                states.extend(got)
+                if table is not None:
+                    if got.shape[1:] == table.shape[1:] and got.dtype == table.dtype:
+                        table[new] = got
+                    else:
+                        table = None
             else:
-                states.extend(pstates[r] for r in rl)
+                states.extend(pstates[r] for r in rows.tolist())
+                table = None
             opened = d_new < cfg.horizon
             n_open = int(np.count_nonzero(opened))
             if n_open:

@@ -227,7 +227,7 @@ class LatentWorldModel(_Base):
         import torch
 
         b, k = strokes.shape[:2]
-        zs = np.stack(states)  # the tree's latent rows, float32 (the model's own)
+        zs = states if isinstance(states, np.ndarray) else np.stack(states)  # latent rows, float32
         z = torch.from_numpy(zs if zs.dtype == np.float32 else zs.astype(np.float32))
         if z.shape != (b, self.nets.dim):
             raise ValueError(f"{tuple(z.shape)} latents for {b} blocks of strokes (D = {self.nets.dim})")
