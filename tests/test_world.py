@@ -178,6 +178,29 @@ def test_atoms_at_polygon_world(tmp_path: Path) -> None:
     assert got == [["in_cell(0)"], ["in_cell(1)"], ["in_cell(0)", "in_cell(1)"], ["off_grid"]]
 
 
+def test_regions_asked_again_come_from_the_memo_and_answer_the_same(monkeypatch) -> None:
+    """``history_atoms`` and ``atoms_at`` build a binding's dilated region once per world: the
+    same atoms as a world built fresh for every call, and no region built the second time."""
+    rng = np.random.default_rng(0)
+    w = load_world()
+    calls = []
+    inner = type(w)._term_region
+    monkeypatch.setattr(type(w), "_term_region", lambda self, b, env: calls.append(1) or inner(self, b, env))
+    for i in range(40):
+        path = np.cumsum(rng.normal(0.0, 0.04, (int(rng.integers(1, 6)), 2)), axis=0)
+        body, timing = ("footprint", "center")[i % 2], ("full_path", "at_rest")[i // 2 % 2]
+        cushion = (0.0, 0.01)[i // 4 % 2]
+        fresh = load_world()
+        assert fresh is not w and not fresh._region_memo
+        assert (w.history_atoms([path], body, timing, cushion)
+                == fresh.history_atoms([path], body, timing, cushion))
+        assert w.atoms_at(path, body, cushion) == fresh.atoms_at(path, body, cushion)
+    before = len(calls)
+    w.history_atoms([path], "footprint", "full_path")
+    w.atoms_at(path, "footprint")
+    assert before > 0 and len(calls) == before
+
+
 def test_history_swept_footprint_versus_centre() -> None:
     w = load_world()
     # the centre runs along x = -0.1 (cell 0 -> 3 -> 6); the footprint (4.5 cm) grazes the

@@ -159,6 +159,9 @@ class World:
     _binding_memo: dict[str, tuple[Binding, dict[str, str]] | None] = field(
         default_factory=dict, repr=False
     )
+    #: ``_place``'s regions by (binding, substitution, dilation): the loop asks the same ones
+    #: every step (``history_atoms``, ``atoms_at``)
+    _region_memo: dict[tuple[Any, ...], Any] = field(default_factory=dict, repr=False)
 
     # -- geometry --------------------------------------------------------------------------
     @property
@@ -306,6 +309,14 @@ class World:
             out.append((f"{b.predicate}({','.join(args)})" if args else b.predicate, e))
         return out
 
+    def _place(self, b: Binding, env: dict[str, str], r: float) -> Any:
+        """``_term_region(b, env).dilate(r)``, built once per world."""
+        key = (b, tuple(sorted(env.items())), r)
+        reg = self._region_memo.get(key)
+        if reg is None:
+            reg = self._region_memo[key] = self._term_region(b, env).dilate(r)
+        return reg
+
     def _term_region(self, b: Binding, env: dict[str, str]) -> Any:
         """The :class:`~ddlc.lower.cspace.Region` a region/history binding denotes under ``env``."""
         from ddlc.lower.cspace import Region
@@ -392,7 +403,7 @@ class World:
                         out[i].append(f"{b.predicate}({k})")
                 continue
             for atom, env in self._ground(b, facts):
-                reg = self._term_region(b, env).dilate(r)
+                reg = self._place(b, env, r)
                 hit = reg.contains_interior(pts) if r > 0 else reg.covers(pts)
                 for i in np.flatnonzero(hit):
                     out[i].append(atom)
@@ -434,7 +445,7 @@ class World:
         out: set[str] = set()
         for b in self.history_bindings():
             for atom, env in self._ground(b, facts):
-                reg = self._term_region(b, env).dilate(r)
+                reg = self._place(b, env, r)
                 if r == 0 and self._single_cell(b):
                     k = int(env[str(b.terms[0].arg)])
                     if timing == "at_rest":
