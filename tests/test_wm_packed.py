@@ -153,12 +153,16 @@ def test_block_features_are_stroke_features_of_the_repeated_centres(models):
     from ddlc.harness.wm.packed import block_features
 
     fast, _ = models
-    states, strokes = _round(fast, seed=5)
-    a = torch.from_numpy(strokes.astype(np.float32))
-    xy = torch.from_numpy(fast.probe_xy(np.stack(states)).astype(np.float32))
-    b, k = a.shape[:2]
-    assert torch.equal(block_features(xy, a),
-                       stroke_features(xy.repeat_interleave(k, dim=0), a.reshape(b * k, 4)))
+    for seed in range(5, 11):
+        states, strokes = _round(fast, seed=seed)
+        if seed % 2:  # zero-length, tiny and long pushes: the clamped and the far lengths
+            scale = np.random.default_rng(seed).choice([0.0, 1e-7, 1.0, 30.0], size=(*strokes.shape[:2], 1))
+            strokes[..., 2:] *= scale
+        a = torch.from_numpy(strokes.astype(np.float32))
+        xy = torch.from_numpy(fast.probe_xy(np.stack(states)).astype(np.float32))
+        b, k = a.shape[:2]
+        assert torch.equal(block_features(xy, a),
+                           stroke_features(xy.repeat_interleave(k, dim=0), a.reshape(b * k, 4)))
 
 
 def _episode_runs(monkeypatch, heads):

@@ -33,6 +33,8 @@ from torch.nn import functional as F
 
 from ddlc.harness.wm.nets import LEN_SCALE, N_STROKE_FEATURES, POS_SCALE, REL_SCALE, run_layers
 
+_vector_norm = torch.linalg.vector_norm
+
 #: The reference and the packed pass must agree this closely on the probe batch (metres).
 AGREE_M = 1e-5
 #: Rows of one RRT round at the paper's settings (8 extensions x 64 strokes): the batch size
@@ -137,10 +139,11 @@ class PackedHead:
 def block_features(xy: torch.Tensor, actions: torch.Tensor) -> torch.Tensor:
     """:func:`~ddlc.harness.wm.nets.stroke_features` of block ``j`` of ``actions`` (B,K,4) from
     the centre ``xy[j]`` (B,2), without repeating the centres: (B*K,11), element for element
-    the same float32 operations."""
+    the same float32 operations (the length by ``torch.linalg.vector_norm``, where
+    ``Tensor.norm`` ends up, without its Python dispatch)."""
     b, k = actions.shape[:2]
     start, d = actions[..., :2], actions[..., 2:]
-    length = d.norm(dim=2, keepdim=True).clamp_min(1e-9)
+    length = _vector_norm(d, dim=2, keepdim=True).clamp_min_(1e-9)  # Tensor.norm's own kernel
     u = d / length
     rel = (xy[:, None, :] - start) / REL_SCALE
     along = (rel * u).sum(dim=2, keepdim=True)
