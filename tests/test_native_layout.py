@@ -5,6 +5,7 @@ switches to the full layout."""
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -125,3 +126,21 @@ def test_amend_switches_to_the_full_layout_when_a_mode_comes_in(
         assert _known(got, merged) == reference(merged, facts, team=sem.team_defeat, prop=prop,
                                                 well_founded=sem.well_founded)
     assert everything(old) == old_view  # a result from before the amend reads as it did
+
+
+@pytest.mark.parametrize("sem", ALL_SEMANTICS, ids=_sem_id)
+@_SETTINGS
+@given(case=cases())
+def test_a_small_index_reads_lists_with_the_arrays_conclusions(
+        sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
+    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists; kept as arrays
+    (as a large index keeps them) every result is the same."""
+    theory, decisions = case
+    lists = NativeEngine(theory, sem)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(index_module, "BULK", 0)
+        arrays = NativeEngine(theory, sem)
+    assert all(type(getattr(lists._ix, k)) is list for k in index_module._READ)
+    assert all(type(getattr(arrays._ix, k)) is array for k in index_module._READ)
+    for facts in [[], *decisions]:
+        assert everything(lists.reason(facts)) == everything(arrays.reason(facts))

@@ -22,6 +22,7 @@ from typing import Any, TypeVar
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
+    BULK,
     DF,
     D,
     counts,
@@ -316,9 +317,16 @@ class Index:
         self.labels = list(map(rule_labels.__getitem__, inst_rule))
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
+        if S + len(cflat) < BULK:
+            # a small theory: the arrays the fixpoint only reads as lists (a list item is read
+            # without making an int object; an array('i') item above 256 makes one)
+            for name in _READ:
+                setattr(self, name, list(getattr(self, name)))
 
 
 
+#: the index arrays :func:`~ddlc.reason.native.fixpoint.run` reads per event
+_READ = ("c_off", "c_data", "dsup", "supslot", "beat_off", "beat_data", "att_off", "pX", "pS")
 T = TypeVar("T")
 _MODE, _KIND, _BODY, _HEAD, _LIT, _ATOM, _NEG, _ID = map(
     attrgetter, ("mode", "kind", "body", "head", "lit", "atom", "neg", "id"))
