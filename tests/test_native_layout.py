@@ -17,6 +17,7 @@ from ddlc.lang.theory import GLit, GRule, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, all_keys
 from ddlc.reason.native import NativeEngine
 from ddlc.reason.native import index as index_module
+from ddlc.reason.native.slots import D, layout
 from tests.strategies import Profile, cases
 from tests.test_native import reference
 
@@ -126,6 +127,15 @@ def test_amend_switches_to_the_full_layout_when_a_mode_comes_in(
         assert _known(got, merged) == reference(merged, facts, team=sem.team_defeat, prop=prop,
                                                 well_founded=sem.well_founded)
     assert everything(old) == old_view  # a result from before the amend reads as it did
+
+
+def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
+    """``Layout.then`` (the fixpoint's dispatch per layer): 1 at Δ, 2 at ∂O and ∫O, else 0."""
+    for modal in (False, True):
+        for prop in (False, True):
+            ly = layout(modal, prop)
+            want = [1 if lay == D else 2 if lay in (ly.OB, ly.SO) else 0 for lay in range(ly.L)]
+            assert list(ly.then) == want
 
 
 @pytest.mark.parametrize("sem", ALL_SEMANTICS, ids=_sem_id)

@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from ddlc.reason.native.slots import DF, D
+from ddlc.reason.native.slots import DF
 from ddlc.reason.native.state import State
 
 if TYPE_CHECKING:
@@ -30,7 +30,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     if dep is None:
         dep = ix.dep
     L, prop, team = ix.L, ix.prop, ix.team
-    OB, SD, SO, sup = ix.layout.OB, ix.layout.SD, ix.layout.SO, ix.layout.sup  # -1: left out
+    SD, sup = ix.layout.SD, ix.layout.sup  # -1: left out
     EVB = 2 * ix.S
     status = s.status
     plus_shortcut = s.plus_shortcut
@@ -63,44 +63,17 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
 
     support = prop  # read by derived (its own name: the loop's `prop` stays a plain local)
 
+    then = ix.layout.then  # per layer: what a new tag guards (see Layout.then)
+
     def derived(X: int, minus: int) -> None:
         """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
         ev = 2 * X + minus
         if dep[ev]:
             push(ev)
-        lay = X % L
-        if lay == D:
-            li = X // L
-            Y = X + DF
-            if not minus:
-                plus_shortcut[Y] = 1
-                if proved_by[Y] < 0:
-                    proved_by[Y] = proved_by[X]
-                try_plus(Y)
-                Z = (li ^ 1) * L + DF
-                minus_shortcut[Z] = 1
-                try_minus(Z)
-                for m in opp_extra.get(li, ()):
-                    Z = m * L + DF
-                    minus_shortcut[Z] = 1
-                    try_minus(Z)
-                if support:
-                    plus_shortcut[X + SD] = 1
-                    try_plus(X + SD)
-            else:
-                minus_guard[Y] = 1
-                try_minus(Y)
-                Z = (li ^ 1) * L + DF
-                plus_guards_open[Z] -= 1
-                try_plus(Z)
-                for m in opp_extra.get(li, ()):
-                    Z = m * L + DF
-                    plus_guards_open[Z] -= 1
-                    try_plus(Z)
-                if support:
-                    minus_guard[X + SD] = 1
-                    try_minus(X + SD)
-        elif lay == OB or lay == SO:
+        k = then[X % L]
+        if not k:
+            return
+        if k == 2:
             Y = X + 1  # ∂P / ∫P of the same literal
             if not minus:
                 plus_shortcut[Y] = 1
@@ -108,8 +81,41 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     proved_by[Y] = proved_by[X]
                 try_plus(Y)
             else:
-                minus_guard[Y] = 1
-                try_minus(Y)
+                minus_guard[Y] = 1  # try_minus(Y), inlined
+                if status[Y] == 0 and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
+                    status[Y] = 2
+                    derived(Y, 1)
+            return
+        li = X // L  # Δ
+        Y = X + DF
+        if not minus:
+            plus_shortcut[Y] = 1
+            if proved_by[Y] < 0:
+                proved_by[Y] = proved_by[X]
+            try_plus(Y)
+            Z = (li ^ 1) * L + DF
+            minus_shortcut[Z] = 1
+            try_minus(Z)
+            for m in opp_extra.get(li, ()):
+                Z = m * L + DF
+                minus_shortcut[Z] = 1
+                try_minus(Z)
+            if support:
+                plus_shortcut[X + SD] = 1
+                try_plus(X + SD)
+        else:
+            minus_guard[Y] = 1
+            try_minus(Y)
+            Z = (li ^ 1) * L + DF
+            plus_guards_open[Z] -= 1
+            try_plus(Z)
+            for m in opp_extra.get(li, ()):
+                Z = m * L + DF
+                plus_guards_open[Z] -= 1
+                try_plus(Z)
+            if support:
+                minus_guard[X + SD] = 1
+                try_minus(X + SD)
 
     def try_plus(X: int) -> None:
         if status[X] == 0 and (plus_shortcut[X] or (

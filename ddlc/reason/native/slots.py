@@ -52,6 +52,9 @@ class Layout:
     support: tuple[int, ...]
     #: a fact's own layers: Δ, ∂ (and ∫); those after Δ are re-checked by the first wave
     own: tuple[int, ...]
+    #: per layer, what a new tag of it guards: 1 Δ (∂, the opponents' ∂, ∫), 2 ∂O or ∫O (the
+    #: layer after it: ∂P, ∫P), 0 nothing
+    then: tuple[int, ...]
 
 
 def layout(modal: bool, prop: bool) -> Layout:
@@ -60,10 +63,11 @@ def layout(modal: bool, prop: bool) -> Layout:
 
 
 _LAYOUTS = {
-    (False, False): Layout(False, False, 2, -1, -1, -1, -1, -1, 0, (DF,), (), (D, DF)),
-    (False, True): Layout(False, True, 3, -1, -1, 2, -1, -1, 1, (DF,), (2,), (D, DF, 2)),
-    (True, False): Layout(True, False, 4, 2, 3, -1, -1, -1, 0, (DF, 2, 3), (), (D, DF)),
-    (True, True): Layout(True, True, 7, 2, 3, 4, 5, 6, 3, (DF, 2, 3), (4, 5, 6), (D, DF, 4)),
+    (False, False): Layout(False, False, 2, -1, -1, -1, -1, -1, 0, (DF,), (), (D, DF), (1, 0)),
+    (False, True): Layout(False, True, 3, -1, -1, 2, -1, -1, 1, (DF,), (2,), (D, DF, 2), (1, 0, 0)),
+    (True, False): Layout(True, False, 4, 2, 3, -1, -1, -1, 0, (DF, 2, 3), (), (D, DF), (1, 0, 2, 0)),
+    (True, True): Layout(True, True, 7, 2, 3, 4, 5, 6, 3, (DF, 2, 3), (4, 5, 6), (D, DF, 4),
+                         (1, 0, 2, 0, 0, 2, 0)),
 }
 
 
