@@ -282,6 +282,26 @@ def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: 
 
 
 @_SETTINGS
+@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
+       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
+       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
+                               max_size=4), min_size=1, max_size=4))
+def test_a_call_fact_names_no_rule(theory: Theory, sem: Semantics, inputs: list[str],
+                                   calls: list[list[GLit]]) -> None:
+    """A call's fact is proved by itself: no rule is named for its +D, nor for its +d where
+    the fact proves it (the baseline's own slots named by a rule are cleared per call,
+    ``Baselines.named``), with and without declared inputs."""
+    inputs = [a for a in inputs if a in theory.atoms()]
+    for engine in (NativeEngine(theory, sem), NativeEngine(
+            Theory(theory.facts, theory.rules, theory.superiority, theory.conflicts, tuple(inputs)), sem)):
+        for facts in calls:
+            c = engine.reason(facts)
+            for f in facts:
+                assert c.rule_for(str(f), "+D") is None, (f, facts)
+                assert c.rule_for(str(f), "+d") is None, (f, facts)
+
+
+@_SETTINGS
 @given(theory=theories())
 def test_properties(theory: Theory) -> None:
     default = NativeEngine(theory).reason().proved

@@ -189,12 +189,22 @@ class Baselines:
             s.stack = list(base.stack)
         else:
             self.make_facts(s, new, bl)
-        own = ix.layout.own
-        for li in ids:  # a fact names no rule, even where the baseline had proved it by one
-            for off in own:
-                if s.status[li * L + off] == 1:
-                    s.proved_by[li * L + off] = -1
+        # a fact names no rule, even where the baseline had proved it by one: only a slot the
+        # baseline names a rule for can (make_facts writes no rule)
+        named, status, proved_by = bl.named, s.status, s.proved_by
+        for li in ids:
+            nm = named.get(li)
+            if nm is None:
+                nm = named[li] = self.named(bl, li)
+            for Y in nm:
+                if status[Y] == 1:
+                    proved_by[Y] = -1
         return s, bl.dep
+
+    def named(self, bl: Baseline, li: int) -> tuple[int, ...]:
+        """The own slots (Δ, ∂, ∫) of literal ``li`` that ``bl`` says a rule proved (or would)."""
+        L, proved_by = self.ix.L, bl.state.proved_by
+        return tuple(li * L + off for off in self.ix.layout.own if proved_by[li * L + off] >= 0)
 
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
         """Correct the baseline's first wave for literals that are facts in this call."""
@@ -208,22 +218,23 @@ class Baselines:
         # fact" and apply "fact"
         affected: list[int] = []
         events: list[int] = []
-        removed: set[int] = set()
+        keep = None  # the baseline's events kept (1) and dropped (0), once one is dropped
         for li in new:
             pt = patches.get(li)
             if pt is None:
                 pt = patches[li] = self.patch(bl, li)
-            reset, unguard, reopen, shortcut, X, ev, opps, aff = pt
-            if reset:  # decided by the first wave: undone (and its event dropped)
-                for Y in reset:
-                    status[Y] = 0
-                removed.update(reset)
+            reset, unguard, reopen, shortcut, X, ev, opps, aff, drop = pt
+            for Y in reset:  # decided by the first wave: undone
+                status[Y] = 0
             for Y in unguard:
                 minus_guard[Y] = 0
-            if reopen:  # was -Δ: its event dropped, the opponents' +guards reopened
-                for Y in reopen:
-                    plus_guards_open[Y] += 1
-                removed.add(X)
+            for Y in reopen:  # was -Δ: the opponents' +guards reopened
+                plus_guards_open[Y] += 1
+            if drop:  # the events of the slots undone
+                if keep is None:
+                    keep = bytearray(b"\x01") * len(base.stack)
+                for k in drop:
+                    keep[k] = 0
             for Y in shortcut:
                 plus_shortcut[Y] = 1
             status[X] = 1
@@ -233,8 +244,8 @@ class Baselines:
                 events.append(ev)
             affected += aff
         # 3. the baseline's queue without what was undone
-        if removed:
-            stack = s.stack = [e for e in base.stack if (e >> 1) not in removed]
+        if keep is not None:
+            stack = s.stack = list(compress(base.stack, keep))
         else:
             stack = s.stack = list(base.stack)
         stack.extend(events)
@@ -258,10 +269,11 @@ class Baselines:
                     stack.append(2 * Y + 1)
 
     def patch(self, bl: Baseline, li: int) -> tuple:
-        """What making literal ``li`` a fact changes in ``base`` (see :meth:`_make_facts`):
+        """What making literal ``li`` a fact changes in ``base`` (see :meth:`make_facts`):
         the ∂ (∫) slots the first wave decided, to re-decide; the guards to clear; the
         opponents' +guards to reopen (when it was -Δ); the shortcuts to set; its Δ slot and
-        event; the ∂ slots it opposes; and every ∂ (∫) slot it affects."""
+        event; the ∂ slots it opposes; every ∂ (∫) slot it affects; and the positions in the
+        baseline's queue of the events of the slots it undoes (to drop)."""
         L, own = self.ix.L, self.ix.layout.own
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self.ix.opp_extra.get(li, ())))
@@ -273,7 +285,9 @@ class Baselines:
         unguard = shortcut if was_minus else (X,)
         reopen = opps if was_minus else ()
         ev = 2 * X if bl.dep[2 * X] else -1
-        return reset, unguard, reopen, shortcut, X, ev, opps, aff
+        undone = {*reset, X} if was_minus else set(reset)
+        drop = tuple(k for k, e in enumerate(bl.state.stack) if e >> 1 in undone)
+        return reset, unguard, reopen, shortcut, X, ev, opps, aff, drop
 
     def first_wave_bulk(self, s: State, isfact: set[int], only: bytearray | None = None,
                          dep: bytearray | None = None) -> None:

@@ -114,8 +114,10 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches")
+    __slots__ = ("state", "fixed", "dep", "patches", "named")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
         self.state, self.fixed, self.dep = state, fixed, dep
         self.patches: dict[int, tuple] = {}
+        #: per literal, its own slots the state says a rule proved (see Baselines.named)
+        self.named: dict[int, tuple[int, ...]] = {}
