@@ -141,16 +141,22 @@ def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
 @pytest.mark.parametrize("sem", ALL_SEMANTICS, ids=_sem_id)
 @_SETTINGS
 @given(case=cases())
-def test_a_small_index_reads_lists_with_the_arrays_conclusions(
+def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
-    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists; kept as arrays
-    (as a large index keeps them) every result is the same."""
+    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists, and up to ``ROWS``
+    slot events each event's condition rows as tuples; kept as arrays and CSR rows (as a large
+    index keeps them) every result is the same."""
     theory, decisions = case
-    lists = NativeEngine(theory, sem)
+    small = NativeEngine(theory, sem)
     with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(index_module, "ROWS", -1)
+        lists = NativeEngine(theory, sem)
         mp.setattr(index_module, "BULK", 0)
         arrays = NativeEngine(theory, sem)
+    assert small._ix.c_rows is not None and lists._ix.c_rows is None is arrays._ix.c_rows
     assert all(type(getattr(lists._ix, k)) is list for k in index_module._READ)
     assert all(type(getattr(arrays._ix, k)) is array for k in index_module._READ)
     for facts in [[], *decisions]:
-        assert everything(lists.reason(facts)) == everything(arrays.reason(facts))
+        want = everything(arrays.reason(facts))
+        assert everything(lists.reason(facts)) == want
+        assert everything(small.reason(facts)) == want

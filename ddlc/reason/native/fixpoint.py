@@ -46,7 +46,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     attack_closed, live_beaters = s.attack_closed, s.live_beaters
     stack = s.stack
     push = stack.append
-    c_off, c_data = ix.c_off, ix.c_data
+    c_off, c_data, c_rows = ix.c_off, ix.c_data, ix.c_rows
     dsup, supslot = ix.dsup, ix.supslot
     beat_off, beat_data = ix.beat_off, ix.beat_data
     att_off, pX, pS = ix.att_off, ix.pX, ix.pS
@@ -143,21 +143,24 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
         ev = pop()
         if ev < EVB:
             # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
-            a, b = c_off[ev], c_off[ev + 1]
-            if a != b:
-                for i in c_data[a:b]:
-                    unmet[i] -= 1
-                    if unmet[i] == 0 and not discarded[i]:
-                        applicable[i] = 1
-                        push(EVB + 4 * i)
-            e2 = ev ^ 1
-            a, b = c_off[e2], c_off[e2 + 1]
-            if a != b:
-                for i in c_data[a:b]:
-                    if not discarded[i] and not applicable[i]:
-                        discarded[i] = 1
-                        push(EVB + 4 * i + 1)
+            if c_rows is not None:
+                met, refuted = c_rows[ev]
+            else:
+                a, b = c_off[ev], c_off[ev + 1]
+                met = c_data[a:b] if a != b else ()
+                a, b = c_off[ev ^ 1], c_off[(ev ^ 1) + 1]
+                refuted = c_data[a:b] if a != b else ()
+            for i in met:
+                unmet[i] -= 1
+                if unmet[i] == 0 and not discarded[i]:
+                    applicable[i] = 1
+                    push(EVB + 4 * i)
+            for i in refuted:
+                if not discarded[i] and not applicable[i]:
+                    discarded[i] = 1
+                    push(EVB + 4 * i + 1)
             if prop:  # support conditions
+                e2 = ev ^ 1
                 for i in s_data[s_off[ev]:s_off[ev + 1]]:
                     unmet_support[i] -= 1
                     if unmet_support[i] == 0 and not unsupported[i]:

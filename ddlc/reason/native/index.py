@@ -322,9 +322,21 @@ class Index:
             # without making an int object; an array('i') item above 256 makes one)
             for name in _READ:
                 setattr(self, name, list(getattr(self, name)))
+        #: a theory of at most ROWS slot events some condition reads: per slot event, the
+        #: instances whose condition it meets and those whose condition it refutes (the
+        #: fixpoint's two CSR rows of the event, as tuples); None: read from the CSR
+        self.c_rows: list[tuple[tuple[int, ...], tuple[int, ...]]] | None = None
+        if self.dep.count(1) <= ROWS:
+            c_off, c_data = self.c_off, self.c_data
+            rows = self.c_rows = [((), ())] * (2 * S)
+            for ev in compress(range(2 * S), self.dep):
+                rows[ev] = (tuple(c_data[c_off[ev]:c_off[ev + 1]]),
+                            tuple(c_data[c_off[ev ^ 1]:c_off[(ev ^ 1) + 1]]))
 
 
 
+#: slot events (read by some condition) up to which the index keeps their rows as tuples
+ROWS = 1 << 12
 #: the index arrays :func:`~ddlc.reason.native.fixpoint.run` reads per event
 _READ = ("c_off", "c_data", "dsup", "supslot", "beat_off", "beat_data", "att_off", "pX", "pS")
 T = TypeVar("T")
