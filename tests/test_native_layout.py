@@ -144,7 +144,7 @@ def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
 def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
     """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists, and up to ``ROWS``
-    slot events each event's condition rows as tuples; kept as arrays and CSR rows (as a large
+    slot events and rule instances their rows as tuples; kept as arrays and CSR rows (as a large
     index keeps them) every result is the same."""
     theory, decisions = case
     small = NativeEngine(theory, sem)
@@ -153,7 +153,9 @@ def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         lists = NativeEngine(theory, sem)
         mp.setattr(index_module, "BULK", 0)
         arrays = NativeEngine(theory, sem)
-    assert small._ix.c_rows is not None and lists._ix.c_rows is None is arrays._ix.c_rows
+    for rows in ("c_rows", "i_rows"):
+        assert getattr(small._ix, rows) is not None
+        assert getattr(lists._ix, rows) is None and getattr(arrays._ix, rows) is None
     assert all(type(getattr(lists._ix, k)) is list for k in index_module._READ)
     assert all(type(getattr(arrays._ix, k)) is array for k in index_module._READ)
     for facts in [[], *decisions]:

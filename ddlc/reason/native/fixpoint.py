@@ -48,7 +48,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     push = stack.append
     c_off, c_data, c_rows = ix.c_off, ix.c_data, ix.c_rows
     dsup, supslot = ix.dsup, ix.supslot
-    beat_off, beat_data = ix.beat_off, ix.beat_data
+    beat_off, beat_data, i_rows = ix.beat_off, ix.beat_data, ix.i_rows
     att_off, pX, pS = ix.att_off, ix.pX, ix.pS
     opp_extra = ix.opp_extra
     active = applicable  # an attacker in play: applicable, or supported under propagation
@@ -173,36 +173,41 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             continue
         k = ev - EVB
         i = k >> 2
+        # instance i: its Δ slot (strict) or -1, its supported slot or -1, the pairs it beats
+        # and its own attack pairs
+        if i_rows is not None:
+            Xd, X, beats, atts = i_rows[i]
+        else:
+            Xd, X = dsup[i], supslot[i]
+            a, b = beat_off[i], beat_off[i + 1]
+            beats = beat_data[a:b] if a != b else ()
+            atts = range(att_off[i], att_off[i + 1])
         if prop and k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
             if not k & 1:
-                X = supslot[i]
                 if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
                     set_sup(X + sup, i)
-                for p in range(att_off[i], att_off[i + 1]):
+                for p in atts:
                     if team:
                         if live_beaters[p] == 0:
                             attacker_wins(p)
                     else:
                         activate(p)
                 continue
-            X = supslot[i]
             if X >= 0:
                 killS(i)
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 if team:
                     close(p)
                 else:
                     closed(p)
             continue
         if not k & 1:  # applicable
-            X = dsup[i]
-            if X >= 0:  # a strict rule's Δ instance
-                if status[X] == 0:
-                    status[X] = 1
-                    proved_by[X] = i
-                    derived(X, 0)
+            if Xd >= 0:  # a strict rule's Δ instance
+                if status[Xd] == 0:
+                    status[Xd] = 1
+                    proved_by[Xd] = i
+                    derived(Xd, 0)
                 continue
-            X = supslot[i]
             if team:
                 if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
                     if not supporter_applicable[X]:
@@ -211,19 +216,17 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
                         status[X] = 1
                         derived(X, 0)
-                a, b = beat_off[i], beat_off[i + 1]
-                if a != b:
-                    for p in beat_data[a:b]:  # close(p), inlined: i beats the attacker of p
-                        Y = pX[p]
-                        if not status[Y] and not attack_closed[p]:
-                            attack_closed[p] = 1
-                            open_attacks[Y] -= 1
-                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
-                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
-                                status[Y] = 1
-                                derived(Y, 0)
+                for p in beats:  # close(p), inlined: i beats the attacker of p
+                    Y = pX[p]
+                    if not status[Y] and not attack_closed[p]:
+                        attack_closed[p] = 1
+                        open_attacks[Y] -= 1
+                        if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                            status[Y] = 1
+                            derived(Y, 0)
                 if not prop:  # attacker i in play: it wins where no beater is left
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         Y = pX[p]
                         if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
                             attacker_won[Y] = 1  # attacker_wins(p), inlined
@@ -233,21 +236,19 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
                     set_sup(X, i)
                 if not prop:
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         activate(p)
                     continue
             # ambiguity propagation: i's superior attackers defeat the support of the rules
             # they attack (its own attacks are in play once it is supported, kind 2)
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                     killS(r)
         else:  # discarded
-            X = dsup[i]
-            if X >= 0:
-                live_supporters[X] -= 1
-                try_minus(X)
+            if Xd >= 0:
+                live_supporters[Xd] -= 1
+                try_minus(Xd)
                 continue
-            X = supslot[i]
             if team:
                 if X >= 0 and not status[X]:  # try_minus(X), inlined
                     live_supporters[X] -= 1
@@ -255,18 +256,16 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                                            or attacker_won[X]):
                         status[X] = 2
                         derived(X, 1)
-                a, b = beat_off[i], beat_off[i + 1]
-                if a != b:
-                    for p in beat_data[a:b]:  # one beater fewer for the pairs i beats
-                        Y = pX[p]
-                        if status[Y]:
-                            continue
-                        live_beaters[p] -= 1
-                        if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
-                            attacker_won[Y] = 1  # attacker_wins(p), inlined
-                            try_minus(Y)
+                for p in beats:  # one beater fewer for the pairs i beats
+                    Y = pX[p]
+                    if status[Y]:
+                        continue
+                    live_beaters[p] -= 1
+                    if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
+                        attacker_won[Y] = 1  # attacker_wins(p), inlined
+                        try_minus(Y)
                 if not prop:  # attacker i out: its pairs close
-                    for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                    for p in atts:  # close(p), inlined
                         Y = pX[p]
                         if not status[Y] and not attack_closed[p]:
                             attack_closed[p] = 1
@@ -280,11 +279,11 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if X >= 0:
                     kill(i)
                 if not prop:
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         closed(p)
                     continue
             # ambiguity propagation: one superior attacker fewer for the rules i attacks
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                     decS(r)
 

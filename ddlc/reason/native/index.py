@@ -326,6 +326,13 @@ class Index:
         #: instances whose condition it meets and those whose condition it refutes (the
         #: fixpoint's two CSR rows of the event, as tuples); None: read from the CSR
         self.c_rows: list[tuple[tuple[int, ...], tuple[int, ...]]] | None = None
+        #: up to ROWS rule instances, per instance: its Δ slot (strict) or -1, its supported
+        #: slot or -1, the attack pairs it beats and its own attack pairs (tuples); None: the CSR
+        self.i_rows: list[tuple[int, int, tuple[int, ...], tuple[int, ...]]] | None = None
+        if ni <= ROWS:
+            bo, bd, ao = self.beat_off, self.beat_data, self.att_off
+            self.i_rows = [(dsup[i], supslot[i], tuple(bd[bo[i]:bo[i + 1]]), tuple(range(ao[i], ao[i + 1])))
+                           for i in range(ni)]
         if self.dep.count(1) <= ROWS:
             c_off, c_data = self.c_off, self.c_data
             rows = self.c_rows = [((), ())] * (2 * S)
@@ -335,7 +342,8 @@ class Index:
 
 
 
-#: slot events (read by some condition) up to which the index keeps their rows as tuples
+#: slot events (read by some condition) and rule instances up to which the index keeps their
+#: rows as tuples
 ROWS = 1 << 12
 #: the index arrays :func:`~ddlc.reason.native.fixpoint.run` reads per event
 _READ = ("c_off", "c_data", "dsup", "supslot", "beat_off", "beat_data", "att_off", "pX", "pS")
