@@ -130,12 +130,14 @@ def test_amend_switches_to_the_full_layout_when_a_mode_comes_in(
 
 
 def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
-    """``Layout.then`` (the fixpoint's dispatch per layer): 1 at Δ, 2 at ∂O and ∫O, else 0."""
+    """``Layout.then`` (the fixpoint's dispatch per layer): 1 at Δ, 2 at ∂O and ∫O, else 0
+    (the layer after ∂O and ∫O guards nothing: the fixpoint inlines its ``derived``)."""
     for modal in (False, True):
         for prop in (False, True):
             ly = layout(modal, prop)
             want = [1 if lay == D else 2 if lay in (ly.OB, ly.SO) else 0 for lay in range(ly.L)]
             assert list(ly.then) == want
+            assert all(ly.then[lay + 1] == 0 for lay in (ly.OB, ly.SO) if lay >= 0)  # ∂P, ∫P: nothing
 
 
 @pytest.mark.parametrize("sem", ALL_SEMANTICS, ids=_sem_id)

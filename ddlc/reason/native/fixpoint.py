@@ -81,10 +81,11 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     proved_by[Y] = proved_by[X]
                 try_plus(Y)
             else:
-                minus_guard[Y] = 1  # try_minus(Y), inlined
+                minus_guard[Y] = 1  # try_minus(Y) and derived(Y, 1), inlined: Y guards nothing
                 if status[Y] == 0 and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
                     status[Y] = 2
-                    derived(Y, 1)
+                    if dep[2 * Y + 1]:
+                        push(2 * Y + 1)
             return
         li = X // L  # Δ
         Y = X + DF
