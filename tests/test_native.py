@@ -19,6 +19,7 @@ from ddlc.reason import families as fam
 from ddlc.reason.conclusions import Semantics, all_keys, body_element_holds, key
 from ddlc.reason.explain import attackers, beaters, conditions, split_key, supporters
 from ddlc.reason.native import NativeEngine
+from ddlc.reason.native.baseline import Baselines
 from ddlc.resources import data_path
 
 PAPER_BASE = ["cube", "yellow_cell(3)", "yellow_cell(5)", "goal_cell(8)", "start_cell(0)"]
@@ -299,6 +300,66 @@ def test_a_call_fact_names_no_rule(theory: Theory, sem: Semantics, inputs: list[
             for f in facts:
                 assert c.rule_for(str(f), "+D") is None, (f, facts)
                 assert c.rule_for(str(f), "+d") is None, (f, facts)
+
+
+@_SETTINGS
+@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
+       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
+       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
+                               max_size=4), min_size=1, max_size=4))
+def test_a_replayed_fact_correction_is_the_step_by_step_one(
+        theory: Theory, sem: Semantics, inputs: list[str], calls: list[list[GLit]]) -> None:
+    """``Baselines.make_facts`` replays each fact's kept correction where the call's facts
+    touch distinct atoms: the start state (every array and the queue) is the one
+    ``Baselines.correct`` makes step by step, and the replay is taken."""
+    inputs = [a for a in inputs if a in theory.atoms()]
+    for th in (theory, Theory(theory.facts, theory.rules, theory.superiority, theory.conflicts,
+                              tuple(inputs))):
+        bases = NativeEngine(th, sem)._bases
+        aid = bases.ix.keyspace.aid()
+        for facts in calls:
+            ids = [2 * aid[f.atom] + f.neg for f in facts if f.atom in aid]
+            first, _ = bases.start_ids(ids)  # keeps the corrections where it can
+            steps = _count_steps(bases)
+            again, _ = bases.start_ids(ids)
+            del bases.correct
+            for bl in (bases.baseline, bases.baseline_all):
+                if bl is not None:
+                    bl.effects.clear()
+            fresh, _ = bases.start_ids(ids)
+            assert first == again == fresh, facts
+            if len(set(ids)) <= 1:  # one fact touches distinct atoms: replayed
+                assert not steps, facts
+
+
+def _count_steps(bases: Baselines) -> list[int]:
+    """Make ``bases.correct`` (the step-by-step correction) note each call in the list returned."""
+    steps: list[int] = []
+    real = bases.correct
+
+    def spy(*a: object) -> None:
+        steps.append(1)
+        real(*a)  # type: ignore[arg-type]
+
+    bases.correct = spy  # type: ignore[method-assign]
+    return steps
+
+
+def test_the_paper_decisions_replay_their_fact_corrections() -> None:
+    """On the paper lawset a decision's facts touch distinct atoms (save a green and a red
+    sign together): from the second sight on, each call replays the kept corrections."""
+    from ddlc import load_lawset
+    from ddlc.resources import data_path
+
+    engine = NativeEngine(load_lawset(data_path("lawsets", "paper.ddl")).theory)
+    bases = engine._bases
+    facts = [GLit.of(t) for t in ("cube", "start_cell(0)", "goal_cell(6)", "sign(red)",
+                                  "in_cell(4)", "occupies(3)", "visited(4)")]
+    want = engine.reason(facts)
+    steps = _count_steps(bases)
+    got = engine.reason(facts)
+    assert not steps
+    assert dict(got.proved) == dict(want.proved) and dict(got.rules) == dict(want.rules)
 
 
 @_SETTINGS

@@ -207,7 +207,44 @@ class Baselines:
         return tuple(li * L + off for off in self.ix.layout.own if proved_by[li * L + off] >= 0)
 
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
-        """Correct the baseline's first wave for literals that are facts in this call."""
+        """Correct the baseline's first wave for literals that are facts in this call.  Where
+        no two of them touch a slot of the same atom, each one's correction is the one it
+        makes alone: its slot writes and events, kept from the first such call
+        (``Baseline.effects``) and replayed."""
+        effects = bl.effects
+        seen: set[int] = set()
+        effs = []
+        for li in new:
+            e = effects.get(li)
+            if e is None or not seen.isdisjoint(e[0]):
+                self.correct(s, new, bl)
+                return
+            seen.update(e[0])
+            effs.append(e)
+        base = bl.state
+        arrs = (s.status, s.minus_guard, s.plus_shortcut, s.minus_shortcut, s.plus_guards_open,
+                s.proved_by)
+        keep = None
+        events: list[int] = []
+        tail: list[int] = []
+        for _, writes, ev, drop, evs in effs:
+            for k, Y, v in writes:
+                arrs[k][Y] = v
+            if drop:
+                if keep is None:
+                    keep = bytearray(b"\x01") * len(base.stack)
+                for k in drop:
+                    keep[k] = 0
+            if ev >= 0:
+                events.append(ev)
+            tail += evs
+        stack = s.stack = list(base.stack) if keep is None else list(compress(base.stack, keep))
+        stack += events
+        stack += tail
+
+    def correct(self, s: State, new: list[int], bl: Baseline) -> None:
+        """:meth:`make_facts` step by step (and, where the facts touch distinct atoms, each
+        one's correction kept for the next call)."""
         base, patches = bl.state, bl.patches
         status = s.status
         plus_shortcut = s.plus_shortcut
@@ -216,14 +253,15 @@ class Baselines:
         plus_guards_open = s.plus_guards_open
         # 1-2. the ∂ (∫) slots whose guards change lose their baseline decision; undo "not a
         # fact" and apply "fact"
-        affected: list[int] = []
+        pts = []
         events: list[int] = []
         keep = None  # the baseline's events kept (1) and dropped (0), once one is dropped
         for li in new:
             pt = patches.get(li)
             if pt is None:
                 pt = patches[li] = self.patch(bl, li)
-            reset, unguard, reopen, shortcut, X, ev, opps, aff, drop = pt
+            pts.append(pt)
+            reset, unguard, reopen, shortcut, X, ev, opps, _, drop, _ = pt
             for Y in reset:  # decided by the first wave: undone
                 status[Y] = 0
             for Y in unguard:
@@ -242,7 +280,6 @@ class Baselines:
                 minus_shortcut[Y] = 1
             if ev >= 0:
                 events.append(ev)
-            affected += aff
         # 3. the baseline's queue without what was undone
         if keep is not None:
             stack = s.stack = list(compress(base.stack, keep))
@@ -255,25 +292,40 @@ class Baselines:
         # twice is decided at its first visit or stays undecided at both.
         dep = bl.dep
         proved_by = s.proved_by
-        for Y in affected:
-            if status[Y]:
-                continue
-            if plus_shortcut[Y]:
-                status[Y] = 1
-                proved_by[Y] = -1  # proved by the fact: no rule
-                if dep[2 * Y]:
-                    stack.append(2 * Y)
-            elif minus_guard[Y]:
-                status[Y] = 2
-                if dep[2 * Y + 1]:
-                    stack.append(2 * Y + 1)
+        aff0, ends = len(stack), []  # where the affected slots' events start; each fact's end
+        for pt in pts:
+            for Y in pt[7]:
+                if status[Y]:
+                    continue
+                if plus_shortcut[Y]:
+                    status[Y] = 1
+                    proved_by[Y] = -1  # proved by the fact: no rule
+                    if dep[2 * Y]:
+                        stack.append(2 * Y)
+                elif minus_guard[Y]:
+                    status[Y] = 2
+                    if dep[2 * Y + 1]:
+                        stack.append(2 * Y + 1)
+            ends.append(len(stack))
+        atoms = [a for pt in pts for a in pt[9]]
+        if len(set(atoms)) == len(atoms):  # distinct atoms: each correction is its fact's alone
+            arrs = (status, minus_guard, plus_shortcut, minus_shortcut, plus_guards_open, proved_by)
+            olds = (base.status, base.minus_guard, base.plus_shortcut, base.minus_shortcut,
+                    base.plus_guards_open, base.proved_by)
+            for j, (li, pt) in enumerate(zip(new, pts, strict=True)):
+                touched = dict.fromkeys((*pt[0], *pt[1], *pt[2], *pt[3], pt[4], *pt[6], *pt[7]))
+                writes = tuple((k, Y, arrs[k][Y]) for k in range(6) for Y in touched
+                               if arrs[k][Y] != olds[k][Y])
+                evs = tuple(stack[ends[j - 1] if j else aff0:ends[j]])
+                bl.effects[li] = (pt[9], writes, pt[5], pt[8], evs)
 
     def patch(self, bl: Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`make_facts`):
         the ∂ (∫) slots the first wave decided, to re-decide; the guards to clear; the
         opponents' +guards to reopen (when it was -Δ); the shortcuts to set; its Δ slot and
-        event; the ∂ slots it opposes; every ∂ (∫) slot it affects; and the positions in the
-        baseline's queue of the events of the slots it undoes (to drop)."""
+        event; the ∂ slots it opposes; every ∂ (∫) slot it affects; the positions in the
+        baseline's queue of the events of the slots it undoes (to drop); and the atoms of the
+        slots it touches."""
         L, own = self.ix.L, self.ix.layout.own
         X = li * L
         opps = tuple(m * L + DF for m in (li ^ 1, *self.ix.opp_extra.get(li, ())))
@@ -287,7 +339,8 @@ class Baselines:
         ev = 2 * X if bl.dep[2 * X] else -1
         undone = {*reset, X} if was_minus else set(reset)
         drop = tuple(k for k, e in enumerate(bl.state.stack) if e >> 1 in undone)
-        return reset, unguard, reopen, shortcut, X, ev, opps, aff, drop
+        atoms = tuple({Y // L >> 1: 0 for Y in (*unguard, *reopen, *aff)})
+        return reset, unguard, reopen, shortcut, X, ev, opps, aff, drop, atoms
 
     def first_wave_bulk(self, s: State, isfact: set[int], only: bytearray | None = None,
                          dep: bytearray | None = None) -> None:

@@ -114,10 +114,14 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches", "named")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
         self.state, self.fixed, self.dep = state, fixed, dep
         self.patches: dict[int, tuple] = {}
         #: per literal, its own slots the state says a rule proved (see Baselines.named)
         self.named: dict[int, tuple[int, ...]] = {}
+        #: per literal, the correction it makes as the only fact over its atoms: the atoms it
+        #: touches, its writes (array of Baselines.make_facts, slot, value), its Δ event or -1,
+        #: the baseline's events it drops and the events of its affected slots
+        self.effects: dict[int, tuple] = {}
