@@ -13,7 +13,7 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from ddlc.lang.theory import GLit, GRule, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, all_keys
 from ddlc.reason.native import NativeEngine
 from ddlc.reason.native import index as index_module
@@ -145,9 +145,10 @@ def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
 @given(case=cases())
 def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
-    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists, and up to ``ROWS``
-    slot events and rule instances their rows as tuples; kept as arrays and CSR rows (as a large
-    index keeps them) every result is the same."""
+    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists, up to ``ROWS``
+    slot events and rule instances their rows as tuples, and the baselines' counters as bytes
+    (``Index.narrow``); kept as arrays and CSR rows (as a large index keeps them) every result
+    is the same."""
     theory, decisions = case
     small = NativeEngine(theory, sem)
     with pytest.MonkeyPatch.context() as mp:
@@ -159,8 +160,22 @@ def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         assert getattr(small._ix, rows) is not None
         assert getattr(lists._ix, rows) is None and getattr(arrays._ix, rows) is None
     assert all(type(getattr(lists._ix, k)) is list for k in index_module._READ)
+    assert small._ix.narrow and not arrays._ix.narrow  # the counters as bytes, and as arrays
+    assert type(small._bases.baseline.state.unmet) is bytearray
     assert all(type(getattr(arrays._ix, k)) is array for k in index_module._READ)
     for facts in [[], *decisions]:
         want = everything(arrays.reason(facts))
         assert everything(lists.reason(facts)) == want
         assert everything(small.reason(facts)) == want
+
+
+def test_an_index_whose_counters_pass_255_keeps_them_as_arrays() -> None:
+    """300 rules for one head: 300 supporters of ∂p, more than a byte holds, so the baselines
+    keep the counters as arrays; the conclusions are those of the rules."""
+    p, a = GLit("p"), GLit("a")
+    rules = tuple(GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, None, (GBody(a),), (p,)) for i in range(300))
+    engine = NativeEngine(Theory(rules=rules))
+    assert not engine._ix.narrow
+    assert type(engine._bases.baseline.state.live_supporters) is array
+    assert engine.reason([a]).tags("p") == {"-D", "+d"}
+    assert engine.reason([]).tags("p") == {"-D", "-d"}

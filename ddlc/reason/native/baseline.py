@@ -96,7 +96,7 @@ class Baselines:
                 base = pre.copy()
                 self.first_wave_bulk(base, facts, dep=dep)
                 self.facts_name_no_rule(base, facts)
-                self.baseline = Baseline(base, pre.status, dep)
+                self.baseline = Baseline(base, pre.status, dep, ix.narrow)
                 for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[li] = 0
                 self.closed = closed
@@ -112,7 +112,7 @@ class Baselines:
         facts = set(self.ix.theory_facts)
         self.first_wave_bulk(base, facts)
         self.facts_name_no_rule(base, facts)
-        return Baseline(base, self.start.status, self.ix.dep)
+        return Baseline(base, self.start.status, self.ix.dep, self.ix.narrow)
 
     def facts_name_no_rule(self, s: State, facts: Iterable[int]) -> None:
         """A theory fact's own slots (Δ, ∂, ∫) name no rule, even where a rule proved them

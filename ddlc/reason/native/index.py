@@ -317,11 +317,16 @@ class Index:
         self.labels = list(map(rule_labels.__getitem__, inst_rule))
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
+        #: the per-call counters (supporters, attacks, open guards, unmet conditions, beaters)
+        #: start at most at 255 and never pass their start: the baselines keep them as bytes
+        self.narrow = False
         if S + len(cflat) < BULK:
             # a small theory: the arrays the fixpoint only reads as lists (a list item is read
             # without making an int object; an array('i') item above 256 makes one)
             for name in _READ:
                 setattr(self, name, list(getattr(self, name)))
+            self.narrow = max(max(a, default=0) for a in (
+                self.nlive0, self.open0, self.gplus0, self.cnt0, self.livebeat0)) <= 255
         #: a theory of at most ROWS slot events some condition reads: per slot event, the
         #: instances whose condition it meets and those whose condition it refutes (the
         #: fixpoint's two CSR rows of the event, as tuples); None: read from the CSR

@@ -26,7 +26,8 @@ class State:
     ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
     every live attacker so far), and the support-layer twins ``open_support_attacks``,
     ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
-    ``stack``: the worklist of events.
+    ``stack``: the worklist of events.  A baseline of a narrow index (``Index.narrow``) holds
+    the counters that never pass 255 as bytes.
     """
 
     status: bytearray
@@ -35,18 +36,18 @@ class State:
     minus_guard: bytearray
     supporter_applicable: bytearray
     attacker_won: bytearray
-    live_supporters: array
-    open_attacks: array
-    plus_guards_open: array
+    live_supporters: array | bytearray
+    open_attacks: array | bytearray
+    plus_guards_open: array | bytearray
     proved_by: array
-    unmet: array
+    unmet: array | bytearray
     applicable: bytearray
     discarded: bytearray
     unmet_support: array
     supported: bytearray
     unsupported: bytearray
     attack_closed: bytearray
-    live_beaters: array
+    live_beaters: array | bytearray
     open_pairs: array
     open_beaten: array
     defeated: bytearray
@@ -108,6 +109,10 @@ def fresh_state(ix: Index) -> State:
     )
 
 
+#: the counters of a state a baseline of a narrow index (``Index.narrow``) keeps as bytes
+NARROW = ("live_supporters", "open_attacks", "plus_guards_open", "unmet", "live_beaters")
+
+
 class Baseline:
     """Where every call starts: the state (prefix + first wave, not yet propagated), the
     slots decided before the first wave (final in every call), the slot events that matter
@@ -116,7 +121,10 @@ class Baseline:
 
     __slots__ = ("state", "fixed", "dep", "patches", "named", "effects")
 
-    def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
+    def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
+        if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
+            for name in NARROW:
+                setattr(state, name, bytearray(getattr(state, name).tolist()))
         self.state, self.fixed, self.dep = state, fixed, dep
         self.patches: dict[int, tuple] = {}
         #: per literal, its own slots the state says a rule proved (see Baselines.named)
