@@ -145,7 +145,7 @@ def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
 @given(case=cases())
 def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
         sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
-    """Below ``BULK`` the index keeps the arrays the fixpoint reads as lists, up to ``ROWS``
+    """Below ``SMALL`` the index keeps the arrays the fixpoint reads as lists, up to ``ROWS``
     slot events and rule instances their rows as tuples, and the baselines' counters as bytes
     (``Index.narrow``); kept as arrays and CSR rows (as a large index keeps them) every result
     is the same."""
@@ -154,7 +154,7 @@ def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
     with pytest.MonkeyPatch.context() as mp:
         mp.setattr(index_module, "ROWS", -1)
         lists = NativeEngine(theory, sem)
-        mp.setattr(index_module, "BULK", 0)
+        mp.setattr(index_module, "SMALL", 0)
         arrays = NativeEngine(theory, sem)
     for rows in ("c_rows", "i_rows"):
         assert getattr(small._ix, rows) is not None

@@ -22,7 +22,6 @@ from typing import Any, TypeVar
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
-    BULK,
     DF,
     D,
     counts,
@@ -320,9 +319,9 @@ class Index:
         #: the per-call counters (supporters, attacks, open guards, unmet conditions, beaters)
         #: start at most at 255 and never pass their start: the baselines keep them as bytes
         self.narrow = False
-        if S + len(cflat) < BULK:
-            # a small theory: the arrays the fixpoint only reads as lists (a list item is read
-            # without making an int object; an array('i') item above 256 makes one)
+        if S + len(cflat) < SMALL:
+            # a lawset: the arrays the fixpoint only reads as lists (a list item is read without
+            # making an int object; an array('i') item above 256 makes one)
             for name in _READ:
                 setattr(self, name, list(getattr(self, name)))
             self.narrow = max(max(a, default=0) for a in (
@@ -347,9 +346,13 @@ class Index:
 
 
 
+#: slots plus body conditions below which the index keeps the arrays the fixpoint reads as lists
+#: and may narrow the counters (a lawset: each item is read in every decision; in a larger
+#: theory, reasoned once, making the int objects costs more than reading them saves)
+SMALL = 1 << 12
 #: slot events (read by some condition) and rule instances up to which the index keeps their
-#: rows as tuples
-ROWS = 1 << 12
+#: rows as tuples (a lawset's; the ones of a larger theory cost more to build than they save)
+ROWS = 1 << 10
 #: the index arrays :func:`~ddlc.reason.native.fixpoint.run` reads per event
 _READ = ("c_off", "c_data", "dsup", "supslot", "beat_off", "beat_data", "att_off", "pX", "pS")
 T = TypeVar("T")
