@@ -5,6 +5,7 @@ switches to the full layout."""
 
 from __future__ import annotations
 
+from array import array
 from collections.abc import Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -12,10 +13,11 @@ from typing import Any
 import pytest
 from hypothesis import HealthCheck, given, settings
 
-from ddlc.lang.theory import GLit, GRule, Theory
+from ddlc.lang.theory import GBody, GLit, GRule, Kind, Theory
 from ddlc.reason.conclusions import Conclusions, Semantics, all_keys
 from ddlc.reason.native import NativeEngine
 from ddlc.reason.native import index as index_module
+from ddlc.reason.native.slots import D, layout
 from tests.strategies import Profile, cases
 from tests.test_native import reference
 
@@ -125,3 +127,55 @@ def test_amend_switches_to_the_full_layout_when_a_mode_comes_in(
         assert _known(got, merged) == reference(merged, facts, team=sem.team_defeat, prop=prop,
                                                 well_founded=sem.well_founded)
     assert everything(old) == old_view  # a result from before the amend reads as it did
+
+
+def test_each_layouts_then_table_names_what_a_tag_guards() -> None:
+    """``Layout.then`` (the fixpoint's dispatch per layer): 1 at Δ, 2 at ∂O and ∫O, else 0
+    (the layer after ∂O and ∫O guards nothing: the fixpoint inlines its ``derived``)."""
+    for modal in (False, True):
+        for prop in (False, True):
+            ly = layout(modal, prop)
+            want = [1 if lay == D else 2 if lay in (ly.OB, ly.SO) else 0 for lay in range(ly.L)]
+            assert list(ly.then) == want
+            assert all(ly.then[lay + 1] == 0 for lay in (ly.OB, ly.SO) if lay >= 0)  # ∂P, ∫P: nothing
+
+
+@pytest.mark.parametrize("sem", ALL_SEMANTICS, ids=_sem_id)
+@_SETTINGS
+@given(case=cases())
+def test_a_small_index_reads_lists_and_rows_with_the_arrays_conclusions(
+        sem: Semantics, case: tuple[Theory, list[list[GLit]]]) -> None:
+    """Below ``SMALL`` the index keeps the arrays the fixpoint reads as lists, up to ``ROWS``
+    slot events and rule instances their rows as tuples, and the baselines' counters as bytes
+    (``Index.narrow``); kept as arrays and CSR rows (as a large index keeps them) every result
+    is the same."""
+    theory, decisions = case
+    small = NativeEngine(theory, sem)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(index_module, "ROWS", -1)
+        lists = NativeEngine(theory, sem)
+        mp.setattr(index_module, "SMALL", 0)
+        arrays = NativeEngine(theory, sem)
+    for rows in ("c_rows", "i_rows"):
+        assert getattr(small._ix, rows) is not None
+        assert getattr(lists._ix, rows) is None and getattr(arrays._ix, rows) is None
+    assert all(type(getattr(lists._ix, k)) is list for k in index_module._READ)
+    assert small._ix.narrow and not arrays._ix.narrow  # the counters as bytes, and as arrays
+    assert type(small._bases.baseline.state.unmet) is bytearray
+    assert all(type(getattr(arrays._ix, k)) is array for k in index_module._READ)
+    for facts in [[], *decisions]:
+        want = everything(arrays.reason(facts))
+        assert everything(lists.reason(facts)) == want
+        assert everything(small.reason(facts)) == want
+
+
+def test_an_index_whose_counters_pass_255_keeps_them_as_arrays() -> None:
+    """300 rules for one head: 300 supporters of ∂p, more than a byte holds, so the baselines
+    keep the counters as arrays; the conclusions are those of the rules."""
+    p, a = GLit("p"), GLit("a")
+    rules = tuple(GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, None, (GBody(a),), (p,)) for i in range(300))
+    engine = NativeEngine(Theory(rules=rules))
+    assert not engine._ix.narrow
+    assert type(engine._bases.baseline.state.live_supporters) is array
+    assert engine.reason([a]).tags("p") == {"-D", "+d"}
+    assert engine.reason([]).tags("p") == {"-D", "-d"}

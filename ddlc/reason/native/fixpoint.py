@@ -16,7 +16,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import TYPE_CHECKING
 
-from ddlc.reason.native.slots import DF, D
+from ddlc.reason.native.slots import DF
 from ddlc.reason.native.state import State
 
 if TYPE_CHECKING:
@@ -30,7 +30,7 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     if dep is None:
         dep = ix.dep
     L, prop, team = ix.L, ix.prop, ix.team
-    OB, SD, SO, sup = ix.layout.OB, ix.layout.SD, ix.layout.SO, ix.layout.sup  # -1: left out
+    SD, sup = ix.layout.SD, ix.layout.sup  # -1: left out
     EVB = 2 * ix.S
     status = s.status
     plus_shortcut = s.plus_shortcut
@@ -46,9 +46,9 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
     attack_closed, live_beaters = s.attack_closed, s.live_beaters
     stack = s.stack
     push = stack.append
-    c_off, c_data = ix.c_off, ix.c_data
+    c_off, c_data, c_rows = ix.c_off, ix.c_data, ix.c_rows
     dsup, supslot = ix.dsup, ix.supslot
-    beat_off, beat_data = ix.beat_off, ix.beat_data
+    beat_off, beat_data, i_rows = ix.beat_off, ix.beat_data, ix.i_rows
     att_off, pX, pS = ix.att_off, ix.pX, ix.pS
     opp_extra = ix.opp_extra
     active = applicable  # an attacker in play: applicable, or supported under propagation
@@ -63,44 +63,17 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
 
     support = prop  # read by derived (its own name: the loop's `prop` stays a plain local)
 
+    then = ix.layout.then  # per layer: what a new tag guards (see Layout.then)
+
     def derived(X: int, minus: int) -> None:
         """Effects of a new tag on the slots guarded by it (Δ -> ∂/∫, O -> P)."""
         ev = 2 * X + minus
         if dep[ev]:
             push(ev)
-        lay = X % L
-        if lay == D:
-            li = X // L
-            Y = X + DF
-            if not minus:
-                plus_shortcut[Y] = 1
-                if proved_by[Y] < 0:
-                    proved_by[Y] = proved_by[X]
-                try_plus(Y)
-                Z = (li ^ 1) * L + DF
-                minus_shortcut[Z] = 1
-                try_minus(Z)
-                for m in opp_extra.get(li, ()):
-                    Z = m * L + DF
-                    minus_shortcut[Z] = 1
-                    try_minus(Z)
-                if support:
-                    plus_shortcut[X + SD] = 1
-                    try_plus(X + SD)
-            else:
-                minus_guard[Y] = 1
-                try_minus(Y)
-                Z = (li ^ 1) * L + DF
-                plus_guards_open[Z] -= 1
-                try_plus(Z)
-                for m in opp_extra.get(li, ()):
-                    Z = m * L + DF
-                    plus_guards_open[Z] -= 1
-                    try_plus(Z)
-                if support:
-                    minus_guard[X + SD] = 1
-                    try_minus(X + SD)
-        elif lay == OB or lay == SO:
+        k = then[X % L]
+        if not k:
+            return
+        if k == 2:
             Y = X + 1  # ∂P / ∫P of the same literal
             if not minus:
                 plus_shortcut[Y] = 1
@@ -108,8 +81,42 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     proved_by[Y] = proved_by[X]
                 try_plus(Y)
             else:
-                minus_guard[Y] = 1
-                try_minus(Y)
+                minus_guard[Y] = 1  # try_minus(Y) and derived(Y, 1), inlined: Y guards nothing
+                if status[Y] == 0 and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
+                    status[Y] = 2
+                    if dep[2 * Y + 1]:
+                        push(2 * Y + 1)
+            return
+        li = X // L  # Δ
+        Y = X + DF
+        if not minus:
+            plus_shortcut[Y] = 1
+            if proved_by[Y] < 0:
+                proved_by[Y] = proved_by[X]
+            try_plus(Y)
+            Z = (li ^ 1) * L + DF
+            minus_shortcut[Z] = 1
+            try_minus(Z)
+            for m in opp_extra.get(li, ()):
+                Z = m * L + DF
+                minus_shortcut[Z] = 1
+                try_minus(Z)
+            if support:
+                plus_shortcut[X + SD] = 1
+                try_plus(X + SD)
+        else:
+            minus_guard[Y] = 1
+            try_minus(Y)
+            Z = (li ^ 1) * L + DF
+            plus_guards_open[Z] -= 1
+            try_plus(Z)
+            for m in opp_extra.get(li, ()):
+                Z = m * L + DF
+                plus_guards_open[Z] -= 1
+                try_plus(Z)
+            if support:
+                minus_guard[X + SD] = 1
+                try_minus(X + SD)
 
     def try_plus(X: int) -> None:
         if status[X] == 0 and (plus_shortcut[X] or (
@@ -137,21 +144,24 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
         ev = pop()
         if ev < EVB:
             # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
-            a, b = c_off[ev], c_off[ev + 1]
-            if a != b:
-                for i in c_data[a:b]:
-                    unmet[i] -= 1
-                    if unmet[i] == 0 and not discarded[i]:
-                        applicable[i] = 1
-                        push(EVB + 4 * i)
-            e2 = ev ^ 1
-            a, b = c_off[e2], c_off[e2 + 1]
-            if a != b:
-                for i in c_data[a:b]:
-                    if not discarded[i] and not applicable[i]:
-                        discarded[i] = 1
-                        push(EVB + 4 * i + 1)
+            if c_rows is not None:
+                met, refuted = c_rows[ev]
+            else:
+                a, b = c_off[ev], c_off[ev + 1]
+                met = c_data[a:b] if a != b else ()
+                a, b = c_off[ev ^ 1], c_off[(ev ^ 1) + 1]
+                refuted = c_data[a:b] if a != b else ()
+            for i in met:
+                unmet[i] -= 1
+                if unmet[i] == 0 and not discarded[i]:
+                    applicable[i] = 1
+                    push(EVB + 4 * i)
+            for i in refuted:
+                if not discarded[i] and not applicable[i]:
+                    discarded[i] = 1
+                    push(EVB + 4 * i + 1)
             if prop:  # support conditions
+                e2 = ev ^ 1
                 for i in s_data[s_off[ev]:s_off[ev + 1]]:
                     unmet_support[i] -= 1
                     if unmet_support[i] == 0 and not unsupported[i]:
@@ -164,36 +174,41 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             continue
         k = ev - EVB
         i = k >> 2
+        # instance i: its Δ slot (strict) or -1, its supported slot or -1, the pairs it beats
+        # and its own attack pairs
+        if i_rows is not None:
+            Xd, X, beats, atts = i_rows[i]
+        else:
+            Xd, X = dsup[i], supslot[i]
+            a, b = beat_off[i], beat_off[i + 1]
+            beats = beat_data[a:b] if a != b else ()
+            atts = range(att_off[i], att_off[i + 1])
         if prop and k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
             if not k & 1:
-                X = supslot[i]
                 if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
                     set_sup(X + sup, i)
-                for p in range(att_off[i], att_off[i + 1]):
+                for p in atts:
                     if team:
                         if live_beaters[p] == 0:
                             attacker_wins(p)
                     else:
                         activate(p)
                 continue
-            X = supslot[i]
             if X >= 0:
                 killS(i)
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 if team:
                     close(p)
                 else:
                     closed(p)
             continue
         if not k & 1:  # applicable
-            X = dsup[i]
-            if X >= 0:  # a strict rule's Δ instance
-                if status[X] == 0:
-                    status[X] = 1
-                    proved_by[X] = i
-                    derived(X, 0)
+            if Xd >= 0:  # a strict rule's Δ instance
+                if status[Xd] == 0:
+                    status[Xd] = 1
+                    proved_by[Xd] = i
+                    derived(Xd, 0)
                 continue
-            X = supslot[i]
             if team:
                 if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
                     if not supporter_applicable[X]:
@@ -202,19 +217,17 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                     if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
                         status[X] = 1
                         derived(X, 0)
-                a, b = beat_off[i], beat_off[i + 1]
-                if a != b:
-                    for p in beat_data[a:b]:  # close(p), inlined: i beats the attacker of p
-                        Y = pX[p]
-                        if not status[Y] and not attack_closed[p]:
-                            attack_closed[p] = 1
-                            open_attacks[Y] -= 1
-                            if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
-                                    plus_guards_open[Y] == 0 and supporter_applicable[Y])):
-                                status[Y] = 1
-                                derived(Y, 0)
+                for p in beats:  # close(p), inlined: i beats the attacker of p
+                    Y = pX[p]
+                    if not status[Y] and not attack_closed[p]:
+                        attack_closed[p] = 1
+                        open_attacks[Y] -= 1
+                        if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                            status[Y] = 1
+                            derived(Y, 0)
                 if not prop:  # attacker i in play: it wins where no beater is left
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         Y = pX[p]
                         if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
                             attacker_won[Y] = 1  # attacker_wins(p), inlined
@@ -224,21 +237,19 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
                     set_sup(X, i)
                 if not prop:
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         activate(p)
                     continue
             # ambiguity propagation: i's superior attackers defeat the support of the rules
             # they attack (its own attacks are in play once it is supported, kind 2)
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                     killS(r)
         else:  # discarded
-            X = dsup[i]
-            if X >= 0:
-                live_supporters[X] -= 1
-                try_minus(X)
+            if Xd >= 0:
+                live_supporters[Xd] -= 1
+                try_minus(Xd)
                 continue
-            X = supslot[i]
             if team:
                 if X >= 0 and not status[X]:  # try_minus(X), inlined
                     live_supporters[X] -= 1
@@ -246,18 +257,16 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                                            or attacker_won[X]):
                         status[X] = 2
                         derived(X, 1)
-                a, b = beat_off[i], beat_off[i + 1]
-                if a != b:
-                    for p in beat_data[a:b]:  # one beater fewer for the pairs i beats
-                        Y = pX[p]
-                        if status[Y]:
-                            continue
-                        live_beaters[p] -= 1
-                        if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
-                            attacker_won[Y] = 1  # attacker_wins(p), inlined
-                            try_minus(Y)
+                for p in beats:  # one beater fewer for the pairs i beats
+                    Y = pX[p]
+                    if status[Y]:
+                        continue
+                    live_beaters[p] -= 1
+                    if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
+                        attacker_won[Y] = 1  # attacker_wins(p), inlined
+                        try_minus(Y)
                 if not prop:  # attacker i out: its pairs close
-                    for p in range(att_off[i], att_off[i + 1]):  # close(p), inlined
+                    for p in atts:  # close(p), inlined
                         Y = pX[p]
                         if not status[Y] and not attack_closed[p]:
                             attack_closed[p] = 1
@@ -271,11 +280,11 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 if X >= 0:
                     kill(i)
                 if not prop:
-                    for p in range(att_off[i], att_off[i + 1]):
+                    for p in atts:
                         closed(p)
                     continue
             # ambiguity propagation: one superior attacker fewer for the rules i attacks
-            for p in range(att_off[i], att_off[i + 1]):
+            for p in atts:
                 for r in sig_data[sig_off[p]:sig_off[p + 1]]:
                     decS(r)
 

@@ -316,9 +316,45 @@ class Index:
         self.labels = list(map(rule_labels.__getitem__, inst_rule))
         # what results read, fixed for this build (an amend builds a new one)
         self.keyspace = Keys(atoms, ly, nl, self.labels)
+        #: the per-call counters (supporters, attacks, open guards, unmet conditions, beaters)
+        #: start at most at 255 and never pass their start: the baselines keep them as bytes
+        self.narrow = False
+        if S + len(cflat) < SMALL:
+            # a lawset: the arrays the fixpoint only reads as lists (a list item is read without
+            # making an int object; an array('i') item above 256 makes one)
+            for name in _READ:
+                setattr(self, name, list(getattr(self, name)))
+            self.narrow = max(max(a, default=0) for a in (
+                self.nlive0, self.open0, self.gplus0, self.cnt0, self.livebeat0)) <= 255
+        #: a theory of at most ROWS slot events some condition reads: per slot event, the
+        #: instances whose condition it meets and those whose condition it refutes (the
+        #: fixpoint's two CSR rows of the event, as tuples); None: read from the CSR
+        self.c_rows: list[tuple[tuple[int, ...], tuple[int, ...]]] | None = None
+        #: up to ROWS rule instances, per instance: its Δ slot (strict) or -1, its supported
+        #: slot or -1, the attack pairs it beats and its own attack pairs (tuples); None: the CSR
+        self.i_rows: list[tuple[int, int, tuple[int, ...], tuple[int, ...]]] | None = None
+        if ni <= ROWS:
+            bo, bd, ao = self.beat_off, self.beat_data, self.att_off
+            self.i_rows = [(dsup[i], supslot[i], tuple(bd[bo[i]:bo[i + 1]]), tuple(range(ao[i], ao[i + 1])))
+                           for i in range(ni)]
+        if self.dep.count(1) <= ROWS:
+            c_off, c_data = self.c_off, self.c_data
+            rows = self.c_rows = [((), ())] * (2 * S)
+            for ev in compress(range(2 * S), self.dep):
+                rows[ev] = (tuple(c_data[c_off[ev]:c_off[ev + 1]]),
+                            tuple(c_data[c_off[ev ^ 1]:c_off[(ev ^ 1) + 1]]))
 
 
 
+#: slots plus body conditions below which the index keeps the arrays the fixpoint reads as lists
+#: and may narrow the counters (a lawset: each item is read in every decision; in a larger
+#: theory, reasoned once, making the int objects costs more than reading them saves)
+SMALL = 1 << 12
+#: slot events (read by some condition) and rule instances up to which the index keeps their
+#: rows as tuples (a lawset's; the ones of a larger theory cost more to build than they save)
+ROWS = 1 << 10
+#: the index arrays :func:`~ddlc.reason.native.fixpoint.run` reads per event
+_READ = ("c_off", "c_data", "dsup", "supslot", "beat_off", "beat_data", "att_off", "pX", "pS")
 T = TypeVar("T")
 _MODE, _KIND, _BODY, _HEAD, _LIT, _ATOM, _NEG, _ID = map(
     attrgetter, ("mode", "kind", "body", "head", "lit", "atom", "neg", "id"))

@@ -26,7 +26,8 @@ class State:
     ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
     every live attacker so far), and the support-layer twins ``open_support_attacks``,
     ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
-    ``stack``: the worklist of events.
+    ``stack``: the worklist of events.  A baseline of a narrow index (``Index.narrow``) holds
+    the counters that never pass 255 as bytes.
     """
 
     status: bytearray
@@ -35,18 +36,18 @@ class State:
     minus_guard: bytearray
     supporter_applicable: bytearray
     attacker_won: bytearray
-    live_supporters: array
-    open_attacks: array
-    plus_guards_open: array
+    live_supporters: array | bytearray
+    open_attacks: array | bytearray
+    plus_guards_open: array | bytearray
     proved_by: array
-    unmet: array
+    unmet: array | bytearray
     applicable: bytearray
     discarded: bytearray
     unmet_support: array
     supported: bytearray
     unsupported: bytearray
     attack_closed: bytearray
-    live_beaters: array
+    live_beaters: array | bytearray
     open_pairs: array
     open_beaten: array
     defeated: bytearray
@@ -108,14 +109,27 @@ def fresh_state(ix: Index) -> State:
     )
 
 
+#: the counters of a state a baseline of a narrow index (``Index.narrow``) keeps as bytes
+NARROW = ("live_supporters", "open_attacks", "plus_guards_open", "unmet", "live_beaters")
+
+
 class Baseline:
     """Where every call starts: the state (prefix + first wave, not yet propagated), the
     slots decided before the first wave (final in every call), the slot events that matter
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects")
 
-    def __init__(self, state: State, fixed: bytearray, dep: bytearray) -> None:
+    def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
+        if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
+            for name in NARROW:
+                setattr(state, name, bytearray(getattr(state, name).tolist()))
         self.state, self.fixed, self.dep = state, fixed, dep
         self.patches: dict[int, tuple] = {}
+        #: per literal, its own slots the state says a rule proved (see Baselines.named)
+        self.named: dict[int, tuple[int, ...]] = {}
+        #: per literal, the correction it makes as the only fact over its atoms: the atoms it
+        #: touches, its writes (array of Baselines.make_facts, slot, value), its Δ event or -1,
+        #: the baseline's events it drops and the events of its affected slots
+        self.effects: dict[int, tuple] = {}
