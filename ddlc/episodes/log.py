@@ -26,6 +26,7 @@ from pathlib import Path
 from types import TracebackType
 from typing import Any
 
+from ddlc.episodes import splice
 from ddlc.episodes.schema import Episode, SchemaError, validate_json
 from ddlc.errors import DdlcError
 
@@ -256,7 +257,7 @@ def read_episodes(
     stats = stats if stats is not None else ReadStats()
     for path in expand_paths(paths):
         try:
-            f = open(path, "rb")
+            f = open(path, "rb", buffering=2**20)  # (a 8 KiB buffer reads a long line piecemeal)
         except FileNotFoundError:
             raise DdlcError(f"episode log not found: {path}") from None
         except OSError as e:
@@ -338,6 +339,8 @@ _JSON = json.JSONDecoder(parse_constant=_no_constant)
 
 
 def _decode(raw: bytes, validate: bool) -> Episode:
+    if not validate and (ep := splice.episode(raw)) is not None:
+        return ep
     torn = not raw.endswith(b"\n")
     try:
         obj = _JSON.decode(raw.decode(json.detect_encoding(raw), "surrogatepass"))

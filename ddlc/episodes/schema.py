@@ -21,6 +21,7 @@ Conversion from JSON (:meth:`Episode.from_json`) checks structure and types quic
 from __future__ import annotations
 
 import json
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
@@ -416,13 +417,28 @@ def _event(v: Any, p: str) -> Event:
 _STEP_REQUIRED = ("t", "xy_before", "xy_after", "sign", "facts", "conclusions", "frozen", "action")
 
 
-def _step(d: Any, p: str) -> Step:
+def _facts(v: Any, p: str) -> tuple[str, ...]:
+    """A step's ``facts``: an array of strings."""
+    if type(v) is not list or (v and set(map(type, v)) != _STR):
+        for i, f in enumerate(_list(v, f"{p}.facts")):
+            _str(f, f"{p}.facts[{i}]")
+    return tuple(v)
+
+
+#: A step's facts and conclusions, already checked (:mod:`ddlc.episodes.splice`).
+Known = tuple[tuple[str, ...], tuple[Conclusion, ...]]
+
+
+def _step(d: Any, p: str, known: Known | None = None) -> Step:
+    """A step from its JSON object; ``known``: its facts and conclusions, read already (then
+    ``d`` holds neither)."""
     if type(d) is not dict:
         _obj(d, p)
     try:
-        t, xb, xa, sign, facts, concl, frozen, action = (
-            d["t"], d["xy_before"], d["xy_after"], d["sign"], d["facts"], d["conclusions"], d["frozen"],
-            d["action"])
+        t, xb, xa, sign, frozen, action = (
+            d["t"], d["xy_before"], d["xy_after"], d["sign"], d["frozen"], d["action"])
+        if known is None:
+            facts, concl = d["facts"], d["conclusions"]
     except KeyError:
         for k in _STEP_REQUIRED:
             if k not in d:
@@ -432,9 +448,8 @@ def _step(d: Any, p: str) -> Step:
         _int(t, f"{p}.t")
     if sign is not None and type(sign) is not str:
         _str(sign, f"{p}.sign")
-    if type(facts) is not list or (facts and set(map(type, facts)) != _STR):
-        for i, f in enumerate(_list(facts, f"{p}.facts")):
-            _str(f, f"{p}.facts[{i}]")
+    if known is None:
+        facts = _facts(facts, p)
     if type(frozen) is not bool:
         _bool(frozen, f"{p}.frozen")
     if action is not None:
@@ -476,8 +491,7 @@ def _step(d: Any, p: str) -> Step:
         xb,
         xa,
         sign,
-        tuple(facts),
-        _fconclusions(concl, p),
+        *((facts, _fconclusions(concl, p)) if known is None else known),
         frozen,
         action,
         trace,
@@ -519,13 +533,17 @@ def _v1_perceived(meta: dict[str, Any]) -> tuple[str, ...] | None:
     return _strings(got, "$.meta.scenario.perceived") if isinstance(got, list) else None
 
 
-def _episode(obj: Any) -> Episode:
+def _episode(obj: Any, known: Sequence[Known] | None = None) -> Episode:
+    """An episode from its JSON object; ``known``: each step's facts and conclusions, read
+    already (see :func:`_step`)."""
     d = _obj(obj, "$")
     schema = d.get("schema")
     if schema != SCHEMA and schema != SCHEMA_V1:
         raise SchemaError(f"unsupported episode schema {schema!r} (this ddlc reads {SCHEMA!r} and"
                           f" {SCHEMA_V1!r})", "$.schema")
-    steps = tuple(_step(s, f"$.steps[{i}]") for i, s in enumerate(_list(_req(d, "steps", "$"), "$")))
+    raw_steps = _list(_req(d, "steps", "$"), "$")
+    ks = known if known is not None else [None] * len(raw_steps)
+    steps = tuple(_step(s, f"$.steps[{i}]", k) for i, (s, k) in enumerate(zip(raw_steps, ks, strict=True)))
     for i, s in enumerate(steps):
         if s.t != i:
             raise SchemaError(f"steps must be numbered 0,1,2,...; found t={s.t}", f"$.steps[{i}].t")
