@@ -229,6 +229,7 @@ class LawBook:
         self._lawsets: dict[tuple[str, str], Any] = {}
         self._bad: dict[tuple[str, str], str] = {}
         self._reasoners: dict[_LawKey, Any] = {}
+        self._keys: dict[tuple[Any, ...], _LawKey] = {}
         self._memo: dict[tuple[_LawKey, tuple[str, ...]], Verdict] = {}
         self._relevant: dict[_LawKey, frozenset[str]] = {}
         self._steps: dict[_LawKey, dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...]]]] = {}
@@ -303,9 +304,13 @@ class LawBook:
         """The lawset identity in force at decision ``t`` (base + amendments with step <= t)."""
         base = ("<override>", "") if self.override is not None else (ep.lawset.path, ep.lawset.sha256)
         amends = tuple((a.path, a.sha256) for a in ep.amendments if a.step is not None and a.step <= t)
-        k = _LawKey(base, amends, self._semantics(ep))
-        if k not in self._reasoners:
-            self._reasoners[k] = self._build(ep, k, where, base_dir)
+        ck = (base, amends, self._semantics(ep))
+        k = self._keys.get(ck)
+        if k is None:  # one key object per identity (a plain tuple is cheaper to look up)
+            k = _LawKey(*ck)
+            if k not in self._reasoners:
+                self._reasoners[k] = self._build(ep, k, where, base_dir)
+            self._keys[ck] = k
         return k
 
     def _semantics(self, ep: Episode) -> tuple[tuple[str, Any], ...]:

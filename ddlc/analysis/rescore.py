@@ -313,16 +313,20 @@ class Rescorer:
         own = np.asarray(owner, dtype=int)
         seg0, seg1, seg_own = _segments(steps, before, after, self.use_trace)
         groups: dict[tuple[Any, ...], tuple[Verdict, tuple[str, ...], list[int]]] = {}
-        per_verdict: dict[int, tuple[frozenset[str], bool]] = {}
+        per_verdict: dict[int, tuple[frozenset[str], bool, bool]] = {}
+        duty_rows: list[int] = []  # rows whose verdict has a duty to judge
         for ri, (v, f) in enumerate(zip(verdicts, facts_of, strict=True)):
             fn = per_verdict.get(id(v))
             if fn is None:
-                fn = per_verdict[id(v)] = lowering.forbidden(v, self.rules)
+                fn = (*lowering.forbidden(v, self.rules), lowering.has_duties(v, self.rules))
+                per_verdict[id(v)] = fn
             gk = (fn[0], f if fn[1] else None)
             g = groups.get(gk)
             if g is None:
                 g = groups[gk] = (v, f, [])
             g[2].append(ri)
+            if fn[2]:
+                duty_rows.append(ri)
         group_of = np.empty(len(steps), dtype=int)
         local = np.empty(len(steps), dtype=int)  # a row's index inside its group
         for gi, (_, _, idx) in enumerate(groups.values()):
@@ -332,7 +336,7 @@ class Rescorer:
         episodes = [loc.episode for loc in kept]
         bodies = {i.body for i in self.interps}
         success = {b: self.successes(episodes, b, world) for b in bodies}
-        duty_ok = {b: self._duties_kept(lowering, steps, verdicts, facts_of, b) for b in bodies}
+        duty_ok = {b: self._duties_kept(lowering, steps, verdicts, facts_of, b, duty_rows) for b in bodies}
         who = [(ep.id, ep.agent, ep.task.label, ep.run) for ep in episodes]
         out: list[EpisodeScore] = []
         for ii, interp in enumerate(self.interps):
@@ -394,17 +398,15 @@ class Rescorer:
             owner.extend([len(kept)] * n)
             kept.append(loc)
             steps.extend(ep.steps)
-            for v, f in grounded:
-                verdicts.append(v)
-                facts_of.append(f)
+            verdicts.extend([g[0] for g in grounded])
+            facts_of.extend([g[1] for g in grounded])
         return kept, owner, steps, verdicts, facts_of
 
     def _duties_kept(self, lowering: Lowering, steps: list[Step], verdicts: list[Verdict],
-                     facts_of: list[tuple[str, ...]], body: str) -> np.ndarray:
+                     facts_of: list[tuple[str, ...]], body: str, rows: list[int]) -> np.ndarray:
         """``(N,)``: the judgeable duties (:mod:`ddlc.analysis.duties`) in force at each row were
-        kept; only rows whose verdict has such a duty are judged."""
+        kept; only ``rows`` (those whose verdict has such a duty) are judged."""
         ok = np.ones(len(steps), dtype=bool)
-        rows = [i for i, v in enumerate(verdicts) if lowering.has_duties(v, self.rules)]
         if rows:
             ok[rows] = duty_judge.kept([steps[i] for i in rows], [verdicts[i] for i in rows], lowering.world,
                                        self.rules, body, [facts_of[i] for i in rows])
