@@ -58,7 +58,8 @@ def generate(path: Path, n: int, steps: int, seed: int = 0) -> None:
     rng = np.random.default_rng(seed)
     world = load_world()
     law = load_lawset(ROOT / "lawsets" / "paper.ddl")
-    ref = LawsetRef(str(law.path), law.sha256)
+    # the shipped name, not this checkout's path: every checkout (``--against``) finds its own copy
+    ref = LawsetRef("lawsets/paper.ddl", law.sha256)
     reasoner = Reasoner(law)
     memo: dict[tuple[str, ...], tuple[Conclusion, ...]] = {}
 
