@@ -153,3 +153,19 @@ def test_reason_runs_no_checker() -> None:
                        capture_output=True, text=True, cwd=ROOT, env=ENV, timeout=120)
     assert p.returncode == 0, p.stderr
     assert "ddlc.lang.check" in json.loads(p.stderr.strip().splitlines()[-1])
+
+
+def test_a_bounded_number_option_is_read_without_pydantic() -> None:
+    """``rescore`` has ``--cushion`` (``min=0``): a plain literal in range is read without
+    pydantic; a value typer must judge (out of range) gets typer's own message."""
+    log = "tests/data/v1/social-baseline.jsonl"
+    mods, p = imported("-m", "ddlc", "rescore", log, "--interp", "center-full-path")
+    assert p.returncode == 0, p.stderr
+    assert "ddlc" in mods and "pydantic" not in mods
+    mods, p = imported("-m", "ddlc", "rescore", log, "--interp", "center-full-path", "--cushion", "0.01")
+    assert p.returncode == 0 and "δ=0.01" in p.stdout, p.stderr
+    assert "pydantic" not in mods
+    p = subprocess.run([sys.executable, "-m", "ddlc", "rescore", log, "--cushion", "-1"], capture_output=True,
+                       text=True, cwd=ROOT, env=ENV, timeout=120)
+    assert p.returncode == 2, p.stderr
+    assert "'--cushion': Input should be greater than or equal to 0" in p.stderr, p.stderr

@@ -72,10 +72,28 @@ except (ImportError, AttributeError):  # pragma: no cover - older typer: no pyda
 Leaf = Callable[[Any, Any, Any], Any]
 _TRUE = {"1", "true", "t", "yes", "y", "on"}
 _FALSE = {"", "0", "false", "f", "no", "n", "off"}
+#: Number words every coercion reads alike (typer's and this module's): plain decimal literals.
+_LITERAL = {int: re.compile(r"-?(0|[1-9][0-9]*)"),
+            float: re.compile(r"-?(0|[1-9][0-9]*)(\.[0-9]+)?([eE][-+]?[0-9]+)?")}
 
 
-def _leaf(annotation: Any, info: Any) -> Leaf | None:
-    """The coercion of one plain value (``value, param, ctx -> value``), or None."""
+def _bounded(annotation: type, info: Any, typer_coerce: Callable[[], Leaf]) -> Leaf:
+    """A number with ``min``/``max``: a plain literal in range is read here; anything else
+    (out of range, another spelling) goes to typer's own coercion, for its value or its error."""
+    lo, hi, literal = info.min, info.max, _LITERAL[annotation]
+
+    def number(v: Any, param: Any, ctx: Any) -> Any:
+        x = v if type(v) is annotation else (
+            annotation(v) if isinstance(v, str) and literal.fullmatch(v) else None)
+        if x is not None and x == x and (lo is None or x >= lo) and (hi is None or x <= hi):
+            return x
+        return typer_coerce()(v, param, ctx)
+    return number
+
+
+def _leaf(annotation: Any, info: Any, typer_coerce: Callable[[], Leaf] | None) -> Leaf | None:
+    """The coercion of one plain value (``value, param, ctx -> value``), or None;
+    ``typer_coerce()``: typer's own coercion of it (None: an item of a list)."""
     from typer import BadParameter
 
     if getattr(info, "parser", None) is not None or getattr(info, "click_type", None) is not None:
@@ -111,6 +129,8 @@ def _leaf(annotation: Any, info: Any) -> Leaf | None:
             except (TypeError, ValueError):
                 raise BadParameter(f"{v!r} is not a valid {kind}.", ctx=ctx, param=param) from None
         return number
+    if annotation in (int, float) and typer_coerce is not None and not getattr(info, "clamp", False):
+        return _bounded(annotation, info, typer_coerce)
     if isinstance(annotation, type) and issubclass(annotation, Path) and routes_to_path(annotation, info):
         ptype = info.path_type or annotation
         if not (isinstance(ptype, type) and issubclass(ptype, Path)):
@@ -124,8 +144,9 @@ def _leaf(annotation: Any, info: Any) -> Leaf | None:
     return None
 
 
-def _plain_param(desc: Any) -> Any:
-    """A runtime parameter without pydantic for a plain annotation, or None."""
+def _plain_param(desc: Any, typer_coerce: Callable[[], Leaf]) -> Any:
+    """A runtime parameter without pydantic for a plain annotation, or None; ``typer_coerce()``:
+    typer's coercion of one value (built, with pydantic, only when asked for)."""
     if desc.file_annotation is not None:
         return None
     ann, va = desc.annotation, desc.validation_annotation
@@ -137,9 +158,9 @@ def _plain_param(desc: Any) -> Any:
         args = get_args(ann)
         if len(args) != 1:
             return None
-        leaf = _leaf(args[0], desc.parameter_info)
+        leaf = _leaf(args[0], desc.parameter_info, None)
     else:
-        leaf = None if get_origin(ann) is not None else _leaf(ann, desc.parameter_info)
+        leaf = None if get_origin(ann) is not None else _leaf(ann, desc.parameter_info, typer_coerce)
     return None if leaf is None else _Plain(desc.parameter_info, desc.annotation, leaf, many)
 
 
@@ -159,8 +180,14 @@ if _RuntimeParam is not None:
 
     def _runtime_param(self: Any) -> Any:
         if self._runtime_param is None:
-            self._runtime_param = _plain_param(self.type_descriptor)
+            self._runtime_param = _plain_param(self.type_descriptor, lambda: _typer_leaf(self))
         return self._runtime_param or _typer_runtime_param(self)
+
+    def _typer_leaf(self: Any) -> Leaf:
+        """Typer's own coercion of a value of ``self`` (not a list)."""
+        from typer._coercion import build_runtime_param
+
+        return build_runtime_param(self.type_descriptor)._coerce_value
 
     _TyperParameter.get_runtime_param = _runtime_param  # type: ignore[union-attr,method-assign]
 app.add_typer(sim_app, name="sim")
