@@ -486,12 +486,14 @@ def _step(d: Any, p: str, known: Known | None = None) -> Step:
         xb, xa = (xb[0], xb[1]), (xa[0], xa[1])
     else:
         xb, xa = _fxy(xb, p, "xy_before"), _fxy(xa, p, "xy_after")
+    facts, conclusions = (facts, _fconclusions(concl, p)) if known is None else known
     return Step(
         t,
         xb,
         xa,
         sign,
-        *((facts, _fconclusions(concl, p)) if known is None else known),
+        facts,
+        conclusions,
         frozen,
         action,
         trace,
