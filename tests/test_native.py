@@ -250,13 +250,22 @@ def test_agrees_with_reference(sem: Semantics, theory: Theory, extra: list[GLit]
 
 ALL_SEMANTICS = [Semantics(a, t, w) for a in ("blocking", "propagation") for t in (True, False)
                  for w in (False, True)]
+#: A theory, semantics, atoms to declare as inputs and calls of up to 4 facts each.
+_INPUT_CALLS = dict(
+    theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
+    inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
+    calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()), max_size=4),
+                   min_size=1, max_size=4))
+
+
+def _declaring(theory: Theory, inputs: list[str]) -> Theory:
+    """``theory`` with those of ``inputs`` that are its atoms declared as inputs."""
+    return Theory(theory.facts, theory.rules, theory.superiority, theory.conflicts,
+                  tuple(a for a in inputs if a in theory.atoms()))
 
 
 @_SETTINGS
-@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
-       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
-       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
-                               max_size=4), min_size=1, max_size=4))
+@given(**_INPUT_CALLS)
 def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: list[str],
                                         calls: list[list[GLit]]) -> None:
     """Declared inputs let the engine propagate the other literals once, ahead of every call;
@@ -264,9 +273,7 @@ def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: 
     same theory without declared inputs, call after call; so are the conclusions that name a
     rule, and each named rule proves its conclusion (where several do, the two engines may
     name different ones: the prefix sees some rules applicable earlier)."""
-    inputs = [a for a in inputs if a in theory.atoms()]  # an input is an atom of the theory
-    declared = NativeEngine(Theory(theory.facts, theory.rules, theory.superiority,
-                                   theory.conflicts, tuple(inputs)), sem)
+    declared = NativeEngine(_declaring(theory, inputs), sem)  # an input is an atom of the theory
     plain = NativeEngine(theory, sem)
     by_label = {r.label: r for r in theory.rules}
     for facts in calls:
@@ -283,18 +290,13 @@ def test_declared_inputs_change_nothing(theory: Theory, sem: Semantics, inputs: 
 
 
 @_SETTINGS
-@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
-       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
-       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
-                               max_size=4), min_size=1, max_size=4))
+@given(**_INPUT_CALLS)
 def test_a_call_fact_names_no_rule(theory: Theory, sem: Semantics, inputs: list[str],
                                    calls: list[list[GLit]]) -> None:
     """A call's fact is proved by itself: no rule is named for its +D, nor for its +d where
     the fact proves it (the baseline's own slots named by a rule are cleared per call,
     ``Baselines.named``), with and without declared inputs."""
-    inputs = [a for a in inputs if a in theory.atoms()]
-    for engine in (NativeEngine(theory, sem), NativeEngine(
-            Theory(theory.facts, theory.rules, theory.superiority, theory.conflicts, tuple(inputs)), sem)):
+    for engine in (NativeEngine(theory, sem), NativeEngine(_declaring(theory, inputs), sem)):
         for facts in calls:
             c = engine.reason(facts)
             for f in facts:
@@ -303,18 +305,13 @@ def test_a_call_fact_names_no_rule(theory: Theory, sem: Semantics, inputs: list[
 
 
 @_SETTINGS
-@given(theory=theories(), sem=st.sampled_from(ALL_SEMANTICS),
-       inputs=st.lists(st.sampled_from(ATOMS), max_size=3, unique=True),
-       calls=st.lists(st.lists(st.builds(GLit, st.sampled_from(ATOMS), st.booleans()),
-                               max_size=4), min_size=1, max_size=4))
+@given(**_INPUT_CALLS)
 def test_a_replayed_fact_correction_is_the_step_by_step_one(
         theory: Theory, sem: Semantics, inputs: list[str], calls: list[list[GLit]]) -> None:
     """``Baselines.make_facts`` replays each fact's kept correction where the call's facts
     touch distinct atoms: the start state (every array and the queue) is the one
     ``Baselines.correct`` makes step by step, and the replay is taken."""
-    inputs = [a for a in inputs if a in theory.atoms()]
-    for th in (theory, Theory(theory.facts, theory.rules, theory.superiority, theory.conflicts,
-                              tuple(inputs))):
+    for th in (theory, _declaring(theory, inputs)):
         bases = NativeEngine(th, sem)._bases
         aid = bases.ix.keyspace.aid()
         for facts in calls:
