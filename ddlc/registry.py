@@ -11,16 +11,14 @@ so no command keeps a hand-written list.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass
-from typing import Any, Generic, TypeVar
+from typing import Any, Generic, NamedTuple, TypeVar
 
 from ddlc.errors import DdlcError
 
 T = TypeVar("T")
 
 
-@dataclass(frozen=True)
-class Entry(Generic[T]):
+class Entry(NamedTuple, Generic[T]):
     """One registered name: the object (a factory or a value), a one-line help, and its origin
     (``"built-in"`` or ``"entry point <module:attr>"``)."""
 

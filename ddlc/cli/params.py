@@ -15,19 +15,19 @@ line :func:`parse` takes against what typer parses from it.
 
 from __future__ import annotations
 
-import inspect
-from dataclasses import dataclass
 from enum import Enum
 from pathlib import Path
 from types import UnionType
-from typing import Any, Union, get_args, get_origin
+from typing import TYPE_CHECKING, Any, NamedTuple, Union, get_args, get_origin
+
+if TYPE_CHECKING:  # imported where typer's signature is built: a plain command line never needs it
+    import inspect
 
 #: a required argument's default
 REQUIRED: Any = ...
 
 
-@dataclass(frozen=True)
-class Param:
+class Param(NamedTuple):
     """One argument (``flags == ()``) or option of a command.
 
     ``annotation`` is one of the plain forms :func:`parse` reads: ``str``, ``bool`` (a flag),
@@ -50,6 +50,8 @@ class Param:
 
 def signature(params: tuple[Param, ...]) -> inspect.Signature:
     """The signature typer reads for a command of ``params`` (set it as ``__signature__``)."""
+    import inspect
+
     return inspect.Signature([
         inspect.Parameter(p.name, inspect.Parameter.POSITIONAL_OR_KEYWORD, default=p.typer_info(),
                           annotation=p.annotation) for p in params])
