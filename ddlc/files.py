@@ -26,7 +26,8 @@ from ddlc.errors import DdlcError
 
 #: The longest file name most file systems take (bytes); :func:`safe_name` stays well below it.
 NAME_MAX = 255
-_UNSAFE = re.compile(r"[^A-Za-z0-9._+=,@-]+")
+#: what :func:`safe_name` replaces (a pattern, compiled by ``re`` on first use)
+_UNSAFE = r"[^A-Za-z0-9._+=,@-]+"
 
 
 def _shown(path: str | os.PathLike[str]) -> str:
@@ -243,7 +244,7 @@ def safe_name(text: str, max_len: int = 120) -> str:
     """A file-name component from ``text`` (data, not a path the user typed): characters other
     than letters, digits and ``._+=,@-`` become ``_``, no ``..``, no leading dot, at most
     ``max_len`` characters (a long name keeps its start and gets a hash of the whole)."""
-    name = _UNSAFE.sub("_", text)
+    name = re.sub(_UNSAFE, "_", text)
     while ".." in name:
         name = name.replace("..", "_")
     name = name.lstrip(".") or "_"

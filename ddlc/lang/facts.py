@@ -23,9 +23,9 @@ _EXPECTED = "expected a ground literal such as 'sign(red)' or '~raining'"
 #: A ground literal already in the parser's canonical form: ``~``?, a lower-case predicate, and
 #: optional arguments that are lower-case constants or non-negative integers without leading
 #: zeros, no spaces.  Such a text is its own canonical atom text.
-_CANONICAL = re.compile(
-    r"(~?)([a-z][A-Za-z0-9_]*(?:\((?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8})"
-    r"(?:,(?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8}))*\))?)")
+#: (The pattern is compiled on the first literal read: ``ddlc reason`` without facts reads none.)
+_CANONICAL = (r"(~?)([a-z][A-Za-z0-9_]*(?:\((?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8})"
+              r"(?:,(?:[a-z][A-Za-z0-9_]*|0|[1-9][0-9]{0,8}))*\))?)")
 #: Words of the lawset grammar that the canonical shortcut leaves to the parser.
 _KEYWORDS = frozenset({"conflict", "domain", "pred", "input", "include"})
 
@@ -34,7 +34,7 @@ _KEYWORDS = frozenset({"conflict", "domain", "pred", "input", "include"})
 def literal(text: str) -> GLit:
     """The ground literal of ``text`` (``sign(red)``, ``~in_cell(4)``), cached by text; a bad
     one is a :class:`DdlcError` (from the parser) saying what was expected."""
-    m = _CANONICAL.fullmatch(text)
+    m = re.fullmatch(_CANONICAL, text)
     if m is not None and not _KEYWORDS.intersection(re.findall(r"[a-z][A-Za-z0-9_]*", m.group(2))):
         return GLit(m.group(2), bool(m.group(1)))
     return parse_ground_literal(text)

@@ -21,12 +21,12 @@ from ddlc.lang import ast
 #: Integers have at most this many digits (a clean E001 beyond, never Python's 4300-digit error).
 MAX_INT_DIGITS = 18
 
-_ESCAPE = re.compile(r'\\(["\\])')
+_ESCAPE = r'\\(["\\])'
 
 
 def unquote(s: str) -> str:
     """The text of a STRING token (``"a \\"b\\""`` -> ``a "b"``)."""
-    return _ESCAPE.sub(r"\1", s[1:-1])
+    return _re(_ESCAPE).sub(r"\1", s[1:-1])
 
 
 _WS = r"[ \t]*"
@@ -45,21 +45,22 @@ _CLIT = rf"((?:({_NEG}){_WS})?({_PRED})({_ARGS})?)"
 _OTIMES = rf"(?:[ \t]+\(x\)|{_WS}⊗){_WS}"
 _RULE = (rf"{_WS}({_ID}){_WS}:{_WS}((?:{_ELEM}(?:{_WS},{_WS}{_ELEM})*)?){_WS}(->|=>|~>|→|⇒|⇝){_WS}"
          rf"(?:({_MOD}){_WS})?{_CLIT}")
-_FAST_RULE = re.compile(rf"{_RULE}{_END}")
+_FAST_RULE = rf"{_RULE}{_END}"
 #: a rule whose head is a compensation chain (group 9: the chain after the first literal)
 _CHAIN_RULE = rf"{_RULE}((?:{_OTIMES}{_LIT})+){_END}"
 _CHAIN = rf"{_OTIMES}{_CLIT}"
-#: a pattern compiled on first use: the lines of declarations, annotations and chains are few,
-#: and a lawset of plain lines (the benchmark families) never needs them
+#: a pattern compiled on first use (every pattern of this module but the PLAIN_ ones below): a
+#: lawset of the printer's lines (the benchmark families) needs none of them, and compiling
+#: them all costs about 3 ms in every process
 _re = functools.cache(re.compile)
-_FAST_FACT = re.compile(rf"{_WS}>>{_WS}{_CLIT}{_END}")
-_FAST_SUP = re.compile(rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}")
-_FAST_ELEM = re.compile(
-    rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?")
+_FAST_FACT = rf"{_WS}>>{_WS}{_CLIT}{_END}"
+_FAST_SUP = rf"{_WS}({_ID}){_WS}([<>]){_WS}({_ID}){_END}"
+_FAST_ELEM = rf"(?:({_NEG}){_WS})?(?:({_MOD}){_WS})?(?:({_NEG}){_WS})?({_PRED})(?:\(([^)]*)\))?"
 #: a body of plain predicates without arguments, in the printer's layout ("a, b, c")
-_SIMPLE_BODY = re.compile(rf"{_PRED}(?:, {_PRED})*")
-_FAST_TERM = re.compile(r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+")
-RESERVED = re.compile(r"\b(?:domain|pred|input|include|conflict)\b")
+_SIMPLE_BODY = rf"{_PRED}(?:, {_PRED})*"
+_FAST_TERM = r"[A-Za-z_][A-Za-z0-9_]*|-?[0-9]+"
+#: a reserved word standing as a word (the pattern; ``_re(RESERVED)`` compiles it)
+RESERVED = r"\b(?:domain|pred|input|include|conflict)\b"
 KINDS = {"->": "strict", "→": "strict", "=>": "defeasible", "⇒": "defeasible",
           "~>": "defeater", "⇝": "defeater"}
 _Span, _intern = ast.Span, sys.intern
@@ -69,7 +70,7 @@ _Rule = ast.Rule
 
 def _fast_args(argtext: str) -> tuple[ast.Term, ...]:
     terms: list[ast.Term] = []
-    for t in _FAST_TERM.finditer(argtext):
+    for t in _re(_FAST_TERM).finditer(argtext):
         v = t.group()
         c = v[0]
         if c.isdigit() or c == "-":
@@ -113,16 +114,18 @@ def _fast_lit(m: re.Match, g: int, path: str, lineno: int) -> ast.Literal:
 
 def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
     """The statement of a plain rule, fact or superiority line, or None (then ask Lark)."""
-    m = _FAST_RULE.fullmatch(code)
-    if m is None and ("(x)" in code or "⊗" in code):
+    m = _re(_FAST_RULE).fullmatch(code)
+    chained = m is None and ("(x)" in code or "⊗" in code)
+    if chained:
         m = _re(_CHAIN_RULE).fullmatch(code)
+    reserved = _re(RESERVED).search
     if m is not None:  # (a rule starts with a label: never a fact or a superiority)
-        if RESERVED.search(code):
+        if reserved(code):
             return None
         b0, b1 = m.span(2)
         if b1 == b0:
             body: tuple[ast.BodyElem, ...] = ()
-        elif _SIMPLE_BODY.fullmatch(code, b0, b1):  # "a, b, c": split, no match per element
+        elif _re(_SIMPLE_BODY).fullmatch(code, b0, b1):  # "a, b, c": split, no match per element
             elems = []
             col = b0 + 1
             for pred in code[b0:b1].split(", "):
@@ -133,9 +136,9 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
                 col = end + 2
             body = tuple(elems)
         else:
-            body = tuple([_fast_elem(e, path, lineno) for e in _FAST_ELEM.finditer(code, b0, b1)])
+            body = tuple([_fast_elem(e, path, lineno) for e in _re(_FAST_ELEM).finditer(code, b0, b1)])
         head = _fast_lit(m, 5, path, lineno)
-        if m.re is _FAST_RULE:
+        if not chained:
             heads: tuple[ast.Literal, ...] = (head,)
         else:  # a compensation chain: "h (x) c1 ⊗ c2"
             chain = _re(_CHAIN).finditer(code, *m.span(9))
@@ -145,14 +148,14 @@ def parse_line_fast(code: str, path: str, lineno: int) -> object | None:
         return _Rule(label, KINDS[arrow], body, mode[1] if mode else None, heads, (), None,
                      _Span(path, lineno, m.start(1) + 1, heads[-1].span.end_col), None)
     if ">>" in code and code.lstrip(" \t")[:2] == ">>":
-        m = _FAST_FACT.fullmatch(code)
-        if m is None or RESERVED.search(code):
+        m = _re(_FAST_FACT).fullmatch(code)
+        if m is None or reserved(code):
             return None
         lit = _fast_lit(m, 1, path, lineno)
         return ast.Fact(lit, None, _Span(path, lineno, code.index(">>") + 1, lit.span.end_col))
-    m = _FAST_SUP.fullmatch(code)
+    m = _re(_FAST_SUP).fullmatch(code)
     if m is not None:
-        if RESERVED.search(code):
+        if reserved(code):
             return None
         a = _Span(path, lineno, m.start(1) + 1, m.end(1) + 1)
         b = _Span(path, lineno, m.start(3) + 1, m.end(3) + 1)
@@ -205,13 +208,13 @@ def _annotation(code: str, at: int, path: str, lineno: int) -> ast.Annotation | 
 def _domain(code: str, kw: int, path: str, lineno: int) -> ast.Domain | None:
     """``domain name = lo..hi`` or ``domain name = {a, b, 1}``."""
     m = _re(_DOMAIN).fullmatch(code, kw)
-    if m is None or RESERVED.search(code, kw):
+    if m is None or _re(RESERVED).search(code, kw):
         return None
     if m.group(4) is None:
         return ast.Domain(m.group(1), None, int(m.group(2)), int(m.group(3)), None,
                           _Span(path, lineno, kw - 5, m.end(3) + 1))
     values = tuple(_Const(int(v)) if v[0] in "-0123456789" else _Const(v)
-                   for v in _FAST_TERM.findall(code, *m.span(4)))
+                   for v in _re(_FAST_TERM).findall(code, *m.span(4)))
     end = code.index("}", m.end(4)) + 2  # (the span ends after the closing brace)
     return ast.Domain(m.group(1), values, None, None, None, _Span(path, lineno, kw - 5, end))
 
@@ -219,7 +222,7 @@ def _domain(code: str, kw: int, path: str, lineno: int) -> ast.Domain | None:
 def _signatures(code: str, kw: int, path: str, lineno: int) -> ast.PredDecl | None:
     """``pred p(d1, d2), q`` or ``input sign(colour), cube``."""
     m = _re(_SIGS).fullmatch(code, kw)
-    if m is None or RESERVED.search(code, kw):
+    if m is None or _re(RESERVED).search(code, kw):
         return None
     sigs = tuple(ast.Signature(s.group(1), () if s.group(2) is None else tuple(_re(_ID).findall(s.group(2))),
                                _Span(path, lineno, s.start() + 1, s.end() + 1))
@@ -232,7 +235,7 @@ def _signatures(code: str, kw: int, path: str, lineno: int) -> ast.PredDecl | No
 def _conflict(code: str, kw: int, path: str, lineno: int) -> ast.Conflict | None:
     """``conflict l1, l2, ...`` (two literals or more)."""
     m = _re(_CONFLICT).fullmatch(code, kw)
-    if m is None or RESERVED.search(code, kw):
+    if m is None or _re(RESERVED).search(code, kw):
         return None
     lits = tuple(_fast_lit(c, 1, path, lineno) for c in _re(_CLIT).finditer(code, *m.span(1)))
     return ast.Conflict(lits, None, _Span(path, lineno, kw - 7, m.end(1) + 1))

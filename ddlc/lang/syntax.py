@@ -7,7 +7,6 @@ raises on bad input: every problem becomes a :class:`~ddlc.lang.diagnostics.Diag
 
 from __future__ import annotations
 
-import re
 import sys
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
@@ -300,13 +299,13 @@ def _accepts(e: UnexpectedToken) -> set[str]:
 
 
 #: a modal operator with white space other than spaces and tabs inside its brackets
-_BAD_MODAL = re.compile(r"\[\s*[OPF]\s*\]")
+_BAD_MODAL = r"\[\s*[OPF]\s*\]"
 
 
 def _bad_modal(code: str, path: str, lineno: int) -> Diagnostic | None:
     """The E001 of a modal operator such as ``[\\vF]``: only spaces and tabs may stand inside
     ``[O]``, ``[P]``, ``[F]`` (the grammar's MODAL), so every reader sees one letter."""
-    for m in _BAD_MODAL.finditer(code):
+    for m in compiled(_BAD_MODAL).finditer(code):
         bad = next((c for c in m.group() if c.isspace() and c not in " \t"), None)
         if bad is not None:
             col = m.start() + 1
@@ -539,7 +538,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             node = None
             if fast:
                 m = PLAIN_RULE.fullmatch(code)
-                if m is not None and not RESERVED.search(code):
+                if m is not None and not compiled(RESERVED).search(code):
                     label, body, arrow, neg, head = m.groups()
                     node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
                                       *[intern(p) for p in (body.split(", ") if body else ())],
@@ -547,7 +546,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     compact = True
                 elif code[:3] == ">> ":
                     m = PLAIN_FACT.fullmatch(code)
-                    if m is not None and not RESERVED.search(code):
+                    if m is not None and not compiled(RESERVED).search(code):
                         pred = m.group(2)
                         node = PlainFact((path, lineno, intern(pred), m.group(1) is not None))
                         compact = True
