@@ -2,7 +2,8 @@
 
 Nodes are values: hashable, compared by content, never changed after construction (treat them
 as immutable; they are not ``frozen`` because a frozen dataclass costs three times as much to
-build, and the front end builds millions of them for a large lawset).
+build, and the front end builds millions of them for a large lawset).  They are dataclasses made
+by :func:`ddlc.lang.values.value`: each writes its ``__init__``, none is compiled at import.
 
 Spans are excluded from equality, so ``parse(print(ast)) == ast`` compares meaning and
 layout (statements, comments, blank lines), not positions.  Nothing here is ground: rules are
@@ -11,24 +12,19 @@ schemas whose variables the grounder instantiates over declared domains.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, fields
+from dataclasses import field
 from operator import itemgetter
 
+from ddlc.lang.values import Value, value
 
-class _Node:
-    """The node classes' base, for their ``repr``: the one ``dataclass`` would generate
-    (``Atom(pred='p', args=(), ...)``, fields with ``repr=False`` left out), written once here;
-    the generated one costs about 0.2 ms per class to build, in every process, on every command.
-    """
-
-    __slots__ = ()
-
-    def __repr__(self) -> str:
-        shown = ", ".join(f"{f.name}={getattr(self, f.name)!r}" for f in fields(self) if f.repr)  # type: ignore[arg-type]
-        return f"{type(self).__qualname__}({shown})"
+#: the node classes' decorator: slotted dataclasses, hashable, their ``repr`` the one
+#: ``dataclass`` would generate (``Atom(pred='p', args=(), ...)``, fields with ``repr=False``
+#: left out), from :class:`~ddlc.lang.values.Value` like ``==`` and ``hash``
+node = value(slots=True)
+_Node = Value
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Span(_Node):
     """A region of a source file; lines and columns are 1-based, ``end_col`` exclusive."""
 
@@ -36,6 +32,12 @@ class Span(_Node):
     line: int
     col: int
     end_col: int
+
+    def __init__(self, path: str, line: int, col: int, end_col: int) -> None:
+        self.path = path
+        self.line = line
+        self.col = col
+        self.end_col = end_col
 
     def __str__(self) -> str:
         return f"{self.path}:{self.line}:{self.col}"
@@ -65,21 +67,45 @@ def _derived_span(cls: type, name: str, derive) -> None:
     setattr(cls, name, property(read, put, doc=f"the span of the {name.replace('_span', '')}"))
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Const(_Node):
     """A constant term: an integer or a lower-case name."""
 
     value: int | str
 
+    def __init__(self, value: int | str) -> None:
+        self.value = value
+
+    # (the terms of grounding, hashed and compared there most: written out, no key tuple built
+    # by a call; the same results as Value's)
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is Const:
+            return self.value == other.value  # type: ignore[attr-defined, no-any-return]
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash((self.value,))
+
     def __str__(self) -> str:
         return str(self.value)
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Var(_Node):
     """A variable term (capitalised name), grounded over a declared domain."""
 
     name: str
+
+    def __init__(self, name: str) -> None:
+        self.name = name
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is Var:
+            return self.name == other.name  # type: ignore[attr-defined, no-any-return]
+        return NotImplemented
+
+    def __hash__(self) -> int:
+        return hash((self.name,))
 
     def __str__(self) -> str:
         return self.name
@@ -88,11 +114,18 @@ class Var(_Node):
 Term = Const | Var
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Atom(_Node):
+    """A predicate applied to its argument terms (none for a propositional atom)."""
+
     pred: str
     args: tuple[Term, ...] = ()
     span: Span = _span()
+
+    def __init__(self, pred: str, args: tuple[Term, ...] = (), span: Span = NO_SPAN) -> None:
+        self.pred = pred
+        self.args = args
+        self.span = span
 
     @property
     def signature(self) -> str:
@@ -107,17 +140,24 @@ class Atom(_Node):
         return f"{self.pred}({', '.join(str(a) for a in self.args)})"
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Literal(_Node):
+    """An atom or its negation (``~``)."""
+
     atom: Atom
     negated: bool = False
     span: Span = _span()
+
+    def __init__(self, atom: Atom, negated: bool = False, span: Span = NO_SPAN) -> None:
+        self.atom = atom
+        self.negated = negated
+        self.span = span
 
     def __str__(self) -> str:
         return ("~" if self.negated else "") + str(self.atom)
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class BodyElem(_Node):
     """A body element: plain ``l``, modal ``[O]l``/``[P]l``/``[F]l``, or negated modal ``~[O]l``."""
 
@@ -126,13 +166,20 @@ class BodyElem(_Node):
     modal_negated: bool = False
     span: Span = _span()
 
+    def __init__(self, literal: Literal, modal: str | None = None, modal_negated: bool = False,
+                 span: Span = NO_SPAN) -> None:
+        self.literal = literal
+        self.modal = modal
+        self.modal_negated = modal_negated
+        self.span = span
+
     def __str__(self) -> str:
         if self.modal is None:
             return str(self.literal)
         return ("~" if self.modal_negated else "") + f"[{self.modal}]" + str(self.literal)
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Annotation(_Node):
     """``@key value`` before a rule; ``quoted`` records whether the value was a string."""
 
@@ -141,16 +188,30 @@ class Annotation(_Node):
     quoted: bool = False
     span: Span = _span()
 
+    def __init__(self, key: str, value: str | None = None, quoted: bool = False,
+                 span: Span = NO_SPAN) -> None:
+        self.key = key
+        self.value = value
+        self.quoted = quoted
+        self.span = span
+
 
 # -- statements ------------------------------------------------------------------------------
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Fact(_Node):
+    """``>> literal``."""
+
     literal: Literal
     comment: str | None = None
     span: Span = _span()
 
+    def __init__(self, literal: Literal, comment: str | None = None, span: Span = NO_SPAN) -> None:
+        self.literal = literal
+        self.comment = comment
+        self.span = span
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+
+@node
 class Rule(_Node):
     """``label: body ARROW [mode] head``; ``kind`` is strict | defeasible | defeater;
     ``mode`` is None | "O" | "P" | "F"; ``head`` has several literals for a ⊗ chain."""
@@ -165,6 +226,20 @@ class Rule(_Node):
     span: Span = _span()
     label_span: Span = _span()
 
+    def __init__(self, label: str, kind: str, body: tuple[BodyElem, ...], mode: str | None,
+                 head: tuple[Literal, ...], annotations: tuple[Annotation, ...] = (),
+                 comment: str | None = None, span: Span = NO_SPAN,
+                 label_span: Span | None = NO_SPAN) -> None:
+        self.label = label
+        self.kind = kind
+        self.body = body
+        self.mode = mode
+        self.head = head
+        self.annotations = annotations
+        self.comment = comment
+        self.span = span
+        self.label_span = label_span  # type: ignore[assignment]
+
     def annotation(self, key: str) -> str | None:
         for a in self.annotations:
             if a.key == key:
@@ -172,7 +247,7 @@ class Rule(_Node):
         return None
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Superiority(_Node):
     """``stronger > weaker`` (``weaker < stronger`` parses to the same value)."""
 
@@ -182,6 +257,16 @@ class Superiority(_Node):
     span: Span = _span()
     stronger_span: Span = _span()
     weaker_span: Span = _span()
+
+    def __init__(self, stronger: str, weaker: str, comment: str | None = None,
+                 span: Span | None = NO_SPAN, stronger_span: Span = NO_SPAN,
+                 weaker_span: Span = NO_SPAN) -> None:
+        self.stronger = stronger
+        self.weaker = weaker
+        self.comment = comment
+        self.span = span  # type: ignore[assignment]
+        self.stronger_span = stronger_span
+        self.weaker_span = weaker_span
 
 
 _derived_span(Superiority, "span", lambda s: Span(
@@ -193,7 +278,7 @@ _derived_span(Rule, "label_span",
               lambda r: Span(r.span.path, r.span.line, r.span.col, r.span.col + len(r.label)))
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Conflict(_Node):
     """Literals declared pairwise incompatible (besides ``l`` vs ``~l``)."""
 
@@ -201,8 +286,14 @@ class Conflict(_Node):
     comment: str | None = None
     span: Span = _span()
 
+    def __init__(self, literals: tuple[Literal, ...], comment: str | None = None,
+                 span: Span = NO_SPAN) -> None:
+        self.literals = literals
+        self.comment = comment
+        self.span = span
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+
+@node
 class Domain(_Node):
     """``domain name = lo..hi`` (``values`` is None, ``lo``/``hi`` set) or ``= {a, b, 1}``."""
 
@@ -213,6 +304,15 @@ class Domain(_Node):
     comment: str | None = None
     span: Span = _span()
 
+    def __init__(self, name: str, values: tuple[Const, ...] | None = None, lo: int | None = None,
+                 hi: int | None = None, comment: str | None = None, span: Span = NO_SPAN) -> None:
+        self.name = name
+        self.values = values
+        self.lo = lo
+        self.hi = hi
+        self.comment = comment
+        self.span = span
+
     def members(self) -> tuple[Const, ...]:
         if self.values is not None:
             return self.values
@@ -220,13 +320,18 @@ class Domain(_Node):
         return tuple(Const(i) for i in range(self.lo, self.hi + 1))
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Signature(_Node):
     """``pred(dom1, dom2)``: the domain of each argument position."""
 
     pred: str
     domains: tuple[str, ...] = ()
     span: Span = _span()
+
+    def __init__(self, pred: str, domains: tuple[str, ...] = (), span: Span = NO_SPAN) -> None:
+        self.pred = pred
+        self.domains = domains
+        self.span = span
 
     @property
     def key(self) -> str:
@@ -236,7 +341,7 @@ class Signature(_Node):
         return self.pred + (f"({', '.join(self.domains)})" if self.domains else "")
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class PredDecl(_Node):
     """``pred ...`` (``is_input`` False) or ``input ...`` (atoms supplied by perception)."""
 
@@ -245,27 +350,48 @@ class PredDecl(_Node):
     comment: str | None = None
     span: Span = _span()
 
+    def __init__(self, signatures: tuple[Signature, ...], is_input: bool = False,
+                 comment: str | None = None, span: Span = NO_SPAN) -> None:
+        self.signatures = signatures
+        self.is_input = is_input
+        self.comment = comment
+        self.span = span
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+
+@node
 class Include(_Node):
+    """``include "other.ddl"``."""
+
     path: str
     comment: str | None = None
     span: Span = _span()
 
+    def __init__(self, path: str, comment: str | None = None, span: Span = NO_SPAN) -> None:
+        self.path = path
+        self.comment = comment
+        self.span = span
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+
+@node
 class Comment(_Node):
     """A line holding only a comment (text includes the ``#``/``%`` marker)."""
 
     text: str
     span: Span = _span()
 
+    def __init__(self, text: str, span: Span = NO_SPAN) -> None:
+        self.text = text
+        self.span = span
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+
+@node
 class Blank(_Node):
     """One or more empty lines (the printer writes one)."""
 
     span: Span = _span()
+
+    def __init__(self, span: Span = NO_SPAN) -> None:
+        self.span = span
 
 
 Statement = Fact | Rule | Superiority | Conflict | Domain | PredDecl | Include | Comment | Blank
@@ -443,7 +569,7 @@ class Compact(tuple):  # type: ignore[type-arg]
 _PLAIN = (PlainRule, PlainFact, PlainSup, PlainFacts)
 
 
-@dataclass(slots=True, unsafe_hash=True, repr=False)
+@node
 class Module(_Node):
     """One parsed file: its statements in order (annotations already attached to rules).
 
@@ -454,6 +580,10 @@ class Module(_Node):
 
     path: str
     statements: tuple[Statement, ...]
+
+    def __init__(self, path: str, statements: tuple[Statement, ...]) -> None:
+        self.path = path
+        self.statements = statements
 
     def rules(self) -> list[Rule]:
         return [s for s in self.statements if isinstance(s, Rule)]

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import heapq
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 from ddlc.lang.ast import Span
+from ddlc.lang.values import Value, assign, value
 
 #: Every code with a one-line summary (shown by ``ddlc check --explain-codes``).
 CODES: dict[str, str] = {
@@ -45,15 +45,23 @@ CODES: dict[str, str] = {
 }
 
 
-@dataclass(frozen=True)
-class Diagnostic:
+@value(frozen=True)
+class Diagnostic(Value):
+    """One error or warning: its code, message and span, what was expected, a hint, notes."""
+
     severity: str  # "error" | "warning"
     code: str
     message: str
     span: Span | None = None
     expected: tuple[str, ...] = ()
     hint: str | None = None
-    notes: tuple[str, ...] = field(default=())
+    notes: tuple[str, ...] = ()
+
+    def __init__(self, severity: str, code: str, message: str, span: Span | None = None,
+                 expected: tuple[str, ...] = (), hint: str | None = None,
+                 notes: tuple[str, ...] = ()) -> None:
+        assign(self, severity=severity, code=code, message=message, span=span, expected=expected,
+               hint=hint, notes=notes)
 
     @property
     def is_error(self) -> bool:

@@ -11,11 +11,12 @@ from __future__ import annotations
 import itertools
 from collections import defaultdict
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, new_plain_body, plain_rule
+from ddlc.lang.values import Value, assign, value
 
 
 class PendingSource:
@@ -38,8 +39,8 @@ class PendingSource:
         return PendingSource, (self.rule,)
 
 
-@dataclass(frozen=True)
-class Limits:
+@value(frozen=True)
+class Limits(Value):
     """How far grounding may expand a lawset before it refuses (E117) instead of running long.
 
     ``per_rule`` bounds the ground instances of one rule, conflict or input schema;
@@ -53,6 +54,9 @@ class Limits:
     total: int = 500_000
     domain: int = 100_000
 
+    def __init__(self, per_rule: int = 100_000, total: int = 500_000, domain: int = 100_000) -> None:
+        assign(self, per_rule=per_rule, total=total, domain=domain)
+
 
 #: The limits :func:`ddlc.lang.lawset.analyse` uses unless told otherwise.
 DEFAULT_LIMITS = Limits()
@@ -62,8 +66,8 @@ MAX_INSTANCES = DEFAULT_LIMITS.per_rule
 MAX_HINTS = 100
 
 
-@dataclass
-class Declarations:
+@value(hashable=False)
+class Declarations(Value):
     """Domains and predicate signatures collected from every module of a lawset."""
 
     domains: dict[str, ast.Domain] = field(default_factory=dict)
@@ -72,6 +76,19 @@ class Declarations:
     by_name: dict[str, list[str]] = field(default_factory=lambda: defaultdict(list))
     _members: dict[str, tuple[ast.Const, ...]] = field(default_factory=dict, repr=False)
     _member_sets: dict[str, frozenset[ast.Const]] = field(default_factory=dict, repr=False)
+
+    def __init__(self, domains: dict[str, ast.Domain] | None = None,
+                 signatures: dict[str, ast.Signature] | None = None,
+                 inputs: dict[str, ast.Signature] | None = None,
+                 by_name: dict[str, list[str]] | None = None,
+                 _members: dict[str, tuple[ast.Const, ...]] | None = None,
+                 _member_sets: dict[str, frozenset[ast.Const]] | None = None) -> None:
+        self.domains = {} if domains is None else domains
+        self.signatures = {} if signatures is None else signatures
+        self.inputs = {} if inputs is None else inputs
+        self.by_name = defaultdict(list) if by_name is None else by_name
+        self._members = {} if _members is None else _members
+        self._member_sets = {} if _member_sets is None else _member_sets
 
     def members(self, domain: str) -> tuple[ast.Const, ...]:
         got = self._members.get(domain)

@@ -12,7 +12,7 @@ import os
 import sys
 import time
 from collections.abc import Iterator, Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 from functools import cached_property
 from pathlib import Path
 
@@ -23,6 +23,7 @@ from ddlc.lang.diagnostics import MAX_ERRORS, Diagnostic, error, is_stop, render
 from ddlc.lang.ground import DEFAULT_LIMITS, Declarations, Grounder, Limits
 from ddlc.lang.syntax import parse_module
 from ddlc.lang.theory import Theory
+from ddlc.lang.values import Value, value
 
 #: Files larger than this are refused (E002) rather than read into memory.
 MAX_FILE_BYTES = 64 * 1024 * 1024
@@ -66,8 +67,8 @@ class SourceLines(Sequence[str]):
         return f"SourceLines({len(self)} lines)"
 
 
-@dataclass
-class Lawset:
+@value(hashable=False)
+class Lawset(Value):
     """A parsed, grounded and checked lawset (the root file and everything it includes)."""
 
     path: str
@@ -79,6 +80,18 @@ class Lawset:
     #: what the identity is hashed from: per file, its name relative to the root file ("" for
     #: the root) and its text, in reading order
     contents: list[tuple[str, str]] = field(default_factory=list, repr=False, compare=False)
+
+    def __init__(self, path: str, modules: list[ast.Module], theory: Theory,
+                 declarations: Declarations, diagnostics: list[Diagnostic],
+                 sources: dict[str, Sequence[str]] | None = None,
+                 contents: list[tuple[str, str]] | None = None) -> None:
+        self.path = path
+        self.modules = modules
+        self.theory = theory
+        self.declarations = declarations
+        self.diagnostics = diagnostics
+        self.sources = {} if sources is None else sources
+        self.contents = [] if contents is None else contents
 
     @cached_property
     def sha256(self) -> str:

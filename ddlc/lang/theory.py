@@ -9,8 +9,10 @@ call with a new set of facts.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
-from dataclasses import FrozenInstanceError, dataclass
+from dataclasses import FrozenInstanceError
 from enum import Enum
+
+from ddlc.lang.values import Value, assign, value
 
 
 class Kind(str, Enum):
@@ -173,14 +175,17 @@ def new_plain_body(cache: dict[str, GBody], atom: str, neg: bool) -> GBody:
     return g
 
 
-@dataclass(frozen=True, slots=True)
-class SourceRef:
+@value(frozen=True, slots=True)
+class SourceRef(Value):
     """Where a ground rule came from: file, line, column and the rule's source text."""
 
     path: str
     line: int
     col: int
     text: str
+
+    def __init__(self, path: str, line: int, col: int, text: str) -> None:
+        assign(self, path=path, line=line, col=col, text=text)
 
 
 class GRule:
@@ -288,8 +293,8 @@ def plain_rule(label: str, kind: Kind, body: tuple[GBody, ...], head: GLit, sour
     return r
 
 
-@dataclass(frozen=True)
-class Theory:
+@value(frozen=True)
+class Theory(Value):
     """A ground defeasible deontic theory.
 
     ``superiority`` holds pairs ``(stronger_id, weaker_id)`` over ground rule ids;
@@ -303,6 +308,12 @@ class Theory:
     superiority: tuple[tuple[str, str], ...] = ()
     conflicts: tuple[tuple[GLit, GLit], ...] = ()
     inputs: tuple[str, ...] = ()
+
+    def __init__(self, facts: tuple[GLit, ...] = (), rules: tuple[GRule, ...] = (),
+                 superiority: tuple[tuple[str, str], ...] = (),
+                 conflicts: tuple[tuple[GLit, GLit], ...] = (), inputs: tuple[str, ...] = ()) -> None:
+        assign(self, facts=facts, rules=rules, superiority=superiority, conflicts=conflicts,
+               inputs=inputs)
 
     def atoms(self) -> list[str]:
         """Every atom mentioned by the theory (facts, rule bodies and heads, conflicts), sorted."""

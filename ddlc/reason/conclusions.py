@@ -10,10 +10,11 @@ undecided.
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator, Mapping
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Protocol, runtime_checkable
 
 from ddlc.lang.theory import GBody, GLit, GRule, Theory
+from ddlc.lang.values import Value, assign, value
 
 SCHEMA = "ddlc.conclusions/1"
 PLAIN_TAGS = ("+D", "-D", "+d", "-d")
@@ -22,17 +23,19 @@ MODAL_TAGS = ("+d", "-d")
 BLOCK = 8192
 
 
-@dataclass(frozen=True)
-class Semantics:
+@value(frozen=True)
+class Semantics(Value):
     """The proof-theoretic options of section 2.1 of ddl-semantics.md."""
 
     ambiguity: str = "blocking"  # "blocking" | "propagation"
     team_defeat: bool = True
     well_founded: bool = False
 
-    def __post_init__(self) -> None:
-        if self.ambiguity not in ("blocking", "propagation"):
-            raise ValueError(f"ambiguity must be 'blocking' or 'propagation', not {self.ambiguity!r}")
+    def __init__(self, ambiguity: str = "blocking", team_defeat: bool = True,
+                 well_founded: bool = False) -> None:
+        if ambiguity not in ("blocking", "propagation"):
+            raise ValueError(f"ambiguity must be 'blocking' or 'propagation', not {ambiguity!r}")
+        assign(self, ambiguity=ambiguity, team_defeat=team_defeat, well_founded=well_founded)
 
     def to_json(self) -> dict[str, Any]:
         return {
@@ -47,8 +50,8 @@ def key(lit: GLit, modal: str | None = None) -> str:
     return (f"[{modal}]" if modal else "") + str(lit)
 
 
-@dataclass(frozen=True)
-class Violation:
+@value(frozen=True)
+class Violation(Value):
     """An obligation in force and violated: ``+d [O]c`` and ``+d ~c``.
 
     ``status`` is ``compensated`` (the next element of the chain is in force and fulfilled),
@@ -62,6 +65,11 @@ class Violation:
     compensation: str | None
     status: str
 
+    def __init__(self, literal: str, rule: str | None, index: int, compensation: str | None,
+                 status: str) -> None:
+        assign(self, literal=literal, rule=rule, index=index, compensation=compensation,
+               status=status)
+
     def to_json(self) -> dict[str, Any]:
         return {
             "literal": self.literal,
@@ -72,8 +80,8 @@ class Violation:
         }
 
 
-@dataclass
-class Conclusions:
+@value(hashable=False)
+class Conclusions(Value):
     """The conclusions of one reasoning call.
 
     ``proved`` maps a literal key to the set of tags proved for it; ``rules`` maps
@@ -89,6 +97,19 @@ class Conclusions:
     rules: Mapping[tuple[str, str], str] = field(default_factory=dict)
     explainer: Callable[[Conclusions, str], Any] | None = None
     _violations: tuple[Violation, ...] | None = None
+
+    def __init__(self, engine: str, semantics: Semantics, theory: Theory,
+                 proved: Mapping[str, frozenset[str]],
+                 rules: Mapping[tuple[str, str], str] | None = None,
+                 explainer: Callable[[Conclusions, str], Any] | None = None,
+                 _violations: tuple[Violation, ...] | None = None) -> None:
+        self.engine = engine
+        self.semantics = semantics
+        self.theory = theory
+        self.proved = proved
+        self.rules = {} if rules is None else rules
+        self.explainer = explainer
+        self._violations = _violations
 
     # -- queries -------------------------------------------------------------------------
     def tags(self, literal: str) -> set[str]:

@@ -15,9 +15,10 @@ from __future__ import annotations
 from array import array
 from collections import Counter
 from collections.abc import Sequence
-from dataclasses import dataclass
 from itertools import accumulate, chain, compress, repeat
 from typing import TYPE_CHECKING, Any
+
+from ddlc.lang.values import Value, assign, value
 
 if TYPE_CHECKING:
     from ddlc.lang.theory import Theory
@@ -28,8 +29,8 @@ D, DF = 0, 1
 ABSENT = 2
 
 
-@dataclass(frozen=True, slots=True)
-class Layout:
+@value(frozen=True, slots=True)
+class Layout(Value):
     """Where each proof tag family lives: slot ``lit * L + layer``; -1 for a layer left out.
 
     A theory without a rule with a mode or a modal body element reaches no ``∂O``/``∂P`` slot
@@ -55,6 +56,12 @@ class Layout:
     #: per layer, what a new tag of it guards: 1 Δ (∂, the opponents' ∂, ∫), 2 ∂O or ∫O (the
     #: layer after it: ∂P, ∫P), 0 nothing
     then: tuple[int, ...]
+
+    def __init__(self, modal: bool, prop: bool, L: int, OB: int, PE: int, SD: int, SO: int,  # noqa: N803
+                 SP: int, sup: int, proof: tuple[int, ...], support: tuple[int, ...],  # noqa: N803
+                 own: tuple[int, ...], then: tuple[int, ...]) -> None:
+        assign(self, modal=modal, prop=prop, L=L, OB=OB, PE=PE, SD=SD, SO=SO, SP=SP, sup=sup,
+               proof=proof, support=support, own=own, then=then)
 
 
 def layout(modal: bool, prop: bool) -> Layout:
