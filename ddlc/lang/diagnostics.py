@@ -8,7 +8,6 @@ annotation on the rule).
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Iterable, Mapping, Sequence
 from typing import Any
 
@@ -108,6 +107,8 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     window = max(2, n // 2)
     near = [c for c in candidates if abs(len(c) - n) <= window and c != name]
     if len(near) > MAX_CANDIDATES:
+        import heapq  # (a hint for a misspelt name: the error path only)
+
         near = heapq.nsmallest(MAX_CANDIDATES, near, key=lambda c: (abs(len(c) - n), c))
     import difflib  # here: only a misspelt name needs it
 

@@ -12,6 +12,7 @@ import itertools
 from collections import defaultdict
 from collections.abc import Iterable
 from dataclasses import field
+from operator import attrgetter, itemgetter
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
@@ -162,6 +163,8 @@ def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagno
 
 
 _KIND = {k.value: k for k in Kind}
+_NAMES = attrgetter("stronger", "weaker")
+_FIRST, _SECOND = itemgetter(0), itemgetter(1)
 
 
 def _ground_text(atom: ast.Atom) -> str | None:
@@ -533,8 +536,11 @@ class Grounder:
                      rules: list[GRule], one_each: bool) -> tuple[tuple[str, str], ...]:
         """The ground superiority pairs; E102 for a name no rule has, E103 for each cycle.
         ``one_each``: every rule is its own only ground instance (its id is its label)."""
-        known = [s for s in sups if s.stronger in labels and s.weaker in labels]
-        if len(known) < len(sups):
+        names = list(map(_NAMES, sups))  # (stronger, weaker) of each (in C: no frame per statement)
+        known = sups
+        if not labels.keys() >= set(itertools.chain.from_iterable(names)):  # some name unknown
+            known = [s for s in sups if s.stronger in labels and s.weaker in labels]
+            names = list(map(_NAMES, known))
             for s in sups:
                 for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
                     if name not in labels:
@@ -542,14 +548,15 @@ class Grounder:
                                                 hint=self._hint(name, labels)))
         # a cycle passes through a rule that is both stronger and weaker than some rule
         cyclic: set[int] = set()
-        if not {s.stronger for s in known}.isdisjoint({s.weaker for s in known}):
+        if not set(map(_FIRST, names)).isdisjoint(map(_SECOND, names)):
             graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
             for s in known:
                 graph[s.stronger].append((s.weaker, s))
             cyclic = self._cycles(graph)
             known = [s for s in known if id(s) not in cyclic]
+            names = list(map(_NAMES, known))
         if one_each:  # a label is its rule's id: a statement is one pair
-            return tuple(dict.fromkeys([(s.stronger, s.weaker) for s in known]))
+            return tuple(dict.fromkeys(names))
         ids: dict[str, list[str]] = defaultdict(list)
         named = {x for s in known for x in (s.stronger, s.weaker)}
         for r in rules:

@@ -14,6 +14,7 @@ import time
 from collections.abc import Iterator, Sequence
 from dataclasses import field
 from functools import cached_property
+from itertools import chain
 from pathlib import Path
 
 from ddlc.errors import DdlcError
@@ -283,7 +284,8 @@ def _analyse(root: Path, timings: dict[str, float] | None, limits: Limits,
 
     load(root, (), None)
     t1 = clock()
-    statements = [] if stopped else [s for m in modules for s in ast.raw_statements(m)]  # plain: records
+    # (plain lines as records; one list made in C)
+    statements = [] if stopped else list(chain.from_iterable(map(ast.raw_statements, modules)))
     grounder = Grounder(statements, limits)
     theory = grounder.theory()
     diags.extend(grounder.diags)

@@ -114,7 +114,7 @@ class Index:
             bcount.append(len(bs))
             return len(inst_rule) - 1
 
-        sup_ids = {x for pair in theory.superiority for x in pair}
+        sup_ids = set(chain.from_iterable(theory.superiority))
         DEFEASIBLE = Kind.DEFEASIBLE
         rules = theory.rules
         np = None if extra else bulk_numpy(len(rules))

@@ -16,6 +16,7 @@ from array import array
 from collections import Counter
 from collections.abc import Sequence
 from itertools import accumulate, chain, compress, repeat
+from operator import attrgetter
 from typing import TYPE_CHECKING, Any
 
 from ddlc.lang.values import Value, assign, value
@@ -80,14 +81,13 @@ _LAYOUTS = {
 
 def reaches_modal(theory: Theory) -> bool:
     """Whether a rule of ``theory`` has a mode or a modal body element (then its layout holds
-    the modal layers)."""
-    for r in theory.rules:
-        if r.mode is not None:
-            return True
-        for b in r.body:
-            if b.modal is not None:
-                return True
-    return False
+    the modal layers).  (Two loops in C: no Python frame per rule.)"""
+    rules = theory.rules
+    return (any(map(_MODE, rules))
+            or any(map(_MODAL, chain.from_iterable(map(_BODY, rules)))))
+
+
+_MODE, _MODAL, _BODY = attrgetter("mode"), attrgetter("modal"), attrgetter("body")
 
 #: input size from which the bulk helpers use numpy (when installed).  2^18: a theory of 10^4
 #: rules is indexed in plain Python, cheaper than importing numpy for it (`ddlc reason FILE --all`
@@ -162,7 +162,7 @@ def offsets(cnt: Sequence[int]) -> array:
         np.cumsum(_i32(np, cnt), out=np.frombuffer(out, dtype=np.int32)[1:], dtype=np.int32)
         return out
     if cnt.count(1) == len(cnt):  # one entry each (one attack pair per rule, say): a range
-        return array("i", range(len(cnt) + 1))
+        return identity(len(cnt) + 1)
     return array("i", accumulate(cnt, initial=0))
 
 
@@ -172,8 +172,21 @@ def expand(cnt: Sequence[int]) -> array:
     if np is not None:
         return _arr(np, np.repeat(np.arange(len(cnt), dtype=np.int64), _i32(np, cnt)))
     if cnt.count(1) == len(cnt):
-        return array("i", range(len(cnt)))
+        return identity(len(cnt))
     return array("i", chain.from_iterable(map(repeat, range(len(cnt)), cnt)))
+
+
+_IDENTITY = array("i")
+
+
+def identity(n: int) -> array:
+    """``0, 1, ..., n - 1`` as a new ``array('i')``: a copy of the first ``n`` items of one
+    array kept for the process (an index asks for the same range up to five times; a copy is
+    one ``memcpy``, building it makes an int object per item)."""
+    global _IDENTITY
+    if len(_IDENTITY) < n:
+        _IDENTITY = array("i", range(max(n, 2 * len(_IDENTITY))))
+    return _IDENTITY[:n]
 
 
 def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, array]:
