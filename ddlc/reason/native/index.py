@@ -24,9 +24,11 @@ from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
     DF,
     D,
+    buffers,
     counts,
     expand,
     group,
+    ints,
     layout,
     marked,
     offsets,
@@ -88,16 +90,18 @@ class Index:
                 return (li * L + (D if delta else DF)) * 2
             return (li * L + (OB if b.modal == "O" else PE)) * 2 + (1 if b.negated else 0)
 
-        # instances, flat: conditions, attacked slots, beaten slots
-        inst_rule = array("i")
-        dsup = array("i")  # Δ slot a strict instance supports, else -1
-        supslot = array("i")  # ∂/O/P slot supported (non-defeaters), else -1
-        cflat = array("i")
-        ccount = array("i")
-        aflat = array("i")  # attacked slots = attack pairs, numbered in order
-        acount = array("i")
-        bflat = array("i")
-        bcount = array("i")
+        # instances, flat: conditions, attacked slots, beaten slots (lists for a theory below
+        # slots.LISTS rules, made arrays after the loop)
+        new = buffers(len(theory.rules))
+        inst_rule = new()
+        dsup = new()  # Δ slot a strict instance supports, else -1
+        supslot = new()  # ∂/O/P slot supported (non-defeaters), else -1
+        cflat = new()
+        ccount = new()
+        aflat = new()  # attacked slots = attack pairs, numbered in order
+        acount = new()
+        bflat = new()
+        bcount = new()
         # per rule named in a superiority: its instances, or the one instance of a rule of the
         # common case below (an int: one beaten slot, its supported one, and one attack pair)
         rule_insts: dict[str, int | list[int]] = {}
@@ -195,6 +199,8 @@ class Index:
                     ss = -1 if defeater else h * L + PE
                     mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
                                     [m * L + OB for m in opps]))
+        inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount = map(
+            ints, (inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount))
         self.atoms = atoms
         nl = 2 * len(atoms)
         S = nl * L
@@ -211,10 +217,7 @@ class Index:
         self.pX, self.pS = pX, expand(acount)
 
         # superiority over instances -> beaters of attack pairs
-        beat_t = array("i")
-        beat_p = array("i")
-        sig_p = array("i")
-        sig_r = array("i")
+        beat_t, beat_p, sig_p, sig_r = new(), new(), new(), new()
         get = rule_insts.get
         for a, b in theory.superiority:
             ts, ws = get(a), get(b)

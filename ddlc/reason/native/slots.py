@@ -14,9 +14,10 @@ from __future__ import annotations
 
 from array import array
 from collections import Counter
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from itertools import accumulate, chain, compress, repeat
 from operator import attrgetter
+from struct import pack
 from typing import TYPE_CHECKING, Any
 
 from ddlc.lang.values import Value, assign, value
@@ -115,6 +116,29 @@ def _arr(np: Any, x: Any) -> array:
     return array("i", np.ascontiguousarray(x, dtype=np.int32).tobytes())
 
 
+#: below this many rules the index builds its per-rule arrays as lists, made arrays once built
+#: (:func:`ints`): an ``array('i')`` parses each item it stores with ``PyArg_Parse``, ten times
+#: the cost of a list's append; above it the lists' int objects would take ten times the memory
+LISTS = 1 << 16
+
+
+def buffers(n: int) -> Callable[[], list[int] | array]:
+    """What the index collects ``n`` rules' items in: lists below :data:`LISTS`, else arrays."""
+    return list if n < LISTS else _int_array
+
+
+def _int_array() -> array:
+    return array("i")
+
+
+def ints(values: list[int] | array) -> array:
+    """``values`` as an ``array('i')``: an array as it is, a list packed by one ``struct.pack``
+    (which converts each int directly, at a third of the cost of ``array('i', values)``)."""
+    if values.__class__ is array:
+        return values  # type: ignore[return-value]
+    return array("i", pack(f"{len(values)}i", *values))
+
+
 def zeros(n: int) -> array:
     """``n`` zeros as ``array('i')``."""
     return array("i", bytes(4 * n))
@@ -126,11 +150,18 @@ def counts(keys: Sequence[int], n: int) -> array:
     if np is not None:
         k = _i32(np, keys)
         return _arr(np, np.bincount(k[k >= 0], minlength=n))
-    out = zeros(n)
-    for k, c in Counter(keys).items():
+    got = Counter(keys)
+    if 4 * len(got) < n:  # sparse: a few items stored into zeros
+        out = zeros(n)
+        for k, c in got.items():
+            if k >= 0:
+                out[k] = c
+        return out
+    dense = [0] * n  # dense: stored into a list (no parse per item), packed at once
+    for k, c in got.items():
         if k >= 0:
-            out[k] = c
-    return out
+            dense[k] = c
+    return ints(dense)
 
 
 def marked(keys: Sequence[int], n: int) -> bytearray:
@@ -163,7 +194,7 @@ def offsets(cnt: Sequence[int]) -> array:
         return out
     if cnt.count(1) == len(cnt):  # one entry each (one attack pair per rule, say): a range
         return identity(len(cnt) + 1)
-    return array("i", accumulate(cnt, initial=0))
+    return ints(list(accumulate(cnt, initial=0)))
 
 
 def expand(cnt: Sequence[int]) -> array:
@@ -173,7 +204,7 @@ def expand(cnt: Sequence[int]) -> array:
         return _arr(np, np.repeat(np.arange(len(cnt), dtype=np.int64), _i32(np, cnt)))
     if cnt.count(1) == len(cnt):
         return identity(len(cnt))
-    return array("i", chain.from_iterable(map(repeat, range(len(cnt)), cnt)))
+    return ints(list(chain.from_iterable(map(repeat, range(len(cnt)), cnt))))
 
 
 _IDENTITY = array("i")
@@ -199,7 +230,7 @@ def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, arra
             np.cumsum(np.bincount(k, minlength=n), out=np.frombuffer(off, dtype=np.int32)[1:], dtype=np.int32)
         return off, _arr(np, _i32(np, vals)[np.argsort(k, kind="stable")])
     order = sorted(range(len(keys)), key=keys.__getitem__)  # stable
-    return offsets(counts(keys, n)), array("i", map(vals.__getitem__, order))
+    return offsets(counts(keys, n)), ints(list(map(vals.__getitem__, order)))
 
 
 # Literal masks: one byte (0 or 1) per literal (or instance), held as an integer so that
