@@ -85,3 +85,42 @@ def test_a_rule_off_the_common_case_leaves_the_whole_theory_to_the_loop(
     theory = Theory(facts=(a,), rules=(plain, other), conflicts=conflicts)
     loop, bulk, took = _both(theory, Semantics(), monkeypatch)
     assert not took and bulk == loop
+
+
+@pytest.mark.parametrize("family,params", [("chain", (30,)), ("teams", (6,)), ("levels", (4,))])
+@pytest.mark.parametrize("sem", SEMANTICS, ids=str)
+def test_the_loop_builds_the_same_arrays_with_list_or_array_buffers(
+        family: str, params: tuple[int, ...], sem: Semantics, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Below ``slots.LISTS`` rules the loop collects its items in lists (packed into arrays
+    after it), above in arrays: the same index either way."""
+    from ddlc.reason.native import slots
+
+    theory = build(family, *params)
+    with monkeypatch.context() as m:
+        m.setattr(index_mod, "_common", lambda *a: None)  # the loop, not the bulk path
+        lists = _fields(Index(theory, sem))
+        m.setattr(index_mod, "buffers", lambda n: slots._int_array)
+        arrays = _fields(Index(theory, sem))
+    assert lists == arrays
+
+
+def test_counts_offsets_expand_group_dense_and_sparse() -> None:
+    import random
+
+    from ddlc.reason.native.slots import counts, expand, group, ints, offsets
+
+    rng = random.Random(4)
+    for n, m in ((50, 400), (400, 20), (1, 0), (30, 30)):
+        keys = [rng.randrange(-1, n) for _ in range(m)]
+        want = [keys.count(i) for i in range(n)]
+        for ks in (keys, ints(keys)):
+            got = counts(ks, n)
+            assert isinstance(got, array) and got.tolist() == want
+        cnt = [rng.randrange(0, 3) for _ in range(n)]
+        assert offsets(cnt).tolist() == [sum(cnt[:i]) for i in range(n + 1)]
+        assert expand(cnt).tolist() == [i for i in range(n) for _ in range(cnt[i])]
+        vals = list(range(m))
+        ok = [k for k in keys if k >= 0]
+        off, data = group([k for k in keys if k >= 0], vals[:len(ok)], n)
+        assert off.tolist() == offsets([ok.count(i) for i in range(n)]).tolist()
+        assert data.tolist() == sorted(range(len(ok)), key=ok.__getitem__)
