@@ -38,6 +38,7 @@ BLOCK = 1 << 13
 _KEY_PREFIX = (("", "~"), ("[O]", "[O]~"), ("[P]", "[P]~"))
 
 
+@cache  # (9 codes a band: the tables below ask for each up to 18 times)
 def _tags(code: int, band: int, undecided: bool, refuted: bool) -> tuple[str, ...]:
     """The tags written for a literal with state code ``code`` in ``band`` (plain codes
     Δ*3+∂, modal codes the state), in ``Conclusions.lines()``'s order; ``?d`` for a key with
@@ -51,26 +52,25 @@ def _tags(code: int, band: int, undecided: bool, refuted: bool) -> tuple[str, ..
 
 
 @cache
-def _line_tables(undecided: bool, refuted: bool) -> tuple[tuple[tuple[str, ...], ...], ...]:
-    """Per band, per atom pair code ``9 * positive + negative``: the parts that ``atom.join``
-    makes the atom's lines of (``("+D ", "\n+d ", "\n")`` -> ``+D a\n+d a\n``; ``("",)``: none)."""
-    out = []
-    for band, (pp, pn) in enumerate(_KEY_PREFIX):
-        table = []
-        for pair in range(81):
-            pres = [f"{t} {pp}" for t in _tags(pair // 9, band, undecided, refuted)]
-            pres += [f"{t} {pn}" for t in _tags(pair % 9, band, undecided, refuted)]
-            table.append((pres[0], *("\n" + x for x in pres[1:]), "\n") if pres else ("",))
-        out.append(tuple(table))
-    return tuple(out)
+def _line_table(band: int, undecided: bool, refuted: bool) -> tuple[tuple[str, ...], ...]:
+    """Per atom pair code ``9 * positive + negative`` of ``band``: the parts that ``atom.join``
+    makes the atom's lines of (``("+D ", "\n+d ", "\n")`` -> ``+D a\n+d a\n``; ``("",)``: none).
+    (Made per band when first written: a theory without modal keys writes band 0 only.)"""
+    pp, pn = _KEY_PREFIX[band]
+    table = []
+    for pair in range(81):
+        pres = [f"{t} {pp}" for t in _tags(pair // 9, band, undecided, refuted)]
+        pres += [f"{t} {pn}" for t in _tags(pair % 9, band, undecided, refuted)]
+        table.append((pres[0], *("\n" + x for x in pres[1:]), "\n") if pres else ("",))
+    return tuple(table)
 
 
 @cache
-def _row_tables(undecided: bool, refuted: bool) -> tuple[tuple[tuple[tuple[int, str], ...], ...], ...]:
-    """Per band, per atom pair code: ``(negated, tag)`` of each row, in the order of the lines."""
-    return tuple(tuple(tuple((0, t) for t in _tags(pair // 9, band, undecided, refuted))
-                       + tuple((1, t) for t in _tags(pair % 9, band, undecided, refuted))
-                       for pair in range(81)) for band in range(3))
+def _row_table(band: int, undecided: bool, refuted: bool) -> tuple[tuple[tuple[int, str], ...], ...]:
+    """Per atom pair code of ``band``: ``(negated, tag)`` of each row, in the order of the lines."""
+    return tuple(tuple((0, t) for t in _tags(pair // 9, band, undecided, refuted))
+                 + tuple((1, t) for t in _tags(pair % 9, band, undecided, refuted))
+                 for pair in range(81))
 
 
 class Keys:
@@ -277,9 +277,9 @@ class LazyProved(_LazyMapping):
         """The lines of ``Conclusions.lines()`` (each ending in a newline) in blocks of
         :data:`BLOCK` atoms, straight from the slot array: one ``str.join`` per atom and band,
         no key text kept (see ``Conclusions.text``)."""
-        atoms, tables = self._r.engine.atoms, _line_tables(undecided, refuted)
+        atoms = self._r.engine.atoms
         for band, ids, pairs in self._bands(modal_atoms):
-            parts = tables[band].__getitem__
+            parts = _line_table(band, undecided, refuted).__getitem__
             for i in range(0, len(ids), BLOCK):
                 blk = ids[i:i + BLOCK]
                 names, codes = map(atoms.__getitem__, blk), map(pairs.__getitem__, blk)
@@ -294,10 +294,9 @@ class LazyProved(_LazyMapping):
         e = self._r.engine
         atoms, L, labels = e.atoms, e.L, e.labels
         status, byv = self._r.status, self._r.proved_by
-        tables = _row_tables(undecided, refuted)
         bands = (DF, e.layout.OB, e.layout.PE)  # a left-out layer (-1) has no + tag to look up
         for band, ids, pairs in self._bands(modal_atoms):
-            rows, kp, layer = tables[band], _KEY_PREFIX[band], bands[band]
+            rows, kp, layer = _row_table(band, undecided, refuted), _KEY_PREFIX[band], bands[band]
             for i in range(0, len(ids), BLOCK):
                 out: list[tuple[str, str, str | None]] = []
                 put = out.append
