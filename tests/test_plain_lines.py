@@ -222,3 +222,19 @@ def test_w201_on_records_names_the_same_places_as_on_the_grammars_nodes(tmp_path
     nodes = {s.label: s for s in slow.statements if isinstance(s, ast.Rule)}
     assert d.code == "W201" and d.span == nodes["r2"].label_span
     assert d.notes == (f"r1 is at {nodes['r1'].span}",)
+
+
+def test_plain_rules_of_each_body_length_are_records_and_reserved_words_read_by_the_grammar() -> None:
+    """The three shapes of a plain rule line (no body, one body literal, several), each once
+    plain (a record) and once with a reserved word as its label, a body word or its head."""
+    lines = ["r1: => b", "r2: a => ~b", "r3: a, c => b", "pred: => b", "r4: => input", "r5: domain => b",
+             "r6: a => include", "r7: a, conflict => b", "r8: a, c => pred", "input: a, c => b"]
+    text = "\n".join(lines) + "\n"
+    fast, fd = parse_module(text, "s.ddl")
+    raw = ast.raw_statements(fast)  # (before .statements builds the nodes)
+    assert [s.__class__ is ast.PlainRule for s in raw] == [True] * 3 + [False] * (len(raw) - 3)
+    slow, sd = parse_module(text, "s.ddl", fast=False)
+    assert deep(fast.statements) == deep(slow.statements) and fd == sd
+    assert [tuple(s) for s in raw[:3]] == [("s.ddl", 1, "r1", "defeasible", False, "b"),
+                                           ("s.ddl", 2, "r2", "defeasible", True, "a", "b"),
+                                           ("s.ddl", 3, "r3", "defeasible", False, "a", "c", "b")]

@@ -507,13 +507,26 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     m = plain_rule(raw)
                     if m is not None:
                         label, body, arrow, neg, head = m.groups()
-                        words = body.split(", ") if body else []  # (no body: "r1: => h")
-                        words.append(head)
-                        if label not in reserved and reserved.isdisjoint(words):
+                        if label in reserved or head in reserved:
+                            pass  # (a reserved word: the line is read below)
+                        elif body is None:  # "r1: => h"
                             append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                              *map(intern, words))))
+                                              intern(head))))
                             compact = True
                             continue
+                        elif ", " not in body:  # "r1: b => h" (no list of words to build)
+                            if body not in reserved:
+                                append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                  intern(body), intern(head))))
+                                compact = True
+                                continue
+                        else:
+                            words = body.split(", ")
+                            if reserved.isdisjoint(words):
+                                append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                  *map(intern, words), intern(head))))
+                                compact = True
+                                continue
             raw = raw.rstrip("\r")
             if len(raw) > MAX_LINE:
                 if max_errors is not None and errors >= max_errors:
