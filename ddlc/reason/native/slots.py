@@ -16,7 +16,6 @@ from array import array
 from collections import Counter
 from collections.abc import Callable, Sequence
 from itertools import accumulate, chain, compress, repeat
-from operator import attrgetter
 from struct import pack
 from typing import TYPE_CHECKING, Any
 
@@ -82,13 +81,14 @@ _LAYOUTS = {
 
 def reaches_modal(theory: Theory) -> bool:
     """Whether a rule of ``theory`` has a mode or a modal body element (then its layout holds
-    the modal layers).  (Two loops in C: no Python frame per rule.)"""
-    rules = theory.rules
-    return (any(map(_MODE, rules))
-            or any(map(_MODAL, chain.from_iterable(map(_BODY, rules)))))
-
-
-_MODE, _MODAL, _BODY = attrgetter("mode"), attrgetter("modal"), attrgetter("body")
+    the modal layers)."""
+    for r in theory.rules:  # (a loop here reads the slots faster than map(attrgetter) in C)
+        if r.mode is not None:
+            return True
+        for b in r.body:
+            if b.modal is not None:
+                return True
+    return False
 
 #: input size from which the bulk helpers use numpy (when installed).  2^18: a theory of 10^4
 #: rules is indexed in plain Python, cheaper than importing numpy for it (`ddlc reason FILE --all`
