@@ -124,3 +124,66 @@ def test_counts_offsets_expand_group_dense_and_sparse() -> None:
         off, data = group([k for k in keys if k >= 0], vals[:len(ok)], n)
         assert off.tolist() == offsets([ok.count(i) for i in range(n)]).tolist()
         assert data.tolist() == sorted(range(len(ok)), key=ok.__getitem__)
+
+
+def _loop_and_lean(theory: Theory, sem: Semantics,
+                   monkeypatch: pytest.MonkeyPatch) -> tuple[dict, dict, bool]:
+    """The per-rule loop's fields (``_common`` refusing) and those of ``_common`` without numpy
+    (its lean loop, as below ``slots.BULK``), and whether the lean loop took the theory."""
+    with monkeypatch.context() as m:
+        m.setattr(index_mod, "_common", lambda *a: None)
+        loop = _fields(Index(theory, sem))
+    took: list[bool] = []
+    real = index_mod._common
+
+    def spy(np: object, *a: object) -> object:
+        got = real(np, *a)  # type: ignore[arg-type]
+        took.append(np is None and got is not None)
+        return got
+
+    with monkeypatch.context() as m:
+        m.setattr(index_mod, "bulk_numpy", lambda n: None)
+        m.setattr(index_mod, "_common", spy)
+        lean = _fields(Index(theory, sem))
+    return loop, lean, bool(took) and took[0]
+
+
+@pytest.mark.parametrize("family,params", [("chain", (30,)), ("tree", (4, 3)), ("dag", (20, 3)),
+                                           ("teams", (6,)), ("circle", (12,)), ("levels-", (5,))])
+@pytest.mark.parametrize("sem", SEMANTICS, ids=str)
+def test_the_lean_loop_builds_the_loops_arrays(family: str, params: tuple[int, ...], sem: Semantics,
+                                               monkeypatch: pytest.MonkeyPatch) -> None:
+    loop, lean, took = _loop_and_lean(build(family, *params), sem, monkeypatch)
+    assert took and lean == loop
+
+
+def test_the_lean_loop_reads_a_rule_id_twice_and_inputs_as_the_loop(monkeypatch: pytest.MonkeyPatch) -> None:
+    a, b, c = GLit("a"), GLit("b"), GLit("c", True)
+    rules = (GRule("r1", "r1", Kind.DEFEASIBLE, None, (GBody(a),), (b,)),
+             GRule("r2", "r2", Kind.DEFEASIBLE, None, (GBody(b), GBody(a)), (c,)),
+             GRule("r1", "r1", Kind.DEFEASIBLE, None, (), (GLit("b", True),)),
+             GRule("r3", "r3", Kind.DEFEASIBLE, None, (GBody(GLit("z")),), (GLit("c"),)))
+    theory = Theory(facts=(a, GLit("y")), rules=rules, superiority=(("r3", "r2"), ("r1", "r3")),
+                    inputs=("q", "b"))
+    for sem in SEMANTICS:
+        loop, lean, took = _loop_and_lean(theory, sem, monkeypatch)
+        assert took and lean == loop
+
+
+@pytest.mark.parametrize("odd", ["mode", "strict", "modal body"])
+@pytest.mark.parametrize("at", [0, 1, 3])
+def test_the_lean_loop_gives_a_theory_off_the_common_case_back_with_its_atoms_unnumbered(
+        odd: str, at: int, monkeypatch: pytest.MonkeyPatch) -> None:
+    """A rule off the common case anywhere (first, in the middle, last): the lean loop gives
+    up, takes back the atoms it numbered, and the per-rule loop builds the same index."""
+    a = GLit("a")
+    plain = [GRule(f"r{i}", f"r{i}", Kind.DEFEASIBLE, None, (GBody(GLit(f"x{i}")),), (GLit(f"h{i}"),))
+             for i in range(3)]
+    other = {"mode": GRule("o", "o", Kind.DEFEASIBLE, "O", (GBody(a),), (GLit("n"),)),
+             "strict": GRule("o", "o", Kind.STRICT, None, (GBody(a),), (GLit("n"),)),
+             "modal body": GRule("o", "o", Kind.DEFEASIBLE, None, (GBody(GLit("m")), GBody(a, "O")),
+                                 (GLit("n"),))}[odd]
+    plain.insert(at, other)
+    theory = Theory(facts=(a,), rules=tuple(plain), inputs=("q",))
+    loop, lean, took = _loop_and_lean(theory, Semantics(), monkeypatch)
+    assert not took and lean == loop

@@ -28,6 +28,7 @@ from ddlc.reason.native.slots import (
     counts,
     expand,
     group,
+    identity,
     ints,
     layout,
     marked,
@@ -121,8 +122,8 @@ class Index:
         sup_ids = set(chain.from_iterable(theory.superiority))
         DEFEASIBLE = Kind.DEFEASIBLE
         rules = theory.rules
-        np = None if extra else bulk_numpy(len(rules))
-        bulk = None if np is None else _common(np, rules, aid, atoms, L, sup_ids, rule_insts)
+        bulk = None if extra else _common(bulk_numpy(len(rules)), rules, aid, atoms, L, sup_ids,
+                                          rule_insts)
         if bulk is not None:  # every rule is of the common case below: its arrays in bulk
             inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount = bulk
             rules = ()
@@ -383,9 +384,74 @@ def numbering(aid: defaultdict[str, int], atoms: list[str], names: Iterable[str]
 def _common(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str], L: int,
             sup_ids: set[str], rule_insts: dict[str, int | list[int]]) -> tuple[array, ...] | None:
     """The instance arrays of ``Index`` where every rule is of its loop's common case (factual,
-    defeasible, plain body, no declared conflict), built in bulk (no Python frame per rule):
-    the same arrays, atoms numbered in the same first-seen order (a rule's head, then its
-    body); None where some rule is not."""
+    defeasible, plain body, no declared conflict), built in bulk: the same arrays, atoms
+    numbered in the same first-seen order (a rule's head, then its body); None where some
+    rule is not.  With numpy (``np``) no Python frame per rule; without, one lean loop."""
+    got = _common_loop(rules, aid, atoms, L) if np is None else _common_numpy(np, rules, aid, atoms, L)
+    if got is not None:
+        for i in compress(range(len(rules)), map(sup_ids.__contains__, map(_ID, rules))):
+            rid = rules[i].id
+            if rid in rule_insts:  # a second rule of that id
+                _instances(rule_insts, rid).append(i)
+            else:
+                rule_insts[rid] = i
+    return got
+
+
+def _common_loop(rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str],
+                 L: int) -> tuple[array, ...] | None:
+    """:func:`_common` without numpy: one loop that numbers the atoms and collects the four
+    arrays that differ per rule (the other five, an instance per rule with no Δ slot, one
+    attack and one beaten slot, its supported one, are made whole); None, the atoms it
+    numbered taken back, at the first rule off the common case."""
+    supported: list[int] = []
+    conds: list[int] = []
+    ncond: list[int] = []
+    attacked: list[int] = []
+    L2, DF2 = 2 * L, 2 * DF
+    get = aid.get
+    known = len(atoms)
+    DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
+    for r in rules:
+        if r.mode is not None or r.kind is not DEFEASIBLE:
+            break
+        lt = r.head[0]
+        a = get(lt.atom)
+        if a is None:
+            a = aid[lt.atom] = len(atoms)
+            atoms.append(lt.atom)
+        h = 2 * a + lt.neg
+        body = r.body
+        for b in body:
+            if b.modal is not None:
+                break
+            lt = b.lit
+            a = get(lt.atom)
+            if a is None:
+                a = aid[lt.atom] = len(atoms)
+                atoms.append(lt.atom)
+            conds.append((2 * a + lt.neg) * L2 + DF2)  # (lit * L + DF) * 2: wants +
+        else:
+            supported.append(h * L + DF)
+            ncond.append(len(body))
+            attacked.append((h ^ 1) * L + DF)
+            continue
+        break
+    else:
+        n = len(rules)
+        ss = ints(supported)
+        ones = array("i", [1]) * n
+        return (identity(n), array("i", [-1]) * n, ss, ints(conds), ints(ncond), ints(attacked), ones,
+                ss[:], ones[:])
+    for atom in atoms[known:]:  # off the common case: the loop in Index numbers them
+        del aid[atom]
+    del atoms[known:]
+    return None
+
+
+def _common_numpy(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str],
+                  L: int) -> tuple[array, ...] | None:
+    """:func:`_common` with numpy."""
     if any(map(_MODE, rules)) or not all(map(is_, map(_KIND, rules), repeat(Kind.DEFEASIBLE))):
         return None
     bodies = list(map(_BODY, rules))
@@ -410,12 +476,6 @@ def _common(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms
     del seq
     head = lit[at_head]
     ss = to_array(np, head * L + DF)
-    for i in compress(range(n), map(sup_ids.__contains__, map(_ID, rules))):
-        rid = rules[i].id
-        if rid in rule_insts:  # a second rule of that id
-            _instances(rule_insts, rid).append(i)
-        else:
-            rule_insts[rid] = i
     ones = array("i", [1]) * n
     return (array("i", range(n)), array("i", [-1]) * n, ss, to_array(np, (lit[in_body] * L + DF) * 2),
             to_array(np, ccount), to_array(np, (head ^ 1) * L + DF), ones, ss[:], ones[:])
