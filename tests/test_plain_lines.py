@@ -238,3 +238,20 @@ def test_plain_rules_of_each_body_length_are_records_and_reserved_words_read_by_
     assert [tuple(s) for s in raw[:3]] == [("s.ddl", 1, "r1", "defeasible", False, "b"),
                                            ("s.ddl", 2, "r2", "defeasible", True, "a", "b"),
                                            ("s.ddl", 3, "r3", "defeasible", False, "a", "c", "b")]
+
+
+def test_superiority_lines_are_records_exactly_when_they_are_two_plain_names() -> None:
+    """``a > b`` is read without a pattern (``str.isidentifier`` on ASCII text): records for two
+    names of the grammar, the grammar for anything else (non-ASCII, digits first, a third name,
+    odd spaces, a CR, a reserved word), with the same statements and diagnostics as Lark."""
+    names = ["r1", "r2", "_x", "R_3b"]
+    rules = [f"{n}: => h{i}" for i, n in enumerate(names)]
+    sups = ["r1 > r2", "_x > R_3b", "r2 > _x", "rä > r1", "1r > r2", "r1 > r2 > _x", "r1 >  r2",
+            "r1 > r2\r", "r1 > pred", "input > r2", "r1 > r2 ", " r1 > r2"]
+    text = "\n".join(rules + sups) + "\n"
+    fast, fd = parse_module(text, "s.ddl")
+    raw = ast.raw_statements(fast)  # (before .statements builds the nodes)
+    got = [s[1] for s in raw if s.__class__ is ast.PlainSup]
+    assert got == [5, 6, 7]
+    slow, sd = parse_module(text, "s.ddl", fast=False)
+    assert deep(fast.statements) == deep(slow.statements) and fd == sd

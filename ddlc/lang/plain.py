@@ -253,9 +253,9 @@ _DECLS = {"domain": _domain, "pred": _signatures, "input": _signatures, "conflic
           "include": _include}
 
 
-#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/Fact/Sup)
+#: a line in the printer's own layout (kept as a record by parse_module: ast.PlainRule/Fact; a
+#: superiority "a > b", ast.PlainSup, is read there without a pattern)
 PLAIN_RULE = re.compile(rf"({_ID}): (?:({_PRED}(?:, {_PRED})*) )?(->|=>|~>) (~)?({_PRED})")
 PLAIN_FACT = re.compile(rf">> (~)?({_PRED})")
-PLAIN_SUP = re.compile(rf"({_ID}) > ({_ID})")
 #: the words of RESERVED (a plain line's words are its label and predicates)
 WORDS = frozenset({"domain", "pred", "input", "include", "conflict"})

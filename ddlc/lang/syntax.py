@@ -19,7 +19,6 @@ from ddlc.lang.plain import (
     MAX_INT_DIGITS,
     PLAIN_FACT,
     PLAIN_RULE,
-    PLAIN_SUP,
     RESERVED,
     WORDS,
     parse_line_fast,
@@ -461,7 +460,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     pending: list[ast.Annotation] = []
     compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
-    plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
+    plain_rule, plain_fact = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch
     reserved, kinds = WORDS, KINDS
     # one string per name in the records (a dict of the module's own instead frees the 10^6
     # tree's table of 2.4 M names after the parse, 58 MiB, but costs 0.2% more instructions on
@@ -489,13 +488,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
         for lineno, raw in enumerate(seg, start=base):  # type: ignore[arg-type]
             if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
                 if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
-                    m = plain_sup(raw)
-                    if m is not None:
-                        a, b = m.groups()
-                        if a not in reserved and b not in reserved:
-                            append(PlainSup((path, lineno, a, b)))
-                            compact = True
-                            continue
+                    # (two names: for ASCII text isidentifier() is [A-Za-z_][A-Za-z0-9_]*, the
+                    # grammar's IDENT, and cheaper than a match)
+                    a, _, b = raw.partition(" > ")
+                    if (raw.isascii() and a.isidentifier() and b.isidentifier()
+                            and a not in reserved and b not in reserved):
+                        append(PlainSup((path, lineno, a, b)))
+                        compact = True
+                        continue
                 elif raw[:3] == ">> ":
                     m = plain_fact(raw)
                     if m is not None and m.group(2) not in reserved:
