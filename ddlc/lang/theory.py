@@ -162,17 +162,33 @@ _set_negated = GBody.negated.__set__  # type: ignore[attr-defined]
 _new = object.__new__
 
 
+def _draft(cls: type) -> type:
+    """A class with the slots of the frozen ``cls`` (the same layout) and plain assignment.
+
+    The builders below fill a draft by plain assignment, which the interpreter specialises
+    for slots, then make it a ``cls`` by setting its ``__class__``: a third of the cost of
+    setting each slot through ``cls``'s descriptors (one method call each), for the objects
+    the grounder makes per rule and per literal."""
+    return type(f"{cls.__name__}Draft", (), {"__slots__": cls.__slots__, "__doc__": _draft.__doc__})
+
+
+_GLitDraft, _GBodyDraft = _draft(GLit), _draft(GBody)
+
+
 def new_plain_body(cache: dict[str, GBody], atom: str, neg: bool) -> GBody:
     """``cache[atom] = GBody(GLit(atom, neg))``, built without the two ``__init__`` frames (the
     grounder's literal not seen before: 2.4 M of them in a tree of 10^6 rules)."""
-    lit = _new(GLit)
-    _set_atom(lit, atom)
-    _set_neg(lit, neg)
-    g = cache[atom] = _new(GBody)
-    _set_lit(g, lit)
-    _set_modal(g, None)
-    _set_negated(g, False)
-    return g
+    lit = _new(_GLitDraft)
+    lit.atom = atom
+    lit.neg = neg
+    lit.__class__ = GLit
+    g = _new(_GBodyDraft)
+    g.lit = lit
+    g.modal = None
+    g.negated = False
+    g.__class__ = GBody
+    cache[atom] = g  # type: ignore[assignment]
+    return g  # type: ignore[return-value]
 
 
 @value(frozen=True, slots=True)
@@ -278,19 +294,22 @@ _set_source = GRule._source.__set__  # type: ignore[attr-defined]
 _set_annotations = GRule.annotations.__set__  # type: ignore[attr-defined]
 
 
+_GRuleDraft = _draft(GRule)
+
+
 def plain_rule(label: str, kind: Kind, body: tuple[GBody, ...], head: GLit, source: object) -> GRule:
     """``GRule(label, label, kind, None, body, (head,), source)``, built without the ``__init__``
-    frame (the grounder's one rule per plain line of a lawset)."""
-    r = _new(GRule)
-    _set_id(r, label)
-    _set_label(r, label)
-    _set_kind(r, kind)
-    _set_mode(r, None)
-    _set_body(r, body)
-    _set_head(r, (head,))
-    _set_source(r, source)
-    _set_annotations(r, ())
-    return r
+    frame, as a draft (:func:`_draft`; the grounder's one rule per plain line of a lawset)."""
+    r = _new(_GRuleDraft)
+    r.id = r.label = label
+    r.kind = kind
+    r.mode = None
+    r.body = body
+    r.head = (head,)
+    r._source = source
+    r.annotations = ()
+    r.__class__ = GRule
+    return r  # type: ignore[return-value]
 
 
 @value(frozen=True)
