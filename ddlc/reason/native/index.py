@@ -404,10 +404,8 @@ def _common_loop(rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: li
     arrays that differ per rule (the other five, an instance per rule with no Δ slot, one
     attack and one beaten slot, its supported one, are made whole); None, the atoms it
     numbered taken back, at the first rule off the common case."""
-    supported: list[int] = []
-    conds: list[int] = []
-    ncond: list[int] = []
-    attacked: list[int] = []
+    new = buffers(len(rules))  # (lists below slots.LISTS rules, as in Index)
+    supported, conds, ncond, attacked = new(), new(), new(), new()
     L2, DF2 = 2 * L, 2 * DF
     get = aid.get
     known = len(atoms)
