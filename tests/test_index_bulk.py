@@ -187,3 +187,14 @@ def test_the_lean_loop_gives_a_theory_off_the_common_case_back_with_its_atoms_un
     theory = Theory(facts=(a,), rules=tuple(plain), inputs=("q",))
     loop, lean, took = _loop_and_lean(theory, Semantics(), monkeypatch)
     assert not took and lean == loop
+
+
+def test_identity_ranges_are_fresh_copies_of_any_length() -> None:
+    from ddlc.reason.native.slots import expand, identity, offsets
+
+    for n in (0, 1, 5, 4, 1000, 1025, 3, 5000):
+        got = identity(n)
+        assert isinstance(got, array) and got.tolist() == list(range(n))
+        got.append(-1)  # a copy: the kept range is untouched
+        assert identity(n).tolist() == list(range(n))
+        assert offsets([1] * n).tolist() == list(range(n + 1)) and expand([1] * n).tolist() == list(range(n))

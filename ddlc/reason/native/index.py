@@ -263,13 +263,13 @@ class Index:
         # number of pairs it beats (``bc``), per slot its supporters by ``bc``, most first
         if not team:
             own = [j for j in range(len(beat_t)) if supslot[beat_t[j]] == pX[beat_p[j]]]
-            bt = array("i", map(beat_t.__getitem__, own))
-            bp = array("i", map(beat_p.__getitem__, own))
+            bt = ints(list(map(beat_t.__getitem__, own)))
+            bp = ints(list(map(beat_p.__getitem__, own)))
             self.pb_off, self.pb_data = group(bp, bt, npairs)
             bc = self.bc = counts(bt, ni)
             rs = [i for i in range(ni) if supslot[i] >= 0]
             rs.sort(key=lambda i: (supslot[i], -bc[i], i))
-            self.sp_off, self.sp_data = group(array("i", map(supslot.__getitem__, rs)), rs, S)
+            self.sp_off, self.sp_data = group(ints(list(map(supslot.__getitem__, rs))), rs, S)
             self.beats = {t * npairs + p for t, p in zip(bt, bp, strict=True)}
             self.open_pairs0 = counts(pX, S)
 
@@ -291,7 +291,7 @@ class Index:
                 if not c & 1 and slot % L in proof:
                     c = (slot + sup) * 2
                 sc.append(c)
-            sown = array("i", map(owner.__getitem__, keep))
+            sown = ints(list(map(owner.__getitem__, keep)))
             self.s_off, self.s_data = group(sc, sown, 2 * S)
             self.scnt0 = counts(sown, ni)  # a strict (Δ) instance has no support condition
             dep = bytearray(map(or_, dep, marked(sc, 2 * S)))

@@ -213,10 +213,11 @@ _IDENTITY = array("i")
 def identity(n: int) -> array:
     """``0, 1, ..., n - 1`` as a new ``array('i')``: a copy of the first ``n`` items of one
     array kept for the process (an index asks for the same range up to five times; a copy is
-    one ``memcpy``, building it makes an int object per item)."""
+    one ``memcpy``, building it makes an int object per item; it grows to powers of two, so
+    ``n`` and ``n + 1`` need one build)."""
     global _IDENTITY
     if len(_IDENTITY) < n:
-        _IDENTITY = array("i", range(max(n, 2 * len(_IDENTITY))))
+        _IDENTITY = ints(list(range(1 << (n - 1).bit_length())))
     return _IDENTITY[:n]
 
 
