@@ -8,12 +8,11 @@ annotation on the rule).
 
 from __future__ import annotations
 
-import heapq
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass, field
 from typing import Any
 
 from ddlc.lang.ast import Span
+from ddlc.lang.values import Value, assign, value
 
 #: Every code with a one-line summary (shown by ``ddlc check --explain-codes``).
 CODES: dict[str, str] = {
@@ -45,15 +44,23 @@ CODES: dict[str, str] = {
 }
 
 
-@dataclass(frozen=True)
-class Diagnostic:
+@value(frozen=True)
+class Diagnostic(Value):
+    """One error or warning: its code, message and span, what was expected, a hint, notes."""
+
     severity: str  # "error" | "warning"
     code: str
     message: str
     span: Span | None = None
     expected: tuple[str, ...] = ()
     hint: str | None = None
-    notes: tuple[str, ...] = field(default=())
+    notes: tuple[str, ...] = ()
+
+    def __init__(self, severity: str, code: str, message: str, span: Span | None = None,
+                 expected: tuple[str, ...] = (), hint: str | None = None,
+                 notes: tuple[str, ...] = ()) -> None:
+        assign(self, severity=severity, code=code, message=message, span=span, expected=expected,
+               hint=hint, notes=notes)
 
     @property
     def is_error(self) -> bool:
@@ -100,6 +107,8 @@ def did_you_mean(name: str, candidates: Iterable[str]) -> str | None:
     window = max(2, n // 2)
     near = [c for c in candidates if abs(len(c) - n) <= window and c != name]
     if len(near) > MAX_CANDIDATES:
+        import heapq  # (a hint for a misspelt name: the error path only)
+
         near = heapq.nsmallest(MAX_CANDIDATES, near, key=lambda c: (abs(len(c) - n), c))
     import difflib  # here: only a misspelt name needs it
 

@@ -11,11 +11,13 @@ from __future__ import annotations
 import itertools
 from collections import defaultdict
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import field
+from operator import attrgetter, itemgetter
 
 from ddlc.lang import ast
 from ddlc.lang.diagnostics import Diagnostic, did_you_mean, error
 from ddlc.lang.theory import GBody, GLit, GRule, Kind, SourceRef, Theory, new_plain_body, plain_rule
+from ddlc.lang.values import Value, assign, value
 
 
 class PendingSource:
@@ -38,8 +40,8 @@ class PendingSource:
         return PendingSource, (self.rule,)
 
 
-@dataclass(frozen=True)
-class Limits:
+@value(frozen=True)
+class Limits(Value):
     """How far grounding may expand a lawset before it refuses (E117) instead of running long.
 
     ``per_rule`` bounds the ground instances of one rule, conflict or input schema;
@@ -53,6 +55,9 @@ class Limits:
     total: int = 500_000
     domain: int = 100_000
 
+    def __init__(self, per_rule: int = 100_000, total: int = 500_000, domain: int = 100_000) -> None:
+        assign(self, per_rule=per_rule, total=total, domain=domain)
+
 
 #: The limits :func:`ddlc.lang.lawset.analyse` uses unless told otherwise.
 DEFAULT_LIMITS = Limits()
@@ -62,8 +67,8 @@ MAX_INSTANCES = DEFAULT_LIMITS.per_rule
 MAX_HINTS = 100
 
 
-@dataclass
-class Declarations:
+@value(hashable=False)
+class Declarations(Value):
     """Domains and predicate signatures collected from every module of a lawset."""
 
     domains: dict[str, ast.Domain] = field(default_factory=dict)
@@ -72,6 +77,19 @@ class Declarations:
     by_name: dict[str, list[str]] = field(default_factory=lambda: defaultdict(list))
     _members: dict[str, tuple[ast.Const, ...]] = field(default_factory=dict, repr=False)
     _member_sets: dict[str, frozenset[ast.Const]] = field(default_factory=dict, repr=False)
+
+    def __init__(self, domains: dict[str, ast.Domain] | None = None,
+                 signatures: dict[str, ast.Signature] | None = None,
+                 inputs: dict[str, ast.Signature] | None = None,
+                 by_name: dict[str, list[str]] | None = None,
+                 _members: dict[str, tuple[ast.Const, ...]] | None = None,
+                 _member_sets: dict[str, frozenset[ast.Const]] | None = None) -> None:
+        self.domains = {} if domains is None else domains
+        self.signatures = {} if signatures is None else signatures
+        self.inputs = {} if inputs is None else inputs
+        self.by_name = defaultdict(list) if by_name is None else by_name
+        self._members = {} if _members is None else _members
+        self._member_sets = {} if _member_sets is None else _member_sets
 
     def members(self, domain: str) -> tuple[ast.Const, ...]:
         got = self._members.get(domain)
@@ -145,6 +163,8 @@ def collect_declarations(statements: Iterable[ast.Statement], diags: list[Diagno
 
 
 _KIND = {k.value: k for k in Kind}
+_NAMES = attrgetter("stronger", "weaker")
+_FIRST, _SECOND = itemgetter(0), itemgetter(1)
 
 
 def _ground_text(atom: ast.Atom) -> str | None:
@@ -516,8 +536,11 @@ class Grounder:
                      rules: list[GRule], one_each: bool) -> tuple[tuple[str, str], ...]:
         """The ground superiority pairs; E102 for a name no rule has, E103 for each cycle.
         ``one_each``: every rule is its own only ground instance (its id is its label)."""
-        known = [s for s in sups if s.stronger in labels and s.weaker in labels]
-        if len(known) < len(sups):
+        names = list(map(_NAMES, sups))  # (stronger, weaker) of each (in C: no frame per statement)
+        known = sups
+        if not labels.keys() >= set(itertools.chain.from_iterable(names)):  # some name unknown
+            known = [s for s in sups if s.stronger in labels and s.weaker in labels]
+            names = list(map(_NAMES, known))
             for s in sups:
                 for name, span in ((s.stronger, s.stronger_span), (s.weaker, s.weaker_span)):
                     if name not in labels:
@@ -525,14 +548,15 @@ class Grounder:
                                                 hint=self._hint(name, labels)))
         # a cycle passes through a rule that is both stronger and weaker than some rule
         cyclic: set[int] = set()
-        if not {s.stronger for s in known}.isdisjoint({s.weaker for s in known}):
+        if not set(map(_FIRST, names)).isdisjoint(map(_SECOND, names)):
             graph: dict[str, list[tuple[str, ast.Superiority]]] = defaultdict(list)
             for s in known:
                 graph[s.stronger].append((s.weaker, s))
             cyclic = self._cycles(graph)
             known = [s for s in known if id(s) not in cyclic]
+            names = list(map(_NAMES, known))
         if one_each:  # a label is its rule's id: a statement is one pair
-            return tuple(dict.fromkeys([(s.stronger, s.weaker) for s in known]))
+            return tuple(dict.fromkeys(names))
         ids: dict[str, list[str]] = defaultdict(list)
         named = {x for s in known for x in (s.stronger, s.weaker)}
         for r in rules:

@@ -7,7 +7,6 @@ raises on bad input: every problem becomes a :class:`~ddlc.lang.diagnostics.Diag
 
 from __future__ import annotations
 
-import re
 import sys
 from functools import lru_cache
 from typing import TYPE_CHECKING, Any
@@ -20,7 +19,6 @@ from ddlc.lang.plain import (
     MAX_INT_DIGITS,
     PLAIN_FACT,
     PLAIN_RULE,
-    PLAIN_SUP,
     RESERVED,
     WORDS,
     parse_line_fast,
@@ -300,13 +298,13 @@ def _accepts(e: UnexpectedToken) -> set[str]:
 
 
 #: a modal operator with white space other than spaces and tabs inside its brackets
-_BAD_MODAL = re.compile(r"\[\s*[OPF]\s*\]")
+_BAD_MODAL = r"\[\s*[OPF]\s*\]"
 
 
 def _bad_modal(code: str, path: str, lineno: int) -> Diagnostic | None:
     """The E001 of a modal operator such as ``[\\vF]``: only spaces and tabs may stand inside
     ``[O]``, ``[P]``, ``[F]`` (the grammar's MODAL), so every reader sees one letter."""
-    for m in _BAD_MODAL.finditer(code):
+    for m in compiled(_BAD_MODAL).finditer(code):
         bad = next((c for c in m.group() if c.isspace() and c not in " \t"), None)
         if bad is not None:
             col = m.start() + 1
@@ -462,7 +460,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
     pending: list[ast.Annotation] = []
     compact = False  # whether some statement is kept as a record (ast.PlainRule, PlainFact, PlainSup)
     Rule, Annotation, Blank, Comment = ast.Rule, ast.Annotation, ast.Blank, ast.Comment  # noqa: N806
-    plain_rule, plain_fact, plain_sup = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch, PLAIN_SUP.fullmatch
+    plain_rule, plain_fact = PLAIN_RULE.fullmatch, PLAIN_FACT.fullmatch
     reserved, kinds = WORDS, KINDS
     # one string per name in the records (a dict of the module's own instead frees the 10^6
     # tree's table of 2.4 M names after the parse, 58 MiB, but costs 0.2% more instructions on
@@ -490,13 +488,14 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
         for lineno, raw in enumerate(seg, start=base):  # type: ignore[arg-type]
             if fast and not pending and len(raw) <= MAX_LINE:  # the printer's own lines, as records
                 if " > " in raw:  # "a > b" (a plain rule or fact has no " > ")
-                    m = plain_sup(raw)
-                    if m is not None:
-                        a, b = m.groups()
-                        if a not in reserved and b not in reserved:
-                            append(PlainSup((path, lineno, a, b)))
-                            compact = True
-                            continue
+                    # (two names: for ASCII text isidentifier() is [A-Za-z_][A-Za-z0-9_]*, the
+                    # grammar's IDENT, and cheaper than a match)
+                    a, _, b = raw.partition(" > ")
+                    if (raw.isascii() and a.isidentifier() and b.isidentifier()
+                            and a not in reserved and b not in reserved):
+                        append(PlainSup((path, lineno, a, b)))
+                        compact = True
+                        continue
                 elif raw[:3] == ">> ":
                     m = plain_fact(raw)
                     if m is not None and m.group(2) not in reserved:
@@ -508,13 +507,26 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     m = plain_rule(raw)
                     if m is not None:
                         label, body, arrow, neg, head = m.groups()
-                        words = body.split(", ") if body else []  # (no body: "r1: => h")
-                        words.append(head)
-                        if label not in reserved and reserved.isdisjoint(words):
+                        if label in reserved or head in reserved:
+                            pass  # (a reserved word: the line is read below)
+                        elif body is None:  # "r1: => h"
                             append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
-                                              *map(intern, words))))
+                                              intern(head))))
                             compact = True
                             continue
+                        elif ", " not in body:  # "r1: b => h" (no list of words to build)
+                            if body not in reserved:
+                                append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                  intern(body), intern(head))))
+                                compact = True
+                                continue
+                        else:
+                            words = body.split(", ")
+                            if reserved.isdisjoint(words):
+                                append(PlainRule((path, lineno, label, kinds[arrow], neg is not None,
+                                                  *map(intern, words), intern(head))))
+                                compact = True
+                                continue
             raw = raw.rstrip("\r")
             if len(raw) > MAX_LINE:
                 if max_errors is not None and errors >= max_errors:
@@ -539,7 +551,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
             node = None
             if fast:
                 m = PLAIN_RULE.fullmatch(code)
-                if m is not None and not RESERVED.search(code):
+                if m is not None and not compiled(RESERVED).search(code):
                     label, body, arrow, neg, head = m.groups()
                     node = PlainRule((path, lineno, label, KINDS[arrow], neg is not None,
                                       *[intern(p) for p in (body.split(", ") if body else ())],
@@ -547,7 +559,7 @@ def parse_module(text: str, path: str = "<string>", fast: bool = True, max_error
                     compact = True
                 elif code[:3] == ">> ":
                     m = PLAIN_FACT.fullmatch(code)
-                    if m is not None and not RESERVED.search(code):
+                    if m is not None and not compiled(RESERVED).search(code):
                         pred = m.group(2)
                         node = PlainFact((path, lineno, intern(pred), m.group(1) is not None))
                         compact = True

@@ -9,8 +9,10 @@ call with a new set of facts.
 from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
-from dataclasses import FrozenInstanceError, dataclass
+from dataclasses import FrozenInstanceError
 from enum import Enum
+
+from ddlc.lang.values import Value, assign, value
 
 
 class Kind(str, Enum):
@@ -160,27 +162,46 @@ _set_negated = GBody.negated.__set__  # type: ignore[attr-defined]
 _new = object.__new__
 
 
+def _draft(cls: type) -> type:
+    """A class with the slots of the frozen ``cls`` (the same layout) and plain assignment.
+
+    The builders below fill a draft by plain assignment, which the interpreter specialises
+    for slots, then make it a ``cls`` by setting its ``__class__``: a third of the cost of
+    setting each slot through ``cls``'s descriptors (one method call each), for the objects
+    the grounder makes per rule and per literal."""
+    return type(f"{cls.__name__}Draft", (), {"__slots__": cls.__slots__, "__doc__": _draft.__doc__})
+
+
+_GLitDraft, _GBodyDraft = _draft(GLit), _draft(GBody)
+
+
 def new_plain_body(cache: dict[str, GBody], atom: str, neg: bool) -> GBody:
     """``cache[atom] = GBody(GLit(atom, neg))``, built without the two ``__init__`` frames (the
     grounder's literal not seen before: 2.4 M of them in a tree of 10^6 rules)."""
-    lit = _new(GLit)
-    _set_atom(lit, atom)
-    _set_neg(lit, neg)
-    g = cache[atom] = _new(GBody)
-    _set_lit(g, lit)
-    _set_modal(g, None)
-    _set_negated(g, False)
-    return g
+    lit = _new(_GLitDraft)
+    lit.atom = atom
+    lit.neg = neg
+    lit.__class__ = GLit
+    g = _new(_GBodyDraft)
+    g.lit = lit
+    g.modal = None
+    g.negated = False
+    g.__class__ = GBody
+    cache[atom] = g  # type: ignore[assignment]
+    return g  # type: ignore[return-value]
 
 
-@dataclass(frozen=True, slots=True)
-class SourceRef:
+@value(frozen=True, slots=True)
+class SourceRef(Value):
     """Where a ground rule came from: file, line, column and the rule's source text."""
 
     path: str
     line: int
     col: int
     text: str
+
+    def __init__(self, path: str, line: int, col: int, text: str) -> None:
+        assign(self, path=path, line=line, col=col, text=text)
 
 
 class GRule:
@@ -273,23 +294,26 @@ _set_source = GRule._source.__set__  # type: ignore[attr-defined]
 _set_annotations = GRule.annotations.__set__  # type: ignore[attr-defined]
 
 
+_GRuleDraft = _draft(GRule)
+
+
 def plain_rule(label: str, kind: Kind, body: tuple[GBody, ...], head: GLit, source: object) -> GRule:
     """``GRule(label, label, kind, None, body, (head,), source)``, built without the ``__init__``
-    frame (the grounder's one rule per plain line of a lawset)."""
-    r = _new(GRule)
-    _set_id(r, label)
-    _set_label(r, label)
-    _set_kind(r, kind)
-    _set_mode(r, None)
-    _set_body(r, body)
-    _set_head(r, (head,))
-    _set_source(r, source)
-    _set_annotations(r, ())
-    return r
+    frame, as a draft (:func:`_draft`; the grounder's one rule per plain line of a lawset)."""
+    r = _new(_GRuleDraft)
+    r.id = r.label = label
+    r.kind = kind
+    r.mode = None
+    r.body = body
+    r.head = (head,)
+    r._source = source
+    r.annotations = ()
+    r.__class__ = GRule
+    return r  # type: ignore[return-value]
 
 
-@dataclass(frozen=True)
-class Theory:
+@value(frozen=True)
+class Theory(Value):
     """A ground defeasible deontic theory.
 
     ``superiority`` holds pairs ``(stronger_id, weaker_id)`` over ground rule ids;
@@ -303,6 +327,12 @@ class Theory:
     superiority: tuple[tuple[str, str], ...] = ()
     conflicts: tuple[tuple[GLit, GLit], ...] = ()
     inputs: tuple[str, ...] = ()
+
+    def __init__(self, facts: tuple[GLit, ...] = (), rules: tuple[GRule, ...] = (),
+                 superiority: tuple[tuple[str, str], ...] = (),
+                 conflicts: tuple[tuple[GLit, GLit], ...] = (), inputs: tuple[str, ...] = ()) -> None:
+        assign(self, facts=facts, rules=rules, superiority=superiority, conflicts=conflicts,
+               inputs=inputs)
 
     def atoms(self) -> list[str]:
         """Every atom mentioned by the theory (facts, rule bodies and heads, conflicts), sorted."""

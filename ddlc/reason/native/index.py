@@ -24,9 +24,12 @@ from ddlc.reason.conclusions import Semantics
 from ddlc.reason.native.slots import (
     DF,
     D,
+    buffers,
     counts,
     expand,
     group,
+    identity,
+    ints,
     layout,
     marked,
     offsets,
@@ -88,16 +91,18 @@ class Index:
                 return (li * L + (D if delta else DF)) * 2
             return (li * L + (OB if b.modal == "O" else PE)) * 2 + (1 if b.negated else 0)
 
-        # instances, flat: conditions, attacked slots, beaten slots
-        inst_rule = array("i")
-        dsup = array("i")  # Δ slot a strict instance supports, else -1
-        supslot = array("i")  # ∂/O/P slot supported (non-defeaters), else -1
-        cflat = array("i")
-        ccount = array("i")
-        aflat = array("i")  # attacked slots = attack pairs, numbered in order
-        acount = array("i")
-        bflat = array("i")
-        bcount = array("i")
+        # instances, flat: conditions, attacked slots, beaten slots (lists for a theory below
+        # slots.LISTS rules, made arrays after the loop)
+        new = buffers(len(theory.rules))
+        inst_rule = new()
+        dsup = new()  # Δ slot a strict instance supports, else -1
+        supslot = new()  # ∂/O/P slot supported (non-defeaters), else -1
+        cflat = new()
+        ccount = new()
+        aflat = new()  # attacked slots = attack pairs, numbered in order
+        acount = new()
+        bflat = new()
+        bcount = new()
         # per rule named in a superiority: its instances, or the one instance of a rule of the
         # common case below (an int: one beaten slot, its supported one, and one attack pair)
         rule_insts: dict[str, int | list[int]] = {}
@@ -114,11 +119,11 @@ class Index:
             bcount.append(len(bs))
             return len(inst_rule) - 1
 
-        sup_ids = {x for pair in theory.superiority for x in pair}
+        sup_ids = set(chain.from_iterable(theory.superiority))
         DEFEASIBLE = Kind.DEFEASIBLE
         rules = theory.rules
-        np = None if extra else bulk_numpy(len(rules))
-        bulk = None if np is None else _common(np, rules, aid, atoms, L, sup_ids, rule_insts)
+        bulk = None if extra else _common(bulk_numpy(len(rules)), rules, aid, atoms, L, sup_ids,
+                                          rule_insts)
         if bulk is not None:  # every rule is of the common case below: its arrays in bulk
             inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount = bulk
             rules = ()
@@ -195,6 +200,8 @@ class Index:
                     ss = -1 if defeater else h * L + PE
                     mine.append(add(ri, base, -1, ss, () if defeater else (ss,),
                                     [m * L + OB for m in opps]))
+        inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount = map(
+            ints, (inst_rule, dsup, supslot, cflat, ccount, aflat, acount, bflat, bcount))
         self.atoms = atoms
         nl = 2 * len(atoms)
         S = nl * L
@@ -211,10 +218,7 @@ class Index:
         self.pX, self.pS = pX, expand(acount)
 
         # superiority over instances -> beaters of attack pairs
-        beat_t = array("i")
-        beat_p = array("i")
-        sig_p = array("i")
-        sig_r = array("i")
+        beat_t, beat_p, sig_p, sig_r = new(), new(), new(), new()
         get = rule_insts.get
         for a, b in theory.superiority:
             ts, ws = get(a), get(b)
@@ -259,13 +263,13 @@ class Index:
         # number of pairs it beats (``bc``), per slot its supporters by ``bc``, most first
         if not team:
             own = [j for j in range(len(beat_t)) if supslot[beat_t[j]] == pX[beat_p[j]]]
-            bt = array("i", map(beat_t.__getitem__, own))
-            bp = array("i", map(beat_p.__getitem__, own))
+            bt = ints(list(map(beat_t.__getitem__, own)))
+            bp = ints(list(map(beat_p.__getitem__, own)))
             self.pb_off, self.pb_data = group(bp, bt, npairs)
             bc = self.bc = counts(bt, ni)
             rs = [i for i in range(ni) if supslot[i] >= 0]
             rs.sort(key=lambda i: (supslot[i], -bc[i], i))
-            self.sp_off, self.sp_data = group(array("i", map(supslot.__getitem__, rs)), rs, S)
+            self.sp_off, self.sp_data = group(ints(list(map(supslot.__getitem__, rs))), rs, S)
             self.beats = {t * npairs + p for t, p in zip(bt, bp, strict=True)}
             self.open_pairs0 = counts(pX, S)
 
@@ -287,7 +291,7 @@ class Index:
                 if not c & 1 and slot % L in proof:
                     c = (slot + sup) * 2
                 sc.append(c)
-            sown = array("i", map(owner.__getitem__, keep))
+            sown = ints(list(map(owner.__getitem__, keep)))
             self.s_off, self.s_data = group(sc, sown, 2 * S)
             self.scnt0 = counts(sown, ni)  # a strict (Δ) instance has no support condition
             dep = bytearray(map(or_, dep, marked(sc, 2 * S)))
@@ -380,9 +384,72 @@ def numbering(aid: defaultdict[str, int], atoms: list[str], names: Iterable[str]
 def _common(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str], L: int,
             sup_ids: set[str], rule_insts: dict[str, int | list[int]]) -> tuple[array, ...] | None:
     """The instance arrays of ``Index`` where every rule is of its loop's common case (factual,
-    defeasible, plain body, no declared conflict), built in bulk (no Python frame per rule):
-    the same arrays, atoms numbered in the same first-seen order (a rule's head, then its
-    body); None where some rule is not."""
+    defeasible, plain body, no declared conflict), built in bulk: the same arrays, atoms
+    numbered in the same first-seen order (a rule's head, then its body); None where some
+    rule is not.  With numpy (``np``) no Python frame per rule; without, one lean loop."""
+    got = _common_loop(rules, aid, atoms, L) if np is None else _common_numpy(np, rules, aid, atoms, L)
+    if got is not None:
+        for i in compress(range(len(rules)), map(sup_ids.__contains__, map(_ID, rules))):
+            rid = rules[i].id
+            if rid in rule_insts:  # a second rule of that id
+                _instances(rule_insts, rid).append(i)
+            else:
+                rule_insts[rid] = i
+    return got
+
+
+def _common_loop(rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str],
+                 L: int) -> tuple[array, ...] | None:
+    """:func:`_common` without numpy: one loop that numbers the atoms and collects the four
+    arrays that differ per rule (the other five, an instance per rule with no Δ slot, one
+    attack and one beaten slot, its supported one, are made whole); None, the atoms it
+    numbered taken back, at the first rule off the common case."""
+    new = buffers(len(rules))  # (lists below slots.LISTS rules, as in Index)
+    supported, conds, ncond, attacked = new(), new(), new(), new()
+    L2, DF2 = 2 * L, 2 * DF
+    get = aid.get
+    known = len(atoms)
+    DEFEASIBLE = Kind.DEFEASIBLE  # noqa: N806
+    for r in rules:
+        if r.mode is not None or r.kind is not DEFEASIBLE:
+            break
+        lt = r.head[0]
+        a = get(lt.atom)
+        if a is None:
+            a = aid[lt.atom] = len(atoms)
+            atoms.append(lt.atom)
+        h = 2 * a + lt.neg
+        body = r.body
+        for b in body:
+            if b.modal is not None:
+                break
+            lt = b.lit
+            a = get(lt.atom)
+            if a is None:
+                a = aid[lt.atom] = len(atoms)
+                atoms.append(lt.atom)
+            conds.append((2 * a + lt.neg) * L2 + DF2)  # (lit * L + DF) * 2: wants +
+        else:
+            supported.append(h * L + DF)
+            ncond.append(len(body))
+            attacked.append((h ^ 1) * L + DF)
+            continue
+        break
+    else:
+        n = len(rules)
+        ss = ints(supported)
+        ones = array("i", [1]) * n
+        return (identity(n), array("i", [-1]) * n, ss, ints(conds), ints(ncond), ints(attacked), ones,
+                ss[:], ones[:])
+    for atom in atoms[known:]:  # off the common case: the loop in Index numbers them
+        del aid[atom]
+    del atoms[known:]
+    return None
+
+
+def _common_numpy(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms: list[str],
+                  L: int) -> tuple[array, ...] | None:
+    """:func:`_common` with numpy."""
     if any(map(_MODE, rules)) or not all(map(is_, map(_KIND, rules), repeat(Kind.DEFEASIBLE))):
         return None
     bodies = list(map(_BODY, rules))
@@ -407,12 +474,6 @@ def _common(np: Any, rules: tuple[GRule, ...], aid: defaultdict[str, int], atoms
     del seq
     head = lit[at_head]
     ss = to_array(np, head * L + DF)
-    for i in compress(range(n), map(sup_ids.__contains__, map(_ID, rules))):
-        rid = rules[i].id
-        if rid in rule_insts:  # a second rule of that id
-            _instances(rule_insts, rid).append(i)
-        else:
-            rule_insts[rid] = i
     ones = array("i", [1]) * n
     return (array("i", range(n)), array("i", [-1]) * n, ss, to_array(np, (lit[in_body] * L + DF) * 2),
             to_array(np, ccount), to_array(np, (head ^ 1) * L + DF), ones, ss[:], ones[:])

@@ -14,10 +14,12 @@ from __future__ import annotations
 
 from array import array
 from collections import Counter
-from collections.abc import Sequence
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
 from itertools import accumulate, chain, compress, repeat
+from struct import pack
 from typing import TYPE_CHECKING, Any
+
+from ddlc.lang.values import Value, assign, value
 
 if TYPE_CHECKING:
     from ddlc.lang.theory import Theory
@@ -28,8 +30,8 @@ D, DF = 0, 1
 ABSENT = 2
 
 
-@dataclass(frozen=True, slots=True)
-class Layout:
+@value(frozen=True, slots=True)
+class Layout(Value):
     """Where each proof tag family lives: slot ``lit * L + layer``; -1 for a layer left out.
 
     A theory without a rule with a mode or a modal body element reaches no ``∂O``/``∂P`` slot
@@ -56,6 +58,12 @@ class Layout:
     #: layer after it: ∂P, ∫P), 0 nothing
     then: tuple[int, ...]
 
+    def __init__(self, modal: bool, prop: bool, L: int, OB: int, PE: int, SD: int, SO: int,  # noqa: N803
+                 SP: int, sup: int, proof: tuple[int, ...], support: tuple[int, ...],  # noqa: N803
+                 own: tuple[int, ...], then: tuple[int, ...]) -> None:
+        assign(self, modal=modal, prop=prop, L=L, OB=OB, PE=PE, SD=SD, SO=SO, SP=SP, sup=sup,
+               proof=proof, support=support, own=own, then=then)
+
 
 def layout(modal: bool, prop: bool) -> Layout:
     """The layout with the modal layers (``modal``) and the support layers (``prop``)."""
@@ -74,7 +82,7 @@ _LAYOUTS = {
 def reaches_modal(theory: Theory) -> bool:
     """Whether a rule of ``theory`` has a mode or a modal body element (then its layout holds
     the modal layers)."""
-    for r in theory.rules:
+    for r in theory.rules:  # (a loop here reads the slots faster than map(attrgetter) in C)
         if r.mode is not None:
             return True
         for b in r.body:
@@ -108,6 +116,29 @@ def _arr(np: Any, x: Any) -> array:
     return array("i", np.ascontiguousarray(x, dtype=np.int32).tobytes())
 
 
+#: below this many rules the index builds its per-rule arrays as lists, made arrays once built
+#: (:func:`ints`): an ``array('i')`` parses each item it stores with ``PyArg_Parse``, ten times
+#: the cost of a list's append; above it the lists' int objects would take ten times the memory
+LISTS = 1 << 16
+
+
+def buffers(n: int) -> Callable[[], list[int] | array]:
+    """What the index collects ``n`` rules' items in: lists below :data:`LISTS`, else arrays."""
+    return list if n < LISTS else _int_array
+
+
+def _int_array() -> array:
+    return array("i")
+
+
+def ints(values: list[int] | array) -> array:
+    """``values`` as an ``array('i')``: an array as it is, a list packed by one ``struct.pack``
+    (which converts each int directly, at a third of the cost of ``array('i', values)``)."""
+    if values.__class__ is array:
+        return values  # type: ignore[return-value]
+    return array("i", pack(f"{len(values)}i", *values))
+
+
 def zeros(n: int) -> array:
     """``n`` zeros as ``array('i')``."""
     return array("i", bytes(4 * n))
@@ -119,11 +150,18 @@ def counts(keys: Sequence[int], n: int) -> array:
     if np is not None:
         k = _i32(np, keys)
         return _arr(np, np.bincount(k[k >= 0], minlength=n))
-    out = zeros(n)
-    for k, c in Counter(keys).items():
+    got = Counter(keys)
+    if 4 * len(got) < n:  # sparse: a few items stored into zeros
+        out = zeros(n)
+        for k, c in got.items():
+            if k >= 0:
+                out[k] = c
+        return out
+    dense = [0] * n  # dense: stored into a list (no parse per item), packed at once
+    for k, c in got.items():
         if k >= 0:
-            out[k] = c
-    return out
+            dense[k] = c
+    return ints(dense)
 
 
 def marked(keys: Sequence[int], n: int) -> bytearray:
@@ -155,8 +193,8 @@ def offsets(cnt: Sequence[int]) -> array:
         np.cumsum(_i32(np, cnt), out=np.frombuffer(out, dtype=np.int32)[1:], dtype=np.int32)
         return out
     if cnt.count(1) == len(cnt):  # one entry each (one attack pair per rule, say): a range
-        return array("i", range(len(cnt) + 1))
-    return array("i", accumulate(cnt, initial=0))
+        return identity(len(cnt) + 1)
+    return ints(list(accumulate(cnt, initial=0)))
 
 
 def expand(cnt: Sequence[int]) -> array:
@@ -165,8 +203,22 @@ def expand(cnt: Sequence[int]) -> array:
     if np is not None:
         return _arr(np, np.repeat(np.arange(len(cnt), dtype=np.int64), _i32(np, cnt)))
     if cnt.count(1) == len(cnt):
-        return array("i", range(len(cnt)))
-    return array("i", chain.from_iterable(map(repeat, range(len(cnt)), cnt)))
+        return identity(len(cnt))
+    return ints(list(chain.from_iterable(map(repeat, range(len(cnt)), cnt))))
+
+
+_IDENTITY = array("i")
+
+
+def identity(n: int) -> array:
+    """``0, 1, ..., n - 1`` as a new ``array('i')``: a copy of the first ``n`` items of one
+    array kept for the process (an index asks for the same range up to five times; a copy is
+    one ``memcpy``, building it makes an int object per item; it grows to powers of two, so
+    ``n`` and ``n + 1`` need one build)."""
+    global _IDENTITY
+    if len(_IDENTITY) < n:
+        _IDENTITY = ints(list(range(1 << (n - 1).bit_length())))
+    return _IDENTITY[:n]
 
 
 def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, array]:
@@ -179,7 +231,7 @@ def group(keys: Sequence[int], vals: Sequence[int], n: int) -> tuple[array, arra
             np.cumsum(np.bincount(k, minlength=n), out=np.frombuffer(off, dtype=np.int32)[1:], dtype=np.int32)
         return off, _arr(np, _i32(np, vals)[np.argsort(k, kind="stable")])
     order = sorted(range(len(keys)), key=keys.__getitem__)  # stable
-    return offsets(counts(keys, n)), array("i", map(vals.__getitem__, order))
+    return offsets(counts(keys, n)), ints(list(map(vals.__getitem__, order)))
 
 
 # Literal masks: one byte (0 or 1) per literal (or instance), held as an integer so that
