@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from itertools import compress
-from operator import not_, or_
+from operator import ne, not_, or_
 
 from ddlc.lang.theory import GLit
 from ddlc.reason.native.fixpoint import run
@@ -26,7 +26,16 @@ from ddlc.reason.native.slots import (
     where_zero,
     zero_mask,
 )
-from ddlc.reason.native.state import Baseline, State, fresh_state
+from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh_state
+
+#: a queue up to which a baseline seals its events' cascades (Baselines.macros), and the size
+#: of a closure up to which it does
+_MACROS = 1 << 10
+_SEAL = 32
+#: the positions in MACRO_ARRAYS of the per-slot, per-pair and per-instance arrays
+_SLOT_ARRAYS = tuple(range(10))
+_INSTANCE_ARRAYS = (10, 11, 12)
+_PAIR_ARRAYS = (13, 14)
 
 
 class Baselines:
@@ -100,10 +109,112 @@ class Baselines:
                 for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[li] = 0
                 self.closed = closed
+                self.baseline.queue = self.macros(self.baseline, closed)
                 self.baseline_all: Baseline | None = None
                 return
         self.baseline = self.general()
         del self.start
+
+    def macros(self, bl: Baseline, closed: bytearray) -> list[int | Macro]:  # noqa: C901
+        """The queue of ``bl`` with each event whose cascade is sealed replaced by its macro.
+
+        The fixpoint takes the queue last, in turn, each event's cascade run to its end before
+        the next (LIFO).  Run from the baseline, a cascade reads the cells of some slots: those
+        it writes, those of the rule instances it fires and those a new tag of it guards; and
+        of some instances: those of its root's and its new tags' conditions.  It is *sealed*
+        when no call's fact corrects such a slot and every writer of one is among them: the
+        instances that support it or an attack pair on it (its *gates*) and the slots that
+        guard it (or a slot decided in the baseline that no fact corrects).  Then, where every
+        gate still has the baseline's flags (applicable, discarded) when the root is taken,
+        and the baseline's ``unmet`` where the cascade may meet a condition of it, nothing has
+        entered those cells (a gate's flags change before it writes anything, its counters
+        only go down), and the cascade writes what it wrote from the baseline: the macro's
+        writes, recorded here.  Otherwise the root event is pushed and runs as before.  Only
+        under team defeat without ambiguity propagation, on a lawset's rows."""
+        ix = self.ix
+        base = bl.state
+        queue: list[int | Macro] = list(base.stack)
+        if not ix.team or ix.prop or ix.i_rows is None or not queue or len(queue) > _MACROS:
+            return queue
+        L, then, own, opp_extra, i_rows = ix.L, ix.layout.then, ix.layout.own, ix.opp_extra, ix.i_rows
+        c_off, c_data, pX, pS = ix.c_off, ix.c_data, ix.pX, ix.pS
+        corrected = bytearray(ix.S)  # the slots a call's facts correct
+        for li in compress(range(ix.nl), map(not_, closed)):
+            for off in own:
+                corrected[li * L + off] = 1
+            for m in (li ^ 1, *opp_extra.get(li, ())):
+                corrected[m * L + DF] = 1
+        writers: dict[int, list[int]] = {}  # per slot, the instances that write its cells
+        pairs: dict[int, list[int]] = {}  # per slot, the attack pairs on it
+        for i, (Xd, X, beats, _) in enumerate(i_rows):
+            for Y in (Xd, X, *(pX[p] for p in beats)):
+                if Y >= 0:
+                    writers.setdefault(Y, []).append(i)
+        for p, Y in enumerate(pX):
+            pairs.setdefault(Y, []).append(p)
+            writers.setdefault(Y, []).append(pS[p])
+        conds: list[list[int]] = [[] for _ in range(ix.ni)]  # per instance, its conditions
+        for ev in range(2 * ix.S):
+            for i in c_data[c_off[ev]:c_off[ev + 1]]:
+                conds[i].append(ev)
+
+        def guarded(X: int) -> tuple[int, ...]:  # the slots a new tag of X writes
+            k, li = then[X % L], X // L
+            if k == 2:
+                return (X + 1,)
+            if k == 1:
+                return (X + DF, *(m * L + DF for m in (li ^ 1, *opp_extra.get(li, ()))))
+            return ()
+
+        def guards(X: int) -> tuple[int, ...]:  # the slots whose new tag writes X
+            lay, li = X % L, X // L
+            if lay == DF:
+                return tuple(m * L for m in (li, li ^ 1, *opp_extra.get(li, ())))
+            return (X - 1,) if lay and then[lay - 1] == 2 else ()
+
+        def changed(a: object, b: object) -> list[int]:
+            return list(compress(range(len(a)), map(ne, a, b)))  # type: ignore[arg-type]
+
+        arrays = [getattr(base, n) for n in MACRO_ARRAYS]
+        status, applicable, discarded, unmet = base.status, base.applicable, base.discarded, base.unmet
+        for pos, root in enumerate(base.stack):
+            scratch = base.copy()
+            scratch.stack = [root]
+            run(ix, scratch, (), bl.dep)
+            after = [getattr(scratch, n) for n in MACRO_ARRAYS]
+            diff = [changed(a, b) for a, b in zip(after, arrays, strict=True)]
+            decided = diff[0]
+            fired = {*diff[11], *diff[12]}
+            slots = dict.fromkeys((*(Y for k in _SLOT_ARRAYS for Y in diff[k]),
+                                   *(pX[p] for k in _PAIR_ARRAYS for p in diff[k])))
+            for i in fired:
+                Xd, X, beats, atts = i_rows[i]
+                slots.update(dict.fromkeys(Y for Y in (Xd, X, *(pX[p] for p in (*beats, *atts)))
+                                           if Y >= 0))
+            for Y in decided:
+                slots.update(dict.fromkeys(guarded(Y)))
+            insts = dict.fromkeys((*fired, *(i for k in _INSTANCE_ARRAYS for i in diff[k]),
+                                   *c_data[c_off[root & -2]:c_off[(root | 1) + 1]],
+                                   *(i for Y in decided for i in c_data[c_off[2 * Y]:c_off[2 * Y + 2]]),
+                                   *(i for Y in slots for i in writers.get(Y, ()))))
+            if len(slots) + len(insts) > _SEAL or any(
+                    corrected[Y] or any(g not in slots and (corrected[g] or not status[g])
+                                        for g in guards(Y)) for Y in slots):
+                continue
+            cells = (*((k, Y) for k in _SLOT_ARRAYS for Y in slots),
+                     *((k, p) for k in _PAIR_ARRAYS for Y in slots for p in pairs.get(Y, ())),
+                     *((k, i) for k in _INSTANCE_ARRAYS for i in insts))
+            writes = tuple((k, Y, after[k][Y]) for k, Y in cells if after[k][Y] != arrays[k][Y])
+            if len(writes) != sum(map(len, diff)):  # a write outside those cells: none expected
+                continue
+            # an instance decided in the baseline stays so; its flags alone tell whether one the
+            # cascade can only refute fired (no condition met by the root or on those slots)
+            counted = tuple((i, unmet[i], discarded[i]) for i in insts
+                            if any(c == root or c >> 1 in slots for c in conds[i]))
+            flagged = tuple(i for i in insts if not applicable[i] and not discarded[i]
+                            and all(i != j for j, _, _ in counted))
+            queue[pos] = (root, flagged, counted, writes)
+        return queue
 
     def general(self) -> Baseline:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
@@ -186,7 +297,7 @@ class Baselines:
         base = bl.state
         s = base.copy()
         if not new:
-            s.stack = list(base.stack)
+            s.tail = list(bl.queue)
         else:
             self.make_facts(s, new, bl)
         # a fact names no rule, even where the baseline had proved it by one: only a slot the
@@ -238,8 +349,8 @@ class Baselines:
             if ev >= 0:
                 events.append(ev)
             tail += evs
-        stack = s.stack = list(base.stack) if keep is None else list(compress(base.stack, keep))
-        stack += events
+        s.tail = list(bl.queue) if keep is None else list(compress(bl.queue, keep))
+        stack = s.stack = events
         stack += tail
 
     def correct(self, s: State, new: list[int], bl: Baseline) -> None:
@@ -280,12 +391,9 @@ class Baselines:
                 minus_shortcut[Y] = 1
             if ev >= 0:
                 events.append(ev)
-        # 3. the baseline's queue without what was undone
-        if keep is not None:
-            stack = s.stack = list(compress(base.stack, keep))
-        else:
-            stack = s.stack = list(base.stack)
-        stack.extend(events)
+        # 3. the baseline's queue without what was undone (the tail, below the stack)
+        s.tail = list(bl.queue) if keep is None else list(compress(bl.queue, keep))
+        stack = s.stack = events
         # 4. re-decide the affected slots as the first wave does.  Here that reduces to the
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed

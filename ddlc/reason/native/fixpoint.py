@@ -140,133 +140,87 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
             derived(X, 1)
 
     pop = stack.pop
-    while stack:
-        ev = pop()
-        if ev < EVB:
-            # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
-            if c_rows is not None:
-                met, refuted = c_rows[ev]
+    tail = s.tail
+    arrs = None  # the arrays a macro writes (MACRO_ARRAYS), once one does
+    while True:
+        while stack:
+            ev = pop()
+            if ev < EVB:
+                # body conditions satisfied by ev, and refuted by it (condition ev ^ 1)
+                if c_rows is not None:
+                    met, refuted = c_rows[ev]
+                else:
+                    a, b = c_off[ev], c_off[ev + 1]
+                    met = c_data[a:b] if a != b else ()
+                    a, b = c_off[ev ^ 1], c_off[(ev ^ 1) + 1]
+                    refuted = c_data[a:b] if a != b else ()
+                for i in met:
+                    unmet[i] -= 1
+                    if unmet[i] == 0 and not discarded[i]:
+                        applicable[i] = 1
+                        push(EVB + 4 * i)
+                for i in refuted:
+                    if not discarded[i] and not applicable[i]:
+                        discarded[i] = 1
+                        push(EVB + 4 * i + 1)
+                if prop:  # support conditions
+                    e2 = ev ^ 1
+                    for i in s_data[s_off[ev]:s_off[ev + 1]]:
+                        unmet_support[i] -= 1
+                        if unmet_support[i] == 0 and not unsupported[i]:
+                            supported[i] = 1
+                            push(EVB + 4 * i + 2)
+                    for i in s_data[s_off[e2]:s_off[e2 + 1]]:
+                        if not unsupported[i] and not supported[i]:
+                            unsupported[i] = 1
+                            push(EVB + 4 * i + 3)
+                continue
+            k = ev - EVB
+            i = k >> 2
+            # instance i: its Δ slot (strict) or -1, its supported slot or -1, the pairs it beats
+            # and its own attack pairs
+            if i_rows is not None:
+                Xd, X, beats, atts = i_rows[i]
             else:
-                a, b = c_off[ev], c_off[ev + 1]
-                met = c_data[a:b] if a != b else ()
-                a, b = c_off[ev ^ 1], c_off[(ev ^ 1) + 1]
-                refuted = c_data[a:b] if a != b else ()
-            for i in met:
-                unmet[i] -= 1
-                if unmet[i] == 0 and not discarded[i]:
-                    applicable[i] = 1
-                    push(EVB + 4 * i)
-            for i in refuted:
-                if not discarded[i] and not applicable[i]:
-                    discarded[i] = 1
-                    push(EVB + 4 * i + 1)
-            if prop:  # support conditions
-                e2 = ev ^ 1
-                for i in s_data[s_off[ev]:s_off[ev + 1]]:
-                    unmet_support[i] -= 1
-                    if unmet_support[i] == 0 and not unsupported[i]:
-                        supported[i] = 1
-                        push(EVB + 4 * i + 2)
-                for i in s_data[s_off[e2]:s_off[e2 + 1]]:
-                    if not unsupported[i] and not supported[i]:
-                        unsupported[i] = 1
-                        push(EVB + 4 * i + 3)
-            continue
-        k = ev - EVB
-        i = k >> 2
-        # instance i: its Δ slot (strict) or -1, its supported slot or -1, the pairs it beats
-        # and its own attack pairs
-        if i_rows is not None:
-            Xd, X, beats, atts = i_rows[i]
-        else:
-            Xd, X = dsup[i], supslot[i]
-            a, b = beat_off[i], beat_off[i + 1]
-            beats = beat_data[a:b] if a != b else ()
-            atts = range(att_off[i], att_off[i + 1])
-        if prop and k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
-            if not k & 1:
-                if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
-                    set_sup(X + sup, i)
+                Xd, X = dsup[i], supslot[i]
+                a, b = beat_off[i], beat_off[i + 1]
+                beats = beat_data[a:b] if a != b else ()
+                atts = range(att_off[i], att_off[i + 1])
+            if prop and k & 2:  # supported / unsupported (ambiguity propagation): attacker i in / out
+                if not k & 1:
+                    if X >= 0 and open_support_attacks[i] == 0 and not support_defeated[i]:
+                        set_sup(X + sup, i)
+                    for p in atts:
+                        if team:
+                            if live_beaters[p] == 0:
+                                attacker_wins(p)
+                        else:
+                            activate(p)
+                    continue
+                if X >= 0:
+                    killS(i)
                 for p in atts:
                     if team:
-                        if live_beaters[p] == 0:
-                            attacker_wins(p)
+                        close(p)
                     else:
-                        activate(p)
+                        closed(p)
                 continue
-            if X >= 0:
-                killS(i)
-            for p in atts:
+            if not k & 1:  # applicable
+                if Xd >= 0:  # a strict rule's Δ instance
+                    if status[Xd] == 0:
+                        status[Xd] = 1
+                        proved_by[Xd] = i
+                        derived(Xd, 0)
+                    continue
                 if team:
-                    close(p)
-                else:
-                    closed(p)
-            continue
-        if not k & 1:  # applicable
-            if Xd >= 0:  # a strict rule's Δ instance
-                if status[Xd] == 0:
-                    status[Xd] = 1
-                    proved_by[Xd] = i
-                    derived(Xd, 0)
-                continue
-            if team:
-                if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
-                    if not supporter_applicable[X]:
-                        supporter_applicable[X] = 1
-                        proved_by[X] = i
-                    if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
-                        status[X] = 1
-                        derived(X, 0)
-                for p in beats:  # close(p), inlined: i beats the attacker of p
-                    Y = pX[p]
-                    if not status[Y] and not attack_closed[p]:
-                        attack_closed[p] = 1
-                        open_attacks[Y] -= 1
-                        if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
-                                plus_guards_open[Y] == 0 and supporter_applicable[Y])):
-                            status[Y] = 1
-                            derived(Y, 0)
-                if not prop:  # attacker i in play: it wins where no beater is left
-                    for p in atts:
-                        Y = pX[p]
-                        if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
-                            attacker_won[Y] = 1  # attacker_wins(p), inlined
-                            try_minus(Y)
-                    continue
-            else:
-                if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
-                    set_sup(X, i)
-                if not prop:
-                    for p in atts:
-                        activate(p)
-                    continue
-            # ambiguity propagation: i's superior attackers defeat the support of the rules
-            # they attack (its own attacks are in play once it is supported, kind 2)
-            for p in atts:
-                for r in sig_data[sig_off[p]:sig_off[p + 1]]:
-                    killS(r)
-        else:  # discarded
-            if Xd >= 0:
-                live_supporters[Xd] -= 1
-                try_minus(Xd)
-                continue
-            if team:
-                if X >= 0 and not status[X]:  # try_minus(X), inlined
-                    live_supporters[X] -= 1
-                    if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
-                                           or attacker_won[X]):
-                        status[X] = 2
-                        derived(X, 1)
-                for p in beats:  # one beater fewer for the pairs i beats
-                    Y = pX[p]
-                    if status[Y]:
-                        continue
-                    live_beaters[p] -= 1
-                    if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
-                        attacker_won[Y] = 1  # attacker_wins(p), inlined
-                        try_minus(Y)
-                if not prop:  # attacker i out: its pairs close
-                    for p in atts:  # close(p), inlined
+                    if X >= 0 and not status[X]:  # set_sup + try_plus, inlined
+                        if not supporter_applicable[X]:
+                            supporter_applicable[X] = 1
+                            proved_by[X] = i
+                        if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
+                            status[X] = 1
+                            derived(X, 0)
+                    for p in beats:  # close(p), inlined: i beats the attacker of p
                         Y = pX[p]
                         if not status[Y] and not attack_closed[p]:
                             attack_closed[p] = 1
@@ -275,18 +229,93 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                                     plus_guards_open[Y] == 0 and supporter_applicable[Y])):
                                 status[Y] = 1
                                 derived(Y, 0)
+                    if not prop:  # attacker i in play: it wins where no beater is left
+                        for p in atts:
+                            Y = pX[p]
+                            if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
+                                attacker_won[Y] = 1  # attacker_wins(p), inlined
+                                try_minus(Y)
+                        continue
+                else:
+                    if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
+                        set_sup(X, i)
+                    if not prop:
+                        for p in atts:
+                            activate(p)
+                        continue
+                # ambiguity propagation: i's superior attackers defeat the support of the rules
+                # they attack (its own attacks are in play once it is supported, kind 2)
+                for p in atts:
+                    for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                        killS(r)
+            else:  # discarded
+                if Xd >= 0:
+                    live_supporters[Xd] -= 1
+                    try_minus(Xd)
                     continue
+                if team:
+                    if X >= 0 and not status[X]:  # try_minus(X), inlined
+                        live_supporters[X] -= 1
+                        if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
+                                               or attacker_won[X]):
+                            status[X] = 2
+                            derived(X, 1)
+                    for p in beats:  # one beater fewer for the pairs i beats
+                        Y = pX[p]
+                        if status[Y]:
+                            continue
+                        live_beaters[p] -= 1
+                        if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
+                            attacker_won[Y] = 1  # attacker_wins(p), inlined
+                            try_minus(Y)
+                    if not prop:  # attacker i out: its pairs close
+                        for p in atts:  # close(p), inlined
+                            Y = pX[p]
+                            if not status[Y] and not attack_closed[p]:
+                                attack_closed[p] = 1
+                                open_attacks[Y] -= 1
+                                if open_attacks[Y] == 0 and (plus_shortcut[Y] or (
+                                        plus_guards_open[Y] == 0 and supporter_applicable[Y])):
+                                    status[Y] = 1
+                                    derived(Y, 0)
+                        continue
+                else:
+                    if X >= 0:
+                        kill(i)
+                    if not prop:
+                        for p in atts:
+                            closed(p)
+                        continue
+                # ambiguity propagation: one superior attacker fewer for the rules i attacks
+                for p in atts:
+                    for r in sig_data[sig_off[p]:sig_off[p + 1]]:
+                        decS(r)
+
+        if not tail:
+            break
+        # the baseline's queue, in turn: an event, or a macro replayed where its gates hold
+        m = tail.pop()
+        if m.__class__ is int:
+            push(m)
+            continue
+        root, flagged, counted, writes = m
+        for i in flagged:
+            if discarded[i] or applicable[i]:
+                push(root)
+                break
+        else:
+            for i, u, d in counted:
+                if unmet[i] != u or discarded[i] != d:
+                    push(root)
+                    break
             else:
-                if X >= 0:
-                    kill(i)
-                if not prop:
-                    for p in atts:
-                        closed(p)
-                    continue
-            # ambiguity propagation: one superior attacker fewer for the rules i attacks
-            for p in atts:
-                for r in sig_data[sig_off[p]:sig_off[p + 1]]:
-                    decS(r)
+                if arrs is None:
+                    arrs = (status, plus_shortcut, minus_shortcut, minus_guard,
+                            supporter_applicable, attacker_won, live_supporters, open_attacks,
+                            plus_guards_open, proved_by, unmet, applicable, discarded,
+                            attack_closed, live_beaters)
+                for k, Y, v in writes:
+                    arrs[k][Y] = v
 
 
 def _option_helpers(ix: Index, s: State, try_plus: Callable[[int], None],

@@ -26,7 +26,9 @@ class State:
     ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
     every live attacker so far), and the support-layer twins ``open_support_attacks``,
     ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
-    ``stack``: the worklist of events.  A baseline of a narrow index (``Index.narrow``) holds
+    ``stack``: the worklist of events; ``tail``: the baseline's queued events, below it (run in
+    turn once the stack is empty: an int is pushed, a :data:`Macro` replayed where its gates
+    hold, see :meth:`Baselines.macros`).  A baseline of a narrow index (``Index.narrow``) holds
     the counters that never pass 255 as bytes.
     """
 
@@ -55,9 +57,10 @@ class State:
     open_support_attacks: array
     support_defeated: bytearray
     stack: list[int]
+    tail: list[int | Macro]
 
     def copy(self) -> State:
-        """An independent copy with an empty stack (written out, as it runs in every call).
+        """An independent copy with an empty stack and tail (written out, as it runs in every call).
         The arrays of the options not in use are empty and never written: they are shared."""
         return State(
             self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
@@ -73,7 +76,7 @@ class State:
             self.defeated[:] if self.defeated else self.defeated,
             {X: v[:] for X, v in self.survivors.items()} if self.survivors else {},
             self.open_support_attacks[:] if self.open_support_attacks else self.open_support_attacks,
-            self.support_defeated[:] if self.support_defeated else self.support_defeated, [])
+            self.support_defeated[:] if self.support_defeated else self.support_defeated, [], [])
 
 
 def fresh_state(ix: Index) -> State:
@@ -106,8 +109,20 @@ def fresh_state(ix: Index) -> State:
         open_support_attacks=array("i", ix.cntS0) if prop else array("i"),
         support_defeated=bytearray(ni if prop else 0),
         stack=[],
+        tail=[],
     )
 
+
+#: the writes one cascade of the baseline's queue makes, replayed where its gates hold: its
+#: root event, its gates (instances still neither applicable nor discarded; instances with
+#: the baseline's ``unmet`` and ``discarded``) and its writes (index in :data:`MACRO_ARRAYS`,
+#: position, value); see :meth:`Baselines.macros`
+Macro = tuple[int, tuple[int, ...], tuple[tuple[int, int, int], ...], tuple[tuple[int, int, int], ...]]
+#: the arrays a macro writes (those of team defeat without ambiguity propagation)
+MACRO_ARRAYS = ("status", "plus_shortcut", "minus_shortcut", "minus_guard",
+                "supporter_applicable", "attacker_won", "live_supporters", "open_attacks",
+                "plus_guards_open", "proved_by", "unmet", "applicable", "discarded",
+                "attack_closed", "live_beaters")
 
 #: the counters of a state a baseline of a narrow index (``Index.narrow``) keeps as bytes
 NARROW = ("live_supporters", "open_attacks", "plus_guards_open", "unmet", "live_beaters")
@@ -119,7 +134,7 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
         if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
@@ -133,3 +148,6 @@ class Baseline:
         #: touches, its writes (array of Baselines.make_facts, slot, value), its Δ event or -1,
         #: the baseline's events it drops and the events of its affected slots
         self.effects: dict[int, tuple] = {}
+        #: the state's queued events as a call's tail takes them (position for position: an
+        #: event, or the macro that replays its cascade)
+        self.queue: list[int | Macro] = list(state.stack)
