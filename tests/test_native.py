@@ -187,7 +187,7 @@ ATOMS = ["a", "b", "c", "d"]
 
 
 @st.composite
-def theories(draw, negated_modal: bool = True):
+def theories(draw, negated_modal: bool = True, max_rules: int = 7):
     lit = st.builds(GLit, st.sampled_from(ATOMS), st.booleans())
     modal_choices = [None, "O", "P"]
 
@@ -196,7 +196,7 @@ def theories(draw, negated_modal: bool = True):
             lambda lt, m, neg: GBody(lt, m, bool(m) and neg and negated_modal),
             lit, st.sampled_from(modal_choices), st.booleans())
 
-    n = draw(st.integers(1, 7))
+    n = draw(st.integers(1, max_rules))
     rules = []
     for i in range(n):
         mode = draw(st.sampled_from(modal_choices))
@@ -698,3 +698,51 @@ def test_a_theory_fact_over_a_declared_input_names_no_rule() -> None:
     for inputs in ((), ("a",)):
         c = NativeEngine(Theory((a,), rules, (), (), inputs)).reason([])
         assert c.tags("a") == {"+D", "+d"} and dict(c.rules) == {}, inputs
+
+
+@settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(theory=theories(max_rules=12), well_founded=st.booleans(),
+       inputs=st.lists(st.sampled_from(ATOMS), min_size=2, max_size=3, unique=True),
+       data=st.data())
+def test_a_sealed_cascade_replays_what_it_would_run(
+        theory: Theory, well_founded: bool, inputs: list[str], data: st.DataObject) -> None:
+    """A baseline with declared inputs replays the cascade of a queued event it has sealed
+    (``Baselines.macros``) where the event's gates hold: every call (facts over the declared
+    inputs: that baseline's) ends in the state (every array) that running each queued event
+    gives."""
+    th = _declaring(theory, inputs)
+    sem = Semantics(well_founded=well_founded)
+    fast, slow = NativeEngine(th, sem), NativeEngine(th, sem)
+    bl = slow._bases.baseline
+    bl.queue = list(bl.state.stack)  # every queued event runs
+    lit = st.builds(GLit, st.sampled_from(th.inputs or ATOMS), st.booleans())
+    for facts in data.draw(st.lists(st.lists(lit, max_size=4), min_size=1, max_size=6)):
+        assert fast._run(facts)[0] == slow._run(facts)[0], facts
+
+
+def test_the_paper_decisions_replay_sealed_cascades() -> None:
+    """On the paper lawset the baseline seals the cascades of most queued events (a goal cell
+    not the call's discards its R8 instance), and a decision replays them."""
+    from ddlc.reason.native import fixpoint
+
+    engine = NativeEngine(paper().theory)
+    queue = engine._bases.baseline.queue
+    assert sum(m.__class__ is not int for m in queue) >= 9
+    s, dep, _ = engine._bases.start_state([GLit.of(t) for t in (
+        "cube", "start_cell(0)", "goal_cell(6)", "sign(yellow)", "in_cell(0)", "occupies(1)")])
+    replayed = [m for m in s.tail if m.__class__ is not int]
+    s.stack = _Pushes(s.stack)
+    fixpoint.run(engine._ix, s, (), dep)
+    assert len({m[0] for m in replayed} - set(s.stack.log)) >= 7  # 7 goal cells at least
+
+
+class _Pushes(list):
+    """A worklist that notes every event pushed on it."""
+
+    def __init__(self, events: list[int]) -> None:
+        super().__init__(events)
+        self.log: list[int] = []
+
+    def append(self, ev: int) -> None:
+        self.log.append(ev)
+        super().append(ev)
