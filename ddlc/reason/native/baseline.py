@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from itertools import compress
-from operator import ne, not_, or_
+from operator import not_, or_
 
 from ddlc.lang.theory import GLit
 from ddlc.reason.native.fixpoint import run
@@ -32,10 +32,8 @@ from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh
 #: of a closure up to which it does
 _MACROS = 1 << 10
 _SEAL = 32
-#: the positions in MACRO_ARRAYS of the per-slot, per-pair and per-instance arrays
-_SLOT_ARRAYS = tuple(range(10))
-_INSTANCE_ARRAYS = (10, 11, 12)
-_PAIR_ARRAYS = (13, 14)
+#: the positions in MACRO_ARRAYS of the per-slot, per-instance and per-pair arrays
+_SLOT_ARRAYS, _INSTANCE_ARRAYS, _PAIR_ARRAYS = range(10), (10, 11, 12), (13, 14)
 
 
 class Baselines:
@@ -145,16 +143,14 @@ class Baselines:
             for m in (li ^ 1, *opp_extra.get(li, ())):
                 corrected[m * L + DF] = 1
         writers: dict[int, list[int]] = {}  # per slot, the instances that write its cells
-        pairs: dict[int, list[int]] = {}  # per slot, the attack pairs on it
         for i, (Xd, X, beats, _) in enumerate(i_rows):
             for Y in (Xd, X, *(pX[p] for p in beats)):
                 if Y >= 0:
                     writers.setdefault(Y, []).append(i)
         for p, Y in enumerate(pX):
-            pairs.setdefault(Y, []).append(p)
             writers.setdefault(Y, []).append(pS[p])
         conds: list[list[int]] = [[] for _ in range(ix.ni)]  # per instance, its conditions
-        for ev in range(2 * ix.S):
+        for ev in compress(range(2 * ix.S), ix.dep):  # the events some condition reads
             for i in c_data[c_off[ev]:c_off[ev + 1]]:
                 conds[i].append(ev)
 
@@ -172,8 +168,19 @@ class Baselines:
                 return tuple(m * L for m in (li, li ^ 1, *opp_extra.get(li, ())))
             return (X - 1,) if lay and then[lay - 1] == 2 else ()
 
-        def changed(a: object, b: object) -> list[int]:
-            return list(compress(range(len(a)), map(ne, a, b)))  # type: ignore[arg-type]
+        def changed(a: object, b: object) -> list[int]:  # the positions where a and b differ
+            ab, bb = bytes(a), bytes(b)  # type: ignore[call-overload]
+            if ab == bb:
+                return []
+            bits = 8 * len(ab) // len(a)  # type: ignore[arg-type]
+            x = int.from_bytes(ab, "little") ^ int.from_bytes(bb, "little")
+            out, at = [], 0
+            while x:  # the lowest item that differs, then the items above it
+                k = ((x & -x).bit_length() - 1) // bits
+                out.append(at + k)
+                x >>= bits * (k + 1)
+                at += k + 1
+            return out
 
         arrays = [getattr(base, n) for n in MACRO_ARRAYS]
         status, applicable, discarded, unmet = base.status, base.applicable, base.discarded, base.unmet
@@ -201,12 +208,7 @@ class Baselines:
                     corrected[Y] or any(g not in slots and (corrected[g] or not status[g])
                                         for g in guards(Y)) for Y in slots):
                 continue
-            cells = (*((k, Y) for k in _SLOT_ARRAYS for Y in slots),
-                     *((k, p) for k in _PAIR_ARRAYS for Y in slots for p in pairs.get(Y, ())),
-                     *((k, i) for k in _INSTANCE_ARRAYS for i in insts))
-            writes = tuple((k, Y, after[k][Y]) for k, Y in cells if after[k][Y] != arrays[k][Y])
-            if len(writes) != sum(map(len, diff)):  # a write outside those cells: none expected
-                continue
+            writes = tuple((k, Y, after[k][Y]) for k, d in enumerate(diff) for Y in d)
             # an instance decided in the baseline stays so; its flags alone tell whether one the
             # cascade can only refute fired (no condition met by the root or on those slots)
             counted = tuple((i, unmet[i], discarded[i]) for i in insts
