@@ -26,7 +26,7 @@ from ddlc.reason.native.slots import (
     where_zero,
     zero_mask,
 )
-from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh_state
+from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh_state, write_runs
 
 #: a queue up to which a baseline seals its events' cascades (Baselines.macros), and the size
 #: of a closure up to which it does
@@ -208,7 +208,7 @@ class Baselines:
                     corrected[Y] or any(g not in slots and (corrected[g] or not status[g])
                                         for g in guards(Y)) for Y in slots):
                 continue
-            writes = tuple((k, Y, after[k][Y]) for k, d in enumerate(diff) for Y in d)
+            writes = write_runs(((k, Y) for k, d in enumerate(diff) for Y in d), after)
             # an instance decided in the baseline stays so; its flags alone tell whether one the
             # cascade can only refute fired (no condition met by the root or on those slots)
             counted = tuple((i, unmet[i], discarded[i]) for i in insts
@@ -277,6 +277,25 @@ class Baselines:
 
     def start_ids(self, ids: list[int]) -> tuple[State, bytearray]:
         """:meth:`start_state` for facts given as literal ids (all of the theory's atoms)."""
+        bl = self.baseline
+        plain = bl.plain
+        new: list[int] = []
+        for li in ids:
+            if li not in plain:
+                return self.start_any(ids)
+            if li not in new:
+                new.append(li)
+        s = bl.state.copy()
+        if new:
+            self.make_facts(s, new, bl)
+        else:
+            s.tail = list(bl.queue)
+        return s, bl.dep
+
+    def start_any(self, ids: list[int]) -> tuple[State, bytearray]:
+        """:meth:`start_ids` for any literals: those the declared inputs close take the general
+        baseline, a fact of the baseline is left as it is, and a fact's own slots name no
+        rule; a literal that needs none of this is noted plain (``Baseline.plain``)."""
         ix = self.ix
         bl = self.baseline
         L = ix.L
@@ -312,6 +331,8 @@ class Baselines:
             for Y in nm:
                 if status[Y] == 1:
                     proved_by[Y] = -1
+            if not (general or nm or closed[li] or base.status[li * L] == 1):
+                bl.plain.add(li)
         return s, bl.dep
 
     def named(self, bl: Baseline, li: int) -> tuple[int, ...]:
@@ -325,31 +346,33 @@ class Baselines:
         makes alone: its slot writes and events, kept from the first such call
         (``Baseline.effects``) and replayed."""
         effects = bl.effects
-        seen: set[int] = set()
+        atoms: list[int] = []
         effs = []
         for li in new:
             e = effects.get(li)
-            if e is None or not seen.isdisjoint(e[0]):
+            if e is None:
                 self.correct(s, new, bl)
                 return
-            seen.update(e[0])
+            atoms += e[0]
             effs.append(e)
+        if len(atoms) > 1 and len(set(atoms)) < len(atoms):
+            self.correct(s, new, bl)
+            return
         base = bl.state
         arrs = (s.status, s.minus_guard, s.plus_shortcut, s.minus_shortcut, s.plus_guards_open,
                 s.proved_by)
         keep = None
         events: list[int] = []
         tail: list[int] = []
-        for _, writes, ev, drop, evs in effs:
-            for k, Y, v in writes:
+        for _, runs, ev, drop, evs in effs:
+            for k, Y, v in runs:
                 arrs[k][Y] = v
             if drop:
                 if keep is None:
                     keep = bytearray(b"\x01") * len(base.stack)
                 for k in drop:
                     keep[k] = 0
-            if ev >= 0:
-                events.append(ev)
+            events += ev
             tail += evs
         s.tail = list(bl.queue) if keep is None else list(compress(bl.queue, keep))
         stack = s.stack = events
@@ -424,10 +447,10 @@ class Baselines:
                     base.plus_guards_open, base.proved_by)
             for j, (li, pt) in enumerate(zip(new, pts, strict=True)):
                 touched = dict.fromkeys((*pt[0], *pt[1], *pt[2], *pt[3], pt[4], *pt[6], *pt[7]))
-                writes = tuple((k, Y, arrs[k][Y]) for k in range(6) for Y in touched
-                               if arrs[k][Y] != olds[k][Y])
+                runs = write_runs(((k, Y) for k in range(6) for Y in touched
+                                   if arrs[k][Y] != olds[k][Y]), arrs)
                 evs = tuple(stack[ends[j - 1] if j else aff0:ends[j]])
-                bl.effects[li] = (pt[9], writes, pt[5], pt[8], evs)
+                bl.effects[li] = (pt[9], runs, (pt[5],) if pt[5] >= 0 else (), pt[8], evs)
 
     def patch(self, bl: Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`make_facts`):

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from array import array
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ddlc.reason.native.index import Index
@@ -113,16 +114,32 @@ def fresh_state(ix: Index) -> State:
     )
 
 
+#: writes as :func:`write_runs` makes them
+Writes = tuple[tuple[int, Any, Any], ...]
 #: the writes one cascade of the baseline's queue makes, replayed where its gates hold: its
 #: root event, its gates (instances still neither applicable nor discarded; instances with
 #: the baseline's ``unmet`` and ``discarded``) and its writes (index in :data:`MACRO_ARRAYS`,
-#: position, value); see :meth:`Baselines.macros`
-Macro = tuple[int, tuple[int, ...], tuple[tuple[int, int, int], ...], tuple[tuple[int, int, int], ...]]
+#: position, value: :func:`write_runs`); see :meth:`Baselines.macros`
+Macro = tuple[int, tuple[int, ...], tuple[tuple[int, int, int], ...], Writes]
 #: the arrays a macro writes (those of team defeat without ambiguity propagation)
 MACRO_ARRAYS = ("status", "plus_shortcut", "minus_shortcut", "minus_guard",
                 "supporter_applicable", "attacker_won", "live_supporters", "open_attacks",
                 "plus_guards_open", "proved_by", "unmet", "applicable", "discarded",
                 "attack_closed", "live_beaters")
+
+def write_runs(cells: Iterable[tuple[int, int]], arrays: Sequence[Any]) -> Writes:
+    """The ``cells`` (array index, position) as runs of consecutive positions in one array,
+    each with its value in ``arrays``: (array index, position, value) for a run of one,
+    (array index, slice, values) for a longer one; written ``arrays[k][at] = v``."""
+    spans: list[list[int]] = []
+    for k, Y in sorted(set(cells)):
+        if spans and spans[-1][0] == k and spans[-1][2] == Y:
+            spans[-1][2] = Y + 1
+        else:
+            spans.append([k, Y, Y + 1])
+    return tuple((k, lo, arrays[k][lo]) if hi == lo + 1 else (k, slice(lo, hi), arrays[k][lo:hi])
+                 for k, lo, hi in spans)
+
 
 #: the counters of a state a baseline of a narrow index (``Index.narrow``) keeps as bytes
 NARROW = ("live_supporters", "open_attacks", "plus_guards_open", "unmet", "live_beaters")
@@ -134,7 +151,7 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue", "plain")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
         if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
@@ -145,9 +162,12 @@ class Baseline:
         #: per literal, its own slots the state says a rule proved (see Baselines.named)
         self.named: dict[int, tuple[int, ...]] = {}
         #: per literal, the correction it makes as the only fact over its atoms: the atoms it
-        #: touches, its writes (array of Baselines.make_facts, slot, value), its Δ event or -1,
-        #: the baseline's events it drops and the events of its affected slots
+        #: touches, its writes (write_runs over the arrays of Baselines.make_facts), its Δ event
+        #: (none or one), the baseline's events it drops and the events of its affected slots
         self.effects: dict[int, tuple] = {}
         #: the state's queued events as a call's tail takes them (position for position: an
         #: event, or the macro that replays its cascade)
         self.queue: list[int | Macro] = list(state.stack)
+        #: the literals seen that a call makes facts by make_facts alone (not closed by the
+        #: declared inputs, not a fact of the state, none of their own slots named by a rule)
+        self.plain: set[int] = set()
