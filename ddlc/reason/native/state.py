@@ -130,7 +130,8 @@ MACRO_ARRAYS = ("status", "plus_shortcut", "minus_shortcut", "minus_guard",
 def write_runs(cells: Iterable[tuple[int, int]], arrays: Sequence[Any]) -> Writes:
     """The ``cells`` (array index, position) as runs of consecutive positions in one array,
     each with its value in ``arrays``: (array index, position, value) for a run of one,
-    (array index, slice, values) for a longer one; written ``arrays[k][at] = v``."""
+    (array index, slice, values) for a longer one, written ``arrays[k][at] = v`` (the values
+    a slice of the array itself: a bytearray takes a bytearray's faster than bytes')."""
     spans: list[list[int]] = []
     for k, Y in sorted(set(cells)):
         if spans and spans[-1][0] == k and spans[-1][2] == Y:
