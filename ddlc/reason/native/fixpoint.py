@@ -258,8 +258,17 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                         live_supporters[X] -= 1
                         if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
                                                or attacker_won[X]):
-                            status[X] = 2
-                            derived(X, 1)
+                            status[X] = 2  # derived(X, 1), inlined: a supported slot guards
+                            if dep[2 * X + 1]:  # no other than ∂P after ∂O
+                                push(2 * X + 1)
+                            if then[X % L]:
+                                Y = X + 1
+                                minus_guard[Y] = 1
+                                if status[Y] == 0 and (minus_shortcut[Y] or live_supporters[Y] == 0
+                                                       or attacker_won[Y]):
+                                    status[Y] = 2
+                                    if dep[2 * Y + 1]:
+                                        push(2 * Y + 1)
                     for p in beats:  # one beater fewer for the pairs i beats
                         Y = pX[p]
                         if status[Y]:
