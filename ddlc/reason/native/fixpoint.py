@@ -218,8 +218,15 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                             supporter_applicable[X] = 1
                             proved_by[X] = i
                         if plus_shortcut[X] or (plus_guards_open[X] == 0 and open_attacks[X] == 0):
-                            status[X] = 1
-                            derived(X, 0)
+                            status[X] = 1  # derived(X, 0), inlined (see the discarded side)
+                            if dep[2 * X]:
+                                push(2 * X)
+                            if then[X % L]:
+                                Y = X + 1
+                                plus_shortcut[Y] = 1
+                                if proved_by[Y] < 0:
+                                    proved_by[Y] = proved_by[X]
+                                try_plus(Y)
                     for p in beats:  # close(p), inlined: i beats the attacker of p
                         Y = pX[p]
                         if not status[Y] and not attack_closed[p]:
@@ -258,8 +265,8 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                         live_supporters[X] -= 1
                         if minus_guard[X] and (minus_shortcut[X] or live_supporters[X] == 0
                                                or attacker_won[X]):
-                            status[X] = 2  # derived(X, 1), inlined: a supported slot guards
-                            if dep[2 * X + 1]:  # no other than ∂P after ∂O
+                            status[X] = 2  # derived(X, 1), inlined: a supported slot
+                            if dep[2 * X + 1]:  # guards no other than ∂P after ∂O
                                 push(2 * X + 1)
                             if then[X % L]:
                                 Y = X + 1
