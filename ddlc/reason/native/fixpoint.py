@@ -332,6 +332,9 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                             attack_closed, live_beaters)
                 for k, Y, v in writes:
                     arrs[k][Y] = v
+    # derived, try_plus and try_minus hold each other through their cells: emptied, the three
+    # (and the arrays they hold) are freed here, not left to the cycle collector
+    derived = try_plus = try_minus = None  # type: ignore[assignment]
 
 
 def _option_helpers(ix: Index, s: State, try_plus: Callable[[int], None],
