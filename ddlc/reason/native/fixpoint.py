@@ -79,7 +79,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                 plus_shortcut[Y] = 1
                 if proved_by[Y] < 0:
                     proved_by[Y] = proved_by[X]
-                try_plus(Y)
+                if status[Y] == 0:  # try_plus(Y) (its shortcut holds) and derived(Y, 0), inlined
+                    status[Y] = 1
+                    if dep[2 * Y]:
+                        push(2 * Y)
             else:
                 minus_guard[Y] = 1  # try_minus(Y) and derived(Y, 1), inlined: Y guards nothing
                 if status[Y] == 0 and (minus_shortcut[Y] or live_supporters[Y] == 0 or attacker_won[Y]):
@@ -226,7 +229,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                                 plus_shortcut[Y] = 1
                                 if proved_by[Y] < 0:
                                     proved_by[Y] = proved_by[X]
-                                try_plus(Y)
+                                if status[Y] == 0:  # try_plus(Y), derived(Y, 0): as in derived
+                                    status[Y] = 1
+                                    if dep[2 * Y]:
+                                        push(2 * Y)
                     for p in beats:  # close(p), inlined: i beats the attacker of p
                         Y = pX[p]
                         if not status[Y] and not attack_closed[p]:
