@@ -722,7 +722,7 @@ def test_a_sealed_cascade_replays_what_it_would_run(
 
 def test_the_paper_decisions_replay_sealed_cascades() -> None:
     """On the paper lawset the baseline seals the cascades of most queued events (a goal cell
-    not the call's discards its R8 instance), and a decision replays them."""
+    not the call's discards its R8 instance), and a decision replays them, four at a time."""
     from ddlc.reason.native import fixpoint
 
     engine = NativeEngine(paper().theory)
@@ -730,10 +730,25 @@ def test_the_paper_decisions_replay_sealed_cascades() -> None:
     assert sum(m.__class__ is not int for m in queue) >= 9
     s, dep, _ = engine._bases.start_state([GLit.of(t) for t in (
         "cube", "start_cell(0)", "goal_cell(6)", "sign(yellow)", "in_cell(0)", "occupies(1)")])
-    replayed = [m for m in s.tail if m.__class__ is not int]
+    # a run of macros over disjoint cells is one (Baselines.tail): its members in its first place
+    roots = {r for m in s.tail if m.__class__ is not int
+             for r in ((m[0],) if m[0].__class__ is int else (k[0] for k in m[0]))}
+    assert any(m.__class__ is not int and m[0].__class__ is not int for m in s.tail)
     s.stack = _Pushes(s.stack)
     fixpoint.run(engine._ix, s, (), dep)
-    assert len({m[0] for m in replayed} - set(s.stack.log)) >= 7  # 7 goal cells at least
+    assert len(roots - set(s.stack.log)) >= 7  # 7 goal cells at least
+    # every decision, gates held or not (a red sign discards every R8 instance before the
+    # queue's turn), ends in the state running each queued event gives
+    plain = NativeEngine(paper().theory)
+    bl = plain._bases.baseline
+    bl.queue = list(bl.state.stack)
+    for sign in ("white", "yellow", "green", "red"):
+        for cell in (0, 3, 4):
+            for visited in ([], ["visited(4)"]):
+                for goal in range(9):
+                    facts = [GLit.of(t) for t in ("cube", "start_cell(0)", f"goal_cell({goal})",
+                             f"sign({sign})", f"in_cell({cell})", f"occupies({cell})", *visited)]
+                    assert engine._run(facts)[0] == plain._run(facts)[0], facts
 
 
 class _Pushes(list):

@@ -32,6 +32,8 @@ from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh
 #: of a closure up to which it does
 _MACROS = 1 << 10
 _SEAL = 32
+#: the drop sets a baseline keeps a call's tail for (Baselines.tail)
+_TAILS = 1 << 12
 #: the positions in MACRO_ARRAYS of the per-slot, per-instance and per-pair arrays
 _SLOT_ARRAYS, _INSTANCE_ARRAYS, _PAIR_ARRAYS = range(10), (10, 11, 12), (13, 14)
 
@@ -200,8 +202,9 @@ class Baselines:
                                            if Y >= 0))
             for Y in decided:
                 slots.update(dict.fromkeys(guarded(Y)))
+            own_insts = c_data[c_off[root & -2]:c_off[(root | 1) + 1]]  # those of its conditions
             insts = dict.fromkeys((*fired, *(i for k in _INSTANCE_ARRAYS for i in diff[k]),
-                                   *c_data[c_off[root & -2]:c_off[(root | 1) + 1]],
+                                   *own_insts,
                                    *(i for Y in decided for i in c_data[c_off[2 * Y]:c_off[2 * Y + 2]]),
                                    *(i for Y in slots for i in writers.get(Y, ()))))
             if len(slots) + len(insts) > _SEAL or any(
@@ -216,6 +219,8 @@ class Baselines:
             flagged = tuple(i for i in insts if not applicable[i] and not discarded[i]
                             and all(i != j for j, _, _ in counted))
             queue[pos] = (root, flagged, counted, writes)
+            if {*flagged, *(i for i, _, _ in counted)} <= set(own_insts):  # no other gate: one
+                bl.cells[root] = frozenset((*slots, *(ix.S + i for i in insts)))  # to group
         return queue
 
     def general(self) -> Baseline:
@@ -289,7 +294,7 @@ class Baselines:
         if new:
             self.make_facts(s, new, bl)
         else:
-            s.tail = list(bl.queue)
+            s.tail = list(bl.tails.get(()) or self.tail(bl, ()))
         return s, bl.dep
 
     def start_any(self, ids: list[int]) -> tuple[State, bytearray]:
@@ -318,7 +323,7 @@ class Baselines:
         base = bl.state
         s = base.copy()
         if not new:
-            s.tail = list(bl.queue)
+            s.tail = list(self.tail(bl, ()))
         else:
             self.make_facts(s, new, bl)
         # a fact names no rule, even where the baseline had proved it by one: only a slot the
@@ -340,6 +345,48 @@ class Baselines:
         L, proved_by = self.ix.L, bl.state.proved_by
         return tuple(li * L + off for off in self.ix.layout.own if proved_by[li * L + off] >= 0)
 
+    def tail(self, bl: Baseline, drops: tuple[int, ...]) -> list[int | Macro]:
+        """The queue of ``bl`` without the positions ``drops`` (kept per drop set): a call's
+        tail.  Each run of consecutive macros whose gates are their roots' own instances, over
+        pairwise disjoint cells (their slots and instances, ``Baseline.cells``), is one macro:
+        its members' gates and writes, and its members in place of a root.  Where all its
+        gates hold, each member's do at its turn (no other member writes a cell one reads);
+        otherwise the members go back on the tail, to be taken one by one."""
+        tails = bl.tails
+        if len(tails) >= _TAILS:
+            tails.clear()
+        out: list[int | Macro] = []
+        group: list[Macro] = []
+        seen: set[int] = set()
+
+        def close() -> None:
+            if len(group) > 1:
+                out.append((tuple(group), *(sum((m[k] for m in group), ()) for k in (1, 2, 3))))
+            else:
+                out.extend(group)
+            group.clear()
+            seen.clear()
+
+        gone = set(drops)
+        for j, m in enumerate(bl.queue):
+            if j in gone:
+                continue
+            if m.__class__ is int:
+                close()
+                out.append(m)
+                continue
+            cells = bl.cells.get(m[0])  # type: ignore[arg-type]
+            if cells is None or not seen.isdisjoint(cells):
+                close()
+            if cells is None:
+                out.append(m)
+                continue
+            group.append(m)  # type: ignore[arg-type]
+            seen.update(cells)
+        close()
+        tails[drops] = out
+        return out
+
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
         """Correct the baseline's first wave for literals that are facts in this call.  Where
         no two of them touch a slot of the same atom, each one's correction is the one it
@@ -358,23 +405,18 @@ class Baselines:
         if len(atoms) > 1 and len(set(atoms)) < len(atoms):
             self.correct(s, new, bl)
             return
-        base = bl.state
         arrs = (s.status, s.minus_guard, s.plus_shortcut, s.minus_shortcut, s.plus_guards_open,
                 s.proved_by)
-        keep = None
+        drops: tuple[int, ...] = ()
         events: list[int] = []
         tail: list[int] = []
         for _, runs, ev, drop, evs in effs:
             for k, Y, v in runs:
                 arrs[k][Y] = v
-            if drop:
-                if keep is None:
-                    keep = bytearray(b"\x01") * len(base.stack)
-                for k in drop:
-                    keep[k] = 0
+            drops += drop
             events += ev
             tail += evs
-        s.tail = list(bl.queue) if keep is None else list(compress(bl.queue, keep))
+        s.tail = list(bl.tails.get(drops) or self.tail(bl, drops))
         stack = s.stack = events
         stack += tail
 
@@ -391,7 +433,7 @@ class Baselines:
         # fact" and apply "fact"
         pts = []
         events: list[int] = []
-        keep = None  # the baseline's events kept (1) and dropped (0), once one is dropped
+        drops: list[int] = []  # the positions of the baseline's events dropped
         for li in new:
             pt = patches.get(li)
             if pt is None:
@@ -404,11 +446,7 @@ class Baselines:
                 minus_guard[Y] = 0
             for Y in reopen:  # was -Δ: the opponents' +guards reopened
                 plus_guards_open[Y] += 1
-            if drop:  # the events of the slots undone
-                if keep is None:
-                    keep = bytearray(b"\x01") * len(base.stack)
-                for k in drop:
-                    keep[k] = 0
+            drops += drop  # the events of the slots undone
             for Y in shortcut:
                 plus_shortcut[Y] = 1
             status[X] = 1
@@ -417,7 +455,7 @@ class Baselines:
             if ev >= 0:
                 events.append(ev)
         # 3. the baseline's queue without what was undone (the tail, below the stack)
-        s.tail = list(bl.queue) if keep is None else list(compress(bl.queue, keep))
+        s.tail = list(self.tail(bl, tuple(sorted(set(drops)))))
         stack = s.stack = events
         # 4. re-decide the affected slots as the first wave does.  Here that reduces to the
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its

@@ -151,8 +151,8 @@ class NativeEngine:
                 or any(self._ruled[X] or dep[2 * X] or dep[2 * X + 1] for X in plain)):
             return None
         s, _ = bases.start_ids([li])
-        if s.stack or s.tail != bases.baseline.queue:  # it sent an event after all: leave it
-            return None  # to the fixpoint
+        if s.stack or s.tail != bases.tail(bases.baseline, ()):  # it sent an event after all:
+            return None  # leave it to the fixpoint
         # final already: the fixpoint writes no slot of an atom it is not told of
         return tuple((X, s.status[X], s.proved_by[X]) for X in plain)
 

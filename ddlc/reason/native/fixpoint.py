@@ -323,12 +323,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
         root, flagged, counted, writes = m
         for i in flagged:
             if discarded[i] or applicable[i]:
-                push(root)
                 break
         else:
             for i, u, d in counted:
                 if unmet[i] != u or discarded[i] != d:
-                    push(root)
                     break
             else:
                 if arrs is None:
@@ -338,6 +336,11 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                             attack_closed, live_beaters)
                 for k, Y, v in writes:
                     arrs[k][Y] = v
+                continue
+        if root.__class__ is int:  # a gate does not hold: the event runs
+            push(root)
+        else:  # or the members of a run of macros are taken one by one
+            tail += root
     # derived, try_plus and try_minus hold each other through their cells: emptied, the three
     # (and the arrays they hold) are freed here, not left to the cycle collector
     derived = try_plus = try_minus = None  # type: ignore[assignment]

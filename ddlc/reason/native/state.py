@@ -117,10 +117,11 @@ def fresh_state(ix: Index) -> State:
 #: writes as :func:`write_runs` makes them
 Writes = tuple[tuple[int, Any, Any], ...]
 #: the writes one cascade of the baseline's queue makes, replayed where its gates hold: its
-#: root event, its gates (instances still neither applicable nor discarded; instances with
-#: the baseline's ``unmet`` and ``discarded``) and its writes (index in :data:`MACRO_ARRAYS`,
-#: position, value: :func:`write_runs`); see :meth:`Baselines.macros`
-Macro = tuple[int, tuple[int, ...], tuple[tuple[int, int, int], ...], Writes]
+#: root event (or, for a run of them over disjoint cells, its member macros), its gates
+#: (instances still neither applicable nor discarded; instances with the baseline's ``unmet``
+#: and ``discarded``) and its writes (index in :data:`MACRO_ARRAYS`, position, value:
+#: :func:`write_runs`); see :meth:`Baselines.macros` and :meth:`Baselines.tail`
+Macro = tuple[Any, tuple[int, ...], tuple[tuple[int, int, int], ...], Writes]
 #: the arrays a macro writes (those of team defeat without ambiguity propagation)
 MACRO_ARRAYS = ("status", "plus_shortcut", "minus_shortcut", "minus_guard",
                 "supporter_applicable", "attacker_won", "live_supporters", "open_attacks",
@@ -152,7 +153,8 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue", "plain")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue", "plain",
+                 "cells", "tails")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
         if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
@@ -172,3 +174,8 @@ class Baseline:
         #: the literals seen that a call makes facts by make_facts alone (not closed by the
         #: declared inputs, not a fact of the state, none of their own slots named by a rule)
         self.plain: set[int] = set()
+        #: per root of a macro gated by its root's instances alone, the cells its cascade reads
+        #: (slots, and S + instance): see Baselines.tail
+        self.cells: dict[int, frozenset[int]] = {}
+        #: a call's tail per set of queue positions it drops (Baselines.tail)
+        self.tails: dict[tuple[int, ...], list[int | Macro]] = {}
