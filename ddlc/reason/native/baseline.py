@@ -109,7 +109,9 @@ class Baselines:
                 for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[li] = 0
                 self.closed = closed
-                self.baseline.queue = self.macros(self.baseline, closed)
+                bl = self.baseline
+                bl.queue = self.macros(bl, closed)
+                bl.sealed = any(m.__class__ is not int for m in bl.queue)
                 self.baseline_all: Baseline | None = None
                 return
         self.baseline = self.general()
@@ -294,7 +296,7 @@ class Baselines:
         if new:
             self.make_facts(s, new, bl)
         else:
-            s.tail = list(bl.tails.get(()) or self.tail(bl, ()))
+            self.worklist(s, bl, (), [])
         return s, bl.dep
 
     def start_any(self, ids: list[int]) -> tuple[State, bytearray]:
@@ -323,7 +325,7 @@ class Baselines:
         base = bl.state
         s = base.copy()
         if not new:
-            s.tail = list(self.tail(bl, ()))
+            self.worklist(s, bl, (), [])
         else:
             self.make_facts(s, new, bl)
         # a fact names no rule, even where the baseline had proved it by one: only a slot the
@@ -345,13 +347,35 @@ class Baselines:
         L, proved_by = self.ix.L, bl.state.proved_by
         return tuple(li * L + off for off in self.ix.layout.own if proved_by[li * L + off] >= 0)
 
+    def worklist(self, s: State, bl: Baseline, drops: tuple[int, ...], events: list[int]) -> list[int]:
+        """Give ``s`` its worklist, the stack (returned): ``events`` above the queue of ``bl``
+        less the positions ``drops``; a queue that holds a macro is the tail (taken last, in
+        turn, see :func:`run`), any other the stack's bottom."""
+        t = bl.tails.get(drops)
+        tail = list(t) if t is not None else self.tail(bl, drops)
+        if bl.sealed:
+            s.tail = tail
+            s.stack = events
+            return events
+        tail += events
+        s.stack = tail
+        return tail
+
     def tail(self, bl: Baseline, drops: tuple[int, ...]) -> list[int | Macro]:
-        """The queue of ``bl`` without the positions ``drops`` (kept per drop set): a call's
-        tail.  Each run of consecutive macros whose gates are their roots' own instances, over
+        """The queue of ``bl`` without the positions ``drops``, a fresh list: a call's tail.
+        Each run of consecutive macros whose gates are their roots' own instances, over
         pairwise disjoint cells (their slots and instances, ``Baseline.cells``), is one macro:
         its members' gates and writes, and its members in place of a root.  Where all its
         gates hold, each member's do at its turn (no other member writes a cell one reads);
-        otherwise the members go back on the tail, to be taken one by one."""
+        otherwise the members go back on the tail, to be taken one by one.  Kept per drop set
+        where there is such a run."""
+        if not bl.cells:
+            if not drops:
+                return list(bl.queue)
+            keep = bytearray(b"\x01") * len(bl.queue)
+            for k in drops:
+                keep[k] = 0
+            return list(compress(bl.queue, keep))
         tails = bl.tails
         if len(tails) >= _TAILS:
             tails.clear()
@@ -385,7 +409,7 @@ class Baselines:
             seen.update(cells)
         close()
         tails[drops] = out
-        return out
+        return list(out)
 
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
         """Correct the baseline's first wave for literals that are facts in this call.  Where
@@ -416,9 +440,8 @@ class Baselines:
             drops += drop
             events += ev
             tail += evs
-        s.tail = list(bl.tails.get(drops) or self.tail(bl, drops))
-        stack = s.stack = events
-        stack += tail
+        events += tail
+        self.worklist(s, bl, drops, events)
 
     def correct(self, s: State, new: list[int], bl: Baseline) -> None:
         """:meth:`make_facts` step by step (and, where the facts touch distinct atoms, each
@@ -455,8 +478,7 @@ class Baselines:
             if ev >= 0:
                 events.append(ev)
         # 3. the baseline's queue without what was undone (the tail, below the stack)
-        s.tail = list(self.tail(bl, tuple(sorted(set(drops)))))
-        stack = s.stack = events
+        stack = self.worklist(s, bl, tuple(sorted(set(drops))), events)
         # 4. re-decide the affected slots as the first wave does.  Here that reduces to the
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed

@@ -151,7 +151,7 @@ class NativeEngine:
                 or any(self._ruled[X] or dep[2 * X] or dep[2 * X + 1] for X in plain)):
             return None
         s, _ = bases.start_ids([li])
-        if s.stack or s.tail != bases.tail(bases.baseline, ()):  # it sent an event after all:
+        if s.tail + s.stack != bases.tail(bases.baseline, ()):  # it sent an event after all:
             return None  # leave it to the fixpoint
         # final already: the fixpoint writes no slot of an atom it is not told of
         return tuple((X, s.status[X], s.proved_by[X]) for X in plain)

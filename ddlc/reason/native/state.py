@@ -154,7 +154,7 @@ class Baseline:
     see :meth:`Baselines.patch`)."""
 
     __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue", "plain",
-                 "cells", "tails")
+                 "cells", "tails", "sealed")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
         if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
@@ -179,3 +179,5 @@ class Baseline:
         self.cells: dict[int, frozenset[int]] = {}
         #: a call's tail per set of queue positions it drops (Baselines.tail)
         self.tails: dict[tuple[int, ...], list[int | Macro]] = {}
+        #: whether the queue holds a macro: then a call takes it as its tail (Baselines.worklist)
+        self.sealed = False
