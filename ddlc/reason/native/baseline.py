@@ -5,6 +5,9 @@ The *prefix* propagates what holds whatever the facts are.  A *baseline* adds th
 yet propagated; a call copies it and corrects it for its own facts (:meth:`Baselines.make_facts`,
 O(|facts|)).  A lawset that declares its inputs gets a baseline where every other literal's
 first wave is already propagated; a call naming an undeclared literal takes the general one.
+Such a baseline also seals the cascades of its own queued events where it can
+(:meth:`Baselines.macros`): a call replays their recorded writes where their gates hold,
+instead of running them (:meth:`Baselines.tail`, :func:`~ddlc.reason.native.fixpoint.run`).
 """
 
 from __future__ import annotations

@@ -8,7 +8,9 @@ win through the pair counters; without it through the linear structures of the i
 (``closed`` and ``activate``); under ambiguity propagation the attacker side of an instance
 moves from its applicable/discarded events to its supported/unsupported ones, and the support
 slots ∫ follow their own conditions (``s_off``/``s_data``).  No recursion: a chain of 10^6
-rules is fine (functions only nest as deep as one slot's consequences).
+rules is fine (functions only nest as deep as one slot's consequences).  Once the stack is
+empty the state's tail (a baseline's queue) is taken in turn: an event is pushed and run, a
+sealed cascade's writes replayed where its gates hold (``Baselines.macros``).
 """
 
 from __future__ import annotations
