@@ -36,7 +36,7 @@ from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh
 _MACROS = 1 << 10
 _SEAL = 32
 #: the drop sets a baseline keeps a call's tail for (Baselines.tail)
-_TAILS = 1 << 12
+_TAILS = 1 << 10
 #: the positions in MACRO_ARRAYS of the per-slot, per-instance and per-pair arrays
 _SLOT_ARRAYS, _INSTANCE_ARRAYS, _PAIR_ARRAYS = range(10), (10, 11, 12), (13, 14)
 
