@@ -248,8 +248,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                         for p in atts:
                             Y = pX[p]
                             if live_beaters[p] == 0 and not status[Y] and not attacker_won[Y]:
-                                attacker_won[Y] = 1  # attacker_wins(p), inlined
-                                try_minus(Y)
+                                attacker_won[Y] = 1  # attacker_wins(p) and try_minus(Y), inlined
+                                if minus_guard[Y]:
+                                    status[Y] = 2
+                                    derived(Y, 1)
                         continue
                 else:
                     if X >= 0 and not defeated[i] and open_pairs[X] == open_beaten[i]:
@@ -290,8 +292,10 @@ def run(ix: Index, s: State, refute: list[int] = (), dep: bytearray | None = Non
                             continue
                         live_beaters[p] -= 1
                         if live_beaters[p] == 0 and active[pS[p]] and not attacker_won[Y]:
-                            attacker_won[Y] = 1  # attacker_wins(p), inlined
-                            try_minus(Y)
+                            attacker_won[Y] = 1  # attacker_wins(p) and try_minus(Y), inlined
+                            if minus_guard[Y]:
+                                status[Y] = 2
+                                derived(Y, 1)
                     if not prop:  # attacker i out: its pairs close
                         for p in atts:  # close(p), inlined
                             Y = pX[p]
