@@ -5,6 +5,9 @@ The *prefix* propagates what holds whatever the facts are.  A *baseline* adds th
 yet propagated; a call copies it and corrects it for its own facts (:meth:`Baselines.make_facts`,
 O(|facts|)).  A lawset that declares its inputs gets a baseline where every other literal's
 first wave is already propagated; a call naming an undeclared literal takes the general one.
+Such a baseline also seals the cascades of its own queued events where it can
+(:meth:`Baselines.macros`): a call replays their recorded writes where their gates hold,
+instead of running them (:meth:`Baselines.tail`, :func:`~ddlc.reason.native.fixpoint.run`).
 """
 
 from __future__ import annotations
@@ -26,7 +29,16 @@ from ddlc.reason.native.slots import (
     where_zero,
     zero_mask,
 )
-from ddlc.reason.native.state import Baseline, State, fresh_state
+from ddlc.reason.native.state import MACRO_ARRAYS, Baseline, Macro, State, fresh_state, write_runs
+
+#: a queue up to which a baseline seals its events' cascades (Baselines.macros), and the size
+#: of a closure up to which it does
+_MACROS = 1 << 10
+_SEAL = 32
+#: the drop sets a baseline keeps a call's tail for (Baselines.tail)
+_TAILS = 1 << 10
+#: the positions in MACRO_ARRAYS of the per-slot, per-instance and per-pair arrays
+_SLOT_ARRAYS, _INSTANCE_ARRAYS, _PAIR_ARRAYS = range(10), (10, 11, 12), (13, 14)
 
 
 class Baselines:
@@ -100,10 +112,121 @@ class Baselines:
                 for li in facts:  # a theory fact is +Δ in either baseline: naming it changes nothing
                     closed[li] = 0
                 self.closed = closed
+                bl = self.baseline
+                bl.queue = self.macros(bl, closed)
+                bl.sealed = any(m.__class__ is not int for m in bl.queue)
                 self.baseline_all: Baseline | None = None
                 return
         self.baseline = self.general()
         del self.start
+
+    def macros(self, bl: Baseline, closed: bytearray) -> list[int | Macro]:  # noqa: C901
+        """The queue of ``bl`` with each event whose cascade is sealed replaced by its macro.
+
+        The fixpoint takes the queue last, in turn, each event's cascade run to its end before
+        the next (LIFO).  Run from the baseline, a cascade reads the cells of some slots: those
+        it writes, those of the rule instances it fires and those a new tag of it guards; and
+        of some instances: those of its root's and its new tags' conditions.  It is *sealed*
+        when no call's fact corrects such a slot and every writer of one is among them: the
+        instances that support it or an attack pair on it (its *gates*) and the slots that
+        guard it (or a slot decided in the baseline that no fact corrects).  Then, where every
+        gate still has the baseline's flags (applicable, discarded) when the root is taken,
+        and the baseline's ``unmet`` where the cascade may meet a condition of it, nothing has
+        entered those cells (a gate's flags change before it writes anything, its counters
+        only go down), and the cascade writes what it wrote from the baseline: the macro's
+        writes, recorded here.  Otherwise the root event is pushed and runs as before.  Only
+        under team defeat without ambiguity propagation, on a lawset's rows."""
+        ix = self.ix
+        base = bl.state
+        queue: list[int | Macro] = list(base.stack)
+        if not ix.team or ix.prop or ix.i_rows is None or not queue or len(queue) > _MACROS:
+            return queue
+        L, then, own, opp_extra, i_rows = ix.L, ix.layout.then, ix.layout.own, ix.opp_extra, ix.i_rows
+        c_off, c_data, pX, pS = ix.c_off, ix.c_data, ix.pX, ix.pS
+        corrected = bytearray(ix.S)  # the slots a call's facts correct
+        for li in compress(range(ix.nl), map(not_, closed)):
+            for off in own:
+                corrected[li * L + off] = 1
+            for m in (li ^ 1, *opp_extra.get(li, ())):
+                corrected[m * L + DF] = 1
+        writers: dict[int, list[int]] = {}  # per slot, the instances that write its cells
+        for i, (Xd, X, beats, _) in enumerate(i_rows):
+            for Y in (Xd, X, *(pX[p] for p in beats)):
+                if Y >= 0:
+                    writers.setdefault(Y, []).append(i)
+        for p, Y in enumerate(pX):
+            writers.setdefault(Y, []).append(pS[p])
+        conds: list[list[int]] = [[] for _ in range(ix.ni)]  # per instance, its conditions
+        for ev in compress(range(2 * ix.S), ix.dep):  # the events some condition reads
+            for i in c_data[c_off[ev]:c_off[ev + 1]]:
+                conds[i].append(ev)
+
+        def guarded(X: int) -> tuple[int, ...]:  # the slots a new tag of X writes
+            k, li = then[X % L], X // L
+            if k == 2:
+                return (X + 1,)
+            if k == 1:
+                return (X + DF, *(m * L + DF for m in (li ^ 1, *opp_extra.get(li, ()))))
+            return ()
+
+        def guards(X: int) -> tuple[int, ...]:  # the slots whose new tag writes X
+            lay, li = X % L, X // L
+            if lay == DF:
+                return tuple(m * L for m in (li, li ^ 1, *opp_extra.get(li, ())))
+            return (X - 1,) if lay and then[lay - 1] == 2 else ()
+
+        def changed(a: object, b: object) -> list[int]:  # the positions where a and b differ
+            ab, bb = bytes(a), bytes(b)  # type: ignore[call-overload]
+            if ab == bb:
+                return []
+            bits = 8 * len(ab) // len(a)  # type: ignore[arg-type]
+            x = int.from_bytes(ab, "little") ^ int.from_bytes(bb, "little")
+            out, at = [], 0
+            while x:  # the lowest item that differs, then the items above it
+                k = ((x & -x).bit_length() - 1) // bits
+                out.append(at + k)
+                x >>= bits * (k + 1)
+                at += k + 1
+            return out
+
+        arrays = [getattr(base, n) for n in MACRO_ARRAYS]
+        status, applicable, discarded, unmet = base.status, base.applicable, base.discarded, base.unmet
+        for pos, root in enumerate(base.stack):
+            scratch = base.copy()
+            scratch.stack = [root]
+            run(ix, scratch, (), bl.dep)
+            after = [getattr(scratch, n) for n in MACRO_ARRAYS]
+            diff = [changed(a, b) for a, b in zip(after, arrays, strict=True)]
+            decided = diff[0]
+            fired = {*diff[11], *diff[12]}
+            slots = dict.fromkeys((*(Y for k in _SLOT_ARRAYS for Y in diff[k]),
+                                   *(pX[p] for k in _PAIR_ARRAYS for p in diff[k])))
+            for i in fired:
+                Xd, X, beats, atts = i_rows[i]
+                slots.update(dict.fromkeys(Y for Y in (Xd, X, *(pX[p] for p in (*beats, *atts)))
+                                           if Y >= 0))
+            for Y in decided:
+                slots.update(dict.fromkeys(guarded(Y)))
+            own_insts = c_data[c_off[root & -2]:c_off[(root | 1) + 1]]  # those of its conditions
+            insts = dict.fromkeys((*fired, *(i for k in _INSTANCE_ARRAYS for i in diff[k]),
+                                   *own_insts,
+                                   *(i for Y in decided for i in c_data[c_off[2 * Y]:c_off[2 * Y + 2]]),
+                                   *(i for Y in slots for i in writers.get(Y, ()))))
+            if len(slots) + len(insts) > _SEAL or any(
+                    corrected[Y] or any(g not in slots and (corrected[g] or not status[g])
+                                        for g in guards(Y)) for Y in slots):
+                continue
+            writes = write_runs(((k, Y) for k, d in enumerate(diff) for Y in d), after)
+            # an instance decided in the baseline stays so; its flags alone tell whether one the
+            # cascade can only refute fired (no condition met by the root or on those slots)
+            counted = tuple((i, unmet[i], discarded[i]) for i in insts
+                            if any(c == root or c >> 1 in slots for c in conds[i]))
+            flagged = tuple(i for i in insts if not applicable[i] and not discarded[i]
+                            and all(i != j for j, _, _ in counted))
+            queue[pos] = (root, flagged, counted, writes)
+            if {*flagged, *(i for i, _, _ in counted)} <= set(own_insts):  # no other gate: one
+                bl.cells[root] = frozenset((*slots, *(ix.S + i for i in insts)))  # to group
+        return queue
 
     def general(self) -> Baseline:
         """The baseline for any facts: the prefix plus the first wave with the theory's own
@@ -164,6 +287,25 @@ class Baselines:
 
     def start_ids(self, ids: list[int]) -> tuple[State, bytearray]:
         """:meth:`start_state` for facts given as literal ids (all of the theory's atoms)."""
+        bl = self.baseline
+        plain = bl.plain
+        new: list[int] = []
+        for li in ids:
+            if li not in plain:
+                return self.start_any(ids)
+            if li not in new:
+                new.append(li)
+        s = bl.state.copy()
+        if new:
+            self.make_facts(s, new, bl)
+        else:
+            self.worklist(s, bl, (), [])
+        return s, bl.dep
+
+    def start_any(self, ids: list[int]) -> tuple[State, bytearray]:
+        """:meth:`start_ids` for any literals: those the declared inputs close take the general
+        baseline, a fact of the baseline is left as it is, and a fact's own slots name no
+        rule; a literal that needs none of this is noted plain (``Baseline.plain``)."""
         ix = self.ix
         bl = self.baseline
         L = ix.L
@@ -186,7 +328,7 @@ class Baselines:
         base = bl.state
         s = base.copy()
         if not new:
-            s.stack = list(base.stack)
+            self.worklist(s, bl, (), [])
         else:
             self.make_facts(s, new, bl)
         # a fact names no rule, even where the baseline had proved it by one: only a slot the
@@ -199,6 +341,8 @@ class Baselines:
             for Y in nm:
                 if status[Y] == 1:
                     proved_by[Y] = -1
+            if not (general or nm or closed[li] or base.status[li * L] == 1):
+                bl.plain.add(li)
         return s, bl.dep
 
     def named(self, bl: Baseline, li: int) -> tuple[int, ...]:
@@ -206,41 +350,101 @@ class Baselines:
         L, proved_by = self.ix.L, bl.state.proved_by
         return tuple(li * L + off for off in self.ix.layout.own if proved_by[li * L + off] >= 0)
 
+    def worklist(self, s: State, bl: Baseline, drops: tuple[int, ...], events: list[int]) -> list[int]:
+        """Give ``s`` its worklist, the stack (returned): ``events`` above the queue of ``bl``
+        less the positions ``drops``; a queue that holds a macro is the tail (taken last, in
+        turn, see :func:`run`), any other the stack's bottom."""
+        t = bl.tails.get(drops)
+        tail = list(t) if t is not None else self.tail(bl, drops)
+        if bl.sealed:
+            s.tail = tail
+            s.stack = events
+            return events
+        tail += events
+        s.stack = tail
+        return tail
+
+    def tail(self, bl: Baseline, drops: tuple[int, ...]) -> list[int | Macro]:
+        """The queue of ``bl`` without the positions ``drops``, a fresh list: a call's tail.
+        Each run of consecutive macros whose gates are their roots' own instances, over
+        pairwise disjoint cells (their slots and instances, ``Baseline.cells``), is one macro:
+        its members' gates and writes, and its members in place of a root.  Where all its
+        gates hold, each member's do at its turn (no other member writes a cell one reads);
+        otherwise the members go back on the tail, to be taken one by one.  Kept per drop set
+        where there is such a run."""
+        if not bl.cells:
+            if not drops:
+                return list(bl.queue)
+            keep = bytearray(b"\x01") * len(bl.queue)
+            for k in drops:
+                keep[k] = 0
+            return list(compress(bl.queue, keep))
+        tails = bl.tails
+        if len(tails) >= _TAILS:
+            tails.clear()
+        out: list[int | Macro] = []
+        group: list[Macro] = []
+        seen: set[int] = set()
+
+        def close() -> None:
+            if len(group) > 1:
+                out.append((tuple(group), *(sum((m[k] for m in group), ()) for k in (1, 2, 3))))
+            else:
+                out.extend(group)
+            group.clear()
+            seen.clear()
+
+        gone = set(drops)
+        for j, m in enumerate(bl.queue):
+            if j in gone:
+                continue
+            if m.__class__ is int:
+                close()
+                out.append(m)
+                continue
+            cells = bl.cells.get(m[0])  # type: ignore[arg-type]
+            if cells is None or not seen.isdisjoint(cells):
+                close()
+            if cells is None:
+                out.append(m)
+                continue
+            group.append(m)  # type: ignore[arg-type]
+            seen.update(cells)
+        close()
+        tails[drops] = out
+        return list(out)
+
     def make_facts(self, s: State, new: list[int], bl: Baseline) -> None:
         """Correct the baseline's first wave for literals that are facts in this call.  Where
         no two of them touch a slot of the same atom, each one's correction is the one it
         makes alone: its slot writes and events, kept from the first such call
         (``Baseline.effects``) and replayed."""
         effects = bl.effects
-        seen: set[int] = set()
+        atoms: list[int] = []
         effs = []
         for li in new:
             e = effects.get(li)
-            if e is None or not seen.isdisjoint(e[0]):
+            if e is None:
                 self.correct(s, new, bl)
                 return
-            seen.update(e[0])
+            atoms += e[0]
             effs.append(e)
-        base = bl.state
+        if len(atoms) > 1 and len(set(atoms)) < len(atoms):
+            self.correct(s, new, bl)
+            return
         arrs = (s.status, s.minus_guard, s.plus_shortcut, s.minus_shortcut, s.plus_guards_open,
                 s.proved_by)
-        keep = None
+        drops: tuple[int, ...] = ()
         events: list[int] = []
         tail: list[int] = []
-        for _, writes, ev, drop, evs in effs:
-            for k, Y, v in writes:
+        for _, runs, ev, drop, evs in effs:
+            for k, Y, v in runs:
                 arrs[k][Y] = v
-            if drop:
-                if keep is None:
-                    keep = bytearray(b"\x01") * len(base.stack)
-                for k in drop:
-                    keep[k] = 0
-            if ev >= 0:
-                events.append(ev)
+            drops += drop
+            events += ev
             tail += evs
-        stack = s.stack = list(base.stack) if keep is None else list(compress(base.stack, keep))
-        stack += events
-        stack += tail
+        events += tail
+        self.worklist(s, bl, drops, events)
 
     def correct(self, s: State, new: list[int], bl: Baseline) -> None:
         """:meth:`make_facts` step by step (and, where the facts touch distinct atoms, each
@@ -255,7 +459,7 @@ class Baselines:
         # fact" and apply "fact"
         pts = []
         events: list[int] = []
-        keep = None  # the baseline's events kept (1) and dropped (0), once one is dropped
+        drops: list[int] = []  # the positions of the baseline's events dropped
         for li in new:
             pt = patches.get(li)
             if pt is None:
@@ -268,11 +472,7 @@ class Baselines:
                 minus_guard[Y] = 0
             for Y in reopen:  # was -Δ: the opponents' +guards reopened
                 plus_guards_open[Y] += 1
-            if drop:  # the events of the slots undone
-                if keep is None:
-                    keep = bytearray(b"\x01") * len(base.stack)
-                for k in drop:
-                    keep[k] = 0
+            drops += drop  # the events of the slots undone
             for Y in shortcut:
                 plus_shortcut[Y] = 1
             status[X] = 1
@@ -280,12 +480,8 @@ class Baselines:
                 minus_shortcut[Y] = 1
             if ev >= 0:
                 events.append(ev)
-        # 3. the baseline's queue without what was undone
-        if keep is not None:
-            stack = s.stack = list(compress(base.stack, keep))
-        else:
-            stack = s.stack = list(base.stack)
-        stack.extend(events)
+        # 3. the baseline's queue without what was undone (the tail, below the stack)
+        stack = self.worklist(s, bl, tuple(sorted(set(drops))), events)
         # 4. re-decide the affected slots as the first wave does.  Here that reduces to the
         # shortcuts: a fact's own ∂ (∫) slot has its +shortcut; an opposed ∂ slot has its
         # -shortcut, and its +guard is open (the fact is an opponent not -Δ).  A slot listed
@@ -314,10 +510,10 @@ class Baselines:
                     base.plus_guards_open, base.proved_by)
             for j, (li, pt) in enumerate(zip(new, pts, strict=True)):
                 touched = dict.fromkeys((*pt[0], *pt[1], *pt[2], *pt[3], pt[4], *pt[6], *pt[7]))
-                writes = tuple((k, Y, arrs[k][Y]) for k in range(6) for Y in touched
-                               if arrs[k][Y] != olds[k][Y])
+                runs = write_runs(((k, Y) for k in range(6) for Y in touched
+                                   if arrs[k][Y] != olds[k][Y]), arrs)
                 evs = tuple(stack[ends[j - 1] if j else aff0:ends[j]])
-                bl.effects[li] = (pt[9], writes, pt[5], pt[8], evs)
+                bl.effects[li] = (pt[9], runs, (pt[5],) if pt[5] >= 0 else (), pt[8], evs)
 
     def patch(self, bl: Baseline, li: int) -> tuple:
         """What making literal ``li`` a fact changes in ``base`` (see :meth:`make_facts`):

@@ -3,8 +3,9 @@
 from __future__ import annotations
 
 from array import array
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
     from ddlc.reason.native.index import Index
@@ -26,7 +27,9 @@ class State:
     ``defeated``, and ``survivors`` (per slot with a live attacker: the supporters that beat
     every live attacker so far), and the support-layer twins ``open_support_attacks``,
     ``support_defeated``.  Per attack pair: ``attack_closed`` and ``live_beaters``.
-    ``stack``: the worklist of events.  A baseline of a narrow index (``Index.narrow``) holds
+    ``stack``: the worklist of events; ``tail``: the baseline's queued events, below it (run in
+    turn once the stack is empty: an int is pushed, a :data:`Macro` replayed where its gates
+    hold, see :meth:`Baselines.macros`).  A baseline of a narrow index (``Index.narrow``) holds
     the counters that never pass 255 as bytes.
     """
 
@@ -55,9 +58,10 @@ class State:
     open_support_attacks: array
     support_defeated: bytearray
     stack: list[int]
+    tail: list[int | Macro]
 
     def copy(self) -> State:
-        """An independent copy with an empty stack (written out, as it runs in every call).
+        """An independent copy with an empty stack and tail (written out, as it runs in every call).
         The arrays of the options not in use are empty and never written: they are shared."""
         return State(
             self.status[:], self.plus_shortcut[:], self.minus_shortcut[:], self.minus_guard[:],
@@ -73,7 +77,7 @@ class State:
             self.defeated[:] if self.defeated else self.defeated,
             {X: v[:] for X, v in self.survivors.items()} if self.survivors else {},
             self.open_support_attacks[:] if self.open_support_attacks else self.open_support_attacks,
-            self.support_defeated[:] if self.support_defeated else self.support_defeated, [])
+            self.support_defeated[:] if self.support_defeated else self.support_defeated, [], [])
 
 
 def fresh_state(ix: Index) -> State:
@@ -106,7 +110,37 @@ def fresh_state(ix: Index) -> State:
         open_support_attacks=array("i", ix.cntS0) if prop else array("i"),
         support_defeated=bytearray(ni if prop else 0),
         stack=[],
+        tail=[],
     )
+
+
+#: writes as :func:`write_runs` makes them
+Writes = tuple[tuple[int, Any, Any], ...]
+#: the writes one cascade of the baseline's queue makes, replayed where its gates hold: its
+#: root event (or, for a run of them over disjoint cells, its member macros), its gates
+#: (instances still neither applicable nor discarded; instances with the baseline's ``unmet``
+#: and ``discarded``) and its writes (index in :data:`MACRO_ARRAYS`, position, value:
+#: :func:`write_runs`); see :meth:`Baselines.macros` and :meth:`Baselines.tail`
+Macro = tuple[Any, tuple[int, ...], tuple[tuple[int, int, int], ...], Writes]
+#: the arrays a macro writes (those of team defeat without ambiguity propagation)
+MACRO_ARRAYS = ("status", "plus_shortcut", "minus_shortcut", "minus_guard",
+                "supporter_applicable", "attacker_won", "live_supporters", "open_attacks",
+                "plus_guards_open", "proved_by", "unmet", "applicable", "discarded",
+                "attack_closed", "live_beaters")
+
+def write_runs(cells: Iterable[tuple[int, int]], arrays: Sequence[Any]) -> Writes:
+    """The ``cells`` (array index, position) as runs of consecutive positions in one array,
+    each with its value in ``arrays``: (array index, position, value) for a run of one,
+    (array index, slice, values) for a longer one, written ``arrays[k][at] = v`` (the values
+    a slice of the array itself: a bytearray takes a bytearray's faster than bytes')."""
+    spans: list[list[int]] = []
+    for k, Y in sorted(set(cells)):
+        if spans and spans[-1][0] == k and spans[-1][2] == Y:
+            spans[-1][2] = Y + 1
+        else:
+            spans.append([k, Y, Y + 1])
+    return tuple((k, lo, arrays[k][lo]) if hi == lo + 1 else (k, slice(lo, hi), arrays[k][lo:hi])
+                 for k, lo, hi in spans)
 
 
 #: the counters of a state a baseline of a narrow index (``Index.narrow``) keeps as bytes
@@ -119,7 +153,8 @@ class Baseline:
     from there on, and what making a literal a fact changes (per literal, built on first use,
     see :meth:`Baselines.patch`)."""
 
-    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects")
+    __slots__ = ("state", "fixed", "dep", "patches", "named", "effects", "queue", "plain",
+                 "cells", "tails", "sealed")
 
     def __init__(self, state: State, fixed: bytearray, dep: bytearray, narrow: bool = False) -> None:
         if narrow:  # the counters as bytes (Index.narrow): an item written is not parsed
@@ -130,6 +165,19 @@ class Baseline:
         #: per literal, its own slots the state says a rule proved (see Baselines.named)
         self.named: dict[int, tuple[int, ...]] = {}
         #: per literal, the correction it makes as the only fact over its atoms: the atoms it
-        #: touches, its writes (array of Baselines.make_facts, slot, value), its Δ event or -1,
-        #: the baseline's events it drops and the events of its affected slots
+        #: touches, its writes (write_runs over the arrays of Baselines.make_facts), its Δ event
+        #: (none or one), the baseline's events it drops and the events of its affected slots
         self.effects: dict[int, tuple] = {}
+        #: the state's queued events as a call's tail takes them (position for position: an
+        #: event, or the macro that replays its cascade)
+        self.queue: list[int | Macro] = list(state.stack)
+        #: the literals seen that a call makes facts by make_facts alone (not closed by the
+        #: declared inputs, not a fact of the state, none of their own slots named by a rule)
+        self.plain: set[int] = set()
+        #: per root of a macro gated by its root's instances alone, the cells its cascade reads
+        #: (slots, and S + instance): see Baselines.tail
+        self.cells: dict[int, frozenset[int]] = {}
+        #: a call's tail per set of queue positions it drops (Baselines.tail)
+        self.tails: dict[tuple[int, ...], list[int | Macro]] = {}
+        #: whether the queue holds a macro: then a call takes it as its tail (Baselines.worklist)
+        self.sealed = False
